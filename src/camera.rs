@@ -1,0 +1,317 @@
+//! The camera: OpenCV's pinhole model with lens distortion (k1 k2 p1 p2 k3), the pose of the glide
+//! plane in front of it, and the mapping between pixels and tank coordinates.
+//!
+//! Tank points of the glide plane are OpenCV object points (X, Z, 0): X horizontal, Z depth. A
+//! [`PlanePose`] is their rotation and translation into the camera frame, so a tank point projects
+//! with `cv::projectPoints` and a pixel maps back by undistorting it (`cv::undistortPoints`) and
+//! intersecting its ray with the plane. Camera files use OpenCV's FileStorage YAML layout.
+
+use std::path::Path;
+
+use nalgebra::{Matrix3, Rotation3, Vector3};
+use opencv::core::{self as cvcore, Mat, Point2d, Point3d, TermCriteria, Vector};
+use opencv::prelude::*;
+use serde::{Deserialize, Serialize};
+
+use crate::error::{Error, Result};
+
+/// Intrinsics and lens distortion, in OpenCV's meaning.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Intrinsics {
+    pub width_px: u32,
+    pub height_px: u32,
+    pub fx_px: f64,
+    pub fy_px: f64,
+    pub cx_px: f64,
+    pub cy_px: f64,
+    /// k1, k2, p1, p2, k3.
+    pub distortion: [f64; 5],
+}
+
+/// The pose of the glide plane (object points (X, Z, 0)) in the camera frame.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct PlanePose {
+    /// Rodrigues rotation vector.
+    pub rvec: [f64; 3],
+    /// Translation (m).
+    pub tvec: [f64; 3],
+}
+
+fn cv(e: opencv::Error) -> Error {
+    Error::input(format!("OpenCV: {e}"))
+}
+
+impl Intrinsics {
+    pub fn camera_matrix(&self) -> Mat {
+        Mat::from_slice_2d(&[[self.fx_px, 0.0, self.cx_px], [0.0, self.fy_px, self.cy_px], [0.0, 0.0, 1.0]])
+            .expect("a 3x3 matrix")
+    }
+    pub fn dist_coeffs(&self) -> Mat {
+        Mat::from_slice(&self.distortion).expect("5 coefficients").try_clone().expect("clone")
+    }
+
+    /// Normalised, undistorted image coordinates (x/z, y/z) of pixels, to an accuracy of 1e-9 px.
+    pub fn undistort_normalized(&self, pixels: &[Point2d]) -> Result<Vec<Point2d>> {
+        if pixels.is_empty() {
+            return Ok(vec![]);
+        }
+        let src = Mat::from_slice(pixels).map_err(cv)?;
+        let mut dst = Mat::default();
+        let crit = TermCriteria::new(cvcore::TermCriteria_COUNT + cvcore::TermCriteria_EPS, 200, 1e-9).map_err(cv)?;
+        opencv::calib3d::undistort_points_iter(
+            &src,
+            &mut dst,
+            &self.camera_matrix(),
+            &self.dist_coeffs(),
+            &cvcore::no_array(),
+            &cvcore::no_array(),
+            crit,
+        )
+        .map_err(cv)?;
+        Ok(dst.data_typed::<Point2d>().map_err(cv)?.to_vec())
+    }
+}
+
+impl PlanePose {
+    /// The pose described by the synth spec's `[plane]`: the camera's optical axis meets the plane at
+    /// tank point (center_x, center_z) at `distance`; with zero angles the image x runs along +X and
+    /// image y along +Z. Yaw turns about the image's vertical axis, pitch about its horizontal axis,
+    /// roll about the optical axis (radians).
+    pub fn from_view(distance: f64, yaw: f64, pitch: f64, roll: f64, center_x: f64, center_z: f64) -> Self {
+        let r = Rotation3::from_axis_angle(&Vector3::z_axis(), roll)
+            * Rotation3::from_axis_angle(&Vector3::x_axis(), pitch)
+            * Rotation3::from_axis_angle(&Vector3::y_axis(), yaw);
+        let t = Vector3::new(0.0, 0.0, distance) - r * Vector3::new(center_x, center_z, 0.0);
+        let rv = r.scaled_axis();
+        PlanePose { rvec: [rv.x, rv.y, rv.z], tvec: [t.x, t.y, t.z] }
+    }
+
+    pub fn rotation(&self) -> Matrix3<f64> {
+        Rotation3::new(Vector3::new(self.rvec[0], self.rvec[1], self.rvec[2])).into_inner()
+    }
+    pub fn translation(&self) -> Vector3<f64> {
+        Vector3::new(self.tvec[0], self.tvec[1], self.tvec[2])
+    }
+
+    /// Plane points (X, Z) hit by rays with normalised image coordinates; None where a ray misses
+    /// the plane (parallel, or the plane behind the camera).
+    pub fn intersect_normalized(&self, rays: &[Point2d]) -> Vec<Option<(f64, f64)>> {
+        let r = self.rotation();
+        let t = self.translation();
+        let n = r.column(2).into_owned();
+        let nt = n.dot(&t);
+        let rt = r.transpose();
+        rays.iter()
+            .map(|p| {
+                let ray = Vector3::new(p.x, p.y, 1.0);
+                let den = n.dot(&ray);
+                let s = nt / den;
+                if !s.is_finite() || s <= 0.0 {
+                    return None;
+                }
+                let q = rt * (ray * s - t);
+                Some((q.x, q.y))
+            })
+            .collect()
+    }
+}
+
+/// A calibrated view of the glide plane: intrinsics plus the plane's pose.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct PlaneCamera {
+    pub intrinsics: Intrinsics,
+    pub pose: PlanePose,
+}
+
+impl PlaneCamera {
+    /// Pixels of tank points (X, Z) in the glide plane, through the full lens model.
+    pub fn project(&self, points: &[(f64, f64)]) -> Result<Vec<Point2d>> {
+        project_points(&self.intrinsics, &self.pose, &points.iter().map(|&(x, z)| Point3d::new(x, z, 0.0)).collect::<Vec<_>>())
+    }
+
+    /// Tank points (X, Z) of pixels; None for a pixel whose ray misses the plane.
+    pub fn pixel_to_plane(&self, pixels: &[Point2d]) -> Result<Vec<Option<(f64, f64)>>> {
+        Ok(self.pose.intersect_normalized(&self.intrinsics.undistort_normalized(pixels)?))
+    }
+}
+
+/// `cv::projectPoints` of object points for a pose.
+pub fn project_points(k: &Intrinsics, pose: &PlanePose, points: &[Point3d]) -> Result<Vec<Point2d>> {
+    if points.is_empty() {
+        return Ok(vec![]);
+    }
+    let obj = Mat::from_slice(points).map_err(cv)?;
+    let rvec = Mat::from_slice(&pose.rvec).map_err(cv)?;
+    let tvec = Mat::from_slice(&pose.tvec).map_err(cv)?;
+    let mut out = Mat::default();
+    opencv::calib3d::project_points_def(&obj, &rvec, &tvec, &k.camera_matrix(), &k.dist_coeffs(), &mut out)
+        .map_err(cv)?;
+    Ok(out.data_typed::<Point2d>().map_err(cv)?.to_vec())
+}
+
+/// Extra scalar and matrix entries written beside the camera in a FileStorage YAML file.
+#[derive(Default)]
+pub struct YamlExtras {
+    pub reals: Vec<(String, f64)>,
+    pub mats: Vec<(String, Mat)>,
+    pub strings: Vec<(String, String)>,
+}
+
+/// Writes a camera (and optionally the glide-plane pose) in OpenCV's FileStorage YAML layout,
+/// atomically; cv2.FileStorage reads it.
+pub fn write_camera_yaml(path: &Path, k: &Intrinsics, pose: Option<&PlanePose>, extras: &YamlExtras) -> Result<()> {
+    let text = (|| -> opencv::Result<String> {
+        let mut fs = cvcore::FileStorage::new(".yaml", cvcore::FileStorage_WRITE | cvcore::FileStorage_MEMORY, "")?;
+        fs.write_i32("image_width", k.width_px as i32)?;
+        fs.write_i32("image_height", k.height_px as i32)?;
+        fs.write_mat("camera_matrix", &k.camera_matrix())?;
+        fs.write_mat("distortion_coefficients", &Mat::from_slice(&k.distortion)?.reshape(1, 5)?.try_clone()?)?;
+        if let Some(p) = pose {
+            fs.write_mat("plane_rvec", &Mat::from_slice(&p.rvec)?.reshape(1, 3)?.try_clone()?)?;
+            fs.write_mat("plane_tvec", &Mat::from_slice(&p.tvec)?.reshape(1, 3)?.try_clone()?)?;
+        }
+        for (name, v) in &extras.reals {
+            fs.write_f64(name, *v)?;
+        }
+        for (name, m) in &extras.mats {
+            fs.write_mat(name, m)?;
+        }
+        for (name, s) in &extras.strings {
+            fs.write_str(name, s)?;
+        }
+        fs.release_and_get_string()
+    })()
+    .map_err(|e| Error::file(path, format!("cannot encode the camera file: {e}")))?;
+    crate::table::write_atomic(path, text.as_bytes())
+}
+
+fn read_vec(fs: &cvcore::FileStorage, name: &str, n: usize, path: &Path) -> Result<Vec<f64>> {
+    let node = fs.get(name).map_err(|e| Error::file(path, format!("{name}: {e}")))?;
+    if node.is_none().unwrap_or(true) {
+        return Err(Error::file(path, format!("missing entry '{name}'")));
+    }
+    let m = node.mat().map_err(|e| Error::file(path, format!("{name}: not a matrix: {e}")))?;
+    let mut m64 = Mat::default();
+    m.convert_to(&mut m64, cvcore::CV_64F, 1.0, 0.0).map_err(|e| Error::file(path, format!("{name}: {e}")))?;
+    let v: Vec<f64> = m64
+        .reshape(1, 1)
+        .and_then(|r| r.try_clone())
+        .and_then(|r| r.data_typed::<f64>().map(|d| d.to_vec()))
+        .map_err(|e| Error::file(path, format!("{name}: {e}")))?;
+    if v.len() < n {
+        return Err(Error::file(path, format!("'{name}' has {} values, expected {n}", v.len())));
+    }
+    Ok(v)
+}
+
+/// Reads a camera YAML (OpenCV FileStorage layout); the plane pose if it has one.
+pub fn read_camera_yaml(path: &Path) -> Result<(Intrinsics, Option<PlanePose>)> {
+    if !path.exists() {
+        return Err(Error::file(path, "no such camera file"));
+    }
+    let fs = cvcore::FileStorage::new(path.to_str().unwrap_or_default(), cvcore::FileStorage_READ, "")
+        .map_err(|e| Error::file(path, format!("not an OpenCV FileStorage file: {e}")))?;
+    let int = |name: &str| -> Result<u32> {
+        let node = fs.get(name).map_err(|e| Error::file(path, e.to_string()))?;
+        if node.is_none().unwrap_or(true) {
+            return Err(Error::file(path, format!("missing entry '{name}'")));
+        }
+        node.to_i32().map(|v| v as u32).map_err(|e| Error::file(path, format!("{name}: {e}")))
+    };
+    let k = read_vec(&fs, "camera_matrix", 9, path)?;
+    let d = read_vec(&fs, "distortion_coefficients", 4, path)?;
+    let mut distortion = [0.0; 5];
+    for (i, v) in d.iter().take(5).enumerate() {
+        distortion[i] = *v;
+    }
+    let intr = Intrinsics {
+        width_px: int("image_width")?,
+        height_px: int("image_height")?,
+        fx_px: k[0],
+        fy_px: k[4],
+        cx_px: k[2],
+        cy_px: k[5],
+        distortion,
+    };
+    let has_plane = fs.get("plane_rvec").map(|n| !n.is_none().unwrap_or(true)).unwrap_or(false);
+    let pose = if has_plane {
+        let r = read_vec(&fs, "plane_rvec", 3, path)?;
+        let t = read_vec(&fs, "plane_tvec", 3, path)?;
+        Some(PlanePose { rvec: [r[0], r[1], r[2]], tvec: [t[0], t[1], t[2]] })
+    } else {
+        None
+    };
+    Ok((intr, pose))
+}
+
+/// Point helper for callers that hold (u, v) pairs.
+pub fn points(uv: &[(f64, f64)]) -> Vec<Point2d> {
+    uv.iter().map(|&(u, v)| Point2d::new(u, v)).collect()
+}
+
+/// Copies an OpenCV vector of points into a Rust vector.
+pub fn to_vec(v: &Vector<Point2d>) -> Vec<Point2d> {
+    v.iter().collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn cam() -> PlaneCamera {
+        PlaneCamera {
+            intrinsics: Intrinsics {
+                width_px: 1280,
+                height_px: 720,
+                fx_px: 1000.0,
+                fy_px: 1002.0,
+                cx_px: 641.0,
+                cy_px: 358.0,
+                distortion: [-0.12, 0.05, 0.0005, -0.0003, 0.0],
+            },
+            pose: PlanePose::from_view(2.0, 0.03, -0.02, 0.01, 1.5, 0.75),
+        }
+    }
+
+    #[test]
+    fn zero_angles_look_straight_at_the_centre() {
+        let p = PlanePose::from_view(2.0, 0.0, 0.0, 0.0, 1.5, 0.75);
+        let mut c = cam();
+        c.pose = p;
+        c.intrinsics.distortion = [0.0; 5];
+        let px = c.project(&[(1.5, 0.75), (1.7, 0.75), (1.5, 0.95)]).unwrap();
+        assert!((px[0].x - 641.0).abs() < 1e-9 && (px[0].y - 358.0).abs() < 1e-9);
+        assert!((px[1].x - (641.0 + 100.0)).abs() < 1e-9, "image x runs along +X");
+        assert!((px[2].y - (358.0 + 100.2)).abs() < 1e-9, "image y runs along +Z");
+    }
+
+    #[test]
+    fn pixel_to_plane_inverts_projection() {
+        let c = cam();
+        let pts: Vec<(f64, f64)> = (0..50).map(|i| (0.4 + 0.045 * i as f64, 0.05 + 0.027 * i as f64)).collect();
+        let px = c.project(&pts).unwrap();
+        let back = c.pixel_to_plane(&px).unwrap();
+        for (p, b) in pts.iter().zip(back) {
+            let b = b.unwrap();
+            assert!((p.0 - b.0).abs() < 1e-9 && (p.1 - b.1).abs() < 1e-9, "{p:?} {b:?}");
+        }
+    }
+
+    #[test]
+    fn yaml_round_trip_in_opencv_layout() {
+        let c = cam();
+        let dir = tempfile::tempdir().unwrap();
+        let p = dir.path().join("camera.yaml");
+        write_camera_yaml(&p, &c.intrinsics, Some(&c.pose), &YamlExtras { reals: vec![("rms".into(), 0.25)], ..Default::default() }).unwrap();
+        let text = std::fs::read_to_string(&p).unwrap();
+        assert!(text.starts_with("%YAML:1.0"), "{text}");
+        assert!(text.contains("camera_matrix: !!opencv-matrix") && text.contains("distortion_coefficients"));
+        let (k, pose) = read_camera_yaml(&p).unwrap();
+        assert_eq!(k, c.intrinsics);
+        assert_eq!(pose.unwrap(), c.pose);
+        // OpenCV's own sample camera file (vendored test data) reads too.
+        let sample = Path::new("tests/data/opencv-chessboard-9x6/left_intrinsics_opencv_sample.yml");
+        let (k, pose) = read_camera_yaml(sample).unwrap();
+        assert!((k.fx_px - 535.9157).abs() < 1e-3 && k.width_px == 640 && pose.is_none());
+    }
+}

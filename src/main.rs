@@ -1,0 +1,418 @@
+//! The `glidelab` command line: each subcommand parses its arguments, calls the library and prints.
+
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+
+use clap::{Args, Parser, Subcommand};
+use serde_json::json;
+
+use glidelab::model::{self, Controls, GlideRecord, SimOptions};
+use glidelab::table::Table;
+use glidelab::units::{parse_list, parse_quantity, parse_range, Dim};
+
+#[derive(Parser)]
+#[command(name = "glidelab", version, about = "Tank trials of miniature underwater gliders: from video and logs to hydrodynamic coefficients")]
+struct Cli {
+    /// Print one JSON document on stdout instead of text.
+    #[arg(long, global = true)]
+    json: bool,
+    /// No progress output on stderr.
+    #[arg(short, long, global = true)]
+    quiet: bool,
+    #[command(subcommand)]
+    command: Command,
+}
+
+/// The glider file and wing set a command works on.
+#[derive(Args)]
+struct GliderArgs {
+    /// Glider description file (TOML).
+    #[arg(long)]
+    glider: PathBuf,
+    /// Wing set (a [wings.NAME] table of the glider file).
+    #[arg(long)]
+    wing: String,
+}
+
+#[derive(Args)]
+struct ControlArgs {
+    /// Net buoyancy (excess mass) m0: kg, or with a unit (20g); negative rises.
+    #[arg(long, allow_hyphen_values = true, value_parser = mass)]
+    m0: f64,
+    /// Movable-mass displacement r_p1: m, or with a unit (6mm, 0.6cm); forward positive.
+    #[arg(long, allow_hyphen_values = true, value_parser = length)]
+    rp1: f64,
+}
+
+impl ControlArgs {
+    fn controls(&self) -> Controls {
+        Controls { m0_kg: self.m0, rp1_m: self.rp1 }
+    }
+}
+
+fn mass(s: &str) -> Result<f64, String> {
+    parse_quantity(s, Dim::Mass)
+}
+fn length(s: &str) -> Result<f64, String> {
+    parse_quantity(s, Dim::Length)
+}
+fn angle(s: &str) -> Result<f64, String> {
+    parse_quantity(s, Dim::Angle)
+}
+fn speed(s: &str) -> Result<f64, String> {
+    parse_quantity(s, Dim::Speed)
+}
+fn time(s: &str) -> Result<f64, String> {
+    parse_quantity(s, Dim::Time)
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Every steady glide for given controls.
+    Solve {
+        #[command(flatten)]
+        glider: GliderArgs,
+        #[command(flatten)]
+        controls: ControlArgs,
+    },
+    /// The controls that give a desired glide angle and speed (Leonard & Graver's inverse).
+    Design {
+        #[command(flatten)]
+        glider: GliderArgs,
+        /// Glide-path angle: degrees (-25, -25deg) or radians (-0.44rad); negative descends.
+        #[arg(long, allow_hyphen_values = true, value_parser = angle)]
+        glide_angle: f64,
+        /// Total speed: m/s, or with a unit (30cm/s).
+        #[arg(long, value_parser = speed)]
+        speed: f64,
+    },
+    /// Steady glides over a grid of controls (the paper's Table I), to CSV or Parquet.
+    Scan {
+        #[command(flatten)]
+        glider: GliderArgs,
+        /// Net buoyancy range START:STOP:COUNT, for example 10g:40g:4.
+        #[arg(long, allow_hyphen_values = true)]
+        m0: String,
+        /// Movable-mass range START:STOP:COUNT, for example 2mm:10mm:5.
+        #[arg(long, allow_hyphen_values = true)]
+        rp1: String,
+        /// Output table (.csv or .parquet); without it the table is printed.
+        #[arg(short, long)]
+        output: Option<PathBuf>,
+    },
+    /// The same design at other sizes (the paper's Table II).
+    Scale {
+        #[command(flatten)]
+        glider: GliderArgs,
+        #[command(flatten)]
+        controls: ControlArgs,
+        /// Length scale factors, comma separated.
+        #[arg(long, default_value = "0.5,1,2,4")]
+        scales: String,
+        /// Dive depth h for the distance and energy per dive.
+        #[arg(long, default_value = "10m", value_parser = length)]
+        dive_depth: f64,
+    },
+    /// Simulate a whole tank campaign with known truth (videos, logs, calibration images).
+    Synth {
+        /// Campaign spec (TOML).
+        spec: PathBuf,
+        /// Output folder; default datasets/<name>/.
+        #[arg(short, long)]
+        output: Option<PathBuf>,
+    },
+    /// Sagittal-plane dynamics from release at rest at the surface.
+    Simulate {
+        #[command(flatten)]
+        glider: GliderArgs,
+        #[command(flatten)]
+        controls: ControlArgs,
+        /// Simulated time.
+        #[arg(long, default_value = "30s", value_parser = time)]
+        duration: f64,
+        /// Stop at this depth, as a tank floor would.
+        #[arg(long, value_parser = length)]
+        max_depth: Option<f64>,
+        /// Interval between output rows.
+        #[arg(long, default_value = "0.05s", value_parser = time)]
+        interval: f64,
+        /// Output table (.csv or .parquet).
+        #[arg(short, long)]
+        output: PathBuf,
+    },
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    match run(&cli) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("glidelab: error: {e:#}");
+            ExitCode::FAILURE
+        }
+    }
+}
+
+fn load(g: &GliderArgs) -> anyhow::Result<model::Glider> {
+    Ok(model::load_glider(&g.glider, &g.wing)?)
+}
+
+fn print_json(v: &serde_json::Value) {
+    println!("{}", serde_json::to_string_pretty(v).expect("JSON values always serialise"));
+}
+
+fn run(cli: &Cli) -> anyhow::Result<()> {
+    match &cli.command {
+        Command::Solve { glider, controls } => cmd_solve(cli, glider, controls.controls()),
+        Command::Design { glider, glide_angle, speed } => cmd_design(cli, glider, *glide_angle, *speed),
+        Command::Scan { glider, m0, rp1, output } => cmd_scan(cli, glider, m0, rp1, output.as_deref()),
+        Command::Scale { glider, controls, scales, dive_depth } => {
+            cmd_scale(cli, glider, controls.controls(), scales, *dive_depth)
+        }
+        Command::Synth { spec, output } => cmd_synth(cli, spec, output.as_deref()),
+        Command::Simulate { glider, controls, duration, max_depth, interval, output } => {
+            let opts = SimOptions { duration_s: *duration, max_depth_m: *max_depth, output_interval_s: *interval, ..Default::default() };
+            cmd_simulate(cli, glider, controls.controls(), &opts, output)
+        }
+    }
+}
+
+const GLIDE_HEADER: &str = "speed m/s  alpha deg  pitch deg  glide deg  V_h m/s  V_v m/s  stable  residual";
+
+fn glide_line(r: &GlideRecord) -> String {
+    format!(
+        "{:9.5}  {:9.4}  {:9.4}  {:9.4}  {:7.4}  {:7.4}  {:>6}  {:8.1e}",
+        r.speed_m_s,
+        r.alpha_deg,
+        r.pitch_deg,
+        r.glide_angle_deg,
+        r.horizontal_speed_m_s,
+        r.vertical_speed_m_s,
+        if r.stable { "yes" } else { "no" },
+        r.residual
+    )
+}
+
+fn cmd_solve(cli: &Cli, ga: &GliderArgs, c: Controls) -> anyhow::Result<()> {
+    let g = load(ga)?;
+    let sol = model::solve_steady(&g, c);
+    let records: Vec<GlideRecord> = sol.glides.iter().map(GlideRecord::from).collect();
+    if cli.json {
+        print_json(&json!({
+            "glider": ga.glider, "wing": ga.wing, "m0_kg": c.m0_kg, "rp1_m": c.rp1_m,
+            "solutions": records, "reason": sol.reason,
+        }));
+        return Ok(());
+    }
+    println!("{} [{}], m0 = {:.4} kg, r_p1 = {:.2} mm", ga.glider.display(), ga.wing, c.m0_kg, c.rp1_m * 1e3);
+    match &sol.reason {
+        Some(r) => println!("no steady glide: {r}"),
+        None => {
+            println!("  #  {GLIDE_HEADER}");
+            for (i, r) in records.iter().enumerate() {
+                println!("{:3}  {}", i + 1, glide_line(r));
+            }
+        }
+    }
+    Ok(())
+}
+
+fn cmd_design(cli: &Cli, ga: &GliderArgs, glide_angle: f64, speed: f64) -> anyhow::Result<()> {
+    let g = load(ga)?;
+    let d = model::design(&g, glide_angle, speed)
+        .map_err(|e| anyhow::anyhow!("{} [{}]: {e}", ga.glider.display(), ga.wing))?;
+    let check = GlideRecord::from(&d.check);
+    if cli.json {
+        print_json(&json!({
+            "glide_angle_deg": glide_angle.to_degrees(), "speed_m_s": speed,
+            "m0_kg": d.controls.m0_kg, "rp1_m": d.controls.rp1_m,
+            "alpha_deg": d.alpha_rad.to_degrees(), "pitch_deg": d.pitch_rad.to_degrees(),
+            "check": check,
+        }));
+        return Ok(());
+    }
+    println!(
+        "glide {:.3} deg at {:.4} m/s needs m0 = {:.6} kg ({:.2} g), r_p1 = {:.6} m ({:.3} mm)",
+        glide_angle.to_degrees(),
+        speed,
+        d.controls.m0_kg,
+        d.controls.m0_kg * 1e3,
+        d.controls.rp1_m,
+        d.controls.rp1_m * 1e3
+    );
+    println!("angle of attack {:.4} deg, pitch {:.4} deg", d.alpha_rad.to_degrees(), d.pitch_rad.to_degrees());
+    println!(
+        "forward check: V = {:.6} m/s, glide angle {:.6} deg, {}",
+        check.speed_m_s,
+        check.glide_angle_deg,
+        if check.stable { "stable" } else { "unstable" }
+    );
+    Ok(())
+}
+
+fn cmd_scan(cli: &Cli, ga: &GliderArgs, m0: &str, rp1: &str, output: Option<&Path>) -> anyhow::Result<()> {
+    use rayon::prelude::*;
+    let g = load(ga)?;
+    let m0s = parse_range(m0, Dim::Mass).map_err(|e| anyhow::anyhow!("--m0: {e}"))?;
+    let rp1s = parse_range(rp1, Dim::Length).map_err(|e| anyhow::anyhow!("--rp1: {e}"))?;
+    let grid: Vec<Controls> =
+        m0s.iter().flat_map(|&m| rp1s.iter().map(move |&r| Controls { m0_kg: m, rp1_m: r })).collect();
+    let solutions: Vec<_> = grid.par_iter().map(|c| model::solve_steady(&g, *c)).collect();
+    // One row per control pair and solution; a pair without a glide is one row with its reason.
+    let mut rows: Vec<(Controls, Option<(usize, GlideRecord)>, Option<String>)> = Vec::new();
+    for (c, sol) in grid.iter().zip(&solutions) {
+        if sol.glides.is_empty() {
+            rows.push((*c, None, sol.reason.clone()));
+        }
+        for (i, gl) in sol.glides.iter().enumerate() {
+            rows.push((*c, Some((i + 1, GlideRecord::from(gl))), None));
+        }
+    }
+    let with_glide = solutions.iter().filter(|s| !s.glides.is_empty()).count();
+    let col = |f: &dyn Fn(&GlideRecord) -> f64| rows.iter().map(|r| r.1.map(|(_, g)| f(&g))).collect::<Vec<_>>();
+    let table = Table::new()
+        .f64("m0_kg", rows.iter().map(|r| Some(r.0.m0_kg)).collect())
+        .f64("rp1_m", rows.iter().map(|r| Some(r.0.rp1_m)).collect())
+        .i64("solution", rows.iter().map(|r| r.1.map(|(i, _)| i as i64)).collect())
+        .f64("speed_m_s", col(&|g| g.speed_m_s))
+        .f64("alpha_deg", col(&|g| g.alpha_deg))
+        .f64("pitch_deg", col(&|g| g.pitch_deg))
+        .f64("glide_angle_deg", col(&|g| g.glide_angle_deg))
+        .f64("horizontal_speed_m_s", col(&|g| g.horizontal_speed_m_s))
+        .f64("vertical_speed_m_s", col(&|g| g.vertical_speed_m_s))
+        .f64("residual", col(&|g| g.residual))
+        .bool("stable", rows.iter().map(|r| r.1.map(|(_, g)| g.stable)).collect())
+        .str("reason", rows.iter().map(|r| r.2.clone()).collect());
+    if let Some(path) = output {
+        table.write(path)?;
+    }
+    if cli.json {
+        print_json(&json!({
+            "controls": grid.len(), "with_glide": with_glide, "rows": rows.len(),
+            "output": output,
+        }));
+    } else if output.is_some() {
+        println!(
+            "{} control pairs, {} with a steady glide, {} rows written to {}",
+            grid.len(),
+            with_glide,
+            rows.len(),
+            output.unwrap().display()
+        );
+    } else {
+        println!("{} [{}]", ga.glider.display(), ga.wing);
+        println!("  m0 g  r_p1 mm  {GLIDE_HEADER}");
+        for (c, rec, reason) in &rows {
+            match (rec, reason) {
+                (Some((_, r)), _) => println!("{:6.1}  {:7.2}  {}", c.m0_kg * 1e3, c.rp1_m * 1e3, glide_line(r)),
+                (None, r) => println!("{:6.1}  {:7.2}  no glide: {}", c.m0_kg * 1e3, c.rp1_m * 1e3, r.clone().unwrap_or_default()),
+            }
+        }
+    }
+    Ok(())
+}
+
+fn cmd_scale(cli: &Cli, ga: &GliderArgs, c: Controls, scales: &str, dive_depth: f64) -> anyhow::Result<()> {
+    let g = load(ga)?;
+    let scales = parse_list(scales, Dim::Dimensionless).map_err(|e| anyhow::anyhow!("--scales: {e}"))?;
+    let rows = model::scaling_table(&g, c, &scales, dive_depth)
+        .map_err(|e| anyhow::anyhow!("{} [{}]: {e}", ga.glider.display(), ga.wing))?;
+    if cli.json {
+        print_json(&json!({ "dive_depth_m": dive_depth, "rows": rows }));
+        return Ok(());
+    }
+    println!(
+        "{} [{}], at scale 1: m0 = {:.1} g, r_p1 = {:.2} mm; dives of {} m",
+        ga.glider.display(),
+        ga.wing,
+        c.m0_kg * 1e3,
+        c.rp1_m * 1e3,
+        dive_depth
+    );
+    println!("scale  length m   mass kg     m0 kg  V_h m/s  V_v m/s  cost 1/kg  glide ratio  dist/dive m  energy/dive J");
+    for r in &rows {
+        println!(
+            "{:5.2}  {:8.3}  {:8.3}  {:8.4}  {:7.4}  {:7.4}  {:9.3}  {:11.3}  {:11.2}  {:13.2}",
+            r.scale,
+            r.length_m,
+            r.mass_kg,
+            r.m0_kg,
+            r.horizontal_speed_m_s,
+            r.vertical_speed_m_s,
+            r.cost_index_per_kg,
+            r.glide_ratio,
+            r.distance_per_dive_m,
+            r.energy_per_dive_j
+        );
+    }
+    Ok(())
+}
+
+fn cmd_simulate(cli: &Cli, ga: &GliderArgs, c: Controls, opts: &SimOptions, output: &Path) -> anyhow::Result<()> {
+    let g = load(ga)?;
+    if !(opts.duration_s > 0.0 && opts.output_interval_s > 0.0) {
+        anyhow::bail!("--duration and --interval must be positive");
+    }
+    let (samples, stop) = model::simulate(&g, c, opts);
+    let col = |f: &dyn Fn(&model::State) -> f64| samples.iter().map(|s| Some(f(&s.state))).collect::<Vec<_>>();
+    Table::new()
+        .f64("t_s", samples.iter().map(|s| Some(s.t_s)).collect())
+        .f64("x_m", col(&|s| s.x_m))
+        .f64("z_m", col(&|s| s.z_m))
+        .f64("pitch_deg", col(&|s| s.theta.to_degrees()))
+        .f64("alpha_deg", col(&|s| s.alpha().to_degrees()))
+        .f64("speed_m_s", col(&|s| s.speed()))
+        .f64(
+            "glide_angle_deg",
+            samples.iter().map(|s| (s.state.speed() > 0.0).then(|| s.state.glide_angle().to_degrees())).collect(),
+        )
+        .write(output)?;
+    let last = samples.last().expect("a simulation has at least its initial sample");
+    let summary = json!({
+        "output": output, "samples": samples.len(), "stop_reason": stop,
+        "final": {
+            "t_s": last.t_s, "x_m": last.state.x_m, "z_m": last.state.z_m,
+            "speed_m_s": last.state.speed(), "pitch_deg": last.state.theta.to_degrees(),
+            "glide_angle_deg": last.state.glide_angle().to_degrees(),
+        },
+    });
+    if cli.json {
+        print_json(&summary);
+    } else {
+        println!(
+            "{} rows to {}; stopped by {:?} at t = {:.2} s, depth {:.3} m, V = {:.4} m/s, glide angle {:.2} deg",
+            samples.len(),
+            output.display(),
+            stop,
+            last.t_s,
+            last.state.z_m,
+            last.state.speed(),
+            last.state.glide_angle().to_degrees()
+        );
+    }
+    Ok(())
+}
+
+fn cmd_synth(cli: &Cli, spec: &Path, output: Option<&Path>) -> anyhow::Result<()> {
+    let campaign = glidelab::synth::spec::load_campaign(spec)?;
+    let out = output.map(Path::to_path_buf).unwrap_or_else(|| Path::new("datasets").join(&campaign.spec.name));
+    if !cli.quiet && !cli.json {
+        eprintln!("synth: {} trials of '{}' into {}", campaign.spec.plan().len(), campaign.spec.name, out.display());
+    }
+    let summary = glidelab::synth::synthesize(&campaign, &out, cli.quiet || cli.json)?;
+    if cli.json {
+        print_json(&serde_json::to_value(&summary)?);
+    } else {
+        println!(
+            "{}: {} trials ({} reached steady glide on the way down), {} frames, {} calibration views in {:.1} s ({:.1} frames/s)",
+            summary.output.display(),
+            summary.trials,
+            summary.reached_steady,
+            summary.frames,
+            summary.calibration_views,
+            summary.seconds,
+            summary.frames_per_second
+        );
+    }
+    Ok(())
+}

@@ -1,0 +1,33 @@
+//! The glider model: steady glides, the design inverse, dynamics and scaling (shared docs model.md).
+//!
+//! A [`GliderFile`] (TOML) holds an environment, a body and named wing sets; picking one wing set
+//! gives a [`Glider`], the physics of one configuration. With [`Controls`] (net buoyancy m0 and
+//! movable-mass position r_p1):
+//! - [`solve_steady`] returns every steady glide ([`SteadySolution`]), each checked against all three
+//!   equations and classified stable or not;
+//! - [`design`] goes the other way, from a desired glide angle and speed to the controls;
+//! - [`simulate`] integrates the sagittal-plane dynamics from release;
+//! - [`scaling_table`] answers what the same design does at another size.
+//!
+//! ```
+//! use glidelab::model::{GliderFile, Controls, solve_steady, design};
+//! let g = GliderFile::load("datasets/gliders/slocum-leonard-graver.toml".as_ref())?.glider("default")?;
+//! let d = design(&g, (-25f64).to_radians(), 0.3)?;
+//! let glide = *solve_steady(&g, d.controls).preferred().unwrap();
+//! assert!((glide.speed_m_s - 0.3).abs() < 1e-9);
+//! # Ok::<(), Box<dyn std::error::Error>>(())
+//! ```
+
+pub mod design;
+pub mod dynamics;
+pub mod glider;
+pub mod physics;
+pub mod scaling;
+pub mod steady;
+
+pub use design::{design, Design};
+pub use dynamics::{simulate, SimOptions, State};
+pub use glider::{load_glider, Body, Environment, Glider, GliderFile, Wing, COEFFICIENT_NAMES};
+pub use physics::Controls;
+pub use scaling::{scale_controls, scale_glider, scaling_table, ScaleRow};
+pub use steady::{solve_full_newton, solve_steady, GlideRecord, SteadyGlide, SteadySolution};

@@ -1,0 +1,676 @@
+//! Simulated tank campaigns with known truth (`glidelab synth`).
+//!
+//! A [`spec::CampaignSpec`] says what camera, tank, board, noise and trials to make. [`synthesize`]
+//! checks it all, then renders the calibration images ([`render`]), simulates every trial with the
+//! model's dynamics and random currents ([`trial`]), renders each trial's video through the exact
+//! camera model with bubbles, flicker, surface reflections, motion blur and sensor noise, writes the
+//! glider's onboard log in its own clock, and puts the truth beside it all. The folder it writes
+//! looks like a real campaign:
+//!
+//! ```text
+//! campaign.toml  trials.csv  glider.toml
+//! calib/board.toml  calib/view_01.png ...  calib/plane.png
+//! trials/<id>/video.avi  trials/<id>/log.csv
+//! truth/camera.yaml  truth/plane.toml  truth/calib_views.csv  truth/calib_corners.csv
+//! truth/steady.csv  truth/trials/<id>/frames.csv
+//! ```
+
+pub mod render;
+pub mod spec;
+pub mod trial;
+
+use std::path::{Path, PathBuf};
+
+use indicatif::{ProgressBar, ProgressStyle};
+use nalgebra::{Rotation3, Vector3};
+use opencv::core::{self as cvcore, Mat, Point2d, Point3d, Rect, Scalar, Size, Vector};
+use opencv::imgproc;
+use opencv::prelude::*;
+use opencv::videoio::{VideoWriter, VideoWriterTrait};
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use rand_distr::{Distribution, Poisson};
+use rayon::prelude::*;
+use serde::Serialize;
+
+use crate::camera::{project_points, write_camera_yaml, Intrinsics, PlaneCamera, PlanePose, YamlExtras};
+use crate::error::{Error, Result};
+use crate::table::{write_atomic, Table};
+
+use render::{cv, PlaneCoords, Pose2, RayGrid, Sprite};
+use spec::{BoardSpec, Campaign, CampaignSpec, TrialPlan};
+use trial::{Phase, SteadyTruth, TrialRun};
+
+/// What `synth` made.
+#[derive(Debug, Clone, Serialize)]
+pub struct SynthSummary {
+    pub campaign: String,
+    pub output: PathBuf,
+    pub trials: usize,
+    pub frames: u64,
+    pub calibration_views: usize,
+    pub seconds: f64,
+    pub frames_per_second: f64,
+    pub reached_steady: usize,
+}
+
+/// Subpixels per pixel and axis: calibration stills and video frames.
+const STILL_SUPERSAMPLING: usize = 3;
+const VIDEO_SUPERSAMPLING: usize = 2;
+/// Grey level of the glider's hull.
+const GLIDER_GREY: f32 = 38.0;
+
+fn seed_for(seed: u64, stream: u64) -> u64 {
+    seed.wrapping_mul(0x9E37_79B9_7F4A_7C15).wrapping_add(stream.wrapping_mul(0xD1B5_4A32_D192_ED03)) ^ 0x5DEE_CE66
+}
+
+/// The four-character code for OpenCV, after checking that this machine can write it.
+fn check_codec(spec: &CampaignSpec, dir: &Path) -> Result<i32> {
+    let f = spec::fourcc(&spec.camera.codec).map_err(Error::input)?;
+    let code = VideoWriter::fourcc(f[0], f[1], f[2], f[3]).map_err(cv)?;
+    // A unique probe file: several syntheses may share the folder.
+    let probe = tempfile::Builder::new()
+        .prefix(".codec-probe-")
+        .suffix(&format!(".{}", spec::video_extension(&spec.camera.codec)))
+        .tempfile_in(dir)
+        .map_err(|e| Error::io(dir, format!("cannot write a test video: {e}")))?
+        .into_temp_path();
+    let size = Size::new(64, 64);
+    let ok = (|| -> opencv::Result<bool> {
+        let mut w = VideoWriter::new(probe.to_str().unwrap_or_default(), code, 10.0, size, true)?;
+        if !w.is_opened()? {
+            return Ok(false);
+        }
+        w.write(&Mat::new_size_with_default(size, cvcore::CV_8UC3, Scalar::all(128.0))?)?;
+        w.release()?;
+        Ok(std::fs::metadata(&probe).map(|m| m.len() > 0).unwrap_or(false))
+    })()
+    .unwrap_or(false);
+    if !ok {
+        return Err(Error::input(format!(
+            "camera.codec = '{}': this machine's OpenCV cannot write it (try MJPG)",
+            spec.camera.codec
+        )));
+    }
+    Ok(code)
+}
+
+/// Makes the campaign of `campaign` in `out` (replaced atomically when everything is written).
+pub fn synthesize(campaign: &Campaign, out: &Path, quiet: bool) -> Result<SynthSummary> {
+    let started = std::time::Instant::now();
+    let spec = &campaign.spec;
+    let parent = out.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."));
+    std::fs::create_dir_all(parent).map_err(|e| Error::io(parent, format!("cannot create the folder: {e}")))?;
+    let fourcc = check_codec(spec, parent)?;
+    let work = tempfile::Builder::new()
+        .prefix(&format!(".{}-partial-", spec.name))
+        .tempdir_in(parent)
+        .map_err(|e| Error::io(parent, format!("cannot create a working folder: {e}")))?;
+    let dir = work.path();
+    for sub in ["calib", "trials", "truth/trials"] {
+        std::fs::create_dir_all(dir.join(sub)).map_err(|e| Error::io(&dir.join(sub), e.to_string()))?;
+    }
+    let intr = spec.intrinsics();
+    let plane = spec.plane_pose();
+    let cam = PlaneCamera { intrinsics: intr, pose: plane };
+
+    render_calibration(spec, &intr, &plane, dir)?;
+
+    // The glide-plane geometry shared by every trial.
+    let pc1 = RayGrid::new(&intr, 1)?.plane_coords(&plane);
+    let pc2 = RayGrid::new(&intr, VIDEO_SUPERSAMPLING)?.plane_coords(&plane);
+    let background = wall_background(&pc2)?;
+    // Sprite texels about the size of a subpixel (see render_calibration).
+    let px_per_m = intr.fx_px / spec.plane.distance_m;
+    let sprite = Sprite::new(campaign.glider.body.length_m, (1.0 / px_per_m / VIDEO_SUPERSAMPLING as f64).max(1e-4))?;
+
+    let plans = spec.plan();
+    let fps = spec.camera.fps;
+    let sims: Vec<(TrialRun, u64)> = plans
+        .par_iter()
+        .map(|p| {
+            let g = campaign.glider.glider(&p.wing).expect("checked wing set");
+            let mut rng = ChaCha8Rng::seed_from_u64(seed_for(spec.seed, 1000 + p.index as u64));
+            let run = trial::simulate_trial(&g, crate::model::Controls { m0_kg: p.m0_kg, rp1_m: p.rp1_m }, &spec.tank, spec.noise.flow_sigma_m_s, &mut rng);
+            let frames = (run.duration() * fps).floor() as u64 + 1;
+            (run, frames)
+        })
+        .collect();
+    let total_frames: u64 = sims.iter().map(|s| s.1).sum();
+    let bar = if quiet { ProgressBar::hidden() } else { ProgressBar::new(total_frames) };
+    bar.set_style(
+        ProgressStyle::with_template("synth {bar:40} {pos}/{len} frames, {per_sec}, eta {eta}")
+            .expect("a valid template"),
+    );
+    let ctx = VideoContext { spec, cam: &cam, pc1: &pc1, pc2: &pc2, background: &background, sprite: &sprite, fourcc, bar: &bar };
+    let truths: Vec<Result<Vec<SteadyTruth>>> = plans
+        .par_iter()
+        .zip(sims.par_iter())
+        .map(|(p, (run, _))| {
+            let g = campaign.glider.glider(&p.wing).expect("checked wing set");
+            let tdir = dir.join("trials").join(&p.trial_id);
+            std::fs::create_dir_all(&tdir).map_err(|e| Error::io(&tdir, e.to_string()))?;
+            render_video(&ctx, p, run, &tdir, &dir.join("truth/trials").join(&p.trial_id))
+                .map_err(|e| Error::input(format!("trial {}: {e}", p.trial_id)))?;
+            write_log(spec, &g, p, run, &tdir.join("log.csv"))?;
+            Ok([Phase::Descent, Phase::Ascent].iter().filter_map(|&ph| trial::steady_truth(&g, run, ph)).collect())
+        })
+        .collect();
+    bar.finish_and_clear();
+    let truths: Vec<Vec<SteadyTruth>> = truths.into_iter().collect::<Result<_>>()?;
+
+    write_campaign_files(campaign, &plans, &truths, &sims, dir)?;
+    write_camera_yaml(&dir.join("truth/camera.yaml"), &intr, Some(&plane), &YamlExtras::default())?;
+    let plane_toml = toml::to_string(&serde_json::json!({ "pose": plane, "view": spec.plane }))
+        .map_err(|e| Error::input(e.to_string()))?;
+    write_atomic(&dir.join("truth/plane.toml"), plane_toml.as_bytes())?;
+
+    // Swap the finished folder into place.
+    let done = work.keep();
+    crate::table::set_readable(&done, 0o755);
+    if out.exists() {
+        let old = parent.join(format!(".{}-old-{}", spec.name, std::process::id()));
+        std::fs::rename(out, &old).map_err(|e| Error::io(out, format!("cannot replace the old campaign: {e}")))?;
+        std::fs::rename(&done, out).map_err(|e| Error::io(out, e.to_string()))?;
+        let _ = std::fs::remove_dir_all(&old);
+    } else {
+        std::fs::rename(&done, out).map_err(|e| Error::io(out, e.to_string()))?;
+    }
+    let seconds = started.elapsed().as_secs_f64();
+    Ok(SynthSummary {
+        campaign: spec.name.clone(),
+        output: out.to_path_buf(),
+        trials: plans.len(),
+        frames: total_frames,
+        calibration_views: spec.calibration.views as usize,
+        seconds,
+        frames_per_second: total_frames as f64 / seconds,
+        reached_steady: truths.iter().filter(|t| t.first().map(|d| d.reached).unwrap_or(false)).count(),
+    })
+}
+
+fn encode_png(img: &Mat, path: &Path) -> Result<()> {
+    let mut buf = Vector::<u8>::new();
+    opencv::imgcodecs::imencode(".png", img, &mut buf, &Vector::new()).map_err(cv)?;
+    write_atomic(path, buf.as_slice())
+}
+
+/// The pose of a board whose top-left intersection is at tank point (ox, oz) of the glide plane.
+pub fn board_in_plane(plane: &PlanePose, board: &BoardSpec) -> PlanePose {
+    let t = plane.translation() + plane.rotation() * Vector3::new(board.origin_x_m, board.origin_z_m, 0.0);
+    PlanePose { rvec: plane.rvec, tvec: [t.x, t.y, t.z] }
+}
+
+/// A random board pose that keeps every intersection at least `margin` px inside the image.
+fn random_board_pose<R: Rng>(rng: &mut R, k: &Intrinsics, board: &BoardSpec) -> Result<PlanePose> {
+    let (nx, nz) = board.corner_grid();
+    let (bw, bh) = ((nx - 1) as f64 * board.cell_m, (nz - 1) as f64 * board.cell_m);
+    let corners: Vec<Point3d> = board.corner_points().iter().map(|&(x, z)| Point3d::new(x, z, 0.0)).collect();
+    let margin = 0.04 * k.width_px as f64;
+    for _ in 0..500 {
+        let r = Rotation3::from_axis_angle(&Vector3::z_axis(), rng.gen_range(-0.35..0.35))
+            * Rotation3::from_axis_angle(&Vector3::x_axis(), rng.gen_range(-0.6..0.6))
+            * Rotation3::from_axis_angle(&Vector3::y_axis(), rng.gen_range(-0.6..0.6));
+        let fill = rng.gen_range(0.45..0.8);
+        let d = k.fx_px * bw / (fill * k.width_px as f64);
+        let (uc, vc) = (rng.gen_range(0.3..0.7) * k.width_px as f64, rng.gen_range(0.3..0.7) * k.height_px as f64);
+        let ray = Vector3::new((uc - k.cx_px) / k.fx_px, (vc - k.cy_px) / k.fy_px, 1.0);
+        let t = ray * d - r * Vector3::new(0.5 * bw, 0.5 * bh, 0.0);
+        let rv = r.scaled_axis();
+        let pose = PlanePose { rvec: [rv.x, rv.y, rv.z], tvec: [t.x, t.y, t.z] };
+        let px = project_points(k, &pose, &corners)?;
+        let inside = px.iter().all(|p| {
+            p.x > margin && p.y > margin && p.x < k.width_px as f64 - margin && p.y < k.height_px as f64 - margin
+        });
+        if inside {
+            return Ok(pose);
+        }
+    }
+    Err(Error::input("cannot place the board in the calibration views: make the board smaller or the camera wider"))
+}
+
+/// Renders calib/view_NN.png and calib/plane.png, writes calib/board.toml and the truth of the views.
+fn render_calibration(spec: &CampaignSpec, k: &Intrinsics, plane: &PlanePose, dir: &Path) -> Result<()> {
+    let mut rng = ChaCha8Rng::seed_from_u64(seed_for(spec.seed, 1));
+    let mut poses = Vec::new();
+    for _ in 0..spec.calibration.views {
+        poses.push(random_board_pose(&mut rng, k, &spec.board)?);
+    }
+    let in_plane = board_in_plane(plane, &spec.board);
+    let rays = RayGrid::new(k, STILL_SUPERSAMPLING)?;
+    let corners: Vec<Point3d> = spec.board.corner_points().iter().map(|&(x, z)| Point3d::new(x, z, 0.0)).collect();
+    let mut views_table: Vec<(String, PlanePose)> = Vec::new();
+    let mut corner_rows: Vec<(String, usize, Point2d)> = Vec::new();
+    let named: Vec<(String, PlanePose)> = poses
+        .iter()
+        .enumerate()
+        .map(|(i, p)| (format!("view_{:02}", i + 1), *p))
+        .chain([("plane".to_string(), in_plane)])
+        .collect();
+    let images: Vec<Result<Mat>> = named
+        .par_iter()
+        .enumerate()
+        .map(|(i, (_, pose))| {
+            // A texel about the size of a subpixel where the board is nearest: remap's bilinear
+            // lookup then filters like the subpixel's own area instead of point-sampling edges.
+            let r = pose.rotation();
+            let t = pose.translation();
+            let nearest = corners
+                .iter()
+                .map(|c| (r * Vector3::new(c.x, c.y, 0.0) + t).z)
+                .fold(f64::INFINITY, f64::min);
+            let res = (nearest / k.fx_px.max(k.fy_px) / STILL_SUPERSAMPLING as f64).max(5e-5);
+            let tex = render::board_texture(&spec.board, res)?;
+            let mut img = render::render_plane(&rays, pose, &tex, 120.0)?;
+            render::apply_illumination(&mut img, 0.35)?;
+            render::finish_u8(&img, spec.noise.pixel_sigma, seed_for(spec.seed, 100 + i as u64))
+        })
+        .collect();
+    for ((name, pose), img) in named.iter().zip(images) {
+        encode_png(&img?, &dir.join("calib").join(format!("{name}.png")))?;
+        for (j, p) in project_points(k, pose, &corners)?.into_iter().enumerate() {
+            corner_rows.push((name.clone(), j, p));
+        }
+        views_table.push((name.clone(), *pose));
+    }
+    let board_toml = toml::to_string(&spec.board).map_err(|e| Error::input(e.to_string()))?;
+    write_atomic(&dir.join("calib/board.toml"), board_toml.as_bytes())?;
+    Table::new()
+        .str("image", views_table.iter().map(|v| Some(format!("{}.png", v.0))).collect())
+        .f64("rvec_0", views_table.iter().map(|v| Some(v.1.rvec[0])).collect())
+        .f64("rvec_1", views_table.iter().map(|v| Some(v.1.rvec[1])).collect())
+        .f64("rvec_2", views_table.iter().map(|v| Some(v.1.rvec[2])).collect())
+        .f64("tvec_0", views_table.iter().map(|v| Some(v.1.tvec[0])).collect())
+        .f64("tvec_1", views_table.iter().map(|v| Some(v.1.tvec[1])).collect())
+        .f64("tvec_2", views_table.iter().map(|v| Some(v.1.tvec[2])).collect())
+        .write(&dir.join("truth/calib_views.csv"))?;
+    Table::new()
+        .str("image", corner_rows.iter().map(|r| Some(format!("{}.png", r.0))).collect())
+        .i64("corner", corner_rows.iter().map(|r| Some(r.1 as i64)).collect())
+        .f64("u_px", corner_rows.iter().map(|r| Some(r.2.x)).collect())
+        .f64("v_px", corner_rows.iter().map(|r| Some(r.2.y)).collect())
+        .write(&dir.join("truth/calib_corners.csv"))
+}
+
+/// The tank wall behind the glide plane: uneven light, soft tile joints, the bright underside of
+/// the water surface above Z = 0.
+fn wall_background(pc: &PlaneCoords) -> Result<Mat> {
+    let mut img = Mat::new_rows_cols_with_default(pc.h as i32, pc.w as i32, cvcore::CV_32F, Scalar::all(0.0)).map_err(cv)?;
+    {
+        let data = img.data_typed_mut::<f32>().map_err(cv)?;
+        for (i, v) in data.iter_mut().enumerate() {
+            let (x, z) = (pc.x[i] as f64, pc.z[i] as f64);
+            *v = if x.is_nan() {
+                100.0
+            } else if z < 0.0 {
+                205.0 + 10.0 * (x * 3.0).sin() as f32
+            } else {
+                let tile = 0.15;
+                let jx = (x / tile - (x / tile).round()).abs() * tile;
+                let jz = (z / tile - (z / tile).round()).abs() * tile;
+                let joint = (-(jx / 0.003).powi(2)).exp().max((-(jz / 0.003).powi(2)).exp());
+                let shade = 0.08 * (1.7 * x + 0.4).sin() * (2.3 * z + 1.0).cos() + 0.05 * (5.0 * x * z).sin();
+                (165.0 * (1.0 + shade) - 18.0 * joint) as f32
+            };
+        }
+    }
+    let mut img = render::downsample(&img, pc.k)?;
+    render::apply_illumination(&mut img, 0.3)?;
+    Ok(img)
+}
+
+struct VideoContext<'a> {
+    spec: &'a CampaignSpec,
+    cam: &'a PlaneCamera,
+    pc1: &'a PlaneCoords,
+    pc2: &'a PlaneCoords,
+    background: &'a Mat,
+    sprite: &'a Sprite,
+    fourcc: i32,
+    bar: &'a ProgressBar,
+}
+
+#[derive(Clone, Copy)]
+struct Bubble {
+    u: f64,
+    v: f64,
+    r: f64,
+    rise: f64,
+    phase: f64,
+    front: bool,
+}
+
+/// Final-resolution window around a glider centred at (x, z), or None if out of view.
+fn glider_window(cam: &PlaneCamera, x: f64, z: f64, radius: f64) -> Result<Option<Rect>> {
+    let ring: Vec<(f64, f64)> = (0..24)
+        .map(|i| {
+            let a = i as f64 * std::f64::consts::TAU / 24.0;
+            (x + radius * a.cos(), z + radius * a.sin())
+        })
+        .collect();
+    let px = cam.project(&ring)?;
+    let (w, h) = (cam.intrinsics.width_px as f64, cam.intrinsics.height_px as f64);
+    let u0 = px.iter().map(|p| p.x).fold(f64::INFINITY, f64::min).floor().max(0.0);
+    let v0 = px.iter().map(|p| p.y).fold(f64::INFINITY, f64::min).floor().max(0.0);
+    let u1 = px.iter().map(|p| p.x).fold(f64::NEG_INFINITY, f64::max).ceil().min(w);
+    let v1 = px.iter().map(|p| p.y).fold(f64::NEG_INFINITY, f64::max).ceil().min(h);
+    if u1 - u0 < 2.0 || v1 - v0 < 2.0 {
+        return Ok(None);
+    }
+    Ok(Some(Rect::new(u0 as i32, v0 as i32, (u1 - u0) as i32, (v1 - v0) as i32)))
+}
+
+fn composite(frame: &mut Mat, cov: &Mat, roi: Rect, grey: f32, alpha: f32) -> Result<()> {
+    let w = frame.cols() as usize;
+    let data = frame.data_typed_mut::<f32>().map_err(cv)?;
+    let c = cov.data_typed::<f32>().map_err(cv)?;
+    for j in 0..roi.height as usize {
+        for i in 0..roi.width as usize {
+            let a = alpha * c[j * roi.width as usize + i].clamp(0.0, 1.0);
+            let idx = (roi.y as usize + j) * w + roi.x as usize + i;
+            data[idx] = data[idx] * (1.0 - a) + grey * a;
+        }
+    }
+    Ok(())
+}
+
+fn draw_bubble(frame: &mut Mat, b: &Bubble, t: f64) -> Result<()> {
+    let shift = 4;
+    let s = (1 << shift) as f64;
+    let u = b.u + 0.35 * b.r * (2.0 * t + b.phase).sin();
+    let c = cvcore::Point::new((u * s) as i32, (b.v * s) as i32);
+    let r = (b.r * s) as i32;
+    imgproc::circle(frame, c, r, Scalar::all(190.0), -1, imgproc::LINE_AA, shift).map_err(cv)?;
+    imgproc::circle(frame, c, r, Scalar::all(245.0), 1, imgproc::LINE_AA, shift).map_err(cv)?;
+    Ok(())
+}
+
+/// Renders one trial's video and its per-frame truth.
+fn render_video(ctx: &VideoContext, plan: &TrialPlan, run: &TrialRun, tdir: &Path, truth_dir: &Path) -> Result<()> {
+    let spec = ctx.spec;
+    let (w, h) = (spec.camera.width_px as f64, spec.camera.height_px as f64);
+    let fps = spec.camera.fps;
+    let ext = spec::video_extension(&spec.camera.codec);
+    let final_path = tdir.join(format!("video.{ext}"));
+    let tmp_path = tdir.join(format!(".video.partial.{ext}"));
+    let size = Size::new(w as i32, h as i32);
+    let mut writer = VideoWriter::new(tmp_path.to_str().unwrap_or_default(), ctx.fourcc, fps, size, true).map_err(cv)?;
+    if !writer.is_opened().map_err(cv)? {
+        return Err(Error::file(&final_path, "cannot open the video writer"));
+    }
+    let mut rng = ChaCha8Rng::seed_from_u64(seed_for(spec.seed, 5000 + plan.index as u64));
+    let scale = w / 1280.0;
+    let length = ctx.sprite.outline.iter().map(|p| p.0.abs()).fold(0.0, f64::max) * 2.0;
+    let px_per_m = spec.camera.fx_px / spec.plane.distance_m;
+    let rise_px_s = 0.22 * px_per_m;
+    let lifetime = h / rise_px_s;
+    let new_bubble = |rng: &mut ChaCha8Rng, v: f64| Bubble {
+        u: rng.gen_range(0.0..w),
+        v,
+        r: rng.gen_range(1.5..6.5) * scale.max(0.5),
+        rise: rise_px_s * rng.gen_range(0.7..1.3),
+        phase: rng.gen_range(0.0..6.3),
+        front: rng.gen_bool(0.5),
+    };
+    let mut bubbles: Vec<Bubble> = Vec::new();
+    if spec.noise.bubbles > 0.0 {
+        let n0 = Poisson::new(spec.noise.bubbles).map(|p| p.sample(&mut rng) as usize).unwrap_or(0);
+        for _ in 0..n0 {
+            let v = rng.gen_range(0.0..h);
+            bubbles.push(new_bubble(&mut rng, v));
+        }
+    }
+    let spawn = Poisson::new((spec.noise.bubbles / lifetime / fps).max(1e-12)).ok();
+    let n_frames = (run.duration() * fps).floor() as usize + 1;
+    let mut rows: Vec<FrameTruth> = Vec::with_capacity(n_frames);
+    let above: Vec<usize> = (0..ctx.pc1.x.len()).filter(|&i| ctx.pc1.z[i] < 0.0).collect();
+    let exposure = [-0.25 / fps, 0.0, 0.25 / fps];
+    for n in 0..n_frames {
+        let t = n as f64 / fps;
+        let mut frame = ctx.background.try_clone().map_err(cv)?;
+        let dt = 1.0 / fps;
+        for b in bubbles.iter_mut() {
+            b.v -= b.rise * dt;
+        }
+        bubbles.retain(|b| b.v > -10.0);
+        if let Some(sp) = &spawn {
+            for _ in 0..sp.sample(&mut rng) as usize {
+                let b = new_bubble(&mut rng, h + 8.0);
+                bubbles.push(b);
+            }
+        }
+        for b in bubbles.iter().filter(|b| !b.front) {
+            draw_bubble(&mut frame, b, t)?;
+        }
+        let st = run.state_at(t);
+        let poses: Vec<Pose2> = exposure
+            .iter()
+            .map(|&d| {
+                let s = run.state_at((t + d).max(0.0));
+                Pose2 { x: s.x_m, z: s.z_m, theta: s.theta }
+            })
+            .collect();
+        let mut truth = FrameTruth::new(n, t, &st);
+        let centre = ctx.cam.project(&[(st.x_m, st.z_m)])?[0];
+        truth.u_px = centre.x;
+        truth.v_px = centre.y;
+        // Which part of the outline is in the image.
+        let outline_tank: Vec<(f64, f64)> = ctx
+            .sprite
+            .outline
+            .iter()
+            .map(|&(bx, bz)| {
+                let (s, c) = st.theta.sin_cos();
+                (st.x_m + bx * c + bz * s, st.z_m - bx * s + bz * c)
+            })
+            .collect();
+        let outline_px = ctx.cam.project(&outline_tank)?;
+        let inside = outline_px.iter().filter(|p| p.x >= 0.0 && p.y >= 0.0 && p.x <= w - 1.0 && p.y <= h - 1.0).count();
+        truth.visibility = if inside == outline_px.len() { "full" } else if inside > 0 { "partial" } else { "out" };
+        if let Some(roi) = glider_window(ctx.cam, st.x_m, st.z_m, 0.6 * length)? {
+            let cov = render::glider_coverage(ctx.pc2, roi, ctx.sprite, &poses, false)?;
+            if let Some((u, v, a)) = render::coverage_centroid(&cov, roi)? {
+                truth.silhouette_u_px = Some(u);
+                truth.silhouette_v_px = Some(v);
+                truth.area_px = a;
+            }
+            composite(&mut frame, &cov, roi, GLIDER_GREY, 1.0)?;
+            truth.front_bubbles = bubbles
+                .iter()
+                .filter(|b| b.front && b.u + b.r >= roi.x as f64 && b.u - b.r <= (roi.x + roi.width) as f64 && b.v + b.r >= roi.y as f64 && b.v - b.r <= (roi.y + roi.height) as f64)
+                .count();
+        }
+        if st.z_m < 0.8 * length {
+            if let Some(roi) = glider_window(ctx.cam, st.x_m, -st.z_m, 0.6 * length)? {
+                let cov = render::glider_coverage(ctx.pc2, roi, ctx.sprite, &poses, true)?;
+                composite(&mut frame, &cov, roi, 120.0, 0.45)?;
+            }
+        }
+        for b in bubbles.iter().filter(|b| b.front) {
+            draw_bubble(&mut frame, b, t)?;
+        }
+        // Flicker of the lights and the moving glitter of the surface.
+        let gain = 1.0 + 0.02 * (std::f64::consts::TAU * 1.3 * t).sin() + 0.006 * rng.gen_range(-1.0..1.0);
+        {
+            let data = frame.data_typed_mut::<f32>().map_err(cv)?;
+            for &i in &above {
+                let x = ctx.pc1.x[i] as f64;
+                data[i] += (14.0 * (37.0 * x + 3.1 * t).sin() * (11.0 * x - 1.7 * t).sin()) as f32;
+            }
+            for v in data.iter_mut() {
+                *v *= gain as f32;
+            }
+        }
+        let grey = render::finish_u8(&frame, spec.noise.pixel_sigma, seed_for(spec.seed, 1_000_000 * (plan.index as u64 + 1) + n as u64))?;
+        let mut bgr = Mat::default();
+        imgproc::cvt_color_def(&grey, &mut bgr, imgproc::COLOR_GRAY2BGR).map_err(cv)?;
+        writer.write(&bgr).map_err(cv)?;
+        rows.push(truth);
+        ctx.bar.inc(1);
+    }
+    writer.release().map_err(cv)?;
+    std::fs::rename(&tmp_path, &final_path).map_err(|e| Error::io(&final_path, e.to_string()))?;
+    std::fs::create_dir_all(truth_dir).map_err(|e| Error::io(truth_dir, e.to_string()))?;
+    write_frame_truth(&rows, &truth_dir.join("frames.csv"))
+}
+
+struct FrameTruth {
+    frame: usize,
+    t_s: f64,
+    x_m: f64,
+    z_m: f64,
+    pitch_deg: f64,
+    u_px: f64,
+    v_px: f64,
+    silhouette_u_px: Option<f64>,
+    silhouette_v_px: Option<f64>,
+    area_px: f64,
+    visibility: &'static str,
+    front_bubbles: usize,
+}
+
+impl FrameTruth {
+    fn new(frame: usize, t_s: f64, s: &crate::model::State) -> Self {
+        FrameTruth {
+            frame,
+            t_s,
+            x_m: s.x_m,
+            z_m: s.z_m,
+            pitch_deg: s.theta.to_degrees(),
+            u_px: f64::NAN,
+            v_px: f64::NAN,
+            silhouette_u_px: None,
+            silhouette_v_px: None,
+            area_px: 0.0,
+            visibility: "out",
+            front_bubbles: 0,
+        }
+    }
+}
+
+fn write_frame_truth(rows: &[FrameTruth], path: &Path) -> Result<()> {
+    Table::new()
+        .i64("frame", rows.iter().map(|r| Some(r.frame as i64)).collect())
+        .f64("t_s", rows.iter().map(|r| Some(r.t_s)).collect())
+        .f64("x_m", rows.iter().map(|r| Some(r.x_m)).collect())
+        .f64("z_m", rows.iter().map(|r| Some(r.z_m)).collect())
+        .f64("pitch_deg", rows.iter().map(|r| Some(r.pitch_deg)).collect())
+        .f64("u_px", rows.iter().map(|r| Some(r.u_px)).collect())
+        .f64("v_px", rows.iter().map(|r| Some(r.v_px)).collect())
+        .f64("silhouette_u_px", rows.iter().map(|r| r.silhouette_u_px).collect())
+        .f64("silhouette_v_px", rows.iter().map(|r| r.silhouette_v_px).collect())
+        .f64("area_px", rows.iter().map(|r| Some(r.area_px)).collect())
+        .str("visibility", rows.iter().map(|r| Some(r.visibility.to_string())).collect())
+        .i64("front_bubbles", rows.iter().map(|r| Some(r.front_bubbles as i64)).collect())
+        .write(path)
+}
+
+/// The onboard log in the glider's clock: time_s, pressure_pa (gauge), actuator_mm, pump_state, pitch_deg.
+fn write_log(spec: &CampaignSpec, g: &crate::model::Glider, plan: &TrialPlan, run: &TrialRun, path: &Path) -> Result<()> {
+    let n = &spec.noise;
+    let mut rng = ChaCha8Rng::seed_from_u64(seed_for(spec.seed, 9000 + plan.index as u64));
+    let scale = 1.0 + n.log_clock_drift_ppm * 1e-6;
+    let rho_g = g.env.water_density_kg_m3 * g.env.gravity_m_s2;
+    let normal = rand_distr::Normal::new(0.0, 1.0).expect("unit normal");
+    let mut text = String::from("time_s,pressure_pa,actuator_mm,pump_state,pitch_deg\n");
+    let k0 = (n.log_clock_offset_s * n.log_rate_hz).ceil() as i64;
+    for k in k0.. {
+        let tg = k as f64 / n.log_rate_hz;
+        let tv = (tg - n.log_clock_offset_s) / scale;
+        if tv > run.duration() {
+            break;
+        }
+        if tv < 0.0 {
+            continue;
+        }
+        let s = run.state_at(tv);
+        let c = run.controls_at(tv);
+        let pump = u8::from(run.phase_at(tv) == Phase::Turn && c.m0_kg != -plan.m0_kg);
+        let p = rho_g * s.z_m + rho_g * n.log_depth_sigma_m * normal.sample(&mut rng);
+        let pitch = s.theta.to_degrees() + n.log_pitch_sigma_deg * normal.sample(&mut rng);
+        text.push_str(&format!("{tg:.4},{p:.2},{:.3},{pump},{pitch:.3}\n", c.rp1_m * 1e3));
+    }
+    write_atomic(path, text.as_bytes())
+}
+
+/// campaign.toml, trials.csv, glider.toml and truth/steady.csv.
+fn write_campaign_files(
+    campaign: &Campaign,
+    plans: &[TrialPlan],
+    truths: &[Vec<SteadyTruth>],
+    sims: &[(TrialRun, u64)],
+    dir: &Path,
+) -> Result<()> {
+    let spec = &campaign.spec;
+    let ext = spec::video_extension(&spec.camera.codec);
+    write_atomic(&dir.join("glider.toml"), campaign.glider.to_toml().as_bytes())?;
+    let wings: Vec<String> = {
+        let mut w: Vec<String> = plans.iter().map(|p| p.wing.clone()).collect();
+        w.dedup();
+        w.sort();
+        w.dedup();
+        w
+    };
+    let text = format!(
+        "# A glide campaign: what `glidelab run` reads. Paths are relative to this file.\n\
+         name = \"{name}\"\n\
+         glider = \"glider.toml\"\n\
+         wings = [{wings}]\n\
+         trials = \"trials.csv\"\n\
+         fps = {fps}\n\n\
+         [calibration]\n\
+         board = \"calib/board.toml\"\n\
+         images = \"calib\"\n\
+         plane_image = \"calib/plane.png\"\n\n\
+         # Which column of the onboard logs holds what, and in which unit.\n\
+         [log]\n\
+         time = \"time_s\"\n\
+         time_unit = \"s\"\n\
+         pressure = \"pressure_pa\"\n\
+         pressure_unit = \"Pa\"\n\
+         pressure_is_gauge = true\n\
+         actuator = \"actuator_mm\"\n\
+         actuator_unit = \"mm\"\n\
+         pump = \"pump_state\"\n\
+         pitch = \"pitch_deg\"\n\
+         pitch_unit = \"deg\"\n",
+        name = spec.name,
+        wings = wings.iter().map(|w| format!("\"{w}\"")).collect::<Vec<_>>().join(", "),
+        fps = spec.camera.fps,
+    );
+    write_atomic(&dir.join("campaign.toml"), text.as_bytes())?;
+    Table::new()
+        .str("trial_id", plans.iter().map(|p| Some(p.trial_id.clone())).collect())
+        .str("wing", plans.iter().map(|p| Some(p.wing.clone())).collect())
+        .f64("m0_kg", plans.iter().map(|p| Some(p.m0_kg)).collect())
+        .f64("rp1_m", plans.iter().map(|p| Some(p.rp1_m)).collect())
+        .i64("repeat", plans.iter().map(|p| Some(p.repeat as i64)).collect())
+        .str("video", plans.iter().map(|p| Some(format!("trials/{}/video.{ext}", p.trial_id))).collect())
+        .str("log", plans.iter().map(|p| Some(format!("trials/{}/log.csv", p.trial_id))).collect())
+        .write(&dir.join("trials.csv"))?;
+    let mut rows: Vec<(&TrialPlan, &SteadyTruth, &TrialRun)> = Vec::new();
+    for ((p, ts), (run, _)) in plans.iter().zip(truths).zip(sims) {
+        for t in ts {
+            rows.push((p, t, run));
+        }
+    }
+    Table::new()
+        .str("trial_id", rows.iter().map(|r| Some(r.0.trial_id.clone())).collect())
+        .str("wing", rows.iter().map(|r| Some(r.0.wing.clone())).collect())
+        .str("phase", rows.iter().map(|r| Some(r.1.phase.to_string())).collect())
+        .f64("m0_kg", rows.iter().map(|r| Some(r.1.m0_kg)).collect())
+        .f64("rp1_m", rows.iter().map(|r| Some(r.1.rp1_m)).collect())
+        .f64("speed_m_s", rows.iter().map(|r| Some(r.1.speed_m_s)).collect())
+        .f64("glide_angle_deg", rows.iter().map(|r| Some(r.1.glide_angle_deg)).collect())
+        .f64("pitch_deg", rows.iter().map(|r| Some(r.1.pitch_deg)).collect())
+        .f64("alpha_deg", rows.iter().map(|r| Some(r.1.alpha_deg)).collect())
+        .bool("reached", rows.iter().map(|r| Some(r.1.reached)).collect())
+        .f64("steady_duration_s", rows.iter().map(|r| Some(r.1.steady_duration_s)).collect())
+        .f64("settled_from_s", rows.iter().map(|r| r.1.settled_from_s).collect())
+        .f64("steady_depth_from_m", rows.iter().map(|r| r.1.steady_depth_from_m).collect())
+        .f64("steady_depth_to_m", rows.iter().map(|r| r.1.steady_depth_to_m).collect())
+        .str("end_reason", rows.iter().map(|r| Some(r.2.end_reason.to_string())).collect())
+        .f64("log_clock_offset_s", rows.iter().map(|_| Some(spec.noise.log_clock_offset_s)).collect())
+        .f64("log_clock_drift_ppm", rows.iter().map(|_| Some(spec.noise.log_clock_drift_ppm)).collect())
+        .write(&dir.join("truth/steady.csv"))
+}

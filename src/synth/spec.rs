@@ -1,0 +1,352 @@
+//! The campaign spec (TOML) of `glidelab synth`: camera, plane, tank, board, noise and trials.
+//! Everything is checked before any rendering starts.
+
+use std::path::{Path, PathBuf};
+
+use serde::{Deserialize, Serialize};
+
+use crate::camera::{Intrinsics, PlanePose};
+use crate::error::{Error, Result};
+use crate::model::{GliderFile, Controls};
+
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CameraSpec {
+    pub width_px: u32,
+    pub height_px: u32,
+    pub fps: f64,
+    pub fx_px: f64,
+    pub fy_px: f64,
+    pub cx_px: f64,
+    pub cy_px: f64,
+    /// k1, k2, p1, p2, k3 in OpenCV's order and meaning.
+    pub distortion: [f64; 5],
+    /// MJPG, FFV1, avc1 or mp4v.
+    pub codec: String,
+}
+
+#[derive(Debug, Clone, Copy, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PlaneSpec {
+    pub distance_m: f64,
+    pub yaw_deg: f64,
+    pub pitch_deg: f64,
+    pub roll_deg: f64,
+    pub center_x_m: f64,
+    pub center_z_m: f64,
+}
+
+#[derive(Debug, Clone, Copy, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TankSpec {
+    pub length_m: f64,
+    pub depth_m: f64,
+    pub release_x_m: f64,
+    pub programmed_depth_m: f64,
+}
+
+/// The calibration board; the same keys form a board file (calib/board.toml).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct BoardSpec {
+    pub kind: BoardKind,
+    /// Cells across (a chessboard of 10 x 7 squares has 9 x 6 inner corners).
+    pub cols: u32,
+    /// Cells down.
+    pub rows: u32,
+    pub cell_m: f64,
+    /// Width of the dark lines of a line grid.
+    #[serde(default)]
+    pub line_width_m: f64,
+    /// Tank position of the top-left intersection when the board stands in the glide plane.
+    pub origin_x_m: f64,
+    pub origin_z_m: f64,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum BoardKind {
+    LineGrid,
+    Chessboard,
+}
+
+impl BoardSpec {
+    /// Intersections (line grid) or inner corners (chessboard), along and across.
+    pub fn corner_grid(&self) -> (u32, u32) {
+        match self.kind {
+            BoardKind::LineGrid => (self.cols + 1, self.rows + 1),
+            BoardKind::Chessboard => (self.cols - 1, self.rows - 1),
+        }
+    }
+    /// Board coordinates (m, from the top-left intersection) of every intersection, row by row.
+    pub fn corner_points(&self) -> Vec<(f64, f64)> {
+        let (nx, nz) = self.corner_grid();
+        (0..nz).flat_map(|j| (0..nx).map(move |i| (i as f64 * self.cell_m, j as f64 * self.cell_m))).collect()
+    }
+    pub fn validate(&self) -> std::result::Result<(), String> {
+        let min = match self.kind {
+            BoardKind::LineGrid => 2,
+            BoardKind::Chessboard => 3,
+        };
+        if self.cols < min || self.rows < min {
+            return Err(format!("board.cols and board.rows must be at least {min}"));
+        }
+        if !(self.cell_m > 0.0) {
+            return Err("board.cell_m must be positive".into());
+        }
+        if self.kind == BoardKind::LineGrid && !(self.line_width_m > 0.0 && self.line_width_m < 0.5 * self.cell_m) {
+            return Err("board.line_width_m must be positive and below half of board.cell_m".into());
+        }
+        Ok(())
+    }
+}
+
+#[derive(Debug, Clone, Copy, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CalibrationSpec {
+    /// Images of the board held in other poses, for the intrinsics.
+    pub views: u32,
+}
+
+#[derive(Debug, Clone, Copy, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct NoiseSpec {
+    /// Sensor noise (grey levels, standard deviation).
+    pub pixel_sigma: f64,
+    /// Mean number of bubbles in view per frame.
+    pub bubbles: f64,
+    /// Random tank currents (m/s, standard deviation per axis).
+    pub flow_sigma_m_s: f64,
+    pub log_depth_sigma_m: f64,
+    pub log_pitch_sigma_deg: f64,
+    pub log_rate_hz: f64,
+    pub log_clock_offset_s: f64,
+    pub log_clock_drift_ppm: f64,
+}
+
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TrialSpec {
+    pub wing: String,
+    pub m0_kg: f64,
+    pub rp1_m: f64,
+    pub repeats: u32,
+}
+
+/// A whole campaign spec.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CampaignSpec {
+    pub name: String,
+    pub seed: u64,
+    /// Path of the glider TOML, relative to the spec.
+    pub glider: PathBuf,
+    pub camera: CameraSpec,
+    pub plane: PlaneSpec,
+    pub tank: TankSpec,
+    pub board: BoardSpec,
+    pub calibration: CalibrationSpec,
+    pub noise: NoiseSpec,
+    pub trials: Vec<TrialSpec>,
+}
+
+/// A spec that passed every check, with its glider loaded.
+#[derive(Debug, Clone)]
+pub struct Campaign {
+    pub spec: CampaignSpec,
+    pub spec_path: PathBuf,
+    pub glider_path: PathBuf,
+    pub glider: GliderFile,
+}
+
+/// The four-character code of a codec name, or an error listing the ones glidelab writes.
+pub fn fourcc(codec: &str) -> std::result::Result<[char; 4], String> {
+    match codec {
+        "MJPG" | "FFV1" | "avc1" | "mp4v" | "XVID" => {
+            let c: Vec<char> = codec.chars().collect();
+            Ok([c[0], c[1], c[2], c[3]])
+        }
+        other => Err(format!("camera.codec = '{other}': use one of MJPG, FFV1, avc1, mp4v, XVID")),
+    }
+}
+
+/// The container extension that suits a codec.
+pub fn video_extension(codec: &str) -> &'static str {
+    match codec {
+        "avc1" | "mp4v" => "mp4",
+        "FFV1" => "mkv",
+        _ => "avi",
+    }
+}
+
+impl CampaignSpec {
+    pub fn plane_pose(&self) -> PlanePose {
+        let p = &self.plane;
+        PlanePose::from_view(
+            p.distance_m,
+            p.yaw_deg.to_radians(),
+            p.pitch_deg.to_radians(),
+            p.roll_deg.to_radians(),
+            p.center_x_m,
+            p.center_z_m,
+        )
+    }
+    pub fn intrinsics(&self) -> Intrinsics {
+        let c = &self.camera;
+        Intrinsics {
+            width_px: c.width_px,
+            height_px: c.height_px,
+            fx_px: c.fx_px,
+            fy_px: c.fy_px,
+            cx_px: c.cx_px,
+            cy_px: c.cy_px,
+            distortion: c.distortion,
+        }
+    }
+}
+
+/// Reads and checks a campaign spec: every error names the spec file and the key or trial.
+pub fn load_campaign(path: &Path) -> Result<Campaign> {
+    let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, format!("cannot read the campaign spec: {e}")))?;
+    let spec: CampaignSpec = toml::from_str(&text).map_err(|e| Error::file(path, e.to_string().trim_end().to_string()))?;
+    let base = path.parent().unwrap_or(Path::new("."));
+    let glider_path = base.join(&spec.glider);
+    let glider = GliderFile::load(&glider_path)?;
+    let problems = check(&spec, &glider);
+    if !problems.is_empty() {
+        return Err(Error::file(path, problems.join("; ")));
+    }
+    Ok(Campaign { spec, spec_path: path.to_path_buf(), glider_path, glider })
+}
+
+fn check(spec: &CampaignSpec, glider: &GliderFile) -> Vec<String> {
+    let mut p = Vec::new();
+    let c = &spec.camera;
+    if c.width_px < 64 || c.height_px < 64 {
+        p.push("camera.width_px and camera.height_px must be at least 64".into());
+    }
+    if c.width_px % 2 == 1 || c.height_px % 2 == 1 {
+        p.push("camera.width_px and camera.height_px must be even (video codecs need it)".into());
+    }
+    if !(c.fps > 0.0 && c.fps <= 240.0) {
+        p.push(format!("camera.fps = {}: must be in (0, 240]", c.fps));
+    }
+    if !(c.fx_px > 0.0 && c.fy_px > 0.0) {
+        p.push("camera.fx_px and camera.fy_px must be positive".into());
+    }
+    if let Err(e) = fourcc(&c.codec) {
+        p.push(e);
+    }
+    if !spec.name.chars().all(|ch| ch.is_ascii_alphanumeric() || ch == '-' || ch == '_') || spec.name.is_empty() {
+        p.push(format!("name = '{}': use letters, digits, '-' and '_' only (it names a folder)", spec.name));
+    }
+    let pl = &spec.plane;
+    if !(pl.distance_m > 0.0) {
+        p.push("plane.distance_m must be positive".into());
+    }
+    for (k, v) in [("plane.yaw_deg", pl.yaw_deg), ("plane.pitch_deg", pl.pitch_deg), ("plane.roll_deg", pl.roll_deg)] {
+        if v.abs() > 30.0 {
+            p.push(format!("{k} = {v}: a misalignment of more than 30 deg is not a glide-plane view"));
+        }
+    }
+    let t = &spec.tank;
+    if !(t.length_m > 0.0 && t.depth_m > 0.0) {
+        p.push("tank.length_m and tank.depth_m must be positive".into());
+    }
+    if !(t.release_x_m >= 0.0 && t.release_x_m < t.length_m) {
+        p.push(format!("tank.release_x_m = {} is outside the tank (0 to {} m)", t.release_x_m, t.length_m));
+    }
+    if !(t.programmed_depth_m > 0.0 && t.programmed_depth_m < t.depth_m) {
+        p.push(format!("tank.programmed_depth_m = {} must lie between 0 and tank.depth_m = {}", t.programmed_depth_m, t.depth_m));
+    }
+    if let Err(e) = spec.board.validate() {
+        p.push(e);
+    }
+    if spec.calibration.views < 4 {
+        p.push("calibration.views must be at least 4".into());
+    }
+    let n = &spec.noise;
+    for (k, v) in [
+        ("noise.pixel_sigma", n.pixel_sigma),
+        ("noise.bubbles", n.bubbles),
+        ("noise.flow_sigma_m_s", n.flow_sigma_m_s),
+        ("noise.log_depth_sigma_m", n.log_depth_sigma_m),
+        ("noise.log_pitch_sigma_deg", n.log_pitch_sigma_deg),
+    ] {
+        if !(v >= 0.0 && v.is_finite()) {
+            p.push(format!("{k} = {v}: must be zero or positive"));
+        }
+    }
+    if !(n.log_rate_hz > 0.0) {
+        p.push("noise.log_rate_hz must be positive".into());
+    }
+    if spec.trials.is_empty() {
+        p.push("no [[trials]]".into());
+    }
+    let mut ids: Vec<String> = spec.plan().into_iter().map(|t| t.trial_id).collect();
+    ids.sort();
+    for w in ids.windows(2).filter(|w| w[0] == w[1]) {
+        p.push(format!("two [[trials]] tables make the same trial {}: merge them and raise repeats", w[0]));
+    }
+    for (i, tr) in spec.trials.iter().enumerate() {
+        let at = format!("trials[{i}] (wing {}, m0 {} kg, r_p1 {} m)", tr.wing, tr.m0_kg, tr.rp1_m);
+        let Ok(g) = glider.glider(&tr.wing) else {
+            p.push(format!("{at}: unknown wing set '{}' (the glider has: {})", tr.wing, glider.wings.keys().cloned().collect::<Vec<_>>().join(", ")));
+            continue;
+        };
+        if tr.repeats == 0 {
+            p.push(format!("{at}: repeats must be at least 1"));
+        }
+        if !(tr.m0_kg > 0.0) {
+            p.push(format!("{at}: m0_kg must be positive (a trial starts with a glide down)"));
+            continue;
+        }
+        let sol = crate::model::solve_steady(&g, Controls { m0_kg: tr.m0_kg, rp1_m: tr.rp1_m });
+        match sol.preferred() {
+            None => p.push(format!("{at}: no steady glide at these controls: {}", sol.reason.unwrap_or_default())),
+            Some(s) => {
+                // The descent must turn inside the tank: estimate where it reaches the programmed depth.
+                let run = t.programmed_depth_m * s.horizontal_speed_m_s() / s.vertical_speed_m_s().max(1e-9);
+                if t.release_x_m + run > t.length_m {
+                    p.push(format!(
+                        "{at}: the glide down would reach the far wall (about {:.2} m from release to the programmed depth, {:.2} m left)",
+                        run,
+                        t.length_m - t.release_x_m
+                    ));
+                }
+            }
+        }
+    }
+    p
+}
+
+/// One trial of the campaign as expanded from the spec: one line of trials.csv.
+#[derive(Debug, Clone, Serialize)]
+pub struct TrialPlan {
+    pub trial_id: String,
+    pub wing: String,
+    pub m0_kg: f64,
+    pub rp1_m: f64,
+    pub repeat: u32,
+    /// Index in the campaign, for seeding.
+    pub index: usize,
+}
+
+fn short(v: f64) -> String {
+    let s = format!("{v:.3}");
+    s.trim_end_matches('0').trim_end_matches('.').to_string()
+}
+
+impl CampaignSpec {
+    /// Every trial, repeats expanded, with readable ids like `large_20g_6mm_r1`.
+    pub fn plan(&self) -> Vec<TrialPlan> {
+        let mut out = Vec::new();
+        for t in &self.trials {
+            for r in 1..=t.repeats {
+                let trial_id = format!("{}_{}g_{}mm_r{}", t.wing, short(t.m0_kg * 1e3), short(t.rp1_m * 1e3), r);
+                out.push(TrialPlan { trial_id, wing: t.wing.clone(), m0_kg: t.m0_kg, rp1_m: t.rp1_m, repeat: r, index: out.len() });
+            }
+        }
+        out
+    }
+}

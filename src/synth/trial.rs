@@ -1,0 +1,212 @@
+//! One simulated tank trial: release at rest just under the surface, the glide down, the turn at the
+//! programmed depth (the pump reverses m0 and the actuator moves the mass at finite rates), the glide
+//! up, until the glider meets the surface, the floor or a wall. Random tank currents perturb it.
+
+use rand::Rng;
+use rand_distr::{Distribution, StandardNormal};
+use serde::Serialize;
+
+use crate::model::dynamics::{rk4_step, State};
+use crate::model::{solve_steady, Controls, Glider, SteadyGlide};
+
+use super::spec::TankSpec;
+
+/// Integration step of the trial simulation (s).
+pub const STEP_S: f64 = 0.002;
+/// Depth of the centre of buoyancy at release: the hull just under the surface (m).
+pub const RELEASE_DEPTH_M: f64 = 0.04;
+/// Time the glider is held still at the release point before it is let go (s).
+pub const PRE_ROLL_S: f64 = 1.0;
+/// Pump rate of the buoyancy engine (kg/s) and speed of the mass actuator (m/s).
+pub const PUMP_RATE_KG_S: f64 = 0.025;
+pub const ACTUATOR_RATE_M_S: f64 = 0.008;
+/// Correlation time of the random currents (s).
+pub const FLOW_TIME_S: f64 = 4.0;
+/// Longest trial simulated (s).
+pub const MAX_TRIAL_S: f64 = 120.0;
+
+/// Phase of a trial.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Phase {
+    Held,
+    Descent,
+    Turn,
+    Ascent,
+}
+
+/// The dense record of a trial, at the integration step, in video time (0 = first frame).
+#[derive(Debug, Clone)]
+pub struct TrialRun {
+    pub t: Vec<f64>,
+    pub states: Vec<State>,
+    pub controls: Vec<Controls>,
+    pub phase: Vec<Phase>,
+    pub flow: Vec<(f64, f64)>,
+    pub end_reason: &'static str,
+}
+
+impl TrialRun {
+    pub fn duration(&self) -> f64 {
+        *self.t.last().unwrap()
+    }
+    /// Index of the last sample at or before time `t`.
+    fn index(&self, t: f64) -> usize {
+        (((t / STEP_S).floor() as isize).clamp(0, self.t.len() as isize - 1)) as usize
+    }
+    /// State at time `t`, linearly interpolated.
+    pub fn state_at(&self, t: f64) -> State {
+        let i = self.index(t);
+        if i + 1 >= self.t.len() {
+            return self.states[i];
+        }
+        let f = ((t - self.t[i]) / STEP_S).clamp(0.0, 1.0);
+        self.states[i].lerp(&self.states[i + 1], f)
+    }
+    pub fn controls_at(&self, t: f64) -> Controls {
+        self.controls[self.index(t)]
+    }
+    pub fn phase_at(&self, t: f64) -> Phase {
+        self.phase[self.index(t)]
+    }
+}
+
+/// Ornstein-Uhlenbeck current with standard deviation `sigma` per axis.
+struct Current {
+    u: (f64, f64),
+    sigma: f64,
+}
+
+impl Current {
+    fn step<R: Rng>(&mut self, rng: &mut R, dt: f64) {
+        let a = (-dt / FLOW_TIME_S).exp();
+        let b = self.sigma * (1.0 - a * a).sqrt();
+        let n1: f64 = StandardNormal.sample(rng);
+        let n2: f64 = StandardNormal.sample(rng);
+        self.u = (a * self.u.0 + b * n1, a * self.u.1 + b * n2);
+    }
+}
+
+fn approach(value: f64, target: f64, max_step: f64) -> f64 {
+    if (target - value).abs() <= max_step {
+        target
+    } else {
+        value + max_step * (target - value).signum()
+    }
+}
+
+/// Simulates one trial of a glider with controls `c` (descent) in `tank`, released at `release_x`.
+pub fn simulate_trial<R: Rng>(g: &Glider, c: Controls, tank: &TankSpec, flow_sigma: f64, rng: &mut R) -> TrialRun {
+    let up = Controls { m0_kg: -c.m0_kg, rp1_m: -c.rp1_m };
+    let mut s = State::at_rest(tank.release_x_m, RELEASE_DEPTH_M, g.rest_pitch(c));
+    let mut ctl = c;
+    let mut phase = Phase::Held;
+    let mut current = Current { u: (0.0, 0.0), sigma: flow_sigma };
+    let half_length = 0.5 * g.body.length_m;
+    let mut run = TrialRun { t: vec![], states: vec![], controls: vec![], phase: vec![], flow: vec![], end_reason: "time limit" };
+    let steps = ((PRE_ROLL_S + MAX_TRIAL_S) / STEP_S) as usize;
+    for i in 0..=steps {
+        let t = i as f64 * STEP_S;
+        run.t.push(t);
+        run.states.push(s);
+        run.controls.push(ctl);
+        run.phase.push(phase);
+        run.flow.push(current.u);
+        if phase != Phase::Held {
+            if s.z_m <= RELEASE_DEPTH_M * 0.5 && phase == Phase::Ascent {
+                run.end_reason = "surface";
+                break;
+            }
+            if s.z_m >= tank.depth_m - 0.05 {
+                run.end_reason = "floor";
+                break;
+            }
+            if s.x_m >= tank.length_m - half_length {
+                run.end_reason = "far wall";
+                break;
+            }
+            if s.x_m <= half_length {
+                run.end_reason = "near wall";
+                break;
+            }
+        }
+        // Controls and phase for the next step.
+        match phase {
+            Phase::Held if t + STEP_S > PRE_ROLL_S => phase = Phase::Descent,
+            Phase::Held => {}
+            Phase::Descent if s.z_m >= tank.programmed_depth_m => phase = Phase::Turn,
+            Phase::Descent => {}
+            Phase::Turn | Phase::Ascent => {
+                ctl = Controls {
+                    m0_kg: approach(ctl.m0_kg, up.m0_kg, PUMP_RATE_KG_S * STEP_S),
+                    rp1_m: approach(ctl.rp1_m, up.rp1_m, ACTUATOR_RATE_M_S * STEP_S),
+                };
+                if ctl == up {
+                    phase = Phase::Ascent;
+                }
+            }
+        }
+        if phase != Phase::Held {
+            current.step(rng, STEP_S);
+            s = rk4_step(g, ctl, &s, current.u, STEP_S);
+        }
+    }
+    run
+}
+
+/// What the truth says about one phase (descent or ascent) of a trial.
+#[derive(Debug, Clone, Serialize)]
+pub struct SteadyTruth {
+    pub phase: &'static str,
+    pub m0_kg: f64,
+    pub rp1_m: f64,
+    pub speed_m_s: f64,
+    pub glide_angle_deg: f64,
+    pub pitch_deg: f64,
+    pub alpha_deg: f64,
+    /// Time (video clock) from which the glide stays within 1 % of V and 0.3 deg of theta_g until
+    /// the phase ends; empty if it never does.
+    pub settled_from_s: Option<f64>,
+    /// How long the glide stayed that steady before the phase ended (s).
+    pub steady_duration_s: f64,
+    /// Whether the phase reached the steady glide for at least 3 s.
+    pub reached: bool,
+    /// Depth range of the steady part (m).
+    pub steady_depth_from_m: Option<f64>,
+    pub steady_depth_to_m: Option<f64>,
+}
+
+/// Steady solution for the phase's controls and whether (and when) the trial reached it.
+pub fn steady_truth(g: &Glider, run: &TrialRun, phase: Phase) -> Option<SteadyTruth> {
+    let idx: Vec<usize> = (0..run.t.len()).filter(|&i| run.phase[i] == phase).collect();
+    let (&first, &last) = (idx.first()?, idx.last()?);
+    let c = run.controls[last];
+    let sol = solve_steady(g, c);
+    let s: SteadyGlide = *sol.preferred()?;
+    let steady = |st: &State| {
+        ((st.speed() - s.speed_m_s) / s.speed_m_s).abs() < 0.01 && (st.glide_angle() - s.glide_angle_rad).abs() < 0.3f64.to_radians()
+    };
+    let mut from = None;
+    for i in (first..=last).rev() {
+        if steady(&run.states[i]) {
+            from = Some(i);
+        } else {
+            break;
+        }
+    }
+    let duration = from.map(|i| run.t[last] - run.t[i]).unwrap_or(0.0);
+    Some(SteadyTruth {
+        phase: if phase == Phase::Descent { "descent" } else { "ascent" },
+        m0_kg: c.m0_kg,
+        rp1_m: c.rp1_m,
+        speed_m_s: s.speed_m_s,
+        glide_angle_deg: s.glide_angle_rad.to_degrees(),
+        pitch_deg: s.pitch_rad.to_degrees(),
+        alpha_deg: s.alpha_rad.to_degrees(),
+        settled_from_s: from.map(|i| run.t[i]),
+        steady_duration_s: duration,
+        reached: duration >= 3.0,
+        steady_depth_from_m: from.map(|i| run.states[i].z_m),
+        steady_depth_to_m: from.map(|_| run.states[last].z_m),
+    })
+}

@@ -1,0 +1,212 @@
+//! Tables as artifacts: built column by column, written as CSV or Parquet (chosen by the file's
+//! extension) through polars, always atomically (a temporary file renamed into place).
+
+use std::io::Write;
+use std::path::Path;
+
+use polars::prelude::*;
+
+use crate::error::{Error, Result};
+
+/// Writes `bytes` to `path` atomically: a temporary file beside it, then a rename.
+pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
+    write_atomic_with(path, |f| f.write_all(bytes).map_err(|e| e.to_string()))
+}
+
+/// Creates `path` atomically with a writer callback; on any error nothing is left at `path`.
+pub fn write_atomic_with(
+    path: &Path,
+    write: impl FnOnce(&mut std::fs::File) -> std::result::Result<(), String>,
+) -> Result<()> {
+    let dir = match path.parent() {
+        Some(d) if !d.as_os_str().is_empty() => d,
+        _ => Path::new("."),
+    };
+    std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, format!("cannot create the folder: {e}")))?;
+    let mut tmp = tempfile::Builder::new()
+        .prefix(".glidelab-")
+        .suffix(".part")
+        .tempfile_in(dir)
+        .map_err(|e| Error::io(dir, format!("cannot create a temporary file: {e}")))?;
+    write(tmp.as_file_mut()).map_err(|e| Error::io(path, format!("cannot write: {e}")))?;
+    tmp.as_file_mut().sync_all().map_err(|e| Error::io(path, format!("cannot write: {e}")))?;
+    set_readable(tmp.path(), 0o644);
+    tmp.persist(path).map_err(|e| Error::io(path, format!("cannot move the result into place: {}", e.error)))?;
+    Ok(())
+}
+
+/// Gives a file or folder made by tempfile (private by default) the usual permissions.
+pub fn set_readable(path: &Path, mode: u32) {
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::PermissionsExt;
+        let _ = std::fs::set_permissions(path, std::fs::Permissions::from_mode(mode));
+    }
+    #[cfg(not(unix))]
+    let _ = (path, mode);
+}
+
+/// A table under construction: named columns of equal length.
+#[derive(Debug, Default, Clone)]
+pub struct Table {
+    columns: Vec<polars::prelude::Column>,
+}
+
+impl Table {
+    pub fn new() -> Self {
+        Self::default()
+    }
+    /// Adds a numeric column; None is an empty cell.
+    pub fn f64(mut self, name: &str, values: Vec<Option<f64>>) -> Self {
+        self.columns.push(polars::prelude::Column::new(name.into(), values));
+        self
+    }
+    /// Adds a text column; None is an empty cell.
+    pub fn str(mut self, name: &str, values: Vec<Option<String>>) -> Self {
+        self.columns.push(polars::prelude::Column::new(name.into(), values));
+        self
+    }
+    /// Adds a true/false column.
+    pub fn bool(mut self, name: &str, values: Vec<Option<bool>>) -> Self {
+        self.columns.push(polars::prelude::Column::new(name.into(), values));
+        self
+    }
+    /// Adds an integer column.
+    pub fn i64(mut self, name: &str, values: Vec<Option<i64>>) -> Self {
+        self.columns.push(polars::prelude::Column::new(name.into(), values));
+        self
+    }
+
+    pub fn into_frame(self) -> Result<DataFrame> {
+        DataFrame::new_infer_height(self.columns).map_err(|e| Error::input(format!("inconsistent table: {e}")))
+    }
+
+    /// Writes the table to `path`: Parquet for `.parquet`, CSV for `.csv`.
+    pub fn write(self, path: &Path) -> Result<()> {
+        let mut df = self.into_frame()?;
+        write_frame(&mut df, path)
+    }
+}
+
+/// The table formats glidelab writes.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Format {
+    Csv,
+    Parquet,
+}
+
+impl Format {
+    pub fn of(path: &Path) -> Result<Format> {
+        match path.extension().and_then(|e| e.to_str()).map(|e| e.to_ascii_lowercase()).as_deref() {
+            Some("csv") => Ok(Format::Csv),
+            Some("parquet") | Some("pq") => Ok(Format::Parquet),
+            _ => Err(Error::file(path, "unknown table format: use a .csv or .parquet extension")),
+        }
+    }
+}
+
+/// Writes a polars frame atomically, in the format of the path's extension.
+pub fn write_frame(df: &mut DataFrame, path: &Path) -> Result<()> {
+    let format = Format::of(path)?;
+    write_atomic_with(path, |f| match format {
+        Format::Csv => CsvWriter::new(f).include_header(true).finish(df).map_err(|e| e.to_string()),
+        Format::Parquet => ParquetWriter::new(f).finish(df).map(|_| ()).map_err(|e| e.to_string()),
+    })
+}
+
+/// Reads a CSV or Parquet table written by glidelab (or by any other tool).
+pub fn read_frame(path: &Path) -> Result<DataFrame> {
+    let format = Format::of(path)?;
+    let res = match format {
+        Format::Csv => CsvReadOptions::default()
+            .with_has_header(true)
+            .try_into_reader_with_file_path(Some(path.to_path_buf()))
+            .and_then(|r| r.finish()),
+        Format::Parquet => std::fs::File::open(path)
+            .map_err(PolarsError::from)
+            .and_then(|f| ParquetReader::new(f).finish()),
+    };
+    res.map_err(|e| Error::file(path, format!("cannot read the table: {e}")))
+}
+
+fn column<'a>(df: &'a DataFrame, name: &str) -> Result<&'a polars::prelude::Column> {
+    df.column(name).map_err(|_| {
+        let names: Vec<String> = df.get_column_names().iter().map(|s| s.to_string()).collect();
+        Error::input(format!("no column '{name}' (the table has: {})", names.join(", ")))
+    })
+}
+
+/// A column as numbers (integers are widened); empty cells are None.
+pub fn column_f64(df: &DataFrame, name: &str) -> Result<Vec<Option<f64>>> {
+    let c = column(df, name)?
+        .cast(&DataType::Float64)
+        .map_err(|e| Error::input(format!("column '{name}' is not numeric: {e}")))?;
+    let ca = c.f64().map_err(|e| Error::input(format!("column '{name}': {e}")))?;
+    Ok((0..ca.len()).map(|i| ca.get(i)).collect())
+}
+
+/// A column as whole numbers; empty cells are None.
+pub fn column_i64(df: &DataFrame, name: &str) -> Result<Vec<Option<i64>>> {
+    let c = column(df, name)?
+        .cast(&DataType::Int64)
+        .map_err(|e| Error::input(format!("column '{name}' is not integer: {e}")))?;
+    let ca = c.i64().map_err(|e| Error::input(format!("column '{name}': {e}")))?;
+    Ok((0..ca.len()).map(|i| ca.get(i)).collect())
+}
+
+/// A column as text (numbers are formatted); empty cells are None.
+pub fn column_str(df: &DataFrame, name: &str) -> Result<Vec<Option<String>>> {
+    let c = column(df, name)?
+        .cast(&DataType::String)
+        .map_err(|e| Error::input(format!("column '{name}': {e}")))?;
+    let ca = c.str().map_err(|e| Error::input(format!("column '{name}': {e}")))?;
+    Ok((0..ca.len()).map(|i| ca.get(i).map(str::to_string)).collect())
+}
+
+/// A column as true/false; empty cells are None.
+pub fn column_bool(df: &DataFrame, name: &str) -> Result<Vec<Option<bool>>> {
+    let c = column(df, name)?
+        .cast(&DataType::Boolean)
+        .map_err(|e| Error::input(format!("column '{name}' is not true/false: {e}")))?;
+    let ca = c.bool().map_err(|e| Error::input(format!("column '{name}': {e}")))?;
+    Ok((0..ca.len()).map(|i| ca.get(i)).collect())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn csv_and_parquet_round_trip() {
+        let dir = tempfile::tempdir().unwrap();
+        for name in ["t.csv", "t.parquet"] {
+            let p = dir.path().join(name);
+            Table::new()
+                .f64("x_m", vec![Some(1.5), None])
+                .str("reason", vec![None, Some("no glide".into())])
+                .write(&p)
+                .unwrap();
+            let df = read_frame(&p).unwrap();
+            assert_eq!(df.height(), 2, "{name}");
+            let x = df.column("x_m").unwrap().f64().unwrap();
+            assert_eq!(x.get(0), Some(1.5));
+            assert_eq!(x.get(1), None);
+            let r = df.column("reason").unwrap().str().unwrap();
+            assert_eq!(r.get(1), Some("no glide"));
+        }
+        // No temporary files are left behind.
+        let left: Vec<_> = std::fs::read_dir(dir.path()).unwrap().map(|e| e.unwrap().file_name()).collect();
+        assert_eq!(left.len(), 2, "{left:?}");
+    }
+
+    #[test]
+    fn failed_write_leaves_nothing() {
+        let dir = tempfile::tempdir().unwrap();
+        let p = dir.path().join("out.csv");
+        let r = write_atomic_with(&p, |_| Err("simulated failure".into()));
+        assert!(r.unwrap_err().to_string().contains("simulated failure"));
+        assert!(!p.exists());
+        assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 0);
+        assert!(Format::of(Path::new("x.xlsx")).is_err());
+    }
+}

@@ -1,0 +1,155 @@
+//! Numbers with units on the command line.
+//!
+//! Inside glidelab everything is SI (kg, m, s, rad). At the command line a number may carry a unit
+//! suffix (`20g`, `6mm`, `0.6cm`, `-30deg`, `0.25m/s`); a plain number is taken in SI units, except
+//! angles, which users give in degrees (a plain `-25` is -25 degrees; `-0.4rad` is radians).
+
+use std::fmt;
+
+/// The physical kind of a command-line quantity; it decides which suffixes are accepted.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Dim {
+    Mass,
+    Length,
+    Angle,
+    Speed,
+    Time,
+    Dimensionless,
+}
+
+impl fmt::Display for Dim {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        let s = match self {
+            Dim::Mass => "mass (kg, g, mg)",
+            Dim::Length => "length (m, cm, mm)",
+            Dim::Angle => "angle (deg, rad; plain numbers are degrees)",
+            Dim::Speed => "speed (m/s, cm/s, mm/s)",
+            Dim::Time => "time (s, ms, min)",
+            Dim::Dimensionless => "plain number",
+        };
+        f.write_str(s)
+    }
+}
+
+fn suffixes(dim: Dim) -> &'static [(&'static str, f64)] {
+    const DEG: f64 = std::f64::consts::PI / 180.0;
+    match dim {
+        Dim::Mass => &[("kg", 1.0), ("mg", 1e-6), ("g", 1e-3)],
+        Dim::Length => &[("mm", 1e-3), ("cm", 1e-2), ("km", 1e3), ("m", 1.0)],
+        Dim::Angle => &[("deg", DEG), ("°", DEG), ("rad", 1.0), ("", DEG)],
+        Dim::Speed => &[("mm/s", 1e-3), ("cm/s", 1e-2), ("m/s", 1.0)],
+        Dim::Time => &[("ms", 1e-3), ("min", 60.0), ("s", 1.0)],
+        Dim::Dimensionless => &[],
+    }
+}
+
+/// Parses `text` as a quantity of kind `dim` and returns it in SI units.
+///
+/// ```
+/// use glidelab::units::{parse_quantity, Dim};
+/// assert!((parse_quantity("20g", Dim::Mass).unwrap() - 0.02).abs() < 1e-15);
+/// assert!((parse_quantity("-25deg", Dim::Angle).unwrap() + 25f64.to_radians()).abs() < 1e-15);
+/// assert!(parse_quantity("20 furlongs", Dim::Length).is_err());
+/// ```
+pub fn parse_quantity(text: &str, dim: Dim) -> Result<f64, String> {
+    let t = text.trim();
+    if t.is_empty() {
+        return Err(format!("empty value where a {dim} was expected"));
+    }
+    // The unit is the trailing run of letters, '/' and '°'; the rest must be a number.
+    let split = t
+        .char_indices()
+        .rev()
+        .take_while(|&(_, c)| c.is_alphabetic() || c == '/' || c == '°')
+        .last()
+        .map(|(i, _)| i)
+        .unwrap_or(t.len());
+    let (num, unit) = t.split_at(split);
+    let value: f64 = num
+        .trim()
+        .parse()
+        .map_err(|_| format!("'{text}' is not a number (expected a {dim})"))?;
+    let unit = unit.trim();
+    if unit.is_empty() && dim != Dim::Angle {
+        return Ok(value);
+    }
+    suffixes(dim)
+        .iter()
+        .find(|(s, _)| *s == unit)
+        .map(|(_, k)| value * k)
+        .ok_or_else(|| format!("'{text}': unknown unit '{unit}' for a {dim}"))
+}
+
+/// A closed range `A:B:N` of N evenly spaced values (N = 1 gives A alone).
+pub fn parse_range(text: &str, dim: Dim) -> Result<Vec<f64>, String> {
+    let parts: Vec<&str> = text.split(':').collect();
+    if parts.len() != 3 {
+        return Err(format!("'{text}': a range is START:STOP:COUNT, for example 10g:40g:4"));
+    }
+    let a = parse_quantity(parts[0], dim)?;
+    let b = parse_quantity(parts[1], dim)?;
+    let n: usize = parts[2]
+        .trim()
+        .parse()
+        .map_err(|_| format!("'{text}': the count '{}' is not a positive whole number", parts[2]))?;
+    match n {
+        0 => Err(format!("'{text}': the count must be at least 1")),
+        1 => Ok(vec![a]),
+        _ => Ok((0..n).map(|i| a + (b - a) * i as f64 / (n - 1) as f64).collect()),
+    }
+}
+
+/// A comma-separated list of quantities.
+pub fn parse_list(text: &str, dim: Dim) -> Result<Vec<f64>, String> {
+    text.split(',').map(|s| parse_quantity(s, dim)).collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn suffixes_convert_to_si() {
+        let cases = [
+            ("20g", Dim::Mass, 0.02),
+            ("0.02", Dim::Mass, 0.02),
+            ("-15g", Dim::Mass, -0.015),
+            ("6mm", Dim::Length, 0.006),
+            ("0.6cm", Dim::Length, 0.006),
+            ("1.5e-3m", Dim::Length, 0.0015),
+            ("2e-3", Dim::Length, 0.002),
+            ("30cm/s", Dim::Speed, 0.3),
+            ("250ms", Dim::Time, 0.25),
+            ("2min", Dim::Time, 120.0),
+        ];
+        for (text, dim, want) in cases {
+            let got = parse_quantity(text, dim).unwrap();
+            assert!((got - want).abs() < 1e-12, "{text}: {got} != {want}");
+        }
+        let d = parse_quantity("-30deg", Dim::Angle).unwrap();
+        assert!((d + 30f64.to_radians()).abs() < 1e-15);
+        let plain = parse_quantity("-30", Dim::Angle).unwrap();
+        assert_eq!(plain, d);
+        assert_eq!(parse_quantity("0.5rad", Dim::Angle).unwrap(), 0.5);
+    }
+
+    #[test]
+    fn bad_units_are_named() {
+        let e = parse_quantity("20mm", Dim::Mass).unwrap_err();
+        assert!(e.contains("unknown unit 'mm'"), "{e}");
+        assert!(parse_quantity("abc", Dim::Mass).unwrap_err().contains("not a number"));
+        assert!(parse_range("1:2", Dim::Mass).is_err());
+        assert!(parse_range("1:2:0", Dim::Mass).is_err());
+    }
+
+    #[test]
+    fn ranges_are_inclusive() {
+        let r = parse_range("10g:40g:4", Dim::Mass).unwrap();
+        assert_eq!(r.len(), 4);
+        assert!((r[0] - 0.01).abs() < 1e-15 && (r[3] - 0.04).abs() < 1e-15);
+        assert!((r[1] - 0.02).abs() < 1e-15);
+        assert_eq!(parse_range("5mm:9mm:1", Dim::Length).unwrap(), vec![0.005]);
+        let l = parse_list("0.5,1,2,4", Dim::Dimensionless).unwrap();
+        assert_eq!(l, vec![0.5, 1.0, 2.0, 4.0]);
+    }
+}

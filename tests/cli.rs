@@ -1,0 +1,124 @@
+//! The command line as a user runs it.
+
+use std::process::Command;
+
+const G: &str = "datasets/gliders/reference-miniature.toml";
+
+fn glidelab(args: &[&str]) -> (bool, String, String) {
+    let out = Command::new(env!("CARGO_BIN_EXE_glidelab")).args(args).output().unwrap();
+    (out.status.success(), String::from_utf8(out.stdout).unwrap(), String::from_utf8(out.stderr).unwrap())
+}
+
+fn json(args: &[&str]) -> serde_json::Value {
+    let (ok, out, err) = glidelab(args);
+    assert!(ok, "glidelab {args:?} failed: {err}");
+    serde_json::from_str(&out).unwrap_or_else(|e| panic!("not JSON ({e}): {out}"))
+}
+
+#[test]
+fn solve_json_with_units() {
+    let v = json(&["solve", "--glider", G, "--wing", "small", "--m0", "20g", "--rp1", "0.6cm", "--json"]);
+    let s = &v["solutions"][0];
+    assert!((s["speed_m_s"].as_f64().unwrap() - 0.24431).abs() < 1e-5);
+    assert!((s["glide_angle_deg"].as_f64().unwrap() + 36.9512).abs() < 1e-3);
+    for key in ["alpha_deg", "pitch_deg", "horizontal_speed_m_s", "vertical_speed_m_s", "residual"] {
+        assert!(s[key].is_number(), "{key} missing");
+    }
+    assert!(v["reason"].is_null());
+    let none = json(&["solve", "--glider", G, "--wing", "large", "--m0", "0", "--rp1", "6mm", "--json"]);
+    assert_eq!(none["solutions"].as_array().unwrap().len(), 0);
+    assert!(none["reason"].as_str().unwrap().contains("m0 = 0"));
+}
+
+#[test]
+fn design_json_keys() {
+    let v = json(&[
+        "design", "--glider", "datasets/gliders/slocum-leonard-graver.toml", "--wing", "default",
+        "--glide-angle", "-25deg", "--speed", "30cm/s", "--json",
+    ]);
+    assert!((v["m0_kg"].as_f64().unwrap() - 0.047320).abs() < 1e-5);
+    assert!((v["rp1_m"].as_f64().unwrap() - 0.019831).abs() < 1e-5);
+    assert!((v["alpha_deg"].as_f64().unwrap() - 2.0227).abs() < 1e-3);
+    assert!((v["pitch_deg"].as_f64().unwrap() + 22.9773).abs() < 1e-3);
+    let (ok, _, err) = glidelab(&[
+        "design", "--glider", "datasets/gliders/slocum-leonard-graver.toml", "--wing", "default",
+        "--glide-angle", "-5", "--speed", "0.3",
+    ]);
+    assert!(!ok && err.contains("no steady glide at -5.00 deg"), "{err}");
+}
+
+#[test]
+fn scan_keeps_controls_without_glide() {
+    let dir = tempfile::tempdir().unwrap();
+    for name in ["t.csv", "t.parquet"] {
+        let out = dir.path().join(name);
+        let v = json(&[
+            "scan", "--glider", G, "--wing", "large", "--m0", "-10g:30g:5", "--rp1", "2mm:8mm:4",
+            "-o", out.to_str().unwrap(), "--json",
+        ]);
+        assert_eq!(v["controls"], 20);
+        let df = glidelab::table::read_frame(&out).unwrap();
+        assert_eq!(df.height() as u64, v["rows"].as_u64().unwrap());
+        let reason = df.column("reason").unwrap().str().unwrap();
+        let m0 = df.column("m0_kg").unwrap().f64().unwrap();
+        let speed = df.column("speed_m_s").unwrap().f64().unwrap();
+        // m0 = 0 is a row with its reason and no numbers, not dropped.
+        let zero: Vec<usize> = (0..df.height()).filter(|&i| m0.get(i).unwrap().abs() < 1e-12).collect();
+        assert_eq!(zero.len(), 4, "{name}");
+        for i in zero {
+            assert!(reason.get(i).unwrap().contains("m0 = 0"));
+            assert_eq!(speed.get(i), None);
+        }
+        for col in ["rp1_m", "alpha_deg", "pitch_deg", "glide_angle_deg", "horizontal_speed_m_s", "vertical_speed_m_s", "residual"] {
+            assert!(df.column(col).is_ok(), "{col}");
+        }
+    }
+}
+
+#[test]
+fn scale_table_at_scale_one_equals_solve() {
+    let v = json(&["scale", "--glider", G, "--wing", "large", "--m0", "20g", "--rp1", "6mm", "--scales", "0.5,1,2,4", "--json"]);
+    let rows = v["rows"].as_array().unwrap();
+    assert_eq!(rows.len(), 4);
+    let s = json(&["solve", "--glider", G, "--wing", "large", "--m0", "20g", "--rp1", "6mm", "--json"]);
+    assert_eq!(rows[1]["horizontal_speed_m_s"], s["solutions"][0]["horizontal_speed_m_s"]);
+    for key in ["mass_kg", "m0_kg", "horizontal_speed_m_s", "vertical_speed_m_s", "cost_index_per_kg", "glide_ratio"] {
+        assert!(rows[0][key].is_number(), "{key}");
+    }
+}
+
+#[test]
+fn simulate_writes_the_trajectory() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("sim.csv");
+    let v = json(&[
+        "simulate", "--glider", G, "--wing", "large", "--m0", "20g", "--rp1", "6mm", "--duration", "60s",
+        "--max-depth", "1.5m", "-o", out.to_str().unwrap(), "--json",
+    ]);
+    assert_eq!(v["stop_reason"], "max_depth");
+    let df = glidelab::table::read_frame(&out).unwrap();
+    let names: Vec<String> = df.get_column_names().iter().map(|s| s.to_string()).collect();
+    assert_eq!(names, ["t_s", "x_m", "z_m", "pitch_deg", "alpha_deg", "speed_m_s", "glide_angle_deg"]);
+    let z = df.column("z_m").unwrap().f64().unwrap();
+    assert!((z.get(df.height() - 1).unwrap() - 1.5).abs() < 1e-9);
+}
+
+#[test]
+fn bad_input_is_named() {
+    let dir = tempfile::tempdir().unwrap();
+    let bad = dir.path().join("bad.toml");
+    let text = std::fs::read_to_string(G).unwrap().replace("movable_mass_kg = 0.5", "movable_mass_kg = -0.5");
+    std::fs::write(&bad, text).unwrap();
+    let (ok, _, err) = glidelab(&["solve", "--glider", bad.to_str().unwrap(), "--wing", "large", "--m0", "20g", "--rp1", "6mm"]);
+    assert!(!ok);
+    assert!(err.contains("bad.toml") && err.contains("body.movable_mass_kg"), "{err}");
+    let (ok, _, err) = glidelab(&["solve", "--glider", G, "--wing", "tiny", "--m0", "20g", "--rp1", "6mm"]);
+    assert!(!ok && err.contains("no wing set 'tiny'"), "{err}");
+    let (ok, _, err) = glidelab(&["solve", "--glider", G, "--wing", "large", "--m0", "20mm", "--rp1", "6mm"]);
+    assert!(!ok && err.contains("unknown unit 'mm'"), "{err}");
+    let (ok, _, err) = glidelab(&["solve", "--glider", "nowhere.toml", "--wing", "large", "--m0", "20g", "--rp1", "6mm"]);
+    assert!(!ok && err.contains("nowhere.toml"), "{err}");
+    let out = dir.path().join("x.xlsx");
+    let (ok, _, err) = glidelab(&["scan", "--glider", G, "--wing", "large", "--m0", "10g:20g:2", "--rp1", "5mm:6mm:2", "-o", out.to_str().unwrap()]);
+    assert!(!ok && err.contains(".csv or .parquet") && !out.exists(), "{err}");
+}
