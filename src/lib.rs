@@ -9,6 +9,7 @@
 //!
 //! Errors ([`error::Error`]) always name the file, trial, frame or line they concern.
 
+pub mod calib;
 pub mod camera;
 pub mod error;
 pub mod model;

@@ -113,6 +113,43 @@ enum Command {
         #[arg(long, default_value = "10m", value_parser = length)]
         dive_depth: f64,
     },
+    /// Calibrate the camera (intrinsics, distortion) and the glide plane from board images.
+    Calibrate {
+        /// Board file (TOML: kind, cols, rows, cell_m, line_width_m, origin_x_m, origin_z_m).
+        #[arg(long)]
+        board: PathBuf,
+        /// Image of the board standing in the glide plane (fixes the tank coordinates).
+        #[arg(long)]
+        plane: Option<PathBuf>,
+        /// Calibration images, folders of them, or calibration videos.
+        #[arg(required = true)]
+        inputs: Vec<PathBuf>,
+        /// Output camera file (OpenCV FileStorage YAML).
+        #[arg(short, long)]
+        output: PathBuf,
+        /// Also write a ROS camera_info YAML file.
+        #[arg(long)]
+        ros: Option<PathBuf>,
+        /// Also write the undistorted glide-plane view with the detected grid (PNG).
+        #[arg(long)]
+        diagnostic: Option<PathBuf>,
+        /// Chessboard detector: classic (findChessboardCorners + cornerSubPix) or sectors (findChessboardCornersSB).
+        #[arg(long, default_value = "classic")]
+        detector: String,
+    },
+    /// Tank coordinates of a pixel (or, with --to-pixel, the pixel of a tank point).
+    Map {
+        /// Camera file with the glide plane (from `calibrate --plane`).
+        #[arg(long)]
+        calib: PathBuf,
+        /// Map a tank point (X Z, metres) to its pixel instead.
+        #[arg(long)]
+        to_pixel: bool,
+        #[arg(allow_hyphen_values = true)]
+        a: f64,
+        #[arg(allow_hyphen_values = true)]
+        b: f64,
+    },
     /// Simulate a whole tank campaign with known truth (videos, logs, calibration images).
     Synth {
         /// Campaign spec (TOML).
@@ -170,6 +207,10 @@ fn run(cli: &Cli) -> anyhow::Result<()> {
             cmd_scale(cli, glider, controls.controls(), scales, *dive_depth)
         }
         Command::Synth { spec, output } => cmd_synth(cli, spec, output.as_deref()),
+        Command::Calibrate { board, plane, inputs, output, ros, diagnostic, detector } => {
+            cmd_calibrate(cli, board, plane.as_deref(), inputs, output, ros.as_deref(), diagnostic.as_deref(), detector)
+        }
+        Command::Map { calib, to_pixel, a, b } => cmd_map(cli, calib, *to_pixel, *a, *b),
         Command::Simulate { glider, controls, duration, max_depth, interval, output } => {
             let opts = SimOptions { duration_s: *duration, max_depth_m: *max_depth, output_interval_s: *interval, ..Default::default() };
             cmd_simulate(cli, glider, controls.controls(), &opts, output)
@@ -413,6 +454,81 @@ fn cmd_synth(cli: &Cli, spec: &Path, output: Option<&Path>) -> anyhow::Result<()
             summary.seconds,
             summary.frames_per_second
         );
+    }
+    Ok(())
+}
+
+#[allow(clippy::too_many_arguments)]
+fn cmd_calibrate(
+    cli: &Cli,
+    board_path: &Path,
+    plane: Option<&Path>,
+    inputs: &[PathBuf],
+    output: &Path,
+    ros: Option<&Path>,
+    diagnostic: Option<&Path>,
+    detector: &str,
+) -> anyhow::Result<()> {
+    use glidelab::calib;
+    let board = calib::load_board(board_path)?;
+    let chess = match detector {
+        "classic" => calib::ChessMethod::Classic,
+        "sectors" => calib::ChessMethod::Sectors,
+        other => anyhow::bail!("--detector {other}: use classic or sectors"),
+    };
+    let files = calib::collect_inputs(inputs, plane)?;
+    let opts = calib::CalibOptions { chess, ..Default::default() };
+    let c = calib::calibrate(&board, &files, plane, &opts)?;
+    calib::write_calibration(output, &c, &board)?;
+    if let Some(r) = ros {
+        glidelab::table::write_atomic(r, calib::ros_camera_info(&c.intrinsics, "glidelab").as_bytes())?;
+    }
+    if let (Some(d), Some(p)) = (diagnostic, plane) {
+        calib::plane_diagnostic(p, &c, &board, d)?;
+    }
+    let k = &c.intrinsics;
+    let rejected: Vec<_> = c.views.iter().filter(|v| !v.used).map(|v| json!({"image": v.image, "reason": v.reason})).collect();
+    if cli.json {
+        print_json(&json!({
+            "output": output, "rms_px": c.rms_px, "fx_px": k.fx_px, "fy_px": k.fy_px, "cx_px": k.cx_px, "cy_px": k.cy_px,
+            "distortion": k.distortion, "views_used": c.views_used(), "views_rejected": rejected,
+            "per_view": c.views, "plane": c.plane,
+            "detect_seconds_per_view": c.detect_seconds_per_view, "calibrate_seconds": c.calibrate_seconds,
+        }));
+        return Ok(());
+    }
+    println!("{}: RMS {:.4} px over {} views ({} rejected)", output.display(), c.rms_px, c.views_used(), rejected.len());
+    println!("fx {:.3} fy {:.3} cx {:.3} cy {:.3} px", k.fx_px, k.fy_px, k.cx_px, k.cy_px);
+    println!("distortion k1 k2 p1 p2 k3 = [{}]", k.distortion.iter().map(|d| format!("{d:.6}")).collect::<Vec<_>>().join(", "));
+    for v in c.views.iter().filter(|v| !v.used) {
+        println!("rejected {}: {}", v.image, v.reason.clone().unwrap_or_default());
+    }
+    if let Some(p) = &c.plane {
+        println!("glide plane from {}: {} intersections, RMS {:.4} px", p.image, p.points, p.rms_px);
+    }
+    println!("detection {:.3} s per view, calibration {:.3} s", c.detect_seconds_per_view, c.calibrate_seconds);
+    Ok(())
+}
+
+fn cmd_map(cli: &Cli, calib: &Path, to_pixel: bool, a: f64, b: f64) -> anyhow::Result<()> {
+    let (k, pose) = glidelab::camera::read_camera_yaml(calib)?;
+    let pose = pose.ok_or_else(|| anyhow::anyhow!("{}: no glide plane in this camera file (calibrate with --plane)", calib.display()))?;
+    let cam = glidelab::camera::PlaneCamera { intrinsics: k, pose };
+    if to_pixel {
+        let p = cam.project(&[(a, b)])?[0];
+        if cli.json {
+            print_json(&json!({"u_px": p.x, "v_px": p.y}));
+        } else {
+            println!("tank ({a}, {b}) m -> pixel ({:.3}, {:.3})", p.x, p.y);
+        }
+        return Ok(());
+    }
+    let q = cam.pixel_to_plane(&glidelab::camera::points(&[(a, b)]))?[0]
+        .ok_or_else(|| anyhow::anyhow!("pixel ({a}, {b}): its ray does not meet the glide plane"))?;
+    if cli.json {
+        print_json(&json!({"x_m": q.0, "z_m": q.1}));
+    } else {
+        println!("pixel ({a}, {b}) -> tank X = {:.5} m, Z = {:.5} m", q.0, q.1);
     }
     Ok(())
 }

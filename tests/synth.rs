@@ -6,35 +6,14 @@ use std::sync::OnceLock;
 
 use glidelab::model::{solve_steady, Controls, GliderFile};
 use glidelab::synth::spec::load_campaign;
-use glidelab::synth::synthesize;
 use glidelab::table::{column_bool, column_f64, column_i64, column_str, read_frame};
 use opencv::core::{Mat, Point2f, Size, TermCriteria, Vector};
 use opencv::prelude::*;
 use opencv::videoio::{VideoCapture, CAP_PROP_FPS, CAP_PROP_FRAME_COUNT};
 use opencv::{calib3d, imgcodecs, imgproc};
 
-const TINY: &str = "tests/specs/tiny.toml";
-
-fn tmp() -> PathBuf {
-    PathBuf::from(env!("CARGO_TARGET_TMPDIR"))
-}
-
-/// Writes a variant of the tiny spec (absolute glider path) with `edit` applied to its text.
-fn variant(name: &str, edit: impl Fn(String) -> String) -> PathBuf {
-    let glider = std::fs::canonicalize("datasets/gliders/reference-miniature.toml").unwrap();
-    let text = std::fs::read_to_string(TINY)
-        .unwrap()
-        .replace("../../datasets/gliders/reference-miniature.toml", glider.to_str().unwrap())
-        .replace("name = \"tiny\"", &format!("name = \"{name}\""));
-    let p = tmp().join(format!("{name}.toml"));
-    std::fs::write(&p, edit(text)).unwrap();
-    p
-}
-
-fn make(spec: &Path, out: &Path) -> glidelab::synth::SynthSummary {
-    let c = load_campaign(spec).unwrap();
-    synthesize(&c, out, true).unwrap()
-}
+mod common;
+use common::{make, tmp, variant, TINY};
 
 /// The tiny campaign, made once for all tests of this file.
 fn tiny() -> &'static Path {
@@ -55,14 +34,8 @@ fn col_str(df: &polars::prelude::DataFrame, name: &str) -> Vec<String> {
 
 #[test]
 fn chessboard_corners_sit_where_projectpoints_puts_them() {
-    let spec = variant("chess", |t| {
-        t.replace("kind = \"line-grid\"", "kind = \"chessboard\"")
-            .replace("cols = 18", "cols = 10")
-            .replace("rows = 11", "rows = 7")
-            .replace("cell_m = 0.08", "cell_m = 0.1")
-            // Without sensor noise the detector's error is the rendering's own.
-            .replace("pixel_sigma = 2.0", "pixel_sigma = 0.0")
-    });
+    // Without sensor noise the detector's error is the rendering's own.
+    let spec = common::chess_variant("chess", false);
     let out = tmp().join("synth-chess");
     make(&spec, &out);
     let truth = read_frame(&out.join("truth/calib_corners.csv")).unwrap();
@@ -133,7 +106,7 @@ fn truth_centroid_matches_the_rendered_silhouette() {
             .replace("yaw_deg = 1.5", "yaw_deg = 0.0")
             .replace("pitch_deg = -1.0", "pitch_deg = 0.0")
             .replace("roll_deg = 0.5", "roll_deg = 0.0")
-            .replace("views = 8", "views = 4")
+            .replace("views = 14", "views = 4")
     });
     let out = tmp().join("synth-straight");
     make(&spec, &out);
@@ -240,9 +213,9 @@ fn logs_parse_in_the_glider_clock() {
 
 #[test]
 fn same_seed_same_files_other_seed_other_noise() {
-    let spec = variant("det", |t| t.replace("views = 8", "views = 4").replace("repeats = 1\n\n[[trials]]\nwing = \"small\"\nm0_kg = 0.025\nrp1_m = 0.007\nrepeats = 1", "repeats = 1"));
+    let spec = variant("det", |t| t.replace("views = 14", "views = 4").replace("repeats = 1\n\n[[trials]]\nwing = \"small\"\nm0_kg = 0.025\nrp1_m = 0.007\nrepeats = 1", "repeats = 1"));
     let other = variant("det2", |t| {
-        t.replace("views = 8", "views = 4").replace("seed = 20141", "seed = 7").replace("repeats = 1\n\n[[trials]]\nwing = \"small\"\nm0_kg = 0.025\nrp1_m = 0.007\nrepeats = 1", "repeats = 1")
+        t.replace("views = 14", "views = 4").replace("seed = 20141", "seed = 7").replace("repeats = 1\n\n[[trials]]\nwing = \"small\"\nm0_kg = 0.025\nrp1_m = 0.007\nrepeats = 1", "repeats = 1")
     });
     let (a, b, c) = (tmp().join("det-a"), tmp().join("det-b"), tmp().join("det-c"));
     make(&spec, &a);

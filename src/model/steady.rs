@@ -84,13 +84,27 @@ fn force_balance(g: &Glider, m0: f64, alpha: f64) -> Option<(f64, f64)> {
     Some((glide_angle, (q / g.half_rho_s()).sqrt()))
 }
 
-/// The reduced pitch-moment equation f(alpha) at a force-balanced glide.
+/// The reduced pitch-moment equation f(alpha) at a force-balanced glide. This is the solver's hot
+/// loop, so the trigonometry of theta = theta_g + alpha is done algebraically: with the force
+/// balance, sin and cos of theta_g are -s C_D / H and s C_L / H, where H = hypot(C_D, C_L).
 fn moment_balance(g: &Glider, c: Controls, alpha: f64) -> Option<f64> {
-    let (glide_angle, speed) = force_balance(g, c.m0_kg, alpha)?;
-    let theta = glide_angle + alpha;
-    let (v1, v3) = (speed * alpha.cos(), speed * alpha.sin());
-    let h = g.hydro(speed, alpha);
-    Some(h.moment + g.munk_moment(v1, v3) - g.env.gravity_m_s2 * g.gravity_moment_arm(theta, c))
+    let s = c.m0_kg.signum();
+    let (cd, cl) = (g.wing.cd(alpha), g.wing.cl(alpha));
+    if s * cl <= 0.0 {
+        return None;
+    }
+    let h = cd.hypot(cl);
+    let grav = g.env.gravity_m_s2;
+    let q = c.m0_kg.abs() * grav / h;
+    let v2 = q / g.half_rho_s();
+    let (sa, ca) = alpha.sin_cos();
+    let (sg, cg) = (-s * cd / h, s * cl / h);
+    let (st, ct) = (sg * ca + cg * sa, cg * ca - sg * sa);
+    let b = &g.body;
+    let arm_sin = b.stationary_mass_kg() * b.cg_offset_m + b.movable_mass_kg * b.movable_mass_z_m + c.m0_kg * b.excess_mass_z_m;
+    let arm_cos = b.movable_mass_kg * c.rp1_m + b.excess_mass_x_m_per_kg * c.m0_kg * c.m0_kg;
+    let munk = (b.added_mass_normal_kg - b.added_mass_axial_kg) * v2 * sa * ca;
+    Some(q * g.wing.cm(alpha) + munk - grav * (arm_sin * st + arm_cos * ct))
 }
 
 struct MomentEquation<'a> {

@@ -201,30 +201,88 @@ pub fn board_in_plane(plane: &PlanePose, board: &BoardSpec) -> PlanePose {
     PlanePose { rvec: plane.rvec, tvec: [t.x, t.y, t.z] }
 }
 
-/// A random board pose that keeps every intersection at least `margin` px inside the image.
-fn random_board_pose<R: Rng>(rng: &mut R, k: &Intrinsics, board: &BoardSpec) -> Result<PlanePose> {
+/// Where the calibration views put the board, cycling: the centre, the four corners, the four
+/// edges, then the centre and the corners again (the corners matter most for the distortion).
+const VIEW_ANCHORS: [(f64, f64); 14] = [
+    (0.5, 0.5), (0.0, 0.0), (1.0, 0.0), (0.0, 1.0), (1.0, 1.0), (0.5, 0.0), (0.5, 1.0), (0.0, 0.5), (1.0, 0.5),
+    (0.5, 0.5), (1.0, 1.0), (0.0, 1.0), (1.0, 0.0), (0.0, 0.0),
+];
+
+/// A board pose for calibration view `i`: random tilt and size, pushed towards the view's anchor
+/// (a corner or edge of the image, or its centre) as far as every intersection stays `margin`
+/// inside, so that the views together cover the image up to its corners.
+fn calibration_board_pose<R: Rng>(rng: &mut R, k: &Intrinsics, board: &BoardSpec, i: usize) -> Result<PlanePose> {
     let (nx, nz) = board.corner_grid();
     let (bw, bh) = ((nx - 1) as f64 * board.cell_m, (nz - 1) as f64 * board.cell_m);
     let corners: Vec<Point3d> = board.corner_points().iter().map(|&(x, z)| Point3d::new(x, z, 0.0)).collect();
-    let margin = 0.04 * k.width_px as f64;
+    let (w, h) = (k.width_px as f64, k.height_px as f64);
+    let margin = 0.015 * w;
+    let anchor = VIEW_ANCHORS[i % VIEW_ANCHORS.len()];
+    let pose_at = |r: &Rotation3<f64>, d: f64, uc: f64, vc: f64| {
+        let ray = Vector3::new((uc - k.cx_px) / k.fx_px, (vc - k.cy_px) / k.fy_px, 1.0);
+        let t = ray * d - r * Vector3::new(0.5 * bw, 0.5 * bh, 0.0);
+        let rv = r.scaled_axis();
+        PlanePose { rvec: [rv.x, rv.y, rv.z], tvec: [t.x, t.y, t.z] }
+    };
+    // A line grid's whole plate (one cell of margin around the grid) must be in view, for the
+    // cells along its border to be seen; a chessboard's outer squares suffice.
+    let c = board.cell_m;
+    let (x0, z0, x1, z1) = (-c, -c, bw + c, bh + c);
+    let plate: Vec<Point3d> = (0..=20)
+        .flat_map(|i| {
+            let f = i as f64 / 20.0;
+            [
+                Point3d::new(x0 + f * (x1 - x0), z0, 0.0),
+                Point3d::new(x0 + f * (x1 - x0), z1, 0.0),
+                Point3d::new(x0, z0 + f * (z1 - z0), 0.0),
+                Point3d::new(x1, z0 + f * (z1 - z0), 0.0),
+            ]
+        })
+        .collect();
+    let inside = |pose: &PlanePose| -> Result<bool> {
+        Ok(project_points(k, pose, &plate)?
+            .iter()
+            .all(|p| p.x > margin && p.y > margin && p.x < w - margin && p.y < h - margin))
+    };
     for _ in 0..500 {
         let r = Rotation3::from_axis_angle(&Vector3::z_axis(), rng.gen_range(-0.35..0.35))
             * Rotation3::from_axis_angle(&Vector3::x_axis(), rng.gen_range(-0.6..0.6))
             * Rotation3::from_axis_angle(&Vector3::y_axis(), rng.gen_range(-0.6..0.6));
-        let fill = rng.gen_range(0.45..0.8);
-        let d = k.fx_px * bw / (fill * k.width_px as f64);
-        let (uc, vc) = (rng.gen_range(0.3..0.7) * k.width_px as f64, rng.gen_range(0.3..0.7) * k.height_px as f64);
-        let ray = Vector3::new((uc - k.cx_px) / k.fx_px, (vc - k.cy_px) / k.fy_px, 1.0);
-        let t = ray * d - r * Vector3::new(0.5 * bw, 0.5 * bh, 0.0);
-        let rv = r.scaled_axis();
-        let pose = PlanePose { rvec: [rv.x, rv.y, rv.z], tvec: [t.x, t.y, t.z] };
-        let px = project_points(k, &pose, &corners)?;
-        let inside = px.iter().all(|p| {
-            p.x > margin && p.y > margin && p.x < k.width_px as f64 - margin && p.y < k.height_px as f64 - margin
-        });
-        if inside {
-            return Ok(pose);
+        let fill = if anchor == (0.5, 0.5) { rng.gen_range(0.55..0.8) } else { rng.gen_range(0.45..0.65) };
+        let d = k.fx_px * bw / (fill * w);
+        // The board must stay big enough in the image for its cells to be measured (a third of the
+        // width), and fit in it.
+        let centred = pose_at(&r, d, 0.5 * w, 0.5 * h);
+        let px = project_points(k, &centred, &corners)?;
+        let span = px.iter().map(|p| p.x).fold(f64::NEG_INFINITY, f64::max) - px.iter().map(|p| p.x).fold(f64::INFINITY, f64::min);
+        if span < w / 3.0 || !inside(&centred)? {
+            continue;
         }
+        // Push from the centre towards the anchor, first across then down, while the board stays
+        // in view.
+        let (mut uc, mut vc) = (0.5 * w, 0.5 * h);
+        for axis in 0..2 {
+            let target = if axis == 0 { anchor.0 } else { anchor.1 };
+            if target == 0.5 {
+                continue;
+            }
+            let (mut lo, mut hi) = (0.0, 1.0);
+            for _ in 0..20 {
+                let mid = 0.5 * (lo + hi);
+                let (u, v) = if axis == 0 { (w * (0.5 + mid * (target - 0.5)), vc) } else { (uc, h * (0.5 + mid * (target - 0.5))) };
+                if inside(&pose_at(&r, d, u, v))? {
+                    lo = mid;
+                } else {
+                    hi = mid;
+                }
+            }
+            if axis == 0 {
+                uc = w * (0.5 + lo * (target - 0.5));
+            } else {
+                vc = h * (0.5 + lo * (target - 0.5));
+            }
+        }
+        return Ok(pose_at(&r, d, uc, vc));
     }
     Err(Error::input("cannot place the board in the calibration views: make the board smaller or the camera wider"))
 }
@@ -233,8 +291,8 @@ fn random_board_pose<R: Rng>(rng: &mut R, k: &Intrinsics, board: &BoardSpec) -> 
 fn render_calibration(spec: &CampaignSpec, k: &Intrinsics, plane: &PlanePose, dir: &Path) -> Result<()> {
     let mut rng = ChaCha8Rng::seed_from_u64(seed_for(spec.seed, 1));
     let mut poses = Vec::new();
-    for _ in 0..spec.calibration.views {
-        poses.push(random_board_pose(&mut rng, k, &spec.board)?);
+    for i in 0..spec.calibration.views as usize {
+        poses.push(calibration_board_pose(&mut rng, k, &spec.board, i)?);
     }
     let in_plane = board_in_plane(plane, &spec.board);
     let rays = RayGrid::new(k, STILL_SUPERSAMPLING)?;
@@ -251,15 +309,16 @@ fn render_calibration(spec: &CampaignSpec, k: &Intrinsics, plane: &PlanePose, di
         .par_iter()
         .enumerate()
         .map(|(i, (_, pose))| {
-            // A texel about the size of a subpixel where the board is nearest: remap's bilinear
-            // lookup then filters like the subpixel's own area instead of point-sampling edges.
+            // A texel the size of a subpixel where the board is farthest: nowhere does remap's
+            // bilinear lookup then skip texels (which would alias edges); nearer parts are only
+            // slightly, and symmetrically, blurred.
             let r = pose.rotation();
             let t = pose.translation();
-            let nearest = corners
+            let farthest = corners
                 .iter()
                 .map(|c| (r * Vector3::new(c.x, c.y, 0.0) + t).z)
-                .fold(f64::INFINITY, f64::min);
-            let res = (nearest / k.fx_px.max(k.fy_px) / STILL_SUPERSAMPLING as f64).max(5e-5);
+                .fold(0.0, f64::max);
+            let res = (farthest / k.fx_px.max(k.fy_px) / STILL_SUPERSAMPLING as f64).max(5e-5);
             let tex = render::board_texture(&spec.board, res)?;
             let mut img = render::render_plane(&rays, pose, &tex, 120.0)?;
             render::apply_illumination(&mut img, 0.35)?;

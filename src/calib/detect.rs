@@ -1,0 +1,558 @@
+//! Finding the board's intersections in an image, to sub-pixel accuracy.
+//!
+//! - Chessboards: OpenCV's `findChessboardCorners` and `cornerSubPix` (with the settings of OpenCV's
+//!   own calibration test), or the sector-based `findChessboardCornersSB`.
+//! - Line grids (dark lines on a light board, which OpenCV has no detector for): the light cells
+//!   between the lines are found as convex quadrilaterals in an illumination-normalised image; their
+//!   corners cluster around the intersections; the grid's topology is grown from cell to cell across
+//!   shared edges; each intersection is then refined with `cornerSubPix`, which is unbiased on the
+//!   symmetric cross of two lines. Cells hidden by the image edge or by clutter simply drop out, so
+//!   a partly visible board still gives its visible intersections with the right indices.
+
+use opencv::core::{self as cvcore, Mat, Point, Point2f, Size, TermCriteria, Vector};
+use opencv::imgproc;
+use opencv::prelude::*;
+
+use super::board::{BoardKind, BoardSpec};
+
+/// The intersections found in one image: pixels and the matching grid indices (column, row), where
+/// (0, 0) is the board's top-left intersection.
+#[derive(Debug, Clone)]
+pub struct Detection {
+    pub pixels: Vec<Point2f>,
+    pub ids: Vec<(i32, i32)>,
+    /// Whether the intersections found span the whole board, so that their indices are absolute
+    /// (some may still be missing inside).
+    pub complete: bool,
+}
+
+impl Detection {
+    /// Board coordinates (m) of the detected intersections.
+    pub fn object_points(&self, board: &BoardSpec) -> Vec<(f64, f64)> {
+        self.ids.iter().map(|&(i, j)| (i as f64 * board.cell_m, j as f64 * board.cell_m)).collect()
+    }
+}
+
+/// Chessboard detector choice.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum ChessMethod {
+    /// findChessboardCorners (adaptive threshold, normalise) + cornerSubPix (5 x 5, 30 iterations, 0.1).
+    Classic,
+    /// findChessboardCornersSB with CALIB_CB_ACCURACY.
+    Sectors,
+}
+
+fn cv(e: opencv::Error) -> String {
+    format!("OpenCV: {e}")
+}
+
+/// Detects `board` in a grey 8-bit image.
+pub fn detect(gray: &Mat, board: &BoardSpec, method: ChessMethod) -> Result<Detection, String> {
+    match board.kind {
+        BoardKind::Chessboard => detect_chessboard(gray, board, method),
+        BoardKind::LineGrid => detect_line_grid(gray, board),
+    }
+}
+
+fn detect_chessboard(gray: &Mat, board: &BoardSpec, method: ChessMethod) -> Result<Detection, String> {
+    let (nx, nz) = board.corner_grid();
+    let size = Size::new(nx as i32, nz as i32);
+    let mut corners = Vector::<Point2f>::new();
+    let found = match method {
+        ChessMethod::Classic => {
+            let f = opencv::calib3d::find_chessboard_corners(
+                gray,
+                size,
+                &mut corners,
+                opencv::calib3d::CALIB_CB_ADAPTIVE_THRESH | opencv::calib3d::CALIB_CB_NORMALIZE_IMAGE,
+            )
+            .map_err(cv)?;
+            if f {
+                let crit = TermCriteria::new(cvcore::TermCriteria_EPS + cvcore::TermCriteria_COUNT, 30, 0.1).map_err(cv)?;
+                imgproc::corner_sub_pix(gray, &mut corners, Size::new(5, 5), Size::new(-1, -1), crit).map_err(cv)?;
+            }
+            f
+        }
+        ChessMethod::Sectors => opencv::calib3d::find_chessboard_corners_sb(
+            gray,
+            size,
+            &mut corners,
+            opencv::calib3d::CALIB_CB_ACCURACY | opencv::calib3d::CALIB_CB_NORMALIZE_IMAGE,
+        )
+        .map_err(cv)?,
+    };
+    if !found {
+        return Err(format!("no {} x {} chessboard corners found", nx, nz));
+    }
+    let mut pixels: Vec<Point2f> = corners.to_vec();
+    // OpenCV lists the corners row by row from any corner of the board, possibly as if the board
+    // were seen from behind. Put them in the board's own order: not mirrored (the grid keeps its
+    // handedness in the image), and with +i along the image's +x.
+    let (nxu, nzu) = (nx as usize, nz as usize);
+    let axes = |p: &[Point2f]| {
+        let di = (p[nxu - 1].x - p[0].x, p[nxu - 1].y - p[0].y);
+        let dj = (p[(nzu - 1) * nxu].x - p[0].x, p[(nzu - 1) * nxu].y - p[0].y);
+        (di, dj)
+    };
+    let (di, dj) = axes(&pixels);
+    if di.0 * dj.1 - di.1 * dj.0 < 0.0 {
+        for row in pixels.chunks_mut(nxu) {
+            row.reverse();
+        }
+    }
+    if axes(&pixels).0 .0 < 0.0 {
+        pixels.reverse();
+    }
+    let ids = (0..nz as i32).flat_map(|j| (0..nx as i32).map(move |i| (i, j))).collect();
+    Ok(Detection { pixels, ids, complete: true })
+}
+
+/// A light cell of a line grid: its four corners in cyclic image order.
+struct Cell {
+    corners: [Point2f; 4],
+}
+
+fn union_find_root(parent: &mut [usize], mut i: usize) -> usize {
+    while parent[i] != i {
+        parent[i] = parent[parent[i]];
+        i = parent[i];
+    }
+    i
+}
+
+/// Light cells of a line grid with closing kernel `k` (px, larger than the line width).
+fn find_cells(gray: &Mat, k: i32) -> Result<(Vec<Cell>, Mat), String> {
+    let mut g32 = Mat::default();
+    gray.convert_to(&mut g32, cvcore::CV_32F, 1.0, 0.0).map_err(cv)?;
+    // Closing removes the thin dark lines and leaves the local light level: dividing by it undoes
+    // uneven illumination.
+    let kernel = imgproc::get_structuring_element_def(imgproc::MORPH_RECT, Size::new(k, k)).map_err(cv)?;
+    let mut closed = Mat::default();
+    imgproc::morphology_ex_def(&g32, &mut closed, imgproc::MORPH_CLOSE, &kernel).map_err(cv)?;
+    let mut smooth = Mat::default();
+    // Only a light blur: the closing keeps the edge of the light plate where it is, and a wide blur
+    // would shade the lines next to it.
+    imgproc::gaussian_blur(&closed, &mut smooth, Size::new(0, 0), 1.0, 0.0, cvcore::BORDER_REPLICATE).map_err(cv)?;
+    let mut norm = Mat::default();
+    cvcore::divide2(&g32, &smooth, &mut norm, 1.0, -1).map_err(cv)?;
+    let mut mask = Mat::default();
+    imgproc::threshold(&norm, &mut mask, 0.75, 255.0, imgproc::THRESH_BINARY).map_err(cv)?;
+    let mut mask8 = Mat::default();
+    mask.convert_to(&mut mask8, cvcore::CV_8U, 1.0, 0.0).map_err(cv)?;
+    let mut contours = Vector::<Vector<Point>>::new();
+    imgproc::find_contours_def(&mask8, &mut contours, imgproc::RETR_LIST, imgproc::CHAIN_APPROX_SIMPLE).map_err(cv)?;
+    let image_area = (gray.cols() * gray.rows()) as f64;
+    let mut cells = Vec::new();
+    for c in contours.iter() {
+        let area = imgproc::contour_area_def(&c).map_err(cv)?;
+        if area < 12.0 || area > image_area / 20.0 {
+            continue;
+        }
+        let perimeter = imgproc::arc_length(&c, true).map_err(cv)?;
+        let mut approx = Vector::<Point>::new();
+        imgproc::approx_poly_dp(&c, &mut approx, 0.06 * perimeter, true).map_err(cv)?;
+        if approx.len() != 4 || !imgproc::is_contour_convex(&approx).map_err(cv)? {
+            continue;
+        }
+        let quad_area = imgproc::contour_area_def(&approx).map_err(cv)?;
+        if area / quad_area < 0.8 {
+            continue;
+        }
+        let p: Vec<Point2f> = approx.iter().map(|q| Point2f::new(q.x as f32, q.y as f32)).collect();
+        cells.push(Cell { corners: [p[0], p[1], p[2], p[3]] });
+    }
+    // Keep cells of the common size (the grid), not stray light specks or the board margin.
+    if cells.len() >= 4 {
+        let mut areas: Vec<f64> = cells.iter().map(|c| quad_area(&c.corners)).collect();
+        areas.sort_by(f64::total_cmp);
+        let median = areas[areas.len() / 2];
+        cells.retain(|c| {
+            let a = quad_area(&c.corners);
+            a > 0.25 * median && a < 4.0 * median
+        });
+    }
+    Ok((cells, norm))
+}
+
+fn quad_area(c: &[Point2f; 4]) -> f64 {
+    let mut a = 0.0;
+    for i in 0..4 {
+        let (p, q) = (c[i], c[(i + 1) % 4]);
+        a += (p.x * q.y - q.x * p.y) as f64;
+    }
+    0.5 * a.abs()
+}
+
+fn winding(c: &[Point2f; 4]) -> f32 {
+    let (a, b, d) = (c[0], c[1], c[2]);
+    ((b.x - a.x) * (d.y - b.y) - (b.y - a.y) * (d.x - b.x)).signum()
+}
+
+/// Detects a line grid; see the module documentation.
+pub fn detect_line_grid(gray: &Mat, board: &BoardSpec) -> Result<Detection, String> {
+    let mut best: Option<Detection> = None;
+    let mut last_err = String::from("no grid cells found");
+    let base = (gray.cols().max(gray.rows()) / 200).max(2);
+    for k in [2 * base + 1, 4 * base + 1, 8 * base + 1] {
+        match detect_line_grid_with(gray, board, k) {
+            Ok(d) => {
+                if best.as_ref().map(|b| d.pixels.len() > b.pixels.len()).unwrap_or(true) {
+                    best = Some(d);
+                }
+            }
+            Err(e) => last_err = e,
+        }
+    }
+    best.ok_or(last_err)
+}
+
+fn detect_line_grid_with(gray: &Mat, board: &BoardSpec, k: i32) -> Result<Detection, String> {
+    let (cells, norm) = find_cells(gray, k)?;
+    if cells.len() < 4 {
+        return Err(format!("only {} grid cells found", cells.len()));
+    }
+    // Every quad in positive winding (in image coordinates, y down). The seed's labels below run
+    // (0,0), (1,0), (1,1), (0,1), also positive in grid coordinates, so the grid is never mirrored:
+    // a board seen from the front keeps its handedness in the image.
+    let cells: Vec<Cell> = cells
+        .into_iter()
+        .map(|mut c| {
+            if winding(&c.corners) < 0.0 {
+                c.corners.reverse();
+            }
+            c
+        })
+        .collect();
+    let mut sides: Vec<f64> = cells.iter().map(|c| quad_area(&c.corners).sqrt()).collect();
+    sides.sort_by(f64::total_cmp);
+    let side = sides[sides.len() / 2];
+    // Cluster the corners of neighbouring cells: they surround the same intersection.
+    let pts: Vec<Point2f> = cells.iter().flat_map(|c| c.corners).collect();
+    // Corners of one cell are a side apart, those around one crossing about a line width: half the
+    // smaller of the two cells' sides separates the two (perspective makes cells differ in size).
+    let cell_side: Vec<f32> = cells.iter().map(|c| quad_area(&c.corners).sqrt() as f32).collect();
+    let mut parent: Vec<usize> = (0..pts.len()).collect();
+    for i in 0..pts.len() {
+        for j in i + 1..pts.len() {
+            if i / 4 == j / 4 {
+                continue;
+            }
+            let r = 0.5 * cell_side[i / 4].min(cell_side[j / 4]);
+            let (dx, dy) = (pts[i].x - pts[j].x, pts[i].y - pts[j].y);
+            if dx * dx + dy * dy < r * r {
+                let (a, b) = (union_find_root(&mut parent, i), union_find_root(&mut parent, j));
+                if a != b {
+                    parent[a] = b;
+                }
+            }
+        }
+    }
+    let cluster: Vec<usize> = (0..pts.len()).map(|i| union_find_root(&mut parent, i)).collect();
+    // A corner cluster may hold at most one corner of each cell (else the cells are too small).
+    // Grow grid labels from the cell nearest the centre of all cells.
+    let n = cells.len();
+    let centre = pts.iter().fold((0.0f32, 0.0f32), |a, p| (a.0 + p.x, a.1 + p.y));
+    let centre = (centre.0 / pts.len() as f32, centre.1 / pts.len() as f32);
+    let seed = (0..n)
+        .min_by(|&a, &b| {
+            let d = |i: usize| {
+                let c = cells[i].corners;
+                let (x, y) = ((c[0].x + c[2].x) / 2.0, (c[0].y + c[2].y) / 2.0);
+                (x - centre.0).powi(2) + (y - centre.1).powi(2)
+            };
+            d(a).total_cmp(&d(b))
+        })
+        .unwrap();
+    let mut label: std::collections::HashMap<usize, (i32, i32)> = std::collections::HashMap::new();
+    let seed_labels = [(0, 0), (1, 0), (1, 1), (0, 1)];
+    for (q, l) in seed_labels.iter().enumerate() {
+        label.insert(cluster[seed * 4 + q], *l);
+    }
+    // Winding of the seed in grid coordinates: every cell has the same.
+    let s = 1;
+    let mut done = vec![false; n];
+    done[seed] = true;
+    let mut conflicts = 0;
+    loop {
+        let mut progressed = false;
+        for c in 0..n {
+            if done[c] {
+                continue;
+            }
+            let ids: Vec<usize> = (0..4).map(|q| cluster[c * 4 + q]).collect();
+            // Find two consecutive corners that carry labels one step apart.
+            let mut fixed = None;
+            for q in 0..4 {
+                if let (Some(&a), Some(&b)) = (label.get(&ids[q]), label.get(&ids[(q + 1) % 4])) {
+                    if (a.0 - b.0).abs() + (a.1 - b.1).abs() == 1 {
+                        fixed = Some((q, a, b));
+                        break;
+                    }
+                }
+            }
+            let Some((q, a, b)) = fixed else { continue };
+            let e = (b.0 - a.0, b.1 - a.1);
+            let perp = (-s * e.1, s * e.0);
+            let want = [a, b, (b.0 + perp.0, b.1 + perp.1), (a.0 + perp.0, a.1 + perp.1)];
+            for (m, w) in want.iter().enumerate() {
+                let id = ids[(q + m) % 4];
+                match label.get(&id) {
+                    Some(l) if l != w => conflicts += 1,
+                    Some(_) => {}
+                    None => {
+                        label.insert(id, *w);
+                    }
+                }
+            }
+            done[c] = true;
+            progressed = true;
+        }
+        if !progressed {
+            break;
+        }
+    }
+    if conflicts > 0 {
+        return Err(format!("the grid's cells do not fit together ({conflicts} conflicting corners)"));
+    }
+    // Mean position of the corners that carry each label (the corners of one intersection can fall
+    // into two clusters when small cells give imprecise quads).
+    let mut sum: std::collections::HashMap<(i32, i32), (f32, f32, u32)> = std::collections::HashMap::new();
+    for (i, p) in pts.iter().enumerate() {
+        if let Some(&l) = label.get(&cluster[i]) {
+            let e = sum.entry(l).or_insert((0.0, 0.0, 0));
+            e.0 += p.x;
+            e.1 += p.y;
+            e.2 += 1;
+        }
+    }
+    let mut items: Vec<((i32, i32), Point2f)> =
+        sum.into_iter().map(|(l, (x, y, c))| (l, Point2f::new(x / c as f32, y / c as f32))).collect();
+    // Rotate the labels (a multiple of 90 deg, never a mirror) so that the grid's +x runs along the
+    // image's +x, and the grid's +y along the image's +y.
+    let dir = |items: &[((i32, i32), Point2f)], axis: (i32, i32)| -> (f32, f32) {
+        let map: std::collections::HashMap<(i32, i32), Point2f> = items.iter().cloned().collect();
+        let mut acc = (0.0, 0.0);
+        for (l, p) in items {
+            if let Some(q) = map.get(&(l.0 + axis.0, l.1 + axis.1)) {
+                acc.0 += q.x - p.x;
+                acc.1 += q.y - p.y;
+            }
+        }
+        acc
+    };
+    let rot = |l: (i32, i32), r: i32| match r {
+        0 => l,
+        1 => (-l.1, l.0),
+        2 => (-l.0, -l.1),
+        _ => (l.1, -l.0),
+    };
+    let best_r = (0..4)
+        .max_by(|&a, &b| {
+            let score = |r: i32| {
+                let rotated: Vec<_> = items.iter().map(|(l, p)| (rot(*l, r), *p)).collect();
+                let dx = dir(&rotated, (1, 0));
+                let dy = dir(&rotated, (0, 1));
+                dx.0 + dy.1
+            };
+            score(a).total_cmp(&score(b))
+        })
+        .unwrap();
+    for it in items.iter_mut() {
+        it.0 = rot(it.0, best_r);
+    }
+    let min_i = items.iter().map(|i| i.0 .0).min().unwrap();
+    let min_j = items.iter().map(|i| i.0 .1).min().unwrap();
+    for it in items.iter_mut() {
+        it.0 = (it.0 .0 - min_i, it.0 .1 - min_j);
+    }
+    let (nx, nz) = board.corner_grid();
+    let span_i = items.iter().map(|i| i.0 .0).max().unwrap() + 1;
+    let span_j = items.iter().map(|i| i.0 .1).max().unwrap() + 1;
+    if span_i > nx as i32 || span_j > nz as i32 {
+        return Err(format!(
+            "found a grid of {span_i} x {span_j} intersections, larger than the board's {nx} x {nz}"
+        ));
+    }
+    // The indices are absolute when the grid found spans the whole board.
+    let complete = span_i == nx as i32 && span_j == nz as i32;
+    items.sort_by_key(|i| (i.0 .1, i.0 .0));
+    // Sub-pixel refinement: fit the centre lines of both grid lines near each intersection. A
+    // second pass adds the neighbouring intersections of the first pass as points of the same
+    // lines, which anchors the lines that exist on one side only (at the board's border).
+    let img = GreyF32::new(&norm)?;
+    let width = (board.line_width_m / board.cell_m) as f32;
+    let mut pos: std::collections::HashMap<(i32, i32), Point2f> = items.iter().cloned().collect();
+    let mut refined: std::collections::HashMap<(i32, i32), Point2f> = std::collections::HashMap::new();
+    for pass in 0..2 {
+        let mut next = std::collections::HashMap::new();
+        for (l, p0) in &items {
+            let p = *pos.get(l).unwrap_or(p0);
+            let axis = |d: (i32, i32)| -> Option<(f32, f32)> {
+                let fwd = pos.get(&(l.0 + d.0, l.1 + d.1));
+                let back = pos.get(&(l.0 - d.0, l.1 - d.1));
+                let v = match (fwd, back) {
+                    (Some(f), Some(b)) => ((f.x - b.x) / 2.0, (f.y - b.y) / 2.0),
+                    (Some(f), None) => (f.x - p.x, f.y - p.y),
+                    (None, Some(b)) => (p.x - b.x, p.y - b.y),
+                    (None, None) => return None,
+                };
+                Some(v)
+            };
+            let (Some(ax), Some(az)) = (axis((1, 0)), axis((0, 1))) else { continue };
+            let anchors = |d: (i32, i32)| -> Vec<Point2f> {
+                if pass == 0 {
+                    return vec![];
+                }
+                [(d.0, d.1), (-d.0, -d.1)].iter().filter_map(|e| refined.get(&(l.0 + e.0, l.1 + e.1)).copied()).collect()
+            };
+            if let Some(r) = refine_crossing(&img, p, ax, az, width, &anchors((1, 0)), &anchors((0, 1))) {
+                if (r.x - p0.x).hypot(r.y - p0.y) < 0.3 * side as f32 {
+                    next.insert(*l, r);
+                }
+            }
+        }
+        refined = next;
+        for (l, r) in &refined {
+            pos.insert(*l, *r);
+        }
+    }
+    let mut pixels = Vec::new();
+    let mut ids = Vec::new();
+    for (l, _) in &items {
+        if let Some(r) = refined.get(l) {
+            pixels.push(*r);
+            ids.push(*l);
+        }
+    }
+    if pixels.len() < 6 {
+        return Err(format!("only {} grid intersections found", pixels.len()));
+    }
+    Ok(Detection { pixels, ids, complete })
+}
+
+/// A single-channel f32 image with bilinear sampling.
+struct GreyF32 {
+    w: usize,
+    h: usize,
+    data: Vec<f32>,
+}
+
+impl GreyF32 {
+    fn new(m: &Mat) -> Result<Self, String> {
+        let data = m.data_typed::<f32>().map_err(cv)?.to_vec();
+        Ok(GreyF32 { w: m.cols() as usize, h: m.rows() as usize, data })
+    }
+    fn at(&self, x: f32, y: f32) -> Option<f32> {
+        if !(x >= 0.0 && y >= 0.0 && x < (self.w - 1) as f32 && y < (self.h - 1) as f32) {
+            return None;
+        }
+        let (x0, y0) = (x.floor() as usize, y.floor() as usize);
+        let (fx, fy) = (x - x0 as f32, y - y0 as f32);
+        let i = y0 * self.w + x0;
+        let d = &self.data;
+        Some(
+            d[i] * (1.0 - fx) * (1.0 - fy) + d[i + 1] * fx * (1.0 - fy) + d[i + self.w] * (1.0 - fx) * fy
+                + d[i + self.w + 1] * fx * fy,
+        )
+    }
+}
+
+/// Offset along `n` of the centre of a dark line crossing the point `q`, searched within +-`h` px:
+/// the centroid of the part of the profile darker than half its depth, re-centred twice. None where
+/// no clear line is there (too shallow, or its darkest point at the window's edge).
+fn line_centre(img: &GreyF32, q: (f32, f32), n: (f32, f32), h: f32) -> Option<f32> {
+    const STEP: f32 = 0.2;
+    let mut c = 0.0f32;
+    let steps = (2.0 * h / STEP).ceil() as usize;
+    let mut prof = vec![0.0f32; steps + 1];
+    for _ in 0..3 {
+        for (k, v) in prof.iter_mut().enumerate() {
+            let t = c - h + k as f32 * STEP;
+            *v = img.at(q.0 + t * n.0, q.1 + t * n.1)?;
+        }
+        let (kmin, vmin) = prof.iter().enumerate().fold((0, f32::INFINITY), |a, (k, &v)| if v < a.1 { (k, v) } else { a });
+        if vmin > 0.8 || kmin == 0 || kmin == steps {
+            return None;
+        }
+        let base = prof[0].max(prof[steps]).max(0.9);
+        let mid = 0.5 * (base + vmin);
+        // Only the connected dark run around the minimum counts.
+        let (mut lo, mut hi) = (kmin, kmin);
+        while lo > 0 && prof[lo - 1] < mid {
+            lo -= 1;
+        }
+        while hi < steps && prof[hi + 1] < mid {
+            hi += 1;
+        }
+        if lo == 0 || hi == steps {
+            return None;
+        }
+        let (mut sw, mut st) = (0.0f32, 0.0f32);
+        for (k, &v) in prof.iter().enumerate().take(hi + 1).skip(lo) {
+            let d = mid - v;
+            sw += d;
+            st += d * (c - h + k as f32 * STEP);
+        }
+        c = st / sw;
+    }
+    Some(c)
+}
+
+/// Intersection of the two grid lines through the approximate crossing `p`, whose neighbours lie
+/// at `p + ax` and `p + az`, for lines `width` cells wide: each line's centre is found on profiles
+/// across it on either side of the crossing (clear of the other line), fitted by a straight line,
+/// and the two lines intersected.
+fn refine_crossing(
+    img: &GreyF32,
+    p: Point2f,
+    ax: (f32, f32),
+    az: (f32, f32),
+    width: f32,
+    anchors_x: &[Point2f],
+    anchors_z: &[Point2f],
+) -> Option<Point2f> {
+    let s_min = (0.5 * width + 0.15).clamp(0.2, 0.42);
+    let fit = |u: (f32, f32), anchors: &[Point2f]| -> Option<((f32, f32), (f32, f32), f32, f32)> {
+        let len = u.0.hypot(u.1);
+        let uu = (u.0 / len, u.1 / len);
+        let n = (-uu.1, uu.0);
+        // Wide enough for the line and its blur, short of the next parallel line.
+        let h = (0.5 * width * len + 1.5).max(0.25 * len).min((0.9 - width) * 0.5 * len);
+        let mut pts = Vec::new();
+        let fs: Vec<f32> = (0..4).map(|i| s_min + (0.46 - s_min) * i as f32 / 3.0).collect();
+        for f in fs.iter().map(|f| -f).chain(fs.iter().copied()) {
+            let s = f * len;
+            if let Some(c) = line_centre(img, (p.x + s * uu.0, p.y + s * uu.1), n, h) {
+                pts.push((s, c));
+            }
+        }
+        if pts.len() < 3 {
+            return None;
+        }
+        // Known points of the same line (refined neighbours), counted as several profiles each.
+        for q in anchors {
+            let (dx, dy) = (q.x - p.x, q.y - p.y);
+            for _ in 0..3 {
+                pts.push((dx * uu.0 + dy * uu.1, dx * n.0 + dy * n.1));
+            }
+        }
+        // Least squares c = a + b s.
+        let m = pts.len() as f32;
+        let (ss, cs) = (pts.iter().map(|q| q.0).sum::<f32>() / m, pts.iter().map(|q| q.1).sum::<f32>() / m);
+        let var = pts.iter().map(|q| (q.0 - ss).powi(2)).sum::<f32>();
+        let b = if var > 0.0 { pts.iter().map(|q| (q.0 - ss) * (q.1 - cs)).sum::<f32>() / var } else { 0.0 };
+        Some((uu, n, cs - b * ss, b))
+    };
+    let (u1, n1, a1, b1) = fit(ax, anchors_x)?;
+    let (u2, n2, a2, b2) = fit(az, anchors_z)?;
+    // p + s (u1 + b1 n1) + a1 n1 = p + t (u2 + b2 n2) + a2 n2
+    let d1 = (u1.0 + b1 * n1.0, u1.1 + b1 * n1.1);
+    let d2 = (u2.0 + b2 * n2.0, u2.1 + b2 * n2.1);
+    let rhs = (a2 * n2.0 - a1 * n1.0, a2 * n2.1 - a1 * n1.1);
+    let det = d1.0 * (-d2.1) - (-d2.0) * d1.1;
+    if det.abs() < 1e-6 {
+        return None;
+    }
+    let s = (rhs.0 * (-d2.1) - (-d2.0) * rhs.1) / det;
+    Some(Point2f::new(p.x + s * d1.0 + a1 * n1.0, p.y + s * d1.1 + a1 * n1.1))
+}

@@ -1,0 +1,486 @@
+//! Camera calibration and the glide-plane mapping (`glidelab calibrate`, `glidelab map`).
+//!
+//! [`calibrate`] reads the calibration images (or frames sampled from a calibration video), finds
+//! the board in each ([`detect`]), runs OpenCV's `calibrateCamera` for the intrinsics and lens
+//! distortion (k1 k2 p1 p2 k3), rejects views that fail or do not fit and says why, and from the
+//! image of the board standing in the glide plane finds the plane's pose (`solvePnP`), so that
+//! every pixel maps to tank coordinates ([`crate::camera::PlaneCamera`]). The result is written as
+//! an OpenCV FileStorage YAML file, optionally also as a ROS camera_info file.
+
+pub mod board;
+pub mod detect;
+
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use opencv::core::{self as cvcore, Mat, Point2f, Point3f, Size, TermCriteria, Vector};
+use opencv::imgcodecs;
+use opencv::prelude::*;
+use opencv::videoio::{self, VideoCapture, VideoCaptureTrait, VideoCaptureTraitConst};
+use serde::Serialize;
+
+use crate::camera::{project_points, write_camera_yaml, Intrinsics, PlaneCamera, PlanePose, YamlExtras};
+use crate::error::{Error, Result};
+
+pub use board::{load_board, BoardKind, BoardSpec};
+pub use detect::{detect, ChessMethod, Detection};
+
+/// One input view and what became of it.
+#[derive(Debug, Clone, Serialize)]
+pub struct ViewResult {
+    pub image: String,
+    pub used: bool,
+    /// Why the view was not used.
+    pub reason: Option<String>,
+    /// RMS reprojection error of the view (px).
+    pub error_px: Option<f64>,
+    pub points: usize,
+    /// Points left out for not fitting the camera (more than 4 times the median residual).
+    pub points_dropped: usize,
+}
+
+/// The glide plane as found from the board standing in it.
+#[derive(Debug, Clone, Serialize)]
+pub struct PlaneResult {
+    pub image: String,
+    pub pose: PlanePose,
+    pub rms_px: f64,
+    pub points: usize,
+}
+
+/// The outcome of a calibration.
+#[derive(Debug, Clone, Serialize)]
+pub struct Calibration {
+    pub intrinsics: Intrinsics,
+    pub rms_px: f64,
+    pub views: Vec<ViewResult>,
+    pub plane: Option<PlaneResult>,
+    pub detect_seconds_per_view: f64,
+    pub calibrate_seconds: f64,
+}
+
+impl Calibration {
+    pub fn views_used(&self) -> usize {
+        self.views.iter().filter(|v| v.used).count()
+    }
+    pub fn plane_camera(&self) -> Option<PlaneCamera> {
+        self.plane.as_ref().map(|p| PlaneCamera { intrinsics: self.intrinsics, pose: p.pose })
+    }
+}
+
+/// Options of [`calibrate`].
+#[derive(Debug, Clone, Copy)]
+pub struct CalibOptions {
+    pub chess: ChessMethod,
+    /// A view whose RMS error exceeds this many times the median (and 0.5 px) is rejected.
+    pub outlier_factor: f64,
+    /// Frames sampled from each calibration video.
+    pub video_frames: usize,
+}
+
+impl Default for CalibOptions {
+    fn default() -> Self {
+        CalibOptions { chess: ChessMethod::Classic, outlier_factor: 3.0, video_frames: 40 }
+    }
+}
+
+const IMAGE_EXTENSIONS: [&str; 7] = ["png", "jpg", "jpeg", "bmp", "tif", "tiff", "pgm"];
+const VIDEO_EXTENSIONS: [&str; 5] = ["avi", "mp4", "mkv", "mov", "m4v"];
+
+fn extension(p: &Path) -> String {
+    p.extension().and_then(|e| e.to_str()).unwrap_or("").to_ascii_lowercase()
+}
+
+/// Expands folders into their images and videos (sorted by name), leaving out `exclude`.
+pub fn collect_inputs(inputs: &[PathBuf], exclude: Option<&Path>) -> Result<Vec<PathBuf>> {
+    let mut out = Vec::new();
+    let skip = exclude.and_then(|p| std::fs::canonicalize(p).ok());
+    for p in inputs {
+        if p.is_dir() {
+            let mut found: Vec<PathBuf> = std::fs::read_dir(p)
+                .map_err(|e| Error::io(p, format!("cannot list the folder: {e}")))?
+                .filter_map(|e| e.ok().map(|e| e.path()))
+                .filter(|f| {
+                    let e = extension(f);
+                    IMAGE_EXTENSIONS.contains(&e.as_str()) || VIDEO_EXTENSIONS.contains(&e.as_str())
+                })
+                .collect();
+            found.sort();
+            if found.is_empty() {
+                return Err(Error::file(p, "the folder holds no images (png, jpg, bmp, tif) or videos"));
+            }
+            out.extend(found);
+        } else if p.exists() {
+            out.push(p.clone());
+        } else {
+            return Err(Error::file(p, "no such file or folder"));
+        }
+    }
+    if let Some(s) = skip {
+        out.retain(|p| std::fs::canonicalize(p).map(|c| c != s).unwrap_or(true));
+    }
+    Ok(out)
+}
+
+/// A grey image and the name it is reported under.
+struct Frame {
+    name: String,
+    gray: Mat,
+}
+
+fn read_gray(path: &Path) -> Result<Mat> {
+    let img = imgcodecs::imread(path.to_str().unwrap_or_default(), imgcodecs::IMREAD_GRAYSCALE)
+        .map_err(|e| Error::file(path, format!("cannot read the image: {e}")))?;
+    if img.empty() {
+        return Err(Error::file(path, "cannot read the image (missing, truncated or not an image)"));
+    }
+    Ok(img)
+}
+
+/// Evenly spaced frames of a calibration video.
+fn sample_video(path: &Path, n: usize) -> Result<Vec<Frame>> {
+    let mut cap = VideoCapture::from_file(path.to_str().unwrap_or_default(), videoio::CAP_ANY)
+        .map_err(|e| Error::file(path, format!("cannot open the video: {e}")))?;
+    if !cap.is_opened().unwrap_or(false) {
+        return Err(Error::file(path, "cannot open the video"));
+    }
+    let count = cap.get(videoio::CAP_PROP_FRAME_COUNT).unwrap_or(0.0).max(1.0) as usize;
+    let step = (count / n.max(1)).max(1);
+    let mut frames = Vec::new();
+    let mut img = Mat::default();
+    let mut i = 0;
+    while cap.read(&mut img).unwrap_or(false) && !img.empty() {
+        if i % step == 0 {
+            let mut g = Mat::default();
+            opencv::imgproc::cvt_color_def(&img, &mut g, opencv::imgproc::COLOR_BGR2GRAY)
+                .map_err(|e| Error::file(path, format!("frame {i}: {e}")))?;
+            frames.push(Frame { name: format!("{}#frame{}", path.display(), i), gray: g });
+        }
+        i += 1;
+    }
+    if frames.is_empty() {
+        return Err(Error::file(path, "the video has no readable frames"));
+    }
+    Ok(frames)
+}
+
+fn cv(e: opencv::Error) -> Error {
+    Error::input(format!("OpenCV: {e}"))
+}
+
+fn object_points(board: &BoardSpec, d: &Detection) -> Vector<Point3f> {
+    d.object_points(board).into_iter().map(|(x, z)| Point3f::new(x as f32, z as f32, 0.0)).collect()
+}
+
+/// Reprojection error (px) of each detected point.
+fn point_residuals(k: &Intrinsics, pose: &PlanePose, board: &BoardSpec, d: &Detection) -> Result<Vec<f64>> {
+    let obj: Vec<opencv::core::Point3d> =
+        d.object_points(board).into_iter().map(|(x, z)| opencv::core::Point3d::new(x, z, 0.0)).collect();
+    let px = project_points(k, pose, &obj)?;
+    Ok(px.iter().zip(&d.pixels).map(|(p, q)| (p.x - q.x as f64).hypot(p.y - q.y as f64)).collect())
+}
+
+fn view_rms(k: &Intrinsics, pose: &PlanePose, board: &BoardSpec, d: &Detection) -> Result<f64> {
+    let r = point_residuals(k, pose, board, d)?;
+    Ok((r.iter().map(|e| e * e).sum::<f64>() / r.len() as f64).sqrt())
+}
+
+/// Drops the points whose residual exceeds `limit`; returns how many.
+fn drop_points(d: &mut Detection, residuals: &[f64], limit: f64) -> usize {
+    let keep: Vec<bool> = residuals.iter().map(|&e| e <= limit).collect();
+    let before = d.pixels.len();
+    let mut k = keep.iter();
+    d.pixels.retain(|_| *k.next().unwrap());
+    let mut k = keep.iter();
+    d.ids.retain(|_| *k.next().unwrap());
+    before - d.pixels.len()
+}
+
+fn mat3(m: &Mat) -> Result<[f64; 3]> {
+    let v: Vec<f64> = m.reshape(1, 3).map_err(cv)?.try_clone().map_err(cv)?.data_typed::<f64>().map_err(cv)?.to_vec();
+    Ok([v[0], v[1], v[2]])
+}
+
+/// Runs `calibrateCamera` on the views; returns intrinsics, RMS and per-view poses.
+fn run_calibration(
+    board: &BoardSpec,
+    dets: &[&Detection],
+    size: Size,
+) -> Result<(Intrinsics, f64, Vec<PlanePose>)> {
+    let obj: Vector<Vector<Point3f>> = dets.iter().map(|d| object_points(board, d)).collect();
+    let img: Vector<Vector<Point2f>> = dets.iter().map(|d| d.pixels.iter().copied().collect()).collect();
+    let mut k = Mat::default();
+    let mut dist = Mat::default();
+    let mut rvecs = Vector::<Mat>::new();
+    let mut tvecs = Vector::<Mat>::new();
+    let crit = TermCriteria::new(cvcore::TermCriteria_COUNT + cvcore::TermCriteria_EPS, 100, f64::EPSILON).map_err(cv)?;
+    let rms = opencv::calib3d::calibrate_camera(&obj, &img, size, &mut k, &mut dist, &mut rvecs, &mut tvecs, 0, crit)
+        .map_err(cv)?;
+    let kv: Vec<f64> = k.data_typed::<f64>().map_err(cv)?.to_vec();
+    let dv: Vec<f64> = dist.reshape(1, 1).map_err(cv)?.try_clone().map_err(cv)?.data_typed::<f64>().map_err(cv)?.to_vec();
+    let mut distortion = [0.0; 5];
+    for (i, v) in dv.iter().take(5).enumerate() {
+        distortion[i] = *v;
+    }
+    let intr = Intrinsics {
+        width_px: size.width as u32,
+        height_px: size.height as u32,
+        fx_px: kv[0],
+        fy_px: kv[4],
+        cx_px: kv[2],
+        cy_px: kv[5],
+        distortion,
+    };
+    let mut poses = Vec::new();
+    for (r, t) in rvecs.iter().zip(tvecs.iter()) {
+        poses.push(PlanePose { rvec: mat3(&r)?, tvec: mat3(&t)? });
+    }
+    Ok((intr, rms, poses))
+}
+
+/// The pose of the board in one image with known intrinsics (`solvePnP`), and its RMS error.
+pub fn board_pose(k: &Intrinsics, board: &BoardSpec, d: &Detection) -> Result<(PlanePose, f64)> {
+    let obj = object_points(board, d);
+    let img: Vector<Point2f> = d.pixels.iter().copied().collect();
+    let mut rvec = Mat::default();
+    let mut tvec = Mat::default();
+    opencv::calib3d::solve_pnp(&obj, &img, &k.camera_matrix(), &k.dist_coeffs(), &mut rvec, &mut tvec, false, opencv::calib3d::SOLVEPNP_ITERATIVE)
+        .map_err(cv)?;
+    let pose = PlanePose { rvec: mat3(&rvec)?, tvec: mat3(&tvec)? };
+    let rms = view_rms(k, &pose, board, d)?;
+    Ok((pose, rms))
+}
+
+/// The tank-plane pose from the pose of a board whose top-left intersection is at the board's origin.
+pub fn plane_from_board(board_pose: &PlanePose, board: &BoardSpec) -> PlanePose {
+    let t = board_pose.translation() - board_pose.rotation() * nalgebra::Vector3::new(board.origin_x_m, board.origin_z_m, 0.0);
+    PlanePose { rvec: board_pose.rvec, tvec: [t.x, t.y, t.z] }
+}
+
+/// Calibrates from `inputs` (images and videos) and, if given, the glide-plane image `plane`.
+pub fn calibrate(board: &BoardSpec, inputs: &[PathBuf], plane: Option<&Path>, opts: &CalibOptions) -> Result<Calibration> {
+    let mut frames = Vec::new();
+    for p in inputs {
+        if VIDEO_EXTENSIONS.contains(&extension(p).as_str()) {
+            frames.extend(sample_video(p, opts.video_frames)?);
+        } else {
+            frames.push(Frame { name: p.display().to_string(), gray: read_gray(p)? });
+        }
+    }
+    let plane_frame = match plane {
+        Some(p) => Some(Frame { name: p.display().to_string(), gray: read_gray(p)? }),
+        None => None,
+    };
+    let all: Vec<&Frame> = frames.iter().chain(plane_frame.iter()).collect();
+    if all.is_empty() {
+        return Err(Error::input("no calibration images given"));
+    }
+    let size = all[0].gray.size().map_err(cv)?;
+    let odd: Vec<String> = all
+        .iter()
+        .filter(|f| f.gray.size().map(|s| s != size).unwrap_or(true))
+        .map(|f| format!("{} ({}x{})", f.name, f.gray.cols(), f.gray.rows()))
+        .collect();
+    if !odd.is_empty() {
+        return Err(Error::input(format!(
+            "the images are not all of one size: {} is {}x{}, but {}",
+            all[0].name,
+            size.width,
+            size.height,
+            odd.join(", ")
+        )));
+    }
+    let started = Instant::now();
+    let mut detections: Vec<std::result::Result<Detection, String>> = {
+        use rayon::prelude::*;
+        all.par_iter().map(|f| detect(&f.gray, board, opts.chess)).collect()
+    };
+    let detect_seconds_per_view = started.elapsed().as_secs_f64() / all.len() as f64;
+    let started = Instant::now();
+    let n_views = frames.len();
+    let mut views: Vec<ViewResult> = frames
+        .iter()
+        .zip(&detections)
+        .map(|(f, d)| ViewResult {
+            image: f.name.clone(),
+            used: d.is_ok(),
+            reason: d.as_ref().err().cloned(),
+            error_px: None,
+            points: d.as_ref().map(|d| d.pixels.len()).unwrap_or(0),
+            points_dropped: 0,
+        })
+        .collect();
+    let mut plane_det = match (&plane_frame, detections.get(n_views)) {
+        (Some(f), Some(Ok(d))) if d.complete => Some(d.clone()),
+        (Some(f), Some(Ok(d))) => {
+            return Err(Error::input(format!(
+                "{}: the board standing in the glide plane must be fully in view to fix the tank origin; found {} of its {} intersections, not spanning the board",
+                f.name,
+                d.pixels.len(),
+                board.corner_grid().0 * board.corner_grid().1
+            )))
+        }
+        (Some(f), Some(Err(e))) => return Err(Error::input(format!("{}: the board in the glide plane was not found: {e}", f.name))),
+        _ => None,
+    };
+    // Calibrate; drop views that do not fit, then single points that do not; calibrate again.
+    let mut result = None;
+    for round in 0..3 {
+        let mut dets: Vec<&Detection> = detections[..n_views]
+            .iter()
+            .zip(&views)
+            .filter(|(_, v)| v.used)
+            .map(|(d, _)| d.as_ref().unwrap())
+            .collect();
+        if let Some(p) = &plane_det {
+            dets.push(p);
+        }
+        if dets.len() < 3 {
+            let why: Vec<String> = views.iter().filter(|v| !v.used).map(|v| format!("{}: {}", v.image, v.reason.clone().unwrap_or_default())).collect();
+            return Err(Error::input(format!(
+                "too few views with the board found: {} usable, at least 3 are needed{}{}",
+                dets.len(),
+                if why.is_empty() { "" } else { "; rejected: " },
+                why.join("; ")
+            )));
+        }
+        let (intr, rms, poses) = run_calibration(board, &dets, size)?;
+        let used_idx: Vec<usize> = (0..n_views).filter(|&i| views[i].used).collect();
+        for (j, &i) in used_idx.iter().enumerate() {
+            views[i].error_px = Some(view_rms(&intr, &poses[j], board, detections[i].as_ref().unwrap())?);
+        }
+        let mut errs: Vec<f64> = used_idx.iter().filter_map(|&i| views[i].error_px).collect();
+        errs.sort_by(f64::total_cmp);
+        let median = errs.get(errs.len() / 2).copied().unwrap_or(0.0);
+        let limit = (opts.outlier_factor * median).max(0.5);
+        let bad: Vec<usize> = used_idx.iter().copied().filter(|&i| views[i].error_px.unwrap_or(0.0) > limit).collect();
+        result = Some((intr, rms));
+        if round == 2 {
+            break;
+        }
+        if !bad.is_empty() {
+            for i in bad {
+                views[i].used = false;
+                views[i].reason = Some(format!(
+                    "reprojection error {:.2} px, more than {} times the median {:.2} px: the board was probably found wrongly",
+                    views[i].error_px.unwrap_or(0.0),
+                    opts.outlier_factor,
+                    median
+                ));
+            }
+            continue;
+        }
+        // Points: a residual over 4 times the median of all points (and over 0.1 px) is a detection
+        // gone wrong (a line grid's border next to clutter, a reflection on a corner).
+        let mut all: Vec<(Option<usize>, Vec<f64>)> = Vec::new();
+        for (j, &i) in used_idx.iter().enumerate() {
+            all.push((Some(i), point_residuals(&intr, &poses[j], board, detections[i].as_ref().unwrap())?));
+        }
+        if let Some(p) = &plane_det {
+            all.push((None, point_residuals(&intr, &poses[used_idx.len()], board, p)?));
+        }
+        let mut flat: Vec<f64> = all.iter().flat_map(|(_, r)| r.iter().copied()).collect();
+        flat.sort_by(f64::total_cmp);
+        let limit = (4.0 * flat[flat.len() / 2]).max(0.1);
+        let mut dropped = 0;
+        for (i, r) in &all {
+            match i {
+                Some(i) => {
+                    let n = drop_points(detections[*i].as_mut().unwrap(), r, limit);
+                    views[*i].points_dropped += n;
+                    views[*i].points -= n;
+                    dropped += n;
+                }
+                None => dropped += drop_points(plane_det.as_mut().unwrap(), r, limit),
+            }
+        }
+        if dropped == 0 {
+            break;
+        }
+    }
+    let (intrinsics, rms_px) = result.expect("at least one round ran");
+    let plane = match (&plane_det, &plane_frame) {
+        (Some(d), Some(f)) => {
+            let (bp, rms) = board_pose(&intrinsics, board, d)?;
+            Some(PlaneResult { image: f.name.clone(), pose: plane_from_board(&bp, board), rms_px: rms, points: d.pixels.len() })
+        }
+        _ => None,
+    };
+    Ok(Calibration {
+        intrinsics,
+        rms_px,
+        views,
+        plane,
+        detect_seconds_per_view,
+        calibrate_seconds: started.elapsed().as_secs_f64(),
+    })
+}
+
+/// Writes the calibration as OpenCV FileStorage YAML (atomically).
+pub fn write_calibration(path: &Path, c: &Calibration, board: &BoardSpec) -> Result<()> {
+    let used: Vec<&ViewResult> = c.views.iter().filter(|v| v.used).collect();
+    let errs: Vec<f64> = used.iter().map(|v| v.error_px.unwrap_or(0.0)).collect();
+    let mut extras = YamlExtras::default();
+    extras.reals.push(("rms".into(), c.rms_px));
+    extras.reals.push(("avg_reprojection_error".into(), c.rms_px));
+    extras.reals.push(("nframes".into(), used.len() as f64));
+    if !errs.is_empty() {
+        extras.mats.push(("per_view_reprojection_errors".into(), Mat::from_slice(&errs).map_err(cv)?.reshape(1, errs.len() as i32).map_err(cv)?.try_clone().map_err(cv)?));
+    }
+    extras.strings.push(("views".into(), used.iter().map(|v| v.image.as_str()).collect::<Vec<_>>().join(";")));
+    if let Some(p) = &c.plane {
+        extras.reals.push(("plane_rms".into(), p.rms_px));
+        extras.reals.push(("plane_origin_x_m".into(), board.origin_x_m));
+        extras.reals.push(("plane_origin_z_m".into(), board.origin_z_m));
+        extras.strings.push(("plane_image".into(), p.image.clone()));
+    }
+    write_camera_yaml(path, &c.intrinsics, c.plane.as_ref().map(|p| &p.pose), &extras)
+}
+
+/// A ROS camera_info YAML file (plumb_bob distortion) for the intrinsics.
+pub fn ros_camera_info(k: &Intrinsics, name: &str) -> String {
+    let d = k.distortion;
+    format!(
+        "image_width: {w}\nimage_height: {h}\ncamera_name: {name}\ncamera_matrix:\n  rows: 3\n  cols: 3\n  data: [{fx}, 0, {cx}, 0, {fy}, {cy}, 0, 0, 1]\n\
+         distortion_model: plumb_bob\ndistortion_coefficients:\n  rows: 1\n  cols: 5\n  data: [{}, {}, {}, {}, {}]\n\
+         rectification_matrix:\n  rows: 3\n  cols: 3\n  data: [1, 0, 0, 0, 1, 0, 0, 0, 1]\n\
+         projection_matrix:\n  rows: 3\n  cols: 4\n  data: [{fx}, 0, {cx}, 0, 0, {fy}, {cy}, 0, 0, 0, 1, 0]\n",
+        d[0],
+        d[1],
+        d[2],
+        d[3],
+        d[4],
+        w = k.width_px,
+        h = k.height_px,
+        fx = k.fx_px,
+        fy = k.fy_px,
+        cx = k.cx_px,
+        cy = k.cy_px,
+    )
+}
+
+/// Draws the undistorted glide-plane view with the detected intersections and the board grid
+/// re-projected from the calibration (for the report), as PNG.
+pub fn plane_diagnostic(plane_image: &Path, c: &Calibration, board: &BoardSpec, out: &Path) -> Result<()> {
+    let gray = read_gray(plane_image)?;
+    let k = &c.intrinsics;
+    let mut und = Mat::default();
+    opencv::calib3d::undistort_def(&gray, &mut und, &k.camera_matrix(), &k.dist_coeffs()).map_err(cv)?;
+    let mut color = Mat::default();
+    opencv::imgproc::cvt_color_def(&und, &mut color, opencv::imgproc::COLOR_GRAY2BGR).map_err(cv)?;
+    let det = detect(&gray, board, ChessMethod::Classic).map_err(|e| Error::file(plane_image, e))?;
+    // Detected points, undistorted into the same (pinhole) image.
+    let src: Vector<Point2f> = det.pixels.iter().copied().collect();
+    let mut dst = Vector::<Point2f>::new();
+    opencv::calib3d::undistort_points(&src, &mut dst, &k.camera_matrix(), &k.dist_coeffs(), &cvcore::no_array(), &k.camera_matrix())
+        .map_err(cv)?;
+    let scale = (k.width_px as f64 / 640.0).max(1.0);
+    for p in dst.iter() {
+        let c = cvcore::Point::new(p.x.round() as i32, p.y.round() as i32);
+        opencv::imgproc::circle(&mut color, c, (3.0 * scale) as i32, cvcore::Scalar::new(0.0, 0.0, 255.0, 0.0), 1, opencv::imgproc::LINE_AA, 0)
+            .map_err(cv)?;
+    }
+    let mut buf = Vector::<u8>::new();
+    imgcodecs::imencode(".png", &color, &mut buf, &Vector::new()).map_err(cv)?;
+    crate::table::write_atomic(out, buf.as_slice())
+}
