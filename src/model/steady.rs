@@ -21,7 +21,7 @@ use super::physics::Controls;
 /// The largest angle of attack searched: the quadratic drag polar means nothing beyond it.
 pub const ALPHA_MAX_RAD: f64 = std::f64::consts::FRAC_PI_4;
 /// Sampling step of the bracketing search.
-const ALPHA_STEP_RAD: f64 = 0.5 * std::f64::consts::PI / 180.0;
+const ALPHA_STEP_RAD: f64 = std::f64::consts::PI / 180.0;
 
 /// One steady glide.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
@@ -173,7 +173,23 @@ pub fn solve_steady(g: &Glider, c: Controls) -> SteadySolution {
             samples.sort_by(f64::total_cmp);
         }
     }
-    let values: Vec<Option<f64>> = samples.iter().map(|&a| moment_balance(g, c, a)).collect();
+    let mut values: Vec<Option<f64>> = samples.iter().map(|&a| moment_balance(g, c, a)).collect();
+    // Two roots closer than the step show as an extremum of f that stays near zero without a sign
+    // change: sample such places eight times finer.
+    let mut extra = Vec::new();
+    for i in 1..samples.len() - 1 {
+        if let (Some(a), Some(b), Some(d)) = (values[i - 1], values[i], values[i + 1]) {
+            let extremum = (b - a) * (d - b) < 0.0;
+            if extremum && a * b > 0.0 && b * d > 0.0 && b.abs() < (b - a).abs() + (d - b).abs() {
+                extra.extend((1..16).filter(|k| k % 8 != 0).map(|k| samples[i - 1] + k as f64 * ALPHA_STEP_RAD / 8.0));
+            }
+        }
+    }
+    if !extra.is_empty() {
+        samples.extend(extra);
+        samples.sort_by(f64::total_cmp);
+        values = samples.iter().map(|&a| moment_balance(g, c, a)).collect();
+    }
     if values.iter().all(Option::is_none) {
         let dir = if c.m0_kg > 0.0 { "positive" } else { "negative" };
         return none(format!(
@@ -236,7 +252,21 @@ pub fn is_stable(g: &Glider, c: Controls, v1: f64, v3: f64, theta: f64) -> bool 
             jac[(i, j)] = (fp[i] - fm[i]) / (2.0 * h);
         }
     }
-    jac.complex_eigenvalues().iter().all(|e| e.re < 0.0)
+    hurwitz_stable(&jac)
+}
+
+/// Whether every eigenvalue of `a` has a negative real part, by the Routh-Hurwitz conditions on its
+/// characteristic polynomial s^4 + c3 s^3 + c2 s^2 + c1 s + c0 (coefficients from the traces of the
+/// powers of `a`, Newton's identities); cheaper than an eigen-decomposition in the solver's loop.
+pub fn hurwitz_stable(a: &Matrix4<f64>) -> bool {
+    let a2 = a * a;
+    let a3 = a2 * a;
+    let (t1, t2, t3) = (a.trace(), a2.trace(), a3.trace());
+    let c3 = -t1;
+    let c2 = 0.5 * (t1 * t1 - t2);
+    let c1 = -(t1 * t1 * t1 - 3.0 * t1 * t2 + 2.0 * t3) / 6.0;
+    let c0 = a.determinant();
+    c3 > 0.0 && c0 > 0.0 && c3 * c2 - c1 > 0.0 && (c3 * c2 - c1) * c1 - c3 * c3 * c0 > 0.0
 }
 
 /// Newton's method on all three steady equations in (V, alpha, theta) from `guess`; an independent
@@ -320,5 +350,28 @@ impl From<&SteadyGlide> for GlideRecord {
             residual: g.residual,
             stable: g.stable,
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn hurwitz_agrees_with_eigenvalues() {
+        // Random matrices: the Routh-Hurwitz verdict must equal the eigenvalues' (nalgebra's Schur).
+        let mut state = 12345u64;
+        let mut next = || {
+            state = state.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            ((state >> 11) as f64 / (1u64 << 53) as f64) * 4.0 - 2.5
+        };
+        let (mut stable, mut unstable) = (0, 0);
+        for _ in 0..2000 {
+            let m = Matrix4::from_fn(|_, _| next());
+            let by_eig = m.complex_eigenvalues().iter().all(|e| e.re < 0.0);
+            assert_eq!(hurwitz_stable(&m), by_eig, "{m}");
+            if by_eig { stable += 1 } else { unstable += 1 }
+        }
+        assert!(stable > 50 && unstable > 50, "{stable} stable, {unstable} unstable");
     }
 }

@@ -77,11 +77,11 @@ fn check_codec(spec: &CampaignSpec, dir: &Path) -> Result<i32> {
         .into_temp_path();
     let size = Size::new(64, 64);
     let ok = (|| -> opencv::Result<bool> {
-        let mut w = VideoWriter::new(probe.to_str().unwrap_or_default(), code, 10.0, size, true)?;
+        let mut w = VideoWriter::new(probe.to_str().unwrap_or_default(), code, 10.0, size, false)?;
         if !w.is_opened()? {
             return Ok(false);
         }
-        w.write(&Mat::new_size_with_default(size, cvcore::CV_8UC3, Scalar::all(128.0))?)?;
+        w.write(&Mat::new_size_with_default(size, cvcore::CV_8UC1, Scalar::all(128.0))?)?;
         w.release()?;
         Ok(std::fs::metadata(&probe).map(|m| m.len() > 0).unwrap_or(false))
     })()
@@ -453,7 +453,8 @@ fn render_video(ctx: &VideoContext, plan: &TrialPlan, run: &TrialRun, tdir: &Pat
     let final_path = tdir.join(format!("video.{ext}"));
     let tmp_path = tdir.join(format!(".video.partial.{ext}"));
     let size = Size::new(w as i32, h as i32);
-    let mut writer = VideoWriter::new(tmp_path.to_str().unwrap_or_default(), ctx.fourcc, fps, size, true).map_err(cv)?;
+    // Grey frames go to the encoder as they are (no BGR conversion on either side).
+    let mut writer = VideoWriter::new(tmp_path.to_str().unwrap_or_default(), ctx.fourcc, fps, size, false).map_err(cv)?;
     if !writer.is_opened().map_err(cv)? {
         return Err(Error::file(&final_path, "cannot open the video writer"));
     }
@@ -484,6 +485,7 @@ fn render_video(ctx: &VideoContext, plan: &TrialPlan, run: &TrialRun, tdir: &Pat
     let mut rows: Vec<FrameTruth> = Vec::with_capacity(n_frames);
     let above: Vec<usize> = (0..ctx.pc1.x.len()).filter(|&i| ctx.pc1.z[i] < 0.0).collect();
     let exposure = [-0.25 / fps, 0.0, 0.25 / fps];
+    let noise = NoisePool::new(w as usize, h as usize, spec.noise.pixel_sigma, &mut rng);
     for n in 0..n_frames {
         let t = n as f64 / fps;
         let mut frame = ctx.background.try_clone().map_err(cv)?;
@@ -548,22 +550,30 @@ fn render_video(ctx: &VideoContext, plan: &TrialPlan, run: &TrialRun, tdir: &Pat
         for b in bubbles.iter().filter(|b| b.front) {
             draw_bubble(&mut frame, b, t)?;
         }
-        // Flicker of the lights and the moving glitter of the surface.
-        let gain = 1.0 + 0.02 * (std::f64::consts::TAU * 1.3 * t).sin() + 0.006 * rng.gen_range(-1.0..1.0);
+        // Flicker of the lights, the moving glitter of the surface, sensor noise: one pass to 8 bits.
+        let gain = (1.0 + 0.02 * (std::f64::consts::TAU * 1.3 * t).sin() + 0.006 * rng.gen_range(-1.0..1.0)) as f32;
         {
             let data = frame.data_typed_mut::<f32>().map_err(cv)?;
             for &i in &above {
                 let x = ctx.pc1.x[i] as f64;
                 data[i] += (14.0 * (37.0 * x + 3.1 * t).sin() * (11.0 * x - 1.7 * t).sin()) as f32;
             }
-            for v in data.iter_mut() {
-                *v *= gain as f32;
+        }
+        let noise_field = &noise.fields[rng.gen_range(0..noise.fields.len())];
+        let (ox, oy) = (rng.gen_range(0..noise.pad), rng.gen_range(0..noise.pad));
+        let mut grey = Mat::new_rows_cols_with_default(h as i32, w as i32, cvcore::CV_8U, Scalar::all(0.0)).map_err(cv)?;
+        {
+            let src = frame.data_typed::<f32>().map_err(cv)?;
+            let dst = grey.data_typed_mut::<u8>().map_err(cv)?;
+            let (wu, nw) = (w as usize, noise.width);
+            for y in 0..h as usize {
+                let nrow = &noise_field[(y + oy) * nw + ox..(y + oy) * nw + ox + wu];
+                for ((d, s), z) in dst[y * wu..(y + 1) * wu].iter_mut().zip(&src[y * wu..(y + 1) * wu]).zip(nrow) {
+                    *d = (s * gain + z).round().clamp(0.0, 255.0) as u8;
+                }
             }
         }
-        let grey = render::finish_u8(&frame, spec.noise.pixel_sigma, seed_for(spec.seed, 1_000_000 * (plan.index as u64 + 1) + n as u64))?;
-        let mut bgr = Mat::default();
-        imgproc::cvt_color_def(&grey, &mut bgr, imgproc::COLOR_GRAY2BGR).map_err(cv)?;
-        writer.write(&bgr).map_err(cv)?;
+        writer.write(&grey).map_err(cv)?;
         rows.push(truth);
         ctx.bar.inc(1);
     }
@@ -571,6 +581,24 @@ fn render_video(ctx: &VideoContext, plan: &TrialPlan, run: &TrialRun, tdir: &Pat
     std::fs::rename(&tmp_path, &final_path).map_err(|e| Error::io(&final_path, e.to_string()))?;
     std::fs::create_dir_all(truth_dir).map_err(|e| Error::io(truth_dir, e.to_string()))?;
     write_frame_truth(&rows, &truth_dir.join("frames.csv"))
+}
+
+/// Gaussian sensor noise for video frames: a few fields larger than the frame, each frame taking
+/// one at a random offset (a fresh field per frame would cost more than the rendering).
+struct NoisePool {
+    fields: Vec<Vec<f32>>,
+    width: usize,
+    pad: usize,
+}
+
+impl NoisePool {
+    fn new<R: Rng>(w: usize, h: usize, sigma: f64, rng: &mut R) -> Self {
+        let pad = 61;
+        let (nw, nh) = (w + pad, h + pad);
+        let normal = rand_distr::Normal::new(0.0, sigma.max(0.0) as f32).expect("a valid sigma");
+        let fields = (0..6).map(|_| (0..nw * nh).map(|_| if sigma > 0.0 { normal.sample(rng) } else { 0.0 }).collect()).collect();
+        NoisePool { fields, width: nw, pad }
+    }
 }
 
 struct FrameTruth {
