@@ -13,6 +13,7 @@ pub mod calib;
 pub mod camera;
 pub mod error;
 pub mod model;
+pub mod plot;
 pub mod synth;
 pub mod table;
 pub mod units;

@@ -130,9 +130,10 @@ enum Command {
         /// Also write a ROS camera_info YAML file.
         #[arg(long)]
         ros: Option<PathBuf>,
-        /// Also write the undistorted glide-plane view with the detected grid (PNG).
+        /// Also write diagnostics into this folder: reprojection.png/.svg (residuals of every point)
+        /// and plane_undistorted.png (the undistorted glide-plane view with the detected grid).
         #[arg(long)]
-        diagnostic: Option<PathBuf>,
+        diagnostics: Option<PathBuf>,
         /// Chessboard detector: classic (findChessboardCorners + cornerSubPix) or sectors (findChessboardCornersSB).
         #[arg(long, default_value = "classic")]
         detector: String,
@@ -207,8 +208,8 @@ fn run(cli: &Cli) -> anyhow::Result<()> {
             cmd_scale(cli, glider, controls.controls(), scales, *dive_depth)
         }
         Command::Synth { spec, output } => cmd_synth(cli, spec, output.as_deref()),
-        Command::Calibrate { board, plane, inputs, output, ros, diagnostic, detector } => {
-            cmd_calibrate(cli, board, plane.as_deref(), inputs, output, ros.as_deref(), diagnostic.as_deref(), detector)
+        Command::Calibrate { board, plane, inputs, output, ros, diagnostics, detector } => {
+            cmd_calibrate(cli, board, plane.as_deref(), inputs, output, ros.as_deref(), diagnostics.as_deref(), detector)
         }
         Command::Map { calib, to_pixel, a, b } => cmd_map(cli, calib, *to_pixel, *a, *b),
         Command::Simulate { glider, controls, duration, max_depth, interval, output } => {
@@ -466,7 +467,7 @@ fn cmd_calibrate(
     inputs: &[PathBuf],
     output: &Path,
     ros: Option<&Path>,
-    diagnostic: Option<&Path>,
+    diagnostics: Option<&Path>,
     detector: &str,
 ) -> anyhow::Result<()> {
     use glidelab::calib;
@@ -483,8 +484,13 @@ fn cmd_calibrate(
     if let Some(r) = ros {
         glidelab::table::write_atomic(r, calib::ros_camera_info(&c.intrinsics, "glidelab").as_bytes())?;
     }
-    if let (Some(d), Some(p)) = (diagnostic, plane) {
-        calib::plane_diagnostic(p, &c, &board, d)?;
+    if let Some(dir) = diagnostics {
+        let pts: Vec<(usize, f64, f64)> = c.residuals.iter().map(|r| (r.view, r.du, r.dv)).collect();
+        let title = format!("Reprojection errors, {} views", c.views_used() + usize::from(c.plane.is_some()));
+        glidelab::plot::residual_scatter(&dir.join("reprojection"), &title, &pts, c.rms_px)?;
+        if let Some(p) = plane {
+            calib::plane_diagnostic(p, &c, &board, &dir.join("plane_undistorted.png"))?;
+        }
     }
     let k = &c.intrinsics;
     let rejected: Vec<_> = c.views.iter().filter(|v| !v.used).map(|v| json!({"image": v.image, "reason": v.reason})).collect();

@@ -260,3 +260,38 @@ fn calibration_video_gives_the_camera() {
     assert!(c.views.iter().all(|v| v.image.contains("calib.avi#frame")));
     check_against_truth(&dir, &c, &LINE_GRID);
 }
+
+#[test]
+fn line_grid_intersections_sit_where_projectpoints_puts_them() {
+    // The rendered line grid against cv::projectPoints of the true camera, through glidelab's own
+    // detector (OpenCV has none for line grids): both the rendering and the detector are checked.
+    let dir = tmp().join("calib-grid-truth");
+    make(&common::variant("calib-grid-truth", |t| t.replace("views = 14", "views = 9")), &dir);
+    let board = load_board(&dir.join("calib/board.toml")).unwrap();
+    let truth = glidelab::table::read_frame(&dir.join("truth/calib_corners.csv")).unwrap();
+    let names = glidelab::table::column_str(&truth, "image").unwrap();
+    let (u, v) = (glidelab::table::column_f64(&truth, "u_px").unwrap(), glidelab::table::column_f64(&truth, "v_px").unwrap());
+    let (nx, nz) = board.corner_grid();
+    let (mut all, mut inner) = (Vec::new(), Vec::new());
+    for i in 1..=9 {
+        let name = format!("view_{i:02}.png");
+        let img = opencv::imgcodecs::imread(dir.join("calib").join(&name).to_str().unwrap(), opencv::imgcodecs::IMREAD_GRAYSCALE).unwrap();
+        let d = glidelab::calib::detect(&img, &board, glidelab::calib::ChessMethod::Classic).unwrap();
+        assert!(d.complete, "{name}: the whole board is in view");
+        // Strongly foreshortened views lose some of their small far cells.
+        assert!(d.pixels.len() as u32 >= nx * nz * 70 / 100, "{name}: {} of {} intersections", d.pixels.len(), nx * nz);
+        let rows: Vec<usize> = (0..names.len()).filter(|&r| names[r].as_deref() == Some(name.as_str())).collect();
+        for (p, &(gi, gj)) in d.pixels.iter().zip(&d.ids) {
+            let r = rows[(gj as u32 * nx + gi as u32) as usize];
+            let e = (p.x as f64 - u[r].unwrap()).hypot(p.y as f64 - v[r].unwrap());
+            all.push(e);
+            if gi > 0 && gj > 0 && (gi as u32) < nx - 1 && (gj as u32) < nz - 1 {
+                inner.push(e);
+            }
+        }
+    }
+    let rms = |x: &[f64]| (x.iter().map(|e| e * e).sum::<f64>() / x.len() as f64).sqrt();
+    eprintln!("line grid: RMS {:.3} px over {} intersections, {:.3} px inside the border", rms(&all), all.len(), rms(&inner));
+    assert!(rms(&inner) < 0.05, "interior intersections: RMS {:.3} px", rms(&inner));
+    assert!(rms(&all) < 0.1, "all intersections: RMS {:.3} px", rms(&all));
+}

@@ -48,6 +48,15 @@ pub struct PlaneResult {
     pub points: usize,
 }
 
+/// Detected minus re-projected position of one point of the final fit (px).
+#[derive(Debug, Clone, Copy, Serialize)]
+pub struct PointResidual {
+    /// Index among the views of the final fit (the used views in order, then the plane view).
+    pub view: usize,
+    pub du: f64,
+    pub dv: f64,
+}
+
 /// The outcome of a calibration.
 #[derive(Debug, Clone, Serialize)]
 pub struct Calibration {
@@ -55,6 +64,8 @@ pub struct Calibration {
     pub rms_px: f64,
     pub views: Vec<ViewResult>,
     pub plane: Option<PlaneResult>,
+    #[serde(skip)]
+    pub residuals: Vec<PointResidual>,
     pub detect_seconds_per_view: f64,
     pub calibrate_seconds: f64,
 }
@@ -354,7 +365,7 @@ pub fn calibrate(board: &BoardSpec, inputs: &[PathBuf], plane: Option<&Path>, op
         let median = errs.get(errs.len() / 2).copied().unwrap_or(0.0);
         let limit = (opts.outlier_factor * median).max(0.5);
         let bad: Vec<usize> = used_idx.iter().copied().filter(|&i| views[i].error_px.unwrap_or(0.0) > limit).collect();
-        result = Some((intr, rms));
+        result = Some((intr, rms, poses.clone(), dets.iter().map(|d| (*d).clone()).collect::<Vec<Detection>>()));
         if round == 2 {
             break;
         }
@@ -398,7 +409,15 @@ pub fn calibrate(board: &BoardSpec, inputs: &[PathBuf], plane: Option<&Path>, op
             break;
         }
     }
-    let (intrinsics, rms_px) = result.expect("at least one round ran");
+    let (intrinsics, rms_px, final_poses, final_dets) = result.expect("at least one round ran");
+    let mut residuals = Vec::new();
+    for (v, (pose, d)) in final_poses.iter().zip(&final_dets).enumerate() {
+        let obj: Vec<opencv::core::Point3d> =
+            d.object_points(board).into_iter().map(|(x, z)| opencv::core::Point3d::new(x, z, 0.0)).collect();
+        for (p, q) in project_points(&intrinsics, pose, &obj)?.iter().zip(&d.pixels) {
+            residuals.push(PointResidual { view: v, du: q.x as f64 - p.x, dv: q.y as f64 - p.y });
+        }
+    }
     let plane = match (&plane_det, &plane_frame) {
         (Some(d), Some(f)) => {
             let (bp, rms) = board_pose(&intrinsics, board, d)?;
@@ -411,6 +430,7 @@ pub fn calibrate(board: &BoardSpec, inputs: &[PathBuf], plane: Option<&Path>, op
         rms_px,
         views,
         plane,
+        residuals,
         detect_seconds_per_view,
         calibrate_seconds: started.elapsed().as_secs_f64(),
     })
