@@ -136,39 +136,40 @@ fn column<'a>(df: &'a DataFrame, name: &str) -> Result<&'a polars::prelude::Colu
     })
 }
 
+/// Column `name` cast to `dtype`, with an error naming the column and what it should hold.
+fn cast(df: &DataFrame, name: &str, dtype: DataType, what: &str) -> Result<polars::prelude::Column> {
+    column(df, name)?.cast(&dtype).map_err(|e| Error::input(format!("column '{name}' is not {what}: {e}")))
+}
+
+fn chunked<T>(name: &str, ca: PolarsResult<T>) -> Result<T> {
+    ca.map_err(|e| Error::input(format!("column '{name}': {e}")))
+}
+
 /// A column as numbers (integers are widened); empty cells are None.
 pub fn column_f64(df: &DataFrame, name: &str) -> Result<Vec<Option<f64>>> {
-    let c = column(df, name)?
-        .cast(&DataType::Float64)
-        .map_err(|e| Error::input(format!("column '{name}' is not numeric: {e}")))?;
-    let ca = c.f64().map_err(|e| Error::input(format!("column '{name}': {e}")))?;
+    let c = cast(df, name, DataType::Float64, "numeric")?;
+    let ca = chunked(name, c.f64())?;
     Ok((0..ca.len()).map(|i| ca.get(i)).collect())
 }
 
 /// A column as whole numbers; empty cells are None.
 pub fn column_i64(df: &DataFrame, name: &str) -> Result<Vec<Option<i64>>> {
-    let c = column(df, name)?
-        .cast(&DataType::Int64)
-        .map_err(|e| Error::input(format!("column '{name}' is not integer: {e}")))?;
-    let ca = c.i64().map_err(|e| Error::input(format!("column '{name}': {e}")))?;
+    let c = cast(df, name, DataType::Int64, "integer")?;
+    let ca = chunked(name, c.i64())?;
     Ok((0..ca.len()).map(|i| ca.get(i)).collect())
 }
 
 /// A column as text (numbers are formatted); empty cells are None.
 pub fn column_str(df: &DataFrame, name: &str) -> Result<Vec<Option<String>>> {
-    let c = column(df, name)?
-        .cast(&DataType::String)
-        .map_err(|e| Error::input(format!("column '{name}': {e}")))?;
-    let ca = c.str().map_err(|e| Error::input(format!("column '{name}': {e}")))?;
+    let c = cast(df, name, DataType::String, "text")?;
+    let ca = chunked(name, c.str())?;
     Ok((0..ca.len()).map(|i| ca.get(i).map(str::to_string)).collect())
 }
 
 /// A column as true/false; empty cells are None.
 pub fn column_bool(df: &DataFrame, name: &str) -> Result<Vec<Option<bool>>> {
-    let c = column(df, name)?
-        .cast(&DataType::Boolean)
-        .map_err(|e| Error::input(format!("column '{name}' is not true/false: {e}")))?;
-    let ca = c.bool().map_err(|e| Error::input(format!("column '{name}': {e}")))?;
+    let c = cast(df, name, DataType::Boolean, "true/false")?;
+    let ca = chunked(name, c.bool())?;
     Ok((0..ca.len()).map(|i| ca.get(i)).collect())
 }
 
