@@ -9,7 +9,7 @@
 use std::path::Path;
 
 use nalgebra::{Matrix3, Rotation3, Vector3};
-use opencv::core::{self as cvcore, Mat, Point2d, Point3d, TermCriteria, Vector};
+use opencv::core::{self as cvcore, Mat, Point2d, Point3d, TermCriteria};
 use opencv::prelude::*;
 use serde::{Deserialize, Serialize};
 
@@ -249,10 +249,6 @@ pub fn points(uv: &[(f64, f64)]) -> Vec<Point2d> {
     uv.iter().map(|&(u, v)| Point2d::new(u, v)).collect()
 }
 
-/// Copies an OpenCV vector of points into a Rust vector.
-pub fn to_vec(v: &Vector<Point2d>) -> Vec<Point2d> {
-    v.iter().collect()
-}
 
 #[cfg(test)]
 mod tests {
