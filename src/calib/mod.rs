@@ -183,12 +183,17 @@ fn object_points(board: &BoardSpec, d: &Detection) -> Vector<Point3f> {
     d.object_points(board).into_iter().map(|(x, z)| Point3f::new(x as f32, z as f32, 0.0)).collect()
 }
 
-/// Reprojection error (px) of each detected point.
-fn point_residuals(k: &Intrinsics, pose: &PlanePose, board: &BoardSpec, d: &Detection) -> Result<Vec<f64>> {
+/// Detected minus re-projected position (du, dv) of each detected point (px).
+fn point_offsets(k: &Intrinsics, pose: &PlanePose, board: &BoardSpec, d: &Detection) -> Result<Vec<(f64, f64)>> {
     let obj: Vec<opencv::core::Point3d> =
         d.object_points(board).into_iter().map(|(x, z)| opencv::core::Point3d::new(x, z, 0.0)).collect();
     let px = project_points(k, pose, &obj)?;
-    Ok(px.iter().zip(&d.pixels).map(|(p, q)| (p.x - q.x as f64).hypot(p.y - q.y as f64)).collect())
+    Ok(px.iter().zip(&d.pixels).map(|(p, q)| (q.x as f64 - p.x, q.y as f64 - p.y)).collect())
+}
+
+/// Reprojection error (px) of each detected point.
+fn point_residuals(k: &Intrinsics, pose: &PlanePose, board: &BoardSpec, d: &Detection) -> Result<Vec<f64>> {
+    Ok(point_offsets(k, pose, board, d)?.into_iter().map(|(du, dv)| du.hypot(dv)).collect())
 }
 
 fn view_rms(k: &Intrinsics, pose: &PlanePose, board: &BoardSpec, d: &Detection) -> Result<f64> {
@@ -365,7 +370,7 @@ pub fn calibrate(board: &BoardSpec, inputs: &[PathBuf], plane: Option<&Path>, op
         let median = errs.get(errs.len() / 2).copied().unwrap_or(0.0);
         let limit = (opts.outlier_factor * median).max(0.5);
         let bad: Vec<usize> = used_idx.iter().copied().filter(|&i| views[i].error_px.unwrap_or(0.0) > limit).collect();
-        result = Some((intr, rms, poses.clone(), dets.iter().map(|d| (*d).clone()).collect::<Vec<Detection>>()));
+        result = Some((intr, rms, poses.clone()));
         if round == 2 {
             break;
         }
@@ -409,13 +414,17 @@ pub fn calibrate(board: &BoardSpec, inputs: &[PathBuf], plane: Option<&Path>, op
             break;
         }
     }
-    let (intrinsics, rms_px, final_poses, final_dets) = result.expect("at least one round ran");
+    // The loop ends right after a fit (or after a round that changed nothing), so the used views
+    // and the plane view are exactly those the last fit saw, in its order.
+    let (intrinsics, rms_px, final_poses) = result.expect("at least one round ran");
+    let final_dets = (0..n_views)
+        .filter(|&i| views[i].used)
+        .map(|i| detections[i].as_ref().unwrap())
+        .chain(plane_det.as_ref());
     let mut residuals = Vec::new();
-    for (v, (pose, d)) in final_poses.iter().zip(&final_dets).enumerate() {
-        let obj: Vec<opencv::core::Point3d> =
-            d.object_points(board).into_iter().map(|(x, z)| opencv::core::Point3d::new(x, z, 0.0)).collect();
-        for (p, q) in project_points(&intrinsics, pose, &obj)?.iter().zip(&d.pixels) {
-            residuals.push(PointResidual { view: v, du: q.x as f64 - p.x, dv: q.y as f64 - p.y });
+    for (v, (pose, d)) in final_poses.iter().zip(final_dets).enumerate() {
+        for (du, dv) in point_offsets(&intrinsics, pose, board, d)? {
+            residuals.push(PointResidual { view: v, du, dv });
         }
     }
     let plane = match (&plane_det, &plane_frame) {

@@ -120,11 +120,10 @@ pub fn energy(g: &Glider, c: Controls, s: &State) -> f64 {
     let m1 = b.displaced_mass_kg + c.m0_kg + b.added_mass_axial_kg;
     let m3 = b.displaced_mass_kg + c.m0_kg + b.added_mass_normal_kg;
     let kinetic = 0.5 * (m1 * s.v1 * s.v1 + m3 * s.v3 * s.v3 + b.pitch_inertia_kg_m2 * s.q * s.q);
+    // The gravity moment -g (A sin + B cos) derives from the potential g (B sin - A cos).
     let (st, ct) = s.theta.sin_cos();
-    let pitch_potential = grav
-        * (-b.stationary_mass_kg() * b.cg_offset_m * ct
-            + b.movable_mass_kg * (c.rp1_m * st - b.movable_mass_z_m * ct)
-            + c.m0_kg * (b.excess_mass_x_m_per_kg * c.m0_kg * st - b.excess_mass_z_m * ct));
+    let (a, bc) = g.gravity_moment_coefficients(c);
+    let pitch_potential = grav * (bc * st - a * ct);
     kinetic - c.m0_kg * grav * s.z_m + pitch_potential
 }
 

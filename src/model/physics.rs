@@ -43,14 +43,22 @@ impl Glider {
         Hydro { drag: q * self.wing.cd(alpha), lift: q * self.wing.cl(alpha), moment: q * self.wing.cm(alpha) }
     }
 
+    /// The gravity-moment bracket of model.md, without the factor -g, as A sin(theta) + B cos(theta):
+    /// A = m_s r_cg + m_bar r_p3 + m0 k3 and B = m_bar r_p1 + k1 m0^2. Returns (A, B).
+    pub fn gravity_moment_coefficients(&self, c: Controls) -> (f64, f64) {
+        let b = &self.body;
+        (
+            b.stationary_mass_kg() * b.cg_offset_m + b.movable_mass_kg * b.movable_mass_z_m + c.m0_kg * b.excess_mass_z_m,
+            b.movable_mass_kg * c.rp1_m + b.excess_mass_x_m_per_kg * c.m0_kg * c.m0_kg,
+        )
+    }
+
     /// The gravity-moment bracket of model.md, without the factor -g:
     /// m_s r_cg sin(theta) + m_bar (r_p1 cos(theta) + r_p3 sin(theta)) + m0 (k1 m0 cos(theta) + k3 sin(theta)).
     pub fn gravity_moment_arm(&self, theta: f64, c: Controls) -> f64 {
-        let b = &self.body;
+        let (a, b) = self.gravity_moment_coefficients(c);
         let (s, co) = theta.sin_cos();
-        b.stationary_mass_kg() * b.cg_offset_m * s
-            + b.movable_mass_kg * (c.rp1_m * co + b.movable_mass_z_m * s)
-            + c.m0_kg * (b.excess_mass_x_m_per_kg * c.m0_kg * co + b.excess_mass_z_m * s)
+        a * s + b * co
     }
 
     /// Munk moment (m_f3 - m_f1) v1 v3.
@@ -76,10 +84,7 @@ impl Glider {
 
     /// The pitch at rest, where the gravity moment vanishes (the attitude at release), in (-pi/2, pi/2).
     pub fn rest_pitch(&self, c: Controls) -> f64 {
-        let b = &self.body;
-        let sin_coef = b.stationary_mass_kg() * b.cg_offset_m + b.movable_mass_kg * b.movable_mass_z_m
-            + c.m0_kg * b.excess_mass_z_m;
-        let cos_coef = b.movable_mass_kg * c.rp1_m + b.excess_mass_x_m_per_kg * c.m0_kg * c.m0_kg;
+        let (sin_coef, cos_coef) = self.gravity_moment_coefficients(c);
         // sin_coef sin(theta) + cos_coef cos(theta) = 0; choose the root with the mass below (stable).
         (-cos_coef).atan2(sin_coef).clamp(-std::f64::consts::FRAC_PI_2, std::f64::consts::FRAC_PI_2)
     }

@@ -100,10 +100,8 @@ fn moment_balance(g: &Glider, c: Controls, alpha: f64) -> Option<f64> {
     let (sa, ca) = alpha.sin_cos();
     let (sg, cg) = (-s * cd / h, s * cl / h);
     let (st, ct) = (sg * ca + cg * sa, cg * ca - sg * sa);
-    let b = &g.body;
-    let arm_sin = b.stationary_mass_kg() * b.cg_offset_m + b.movable_mass_kg * b.movable_mass_z_m + c.m0_kg * b.excess_mass_z_m;
-    let arm_cos = b.movable_mass_kg * c.rp1_m + b.excess_mass_x_m_per_kg * c.m0_kg * c.m0_kg;
-    let munk = (b.added_mass_normal_kg - b.added_mass_axial_kg) * v2 * sa * ca;
+    let (arm_sin, arm_cos) = g.gravity_moment_coefficients(c);
+    let munk = g.munk_moment(ca, sa) * v2; // (m_f3 - m_f1) v1 v3 with v1 = V cos(alpha), v3 = V sin(alpha)
     Some(q * g.wing.cm(alpha) + munk - grav * (arm_sin * st + arm_cos * ct))
 }
 

@@ -584,7 +584,7 @@ fn render_video(ctx: &VideoContext, plan: &TrialPlan, run: &TrialRun, tdir: &Pat
 }
 
 /// Gaussian sensor noise for video frames: a few fields larger than the frame, each frame taking
-/// one at a random offset (a fresh field per frame would cost more than the rendering).
+/// one at a random offset, added in the same pass as the flicker gain and the conversion to 8 bits.
 struct NoisePool {
     fields: Vec<Vec<f32>>,
     width: usize,
