@@ -135,6 +135,15 @@ impl PlaneCamera {
     }
 }
 
+impl PlaneCamera {
+    /// Reads a camera file that holds the glide plane (from `calibrate --plane`).
+    pub fn read(path: &Path) -> Result<Self> {
+        let (intrinsics, pose) = read_camera_yaml(path)?;
+        let pose = pose.ok_or_else(|| Error::file(path, "no glide plane in this camera file (calibrate with --plane)"))?;
+        Ok(PlaneCamera { intrinsics, pose })
+    }
+}
+
 /// `cv::projectPoints` of object points for a pose.
 pub fn project_points(k: &Intrinsics, pose: &PlanePose, points: &[Point3d]) -> Result<Vec<Point2d>> {
     if points.is_empty() {

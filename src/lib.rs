@@ -15,5 +15,6 @@ pub mod error;
 pub mod model;
 pub mod plot;
 pub mod synth;
+pub mod track;
 pub mod table;
 pub mod units;

@@ -151,6 +151,29 @@ enum Command {
         #[arg(allow_hyphen_values = true)]
         b: f64,
     },
+    /// Track the glider through a tank video: position, pitch and quality per frame.
+    Track {
+        /// The video (anything OpenCV's FFmpeg backend reads).
+        video: PathBuf,
+        /// Camera file with the glide plane (from `calibrate --plane`).
+        #[arg(long)]
+        calib: PathBuf,
+        /// Output track (CSV or Parquet; the other format is written beside it).
+        #[arg(short, long)]
+        output: PathBuf,
+        /// Frame rate, when the container's is wrong or missing (frames per second).
+        #[arg(long)]
+        fps: Option<f64>,
+        /// Body pitch minus the pitch of the silhouette's principal axis (deg).
+        #[arg(long, allow_hyphen_values = true, default_value_t = 0.0)]
+        pitch_offset: f64,
+        /// Smallest silhouette that counts as the glider (pixels).
+        #[arg(long, default_value_t = 40.0)]
+        min_area: f64,
+        /// Also write a superimposed-snapshots image (PNG), one snapshot per second.
+        #[arg(long)]
+        snapshots: Option<PathBuf>,
+    },
     /// Simulate a whole tank campaign with known truth (videos, logs, calibration images).
     Synth {
         /// Campaign spec (TOML).
@@ -212,6 +235,17 @@ fn run(cli: &Cli) -> anyhow::Result<()> {
             cmd_calibrate(cli, board, plane.as_deref(), inputs, output, ros.as_deref(), diagnostics.as_deref(), detector)
         }
         Command::Map { calib, to_pixel, a, b } => cmd_map(cli, calib, *to_pixel, *a, *b),
+        Command::Track { video, calib, output, fps, pitch_offset, min_area, snapshots } => {
+            let opts = glidelab::track::TrackOptions {
+                fps: *fps,
+                pitch_offset_deg: *pitch_offset,
+                min_area_px: *min_area,
+                snapshots: snapshots.clone(),
+                progress: !cli.quiet && !cli.json,
+                ..Default::default()
+            };
+            cmd_track(cli, video, calib, output, &opts)
+        }
         Command::Simulate { glider, controls, duration, max_depth, interval, output } => {
             let opts = SimOptions { duration_s: *duration, max_depth_m: *max_depth, output_interval_s: *interval, ..Default::default() };
             cmd_simulate(cli, glider, controls.controls(), &opts, output)
@@ -517,9 +551,7 @@ fn cmd_calibrate(
 }
 
 fn cmd_map(cli: &Cli, calib: &Path, to_pixel: bool, a: f64, b: f64) -> anyhow::Result<()> {
-    let (k, pose) = glidelab::camera::read_camera_yaml(calib)?;
-    let pose = pose.ok_or_else(|| anyhow::anyhow!("{}: no glide plane in this camera file (calibrate with --plane)", calib.display()))?;
-    let cam = glidelab::camera::PlaneCamera { intrinsics: k, pose };
+    let cam = glidelab::camera::PlaneCamera::read(calib)?;
     if to_pixel {
         let p = cam.project(&[(a, b)])?[0];
         if cli.json {
@@ -536,5 +568,32 @@ fn cmd_map(cli: &Cli, calib: &Path, to_pixel: bool, a: f64, b: f64) -> anyhow::R
     } else {
         println!("pixel ({a}, {b}) -> tank X = {:.5} m, Z = {:.5} m", q.0, q.1);
     }
+    Ok(())
+}
+
+fn cmd_track(cli: &Cli, video: &Path, calib: &Path, output: &Path, opts: &glidelab::track::TrackOptions) -> anyhow::Result<()> {
+    let cam = glidelab::camera::PlaneCamera::read(calib)?;
+    let (rows, summary) = glidelab::track::track_video(video, &cam, opts)?;
+    glidelab::track::write_track(&rows, output)?;
+    if cli.json {
+        print_json(&serde_json::to_value(&summary)?);
+        return Ok(());
+    }
+    println!(
+        "{}: {} frames at {} fps tracked in {:.1} s ({:.0} frames/s)",
+        video.display(),
+        summary.frames_read,
+        summary.fps,
+        summary.seconds,
+        summary.frames_per_second
+    );
+    println!(
+        "  ok {}, partial {}, occluded {}, lost {}, out of view {}",
+        summary.ok, summary.partial, summary.occluded, summary.lost, summary.out_of_view
+    );
+    if let Some(t) = &summary.truncated {
+        println!("  warning: {t}");
+    }
+    println!("  track written to {}", output.display());
     Ok(())
 }

@@ -159,7 +159,7 @@ pub fn synthesize(campaign: &Campaign, out: &Path, quiet: bool) -> Result<SynthS
     bar.finish_and_clear();
     let truths: Vec<Vec<SteadyTruth>> = truths.into_iter().collect::<Result<_>>()?;
 
-    write_campaign_files(campaign, &plans, &truths, &sims, dir)?;
+    write_campaign_files(campaign, &plans, &truths, &sims, sprite.principal_axis_deg()?, dir)?;
     write_camera_yaml(&dir.join("truth/camera.yaml"), &intr, Some(&plane), &YamlExtras::default())?;
     let plane_toml = toml::to_string(&serde_json::json!({ "pose": plane, "view": spec.plane }))
         .map_err(|e| Error::input(e.to_string()))?;
@@ -686,6 +686,7 @@ fn write_campaign_files(
     plans: &[TrialPlan],
     truths: &[Vec<SteadyTruth>],
     sims: &[(TrialRun, u64)],
+    axis_deg: f64,
     dir: &Path,
 ) -> Result<()> {
     let spec = &campaign.spec;
@@ -709,6 +710,10 @@ fn write_campaign_files(
          board = \"calib/board.toml\"\n\
          images = \"calib\"\n\
          plane_image = \"calib/plane.png\"\n\n\
+         # Body pitch minus the pitch of the silhouette's principal axis, as seen by the tracker\n\
+         # (measured once per glider, from a side photo at a known pitch).\n\
+         [track]\n\
+         pitch_offset_deg = {axis:.4}\n\n\
          # Which column of the onboard logs holds what, and in which unit.\n\
          [log]\n\
          time = \"time_s\"\n\
@@ -724,6 +729,7 @@ fn write_campaign_files(
         name = spec.name,
         wings = wings.iter().map(|w| format!("\"{w}\"")).collect::<Vec<_>>().join(", "),
         fps = spec.camera.fps,
+        axis = axis_deg,
     );
     write_atomic(&dir.join("campaign.toml"), text.as_bytes())?;
     Table::new()

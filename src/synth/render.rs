@@ -303,6 +303,14 @@ impl Sprite {
         let outline = polys.iter().flatten().map(|&(x, z)| (x - cx, z - cz)).collect();
         Ok(Sprite { tex: Texture { mat, x0: x0 - cx, z0: z0 - cz, res }, outline, area_m2: m.m00 * res * res })
     }
+
+    /// Angle of the silhouette's principal axis from the body's x axis (deg, positive towards +z,
+    /// that is nose-down): a tracker measuring pitch from second moments sees the body pitch minus
+    /// this angle.
+    pub fn principal_axis_deg(&self) -> Result<f64> {
+        let m = imgproc::moments(&self.tex.mat, false).map_err(cv)?;
+        Ok(0.5 * (2.0 * m.mu11).atan2(m.mu20 - m.mu02).to_degrees())
+    }
 }
 
 /// Where the glider is during one sub-exposure: centre (X, Z) and pitch.
