@@ -9,11 +9,15 @@
 //!
 //! Errors ([`error::Error`]) always name the file, trial, frame or line they concern.
 
+pub mod batch;
 pub mod calib;
 pub mod camera;
+pub mod campaign;
 pub mod error;
 pub mod model;
+pub mod onboard;
 pub mod plot;
+pub mod segment;
 pub mod synth;
 pub mod track;
 pub mod table;

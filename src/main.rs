@@ -174,6 +174,31 @@ enum Command {
         #[arg(long)]
         snapshots: Option<PathBuf>,
     },
+    /// The steady descent and ascent of a tracked trial: speed, glide angle, pitch, with errors.
+    Segment {
+        /// Track file from `glidelab track` (CSV or Parquet).
+        track: PathBuf,
+        /// The trial's onboard log (aligned with the video by matching depths).
+        #[arg(long)]
+        log: Option<PathBuf>,
+        /// Campaign folder or campaign.toml: the log's columns, the glider's water density, the tank.
+        #[arg(long)]
+        campaign: Option<PathBuf>,
+    },
+    /// A whole campaign: calibrate once, then track and segment every trial in parallel.
+    Batch {
+        /// Campaign folder (with campaign.toml).
+        campaign: PathBuf,
+        /// Output folder (default reports/<campaign name>).
+        #[arg(short, long)]
+        output: Option<PathBuf>,
+        /// Trials processed at once (default: one per core).
+        #[arg(long)]
+        threads: Option<usize>,
+        /// Redo every step, even those whose outputs are newer than their inputs.
+        #[arg(long)]
+        force: bool,
+    },
     /// Simulate a whole tank campaign with known truth (videos, logs, calibration images).
     Synth {
         /// Campaign spec (TOML).
@@ -235,6 +260,8 @@ fn run(cli: &Cli) -> anyhow::Result<()> {
             cmd_calibrate(cli, board, plane.as_deref(), inputs, output, ros.as_deref(), diagnostics.as_deref(), detector)
         }
         Command::Map { calib, to_pixel, a, b } => cmd_map(cli, calib, *to_pixel, *a, *b),
+        Command::Segment { track, log, campaign } => cmd_segment(cli, track, log.as_deref(), campaign.as_deref()),
+        Command::Batch { campaign, output, threads, force } => cmd_batch(cli, campaign, output.as_deref(), *threads, *force),
         Command::Track { video, calib, output, fps, pitch_offset, min_area, snapshots } => {
             let opts = glidelab::track::TrackOptions {
                 fps: *fps,
@@ -519,12 +546,7 @@ fn cmd_calibrate(
         glidelab::table::write_atomic(r, calib::ros_camera_info(&c.intrinsics, "glidelab").as_bytes())?;
     }
     if let Some(dir) = diagnostics {
-        let pts: Vec<(usize, f64, f64)> = c.residuals.iter().map(|r| (r.view, r.du, r.dv)).collect();
-        let title = format!("Reprojection errors, {} views", c.views_used() + usize::from(c.plane.is_some()));
-        glidelab::plot::residual_scatter(&dir.join("reprojection"), &title, &pts, c.rms_px)?;
-        if let Some(p) = plane {
-            calib::plane_diagnostic(p, &c, &board, &dir.join("plane_undistorted.png"))?;
-        }
+        calib::write_diagnostics(dir, &c, &board, plane)?;
     }
     let k = &c.intrinsics;
     let rejected: Vec<_> = c.views.iter().filter(|v| !v.used).map(|v| json!({"image": v.image, "reason": v.reason})).collect();
@@ -595,5 +617,112 @@ fn cmd_track(cli: &Cli, video: &Path, calib: &Path, output: &Path, opts: &glidel
         println!("  warning: {t}");
     }
     println!("  track written to {}", output.display());
+    Ok(())
+}
+
+fn fmt_est(e: &glidelab::segment::Est, digits: usize) -> String {
+    format!("{:.*} ± {:.*}", digits, e.value, digits, e.se)
+}
+
+fn cmd_segment(cli: &Cli, track: &Path, log: Option<&Path>, campaign: Option<&Path>) -> anyhow::Result<()> {
+    use glidelab::campaign::{Campaign, LogMapping};
+    use glidelab::segment::SegmentOptions;
+    let rows = glidelab::track::read_track(track)?;
+    let (mapping, rho_g, opts) = match campaign {
+        Some(p) => {
+            let c = Campaign::load(p)?;
+            let g = glidelab::model::GliderFile::load(&c.glider_path())?;
+            let opts = SegmentOptions {
+                tank: c.file.tank.map(|k| (k.length_m, k.depth_m)),
+                wall_margin_m: c.file.tank.map(|k| k.wall_margin_m).unwrap_or(0.25),
+                ..Default::default()
+            };
+            (c.file.log.clone().unwrap_or_else(LogMapping::standard), g.environment.water_density_kg_m3 * g.environment.gravity_m_s2, opts)
+        }
+        None => (LogMapping::standard(), 1000.0 * 9.81, SegmentOptions::default()),
+    };
+    let log = match log {
+        Some(p) => {
+            let l = glidelab::onboard::read_log(p, &mapping, rho_g)?;
+            for w in &l.warnings {
+                eprintln!("warning: {w}");
+            }
+            let frame_s = if rows.len() > 1 { rows[1].t_s - rows[0].t_s } else { 1.0 / 30.0 };
+            let a = glidelab::onboard::align(&l, &rows, frame_s, 60.0)?;
+            Some((l, a))
+        }
+        None => None,
+    };
+    let seg = glidelab::segment::segment(&rows, log.as_ref().map(|(l, a)| (l, a)), &opts);
+    if cli.json {
+        print_json(&serde_json::to_value(&seg)?);
+        return Ok(());
+    }
+    if let Some(a) = &seg.alignment {
+        println!(
+            "log clock: offset {:.4} s, drift {:.0} ppm, depth bias {:.4} m; log and video depths agree to {:.4} m RMS over {} samples",
+            a.offset_s, a.drift_ppm, a.depth_bias_m, a.rms_m, a.samples
+        );
+    }
+    for p in [&seg.descent, &seg.ascent] {
+        match &p.steady {
+            None => println!("{}: not steady ({})", p.phase, p.reason.as_deref().unwrap_or("")),
+            Some(s) => {
+                println!(
+                    "{}: steady from {:.2} s to {:.2} s ({} frames, depth {:.3} to {:.3} m, {:.3} m forward)",
+                    p.phase, s.t_from_s, s.t_to_s, s.frames, s.depth_from_m, s.depth_to_m, s.distance_m
+                );
+                println!("  speed {} m/s, glide angle {} deg", fmt_est(&s.speed_m_s, 4), fmt_est(&s.glide_angle_deg, 3));
+                println!(
+                    "  horizontal {} m/s, vertical (down) {} m/s",
+                    fmt_est(&s.horizontal_speed_m_s, 4),
+                    fmt_est(&s.vertical_speed_m_s, 4)
+                );
+                if let Some(e) = &s.pitch_deg {
+                    println!("  pitch (video) {} deg", fmt_est(e, 3));
+                }
+                if let Some(e) = &s.log_pitch_deg {
+                    println!("  pitch (log) {} deg", fmt_est(e, 3));
+                }
+                if let Some(e) = &s.alpha_deg {
+                    println!("  angle of attack {} deg", fmt_est(e, 3));
+                }
+            }
+        }
+    }
+    Ok(())
+}
+
+fn cmd_batch(cli: &Cli, campaign: &Path, output: Option<&Path>, threads: Option<usize>, force: bool) -> anyhow::Result<()> {
+    let c = glidelab::campaign::Campaign::load(campaign)?;
+    let out = output.map(Path::to_path_buf).unwrap_or_else(|| PathBuf::from("reports").join(&c.file.name));
+    let opts = glidelab::batch::BatchOptions { out, threads, progress: !cli.quiet && !cli.json, force };
+    let s = glidelab::batch::run_batch(&c, &opts)?;
+    if cli.json {
+        print_json(&serde_json::to_value(&s)?);
+        return Ok(());
+    }
+    println!(
+        "{}: {} trials in {:.1} s on {} threads ({} ok, {} failed, {} tracks reused); {} steady descents, {} steady ascents",
+        s.campaign,
+        s.trials,
+        s.seconds,
+        s.threads,
+        s.ok,
+        s.failed.len(),
+        s.tracks_reused,
+        s.steady_descents,
+        s.steady_ascents
+    );
+    println!(
+        "calibration: RMS {:.3} px over {} views{}",
+        s.calibration.rms_px,
+        s.calibration.views_used,
+        if s.calibration.reused { " (reused)" } else { "" }
+    );
+    for (id, e) in &s.failed {
+        println!("  FAILED {id}: {e}");
+    }
+    println!("results in {}: segments.csv, summary.csv, status.json", s.out.display());
     Ok(())
 }

@@ -490,6 +490,19 @@ pub fn ros_camera_info(k: &Intrinsics, name: &str) -> String {
 
 /// Draws the undistorted glide-plane view with the detected intersections and the board grid
 /// re-projected from the calibration (for the report), as PNG.
+/// The report's calibration figures in `dir`: reprojection.png/.svg (every point's residual) and,
+/// with a plane image, plane_undistorted.png.
+pub fn write_diagnostics(dir: &Path, c: &Calibration, board: &BoardSpec, plane: Option<&Path>) -> Result<()> {
+    std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, format!("cannot create: {e}")))?;
+    let pts: Vec<(usize, f64, f64)> = c.residuals.iter().map(|r| (r.view, r.du, r.dv)).collect();
+    let title = format!("Reprojection errors, {} views", c.views_used() + usize::from(c.plane.is_some()));
+    crate::plot::residual_scatter(&dir.join("reprojection"), &title, &pts, c.rms_px)?;
+    if let Some(p) = plane {
+        plane_diagnostic(p, c, board, &dir.join("plane_undistorted.png"))?;
+    }
+    Ok(())
+}
+
 pub fn plane_diagnostic(plane_image: &Path, c: &Calibration, board: &BoardSpec, out: &Path) -> Result<()> {
     let gray = read_gray(plane_image)?;
     let k = &c.intrinsics;

@@ -714,6 +714,9 @@ fn write_campaign_files(
          # (measured once per glider, from a side photo at a known pitch).\n\
          [track]\n\
          pitch_offset_deg = {axis:.4}\n\n\
+         [tank]\n\
+         length_m = {tank_l}\n\
+         depth_m = {tank_d}\n\n\
          # Which column of the onboard logs holds what, and in which unit.\n\
          [log]\n\
          time = \"time_s\"\n\
@@ -730,6 +733,8 @@ fn write_campaign_files(
         wings = wings.iter().map(|w| format!("\"{w}\"")).collect::<Vec<_>>().join(", "),
         fps = spec.camera.fps,
         axis = axis_deg,
+        tank_l = spec.tank.length_m,
+        tank_d = spec.tank.depth_m,
     );
     write_atomic(&dir.join("campaign.toml"), text.as_bytes())?;
     Table::new()

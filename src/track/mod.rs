@@ -172,6 +172,17 @@ pub fn open_video(path: &Path) -> Result<videoio::VideoCapture> {
     Ok(cap)
 }
 
+/// Decodes every frame and does nothing else: the speed limit of tracking. Returns the frame count.
+pub fn decode_only(path: &Path) -> Result<usize> {
+    let mut cap = open_video(path)?;
+    let mut frame = Mat::default();
+    let mut n = 0;
+    while cap.read(&mut frame).unwrap_or(false) && !frame.empty() {
+        n += 1;
+    }
+    Ok(n)
+}
+
 /// Median grey level of the background, scaled by the frame's gain.
 fn bg_level_of(bg: &[u8], gain: f32) -> f64 {
     let mut v: Vec<u8> = bg.iter().step_by(997).copied().collect();

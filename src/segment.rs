@@ -1,0 +1,372 @@
+//! The steady part of a glide: `glidelab segment`.
+//!
+//! A trial's track is split into the descent (release to the deepest point, or to the pump's
+//! reversal in the log) and the ascent (after it). In each, the velocity is estimated in a sliding
+//! one-second window; the steady segment is the longest stretch where speed and glide angle stay
+//! within a tolerance of a common value (four times the window estimate's noise, and at least 1 %
+//! in speed and 0.3 deg in angle, the definition of "steady" of the synthetic truth), with no
+//! trend larger than that tolerance from one end to the other, away from the walls, the floor and the surface, and
+//! lasting at least `min_duration_s`. A trial without such a stretch is reported as never steady,
+//! with the reason, instead of with a biased number.
+//!
+//! On the segment, straight-line fits of X(t) and Z(t) give the velocity; standard errors come from
+//! batch means over five blocks (currents make the residuals correlated, so the white-noise formula
+//! alone would be too optimistic), and never less than the white-noise value.
+
+use serde::{Deserialize, Serialize};
+
+use crate::onboard::{Alignment, OnboardLog};
+use crate::track::{Quality, TrackRow};
+
+#[derive(Debug, Clone, Copy)]
+pub struct SegmentOptions {
+    /// Tank length and depth (m), for the wall, floor and surface margins.
+    pub tank: Option<(f64, f64)>,
+    pub wall_margin_m: f64,
+    pub window_s: f64,
+    pub min_duration_s: f64,
+    /// Floors of the steadiness tolerance: relative speed, and glide angle (deg).
+    pub speed_tolerance: f64,
+    pub angle_tolerance_deg: f64,
+}
+
+impl Default for SegmentOptions {
+    fn default() -> Self {
+        SegmentOptions { tank: None, wall_margin_m: 0.25, window_s: 1.0, min_duration_s: 3.0, speed_tolerance: 0.01, angle_tolerance_deg: 0.3 }
+    }
+}
+
+/// A value and its standard error.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Est {
+    pub value: f64,
+    pub se: f64,
+}
+
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct Steady {
+    pub t_from_s: f64,
+    pub t_to_s: f64,
+    pub frames: usize,
+    pub speed_m_s: Est,
+    pub glide_angle_deg: Est,
+    pub horizontal_speed_m_s: Est,
+    /// Downward positive.
+    pub vertical_speed_m_s: Est,
+    pub pitch_deg: Option<Est>,
+    pub log_pitch_deg: Option<Est>,
+    /// Pitch (video where measured, else log) minus glide angle.
+    pub alpha_deg: Option<Est>,
+    pub depth_from_m: f64,
+    pub depth_to_m: f64,
+    pub distance_m: f64,
+    pub duration_s: f64,
+}
+
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct PhaseSegment {
+    pub phase: String,
+    /// None when the phase never became steady; `reason` says why.
+    pub steady: Option<Steady>,
+    pub reason: Option<String>,
+}
+
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct SegmentResult {
+    pub descent: PhaseSegment,
+    pub ascent: PhaseSegment,
+    pub alignment: Option<Alignment>,
+}
+
+/// Least-squares line y = a + b t: (a, b, se of b, residual sd).
+fn line_fit(t: &[f64], y: &[f64]) -> Option<(f64, f64, f64, f64)> {
+    let n = t.len();
+    if n < 3 {
+        return None;
+    }
+    let tm = t.iter().sum::<f64>() / n as f64;
+    let ym = y.iter().sum::<f64>() / n as f64;
+    let stt: f64 = t.iter().map(|v| (v - tm).powi(2)).sum();
+    if stt <= 0.0 {
+        return None;
+    }
+    let b = t.iter().zip(y).map(|(a, c)| (a - tm) * (c - ym)).sum::<f64>() / stt;
+    let a = ym - b * tm;
+    let rss: f64 = t.iter().zip(y).map(|(ti, yi)| (yi - a - b * ti).powi(2)).sum();
+    let sd = (rss / (n - 2) as f64).sqrt();
+    Some((a, b, sd / stt.sqrt(), sd))
+}
+
+fn median(v: &[f64]) -> f64 {
+    let mut s = v.to_vec();
+    s.sort_by(|a, b| a.total_cmp(b));
+    let n = s.len();
+    if n == 0 {
+        return f64::NAN;
+    }
+    if n % 2 == 1 { s[n / 2] } else { 0.5 * (s[n / 2 - 1] + s[n / 2]) }
+}
+
+fn mean_se(v: &[f64]) -> Option<Est> {
+    let n = v.len();
+    if n < 2 {
+        return None;
+    }
+    let m = v.iter().sum::<f64>() / n as f64;
+    let sd = (v.iter().map(|x| (x - m).powi(2)).sum::<f64>() / (n - 1) as f64).sqrt();
+    Some(Est { value: m, se: batch_se(v, sd / (n as f64).sqrt()) })
+}
+
+/// Standard error of the mean by batch means over five blocks of `v`, at least `white`.
+fn batch_se(v: &[f64], white: f64) -> f64 {
+    let k = 5;
+    if v.len() < 5 * k {
+        return white;
+    }
+    let size = v.len() / k;
+    let b: Vec<f64> = (0..k).map(|i| v[i * size..(i + 1) * size].iter().sum::<f64>() / size as f64).collect();
+    let m = b.iter().sum::<f64>() / k as f64;
+    let sd = (b.iter().map(|x| (x - m).powi(2)).sum::<f64>() / (k - 1) as f64).sqrt();
+    (sd / (k as f64).sqrt()).max(white)
+}
+
+/// Standard error of a fitted velocity with correlated errors: the scatter of the slopes of five
+/// blocks holds the white position noise (k^3 times the whole fit's variance, for k blocks) and the
+/// slow velocity fluctuations (currents), whose variance of the mean falls as 1/k.
+fn slope_se(t: &[f64], y: &[f64], white: f64) -> f64 {
+    let k = 5usize;
+    let size = t.len() / k;
+    if size < 5 {
+        return white;
+    }
+    let b: Vec<f64> = (0..k).filter_map(|i| line_fit(&t[i * size..(i + 1) * size], &y[i * size..(i + 1) * size]).map(|f| f.1)).collect();
+    if b.len() < k {
+        return white;
+    }
+    let m = b.iter().sum::<f64>() / k as f64;
+    let var_b = b.iter().map(|x| (x - m).powi(2)).sum::<f64>() / (k - 1) as f64;
+    let slow = (var_b - (k as f64).powi(3) * white * white).max(0.0);
+    (white * white + slow / k as f64).sqrt()
+}
+
+/// A velocity estimate in a window around one frame.
+#[derive(Clone, Copy)]
+struct WinVel {
+    t: f64,
+    speed: f64,
+    angle: f64,
+    speed_sd: f64,
+    angle_sd: f64,
+}
+
+struct Good {
+    t: Vec<f64>,
+    x: Vec<f64>,
+    z: Vec<f64>,
+    pitch: Vec<Option<f64>>,
+}
+
+fn windowed(g: &Good, idx: &[usize], half: f64, frame_s: f64) -> Vec<(usize, WinVel)> {
+    let mut out = Vec::new();
+    let expected = (2.0 * half / frame_s).round();
+    let (mut lo, mut hi) = (0usize, 0usize);
+    for (k, &i) in idx.iter().enumerate() {
+        let t = g.t[i];
+        while g.t[idx[lo]] < t - half {
+            lo += 1;
+        }
+        while hi + 1 < idx.len() && g.t[idx[hi + 1]] <= t + half {
+            hi += 1;
+        }
+        let sel = &idx[lo..=hi];
+        if (sel.len() as f64) < 0.6 * expected {
+            continue;
+        }
+        let ts: Vec<f64> = sel.iter().map(|&j| g.t[j]).collect();
+        let xs: Vec<f64> = sel.iter().map(|&j| g.x[j]).collect();
+        let zs: Vec<f64> = sel.iter().map(|&j| g.z[j]).collect();
+        let (Some((_, vx, sx, _)), Some((_, vz, sz, _))) = (line_fit(&ts, &xs), line_fit(&ts, &zs)) else { continue };
+        let speed = vx.hypot(vz);
+        if speed <= 0.0 {
+            continue;
+        }
+        let angle = (-vz).atan2(vx).to_degrees();
+        let speed_sd = ((vx * sx).powi(2) + (vz * sz).powi(2)).sqrt() / speed;
+        let angle_sd = ((vz * sx).powi(2) + (vx * sz).powi(2)).sqrt() / (speed * speed) * 180.0 / std::f64::consts::PI;
+        out.push((k, WinVel { t, speed, angle, speed_sd, angle_sd }));
+    }
+    out
+}
+
+/// The longest stretch of window estimates (no time gap above `max_gap`) over which speed and glide
+/// angle each stay within +-tolerance of a common value (their range at most twice the tolerance).
+fn longest_constant(w: &[(usize, WinVel)], tol_v: f64, tol_a: f64, max_gap: f64) -> Option<(usize, usize)> {
+    let mut best: Option<(usize, usize)> = None;
+    let mut a = 0;
+    while a < w.len() {
+        let (mut lo_v, mut hi_v, mut lo_a, mut hi_a) = (w[a].1.speed, w[a].1.speed, w[a].1.angle, w[a].1.angle);
+        let mut b = a;
+        while b + 1 < w.len() && w[b + 1].1.t - w[b].1.t <= max_gap {
+            let n = &w[b + 1].1;
+            let (lv, hv, la, ha) = (lo_v.min(n.speed), hi_v.max(n.speed), lo_a.min(n.angle), hi_a.max(n.angle));
+            if hv - lv > 2.0 * tol_v || ha - la > 2.0 * tol_a {
+                break;
+            }
+            (lo_v, hi_v, lo_a, hi_a) = (lv, hv, la, ha);
+            b += 1;
+        }
+        if best.is_none_or(|(p, q)| w[b].1.t - w[a].1.t > w[q].1.t - w[p].1.t) {
+            best = Some((a, b));
+        }
+        a += 1;
+    }
+    best
+}
+
+fn find_steady(g: &Good, idx: &[usize], phase: &str, opts: &SegmentOptions, frame_s: f64, log: Option<(&OnboardLog, &Alignment)>) -> PhaseSegment {
+    let none = |reason: String| PhaseSegment { phase: phase.to_string(), steady: None, reason: Some(reason) };
+    if idx.len() < 10 {
+        return none(format!("the {phase} has only {} well-tracked frames", idx.len()));
+    }
+    let w = windowed(g, idx, 0.5 * opts.window_s, frame_s);
+    if w.len() < 5 {
+        return none(format!("the {phase} is too short or too broken for a velocity estimate"));
+    }
+    let noise_v = median(&w.iter().map(|v| v.1.speed_sd).collect::<Vec<_>>());
+    let noise_a = median(&w.iter().map(|v| v.1.angle_sd).collect::<Vec<_>>());
+    let ref_speed = median(&w.iter().map(|v| v.1.speed).collect::<Vec<_>>());
+    let tol_v = (4.0 * noise_v).max(opts.speed_tolerance * ref_speed);
+    let tol_a = (4.0 * noise_a).max(opts.angle_tolerance_deg);
+    let Some((a, b)) = longest_constant(&w, tol_v, tol_a, 0.5) else {
+        return none(format!("the {phase}'s velocity never stays constant"));
+    };
+    let mut a = a;
+    let (t0, t1) = (w[a].1.t, w[b].1.t);
+    if t1 - t0 < opts.min_duration_s {
+        return none(format!(
+            "never steady: the longest stretch of constant velocity in the {phase} lasts {:.1} s ({:.1} s needed)",
+            t1 - t0,
+            opts.min_duration_s
+        ));
+    }
+    // No trend across the stretch: while the speed or angle still drifts by more than the
+    // tolerance from one end to the other, the earliest part (the approach from the release or
+    // the turn) is trimmed.
+    loop {
+        let (t0, t1) = (w[a].1.t, w[b].1.t);
+        let wt: Vec<f64> = w[a..=b].iter().map(|v| v.1.t).collect();
+        let ws: Vec<f64> = w[a..=b].iter().map(|v| v.1.speed).collect();
+        let wa: Vec<f64> = w[a..=b].iter().map(|v| v.1.angle).collect();
+        let (Some((_, sv, _, _)), Some((_, sa, _, _))) = (line_fit(&wt, &ws), line_fit(&wt, &wa)) else { break };
+        let (dv, da) = (sv * (t1 - t0), sa * (t1 - t0));
+        if dv.abs() <= tol_v && da.abs() <= tol_a {
+            break;
+        }
+        if t1 - t0 < opts.min_duration_s {
+            return none(format!(
+                "never steady: the {phase}'s speed and angle still drift across its most constant stretch \
+                 (by {:.1} % and {:.2} deg over the last {:.1} s)",
+                100.0 * dv / median(&ws),
+                da,
+                t1 - t0
+            ));
+        }
+        a += ((b - a) / 20).max(1);
+    }
+    let (t0, t1) = (w[a].1.t, w[b].1.t);
+    if t1 - t0 < opts.min_duration_s {
+        return none(format!("never steady: the {phase}'s steady stretch lasts only {:.1} s", t1 - t0));
+    }
+    let sel: Vec<usize> = idx[w[a].0..=w[b].0].to_vec();
+    let ts: Vec<f64> = sel.iter().map(|&i| g.t[i]).collect();
+    let xs: Vec<f64> = sel.iter().map(|&i| g.x[i]).collect();
+    let zs: Vec<f64> = sel.iter().map(|&i| g.z[i]).collect();
+    let (Some((_, vx, sx, _)), Some((_, vz, sz, _))) = (line_fit(&ts, &xs), line_fit(&ts, &zs)) else {
+        return none(format!("the {phase}'s steady stretch cannot be fitted"));
+    };
+    let (sx, sz) = (slope_se(&ts, &xs, sx), slope_se(&ts, &zs, sz));
+    let speed = vx.hypot(vz);
+    let speed_se = ((vx * sx).powi(2) + (vz * sz).powi(2)).sqrt() / speed;
+    let angle = (-vz).atan2(vx).to_degrees();
+    let angle_se = ((vz * sx).powi(2) + (vx * sz).powi(2)).sqrt() / (speed * speed) * 180.0 / std::f64::consts::PI;
+    let pitches: Vec<f64> = sel.iter().filter_map(|&i| g.pitch[i]).collect();
+    let pitch = mean_se(&pitches);
+    let log_pitch = log.and_then(|(l, al)| {
+        let v: Vec<f64> = l
+            .samples
+            .iter()
+            .filter(|s| {
+                let tv = al.to_video(s.t_s);
+                tv >= ts[0] && tv <= ts[ts.len() - 1]
+            })
+            .filter_map(|s| s.pitch_deg)
+            .collect();
+        mean_se(&v)
+    });
+    let alpha = pitch.or(log_pitch).map(|p| Est { value: p.value - angle, se: p.se.hypot(angle_se) });
+    let steady = Steady {
+        t_from_s: ts[0],
+        t_to_s: ts[ts.len() - 1],
+        frames: sel.len(),
+        speed_m_s: Est { value: speed, se: speed_se },
+        glide_angle_deg: Est { value: angle, se: angle_se },
+        horizontal_speed_m_s: Est { value: vx, se: sx },
+        vertical_speed_m_s: Est { value: vz, se: sz },
+        pitch_deg: pitch,
+        log_pitch_deg: log_pitch,
+        alpha_deg: alpha,
+        depth_from_m: zs[0],
+        depth_to_m: zs[zs.len() - 1],
+        distance_m: xs[xs.len() - 1] - xs[0],
+        duration_s: ts[ts.len() - 1] - ts[0],
+    };
+    PhaseSegment { phase: phase.to_string(), steady: Some(steady), reason: None }
+}
+
+/// Finds the steady descent and ascent of one trial's track (and uses the aligned log's pitch and
+/// pump state where given).
+pub fn segment(rows: &[TrackRow], log: Option<(&OnboardLog, &Alignment)>, opts: &SegmentOptions) -> SegmentResult {
+    let frame_s = if rows.len() > 1 { (rows[rows.len() - 1].t_s - rows[0].t_s) / (rows.len() - 1) as f64 } else { 1.0 };
+    let mut g = Good { t: vec![], x: vec![], z: vec![], pitch: vec![] };
+    for r in rows.iter().filter(|r| r.quality == Quality::Ok) {
+        let (Some(x), Some(z)) = (r.x_m, r.z_m) else { continue };
+        if let Some((len, depth)) = opts.tank {
+            let m = opts.wall_margin_m;
+            if x < m || x > len - m || z < m || z > depth - m {
+                continue;
+            }
+        }
+        g.t.push(r.t_s);
+        g.x.push(x);
+        g.z.push(z);
+        g.pitch.push(r.pitch_deg);
+    }
+    let alignment = log.map(|l| *l.1);
+    if g.t.is_empty() {
+        let r = "no well-tracked frame away from the walls".to_string();
+        return SegmentResult {
+            descent: PhaseSegment { phase: "descent".into(), steady: None, reason: Some(r.clone()) },
+            ascent: PhaseSegment { phase: "ascent".into(), steady: None, reason: Some(r) },
+            alignment,
+        };
+    }
+    // The turn: from the log's pump where there is one, else the deepest tracked point.
+    let deepest = g.t[(0..g.z.len()).max_by(|&a, &b| g.z[a].total_cmp(&g.z[b])).unwrap_or(0)];
+    let (turn_start, turn_end) = match log {
+        Some((l, al)) => {
+            let on: Vec<f64> = l.samples.iter().filter(|s| s.pump.is_some_and(|p| p != 0.0)).map(|s| al.to_video(s.t_s)).collect();
+            match (on.first(), on.last()) {
+                (Some(&a), Some(&b)) => (a, b + opts.window_s),
+                _ => (deepest, deepest),
+            }
+        }
+        None => (deepest, deepest),
+    };
+    let desc: Vec<usize> = (0..g.t.len()).filter(|&i| g.t[i] < turn_start.min(deepest + 1e-9)).collect();
+    let asc: Vec<usize> = (0..g.t.len()).filter(|&i| g.t[i] > turn_end.max(deepest)).collect();
+    SegmentResult {
+        descent: find_steady(&g, &desc, "descent", opts, frame_s, log),
+        ascent: find_steady(&g, &asc, "ascent", opts, frame_s, log),
+        alignment,
+    }
+}
