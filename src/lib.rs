@@ -14,6 +14,7 @@ pub mod calib;
 pub mod camera;
 pub mod campaign;
 pub mod error;
+pub mod identify;
 pub mod model;
 pub mod onboard;
 pub mod plot;

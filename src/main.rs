@@ -199,6 +199,23 @@ enum Command {
         #[arg(long)]
         force: bool,
     },
+    /// Identify drag, lift and moment coefficients of a wing set from steady glides.
+    Identify {
+        /// segments.csv (or summary.csv) from `glidelab batch`.
+        #[arg(long)]
+        segments: PathBuf,
+        #[command(flatten)]
+        glider: GliderArgs,
+        /// Coefficients to fit (the others stay at the file's values).
+        #[arg(long, default_value = "cd0,cd_alpha2,cl0,cl_alpha,cm0,cm_alpha")]
+        fit: String,
+        /// Pitch measurements to use: any (video, else log), video, log or none.
+        #[arg(long, default_value = "any")]
+        pitch: String,
+        /// Output glider file with the identified wing set (TOML); a JSON report is written beside it.
+        #[arg(short, long)]
+        output: PathBuf,
+    },
     /// Simulate a whole tank campaign with known truth (videos, logs, calibration images).
     Synth {
         /// Campaign spec (TOML).
@@ -260,6 +277,7 @@ fn run(cli: &Cli) -> anyhow::Result<()> {
             cmd_calibrate(cli, board, plane.as_deref(), inputs, output, ros.as_deref(), diagnostics.as_deref(), detector)
         }
         Command::Map { calib, to_pixel, a, b } => cmd_map(cli, calib, *to_pixel, *a, *b),
+        Command::Identify { segments, glider, fit, pitch, output } => cmd_identify(cli, segments, glider, fit, pitch, output),
         Command::Segment { track, log, campaign } => cmd_segment(cli, track, log.as_deref(), campaign.as_deref()),
         Command::Batch { campaign, output, threads, force } => cmd_batch(cli, campaign, output.as_deref(), *threads, *force),
         Command::Track { video, calib, output, fps, pitch_offset, min_area, snapshots } => {
@@ -724,5 +742,30 @@ fn cmd_batch(cli: &Cli, campaign: &Path, output: Option<&Path>, threads: Option<
         println!("  FAILED {id}: {e}");
     }
     println!("results in {}: segments.csv, summary.csv, status.json", s.out.display());
+    Ok(())
+}
+
+fn cmd_identify(cli: &Cli, segments: &Path, ga: &GliderArgs, fit: &str, pitch: &str, output: &Path) -> anyhow::Result<()> {
+    use glidelab::identify::{identified_glider_toml, identify, load_measurements, parse_fit, IdentifyOptions, PitchSource};
+    let source = match pitch {
+        "any" => PitchSource::Any,
+        "video" => PitchSource::Video,
+        "log" => PitchSource::Log,
+        "none" => PitchSource::None,
+        other => anyhow::bail!("--pitch {other}: use any, video, log or none"),
+    };
+    let file = model::GliderFile::load(&ga.glider)?;
+    let data = load_measurements(segments, &ga.wing, source)?;
+    let opts = IdentifyOptions { fit: parse_fit(fit)?, ..Default::default() };
+    let id = identify(&file, &ga.wing, &data, &opts)?;
+    glidelab::table::write_atomic(output, identified_glider_toml(&file, &id, &segments.display().to_string()).as_bytes())?;
+    let report = serde_json::to_value(&id)?;
+    glidelab::table::write_atomic(&output.with_extension("json"), serde_json::to_string_pretty(&report)?.as_bytes())?;
+    if cli.json {
+        print_json(&report);
+        return Ok(());
+    }
+    print!("{}", glidelab::identify::describe(&id));
+    println!("glider file with the identified wing set: {} (report {})", output.display(), output.with_extension("json").display());
     Ok(())
 }
