@@ -5,7 +5,7 @@
 //! one-second window; the steady segment is the longest stretch where speed and glide angle stay
 //! within a tolerance of a common value (four times the window estimate's noise, and at least 1 %
 //! in speed and 0.3 deg in angle, the definition of "steady" of the synthetic truth), with no
-//! trend larger than that tolerance from one end to the other, away from the walls, the floor and the surface, and
+//! trend larger than three quarters of that tolerance from one end to the other, away from the walls, the floor and the surface, and
 //! lasting at least `min_duration_s`. A trial without such a stretch is reported as never steady,
 //! with the reason, instead of with a biased number.
 //!
@@ -249,8 +249,10 @@ fn find_steady(g: &Good, idx: &[usize], phase: &str, opts: &SegmentOptions, fram
             opts.min_duration_s
         ));
     }
-    // No trend across the stretch: while the speed or angle still drifts by more than the
-    // tolerance from one end to the other, the earliest part (the approach from the release or
+    // No trend across the stretch: while the speed or angle still drifts by more than three quarters
+    // of the tolerance from one end to the other (a glider still closing in on its steady glide; a
+    // stricter test than the tolerance itself, so that a nearly steady glide is not reported as
+    // steady with a biased speed), the earliest part (the approach from the release or
     // the turn) is trimmed.
     loop {
         let (t0, t1) = (w[a].1.t, w[b].1.t);
@@ -259,7 +261,7 @@ fn find_steady(g: &Good, idx: &[usize], phase: &str, opts: &SegmentOptions, fram
         let wa: Vec<f64> = w[a..=b].iter().map(|v| v.1.angle).collect();
         let (Some((_, sv, _, _)), Some((_, sa, _, _))) = (line_fit(&wt, &ws), line_fit(&wt, &wa)) else { break };
         let (dv, da) = (sv * (t1 - t0), sa * (t1 - t0));
-        if dv.abs() <= tol_v && da.abs() <= tol_a {
+        if dv.abs() <= 0.75 * tol_v && da.abs() <= 0.75 * tol_a {
             break;
         }
         if t1 - t0 < opts.min_duration_s {
