@@ -18,6 +18,7 @@ pub mod identify;
 pub mod model;
 pub mod onboard;
 pub mod plot;
+pub mod report;
 pub mod segment;
 pub mod synth;
 pub mod track;

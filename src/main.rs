@@ -216,6 +216,20 @@ enum Command {
         #[arg(short, long)]
         output: PathBuf,
     },
+    /// The whole pipeline: calibrate, track, segment, identify and write the report.
+    Run {
+        /// Campaign folder (with campaign.toml).
+        campaign: PathBuf,
+        /// Output folder (default reports/<campaign name>).
+        #[arg(short, long)]
+        output: Option<PathBuf>,
+        /// Trials processed at once (default: one per core).
+        #[arg(long)]
+        threads: Option<usize>,
+        /// Redo every step, even those whose outputs are newer than their inputs.
+        #[arg(long)]
+        force: bool,
+    },
     /// Simulate a whole tank campaign with known truth (videos, logs, calibration images).
     Synth {
         /// Campaign spec (TOML).
@@ -277,6 +291,7 @@ fn run(cli: &Cli) -> anyhow::Result<()> {
             cmd_calibrate(cli, board, plane.as_deref(), inputs, output, ros.as_deref(), diagnostics.as_deref(), detector)
         }
         Command::Map { calib, to_pixel, a, b } => cmd_map(cli, calib, *to_pixel, *a, *b),
+        Command::Run { campaign, output, threads, force } => cmd_run(cli, campaign, output.as_deref(), *threads, *force),
         Command::Identify { segments, glider, fit, pitch, output } => cmd_identify(cli, segments, glider, fit, pitch, output),
         Command::Segment { track, log, campaign } => cmd_segment(cli, track, log.as_deref(), campaign.as_deref()),
         Command::Batch { campaign, output, threads, force } => cmd_batch(cli, campaign, output.as_deref(), *threads, *force),
@@ -767,5 +782,40 @@ fn cmd_identify(cli: &Cli, segments: &Path, ga: &GliderArgs, fit: &str, pitch: &
     }
     print!("{}", glidelab::identify::describe(&id));
     println!("glider file with the identified wing set: {} (report {})", output.display(), output.with_extension("json").display());
+    Ok(())
+}
+
+fn cmd_run(cli: &Cli, campaign: &Path, output: Option<&Path>, threads: Option<usize>, force: bool) -> anyhow::Result<()> {
+    let c = glidelab::campaign::Campaign::load(campaign)?;
+    let out = output.map(Path::to_path_buf).unwrap_or_else(|| PathBuf::from("reports").join(&c.file.name));
+    let opts = glidelab::batch::BatchOptions { out, threads, progress: !cli.quiet && !cli.json, force };
+    let s = glidelab::report::run(&c, &opts)?;
+    if cli.json {
+        print_json(&serde_json::to_value(&s)?);
+        return Ok(());
+    }
+    let b = &s.batch;
+    println!(
+        "{}: {} trials ({} ok, {} failed, {} tracks reused) in {:.1} s; {} steady descents, {} steady ascents",
+        b.campaign, b.trials, b.ok, b.failed.len(), b.tracks_reused, b.seconds, b.steady_descents, b.steady_ascents
+    );
+    for (id, e) in &b.failed {
+        println!("  FAILED {id}: {e}");
+    }
+    for w in &s.wings {
+        match &w.identification {
+            None => println!("wing {}: not identified: {}", w.wing, w.error.as_deref().unwrap_or("")),
+            Some(id) => {
+                println!("wing {}: {} steady glides at {} settings, chi^2/dof {:.2}", w.wing, id.measurements, id.settings, id.chi2_per_dof);
+                let truth = s.truth.as_ref().and_then(|t| t.wings.get(&w.wing)).map(|x| x.to_array());
+                println!("  coefficient   identified     95 % interval             prior{}", if truth.is_some() { "       truth" } else { "" });
+                for (i, c) in id.coefficients.iter().enumerate() {
+                    let t = truth.map(|t| format!("  {:>10.5}", t[i])).unwrap_or_default();
+                    println!("  {:<10} {:>12.5}   [{:>9.5}, {:>9.5}]   {:>9.5}{t}", c.name, c.value, c.ci_low, c.ci_high, c.prior);
+                }
+            }
+        }
+    }
+    println!("report: {}", s.report.display());
     Ok(())
 }

@@ -110,3 +110,170 @@ where
             .map_err(|e| e.to_string())?;
         root.present().map_err(|e| e.to_string())
 }
+
+/// How a series is drawn.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Style {
+    Line,
+    Dashed,
+    /// Markers with vertical error bars (the third value of each point is the half-height).
+    Points,
+    /// A thick line, for highlighting part of another series.
+    Thick,
+}
+
+/// One series of a panel: (x, y, error) points.
+#[derive(Debug, Clone)]
+pub struct Series {
+    pub label: String,
+    pub colour: RGBColor,
+    pub style: Style,
+    pub points: Vec<(f64, f64, f64)>,
+}
+
+/// One chart of a figure.
+#[derive(Debug, Clone, Default)]
+pub struct Panel {
+    pub title: String,
+    pub x_label: String,
+    pub y_label: String,
+    pub series: Vec<Series>,
+    /// Draw the y axis downwards (depth).
+    pub y_down: bool,
+}
+
+fn range(vals: impl Iterator<Item = f64>) -> (f64, f64) {
+    let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
+    for v in vals.filter(|v| v.is_finite()) {
+        lo = lo.min(v);
+        hi = hi.max(v);
+    }
+    if !lo.is_finite() {
+        return (0.0, 1.0);
+    }
+    let pad = ((hi - lo) * 0.08).max(1e-9 + (hi.abs() + lo.abs()) * 0.01);
+    (lo - pad, hi + pad)
+}
+
+/// Draws panels in a grid of `cols` columns into `stem.png` and `stem.svg` (atomically).
+pub fn panels(stem: &Path, title: &str, panels: &[Panel], cols: usize, panel_size: (u32, u32)) -> Result<()> {
+    init_fonts();
+    let cols = cols.max(1);
+    let rows = panels.len().div_ceil(cols).max(1);
+    let size = (panel_size.0 * cols as u32, panel_size.1 * rows as u32 + if title.is_empty() { 0 } else { 40 });
+    let png = stem.with_extension("png");
+    let svg = stem.with_extension("svg");
+    if let Some(d) = png.parent() {
+        std::fs::create_dir_all(d).map_err(|e| Error::io(d, e.to_string()))?;
+    }
+    let tmp_png = stem.with_extension("png.part.png");
+    let tmp_svg = stem.with_extension("svg.part.svg");
+    draw_panels(BitMapBackend::new(&tmp_png, size).into_drawing_area(), title, panels, rows, cols).map_err(|e| err(&png, e))?;
+    draw_panels(SVGBackend::new(&tmp_svg, size).into_drawing_area(), title, panels, rows, cols).map_err(|e| err(&svg, e))?;
+    std::fs::rename(&tmp_png, &png).map_err(|e| Error::io(&png, e.to_string()))?;
+    std::fs::rename(&tmp_svg, &svg).map_err(|e| Error::io(&svg, e.to_string()))?;
+    Ok(())
+}
+
+fn draw_panels<DB: DrawingBackend>(
+    root: DrawingArea<DB, plotters::coord::Shift>,
+    title: &str,
+    panels: &[Panel],
+    rows: usize,
+    cols: usize,
+) -> std::result::Result<(), String>
+where
+    DB::ErrorType: 'static,
+{
+    let e = |x: plotters::drawing::DrawingAreaErrorKind<DB::ErrorType>| x.to_string();
+    root.fill(&WHITE).map_err(e)?;
+    let area = if title.is_empty() { root.clone() } else { root.titled(title, ("sans-serif", 26)).map_err(e)? };
+    let cells = area.split_evenly((rows, cols));
+    for (p, cell) in panels.iter().zip(cells.iter()) {
+        let (x0, x1) = range(p.series.iter().flat_map(|s| s.points.iter().map(|q| q.0)));
+        let (y0, y1) = range(p.series.iter().flat_map(|s| s.points.iter().flat_map(|q| [q.1 - q.2, q.1 + q.2])));
+        let yr = if p.y_down { y1..y0 } else { y0..y1 };
+        let mut chart = ChartBuilder::on(cell)
+            .caption(&p.title, ("sans-serif", 19))
+            .margin(10)
+            .x_label_area_size(44)
+            .y_label_area_size(66)
+            .build_cartesian_2d(x0..x1, yr)
+            .map_err(e)?;
+        chart
+            .configure_mesh()
+            .x_desc(p.x_label.as_str())
+            .y_desc(p.y_label.as_str())
+            .label_style(("sans-serif", 14))
+            .axis_desc_style(("sans-serif", 16))
+            .light_line_style(RGBColor(235, 235, 235))
+            .draw()
+            .map_err(e)?;
+        for s in &p.series {
+            let c = s.colour;
+            let pts: Vec<(f64, f64)> = s.points.iter().map(|q| (q.0, q.1)).collect();
+            match s.style {
+                Style::Line | Style::Thick => {
+                    let w = if s.style == Style::Thick { 5 } else { 2 };
+                    chart
+                        .draw_series(LineSeries::new(pts, c.stroke_width(w)))
+                        .map_err(e)?
+                        .label(s.label.as_str())
+                        .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 22, y)], c.stroke_width(w)));
+                }
+                Style::Dashed => {
+                    // Short segments every other step along the curve.
+                    let segs: Vec<Vec<(f64, f64)>> = pts.windows(2).step_by(2).map(|w| w.to_vec()).collect();
+                    chart
+                        .draw_series(segs.into_iter().map(|seg| PathElement::new(seg, c.stroke_width(2))))
+                        .map_err(e)?
+                        .label(s.label.as_str())
+                        .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 8, y), (x + 14, y), (x + 22, y)], c.stroke_width(1)));
+                }
+                Style::Points => {
+                    chart
+                        .draw_series(s.points.iter().map(|&(x, y, h)| ErrorBar::new_vertical(x, y - h, y, y + h, c.stroke_width(2), 8)))
+                        .map_err(e)?;
+                    chart
+                        .draw_series(s.points.iter().map(|&(x, y, _)| Circle::new((x, y), 4, c.filled())))
+                        .map_err(e)?
+                        .label(s.label.as_str())
+                        .legend(move |(x, y)| Circle::new((x + 11, y), 4, c.filled()));
+                }
+            }
+        }
+        if p.series.iter().any(|s| !s.label.is_empty()) {
+            // The legend goes into the corner with the fewest data.
+            let corner = |right: bool, top: bool| {
+                p.series
+                    .iter()
+                    .flat_map(|s| s.points.iter())
+                    .filter(|q| {
+                        let sx = (q.0 - x0) / (x1 - x0);
+                        let sy = if p.y_down { (q.1 - y0) / (y1 - y0) } else { (y1 - q.1) / (y1 - y0) };
+                        (if right { sx > 0.5 } else { sx < 0.5 }) && (if top { sy < 0.4 } else { sy > 0.6 })
+                    })
+                    .count()
+            };
+            let pos = [
+                (corner(true, true), SeriesLabelPosition::UpperRight),
+                (corner(false, true), SeriesLabelPosition::UpperLeft),
+                (corner(true, false), SeriesLabelPosition::LowerRight),
+                (corner(false, false), SeriesLabelPosition::LowerLeft),
+            ]
+            .into_iter()
+            .min_by_key(|c| c.0)
+            .map(|c| c.1)
+            .unwrap_or(SeriesLabelPosition::UpperRight);
+            chart
+                .configure_series_labels()
+                .label_font(("sans-serif", 13))
+                .background_style(WHITE.mix(0.85))
+                .border_style(RGBColor(160, 160, 160))
+                .position(pos)
+                .draw()
+                .map_err(e)?;
+        }
+    }
+    root.present().map_err(e)
+}

@@ -174,7 +174,7 @@ fn video_shows_the_glider_where_the_truth_says() {
 #[test]
 fn truth_steady_solution_equals_solve() {
     let dir = tiny();
-    let g = GliderFile::load(&dir.join("glider.toml")).unwrap();
+    let g = GliderFile::load(&dir.join("truth/glider.toml")).unwrap();
     let s = read_frame(&dir.join("truth/steady.csv")).unwrap();
     let wings: Vec<String> = col_str(&s, "wing");
     let (m0, rp1, v, ga) = (col_f64(&s, "m0_kg"), col_f64(&s, "rp1_m"), col_f64(&s, "speed_m_s"), col_f64(&s, "glide_angle_deg"));

@@ -12,6 +12,7 @@
 //! calib/board.toml  calib/view_01.png ...  calib/plane.png
 //! trials/<id>/video.avi  trials/<id>/log.csv
 //! truth/camera.yaml  truth/plane.toml  truth/calib_views.csv  truth/calib_corners.csv
+//! truth/glider.toml (the true coefficients; glider.toml holds a prior guess)
 //! truth/steady.csv  truth/trials/<id>/frames.csv
 //! ```
 
@@ -680,6 +681,21 @@ fn write_log(spec: &CampaignSpec, g: &crate::model::Glider, plan: &TrialPlan, ru
     write_atomic(path, text.as_bytes())
 }
 
+/// The glider with every wing set's coefficients moved off the truth by fixed amounts (drag +25 %
+/// and -20 %, lift slope +15 %, moment slope -15 %, small offsets for cl0 and cm0).
+pub fn prior_guess(g: &crate::model::GliderFile) -> crate::model::GliderFile {
+    let mut p = g.clone();
+    for w in p.wings.values_mut() {
+        w.cd0 *= 1.25;
+        w.cd_alpha2 *= 0.8;
+        w.cl0 += 0.02;
+        w.cl_alpha *= 1.15;
+        w.cm0 += 0.005;
+        w.cm_alpha *= 0.85;
+    }
+    p
+}
+
 /// campaign.toml, trials.csv, glider.toml and truth/steady.csv.
 fn write_campaign_files(
     campaign: &Campaign,
@@ -691,7 +707,10 @@ fn write_campaign_files(
 ) -> Result<()> {
     let spec = &campaign.spec;
     let ext = spec::video_extension(&spec.camera.codec);
-    write_atomic(&dir.join("glider.toml"), campaign.glider.to_toml().as_bytes())?;
+    // The lab's glider file holds a prior guess of the coefficients (as from a design study), not
+    // the truth, which goes to truth/glider.toml: identification must get there from the data.
+    write_atomic(&dir.join("glider.toml"), prior_guess(&campaign.glider).to_toml().as_bytes())?;
+    write_atomic(&dir.join("truth").join("glider.toml"), campaign.glider.to_toml().as_bytes())?;
     let wings: Vec<String> = {
         let mut w: Vec<String> = plans.iter().map(|p| p.wing.clone()).collect();
         w.dedup();
