@@ -4,10 +4,9 @@
 SHELL := /bin/bash
 CARGO ?= cargo
 SYSTEM_PACKAGES := libopencv-dev clang libclang-dev pkg-config
-GLIDER := datasets/gliders/reference-miniature.toml
 RUN := $(CARGO) run --quiet --bin glidelab --
 
-.PHONY: all deps build demo test bench clean
+.PHONY: all deps build demo report-check test bench clean
 
 all: build
 
@@ -26,15 +25,24 @@ deps:
 build: deps
 	$(CARGO) build
 
-# The demo: steady glides (Table I) and the scaling analysis (Table II) of the reference glider,
-# both wing sets.
+# The demo: the whole pipeline on the built-in demo campaign. The campaign (30 trials of both wing
+# sets, videos, logs and calibration images, 1.8 GB) is synthesised into datasets/demo/ the first
+# time; then `glidelab run` calibrates, tracks, segments, identifies and writes reports/demo/.
+DEMO_DIR := datasets/demo
 demo: build
-	@for wing in large small; do \
-	  echo; echo "== Steady glides, $$wing wings (the paper's Table I) =="; \
-	  $(RUN) scan --glider $(GLIDER) --wing $$wing --m0 10g:30g:3 --rp1 2mm:8mm:4 || exit 1; \
-	  echo; echo "== Scaling, $$wing wings (the paper's Table II) =="; \
-	  $(RUN) scale --glider $(GLIDER) --wing $$wing --m0 20g --rp1 6mm --scales 0.5,1,2,4 || exit 1; \
-	done
+	@if [ ! -f $(DEMO_DIR)/trials.csv ]; then \
+	  echo "glidelab: synthesising the demo campaign into $(DEMO_DIR) (about 9 minutes on 2 cores)"; \
+	  $(RUN) synth datasets/demo.toml -o $(DEMO_DIR) || exit 1; \
+	fi
+	$(RUN) run $(DEMO_DIR) -o reports/demo
+
+# A screenshot of the demo report in headless Chromium (installed with apt-get when missing).
+report-check:
+	@command -v chromium >/dev/null || { sudo=""; [ "$$(id -u)" = 0 ] || sudo=sudo; \
+	  $$sudo apt-get update -qq && DEBIAN_FRONTEND=noninteractive $$sudo apt-get install -y -qq chromium >/dev/null; }
+	chromium --headless --no-sandbox --disable-gpu --hide-scrollbars --window-size=1300,4000 \
+	  --screenshot=reports/demo/screenshot.png file://$(CURDIR)/reports/demo/index.html
+	@echo "screenshot: reports/demo/screenshot.png"
 
 test: deps
 	$(CARGO) test

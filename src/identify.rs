@@ -565,17 +565,19 @@ pub fn identify(file: &GliderFile, wing: &str, data: &[Measurement], opts: &Iden
             }
         })
         .collect();
+    let mut pairs = Vec::new();
     for a in 0..fit.len() {
         for b in a + 1..fit.len() {
             if correlation[a][b].abs() > 0.99 {
-                undetermined.push(format!(
-                    "{} and {} are correlated at {:+.3}: the campaign determines a combination of the two much better than either",
-                    COEFFICIENT_NAMES[fit[a]],
-                    COEFFICIENT_NAMES[fit[b]],
-                    correlation[a][b]
-                ));
+                pairs.push(format!("{} and {} ({:+.3})", COEFFICIENT_NAMES[fit[a]], COEFFICIENT_NAMES[fit[b]], correlation[a][b]));
             }
         }
+    }
+    if !pairs.is_empty() {
+        undetermined.push(format!(
+            "strongly correlated (|r| > 0.99), so the campaign determines combinations of them much better than each: {}",
+            pairs.join(", ")
+        ));
     }
     for c in coefficients.iter().filter(|c| c.fitted && c.ci_low < 0.0 && c.ci_high > 0.0) {
         undetermined.push(format!("{} cannot be told from zero (95 % interval {:.4} to {:.4})", c.name, c.ci_low, c.ci_high));

@@ -45,7 +45,7 @@ pub use planemap::PlaneMap;
 
 /// Frames sampled for the median background. OpenCV's FFmpeg backend decodes about 17 frames per
 /// seek, so this is a compromise between a robust median and the cost of seeking in short videos.
-pub const BACKGROUND_SAMPLES: usize = 9;
+pub const BACKGROUND_SAMPLES: usize = 7;
 
 fn cv(e: opencv::Error) -> Error {
     Error::input(format!("OpenCV: {e}"))
@@ -720,6 +720,7 @@ pub fn track_video(path: &Path, cam: &PlaneCamera, opts: &TrackOptions) -> Resul
     let count = cap.get(videoio::CAP_PROP_FRAME_COUNT).map_err(cv)?;
     let count = (count.is_finite() && count >= 1.0).then_some(count as usize);
     let (bg, nbg) = median_background(&mut cap, count, path)?;
+
     let (w, h) = (cam.intrinsics.width_px as i32, cam.intrinsics.height_px as i32);
     if bg.cols() != w || bg.rows() != h {
         return Err(Error::file(
@@ -745,48 +746,78 @@ pub fn track_video(path: &Path, cam: &PlaneCamera, opts: &TrackOptions) -> Resul
     let snap_every = ((opts.snapshot_interval_s * fps).round() as usize).max(1);
     let mut snap: Option<Mat> = opts.snapshots.as_ref().map(|_| bg.try_clone()).transpose().map_err(cv)?;
     let mut rows = Vec::with_capacity(count.unwrap_or(1024));
-    let mut frame = Mat::default();
     let mut gains = Vec::new();
     let mut truncated = None;
     let mut n = 0usize;
-    loop {
-        match cap.read(&mut frame) {
-            Ok(true) if !frame.empty() => {}
-            Ok(_) => break,
-            Err(e) => {
-                truncated = Some(format!("frame {n} could not be decoded ({e}); tracked frames 0 to {}", n.saturating_sub(1)));
+    // Decoding runs on its own thread, a few frames ahead of the tracking, so that on a machine with
+    // two cores the tracking hides behind the decoding. Frames go round between the two threads
+    // through a fixed set of buffers, so memory stays constant.
+    let (full_tx, full_rx) = std::sync::mpsc::sync_channel::<std::result::Result<Mat, String>>(3);
+    let (free_tx, free_rx) = std::sync::mpsc::channel::<Mat>();
+    for _ in 0..5 {
+        let _ = free_tx.send(Mat::default());
+    }
+    std::thread::scope(|scope| -> Result<()> {
+        scope.spawn(move || {
+            while let Ok(mut m) = free_rx.recv() {
+                match cap.read(&mut m) {
+                    Ok(true) if !m.empty() => {
+                        if full_tx.send(Ok(m)).is_err() {
+                            break;
+                        }
+                    }
+                    Ok(_) => break,
+                    Err(e) => {
+                        let _ = full_tx.send(Err(e.to_string()));
+                        break;
+                    }
+                }
+            }
+        });
+        let (full_rx, free_tx) = (full_rx, free_tx);
+        for item in full_rx.iter() {
+            let frame = match item {
+                Ok(f) => f,
+                Err(e) => {
+                    truncated = Some(format!("frame {n} could not be decoded ({e}); tracked frames 0 to {}", n.saturating_sub(1)));
+                    break;
+                }
+            };
+            let grey = to_grey(&frame)?;
+            let _ = free_tx.send(frame);
+            if grey.cols() != w || grey.rows() != h {
+                truncated = Some(format!("frame {n} has a different size ({}x{}); stopped there", grey.cols(), grey.rows()));
                 break;
             }
-        }
-        let grey = to_grey(&frame)?;
-        if grey.cols() != w || grey.rows() != h {
-            truncated = Some(format!("frame {n} has a different size ({}x{}); stopped there", grey.cols(), grey.rows()));
-            break;
-        }
-        let g = grey.data_bytes().map_err(cv)?;
-        let gain = frame_gain(g, &bgd, w as usize, &mut gains);
-        let (m, quality, pitch) = tracker.step(g, &bgd, gain, bg_level)?;
-        if let (Some(s), Some(_)) = (snap.as_mut(), m.as_ref()) {
-            if n % snap_every == 0 && quality == Quality::Ok {
-                let mut out = Mat::default();
-                cvcore::min(&*s, &grey, &mut out).map_err(cv)?;
-                *s = out;
+            let g = grey.data_bytes().map_err(cv)?;
+            let gain = frame_gain(g, &bgd, w as usize, &mut gains);
+            let (m, quality, pitch) = tracker.step(g, &bgd, gain, bg_level)?;
+            if let (Some(s), Some(_)) = (snap.as_mut(), m.as_ref()) {
+                if n % snap_every == 0 && quality == Quality::Ok {
+                    let mut out = Mat::default();
+                    cvcore::min(&*s, &grey, &mut out).map_err(cv)?;
+                    *s = out;
+                }
             }
+            rows.push(TrackRow {
+                frame: n,
+                t_s: n as f64 / fps,
+                u_px: m.as_ref().map(|m| m.u),
+                v_px: m.as_ref().map(|m| m.v),
+                x_m: m.as_ref().map(|m| m.x),
+                z_m: m.as_ref().map(|m| m.z),
+                pitch_deg: pitch,
+                area_px: m.as_ref().map(|m| m.area_px),
+                quality,
+            });
+            n += 1;
+            bar.inc(1);
         }
-        rows.push(TrackRow {
-            frame: n,
-            t_s: n as f64 / fps,
-            u_px: m.as_ref().map(|m| m.u),
-            v_px: m.as_ref().map(|m| m.v),
-            x_m: m.as_ref().map(|m| m.x),
-            z_m: m.as_ref().map(|m| m.z),
-            pitch_deg: pitch,
-            area_px: m.as_ref().map(|m| m.area_px),
-            quality,
-        });
-        n += 1;
-        bar.inc(1);
-    }
+        // Dropping both ends stops the decoder wherever it waits.
+        drop(full_rx);
+        drop(free_tx);
+        Ok(())
+    })?;
     bar.finish_and_clear();
     if n == 0 {
         return Err(Error::file(path, "no frame of this video can be decoded"));
