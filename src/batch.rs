@@ -22,7 +22,7 @@ use crate::campaign::{Campaign, LogMapping, TrialEntry};
 use crate::error::{Error, Result};
 use crate::model::GliderFile;
 use crate::onboard::{align, read_log};
-use crate::segment::{segment, PhaseSegment, SegmentOptions, SegmentResult};
+use crate::segment::{segment, PhaseSegment, SegmentResult};
 use crate::table::{self, write_atomic, Table};
 use crate::track::{read_track, track_video, write_track, TrackSummary};
 
@@ -52,7 +52,7 @@ pub struct TrialStatus {
     pub track_seconds: Option<f64>,
 }
 
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct CalibrationReport {
     pub rms_px: f64,
     pub fx_px: f64,
@@ -107,28 +107,8 @@ fn calibrate_once(c: &Campaign, out: &Path, force: bool) -> Result<(PlaneCamera,
     let refs: Vec<&Path> = inputs.iter().map(PathBuf::as_path).collect();
     if !force && fresh(&cam_path, &refs) && fresh(&rep_path, &refs) {
         let text = std::fs::read_to_string(&rep_path).map_err(|e| Error::io(&rep_path, e.to_string()))?;
-        let v: serde_json::Value = serde_json::from_str(&text).map_err(|e| Error::file(&rep_path, e.to_string()))?;
-        let f = |k: &str| v[k].as_f64().unwrap_or(f64::NAN);
-        let mut d = [0.0; 5];
-        for (i, x) in d.iter_mut().enumerate() {
-            *x = v["distortion"][i].as_f64().unwrap_or(0.0);
-        }
-        let rejected = v["views_rejected"]
-            .as_array()
-            .map(|a| a.iter().map(|r| (r[0].as_str().unwrap_or("").to_string(), r[1].as_str().unwrap_or("").to_string())).collect())
-            .unwrap_or_default();
-        let rep = CalibrationReport {
-            rms_px: f("rms_px"),
-            fx_px: f("fx_px"),
-            fy_px: f("fy_px"),
-            cx_px: f("cx_px"),
-            cy_px: f("cy_px"),
-            distortion: d,
-            views_used: v["views_used"].as_u64().unwrap_or(0) as usize,
-            views_rejected: rejected,
-            plane_rms_px: v["plane_rms_px"].as_f64(),
-            reused: true,
-        };
+        let mut rep: CalibrationReport = serde_json::from_str(&text).map_err(|e| Error::file(&rep_path, e.to_string()))?;
+        rep.reused = true;
         return Ok((PlaneCamera::read(&cam_path)?, rep));
     }
     let board = c.board()?;
@@ -200,22 +180,16 @@ fn run_trial(
             rows
         };
         status.frames = Some(rows.len());
-        let frame_s = if rows.len() > 1 { rows[1].t_s - rows[0].t_s } else { 1.0 / 30.0 };
         let log = match &t.log {
             Some(p) => {
                 let log = read_log(p, mapping, rho_g).map_err(|e| Error::input(format!("trial {}: {e}", t.trial_id)))?;
                 status.warnings.extend(log.warnings.iter().cloned());
-                let al = align(&log, &rows, frame_s, 60.0).map_err(|e| Error::input(format!("trial {}: log {}: {e}", t.trial_id, p.display())))?;
+                let al = align(&log, &rows).map_err(|e| Error::input(format!("trial {}: log {}: {e}", t.trial_id, p.display())))?;
                 Some((log, al))
             }
             None => None,
         };
-        let opts = SegmentOptions {
-            tank: c.file.tank.map(|k| (k.length_m, k.depth_m)),
-            wall_margin_m: c.file.tank.map(|k| k.wall_margin_m).unwrap_or(0.25),
-            ..Default::default()
-        };
-        let seg = segment(&rows, log.as_ref().map(|(l, a)| (l, a)), &opts);
+        let seg = segment(&rows, log.as_ref().map(|(l, a)| (l, a)), &c.segment_options());
         write_atomic(&dir.join("segment.json"), serde_json::to_string_pretty(&seg).unwrap_or_default().as_bytes())?;
         Ok(seg)
     })();
@@ -313,8 +287,8 @@ pub fn run_batch(c: &Campaign, opts: &BatchOptions) -> Result<BatchSummary> {
     let (cam, calibration) = calibrate_once(c, out, opts.force)?;
     let cam_path = out.join("camera.yaml");
     let glider = GliderFile::load(&c.glider_path())?;
-    let rho_g = glider.environment.water_density_kg_m3 * glider.environment.gravity_m_s2;
-    let mapping = c.file.log.clone().unwrap_or_else(LogMapping::standard);
+    let rho_g = glider.environment.rho_g();
+    let mapping = c.log_mapping();
     let threads = opts.threads.unwrap_or_else(rayon::current_num_threads).max(1);
     let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().map_err(|e| Error::input(e.to_string()))?;
     // Trials run in parallel; OpenCV's own threads would only compete with them.

@@ -197,6 +197,21 @@ impl Campaign {
         calib::calibrate(&board, &inputs, Some(&plane), opts)
     }
 
+    /// The onboard logs' column mapping (campaign.toml `[log]`, else the one `synth` writes).
+    pub fn log_mapping(&self) -> LogMapping {
+        self.file.log.clone().unwrap_or_else(LogMapping::standard)
+    }
+
+    /// The steady-segment options campaign.toml's `[tank]` sets.
+    pub fn segment_options(&self) -> crate::segment::SegmentOptions {
+        let mut o = crate::segment::SegmentOptions::default();
+        if let Some(k) = self.file.tank {
+            o.tank = Some((k.length_m, k.depth_m));
+            o.wall_margin_m = k.wall_margin_m;
+        }
+        o
+    }
+
     /// The tracking options campaign.toml sets.
     pub fn track_options(&self) -> crate::track::TrackOptions {
         let mut o = crate::track::TrackOptions { fps: self.file.fps, pitch_offset_deg: self.file.track.pitch_offset_deg, ..Default::default() };

@@ -665,12 +665,7 @@ fn cmd_segment(cli: &Cli, track: &Path, log: Option<&Path>, campaign: Option<&Pa
         Some(p) => {
             let c = Campaign::load(p)?;
             let g = glidelab::model::GliderFile::load(&c.glider_path())?;
-            let opts = SegmentOptions {
-                tank: c.file.tank.map(|k| (k.length_m, k.depth_m)),
-                wall_margin_m: c.file.tank.map(|k| k.wall_margin_m).unwrap_or(0.25),
-                ..Default::default()
-            };
-            (c.file.log.clone().unwrap_or_else(LogMapping::standard), g.environment.water_density_kg_m3 * g.environment.gravity_m_s2, opts)
+            (c.log_mapping(), g.environment.rho_g(), c.segment_options())
         }
         None => (LogMapping::standard(), 1000.0 * 9.81, SegmentOptions::default()),
     };
@@ -680,8 +675,7 @@ fn cmd_segment(cli: &Cli, track: &Path, log: Option<&Path>, campaign: Option<&Pa
             for w in &l.warnings {
                 eprintln!("warning: {w}");
             }
-            let frame_s = if rows.len() > 1 { rows[1].t_s - rows[0].t_s } else { 1.0 / 30.0 };
-            let a = glidelab::onboard::align(&l, &rows, frame_s, 60.0)?;
+            let a = glidelab::onboard::align(&l, &rows)?;
             Some((l, a))
         }
         None => None,
@@ -726,10 +720,22 @@ fn cmd_segment(cli: &Cli, track: &Path, log: Option<&Path>, campaign: Option<&Pa
     Ok(())
 }
 
-fn cmd_batch(cli: &Cli, campaign: &Path, output: Option<&Path>, threads: Option<usize>, force: bool) -> anyhow::Result<()> {
+/// The campaign of `batch` and `run`, and their options (output under reports/<name> by default).
+fn campaign_job(
+    cli: &Cli,
+    campaign: &Path,
+    output: Option<&Path>,
+    threads: Option<usize>,
+    force: bool,
+) -> anyhow::Result<(glidelab::campaign::Campaign, glidelab::batch::BatchOptions)> {
     let c = glidelab::campaign::Campaign::load(campaign)?;
     let out = output.map(Path::to_path_buf).unwrap_or_else(|| PathBuf::from("reports").join(&c.file.name));
     let opts = glidelab::batch::BatchOptions { out, threads, progress: !cli.quiet && !cli.json, force };
+    Ok((c, opts))
+}
+
+fn cmd_batch(cli: &Cli, campaign: &Path, output: Option<&Path>, threads: Option<usize>, force: bool) -> anyhow::Result<()> {
+    let (c, opts) = campaign_job(cli, campaign, output, threads, force)?;
     let s = glidelab::batch::run_batch(&c, &opts)?;
     if cli.json {
         print_json(&serde_json::to_value(&s)?);
@@ -786,9 +792,7 @@ fn cmd_identify(cli: &Cli, segments: &Path, ga: &GliderArgs, fit: &str, pitch: &
 }
 
 fn cmd_run(cli: &Cli, campaign: &Path, output: Option<&Path>, threads: Option<usize>, force: bool) -> anyhow::Result<()> {
-    let c = glidelab::campaign::Campaign::load(campaign)?;
-    let out = output.map(Path::to_path_buf).unwrap_or_else(|| PathBuf::from("reports").join(&c.file.name));
-    let opts = glidelab::batch::BatchOptions { out, threads, progress: !cli.quiet && !cli.json, force };
+    let (c, opts) = campaign_job(cli, campaign, output, threads, force)?;
     let s = glidelab::report::run(&c, &opts)?;
     if cli.json {
         print_json(&serde_json::to_value(&s)?);

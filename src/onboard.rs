@@ -251,9 +251,13 @@ impl CostFunction for ClockFit<'_> {
     }
 }
 
-/// Finds the log's clock offset (and drift, for trials longer than `drift_after_s`) by matching
+/// Tracked stretches longer than this (s) also fit the log clock's drift.
+pub const DRIFT_AFTER_S: f64 = 60.0;
+
+/// Finds the log's clock offset (and drift, for tracks longer than [`DRIFT_AFTER_S`]) by matching
 /// its depths with the video's: a scan over offsets one video frame apart, then Nelder-Mead.
-pub fn align(log: &OnboardLog, rows: &[TrackRow], frame_s: f64, drift_after_s: f64) -> Result<Alignment> {
+pub fn align(log: &OnboardLog, rows: &[TrackRow]) -> Result<Alignment> {
+    let frame_s = if rows.len() > 1 { rows[1].t_s - rows[0].t_s } else { 1.0 / 30.0 };
     let video = DepthTrack::new(rows);
     let (v0, v1) = video.span().ok_or_else(|| Error::input("no tracked frames to align the log with"))?;
     let pts: Vec<(f64, f64)> = log.samples.iter().filter_map(|s| s.depth_m.map(|d| (s.t_s, d))).collect();
@@ -276,7 +280,7 @@ pub fn align(log: &OnboardLog, rows: &[TrackRow], frame_s: f64, drift_after_s: f
         off += step;
     }
     let (start, _) = best.ok_or_else(|| Error::input("the log and the video do not overlap in time for any clock offset"))?;
-    let fit_drift = (v1 - v0) > drift_after_s;
+    let fit_drift = (v1 - v0) > DRIFT_AFTER_S;
     let simplex = if fit_drift {
         vec![vec![start, 0.0], vec![start + step, 0.0], vec![start, 1.0]]
     } else {

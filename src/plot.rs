@@ -46,18 +46,34 @@ fn err(path: &Path, e: impl std::fmt::Display) -> Error {
 /// Scatter of reprojection residuals (du, dv) in px, coloured by view, with the RMS circle;
 /// written to `stem.png` and `stem.svg`.
 pub fn residual_scatter(stem: &Path, title: &str, points: &[(usize, f64, f64)], rms: f64) -> Result<()> {
-    init_fonts();
     let lim = points.iter().map(|p| p.1.abs().max(p.2.abs())).fold(rms * 1.5, f64::max) * 1.1;
+    write_png_svg(
+        stem,
+        (720, 720),
+        |a| draw_scatter(a, title, points, rms, lim),
+        |a| draw_scatter(a, title, points, rms, lim),
+    )
+}
+
+type Area<DB> = DrawingArea<DB, plotters::coord::Shift>;
+
+/// Draws a figure into `stem.png` and `stem.svg`: into temporary names, then moved into place.
+fn write_png_svg(
+    stem: &Path,
+    size: (u32, u32),
+    png_draw: impl FnOnce(Area<BitMapBackend>) -> std::result::Result<(), String>,
+    svg_draw: impl FnOnce(Area<SVGBackend>) -> std::result::Result<(), String>,
+) -> Result<()> {
+    init_fonts();
     let png = stem.with_extension("png");
     let svg = stem.with_extension("svg");
     if let Some(d) = png.parent() {
         std::fs::create_dir_all(d).map_err(|e| Error::io(d, e.to_string()))?;
     }
-    // Draw into temporary names, then move into place.
     let tmp_png = stem.with_extension("png.part.png");
     let tmp_svg = stem.with_extension("svg.part.svg");
-    draw_scatter(BitMapBackend::new(&tmp_png, (720, 720)).into_drawing_area(), title, points, rms, lim).map_err(|e| err(&png, e))?;
-    draw_scatter(SVGBackend::new(&tmp_svg, (720, 720)).into_drawing_area(), title, points, rms, lim).map_err(|e| err(&svg, e))?;
+    png_draw(BitMapBackend::new(&tmp_png, size).into_drawing_area()).map_err(|e| err(&png, e))?;
+    svg_draw(SVGBackend::new(&tmp_svg, size).into_drawing_area()).map_err(|e| err(&svg, e))?;
     std::fs::rename(&tmp_png, &png).map_err(|e| Error::io(&png, e.to_string()))?;
     std::fs::rename(&tmp_svg, &svg).map_err(|e| Error::io(&svg, e.to_string()))?;
     Ok(())
@@ -157,22 +173,15 @@ fn range(vals: impl Iterator<Item = f64>) -> (f64, f64) {
 
 /// Draws panels in a grid of `cols` columns into `stem.png` and `stem.svg` (atomically).
 pub fn panels(stem: &Path, title: &str, panels: &[Panel], cols: usize, panel_size: (u32, u32)) -> Result<()> {
-    init_fonts();
     let cols = cols.max(1);
     let rows = panels.len().div_ceil(cols).max(1);
     let size = (panel_size.0 * cols as u32, panel_size.1 * rows as u32 + if title.is_empty() { 0 } else { 40 });
-    let png = stem.with_extension("png");
-    let svg = stem.with_extension("svg");
-    if let Some(d) = png.parent() {
-        std::fs::create_dir_all(d).map_err(|e| Error::io(d, e.to_string()))?;
-    }
-    let tmp_png = stem.with_extension("png.part.png");
-    let tmp_svg = stem.with_extension("svg.part.svg");
-    draw_panels(BitMapBackend::new(&tmp_png, size).into_drawing_area(), title, panels, rows, cols).map_err(|e| err(&png, e))?;
-    draw_panels(SVGBackend::new(&tmp_svg, size).into_drawing_area(), title, panels, rows, cols).map_err(|e| err(&svg, e))?;
-    std::fs::rename(&tmp_png, &png).map_err(|e| Error::io(&png, e.to_string()))?;
-    std::fs::rename(&tmp_svg, &svg).map_err(|e| Error::io(&svg, e.to_string()))?;
-    Ok(())
+    write_png_svg(
+        stem,
+        size,
+        |a| draw_panels(a, title, panels, rows, cols),
+        |a| draw_panels(a, title, panels, rows, cols),
+    )
 }
 
 fn draw_panels<DB: DrawingBackend>(

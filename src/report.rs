@@ -10,7 +10,7 @@ use std::path::{Path, PathBuf};
 use serde::Serialize;
 
 use crate::batch::{read_status, run_batch, BatchOptions, BatchSummary, TrialStatus};
-use crate::campaign::{Campaign, LogMapping};
+use crate::campaign::Campaign;
 use crate::error::{Error, Result};
 use crate::identify::{identified_glider_toml, identify, load_measurements, Identification, IdentifyOptions, PitchSource};
 use crate::model::{scaling_table, solve_steady, Controls, Glider, GliderFile, COEFFICIENT_NAMES};
@@ -238,9 +238,8 @@ fn write_figures(c: &Campaign, out: &Path, prior: &GliderFile, wings: &[WingResu
         }
     }
     // Per trial: trajectory with the steady segment, and depth from video and log after alignment.
-    let glider = prior.clone();
-    let rho_g = glider.environment.water_density_kg_m3 * glider.environment.gravity_m_s2;
-    let mapping = c.file.log.clone().unwrap_or_else(LogMapping::standard);
+    let rho_g = prior.environment.rho_g();
+    let mapping = c.log_mapping();
     for t in &c.trials {
         let dir = out.join("trials").join(&t.trial_id);
         let (Ok(rows), Ok(seg_text)) = (read_track(&dir.join("track.csv")), std::fs::read_to_string(dir.join("segment.json"))) else { continue };

@@ -15,6 +15,13 @@ pub struct Environment {
     pub gravity_m_s2: f64,
 }
 
+impl Environment {
+    /// Water density times gravity (Pa per metre of depth).
+    pub fn rho_g(&self) -> f64 {
+        self.water_density_kg_m3 * self.gravity_m_s2
+    }
+}
+
 /// Masses, geometry and inertia of the hull (model.md, "Masses and geometry").
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]

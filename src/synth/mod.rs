@@ -658,7 +658,7 @@ fn write_log(spec: &CampaignSpec, g: &crate::model::Glider, plan: &TrialPlan, ru
     let n = &spec.noise;
     let mut rng = ChaCha8Rng::seed_from_u64(seed_for(spec.seed, 9000 + plan.index as u64));
     let scale = 1.0 + n.log_clock_drift_ppm * 1e-6;
-    let rho_g = g.env.water_density_kg_m3 * g.env.gravity_m_s2;
+    let rho_g = g.env.rho_g();
     let normal = rand_distr::Normal::new(0.0, 1.0).expect("unit normal");
     let mut text = String::from("time_s,pressure_pa,actuator_mm,pump_state,pitch_deg\n");
     let k0 = (n.log_clock_offset_s * n.log_rate_hz).ceil() as i64;
