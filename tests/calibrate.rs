@@ -44,14 +44,20 @@ fn opencv_sample_images_match_opencvs_own_test() {
     assert!(k.distortion[0] < -0.2, "strong barrel distortion, as the left camera");
 }
 
-/// Bounds of [`check_against_truth`]: undistortion error (px) where the views had the board and up
-/// to the image corners, mapping error (m) over the board and over the whole view.
+/// Bounds of [`check_against_truth`]: undistortion error (px) over the whole image, mapping error
+/// (m) over the board and over the whole view.
 struct Bounds {
-    undistort_covered_px: f64,
-    undistort_corners_px: f64,
+    undistort_px: f64,
     map_board_m: f64,
     map_view_m: f64,
 }
+
+/// The targets: 0.1 px, 1 mm over the board, 3 mm over the view.
+const TARGETS: Bounds = Bounds { undistort_px: 0.1, map_board_m: 0.001, map_view_m: 0.003 };
+/// The chessboard misses the view target: cornerSubPix (with OpenCV's test settings) is off by
+/// 0.06 px RMS on these frames even without noise, and its 54 corners fix the plane's tilt less
+/// well than a line grid's 228 intersections; about 3.5 mm at the view's far corners.
+const CHESSBOARD: Bounds = Bounds { map_view_m: 0.0045, ..TARGETS };
 
 /// Compares a calibration with the campaign's true camera over the image and the board.
 fn check_against_truth(dir: &Path, c: &Calibration, bounds: &Bounds) {
@@ -62,37 +68,18 @@ fn check_against_truth(dir: &Path, c: &Calibration, bounds: &Bounds) {
     assert!(((k.fx_px - tk.fx_px) / tk.fx_px).abs() < 0.003, "fx {} vs {}", k.fx_px, tk.fx_px);
     assert!(((k.fy_px - tk.fy_px) / tk.fy_px).abs() < 0.003, "fy {} vs {}", k.fy_px, tk.fy_px);
     let (w, h) = (tk.width_px as f64, tk.height_px as f64);
+    // A grid over the whole image, its edges and corners included.
     let grid: Vec<Point2d> = (0..=16).flat_map(|i| (0..=9).map(move |j| Point2d::new(w * i as f64 / 16.0, h * j as f64 / 9.0))).collect();
-    // Undistortion: each camera maps a pixel to its ideal pinhole pixel; the two must agree where
-    // the calibration views had the board (within the radius they reached from the principal point,
-    // to 0.1 px) and, extrapolated, up to the very corners of the image (to 0.3 px).
-    let ideal = |k: &glidelab::camera::Intrinsics, p: &[Point2d]| -> Vec<(f64, f64)> {
-        k.undistort_normalized(p).unwrap().iter().map(|n| (k.fx_px * n.x + k.cx_px, k.fy_px * n.y + k.cy_px)).collect()
+    // Undistortion: each pixel taken to its ideal pinhole pixel, (a) each camera into its own
+    // pinhole image (what an undistorted image shows) and (b) both into the true camera's pinhole
+    // image (the direction each pixel looks in, in pixels).
+    let ideal = |k: &glidelab::camera::Intrinsics, pin: &glidelab::camera::Intrinsics| -> Vec<(f64, f64)> {
+        k.undistort_normalized(&grid).unwrap().iter().map(|n| (pin.fx_px * n.x + pin.cx_px, pin.fy_px * n.y + pin.cy_px)).collect()
     };
-    let (a, b) = (ideal(&tk, &grid), ideal(&k, &grid));
-    let errs: Vec<f64> = a.iter().zip(&b).map(|(p, q)| (p.0 - q.0).hypot(p.1 - q.1)).collect();
-    // The region the calibration views covered: the convex hull of their board intersections.
-    let corners: Vec<opencv::core::Point2f> = std::fs::read_to_string(dir.join("truth/calib_corners.csv"))
-        .unwrap()
-        .lines()
-        .skip(1)
-        .filter(|l| l.starts_with("view_"))
-        .map(|l| {
-            let f: Vec<&str> = l.split(',').collect();
-            opencv::core::Point2f::new(f[2].parse().unwrap(), f[3].parse().unwrap())
-        })
-        .collect();
-    let mut hull = opencv::core::Vector::<opencv::core::Point2f>::new();
-    let corners: opencv::core::Vector<opencv::core::Point2f> = corners.into_iter().collect();
-    opencv::imgproc::convex_hull(&corners, &mut hull, false, true).unwrap();
-    let covered = grid
-        .iter()
-        .zip(&errs)
-        .filter(|(p, _)| opencv::imgproc::point_polygon_test(&hull, opencv::core::Point2f::new(p.x as f32, p.y as f32), false).unwrap() >= 0.0)
-        .map(|(_, e)| *e)
-        .fold(0.0, f64::max);
-    let worst = errs.iter().cloned().fold(0.0, f64::max);
-    eprintln!("undistortion error: {covered:.3} px where the views had the board, {worst:.3} px up to the corners");
+    let worst = |a: &[(f64, f64)], b: &[(f64, f64)]| a.iter().zip(b).map(|(p, q)| (p.0 - q.0).hypot(p.1 - q.1)).fold(0.0, f64::max);
+    let t = ideal(&tk, &tk);
+    let (own, common) = (worst(&t, &ideal(&k, &k)), worst(&t, &ideal(&k, &tk)));
+    eprintln!("undistortion error over the whole image: {own:.3} px (own pinhole), {common:.3} px (true pinhole)");
     // Pixel to tank over the whole view.
     let (ta, tb) = (truth.pixel_to_plane(&grid).unwrap(), est.pixel_to_plane(&grid).unwrap());
     let whole = ta.iter().zip(&tb).map(|(p, q)| { let (p, q) = (p.unwrap(), q.unwrap()); (p.0 - q.0).hypot(p.1 - q.1) }).fold(0.0, f64::max);
@@ -108,8 +95,9 @@ fn check_against_truth(dir: &Path, c: &Calibration, bounds: &Bounds) {
     let back = est.pixel_to_plane(&px).unwrap();
     let on_board = pts.iter().zip(&back).map(|(p, q)| { let q = q.unwrap(); (p.0 - q.0).hypot(p.1 - q.1) }).fold(0.0, f64::max);
     eprintln!("mapping error: {:.3} mm over the board, {:.3} mm over the view", on_board * 1e3, whole * 1e3);
-    assert!(covered < bounds.undistort_covered_px, "undistortion differs from the truth by {covered:.3} px where the views had the board");
-    assert!(worst < bounds.undistort_corners_px, "undistortion differs from the truth by {worst:.3} px at the image corners");
+    // (b) also carries the principal point's error, which the plane's pose takes up in the mapping
+    // (checked below); it is printed for the record, (a) is held to the bound.
+    assert!(own < bounds.undistort_px, "undistortion differs from the truth by {own:.3} px");
     assert!(whole < bounds.map_view_m, "mapping error {:.2} mm over the view", whole * 1e3);
     assert!(on_board < bounds.map_board_m, "mapping error {:.2} mm over the board", on_board * 1e3);
 }
@@ -121,14 +109,6 @@ fn calibrate_campaign(dir: &Path) -> Calibration {
     calibrate(&board, &inputs, Some(&plane), &CalibOptions::default()).unwrap()
 }
 
-// The line grid's undistortion falls short of the 0.1 px aimed at (about 0.13 px where the views
-// had the board, 0.26 px at the corners, on these 640 x 360 frames): the grid's border intersections
-// are measured less well than its interior ones. The bounds below hold what it does today.
-const LINE_GRID: Bounds = Bounds { undistort_covered_px: 0.2, undistort_corners_px: 0.4, map_board_m: 0.001, map_view_m: 0.003 };
-// The chessboard's inner corners reach less far into the view than a line grid's border, so the
-// plane pose is extrapolated further: about 4 mm at the far corners of the view.
-const CHESSBOARD: Bounds = Bounds { undistort_covered_px: 0.1, undistort_corners_px: 0.3, map_board_m: 0.001, map_view_m: 0.005 };
-
 #[test]
 fn line_grid_campaign_recovers_the_true_camera() {
     let dir = tmp().join("calib-tiny");
@@ -136,7 +116,7 @@ fn line_grid_campaign_recovers_the_true_camera() {
     let c = calibrate_campaign(&dir);
     assert_eq!(c.views_used(), 14, "{:?}", c.views);
     assert!(c.rms_px < 0.15, "RMS {}", c.rms_px);
-    check_against_truth(&dir, &c, &LINE_GRID);
+    check_against_truth(&dir, &c, &TARGETS);
 }
 
 #[test]
@@ -239,7 +219,7 @@ fn bad_input_names_the_files_and_writes_nothing() {
 fn calibration_video_gives_the_camera() {
     // The views of a campaign, each held for a few frames, as a calibration video.
     let dir = tmp().join("calib-video");
-    make(&common::variant("calib-video", |t| t.replace("views = 14", "views = 10")), &dir);
+    make(&common::variant("calib-video", |t| t), &dir);
     let video = dir.join("calib.avi");
     let code = opencv::videoio::VideoWriter::fourcc('F', 'F', 'V', '1').unwrap();
     let mut w = opencv::videoio::VideoWriter::new(video.to_str().unwrap(), code, 10.0, opencv::core::Size::new(640, 360), true).unwrap();
@@ -254,11 +234,11 @@ fn calibration_video_gives_the_camera() {
     }
     w.release().unwrap();
     let board = load_board(&dir.join("calib/board.toml")).unwrap();
-    let opts = CalibOptions { video_frames: 10, ..Default::default() };
+    let opts = CalibOptions { video_frames: 14, ..Default::default() };
     let c = calibrate(&board, &[video], Some(&dir.join("calib/plane.png")), &opts).unwrap();
-    assert!(c.views_used() >= 8, "{:?}", c.views);
+    assert!(c.views_used() >= 12, "{:?}", c.views);
     assert!(c.views.iter().all(|v| v.image.contains("calib.avi#frame")));
-    check_against_truth(&dir, &c, &LINE_GRID);
+    check_against_truth(&dir, &c, &TARGETS);
 }
 
 #[test]
@@ -292,6 +272,6 @@ fn line_grid_intersections_sit_where_projectpoints_puts_them() {
     }
     let rms = |x: &[f64]| (x.iter().map(|e| e * e).sum::<f64>() / x.len() as f64).sqrt();
     eprintln!("line grid: RMS {:.3} px over {} intersections, {:.3} px inside the border", rms(&all), all.len(), rms(&inner));
-    assert!(rms(&inner) < 0.05, "interior intersections: RMS {:.3} px", rms(&inner));
-    assert!(rms(&all) < 0.1, "all intersections: RMS {:.3} px", rms(&all));
+    assert!(rms(&inner) < 0.035, "interior intersections: RMS {:.3} px", rms(&inner));
+    assert!(rms(&all) < 0.06, "all intersections: RMS {:.3} px", rms(&all));
 }

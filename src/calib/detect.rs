@@ -5,9 +5,11 @@
 //! - Line grids (dark lines on a light board, which OpenCV has no detector for): the light cells
 //!   between the lines are found as convex quadrilaterals in an illumination-normalised image; their
 //!   corners cluster around the intersections; the grid's topology is grown from cell to cell across
-//!   shared edges; each intersection is then refined with `cornerSubPix`, which is unbiased on the
-//!   symmetric cross of two lines. Cells hidden by the image edge or by clutter simply drop out, so
-//!   a partly visible board still gives its visible intersections with the right indices.
+//!   shared edges; each intersection is then refined by fitting the centres of both lines on
+//!   profiles across them near the crossing (a parabola where the line runs on both sides, which
+//!   follows the bow that lens distortion gives it) and intersecting the two. Cells hidden by the
+//!   image edge or by clutter simply drop out, so a partly visible board still gives its visible
+//!   intersections, with indices relative to the part found.
 
 use opencv::core::{self as cvcore, Mat, Point, Point2f, Size, TermCriteria, Vector};
 use opencv::imgproc;
@@ -146,6 +148,11 @@ fn find_cells(gray: &Mat, k: i32) -> Result<(Vec<Cell>, Mat), String> {
     for c in contours.iter() {
         let area = imgproc::contour_area_def(&c).map_err(cv)?;
         if area < 12.0 || area > image_area / 20.0 {
+            continue;
+        }
+        // A cell cut by the image's edge is a quadrilateral too, but not one of the grid's.
+        let bb = imgproc::bounding_rect(&c).map_err(cv)?;
+        if bb.x <= 1 || bb.y <= 1 || bb.x + bb.width >= gray.cols() - 1 || bb.y + bb.height >= gray.rows() - 1 {
             continue;
         }
         let perimeter = imgproc::arc_length(&c, true).map_err(cv)?;
@@ -458,7 +465,7 @@ impl GreyF32 {
 }
 
 /// Offset along `n` of the centre of a dark line crossing the point `q`, searched within +-`h` px:
-/// the centroid of the part of the profile darker than half its depth, re-centred twice. None where
+/// the centroid of the part of the profile darker than 15 % of its depth, re-centred twice. None where
 /// no clear line is there (too shallow, or its darkest point at the window's edge).
 fn line_centre(img: &GreyF32, q: (f32, f32), n: (f32, f32), h: f32) -> Option<f32> {
     const STEP: f32 = 0.2;
@@ -475,7 +482,9 @@ fn line_centre(img: &GreyF32, q: (f32, f32), n: (f32, f32), h: f32) -> Option<f3
             return None;
         }
         let base = prof[0].max(prof[steps]).max(0.9);
-        let mid = 0.5 * (base + vmin);
+        // Weights from 15 % of the line's depth down: thin lines (a pixel or two) sampled at a
+        // threshold of half their depth lock onto the pixel grid (0.08 px on 11 px cells).
+        let mid = base - 0.15 * (base - vmin);
         // Only the connected dark run around the minimum counts.
         let (mut lo, mut hi) = (kmin, kmin);
         while lo > 0 && prof[lo - 1] < mid {
@@ -498,6 +507,23 @@ fn line_centre(img: &GreyF32, q: (f32, f32), n: (f32, f32), h: f32) -> Option<f3
     Some(c)
 }
 
+/// Least-squares line c = a + b s through (s, c) points: (a, b).
+fn fit_line(pts: &[(f32, f32)]) -> Option<(f32, f32)> {
+    let m = pts.len() as f32;
+    let (ss, cs) = (pts.iter().map(|q| q.0).sum::<f32>() / m, pts.iter().map(|q| q.1).sum::<f32>() / m);
+    let var = pts.iter().map(|q| (q.0 - ss).powi(2)).sum::<f32>();
+    let b = if var > 0.0 { pts.iter().map(|q| (q.0 - ss) * (q.1 - cs)).sum::<f32>() / var } else { 0.0 };
+    Some((cs - b * ss, b))
+}
+
+/// Least-squares parabola c = a + b s + q s^2 through (s, c) points: its value and slope at s = 0.
+fn fit_parabola(pts: &[(f32, f32)]) -> Option<(f32, f32)> {
+    let a = nalgebra::DMatrix::from_fn(pts.len(), 3, |r, c| (pts[r].0 as f64).powi(c as i32));
+    let y = nalgebra::DVector::from_iterator(pts.len(), pts.iter().map(|q| q.1 as f64));
+    let x = a.svd(true, true).solve(&y, 1e-12).ok()?;
+    Some((x[0] as f32, x[1] as f32))
+}
+
 /// Intersection of the two grid lines through the approximate crossing `p`, whose neighbours lie
 /// at `p + ax` and `p + az`, for lines `width` cells wide: each line's centre is found on profiles
 /// across it on either side of the crossing (clear of the other line), fitted by a straight line,
@@ -512,12 +538,14 @@ fn refine_crossing(
     anchors_z: &[Point2f],
 ) -> Option<Point2f> {
     let s_min = (0.5 * width + 0.15).clamp(0.2, 0.42);
-    let fit = |u: (f32, f32), anchors: &[Point2f]| -> Option<((f32, f32), (f32, f32), f32, f32)> {
+    let fit = |u: (f32, f32), across: (f32, f32), anchors: &[Point2f]| -> Option<((f32, f32), (f32, f32), f32, f32)> {
         let len = u.0.hypot(u.1);
         let uu = (u.0 / len, u.1 / len);
         let n = (-uu.1, uu.0);
-        // Wide enough for the line and its blur, short of the next parallel line.
-        let h = (0.5 * width * len + 1.5).max(0.25 * len).min((0.9 - width) * 0.5 * len);
+        // Wide enough for the line and its blur, short of the next parallel line: that one lies a
+        // step of the other axis away (much less than `len` on a foreshortened board).
+        let gap = (across.0 * n.0 + across.1 * n.1).abs();
+        let h = (0.5 * width * gap + 2.5).max(0.25 * gap).min((0.9 - width) * 0.5 * gap);
         let mut pts = Vec::new();
         let fs: Vec<f32> = (0..4).map(|i| s_min + (0.46 - s_min) * i as f32 / 3.0).collect();
         for f in fs.iter().map(|f| -f).chain(fs.iter().copied()) {
@@ -536,15 +564,18 @@ fn refine_crossing(
                 pts.push((dx * uu.0 + dy * uu.1, dx * n.0 + dy * n.1));
             }
         }
-        // Least squares c = a + b s.
-        let m = pts.len() as f32;
-        let (ss, cs) = (pts.iter().map(|q| q.0).sum::<f32>() / m, pts.iter().map(|q| q.1).sum::<f32>() / m);
-        let var = pts.iter().map(|q| (q.0 - ss).powi(2)).sum::<f32>();
-        let b = if var > 0.0 { pts.iter().map(|q| (q.0 - ss) * (q.1 - cs)).sum::<f32>() / var } else { 0.0 };
-        Some((uu, n, cs - b * ss, b))
+        // Least squares c = a + b s (+ q s^2). Lens distortion bends the image of a line: a straight
+        // fit through points on both sides of the crossing would cut the bow's chord, off the
+        // crossing by about q <s^2> (0.02 px on the test campaigns, the same sign over a whole
+        // view, which the distortion fit then absorbs). Where the points reach well out on both
+        // sides the parabola is fitted; else (a line that ends at the board's border) the line.
+        let reach = 0.3 * len;
+        let both = pts.iter().any(|q| q.0 < -reach) && pts.iter().any(|q| q.0 > reach);
+        let (a, b) = if both { fit_parabola(&pts)? } else { fit_line(&pts)? };
+        Some((uu, n, a, b))
     };
-    let (u1, n1, a1, b1) = fit(ax, anchors_x)?;
-    let (u2, n2, a2, b2) = fit(az, anchors_z)?;
+    let (u1, n1, a1, b1) = fit(ax, az, anchors_x)?;
+    let (u2, n2, a2, b2) = fit(az, ax, anchors_z)?;
     // p + s (u1 + b1 n1) + a1 n1 = p + t (u2 + b2 n2) + a2 n2
     let d1 = (u1.0 + b1 * n1.0, u1.1 + b1 * n1.1);
     let d2 = (u2.0 + b2 * n2.0, u2.1 + b2 * n2.1);

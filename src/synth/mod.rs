@@ -31,6 +31,7 @@ use opencv::videoio::{VideoWriter, VideoWriterTrait};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, Poisson};
+use spec::BoardKind;
 use rayon::prelude::*;
 use serde::Serialize;
 
@@ -203,11 +204,16 @@ pub fn board_in_plane(plane: &PlanePose, board: &BoardSpec) -> PlanePose {
 }
 
 /// Where the calibration views put the board, cycling: the centre, the four corners, the four
-/// edges, then the centre and the corners again (the corners matter most for the distortion).
-const VIEW_ANCHORS: [(f64, f64); 14] = [
+/// edges, then the centre and the corners twice more (the corners matter most for the distortion).
+const VIEW_ANCHORS: [(f64, f64); 18] = [
     (0.5, 0.5), (0.0, 0.0), (1.0, 0.0), (0.0, 1.0), (1.0, 1.0), (0.5, 0.0), (0.5, 1.0), (0.0, 0.5), (1.0, 0.5),
-    (0.5, 0.5), (1.0, 1.0), (0.0, 1.0), (1.0, 0.0), (0.0, 0.0),
+    (0.5, 0.5), (1.0, 1.0), (0.0, 1.0), (1.0, 0.0), (0.0, 0.0), (0.0, 0.0), (1.0, 1.0), (1.0, 0.0), (0.0, 1.0),
 ];
+
+/// Views from this index of [`VIEW_ANCHORS`] on (the second round of corners) put a line grid or
+/// ChArUco board partly out of the image, over its corner, by [`OVERHANG`] of the board's size.
+const OVERHANG_FROM: usize = 10;
+const OVERHANG: f64 = 0.3;
 
 /// A board pose for calibration view `i`: random tilt and size, pushed towards the view's anchor
 /// (a corner or edge of the image, or its centre) as far as every intersection stays `margin`
@@ -249,14 +255,23 @@ fn calibration_board_pose<R: Rng>(rng: &mut R, k: &Intrinsics, board: &BoardSpec
         let r = Rotation3::from_axis_angle(&Vector3::z_axis(), rng.gen_range(-0.35..0.35))
             * Rotation3::from_axis_angle(&Vector3::x_axis(), rng.gen_range(-0.6..0.6))
             * Rotation3::from_axis_angle(&Vector3::y_axis(), rng.gen_range(-0.6..0.6));
-        let fill = if anchor == (0.5, 0.5) { rng.gen_range(0.55..0.8) } else { rng.gen_range(0.45..0.65) };
+        // A chessboard must be whole in view to be found: in the last corner views it is made small
+        // instead, for its corners to come near the image's.
+        let small = board.kind == BoardKind::Chessboard && i % VIEW_ANCHORS.len() >= OVERHANG_FROM && anchor.0 != 0.5 && anchor.1 != 0.5;
+        let fill = if anchor == (0.5, 0.5) {
+            rng.gen_range(0.55..0.8)
+        } else if small {
+            rng.gen_range(0.3..0.38)
+        } else {
+            rng.gen_range(0.45..0.65)
+        };
         let d = k.fx_px * bw / (fill * w);
         // The board must stay big enough in the image for its cells to be measured (a third of the
         // width), and fit in it.
         let centred = pose_at(&r, d, 0.5 * w, 0.5 * h);
         let px = project_points(k, &centred, &corners)?;
         let span = px.iter().map(|p| p.x).fold(f64::NEG_INFINITY, f64::max) - px.iter().map(|p| p.x).fold(f64::INFINITY, f64::min);
-        if span < w / 3.0 || !inside(&centred)? {
+        if span < w * if small { 0.25 } else { 1.0 / 3.0 } || !inside(&centred)? {
             continue;
         }
         // Push from the centre towards the anchor, first across then down, while the board stays
@@ -282,6 +297,15 @@ fn calibration_board_pose<R: Rng>(rng: &mut R, k: &Intrinsics, board: &BoardSpec
             } else {
                 vc = h * (0.5 + lo * (target - 0.5));
             }
+        }
+        // Boards whose detector takes a partly visible board (not the chessboard) overhang the
+        // image corner in the last corner views: only there do intersections reach the corners,
+        // where the distortion is strongest and otherwise extrapolated.
+        if board.kind != BoardKind::Chessboard && i % VIEW_ANCHORS.len() >= OVERHANG_FROM && anchor.0 != 0.5 && anchor.1 != 0.5 {
+            let span_v = px.iter().map(|p| p.y).fold(f64::NEG_INFINITY, f64::max) - px.iter().map(|p| p.y).fold(f64::INFINITY, f64::min);
+            let f = if i % VIEW_ANCHORS.len() >= OVERHANG_FROM + 4 { 1.5 * OVERHANG } else { OVERHANG };
+            uc += (anchor.0 - 0.5) * 2.0 * f * span;
+            vc += (anchor.1 - 0.5) * 2.0 * f * span_v;
         }
         return Ok(pose_at(&r, d, uc, vc));
     }
