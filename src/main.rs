@@ -115,7 +115,7 @@ enum Command {
     },
     /// Calibrate the camera (intrinsics, distortion) and the glide plane from board images.
     Calibrate {
-        /// Board file (TOML: kind, cols, rows, cell_m, line_width_m, origin_x_m, origin_z_m).
+        /// Board file (TOML: kind line-grid/chessboard/charuco, cols, rows, cell_m, line_width_m, marker_m, dictionary, origin_x_m, origin_z_m).
         #[arg(long)]
         board: PathBuf,
         /// Image of the board standing in the glide plane (fixes the tank coordinates).

@@ -275,3 +275,91 @@ fn line_grid_intersections_sit_where_projectpoints_puts_them() {
     assert!(rms(&inner) < 0.035, "interior intersections: RMS {:.3} px", rms(&inner));
     assert!(rms(&all) < 0.06, "all intersections: RMS {:.3} px", rms(&all));
 }
+
+#[test]
+fn charuco_campaign_uses_boards_partly_in_view() {
+    // A ChArUco board (12 x 8 squares of 12 cm, 4x4 markers) on 1280 x 720 frames: the last corner
+    // views put it partly out of the image, where a chessboard could not be found at all.
+    let spec = common::variant("calib-charuco", |t| {
+        t.replace("kind = \"line-grid\"", "kind = \"charuco\"")
+            .replace("cols = 18", "cols = 12")
+            .replace("rows = 11", "rows = 8")
+            .replace("cell_m = 0.08", "cell_m = 0.12")
+            .replace("line_width_m = 0.01", "marker_m = 0.075\ndictionary = \"4x4_50\"")
+            .replace("width_px = 640", "width_px = 1280")
+            .replace("height_px = 360", "height_px = 720")
+            .replace("fx_px = 360.0", "fx_px = 720.0")
+            .replace("fy_px = 360.0", "fy_px = 720.0")
+            .replace("cx_px = 321.0", "cx_px = 642.0")
+            .replace("cy_px = 178.5", "cy_px = 357.0")
+    });
+    let dir = tmp().join("calib-charuco");
+    make(&spec, &dir);
+    let c = calibrate_campaign(&dir);
+    assert_eq!(c.views_used(), 14, "{:?}", c.views);
+    let full = 11 * 7;
+    let partial: Vec<&str> = c.views.iter().filter(|v| v.points + v.points_dropped < full * 9 / 10).map(|v| v.image.as_str()).collect();
+    assert!(partial.len() >= 3, "views with the board partly out of the image: {partial:?}");
+    assert!(c.plane.as_ref().unwrap().points == full);
+    // ChArUco corners are measured less well than a line grid's intersections here (about 0.06 px
+    // RMS against the truth, from a cornerSubPix window kept short of the markers) and are fewer,
+    // so the undistortion reaches about 0.26 px at the image corners.
+    check_against_truth(&dir, &c, &Bounds { undistort_px: 0.35, ..TARGETS });
+}
+
+#[test]
+fn charuco_corners_sit_where_projectpoints_puts_them() {
+    // OpenCV's ChArUco corners (refined by glidelab) on the rendered board against
+    // cv::projectPoints of the true camera, with their absolute indices.
+    let dir = tmp().join("calib-charuco-truth");
+    let spec = common::variant("calib-charuco-truth", |t| {
+        t.replace("kind = \"line-grid\"", "kind = \"charuco\"")
+            .replace("cols = 18", "cols = 8")
+            .replace("rows = 11", "rows = 5")
+            .replace("cell_m = 0.08", "cell_m = 0.18")
+            .replace("line_width_m = 0.01", "marker_m = 0.11\ndictionary = \"4x4_50\"")
+            .replace("views = 14", "views = 12")
+    });
+    make(&spec, &dir);
+    let board = load_board(&dir.join("calib/board.toml")).unwrap();
+    let truth = glidelab::table::read_frame(&dir.join("truth/calib_corners.csv")).unwrap();
+    let names = glidelab::table::column_str(&truth, "image").unwrap();
+    let (u, v) = (glidelab::table::column_f64(&truth, "u_px").unwrap(), glidelab::table::column_f64(&truth, "v_px").unwrap());
+    let (nx, _) = board.corner_grid();
+    let (mut errs, mut mean) = (Vec::new(), (0.0, 0.0));
+    for i in 1..=12 {
+        let name = format!("view_{i:02}.png");
+        let img = opencv::imgcodecs::imread(dir.join("calib").join(&name).to_str().unwrap(), opencv::imgcodecs::IMREAD_GRAYSCALE).unwrap();
+        let d = glidelab::calib::detect(&img, &board, glidelab::calib::ChessMethod::Classic).unwrap();
+        assert!(d.complete && d.pixels.len() >= 12, "{name}: {} corners", d.pixels.len());
+        let rows: Vec<usize> = (0..names.len()).filter(|&r| names[r].as_deref() == Some(name.as_str())).collect();
+        for (p, &(gi, gj)) in d.pixels.iter().zip(&d.ids) {
+            let r = rows[(gj as u32 * nx + gi as u32) as usize];
+            let (du, dv) = (p.x as f64 - u[r].unwrap(), p.y as f64 - v[r].unwrap());
+            errs.push(du.hypot(dv));
+            mean = (mean.0 + du, mean.1 + dv);
+        }
+    }
+    let n = errs.len() as f64;
+    let rms = (errs.iter().map(|e| e * e).sum::<f64>() / n).sqrt();
+    eprintln!("ChArUco: RMS {rms:.3} px over {} corners, mean offset ({:.3}, {:.3}) px", errs.len(), mean.0 / n, mean.1 / n);
+    // interpolateCornersCharuco alone is off by half a pixel in both axes on these images.
+    assert!(rms < 0.1 && (mean.0 / n).abs() < 0.02 && (mean.1 / n).abs() < 0.02, "RMS {rms:.3} px");
+}
+
+#[test]
+fn charuco_board_files_are_checked() {
+    let b = load_board(Path::new("calib/charuco-12x8.toml")).unwrap();
+    assert_eq!(b.corner_grid(), (11, 7));
+    let dir = tempfile::tempdir().unwrap();
+    let f = dir.path().join("board.toml");
+    std::fs::write(&f, "kind = \"charuco\"\ncols = 12\nrows = 8\ncell_m = 0.12\n").unwrap();
+    let e = load_board(&f).unwrap_err().to_string();
+    assert!(e.contains("board.toml") && e.contains("marker_m"), "{e}");
+    std::fs::write(&f, "kind = \"charuco\"\ncols = 14\nrows = 10\ncell_m = 0.12\nmarker_m = 0.08\ndictionary = \"4x4_50\"\n").unwrap();
+    let e = load_board(&f).unwrap_err().to_string();
+    assert!(e.contains("holds 50 markers") && e.contains("needs 70"), "{e}");
+    std::fs::write(&f, "kind = \"charuco\"\ncols = 12\nrows = 8\ncell_m = 0.12\nmarker_m = 0.08\ndictionary = \"9x9_5\"\n").unwrap();
+    let e = load_board(&f).unwrap_err().to_string();
+    assert!(e.contains("board.toml") && e.contains("9x9_5"), "{e}");
+}

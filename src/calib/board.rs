@@ -17,8 +17,15 @@ pub struct BoardSpec {
     pub rows: u32,
     pub cell_m: f64,
     /// Width of the dark lines of a line grid.
-    #[serde(default)]
+    #[serde(default, skip_serializing_if = "is_zero")]
     pub line_width_m: f64,
+    /// Side of the ArUco markers in the white squares of a ChArUco board.
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub marker_m: f64,
+    /// ArUco dictionary of a ChArUco board (OpenCV's predefined ones: 4x4_50 ... 7x7_1000; the
+    /// default is 6x6_250).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub dictionary: Option<ArucoDictionary>,
     /// Tank position of the top-left intersection when the board stands in the glide plane.
     #[serde(default)]
     pub origin_x_m: f64,
@@ -31,6 +38,58 @@ pub struct BoardSpec {
 pub enum BoardKind {
     LineGrid,
     Chessboard,
+    /// A chessboard with ArUco markers in its white squares: every corner is identified, so a board
+    /// only partly in view still gives corners with their absolute indices.
+    Charuco,
+}
+
+/// OpenCV's predefined ArUco dictionaries (bits x bits, number of markers).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+pub enum ArucoDictionary {
+    #[serde(rename = "4x4_50")]
+    D4x4_50,
+    #[serde(rename = "4x4_100")]
+    D4x4_100,
+    #[serde(rename = "4x4_250")]
+    D4x4_250,
+    #[serde(rename = "4x4_1000")]
+    D4x4_1000,
+    #[serde(rename = "5x5_50")]
+    D5x5_50,
+    #[serde(rename = "5x5_100")]
+    D5x5_100,
+    #[serde(rename = "5x5_250")]
+    D5x5_250,
+    #[serde(rename = "5x5_1000")]
+    D5x5_1000,
+    #[serde(rename = "6x6_50")]
+    D6x6_50,
+    #[serde(rename = "6x6_100")]
+    D6x6_100,
+    #[default]
+    #[serde(rename = "6x6_250")]
+    D6x6_250,
+    #[serde(rename = "6x6_1000")]
+    D6x6_1000,
+    #[serde(rename = "7x7_50")]
+    D7x7_50,
+    #[serde(rename = "7x7_100")]
+    D7x7_100,
+    #[serde(rename = "7x7_250")]
+    D7x7_250,
+    #[serde(rename = "7x7_1000")]
+    D7x7_1000,
+}
+
+impl ArucoDictionary {
+    /// OpenCV's PREDEFINED_DICTIONARY_NAME value (DICT_4X4_50 = 0 ... DICT_7X7_1000 = 15).
+    pub fn opencv_code(self) -> i32 {
+        self as i32
+    }
+    /// How many markers the dictionary holds.
+    pub fn size(self) -> u32 {
+        [50, 100, 250, 1000][self as usize % 4]
+    }
 }
 
 impl BoardSpec {
@@ -38,7 +97,7 @@ impl BoardSpec {
     pub fn corner_grid(&self) -> (u32, u32) {
         match self.kind {
             BoardKind::LineGrid => (self.cols + 1, self.rows + 1),
-            BoardKind::Chessboard => (self.cols - 1, self.rows - 1),
+            BoardKind::Chessboard | BoardKind::Charuco => (self.cols - 1, self.rows - 1),
         }
     }
     /// Board coordinates (m, from the top-left intersection) of every intersection, row by row.
@@ -46,10 +105,13 @@ impl BoardSpec {
         let (nx, nz) = self.corner_grid();
         (0..nz).flat_map(|j| (0..nx).map(move |i| (i as f64 * self.cell_m, j as f64 * self.cell_m))).collect()
     }
+    pub fn aruco_dictionary(&self) -> ArucoDictionary {
+        self.dictionary.unwrap_or_default()
+    }
     pub fn validate(&self) -> std::result::Result<(), String> {
         let min = match self.kind {
             BoardKind::LineGrid => 2,
-            BoardKind::Chessboard => 3,
+            BoardKind::Chessboard | BoardKind::Charuco => 3,
         };
         if self.cols < min || self.rows < min {
             return Err(format!("board.cols and board.rows must be at least {min}"));
@@ -60,10 +122,28 @@ impl BoardSpec {
         if self.kind == BoardKind::LineGrid && !(self.line_width_m > 0.0 && self.line_width_m < 0.5 * self.cell_m) {
             return Err("board.line_width_m must be positive and below half of board.cell_m".into());
         }
+        if self.kind == BoardKind::Charuco {
+            if !(self.marker_m > 0.0 && self.marker_m < self.cell_m) {
+                return Err("board.marker_m (the ArUco markers' side) must be positive and below board.cell_m".into());
+            }
+            let markers = self.cols * self.rows / 2;
+            if markers > self.aruco_dictionary().size() {
+                return Err(format!(
+                    "board.dictionary holds {} markers, but a {} x {} ChArUco board needs {markers}",
+                    self.aruco_dictionary().size(),
+                    self.cols,
+                    self.rows
+                ));
+            }
+        }
         Ok(())
     }
 }
 
+
+fn is_zero(x: &f64) -> bool {
+    *x == 0.0
+}
 
 /// Reads and checks a board file.
 pub fn load_board(path: &Path) -> Result<BoardSpec> {

@@ -23,8 +23,9 @@ use super::board::{BoardKind, BoardSpec};
 pub struct Detection {
     pub pixels: Vec<Point2f>,
     pub ids: Vec<(i32, i32)>,
-    /// Whether the intersections found span the whole board, so that their indices are absolute
-    /// (some may still be missing inside).
+    /// Whether the indices are absolute: always for a chessboard (found whole) and a ChArUco board
+    /// (its markers name its corners); for a line grid, when the intersections found span the
+    /// whole board (some may still be missing inside).
     pub complete: bool,
 }
 
@@ -53,7 +54,88 @@ pub fn detect(gray: &Mat, board: &BoardSpec, method: ChessMethod) -> Result<Dete
     match board.kind {
         BoardKind::Chessboard => detect_chessboard(gray, board, method),
         BoardKind::LineGrid => detect_line_grid(gray, board),
+        BoardKind::Charuco => detect_charuco(gray, board),
     }
+}
+
+/// OpenCV's ChArUco board for a board file.
+pub fn charuco_board(board: &BoardSpec) -> Result<cvcore::Ptr<opencv::aruco::CharucoBoard>, String> {
+    let dict = opencv::aruco::get_predefined_dictionary_i32(board.aruco_dictionary().opencv_code()).map_err(cv)?;
+    opencv::aruco::CharucoBoard::create(board.cols as i32, board.rows as i32, board.cell_m as f32, board.marker_m as f32, &dict)
+        .map_err(cv)
+}
+
+/// Grid indices (column, row from the top-left inner corner, as the board is drawn by
+/// `CharucoBoard::draw`) of every ChArUco corner id. OpenCV 4.6 keeps the board's y axis upwards
+/// in the drawn image (later versions downwards): which one is read from the first marker's corners,
+/// listed clockwise from its top-left one in the drawn image.
+fn charuco_indices(cb: &cvcore::Ptr<opencv::aruco::CharucoBoard>, board: &BoardSpec) -> Vec<(i32, i32)> {
+    use opencv::aruco::{BoardTraitConst, CharucoBoardTraitConst};
+    let marker = cb.obj_points().get(0).map(|m| m.to_vec()).unwrap_or_default();
+    let y_up = marker.len() == 4 && marker[3].y < marker[0].y;
+    let sq = board.cell_m as f32;
+    cb.chessboard_corners()
+        .iter()
+        .map(|c| {
+            let i = (c.x / sq).round() as i32 - 1;
+            let j = if y_up { board.rows as i32 - 1 - (c.y / sq).round() as i32 } else { (c.y / sq).round() as i32 - 1 };
+            (i, j)
+        })
+        .collect()
+}
+
+fn detect_charuco(gray: &Mat, board: &BoardSpec) -> Result<Detection, String> {
+    let cb = charuco_board(board)?;
+    let dict = opencv::aruco::get_predefined_dictionary_i32(board.aruco_dictionary().opencv_code()).map_err(cv)?;
+    let mut marker_corners = Vector::<Vector<Point2f>>::new();
+    let mut marker_ids = Vector::<i32>::new();
+    let mut rejected = Vector::<Vector<Point2f>>::new();
+    let params = opencv::aruco::DetectorParameters::create().map_err(cv)?;
+    opencv::aruco::detect_markers(gray, &dict, &mut marker_corners, &mut marker_ids, &params, &mut rejected).map_err(cv)?;
+    if marker_ids.len() < 2 {
+        return Err(format!("{} ArUco markers of the board found, at least 2 are needed", marker_ids.len()));
+    }
+    let mut corners = Vector::<Point2f>::new();
+    let mut ids = Vector::<i32>::new();
+    opencv::aruco::interpolate_corners_charuco(
+        &marker_corners,
+        &marker_ids,
+        gray,
+        &cb,
+        &mut corners,
+        &mut ids,
+        &cvcore::no_array(),
+        &cvcore::no_array(),
+        2,
+    )
+    .map_err(cv)?;
+    if corners.len() < 6 {
+        return Err(format!("only {} ChArUco corners found ({} markers)", corners.len(), marker_ids.len()));
+    }
+    if opencv::aruco::test_charuco_corners_collinear(&cb, &ids).map_err(cv)? {
+        return Err(format!("the {} ChArUco corners found lie on one line", corners.len()));
+    }
+    // interpolateCornersCharuco leaves the corners half a pixel off on these images; a cornerSubPix
+    // over a window short of the markers' edges (a margin of (square - marker) / 2 inside each
+    // white square) takes them onto the saddle points.
+    let mut side = Vec::new();
+    for (a, b) in ids.iter().zip(corners.iter()) {
+        for (c, d) in ids.iter().zip(corners.iter()) {
+            if c == a + 1 && (a + 1) % (board.cols as i32 - 1) != 0 {
+                side.push((d.x - b.x).hypot(d.y - b.y));
+            }
+        }
+    }
+    side.sort_by(f32::total_cmp);
+    let square_px = side.get(side.len() / 2).copied().unwrap_or(12.0);
+    let gap = 0.5 * (1.0 - board.marker_m / board.cell_m) as f32;
+    let win = ((0.8 * gap * square_px).floor() as i32).clamp(2, 15);
+    let crit = TermCriteria::new(cvcore::TermCriteria_EPS + cvcore::TermCriteria_COUNT, 50, 0.001).map_err(cv)?;
+    imgproc::corner_sub_pix(gray, &mut corners, Size::new(win, win), Size::new(-1, -1), crit).map_err(cv)?;
+    let index = charuco_indices(&cb, board);
+    let mut found: Vec<((i32, i32), Point2f)> = ids.iter().zip(corners.iter()).map(|(id, p)| (index[id as usize], p)).collect();
+    found.sort_by_key(|(l, _)| (l.1, l.0));
+    Ok(Detection { pixels: found.iter().map(|f| f.1).collect(), ids: found.iter().map(|f| f.0).collect(), complete: true })
 }
 
 fn detect_chessboard(gray: &Mat, board: &BoardSpec, method: ChessMethod) -> Result<Detection, String> {

@@ -177,10 +177,13 @@ fn inside(a: f64, b: f64, lo: f64, hi: f64) -> f64 {
 /// The board as a texture in board coordinates (origin at the top-left intersection), exactly
 /// box-filtered at resolution `res` (m per texel), with a white margin of one cell.
 pub fn board_texture(b: &BoardSpec, res: f64) -> Result<Texture> {
+    if b.kind == BoardKind::Charuco {
+        return charuco_texture(b, res);
+    }
     let p = b.cell_m;
     let (x_lo, x_hi, z_lo, z_hi) = match b.kind {
         BoardKind::LineGrid => (-p, (b.cols + 1) as f64 * p, -p, (b.rows + 1) as f64 * p),
-        BoardKind::Chessboard => (-2.0 * p, b.cols as f64 * p, -2.0 * p, b.rows as f64 * p),
+        BoardKind::Chessboard | BoardKind::Charuco => (-2.0 * p, b.cols as f64 * p, -2.0 * p, b.rows as f64 * p),
     };
     let (nw, nh) = (((x_hi - x_lo) / res).ceil() as i32, ((z_hi - z_lo) / res).ceil() as i32);
     let mut mat = Mat::new_rows_cols_with_default(nh, nw, CV_32F, Scalar::all(BOARD_WHITE as f64)).map_err(cv)?;
@@ -201,6 +204,7 @@ pub fn board_texture(b: &BoardSpec, res: f64) -> Result<Texture> {
                     let hz = stripe_cover(za, zb, p, w, b.rows);
                     fx * inside(za, zb, ez0, ez1) + hz * inside(xa, xb, ex0, ex1) - fx * hz
                 }
+                BoardKind::Charuco => unreachable!("drawn by charuco_texture"),
                 BoardKind::Chessboard => {
                     // Squares from -p to (cols - 1) p; the top-left square is dark.
                     let (lo_x, hi_x) = (-p, (b.cols - 1) as f64 * p);
@@ -215,6 +219,30 @@ pub fn board_texture(b: &BoardSpec, res: f64) -> Result<Texture> {
         }
     }
     Ok(Texture { mat, x0: x_lo, z0: z_lo, res })
+}
+
+/// A ChArUco board as OpenCV draws it (`CharucoBoard::draw`), with a white margin of one square,
+/// box-filtered to about `res` (m per texel): drawn at 4 times the resolution with a whole number
+/// of pixels per square and averaged down.
+fn charuco_texture(b: &BoardSpec, res: f64) -> Result<Texture> {
+    use opencv::aruco::CharucoBoardTrait;
+    const UP: i32 = 4;
+    let per_square = ((b.cell_m / res).ceil() as i32).max(8);
+    let hi = per_square * UP;
+    let size = Size::new((b.cols as i32 + 2) * hi, (b.rows as i32 + 2) * hi);
+    let mut cb = crate::calib::detect::charuco_board(b).map_err(Error::input)?;
+    let mut drawn = Mat::default();
+    cb.draw(size, &mut drawn, hi, 1).map_err(cv)?;
+    let mut small = Mat::default();
+    imgproc::resize(&drawn, &mut small, Size::new(size.width / UP, size.height / UP), 0.0, 0.0, imgproc::INTER_AREA).map_err(cv)?;
+    let mut mat = Mat::default();
+    // 0 (ink) to 255 (plate) becomes BOARD_DARK to BOARD_WHITE.
+    small.convert_to(&mut mat, CV_32F, ((BOARD_WHITE - BOARD_DARK) / 255.0) as f64, BOARD_DARK as f64).map_err(cv)?;
+    let texel = b.cell_m / per_square as f64;
+    // Texel (i, j) covers [i, i + 1) texels from the drawing's corner; the top-left inner corner
+    // is a margin and a square (2 squares) in.
+    let x0 = (0.5 - 2.0 * per_square as f64) * texel;
+    Ok(Texture { mat, x0, z0: x0, res: texel })
 }
 
 /// Multiplies an image by a smooth illumination field: brighter centre, a slope across, vignetting.
