@@ -26,6 +26,13 @@ pub struct Intrinsics {
     pub cy_px: f64,
     /// k1, k2, p1, p2, k3.
     pub distortion: [f64; 5],
+    /// k4, k5, k6 of OpenCV's rational model (all zero: the plain five-coefficient model).
+    #[serde(default, skip_serializing_if = "is_plain")]
+    pub rational: [f64; 3],
+}
+
+fn is_plain(r: &[f64; 3]) -> bool {
+    r.iter().all(|&v| v == 0.0)
 }
 
 /// The pose of the glide plane (object points (X, Z, 0)) in the camera frame.
@@ -46,8 +53,25 @@ impl Intrinsics {
         Mat::from_slice_2d(&[[self.fx_px, 0.0, self.cx_px], [0.0, self.fy_px, self.cy_px], [0.0, 0.0, 1.0]])
             .expect("a 3x3 matrix")
     }
+    /// Whether the rational model's k4 k5 k6 are in use.
+    pub fn is_rational(&self) -> bool {
+        !is_plain(&self.rational)
+    }
+    /// The distortion coefficients in OpenCV's order: k1 k2 p1 p2 k3, then k4 k5 k6 for the
+    /// rational model.
+    pub fn coefficients(&self) -> Vec<f64> {
+        let mut c = self.distortion.to_vec();
+        if self.is_rational() {
+            c.extend(self.rational);
+        }
+        c
+    }
+    /// Names of [`Self::coefficients`].
+    pub fn coefficient_names(&self) -> &'static str {
+        if self.is_rational() { "k1 k2 p1 p2 k3 k4 k5 k6" } else { "k1 k2 p1 p2 k3" }
+    }
     pub fn dist_coeffs(&self) -> Mat {
-        Mat::from_slice(&self.distortion).expect("5 coefficients").try_clone().expect("clone")
+        Mat::from_slice(&self.coefficients()).expect("distortion coefficients").try_clone().expect("clone")
     }
 
     /// Normalised, undistorted image coordinates (x/z, y/z) of pixels, to an accuracy of 1e-9 px.
@@ -174,7 +198,8 @@ pub fn write_camera_yaml(path: &Path, k: &Intrinsics, pose: Option<&PlanePose>, 
         fs.write_i32("image_width", k.width_px as i32)?;
         fs.write_i32("image_height", k.height_px as i32)?;
         fs.write_mat("camera_matrix", &k.camera_matrix())?;
-        fs.write_mat("distortion_coefficients", &Mat::from_slice(&k.distortion)?.reshape(1, 5)?.try_clone()?)?;
+        let d = k.coefficients();
+        fs.write_mat("distortion_coefficients", &Mat::from_slice(&d)?.reshape(1, d.len() as i32)?.try_clone()?)?;
         if let Some(p) = pose {
             fs.write_mat("plane_rvec", &Mat::from_slice(&p.rvec)?.reshape(1, 3)?.try_clone()?)?;
             fs.write_mat("plane_tvec", &Mat::from_slice(&p.tvec)?.reshape(1, 3)?.try_clone()?)?;
@@ -229,9 +254,20 @@ pub fn read_camera_yaml(path: &Path) -> Result<(Intrinsics, Option<PlanePose>)> 
     };
     let k = read_vec(&fs, "camera_matrix", 9, path)?;
     let d = read_vec(&fs, "distortion_coefficients", 4, path)?;
+    if ![4, 5, 8].contains(&d.len()) {
+        return Err(Error::file(
+            path,
+            format!("distortion_coefficients has {} values; glidelab reads 4, 5 (k1 k2 p1 p2 k3) or 8 (the rational model)", d.len()),
+        ));
+    }
     let mut distortion = [0.0; 5];
-    for (i, v) in d.iter().take(5).enumerate() {
-        distortion[i] = *v;
+    let mut rational = [0.0; 3];
+    for (i, v) in d.iter().enumerate() {
+        if i < 5 {
+            distortion[i] = *v;
+        } else {
+            rational[i - 5] = *v;
+        }
     }
     let intr = Intrinsics {
         width_px: int("image_width")?,
@@ -241,6 +277,7 @@ pub fn read_camera_yaml(path: &Path) -> Result<(Intrinsics, Option<PlanePose>)> 
         cx_px: k[2],
         cy_px: k[5],
         distortion,
+        rational,
     };
     let has_plane = fs.get("plane_rvec").map(|n| !n.is_none().unwrap_or(true)).unwrap_or(false);
     let pose = if has_plane {
@@ -273,6 +310,7 @@ mod tests {
                 cx_px: 641.0,
                 cy_px: 358.0,
                 distortion: [-0.12, 0.05, 0.0005, -0.0003, 0.0],
+                rational: [0.0; 3],
             },
             pose: PlanePose::from_view(2.0, 0.03, -0.02, 0.01, 1.5, 0.75),
         }

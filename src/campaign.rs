@@ -18,6 +18,9 @@ pub struct CalibrationInputs {
     pub images: PathBuf,
     /// The view of the board standing in the glide plane.
     pub plane_image: PathBuf,
+    /// Fit OpenCV's rational distortion model (eight coefficients).
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub rational: bool,
 }
 
 #[derive(Debug, Clone, Default, Serialize, Deserialize)]
@@ -194,7 +197,8 @@ impl Campaign {
         let board = self.board()?;
         let plane = self.path(&self.file.calibration.plane_image);
         let inputs = calib::collect_inputs(&[self.path(&self.file.calibration.images)], Some(&plane))?;
-        calib::calibrate(&board, &inputs, Some(&plane), opts)
+        let opts = CalibOptions { rational: opts.rational || self.file.calibration.rational, ..*opts };
+        calib::calibrate(&board, &inputs, Some(&plane), &opts)
     }
 
     /// The onboard logs' column mapping (campaign.toml `[log]`, else the one `synth` writes).

@@ -137,6 +137,10 @@ enum Command {
         /// Chessboard detector: classic (findChessboardCorners + cornerSubPix) or sectors (findChessboardCornersSB).
         #[arg(long, default_value = "classic")]
         detector: String,
+        /// Fit OpenCV's rational distortion model (k1 ... k6, p1, p2: eight coefficients) instead of
+        /// k1 k2 p1 p2 k3, for strongly distorting (wide-angle or dome-port) lenses.
+        #[arg(long)]
+        rational: bool,
     },
     /// Tank coordinates of a pixel (or, with --to-pixel, the pixel of a tank point).
     Map {
@@ -287,8 +291,8 @@ fn run(cli: &Cli) -> anyhow::Result<()> {
             cmd_scale(cli, glider, controls.controls(), scales, *dive_depth)
         }
         Command::Synth { spec, output } => cmd_synth(cli, spec, output.as_deref()),
-        Command::Calibrate { board, plane, inputs, output, ros, diagnostics, detector } => {
-            cmd_calibrate(cli, board, plane.as_deref(), inputs, output, ros.as_deref(), diagnostics.as_deref(), detector)
+        Command::Calibrate { board, plane, inputs, output, ros, diagnostics, detector, rational } => {
+            cmd_calibrate(cli, board, plane.as_deref(), inputs, output, ros.as_deref(), diagnostics.as_deref(), detector, *rational)
         }
         Command::Map { calib, to_pixel, a, b } => cmd_map(cli, calib, *to_pixel, *a, *b),
         Command::Run { campaign, output, threads, force } => cmd_run(cli, campaign, output.as_deref(), *threads, *force),
@@ -563,6 +567,7 @@ fn cmd_calibrate(
     ros: Option<&Path>,
     diagnostics: Option<&Path>,
     detector: &str,
+    rational: bool,
 ) -> anyhow::Result<()> {
     use glidelab::calib;
     let board = calib::load_board(board_path)?;
@@ -572,7 +577,7 @@ fn cmd_calibrate(
         other => anyhow::bail!("--detector {other}: use classic or sectors"),
     };
     let files = calib::collect_inputs(inputs, plane)?;
-    let opts = calib::CalibOptions { chess, ..Default::default() };
+    let opts = calib::CalibOptions { chess, rational, ..Default::default() };
     let c = calib::calibrate(&board, &files, plane, &opts)?;
     calib::write_calibration(output, &c, &board)?;
     if let Some(r) = ros {
@@ -586,7 +591,7 @@ fn cmd_calibrate(
     if cli.json {
         print_json(&json!({
             "output": output, "rms_px": c.rms_px, "fx_px": k.fx_px, "fy_px": k.fy_px, "cx_px": k.cx_px, "cy_px": k.cy_px,
-            "distortion": k.distortion, "views_used": c.views_used(), "views_rejected": rejected,
+            "distortion": k.coefficients(), "views_used": c.views_used(), "views_rejected": rejected,
             "per_view": c.views, "plane": c.plane,
             "detect_seconds_per_view": c.detect_seconds_per_view, "calibrate_seconds": c.calibrate_seconds,
         }));
@@ -594,7 +599,7 @@ fn cmd_calibrate(
     }
     println!("{}: RMS {:.4} px over {} views ({} rejected)", output.display(), c.rms_px, c.views_used(), rejected.len());
     println!("fx {:.3} fy {:.3} cx {:.3} cy {:.3} px", k.fx_px, k.fy_px, k.cx_px, k.cy_px);
-    println!("distortion k1 k2 p1 p2 k3 = [{}]", k.distortion.iter().map(|d| format!("{d:.6}")).collect::<Vec<_>>().join(", "));
+    println!("distortion {} = [{}]", k.coefficient_names(), k.coefficients().iter().map(|d| format!("{d:.6}")).collect::<Vec<_>>().join(", "));
     for v in c.views.iter().filter(|v| !v.used) {
         println!("rejected {}: {}", v.image, v.reason.clone().unwrap_or_default());
     }

@@ -377,7 +377,7 @@ fn html_report(
     let k = &batch.calibration;
     let _ = write!(
         h,
-        "<h2>Calibration</h2>\n<p>RMS reprojection error {:.3} px over {} views; glide plane {} px RMS. fx = {:.2} px, fy = {:.2} px, cx = {:.2} px, cy = {:.2} px; distortion (k1 k2 p1 p2 k3) = {}. Camera file: <a href=\"camera.yaml\">camera.yaml</a>.</p>\n",
+        "<h2>Calibration</h2>\n<p>RMS reprojection error {:.3} px over {} views; glide plane {} px RMS. fx = {:.2} px, fy = {:.2} px, cx = {:.2} px, cy = {:.2} px; distortion ({}) = {}. Camera file: <a href=\"camera.yaml\">camera.yaml</a>.</p>\n",
         k.rms_px,
         k.views_used,
         num(k.plane_rms_px, 3),
@@ -385,6 +385,7 @@ fn html_report(
         k.fy_px,
         k.cx_px,
         k.cy_px,
+        if k.distortion.len() > 5 { "k1 k2 p1 p2 k3 k4 k5 k6" } else { "k1 k2 p1 p2 k3" },
         k.distortion.iter().map(|d| format!("{d:.5}")).collect::<Vec<_>>().join(" ")
     );
     for (v, why) in &k.views_rejected {

@@ -363,3 +363,29 @@ fn charuco_board_files_are_checked() {
     let e = load_board(&f).unwrap_err().to_string();
     assert!(e.contains("board.toml") && e.contains("9x9_5"), "{e}");
 }
+
+#[test]
+fn rational_model_fits_and_round_trips() {
+    // OpenCV's rational model (k1..k6, p1, p2) on the line-grid campaign, whose lens has five
+    // coefficients: the extra terms must not cost accuracy, and every file must carry all eight.
+    let dir = tmp().join("calib-rational");
+    make(&common::variant("calib-rational", |t| t), &dir);
+    let board = load_board(&dir.join("calib/board.toml")).unwrap();
+    let plane = dir.join("calib/plane.png");
+    let inputs = collect_inputs(&[dir.join("calib")], Some(&plane)).unwrap();
+    let c = calibrate(&board, &inputs, Some(&plane), &CalibOptions { rational: true, ..Default::default() }).unwrap();
+    let k = c.intrinsics;
+    assert!(k.is_rational() && k.coefficients().len() == 8, "{k:?}");
+    check_against_truth(&dir, &c, &TARGETS);
+    let out = tempfile::tempdir().unwrap();
+    let yaml = out.path().join("cam.yaml");
+    glidelab::calib::write_calibration(&yaml, &c, &board).unwrap();
+    let (back, pose) = read_camera_yaml(&yaml).unwrap();
+    assert_eq!(back, k);
+    assert!(pose.is_some());
+    let ros = glidelab::calib::ros_camera_info(&k, "tank");
+    assert!(ros.contains("distortion_model: rational_polynomial") && ros.contains("cols: 8"), "{ros}");
+    // The plain model stays plain.
+    let plain = glidelab::calib::ros_camera_info(&read_camera_yaml(&dir.join("truth/camera.yaml")).unwrap().0, "tank");
+    assert!(plain.contains("distortion_model: plumb_bob") && plain.contains("cols: 5"), "{plain}");
+}

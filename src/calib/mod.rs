@@ -87,11 +87,13 @@ pub struct CalibOptions {
     pub outlier_factor: f64,
     /// Frames sampled from each calibration video.
     pub video_frames: usize,
+    /// OpenCV's rational distortion model (k1 ... k6, p1, p2) instead of k1 k2 p1 p2 k3.
+    pub rational: bool,
 }
 
 impl Default for CalibOptions {
     fn default() -> Self {
-        CalibOptions { chess: ChessMethod::Classic, outlier_factor: 3.0, video_frames: 40 }
+        CalibOptions { chess: ChessMethod::Classic, outlier_factor: 3.0, video_frames: 40, rational: false }
     }
 }
 
@@ -222,6 +224,7 @@ fn run_calibration(
     board: &BoardSpec,
     dets: &[&Detection],
     size: Size,
+    rational_model: bool,
 ) -> Result<(Intrinsics, f64, Vec<PlanePose>)> {
     let obj: Vector<Vector<Point3f>> = dets.iter().map(|d| object_points(board, d)).collect();
     let img: Vector<Vector<Point2f>> = dets.iter().map(|d| d.pixels.iter().copied().collect()).collect();
@@ -230,13 +233,19 @@ fn run_calibration(
     let mut rvecs = Vector::<Mat>::new();
     let mut tvecs = Vector::<Mat>::new();
     let crit = TermCriteria::new(cvcore::TermCriteria_COUNT + cvcore::TermCriteria_EPS, 100, f64::EPSILON).map_err(cv)?;
-    let rms = opencv::calib3d::calibrate_camera(&obj, &img, size, &mut k, &mut dist, &mut rvecs, &mut tvecs, 0, crit)
+    let flags = if rational_model { opencv::calib3d::CALIB_RATIONAL_MODEL } else { 0 };
+    let rms = opencv::calib3d::calibrate_camera(&obj, &img, size, &mut k, &mut dist, &mut rvecs, &mut tvecs, flags, crit)
         .map_err(cv)?;
     let kv: Vec<f64> = k.data_typed::<f64>().map_err(cv)?.to_vec();
     let dv: Vec<f64> = dist.reshape(1, 1).map_err(cv)?.try_clone().map_err(cv)?.data_typed::<f64>().map_err(cv)?.to_vec();
     let mut distortion = [0.0; 5];
-    for (i, v) in dv.iter().take(5).enumerate() {
-        distortion[i] = *v;
+    let mut rational = [0.0; 3];
+    for (i, v) in dv.iter().take(8).enumerate() {
+        if i < 5 {
+            distortion[i] = *v;
+        } else {
+            rational[i - 5] = *v;
+        }
     }
     let intr = Intrinsics {
         width_px: size.width as u32,
@@ -246,6 +255,7 @@ fn run_calibration(
         cx_px: kv[2],
         cy_px: kv[5],
         distortion,
+        rational: if rational_model { rational } else { [0.0; 3] },
     };
     let mut poses = Vec::new();
     for (r, t) in rvecs.iter().zip(tvecs.iter()) {
@@ -360,7 +370,7 @@ pub fn calibrate(board: &BoardSpec, inputs: &[PathBuf], plane: Option<&Path>, op
                 why.join("; ")
             )));
         }
-        let (intr, rms, poses) = run_calibration(board, &dets, size)?;
+        let (intr, rms, poses) = run_calibration(board, &dets, size, opts.rational)?;
         let used_idx: Vec<usize> = (0..n_views).filter(|&i| views[i].used).collect();
         for (j, &i) in used_idx.iter().enumerate() {
             views[i].error_px = Some(view_rms(&intr, &poses[j], board, detections[i].as_ref().unwrap())?);
@@ -466,19 +476,19 @@ pub fn write_calibration(path: &Path, c: &Calibration, board: &BoardSpec) -> Res
     write_camera_yaml(path, &c.intrinsics, c.plane.as_ref().map(|p| &p.pose), &extras)
 }
 
-/// A ROS camera_info YAML file (plumb_bob distortion) for the intrinsics.
+/// A ROS camera_info YAML file for the intrinsics: distortion model plumb_bob (five
+/// coefficients) or rational_polynomial (eight).
 pub fn ros_camera_info(k: &Intrinsics, name: &str) -> String {
-    let d = k.distortion;
+    let d = k.coefficients();
+    let model = if k.is_rational() { "rational_polynomial" } else { "plumb_bob" };
     format!(
         "image_width: {w}\nimage_height: {h}\ncamera_name: {name}\ncamera_matrix:\n  rows: 3\n  cols: 3\n  data: [{fx}, 0, {cx}, 0, {fy}, {cy}, 0, 0, 1]\n\
-         distortion_model: plumb_bob\ndistortion_coefficients:\n  rows: 1\n  cols: 5\n  data: [{}, {}, {}, {}, {}]\n\
+         distortion_model: {model}\ndistortion_coefficients:\n  rows: 1\n  cols: {n}\n  data: [{d}]\n\
          rectification_matrix:\n  rows: 3\n  cols: 3\n  data: [1, 0, 0, 0, 1, 0, 0, 0, 1]\n\
          projection_matrix:\n  rows: 3\n  cols: 4\n  data: [{fx}, 0, {cx}, 0, 0, {fy}, {cy}, 0, 0, 0, 1, 0]\n",
-        d[0],
-        d[1],
-        d[2],
-        d[3],
-        d[4],
+        model = model,
+        n = d.len(),
+        d = d.iter().map(|v| v.to_string()).collect::<Vec<_>>().join(", "),
         w = k.width_px,
         h = k.height_px,
         fx = k.fx_px,

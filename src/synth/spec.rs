@@ -146,6 +146,7 @@ impl CampaignSpec {
             cx_px: c.cx_px,
             cy_px: c.cy_px,
             distortion: c.distortion,
+            rational: [0.0; 3],
         }
     }
 }

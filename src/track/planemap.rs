@@ -101,6 +101,7 @@ mod tests {
                 cx_px: 321.0,
                 cy_px: 178.5,
                 distortion: [-0.12, 0.06, 0.0006, -0.0004, -0.01],
+                rational: [0.0; 3],
             },
             pose: PlanePose::from_view(2.6, 0.03, -0.02, 0.01, 2.5, 1.25),
         };
