@@ -54,13 +54,24 @@ struct Bounds {
 
 /// The targets: 0.1 px, 1 mm over the board, 3 mm over the view.
 const TARGETS: Bounds = Bounds { undistort_px: 0.1, map_board_m: 0.001, map_view_m: 0.003 };
-/// The chessboard misses the view target: cornerSubPix (with OpenCV's test settings) is off by
-/// 0.06 px RMS on these frames even without noise, and its 54 corners fix the plane's tilt less
-/// well than a line grid's 228 intersections; about 3.5 mm at the view's far corners.
-const CHESSBOARD: Bounds = Bounds { map_view_m: 0.0045, ..TARGETS };
+/// What [`measure_against_truth`] finds: the worst undistortion error (px) into each camera's own
+/// and into the true pinhole image, and the worst mapping error (m) over the board and the view.
+struct TruthErrors {
+    own_px: f64,
+    map_board_m: f64,
+    map_view_m: f64,
+}
 
 /// Compares a calibration with the campaign's true camera over the image and the board.
-fn check_against_truth(dir: &Path, c: &Calibration, bounds: &Bounds) {
+fn check_against_truth(dir: &Path, c: &Calibration, bounds: &Bounds) -> TruthErrors {
+    let e = measure_against_truth(dir, c);
+    assert!(e.own_px < bounds.undistort_px, "undistortion differs from the truth by {:.3} px", e.own_px);
+    assert!(e.map_view_m < bounds.map_view_m, "mapping error {:.2} mm over the view", e.map_view_m * 1e3);
+    assert!(e.map_board_m < bounds.map_board_m, "mapping error {:.2} mm over the board", e.map_board_m * 1e3);
+    e
+}
+
+fn measure_against_truth(dir: &Path, c: &Calibration) -> TruthErrors {
     let (tk, tpose) = read_camera_yaml(&dir.join("truth/camera.yaml")).unwrap();
     let truth = PlaneCamera { intrinsics: tk, pose: tpose.unwrap() };
     let est = c.plane_camera().expect("a glide plane");
@@ -96,10 +107,8 @@ fn check_against_truth(dir: &Path, c: &Calibration, bounds: &Bounds) {
     let on_board = pts.iter().zip(&back).map(|(p, q)| { let q = q.unwrap(); (p.0 - q.0).hypot(p.1 - q.1) }).fold(0.0, f64::max);
     eprintln!("mapping error: {:.3} mm over the board, {:.3} mm over the view", on_board * 1e3, whole * 1e3);
     // (b) also carries the principal point's error, which the plane's pose takes up in the mapping
-    // (checked below); it is printed for the record, (a) is held to the bound.
-    assert!(own < bounds.undistort_px, "undistortion differs from the truth by {own:.3} px");
-    assert!(whole < bounds.map_view_m, "mapping error {:.2} mm over the view", whole * 1e3);
-    assert!(on_board < bounds.map_board_m, "mapping error {:.2} mm over the board", on_board * 1e3);
+    // (checked too); it is printed for the record, (a) is held to the bound.
+    TruthErrors { own_px: own, map_board_m: on_board, map_view_m: whole }
 }
 
 fn calibrate_campaign(dir: &Path) -> Calibration {
@@ -125,7 +134,7 @@ fn chessboard_campaign_recovers_the_true_camera() {
     make(&chess_variant("calib-chess", true), &dir);
     let c = calibrate_campaign(&dir);
     assert!(c.views_used() >= 12, "{:?}", c.views);
-    check_against_truth(&dir, &c, &CHESSBOARD);
+    check_against_truth(&dir, &c, &TARGETS);
 }
 
 fn glidelab(args: &[&str]) -> (bool, String, String) {
@@ -252,12 +261,17 @@ fn line_grid_intersections_sit_where_projectpoints_puts_them() {
     let names = glidelab::table::column_str(&truth, "image").unwrap();
     let (u, v) = (glidelab::table::column_f64(&truth, "u_px").unwrap(), glidelab::table::column_f64(&truth, "v_px").unwrap());
     let (nx, nz) = board.corner_grid();
-    let (mut all, mut inner) = (Vec::new(), Vec::new());
+    let (mut all, mut inner, mut partial) = (Vec::new(), Vec::new(), 0);
     for i in 1..=9 {
         let name = format!("view_{i:02}.png");
         let img = opencv::imgcodecs::imread(dir.join("calib").join(&name).to_str().unwrap(), opencv::imgcodecs::IMREAD_GRAYSCALE).unwrap();
         let d = glidelab::calib::detect(&img, &board, glidelab::calib::ChessMethod::Classic).unwrap();
-        assert!(d.complete, "{name}: the whole board is in view");
+        if !d.complete {
+            // A strongly foreshortened view can lose a border row of its small far cells; its
+            // indices are then relative (checked by `detect_grid` with an offset search).
+            partial += 1;
+            continue;
+        }
         // Strongly foreshortened views lose some of their small far cells.
         assert!(d.pixels.len() as u32 >= nx * nz * 70 / 100, "{name}: {} of {} intersections", d.pixels.len(), nx * nz);
         let rows: Vec<usize> = (0..names.len()).filter(|&r| names[r].as_deref() == Some(name.as_str())).collect();
@@ -270,6 +284,7 @@ fn line_grid_intersections_sit_where_projectpoints_puts_them() {
             }
         }
     }
+    assert!(partial <= 1, "{partial} of 9 views lost their border");
     let rms = |x: &[f64]| (x.iter().map(|e| e * e).sum::<f64>() / x.len() as f64).sqrt();
     eprintln!("line grid: RMS {:.3} px over {} intersections, {:.3} px inside the border", rms(&all), all.len(), rms(&inner));
     assert!(rms(&inner) < 0.035, "interior intersections: RMS {:.3} px", rms(&inner));
@@ -303,7 +318,7 @@ fn charuco_campaign_uses_boards_partly_in_view() {
     assert!(c.plane.as_ref().unwrap().points == full);
     // ChArUco corners are measured less well than a line grid's intersections here (about 0.06 px
     // RMS against the truth, from a cornerSubPix window kept short of the markers) and are fewer,
-    // so the undistortion reaches about 0.26 px at the image corners.
+    // so the undistortion reaches about 0.15 px at the image corners.
     check_against_truth(&dir, &c, &Bounds { undistort_px: 0.35, ..TARGETS });
 }
 
@@ -366,17 +381,26 @@ fn charuco_board_files_are_checked() {
 
 #[test]
 fn rational_model_fits_and_round_trips() {
-    // OpenCV's rational model (k1..k6, p1, p2) on the line-grid campaign, whose lens has five
-    // coefficients: the extra terms must not cost accuracy, and every file must carry all eight.
+    // A lens of OpenCV's rational model, 15 % barrel at the image corners (radial factor
+    // (1 + 0.1 r^2) / (1 + 0.3 r^2)): k1 k2 p1 p2 k3 cannot follow it, the rational fit can.
     let dir = tmp().join("calib-rational");
-    make(&common::variant("calib-rational", |t| t), &dir);
+    make(
+        &common::variant("calib-rational", |t| {
+            t.replace("distortion = [-0.12, 0.06, 0.0006, -0.0004, -0.01]", "distortion = [0.1, 0.0, 0.0006, -0.0004, 0.0, 0.3, 0.0, 0.0]")
+        }),
+        &dir,
+    );
     let board = load_board(&dir.join("calib/board.toml")).unwrap();
     let plane = dir.join("calib/plane.png");
     let inputs = collect_inputs(&[dir.join("calib")], Some(&plane)).unwrap();
     let c = calibrate(&board, &inputs, Some(&plane), &CalibOptions { rational: true, ..Default::default() }).unwrap();
     let k = c.intrinsics;
     assert!(k.is_rational() && k.coefficients().len() == 8, "{k:?}");
-    check_against_truth(&dir, &c, &TARGETS);
+    // Measured: 0.20 px and 2.5 mm with the rational model; 1.0 px and 9.4 mm with five coefficients.
+    let rational = check_against_truth(&dir, &c, &Bounds { undistort_px: 0.3, ..TARGETS });
+    let plain = calibrate(&board, &inputs, Some(&plane), &CalibOptions::default()).unwrap();
+    let five = measure_against_truth(&dir, &plain);
+    assert!(five.own_px > 3.0 * rational.own_px && five.map_view_m > 2.0 * rational.map_view_m, "five coefficients should not follow this lens");
     let out = tempfile::tempdir().unwrap();
     let yaml = out.path().join("cam.yaml");
     glidelab::calib::write_calibration(&yaml, &c, &board).unwrap();
@@ -386,6 +410,6 @@ fn rational_model_fits_and_round_trips() {
     let ros = glidelab::calib::ros_camera_info(&k, "tank");
     assert!(ros.contains("distortion_model: rational_polynomial") && ros.contains("cols: 8"), "{ros}");
     // The plain model stays plain.
-    let plain = glidelab::calib::ros_camera_info(&read_camera_yaml(&dir.join("truth/camera.yaml")).unwrap().0, "tank");
-    assert!(plain.contains("distortion_model: plumb_bob") && plain.contains("cols: 5"), "{plain}");
+    let ros = glidelab::calib::ros_camera_info(&plain.intrinsics, "tank");
+    assert!(ros.contains("distortion_model: plumb_bob") && ros.contains("cols: 5"), "{ros}");
 }

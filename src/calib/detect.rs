@@ -383,15 +383,15 @@ fn detect_line_grid_with(gray: &Mat, board: &BoardSpec, k: i32) -> Result<Detect
             let e = (b.0 - a.0, b.1 - a.1);
             let perp = (-s * e.1, s * e.0);
             let want = [a, b, (b.0 + perp.0, b.1 + perp.1), (a.0 + perp.0, a.1 + perp.1)];
-            for (m, w) in want.iter().enumerate() {
-                let id = ids[(q + m) % 4];
-                match label.get(&id) {
-                    Some(l) if l != w => conflicts += 1,
-                    Some(_) => {}
-                    None => {
-                        label.insert(id, *w);
-                    }
+            // A cell whose corners already carry other labels (a quad found wrongly, or two
+            // intersections merged) is left out rather than spoiling the grid.
+            let fits = want.iter().enumerate().all(|(m, w)| label.get(&ids[(q + m) % 4]).map(|l| l == w).unwrap_or(true));
+            if fits {
+                for (m, w) in want.iter().enumerate() {
+                    label.entry(ids[(q + m) % 4]).or_insert(*w);
                 }
+            } else {
+                conflicts += 1;
             }
             done[c] = true;
             progressed = true;
@@ -400,8 +400,8 @@ fn detect_line_grid_with(gray: &Mat, board: &BoardSpec, k: i32) -> Result<Detect
             break;
         }
     }
-    if conflicts > 0 {
-        return Err(format!("the grid's cells do not fit together ({conflicts} conflicting corners)"));
+    if conflicts * 10 > n {
+        return Err(format!("the grid's cells do not fit together ({conflicts} of {n} cells conflict)"));
     }
     // Mean position of the corners that carry each label (the corners of one intersection can fall
     // into two clusters when small cells give imprecise quads).

@@ -126,8 +126,16 @@ pub fn render_plane(rays: &RayGrid, pose: &PlanePose, tex: &Texture, background:
     let full = Rect::new(0, 0, pc.w as i32, pc.h as i32);
     let mut img = remap_window(&pc, full, tex, &|x, z| Some((x as f64, z as f64)))?;
     fill_nan(&mut img, background)?;
-    downsample(&img, rays.k)
+    // The lens's blur (a Gaussian PSF of STILL_PSF_PX): without it a sharp edge, point-sampled a few
+    // times per pixel, moves in steps of a subpixel (chessboard corners off by up to 0.08 px).
+    let mut blurred = Mat::default();
+    let sigma = STILL_PSF_PX * rays.k as f64;
+    imgproc::gaussian_blur(&img, &mut blurred, Size::new(0, 0), sigma, sigma, cvcore::BORDER_REPLICATE).map_err(cv)?;
+    downsample(&blurred, rays.k)
 }
+
+/// Standard deviation (px) of the lens's point spread in calibration stills.
+pub const STILL_PSF_PX: f64 = 0.35;
 
 fn fill_nan(img: &mut Mat, value: f32) -> Result<()> {
     for v in img.data_typed_mut::<f32>().map_err(cv)? {

@@ -20,8 +20,9 @@ pub struct CameraSpec {
     pub fy_px: f64,
     pub cx_px: f64,
     pub cy_px: f64,
-    /// k1, k2, p1, p2, k3 in OpenCV's order and meaning.
-    pub distortion: [f64; 5],
+    /// k1, k2, p1, p2, k3 in OpenCV's order and meaning, or eight values: then k4, k5, k6 of
+    /// OpenCV's rational model follow.
+    pub distortion: Vec<f64>,
     /// MJPG, FFV1, avc1 or mp4v.
     pub codec: String,
 }
@@ -138,6 +139,7 @@ impl CampaignSpec {
     }
     pub fn intrinsics(&self) -> Intrinsics {
         let c = &self.camera;
+        let d = |i: usize| c.distortion.get(i).copied().unwrap_or(0.0);
         Intrinsics {
             width_px: c.width_px,
             height_px: c.height_px,
@@ -145,8 +147,8 @@ impl CampaignSpec {
             fy_px: c.fy_px,
             cx_px: c.cx_px,
             cy_px: c.cy_px,
-            distortion: c.distortion,
-            rational: [0.0; 3],
+            distortion: [d(0), d(1), d(2), d(3), d(4)],
+            rational: [d(5), d(6), d(7)],
         }
     }
 }
@@ -182,6 +184,12 @@ fn check(spec: &CampaignSpec, glider: &GliderFile) -> Vec<String> {
     }
     if let Err(e) = fourcc(&c.codec) {
         p.push(e);
+    }
+    if c.distortion.len() != 5 && c.distortion.len() != 8 {
+        p.push(format!(
+            "camera.distortion has {} values: give 5 (k1 k2 p1 p2 k3) or 8 (k1 k2 p1 p2 k3 k4 k5 k6, the rational model)",
+            c.distortion.len()
+        ));
     }
     if !spec.name.chars().all(|ch| ch.is_ascii_alphanumeric() || ch == '-' || ch == '_') || spec.name.is_empty() {
         p.push(format!("name = '{}': use letters, digits, '-' and '_' only (it names a folder)", spec.name));
