@@ -122,6 +122,8 @@ where
             .label_font(("sans-serif", 15))
             .background_style(WHITE.mix(0.8))
             .border_style(BLACK)
+            // Residuals cluster round the origin: a corner is the emptiest place.
+            .position(SeriesLabelPosition::UpperRight)
             .draw()
             .map_err(|e| e.to_string())?;
         root.present().map_err(|e| e.to_string())
