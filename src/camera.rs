@@ -35,6 +35,11 @@ fn is_plain(r: &[f64; 3]) -> bool {
     r.iter().all(|&v| v == 0.0)
 }
 
+/// Names of `n` distortion coefficients in OpenCV's order (5, or 8 for the rational model).
+pub fn coefficient_names(n: usize) -> &'static str {
+    if n > 5 { "k1 k2 p1 p2 k3 k4 k5 k6" } else { "k1 k2 p1 p2 k3" }
+}
+
 /// The pose of the glide plane (object points (X, Z, 0)) in the camera frame.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct PlanePose {
@@ -68,7 +73,14 @@ impl Intrinsics {
     }
     /// Names of [`Self::coefficients`].
     pub fn coefficient_names(&self) -> &'static str {
-        if self.is_rational() { "k1 k2 p1 p2 k3 k4 k5 k6" } else { "k1 k2 p1 p2 k3" }
+        coefficient_names(self.coefficients().len())
+    }
+    /// Takes distortion coefficients in OpenCV's order (up to eight: k1 k2 p1 p2 k3 k4 k5 k6);
+    /// missing ones are zero.
+    pub fn set_coefficients(&mut self, d: &[f64]) {
+        let at = |i: usize| d.get(i).copied().unwrap_or(0.0);
+        self.distortion = [at(0), at(1), at(2), at(3), at(4)];
+        self.rational = [at(5), at(6), at(7)];
     }
     pub fn dist_coeffs(&self) -> Mat {
         Mat::from_slice(&self.coefficients()).expect("distortion coefficients").try_clone().expect("clone")
@@ -260,25 +272,17 @@ pub fn read_camera_yaml(path: &Path) -> Result<(Intrinsics, Option<PlanePose>)> 
             format!("distortion_coefficients has {} values; glidelab reads 4, 5 (k1 k2 p1 p2 k3) or 8 (the rational model)", d.len()),
         ));
     }
-    let mut distortion = [0.0; 5];
-    let mut rational = [0.0; 3];
-    for (i, v) in d.iter().enumerate() {
-        if i < 5 {
-            distortion[i] = *v;
-        } else {
-            rational[i - 5] = *v;
-        }
-    }
-    let intr = Intrinsics {
+    let mut intr = Intrinsics {
         width_px: int("image_width")?,
         height_px: int("image_height")?,
         fx_px: k[0],
         fy_px: k[4],
         cx_px: k[2],
         cy_px: k[5],
-        distortion,
-        rational,
+        distortion: [0.0; 5],
+        rational: [0.0; 3],
     };
+    intr.set_coefficients(&d);
     let has_plane = fs.get("plane_rvec").map(|n| !n.is_none().unwrap_or(true)).unwrap_or(false);
     let pose = if has_plane {
         let r = read_vec(&fs, "plane_rvec", 3, path)?;

@@ -385,7 +385,7 @@ fn html_report(
         k.fy_px,
         k.cx_px,
         k.cy_px,
-        if k.distortion.len() > 5 { "k1 k2 p1 p2 k3 k4 k5 k6" } else { "k1 k2 p1 p2 k3" },
+        crate::camera::coefficient_names(k.distortion.len()),
         k.distortion.iter().map(|d| format!("{d:.5}")).collect::<Vec<_>>().join(" ")
     );
     for (v, why) in &k.views_rejected {

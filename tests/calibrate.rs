@@ -250,6 +250,25 @@ fn calibration_video_gives_the_camera() {
     check_against_truth(&dir, &c, &TARGETS);
 }
 
+/// The board found by glidelab's detector in calibration image `name` of a campaign.
+fn detect_view(dir: &Path, board: &glidelab::calib::BoardSpec, name: &str) -> glidelab::calib::Detection {
+    let img = opencv::imgcodecs::imread(dir.join("calib").join(name).to_str().unwrap(), opencv::imgcodecs::IMREAD_GRAYSCALE).unwrap();
+    glidelab::calib::detect(&img, board, glidelab::calib::ChessMethod::Classic).unwrap()
+}
+
+/// Detected minus true pixel (du, dv) of each point of a detection with absolute indices, against
+/// the true corners of its image (row by row, `nx` along).
+fn offsets(d: &glidelab::calib::Detection, truth: &[(f64, f64)], nx: u32) -> Vec<(f64, f64)> {
+    d.pixels
+        .iter()
+        .zip(&d.ids)
+        .map(|(p, &(i, j))| {
+            let t = truth[(j as u32 * nx + i as u32) as usize];
+            (p.x as f64 - t.0, p.y as f64 - t.1)
+        })
+        .collect()
+}
+
 #[test]
 fn line_grid_intersections_sit_where_projectpoints_puts_them() {
     // The rendered line grid against cv::projectPoints of the true camera, through glidelab's own
@@ -257,15 +276,12 @@ fn line_grid_intersections_sit_where_projectpoints_puts_them() {
     let dir = tmp().join("calib-grid-truth");
     make(&common::variant("calib-grid-truth", |t| t.replace("views = 14", "views = 9")), &dir);
     let board = load_board(&dir.join("calib/board.toml")).unwrap();
-    let truth = glidelab::table::read_frame(&dir.join("truth/calib_corners.csv")).unwrap();
-    let names = glidelab::table::column_str(&truth, "image").unwrap();
-    let (u, v) = (glidelab::table::column_f64(&truth, "u_px").unwrap(), glidelab::table::column_f64(&truth, "v_px").unwrap());
+    let truth = common::truth_corners(&dir);
     let (nx, nz) = board.corner_grid();
     let (mut all, mut inner, mut partial) = (Vec::new(), Vec::new(), 0);
     for i in 1..=9 {
         let name = format!("view_{i:02}.png");
-        let img = opencv::imgcodecs::imread(dir.join("calib").join(&name).to_str().unwrap(), opencv::imgcodecs::IMREAD_GRAYSCALE).unwrap();
-        let d = glidelab::calib::detect(&img, &board, glidelab::calib::ChessMethod::Classic).unwrap();
+        let d = detect_view(&dir, &board, &name);
         if !d.complete {
             // A strongly foreshortened view can lose a border row of its small far cells; its
             // indices are then relative (checked by `detect_grid` with an offset search).
@@ -274,10 +290,8 @@ fn line_grid_intersections_sit_where_projectpoints_puts_them() {
         }
         // Strongly foreshortened views lose some of their small far cells.
         assert!(d.pixels.len() as u32 >= nx * nz * 70 / 100, "{name}: {} of {} intersections", d.pixels.len(), nx * nz);
-        let rows: Vec<usize> = (0..names.len()).filter(|&r| names[r].as_deref() == Some(name.as_str())).collect();
-        for (p, &(gi, gj)) in d.pixels.iter().zip(&d.ids) {
-            let r = rows[(gj as u32 * nx + gi as u32) as usize];
-            let e = (p.x as f64 - u[r].unwrap()).hypot(p.y as f64 - v[r].unwrap());
+        for (&(gi, gj), (du, dv)) in d.ids.iter().zip(offsets(&d, &truth[&name], nx)) {
+            let e = du.hypot(dv);
             all.push(e);
             if gi > 0 && gj > 0 && (gi as u32) < nx - 1 && (gj as u32) < nz - 1 {
                 inner.push(e);
@@ -295,13 +309,8 @@ fn line_grid_intersections_sit_where_projectpoints_puts_them() {
 fn charuco_campaign_uses_boards_partly_in_view() {
     // A ChArUco board (12 x 8 squares of 12 cm, 4x4 markers) on 1280 x 720 frames: the last corner
     // views put it partly out of the image, where a chessboard could not be found at all.
-    let spec = common::variant("calib-charuco", |t| {
-        t.replace("kind = \"line-grid\"", "kind = \"charuco\"")
-            .replace("cols = 18", "cols = 12")
-            .replace("rows = 11", "rows = 8")
-            .replace("cell_m = 0.08", "cell_m = 0.12")
-            .replace("line_width_m = 0.01", "marker_m = 0.075\ndictionary = \"4x4_50\"")
-            .replace("width_px = 640", "width_px = 1280")
+    let spec = common::charuco_variant("calib-charuco", 12, 8, 0.12, 0.075, |t| {
+        t.replace("width_px = 640", "width_px = 1280")
             .replace("height_px = 360", "height_px = 720")
             .replace("fx_px = 360.0", "fx_px = 720.0")
             .replace("fy_px = 360.0", "fy_px = 720.0")
@@ -327,30 +336,17 @@ fn charuco_corners_sit_where_projectpoints_puts_them() {
     // OpenCV's ChArUco corners (refined by glidelab) on the rendered board against
     // cv::projectPoints of the true camera, with their absolute indices.
     let dir = tmp().join("calib-charuco-truth");
-    let spec = common::variant("calib-charuco-truth", |t| {
-        t.replace("kind = \"line-grid\"", "kind = \"charuco\"")
-            .replace("cols = 18", "cols = 8")
-            .replace("rows = 11", "rows = 5")
-            .replace("cell_m = 0.08", "cell_m = 0.18")
-            .replace("line_width_m = 0.01", "marker_m = 0.11\ndictionary = \"4x4_50\"")
-            .replace("views = 14", "views = 12")
-    });
+    let spec = common::charuco_variant("calib-charuco-truth", 8, 5, 0.18, 0.11, |t| t.replace("views = 14", "views = 12"));
     make(&spec, &dir);
     let board = load_board(&dir.join("calib/board.toml")).unwrap();
-    let truth = glidelab::table::read_frame(&dir.join("truth/calib_corners.csv")).unwrap();
-    let names = glidelab::table::column_str(&truth, "image").unwrap();
-    let (u, v) = (glidelab::table::column_f64(&truth, "u_px").unwrap(), glidelab::table::column_f64(&truth, "v_px").unwrap());
+    let truth = common::truth_corners(&dir);
     let (nx, _) = board.corner_grid();
     let (mut errs, mut mean) = (Vec::new(), (0.0, 0.0));
     for i in 1..=12 {
         let name = format!("view_{i:02}.png");
-        let img = opencv::imgcodecs::imread(dir.join("calib").join(&name).to_str().unwrap(), opencv::imgcodecs::IMREAD_GRAYSCALE).unwrap();
-        let d = glidelab::calib::detect(&img, &board, glidelab::calib::ChessMethod::Classic).unwrap();
+        let d = detect_view(&dir, &board, &name);
         assert!(d.complete && d.pixels.len() >= 12, "{name}: {} corners", d.pixels.len());
-        let rows: Vec<usize> = (0..names.len()).filter(|&r| names[r].as_deref() == Some(name.as_str())).collect();
-        for (p, &(gi, gj)) in d.pixels.iter().zip(&d.ids) {
-            let r = rows[(gj as u32 * nx + gi as u32) as usize];
-            let (du, dv) = (p.x as f64 - u[r].unwrap(), p.y as f64 - v[r].unwrap());
+        for (du, dv) in offsets(&d, &truth[&name], nx) {
             errs.push(du.hypot(dv));
             mean = (mean.0 + du, mean.1 + dv);
         }

@@ -58,10 +58,14 @@ pub fn detect(gray: &Mat, board: &BoardSpec, method: ChessMethod) -> Result<Dete
     }
 }
 
+/// OpenCV's predefined ArUco dictionary of a ChArUco board file.
+fn aruco_dictionary(board: &BoardSpec) -> Result<cvcore::Ptr<opencv::aruco::Dictionary>, String> {
+    opencv::aruco::get_predefined_dictionary_i32(board.aruco_dictionary().opencv_code()).map_err(cv)
+}
+
 /// OpenCV's ChArUco board for a board file.
 pub fn charuco_board(board: &BoardSpec) -> Result<cvcore::Ptr<opencv::aruco::CharucoBoard>, String> {
-    let dict = opencv::aruco::get_predefined_dictionary_i32(board.aruco_dictionary().opencv_code()).map_err(cv)?;
-    opencv::aruco::CharucoBoard::create(board.cols as i32, board.rows as i32, board.cell_m as f32, board.marker_m as f32, &dict)
+    opencv::aruco::CharucoBoard::create(board.cols as i32, board.rows as i32, board.cell_m as f32, board.marker_m as f32, &aruco_dictionary(board)?)
         .map_err(cv)
 }
 
@@ -86,7 +90,7 @@ fn charuco_indices(cb: &cvcore::Ptr<opencv::aruco::CharucoBoard>, board: &BoardS
 
 fn detect_charuco(gray: &Mat, board: &BoardSpec) -> Result<Detection, String> {
     let cb = charuco_board(board)?;
-    let dict = opencv::aruco::get_predefined_dictionary_i32(board.aruco_dictionary().opencv_code()).map_err(cv)?;
+    let dict = aruco_dictionary(board)?;
     let mut marker_corners = Vector::<Vector<Point2f>>::new();
     let mut marker_ids = Vector::<i32>::new();
     let mut rejected = Vector::<Vector<Point2f>>::new();

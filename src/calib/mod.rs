@@ -238,25 +238,18 @@ fn run_calibration(
         .map_err(cv)?;
     let kv: Vec<f64> = k.data_typed::<f64>().map_err(cv)?.to_vec();
     let dv: Vec<f64> = dist.reshape(1, 1).map_err(cv)?.try_clone().map_err(cv)?.data_typed::<f64>().map_err(cv)?.to_vec();
-    let mut distortion = [0.0; 5];
-    let mut rational = [0.0; 3];
-    for (i, v) in dv.iter().take(8).enumerate() {
-        if i < 5 {
-            distortion[i] = *v;
-        } else {
-            rational[i - 5] = *v;
-        }
-    }
-    let intr = Intrinsics {
+    let mut intr = Intrinsics {
         width_px: size.width as u32,
         height_px: size.height as u32,
         fx_px: kv[0],
         fy_px: kv[4],
         cx_px: kv[2],
         cy_px: kv[5],
-        distortion,
-        rational: if rational_model { rational } else { [0.0; 3] },
+        distortion: [0.0; 5],
+        rational: [0.0; 3],
     };
+    // Five coefficients, or eight with CALIB_RATIONAL_MODEL.
+    intr.set_coefficients(&dv);
     let mut poses = Vec::new();
     for (r, t) in rvecs.iter().zip(tvecs.iter()) {
         poses.push(PlanePose { rvec: mat3(&r)?, tvec: mat3(&t)? });

@@ -139,17 +139,18 @@ impl CampaignSpec {
     }
     pub fn intrinsics(&self) -> Intrinsics {
         let c = &self.camera;
-        let d = |i: usize| c.distortion.get(i).copied().unwrap_or(0.0);
-        Intrinsics {
+        let mut k = Intrinsics {
             width_px: c.width_px,
             height_px: c.height_px,
             fx_px: c.fx_px,
             fy_px: c.fy_px,
             cx_px: c.cx_px,
             cy_px: c.cy_px,
-            distortion: [d(0), d(1), d(2), d(3), d(4)],
-            rational: [d(5), d(6), d(7)],
-        }
+            distortion: [0.0; 5],
+            rational: [0.0; 3],
+        };
+        k.set_coefficients(&c.distortion);
+        k
     }
 }
 

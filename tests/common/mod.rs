@@ -43,3 +43,30 @@ pub fn chess_variant(name: &str, noise: bool) -> PathBuf {
     })
 }
 
+
+/// The tiny spec with a ChArUco board of `cols` x `rows` squares of `cell_m`, markers of `marker_m`
+/// (OpenCV's 4x4_50 dictionary), and `edit` applied on top.
+pub fn charuco_variant(name: &str, cols: u32, rows: u32, cell_m: f64, marker_m: f64, edit: impl Fn(String) -> String) -> PathBuf {
+    variant(name, |t| {
+        edit(
+            t.replace("kind = \"line-grid\"", "kind = \"charuco\"")
+                .replace("cols = 18", &format!("cols = {cols}"))
+                .replace("rows = 11", &format!("rows = {rows}"))
+                .replace("cell_m = 0.08", &format!("cell_m = {cell_m}"))
+                .replace("line_width_m = 0.01", &format!("marker_m = {marker_m}\ndictionary = \"4x4_50\"")),
+        )
+    })
+}
+
+/// The true pixel of every board corner of a campaign's calibration images
+/// (truth/calib_corners.csv), by image name, in the board's corner order (row by row).
+pub fn truth_corners(dir: &Path) -> std::collections::HashMap<String, Vec<(f64, f64)>> {
+    let truth = glidelab::table::read_frame(&dir.join("truth/calib_corners.csv")).unwrap();
+    let names = glidelab::table::column_str(&truth, "image").unwrap();
+    let (u, v) = (glidelab::table::column_f64(&truth, "u_px").unwrap(), glidelab::table::column_f64(&truth, "v_px").unwrap());
+    let mut by = std::collections::HashMap::<String, Vec<(f64, f64)>>::new();
+    for i in 0..names.len() {
+        by.entry(names[i].clone().unwrap()).or_default().push((u[i].unwrap(), v[i].unwrap()));
+    }
+    by
+}
