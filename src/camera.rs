@@ -1,5 +1,6 @@
 //! The camera: OpenCV's pinhole model with lens distortion (k1 k2 p1 p2 k3), the pose of the glide
-//! plane in front of it, and the mapping between pixels and tank coordinates.
+//! plane in front of it, and the mapping between pixels and tank coordinates. Principal types:
+//! [`Intrinsics`], [`PlanePose`], and [`PlaneCamera`] (both, read from a camera file).
 //!
 //! Tank points of the glide plane are OpenCV object points (X, Z, 0): X horizontal, Z depth. A
 //! [`PlanePose`] is their rotation and translation into the camera frame, so a tank point projects
@@ -49,9 +50,6 @@ pub struct PlanePose {
     pub tvec: [f64; 3],
 }
 
-fn cv(e: opencv::Error) -> Error {
-    Error::input(format!("OpenCV: {e}"))
-}
 
 impl Intrinsics {
     pub fn camera_matrix(&self) -> Mat {
@@ -91,9 +89,9 @@ impl Intrinsics {
         if pixels.is_empty() {
             return Ok(vec![]);
         }
-        let src = Mat::from_slice(pixels).map_err(cv)?;
+        let src = Mat::from_slice(pixels)?;
         let mut dst = Mat::default();
-        let crit = TermCriteria::new(cvcore::TermCriteria_COUNT + cvcore::TermCriteria_EPS, 200, 1e-9).map_err(cv)?;
+        let crit = TermCriteria::new(cvcore::TermCriteria_COUNT + cvcore::TermCriteria_EPS, 200, 1e-9)?;
         opencv::calib3d::undistort_points_iter(
             &src,
             &mut dst,
@@ -103,8 +101,8 @@ impl Intrinsics {
             &cvcore::no_array(),
             crit,
         )
-        .map_err(cv)?;
-        Ok(dst.data_typed::<Point2d>().map_err(cv)?.to_vec())
+        ?;
+        Ok(dst.data_typed::<Point2d>()?.to_vec())
     }
 }
 
@@ -185,13 +183,13 @@ pub fn project_points(k: &Intrinsics, pose: &PlanePose, points: &[Point3d]) -> R
     if points.is_empty() {
         return Ok(vec![]);
     }
-    let obj = Mat::from_slice(points).map_err(cv)?;
-    let rvec = Mat::from_slice(&pose.rvec).map_err(cv)?;
-    let tvec = Mat::from_slice(&pose.tvec).map_err(cv)?;
+    let obj = Mat::from_slice(points)?;
+    let rvec = Mat::from_slice(&pose.rvec)?;
+    let tvec = Mat::from_slice(&pose.tvec)?;
     let mut out = Mat::default();
     opencv::calib3d::project_points_def(&obj, &rvec, &tvec, &k.camera_matrix(), &k.dist_coeffs(), &mut out)
-        .map_err(cv)?;
-    Ok(out.data_typed::<Point2d>().map_err(cv)?.to_vec())
+        ?;
+    Ok(out.data_typed::<Point2d>()?.to_vec())
 }
 
 /// Extra scalar and matrix entries written beside the camera in a FileStorage YAML file.
@@ -228,7 +226,7 @@ pub fn write_camera_yaml(path: &Path, k: &Intrinsics, pose: Option<&PlanePose>, 
         fs.release_and_get_string()
     })()
     .map_err(|e| Error::file(path, format!("cannot encode the camera file: {e}")))?;
-    crate::table::write_atomic(path, text.as_bytes())
+    crate::files::write_atomic(path, text.as_bytes())
 }
 
 fn read_vec(fs: &cvcore::FileStorage, name: &str, n: usize, path: &Path) -> Result<Vec<f64>> {
@@ -255,7 +253,7 @@ pub fn read_camera_yaml(path: &Path) -> Result<(Intrinsics, Option<PlanePose>)> 
     if !path.exists() {
         return Err(Error::file(path, "no such camera file"));
     }
-    let fs = cvcore::FileStorage::new(path.to_str().unwrap_or_default(), cvcore::FileStorage_READ, "")
+    let fs = cvcore::FileStorage::new(crate::error::utf8(&path)?, cvcore::FileStorage_READ, "")
         .map_err(|e| Error::file(path, format!("not an OpenCV FileStorage file: {e}")))?;
     let int = |name: &str| -> Result<u32> {
         let node = fs.get(name).map_err(|e| Error::file(path, e.to_string()))?;

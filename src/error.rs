@@ -1,13 +1,92 @@
-//! The one error type of the library: every error says where (file, trial, frame or line) and what.
+//! The one error type of the library, [`Error`]: every error says where (file, line, trial or frame)
+//! and what, and keeps the error it came from as its [`source`](std::error::Error::source), so
+//! that io, OpenCV, polars, csv, TOML and JSON causes are never flattened into text too early.
+//!
+//! The variants that wrap another library's error (io, TOML, JSON, CSV, polars, OpenCV) say it in
+//! their message and keep it as their source; the variants that add context to one of glidelab's
+//! own errors (trial, frame, context) say only the context. [`Error::chain`] gives the whole
+//! story in one line, for places that keep an error as text (status.json, the report), and
+//! `glidelab` prints the same.
 
 use std::path::{Path, PathBuf};
 
 /// An error that names what it is about.
 #[derive(Debug, thiserror::Error)]
 pub enum Error {
-    /// Something wrong with a file: it cannot be read, parsed, or holds a bad value.
+    /// Something wrong with a file's content: a bad value, a missing key, too few rows.
     #[error("{}: {msg}", path.display())]
     File { path: PathBuf, msg: String },
+    /// A problem on one line (or row) of a file.
+    #[error("{}: line {line}: {msg}", path.display())]
+    Line { path: PathBuf, line: usize, msg: String },
+    /// The file system refused: a file that cannot be read, created, written or moved into place.
+    #[error("{}: {what}: {source}", path.display())]
+    Io {
+        path: PathBuf,
+        what: &'static str,
+        #[source]
+        source: std::io::Error,
+    },
+    /// A TOML file that does not parse or does not fit its schema.
+    #[error("{}: {}", path.display(), source.to_string().trim_end())]
+    Toml {
+        path: PathBuf,
+        #[source]
+        source: toml::de::Error,
+    },
+    /// A JSON document that does not parse or does not fit its type.
+    #[error("{}: {source}", path.display())]
+    Json {
+        path: PathBuf,
+        #[source]
+        source: serde_json::Error,
+    },
+    /// A CSV file that cannot be read or does not fit its row type.
+    #[error("{}: {source}", path.display())]
+    Csv {
+        path: PathBuf,
+        #[source]
+        source: csv::Error,
+    },
+    /// A table operation of polars (reading, writing, grouping) with what it was doing.
+    #[error("{context}: {source}")]
+    Polars {
+        context: String,
+        #[source]
+        source: polars::prelude::PolarsError,
+    },
+    /// A figure that plotters could not draw.
+    #[error("{}: cannot draw the figure: {source}", path.display())]
+    Plot {
+        path: PathBuf,
+        #[source]
+        source: Box<dyn std::error::Error + Send + Sync>,
+    },
+    /// An OpenCV call failed.
+    #[error("OpenCV: {0}")]
+    OpenCv(#[from] opencv::Error),
+    /// Something that went wrong in one trial of a campaign.
+    #[error("trial {trial}")]
+    Trial {
+        trial: String,
+        #[source]
+        source: Box<Error>,
+    },
+    /// Something that went wrong at one frame of a video.
+    #[error("{}: frame {frame}", path.display())]
+    Frame {
+        path: PathBuf,
+        frame: usize,
+        #[source]
+        source: Box<Error>,
+    },
+    /// An error with more context in front of it ("log data/t01.csv", "the least-squares fit").
+    #[error("{context}")]
+    Context {
+        context: String,
+        #[source]
+        source: Box<Error>,
+    },
     /// Bad input that is not tied to one file (command-line values, impossible requests).
     #[error("{0}")]
     Input(String),
@@ -17,13 +96,95 @@ impl Error {
     pub fn file(path: &Path, msg: impl Into<String>) -> Self {
         Error::File { path: path.to_path_buf(), msg: msg.into() }
     }
-    /// Same as [`Error::file`]; used where the cause is the file system rather than the content.
-    pub fn io(path: &Path, msg: impl Into<String>) -> Self {
-        Self::file(path, msg)
+    pub fn line(path: &Path, line: usize, msg: impl Into<String>) -> Self {
+        Error::Line { path: path.to_path_buf(), line, msg: msg.into() }
+    }
+    /// A file-system error on `path` while doing `what` ("cannot read", "cannot create").
+    pub fn io(path: &Path, what: &'static str, source: std::io::Error) -> Self {
+        Error::Io { path: path.to_path_buf(), what, source }
+    }
+    pub fn toml(path: &Path, source: toml::de::Error) -> Self {
+        Error::Toml { path: path.to_path_buf(), source }
+    }
+    pub fn json(path: &Path, source: serde_json::Error) -> Self {
+        Error::Json { path: path.to_path_buf(), source }
+    }
+    pub fn csv(path: &Path, source: csv::Error) -> Self {
+        Error::Csv { path: path.to_path_buf(), source }
+    }
+    pub fn polars(context: impl Into<String>, source: polars::prelude::PolarsError) -> Self {
+        Error::Polars { context: context.into(), source }
     }
     pub fn input(msg: impl Into<String>) -> Self {
         Error::Input(msg.into())
     }
+    /// This error as the cause of something that went wrong in trial `trial`.
+    pub fn in_trial(self, trial: &str) -> Self {
+        Error::Trial { trial: trial.to_string(), source: Box::new(self) }
+    }
+    /// This error at frame `frame` of the video `path`.
+    pub fn at_frame(self, path: &Path, frame: usize) -> Self {
+        Error::Frame { path: path.to_path_buf(), frame, source: Box::new(self) }
+    }
+    /// This error with `context` in front of it.
+    pub fn context(self, context: impl Into<String>) -> Self {
+        Error::Context { context: context.into(), source: Box::new(self) }
+    }
+
+    /// This error as one about the file `path`: a bare message gets the path in front; an error
+    /// that names its file already is kept; anything else gets the path as context.
+    pub fn in_file(self, path: &Path) -> Self {
+        match self {
+            Error::Input(msg) => Error::file(path, msg),
+            e @ (Error::File { .. } | Error::Line { .. } | Error::Io { .. } | Error::Toml { .. } | Error::Json { .. } | Error::Csv { .. }) => e,
+            other => other.context(path.display().to_string()),
+        }
+    }
+
+    /// The error and its causes in one line, "what: why: why", for errors kept as text.
+    pub fn chain(&self) -> String {
+        let mut s = self.to_string();
+        let mut cause = std::error::Error::source(self);
+        while let Some(c) = cause {
+            let text = c.to_string();
+            let text = text.trim_end();
+            // A wrapped library error is already part of its wrapper's message.
+            if !text.is_empty() && !s.ends_with(text) {
+                s.push_str(": ");
+                s.push_str(text);
+            }
+            cause = c.source();
+        }
+        s
+    }
+}
+
+/// A path as OpenCV takes it (UTF-8 text); a path that is not UTF-8 is an error naming it,
+/// never an empty string.
+pub fn utf8(path: &Path) -> Result<&str> {
+    path.to_str().ok_or_else(|| Error::file(path, "the path is not valid UTF-8, which OpenCV needs; rename the file or folder"))
 }
 
 pub type Result<T> = std::result::Result<T, Error>;
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_chain_names_every_cause() {
+        let io = std::io::Error::new(std::io::ErrorKind::NotFound, "No such file or directory");
+        let e = Error::io(Path::new("logs/t01.csv"), "cannot read", io).context("log of the descent").in_trial("t01");
+        assert_eq!(e.chain(), "trial t01: log of the descent: logs/t01.csv: cannot read: No such file or directory");
+        assert!(std::error::Error::source(&e).is_some());
+    }
+
+    #[cfg(unix)]
+    #[test]
+    fn a_path_that_is_not_utf8_is_named_not_emptied() {
+        use std::os::unix::ffi::OsStrExt;
+        let p = Path::new(std::ffi::OsStr::from_bytes(b"videos/tri\xffal.avi"));
+        let e = utf8(p).unwrap_err().to_string();
+        assert!(e.contains("tri") && e.contains("not valid UTF-8"), "{e}");
+    }
+}

@@ -1,26 +1,61 @@
 //! glidelab: from tank trials of a miniature underwater glider to hydrodynamic coefficients.
 //!
-//! The library is a pipeline of stages, each a module with typed inputs and outputs and a plain file
-//! artifact on disk:
-//! - [`model`]: the physics (steady glides, design inverse, dynamics, scaling) that everything else
-//!   measures against;
-//! - [`units`]: quantities with unit suffixes at the command line;
-//! - [`table`]: writing tables as CSV or Parquet, atomically.
+//! A campaign is a folder: campaign.toml, a glider file, trials.csv, calibration images, one video
+//! and one onboard log per trial. [`calib`] calibrates the camera and the glide plane once; for
+//! every trial [`track`] follows the glider through its video, [`onboard`] reads its log and
+//! aligns the log's clock with the video, and [`segment`] finds the steady descent and ascent and
+//! measures them with standard errors; [`identify`] fits the drag, lift and moment coefficients of
+//! each wing set to the steady glides through the [`model`]; [`report`] draws the figures and the
+//! HTML page. [`pipeline`] runs these stages in order (`glidelab batch`, `glidelab run`), hands
+//! each stage's results to the next in memory and writes every result as an [`artifact`] on the
+//! way, so that any stage can also be run alone on the files (`glidelab track`, `segment`,
+//! `identify`, `report`). [`synth`] makes whole campaigns with known truth, for the tests.
 //!
-//! Errors ([`error::Error`]) always name the file, trial, frame or line they concern.
+//! | stage | module | principal types | reads | writes |
+//! |---|---|---|---|---|
+//! | model | [`model`] | [`GliderFile`](model::GliderFile), [`Glider`](model::Glider), [`Controls`](model::Controls), [`SteadySolution`](model::SteadySolution) | glider TOML | scans, simulations ([`ScanRow`](model::ScanRow), [`SimRow`](model::SimRow)) |
+//! | synthesise | [`synth`] | [`spec::CampaignSpec`](synth::spec::CampaignSpec), [`SynthSummary`](synth::SynthSummary) | campaign spec TOML | a campaign folder, with truth/ |
+//! | campaign | [`campaign`] | [`Campaign`](campaign::Campaign), [`TrialsRow`](campaign::TrialsRow) | campaign.toml, trials.csv | (configuration only) |
+//! | calibrate | [`calib`], [`camera`] | [`BoardSpec`](calib::BoardSpec), [`Calibration`](calib::Calibration), [`PlaneCamera`](camera::PlaneCamera) | board TOML, images, videos | camera.yaml, calibration.json, calibration/ |
+//! | track | [`track`] | [`TrackOptions`](track::TrackOptions), [`TrackRow`](artifact::TrackRow), [`TrackSummary`](track::TrackSummary) | video, camera.yaml | trials/&lt;id&gt;/track.csv (+ .parquet), snapshots.png |
+//! | log | [`onboard`] | [`LogMapping`](onboard::LogMapping), [`OnboardLog`](onboard::OnboardLog), [`Alignment`](artifact::Alignment) | log CSV, track | (in memory) |
+//! | segment | [`segment`] | [`SegmentOptions`](segment::SegmentOptions), [`SegmentResult`](artifact::SegmentResult) | track, aligned log | trials/&lt;id&gt;/segment.json |
+//! | batch | [`pipeline`] | [`BatchOptions`](pipeline::BatchOptions), [`TrialOutput`](pipeline::TrialOutput), [`BatchResult`](pipeline::BatchResult) | campaign folder | segments.csv ([`SegmentRow`](artifact::SegmentRow)), summary.csv ([`SummaryRow`](artifact::SummaryRow)), status.json ([`TrialStatus`](artifact::TrialStatus)) |
+//! | identify | [`identify`] | [`Measurement`](identify::Measurement), [`IdentifyOptions`](identify::IdentifyOptions), [`Identification`](artifact::Identification) | segments.csv or summary.csv, glider TOML | identified/&lt;wing&gt;.toml and .json |
+//! | report | [`report`] | [`ReportData`](report::ReportData), [`Figures`](report::Figures) | all of the above | figures/ (PNG and SVG), index.html |
+//! | run | [`pipeline`] | [`RunSummary`](pipeline::RunSummary) | campaign folder | everything above, under reports/&lt;campaign&gt;/ |
+//!
+//! Beside the stages: [`artifact`] holds the one Rust type of every file a stage writes and another
+//! reads (and [`OutputDir`](artifact::OutputDir), the output folder's layout); [`table`] writes
+//! typed rows as CSV or Parquet and reads them back; [`files`] reads and writes atomically;
+//! [`plot`] draws figures; [`units`] parses quantities with unit suffixes at the command line;
+//! [`stats`] has the small in-place statistics of the hot paths. Every error is an
+//! [`error::Error`], which names the file, line, trial or frame it concerns and keeps its cause.
+//!
+//! ```no_run
+//! use glidelab::campaign::Campaign;
+//! use glidelab::pipeline::{run, BatchOptions};
+//! let c = Campaign::load("datasets/demo".as_ref())?;
+//! let s = run(&c, &BatchOptions { out: "reports/demo".into(), threads: None, progress: false, force: false })?;
+//! println!("{} steady descents; report {}", s.batch.steady_descents, s.report.display());
+//! # Ok::<(), glidelab::error::Error>(())
+//! ```
 
-pub mod batch;
+pub mod artifact;
 pub mod calib;
 pub mod camera;
 pub mod campaign;
 pub mod error;
+pub mod files;
 pub mod identify;
 pub mod model;
 pub mod onboard;
+pub mod pipeline;
 pub mod plot;
 pub mod report;
 pub mod segment;
+pub mod stats;
 pub mod synth;
-pub mod track;
 pub mod table;
+pub mod track;
 pub mod units;

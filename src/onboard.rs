@@ -1,5 +1,7 @@
-//! The glider's onboard log: reading it through campaign.toml's column mapping, and aligning its
-//! clock with the video's by matching depths.
+//! The glider's onboard log: reading it through campaign.toml's column mapping ([`LogMapping`],
+//! the `[log]` table) into an [`OnboardLog`] of [`LogSample`]s ([`read_log`]), and aligning its
+//! clock with the video's by matching depths ([`align`], giving an
+//! [`Alignment`](crate::artifact::Alignment)).
 
 use std::path::Path;
 
@@ -7,9 +9,59 @@ use argmin::core::{CostFunction, Executor, State};
 use argmin::solver::neldermead::NelderMead;
 use serde::{Deserialize, Serialize};
 
-use crate::campaign::LogMapping;
+use crate::artifact::{Alignment, Quality, TrackRow};
 use crate::error::{Error, Result};
-use crate::track::TrackRow;
+
+/// Which column of an onboard log holds what, and in which unit.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct LogMapping {
+    pub time: String,
+    /// s or ms.
+    #[serde(default = "unit_s")]
+    pub time_unit: String,
+    /// Pressure column (or give `depth`).
+    pub pressure: Option<String>,
+    /// Pa, kPa, mbar, bar or dbar.
+    #[serde(default = "unit_pa")]
+    pub pressure_unit: String,
+    /// Gauge pressure (zero at the surface); otherwise absolute, and one standard atmosphere is taken off.
+    #[serde(default = "yes")]
+    pub pressure_is_gauge: bool,
+    /// Depth column, when the log holds depth rather than pressure.
+    pub depth: Option<String>,
+    /// m, cm or mm.
+    #[serde(default = "unit_m")]
+    pub depth_unit: String,
+    pub actuator: Option<String>,
+    /// mm, cm or m.
+    #[serde(default = "unit_mm")]
+    pub actuator_unit: String,
+    pub pump: Option<String>,
+    pub pitch: Option<String>,
+    /// deg or rad.
+    #[serde(default = "unit_deg")]
+    pub pitch_unit: String,
+}
+
+fn unit_s() -> String {
+    "s".into()
+}
+fn unit_pa() -> String {
+    "Pa".into()
+}
+fn unit_m() -> String {
+    "m".into()
+}
+fn unit_mm() -> String {
+    "mm".into()
+}
+fn unit_deg() -> String {
+    "deg".into()
+}
+fn yes() -> bool {
+    true
+}
 
 /// One standard atmosphere (Pa), taken off absolute pressures.
 pub const ATMOSPHERE_PA: f64 = 101_325.0;
@@ -96,7 +148,7 @@ pub fn read_log(path: &Path, map: &LogMapping, rho_g: f64) -> Result<OnboardLog>
             }),
         }
     };
-    let c_time = find(&Some(map.time.clone()), "time")?.expect("time is always named");
+    let c_time = find(&Some(map.time.clone()), "time")?.ok_or_else(|| Error::file(path, "campaign.toml [log] names no time column"))?;
     let c_p = find(&map.pressure, "pressure")?;
     let c_d = find(&map.depth, "depth")?;
     if c_p.is_none() && c_d.is_none() {
@@ -156,8 +208,7 @@ pub fn read_log(path: &Path, map: &LogMapping, rho_g: f64) -> Result<OnboardLog>
         return Err(Error::file(path, "fewer than two usable rows"));
     }
     let mut dts: Vec<f64> = samples.windows(2).map(|w| w[1].t_s - w[0].t_s).collect();
-    let mid = dts.len() / 2;
-    let step = *dts.select_nth_unstable_by(mid, |a, b| a.total_cmp(b)).1;
+    let step = crate::stats::upper_median(&mut dts, f64::total_cmp).unwrap_or(f64::NAN);
     for w in samples.windows(2) {
         let dt = w[1].t_s - w[0].t_s;
         if dt > 3.0 * step {
@@ -174,25 +225,6 @@ pub fn read_log(path: &Path, map: &LogMapping, rho_g: f64) -> Result<OnboardLog>
     Ok(OnboardLog { samples, warnings })
 }
 
-/// The log clock against the video clock: t_log = offset + t_video (1 + drift), and the log's
-/// depth against the video's: depth_log = z_video + bias.
-#[derive(Debug, Clone, Copy, Serialize, Deserialize)]
-pub struct Alignment {
-    pub offset_s: f64,
-    pub drift_ppm: f64,
-    pub depth_bias_m: f64,
-    /// RMS of log depth minus video depth after alignment (m).
-    pub rms_m: f64,
-    /// Log samples that fell inside the tracked part of the video.
-    pub samples: usize,
-}
-
-impl Alignment {
-    pub fn to_video(&self, t_log: f64) -> f64 {
-        (t_log - self.offset_s) / (1.0 + self.drift_ppm * 1e-6)
-    }
-}
-
 /// Video depth as a function of time, from the frames with a good position; None in gaps.
 pub struct DepthTrack {
     t: Vec<f64>,
@@ -202,7 +234,7 @@ pub struct DepthTrack {
 
 impl DepthTrack {
     pub fn new(rows: &[TrackRow]) -> Self {
-        let good: Vec<&TrackRow> = rows.iter().filter(|r| r.quality == crate::track::Quality::Ok).collect();
+        let good: Vec<&TrackRow> = rows.iter().filter(|r| r.quality == Quality::Ok).collect();
         let dt = if rows.len() > 1 { (rows[rows.len() - 1].t_s - rows[0].t_s) / (rows.len() - 1) as f64 } else { 1.0 };
         DepthTrack { t: good.iter().map(|r| r.t_s).collect(), z: good.iter().map(|r| r.z_m.unwrap_or(f64::NAN)).collect(), max_gap: 3.5 * dt }
     }

@@ -1,4 +1,6 @@
 //! Figures with plotters, as PNG and SVG, with text in an embedded font (no system fonts needed).
+//! Principal types: a figure is [`Panel`]s of [`Series`], each drawn in a [`Style`]; [`panels`]
+//! writes them, [`residual_scatter`] draws the calibration's reprojection errors.
 
 use std::path::Path;
 use std::sync::Once;
@@ -39,8 +41,11 @@ pub fn palette(i: usize) -> RGBColor {
     C[i % C.len()]
 }
 
-fn err(path: &Path, e: impl std::fmt::Display) -> Error {
-    Error::file(path, format!("cannot draw the figure: {e}"))
+/// What a drawing step of plotters returns: its backend's error, boxed.
+type DrawResult = std::result::Result<(), Box<dyn std::error::Error + Send + Sync>>;
+
+fn err(path: &Path, e: Box<dyn std::error::Error + Send + Sync>) -> Error {
+    Error::Plot { path: path.to_path_buf(), source: e }
 }
 
 /// Scatter of reprojection residuals (du, dv) in px, coloured by view, with the RMS circle;
@@ -61,21 +66,21 @@ type Area<DB> = DrawingArea<DB, plotters::coord::Shift>;
 fn write_png_svg(
     stem: &Path,
     size: (u32, u32),
-    png_draw: impl FnOnce(Area<BitMapBackend>) -> std::result::Result<(), String>,
-    svg_draw: impl FnOnce(Area<SVGBackend>) -> std::result::Result<(), String>,
+    png_draw: impl FnOnce(Area<BitMapBackend>) -> DrawResult,
+    svg_draw: impl FnOnce(Area<SVGBackend>) -> DrawResult,
 ) -> Result<()> {
     init_fonts();
     let png = stem.with_extension("png");
     let svg = stem.with_extension("svg");
     if let Some(d) = png.parent() {
-        std::fs::create_dir_all(d).map_err(|e| Error::io(d, e.to_string()))?;
+        crate::files::create_dir_all(d)?;
     }
     let tmp_png = stem.with_extension("png.part.png");
     let tmp_svg = stem.with_extension("svg.part.svg");
     png_draw(BitMapBackend::new(&tmp_png, size).into_drawing_area()).map_err(|e| err(&png, e))?;
     svg_draw(SVGBackend::new(&tmp_svg, size).into_drawing_area()).map_err(|e| err(&svg, e))?;
-    std::fs::rename(&tmp_png, &png).map_err(|e| Error::io(&png, e.to_string()))?;
-    std::fs::rename(&tmp_svg, &svg).map_err(|e| Error::io(&svg, e.to_string()))?;
+    crate::files::rename(&tmp_png, &png)?;
+    crate::files::rename(&tmp_svg, &svg)?;
     Ok(())
 }
 
@@ -85,18 +90,18 @@ fn draw_scatter<DB: DrawingBackend>(
     points: &[(usize, f64, f64)],
     rms: f64,
     lim: f64,
-) -> std::result::Result<(), String>
+) -> DrawResult
 where
     DB::ErrorType: 'static,
 {
-        root.fill(&WHITE).map_err(|e| e.to_string())?;
+        root.fill(&WHITE)?;
         let mut chart = ChartBuilder::on(&root)
             .caption(title, ("sans-serif", 22))
             .margin(12)
             .x_label_area_size(48)
             .y_label_area_size(64)
             .build_cartesian_2d(-lim..lim, -lim..lim)
-            .map_err(|e| e.to_string())?;
+            ?;
         chart
             .configure_mesh()
             .x_desc("u residual (px)")
@@ -104,17 +109,17 @@ where
             .label_style(("sans-serif", 15))
             .axis_desc_style(("sans-serif", 17))
             .draw()
-            .map_err(|e| e.to_string())?;
+            ?;
         chart
             .draw_series(points.iter().map(|&(v, du, dv)| Circle::new((du, dv), 2, palette(v).filled())))
-            .map_err(|e| e.to_string())?;
+            ?;
         let ring: Vec<(f64, f64)> = (0..=120).map(|i| {
             let a = i as f64 / 120.0 * std::f64::consts::TAU;
             (rms * a.cos(), rms * a.sin())
         }).collect();
         chart
             .draw_series(LineSeries::new(ring, BLACK.stroke_width(2)))
-            .map_err(|e| e.to_string())?
+            ?
             .label(format!("RMS {rms:.3} px"))
             .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], BLACK.stroke_width(2)));
         chart
@@ -125,8 +130,8 @@ where
             // Residuals cluster round the origin: a corner is the emptiest place.
             .position(SeriesLabelPosition::UpperRight)
             .draw()
-            .map_err(|e| e.to_string())?;
-        root.present().map_err(|e| e.to_string())
+            ?;
+        Ok(root.present()?)
 }
 
 /// How a series is drawn.
@@ -192,11 +197,11 @@ fn draw_panels<DB: DrawingBackend>(
     panels: &[Panel],
     rows: usize,
     cols: usize,
-) -> std::result::Result<(), String>
+) -> DrawResult
 where
     DB::ErrorType: 'static,
 {
-    let e = |x: plotters::drawing::DrawingAreaErrorKind<DB::ErrorType>| x.to_string();
+    let e = |x: plotters::drawing::DrawingAreaErrorKind<DB::ErrorType>| -> Box<dyn std::error::Error + Send + Sync> { Box::new(x) };
     root.fill(&WHITE).map_err(e)?;
     let area = if title.is_empty() { root.clone() } else { root.titled(title, ("sans-serif", 26)).map_err(e)? };
     let cells = area.split_evenly((rows, cols));

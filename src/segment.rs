@@ -12,11 +12,13 @@
 //! On the segment, straight-line fits of X(t) and Z(t) give the velocity; standard errors come from
 //! batch means over five blocks (currents make the residuals correlated, so the white-noise formula
 //! alone would be too optimistic), and never less than the white-noise value.
+//!
+//! Principal types: [`SegmentOptions`] in; [`SegmentResult`] out (the artifact
+//! `trials/<id>/segment.json`, see [`crate::artifact`]), by [`segment`].
 
-use serde::{Deserialize, Serialize};
-
-use crate::onboard::{Alignment, OnboardLog};
-use crate::track::{Quality, TrackRow};
+use crate::artifact::{Alignment, Est, Phase, PhaseSegment, Quality, SegmentResult, Steady, TrackRow};
+use crate::onboard::OnboardLog;
+use statrs::statistics::{Data, Median};
 
 #[derive(Debug, Clone, Copy)]
 pub struct SegmentOptions {
@@ -34,48 +36,6 @@ impl Default for SegmentOptions {
     fn default() -> Self {
         SegmentOptions { tank: None, wall_margin_m: 0.25, window_s: 1.0, min_duration_s: 3.0, speed_tolerance: 0.01, angle_tolerance_deg: 0.3 }
     }
-}
-
-/// A value and its standard error.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-pub struct Est {
-    pub value: f64,
-    pub se: f64,
-}
-
-#[derive(Debug, Clone, Serialize, Deserialize)]
-pub struct Steady {
-    pub t_from_s: f64,
-    pub t_to_s: f64,
-    pub frames: usize,
-    pub speed_m_s: Est,
-    pub glide_angle_deg: Est,
-    pub horizontal_speed_m_s: Est,
-    /// Downward positive.
-    pub vertical_speed_m_s: Est,
-    pub pitch_deg: Option<Est>,
-    pub log_pitch_deg: Option<Est>,
-    /// Pitch (video where measured, else log) minus glide angle.
-    pub alpha_deg: Option<Est>,
-    pub depth_from_m: f64,
-    pub depth_to_m: f64,
-    pub distance_m: f64,
-    pub duration_s: f64,
-}
-
-#[derive(Debug, Clone, Serialize, Deserialize)]
-pub struct PhaseSegment {
-    pub phase: String,
-    /// None when the phase never became steady; `reason` says why.
-    pub steady: Option<Steady>,
-    pub reason: Option<String>,
-}
-
-#[derive(Debug, Clone, Serialize, Deserialize)]
-pub struct SegmentResult {
-    pub descent: PhaseSegment,
-    pub ascent: PhaseSegment,
-    pub alignment: Option<Alignment>,
 }
 
 /// Least-squares line y = a + b t: (a, b, se of b, residual sd).
@@ -97,14 +57,9 @@ fn line_fit(t: &[f64], y: &[f64]) -> Option<(f64, f64, f64, f64)> {
     Some((a, b, sd / stt.sqrt(), sd))
 }
 
+/// The median (the mean of the middle two for an even count; NaN for none).
 fn median(v: &[f64]) -> f64 {
-    let mut s = v.to_vec();
-    s.sort_by(|a, b| a.total_cmp(b));
-    let n = s.len();
-    if n == 0 {
-        return f64::NAN;
-    }
-    if n % 2 == 1 { s[n / 2] } else { 0.5 * (s[n / 2 - 1] + s[n / 2]) }
+    Data::new(v.to_vec()).median()
 }
 
 fn mean_se(v: &[f64]) -> Option<Est> {
@@ -223,8 +178,8 @@ fn longest_constant(w: &[(usize, WinVel)], tol_v: f64, tol_a: f64, max_gap: f64)
     best
 }
 
-fn find_steady(g: &Good, idx: &[usize], phase: &str, opts: &SegmentOptions, frame_s: f64, log: Option<(&OnboardLog, &Alignment)>) -> PhaseSegment {
-    let none = |reason: String| PhaseSegment { phase: phase.to_string(), steady: None, reason: Some(reason) };
+fn find_steady(g: &Good, idx: &[usize], phase: Phase, opts: &SegmentOptions, frame_s: f64, log: Option<(&OnboardLog, &Alignment)>) -> PhaseSegment {
+    let none = |reason: String| PhaseSegment { phase, steady: None, reason: Some(reason) };
     if idx.len() < 10 {
         return none(format!("the {phase} has only {} well-tracked frames", idx.len()));
     }
@@ -322,7 +277,7 @@ fn find_steady(g: &Good, idx: &[usize], phase: &str, opts: &SegmentOptions, fram
         distance_m: xs[xs.len() - 1] - xs[0],
         duration_s: ts[ts.len() - 1] - ts[0],
     };
-    PhaseSegment { phase: phase.to_string(), steady: Some(steady), reason: None }
+    PhaseSegment { phase, steady: Some(steady), reason: None }
 }
 
 /// Finds the steady descent and ascent of one trial's track (and uses the aligned log's pitch and
@@ -347,8 +302,8 @@ pub fn segment(rows: &[TrackRow], log: Option<(&OnboardLog, &Alignment)>, opts: 
     if g.t.is_empty() {
         let r = "no well-tracked frame away from the walls".to_string();
         return SegmentResult {
-            descent: PhaseSegment { phase: "descent".into(), steady: None, reason: Some(r.clone()) },
-            ascent: PhaseSegment { phase: "ascent".into(), steady: None, reason: Some(r) },
+            descent: PhaseSegment { phase: Phase::Descent, steady: None, reason: Some(r.clone()) },
+            ascent: PhaseSegment { phase: Phase::Ascent, steady: None, reason: Some(r) },
             alignment,
         };
     }
@@ -367,8 +322,8 @@ pub fn segment(rows: &[TrackRow], log: Option<(&OnboardLog, &Alignment)>, opts: 
     let desc: Vec<usize> = (0..g.t.len()).filter(|&i| g.t[i] < turn_start.min(deepest + 1e-9)).collect();
     let asc: Vec<usize> = (0..g.t.len()).filter(|&i| g.t[i] > turn_end.max(deepest)).collect();
     SegmentResult {
-        descent: find_steady(&g, &desc, "descent", opts, frame_s, log),
-        ascent: find_steady(&g, &asc, "ascent", opts, frame_s, log),
+        descent: find_steady(&g, &desc, Phase::Descent, opts, frame_s, log),
+        ascent: find_steady(&g, &asc, Phase::Ascent, opts, frame_s, log),
         alignment,
     }
 }

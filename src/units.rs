@@ -1,10 +1,13 @@
-//! Numbers with units on the command line.
+//! Numbers with units on the command line: [`parse_quantity`], [`parse_range`] and [`parse_list`]
+//! of a quantity of kind [`Dim`].
 //!
 //! Inside glidelab everything is SI (kg, m, s, rad). At the command line a number may carry a unit
 //! suffix (`20g`, `6mm`, `0.6cm`, `-30deg`, `0.25m/s`); a plain number is taken in SI units, except
 //! angles, which users give in degrees (a plain `-25` is -25 degrees; `-0.4rad` is radians).
 
 use std::fmt;
+
+use crate::error::{Error, Result};
 
 /// The physical kind of a command-line quantity; it decides which suffixes are accepted.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -51,10 +54,10 @@ fn suffixes(dim: Dim) -> &'static [(&'static str, f64)] {
 /// assert!((parse_quantity("-25deg", Dim::Angle).unwrap() + 25f64.to_radians()).abs() < 1e-15);
 /// assert!(parse_quantity("20 furlongs", Dim::Length).is_err());
 /// ```
-pub fn parse_quantity(text: &str, dim: Dim) -> Result<f64, String> {
+pub fn parse_quantity(text: &str, dim: Dim) -> Result<f64> {
     let t = text.trim();
     if t.is_empty() {
-        return Err(format!("empty value where a {dim} was expected"));
+        return Err(Error::input(format!("empty value where a {dim} was expected")));
     }
     // The unit is the trailing run of letters, '/' and '°'; the rest must be a number.
     let split = t
@@ -68,7 +71,7 @@ pub fn parse_quantity(text: &str, dim: Dim) -> Result<f64, String> {
     let value: f64 = num
         .trim()
         .parse()
-        .map_err(|_| format!("'{text}' is not a number (expected a {dim})"))?;
+        .map_err(|_| Error::input(format!("'{text}' is not a number (expected a {dim})")))?;
     let unit = unit.trim();
     if unit.is_empty() && dim != Dim::Angle {
         return Ok(value);
@@ -77,30 +80,30 @@ pub fn parse_quantity(text: &str, dim: Dim) -> Result<f64, String> {
         .iter()
         .find(|(s, _)| *s == unit)
         .map(|(_, k)| value * k)
-        .ok_or_else(|| format!("'{text}': unknown unit '{unit}' for a {dim}"))
+        .ok_or_else(|| Error::input(format!("'{text}': unknown unit '{unit}' for a {dim}")))
 }
 
 /// A closed range `A:B:N` of N evenly spaced values (N = 1 gives A alone).
-pub fn parse_range(text: &str, dim: Dim) -> Result<Vec<f64>, String> {
+pub fn parse_range(text: &str, dim: Dim) -> Result<Vec<f64>> {
     let parts: Vec<&str> = text.split(':').collect();
     if parts.len() != 3 {
-        return Err(format!("'{text}': a range is START:STOP:COUNT, for example 10g:40g:4"));
+        return Err(Error::input(format!("'{text}': a range is START:STOP:COUNT, for example 10g:40g:4")));
     }
     let a = parse_quantity(parts[0], dim)?;
     let b = parse_quantity(parts[1], dim)?;
     let n: usize = parts[2]
         .trim()
         .parse()
-        .map_err(|_| format!("'{text}': the count '{}' is not a positive whole number", parts[2]))?;
+        .map_err(|_| Error::input(format!("'{text}': the count '{}' is not a positive whole number", parts[2])))?;
     match n {
-        0 => Err(format!("'{text}': the count must be at least 1")),
+        0 => Err(Error::input(format!("'{text}': the count must be at least 1"))),
         1 => Ok(vec![a]),
         _ => Ok((0..n).map(|i| a + (b - a) * i as f64 / (n - 1) as f64).collect()),
     }
 }
 
 /// A comma-separated list of quantities.
-pub fn parse_list(text: &str, dim: Dim) -> Result<Vec<f64>, String> {
+pub fn parse_list(text: &str, dim: Dim) -> Result<Vec<f64>> {
     text.split(',').map(|s| parse_quantity(s, dim)).collect()
 }
 
@@ -135,9 +138,9 @@ mod tests {
 
     #[test]
     fn bad_units_are_named() {
-        let e = parse_quantity("20mm", Dim::Mass).unwrap_err();
+        let e = parse_quantity("20mm", Dim::Mass).unwrap_err().to_string();
         assert!(e.contains("unknown unit 'mm'"), "{e}");
-        assert!(parse_quantity("abc", Dim::Mass).unwrap_err().contains("not a number"));
+        assert!(parse_quantity("abc", Dim::Mass).unwrap_err().to_string().contains("not a number"));
         assert!(parse_range("1:2", Dim::Mass).is_err());
         assert!(parse_range("1:2:0", Dim::Mass).is_err());
     }

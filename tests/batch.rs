@@ -5,8 +5,9 @@ mod common;
 use std::path::{Path, PathBuf};
 use std::sync::OnceLock;
 
-use glidelab::batch::{read_status, run_batch, BatchOptions};
-use glidelab::campaign::{Campaign, LogMapping};
+use glidelab::pipeline::{read_status, run_batch, BatchOptions};
+use glidelab::campaign::Campaign;
+use glidelab::onboard::LogMapping;
 use glidelab::onboard::read_log;
 use glidelab::table::{column_bool, column_f64, column_str, read_frame};
 
@@ -24,7 +25,7 @@ fn three() -> &'static PathBuf {
     })
 }
 
-fn batch(campaign: &Path, out: &Path, threads: usize) -> glidelab::batch::BatchSummary {
+fn batch(campaign: &Path, out: &Path, threads: usize) -> glidelab::pipeline::BatchSummary {
     let c = Campaign::load(campaign).unwrap();
     run_batch(&c, &BatchOptions { out: out.to_path_buf(), threads: Some(threads), progress: false, force: false }).unwrap()
 }
@@ -153,7 +154,7 @@ fn a_corrupted_video_and_a_broken_log_fail_alone() {
     assert!(s.failed[0].1.contains("video.avi"), "{}", s.failed[0].1);
     assert!(s.failed[1].1.contains("log.csv") && s.failed[1].1.contains("line 41"), "{}", s.failed[1].1);
     let status = read_status(&out).unwrap();
-    assert_eq!(status.iter().filter(|s| s.status == "ok").count(), 1);
+    assert_eq!(status.iter().filter(|s| s.ok()).count(), 1);
     // The good trial's results are all there.
     let seg = read_frame(&out.join("segments.csv")).unwrap();
     let ids = column_str(&seg, "trial_id").unwrap();

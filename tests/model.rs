@@ -38,7 +38,7 @@ fn slocum_shallowest_glide_is_6_31_deg() {
         assert_eq!(d.controls.m0_kg > 0.0, sign < 0.0, "descending needs positive m0");
         assert!(rel(d.check.glide_angle_rad.to_degrees(), sign * 6.32) < 1e-6);
     }
-    let msg = design(&g, (-5f64).to_radians(), 0.3).unwrap_err();
+    let msg = design(&g, (-5f64).to_radians(), 0.3).unwrap_err().to_string();
     assert!(msg.contains("-6.31"), "{msg}");
 }
 

@@ -6,10 +6,10 @@ mod common;
 use std::path::Path;
 use std::process::Command;
 
-use glidelab::batch::BatchOptions;
+use glidelab::pipeline::BatchOptions;
 use glidelab::campaign::Campaign;
 use glidelab::model::GliderFile;
-use glidelab::report::run;
+use glidelab::pipeline::run;
 
 fn glidelab(args: &[&str]) -> String {
     let out = Command::new(env!("CARGO_BIN_EXE_glidelab")).args(args).output().unwrap();

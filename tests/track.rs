@@ -9,7 +9,8 @@ use glidelab::calib::{write_calibration, CalibOptions};
 use glidelab::campaign::Campaign;
 use glidelab::camera::PlaneCamera;
 use glidelab::table::{column_f64, column_str, read_frame};
-use glidelab::track::{read_track, track_video, write_track, Quality, TrackOptions, TrackRow};
+use glidelab::artifact::{read_track, write_track, Quality, TrackRow};
+use glidelab::track::{track_video, TrackOptions};
 use opencv::core::{Mat, Point, Scalar, Size, CV_8UC3};
 use opencv::prelude::*;
 use opencv::{imgproc, videoio};
@@ -21,9 +22,9 @@ fn campaign(name: &'static str, edit: fn(String) -> String, cell: &'static OnceL
         let dir = common::tmp().join(name);
         common::make(&spec, &dir);
         let c = Campaign::load(&dir).unwrap();
-        let cal = c.calibrate(&CalibOptions::default()).unwrap();
+        let cal = glidelab::pipeline::calibrate(&c, &CalibOptions::default()).unwrap();
         let cam_path = dir.join("camera.yaml");
-        write_calibration(&cam_path, &cal, &c.board().unwrap()).unwrap();
+        write_calibration(&cam_path, &cal, &glidelab::pipeline::board(&c).unwrap()).unwrap();
         (dir, PlaneCamera::read(&cam_path).unwrap())
     })
 }
@@ -117,7 +118,7 @@ impl Score {
 
 fn track_campaign(dir: &Path, cam: &PlaneCamera) -> Score {
     let c = Campaign::load(dir).unwrap();
-    let opts = c.track_options();
+    let opts = glidelab::pipeline::track_options(&c);
     let mut score = Score::default();
     for t in &c.trials {
         let (rows, summary) = track_video(&t.video, cam, &opts).unwrap();
@@ -141,7 +142,7 @@ fn follows_the_glider_in_and_out_of_a_narrow_view_among_bubbles() {
     score.check("narrow view");
     // The glider starts outside this view: the first frames are out of view, and a stretch of
     // frames at the end too (it glides out at the far side).
-    let (rows, _) = track_video(&c.trials[0].video, cam, &c.track_options()).unwrap();
+    let (rows, _) = track_video(&c.trials[0].video, cam, &glidelab::pipeline::track_options(&c)).unwrap();
     assert_eq!(rows[0].quality, Quality::OutOfView);
     assert_eq!(rows.last().unwrap().quality, Quality::OutOfView);
     assert!(rows.iter().any(|r| r.quality == Quality::Partial), "entering the view is partial");
@@ -151,7 +152,7 @@ fn follows_the_glider_in_and_out_of_a_narrow_view_among_bubbles() {
 fn track_files_round_trip_in_csv_and_parquet() {
     let (dir, cam) = tiny();
     let c = Campaign::load(dir).unwrap();
-    let (rows, _) = track_video(&c.trials[0].video, cam, &c.track_options()).unwrap();
+    let (rows, _) = track_video(&c.trials[0].video, cam, &glidelab::pipeline::track_options(&c)).unwrap();
     let out = common::tmp().join("track-roundtrip/track.csv");
     std::fs::create_dir_all(out.parent().unwrap()).unwrap();
     write_track(&rows, &out).unwrap();
@@ -217,8 +218,8 @@ fn a_truncated_video_is_tracked_up_to_where_it_breaks_and_says_so() {
     let bytes = std::fs::read(video).unwrap();
     let cut = common::tmp().join("truncated.avi");
     std::fs::write(&cut, &bytes[..bytes.len() * 6 / 10]).unwrap();
-    let (full, _) = track_video(video, cam, &c.track_options()).unwrap();
-    let (rows, summary) = track_video(&cut, cam, &c.track_options()).unwrap();
+    let (full, _) = track_video(video, cam, &glidelab::pipeline::track_options(&c)).unwrap();
+    let (rows, summary) = track_video(&cut, cam, &glidelab::pipeline::track_options(&c)).unwrap();
     let msg = summary.truncated.expect("the summary reports the truncation");
     eprintln!("{msg}");
     assert!(rows.len() > full.len() / 2 && rows.len() < full.len(), "{} of {} frames", rows.len(), full.len());
@@ -233,11 +234,11 @@ fn the_fps_flag_overrides_the_container() {
     let (dir, cam) = tiny();
     let c = Campaign::load(dir).unwrap();
     let video = &c.trials[0].video;
-    let opts = TrackOptions { fps: Some(30.0), ..c.track_options() };
+    let opts = TrackOptions { fps: Some(30.0), ..glidelab::pipeline::track_options(&c) };
     let (rows, summary) = track_video(video, cam, &opts).unwrap();
     assert_eq!(summary.fps, 30.0);
     assert!((rows[45].t_s - 1.5).abs() < 1e-12);
-    let opts = TrackOptions { fps: None, ..c.track_options() };
+    let opts = TrackOptions { fps: None, ..glidelab::pipeline::track_options(&c) };
     let (rows, summary) = track_video(video, cam, &opts).unwrap();
     assert_eq!(summary.fps, 15.0, "the tiny campaign's container says 15 fps");
     assert!((rows[45].t_s - 3.0).abs() < 1e-12);

@@ -1,4 +1,6 @@
 //! Calibration boards: a board TOML (calib/*.toml) has the keys of the synth spec's `[board]`.
+//! Principal types: [`BoardSpec`] (read by [`load_board`]), its [`BoardKind`] and, for ChArUco
+//! boards, its [`ArucoDictionary`].
 
 use std::path::Path;
 
@@ -108,32 +110,32 @@ impl BoardSpec {
     pub fn aruco_dictionary(&self) -> ArucoDictionary {
         self.dictionary.unwrap_or_default()
     }
-    pub fn validate(&self) -> std::result::Result<(), String> {
+    pub fn validate(&self) -> Result<()> {
         let min = match self.kind {
             BoardKind::LineGrid => 2,
             BoardKind::Chessboard | BoardKind::Charuco => 3,
         };
         if self.cols < min || self.rows < min {
-            return Err(format!("board.cols and board.rows must be at least {min}"));
+            return Err(Error::input(format!("board.cols and board.rows must be at least {min}")));
         }
         if !(self.cell_m > 0.0) {
-            return Err("board.cell_m must be positive".into());
+            return Err(Error::input("board.cell_m must be positive"));
         }
         if self.kind == BoardKind::LineGrid && !(self.line_width_m > 0.0 && self.line_width_m < 0.5 * self.cell_m) {
-            return Err("board.line_width_m must be positive and below half of board.cell_m".into());
+            return Err(Error::input("board.line_width_m must be positive and below half of board.cell_m"));
         }
         if self.kind == BoardKind::Charuco {
             if !(self.marker_m > 0.0 && self.marker_m < self.cell_m) {
-                return Err("board.marker_m (the ArUco markers' side) must be positive and below board.cell_m".into());
+                return Err(Error::input("board.marker_m (the ArUco markers' side) must be positive and below board.cell_m"));
             }
             let markers = self.cols * self.rows / 2;
             if markers > self.aruco_dictionary().size() {
-                return Err(format!(
+                return Err(Error::input(format!(
                     "board.dictionary holds {} markers, but a {} x {} ChArUco board needs {markers}",
                     self.aruco_dictionary().size(),
                     self.cols,
                     self.rows
-                ));
+                )));
             }
         }
         Ok(())
@@ -147,8 +149,8 @@ fn is_zero(x: &f64) -> bool {
 
 /// Reads and checks a board file.
 pub fn load_board(path: &Path) -> Result<BoardSpec> {
-    let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, format!("cannot read the board file: {e}")))?;
-    let b: BoardSpec = toml::from_str(&text).map_err(|e| Error::file(path, e.to_string().trim_end().to_string()))?;
-    b.validate().map_err(|e| Error::file(path, e))?;
+    let text = crate::files::read_text(path)?;
+    let b: BoardSpec = toml::from_str(&text).map_err(|e| Error::toml(path, e))?;
+    b.validate().map_err(|e| e.in_file(path))?;
     Ok(b)
 }

@@ -16,6 +16,7 @@ use opencv::imgproc;
 use opencv::prelude::*;
 
 use super::board::{BoardKind, BoardSpec};
+use crate::error::{Error, Result};
 
 /// The intersections found in one image: pixels and the matching grid indices (column, row), where
 /// (0, 0) is the board's top-left intersection.
@@ -37,7 +38,7 @@ impl Detection {
 }
 
 /// Chessboard detector choice.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
 pub enum ChessMethod {
     /// findChessboardCorners (adaptive threshold, normalise) + cornerSubPix (5 x 5, 30 iterations, 0.1).
     Classic,
@@ -45,12 +46,9 @@ pub enum ChessMethod {
     Sectors,
 }
 
-fn cv(e: opencv::Error) -> String {
-    format!("OpenCV: {e}")
-}
 
 /// Detects `board` in a grey 8-bit image.
-pub fn detect(gray: &Mat, board: &BoardSpec, method: ChessMethod) -> Result<Detection, String> {
+pub fn detect(gray: &Mat, board: &BoardSpec, method: ChessMethod) -> Result<Detection> {
     match board.kind {
         BoardKind::Chessboard => detect_chessboard(gray, board, method),
         BoardKind::LineGrid => detect_line_grid(gray, board),
@@ -59,14 +57,14 @@ pub fn detect(gray: &Mat, board: &BoardSpec, method: ChessMethod) -> Result<Dete
 }
 
 /// OpenCV's predefined ArUco dictionary of a ChArUco board file.
-fn aruco_dictionary(board: &BoardSpec) -> Result<cvcore::Ptr<opencv::aruco::Dictionary>, String> {
-    opencv::aruco::get_predefined_dictionary_i32(board.aruco_dictionary().opencv_code()).map_err(cv)
+fn aruco_dictionary(board: &BoardSpec) -> Result<cvcore::Ptr<opencv::aruco::Dictionary>> {
+    opencv::aruco::get_predefined_dictionary_i32(board.aruco_dictionary().opencv_code()).map_err(Error::from)
 }
 
 /// OpenCV's ChArUco board for a board file.
-pub fn charuco_board(board: &BoardSpec) -> Result<cvcore::Ptr<opencv::aruco::CharucoBoard>, String> {
+pub fn charuco_board(board: &BoardSpec) -> Result<cvcore::Ptr<opencv::aruco::CharucoBoard>> {
     opencv::aruco::CharucoBoard::create(board.cols as i32, board.rows as i32, board.cell_m as f32, board.marker_m as f32, &aruco_dictionary(board)?)
-        .map_err(cv)
+        .map_err(Error::from)
 }
 
 /// Grid indices (column, row from the top-left inner corner, as the board is drawn by
@@ -88,16 +86,16 @@ fn charuco_indices(cb: &cvcore::Ptr<opencv::aruco::CharucoBoard>, board: &BoardS
         .collect()
 }
 
-fn detect_charuco(gray: &Mat, board: &BoardSpec) -> Result<Detection, String> {
+fn detect_charuco(gray: &Mat, board: &BoardSpec) -> Result<Detection> {
     let cb = charuco_board(board)?;
     let dict = aruco_dictionary(board)?;
     let mut marker_corners = Vector::<Vector<Point2f>>::new();
     let mut marker_ids = Vector::<i32>::new();
     let mut rejected = Vector::<Vector<Point2f>>::new();
-    let params = opencv::aruco::DetectorParameters::create().map_err(cv)?;
-    opencv::aruco::detect_markers(gray, &dict, &mut marker_corners, &mut marker_ids, &params, &mut rejected).map_err(cv)?;
+    let params = opencv::aruco::DetectorParameters::create()?;
+    opencv::aruco::detect_markers(gray, &dict, &mut marker_corners, &mut marker_ids, &params, &mut rejected)?;
     if marker_ids.len() < 2 {
-        return Err(format!("{} ArUco markers of the board found, at least 2 are needed", marker_ids.len()));
+        return Err(Error::input(format!("{} ArUco markers of the board found, at least 2 are needed", marker_ids.len())));
     }
     let mut corners = Vector::<Point2f>::new();
     let mut ids = Vector::<i32>::new();
@@ -112,12 +110,12 @@ fn detect_charuco(gray: &Mat, board: &BoardSpec) -> Result<Detection, String> {
         &cvcore::no_array(),
         2,
     )
-    .map_err(cv)?;
+    ?;
     if corners.len() < 6 {
-        return Err(format!("only {} ChArUco corners found ({} markers)", corners.len(), marker_ids.len()));
+        return Err(Error::input(format!("only {} ChArUco corners found ({} markers)", corners.len(), marker_ids.len())));
     }
-    if opencv::aruco::test_charuco_corners_collinear(&cb, &ids).map_err(cv)? {
-        return Err(format!("the {} ChArUco corners found lie on one line", corners.len()));
+    if opencv::aruco::test_charuco_corners_collinear(&cb, &ids)? {
+        return Err(Error::input(format!("the {} ChArUco corners found lie on one line", corners.len())));
     }
     // interpolateCornersCharuco leaves the corners half a pixel off on these images; a cornerSubPix
     // over a window short of the markers' edges (a margin of (square - marker) / 2 inside each
@@ -134,15 +132,15 @@ fn detect_charuco(gray: &Mat, board: &BoardSpec) -> Result<Detection, String> {
     let square_px = side.get(side.len() / 2).copied().unwrap_or(12.0);
     let gap = 0.5 * (1.0 - board.marker_m / board.cell_m) as f32;
     let win = ((0.8 * gap * square_px).floor() as i32).clamp(2, 15);
-    let crit = TermCriteria::new(cvcore::TermCriteria_EPS + cvcore::TermCriteria_COUNT, 50, 0.001).map_err(cv)?;
-    imgproc::corner_sub_pix(gray, &mut corners, Size::new(win, win), Size::new(-1, -1), crit).map_err(cv)?;
+    let crit = TermCriteria::new(cvcore::TermCriteria_EPS + cvcore::TermCriteria_COUNT, 50, 0.001)?;
+    imgproc::corner_sub_pix(gray, &mut corners, Size::new(win, win), Size::new(-1, -1), crit)?;
     let index = charuco_indices(&cb, board);
     let mut found: Vec<((i32, i32), Point2f)> = ids.iter().zip(corners.iter()).map(|(id, p)| (index[id as usize], p)).collect();
     found.sort_by_key(|(l, _)| (l.1, l.0));
     Ok(Detection { pixels: found.iter().map(|f| f.1).collect(), ids: found.iter().map(|f| f.0).collect(), complete: true })
 }
 
-fn detect_chessboard(gray: &Mat, board: &BoardSpec, method: ChessMethod) -> Result<Detection, String> {
+fn detect_chessboard(gray: &Mat, board: &BoardSpec, method: ChessMethod) -> Result<Detection> {
     let (nx, nz) = board.corner_grid();
     let size = Size::new(nx as i32, nz as i32);
     let mut corners = Vector::<Point2f>::new();
@@ -154,10 +152,10 @@ fn detect_chessboard(gray: &Mat, board: &BoardSpec, method: ChessMethod) -> Resu
                 &mut corners,
                 opencv::calib3d::CALIB_CB_ADAPTIVE_THRESH | opencv::calib3d::CALIB_CB_NORMALIZE_IMAGE,
             )
-            .map_err(cv)?;
+            ?;
             if f {
-                let crit = TermCriteria::new(cvcore::TermCriteria_EPS + cvcore::TermCriteria_COUNT, 30, 0.1).map_err(cv)?;
-                imgproc::corner_sub_pix(gray, &mut corners, Size::new(5, 5), Size::new(-1, -1), crit).map_err(cv)?;
+                let crit = TermCriteria::new(cvcore::TermCriteria_EPS + cvcore::TermCriteria_COUNT, 30, 0.1)?;
+                imgproc::corner_sub_pix(gray, &mut corners, Size::new(5, 5), Size::new(-1, -1), crit)?;
             }
             f
         }
@@ -167,10 +165,10 @@ fn detect_chessboard(gray: &Mat, board: &BoardSpec, method: ChessMethod) -> Resu
             &mut corners,
             opencv::calib3d::CALIB_CB_ACCURACY | opencv::calib3d::CALIB_CB_NORMALIZE_IMAGE,
         )
-        .map_err(cv)?,
+        ?,
     };
     if !found {
-        return Err(format!("no {} x {} chessboard corners found", nx, nz));
+        return Err(Error::input(format!("no {} x {} chessboard corners found", nx, nz)));
     }
     let mut pixels: Vec<Point2f> = corners.to_vec();
     // OpenCV lists the corners row by row from any corner of the board, possibly as if the board
@@ -209,45 +207,45 @@ fn union_find_root(parent: &mut [usize], mut i: usize) -> usize {
 }
 
 /// Light cells of a line grid with closing kernel `k` (px, larger than the line width).
-fn find_cells(gray: &Mat, k: i32) -> Result<(Vec<Cell>, Mat), String> {
+fn find_cells(gray: &Mat, k: i32) -> Result<(Vec<Cell>, Mat)> {
     let mut g32 = Mat::default();
-    gray.convert_to(&mut g32, cvcore::CV_32F, 1.0, 0.0).map_err(cv)?;
+    gray.convert_to(&mut g32, cvcore::CV_32F, 1.0, 0.0)?;
     // Closing removes the thin dark lines and leaves the local light level: dividing by it undoes
     // uneven illumination.
-    let kernel = imgproc::get_structuring_element_def(imgproc::MORPH_RECT, Size::new(k, k)).map_err(cv)?;
+    let kernel = imgproc::get_structuring_element_def(imgproc::MORPH_RECT, Size::new(k, k))?;
     let mut closed = Mat::default();
-    imgproc::morphology_ex_def(&g32, &mut closed, imgproc::MORPH_CLOSE, &kernel).map_err(cv)?;
+    imgproc::morphology_ex_def(&g32, &mut closed, imgproc::MORPH_CLOSE, &kernel)?;
     let mut smooth = Mat::default();
     // Only a light blur: the closing keeps the edge of the light plate where it is, and a wide blur
     // would shade the lines next to it.
-    imgproc::gaussian_blur(&closed, &mut smooth, Size::new(0, 0), 1.0, 0.0, cvcore::BORDER_REPLICATE).map_err(cv)?;
+    imgproc::gaussian_blur(&closed, &mut smooth, Size::new(0, 0), 1.0, 0.0, cvcore::BORDER_REPLICATE)?;
     let mut norm = Mat::default();
-    cvcore::divide2(&g32, &smooth, &mut norm, 1.0, -1).map_err(cv)?;
+    cvcore::divide2(&g32, &smooth, &mut norm, 1.0, -1)?;
     let mut mask = Mat::default();
-    imgproc::threshold(&norm, &mut mask, 0.75, 255.0, imgproc::THRESH_BINARY).map_err(cv)?;
+    imgproc::threshold(&norm, &mut mask, 0.75, 255.0, imgproc::THRESH_BINARY)?;
     let mut mask8 = Mat::default();
-    mask.convert_to(&mut mask8, cvcore::CV_8U, 1.0, 0.0).map_err(cv)?;
+    mask.convert_to(&mut mask8, cvcore::CV_8U, 1.0, 0.0)?;
     let mut contours = Vector::<Vector<Point>>::new();
-    imgproc::find_contours_def(&mask8, &mut contours, imgproc::RETR_LIST, imgproc::CHAIN_APPROX_SIMPLE).map_err(cv)?;
+    imgproc::find_contours_def(&mask8, &mut contours, imgproc::RETR_LIST, imgproc::CHAIN_APPROX_SIMPLE)?;
     let image_area = (gray.cols() * gray.rows()) as f64;
     let mut cells = Vec::new();
     for c in contours.iter() {
-        let area = imgproc::contour_area_def(&c).map_err(cv)?;
+        let area = imgproc::contour_area_def(&c)?;
         if area < 12.0 || area > image_area / 20.0 {
             continue;
         }
         // A cell cut by the image's edge is a quadrilateral too, but not one of the grid's.
-        let bb = imgproc::bounding_rect(&c).map_err(cv)?;
+        let bb = imgproc::bounding_rect(&c)?;
         if bb.x <= 1 || bb.y <= 1 || bb.x + bb.width >= gray.cols() - 1 || bb.y + bb.height >= gray.rows() - 1 {
             continue;
         }
-        let perimeter = imgproc::arc_length(&c, true).map_err(cv)?;
+        let perimeter = imgproc::arc_length(&c, true)?;
         let mut approx = Vector::<Point>::new();
-        imgproc::approx_poly_dp(&c, &mut approx, 0.06 * perimeter, true).map_err(cv)?;
-        if approx.len() != 4 || !imgproc::is_contour_convex(&approx).map_err(cv)? {
+        imgproc::approx_poly_dp(&c, &mut approx, 0.06 * perimeter, true)?;
+        if approx.len() != 4 || !imgproc::is_contour_convex(&approx)? {
             continue;
         }
-        let quad_area = imgproc::contour_area_def(&approx).map_err(cv)?;
+        let quad_area = imgproc::contour_area_def(&approx)?;
         if area / quad_area < 0.8 {
             continue;
         }
@@ -282,7 +280,7 @@ fn winding(c: &[Point2f; 4]) -> f32 {
 }
 
 /// Detects a line grid; see the module documentation.
-pub fn detect_line_grid(gray: &Mat, board: &BoardSpec) -> Result<Detection, String> {
+pub fn detect_line_grid(gray: &Mat, board: &BoardSpec) -> Result<Detection> {
     let mut best: Option<Detection> = None;
     let mut last_err = String::from("no grid cells found");
     let base = (gray.cols().max(gray.rows()) / 200).max(2);
@@ -293,16 +291,16 @@ pub fn detect_line_grid(gray: &Mat, board: &BoardSpec) -> Result<Detection, Stri
                     best = Some(d);
                 }
             }
-            Err(e) => last_err = e,
+            Err(e) => last_err = e.chain(),
         }
     }
-    best.ok_or(last_err)
+    best.ok_or(Error::input(last_err))
 }
 
-fn detect_line_grid_with(gray: &Mat, board: &BoardSpec, k: i32) -> Result<Detection, String> {
+fn detect_line_grid_with(gray: &Mat, board: &BoardSpec, k: i32) -> Result<Detection> {
     let (cells, norm) = find_cells(gray, k)?;
     if cells.len() < 4 {
-        return Err(format!("only {} grid cells found", cells.len()));
+        return Err(Error::input(format!("only {} grid cells found", cells.len())));
     }
     // Every quad in positive winding (in image coordinates, y down). The seed's labels below run
     // (0,0), (1,0), (1,1), (0,1), also positive in grid coordinates, so the grid is never mirrored:
@@ -355,7 +353,7 @@ fn detect_line_grid_with(gray: &Mat, board: &BoardSpec, k: i32) -> Result<Detect
             };
             d(a).total_cmp(&d(b))
         })
-        .unwrap();
+        .ok_or_else(|| Error::input("no grid cells found"))?;
     let mut label: std::collections::HashMap<usize, (i32, i32)> = std::collections::HashMap::new();
     let seed_labels = [(0, 0), (1, 0), (1, 1), (0, 1)];
     for (q, l) in seed_labels.iter().enumerate() {
@@ -405,7 +403,7 @@ fn detect_line_grid_with(gray: &Mat, board: &BoardSpec, k: i32) -> Result<Detect
         }
     }
     if conflicts * 10 > n {
-        return Err(format!("the grid's cells do not fit together ({conflicts} of {n} cells conflict)"));
+        return Err(Error::input(format!("the grid's cells do not fit together ({conflicts} of {n} cells conflict)")));
     }
     // Mean position of the corners that carry each label (the corners of one intersection can fall
     // into two clusters when small cells give imprecise quads).
@@ -449,22 +447,23 @@ fn detect_line_grid_with(gray: &Mat, board: &BoardSpec, k: i32) -> Result<Detect
             };
             score(a).total_cmp(&score(b))
         })
-        .unwrap();
+        .unwrap_or(0);
     for it in items.iter_mut() {
         it.0 = rot(it.0, best_r);
     }
-    let min_i = items.iter().map(|i| i.0 .0).min().unwrap();
-    let min_j = items.iter().map(|i| i.0 .1).min().unwrap();
+    let (Some(min_i), Some(min_j)) = (items.iter().map(|i| i.0 .0).min(), items.iter().map(|i| i.0 .1).min()) else {
+        return Err(Error::input("no grid intersections found"));
+    };
     for it in items.iter_mut() {
         it.0 = (it.0 .0 - min_i, it.0 .1 - min_j);
     }
     let (nx, nz) = board.corner_grid();
-    let span_i = items.iter().map(|i| i.0 .0).max().unwrap() + 1;
-    let span_j = items.iter().map(|i| i.0 .1).max().unwrap() + 1;
+    let span_i = items.iter().map(|i| i.0 .0).max().unwrap_or(0) + 1;
+    let span_j = items.iter().map(|i| i.0 .1).max().unwrap_or(0) + 1;
     if span_i > nx as i32 || span_j > nz as i32 {
-        return Err(format!(
+        return Err(Error::input(format!(
             "found a grid of {span_i} x {span_j} intersections, larger than the board's {nx} x {nz}"
-        ));
+        )));
     }
     // The indices are absolute when the grid found spans the whole board.
     let complete = span_i == nx as i32 && span_j == nz as i32;
@@ -518,7 +517,7 @@ fn detect_line_grid_with(gray: &Mat, board: &BoardSpec, k: i32) -> Result<Detect
         }
     }
     if pixels.len() < 6 {
-        return Err(format!("only {} grid intersections found", pixels.len()));
+        return Err(Error::input(format!("only {} grid intersections found", pixels.len())));
     }
     Ok(Detection { pixels, ids, complete })
 }
@@ -531,8 +530,8 @@ struct GreyF32 {
 }
 
 impl GreyF32 {
-    fn new(m: &Mat) -> Result<Self, String> {
-        let data = m.data_typed::<f32>().map_err(cv)?.to_vec();
+    fn new(m: &Mat) -> Result<Self> {
+        let data = m.data_typed::<f32>()?.to_vec();
         Ok(GreyF32 { w: m.cols() as usize, h: m.rows() as usize, data })
     }
     fn at(&self, x: f32, y: f32) -> Option<f32> {

@@ -6,6 +6,9 @@
 //! image of the board standing in the glide plane finds the plane's pose (`solvePnP`), so that
 //! every pixel maps to tank coordinates ([`crate::camera::PlaneCamera`]). The result is written as
 //! an OpenCV FileStorage YAML file, optionally also as a ROS camera_info file.
+//!
+//! Principal types: [`CalibOptions`] in; a [`Calibration`] out, with a [`ViewResult`] per view,
+//! the glide plane's [`PlaneResult`] and every point's [`PointResidual`].
 
 pub mod board;
 pub mod detect;
@@ -111,7 +114,7 @@ pub fn collect_inputs(inputs: &[PathBuf], exclude: Option<&Path>) -> Result<Vec<
     for p in inputs {
         if p.is_dir() {
             let mut found: Vec<PathBuf> = std::fs::read_dir(p)
-                .map_err(|e| Error::io(p, format!("cannot list the folder: {e}")))?
+                .map_err(|e| Error::io(p, "cannot list the folder", e))?
                 .filter_map(|e| e.ok().map(|e| e.path()))
                 .filter(|f| {
                     let e = extension(f);
@@ -142,7 +145,7 @@ struct Frame {
 }
 
 fn read_gray(path: &Path) -> Result<Mat> {
-    let img = imgcodecs::imread(path.to_str().unwrap_or_default(), imgcodecs::IMREAD_GRAYSCALE)
+    let img = imgcodecs::imread(crate::error::utf8(&path)?, imgcodecs::IMREAD_GRAYSCALE)
         .map_err(|e| Error::file(path, format!("cannot read the image: {e}")))?;
     if img.empty() {
         return Err(Error::file(path, "cannot read the image (missing, truncated or not an image)"));
@@ -152,7 +155,7 @@ fn read_gray(path: &Path) -> Result<Mat> {
 
 /// Evenly spaced frames of a calibration video.
 fn sample_video(path: &Path, n: usize) -> Result<Vec<Frame>> {
-    let mut cap = VideoCapture::from_file(path.to_str().unwrap_or_default(), videoio::CAP_ANY)
+    let mut cap = VideoCapture::from_file(crate::error::utf8(&path)?, videoio::CAP_ANY)
         .map_err(|e| Error::file(path, format!("cannot open the video: {e}")))?;
     if !cap.is_opened().unwrap_or(false) {
         return Err(Error::file(path, "cannot open the video"));
@@ -177,9 +180,6 @@ fn sample_video(path: &Path, n: usize) -> Result<Vec<Frame>> {
     Ok(frames)
 }
 
-fn cv(e: opencv::Error) -> Error {
-    Error::input(format!("OpenCV: {e}"))
-}
 
 fn object_points(board: &BoardSpec, d: &Detection) -> Vector<Point3f> {
     d.object_points(board).into_iter().map(|(x, z)| Point3f::new(x as f32, z as f32, 0.0)).collect()
@@ -208,14 +208,14 @@ fn drop_points(d: &mut Detection, residuals: &[f64], limit: f64) -> usize {
     let keep: Vec<bool> = residuals.iter().map(|&e| e <= limit).collect();
     let before = d.pixels.len();
     let mut k = keep.iter();
-    d.pixels.retain(|_| *k.next().unwrap());
+    d.pixels.retain(|_| k.next().copied().unwrap_or(true));
     let mut k = keep.iter();
-    d.ids.retain(|_| *k.next().unwrap());
+    d.ids.retain(|_| k.next().copied().unwrap_or(true));
     before - d.pixels.len()
 }
 
 fn mat3(m: &Mat) -> Result<[f64; 3]> {
-    let v: Vec<f64> = m.reshape(1, 3).map_err(cv)?.try_clone().map_err(cv)?.data_typed::<f64>().map_err(cv)?.to_vec();
+    let v: Vec<f64> = m.reshape(1, 3)?.try_clone()?.data_typed::<f64>()?.to_vec();
     Ok([v[0], v[1], v[2]])
 }
 
@@ -232,12 +232,12 @@ fn run_calibration(
     let mut dist = Mat::default();
     let mut rvecs = Vector::<Mat>::new();
     let mut tvecs = Vector::<Mat>::new();
-    let crit = TermCriteria::new(cvcore::TermCriteria_COUNT + cvcore::TermCriteria_EPS, 100, f64::EPSILON).map_err(cv)?;
+    let crit = TermCriteria::new(cvcore::TermCriteria_COUNT + cvcore::TermCriteria_EPS, 100, f64::EPSILON)?;
     let flags = if rational_model { opencv::calib3d::CALIB_RATIONAL_MODEL } else { 0 };
     let rms = opencv::calib3d::calibrate_camera(&obj, &img, size, &mut k, &mut dist, &mut rvecs, &mut tvecs, flags, crit)
-        .map_err(cv)?;
-    let kv: Vec<f64> = k.data_typed::<f64>().map_err(cv)?.to_vec();
-    let dv: Vec<f64> = dist.reshape(1, 1).map_err(cv)?.try_clone().map_err(cv)?.data_typed::<f64>().map_err(cv)?.to_vec();
+        ?;
+    let kv: Vec<f64> = k.data_typed::<f64>()?.to_vec();
+    let dv: Vec<f64> = dist.reshape(1, 1)?.try_clone()?.data_typed::<f64>()?.to_vec();
     let mut intr = Intrinsics {
         width_px: size.width as u32,
         height_px: size.height as u32,
@@ -264,7 +264,7 @@ pub fn board_pose(k: &Intrinsics, board: &BoardSpec, d: &Detection) -> Result<(P
     let mut rvec = Mat::default();
     let mut tvec = Mat::default();
     opencv::calib3d::solve_pnp(&obj, &img, &k.camera_matrix(), &k.dist_coeffs(), &mut rvec, &mut tvec, false, opencv::calib3d::SOLVEPNP_ITERATIVE)
-        .map_err(cv)?;
+        ?;
     let pose = PlanePose { rvec: mat3(&rvec)?, tvec: mat3(&tvec)? };
     let rms = view_rms(k, &pose, board, d)?;
     Ok((pose, rms))
@@ -294,7 +294,7 @@ pub fn calibrate(board: &BoardSpec, inputs: &[PathBuf], plane: Option<&Path>, op
     if all.is_empty() {
         return Err(Error::input("no calibration images given"));
     }
-    let size = all[0].gray.size().map_err(cv)?;
+    let size = all[0].gray.size()?;
     let odd: Vec<String> = all
         .iter()
         .filter(|f| f.gray.size().map(|s| s != size).unwrap_or(true))
@@ -310,27 +310,31 @@ pub fn calibrate(board: &BoardSpec, inputs: &[PathBuf], plane: Option<&Path>, op
         )));
     }
     let started = Instant::now();
-    let mut detections: Vec<std::result::Result<Detection, String>> = {
+    let found: Vec<Result<Detection>> = {
         use rayon::prelude::*;
         all.par_iter().map(|f| detect(&f.gray, board, opts.chess)).collect()
     };
     let detect_seconds_per_view = started.elapsed().as_secs_f64() / all.len() as f64;
     let started = Instant::now();
     let n_views = frames.len();
-    let mut views: Vec<ViewResult> = frames
-        .iter()
-        .zip(&detections)
-        .map(|(f, d)| ViewResult {
+    // A view's detection stays in `detections` while the view is used; a rejected view's is None.
+    let mut found = found.into_iter();
+    let mut views: Vec<ViewResult> = Vec::with_capacity(n_views);
+    let mut detections: Vec<Option<Detection>> = Vec::with_capacity(n_views);
+    for f in &frames {
+        let d = found.next().ok_or_else(|| Error::input("calibration: a view went missing in detection"))?;
+        views.push(ViewResult {
             image: f.name.clone(),
             used: d.is_ok(),
-            reason: d.as_ref().err().cloned(),
+            reason: d.as_ref().err().map(Error::chain),
             error_px: None,
             points: d.as_ref().map(|d| d.pixels.len()).unwrap_or(0),
             points_dropped: 0,
-        })
-        .collect();
-    let mut plane_det = match (&plane_frame, detections.get(n_views)) {
-        (Some(f), Some(Ok(d))) if d.complete => Some(d.clone()),
+        });
+        detections.push(d.ok());
+    }
+    let mut plane_det = match (&plane_frame, found.next()) {
+        (Some(_), Some(Ok(d))) if d.complete => Some(d),
         (Some(f), Some(Ok(d))) => {
             return Err(Error::input(format!(
                 "{}: the board standing in the glide plane must be fully in view to fix the tank origin; found {} of its {} intersections, not spanning the board",
@@ -339,18 +343,13 @@ pub fn calibrate(board: &BoardSpec, inputs: &[PathBuf], plane: Option<&Path>, op
                 board.corner_grid().0 * board.corner_grid().1
             )))
         }
-        (Some(f), Some(Err(e))) => return Err(Error::input(format!("{}: the board in the glide plane was not found: {e}", f.name))),
+        (Some(f), Some(Err(e))) => return Err(Error::input(format!("{}: the board in the glide plane was not found: {}", f.name, e.chain()))),
         _ => None,
     };
     // Calibrate; drop views that do not fit, then single points that do not; calibrate again.
     let mut result = None;
     for round in 0..3 {
-        let mut dets: Vec<&Detection> = detections[..n_views]
-            .iter()
-            .zip(&views)
-            .filter(|(_, v)| v.used)
-            .map(|(d, _)| d.as_ref().unwrap())
-            .collect();
+        let mut dets: Vec<&Detection> = detections.iter().flatten().collect();
         if let Some(p) = &plane_det {
             dets.push(p);
         }
@@ -364,9 +363,10 @@ pub fn calibrate(board: &BoardSpec, inputs: &[PathBuf], plane: Option<&Path>, op
             )));
         }
         let (intr, rms, poses) = run_calibration(board, &dets, size, opts.rational)?;
-        let used_idx: Vec<usize> = (0..n_views).filter(|&i| views[i].used).collect();
-        for (j, &i) in used_idx.iter().enumerate() {
-            views[i].error_px = Some(view_rms(&intr, &poses[j], board, detections[i].as_ref().unwrap())?);
+        let used: Vec<(usize, &Detection)> = detections.iter().enumerate().filter_map(|(i, d)| Some((i, d.as_ref()?))).collect();
+        let used_idx: Vec<usize> = used.iter().map(|u| u.0).collect();
+        for (j, &(i, d)) in used.iter().enumerate() {
+            views[i].error_px = Some(view_rms(&intr, &poses[j], board, d)?);
         }
         let mut errs: Vec<f64> = used_idx.iter().filter_map(|&i| views[i].error_px).collect();
         errs.sort_by(f64::total_cmp);
@@ -380,6 +380,7 @@ pub fn calibrate(board: &BoardSpec, inputs: &[PathBuf], plane: Option<&Path>, op
         if !bad.is_empty() {
             for i in bad {
                 views[i].used = false;
+                detections[i] = None;
                 views[i].reason = Some(format!(
                     "reprojection error {:.2} px, more than {} times the median {:.2} px: the board was probably found wrongly",
                     views[i].error_px.unwrap_or(0.0),
@@ -392,8 +393,8 @@ pub fn calibrate(board: &BoardSpec, inputs: &[PathBuf], plane: Option<&Path>, op
         // Points: a residual over 4 times the median of all points (and over 0.1 px) is a detection
         // gone wrong (a line grid's border next to clutter, a reflection on a corner).
         let mut all: Vec<(Option<usize>, Vec<f64>)> = Vec::new();
-        for (j, &i) in used_idx.iter().enumerate() {
-            all.push((Some(i), point_residuals(&intr, &poses[j], board, detections[i].as_ref().unwrap())?));
+        for (j, &(i, d)) in used.iter().enumerate() {
+            all.push((Some(i), point_residuals(&intr, &poses[j], board, d)?));
         }
         if let Some(p) = &plane_det {
             all.push((None, point_residuals(&intr, &poses[used_idx.len()], board, p)?));
@@ -403,15 +404,17 @@ pub fn calibrate(board: &BoardSpec, inputs: &[PathBuf], plane: Option<&Path>, op
         let limit = (4.0 * flat[flat.len() / 2]).max(0.1);
         let mut dropped = 0;
         for (i, r) in &all {
-            match i {
-                Some(i) => {
-                    let n = drop_points(detections[*i].as_mut().unwrap(), r, limit);
-                    views[*i].points_dropped += n;
-                    views[*i].points -= n;
-                    dropped += n;
-                }
-                None => dropped += drop_points(plane_det.as_mut().unwrap(), r, limit),
+            let target = match i {
+                Some(i) => detections[*i].as_mut(),
+                None => plane_det.as_mut(),
+            };
+            let Some(d) = target else { continue };
+            let n = drop_points(d, r, limit);
+            if let Some(i) = i {
+                views[*i].points_dropped += n;
+                views[*i].points -= n;
             }
+            dropped += n;
         }
         if dropped == 0 {
             break;
@@ -419,11 +422,8 @@ pub fn calibrate(board: &BoardSpec, inputs: &[PathBuf], plane: Option<&Path>, op
     }
     // The loop ends right after a fit (or after a round that changed nothing), so the used views
     // and the plane view are exactly those the last fit saw, in its order.
-    let (intrinsics, rms_px, final_poses) = result.expect("at least one round ran");
-    let final_dets = (0..n_views)
-        .filter(|&i| views[i].used)
-        .map(|i| detections[i].as_ref().unwrap())
-        .chain(plane_det.as_ref());
+    let (intrinsics, rms_px, final_poses) = result.ok_or_else(|| Error::input("calibration: no round of calibrateCamera ran"))?;
+    let final_dets = detections.iter().flatten().chain(plane_det.as_ref());
     let mut residuals = Vec::new();
     for (v, (pose, d)) in final_poses.iter().zip(final_dets).enumerate() {
         for (du, dv) in point_offsets(&intrinsics, pose, board, d)? {
@@ -457,7 +457,7 @@ pub fn write_calibration(path: &Path, c: &Calibration, board: &BoardSpec) -> Res
     extras.reals.push(("avg_reprojection_error".into(), c.rms_px));
     extras.reals.push(("nframes".into(), used.len() as f64));
     if !errs.is_empty() {
-        extras.mats.push(("per_view_reprojection_errors".into(), Mat::from_slice(&errs).map_err(cv)?.reshape(1, errs.len() as i32).map_err(cv)?.try_clone().map_err(cv)?));
+        extras.mats.push(("per_view_reprojection_errors".into(), Mat::from_slice(&errs)?.reshape(1, errs.len() as i32)?.try_clone()?));
     }
     extras.strings.push(("views".into(), used.iter().map(|v| v.image.as_str()).collect::<Vec<_>>().join(";")));
     if let Some(p) = &c.plane {
@@ -496,7 +496,7 @@ pub fn ros_camera_info(k: &Intrinsics, name: &str) -> String {
 /// The report's calibration figures in `dir`: reprojection.png/.svg (every point's residual) and,
 /// with a plane image, plane_undistorted.png.
 pub fn write_diagnostics(dir: &Path, c: &Calibration, board: &BoardSpec, plane: Option<&Path>) -> Result<()> {
-    std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, format!("cannot create: {e}")))?;
+    crate::files::create_dir_all(dir)?;
     let pts: Vec<(usize, f64, f64)> = c.residuals.iter().map(|r| (r.view, r.du, r.dv)).collect();
     let title = format!("Reprojection errors, {} views", c.views_used() + usize::from(c.plane.is_some()));
     crate::plot::residual_scatter(&dir.join("reprojection"), &title, &pts, c.rms_px)?;
@@ -510,22 +510,22 @@ pub fn plane_diagnostic(plane_image: &Path, c: &Calibration, board: &BoardSpec, 
     let gray = read_gray(plane_image)?;
     let k = &c.intrinsics;
     let mut und = Mat::default();
-    opencv::calib3d::undistort_def(&gray, &mut und, &k.camera_matrix(), &k.dist_coeffs()).map_err(cv)?;
+    opencv::calib3d::undistort_def(&gray, &mut und, &k.camera_matrix(), &k.dist_coeffs())?;
     let mut color = Mat::default();
-    opencv::imgproc::cvt_color_def(&und, &mut color, opencv::imgproc::COLOR_GRAY2BGR).map_err(cv)?;
-    let det = detect(&gray, board, ChessMethod::Classic).map_err(|e| Error::file(plane_image, e))?;
+    opencv::imgproc::cvt_color_def(&und, &mut color, opencv::imgproc::COLOR_GRAY2BGR)?;
+    let det = detect(&gray, board, ChessMethod::Classic).map_err(|e| e.context(plane_image.display().to_string()))?;
     // Detected points, undistorted into the same (pinhole) image.
     let src: Vector<Point2f> = det.pixels.iter().copied().collect();
     let mut dst = Vector::<Point2f>::new();
     opencv::calib3d::undistort_points(&src, &mut dst, &k.camera_matrix(), &k.dist_coeffs(), &cvcore::no_array(), &k.camera_matrix())
-        .map_err(cv)?;
+        ?;
     let scale = (k.width_px as f64 / 640.0).max(1.0);
     for p in dst.iter() {
         let c = cvcore::Point::new(p.x.round() as i32, p.y.round() as i32);
         opencv::imgproc::circle(&mut color, c, (3.0 * scale) as i32, cvcore::Scalar::new(0.0, 0.0, 255.0, 0.0), 1, opencv::imgproc::LINE_AA, 0)
-            .map_err(cv)?;
+            ?;
     }
     let mut buf = Vector::<u8>::new();
-    imgcodecs::imencode(".png", &color, &mut buf, &Vector::new()).map_err(cv)?;
-    crate::table::write_atomic(out, buf.as_slice())
+    imgcodecs::imencode(".png", &color, &mut buf, &Vector::new())?;
+    crate::files::write_atomic(out, buf.as_slice())
 }

@@ -1,6 +1,8 @@
-//! The inverse (design) problem of Leonard & Graver: the controls that give a desired glide.
+//! The inverse (design) problem of Leonard & Graver: the controls that give a desired glide
+//! ([`design`], returning a [`Design`]: controls, trim and the forward check).
 
 use serde::Serialize;
+use crate::error::{Error, Result};
 
 use super::glider::Glider;
 use super::physics::Controls;
@@ -35,19 +37,19 @@ fn forbidden_tan_range(g: &Glider) -> (f64, f64) {
 /// assert!((d.controls.m0_kg - 0.047320).abs() < 1e-5);
 /// assert!(design(&g, (-5f64).to_radians(), 0.3).is_err()); // too shallow for these wings
 /// ```
-pub fn design(g: &Glider, glide_angle: f64, speed: f64) -> Result<Design, String> {
+pub fn design(g: &Glider, glide_angle: f64, speed: f64) -> Result<Design> {
     let half_pi = std::f64::consts::FRAC_PI_2;
     if !(glide_angle.is_finite() && glide_angle.abs() < half_pi && glide_angle != 0.0) {
-        return Err(format!(
+        return Err(Error::input(format!(
             "glide angle {:.3} deg: it must lie strictly between -90 and 90 deg and not be 0 (a level glide needs thrust)",
             glide_angle.to_degrees()
-        ));
+        )));
     }
     if !(speed.is_finite() && speed > 0.0) {
-        return Err(format!("speed {speed} m/s: it must be positive"));
+        return Err(Error::input(format!("speed {speed} m/s: it must be positive")));
     }
     if g.wing.cl_alpha == 0.0 {
-        return Err("the wing set has cl_alpha = 0: its lift cannot be trimmed".into());
+        return Err(Error::input("the wing set has cl_alpha = 0: its lift cannot be trimmed"));
     }
     let t = glide_angle.tan();
     let k = g.half_rho_s();
@@ -55,24 +57,24 @@ pub fn design(g: &Glider, glide_angle: f64, speed: f64) -> Result<Design, String
     let disc = 1.0 - 4.0 * a * c / (b * b);
     if disc < 0.0 {
         let (lo, hi) = forbidden_tan_range(g);
-        return Err(format!(
+        return Err(Error::input(format!(
             "no steady glide at {:.2} deg with these coefficients: the drag is too large for a glide that \
              shallow; glides exist only below {:.2} deg (down) or above {:.2} deg (up)",
             glide_angle.to_degrees(),
             lo.atan().to_degrees(),
             hi.atan().to_degrees()
-        ));
+        )));
     }
     // The small-alpha root of K_D a^2 + K_L tan(xi) a + (K_D0 + K_L0 tan(xi)) = 0, in a form that
     // stays accurate when K_D is small.
     let alpha = -2.0 * c / (b * (1.0 + disc.sqrt()));
     let descending = glide_angle < 0.0;
     if (g.wing.cl(alpha) > 0.0) != descending {
-        return Err(format!(
+        return Err(Error::input(format!(
             "the trim angle of attack {:.2} deg gives lift of the wrong sign for a glide {}",
             alpha.to_degrees(),
             if descending { "down" } else { "up" }
-        ));
+        )));
     }
     let pitch = glide_angle + alpha;
     let grav = g.env.gravity_m_s2;
@@ -90,10 +92,10 @@ pub fn design(g: &Glider, glide_angle: f64, speed: f64) -> Result<Design, String
         .find(|s| (s.alpha_rad - alpha).abs() < 1e-6)
         .copied()
         .ok_or_else(|| {
-            format!(
+            Error::input(format!(
                 "internal check failed: solving forward from m0 = {m0} kg, r_p1 = {rp1} m did not return the design glide ({})",
                 forward.reason.unwrap_or_default()
-            )
+            ))
         })?;
     Ok(Design { controls, alpha_rad: alpha, pitch_rad: pitch, check })
 }

@@ -1,4 +1,6 @@
-//! Glider description files (TOML, SI units) and the typed parameters they hold.
+//! Glider description files (TOML, SI units) and the typed parameters they hold: a [`GliderFile`]
+//! has an [`Environment`], a [`Body`] and named [`Wing`] sets; one wing set picked gives a
+//! [`Glider`].
 
 use std::collections::BTreeMap;
 use std::path::Path;
@@ -16,6 +18,9 @@ pub struct Environment {
 }
 
 impl Environment {
+    /// Fresh water at standard gravity: what a log's pressure means when no glider file says.
+    pub const FRESH_WATER: Environment = Environment { water_density_kg_m3: 1000.0, gravity_m_s2: 9.81 };
+
     /// Water density times gravity (Pa per metre of depth).
     pub fn rho_g(&self) -> f64 {
         self.water_density_kg_m3 * self.gravity_m_s2
@@ -111,20 +116,21 @@ pub struct Glider {
 impl GliderFile {
     /// Reads and validates a glider TOML file; errors name the file and the key.
     pub fn load(path: &Path) -> Result<Self> {
-        let text = std::fs::read_to_string(path)
-            .map_err(|e| Error::io(path, format!("cannot read the glider file: {e}")))?;
-        Self::parse(&text).map_err(|e| Error::file(path, e))
+        let text = crate::files::read_text(path)?;
+        let file: GliderFile = toml::from_str(&text).map_err(|e| Error::toml(path, e))?;
+        file.validate().map_err(|e| e.in_file(path))?;
+        Ok(file)
     }
 
     /// Parses and validates glider TOML text.
-    pub fn parse(text: &str) -> std::result::Result<Self, String> {
-        let file: GliderFile = toml::from_str(text).map_err(|e| e.to_string().trim_end().to_string())?;
+    pub fn parse(text: &str) -> Result<Self> {
+        let file: GliderFile = toml::from_str(text).map_err(|e| Error::input(e.to_string().trim_end()))?;
         file.validate()?;
         Ok(file)
     }
 
     /// Checks that every value is physical; the message names the offending key.
-    pub fn validate(&self) -> std::result::Result<(), String> {
+    pub fn validate(&self) -> Result<()> {
         let e = &self.environment;
         let b = &self.body;
         let problems = std::cell::RefCell::new(Vec::new());
@@ -174,17 +180,17 @@ impl GliderFile {
         if problems.is_empty() {
             Ok(())
         } else {
-            Err(problems.join("; "))
+            Err(Error::input(problems.join("; ")))
         }
     }
 
     /// The configuration with wing set `name`; the error lists the wing sets there are.
-    pub fn glider(&self, name: &str) -> std::result::Result<Glider, String> {
+    pub fn glider(&self, name: &str) -> Result<Glider> {
         let wing = self.wings.get(name).ok_or_else(|| {
-            format!(
+            Error::input(format!(
                 "no wing set '{name}' (this file has: {})",
                 self.wings.keys().cloned().collect::<Vec<_>>().join(", ")
-            )
+            ))
         })?;
         Ok(Glider { env: self.environment, body: self.body, wing: *wing })
     }
@@ -197,7 +203,7 @@ impl GliderFile {
 
 /// Loads `path` and picks wing set `wing`, with errors naming the file.
 pub fn load_glider(path: &Path, wing: &str) -> Result<Glider> {
-    GliderFile::load(path)?.glider(wing).map_err(|e| Error::file(path, e))
+    GliderFile::load(path)?.glider(wing).map_err(|e| e.in_file(path))
 }
 
 #[cfg(test)]
@@ -221,22 +227,22 @@ mod tests {
     #[test]
     fn unknown_and_missing_keys_are_named() {
         let unknown = GOOD.replace("cg_offset_m", "cg_offset_m = 0.0\ncg_ofset_m");
-        let e = GliderFile::parse(&unknown).unwrap_err();
+        let e = GliderFile::parse(&unknown).unwrap_err().to_string();
         assert!(e.contains("cg_ofset_m"), "{e}");
         let missing: String = GOOD.lines().filter(|l| !l.starts_with("reference_area_m2")).collect::<Vec<_>>().join("\n");
-        let e = GliderFile::parse(&missing).unwrap_err();
+        let e = GliderFile::parse(&missing).unwrap_err().to_string();
         assert!(e.contains("reference_area_m2"), "{e}");
     }
 
     #[test]
     fn non_physical_values_are_named() {
         let neg = GOOD.replace("displaced_mass_kg = 3.0", "displaced_mass_kg = -3.0");
-        let e = GliderFile::parse(&neg).unwrap_err();
+        let e = GliderFile::parse(&neg).unwrap_err().to_string();
         assert!(e.contains("body.displaced_mass_kg = -3"), "{e}");
         let zero = GOOD.replace("reference_area_m2 = 0.03", "reference_area_m2 = 0.0");
-        let e = GliderFile::parse(&zero).unwrap_err();
+        let e = GliderFile::parse(&zero).unwrap_err().to_string();
         assert!(e.contains("body.reference_area_m2 = 0: must be positive"), "{e}");
         let f = GliderFile::parse(GOOD).unwrap();
-        assert!(f.glider("medium").unwrap_err().contains("large, small"));
+        assert!(f.glider("medium").unwrap_err().to_string().contains("large, small"));
     }
 }

@@ -7,7 +7,9 @@
 //!   equations and classified stable or not;
 //! - [`design`] goes the other way, from a desired glide angle and speed to the controls;
 //! - [`simulate`] integrates the sagittal-plane dynamics from release;
-//! - [`scaling_table`] answers what the same design does at another size.
+//! - [`scaling_table`] answers what the same design does at another size;
+//! - [`scan`] solves over a grid of controls ([`ScanRow`]), and [`SimRow`] is a simulated sample as
+//!   a table row.
 //!
 //! ```
 //! use glidelab::model::{GliderFile, Controls, solve_steady, design};
@@ -24,6 +26,7 @@ pub mod glider;
 pub mod physics;
 pub mod scaling;
 pub mod steady;
+pub mod tables;
 
 pub use design::{design, Design};
 pub use dynamics::{simulate, SimOptions, State};
@@ -31,3 +34,4 @@ pub use glider::{load_glider, Body, Environment, Glider, GliderFile, Wing, COEFF
 pub use physics::Controls;
 pub use scaling::{scale_controls, scale_glider, scaling_table, ScaleRow};
 pub use steady::{solve_full_newton, solve_steady, GlideRecord, SteadyGlide, SteadySolution};
+pub use tables::{scan, Scan, ScanRow, SimRow};

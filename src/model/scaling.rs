@@ -6,6 +6,7 @@
 //! not see, is scaled as lambda^4.5 (a moment rho V L^4 q with V ~ sqrt(lambda)).
 
 use serde::Serialize;
+use crate::error::{Error, Result};
 
 use super::glider::Glider;
 use super::physics::Controls;
@@ -64,18 +65,18 @@ pub struct ScaleRow {
 }
 
 /// The scaling table for controls `c` (given at scale 1) over `scales`, for dives of `dive_depth_m`.
-pub fn scaling_table(g: &Glider, c: Controls, scales: &[f64], dive_depth_m: f64) -> Result<Vec<ScaleRow>, String> {
+pub fn scaling_table(g: &Glider, c: Controls, scales: &[f64], dive_depth_m: f64) -> Result<Vec<ScaleRow>> {
     scales
         .iter()
         .map(|&lambda| {
             if !(lambda.is_finite() && lambda > 0.0) {
-                return Err(format!("scale {lambda}: scales must be positive"));
+                return Err(Error::input(format!("scale {lambda}: scales must be positive")));
             }
             let gs = scale_glider(g, lambda);
             let cs = scale_controls(c, lambda);
             let sol = solve_steady(&gs, cs);
             let glide = sol.preferred().ok_or_else(|| {
-                format!("no steady glide at scale {lambda}: {}", sol.reason.clone().unwrap_or_default())
+                Error::input(format!("no steady glide at scale {lambda}: {}", sol.reason.clone().unwrap_or_default()))
             })?;
             let (vh, vv) = (glide.horizontal_speed_m_s(), glide.vertical_speed_m_s());
             Ok(ScaleRow {

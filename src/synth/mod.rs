@@ -19,29 +19,32 @@
 pub mod render;
 pub mod spec;
 pub mod trial;
+mod video;
 
 use std::path::{Path, PathBuf};
 
 use indicatif::{ProgressBar, ProgressStyle};
 use nalgebra::{Rotation3, Vector3};
-use opencv::core::{self as cvcore, Mat, Point2d, Point3d, Rect, Scalar, Size, Vector};
-use opencv::imgproc;
+use opencv::core::{self as cvcore, Mat, Point2d, Point3d, Scalar, Size, Vector};
 use opencv::prelude::*;
 use opencv::videoio::{VideoWriter, VideoWriterTrait};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
-use rand_distr::{Distribution, Poisson};
+use rand_distr::Distribution;
 use spec::BoardKind;
 use rayon::prelude::*;
 use serde::Serialize;
 
 use crate::camera::{project_points, write_camera_yaml, Intrinsics, PlaneCamera, PlanePose, YamlExtras};
 use crate::error::{Error, Result};
-use crate::table::{write_atomic, Table};
+use crate::files::write_atomic;
+use crate::campaign::TrialsRow;
+use crate::table::Table;
 
-use render::{cv, PlaneCoords, Pose2, RayGrid, Sprite};
+use render::{RayGrid, Sprite};
 use spec::{BoardSpec, Campaign, CampaignSpec, TrialPlan};
 use trial::{Phase, SteadyTruth, TrialRun};
+use video::{render_video, wall_background, VideoContext};
 
 /// What `synth` made.
 #[derive(Debug, Clone, Serialize)]
@@ -68,18 +71,18 @@ fn seed_for(seed: u64, stream: u64) -> u64 {
 
 /// The four-character code for OpenCV, after checking that this machine can write it.
 fn check_codec(spec: &CampaignSpec, dir: &Path) -> Result<i32> {
-    let f = spec::fourcc(&spec.camera.codec).map_err(Error::input)?;
-    let code = VideoWriter::fourcc(f[0], f[1], f[2], f[3]).map_err(cv)?;
+    let f = spec::fourcc(&spec.camera.codec)?;
+    let code = VideoWriter::fourcc(f[0], f[1], f[2], f[3])?;
     // A unique probe file: several syntheses may share the folder.
     let probe = tempfile::Builder::new()
         .prefix(".codec-probe-")
         .suffix(&format!(".{}", spec::video_extension(&spec.camera.codec)))
         .tempfile_in(dir)
-        .map_err(|e| Error::io(dir, format!("cannot write a test video: {e}")))?
+        .map_err(|e| Error::io(dir, "cannot write a test video", e))?
         .into_temp_path();
     let size = Size::new(64, 64);
-    let ok = (|| -> opencv::Result<bool> {
-        let mut w = VideoWriter::new(probe.to_str().unwrap_or_default(), code, 10.0, size, false)?;
+    let ok = (|| -> Result<bool> {
+        let mut w = VideoWriter::new(crate::error::utf8(&probe)?, code, 10.0, size, false)?;
         if !w.is_opened()? {
             return Ok(false);
         }
@@ -102,15 +105,15 @@ pub fn synthesize(campaign: &Campaign, out: &Path, quiet: bool) -> Result<SynthS
     let started = std::time::Instant::now();
     let spec = &campaign.spec;
     let parent = out.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."));
-    std::fs::create_dir_all(parent).map_err(|e| Error::io(parent, format!("cannot create the folder: {e}")))?;
+    crate::files::create_dir_all(parent)?;
     let fourcc = check_codec(spec, parent)?;
     let work = tempfile::Builder::new()
         .prefix(&format!(".{}-partial-", spec.name))
         .tempdir_in(parent)
-        .map_err(|e| Error::io(parent, format!("cannot create a working folder: {e}")))?;
+        .map_err(|e| Error::io(parent, "cannot create a working folder", e))?;
     let dir = work.path();
     for sub in ["calib", "trials", "truth/trials"] {
-        std::fs::create_dir_all(dir.join(sub)).map_err(|e| Error::io(&dir.join(sub), e.to_string()))?;
+        crate::files::create_dir_all(&dir.join(sub))?;
     }
     let intr = spec.intrinsics();
     let plane = spec.plane_pose();
@@ -130,28 +133,28 @@ pub fn synthesize(campaign: &Campaign, out: &Path, quiet: bool) -> Result<SynthS
     let fps = spec.camera.fps;
     let sims: Vec<(TrialRun, u64)> = plans
         .par_iter()
-        .map(|p| {
-            let g = campaign.glider.glider(&p.wing).expect("checked wing set");
+        .map(|p| -> Result<(TrialRun, u64)> {
+            let g = campaign.glider.glider(&p.wing)?;
             let mut rng = ChaCha8Rng::seed_from_u64(seed_for(spec.seed, 1000 + p.index as u64));
             let run = trial::simulate_trial(&g, crate::model::Controls { m0_kg: p.m0_kg, rp1_m: p.rp1_m }, &spec.tank, spec.noise.flow_sigma_m_s, &mut rng);
             let frames = (run.duration() * fps).floor() as u64 + 1;
-            (run, frames)
+            Ok((run, frames))
         })
-        .collect();
+        .collect::<Result<_>>()?;
     let total_frames: u64 = sims.iter().map(|s| s.1).sum();
     let bar = if quiet { ProgressBar::hidden() } else { ProgressBar::new(total_frames) };
     bar.set_style(
         ProgressStyle::with_template("synth {bar:40} {pos}/{len} frames, {per_sec}, eta {eta}")
-            .expect("a valid template"),
+            .unwrap_or_else(|_| ProgressStyle::default_bar()),
     );
     let ctx = VideoContext { spec, cam: &cam, pc1: &pc1, pc2: &pc2, background: &background, sprite: &sprite, fourcc, bar: &bar };
     let truths: Vec<Result<Vec<SteadyTruth>>> = plans
         .par_iter()
         .zip(sims.par_iter())
         .map(|(p, (run, _))| {
-            let g = campaign.glider.glider(&p.wing).expect("checked wing set");
+            let g = campaign.glider.glider(&p.wing)?;
             let tdir = dir.join("trials").join(&p.trial_id);
-            std::fs::create_dir_all(&tdir).map_err(|e| Error::io(&tdir, e.to_string()))?;
+            crate::files::create_dir_all(&tdir)?;
             render_video(&ctx, p, run, &tdir, &dir.join("truth/trials").join(&p.trial_id))
                 .map_err(|e| Error::input(format!("trial {}: {e}", p.trial_id)))?;
             write_log(spec, &g, p, run, &tdir.join("log.csv"))?;
@@ -169,14 +172,14 @@ pub fn synthesize(campaign: &Campaign, out: &Path, quiet: bool) -> Result<SynthS
 
     // Swap the finished folder into place.
     let done = work.keep();
-    crate::table::set_readable(&done, 0o755);
+    crate::files::set_readable(&done, 0o755);
     if out.exists() {
         let old = parent.join(format!(".{}-old-{}", spec.name, std::process::id()));
-        std::fs::rename(out, &old).map_err(|e| Error::io(out, format!("cannot replace the old campaign: {e}")))?;
-        std::fs::rename(&done, out).map_err(|e| Error::io(out, e.to_string()))?;
+        crate::files::rename(out, &old)?;
+        crate::files::rename(&done, out)?;
         let _ = std::fs::remove_dir_all(&old);
     } else {
-        std::fs::rename(&done, out).map_err(|e| Error::io(out, e.to_string()))?;
+        crate::files::rename(&done, out)?;
     }
     let seconds = started.elapsed().as_secs_f64();
     Ok(SynthSummary {
@@ -193,7 +196,7 @@ pub fn synthesize(campaign: &Campaign, out: &Path, quiet: bool) -> Result<SynthS
 
 fn encode_png(img: &Mat, path: &Path) -> Result<()> {
     let mut buf = Vector::<u8>::new();
-    opencv::imgcodecs::imencode(".png", img, &mut buf, &Vector::new()).map_err(cv)?;
+    opencv::imgcodecs::imencode(".png", img, &mut buf, &Vector::new())?;
     write_atomic(path, buf.as_slice())
 }
 
@@ -376,306 +379,6 @@ fn render_calibration(spec: &CampaignSpec, k: &Intrinsics, plane: &PlanePose, di
         .write(&dir.join("truth/calib_corners.csv"))
 }
 
-/// The tank wall behind the glide plane: uneven light, soft tile joints, the bright underside of
-/// the water surface above Z = 0.
-fn wall_background(pc: &PlaneCoords) -> Result<Mat> {
-    let mut img = Mat::new_rows_cols_with_default(pc.h as i32, pc.w as i32, cvcore::CV_32F, Scalar::all(0.0)).map_err(cv)?;
-    {
-        let data = img.data_typed_mut::<f32>().map_err(cv)?;
-        for (i, v) in data.iter_mut().enumerate() {
-            let (x, z) = (pc.x[i] as f64, pc.z[i] as f64);
-            *v = if x.is_nan() {
-                100.0
-            } else if z < 0.0 {
-                205.0 + 10.0 * (x * 3.0).sin() as f32
-            } else {
-                let tile = 0.15;
-                let jx = (x / tile - (x / tile).round()).abs() * tile;
-                let jz = (z / tile - (z / tile).round()).abs() * tile;
-                let joint = (-(jx / 0.003).powi(2)).exp().max((-(jz / 0.003).powi(2)).exp());
-                let shade = 0.08 * (1.7 * x + 0.4).sin() * (2.3 * z + 1.0).cos() + 0.05 * (5.0 * x * z).sin();
-                (165.0 * (1.0 + shade) - 18.0 * joint) as f32
-            };
-        }
-    }
-    let mut img = render::downsample(&img, pc.k)?;
-    render::apply_illumination(&mut img, 0.3)?;
-    Ok(img)
-}
-
-struct VideoContext<'a> {
-    spec: &'a CampaignSpec,
-    cam: &'a PlaneCamera,
-    pc1: &'a PlaneCoords,
-    pc2: &'a PlaneCoords,
-    background: &'a Mat,
-    sprite: &'a Sprite,
-    fourcc: i32,
-    bar: &'a ProgressBar,
-}
-
-#[derive(Clone, Copy)]
-struct Bubble {
-    u: f64,
-    v: f64,
-    r: f64,
-    rise: f64,
-    phase: f64,
-    front: bool,
-}
-
-/// Final-resolution window around a glider centred at (x, z), or None if out of view.
-fn glider_window(cam: &PlaneCamera, x: f64, z: f64, radius: f64) -> Result<Option<Rect>> {
-    let ring: Vec<(f64, f64)> = (0..24)
-        .map(|i| {
-            let a = i as f64 * std::f64::consts::TAU / 24.0;
-            (x + radius * a.cos(), z + radius * a.sin())
-        })
-        .collect();
-    let px = cam.project(&ring)?;
-    let (w, h) = (cam.intrinsics.width_px as f64, cam.intrinsics.height_px as f64);
-    let u0 = px.iter().map(|p| p.x).fold(f64::INFINITY, f64::min).floor().max(0.0);
-    let v0 = px.iter().map(|p| p.y).fold(f64::INFINITY, f64::min).floor().max(0.0);
-    let u1 = px.iter().map(|p| p.x).fold(f64::NEG_INFINITY, f64::max).ceil().min(w);
-    let v1 = px.iter().map(|p| p.y).fold(f64::NEG_INFINITY, f64::max).ceil().min(h);
-    if u1 - u0 < 2.0 || v1 - v0 < 2.0 {
-        return Ok(None);
-    }
-    Ok(Some(Rect::new(u0 as i32, v0 as i32, (u1 - u0) as i32, (v1 - v0) as i32)))
-}
-
-fn composite(frame: &mut Mat, cov: &Mat, roi: Rect, grey: f32, alpha: f32) -> Result<()> {
-    let w = frame.cols() as usize;
-    let data = frame.data_typed_mut::<f32>().map_err(cv)?;
-    let c = cov.data_typed::<f32>().map_err(cv)?;
-    for j in 0..roi.height as usize {
-        for i in 0..roi.width as usize {
-            let a = alpha * c[j * roi.width as usize + i].clamp(0.0, 1.0);
-            let idx = (roi.y as usize + j) * w + roi.x as usize + i;
-            data[idx] = data[idx] * (1.0 - a) + grey * a;
-        }
-    }
-    Ok(())
-}
-
-fn draw_bubble(frame: &mut Mat, b: &Bubble, t: f64) -> Result<()> {
-    let shift = 4;
-    let s = (1 << shift) as f64;
-    let u = b.u + 0.35 * b.r * (2.0 * t + b.phase).sin();
-    let c = cvcore::Point::new((u * s) as i32, (b.v * s) as i32);
-    let r = (b.r * s) as i32;
-    imgproc::circle(frame, c, r, Scalar::all(190.0), -1, imgproc::LINE_AA, shift).map_err(cv)?;
-    imgproc::circle(frame, c, r, Scalar::all(245.0), 1, imgproc::LINE_AA, shift).map_err(cv)?;
-    Ok(())
-}
-
-/// Renders one trial's video and its per-frame truth.
-fn render_video(ctx: &VideoContext, plan: &TrialPlan, run: &TrialRun, tdir: &Path, truth_dir: &Path) -> Result<()> {
-    let spec = ctx.spec;
-    let (w, h) = (spec.camera.width_px as f64, spec.camera.height_px as f64);
-    let fps = spec.camera.fps;
-    let ext = spec::video_extension(&spec.camera.codec);
-    let final_path = tdir.join(format!("video.{ext}"));
-    let tmp_path = tdir.join(format!(".video.partial.{ext}"));
-    let size = Size::new(w as i32, h as i32);
-    // Grey frames go to the encoder as they are (no BGR conversion on either side).
-    let mut writer = VideoWriter::new(tmp_path.to_str().unwrap_or_default(), ctx.fourcc, fps, size, false).map_err(cv)?;
-    if !writer.is_opened().map_err(cv)? {
-        return Err(Error::file(&final_path, "cannot open the video writer"));
-    }
-    let mut rng = ChaCha8Rng::seed_from_u64(seed_for(spec.seed, 5000 + plan.index as u64));
-    let scale = w / 1280.0;
-    let length = ctx.sprite.outline.iter().map(|p| p.0.abs()).fold(0.0, f64::max) * 2.0;
-    let px_per_m = spec.camera.fx_px / spec.plane.distance_m;
-    let rise_px_s = 0.22 * px_per_m;
-    let lifetime = h / rise_px_s;
-    let new_bubble = |rng: &mut ChaCha8Rng, v: f64| Bubble {
-        u: rng.gen_range(0.0..w),
-        v,
-        r: rng.gen_range(1.5..6.5) * scale.max(0.5),
-        rise: rise_px_s * rng.gen_range(0.7..1.3),
-        phase: rng.gen_range(0.0..6.3),
-        front: rng.gen_bool(0.5),
-    };
-    let mut bubbles: Vec<Bubble> = Vec::new();
-    if spec.noise.bubbles > 0.0 {
-        let n0 = Poisson::new(spec.noise.bubbles).map(|p| p.sample(&mut rng) as usize).unwrap_or(0);
-        for _ in 0..n0 {
-            let v = rng.gen_range(0.0..h);
-            bubbles.push(new_bubble(&mut rng, v));
-        }
-    }
-    let spawn = Poisson::new((spec.noise.bubbles / lifetime / fps).max(1e-12)).ok();
-    let n_frames = (run.duration() * fps).floor() as usize + 1;
-    let mut rows: Vec<FrameTruth> = Vec::with_capacity(n_frames);
-    let above: Vec<usize> = (0..ctx.pc1.x.len()).filter(|&i| ctx.pc1.z[i] < 0.0).collect();
-    let exposure = [-0.25 / fps, 0.0, 0.25 / fps];
-    let noise = NoisePool::new(w as usize, h as usize, spec.noise.pixel_sigma, &mut rng);
-    for n in 0..n_frames {
-        let t = n as f64 / fps;
-        let mut frame = ctx.background.try_clone().map_err(cv)?;
-        let dt = 1.0 / fps;
-        for b in bubbles.iter_mut() {
-            b.v -= b.rise * dt;
-        }
-        bubbles.retain(|b| b.v > -10.0);
-        if let Some(sp) = &spawn {
-            for _ in 0..sp.sample(&mut rng) as usize {
-                let b = new_bubble(&mut rng, h + 8.0);
-                bubbles.push(b);
-            }
-        }
-        for b in bubbles.iter().filter(|b| !b.front) {
-            draw_bubble(&mut frame, b, t)?;
-        }
-        let st = run.state_at(t);
-        let poses: Vec<Pose2> = exposure
-            .iter()
-            .map(|&d| {
-                let s = run.state_at((t + d).max(0.0));
-                Pose2 { x: s.x_m, z: s.z_m, theta: s.theta }
-            })
-            .collect();
-        let mut truth = FrameTruth::new(n, t, &st);
-        let centre = ctx.cam.project(&[(st.x_m, st.z_m)])?[0];
-        truth.u_px = centre.x;
-        truth.v_px = centre.y;
-        // Which part of the outline is in the image.
-        let outline_tank: Vec<(f64, f64)> = ctx
-            .sprite
-            .outline
-            .iter()
-            .map(|&(bx, bz)| {
-                let (s, c) = st.theta.sin_cos();
-                (st.x_m + bx * c + bz * s, st.z_m - bx * s + bz * c)
-            })
-            .collect();
-        let outline_px = ctx.cam.project(&outline_tank)?;
-        let inside = outline_px.iter().filter(|p| p.x >= 0.0 && p.y >= 0.0 && p.x <= w - 1.0 && p.y <= h - 1.0).count();
-        truth.visibility = if inside == outline_px.len() { "full" } else if inside > 0 { "partial" } else { "out" };
-        if let Some(roi) = glider_window(ctx.cam, st.x_m, st.z_m, 0.6 * length)? {
-            let cov = render::glider_coverage(ctx.pc2, roi, ctx.sprite, &poses, false)?;
-            if let Some((u, v, a)) = render::coverage_centroid(&cov, roi)? {
-                truth.silhouette_u_px = Some(u);
-                truth.silhouette_v_px = Some(v);
-                truth.area_px = a;
-            }
-            composite(&mut frame, &cov, roi, GLIDER_GREY, 1.0)?;
-            truth.front_bubbles = bubbles
-                .iter()
-                .filter(|b| b.front && b.u + b.r >= roi.x as f64 && b.u - b.r <= (roi.x + roi.width) as f64 && b.v + b.r >= roi.y as f64 && b.v - b.r <= (roi.y + roi.height) as f64)
-                .count();
-        }
-        if st.z_m < 0.8 * length {
-            if let Some(roi) = glider_window(ctx.cam, st.x_m, -st.z_m, 0.6 * length)? {
-                let cov = render::glider_coverage(ctx.pc2, roi, ctx.sprite, &poses, true)?;
-                composite(&mut frame, &cov, roi, 120.0, 0.45)?;
-            }
-        }
-        for b in bubbles.iter().filter(|b| b.front) {
-            draw_bubble(&mut frame, b, t)?;
-        }
-        // Flicker of the lights, the moving glitter of the surface, sensor noise: one pass to 8 bits.
-        let gain = (1.0 + 0.02 * (std::f64::consts::TAU * 1.3 * t).sin() + 0.006 * rng.gen_range(-1.0..1.0)) as f32;
-        {
-            let data = frame.data_typed_mut::<f32>().map_err(cv)?;
-            for &i in &above {
-                let x = ctx.pc1.x[i] as f64;
-                data[i] += (14.0 * (37.0 * x + 3.1 * t).sin() * (11.0 * x - 1.7 * t).sin()) as f32;
-            }
-        }
-        let noise_field = &noise.fields[rng.gen_range(0..noise.fields.len())];
-        let (ox, oy) = (rng.gen_range(0..noise.pad), rng.gen_range(0..noise.pad));
-        let mut grey = Mat::new_rows_cols_with_default(h as i32, w as i32, cvcore::CV_8U, Scalar::all(0.0)).map_err(cv)?;
-        {
-            let src = frame.data_typed::<f32>().map_err(cv)?;
-            let dst = grey.data_typed_mut::<u8>().map_err(cv)?;
-            let (wu, nw) = (w as usize, noise.width);
-            for y in 0..h as usize {
-                let nrow = &noise_field[(y + oy) * nw + ox..(y + oy) * nw + ox + wu];
-                for ((d, s), z) in dst[y * wu..(y + 1) * wu].iter_mut().zip(&src[y * wu..(y + 1) * wu]).zip(nrow) {
-                    *d = (s * gain + z).round().clamp(0.0, 255.0) as u8;
-                }
-            }
-        }
-        writer.write(&grey).map_err(cv)?;
-        rows.push(truth);
-        ctx.bar.inc(1);
-    }
-    writer.release().map_err(cv)?;
-    std::fs::rename(&tmp_path, &final_path).map_err(|e| Error::io(&final_path, e.to_string()))?;
-    std::fs::create_dir_all(truth_dir).map_err(|e| Error::io(truth_dir, e.to_string()))?;
-    write_frame_truth(&rows, &truth_dir.join("frames.csv"))
-}
-
-/// Gaussian sensor noise for video frames: a few fields larger than the frame, each frame taking
-/// one at a random offset, added in the same pass as the flicker gain and the conversion to 8 bits.
-struct NoisePool {
-    fields: Vec<Vec<f32>>,
-    width: usize,
-    pad: usize,
-}
-
-impl NoisePool {
-    fn new<R: Rng>(w: usize, h: usize, sigma: f64, rng: &mut R) -> Self {
-        let pad = 61;
-        let (nw, nh) = (w + pad, h + pad);
-        let normal = rand_distr::Normal::new(0.0, sigma.max(0.0) as f32).expect("a valid sigma");
-        let fields = (0..6).map(|_| (0..nw * nh).map(|_| if sigma > 0.0 { normal.sample(rng) } else { 0.0 }).collect()).collect();
-        NoisePool { fields, width: nw, pad }
-    }
-}
-
-struct FrameTruth {
-    frame: usize,
-    t_s: f64,
-    x_m: f64,
-    z_m: f64,
-    pitch_deg: f64,
-    u_px: f64,
-    v_px: f64,
-    silhouette_u_px: Option<f64>,
-    silhouette_v_px: Option<f64>,
-    area_px: f64,
-    visibility: &'static str,
-    front_bubbles: usize,
-}
-
-impl FrameTruth {
-    fn new(frame: usize, t_s: f64, s: &crate::model::State) -> Self {
-        FrameTruth {
-            frame,
-            t_s,
-            x_m: s.x_m,
-            z_m: s.z_m,
-            pitch_deg: s.theta.to_degrees(),
-            u_px: f64::NAN,
-            v_px: f64::NAN,
-            silhouette_u_px: None,
-            silhouette_v_px: None,
-            area_px: 0.0,
-            visibility: "out",
-            front_bubbles: 0,
-        }
-    }
-}
-
-fn write_frame_truth(rows: &[FrameTruth], path: &Path) -> Result<()> {
-    Table::new()
-        .i64("frame", rows.iter().map(|r| Some(r.frame as i64)).collect())
-        .f64("t_s", rows.iter().map(|r| Some(r.t_s)).collect())
-        .f64("x_m", rows.iter().map(|r| Some(r.x_m)).collect())
-        .f64("z_m", rows.iter().map(|r| Some(r.z_m)).collect())
-        .f64("pitch_deg", rows.iter().map(|r| Some(r.pitch_deg)).collect())
-        .f64("u_px", rows.iter().map(|r| Some(r.u_px)).collect())
-        .f64("v_px", rows.iter().map(|r| Some(r.v_px)).collect())
-        .f64("silhouette_u_px", rows.iter().map(|r| r.silhouette_u_px).collect())
-        .f64("silhouette_v_px", rows.iter().map(|r| r.silhouette_v_px).collect())
-        .f64("area_px", rows.iter().map(|r| Some(r.area_px)).collect())
-        .str("visibility", rows.iter().map(|r| Some(r.visibility.to_string())).collect())
-        .i64("front_bubbles", rows.iter().map(|r| Some(r.front_bubbles as i64)).collect())
-        .write(path)
-}
 
 /// The onboard log in the glider's clock: time_s, pressure_pa (gauge), actuator_mm, pump_state, pitch_deg.
 fn write_log(spec: &CampaignSpec, g: &crate::model::Glider, plan: &TrialPlan, run: &TrialRun, path: &Path) -> Result<()> {
@@ -780,15 +483,19 @@ fn write_campaign_files(
         tank_d = spec.tank.depth_m,
     );
     write_atomic(&dir.join("campaign.toml"), text.as_bytes())?;
-    Table::new()
-        .str("trial_id", plans.iter().map(|p| Some(p.trial_id.clone())).collect())
-        .str("wing", plans.iter().map(|p| Some(p.wing.clone())).collect())
-        .f64("m0_kg", plans.iter().map(|p| Some(p.m0_kg)).collect())
-        .f64("rp1_m", plans.iter().map(|p| Some(p.rp1_m)).collect())
-        .i64("repeat", plans.iter().map(|p| Some(p.repeat as i64)).collect())
-        .str("video", plans.iter().map(|p| Some(format!("trials/{}/video.{ext}", p.trial_id))).collect())
-        .str("log", plans.iter().map(|p| Some(format!("trials/{}/log.csv", p.trial_id))).collect())
-        .write(&dir.join("trials.csv"))?;
+    let trials: Vec<TrialsRow> = plans
+        .iter()
+        .map(|p| TrialsRow {
+            trial_id: p.trial_id.clone(),
+            wing: p.wing.clone(),
+            m0_kg: p.m0_kg,
+            rp1_m: p.rp1_m,
+            repeat: p.repeat as i64,
+            video: format!("trials/{}/video.{ext}", p.trial_id),
+            log: Some(format!("trials/{}/log.csv", p.trial_id)),
+        })
+        .collect();
+    crate::table::write_rows(&trials, &dir.join("trials.csv"))?;
     let mut rows: Vec<(&TrialPlan, &SteadyTruth, &TrialRun)> = Vec::new();
     for ((p, ts), (run, _)) in plans.iter().zip(truths).zip(sims) {
         for t in ts {

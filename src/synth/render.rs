@@ -15,9 +15,6 @@ use crate::error::{Error, Result};
 
 use super::spec::{BoardKind, BoardSpec};
 
-pub(crate) fn cv(e: opencv::Error) -> Error {
-    Error::input(format!("OpenCV: {e}"))
-}
 
 /// Normalised rays of every subpixel of a camera, supersampled `k` times per axis.
 pub struct RayGrid {
@@ -83,11 +80,11 @@ fn remap_window(
     transform: &dyn Fn(f32, f32) -> Option<(f64, f64)>,
 ) -> Result<Mat> {
     let (rw, rh) = (roi.width as usize, roi.height as usize);
-    let mut mx = Mat::new_rows_cols_with_default(rh as i32, rw as i32, CV_32F, Scalar::all(-1.0)).map_err(cv)?;
-    let mut my = Mat::new_rows_cols_with_default(rh as i32, rw as i32, CV_32F, Scalar::all(-1.0)).map_err(cv)?;
+    let mut mx = Mat::new_rows_cols_with_default(rh as i32, rw as i32, CV_32F, Scalar::all(-1.0))?;
+    let mut my = Mat::new_rows_cols_with_default(rh as i32, rw as i32, CV_32F, Scalar::all(-1.0))?;
     {
-        let dx = mx.data_typed_mut::<f32>().map_err(cv)?;
-        let dy = my.data_typed_mut::<f32>().map_err(cv)?;
+        let dx = mx.data_typed_mut::<f32>()?;
+        let dy = my.data_typed_mut::<f32>()?;
         for j in 0..rh {
             let row = (roi.y as usize + j) * pc.w + roi.x as usize;
             for i in 0..rw {
@@ -104,18 +101,18 @@ fn remap_window(
     }
     let mut out = Mat::default();
     imgproc::remap(&tex.mat, &mut out, &mx, &my, imgproc::INTER_LINEAR, cvcore::BORDER_CONSTANT, Scalar::all(f64::NAN))
-        .map_err(cv)?;
+        ?;
     Ok(out)
 }
 
 /// Averages a supersampled image down by `k` (pixel areas).
 pub fn downsample(src: &Mat, k: usize) -> Result<Mat> {
     if k == 1 {
-        return src.try_clone().map_err(cv);
+        return src.try_clone().map_err(Error::from);
     }
     let mut out = Mat::default();
     let size = Size::new(src.cols() / k as i32, src.rows() / k as i32);
-    imgproc::resize(src, &mut out, size, 0.0, 0.0, imgproc::INTER_AREA).map_err(cv)?;
+    imgproc::resize(src, &mut out, size, 0.0, 0.0, imgproc::INTER_AREA)?;
     Ok(out)
 }
 
@@ -130,7 +127,7 @@ pub fn render_plane(rays: &RayGrid, pose: &PlanePose, tex: &Texture, background:
     // times per pixel, moves in steps of a subpixel (chessboard corners off by up to 0.08 px).
     let mut blurred = Mat::default();
     let sigma = STILL_PSF_PX * rays.k as f64;
-    imgproc::gaussian_blur(&img, &mut blurred, Size::new(0, 0), sigma, sigma, cvcore::BORDER_REPLICATE).map_err(cv)?;
+    imgproc::gaussian_blur(&img, &mut blurred, Size::new(0, 0), sigma, sigma, cvcore::BORDER_REPLICATE)?;
     downsample(&blurred, rays.k)
 }
 
@@ -138,7 +135,7 @@ pub fn render_plane(rays: &RayGrid, pose: &PlanePose, tex: &Texture, background:
 pub const STILL_PSF_PX: f64 = 0.35;
 
 fn fill_nan(img: &mut Mat, value: f32) -> Result<()> {
-    for v in img.data_typed_mut::<f32>().map_err(cv)? {
+    for v in img.data_typed_mut::<f32>()? {
         if v.is_nan() {
             *v = value;
         }
@@ -194,8 +191,8 @@ pub fn board_texture(b: &BoardSpec, res: f64) -> Result<Texture> {
         BoardKind::Chessboard | BoardKind::Charuco => (-2.0 * p, b.cols as f64 * p, -2.0 * p, b.rows as f64 * p),
     };
     let (nw, nh) = (((x_hi - x_lo) / res).ceil() as i32, ((z_hi - z_lo) / res).ceil() as i32);
-    let mut mat = Mat::new_rows_cols_with_default(nh, nw, CV_32F, Scalar::all(BOARD_WHITE as f64)).map_err(cv)?;
-    let data = mat.data_typed_mut::<f32>().map_err(cv)?;
+    let mut mat = Mat::new_rows_cols_with_default(nh, nw, CV_32F, Scalar::all(BOARD_WHITE as f64))?;
+    let data = mat.data_typed_mut::<f32>()?;
     let w = b.line_width_m;
     let ext = |n: u32| (-0.5 * w, n as f64 * p + 0.5 * w);
     for j in 0..nh as usize {
@@ -238,14 +235,14 @@ fn charuco_texture(b: &BoardSpec, res: f64) -> Result<Texture> {
     let per_square = ((b.cell_m / res).ceil() as i32).max(8);
     let hi = per_square * UP;
     let size = Size::new((b.cols as i32 + 2) * hi, (b.rows as i32 + 2) * hi);
-    let mut cb = crate::calib::detect::charuco_board(b).map_err(Error::input)?;
+    let mut cb = crate::calib::detect::charuco_board(b)?;
     let mut drawn = Mat::default();
-    cb.draw(size, &mut drawn, hi, 1).map_err(cv)?;
+    cb.draw(size, &mut drawn, hi, 1)?;
     let mut small = Mat::default();
-    imgproc::resize(&drawn, &mut small, Size::new(size.width / UP, size.height / UP), 0.0, 0.0, imgproc::INTER_AREA).map_err(cv)?;
+    imgproc::resize(&drawn, &mut small, Size::new(size.width / UP, size.height / UP), 0.0, 0.0, imgproc::INTER_AREA)?;
     let mut mat = Mat::default();
     // 0 (ink) to 255 (plate) becomes BOARD_DARK to BOARD_WHITE.
-    small.convert_to(&mut mat, CV_32F, ((BOARD_WHITE - BOARD_DARK) / 255.0) as f64, BOARD_DARK as f64).map_err(cv)?;
+    small.convert_to(&mut mat, CV_32F, ((BOARD_WHITE - BOARD_DARK) / 255.0) as f64, BOARD_DARK as f64)?;
     let texel = b.cell_m / per_square as f64;
     // Texel (i, j) covers [i, i + 1) texels from the drawing's corner; the top-left inner corner
     // is a margin and a square (2 squares) in.
@@ -256,7 +253,7 @@ fn charuco_texture(b: &BoardSpec, res: f64) -> Result<Texture> {
 /// Multiplies an image by a smooth illumination field: brighter centre, a slope across, vignetting.
 pub fn apply_illumination(img: &mut Mat, strength: f32) -> Result<()> {
     let (w, h) = (img.cols() as usize, img.rows() as usize);
-    let data = img.data_typed_mut::<f32>().map_err(cv)?;
+    let data = img.data_typed_mut::<f32>()?;
     for j in 0..h {
         let y = j as f32 / h as f32 - 0.5;
         for i in 0..w {
@@ -270,17 +267,17 @@ pub fn apply_illumination(img: &mut Mat, strength: f32) -> Result<()> {
 
 /// Adds Gaussian sensor noise with a seeded OpenCV generator and converts to 8-bit grey.
 pub fn finish_u8(img: &Mat, sigma: f64, seed: u64) -> Result<Mat> {
-    let mut noisy = img.try_clone().map_err(cv)?;
+    let mut noisy = img.try_clone()?;
     if sigma > 0.0 {
-        let mut noise = Mat::new_rows_cols_with_default(img.rows(), img.cols(), CV_32F, Scalar::all(0.0)).map_err(cv)?;
-        let mut rng = cvcore::RNG::new(seed.max(1)).map_err(cv)?;
-        rng.fill(&mut noise, cvcore::RNG_NORMAL, &Scalar::all(0.0), &Scalar::all(sigma), false).map_err(cv)?;
+        let mut noise = Mat::new_rows_cols_with_default(img.rows(), img.cols(), CV_32F, Scalar::all(0.0))?;
+        let mut rng = cvcore::RNG::new(seed.max(1))?;
+        rng.fill(&mut noise, cvcore::RNG_NORMAL, &Scalar::all(0.0), &Scalar::all(sigma), false)?;
         let mut sum = Mat::default();
-        cvcore::add(&noisy, &noise, &mut sum, &cvcore::no_array(), -1).map_err(cv)?;
+        cvcore::add(&noisy, &noise, &mut sum, &cvcore::no_array(), -1)?;
         noisy = sum;
     }
     let mut out = Mat::default();
-    noisy.convert_to(&mut out, cvcore::CV_8U, 1.0, 0.0).map_err(cv)?;
+    noisy.convert_to(&mut out, cvcore::CV_8U, 1.0, 0.0)?;
     Ok(out)
 }
 
@@ -321,7 +318,7 @@ impl Sprite {
         let polys = hull_outline(length);
         let (x0, z0) = (-0.55 * length, -0.25 * length);
         let (nw, nh) = ((1.1 * length / res).ceil() as i32, (0.5 * length / res).ceil() as i32);
-        let mut mat = Mat::new_rows_cols_with_default(nh, nw, CV_32F, Scalar::all(0.0)).map_err(cv)?;
+        let mut mat = Mat::new_rows_cols_with_default(nh, nw, CV_32F, Scalar::all(0.0))?;
         let shift = 8;
         let scale = (1 << shift) as f64;
         for poly in &polys {
@@ -331,10 +328,10 @@ impl Sprite {
                 .collect();
             let mut v = Vector::<Vector<Point>>::new();
             v.push(pts);
-            imgproc::fill_poly(&mut mat, &v, Scalar::all(1.0), imgproc::LINE_AA, shift, Point::new(0, 0)).map_err(cv)?;
+            imgproc::fill_poly(&mut mat, &v, Scalar::all(1.0), imgproc::LINE_AA, shift, Point::new(0, 0))?;
         }
         // Move the texture so that the area centroid sits at the body origin.
-        let m = imgproc::moments(&mat, false).map_err(cv)?;
+        let m = imgproc::moments(&mat, false)?;
         let (cx, cz) = (x0 + m.m10 / m.m00 * res, z0 + m.m01 / m.m00 * res);
         let outline = polys.iter().flatten().map(|&(x, z)| (x - cx, z - cz)).collect();
         Ok(Sprite { tex: Texture { mat, x0: x0 - cx, z0: z0 - cz, res }, outline, area_m2: m.m00 * res * res })
@@ -344,7 +341,7 @@ impl Sprite {
     /// that is nose-down): a tracker measuring pitch from second moments sees the body pitch minus
     /// this angle.
     pub fn principal_axis_deg(&self) -> Result<f64> {
-        let m = imgproc::moments(&self.tex.mat, false).map_err(cv)?;
+        let m = imgproc::moments(&self.tex.mat, false)?;
         Ok(0.5 * (2.0 * m.mu11).atan2(m.mu20 - m.mu02).to_degrees())
     }
 }
@@ -363,7 +360,7 @@ pub struct Pose2 {
 pub fn glider_coverage(pc: &PlaneCoords, roi: Rect, sprite: &Sprite, poses: &[Pose2], mirror: bool) -> Result<Mat> {
     let k = pc.k as i32;
     let sub = Rect::new(roi.x * k, roi.y * k, roi.width * k, roi.height * k);
-    let mut acc = Mat::new_rows_cols_with_default(sub.height, sub.width, CV_32F, Scalar::all(0.0)).map_err(cv)?;
+    let mut acc = Mat::new_rows_cols_with_default(sub.height, sub.width, CV_32F, Scalar::all(0.0))?;
     for p in poses {
         let (s, c) = p.theta.sin_cos();
         let tf = |x: f32, z: f32| -> Option<(f64, f64)> {
@@ -380,17 +377,17 @@ pub fn glider_coverage(pc: &PlaneCoords, roi: Rect, sprite: &Sprite, poses: &[Po
         let mut cov = remap_window(pc, sub, &sprite.tex, &tf)?;
         fill_nan(&mut cov, 0.0)?;
         let mut sum = Mat::default();
-        cvcore::add(&acc, &cov, &mut sum, &cvcore::no_array(), -1).map_err(cv)?;
+        cvcore::add(&acc, &cov, &mut sum, &cvcore::no_array(), -1)?;
         acc = sum;
     }
     let mut mean = Mat::default();
-    acc.convert_to(&mut mean, CV_32F, 1.0 / poses.len() as f64, 0.0).map_err(cv)?;
+    acc.convert_to(&mut mean, CV_32F, 1.0 / poses.len() as f64, 0.0)?;
     downsample(&mean, pc.k)
 }
 
 /// Centroid (u, v) and area (px) of a coverage window placed at `roi` in the image.
 pub fn coverage_centroid(cov: &Mat, roi: Rect) -> Result<Option<(f64, f64, f64)>> {
-    let m = imgproc::moments(cov, false).map_err(cv)?;
+    let m = imgproc::moments(cov, false)?;
     if m.m00 <= 1e-9 {
         return Ok(None);
     }

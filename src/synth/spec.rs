@@ -106,13 +106,13 @@ pub struct Campaign {
 }
 
 /// The four-character code of a codec name, or an error listing the ones glidelab writes.
-pub fn fourcc(codec: &str) -> std::result::Result<[char; 4], String> {
+pub fn fourcc(codec: &str) -> Result<[char; 4]> {
     match codec {
         "MJPG" | "FFV1" | "avc1" | "mp4v" | "XVID" => {
             let c: Vec<char> = codec.chars().collect();
             Ok([c[0], c[1], c[2], c[3]])
         }
-        other => Err(format!("camera.codec = '{other}': use one of MJPG, FFV1, avc1, mp4v, XVID")),
+        other => Err(Error::input(format!("camera.codec = '{other}': use one of MJPG, FFV1, avc1, mp4v, XVID"))),
     }
 }
 
@@ -156,7 +156,7 @@ impl CampaignSpec {
 
 /// Reads and checks a campaign spec: every error names the spec file and the key or trial.
 pub fn load_campaign(path: &Path) -> Result<Campaign> {
-    let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, format!("cannot read the campaign spec: {e}")))?;
+    let text = crate::files::read_text(path)?;
     let spec: CampaignSpec = toml::from_str(&text).map_err(|e| Error::file(path, e.to_string().trim_end().to_string()))?;
     let base = path.parent().unwrap_or(Path::new("."));
     let glider_path = base.join(&spec.glider);
@@ -184,7 +184,7 @@ fn check(spec: &CampaignSpec, glider: &GliderFile) -> Vec<String> {
         p.push("camera.fx_px and camera.fy_px must be positive".into());
     }
     if let Err(e) = fourcc(&c.codec) {
-        p.push(e);
+        p.push(e.chain());
     }
     if c.distortion.len() != 5 && c.distortion.len() != 8 {
         p.push(format!(
@@ -215,7 +215,7 @@ fn check(spec: &CampaignSpec, glider: &GliderFile) -> Vec<String> {
         p.push(format!("tank.programmed_depth_m = {} must lie between 0 and tank.depth_m = {}", t.programmed_depth_m, t.depth_m));
     }
     if let Err(e) = spec.board.validate() {
-        p.push(e);
+        p.push(e.chain());
     }
     if spec.calibration.views < 4 {
         p.push("calibration.views must be at least 4".into());

@@ -1,247 +1,20 @@
-//! Identifying the hydrodynamic coefficients of a wing set from steady glides: `glidelab identify`.
-//!
-//! 1. **Start** (model.md, equation error): where pitch was measured, alpha = theta - theta_g gives
-//!    per trial C_D = -m0 g sin(theta_g) / Q, C_L = m0 g cos(theta_g) / Q and, from the moment
-//!    balance, C_M; the polars follow by linear least squares. Without pitch the file's values start.
-//! 2. **Output error**: Gauss-Newton with a backtracking line search (argmin) on the residuals
-//!    (measured - predicted) / standard error of V, theta_g and, where measured, theta; predictions
-//!    from the steady solver, the Jacobian by central finite differences of the solver (whose roots
-//!    are polished to machine precision, so a relative step of 1e-6 gives about nine digits).
-//! 3. **Uncertainty**: covariance (J^T J)^-1, scaled by chi^2 per degree of freedom when that exceeds
-//!    one (the scatter then says the standard errors were too small: currents, model error);
-//!    95 % intervals with Student's t; correlations; the singular values of the Jacobian with
-//!    equilibrated columns say which combinations the data cannot determine.
-//! 4. **Leave one setting out**: refit without each control setting and predict it.
+//! The steady method: the coefficients of a wing set from steady glides, by output error on the
+//! steady solver's predictions ([`identify`]), started from the equation-error estimate
+//! ([`equation_error`]). Principal types: [`IdentifyOptions`] in, [`Identification`] out; the
+//! residual model is the argmin problem `Problem`, solved by Gauss-Newton with a line search.
 
 use std::collections::BTreeMap;
-use std::path::Path;
 use std::time::Instant;
 
 use argmin::core::{Executor, Jacobian, Operator, State};
 use argmin::solver::gaussnewton::GaussNewtonLS;
 use argmin::solver::linesearch::{condition::ArmijoCondition, BacktrackingLineSearch};
 use nalgebra::{DMatrix, DVector};
-use serde::Serialize;
 
+use super::Measurement;
+use crate::artifact::{Coefficient, Identification, LeaveOneOut, TrialResidual};
 use crate::error::{Error, Result};
 use crate::model::{solve_steady, Controls, Glider, GliderFile, Wing, COEFFICIENT_NAMES};
-use crate::table;
-
-/// One steady glide as measured.
-#[derive(Debug, Clone, Serialize)]
-pub struct Measurement {
-    pub id: String,
-    pub controls: Controls,
-    pub speed_m_s: f64,
-    pub speed_se_m_s: f64,
-    pub glide_angle_deg: f64,
-    pub glide_angle_se_deg: f64,
-    /// Pitch and its standard error (deg), where measured.
-    pub pitch: Option<(f64, f64)>,
-}
-
-/// Where the pitch comes from.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum PitchSource {
-    /// The video's, else the log's.
-    Any,
-    Video,
-    Log,
-    None,
-}
-
-/// Reads the steady glides of one wing set from segments.csv (rows with steady = true) or from
-/// summary.csv (means over repeats; the standard error is the standard deviation over the root of
-/// the count, pooled over settings where a setting has a single repeat).
-pub fn load_measurements(path: &Path, wing: &str, pitch: PitchSource) -> Result<Vec<Measurement>> {
-    let df = table::read_frame(path)?;
-    let e = |err: Error| Error::file(path, err.to_string());
-    let wings = table::column_str(&df, "wing").map_err(e)?;
-    let phase = if df.column("phase").is_ok() { table::column_str(&df, "phase").map_err(e)? } else { vec![None; wings.len()] };
-    let m0 = table::column_f64(&df, "m0_kg").map_err(e)?;
-    let rp1 = table::column_f64(&df, "rp1_m").map_err(e)?;
-    let f = |n: &str| -> Result<Vec<Option<f64>>> {
-        if df.column(n).is_ok() { table::column_f64(&df, n).map_err(|er| Error::file(path, er.to_string())) } else { Ok(vec![None; wings.len()]) }
-    };
-    let mut out = Vec::new();
-    if df.column("speed_m_s_mean").is_ok() {
-        let n = table::column_i64(&df, "n").map_err(e)?;
-        let (v, vsd, g, gsd) = (f("speed_m_s_mean")?, f("speed_m_s_sd")?, f("glide_angle_deg_mean")?, f("glide_angle_deg_sd")?);
-        let (p, psd, lp, lpsd) = (f("pitch_deg_mean")?, f("pitch_deg_sd")?, f("log_pitch_deg_mean")?, f("log_pitch_deg_sd")?);
-        // Pooled relative spreads for settings with one repeat.
-        let pool = |m: &[Option<f64>], sd: &[Option<f64>], rel: bool| -> Option<f64> {
-            let v: Vec<f64> = (0..m.len())
-                .filter(|&i| n[i].unwrap_or(0) >= 2 && wings[i].as_deref() == Some(wing))
-                .filter_map(|i| Some(if rel { sd[i]? / m[i]?.abs() } else { sd[i]? }))
-                .filter(|x| x.is_finite())
-                .collect();
-            (!v.is_empty()).then(|| (v.iter().map(|x| x * x).sum::<f64>() / v.len() as f64).sqrt())
-        };
-        let (pv, pg, pp, plp) = (pool(&v, &vsd, true), pool(&g, &gsd, false), pool(&p, &psd, false), pool(&lp, &lpsd, false));
-        for i in 0..wings.len() {
-            if wings[i].as_deref() != Some(wing) {
-                continue;
-            }
-            let k = n[i].unwrap_or(0).max(1) as f64;
-            let line = i + 2;
-            let (Some(m0i), Some(r), Some(vi), Some(gi)) = (m0[i], rp1[i], v[i], g[i]) else {
-                return Err(Error::file(path, format!("line {line}: m0_kg, rp1_m, speed_m_s_mean and glide_angle_deg_mean are needed")));
-            };
-            let sd = |s: Option<f64>, pooled: Option<f64>, scale: f64| s.filter(|x| k >= 2.0 && x.is_finite()).or(pooled.map(|p| p * scale));
-            let (Some(sv), Some(sg)) = (sd(vsd[i], pv, vi.abs()), sd(gsd[i], pg, 1.0)) else {
-                return Err(Error::file(path, format!("line {line}: a single repeat and no other setting to pool a standard deviation from")));
-            };
-            let video = p[i].zip(sd(psd[i], pp, 1.0));
-            let logp = lp[i].zip(sd(lpsd[i], plp, 1.0));
-            out.push(Measurement {
-                id: format!("{wing} m0={:.1}g rp1={:.1}mm", m0i * 1e3, r * 1e3),
-                controls: Controls { m0_kg: m0i, rp1_m: r },
-                speed_m_s: vi,
-                speed_se_m_s: sv / k.sqrt(),
-                glide_angle_deg: gi,
-                glide_angle_se_deg: sg / k.sqrt(),
-                pitch: pick_pitch(pitch, video, logp).map(|(a, s)| (a, s / k.sqrt())),
-            });
-        }
-    } else {
-        let ids = table::column_str(&df, "trial_id").map_err(e)?;
-        let steady = table::column_bool(&df, "steady").map_err(e)?;
-        let (v, sv, g, sg) = (f("speed_m_s")?, f("speed_se_m_s")?, f("glide_angle_deg")?, f("glide_angle_se_deg")?);
-        let (p, sp, lp, slp) = (f("pitch_deg")?, f("pitch_se_deg")?, f("log_pitch_deg")?, f("log_pitch_se_deg")?);
-        for i in 0..wings.len() {
-            if wings[i].as_deref() != Some(wing) || steady[i] != Some(true) {
-                continue;
-            }
-            let line = i + 2;
-            let (Some(m0i), Some(r), Some(vi), Some(svi), Some(gi), Some(sgi)) = (m0[i], rp1[i], v[i], sv[i], g[i], sg[i]) else {
-                return Err(Error::file(path, format!("line {line}: a steady row needs m0_kg, rp1_m, speed and glide angle with their standard errors")));
-            };
-            if !(svi > 0.0 && sgi > 0.0) {
-                return Err(Error::file(path, format!("line {line}: standard errors must be positive")));
-            }
-            let name = ids[i].clone().unwrap_or_else(|| format!("line {line}"));
-            out.push(Measurement {
-                id: match phase[i].as_deref() {
-                    Some(ph) => format!("{name}/{ph}"),
-                    None => name,
-                },
-                controls: Controls { m0_kg: m0i, rp1_m: r },
-                speed_m_s: vi,
-                speed_se_m_s: svi,
-                glide_angle_deg: gi,
-                glide_angle_se_deg: sgi,
-                pitch: pick_pitch(pitch, p[i].zip(sp[i]), lp[i].zip(slp[i])),
-            });
-        }
-    }
-    Ok(out)
-}
-
-fn pick_pitch(src: PitchSource, video: Option<(f64, f64)>, log: Option<(f64, f64)>) -> Option<(f64, f64)> {
-    let ok = |p: Option<(f64, f64)>| p.filter(|(a, s)| a.is_finite() && s.is_finite() && *s > 0.0);
-    match src {
-        PitchSource::Any => ok(video).or(ok(log)),
-        PitchSource::Video => ok(video),
-        PitchSource::Log => ok(log),
-        PitchSource::None => None,
-    }
-}
-
-/// Parses a list like "cd0,cl_alpha,cm_alpha" into coefficient indices (in the file's order).
-pub fn parse_fit(list: &str) -> Result<Vec<usize>> {
-    let mut idx = Vec::new();
-    for name in list.split(',').map(str::trim).filter(|s| !s.is_empty()) {
-        let i = COEFFICIENT_NAMES
-            .iter()
-            .position(|n| *n == name)
-            .ok_or_else(|| Error::input(format!("--fit: unknown coefficient {name:?}; the coefficients are {}", COEFFICIENT_NAMES.join(", "))))?;
-        if !idx.contains(&i) {
-            idx.push(i);
-        }
-    }
-    if idx.is_empty() {
-        return Err(Error::input("--fit: name at least one coefficient"));
-    }
-    idx.sort();
-    Ok(idx)
-}
-
-#[derive(Debug, Clone, Serialize)]
-pub struct Coefficient {
-    pub name: String,
-    pub value: f64,
-    pub se: f64,
-    pub ci_low: f64,
-    pub ci_high: f64,
-    /// Starting value (equation error, or the file's).
-    pub start: f64,
-    /// The glider file's value.
-    pub prior: f64,
-    pub fitted: bool,
-}
-
-#[derive(Debug, Clone, Serialize)]
-pub struct TrialResidual {
-    pub id: String,
-    pub m0_kg: f64,
-    pub rp1_m: f64,
-    pub speed_m_s: f64,
-    pub speed_pred_m_s: f64,
-    pub glide_angle_deg: f64,
-    pub glide_angle_pred_deg: f64,
-    pub pitch_deg: Option<f64>,
-    pub pitch_pred_deg: f64,
-    /// Weighted residuals (measured - predicted) / se.
-    pub speed_z: f64,
-    pub glide_angle_z: f64,
-    pub pitch_z: Option<f64>,
-}
-
-#[derive(Debug, Clone, Serialize)]
-pub struct LeaveOneOut {
-    pub setting: String,
-    pub speed_error_pct: f64,
-    pub glide_angle_error_deg: f64,
-}
-
-#[derive(Debug, Clone, Serialize)]
-pub struct Identification {
-    pub wing: String,
-    pub coefficients: Vec<Coefficient>,
-    /// Correlations between the fitted coefficients, in the order of `fitted`.
-    pub fitted: Vec<String>,
-    pub correlation: Vec<Vec<f64>>,
-    pub measurements: usize,
-    pub settings: usize,
-    pub residual_count: usize,
-    pub dof: usize,
-    pub chi2: f64,
-    pub chi2_per_dof: f64,
-    /// The covariance was multiplied by chi^2 per degree of freedom.
-    pub covariance_scaled: bool,
-    pub start_method: String,
-    pub iterations: u64,
-    /// Singular values of the Jacobian with columns scaled to unit length, largest first.
-    pub singular_values: Vec<f64>,
-    /// Plain-words statements of what the data cannot determine.
-    pub undetermined: Vec<String>,
-    pub residuals: Vec<TrialResidual>,
-    pub leave_one_out: Vec<LeaveOneOut>,
-    pub loo_rms_speed_pct: Option<f64>,
-    pub loo_rms_glide_angle_deg: Option<f64>,
-    pub seconds: f64,
-}
-
-impl Identification {
-    /// The identified wing set.
-    pub fn wing_set(&self) -> Wing {
-        let mut a = [0.0; 6];
-        for (i, c) in self.coefficients.iter().enumerate() {
-            a[i] = c.value;
-        }
-        Wing::from_array(a)
-    }
-}
 
 #[derive(Debug, Clone)]
 pub struct IdentifyOptions {
@@ -350,8 +123,9 @@ pub fn equation_error(base: &Glider, fit: &[usize], data: &[Measurement]) -> Opt
     // Per measurement: alpha and the three coefficients it implies.
     let rows: Vec<(f64, f64, f64, f64)> = with
         .iter()
-        .map(|m| {
-            let theta = m.pitch.unwrap().0.to_radians();
+        .filter_map(|m| Some((m, m.pitch?.0)))
+        .map(|(m, pitch_deg)| {
+            let theta = pitch_deg.to_radians();
             let tg = m.glide_angle_deg.to_radians();
             let alpha = theta - tg;
             let q = hrs * m.speed_m_s * m.speed_m_s;
@@ -432,7 +206,7 @@ fn setting_key(c: &Controls) -> String {
 /// Identifies the chosen coefficients of `wing` from the measurements.
 pub fn identify(file: &GliderFile, wing: &str, data: &[Measurement], opts: &IdentifyOptions) -> Result<Identification> {
     let started = Instant::now();
-    let base = file.glider(wing).map_err(Error::input)?;
+    let base = file.glider(wing)?;
     let fit = &opts.fit;
     let prior = base.wing.to_array();
     let settings: BTreeMap<String, usize> = data.iter().fold(BTreeMap::new(), |mut m, d| {
@@ -480,7 +254,7 @@ pub fn identify(file: &GliderFile, wing: &str, data: &[Measurement], opts: &Iden
     }
     let Some((start_method, p0)) = start else {
         let bad: Vec<String> = problem
-            .predict(&candidates.last().expect("the file's values").1)
+            .predict(&pick(&prior))
             .iter()
             .zip(data)
             .filter(|(p, _)| p.is_none())
@@ -514,7 +288,7 @@ pub fn identify(file: &GliderFile, wing: &str, data: &[Measurement], opts: &Iden
     let mut order: Vec<usize> = (0..svd.singular_values.len()).collect();
     order.sort_by(|&a, &b| svd.singular_values[b].total_cmp(&svd.singular_values[a]));
     let sv: Vec<f64> = order.iter().map(|&k| svd.singular_values[k]).collect();
-    let vt = svd.v_t.as_ref().expect("V^T was asked for");
+    let vt = svd.v_t.as_ref().ok_or_else(|| Error::input(format!("wing {wing}: the singular value decomposition gave no V^T")))?;
     let mut undetermined = Vec::new();
     for (rank, &k) in order.iter().enumerate() {
         let ratio = svd.singular_values[k] / sv[0];
@@ -585,8 +359,8 @@ pub fn identify(file: &GliderFile, wing: &str, data: &[Measurement], opts: &Iden
     let residuals: Vec<TrialResidual> = data
         .iter()
         .zip(&pred)
-        .map(|(m, p)| {
-            let (v, g, th) = p.expect("checked above");
+        .filter_map(|(m, p)| Some((m, (*p)?)))
+        .map(|(m, (v, g, th))| {
             TrialResidual {
                 id: m.id.clone(),
                 m0_kg: m.controls.m0_kg,
@@ -649,76 +423,4 @@ pub fn identify(file: &GliderFile, wing: &str, data: &[Measurement], opts: &Iden
         residuals,
         seconds: started.elapsed().as_secs_f64(),
     })
-}
-
-/// The glider file with the identified wing set in place of the original, as TOML that `solve`
-/// reads, headed by comments on where it came from.
-pub fn identified_glider_toml(file: &GliderFile, id: &Identification, source: &str) -> String {
-    let mut f = file.clone();
-    f.wings.insert(id.wing.clone(), id.wing_set());
-    let mut head = format!(
-        "# Wing set {:?} identified by glidelab from {source}\n# {} steady glides at {} settings; chi^2/dof = {:.3}{}\n",
-        id.wing,
-        id.measurements,
-        id.settings,
-        id.chi2_per_dof,
-        if id.covariance_scaled { " (standard errors scaled by its root)" } else { "" }
-    );
-    for c in id.coefficients.iter().filter(|c| c.fitted) {
-        head.push_str(&format!("# {:<10} {:>12.6} +- {:.6}  (95 % CI {:.6} to {:.6})\n", c.name, c.value, c.se, c.ci_low, c.ci_high));
-    }
-    head.push('\n');
-    head + &f.to_toml()
-}
-
-/// A plain-text account of an identification, for the terminal and the report.
-pub fn describe(id: &Identification) -> String {
-    let mut s = format!(
-        "wing {}: {} steady glides at {} settings, {} values, {} coefficients fitted (start: {}, {} iterations, {:.3} s)\n",
-        id.wing,
-        id.measurements,
-        id.settings,
-        id.residual_count,
-        id.fitted.len(),
-        id.start_method,
-        id.iterations,
-        id.seconds
-    );
-    s.push_str(&format!(
-        "  chi^2/dof = {:.3} ({} dof){}\n",
-        id.chi2_per_dof,
-        id.dof,
-        if id.covariance_scaled { ": the scatter exceeds the standard errors, which are scaled up by its root" } else { "" }
-    ));
-    s.push_str("  coefficient        value           se      95 % interval              file\n");
-    for c in &id.coefficients {
-        if c.fitted {
-            s.push_str(&format!(
-                "  {:<10} {:>13.6} {:>12.6}   [{:>10.6}, {:>10.6}]   {:>10.6}\n",
-                c.name, c.value, c.se, c.ci_low, c.ci_high, c.prior
-            ));
-        } else {
-            s.push_str(&format!("  {:<10} {:>13.6}   (held at the file's value)\n", c.name, c.value));
-        }
-    }
-    if id.fitted.len() > 1 {
-        s.push_str("  correlations:\n");
-        for (a, row) in id.correlation.iter().enumerate() {
-            s.push_str(&format!("    {:<10}", id.fitted[a]));
-            for v in row {
-                s.push_str(&format!(" {v:>6.2}"));
-            }
-            s.push('\n');
-        }
-    }
-    for u in &id.undetermined {
-        s.push_str(&format!("  note: {u}\n"));
-    }
-    if let (Some(v), Some(g)) = (id.loo_rms_speed_pct, id.loo_rms_glide_angle_deg) {
-        s.push_str(&format!(
-            "  leave one setting out: predicted speed within {v:.2} % and glide angle within {g:.3} deg RMS ({} settings)\n",
-            id.leave_one_out.len()
-        ));
-    }
-    s
 }

@@ -1,50 +1,17 @@
 //! Tables as artifacts: built column by column, written as CSV or Parquet (chosen by the file's
-//! extension) through polars, always atomically (a temporary file renamed into place).
+//! extension) through polars, always atomically (a temporary file renamed into place). Principal
+//! types: a [`Table`] under construction and its file [`Format`]; typed rows go through
+//! [`write_rows`] and [`read_rows`].
 
-use std::io::Write;
 use std::path::Path;
 
 use polars::prelude::*;
 
 use crate::error::{Error, Result};
+use crate::files::write_atomic_with;
 
-/// Writes `bytes` to `path` atomically: a temporary file beside it, then a rename.
-pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
-    write_atomic_with(path, |f| f.write_all(bytes).map_err(|e| e.to_string()))
-}
-
-/// Creates `path` atomically with a writer callback; on any error nothing is left at `path`.
-pub fn write_atomic_with(
-    path: &Path,
-    write: impl FnOnce(&mut std::fs::File) -> std::result::Result<(), String>,
-) -> Result<()> {
-    let dir = match path.parent() {
-        Some(d) if !d.as_os_str().is_empty() => d,
-        _ => Path::new("."),
-    };
-    std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, format!("cannot create the folder: {e}")))?;
-    let mut tmp = tempfile::Builder::new()
-        .prefix(".glidelab-")
-        .suffix(".part")
-        .tempfile_in(dir)
-        .map_err(|e| Error::io(dir, format!("cannot create a temporary file: {e}")))?;
-    write(tmp.as_file_mut()).map_err(|e| Error::io(path, format!("cannot write: {e}")))?;
-    tmp.as_file_mut().sync_all().map_err(|e| Error::io(path, format!("cannot write: {e}")))?;
-    set_readable(tmp.path(), 0o644);
-    tmp.persist(path).map_err(|e| Error::io(path, format!("cannot move the result into place: {}", e.error)))?;
-    Ok(())
-}
-
-/// Gives a file or folder made by tempfile (private by default) the usual permissions.
-pub fn set_readable(path: &Path, mode: u32) {
-    #[cfg(unix)]
-    {
-        use std::os::unix::fs::PermissionsExt;
-        let _ = std::fs::set_permissions(path, std::fs::Permissions::from_mode(mode));
-    }
-    #[cfg(not(unix))]
-    let _ = (path, mode);
-}
+mod rows;
+pub use rows::{column_names, frame_rows, has_columns, read_rows, to_table, write_rows};
 
 /// A table under construction: named columns of equal length.
 #[derive(Debug, Default, Clone)]
@@ -78,7 +45,7 @@ impl Table {
     }
 
     pub fn into_frame(self) -> Result<DataFrame> {
-        DataFrame::new_infer_height(self.columns).map_err(|e| Error::input(format!("inconsistent table: {e}")))
+        DataFrame::new_infer_height(self.columns).map_err(|e| Error::polars("inconsistent table", e))
     }
 
     /// Writes the table to `path`: Parquet for `.parquet`, CSV for `.csv`.
@@ -109,8 +76,10 @@ impl Format {
 pub fn write_frame(df: &mut DataFrame, path: &Path) -> Result<()> {
     let format = Format::of(path)?;
     write_atomic_with(path, |f| match format {
-        Format::Csv => CsvWriter::new(f).include_header(true).finish(df).map_err(|e| e.to_string()),
-        Format::Parquet => ParquetWriter::new(f).finish(df).map(|_| ()).map_err(|e| e.to_string()),
+        Format::Csv => CsvWriter::new(f).include_header(true).finish(df).map_err(|e| Error::polars(format!("{}: cannot write", path.display()), e)),
+        Format::Parquet => {
+            ParquetWriter::new(f).finish(df).map(|_| ()).map_err(|e| Error::polars(format!("{}: cannot write", path.display()), e))
+        }
     })
 }
 
@@ -126,7 +95,7 @@ pub fn read_frame(path: &Path) -> Result<DataFrame> {
             .map_err(PolarsError::from)
             .and_then(|f| ParquetReader::new(f).finish()),
     };
-    res.map_err(|e| Error::file(path, format!("cannot read the table: {e}")))
+    res.map_err(|e| Error::polars(format!("{}: cannot read the table", path.display()), e))
 }
 
 fn column<'a>(df: &'a DataFrame, name: &str) -> Result<&'a polars::prelude::Column> {
@@ -138,11 +107,11 @@ fn column<'a>(df: &'a DataFrame, name: &str) -> Result<&'a polars::prelude::Colu
 
 /// Column `name` cast to `dtype`, with an error naming the column and what it should hold.
 fn cast(df: &DataFrame, name: &str, dtype: DataType, what: &str) -> Result<polars::prelude::Column> {
-    column(df, name)?.cast(&dtype).map_err(|e| Error::input(format!("column '{name}' is not {what}: {e}")))
+    column(df, name)?.cast(&dtype).map_err(|e| Error::polars(format!("column '{name}' is not {what}"), e))
 }
 
 fn chunked<T>(name: &str, ca: PolarsResult<T>) -> Result<T> {
-    ca.map_err(|e| Error::input(format!("column '{name}': {e}")))
+    ca.map_err(|e| Error::polars(format!("column '{name}'"), e))
 }
 
 /// A column as numbers (integers are widened); empty cells are None.
@@ -204,7 +173,7 @@ mod tests {
     fn failed_write_leaves_nothing() {
         let dir = tempfile::tempdir().unwrap();
         let p = dir.path().join("out.csv");
-        let r = write_atomic_with(&p, |_| Err("simulated failure".into()));
+        let r = write_atomic_with(&p, |_| Err(Error::input("simulated failure")));
         assert!(r.unwrap_err().to_string().contains("simulated failure"));
         assert!(!p.exists());
         assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 0);

@@ -1,0 +1,63 @@
+//! What a batch did: `status.json` holds one [`TrialStatus`] per trial ([`Status`]: ok or
+//! failed, with the error), and `calibration.json` the [`CalibrationReport`].
+
+use serde::{Deserialize, Serialize};
+
+/// Whether a trial went through the whole per-trial sequence.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Status {
+    Ok,
+    Failed,
+}
+
+/// What happened to one trial.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct TrialStatus {
+    pub trial_id: String,
+    pub status: Status,
+    /// The error and its causes, when the trial failed.
+    pub error: Option<String>,
+    pub warnings: Vec<String>,
+    /// The track was reused from an earlier run.
+    pub track_reused: bool,
+    pub descent_steady: bool,
+    pub ascent_steady: bool,
+    pub frames: Option<usize>,
+    pub track_seconds: Option<f64>,
+}
+
+impl TrialStatus {
+    pub fn new(trial_id: &str) -> Self {
+        TrialStatus {
+            trial_id: trial_id.to_string(),
+            status: Status::Ok,
+            error: None,
+            warnings: vec![],
+            track_reused: false,
+            descent_steady: false,
+            ascent_steady: false,
+            frames: None,
+            track_seconds: None,
+        }
+    }
+    pub fn ok(&self) -> bool {
+        self.status == Status::Ok
+    }
+}
+
+/// The camera calibration a batch used, in brief.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct CalibrationReport {
+    pub rms_px: f64,
+    pub fx_px: f64,
+    pub fy_px: f64,
+    pub cx_px: f64,
+    pub cy_px: f64,
+    /// k1 k2 p1 p2 k3 (and k4 k5 k6 with the rational model).
+    pub distortion: Vec<f64>,
+    pub views_used: usize,
+    pub views_rejected: Vec<(String, String)>,
+    pub plane_rms_px: Option<f64>,
+    pub reused: bool,
+}

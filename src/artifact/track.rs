@@ -1,0 +1,58 @@
+//! A trial's track (`trials/<id>/track.csv` and `.parquet`): one [`TrackRow`] per video frame,
+//! with its [`Quality`].
+
+use std::path::Path;
+
+use serde::{Deserialize, Serialize};
+
+use crate::error::Result;
+use crate::table::{self, read_rows, write_rows};
+
+/// Per-frame quality of the track.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Quality {
+    Ok,
+    Partial,
+    Occluded,
+    /// Expected in view but not found (also a row's value before it is measured).
+    #[default]
+    Lost,
+    OutOfView,
+}
+
+impl Quality {
+    /// A position was measured (possibly biased, for partial and occluded frames).
+    pub fn measured(self) -> bool {
+        matches!(self, Quality::Ok | Quality::Partial | Quality::Occluded)
+    }
+}
+
+/// One frame of a track.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+pub struct TrackRow {
+    pub frame: usize,
+    pub t_s: f64,
+    pub u_px: Option<f64>,
+    pub v_px: Option<f64>,
+    pub x_m: Option<f64>,
+    pub z_m: Option<f64>,
+    pub pitch_deg: Option<f64>,
+    pub area_px: Option<f64>,
+    pub quality: Quality,
+}
+
+/// Writes a track as CSV (or Parquet, by extension), and the other format beside it.
+pub fn write_track(rows: &[TrackRow], path: &Path) -> Result<()> {
+    write_rows(rows, path)?;
+    let other = match table::Format::of(path)? {
+        table::Format::Csv => path.with_extension("parquet"),
+        table::Format::Parquet => path.with_extension("csv"),
+    };
+    write_rows(rows, &other)
+}
+
+/// Reads a track written by [`write_track`] (CSV or Parquet); errors name the file and line.
+pub fn read_track(path: &Path) -> Result<Vec<TrackRow>> {
+    read_rows(path)
+}

@@ -1,0 +1,90 @@
+//! An [`Identification`] for people: the identified glider file with comments on where it came
+//! from ([`identified_glider_toml`]) and a plain-text account ([`describe`]).
+
+use crate::artifact::Identification;
+use crate::model::GliderFile;
+
+/// The glider file with the identified wing set in place of the original, as TOML that `solve`
+/// reads, headed by comments on where it came from.
+pub fn identified_glider_toml(file: &GliderFile, id: &Identification, source: &str) -> String {
+    let mut f = file.clone();
+    f.wings.insert(id.wing.clone(), id.wing_set());
+    let mut head = format!(
+        "# Wing set {:?} identified by glidelab from {source}\n# {} steady glides at {} settings; chi^2/dof = {:.3}{}\n",
+        id.wing,
+        id.measurements,
+        id.settings,
+        id.chi2_per_dof,
+        if id.covariance_scaled { " (standard errors scaled by its root)" } else { "" }
+    );
+    for c in id.coefficients.iter().filter(|c| c.fitted) {
+        head.push_str(&format!("# {:<10} {:>12.6} +- {:.6}  (95 % CI {:.6} to {:.6})\n", c.name, c.value, c.se, c.ci_low, c.ci_high));
+    }
+    head.push('\n');
+    head + &f.to_toml()
+}
+
+/// A plain-text account of an identification, for the terminal and the report.
+pub fn describe(id: &Identification) -> String {
+    let mut s = format!(
+        "wing {}: {} steady glides at {} settings, {} values, {} coefficients fitted (start: {}, {} iterations, {:.3} s)\n",
+        id.wing,
+        id.measurements,
+        id.settings,
+        id.residual_count,
+        id.fitted.len(),
+        id.start_method,
+        id.iterations,
+        id.seconds
+    );
+    s.push_str(&format!(
+        "  chi^2/dof = {:.3} ({} dof){}\n",
+        id.chi2_per_dof,
+        id.dof,
+        if id.covariance_scaled { ": the scatter exceeds the standard errors, which are scaled up by its root" } else { "" }
+    ));
+    s.push_str("  coefficient        value           se      95 % interval              file\n");
+    for c in &id.coefficients {
+        if c.fitted {
+            s.push_str(&format!(
+                "  {:<10} {:>13.6} {:>12.6}   [{:>10.6}, {:>10.6}]   {:>10.6}\n",
+                c.name, c.value, c.se, c.ci_low, c.ci_high, c.prior
+            ));
+        } else {
+            s.push_str(&format!("  {:<10} {:>13.6}   (held at the file's value)\n", c.name, c.value));
+        }
+    }
+    if id.fitted.len() > 1 {
+        s.push_str("  correlations:\n");
+        for (a, row) in id.correlation.iter().enumerate() {
+            s.push_str(&format!("    {:<10}", id.fitted[a]));
+            for v in row {
+                s.push_str(&format!(" {v:>6.2}"));
+            }
+            s.push('\n');
+        }
+    }
+    for u in &id.undetermined {
+        s.push_str(&format!("  note: {u}\n"));
+    }
+    if let (Some(v), Some(g)) = (id.loo_rms_speed_pct, id.loo_rms_glide_angle_deg) {
+        s.push_str(&format!(
+            "  leave one setting out: predicted speed within {v:.2} % and glide angle within {g:.3} deg RMS ({} settings)\n",
+            id.leave_one_out.len()
+        ));
+    }
+    s
+}
+
+/// Writes an identification: the glider file with the identified wing set (TOML that `solve`
+/// reads) at `glider_path`, and the report beside it (`.json`). The fit's duration is left out of
+/// the file, so that a rerun with the same data writes the same bytes.
+pub fn write_identification(glider_path: &std::path::Path, prior: &GliderFile, id: &Identification, source: &str) -> crate::error::Result<()> {
+    crate::files::write_atomic(glider_path, identified_glider_toml(prior, id, source).as_bytes())?;
+    let json_path = glider_path.with_extension("json");
+    let mut j = serde_json::to_value(id).map_err(|e| crate::error::Error::json(&json_path, e))?;
+    if let Some(o) = j.as_object_mut() {
+        o.remove("seconds");
+    }
+    crate::files::write_json(&json_path, &j)
+}

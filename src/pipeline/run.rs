@@ -1,0 +1,71 @@
+//! The whole pipeline in one call (`glidelab run`): the batch, the identification of every wing
+//! set from its steady glides, and the report, each handing its results on in memory and writing
+//! its artifacts on the way.
+
+use std::path::PathBuf;
+
+use serde::Serialize;
+
+use super::batch::{batch, BatchOptions, BatchResult, BatchSummary};
+use crate::artifact::{OutputDir, SegmentRow};
+use crate::campaign::Campaign;
+use crate::error::Result;
+use crate::files;
+use crate::identify::{identify, measurements_from_segments, write_identification, IdentifyOptions, PitchSource};
+use crate::model::GliderFile;
+use crate::report::{self, ReportData, TrialData, WingResult};
+
+#[derive(Debug, Clone, Serialize)]
+pub struct RunSummary {
+    pub batch: BatchSummary,
+    pub wings: Vec<WingResult>,
+    pub report: PathBuf,
+    /// True coefficients, when the campaign carries them (synthetic campaigns: truth/glider.toml).
+    pub truth: Option<GliderFile>,
+}
+
+/// Identifies every wing set of the campaign from segments.csv's rows, writing identified/<wing>
+/// .toml and .json and identified/glider.toml with all of them. A wing set that cannot be
+/// identified is reported with the reason; the others go on.
+pub fn identify_wings(c: &Campaign, out: &OutputDir, prior: &GliderFile, segments: &[SegmentRow]) -> Result<Vec<WingResult>> {
+    files::create_dir_all(&out.identified())?;
+    let mut wings = Vec::new();
+    let mut all = prior.clone();
+    for w in &c.file.wings {
+        let res = measurements_from_segments(&out.segments(), segments, w, PitchSource::Any)
+            .and_then(|d| identify(prior, w, &d, &IdentifyOptions::default()));
+        match res {
+            Ok(id) => {
+                write_identification(&out.identified_glider(w), prior, &id, "segments.csv")?;
+                all.wings.insert(w.clone(), id.wing_set());
+                wings.push(WingResult { wing: w.clone(), identification: Some(id), error: None });
+            }
+            Err(e) => wings.push(WingResult { wing: w.clone(), identification: None, error: Some(e.chain()) }),
+        }
+    }
+    files::write_atomic(&out.identified_all(), all.to_toml().as_bytes())?;
+    Ok(wings)
+}
+
+/// Runs batch, identification and the report for a campaign.
+pub fn run(c: &Campaign, opts: &BatchOptions) -> Result<RunSummary> {
+    let BatchResult { summary, trials, segments, summary_rows } = batch(c, opts)?;
+    let out = OutputDir::new(&opts.out);
+    let prior = GliderFile::load(&c.glider_path())?;
+    let truth = c.truth_glider().map(|p| GliderFile::load(&p)).transpose()?;
+    let wings = identify_wings(c, &out, &prior, &segments)?;
+    let data = ReportData {
+        campaign: c,
+        out,
+        calibration: summary.calibration.clone(),
+        statuses: trials.iter().map(|t| t.status.clone()).collect(),
+        segments,
+        summary: summary_rows,
+        trials: trials.into_iter().map(|t| TrialData { track: t.track, segment: t.segment, log: t.log }).collect(),
+        wings,
+        prior,
+        truth,
+    };
+    let report = report::write(&data)?;
+    Ok(RunSummary { batch: summary, wings: data.wings, report, truth: data.truth })
+}

@@ -1,0 +1,189 @@
+//! The report page, `index.html`: a maud template (compile-checked, text escaped by maud) over a
+//! [`ReportData`] and the [`Figures`] drawn from it. Self-contained: figures beside it, relative
+//! links, no server needed. Each block ends its line, so the page reads well as source too.
+
+use maud::{html, Markup, PreEscaped, DOCTYPE};
+
+use super::figures::Figures;
+use super::ReportData;
+use crate::artifact::{Identification, Phase, SegmentRow, TrialStatus};
+use crate::model::COEFFICIENT_NAMES;
+
+const STYLE: &str = "body{font-family:sans-serif;max-width:1250px;margin:2em auto;color:#222;line-height:1.4}\
+table{border-collapse:collapse;margin:0.6em 0;font-size:0.9em}td,th{border:1px solid #ccc;padding:3px 7px;text-align:right}\
+th{background:#f0f0f0}td.l,th.l{text-align:left}.bad{color:#b00}.ok{color:#070}img{max-width:100%;border:1px solid #ddd;margin:0.4em 0}\
+.note{color:#555;font-size:0.9em}";
+
+/// A line break in the page's source.
+const NL: PreEscaped<&str> = PreEscaped("\n");
+
+/// A number with `d` decimals, or a dash where there is none.
+fn num(v: Option<f64>, d: usize) -> String {
+    v.filter(|x| x.is_finite()).map(|x| format!("{x:.d$}")).unwrap_or_else(|| "–".into())
+}
+
+/// The page.
+pub fn page(d: &ReportData, figs: &Figures) -> String {
+    let c = d.campaign;
+    let name = &c.file.name;
+    let counts = d.counts();
+    let markup = html! {
+        (DOCTYPE) (NL)
+        html lang="en" {
+            head { meta charset="utf-8"; title { "glidelab: " (name) } (NL) style { (PreEscaped(STYLE)) } }
+            body {
+                (NL)
+                h1 { "Glide campaign " (name) } (NL)
+                p {
+                    (c.trials.len()) " trials (" (c.file.wings.len()) " wing sets: " (c.file.wings.join(", ")) "); "
+                    (counts.ok) " ok, " (counts.failed) " failed; " (counts.steady_descents) " steady descents and "
+                    (counts.steady_ascents) " steady ascents found."
+                } (NL)
+                h2 { "Identified coefficients" } (NL)
+                @for w in &d.wings {
+                    h3 { "Wing set " (w.wing) } (NL)
+                    @match &w.identification {
+                        None => { p.bad { "Not identified: " (w.error.as_deref().unwrap_or("")) } (NL) }
+                        Some(id) => { (coefficients(d, &w.wing, id)) }
+                    }
+                }
+                h2 { "Model against experiment" } (NL)
+                p.note { "Experiment: mean and standard deviation over the repeats of each setting (steady descents). Model: the steady solution for the identified coefficients (solid) and the glider file's prior (dashed)." } (NL)
+                @for (w, f) in &figs.model {
+                    img src=(f) alt={ "model against experiment, wing set " (w) }; (NL)
+                }
+                @if let Some(f) = &figs.comparison {
+                    img src=(f) alt="both wing sets"; (NL)
+                }
+                @if let Some(f) = &figs.scaling {
+                    h2 { "Scaling analysis" } (NL) img src=(f) alt="scaling"; (NL)
+                }
+                (calibration(d, figs))
+                (trials(d))
+                h2 { "Trial figures" } (NL)
+                @for (id, f, snap) in &figs.trials {
+                    h3 { (id) } (NL)
+                    img src=(f) alt={ "trial " (id) }; (NL)
+                    @if let Some(s) = snap {
+                        img src=(s) alt={ "superimposed snapshots of trial " (id) }; (NL)
+                    }
+                }
+                p.note { "Prior coefficients from " (c.file.glider.display()) ". Written by glidelab " (env!("CARGO_PKG_VERSION")) "." } (NL)
+            }
+        }
+        (NL)
+    };
+    markup.into_string()
+}
+
+/// A wing set's coefficients, with the truth beside them where the campaign carries it.
+fn coefficients(d: &ReportData, wing: &str, id: &Identification) -> Markup {
+    let truth = d.truth.as_ref().and_then(|t| t.wings.get(wing)).map(|x| x.to_array());
+    html! {
+        p {
+            (id.measurements) " steady glides at " (id.settings) " settings; χ²/dof = " (format!("{:.3}", id.chi2_per_dof))
+            " (" (id.dof) " dof)" @if id.covariance_scaled { ", so the standard errors are scaled by its root" }
+            "; start from " (id.start_method) "; leave-one-setting-out prediction error " (num(id.loo_rms_speed_pct, 2))
+            " % in speed, " (num(id.loo_rms_glide_angle_deg, 3)) " deg in glide angle (RMS)."
+        } (NL)
+        table {
+            tr {
+                th.l { "coefficient" } th { "value" } th { "se" } th { "95 % interval" } th { "prior (file)" }
+                @if truth.is_some() { th { "truth" } th { "error" } th { "truth in interval" } }
+            } (NL)
+            @for (i, co) in id.coefficients.iter().enumerate() {
+                tr {
+                    td.l { (COEFFICIENT_NAMES[i]) } td { (format!("{:.5}", co.value)) }
+                    @if co.fitted {
+                        td { (format!("{:.5}", co.se)) } td { (format!("[{:.5}, {:.5}]", co.ci_low, co.ci_high)) }
+                    } @else {
+                        td colspan="2" { "held at the file's value" }
+                    }
+                    td { (format!("{:.5}", co.prior)) }
+                    @if let Some(t) = truth {
+                        @let inside = co.ci_low <= t[i] && t[i] <= co.ci_high;
+                        td { (format!("{:.5}", t[i])) }
+                        td { @if t[i].abs() > 1e-9 { (format!("{:+.1} %", 100.0 * (co.value / t[i] - 1.0))) } @else { (format!("{:+.4}", co.value - t[i])) } }
+                        td class=(if inside { "ok" } else { "bad" }) { (if !co.fitted { "–" } else if inside { "yes" } else { "no" }) }
+                    }
+                } (NL)
+            }
+        } (NL)
+        @for u in &id.undetermined {
+            p.note { (u) } (NL)
+        }
+        p.note {
+            "Glider file with this wing set: " a href={ "identified/" (wing) ".toml" } { "identified/" (wing) ".toml" }
+            " (use it with " code { "glidelab solve" } "); full report " a href={ "identified/" (wing) ".json" } { "identified/" (wing) ".json" } "."
+        } (NL)
+    }
+}
+
+/// The calibration: numbers, rejected views and its diagnostic figures.
+fn calibration(d: &ReportData, figs: &Figures) -> Markup {
+    let k = &d.calibration;
+    html! {
+        h2 { "Calibration" } (NL)
+        p {
+            "RMS reprojection error " (format!("{:.3}", k.rms_px)) " px over " (k.views_used) " views; glide plane "
+            (num(k.plane_rms_px, 3)) " px RMS. fx = " (format!("{:.2}", k.fx_px)) " px, fy = " (format!("{:.2}", k.fy_px))
+            " px, cx = " (format!("{:.2}", k.cx_px)) " px, cy = " (format!("{:.2}", k.cy_px)) " px; distortion ("
+            (crate::camera::coefficient_names(k.distortion.len())) ") = "
+            (k.distortion.iter().map(|v| format!("{v:.5}")).collect::<Vec<_>>().join(" "))
+            ". Camera file: " a href="camera.yaml" { "camera.yaml" } "."
+        } (NL)
+        @for (v, why) in &k.views_rejected {
+            p.note { "View rejected: " (v) ": " (why) } (NL)
+        }
+        @for (f, title) in &figs.calibration {
+            figure { img src=(f) alt=(title); figcaption.note { (title) } } (NL)
+        }
+    }
+}
+
+/// A trial's notes: its warnings, its error, and why its descent never became steady.
+fn notes(s: Option<&TrialStatus>, row: Option<&SegmentRow>) -> String {
+    let mut notes: Vec<String> = s.map(|s| s.warnings.clone()).unwrap_or_default();
+    notes.extend(s.and_then(|s| s.error.clone()));
+    if let Some(r) = row.filter(|r| !r.steady) {
+        notes.push(r.reason.clone().unwrap_or_default());
+    }
+    notes.join("; ")
+}
+
+/// The table of trials: status, the steady descent's numbers, and notes (warnings, errors, why a
+/// descent never became steady).
+fn trials(d: &ReportData) -> Markup {
+    html! {
+        h2 { "Trials" } (NL)
+        table {
+            tr {
+                th.l { "trial" } th.l { "wing" } th { "m0 (g)" } th { "r_p1 (mm)" } th.l { "status" } th.l { "descent" }
+                th { "V (m/s)" } th { "θg (deg)" } th { "pitch (deg)" } th { "α (deg)" } th { "log offset (s)" } th.l { "notes" }
+            } (NL)
+            @for t in &d.campaign.trials {
+                @let s = d.statuses.iter().find(|s| s.trial_id == t.trial_id);
+                @let ok = s.is_some_and(|s| s.ok());
+                @let row = d.segments.iter().find(|r| r.trial_id == t.trial_id && r.phase == Phase::Descent);
+                tr {
+                    td.l { (t.trial_id) } td.l { (t.wing) } td { (format!("{:.1}", t.m0_kg * 1e3)) } td { (format!("{:.1}", t.rp1_m * 1e3)) }
+                    td class={ "l " (if ok { "ok" } else { "bad" }) } { (if ok { "ok" } else { "failed" }) }
+                    @match row {
+                        Some(r) if r.steady => {
+                            td.l { "steady" }
+                            td { (num(r.speed_m_s, 4)) " ± " (num(r.speed_se_m_s, 4)) } td { (num(r.glide_angle_deg, 2)) " ± " (num(r.glide_angle_se_deg, 2)) }
+                            td { (num(r.pitch_deg, 2)) } td { (num(r.alpha_deg, 2)) } td { (num(r.log_offset_s, 3)) }
+                        }
+                        Some(r) => { td.l { "not steady" } td {} td {} td {} td {} td { (num(r.log_offset_s, 3)) } }
+                        None => { td.l { "–" } td {} td {} td {} td {} td {} }
+                    }
+                    td class="l note" { (notes(s, row)) }
+                } (NL)
+            }
+        } (NL)
+        p.note {
+            "Tables: " a href="segments.csv" { "segments.csv" } " (every trial and phase), " a href="summary.csv" { "summary.csv" }
+            " (per setting), " a href="status.json" { "status.json" } "."
+        } (NL)
+    }
+}

@@ -1,0 +1,134 @@
+//! The report of a campaign: figures and a self-contained HTML page, drawn from a [`ReportData`]
+//! (what the pipeline hands on in memory, or [`ReportData::load`] reads back from a finished
+//! output folder through the same artifact types). [`write`] writes `figures/` and `index.html`.
+//!
+//! Everything written depends only on the inputs, never on the clock, so a rerun with nothing
+//! changed rewrites identical files.
+
+mod figures;
+mod html;
+
+use std::path::PathBuf;
+
+use serde::Serialize;
+
+pub use figures::Figures;
+
+use crate::artifact::{CalibrationReport, Identification, OutputDir, SegmentResult, SegmentRow, SummaryRow, TrackRow, TrialStatus};
+use crate::campaign::Campaign;
+use crate::error::{Error, Result};
+use crate::files;
+use crate::identify::{identify, measurements_from_segments, IdentifyOptions, PitchSource};
+use crate::model::GliderFile;
+use crate::onboard::{read_log, OnboardLog};
+use crate::table::read_rows;
+
+/// A wing set's identification, or why there is none.
+#[derive(Debug, Clone, Serialize)]
+pub struct WingResult {
+    pub wing: String,
+    pub identification: Option<Identification>,
+    pub error: Option<String>,
+}
+
+/// One trial's results, as the figures draw them (None for a trial that failed).
+#[derive(Debug, Clone, Default)]
+pub struct TrialData {
+    pub track: Option<Vec<TrackRow>>,
+    pub segment: Option<SegmentResult>,
+    pub log: Option<OnboardLog>,
+}
+
+/// Everything the report shows.
+#[derive(Debug, Clone)]
+pub struct ReportData<'a> {
+    pub campaign: &'a Campaign,
+    pub out: OutputDir,
+    pub calibration: CalibrationReport,
+    pub statuses: Vec<TrialStatus>,
+    pub segments: Vec<SegmentRow>,
+    pub summary: Vec<SummaryRow>,
+    /// One per trial of the campaign, in its order.
+    pub trials: Vec<TrialData>,
+    pub wings: Vec<WingResult>,
+    /// The glider file's coefficients (the prior).
+    pub prior: GliderFile,
+    /// The true coefficients, when the campaign carries them (synthetic campaigns).
+    pub truth: Option<GliderFile>,
+}
+
+/// How the trials went.
+pub struct Counts {
+    pub ok: usize,
+    pub failed: usize,
+    pub steady_descents: usize,
+    pub steady_ascents: usize,
+}
+
+impl ReportData<'_> {
+    pub fn counts(&self) -> Counts {
+        let s = &self.statuses;
+        Counts {
+            ok: s.iter().filter(|s| s.ok()).count(),
+            failed: s.iter().filter(|s| !s.ok()).count(),
+            steady_descents: s.iter().filter(|s| s.descent_steady).count(),
+            steady_ascents: s.iter().filter(|s| s.ascent_steady).count(),
+        }
+    }
+}
+
+impl<'a> ReportData<'a> {
+    /// Reads a finished output folder of `glidelab run` (or of `batch`, whose wing sets then show
+    /// as not identified) through the artifact types. An unreadable file is an error naming it;
+    /// a failed trial's missing files are not (status.json says why it failed).
+    pub fn load(campaign: &'a Campaign, out: OutputDir) -> Result<Self> {
+        let calibration: CalibrationReport = files::read_json(&out.calibration_report())?;
+        let statuses: Vec<TrialStatus> = files::read_json(&out.status())?;
+        let segments: Vec<SegmentRow> = read_rows(&out.segments())?;
+        let summary: Vec<SummaryRow> = read_rows(&out.summary())?;
+        let prior = GliderFile::load(&campaign.glider_path())?;
+        let rho_g = prior.environment.rho_g();
+        let mapping = campaign.log_mapping();
+        let mut trials = Vec::with_capacity(campaign.trials.len());
+        for t in &campaign.trials {
+            let status = statuses
+                .iter()
+                .find(|s| s.trial_id == t.trial_id)
+                .ok_or_else(|| Error::file(&out.status(), format!("trial {} is missing", t.trial_id)))?;
+            if !status.ok() {
+                trials.push(TrialData::default());
+                continue;
+            }
+            let track = crate::artifact::read_track(&out.track(&t.trial_id))?;
+            let segment: SegmentResult = files::read_json(&out.segment(&t.trial_id))?;
+            let log = t.log.as_ref().map(|p| read_log(p, &mapping, rho_g)).transpose()?;
+            trials.push(TrialData { track: Some(track), segment: Some(segment), log });
+        }
+        let mut wings = Vec::new();
+        for w in &campaign.file.wings {
+            let p = out.identification(w);
+            wings.push(if p.is_file() {
+                WingResult { wing: w.clone(), identification: Some(files::read_json(&p)?), error: None }
+            } else {
+                // No report: say why the wing set cannot be identified, as `run` did.
+                let why = measurements_from_segments(&out.segments(), &segments, w, PitchSource::Any)
+                    .and_then(|d| identify(&prior, w, &d, &IdentifyOptions::default()));
+                let error = match why {
+                    Err(e) => e.chain(),
+                    Ok(_) => format!("no identification report {} (glidelab run or glidelab identify writes it)", p.display()),
+                };
+                WingResult { wing: w.clone(), identification: None, error: Some(error) }
+            });
+        }
+        let truth = campaign.truth_glider().map(|p| GliderFile::load(&p)).transpose()?;
+        Ok(ReportData { campaign, out, calibration, statuses, segments, summary, trials, wings, prior, truth })
+    }
+}
+
+/// Writes the figures and the page; returns the page's path.
+pub fn write(d: &ReportData) -> Result<PathBuf> {
+    let figs = figures::write_figures(d)?;
+    let page = d.out.report();
+    files::write_atomic(&page, html::page(d, &figs).as_bytes())?;
+    Ok(page)
+}

@@ -1,0 +1,324 @@
+//! A trial's video: the static wall behind the glide plane ([`wall_background`]), then frame by
+//! frame the glider's sprite through the exact camera model, bubbles, lamp flicker, the surface's
+//! reflection, motion blur and sensor noise ([`render_video`], with its [`VideoContext`]), and the
+//! per-frame truth beside it ([`FrameTruth`]).
+
+use std::path::Path;
+
+use indicatif::ProgressBar;
+use opencv::core::{self as cvcore, Mat, Rect, Scalar, Size};
+use opencv::imgproc;
+use opencv::prelude::*;
+use opencv::videoio::{VideoWriter, VideoWriterTrait};
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use rand_distr::{Distribution, Poisson};
+
+use super::render::{PlaneCoords, Pose2, Sprite};
+use super::spec::{CampaignSpec, TrialPlan};
+use super::trial::TrialRun;
+use super::{seed_for, GLIDER_GREY};
+use crate::camera::PlaneCamera;
+use crate::error::{Error, Result};
+use crate::table::Table;
+
+/// The tank wall behind the glide plane: uneven light, soft tile joints, the bright underside of
+/// the water surface above Z = 0.
+pub(super) fn wall_background(pc: &PlaneCoords) -> Result<Mat> {
+    let mut img = Mat::new_rows_cols_with_default(pc.h as i32, pc.w as i32, cvcore::CV_32F, Scalar::all(0.0))?;
+    {
+        let data = img.data_typed_mut::<f32>()?;
+        for (i, v) in data.iter_mut().enumerate() {
+            let (x, z) = (pc.x[i] as f64, pc.z[i] as f64);
+            *v = if x.is_nan() {
+                100.0
+            } else if z < 0.0 {
+                205.0 + 10.0 * (x * 3.0).sin() as f32
+            } else {
+                let tile = 0.15;
+                let jx = (x / tile - (x / tile).round()).abs() * tile;
+                let jz = (z / tile - (z / tile).round()).abs() * tile;
+                let joint = (-(jx / 0.003).powi(2)).exp().max((-(jz / 0.003).powi(2)).exp());
+                let shade = 0.08 * (1.7 * x + 0.4).sin() * (2.3 * z + 1.0).cos() + 0.05 * (5.0 * x * z).sin();
+                (165.0 * (1.0 + shade) - 18.0 * joint) as f32
+            };
+        }
+    }
+    let mut img = super::render::downsample(&img, pc.k)?;
+    super::render::apply_illumination(&mut img, 0.3)?;
+    Ok(img)
+}
+
+pub(super) struct VideoContext<'a> {
+    pub(super) spec: &'a CampaignSpec,
+    pub(super) cam: &'a PlaneCamera,
+    pub(super) pc1: &'a PlaneCoords,
+    pub(super) pc2: &'a PlaneCoords,
+    pub(super) background: &'a Mat,
+    pub(super) sprite: &'a Sprite,
+    pub(super) fourcc: i32,
+    pub(super) bar: &'a ProgressBar,
+}
+
+#[derive(Clone, Copy)]
+struct Bubble {
+    u: f64,
+    v: f64,
+    r: f64,
+    rise: f64,
+    phase: f64,
+    front: bool,
+}
+
+/// Final-resolution window around a glider centred at (x, z), or None if out of view.
+fn glider_window(cam: &PlaneCamera, x: f64, z: f64, radius: f64) -> Result<Option<Rect>> {
+    let ring: Vec<(f64, f64)> = (0..24)
+        .map(|i| {
+            let a = i as f64 * std::f64::consts::TAU / 24.0;
+            (x + radius * a.cos(), z + radius * a.sin())
+        })
+        .collect();
+    let px = cam.project(&ring)?;
+    let (w, h) = (cam.intrinsics.width_px as f64, cam.intrinsics.height_px as f64);
+    let u0 = px.iter().map(|p| p.x).fold(f64::INFINITY, f64::min).floor().max(0.0);
+    let v0 = px.iter().map(|p| p.y).fold(f64::INFINITY, f64::min).floor().max(0.0);
+    let u1 = px.iter().map(|p| p.x).fold(f64::NEG_INFINITY, f64::max).ceil().min(w);
+    let v1 = px.iter().map(|p| p.y).fold(f64::NEG_INFINITY, f64::max).ceil().min(h);
+    if u1 - u0 < 2.0 || v1 - v0 < 2.0 {
+        return Ok(None);
+    }
+    Ok(Some(Rect::new(u0 as i32, v0 as i32, (u1 - u0) as i32, (v1 - v0) as i32)))
+}
+
+fn composite(frame: &mut Mat, cov: &Mat, roi: Rect, grey: f32, alpha: f32) -> Result<()> {
+    let w = frame.cols() as usize;
+    let data = frame.data_typed_mut::<f32>()?;
+    let c = cov.data_typed::<f32>()?;
+    for j in 0..roi.height as usize {
+        for i in 0..roi.width as usize {
+            let a = alpha * c[j * roi.width as usize + i].clamp(0.0, 1.0);
+            let idx = (roi.y as usize + j) * w + roi.x as usize + i;
+            data[idx] = data[idx] * (1.0 - a) + grey * a;
+        }
+    }
+    Ok(())
+}
+
+fn draw_bubble(frame: &mut Mat, b: &Bubble, t: f64) -> Result<()> {
+    let shift = 4;
+    let s = (1 << shift) as f64;
+    let u = b.u + 0.35 * b.r * (2.0 * t + b.phase).sin();
+    let c = cvcore::Point::new((u * s) as i32, (b.v * s) as i32);
+    let r = (b.r * s) as i32;
+    imgproc::circle(frame, c, r, Scalar::all(190.0), -1, imgproc::LINE_AA, shift)?;
+    imgproc::circle(frame, c, r, Scalar::all(245.0), 1, imgproc::LINE_AA, shift)?;
+    Ok(())
+}
+
+/// Renders one trial's video and its per-frame truth.
+pub(super) fn render_video(ctx: &VideoContext, plan: &TrialPlan, run: &TrialRun, tdir: &Path, truth_dir: &Path) -> Result<()> {
+    let spec = ctx.spec;
+    let (w, h) = (spec.camera.width_px as f64, spec.camera.height_px as f64);
+    let fps = spec.camera.fps;
+    let ext = super::spec::video_extension(&spec.camera.codec);
+    let final_path = tdir.join(format!("video.{ext}"));
+    let tmp_path = tdir.join(format!(".video.partial.{ext}"));
+    let size = Size::new(w as i32, h as i32);
+    // Grey frames go to the encoder as they are (no BGR conversion on either side).
+    let mut writer = VideoWriter::new(crate::error::utf8(&tmp_path)?, ctx.fourcc, fps, size, false)?;
+    if !writer.is_opened()? {
+        return Err(Error::file(&final_path, "cannot open the video writer"));
+    }
+    let mut rng = ChaCha8Rng::seed_from_u64(seed_for(spec.seed, 5000 + plan.index as u64));
+    let scale = w / 1280.0;
+    let length = ctx.sprite.outline.iter().map(|p| p.0.abs()).fold(0.0, f64::max) * 2.0;
+    let px_per_m = spec.camera.fx_px / spec.plane.distance_m;
+    let rise_px_s = 0.22 * px_per_m;
+    let lifetime = h / rise_px_s;
+    let new_bubble = |rng: &mut ChaCha8Rng, v: f64| Bubble {
+        u: rng.gen_range(0.0..w),
+        v,
+        r: rng.gen_range(1.5..6.5) * scale.max(0.5),
+        rise: rise_px_s * rng.gen_range(0.7..1.3),
+        phase: rng.gen_range(0.0..6.3),
+        front: rng.gen_bool(0.5),
+    };
+    let mut bubbles: Vec<Bubble> = Vec::new();
+    if spec.noise.bubbles > 0.0 {
+        let n0 = Poisson::new(spec.noise.bubbles).map(|p| p.sample(&mut rng) as usize).unwrap_or(0);
+        for _ in 0..n0 {
+            let v = rng.gen_range(0.0..h);
+            bubbles.push(new_bubble(&mut rng, v));
+        }
+    }
+    let spawn = Poisson::new((spec.noise.bubbles / lifetime / fps).max(1e-12)).ok();
+    let n_frames = (run.duration() * fps).floor() as usize + 1;
+    let mut rows: Vec<FrameTruth> = Vec::with_capacity(n_frames);
+    let above: Vec<usize> = (0..ctx.pc1.x.len()).filter(|&i| ctx.pc1.z[i] < 0.0).collect();
+    let exposure = [-0.25 / fps, 0.0, 0.25 / fps];
+    let noise = NoisePool::new(w as usize, h as usize, spec.noise.pixel_sigma, &mut rng);
+    for n in 0..n_frames {
+        let t = n as f64 / fps;
+        let mut frame = ctx.background.try_clone()?;
+        let dt = 1.0 / fps;
+        for b in bubbles.iter_mut() {
+            b.v -= b.rise * dt;
+        }
+        bubbles.retain(|b| b.v > -10.0);
+        if let Some(sp) = &spawn {
+            for _ in 0..sp.sample(&mut rng) as usize {
+                let b = new_bubble(&mut rng, h + 8.0);
+                bubbles.push(b);
+            }
+        }
+        for b in bubbles.iter().filter(|b| !b.front) {
+            draw_bubble(&mut frame, b, t)?;
+        }
+        let st = run.state_at(t);
+        let poses: Vec<Pose2> = exposure
+            .iter()
+            .map(|&d| {
+                let s = run.state_at((t + d).max(0.0));
+                Pose2 { x: s.x_m, z: s.z_m, theta: s.theta }
+            })
+            .collect();
+        let mut truth = FrameTruth::new(n, t, &st);
+        let centre = ctx.cam.project(&[(st.x_m, st.z_m)])?[0];
+        truth.u_px = centre.x;
+        truth.v_px = centre.y;
+        // Which part of the outline is in the image.
+        let outline_tank: Vec<(f64, f64)> = ctx
+            .sprite
+            .outline
+            .iter()
+            .map(|&(bx, bz)| {
+                let (s, c) = st.theta.sin_cos();
+                (st.x_m + bx * c + bz * s, st.z_m - bx * s + bz * c)
+            })
+            .collect();
+        let outline_px = ctx.cam.project(&outline_tank)?;
+        let inside = outline_px.iter().filter(|p| p.x >= 0.0 && p.y >= 0.0 && p.x <= w - 1.0 && p.y <= h - 1.0).count();
+        truth.visibility = if inside == outline_px.len() { "full" } else if inside > 0 { "partial" } else { "out" };
+        if let Some(roi) = glider_window(ctx.cam, st.x_m, st.z_m, 0.6 * length)? {
+            let cov = super::render::glider_coverage(ctx.pc2, roi, ctx.sprite, &poses, false)?;
+            if let Some((u, v, a)) = super::render::coverage_centroid(&cov, roi)? {
+                truth.silhouette_u_px = Some(u);
+                truth.silhouette_v_px = Some(v);
+                truth.area_px = a;
+            }
+            composite(&mut frame, &cov, roi, GLIDER_GREY, 1.0)?;
+            truth.front_bubbles = bubbles
+                .iter()
+                .filter(|b| b.front && b.u + b.r >= roi.x as f64 && b.u - b.r <= (roi.x + roi.width) as f64 && b.v + b.r >= roi.y as f64 && b.v - b.r <= (roi.y + roi.height) as f64)
+                .count();
+        }
+        if st.z_m < 0.8 * length {
+            if let Some(roi) = glider_window(ctx.cam, st.x_m, -st.z_m, 0.6 * length)? {
+                let cov = super::render::glider_coverage(ctx.pc2, roi, ctx.sprite, &poses, true)?;
+                composite(&mut frame, &cov, roi, 120.0, 0.45)?;
+            }
+        }
+        for b in bubbles.iter().filter(|b| b.front) {
+            draw_bubble(&mut frame, b, t)?;
+        }
+        // Flicker of the lights, the moving glitter of the surface, sensor noise: one pass to 8 bits.
+        let gain = (1.0 + 0.02 * (std::f64::consts::TAU * 1.3 * t).sin() + 0.006 * rng.gen_range(-1.0..1.0)) as f32;
+        {
+            let data = frame.data_typed_mut::<f32>()?;
+            for &i in &above {
+                let x = ctx.pc1.x[i] as f64;
+                data[i] += (14.0 * (37.0 * x + 3.1 * t).sin() * (11.0 * x - 1.7 * t).sin()) as f32;
+            }
+        }
+        let noise_field = &noise.fields[rng.gen_range(0..noise.fields.len())];
+        let (ox, oy) = (rng.gen_range(0..noise.pad), rng.gen_range(0..noise.pad));
+        let mut grey = Mat::new_rows_cols_with_default(h as i32, w as i32, cvcore::CV_8U, Scalar::all(0.0))?;
+        {
+            let src = frame.data_typed::<f32>()?;
+            let dst = grey.data_typed_mut::<u8>()?;
+            let (wu, nw) = (w as usize, noise.width);
+            for y in 0..h as usize {
+                let nrow = &noise_field[(y + oy) * nw + ox..(y + oy) * nw + ox + wu];
+                for ((d, s), z) in dst[y * wu..(y + 1) * wu].iter_mut().zip(&src[y * wu..(y + 1) * wu]).zip(nrow) {
+                    *d = (s * gain + z).round().clamp(0.0, 255.0) as u8;
+                }
+            }
+        }
+        writer.write(&grey)?;
+        rows.push(truth);
+        ctx.bar.inc(1);
+    }
+    writer.release()?;
+    crate::files::rename(&tmp_path, &final_path)?;
+    crate::files::create_dir_all(truth_dir)?;
+    write_frame_truth(&rows, &truth_dir.join("frames.csv"))
+}
+
+/// Gaussian sensor noise for video frames: a few fields larger than the frame, each frame taking
+/// one at a random offset, added in the same pass as the flicker gain and the conversion to 8 bits.
+struct NoisePool {
+    fields: Vec<Vec<f32>>,
+    width: usize,
+    pad: usize,
+}
+
+impl NoisePool {
+    fn new<R: Rng>(w: usize, h: usize, sigma: f64, rng: &mut R) -> Self {
+        let pad = 61;
+        let (nw, nh) = (w + pad, h + pad);
+        let normal = rand_distr::Normal::new(0.0, sigma.max(0.0) as f32).expect("a valid sigma");
+        let fields = (0..6).map(|_| (0..nw * nh).map(|_| if sigma > 0.0 { normal.sample(rng) } else { 0.0 }).collect()).collect();
+        NoisePool { fields, width: nw, pad }
+    }
+}
+
+struct FrameTruth {
+    frame: usize,
+    t_s: f64,
+    x_m: f64,
+    z_m: f64,
+    pitch_deg: f64,
+    u_px: f64,
+    v_px: f64,
+    silhouette_u_px: Option<f64>,
+    silhouette_v_px: Option<f64>,
+    area_px: f64,
+    visibility: &'static str,
+    front_bubbles: usize,
+}
+
+impl FrameTruth {
+    fn new(frame: usize, t_s: f64, s: &crate::model::State) -> Self {
+        FrameTruth {
+            frame,
+            t_s,
+            x_m: s.x_m,
+            z_m: s.z_m,
+            pitch_deg: s.theta.to_degrees(),
+            u_px: f64::NAN,
+            v_px: f64::NAN,
+            silhouette_u_px: None,
+            silhouette_v_px: None,
+            area_px: 0.0,
+            visibility: "out",
+            front_bubbles: 0,
+        }
+    }
+}
+
+fn write_frame_truth(rows: &[FrameTruth], path: &Path) -> Result<()> {
+    Table::new()
+        .i64("frame", rows.iter().map(|r| Some(r.frame as i64)).collect())
+        .f64("t_s", rows.iter().map(|r| Some(r.t_s)).collect())
+        .f64("x_m", rows.iter().map(|r| Some(r.x_m)).collect())
+        .f64("z_m", rows.iter().map(|r| Some(r.z_m)).collect())
+        .f64("pitch_deg", rows.iter().map(|r| Some(r.pitch_deg)).collect())
+        .f64("u_px", rows.iter().map(|r| Some(r.u_px)).collect())
+        .f64("v_px", rows.iter().map(|r| Some(r.v_px)).collect())
+        .f64("silhouette_u_px", rows.iter().map(|r| r.silhouette_u_px).collect())
+        .f64("silhouette_v_px", rows.iter().map(|r| r.silhouette_v_px).collect())
+        .f64("area_px", rows.iter().map(|r| Some(r.area_px)).collect())
+        .str("visibility", rows.iter().map(|r| Some(r.visibility.to_string())).collect())
+        .i64("front_bubbles", rows.iter().map(|r| Some(r.front_bubbles as i64)).collect())
+        .write(path)
+}

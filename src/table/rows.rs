@@ -1,0 +1,390 @@
+//! Typed rows for tables: a `#[derive(Serialize)]` struct per row becomes a polars frame
+//! ([`to_table`]), and a CSV or Parquet file becomes `Vec<T>` of a `#[derive(Deserialize)]` struct
+//! ([`read_rows`]). A stage's writer and its readers share the row type, so a column exists once,
+//! as a field: renamed, it renames in the file and breaks every reader that names it at compile
+//! time.
+//!
+//! Cells are numbers (f64 or whole), text (strings and unit enum variants, as serde names them),
+//! true/false, or empty (`None`). A column's type is its first non-empty cell's; a column with
+//! no value at all is written as an empty numeric column.
+
+use std::path::Path;
+
+use polars::prelude::{AnyValue, DataFrame};
+use serde::de::DeserializeOwned;
+use serde::ser::{self, Impossible, Serialize};
+
+use super::{read_frame, Format, Table};
+use crate::error::{Error, Result};
+
+/// One cell of a row.
+#[derive(Debug, Clone, PartialEq)]
+enum Cell {
+    Empty,
+    F64(f64),
+    I64(i64),
+    Bool(bool),
+    Str(String),
+}
+
+/// Why a value does not fit in a cell.
+#[derive(Debug)]
+struct NotACell(String);
+
+impl std::fmt::Display for NotACell {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(&self.0)
+    }
+}
+impl std::error::Error for NotACell {}
+impl ser::Error for NotACell {
+    fn custom<T: std::fmt::Display>(msg: T) -> Self {
+        NotACell(msg.to_string())
+    }
+}
+
+/// The fields of one row, in declaration order.
+#[derive(Default)]
+struct RowSerializer {
+    cells: Vec<(&'static str, Cell)>,
+}
+
+macro_rules! not_a_row {
+    ($($f:ident: $t:ty),*) => {$(
+        fn $f(self, _: $t) -> std::result::Result<(), NotACell> {
+            Err(NotACell("a table row must be a struct".into()))
+        }
+    )*};
+}
+
+impl ser::Serializer for &mut RowSerializer {
+    type Ok = ();
+    type Error = NotACell;
+    type SerializeSeq = Impossible<(), NotACell>;
+    type SerializeTuple = Impossible<(), NotACell>;
+    type SerializeTupleStruct = Impossible<(), NotACell>;
+    type SerializeTupleVariant = Impossible<(), NotACell>;
+    type SerializeMap = Impossible<(), NotACell>;
+    type SerializeStruct = Self;
+    type SerializeStructVariant = Impossible<(), NotACell>;
+
+    fn serialize_struct(self, _: &'static str, _: usize) -> std::result::Result<Self, NotACell> {
+        Ok(self)
+    }
+    not_a_row!(serialize_bool: bool, serialize_i8: i8, serialize_i16: i16, serialize_i32: i32, serialize_i64: i64,
+        serialize_u8: u8, serialize_u16: u16, serialize_u32: u32, serialize_u64: u64, serialize_f32: f32,
+        serialize_f64: f64, serialize_char: char, serialize_str: &str, serialize_bytes: &[u8], serialize_unit_struct: &'static str);
+    fn serialize_none(self) -> std::result::Result<(), NotACell> {
+        Err(NotACell("a table row must be a struct".into()))
+    }
+    fn serialize_some<T: ?Sized + Serialize>(self, _: &T) -> std::result::Result<(), NotACell> {
+        Err(NotACell("a table row must be a struct".into()))
+    }
+    fn serialize_unit(self) -> std::result::Result<(), NotACell> {
+        Err(NotACell("a table row must be a struct".into()))
+    }
+    fn serialize_unit_variant(self, _: &'static str, _: u32, _: &'static str) -> std::result::Result<(), NotACell> {
+        Err(NotACell("a table row must be a struct".into()))
+    }
+    fn serialize_newtype_struct<T: ?Sized + Serialize>(self, _: &'static str, _: &T) -> std::result::Result<(), NotACell> {
+        Err(NotACell("a table row must be a struct".into()))
+    }
+    fn serialize_newtype_variant<T: ?Sized + Serialize>(self, _: &'static str, _: u32, _: &'static str, _: &T) -> std::result::Result<(), NotACell> {
+        Err(NotACell("a table row must be a struct".into()))
+    }
+    fn serialize_seq(self, _: Option<usize>) -> std::result::Result<Self::SerializeSeq, NotACell> {
+        Err(NotACell("a table row must be a struct".into()))
+    }
+    fn serialize_tuple(self, _: usize) -> std::result::Result<Self::SerializeTuple, NotACell> {
+        Err(NotACell("a table row must be a struct".into()))
+    }
+    fn serialize_tuple_struct(self, _: &'static str, _: usize) -> std::result::Result<Self::SerializeTupleStruct, NotACell> {
+        Err(NotACell("a table row must be a struct".into()))
+    }
+    fn serialize_tuple_variant(self, _: &'static str, _: u32, _: &'static str, _: usize) -> std::result::Result<Self::SerializeTupleVariant, NotACell> {
+        Err(NotACell("a table row must be a struct".into()))
+    }
+    fn serialize_map(self, _: Option<usize>) -> std::result::Result<Self::SerializeMap, NotACell> {
+        Err(NotACell("a table row must be a struct".into()))
+    }
+    fn serialize_struct_variant(self, _: &'static str, _: u32, _: &'static str, _: usize) -> std::result::Result<Self::SerializeStructVariant, NotACell> {
+        Err(NotACell("a table row must be a struct".into()))
+    }
+}
+
+impl ser::SerializeStruct for &mut RowSerializer {
+    type Ok = ();
+    type Error = NotACell;
+    fn serialize_field<T: ?Sized + Serialize>(&mut self, key: &'static str, value: &T) -> std::result::Result<(), NotACell> {
+        let cell = value.serialize(CellSerializer).map_err(|e| NotACell(format!("field {key}: {e}")))?;
+        self.cells.push((key, cell));
+        Ok(())
+    }
+    fn end(self) -> std::result::Result<(), NotACell> {
+        Ok(())
+    }
+}
+
+/// One field's value as a cell.
+struct CellSerializer;
+
+macro_rules! whole {
+    ($($f:ident: $t:ty),*) => {$(
+        fn $f(self, v: $t) -> std::result::Result<Cell, NotACell> {
+            i64::try_from(v).map(Cell::I64).map_err(|_| NotACell(format!("{v} does not fit a whole-number column")))
+        }
+    )*};
+}
+
+impl ser::Serializer for CellSerializer {
+    type Ok = Cell;
+    type Error = NotACell;
+    type SerializeSeq = Impossible<Cell, NotACell>;
+    type SerializeTuple = Impossible<Cell, NotACell>;
+    type SerializeTupleStruct = Impossible<Cell, NotACell>;
+    type SerializeTupleVariant = Impossible<Cell, NotACell>;
+    type SerializeMap = Impossible<Cell, NotACell>;
+    type SerializeStruct = Impossible<Cell, NotACell>;
+    type SerializeStructVariant = Impossible<Cell, NotACell>;
+
+    whole!(serialize_i8: i8, serialize_i16: i16, serialize_i32: i32, serialize_i64: i64,
+        serialize_u8: u8, serialize_u16: u16, serialize_u32: u32, serialize_u64: u64);
+    fn serialize_bool(self, v: bool) -> std::result::Result<Cell, NotACell> {
+        Ok(Cell::Bool(v))
+    }
+    fn serialize_f32(self, v: f32) -> std::result::Result<Cell, NotACell> {
+        Ok(Cell::F64(v as f64))
+    }
+    fn serialize_f64(self, v: f64) -> std::result::Result<Cell, NotACell> {
+        Ok(Cell::F64(v))
+    }
+    fn serialize_char(self, v: char) -> std::result::Result<Cell, NotACell> {
+        Ok(Cell::Str(v.to_string()))
+    }
+    fn serialize_str(self, v: &str) -> std::result::Result<Cell, NotACell> {
+        Ok(Cell::Str(v.to_string()))
+    }
+    fn serialize_none(self) -> std::result::Result<Cell, NotACell> {
+        Ok(Cell::Empty)
+    }
+    fn serialize_some<T: ?Sized + Serialize>(self, v: &T) -> std::result::Result<Cell, NotACell> {
+        v.serialize(self)
+    }
+    fn serialize_unit(self) -> std::result::Result<Cell, NotACell> {
+        Ok(Cell::Empty)
+    }
+    fn serialize_unit_struct(self, _: &'static str) -> std::result::Result<Cell, NotACell> {
+        Ok(Cell::Empty)
+    }
+    fn serialize_unit_variant(self, _: &'static str, _: u32, variant: &'static str) -> std::result::Result<Cell, NotACell> {
+        Ok(Cell::Str(variant.to_string()))
+    }
+    fn serialize_newtype_struct<T: ?Sized + Serialize>(self, _: &'static str, v: &T) -> std::result::Result<Cell, NotACell> {
+        v.serialize(self)
+    }
+    fn serialize_bytes(self, _: &[u8]) -> std::result::Result<Cell, NotACell> {
+        Err(NotACell("bytes do not fit a cell".into()))
+    }
+    fn serialize_newtype_variant<T: ?Sized + Serialize>(self, _: &'static str, _: u32, _: &'static str, _: &T) -> std::result::Result<Cell, NotACell> {
+        Err(NotACell("an enum with data does not fit a cell".into()))
+    }
+    fn serialize_seq(self, _: Option<usize>) -> std::result::Result<Self::SerializeSeq, NotACell> {
+        Err(NotACell("a list does not fit a cell".into()))
+    }
+    fn serialize_tuple(self, _: usize) -> std::result::Result<Self::SerializeTuple, NotACell> {
+        Err(NotACell("a tuple does not fit a cell".into()))
+    }
+    fn serialize_tuple_struct(self, _: &'static str, _: usize) -> std::result::Result<Self::SerializeTupleStruct, NotACell> {
+        Err(NotACell("a tuple does not fit a cell".into()))
+    }
+    fn serialize_tuple_variant(self, _: &'static str, _: u32, _: &'static str, _: usize) -> std::result::Result<Self::SerializeTupleVariant, NotACell> {
+        Err(NotACell("an enum with data does not fit a cell".into()))
+    }
+    fn serialize_map(self, _: Option<usize>) -> std::result::Result<Self::SerializeMap, NotACell> {
+        Err(NotACell("a map does not fit a cell".into()))
+    }
+    fn serialize_struct(self, _: &'static str, _: usize) -> std::result::Result<Self::SerializeStruct, NotACell> {
+        Err(NotACell("a nested struct does not fit a cell".into()))
+    }
+    fn serialize_struct_variant(self, _: &'static str, _: u32, _: &'static str, _: usize) -> std::result::Result<Self::SerializeStructVariant, NotACell> {
+        Err(NotACell("an enum with data does not fit a cell".into()))
+    }
+}
+
+/// Rows as a table: one column per field, in the struct's order, named as serde names the field.
+/// With no rows, the columns are still there (from `T::default()`), empty.
+pub fn to_table<T: Serialize + Default>(rows: &[T]) -> Result<Table> {
+    let mut names: Vec<&'static str> = if rows.is_empty() { column_names::<T>() } else { Vec::new() };
+    let mut columns: Vec<Vec<Cell>> = vec![Vec::new(); names.len()];
+    for (i, row) in rows.iter().enumerate() {
+        let mut s = RowSerializer::default();
+        row.serialize(&mut s).map_err(|e| Error::input(format!("table row {}: {e}", i + 1)))?;
+        if i == 0 {
+            names = s.cells.iter().map(|c| c.0).collect();
+            columns = vec![Vec::with_capacity(rows.len()); names.len()];
+        }
+        if s.cells.len() != names.len() {
+            return Err(Error::input(format!("table row {}: {} fields where the first row has {}", i + 1, s.cells.len(), names.len())));
+        }
+        for (k, (_, c)) in s.cells.into_iter().enumerate() {
+            columns[k].push(c);
+        }
+    }
+    let mut t = Table::new();
+    for (name, cells) in names.into_iter().zip(columns) {
+        let kind = cells.iter().find(|c| **c != Cell::Empty).cloned().unwrap_or(Cell::F64(0.0));
+        let mixed = || Error::input(format!("table column {name}: cells of more than one kind"));
+        t = match kind {
+            Cell::F64(_) | Cell::Empty => t.f64(
+                name,
+                cells.iter().map(|c| match c { Cell::F64(v) => Ok(Some(*v)), Cell::I64(v) => Ok(Some(*v as f64)), Cell::Empty => Ok(None), _ => Err(mixed()) }).collect::<Result<_>>()?,
+            ),
+            Cell::I64(_) => t.i64(name, cells.iter().map(|c| match c { Cell::I64(v) => Ok(Some(*v)), Cell::Empty => Ok(None), _ => Err(mixed()) }).collect::<Result<_>>()?),
+            Cell::Bool(_) => t.bool(name, cells.iter().map(|c| match c { Cell::Bool(v) => Ok(Some(*v)), Cell::Empty => Ok(None), _ => Err(mixed()) }).collect::<Result<_>>()?),
+            Cell::Str(_) => t.str(name, cells.into_iter().map(|c| match c { Cell::Str(v) => Ok(Some(v)), Cell::Empty => Ok(None), _ => Err(mixed()) }).collect::<Result<_>>()?),
+        };
+    }
+    Ok(t)
+}
+
+/// The column names of row type `T`, in order.
+pub fn column_names<T: Serialize + Default>() -> Vec<&'static str> {
+    let mut s = RowSerializer::default();
+    match T::default().serialize(&mut s) {
+        Ok(()) => s.cells.into_iter().map(|c| c.0).collect(),
+        Err(_) => Vec::new(),
+    }
+}
+
+/// Whether the table at `path` has every column of row type `T` (its header is read, not the rows).
+pub fn has_columns<T: Serialize + Default>(path: &Path) -> Result<bool> {
+    let header: Vec<String> = match Format::of(path)? {
+        Format::Csv => {
+            let mut rdr = csv::ReaderBuilder::new().trim(csv::Trim::All).from_path(path).map_err(|e| Error::csv(path, e))?;
+            rdr.headers().map_err(|e| Error::csv(path, e))?.iter().map(str::to_string).collect()
+        }
+        Format::Parquet => read_frame(path)?.get_column_names().iter().map(|s| s.to_string()).collect(),
+    };
+    Ok(column_names::<T>().iter().all(|c| header.iter().any(|h| h == c)))
+}
+
+/// Writes rows as CSV or Parquet (by the extension), atomically.
+pub fn write_rows<T: Serialize + Default>(rows: &[T], path: &Path) -> Result<()> {
+    to_table(rows)?.write(path)
+}
+
+/// Reads a CSV or Parquet table into rows of `T`. Columns are matched by name (their order and
+/// any extra columns do not matter); an empty cell is `None`. Errors name the file and the line.
+pub fn read_rows<T: DeserializeOwned>(path: &Path) -> Result<Vec<T>> {
+    match Format::of(path)? {
+        Format::Csv => {
+            let mut rdr = csv::ReaderBuilder::new().trim(csv::Trim::All).from_path(path).map_err(|e| Error::csv(path, e))?;
+            let mut rows = Vec::new();
+            for (i, rec) in rdr.deserialize().enumerate() {
+                rows.push(rec.map_err(|e: csv::Error| Error::line(path, i + 2, csv_message(&e)))?);
+            }
+            Ok(rows)
+        }
+        Format::Parquet => frame_rows(&read_frame(path)?).map_err(|(i, e)| Error::line(path, i + 1, e)),
+    }
+}
+
+/// What csv says of a row, without the position it also gives (the line is named separately).
+fn csv_message(e: &csv::Error) -> String {
+    match e.kind() {
+        csv::ErrorKind::Deserialize { err, .. } => match err.field() {
+            Some(f) => format!("field {}: {}", f + 1, err.kind()),
+            None => err.kind().to_string(),
+        },
+        _ => e.to_string(),
+    }
+}
+
+/// The rows of a frame (each cell goes through JSON's data model, so the frame's types carry over);
+/// an error gives the row's index.
+pub fn frame_rows<T: DeserializeOwned>(df: &DataFrame) -> std::result::Result<Vec<T>, (usize, String)> {
+    let cols = df.columns();
+    (0..df.height())
+        .map(|i| {
+            let mut m = serde_json::Map::new();
+            for c in cols {
+                let v = c.get(i).map_err(|e| (i, e.to_string()))?;
+                let j = match v {
+                    AnyValue::Null => serde_json::Value::Null,
+                    AnyValue::Boolean(b) => b.into(),
+                    AnyValue::String(s) => s.into(),
+                    AnyValue::StringOwned(s) => s.as_str().into(),
+                    AnyValue::Float64(x) => x.into(),
+                    AnyValue::Float32(x) => (x as f64).into(),
+                    AnyValue::Int64(x) => x.into(),
+                    AnyValue::Int32(x) => x.into(),
+                    AnyValue::UInt64(x) => x.into(),
+                    AnyValue::UInt32(x) => x.into(),
+                    other => return Err((i, format!("column {}: unsupported cell {other:?}", c.name()))),
+                };
+                m.insert(c.name().to_string(), j);
+            }
+            serde_json::from_value(serde_json::Value::Object(m)).map_err(|e| (i, e.to_string()))
+        })
+        .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use serde::{Deserialize, Serialize};
+
+    #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+    #[serde(rename_all = "snake_case")]
+    enum Kind {
+        #[default]
+        Descent,
+        OutOfView,
+    }
+
+    #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+    struct Row {
+        id: String,
+        frame: usize,
+        x_m: Option<f64>,
+        kind: Kind,
+        steady: bool,
+        reason: Option<String>,
+    }
+
+    fn rows() -> Vec<Row> {
+        vec![
+            Row { id: "t1".into(), frame: 0, x_m: Some(0.00008310038495190529), kind: Kind::Descent, steady: true, reason: None },
+            Row { id: "007".into(), frame: 1, x_m: None, kind: Kind::OutOfView, steady: false, reason: Some("no glide, really".into()) },
+        ]
+    }
+
+    #[test]
+    fn rows_round_trip_through_csv_and_parquet() {
+        let dir = tempfile::tempdir().unwrap();
+        for name in ["r.csv", "r.parquet"] {
+            let p = dir.path().join(name);
+            write_rows(&rows(), &p).unwrap();
+            let back: Vec<Row> = read_rows(&p).unwrap();
+            assert_eq!(back, rows(), "{name}");
+        }
+        let text = std::fs::read_to_string(dir.path().join("r.csv")).unwrap();
+        write_rows::<Row>(&[], &dir.path().join("empty.csv")).unwrap();
+        assert_eq!(std::fs::read_to_string(dir.path().join("empty.csv")).unwrap(), "id,frame,x_m,kind,steady,reason\n");
+        assert_eq!(text.lines().next(), Some("id,frame,x_m,kind,steady,reason"));
+        assert!(text.contains("t1,0,0.00008310038495190529,descent,true,\n"), "{text}");
+        assert!(text.contains("007,1,,out_of_view,false,\"no glide, really\""), "{text}");
+    }
+
+    #[test]
+    fn a_bad_cell_names_the_file_and_line() {
+        let dir = tempfile::tempdir().unwrap();
+        let p = dir.path().join("bad.csv");
+        std::fs::write(&p, "id,frame,x_m,kind,steady,reason\nt1,0,1.5,descent,true,\nt2,1,abc,descent,true,\n").unwrap();
+        let e = read_rows::<Row>(&p).unwrap_err().to_string();
+        assert!(e.contains("bad.csv") && e.contains("line 3") && e.contains("field 3"), "{e}");
+        std::fs::write(&p, "id,frame,x_m,kind,steady\nt1,0,1.5,sideways,true\n").unwrap();
+        let e = read_rows::<Row>(&p).unwrap_err().to_string();
+        assert!(e.contains("line 2") && e.contains("sideways"), "{e}");
+    }
+}

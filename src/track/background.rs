@@ -1,0 +1,95 @@
+//! The empty tank: the per-pixel median background of sampled frames, its grey level, and each
+//! frame's gain against it (lamp flicker).
+
+use std::path::Path;
+
+use opencv::core::{self as cvcore, Mat, Scalar};
+use opencv::prelude::*;
+use opencv::videoio;
+
+use super::video::to_grey;
+use crate::error::{Error, Result};
+
+/// Frames sampled for the median background. OpenCV's FFmpeg backend decodes about 17 frames per
+/// seek, so this is a compromise between a robust median and the cost of seeking in short videos.
+pub const BACKGROUND_SAMPLES: usize = 7;
+
+/// Median grey level of the background, scaled by the frame's gain.
+pub(super) fn bg_level_of(bg: &[u8], gain: f32) -> f64 {
+    let mut v: Vec<u8> = bg.iter().step_by(997).copied().collect();
+    if v.is_empty() {
+        return 0.0;
+    }
+    crate::stats::upper_median(&mut v, Ord::cmp).unwrap_or_default() as f64 * gain as f64
+}
+
+/// Median of sampled frames. Returns the background and how many frames went into it.
+pub(super) fn median_background(cap: &mut videoio::VideoCapture, count: Option<usize>, path: &Path) -> Result<(Mat, usize)> {
+    let mut samples: Vec<Mat> = Vec::new();
+    let mut frame = Mat::default();
+    if let Some(n) = count.filter(|&n| n >= 2) {
+        let k = BACKGROUND_SAMPLES.min(n);
+        for s in 0..k {
+            let idx = ((s as f64 + 0.5) * n as f64 / k as f64) as usize;
+            if !cap.set(videoio::CAP_PROP_POS_FRAMES, idx as f64)? {
+                break;
+            }
+            if cap.read(&mut frame).unwrap_or(false) && !frame.empty() {
+                samples.push(to_grey(&frame)?);
+            }
+        }
+    }
+    if samples.len() < 5 {
+        // No usable frame count or seeking fails: one sequential pass, keeping every stride-th frame
+        // and halving the kept set whenever it fills, so memory stays bounded.
+        samples.clear();
+        cap.set(videoio::CAP_PROP_POS_FRAMES, 0.0)?;
+        let mut stride = 1usize;
+        let mut i = 0usize;
+        while cap.read(&mut frame).unwrap_or(false) && !frame.empty() {
+            if i % stride == 0 {
+                samples.push(to_grey(&frame)?);
+                if samples.len() >= 2 * BACKGROUND_SAMPLES {
+                    samples = samples.into_iter().step_by(2).collect();
+                    stride *= 2;
+                }
+            }
+            i += 1;
+        }
+    }
+    cap.set(videoio::CAP_PROP_POS_FRAMES, 0.0)?;
+    if samples.is_empty() {
+        return Err(Error::file(path, "no frame of this video can be decoded"));
+    }
+    let (rows, cols) = (samples[0].rows(), samples[0].cols());
+    let data: Vec<&[u8]> = samples.iter().map(|m| m.data_bytes()).collect::<std::result::Result<_, _>>()?;
+    let mut out = Mat::new_rows_cols_with_default(rows, cols, cvcore::CV_8UC1, Scalar::all(0.0))?;
+    {
+        let o = out.data_bytes_mut()?;
+        let mut buf = vec![0u8; data.len()];
+        for (p, op) in o.iter_mut().enumerate() {
+            for (b, d) in buf.iter_mut().zip(&data) {
+                *b = d[p];
+            }
+            *op = crate::stats::upper_median(&mut buf, Ord::cmp).unwrap_or_default();
+        }
+    }
+    Ok((out, samples.len()))
+}
+
+/// The frame's brightness relative to the background (lamp flicker): median ratio over a grid.
+pub(super) fn frame_gain(grey: &[u8], bg: &[u8], width: usize, buf: &mut Vec<f32>) -> f32 {
+    buf.clear();
+    let step = 13usize;
+    let mut p = width / 2 % step;
+    while p < grey.len() {
+        if bg[p] > 20 {
+            buf.push(grey[p] as f32 / bg[p] as f32);
+        }
+        p += step * 37 + 1;
+    }
+    if buf.is_empty() {
+        return 1.0;
+    }
+    crate::stats::upper_median(buf, |a, b| a.total_cmp(b)).unwrap_or_default()
+}

@@ -1,0 +1,185 @@
+//! The pass over a video ([`track_video`]): the background first, then every frame decoded on its
+//! own thread and handed to the [`Tracker`](super::tracker::Tracker), a row per frame, the
+//! superimposed snapshots, and the [`TrackSummary`].
+
+use std::path::Path;
+use std::time::Instant;
+
+use indicatif::{ProgressBar, ProgressStyle};
+use opencv::core::{self as cvcore, Mat, Vector};
+use opencv::prelude::*;
+use opencv::{imgcodecs, videoio};
+
+use super::background::{frame_gain, median_background};
+use super::tracker::Tracker;
+use super::video::{open_video, peak_rss_mb, to_grey};
+use super::{PlaneMap, TrackOptions, TrackSummary};
+use crate::artifact::{Quality, TrackRow};
+use crate::camera::PlaneCamera;
+use crate::error::{Error, Result};
+
+/// Tracks the glider through a video. Returns the per-frame rows and a summary; fails when the video
+/// cannot be read at all or holds no glider.
+pub fn track_video(path: &Path, cam: &PlaneCamera, opts: &TrackOptions) -> Result<(Vec<TrackRow>, TrackSummary)> {
+    let started = Instant::now();
+    let mut cap = open_video(path)?;
+    let fps = match opts.fps {
+        Some(f) if f.is_finite() && f > 0.0 => f,
+        Some(f) => return Err(Error::input(format!("--fps {f}: the frame rate must be positive"))),
+        None => {
+            let f = cap.get(videoio::CAP_PROP_FPS)?;
+            if !f.is_finite() || f <= 0.0 || f > 1000.0 {
+                return Err(Error::file(path, format!("the container's frame rate ({f}) is not usable; give the real one with --fps")));
+            }
+            f
+        }
+    };
+    let count = cap.get(videoio::CAP_PROP_FRAME_COUNT)?;
+    let count = (count.is_finite() && count >= 1.0).then_some(count as usize);
+    let (bg, nbg) = median_background(&mut cap, count, path)?;
+
+    let (w, h) = (cam.intrinsics.width_px as i32, cam.intrinsics.height_px as i32);
+    if bg.cols() != w || bg.rows() != h {
+        return Err(Error::file(
+            path,
+            format!("frames are {}x{} but the calibration is for {}x{}", bg.cols(), bg.rows(), w, h),
+        ));
+    }
+    let map = PlaneMap::new(cam)?;
+    let bgd = bg.data_bytes()?.to_vec();
+    let bg_level = {
+        let mut v: Vec<u8> = bgd.iter().step_by(97).copied().collect();
+        crate::stats::upper_median(&mut v, Ord::cmp).unwrap_or_default() as f64
+    };
+    let mut tracker = Tracker::new(&map, cam, opts)?;
+    let bar = if opts.progress { ProgressBar::new(count.unwrap_or(0) as u64) } else { ProgressBar::hidden() };
+    bar.set_style(
+        ProgressStyle::with_template("{prefix} [{bar:30}] {pos}/{len} frames, {per_sec}, eta {eta}")
+            .unwrap_or_else(|_| ProgressStyle::default_bar())
+            .progress_chars("=> "),
+    );
+    bar.set_prefix(path.file_name().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default());
+    let snap_every = ((opts.snapshot_interval_s * fps).round() as usize).max(1);
+    let mut snap: Option<Mat> = opts.snapshots.as_ref().map(|_| bg.try_clone()).transpose()?;
+    let mut rows = Vec::with_capacity(count.unwrap_or(1024));
+    let mut gains = Vec::new();
+    let mut truncated = None;
+    let mut n = 0usize;
+    // Decoding runs on its own thread, a few frames ahead of the tracking, so that on a machine with
+    // two cores the tracking hides behind the decoding. Frames go round between the two threads
+    // through a fixed set of buffers, so memory stays constant.
+    let (full_tx, full_rx) = std::sync::mpsc::sync_channel::<std::result::Result<Mat, opencv::Error>>(3);
+    let (free_tx, free_rx) = std::sync::mpsc::channel::<Mat>();
+    for _ in 0..5 {
+        let _ = free_tx.send(Mat::default());
+    }
+    std::thread::scope(|scope| -> Result<()> {
+        scope.spawn(move || {
+            while let Ok(mut m) = free_rx.recv() {
+                match cap.read(&mut m) {
+                    Ok(true) if !m.empty() => {
+                        if full_tx.send(Ok(m)).is_err() {
+                            break;
+                        }
+                    }
+                    Ok(_) => break,
+                    Err(e) => {
+                        let _ = full_tx.send(Err(e));
+                        break;
+                    }
+                }
+            }
+        });
+        let (full_rx, free_tx) = (full_rx, free_tx);
+        for item in full_rx.iter() {
+            let frame = match item {
+                Ok(f) => f,
+                Err(e) => {
+                    truncated = Some(format!("frame {n} could not be decoded ({e}); tracked frames 0 to {}", n.saturating_sub(1)));
+                    break;
+                }
+            };
+            let grey = to_grey(&frame)?;
+            let _ = free_tx.send(frame);
+            if grey.cols() != w || grey.rows() != h {
+                truncated = Some(format!("frame {n} has a different size ({}x{}); stopped there", grey.cols(), grey.rows()));
+                break;
+            }
+            let g = grey.data_bytes()?;
+            let gain = frame_gain(g, &bgd, w as usize, &mut gains);
+            let (m, quality, pitch) = tracker.step(g, &bgd, gain, bg_level)?;
+            if let (Some(s), Some(_)) = (snap.as_mut(), m.as_ref()) {
+                if n % snap_every == 0 && quality == Quality::Ok {
+                    let mut out = Mat::default();
+                    cvcore::min(&*s, &grey, &mut out)?;
+                    *s = out;
+                }
+            }
+            rows.push(TrackRow {
+                frame: n,
+                t_s: n as f64 / fps,
+                u_px: m.as_ref().map(|m| m.u),
+                v_px: m.as_ref().map(|m| m.v),
+                x_m: m.as_ref().map(|m| m.x),
+                z_m: m.as_ref().map(|m| m.z),
+                pitch_deg: pitch,
+                area_px: m.as_ref().map(|m| m.area_px),
+                quality,
+            });
+            n += 1;
+            bar.inc(1);
+        }
+        // Dropping both ends stops the decoder wherever it waits.
+        drop(full_rx);
+        drop(free_tx);
+        Ok(())
+    })?;
+    bar.finish_and_clear();
+    if n == 0 {
+        return Err(Error::file(path, "no frame of this video can be decoded"));
+    }
+    if truncated.is_none() {
+        if let Some(c) = count {
+            // Containers often miscount by a frame; more than that means the file ends early.
+            if n + 1 < c {
+                truncated = Some(format!(
+                    "the container announces {c} frames but decoding stopped after frame {}; the file is truncated or damaged there",
+                    n - 1
+                ));
+            }
+        }
+    }
+    let tally = |q: Quality| rows.iter().filter(|r| r.quality == q).count();
+    let measured = rows.iter().filter(|r| r.quality.measured()).count();
+    if measured == 0 {
+        return Err(Error::file(
+            path,
+            format!("no glider found in any of its {n} frames (nothing darker than the background by the detection threshold and at least {} px)", opts.min_area_px),
+        ));
+    }
+    if let (Some(s), Some(p)) = (snap, opts.snapshots.as_ref()) {
+        let mut buf = Vector::<u8>::new();
+        imgcodecs::imencode_def(".png", &s, &mut buf)?;
+        crate::files::write_atomic(p, buf.as_slice())?;
+    }
+    let secs = started.elapsed().as_secs_f64();
+    let summary = TrackSummary {
+        video: path.to_path_buf(),
+        width_px: w as u32,
+        height_px: h as u32,
+        fps,
+        frames_in_container: count,
+        frames_read: n,
+        ok: tally(Quality::Ok),
+        partial: tally(Quality::Partial),
+        occluded: tally(Quality::Occluded),
+        lost: tally(Quality::Lost),
+        out_of_view: tally(Quality::OutOfView),
+        truncated,
+        background: format!("per-pixel median of {nbg} sampled frames"),
+        seconds: secs,
+        frames_per_second: n as f64 / secs,
+        peak_rss_mb: peak_rss_mb(),
+    };
+    Ok((rows, summary))
+}

@@ -1,0 +1,437 @@
+//! One frame's detection, gating and measurement: the [`Tracker`] keeps an OpenCV Kalman filter
+//! (constant velocity, pixels), finds the dark candidates near its prediction ([`Candidate`]),
+//! and measures the silhouette's centroid and axis in tank coordinates ([`Measurement`]).
+
+use opencv::core::{self as cvcore, Mat, Point, Rect, Scalar, Size, Vector, CV_64F};
+use opencv::prelude::*;
+use opencv::{imgproc, video};
+
+use super::background::bg_level_of;
+use super::{PlaneMap, TrackOptions};
+use crate::artifact::Quality;
+use crate::camera::PlaneCamera;
+use crate::error::{Error, Result};
+
+/// A dark connected component in a search window.
+struct Candidate {
+    label: i32,
+    bbox: Rect,
+    area: f64,
+    centroid: (f64, f64),
+}
+
+/// What one frame's measurement found.
+pub(super) struct Measurement {
+    pub(super) u: f64,
+    pub(super) v: f64,
+    pub(super) x: f64,
+    pub(super) z: f64,
+    pub(super) axis_deg: f64,
+    pub(super) area_px: f64,
+    pub(super) occluded_px: f64,
+    /// Bright pixels at the silhouette's edge (a bubble over its outline).
+    pub(super) notch_px: f64,
+    pub(super) bbox: Rect,
+    pub(super) glider_grey: f64,
+    pub(super) touches_border: bool,
+}
+
+pub(super) struct Tracker<'a> {
+    map: &'a PlaneMap,
+    cam: &'a PlaneCamera,
+    width: i32,
+    height: i32,
+    kf: video::KalmanFilter,
+    tracking: bool,
+    misses: usize,
+    /// Glider grey level (running).
+    glider_grey: Option<f64>,
+    /// Reference silhouette area (running median of recent ok frames).
+    areas: Vec<f64>,
+    last_bbox: Rect,
+    last_pitch: Option<f64>,
+    last_touched_border: bool,
+    opts: &'a TrackOptions,
+}
+
+fn mat_at(m: &Mat, r: i32, c: i32) -> f64 {
+    *m.at_2d::<f64>(r, c).unwrap_or(&0.0)
+}
+
+impl<'a> Tracker<'a> {
+    pub(super) fn new(map: &'a PlaneMap, cam: &'a PlaneCamera, opts: &'a TrackOptions) -> Result<Self> {
+        let mut kf = video::KalmanFilter::new(4, 2, 0, CV_64F)?;
+        let f = Mat::from_slice_2d(&[[1.0, 0.0, 1.0, 0.0], [0.0, 1.0, 0.0, 1.0], [0.0, 0.0, 1.0, 0.0], [0.0, 0.0, 0.0, 1.0]])
+            ?;
+        kf.set_transition_matrix(f);
+        kf.set_measurement_matrix(Mat::from_slice_2d(&[[1.0, 0.0, 0.0, 0.0], [0.0, 1.0, 0.0, 0.0]])?);
+        // White acceleration of 0.3 px/frame^2 and 0.5 px of measurement noise.
+        let q = 0.3f64.powi(2);
+        kf.set_process_noise_cov(
+            Mat::from_slice_2d(&[
+                [q / 4.0, 0.0, q / 2.0, 0.0],
+                [0.0, q / 4.0, 0.0, q / 2.0],
+                [q / 2.0, 0.0, q, 0.0],
+                [0.0, q / 2.0, 0.0, q],
+            ])
+            ?,
+        );
+        kf.set_measurement_noise_cov(Mat::from_slice_2d(&[[0.25, 0.0], [0.0, 0.25]])?);
+        Ok(Tracker {
+            map,
+            cam,
+            width: cam.intrinsics.width_px as i32,
+            height: cam.intrinsics.height_px as i32,
+            kf,
+            tracking: false,
+            misses: 0,
+            glider_grey: None,
+            areas: Vec::new(),
+            last_bbox: Rect::default(),
+            last_pitch: None,
+            last_touched_border: false,
+            opts,
+        })
+    }
+
+    fn ref_area(&self) -> Option<f64> {
+        if self.areas.len() < 3 {
+            return None;
+        }
+        let mut a = self.areas.clone();
+        crate::stats::upper_median(&mut a, |x, y| x.total_cmp(y))
+    }
+
+    fn start(&mut self, u: f64, v: f64) -> Result<()> {
+        let state = Mat::from_slice(&[u, v, 0.0, 0.0])?.t()?.to_mat()?;
+        self.kf.set_state_post(state);
+        self.kf.set_error_cov_post(
+            Mat::from_slice_2d(&[[1.0, 0.0, 0.0, 0.0], [0.0, 1.0, 0.0, 0.0], [0.0, 0.0, 4.0, 0.0], [0.0, 0.0, 0.0, 4.0]])
+                ?,
+        );
+        self.tracking = true;
+        self.misses = 0;
+        Ok(())
+    }
+
+    /// Dark components in `win` (pixels darker than gain x background by `thresh`).
+    fn candidates(&self, grey: &[u8], bg: &[u8], gain: f32, win: Rect, thresh: f32) -> Result<(Vec<Candidate>, Mat)> {
+        let w = self.width as usize;
+        let glider = self.glider_grey.map(|g| g as f32);
+        let mut mask = Mat::new_rows_cols_with_default(win.height, win.width, cvcore::CV_8UC1, Scalar::all(0.0))?;
+        {
+            let m = mask.data_bytes_mut()?;
+            for j in 0..win.height as usize {
+                let row = (win.y as usize + j) * w + win.x as usize;
+                let g = &grey[row..row + win.width as usize];
+                let b = &bg[row..row + win.width as usize];
+                let out = &mut m[j * win.width as usize..(j + 1) * win.width as usize];
+                match glider {
+                    // Coverage above one half: the faint reflection in the surface stays out.
+                    Some(gl) => {
+                        for i in 0..win.width as usize {
+                            let bb = gain * b[i] as f32;
+                            out[i] = if bb - g[i] as f32 > (0.5 * (bb - gl)).max(thresh) { 255 } else { 0 };
+                        }
+                    }
+                    None => {
+                        for i in 0..win.width as usize {
+                            out[i] = if gain * b[i] as f32 - g[i] as f32 > thresh { 255 } else { 0 };
+                        }
+                    }
+                }
+            }
+        }
+        let (mut labels, mut stats, mut cents) = (Mat::default(), Mat::default(), Mat::default());
+        let n = imgproc::connected_components_with_stats(&mask, &mut labels, &mut stats, &mut cents, 8, cvcore::CV_32S)
+            ?;
+        let mut out = Vec::new();
+        for k in 1..n {
+            let area = *stats.at_2d::<i32>(k, imgproc::CC_STAT_AREA)? as f64;
+            if area < self.opts.min_area_px {
+                continue;
+            }
+            let s = |c| stats.at_2d::<i32>(k, c).map(|v| *v).unwrap_or(0);
+            let bbox = Rect::new(
+                win.x + s(imgproc::CC_STAT_LEFT),
+                win.y + s(imgproc::CC_STAT_TOP),
+                s(imgproc::CC_STAT_WIDTH),
+                s(imgproc::CC_STAT_HEIGHT),
+            );
+            let centroid = (win.x as f64 + mat_at(&cents, k, 0), win.y as f64 + mat_at(&cents, k, 1));
+            out.push(Candidate { label: k, bbox, area, centroid });
+        }
+        Ok((out, labels))
+    }
+
+    /// Sub-pixel measurement of one component.
+    fn measure(&self, grey: &[u8], bg: &[u8], gain: f32, win: Rect, labels: &Mat, parts: &[Candidate], thresh: f32) -> Result<Measurement> {
+        let w = self.width as usize;
+        let bbox = parts.iter().skip(1).fold(parts[0].bbox, |a, c| a | c.bbox);
+        let wanted: Vec<i32> = parts.iter().map(|c| c.label).collect();
+        // Work window: the component's box grown by 3 px, inside the search window.
+        let x0 = (bbox.x - 3).max(win.x);
+        let y0 = (bbox.y - 3).max(win.y);
+        let x1 = (bbox.x + bbox.width + 3).min(win.x + win.width);
+        let y1 = (bbox.y + bbox.height + 3).min(win.y + win.height);
+        let (ww, wh) = ((x1 - x0) as usize, (y1 - y0) as usize);
+        let mut mask = Mat::new_rows_cols_with_default(wh as i32, ww as i32, cvcore::CV_8UC1, Scalar::all(0.0))?;
+        {
+            let m = mask.data_bytes_mut()?;
+            let lab = labels.data_typed::<i32>()?;
+            let lw = win.width as usize;
+            for j in 0..wh {
+                let row = (y0 - win.y) as usize + j;
+                for i in 0..ww {
+                    let l = lab[row * lw + (x0 - win.x) as usize + i];
+                    m[j * ww + i] = if wanted.contains(&l) { 255 } else { 0 };
+                }
+            }
+        }
+        let kernel = imgproc::get_structuring_element_def(imgproc::MORPH_ELLIPSE, Size::new(5, 5))?;
+        let mut grown = Mat::default();
+        imgproc::dilate_def(&mask, &mut grown, &kernel)?;
+        // The silhouette closed over small gaps and with its holes filled: bright pixels there are a
+        // bubble in front of the glider and count as covered. Bright pixels next to the silhouette
+        // but outside that region (a bubble over its edge) cannot be told from a bubble beside it,
+        // so they only mark the frame as occluded.
+        let mut closed = Mat::default();
+        let k7 = imgproc::get_structuring_element_def(imgproc::MORPH_ELLIPSE, Size::new(7, 7))?;
+        imgproc::morphology_ex_def(&mask, &mut closed, imgproc::MORPH_CLOSE, &k7)?;
+        let mut contours: Vector<Vector<Point>> = Vector::new();
+        imgproc::find_contours_def(&closed, &mut contours, imgproc::RETR_EXTERNAL, imgproc::CHAIN_APPROX_SIMPLE)?;
+        let mut hull_mask = Mat::new_rows_cols_with_default(wh as i32, ww as i32, cvcore::CV_8UC1, Scalar::all(0.0))?;
+        imgproc::draw_contours(&mut hull_mask, &contours, -1, Scalar::all(255.0), imgproc::FILLED, imgproc::LINE_8, &cvcore::no_array(), i32::MAX, Point::new(0, 0))
+            ?;
+        let gm = grown.data_bytes()?;
+        let hm = hull_mask.data_bytes()?;
+        let mm = mask.data_bytes()?;
+        // Glider grey: median of the component's pixels darker than 75 % of its deepest contrast.
+        let grey_level = match self.glider_grey {
+            Some(g) => g,
+            None => {
+                let mut vals: Vec<(f32, u8)> = Vec::new();
+                for j in 0..wh {
+                    for i in 0..ww {
+                        if mm[j * ww + i] != 0 {
+                            let p = (y0 as usize + j) * w + x0 as usize + i;
+                            vals.push((gain * bg[p] as f32 - grey[p] as f32, grey[p]));
+                        }
+                    }
+                }
+                let dmax = vals.iter().map(|v| v.0).fold(0.0, f32::max);
+                let mut deep: Vec<u8> = vals.iter().filter(|v| v.0 >= 0.75 * dmax).map(|v| v.1).collect();
+                crate::stats::upper_median(&mut deep, Ord::cmp).unwrap_or_default() as f64
+            }
+        };
+        let bright = -(0.3 * thresh as f64).max(10.0);
+        // Clearly brighter than the tank (a bubble's rim), not the glitter of the surface.
+        let bright_edge = -(0.2 * (bg_level_of(bg, gain) - grey_level)).max(25.0);
+        let (mut s0, mut sx, mut sz, mut sxx, mut szz, mut sxz, mut cov_px, mut occ) = (0.0f64, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0);
+        let mut notch = 0.0;
+        let mut deep_sum = 0.0;
+        let mut deep_n = 0.0;
+        let mut touches = false;
+        for j in 0..wh {
+            for i in 0..ww {
+                let k = j * ww + i;
+                if gm[k] == 0 && hm[k] == 0 {
+                    continue;
+                }
+                let (u, v) = (x0 + i as i32, y0 + j as i32);
+                let p = v as usize * w + u as usize;
+                let b = gain as f64 * bg[p] as f64;
+                let d = b - grey[p] as f64;
+                let mut cov = if gm[k] != 0 { (d / (b - grey_level).max(thresh as f64)).clamp(0.0, 1.0) } else { 0.0 };
+                if hm[k] != 0 && d < bright {
+                    cov = 1.0;
+                    occ += 1.0;
+                } else if gm[k] != 0 && hm[k] == 0 && d < bright_edge {
+                    notch += 1.0;
+                }
+                if cov <= 0.0 {
+                    continue;
+                }
+                if mm[k] != 0 && d >= 0.85 * (b - grey_level) {
+                    deep_sum += grey[p] as f64;
+                    deep_n += 1.0;
+                }
+                if mm[k] != 0 && (u == 0 || v == 0 || u == self.width - 1 || v == self.height - 1) {
+                    touches = true;
+                }
+                let (x, z, area) = self.map.at_with_area(u as f64, v as f64);
+                let a = area * cov;
+                s0 += a;
+                sx += a * x;
+                sz += a * z;
+                sxx += a * x * x;
+                szz += a * z * z;
+                sxz += a * x * z;
+                cov_px += cov;
+            }
+        }
+        if s0 <= 0.0 {
+            return Err(Error::input("empty silhouette"));
+        }
+        let (x, z) = (sx / s0, sz / s0);
+        let (mxx, mzz, mxz) = (sxx / s0 - x * x, szz / s0 - z * z, sxz / s0 - x * z);
+        let phi = 0.5 * (2.0 * mxz).atan2(mxx - mzz);
+        let uv = self.cam.project(&[(x, z)])?[0];
+        Ok(Measurement {
+            u: uv.x,
+            v: uv.y,
+            x,
+            z,
+            // The axis direction (cos phi, sin phi) in (X, Z) with Z down is a pitch of -phi.
+            axis_deg: -phi.to_degrees(),
+            area_px: cov_px,
+            occluded_px: occ,
+            notch_px: notch,
+            bbox,
+            glider_grey: if deep_n > 10.0 { deep_sum / deep_n } else { grey_level },
+            touches_border: touches,
+        })
+    }
+
+    fn threshold(&self, bg_level: f64) -> f32 {
+        match self.glider_grey {
+            Some(g) => (0.25 * (bg_level - g)).clamp(12.0, 120.0) as f32,
+            None => 30.0,
+        }
+    }
+
+    /// Body pitch from the silhouette axis and the direction of motion in the tank.
+    fn pitch(&mut self, axis_deg: f64, vel: (f64, f64), moving: bool) -> f64 {
+        let base = axis_deg + self.opts.pitch_offset_deg;
+        let cands = [base, base + 180.0, base - 180.0];
+        let wrap = |a: f64| (a + 180.0).rem_euclid(360.0) - 180.0;
+        let pick = if moving {
+            // The nose points along the motion: body forward is (cos th, -sin th) in (X, Z).
+            cands
+                .iter()
+                .copied()
+                .max_by(|a, b| {
+                    let da = a.to_radians().cos() * vel.0 - a.to_radians().sin() * vel.1;
+                    let db = b.to_radians().cos() * vel.0 - b.to_radians().sin() * vel.1;
+                    da.total_cmp(&db)
+                })
+                .unwrap_or(base)
+        } else if let Some(prev) = self.last_pitch {
+            cands.iter().copied().min_by(|a, b| wrap(a - prev).abs().total_cmp(&wrap(b - prev).abs())).unwrap_or(base)
+        } else {
+            cands.iter().copied().find(|a| a.to_radians().cos() >= 0.0).unwrap_or(base)
+        };
+        let p = wrap(pick);
+        self.last_pitch = Some(p);
+        p
+    }
+
+    pub(super) fn step(&mut self, grey: &[u8], bg: &[u8], gain: f32, bg_level: f64) -> Result<(Option<Measurement>, Quality, Option<f64>)> {
+        let full = Rect::new(0, 0, self.width, self.height);
+        let thresh = self.threshold(bg_level);
+        let (win, predicted) = if self.tracking {
+            let p = self.kf.predict_def()?;
+            let (pu, pv) = (mat_at(&p, 0, 0), mat_at(&p, 1, 0));
+            let pc = self.kf.error_cov_pre();
+            let sigma = (mat_at(&pc, 0, 0) + mat_at(&pc, 1, 1)).max(0.0).sqrt();
+            let size = self.last_bbox.width.max(self.last_bbox.height) as f64;
+            let mx = 0.5 * self.last_bbox.width as f64 + 0.4 * size + 3.0 * sigma + 6.0;
+            let my = 0.5 * self.last_bbox.height as f64 + 0.4 * size + 3.0 * sigma + 6.0;
+            let r = Rect::new((pu - mx).floor() as i32, (pv - my).floor() as i32, (2.0 * mx).ceil() as i32, (2.0 * my).ceil() as i32);
+            (r & full, Some((pu, pv, sigma, size)))
+        } else {
+            (full, None)
+        };
+        let mut chosen: Option<(Vec<Candidate>, Mat)> = None;
+        if win.width > 2 && win.height > 2 {
+            let (cands, labels) = self.candidates(grey, bg, gain, win, thresh)?;
+            let ref_area = self.ref_area();
+            let parts: Vec<Candidate> = match predicted {
+                Some((pu, pv, sigma, size)) => {
+                    // Every dark part near the prediction: a bubble in front can cut the silhouette in two.
+                    let gate = 0.5 * size + 3.0 * sigma + 5.0;
+                    let mut near: Vec<Candidate> =
+                        cands.into_iter().filter(|c| (c.centroid.0 - pu).hypot(c.centroid.1 - pv) < gate).collect();
+                    let total: f64 = near.iter().map(|c| c.area).sum();
+                    let at_border = |c: &Candidate| {
+                        c.bbox.x <= 0 || c.bbox.y <= 0 || c.bbox.x + c.bbox.width >= self.width || c.bbox.y + c.bbox.height >= self.height
+                    };
+                    // A glider entering or leaving the view may be any size; otherwise it must be
+                    // of about the size it had.
+                    let plausible = ref_area.is_none_or(|a| total > 0.25 * a && total < 4.0 * a) || near.iter().any(at_border);
+                    if !plausible {
+                        near.clear();
+                    }
+                    near.sort_by(|a, b| b.area.total_cmp(&a.area));
+                    near
+                }
+                None => cands.into_iter().max_by(|a, b| a.area.total_cmp(&b.area)).into_iter().collect(),
+            };
+            if !parts.is_empty() {
+                chosen = Some((parts, labels));
+            }
+        }
+        let Some((parts, labels)) = chosen else {
+            let quality = match predicted {
+                Some((pu, pv, _, _))
+                    if !self.last_touched_border && pu >= 0.0 && pv >= 0.0 && pu < self.width as f64 && pv < self.height as f64 =>
+                {
+                    Quality::Lost
+                }
+                _ => Quality::OutOfView,
+            };
+            if self.tracking {
+                self.misses += 1;
+                if self.misses > 15 || quality == Quality::OutOfView {
+                    self.tracking = false;
+                }
+            }
+            return Ok((None, quality, None));
+        };
+        let mut m = self.measure(grey, bg, gain, win, &labels, &parts, thresh)?;
+        if self.glider_grey.is_none() {
+            // First sight: measure again with the threshold that the glider's own contrast sets, which
+            // keeps the faint reflection in the surface out of the silhouette.
+            self.glider_grey = Some(m.glider_grey);
+            let t2 = self.threshold(bg_level);
+            let (cands, labels) = self.candidates(grey, bg, gain, win, t2)?;
+            if let Some(c) = cands.into_iter().max_by(|a, b| a.area.total_cmp(&b.area)) {
+                m = self.measure(grey, bg, gain, win, &labels, &[c], t2)?;
+            }
+        }
+        self.last_touched_border = m.touches_border;
+        if !self.tracking {
+            self.start(m.u, m.v)?;
+        } else {
+            let z = Mat::from_slice(&[m.u, m.v])?.t()?.to_mat()?;
+            self.kf.correct(&z)?;
+            self.misses = 0;
+        }
+        self.last_bbox = m.bbox;
+        let st = self.kf.state_post();
+        let (du, dv) = (mat_at(&st, 2, 0), mat_at(&st, 3, 0));
+        let (xa, za) = self.map.at(m.u, m.v);
+        let (xb, zb) = self.map.at(m.u + du, m.v + dv);
+        // The nose is told by the motion once the glider moves clearly (half a pixel per frame); before
+        // that (hanging still before release) the pitch keeps its last orientation.
+        let pitch = self.pitch(m.axis_deg, (xb - xa, zb - za), du.hypot(dv) > 0.5);
+        let quality = if m.touches_border {
+            Quality::Partial
+        } else if m.occluded_px > 0.1 * m.area_px || m.notch_px > 0.02 * m.area_px || self.ref_area().is_some_and(|a| m.area_px < 0.85 * a || m.area_px > 1.15 * a) {
+            Quality::Occluded
+        } else {
+            Quality::Ok
+        };
+        if quality == Quality::Ok {
+            self.areas.push(m.area_px);
+            if self.areas.len() > 31 {
+                self.areas.remove(0);
+            }
+            self.glider_grey = Some(match self.glider_grey {
+                Some(g) => 0.9 * g + 0.1 * m.glider_grey,
+                None => m.glider_grey,
+            });
+        }
+        Ok((Some(m), quality, Some(pitch)))
+    }
+}
