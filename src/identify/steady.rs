@@ -10,6 +10,7 @@ use argmin::core::{Executor, Jacobian, Operator, State};
 use argmin::solver::gaussnewton::GaussNewtonLS;
 use argmin::solver::linesearch::{condition::ArmijoCondition, BacktrackingLineSearch};
 use nalgebra::{DMatrix, DVector};
+use statrs::distribution::{ContinuousCDF, StudentsT};
 
 use super::Measurement;
 use crate::artifact::{Coefficient, Identification, LeaveOneOut, TrialResidual};
@@ -172,14 +173,12 @@ pub fn equation_error(base: &Glider, fit: &[usize], data: &[Measurement]) -> Opt
     Some(coef)
 }
 
-/// Student's t quantile at 0.975 for `dof` degrees of freedom (Cornish-Fisher expansion; within
-/// 0.1 % for dof >= 3, exact in the limit).
+/// The two-sided 95 % quantiles: Student's t for `dof` degrees of freedom (statrs), and the normal
+/// one for a covariance that is not scaled by the fit's scatter.
 pub fn t975(dof: usize) -> f64 {
-    let z: f64 = 1.959_963_984_540_054;
-    let n = dof.max(1) as f64;
-    z + (z.powi(3) + z) / (4.0 * n) + (5.0 * z.powi(5) + 16.0 * z.powi(3) + 3.0 * z) / (96.0 * n * n)
-        + (3.0 * z.powi(7) + 19.0 * z.powi(5) + 17.0 * z.powi(3) - 15.0 * z) / (384.0 * n.powi(3))
+    StudentsT::new(0.0, 1.0, dof.max(1) as f64).map(|t| t.inverse_cdf(0.975)).unwrap_or(f64::NAN)
 }
+const Z975: f64 = 1.959_963_984_540_054;
 
 struct Fit {
     p: Vec<f64>,
@@ -312,7 +311,7 @@ pub fn identify(file: &GliderFile, wing: &str, data: &[Measurement], opts: &Iden
     let cov0 = jtj.try_inverse().ok_or_else(|| Error::input(format!("wing {wing}: the normal matrix is singular")))?;
     let scaled = chi2_dof > 1.0;
     let cov = if scaled { cov0 * chi2_dof } else { cov0 };
-    let q = if scaled { t975(dof) } else { 1.959_963_984_540_054 };
+    let q = if scaled { t975(dof) } else { Z975 };
     let se: Vec<f64> = (0..fit.len()).map(|k| cov[(k, k)].sqrt()).collect();
     let correlation: Vec<Vec<f64>> = (0..fit.len()).map(|a| (0..fit.len()).map(|b| cov[(a, b)] / (se[a] * se[b])).collect()).collect();
     let start_full: [f64; 6] = {
@@ -423,4 +422,18 @@ pub fn identify(file: &GliderFile, wing: &str, data: &[Measurement], opts: &Iden
         residuals,
         seconds: started.elapsed().as_secs_f64(),
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Student's t quantiles at 0.975 from the standard tables (Abramowitz & Stegun, table 26.10).
+    #[test]
+    fn t_quantiles_match_the_tables() {
+        for (dof, t) in [(1, 12.706), (2, 4.303), (5, 2.571), (12, 2.179), (30, 2.042), (120, 1.980)] {
+            assert!((t975(dof) - t).abs() < 6e-4, "dof {dof}: {} against {t}", t975(dof));
+        }
+        assert!((Z975 - 1.959964).abs() < 1e-6);
+    }
 }
