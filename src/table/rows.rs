@@ -25,6 +25,8 @@ enum Cell {
     I64(i64),
     Bool(bool),
     Str(String),
+    /// A whole row: the fields of a struct.
+    Row(Vec<(&'static str, Cell)>),
 }
 
 /// Why a value does not fit in a cell.
@@ -43,85 +45,23 @@ impl ser::Error for NotACell {
     }
 }
 
-/// The fields of one row, in declaration order.
-#[derive(Default)]
-struct RowSerializer {
-    cells: Vec<(&'static str, Cell)>,
-}
+/// A struct's fields as cells, in declaration order (what a row becomes).
+struct StructCells(Vec<(&'static str, Cell)>);
 
-macro_rules! not_a_row {
-    ($($f:ident: $t:ty),*) => {$(
-        fn $f(self, _: $t) -> std::result::Result<(), NotACell> {
-            Err(NotACell("a table row must be a struct".into()))
-        }
-    )*};
-}
-
-impl ser::Serializer for &mut RowSerializer {
-    type Ok = ();
-    type Error = NotACell;
-    type SerializeSeq = Impossible<(), NotACell>;
-    type SerializeTuple = Impossible<(), NotACell>;
-    type SerializeTupleStruct = Impossible<(), NotACell>;
-    type SerializeTupleVariant = Impossible<(), NotACell>;
-    type SerializeMap = Impossible<(), NotACell>;
-    type SerializeStruct = Self;
-    type SerializeStructVariant = Impossible<(), NotACell>;
-
-    fn serialize_struct(self, _: &'static str, _: usize) -> std::result::Result<Self, NotACell> {
-        Ok(self)
-    }
-    not_a_row!(serialize_bool: bool, serialize_i8: i8, serialize_i16: i16, serialize_i32: i32, serialize_i64: i64,
-        serialize_u8: u8, serialize_u16: u16, serialize_u32: u32, serialize_u64: u64, serialize_f32: f32,
-        serialize_f64: f64, serialize_char: char, serialize_str: &str, serialize_bytes: &[u8], serialize_unit_struct: &'static str);
-    fn serialize_none(self) -> std::result::Result<(), NotACell> {
-        Err(NotACell("a table row must be a struct".into()))
-    }
-    fn serialize_some<T: ?Sized + Serialize>(self, _: &T) -> std::result::Result<(), NotACell> {
-        Err(NotACell("a table row must be a struct".into()))
-    }
-    fn serialize_unit(self) -> std::result::Result<(), NotACell> {
-        Err(NotACell("a table row must be a struct".into()))
-    }
-    fn serialize_unit_variant(self, _: &'static str, _: u32, _: &'static str) -> std::result::Result<(), NotACell> {
-        Err(NotACell("a table row must be a struct".into()))
-    }
-    fn serialize_newtype_struct<T: ?Sized + Serialize>(self, _: &'static str, _: &T) -> std::result::Result<(), NotACell> {
-        Err(NotACell("a table row must be a struct".into()))
-    }
-    fn serialize_newtype_variant<T: ?Sized + Serialize>(self, _: &'static str, _: u32, _: &'static str, _: &T) -> std::result::Result<(), NotACell> {
-        Err(NotACell("a table row must be a struct".into()))
-    }
-    fn serialize_seq(self, _: Option<usize>) -> std::result::Result<Self::SerializeSeq, NotACell> {
-        Err(NotACell("a table row must be a struct".into()))
-    }
-    fn serialize_tuple(self, _: usize) -> std::result::Result<Self::SerializeTuple, NotACell> {
-        Err(NotACell("a table row must be a struct".into()))
-    }
-    fn serialize_tuple_struct(self, _: &'static str, _: usize) -> std::result::Result<Self::SerializeTupleStruct, NotACell> {
-        Err(NotACell("a table row must be a struct".into()))
-    }
-    fn serialize_tuple_variant(self, _: &'static str, _: u32, _: &'static str, _: usize) -> std::result::Result<Self::SerializeTupleVariant, NotACell> {
-        Err(NotACell("a table row must be a struct".into()))
-    }
-    fn serialize_map(self, _: Option<usize>) -> std::result::Result<Self::SerializeMap, NotACell> {
-        Err(NotACell("a table row must be a struct".into()))
-    }
-    fn serialize_struct_variant(self, _: &'static str, _: u32, _: &'static str, _: usize) -> std::result::Result<Self::SerializeStructVariant, NotACell> {
-        Err(NotACell("a table row must be a struct".into()))
-    }
-}
-
-impl ser::SerializeStruct for &mut RowSerializer {
-    type Ok = ();
+impl ser::SerializeStruct for StructCells {
+    type Ok = Cell;
     type Error = NotACell;
     fn serialize_field<T: ?Sized + Serialize>(&mut self, key: &'static str, value: &T) -> std::result::Result<(), NotACell> {
-        let cell = value.serialize(CellSerializer).map_err(|e| NotACell(format!("field {key}: {e}")))?;
-        self.cells.push((key, cell));
-        Ok(())
+        match value.serialize(CellSerializer).map_err(|e| NotACell(format!("field {key}: {e}")))? {
+            Cell::Row(_) => Err(NotACell(format!("field {key}: a nested struct does not fit a cell"))),
+            cell => {
+                self.0.push((key, cell));
+                Ok(())
+            }
+        }
     }
-    fn end(self) -> std::result::Result<(), NotACell> {
-        Ok(())
+    fn end(self) -> std::result::Result<Cell, NotACell> {
+        Ok(Cell::Row(self.0))
     }
 }
 
@@ -144,7 +84,7 @@ impl ser::Serializer for CellSerializer {
     type SerializeTupleStruct = Impossible<Cell, NotACell>;
     type SerializeTupleVariant = Impossible<Cell, NotACell>;
     type SerializeMap = Impossible<Cell, NotACell>;
-    type SerializeStruct = Impossible<Cell, NotACell>;
+    type SerializeStruct = StructCells;
     type SerializeStructVariant = Impossible<Cell, NotACell>;
 
     whole!(serialize_i8: i8, serialize_i16: i16, serialize_i32: i32, serialize_i64: i64,
@@ -203,8 +143,8 @@ impl ser::Serializer for CellSerializer {
     fn serialize_map(self, _: Option<usize>) -> std::result::Result<Self::SerializeMap, NotACell> {
         Err(NotACell("a map does not fit a cell".into()))
     }
-    fn serialize_struct(self, _: &'static str, _: usize) -> std::result::Result<Self::SerializeStruct, NotACell> {
-        Err(NotACell("a nested struct does not fit a cell".into()))
+    fn serialize_struct(self, _: &'static str, len: usize) -> std::result::Result<StructCells, NotACell> {
+        Ok(StructCells(Vec::with_capacity(len)))
     }
     fn serialize_struct_variant(self, _: &'static str, _: u32, _: &'static str, _: usize) -> std::result::Result<Self::SerializeStructVariant, NotACell> {
         Err(NotACell("an enum with data does not fit a cell".into()))
@@ -217,16 +157,15 @@ pub fn to_table<T: Serialize + Default>(rows: &[T]) -> Result<Table> {
     let mut names: Vec<&'static str> = if rows.is_empty() { column_names::<T>() } else { Vec::new() };
     let mut columns: Vec<Vec<Cell>> = vec![Vec::new(); names.len()];
     for (i, row) in rows.iter().enumerate() {
-        let mut s = RowSerializer::default();
-        row.serialize(&mut s).map_err(|e| Error::input(format!("table row {}: {e}", i + 1)))?;
+        let cells = row_cells(row).map_err(|e| Error::input(format!("table row {}: {e}", i + 1)))?;
         if i == 0 {
-            names = s.cells.iter().map(|c| c.0).collect();
+            names = cells.iter().map(|c| c.0).collect();
             columns = vec![Vec::with_capacity(rows.len()); names.len()];
         }
-        if s.cells.len() != names.len() {
-            return Err(Error::input(format!("table row {}: {} fields where the first row has {}", i + 1, s.cells.len(), names.len())));
+        if cells.len() != names.len() {
+            return Err(Error::input(format!("table row {}: {} fields where the first row has {}", i + 1, cells.len(), names.len())));
         }
-        for (k, (_, c)) in s.cells.into_iter().enumerate() {
+        for (k, (_, c)) in cells.into_iter().enumerate() {
             columns[k].push(c);
         }
     }
@@ -242,18 +181,23 @@ pub fn to_table<T: Serialize + Default>(rows: &[T]) -> Result<Table> {
             Cell::I64(_) => t.i64(name, cells.iter().map(|c| match c { Cell::I64(v) => Ok(Some(*v)), Cell::Empty => Ok(None), _ => Err(mixed()) }).collect::<Result<_>>()?),
             Cell::Bool(_) => t.bool(name, cells.iter().map(|c| match c { Cell::Bool(v) => Ok(Some(*v)), Cell::Empty => Ok(None), _ => Err(mixed()) }).collect::<Result<_>>()?),
             Cell::Str(_) => t.str(name, cells.into_iter().map(|c| match c { Cell::Str(v) => Ok(Some(v)), Cell::Empty => Ok(None), _ => Err(mixed()) }).collect::<Result<_>>()?),
+            Cell::Row(_) => return Err(mixed()),
         };
     }
     Ok(t)
 }
 
+/// A row's fields as cells.
+fn row_cells<T: Serialize>(row: &T) -> std::result::Result<Vec<(&'static str, Cell)>, NotACell> {
+    match row.serialize(CellSerializer)? {
+        Cell::Row(cells) => Ok(cells),
+        _ => Err(NotACell("a table row must be a struct".into())),
+    }
+}
+
 /// The column names of row type `T`, in order.
 pub fn column_names<T: Serialize + Default>() -> Vec<&'static str> {
-    let mut s = RowSerializer::default();
-    match T::default().serialize(&mut s) {
-        Ok(()) => s.cells.into_iter().map(|c| c.0).collect(),
-        Err(_) => Vec::new(),
-    }
+    row_cells(&T::default()).map(|c| c.into_iter().map(|c| c.0).collect()).unwrap_or_default()
 }
 
 /// Whether the table at `path` has every column of row type `T` (its header is read, not the rows).
