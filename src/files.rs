@@ -2,8 +2,8 @@
 //! beside the target, then a rename, so that a crash never leaves a half-written result where a
 //! reader would take it for a complete one). Every error names the path and keeps the io cause.
 
-use std::io::Write;
-use std::path::Path;
+use std::io::{Read, Seek, Write};
+use std::path::{Path, PathBuf};
 
 use crate::error::{Error, Result};
 
@@ -46,7 +46,7 @@ pub fn write_atomic_with(path: &Path, write: impl FnOnce(&mut std::fs::File) -> 
     };
     create_dir_all(dir)?;
     let mut tmp = tempfile::Builder::new()
-        .prefix(".glidelab-")
+        .prefix(TEMP_PREFIX)
         .suffix(".part")
         .tempfile_in(dir)
         .map_err(|e| Error::io(dir, "cannot create a temporary file", e))?;
@@ -55,6 +55,66 @@ pub fn write_atomic_with(path: &Path, write: impl FnOnce(&mut std::fs::File) -> 
     set_readable(tmp.path(), 0o644);
     tmp.persist(path).map_err(|e| Error::io(path, "cannot move the result into place", e.error))?;
     Ok(())
+}
+
+/// How every temporary file glidelab writes begins: hidden, and never a name a reader looks for.
+pub const TEMP_PREFIX: &str = ".glidelab-";
+
+/// Removes the temporary files that writers killed mid-write left under `dir` (what a crash can
+/// leave: never a file at its final name, only these). Call it only while holding the folder's
+/// [`DirLock`], when no other writer is at work. Returns how many were removed.
+pub fn remove_stale_temporaries(dir: &Path) -> usize {
+    let mut n = 0;
+    let Ok(rd) = std::fs::read_dir(dir) else { return 0 };
+    for e in rd.flatten() {
+        let p = e.path();
+        let name = e.file_name().to_string_lossy().into_owned();
+        if p.is_dir() {
+            n += remove_stale_temporaries(&p);
+        } else if name.starts_with(TEMP_PREFIX) && name.contains(".part") && std::fs::remove_file(&p).is_ok() {
+            n += 1;
+        }
+    }
+    n
+}
+
+/// An output folder held by one glidelab process: an advisory lock on `.glidelab.lock` in it,
+/// released when this value is dropped or the process ends (killed or not).
+#[derive(Debug)]
+pub struct DirLock {
+    _file: std::fs::File,
+    pub path: PathBuf,
+}
+
+/// Takes the folder `dir` (creating it) for this process, or fails at once, naming the lock file
+/// and the process that holds it, when another glidelab is writing there.
+pub fn lock_dir(dir: &Path) -> Result<DirLock> {
+    create_dir_all(dir)?;
+    let path = dir.join(".glidelab.lock");
+    let mut f = std::fs::OpenOptions::new()
+        .create(true)
+        .truncate(false)
+        .read(true)
+        .write(true)
+        .open(&path)
+        .map_err(|e| Error::io(&path, "cannot open the lock file", e))?;
+    match f.try_lock() {
+        Ok(()) => {
+            let pid = std::process::id().to_string();
+            f.set_len(0).and_then(|_| f.rewind()).and_then(|_| f.write_all(pid.as_bytes())).map_err(|e| Error::io(&path, "cannot write the lock file", e))?;
+            Ok(DirLock { _file: f, path })
+        }
+        Err(std::fs::TryLockError::WouldBlock) => {
+            let mut holder = String::new();
+            let _ = f.read_to_string(&mut holder);
+            let who = if holder.trim().is_empty() { "another process".to_string() } else { format!("process {}", holder.trim()) };
+            Err(Error::file(
+                &path,
+                format!("{who} is writing to {}; wait until it has finished (glidelab runs one batch per output folder at a time)", dir.display()),
+            ))
+        }
+        Err(std::fs::TryLockError::Error(e)) => Err(Error::io(&path, "cannot lock", e)),
+    }
 }
 
 /// Gives a file or folder made by tempfile (private by default) the usual permissions.

@@ -75,10 +75,20 @@ fn write_png_svg(
     if let Some(d) = png.parent() {
         crate::files::create_dir_all(d)?;
     }
-    let tmp_png = stem.with_extension("png.part.png");
-    let tmp_svg = stem.with_extension("svg.part.svg");
-    png_draw(BitMapBackend::new(&tmp_png, size).into_drawing_area()).map_err(|e| err(&png, e))?;
-    svg_draw(SVGBackend::new(&tmp_svg, size).into_drawing_area()).map_err(|e| err(&svg, e))?;
+    // Hidden temporary names beside the targets (see files::TEMP_PREFIX), with the extensions
+    // plotters picks the format from.
+    let name = stem.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
+    let tmp_png = stem.with_file_name(format!("{}{name}.part.png", crate::files::TEMP_PREFIX));
+    let tmp_svg = stem.with_file_name(format!("{}{name}.part.svg", crate::files::TEMP_PREFIX));
+    let drawn = png_draw(BitMapBackend::new(&tmp_png, size).into_drawing_area())
+        .map_err(|e| err(&png, e))
+        .and_then(|_| svg_draw(SVGBackend::new(&tmp_svg, size).into_drawing_area()).map_err(|e| err(&svg, e)));
+    if let Err(e) = drawn {
+        // Nothing half-drawn stays behind (a full disk, a folder that cannot be written).
+        let _ = std::fs::remove_file(&tmp_png);
+        let _ = std::fs::remove_file(&tmp_svg);
+        return Err(e);
+    }
     crate::files::rename(&tmp_png, &png)?;
     crate::files::rename(&tmp_svg, &svg)?;
     Ok(())

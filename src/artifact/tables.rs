@@ -154,6 +154,9 @@ impl SummaryRow {
     /// the count, mean and sample standard deviation (polars' group-by), sorted by wing set, phase
     /// name, m0 and r_p1.
     pub fn summarise(segments: &[SegmentRow]) -> Result<Vec<SummaryRow>> {
+        if !segments.iter().any(|r| r.steady) {
+            return Ok(Vec::new());
+        }
         let pe = |e: PolarsError| Error::polars("summary table", e);
         let mut aggs = vec![len().alias("n")];
         for c in SUMMARISED {
@@ -211,5 +214,8 @@ mod tests {
         assert!((s[0].speed_m_s_mean.unwrap() - 0.25).abs() < 1e-12);
         assert!((s[0].speed_m_s_sd.unwrap() - 0.5f64.sqrt() / 10.0).abs() < 1e-12);
         assert_eq!(s[0].pitch_deg_mean, None);
+        // No steady row (every trial failed, or none settled): an empty summary, not an error.
+        assert_eq!(SummaryRow::summarise(&[row("c", 9.0, false)]).unwrap(), vec![]);
+        assert_eq!(SummaryRow::summarise(&[]).unwrap(), vec![]);
     }
 }

@@ -42,14 +42,16 @@ pub struct TrackRow {
     pub quality: Quality,
 }
 
-/// Writes a track as CSV (or Parquet, by extension), and the other format beside it.
+/// Writes a track as CSV (or Parquet, by extension), and the other format beside it. The other
+/// format is written first: the file at `path`, which a rerun checks before it reuses the track,
+/// is there only when both are complete.
 pub fn write_track(rows: &[TrackRow], path: &Path) -> Result<()> {
-    write_rows(rows, path)?;
     let other = match table::Format::of(path)? {
         table::Format::Csv => path.with_extension("parquet"),
         table::Format::Parquet => path.with_extension("csv"),
     };
-    write_rows(rows, &other)
+    write_rows(rows, &other)?;
+    write_rows(rows, path)
 }
 
 /// Reads a track written by [`write_track`] (CSV or Parquet); errors name the file and line.

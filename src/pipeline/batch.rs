@@ -17,7 +17,7 @@ use crate::calib::{self, CalibOptions};
 use crate::camera::PlaneCamera;
 use crate::campaign::Campaign;
 use crate::error::{Error, Result};
-use crate::files;
+use crate::files::{self, DirLock};
 use crate::model::GliderFile;
 use crate::table::write_rows;
 
@@ -109,11 +109,24 @@ pub fn segment_rows(c: &Campaign, trials: &[TrialOutput]) -> Vec<SegmentRow> {
     rows
 }
 
+/// Takes the output folder for this process (one batch per folder at a time) and removes what
+/// writers killed mid-write left there.
+pub(super) fn hold(out: &OutputDir) -> Result<DirLock> {
+    let lock = files::lock_dir(out.path())?;
+    files::remove_stale_temporaries(out.path());
+    Ok(lock)
+}
+
 /// Runs the whole campaign and hands on every result.
 pub fn batch(c: &Campaign, opts: &BatchOptions) -> Result<BatchResult> {
+    let _lock = hold(&OutputDir::new(&opts.out))?;
+    batch_held(c, opts)
+}
+
+/// [`batch`], for a caller that holds the output folder.
+pub(super) fn batch_held(c: &Campaign, opts: &BatchOptions) -> Result<BatchResult> {
     let started = Instant::now();
     let out = OutputDir::new(&opts.out);
-    files::create_dir_all(out.path())?;
     let (cam, calibration) = calibrate_once(c, &out, opts.force)?;
     let glider = GliderFile::load(&c.glider_path())?;
     let ctx = TrialContext {

@@ -6,7 +6,7 @@ use std::path::PathBuf;
 
 use serde::Serialize;
 
-use super::batch::{batch, BatchOptions, BatchResult, BatchSummary};
+use super::batch::{batch_held, hold, BatchOptions, BatchResult, BatchSummary};
 use crate::artifact::{OutputDir, SegmentRow};
 use crate::campaign::Campaign;
 use crate::error::Result;
@@ -49,8 +49,9 @@ pub fn identify_wings(c: &Campaign, out: &OutputDir, prior: &GliderFile, segment
 
 /// Runs batch, identification and the report for a campaign.
 pub fn run(c: &Campaign, opts: &BatchOptions) -> Result<RunSummary> {
-    let BatchResult { summary, trials, segments, summary_rows } = batch(c, opts)?;
     let out = OutputDir::new(&opts.out);
+    let _lock = hold(&out)?;
+    let BatchResult { summary, trials, segments, summary_rows } = batch_held(c, opts)?;
     let prior = GliderFile::load(&c.glider_path())?;
     let truth = c.truth_glider().map(|p| GliderFile::load(&p)).transpose()?;
     let wings = identify_wings(c, &out, &prior, &segments)?;
