@@ -6,7 +6,7 @@ CARGO ?= cargo
 SYSTEM_PACKAGES := libopencv-dev clang libclang-dev pkg-config
 RUN := $(CARGO) run --quiet --bin glidelab --
 
-.PHONY: all deps build demo report-check test bench clean
+.PHONY: all deps build demo report-check test bench fuzz clean
 
 all: build
 
@@ -49,6 +49,19 @@ test: deps
 
 bench: deps
 	$(CARGO) bench
+
+# Coverage-guided fuzzing of every parser of user input (cargo-fuzz, nightly Rust): each target
+# FUZZ_SECONDS (default 10 minutes) from its seed corpus (fuzz/seeds/); what it grows goes to
+# fuzz/corpus/, what it finds to fuzz/artifacts/ (copy a fixed finding into fuzz/regressions/, which
+# `make test` replays with the seeds). FUZZ_TARGETS picks targets.
+FUZZ_SECONDS ?= 600
+FUZZ_TARGETS ?= glider_toml campaign_toml synth_spec board_toml onboard_log camera_yaml track_table measurements units
+fuzz: deps
+	@command -v cargo-fuzz >/dev/null || $(CARGO) install cargo-fuzz
+	cd fuzz && for t in $(FUZZ_TARGETS); do \
+	  mkdir -p corpus/$$t && \
+	  $(CARGO) +nightly fuzz run --dev $$t corpus/$$t seeds/$$t -- -max_total_time=$(FUZZ_SECONDS) -rss_limit_mb=4096 -timeout=10 || exit 1; \
+	done
 
 clean:
 	$(CARGO) clean

@@ -83,6 +83,10 @@ pub fn parse_quantity(text: &str, dim: Dim) -> Result<f64> {
         .ok_or_else(|| Error::input(format!("'{text}': unknown unit '{unit}' for a {dim}")))
 }
 
+/// The most values a range may hold (a scan over a million values of one control is already more
+/// than anyone waits for; the limit keeps a typo from asking for terabytes).
+pub const MAX_RANGE_COUNT: usize = 1_000_000;
+
 /// A closed range `A:B:N` of N evenly spaced values (N = 1 gives A alone).
 pub fn parse_range(text: &str, dim: Dim) -> Result<Vec<f64>> {
     let parts: Vec<&str> = text.split(':').collect();
@@ -97,6 +101,7 @@ pub fn parse_range(text: &str, dim: Dim) -> Result<Vec<f64>> {
         .map_err(|_| Error::input(format!("'{text}': the count '{}' is not a positive whole number", parts[2])))?;
     match n {
         0 => Err(Error::input(format!("'{text}': the count must be at least 1"))),
+        n if n > MAX_RANGE_COUNT => Err(Error::input(format!("'{text}': at most {MAX_RANGE_COUNT} values in a range"))),
         1 => Ok(vec![a]),
         _ => Ok((0..n).map(|i| a + (b - a) * i as f64 / (n - 1) as f64).collect()),
     }
@@ -143,6 +148,7 @@ mod tests {
         assert!(parse_quantity("abc", Dim::Mass).unwrap_err().to_string().contains("not a number"));
         assert!(parse_range("1:2", Dim::Mass).is_err());
         assert!(parse_range("1:2:0", Dim::Mass).is_err());
+        assert!(parse_range("1:2:99999999999999", Dim::Mass).unwrap_err().to_string().contains("at most"));
     }
 
     #[test]

@@ -167,3 +167,49 @@ fn a_full_disk_fails_by_name_and_leaves_nothing_incomplete() {
     }
     assert!(failures >= 1, "no disk size made the batch fail");
 }
+
+fn copy_dir(from: &Path, to: &Path) {
+    std::fs::create_dir_all(to).unwrap();
+    for e in std::fs::read_dir(from).unwrap().flatten() {
+        let p = e.path();
+        if p.is_dir() {
+            copy_dir(&p, &to.join(e.file_name()));
+        } else {
+            std::fs::copy(&p, to.join(e.file_name())).unwrap();
+        }
+    }
+}
+
+/// An empty file and a text file where videos should be: both trials fail, each naming its file,
+/// in a campaign folder whose name has spaces (and, on Unix, a byte that is not UTF-8, which
+/// OpenCV cannot open: the error shows the path).
+#[test]
+fn bad_videos_and_awkward_paths_fail_by_name() {
+    let c = campaign();
+    let root = common::tmp().join("robust-paths");
+    let _ = std::fs::remove_dir_all(&root);
+    let spaced = root.join("tank day 3");
+    copy_dir(&c, &spaced);
+    let campaign = glidelab::campaign::Campaign::load(&spaced).unwrap();
+    std::fs::write(&campaign.trials[0].video, b"").unwrap();
+    std::fs::write(&campaign.trials[1].video, b"this is not a video\n").unwrap();
+    let out = spaced.join("out put");
+    let o = batch(&spaced, &out);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let status: Vec<glidelab::artifact::TrialStatus> = glidelab::files::read_json(&out.join("status.json")).unwrap();
+    for (s, t) in status.iter().zip(&campaign.trials) {
+        let e = s.error.clone().unwrap_or_default();
+        assert!(!s.ok() && e.contains(&t.video.display().to_string()) && e.contains("cannot open this file as a video"), "{e}");
+    }
+    #[cfg(unix)]
+    {
+        use std::os::unix::ffi::OsStrExt;
+        let odd = root.join(std::ffi::OsStr::from_bytes(b"tank \xff"));
+        copy_dir(&c, &odd);
+        let o = batch(&odd, &root.join("odd-out"));
+        let err = String::from_utf8_lossy(&o.stderr).into_owned();
+        let status = std::fs::read_to_string(root.join("odd-out/status.json")).unwrap_or_default();
+        let said = format!("{err}{status}");
+        assert!(said.contains("not valid UTF-8") && said.contains("tank \u{fffd}"), "{said}");
+    }
+}

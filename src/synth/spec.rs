@@ -96,6 +96,9 @@ pub struct CampaignSpec {
     pub trials: Vec<TrialSpec>,
 }
 
+/// The most trials one spec may make (repeats included): a night of tank time is tens.
+pub const MAX_TRIALS: u64 = 10_000;
+
 /// A spec that passed every check, with its glider loaded.
 #[derive(Debug, Clone)]
 pub struct Campaign {
@@ -238,10 +241,15 @@ fn check(spec: &CampaignSpec, glider: &GliderFile) -> Vec<String> {
     if spec.trials.is_empty() {
         p.push("no [[trials]]".into());
     }
-    let mut ids: Vec<String> = spec.plan().into_iter().map(|t| t.trial_id).collect();
-    ids.sort();
-    for w in ids.windows(2).filter(|w| w[0] == w[1]) {
-        p.push(format!("two [[trials]] tables make the same trial {}: merge them and raise repeats", w[0]));
+    let planned: u64 = spec.trials.iter().map(|t| u64::from(t.repeats)).sum();
+    if planned > MAX_TRIALS {
+        p.push(format!("{planned} trials (repeats included): a campaign spec makes at most {MAX_TRIALS}"));
+    } else {
+        let mut ids: Vec<String> = spec.plan().into_iter().map(|t| t.trial_id).collect();
+        ids.sort();
+        for w in ids.windows(2).filter(|w| w[0] == w[1]) {
+            p.push(format!("two [[trials]] tables make the same trial {}: merge them and raise repeats", w[0]));
+        }
     }
     for (i, tr) in spec.trials.iter().enumerate() {
         let at = format!("trials[{i}] (wing {}, m0 {} kg, r_p1 {} m)", tr.wing, tr.m0_kg, tr.rp1_m);
