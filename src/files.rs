@@ -1,6 +1,9 @@
 //! Files on disk: reading text, making folders, renaming, and writing atomically (a temporary file
 //! beside the target, then a rename, so that a crash never leaves a half-written result where a
 //! reader would take it for a complete one). Every error names the path and keeps the io cause.
+//!
+//! Principal types and functions: [`write_atomic`] (and [`write_json`]), [`read_text`] and
+//! [`read_json`], and the [`DirLock`] of [`lock_dir`], which keeps one batch per output folder.
 
 use std::io::{Read, Seek, Write};
 use std::path::{Path, PathBuf};

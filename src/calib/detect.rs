@@ -10,6 +10,9 @@
 //!   follows the bow that lens distortion gives it) and intersecting the two. Cells hidden by the
 //!   image edge or by clutter simply drop out, so a partly visible board still gives its visible
 //!   intersections, with indices relative to the part found.
+//!
+//! Principal types: a [`Detection`] (pixels and board indices of the intersections found) from
+//! [`detect`], with the chessboard detector chosen by [`ChessMethod`].
 
 use opencv::core::{self as cvcore, Mat, Point, Point2f, Size, TermCriteria, Vector};
 use opencv::imgproc;

@@ -3,6 +3,9 @@
 //!
 //! The body velocity (v1, v3) is the velocity relative to the water; a slowly varying tank current
 //! `flow` (tank frame, m/s) moves the glider with the water but exerts no force of its own.
+//!
+//! Principal types: the [`State`] (position, pitch, body velocities, pitch rate), [`SimOptions`],
+//! and what [`simulate`] returns: [`Sample`]s and the [`StopReason`].
 
 use serde::Serialize;
 

@@ -1,5 +1,8 @@
 //! The force and moment terms of the sagittal-plane model, shared by the steady solver, the design
 //! inverse and the dynamics (model.md, "Hydrodynamics" and "Steady glide").
+//!
+//! Principal types: the [`Controls`] (net buoyancy and movable-mass position) and the [`Hydro`]
+//! forces and moment at a speed and angle of attack.
 
 use super::glider::Glider;
 

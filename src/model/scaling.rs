@@ -4,6 +4,9 @@
 //! lambda^2 and J2 as lambda^5; C_D and C_L stay, C_M scales as lambda. Steady angles are then the same
 //! at every scale and speeds grow as sqrt(lambda). The pitch damping K_q, which the steady glide does
 //! not see, is scaled as lambda^4.5 (a moment rho V L^4 q with V ~ sqrt(lambda)).
+//!
+//! Principal types: one [`ScaleRow`] per scale from [`scaling_table`], over [`scale_glider`] and
+//! [`scale_controls`].
 
 use serde::Serialize;
 use crate::error::{Error, Result};

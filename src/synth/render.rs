@@ -5,6 +5,9 @@
 //! point. Boards and the glider are textures in their own plane coordinates, looked up with
 //! `cv::remap` at those points, and the subpixels are averaged down (`INTER_AREA`). Lens distortion
 //! is therefore in the geometry itself, not painted on.
+//!
+//! Principal types: a [`RayGrid`] (every subpixel's ray), [`PlaneCoords`] (where the rays meet
+//! the glide plane), [`Texture`]s of boards and walls, and the glider's [`Sprite`] at a [`Pose2`].
 
 use opencv::core::{self as cvcore, Mat, Point, Point2d, Rect, Scalar, Size, Vector, CV_32F};
 use opencv::imgproc;

@@ -1,5 +1,9 @@
 //! The campaign spec (TOML) of `glidelab synth`: camera, plane, tank, board, noise and trials.
 //! Everything is checked before any rendering starts.
+//!
+//! Principal types: the [`CampaignSpec`] (with its [`CameraSpec`], [`PlaneSpec`], [`TankSpec`],
+//! [`CalibrationSpec`], [`NoiseSpec`] and [`TrialSpec`]s), checked into a [`Campaign`] by
+//! [`load_campaign`], and each trial to make as a [`TrialPlan`].
 
 use std::path::{Path, PathBuf};
 

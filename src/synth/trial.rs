@@ -1,6 +1,9 @@
 //! One simulated tank trial: release at rest just under the surface, the glide down, the turn at the
 //! programmed depth (the pump reverses m0 and the actuator moves the mass at finite rates), the glide
 //! up, until the glider meets the surface, the floor or a wall. Random tank currents perturb it.
+//!
+//! Principal types: the dense [`TrialRun`] of [`simulate_trial`], its [`Phase`]s, and the
+//! [`SteadyTruth`] of each phase.
 
 use rand::Rng;
 use rand_distr::{Distribution, StandardNormal};
