@@ -245,3 +245,21 @@ fn the_fps_flag_overrides_the_container() {
     let e = track_video(video, cam, &TrackOptions { fps: Some(-1.0), ..Default::default() }).unwrap_err().to_string();
     assert!(e.contains("--fps"), "{e}");
 }
+
+/// Dropped and repeated frames (tests/data/dropped-frames/README.md): every row's time is its
+/// frame's true time from the container's timestamps, and the summary says what it found.
+#[test]
+fn dropped_and_repeated_frames_keep_their_true_times() {
+    let dir = Path::new("tests/data/dropped-frames");
+    let cam = glidelab::camera::PlaneCamera::read(&dir.join("camera.yaml")).unwrap();
+    let (rows, summary) = track_video(&dir.join("video.mkv"), &cam, &TrackOptions { fps: Some(15.0), ..Default::default() }).unwrap();
+    let mut kept: Vec<usize> = (0..220).filter(|i| !(150..160).contains(i)).collect();
+    kept.insert(kept.iter().position(|&i| i == 200).unwrap(), 200);
+    assert_eq!(rows.len(), kept.len());
+    let worst = rows.iter().zip(&kept).map(|(r, &i)| (r.t_s - i as f64 / 15.0).abs()).fold(0.0, f64::max);
+    assert!(worst < 1.5e-3, "times off by up to {worst} s");
+    let note = summary.timing.expect("the uneven timestamps are reported");
+    assert!(note.contains("1 gaps") && note.contains("1 repeated"), "{note}");
+    assert!(summary.truncated.is_none(), "{:?}", summary.truncated);
+    assert!(rows.iter().filter(|r| r.quality == Quality::Ok).count() > 180);
+}

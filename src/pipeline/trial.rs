@@ -68,8 +68,8 @@ fn trial_steps(ctx: &TrialContext, t: &TrialEntry, out: &mut TrialOutput) -> Res
     } else {
         let opts = TrackOptions { snapshots: Some(ctx.out.snapshots(&t.trial_id)), ..ctx.track.clone() };
         let (rows, summary) = track_video(&t.video, ctx.camera, &opts)?;
-        if let Some(tr) = &summary.truncated {
-            status.warnings.push(format!("{}: {tr}", t.video.display()));
+        for note in summary.truncated.iter().chain(&summary.timing) {
+            status.warnings.push(format!("{}: {note}", t.video.display()));
         }
         status.track_seconds = Some(summary.seconds);
         write_track(&rows, &track_path)?;

@@ -92,6 +92,9 @@ pub struct TrackSummary {
     pub out_of_view: usize,
     /// Set when the video ended before the container said it would, or a frame failed to decode.
     pub truncated: Option<String>,
+    /// Set when the frames' timestamps do not fall on the nominal rate (variable frame rate,
+    /// dropped or repeated frames) and the rows' times were taken from the timestamps.
+    pub timing: Option<String>,
     pub background: String,
     pub seconds: f64,
     pub frames_per_second: f64,

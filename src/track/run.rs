@@ -12,7 +12,7 @@ use opencv::{imgcodecs, videoio};
 
 use super::background::{frame_gain, median_background};
 use super::tracker::Tracker;
-use super::video::{open_video, peak_rss_mb, to_grey};
+use super::video::{open_video, peak_rss_mb, timestamp_times, to_grey};
 use super::{PlaneMap, TrackOptions, TrackSummary};
 use crate::artifact::{Quality, TrackRow};
 use crate::camera::PlaneCamera;
@@ -64,11 +64,12 @@ pub fn track_video(path: &Path, cam: &PlaneCamera, opts: &TrackOptions) -> Resul
     let mut rows = Vec::with_capacity(count.unwrap_or(1024));
     let mut gains = Vec::new();
     let mut truncated = None;
+    let mut stamps: Vec<Option<f64>> = Vec::with_capacity(count.unwrap_or(1024));
     let mut n = 0usize;
     // Decoding runs on its own thread, a few frames ahead of the tracking, so that on a machine with
     // two cores the tracking hides behind the decoding. Frames go round between the two threads
     // through a fixed set of buffers, so memory stays constant.
-    let (full_tx, full_rx) = std::sync::mpsc::sync_channel::<std::result::Result<Mat, opencv::Error>>(3);
+    let (full_tx, full_rx) = std::sync::mpsc::sync_channel::<std::result::Result<(Mat, Option<f64>), opencv::Error>>(3);
     let (free_tx, free_rx) = std::sync::mpsc::channel::<Mat>();
     for _ in 0..5 {
         let _ = free_tx.send(Mat::default());
@@ -78,7 +79,9 @@ pub fn track_video(path: &Path, cam: &PlaneCamera, opts: &TrackOptions) -> Resul
             while let Ok(mut m) = free_rx.recv() {
                 match cap.read(&mut m) {
                     Ok(true) if !m.empty() => {
-                        if full_tx.send(Ok(m)).is_err() {
+                        // The container's timestamp of this frame (ms), where the backend has one.
+                        let ms = cap.get(videoio::CAP_PROP_POS_MSEC).ok().filter(|v| v.is_finite());
+                        if full_tx.send(Ok((m, ms))).is_err() {
                             break;
                         }
                     }
@@ -93,7 +96,10 @@ pub fn track_video(path: &Path, cam: &PlaneCamera, opts: &TrackOptions) -> Resul
         let (full_rx, free_tx) = (full_rx, free_tx);
         for item in full_rx.iter() {
             let frame = match item {
-                Ok(f) => f,
+                Ok((f, ms)) => {
+                    stamps.push(ms);
+                    f
+                }
                 Err(e) => {
                     truncated = Some(format!("frame {n} could not be decoded ({e}); tracked frames 0 to {}", n.saturating_sub(1)));
                     break;
@@ -138,7 +144,17 @@ pub fn track_video(path: &Path, cam: &PlaneCamera, opts: &TrackOptions) -> Resul
     if n == 0 {
         return Err(Error::file(path, "no frame of this video can be decoded"));
     }
-    if truncated.is_none() {
+    // Variable frame rate, dropped or repeated frames: the container's timestamps say when each
+    // frame was taken, where they do not fall on the nominal rate.
+    let timing = timestamp_times(fps, &stamps[..rows.len().min(stamps.len())]).map(|(times, note)| {
+        for (r, t) in rows.iter_mut().zip(times) {
+            r.t_s = t;
+        }
+        note
+    });
+    // A container's frame count is its duration times the nominal rate: with uneven timestamps it
+    // says nothing about the file's end.
+    if truncated.is_none() && timing.is_none() {
         if let Some(c) = count {
             // Containers often miscount by a frame; more than that means the file ends early.
             if n + 1 < c {
@@ -170,6 +186,7 @@ pub fn track_video(path: &Path, cam: &PlaneCamera, opts: &TrackOptions) -> Resul
         fps,
         frames_in_container: count,
         frames_read: n,
+        timing,
         ok: tally(Quality::Ok),
         partial: tally(Quality::Partial),
         occluded: tally(Quality::Occluded),

@@ -204,7 +204,7 @@ fn run(cli: &Cli) -> Result<()> {
             }
             println!("{}: {} frames at {} fps tracked in {:.1} s ({:.0} frames/s)", video.display(), s.frames_read, s.fps, s.seconds, s.frames_per_second);
             println!("  ok {}, partial {}, occluded {}, lost {}, out of view {}", s.ok, s.partial, s.occluded, s.lost, s.out_of_view);
-            if let Some(t) = &s.truncated {
+            for t in s.truncated.iter().chain(&s.timing) {
                 println!("  warning: {t}");
             }
             println!("  track written to {}", output.display());
