@@ -252,7 +252,8 @@ fn the_fps_flag_overrides_the_container() {
 fn dropped_and_repeated_frames_keep_their_true_times() {
     let dir = Path::new("tests/data/dropped-frames");
     let cam = glidelab::camera::PlaneCamera::read(&dir.join("camera.yaml")).unwrap();
-    let (rows, summary) = track_video(&dir.join("video.mkv"), &cam, &TrackOptions { fps: Some(15.0), ..Default::default() }).unwrap();
+    let (rows, summary) = track_video(&dir.join("video.mkv"), &cam, &TrackOptions::default()).unwrap();
+    assert_eq!(summary.fps, 15.0);
     let mut kept: Vec<usize> = (0..220).filter(|i| !(150..160).contains(i)).collect();
     kept.insert(kept.iter().position(|&i| i == 200).unwrap(), 200);
     assert_eq!(rows.len(), kept.len());

@@ -50,7 +50,7 @@ pub use video::{decode_only, open_video, peak_rss_mb};
 
 #[derive(Debug, Clone)]
 pub struct TrackOptions {
-    /// Frame rate to use instead of the container's.
+    /// Frame rate to use instead of the container's (and instead of its timestamps).
     pub fps: Option<f64>,
     /// Body pitch minus the pitch of the silhouette's principal axis (deg).
     pub pitch_offset_deg: f64,

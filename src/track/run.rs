@@ -146,7 +146,9 @@ pub fn track_video(path: &Path, cam: &PlaneCamera, opts: &TrackOptions) -> Resul
     }
     // Variable frame rate, dropped or repeated frames: the container's timestamps say when each
     // frame was taken, where they do not fall on the nominal rate.
-    let timing = timestamp_times(fps, &stamps[..rows.len().min(stamps.len())]).map(|(times, note)| {
+    // (Unless the user gave the frame rate: then the container is not to be trusted.)
+    let trusted = if opts.fps.is_none() { &stamps[..rows.len().min(stamps.len())] } else { &[][..] };
+    let timing = timestamp_times(fps, trusted).map(|(times, note)| {
         for (r, t) in rows.iter_mut().zip(times) {
             r.t_s = t;
         }

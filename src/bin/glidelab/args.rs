@@ -182,7 +182,8 @@ pub enum Command {
         /// Output track (CSV or Parquet; the other format is written beside it).
         #[arg(short, long)]
         output: PathBuf,
-        /// Frame rate, when the container's is wrong or missing (frames per second).
+        /// Frame rate, when the container's is wrong or missing (frames per second); the container's
+        /// timestamps are then not used either.
         #[arg(long)]
         fps: Option<f64>,
         /// Body pitch minus the pitch of the silhouette's principal axis (deg).
