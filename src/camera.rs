@@ -52,6 +52,12 @@ pub struct PlanePose {
 
 
 impl Intrinsics {
+    /// From OpenCV's camera matrix (3 x 3, row by row) and distortion coefficients (5 or 8).
+    pub fn from_opencv(width_px: u32, height_px: u32, k: &[f64], d: &[f64]) -> Self {
+        let mut intr = Intrinsics { width_px, height_px, fx_px: k[0], fy_px: k[4], cx_px: k[2], cy_px: k[5], distortion: [0.0; 5], rational: [0.0; 3] };
+        intr.set_coefficients(d);
+        intr
+    }
     pub fn camera_matrix(&self) -> Mat {
         Mat::from_slice_2d(&[[self.fx_px, 0.0, self.cx_px], [0.0, self.fy_px, self.cy_px], [0.0, 0.0, 1.0]])
             .expect("a 3x3 matrix")
@@ -270,17 +276,7 @@ pub fn read_camera_yaml(path: &Path) -> Result<(Intrinsics, Option<PlanePose>)> 
             format!("distortion_coefficients has {} values; glidelab reads 4, 5 (k1 k2 p1 p2 k3) or 8 (the rational model)", d.len()),
         ));
     }
-    let mut intr = Intrinsics {
-        width_px: int("image_width")?,
-        height_px: int("image_height")?,
-        fx_px: k[0],
-        fy_px: k[4],
-        cx_px: k[2],
-        cy_px: k[5],
-        distortion: [0.0; 5],
-        rational: [0.0; 3],
-    };
-    intr.set_coefficients(&d);
+    let intr = Intrinsics::from_opencv(int("image_width")?, int("image_height")?, &k, &d);
     let has_plane = fs.get("plane_rvec").map(|n| !n.is_none().unwrap_or(true)).unwrap_or(false);
     let pose = if has_plane {
         let r = read_vec(&fs, "plane_rvec", 3, path)?;

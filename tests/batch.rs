@@ -115,24 +115,11 @@ fn a_rerun_reuses_every_track_and_a_touched_video_is_tracked_again() {
     assert_eq!(third.tracks_reused, 2);
 }
 
-fn copy_dir(from: &Path, to: &Path) {
-    std::fs::create_dir_all(to).unwrap();
-    for e in std::fs::read_dir(from).unwrap() {
-        let e = e.unwrap();
-        let p = e.path();
-        if p.is_dir() {
-            copy_dir(&p, &to.join(e.file_name()));
-        } else {
-            std::fs::copy(&p, to.join(e.file_name())).unwrap();
-        }
-    }
-}
-
 #[test]
 fn a_corrupted_video_and_a_broken_log_fail_alone() {
     let dir = common::tmp().join("batch-broken");
     let _ = std::fs::remove_dir_all(&dir);
-    copy_dir(three(), &dir);
+    common::copy_dir(three(), &dir);
     let c = Campaign::load(&dir).unwrap();
     // Trial 0: the video's header overwritten. Trial 2: a non-numeric pressure in its log.
     let mut bytes = std::fs::read(&c.trials[0].video).unwrap();

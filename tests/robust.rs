@@ -8,7 +8,6 @@ mod common;
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
-use std::time::Duration;
 
 const BIN: &str = env!("CARGO_BIN_EXE_glidelab");
 
@@ -168,17 +167,6 @@ fn a_full_disk_fails_by_name_and_leaves_nothing_incomplete() {
     assert!(failures >= 1, "no disk size made the batch fail");
 }
 
-fn copy_dir(from: &Path, to: &Path) {
-    std::fs::create_dir_all(to).unwrap();
-    for e in std::fs::read_dir(from).unwrap().flatten() {
-        let p = e.path();
-        if p.is_dir() {
-            copy_dir(&p, &to.join(e.file_name()));
-        } else {
-            std::fs::copy(&p, to.join(e.file_name())).unwrap();
-        }
-    }
-}
 
 /// An empty file and a text file where videos should be: both trials fail, each naming its file,
 /// in a campaign folder whose name has spaces (and, on Unix, a byte that is not UTF-8, which
@@ -189,7 +177,7 @@ fn bad_videos_and_awkward_paths_fail_by_name() {
     let root = common::tmp().join("robust-paths");
     let _ = std::fs::remove_dir_all(&root);
     let spaced = root.join("tank day 3");
-    copy_dir(&c, &spaced);
+    common::copy_dir(&c, &spaced);
     let campaign = glidelab::campaign::Campaign::load(&spaced).unwrap();
     std::fs::write(&campaign.trials[0].video, b"").unwrap();
     std::fs::write(&campaign.trials[1].video, b"this is not a video\n").unwrap();
@@ -205,7 +193,7 @@ fn bad_videos_and_awkward_paths_fail_by_name() {
     {
         use std::os::unix::ffi::OsStrExt;
         let odd = root.join(std::ffi::OsStr::from_bytes(b"tank \xff"));
-        copy_dir(&c, &odd);
+        common::copy_dir(&c, &odd);
         let o = batch(&odd, &root.join("odd-out"));
         let err = String::from_utf8_lossy(&o.stderr).into_owned();
         let status = std::fs::read_to_string(root.join("odd-out/status.json")).unwrap_or_default();

@@ -238,18 +238,8 @@ fn run_calibration(
         ?;
     let kv: Vec<f64> = k.data_typed::<f64>()?.to_vec();
     let dv: Vec<f64> = dist.reshape(1, 1)?.try_clone()?.data_typed::<f64>()?.to_vec();
-    let mut intr = Intrinsics {
-        width_px: size.width as u32,
-        height_px: size.height as u32,
-        fx_px: kv[0],
-        fy_px: kv[4],
-        cx_px: kv[2],
-        cy_px: kv[5],
-        distortion: [0.0; 5],
-        rational: [0.0; 3],
-    };
     // Five coefficients, or eight with CALIB_RATIONAL_MODEL.
-    intr.set_coefficients(&dv);
+    let intr = Intrinsics::from_opencv(size.width as u32, size.height as u32, &kv, &dv);
     let mut poses = Vec::new();
     for (r, t) in rvecs.iter().zip(tvecs.iter()) {
         poses.push(PlanePose { rvec: mat3(&r)?, tvec: mat3(&t)? });
