@@ -3,6 +3,8 @@
 //! seed corpora and every regression input, so that CI replays both in seconds. A body may fail
 //! with an error (that is the point); it must never panic, hang or allocate without bound.
 
+#![allow(dead_code)] // each fuzz target uses one body; the corpus replay uses them all
+
 use std::path::PathBuf;
 use std::sync::OnceLock;
 
