@@ -57,12 +57,6 @@ pub struct BatchResult {
     pub summary_rows: Vec<SummaryRow>,
 }
 
-impl BatchResult {
-    pub fn statuses(&self) -> Vec<TrialStatus> {
-        self.trials.iter().map(|t| t.status.clone()).collect()
-    }
-}
-
 /// Calibrates once (or reuses camera.yaml and calibration.json when newer than their inputs).
 fn calibrate_once(c: &Campaign, out: &OutputDir, force: bool) -> Result<(PlaneCamera, CalibrationReport)> {
     let (cam_path, rep_path) = (out.camera(), out.calibration_report());
