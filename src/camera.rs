@@ -235,10 +235,31 @@ pub fn write_camera_yaml(path: &Path, k: &Intrinsics, pose: Option<&PlanePose>, 
     crate::files::write_atomic(path, text.as_bytes())
 }
 
+/// The most values a matrix of a camera file holds (a 3 x 3 camera matrix, eight coefficients,
+/// a pose; with room to spare).
+const MAX_MATRIX_VALUES: i64 = 64;
+
 fn read_vec(fs: &cvcore::FileStorage, name: &str, n: usize, path: &Path) -> Result<Vec<f64>> {
     let node = fs.get(name).map_err(|e| Error::file(path, format!("{name}: {e}")))?;
     if node.is_none().unwrap_or(true) {
         return Err(Error::file(path, format!("missing entry '{name}'")));
+    }
+    // OpenCV allocates a matrix of the size the file states before it reads the data, so a
+    // damaged `rows` or `cols` would ask for gigabytes: check them first.
+    let dim = |key: &str| -> Option<i64> {
+        let n = node.get(key).ok()?;
+        n.is_int().ok()?.then(|| n.to_i32().ok().map(i64::from)).flatten()
+    };
+    let (rows, cols) = (dim("rows"), dim("cols"));
+    if node.is_map().unwrap_or(false) && !matches!((rows, cols), (Some(r), Some(c)) if r > 0 && c > 0 && r * c <= MAX_MATRIX_VALUES) {
+        return Err(Error::file(
+            path,
+            format!(
+                "{name}: rows and cols must be whole numbers with at most {MAX_MATRIX_VALUES} values in all (found {} x {})",
+                rows.map_or("?".into(), |r| r.to_string()),
+                cols.map_or("?".into(), |c| c.to_string())
+            ),
+        ));
     }
     let m = node.mat().map_err(|e| Error::file(path, format!("{name}: not a matrix: {e}")))?;
     let mut m64 = Mat::default();

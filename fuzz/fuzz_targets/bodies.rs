@@ -102,6 +102,12 @@ pub fn camera_yaml(data: &[u8]) {
 /// A track (CSV, or Parquet when the input starts with Parquet's magic), as `segment` and a
 /// batch's reuse read it; then segmented.
 pub fn track_table(data: &[u8]) {
+    // Under libFuzzer a panic aborts before glidelab can catch it, and polars' Parquet reader
+    // panics on damaged files (read_frame turns that into an error, which the corpus replay
+    // checks): fuzz the CSV path there.
+    if cfg!(fuzzing) && data.starts_with(b"PAR1") {
+        return;
+    }
     let name = if data.starts_with(b"PAR1") { "track.parquet" } else { "track.csv" };
     let p = file(name, data);
     if let Ok(rows) = glidelab::artifact::read_track(&p) {

@@ -91,9 +91,18 @@ pub fn read_frame(path: &Path) -> Result<DataFrame> {
             .with_has_header(true)
             .try_into_reader_with_file_path(Some(path.to_path_buf()))
             .and_then(|r| r.finish()),
-        Format::Parquet => std::fs::File::open(path)
-            .map_err(PolarsError::from)
-            .and_then(|f| ParquetReader::new(f).finish()),
+        Format::Parquet => {
+            // polars' Parquet reader panics on some damaged files (an index past the end of a
+            // page, found by fuzzing): that is a damaged file, not a crash of glidelab.
+            let read = std::panic::catch_unwind(|| std::fs::File::open(path).map_err(PolarsError::from).and_then(|f| ParquetReader::new(f).finish()));
+            match read {
+                Ok(r) => r,
+                Err(panic) => {
+                    let why = panic.downcast_ref::<String>().cloned().or_else(|| panic.downcast_ref::<&str>().map(|s| s.to_string())).unwrap_or_default();
+                    return Err(Error::file(path, format!("damaged Parquet file: the reader failed ({why})")));
+                }
+            }
+        }
     };
     res.map_err(|e| Error::polars(format!("{}: cannot read the table", path.display()), e))
 }
