@@ -16,7 +16,8 @@ fn every_corpus_input_parses_or_fails_cleanly() {
             let dir = Path::new("fuzz").join(set).join(name);
             let Ok(rd) = std::fs::read_dir(&dir) else { continue };
             for e in rd.flatten() {
-                let data = std::fs::read(e.path()).unwrap();
+                // (A running fuzzer may remove an input of its corpus meanwhile.)
+                let Ok(data) = std::fs::read(e.path()) else { continue };
                 let ok = std::panic::catch_unwind(|| body(&data)).is_ok();
                 assert!(ok, "{name}: {} panicked", e.path().display());
                 replayed += 1;
