@@ -280,6 +280,12 @@ pub fn read_camera_yaml(path: &Path) -> Result<(Intrinsics, Option<PlanePose>)> 
     if !path.exists() {
         return Err(Error::file(path, "no such camera file"));
     }
+    // OpenCV 4.6's YAML parser never returns on some damaged files (found by fuzzing: a second
+    // `%YAML` directive after the document marker): a directive belongs on the first line only.
+    let bytes = std::fs::read(path).map_err(|e| Error::io(path, "cannot read", e))?;
+    if bytes.split(|&b| b == b'\n').skip(1).any(|line| line.windows(5).any(|w| w == b"%YAML")) {
+        return Err(Error::file(path, "not a camera file: a %YAML directive after the first line"));
+    }
     let fs = cvcore::FileStorage::new(crate::error::utf8(&path)?, cvcore::FileStorage_READ, "")
         .map_err(|e| Error::file(path, format!("not an OpenCV FileStorage file: {e}")))?;
     let int = |name: &str| -> Result<u32> {
