@@ -235,44 +235,82 @@ pub fn write_camera_yaml(path: &Path, k: &Intrinsics, pose: Option<&PlanePose>, 
     crate::files::write_atomic(path, text.as_bytes())
 }
 
-/// The most values a matrix of a camera file holds (a 3 x 3 camera matrix, eight coefficients,
-/// a pose; with room to spare).
-const MAX_MATRIX_VALUES: i64 = 64;
+/// The top-level entries of an OpenCV FileStorage YAML file, in the layout OpenCV and glidelab
+/// write camera files in: scalars (`key: value`) and matrices (`key: !!opencv-matrix` with `rows`,
+/// `cols`, `dt` and `data: [ ... ]`, the data possibly over several lines). Read here rather than
+/// by OpenCV's FileStorage, whose YAML parser (OpenCV 4.6) never returns on some damaged files
+/// (found by fuzzing). Anything else in the file (nested maps, sequences) is passed over.
+#[derive(Debug, Default)]
+struct YamlEntries {
+    scalars: std::collections::HashMap<String, String>,
+    matrices: std::collections::HashMap<String, Vec<f64>>,
+}
 
-fn read_vec(fs: &cvcore::FileStorage, name: &str, n: usize, path: &Path) -> Result<Vec<f64>> {
-    let node = fs.get(name).map_err(|e| Error::file(path, format!("{name}: {e}")))?;
-    if node.is_none().unwrap_or(true) {
-        return Err(Error::file(path, format!("missing entry '{name}'")));
+fn parse_opencv_yaml(text: &str, path: &Path) -> Result<YamlEntries> {
+    let mut lines = text.lines().enumerate().peekable();
+    match lines.peek() {
+        Some((_, l)) if l.starts_with("%YAML") => {}
+        _ => return Err(Error::file(path, "not an OpenCV FileStorage YAML file (it does not start with %YAML)")),
     }
-    // OpenCV allocates a matrix of the size the file states before it reads the data, so a
-    // damaged `rows` or `cols` would ask for gigabytes: check them first.
-    let dim = |key: &str| -> Option<i64> {
-        let n = node.get(key).ok()?;
-        n.is_int().ok()?.then(|| n.to_i32().ok().map(i64::from)).flatten()
-    };
-    let (rows, cols) = (dim("rows"), dim("cols"));
-    if node.is_map().unwrap_or(false) && !matches!((rows, cols), (Some(r), Some(c)) if r > 0 && c > 0 && r * c <= MAX_MATRIX_VALUES) {
-        return Err(Error::file(
-            path,
-            format!(
-                "{name}: rows and cols must be whole numbers with at most {MAX_MATRIX_VALUES} values in all (found {} x {})",
-                rows.map_or("?".into(), |r| r.to_string()),
-                cols.map_or("?".into(), |c| c.to_string())
-            ),
-        ));
+    let mut out = YamlEntries::default();
+    while let Some((i, line)) = lines.next() {
+        let t = line.trim_end();
+        if i == 0 || t.is_empty() || t.starts_with('#') || t == "---" || t == "..." || t.starts_with(char::is_whitespace) {
+            continue;
+        }
+        let Some((key, rest)) = t.split_once(':') else {
+            return Err(Error::line(path, i + 1, format!("expected `key: value`, found {t:?}")));
+        };
+        let key = key.trim().to_string();
+        if rest.trim() != "!!opencv-matrix" {
+            out.scalars.insert(key, rest.trim().trim_matches('"').to_string());
+            continue;
+        }
+        // The matrix's indented fields.
+        let (mut rows, mut cols, mut data): (Option<usize>, Option<usize>, Option<String>) = (None, None, None);
+        while let Some((j, l)) = lines.next_if(|(_, l)| l.starts_with(char::is_whitespace)) {
+            let Some((field, value)) = l.trim().split_once(':') else { continue };
+            let number = |v: &str| v.trim().parse::<usize>().map_err(|_| Error::line(path, j + 1, format!("{key}.{field}: {:?} is not a whole number", v.trim())));
+            match field.trim() {
+                "rows" => rows = Some(number(value)?),
+                "cols" => cols = Some(number(value)?),
+                "data" => {
+                    let mut d = value.trim().to_string();
+                    while !d.contains(']') {
+                        match lines.next_if(|(_, l)| l.starts_with(char::is_whitespace)) {
+                            Some((_, more)) => d.push_str(more),
+                            None => return Err(Error::line(path, j + 1, format!("{key}.data: no closing ]"))),
+                        }
+                    }
+                    data = Some(d);
+                }
+                _ => {}
+            }
+        }
+        let (Some(r), Some(c), Some(d)) = (rows, cols, data) else {
+            return Err(Error::line(path, i + 1, format!("{key}: a matrix needs rows, cols and data")));
+        };
+        let inner = d.trim().trim_start_matches('[').split(']').next().unwrap_or("");
+        let values: Vec<f64> = inner
+            .split(',')
+            .map(str::trim)
+            .filter(|v| !v.is_empty())
+            .map(|v| v.parse::<f64>().map_err(|_| Error::line(path, i + 1, format!("{key}.data: {v:?} is not a number"))))
+            .collect::<Result<_>>()?;
+        if r.checked_mul(c) != Some(values.len()) {
+            return Err(Error::line(path, i + 1, format!("{key}: {r} x {c} matrix with {} values", values.len())));
+        }
+        out.matrices.insert(key, values);
     }
-    let m = node.mat().map_err(|e| Error::file(path, format!("{name}: not a matrix: {e}")))?;
-    let mut m64 = Mat::default();
-    m.convert_to(&mut m64, cvcore::CV_64F, 1.0, 0.0).map_err(|e| Error::file(path, format!("{name}: {e}")))?;
-    let v: Vec<f64> = m64
-        .reshape(1, 1)
-        .and_then(|r| r.try_clone())
-        .and_then(|r| r.data_typed::<f64>().map(|d| d.to_vec()))
-        .map_err(|e| Error::file(path, format!("{name}: {e}")))?;
+    Ok(out)
+}
+
+fn read_vec(entries: &YamlEntries, name: &str, n: usize, path: &Path) -> Result<Vec<f64>> {
+    let v = entries.matrices.get(name).ok_or_else(|| Error::file(path, format!("missing entry '{name}'")))?;
     if v.len() < n {
         return Err(Error::file(path, format!("'{name}' has {} values, expected {n}", v.len())));
     }
-    Ok(v)
+    Ok(v.clone())
 }
 
 /// Reads a camera YAML (OpenCV FileStorage layout); the plane pose if it has one.
@@ -280,23 +318,14 @@ pub fn read_camera_yaml(path: &Path) -> Result<(Intrinsics, Option<PlanePose>)> 
     if !path.exists() {
         return Err(Error::file(path, "no such camera file"));
     }
-    // OpenCV 4.6's YAML parser never returns on some damaged files (found by fuzzing: a second
-    // `%YAML` directive after the document marker): a directive belongs on the first line only.
-    let bytes = std::fs::read(path).map_err(|e| Error::io(path, "cannot read", e))?;
-    if bytes.split(|&b| b == b'\n').skip(1).any(|line| line.windows(5).any(|w| w == b"%YAML")) {
-        return Err(Error::file(path, "not a camera file: a %YAML directive after the first line"));
-    }
-    let fs = cvcore::FileStorage::new(crate::error::utf8(&path)?, cvcore::FileStorage_READ, "")
-        .map_err(|e| Error::file(path, format!("not an OpenCV FileStorage file: {e}")))?;
+    let text = String::from_utf8_lossy(&std::fs::read(path).map_err(|e| Error::io(path, "cannot read", e))?).into_owned();
+    let entries = parse_opencv_yaml(&text, path)?;
     let int = |name: &str| -> Result<u32> {
-        let node = fs.get(name).map_err(|e| Error::file(path, e.to_string()))?;
-        if node.is_none().unwrap_or(true) {
-            return Err(Error::file(path, format!("missing entry '{name}'")));
-        }
-        node.to_i32().map(|v| v as u32).map_err(|e| Error::file(path, format!("{name}: {e}")))
+        let v = entries.scalars.get(name).ok_or_else(|| Error::file(path, format!("missing entry '{name}'")))?;
+        v.parse::<u32>().map_err(|_| Error::file(path, format!("{name}: {v:?} is not a whole number")))
     };
-    let k = read_vec(&fs, "camera_matrix", 9, path)?;
-    let d = read_vec(&fs, "distortion_coefficients", 4, path)?;
+    let k = read_vec(&entries, "camera_matrix", 9, path)?;
+    let d = read_vec(&entries, "distortion_coefficients", 4, path)?;
     if ![4, 5, 8].contains(&d.len()) {
         return Err(Error::file(
             path,
@@ -304,10 +333,9 @@ pub fn read_camera_yaml(path: &Path) -> Result<(Intrinsics, Option<PlanePose>)> 
         ));
     }
     let intr = Intrinsics::from_opencv(int("image_width")?, int("image_height")?, &k, &d);
-    let has_plane = fs.get("plane_rvec").map(|n| !n.is_none().unwrap_or(true)).unwrap_or(false);
-    let pose = if has_plane {
-        let r = read_vec(&fs, "plane_rvec", 3, path)?;
-        let t = read_vec(&fs, "plane_tvec", 3, path)?;
+    let pose = if entries.matrices.contains_key("plane_rvec") {
+        let r = read_vec(&entries, "plane_rvec", 3, path)?;
+        let t = read_vec(&entries, "plane_tvec", 3, path)?;
         Some(PlanePose { rvec: [r[0], r[1], r[2]], tvec: [t[0], t[1], t[2]] })
     } else {
         None

@@ -110,8 +110,11 @@ fn no_string_errors_lost_paths_or_second_opencv_converters() {
     rust_files(Path::new("src"), &mut files);
     for f in &files {
         let text = std::fs::read_to_string(f).unwrap();
-        for bad in [", String>", "fn cv(", "to_str().unwrap_or_default()"] {
+        for bad in ["fn cv(", "to_str().unwrap_or_default()"] {
             assert!(!text.contains(bad), "{} has {bad:?}", f.display());
+        }
+        for (i, l) in text.lines().enumerate() {
+            assert!(!(l.contains("Result<") && l.contains(", String>")), "{}:{}: a Result with a String error: {l}", f.display(), i + 1);
         }
     }
 }
