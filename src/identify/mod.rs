@@ -24,3 +24,16 @@ mod steady;
 pub use measurements::{load_measurements, measurements_from_segments, parse_fit, Measurement, PitchSource};
 pub use report::{describe, identified_glider_toml, write_identification};
 pub use steady::{equation_error, identify, t975, IdentifyOptions};
+
+use std::path::Path;
+
+use crate::artifact::{Identification, SegmentRow};
+use crate::error::Result;
+use crate::model::GliderFile;
+
+/// What `glidelab run` identifies for wing set `wing`: every coefficient, from the steady rows of
+/// segments.csv (`path`, for errors naming its lines), with the pitch from video, else log.
+pub fn identify_from_segments(path: &Path, rows: &[SegmentRow], prior: &GliderFile, wing: &str) -> Result<Identification> {
+    let data = measurements_from_segments(path, rows, wing, PitchSource::Any)?;
+    identify(prior, wing, &data, &IdentifyOptions::default())
+}

@@ -11,7 +11,7 @@ use crate::artifact::{OutputDir, SegmentRow};
 use crate::campaign::Campaign;
 use crate::error::Result;
 use crate::files;
-use crate::identify::{identify, measurements_from_segments, write_identification, IdentifyOptions, PitchSource};
+use crate::identify::{identify_from_segments, write_identification};
 use crate::model::GliderFile;
 use crate::report::{self, ReportData, TrialData, WingResult};
 
@@ -32,9 +32,7 @@ pub fn identify_wings(c: &Campaign, out: &OutputDir, prior: &GliderFile, segment
     let mut wings = Vec::new();
     let mut all = prior.clone();
     for w in &c.file.wings {
-        let res = measurements_from_segments(&out.segments(), segments, w, PitchSource::Any)
-            .and_then(|d| identify(prior, w, &d, &IdentifyOptions::default()));
-        match res {
+        match identify_from_segments(&out.segments(), segments, prior, w) {
             Ok(id) => {
                 write_identification(&out.identified_glider(w), prior, &id, "segments.csv")?;
                 all.wings.insert(w.clone(), id.wing_set());

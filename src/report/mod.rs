@@ -18,7 +18,7 @@ use crate::artifact::{CalibrationReport, Identification, OutputDir, SegmentResul
 use crate::campaign::Campaign;
 use crate::error::{Error, Result};
 use crate::files;
-use crate::identify::{identify, measurements_from_segments, IdentifyOptions, PitchSource};
+use crate::identify::identify_from_segments;
 use crate::model::GliderFile;
 use crate::onboard::{read_log, OnboardLog};
 use crate::table::read_rows;
@@ -111,9 +111,7 @@ impl<'a> ReportData<'a> {
                 WingResult { wing: w.clone(), identification: Some(files::read_json(&p)?), error: None }
             } else {
                 // No report: say why the wing set cannot be identified, as `run` did.
-                let why = measurements_from_segments(&out.segments(), &segments, w, PitchSource::Any)
-                    .and_then(|d| identify(&prior, w, &d, &IdentifyOptions::default()));
-                let error = match why {
+                let error = match identify_from_segments(&out.segments(), &segments, &prior, w) {
                     Err(e) => e.chain(),
                     Ok(_) => format!("no identification report {} (glidelab run or glidelab identify writes it)", p.display()),
                 };
