@@ -11,12 +11,17 @@ use std::process::{Command, Stdio};
 
 const BIN: &str = env!("CARGO_BIN_EXE_glidelab");
 
+/// The tests' campaign, made once per test process (the tests run in parallel and must not write
+/// its spec or folder at the same time).
 fn campaign() -> PathBuf {
-    let dir = common::tmp().join("robust-campaign");
-    if !dir.join("trials.csv").is_file() {
+    static DIR: std::sync::OnceLock<PathBuf> = std::sync::OnceLock::new();
+    DIR.get_or_init(|| {
+        let dir = common::tmp().join("robust-campaign");
+        let _ = std::fs::remove_dir_all(&dir);
         common::make(&common::variant("robust", |t| t), &dir);
-    }
-    dir
+        dir
+    })
+    .clone()
 }
 
 fn batch(campaign: &Path, out: &Path) -> std::process::Output {
