@@ -72,6 +72,87 @@ pub struct Identification {
     /// How long the fit took (left out of the report file, so that reruns write the same bytes).
     #[serde(default)]
     pub seconds: f64,
+    /// "steady" or "trajectory".
+    #[serde(default = "steady_method")]
+    pub method: String,
+    /// How the standard errors and intervals were computed, in plain words.
+    #[serde(default)]
+    pub interval_method: String,
+    /// What the trajectory method adds.
+    #[serde(default)]
+    pub trajectory: Option<TrajectoryReport>,
+}
+
+fn steady_method() -> String {
+    "steady".into()
+}
+
+/// What the trajectory method adds to an [`Identification`]: the body parameters only the
+/// transient shows, each trial's nuisance parameters and fit ([`TrialFit`]), and the trials it
+/// could not use ([`SkippedTrial`]).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct TrajectoryReport {
+    /// Added masses and pitch damping, fitted or held at the file's values.
+    pub body: Vec<Coefficient>,
+    pub trials: Vec<TrialFit>,
+    pub skipped: Vec<SkippedTrial>,
+    /// Measurements left out as outliers (more than 5 sigma from the simulation).
+    pub outliers: usize,
+    /// Standard errors of the fitted parameters (order of `fitted`, then the fitted body
+    /// parameters) from the Cramer-Rao bound, which takes the residuals as white: for comparison
+    /// with the intervals given.
+    pub crb_se: Vec<f64>,
+    /// The names of `crb_se`, in order.
+    pub crb_names: Vec<String>,
+    /// Longest integration step of the simulation (s).
+    pub integration_step_s: f64,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct SkippedTrial {
+    pub trial_id: String,
+    pub reason: String,
+}
+
+/// One trial of a trajectory fit: its nuisance parameters, the scatter of its residuals per
+/// channel, the leave-this-trial-out prediction, and the simulated trajectory (about 5 Hz).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct TrialFit {
+    pub trial_id: String,
+    pub m0_kg: f64,
+    pub rp1_m: f64,
+    pub release_s: f64,
+    pub release_x_m: f64,
+    pub release_z_m: f64,
+    pub release_pitch_deg: f64,
+    pub current_u_mm_s: f64,
+    pub current_u_se_mm_s: f64,
+    pub current_w_mm_s: f64,
+    pub current_w_se_mm_s: f64,
+    /// Fitted turn time, where the controls are a step (no pump or actuator in the log).
+    pub turn_s: Option<f64>,
+    /// Fitted end of the pump's run, where the controls come from the log.
+    pub pump_end_s: Option<f64>,
+    pub measurements: usize,
+    pub outliers: usize,
+    /// RMS residual per channel (mm for positions and depths, deg for pitch).
+    pub rms: Vec<ChannelRms>,
+    /// RMS of the residuals when this trial is predicted by the coefficients identified without
+    /// it (only its release and current fitted), per channel.
+    pub loo_rms: Vec<ChannelRms>,
+    pub warnings: Vec<String>,
+    /// Simulated (t s, x m, z m, pitch deg) with the identified parameters.
+    pub simulated: Vec<[f64; 4]>,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ChannelRms {
+    pub channel: String,
+    pub unit: String,
+    /// Mean of the residuals (simulated - measured): a bias shows here.
+    pub mean: f64,
+    pub rms: f64,
+    pub count: usize,
 }
 
 impl Identification {

@@ -23,7 +23,7 @@ mod track;
 
 use std::path::{Path, PathBuf};
 
-pub use identification::{Coefficient, Identification, LeaveOneOut, TrialResidual};
+pub use identification::{ChannelRms, Coefficient, Identification, LeaveOneOut, SkippedTrial, TrajectoryReport, TrialFit, TrialResidual};
 pub use segment::{Alignment, Est, PhaseSegment, SegmentResult, Steady};
 pub use status::{CalibrationReport, Status, TrialStatus};
 pub use tables::{Phase, SegmentRow, SummaryRow};
@@ -83,6 +83,14 @@ impl OutputDir {
     /// The identification report of wing set `wing`.
     pub fn identification(&self, wing: &str) -> PathBuf {
         self.identified().join(format!("{wing}.json"))
+    }
+    /// The glider file with wing set `wing` identified by the trajectory method.
+    pub fn identified_trajectory_glider(&self, wing: &str) -> PathBuf {
+        self.identified().join(format!("{wing}-trajectory.toml"))
+    }
+    /// The trajectory method's identification report of wing set `wing`.
+    pub fn trajectory_identification(&self, wing: &str) -> PathBuf {
+        self.identified().join(format!("{wing}-trajectory.json"))
     }
     /// The glider file with every identified wing set.
     pub fn identified_all(&self) -> PathBuf {

@@ -17,13 +17,16 @@
 //! summary.csv by [`load_measurements`]), [`IdentifyOptions`], and the report
 //! [`Identification`](crate::artifact::Identification) that every method returns.
 
+mod identifiability;
 mod measurements;
 mod report;
 mod steady;
+pub mod trajectory;
 
 pub use measurements::{load_measurements, measurements_from_segments, parse_fit, Measurement, PitchSource};
 pub use report::{describe, identified_glider_toml, write_identification};
 pub use steady::{equation_error, identify, t975, IdentifyOptions};
+pub use trajectory::{identify_campaign, identify_trajectory, load_trials, parse_trajectory_fit, TrajectoryOptions};
 
 use std::path::Path;
 

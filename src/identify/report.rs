@@ -9,15 +9,30 @@ use crate::model::GliderFile;
 pub fn identified_glider_toml(file: &GliderFile, id: &Identification, source: &str) -> String {
     let mut f = file.clone();
     f.wings.insert(id.wing.clone(), id.wing_set());
+    let body: Vec<_> = id.trajectory.iter().flat_map(|t| t.body.iter().filter(|c| c.fitted)).collect();
+    for c in &body {
+        match c.name.as_str() {
+            "added_mass_axial_kg" => f.body.added_mass_axial_kg = c.value,
+            "added_mass_normal_kg" => f.body.added_mass_normal_kg = c.value,
+            "pitch_damping_n_m_s" => f.body.pitch_damping_n_m_s = c.value,
+            _ => {}
+        }
+    }
+    let what = match &id.trajectory {
+        Some(t) => format!("{} whole trajectories (trajectory method)", t.trials.len()),
+        None => format!("{} steady glides", id.measurements),
+    };
     let mut head = format!(
-        "# Wing set {:?} identified by glidelab from {source}\n# {} steady glides at {} settings; chi^2/dof = {:.3}{}\n",
+        "# Wing set {:?} identified by glidelab from {source}\n# {what} at {} settings; chi^2/dof = {:.3}{}\n",
         id.wing,
-        id.measurements,
         id.settings,
         id.chi2_per_dof,
         if id.covariance_scaled { " (standard errors scaled by its root)" } else { "" }
     );
-    for c in id.coefficients.iter().filter(|c| c.fitted) {
+    if !body.is_empty() {
+        head.push_str("# the body's added masses and pitch damping were identified too (they apply to every wing set)\n");
+    }
+    for c in id.coefficients.iter().filter(|c| c.fitted).chain(body.iter().copied()) {
         head.push_str(&format!("# {:<10} {:>12.6} +- {:.6}  (95 % CI {:.6} to {:.6})\n", c.name, c.value, c.se, c.ci_low, c.ci_high));
     }
     head.push('\n');
@@ -26,10 +41,14 @@ pub fn identified_glider_toml(file: &GliderFile, id: &Identification, source: &s
 
 /// A plain-text account of an identification, for the terminal and the report.
 pub fn describe(id: &Identification) -> String {
+    let what = match &id.trajectory {
+        Some(t) => format!("{} whole trajectories ({} left out)", t.trials.len(), t.skipped.len()),
+        None => format!("{} steady glides", id.measurements),
+    };
     let mut s = format!(
-        "wing {}: {} steady glides at {} settings, {} values, {} coefficients fitted (start: {}, {} iterations, {:.3} s)\n",
+        "wing {} ({} method): {what} at {} settings, {} values, {} parameters fitted (start: {}, {} iterations, {:.3} s)\n",
         id.wing,
-        id.measurements,
+        id.method,
         id.settings,
         id.residual_count,
         id.fitted.len(),
@@ -43,8 +62,12 @@ pub fn describe(id: &Identification) -> String {
         id.dof,
         if id.covariance_scaled { ": the scatter exceeds the standard errors, which are scaled up by its root" } else { "" }
     ));
-    s.push_str("  coefficient        value           se      95 % interval              file\n");
-    for c in &id.coefficients {
+    if !id.interval_method.is_empty() {
+        s.push_str(&format!("  intervals: {}\n", id.interval_method));
+    }
+    s.push_str("  parameter          value           se      95 % interval              file\n");
+    let body = id.trajectory.iter().flat_map(|t| t.body.iter().filter(|c| c.fitted));
+    for c in id.coefficients.iter().chain(body) {
         if c.fitted {
             s.push_str(&format!(
                 "  {:<10} {:>13.6} {:>12.6}   [{:>10.6}, {:>10.6}]   {:>10.6}\n",
@@ -66,6 +89,40 @@ pub fn describe(id: &Identification) -> String {
     }
     for u in &id.undetermined {
         s.push_str(&format!("  note: {u}\n"));
+    }
+    if let Some(t) = &id.trajectory {
+        if !t.crb_se.is_empty() {
+            let ratios: Vec<String> = t
+                .crb_names
+                .iter()
+                .zip(&t.crb_se)
+                .filter_map(|(n, crb)| {
+                    let c = id.coefficients.iter().chain(&t.body).find(|c| &c.name == n)?;
+                    Some(format!("{n} {:.1}", c.se / crb))
+                })
+                .collect();
+            s.push_str(&format!("  standard error over the Cramer-Rao bound (white residuals): {}\n", ratios.join(", ")));
+        }
+        for k in &t.skipped {
+            s.push_str(&format!("  left out: {}: {}\n", k.trial_id, k.reason));
+        }
+        for tr in t.trials.iter().filter(|tr| !tr.warnings.is_empty()) {
+            s.push_str(&format!("  warning: {}: {}\n", tr.trial_id, tr.warnings.join("; ")));
+        }
+        let loo: Vec<f64> = t.trials.iter().flat_map(|tr| tr.loo_rms.iter().filter(|c| c.channel == "z").map(|c| c.rms)).collect();
+        let fit: Vec<f64> = t.trials.iter().flat_map(|tr| tr.rms.iter().filter(|c| c.channel == "z").map(|c| c.rms)).collect();
+        if !loo.is_empty() {
+            let mean = |v: &[f64]| v.iter().sum::<f64>() / v.len() as f64;
+            s.push_str(&format!(
+                "  leave one trial out: depth predicted within {:.2} mm RMS (fitted: {:.2} mm), over {} trials\n",
+                mean(&loo),
+                mean(&fit),
+                loo.len()
+            ));
+        }
+        if t.outliers > 0 {
+            s.push_str(&format!("  {} measurements beyond 5 sigma were left out\n", t.outliers));
+        }
     }
     if let (Some(v), Some(g)) = (id.loo_rms_speed_pct, id.loo_rms_glide_angle_deg) {
         s.push_str(&format!(

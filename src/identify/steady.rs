@@ -12,6 +12,7 @@ use argmin::solver::linesearch::{condition::ArmijoCondition, BacktrackingLineSea
 use nalgebra::{DMatrix, DVector};
 use statrs::distribution::{ContinuousCDF, StudentsT};
 
+use super::identifiability::{estimate_notes, Identifiability};
 use super::Measurement;
 use crate::artifact::{Coefficient, Identification, LeaveOneOut, TrialResidual};
 use crate::error::{Error, Result};
@@ -283,28 +284,12 @@ pub fn identify(file: &GliderFile, wing: &str, data: &[Measurement], opts: &Iden
         return Err(Error::input(format!("wing {wing}: the measurements do not depend on {} at all", COEFFICIENT_NAMES[fit[k]])));
     }
     let js = DMatrix::from_fn(j.nrows(), j.ncols(), |r, c| j[(r, c)] / norms[c]);
-    let svd = js.clone().svd(false, true);
-    let mut order: Vec<usize> = (0..svd.singular_values.len()).collect();
-    order.sort_by(|&a, &b| svd.singular_values[b].total_cmp(&svd.singular_values[a]));
-    let sv: Vec<f64> = order.iter().map(|&k| svd.singular_values[k]).collect();
+    let svd = js.svd(false, true);
     let vt = svd.v_t.as_ref().ok_or_else(|| Error::input(format!("wing {wing}: the singular value decomposition gave no V^T")))?;
-    let mut undetermined = Vec::new();
-    for (rank, &k) in order.iter().enumerate() {
-        let ratio = svd.singular_values[k] / sv[0];
-        if ratio >= 1e-3 || rank == 0 {
-            continue;
-        }
-        let mut parts: Vec<(f64, usize)> = (0..fit.len()).map(|c| (vt[(k, c)], c)).filter(|(w, _)| w.abs() > 0.1).collect();
-        parts.sort_by(|a, b| b.0.abs().total_cmp(&a.0.abs()));
-        let combo: Vec<String> = parts.iter().map(|(w, c)| format!("{w:+.2} {}", COEFFICIENT_NAMES[fit[*c]])).collect();
-        undetermined.push(format!(
-            "the campaign cannot separate {}: the combination {} (each scaled by its sensitivity) is {:.0} times less determined than the best",
-            parts.iter().map(|(_, c)| COEFFICIENT_NAMES[fit[*c]]).collect::<Vec<_>>().join(" and "),
-            combo.join(" "),
-            1.0 / ratio
-        ));
-    }
-    if sv.last().copied().unwrap_or(0.0) < 1e-10 * sv[0] {
+    let names: Vec<&str> = fit.iter().map(|&i| COEFFICIENT_NAMES[i]).collect();
+    let ident = Identifiability::from_svd(&names, svd.singular_values.as_slice(), vt);
+    let (sv, mut undetermined) = (ident.singular_values, ident.notes);
+    if ident.singular {
         return Err(Error::input(format!("wing {wing}: the data cannot support this fit: {}", undetermined.join("; "))));
     }
     let jtj = j.transpose() * &j;
@@ -338,23 +323,8 @@ pub fn identify(file: &GliderFile, wing: &str, data: &[Measurement], opts: &Iden
             }
         })
         .collect();
-    let mut pairs = Vec::new();
-    for a in 0..fit.len() {
-        for b in a + 1..fit.len() {
-            if correlation[a][b].abs() > 0.99 {
-                pairs.push(format!("{} and {} ({:+.3})", COEFFICIENT_NAMES[fit[a]], COEFFICIENT_NAMES[fit[b]], correlation[a][b]));
-            }
-        }
-    }
-    if !pairs.is_empty() {
-        undetermined.push(format!(
-            "strongly correlated (|r| > 0.99), so the campaign determines combinations of them much better than each: {}",
-            pairs.join(", ")
-        ));
-    }
-    for c in coefficients.iter().filter(|c| c.fitted && c.ci_low < 0.0 && c.ci_high > 0.0) {
-        undetermined.push(format!("{} cannot be told from zero (95 % interval {:.4} to {:.4})", c.name, c.ci_low, c.ci_high));
-    }
+    let intervals: Vec<(f64, f64)> = coefficients.iter().filter(|c| c.fitted).map(|c| (c.ci_low, c.ci_high)).collect();
+    undetermined.extend(estimate_notes(&names, &correlation, &intervals));
     let residuals: Vec<TrialResidual> = data
         .iter()
         .zip(&pred)
@@ -421,6 +391,13 @@ pub fn identify(file: &GliderFile, wing: &str, data: &[Measurement], opts: &Iden
         leave_one_out: loo,
         residuals,
         seconds: started.elapsed().as_secs_f64(),
+        method: "steady".into(),
+        interval_method: if scaled {
+            format!("(J^T J)^-1 scaled by chi^2/dof = {chi2_dof:.2}, Student's t with {dof} dof")
+        } else {
+            "(J^T J)^-1 from the segments' standard errors, normal quantile".into()
+        },
+        trajectory: None,
     })
 }
 

@@ -72,12 +72,18 @@ impl State {
     }
 }
 
+/// The masses (m1, m3) that resist acceleration along and across the body axis: the displaced
+/// water, the excess mass m0 and the added mass in that direction.
+pub fn body_masses(g: &Glider, c: Controls) -> (f64, f64) {
+    let b = &g.body;
+    (b.displaced_mass_kg + c.m0_kg + b.added_mass_axial_kg, b.displaced_mass_kg + c.m0_kg + b.added_mass_normal_kg)
+}
+
 /// (dv1/dt, dv3/dt, dq/dt) at body velocity (v1, v3), pitch rate q and pitch theta.
 pub fn body_derivatives(g: &Glider, c: Controls, v1: f64, v3: f64, q: f64, theta: f64) -> [f64; 3] {
     let b = &g.body;
     let grav = g.env.gravity_m_s2;
-    let m1 = b.displaced_mass_kg + c.m0_kg + b.added_mass_axial_kg;
-    let m3 = b.displaced_mass_kg + c.m0_kg + b.added_mass_normal_kg;
+    let (m1, m3) = body_masses(g, c);
     let alpha = angle_of_attack(v1, v3);
     let h = g.hydro(v1.hypot(v3), alpha);
     let (sa, ca) = alpha.sin_cos();
@@ -120,8 +126,7 @@ pub fn rk4_step(g: &Glider, c: Controls, s: &State, flow: (f64, f64), dt: f64) -
 pub fn energy(g: &Glider, c: Controls, s: &State) -> f64 {
     let b = &g.body;
     let grav = g.env.gravity_m_s2;
-    let m1 = b.displaced_mass_kg + c.m0_kg + b.added_mass_axial_kg;
-    let m3 = b.displaced_mass_kg + c.m0_kg + b.added_mass_normal_kg;
+    let (m1, m3) = body_masses(g, c);
     let kinetic = 0.5 * (m1 * s.v1 * s.v1 + m3 * s.v3 * s.v3 + b.pitch_inertia_kg_m2 * s.q * s.q);
     // The gravity moment -g (A sin + B cos) derives from the potential g (B sin - A cos).
     let (st, ct) = s.theta.sin_cos();

@@ -1,5 +1,5 @@
 //! The whole pipeline in one call (`glidelab run`): the batch, the identification of every wing
-//! set from its steady glides, and the report, each handing its results on in memory and writing
+//! set by both methods (steady glides, whole trajectories), and the report, each handing its results on in memory and writing
 //! its artifacts on the way.
 
 use std::path::PathBuf;
@@ -11,7 +11,7 @@ use crate::artifact::{OutputDir, SegmentRow};
 use crate::campaign::Campaign;
 use crate::error::Result;
 use crate::files;
-use crate::identify::{identify_from_segments, write_identification};
+use crate::identify::{identify_campaign, identify_from_segments, write_identification};
 use crate::model::GliderFile;
 use crate::report::{self, ReportData, TrialData, WingResult};
 
@@ -24,26 +24,39 @@ pub struct RunSummary {
     pub truth: Option<GliderFile>,
 }
 
-/// Identifies every wing set of the campaign from segments.csv's rows, writing identified/<wing>
-/// .toml and .json and identified/glider.toml with all of them. A wing set that cannot be
-/// identified is reported with the reason; the others go on.
+/// Identifies every wing set of the campaign by both methods: from segments.csv's rows (the
+/// steady method, identified/<wing>.toml and .json, and identified/glider.toml with all of them)
+/// and from the whole trajectories in the output folder (identified/<wing>-trajectory.toml and
+/// .json). A wing set that a method cannot identify is reported with the reason; the rest go on.
 pub fn identify_wings(c: &Campaign, out: &OutputDir, prior: &GliderFile, segments: &[SegmentRow]) -> Result<Vec<WingResult>> {
     files::create_dir_all(&out.identified())?;
     let mut wings = Vec::new();
     let mut all = prior.clone();
     for w in &c.file.wings {
+        let mut r = WingResult { wing: w.clone(), identification: None, error: None, trajectory: None, trajectory_error: None };
         match identify_from_segments(&out.segments(), segments, prior, w) {
             Ok(id) => {
                 write_identification(&out.identified_glider(w), prior, &id, "segments.csv")?;
                 all.wings.insert(w.clone(), id.wing_set());
-                wings.push(WingResult { wing: w.clone(), identification: Some(id), error: None });
+                r.identification = Some(id);
             }
-            Err(e) => wings.push(WingResult { wing: w.clone(), identification: None, error: Some(e.chain()) }),
+            Err(e) => r.error = Some(e.chain()),
         }
+        match identify_campaign(c, out, prior, w, DEFAULT_FIT) {
+            Ok(id) => {
+                write_identification(&out.identified_trajectory_glider(w), prior, &id, "the tracked trajectories")?;
+                r.trajectory = Some(id);
+            }
+            Err(e) => r.trajectory_error = Some(e.chain()),
+        }
+        wings.push(r);
     }
     files::write_atomic(&out.identified_all(), all.to_toml().as_bytes())?;
     Ok(wings)
 }
+
+/// The coefficients both methods fit in `glidelab run`.
+const DEFAULT_FIT: &str = "cd0,cd_alpha2,cl0,cl_alpha,cm0,cm_alpha";
 
 /// Runs batch, identification and the report for a campaign.
 pub fn run(c: &Campaign, opts: &BatchOptions) -> Result<RunSummary> {

@@ -79,6 +79,17 @@ fn span(v: &[f64]) -> (f64, f64) {
     (lo - pad, hi + pad)
 }
 
+/// Speed (t, |dX/dt|) by central differences `k` samples either side, from (t, x, z) samples.
+fn differenced(p: &[(f64, f64, f64)], k: usize) -> Vec<(f64, f64, f64)> {
+    (k..p.len().saturating_sub(k))
+        .filter_map(|i| {
+            let (a, b) = (p[i - k], p[i + k]);
+            let dt = b.0 - a.0;
+            (dt > 0.0).then(|| (p[i].0, (b.1 - a.1).hypot(b.2 - a.2) / dt, 0.0))
+        })
+        .collect()
+}
+
 pub fn write_figures(d: &ReportData) -> Result<Figures> {
     let (c, out, prior, wings) = (d.campaign, d.out.path(), &d.prior, &d.wings);
     let mut figs = Figures::default();
@@ -188,8 +199,26 @@ pub fn write_figures(d: &ReportData) -> Result<Figures> {
             let pts: Vec<(f64, f64, f64)> = log.samples.iter().filter_map(|s| Some((al.to_video(s.t_s), s.depth_m? - al.depth_bias_m, 0.0))).collect();
             depth.series.push(Series { label: format!("log, aligned (offset {:.3} s)", al.offset_s), colour: palette(1), style: Style::Dashed, points: pts });
         }
+        let mut ps = vec![traj, depth];
+        let fit = wings.iter().filter_map(|w| w.trajectory.as_ref()?.trajectory.as_ref()).flat_map(|tr| tr.trials.iter()).find(|f| f.trial_id == t.trial_id);
+        if let Some(f) = fit {
+            let sim = &f.simulated;
+            let colour = palette(2);
+            ps[0].series.push(Series { label: "simulated, identified (trajectory method)".into(), colour, style: Style::Dashed, points: sim.iter().map(|p| (p[1], p[2], 0.0)).collect() });
+            ps[1].series.push(Series { label: "simulated".into(), colour, style: Style::Dashed, points: sim.iter().map(|p| (p[0], p[2], 0.0)).collect() });
+            let mut pitch = Panel { title: "pitch against video time".into(), x_label: "t (s)".into(), y_label: "pitch θ (deg)".into(), ..Default::default() };
+            let video_pitch: Vec<(f64, f64, f64)> = rows.iter().filter(|r| r.quality == Quality::Ok).filter_map(|r| Some((r.t_s, r.pitch_deg?, 0.0))).collect();
+            pitch.series.push(Series { label: "video".into(), colour: palette(0), style: Style::Line, points: video_pitch });
+            pitch.series.push(Series { label: "simulated".into(), colour, style: Style::Dashed, points: sim.iter().map(|p| (p[0], p[3], 0.0)).collect() });
+            let mut speed = Panel { title: "speed over ground against video time".into(), x_label: "t (s)".into(), y_label: "speed (m/s)".into(), ..Default::default() };
+            speed.series.push(Series { label: "video (differences over 1/3 s)".into(), colour: palette(0), style: Style::Line, points: differenced(&good, 5) });
+            let sim_pts: Vec<(f64, f64, f64)> = sim.iter().map(|p| (p[0], p[1], p[2])).collect();
+            speed.series.push(Series { label: "simulated".into(), colour, style: Style::Dashed, points: differenced(&sim_pts, 1) });
+            ps.push(pitch);
+            ps.push(speed);
+        }
         let name = format!("figures/trials/{}", t.trial_id);
-        panels(&out.join(&name), &format!("Trial {}", t.trial_id), &[traj, depth], 2, (560, 380))?;
+        panels(&out.join(&name), &format!("Trial {}", t.trial_id), &ps, 2, (560, 380))?;
         let snap = d.out.snapshots(&t.trial_id);
         figs.trials.push((t.trial_id.clone(), format!("{name}.png"), snap.is_file().then(|| format!("trials/{}/snapshots.png", t.trial_id))));
     }

@@ -5,7 +5,7 @@
 use maud::{html, Markup, PreEscaped, DOCTYPE};
 
 use super::figures::Figures;
-use super::ReportData;
+use super::{ReportData, WingResult};
 use crate::artifact::{Identification, Phase, SegmentRow, TrialStatus};
 use crate::model::COEFFICIENT_NAMES;
 
@@ -40,11 +40,24 @@ pub fn page(d: &ReportData, figs: &Figures) -> String {
                     (counts.steady_ascents) " steady ascents found."
                 } (NL)
                 h2 { "Identified coefficients" } (NL)
+                p.note {
+                    "Two methods. Steady: the steady segments' speed, glide angle and pitch against the steady solution. "
+                    "Trajectory: the dynamics integrated from each release with the logged controls and fitted to every tracked "
+                    "frame and log sample, the release transient included, with each trial's release and a constant current "
+                    "fitted beside the coefficients; its intervals come from the delete-one-trial jackknife."
+                } (NL)
                 @for w in &d.wings {
                     h3 { "Wing set " (w.wing) } (NL)
+                    (side_by_side(d, w))
+                    h4 { "Steady method" } (NL)
                     @match &w.identification {
                         None => { p.bad { "Not identified: " (w.error.as_deref().unwrap_or("")) } (NL) }
-                        Some(id) => { (coefficients(d, &w.wing, id)) }
+                        Some(id) => { (coefficients(d, &w.wing, id, &format!("identified/{}", w.wing))) }
+                    }
+                    h4 { "Trajectory method" } (NL)
+                    @match &w.trajectory {
+                        None => { p.bad { "Not identified: " (w.trajectory_error.as_deref().unwrap_or("")) } (NL) }
+                        Some(id) => { (coefficients(d, &w.wing, id, &format!("identified/{}-trajectory", w.wing))) }
                     }
                 }
                 h2 { "Model against experiment" } (NL)
@@ -76,16 +89,50 @@ pub fn page(d: &ReportData, figs: &Figures) -> String {
     markup.into_string()
 }
 
-/// A wing set's coefficients, with the truth beside them where the campaign carries it.
-fn coefficients(d: &ReportData, wing: &str, id: &Identification) -> Markup {
+/// Both methods' estimates of a wing set in one table, with the truth where known.
+fn side_by_side(d: &ReportData, w: &WingResult) -> Markup {
+    let truth = d.truth.as_ref().and_then(|t| t.wings.get(&w.wing)).map(|x| x.to_array());
+    let cell = |id: &Option<Identification>, i: usize| -> Markup {
+        match id.as_ref().map(|id| &id.coefficients[i]) {
+            Some(c) if c.fitted => {
+                let inside = truth.map(|t| c.ci_low <= t[i] && t[i] <= c.ci_high);
+                html! { td class=(match inside { Some(true) => "ok", Some(false) => "bad", None => "" }) { (format!("{:.5} [{:.5}, {:.5}]", c.value, c.ci_low, c.ci_high)) } }
+            }
+            Some(c) => html! { td { (format!("{:.5} (held)", c.value)) } },
+            None => html! { td { "–" } },
+        }
+    };
+    html! {
+        table {
+            tr { th.l { "coefficient" } th { "steady method [95 % interval]" } th { "trajectory method [95 % interval]" } @if truth.is_some() { th { "truth" } } } (NL)
+            @for (i, name) in COEFFICIENT_NAMES.iter().enumerate() {
+                tr {
+                    td.l { (name) } (cell(&w.identification, i)) (cell(&w.trajectory, i))
+                    @if let Some(t) = truth { td { (format!("{:.5}", t[i])) } }
+                } (NL)
+            }
+        } (NL)
+    }
+}
+
+/// One method's identification of a wing set, with the truth beside it where the campaign
+/// carries it; `stem` is the path of its files without extension.
+fn coefficients(d: &ReportData, wing: &str, id: &Identification, stem: &str) -> Markup {
     let truth = d.truth.as_ref().and_then(|t| t.wings.get(wing)).map(|x| x.to_array());
     html! {
-        p {
-            (id.measurements) " steady glides at " (id.settings) " settings; χ²/dof = " (format!("{:.3}", id.chi2_per_dof))
-            " (" (id.dof) " dof)" @if id.covariance_scaled { ", so the standard errors are scaled by its root" }
-            "; start from " (id.start_method) "; leave-one-setting-out prediction error " (num(id.loo_rms_speed_pct, 2))
-            " % in speed, " (num(id.loo_rms_glide_angle_deg, 3)) " deg in glide angle (RMS)."
-        } (NL)
+        @if let Some(t) = &id.trajectory {
+            p {
+                (t.trials.len()) " whole trajectories at " (id.settings) " settings (" (id.residual_count) " measured values); "
+                (t.skipped.len()) " trials left out; start from " (id.start_method) "; intervals: " (id.interval_method) "."
+            } (NL)
+        } @else {
+            p {
+                (id.measurements) " steady glides at " (id.settings) " settings; χ²/dof = " (format!("{:.3}", id.chi2_per_dof))
+                " (" (id.dof) " dof)" @if id.covariance_scaled { ", so the standard errors are scaled by its root" }
+                "; start from " (id.start_method) "; leave-one-setting-out prediction error " (num(id.loo_rms_speed_pct, 2))
+                " % in speed, " (num(id.loo_rms_glide_angle_deg, 3)) " deg in glide angle (RMS)."
+            } (NL)
+        }
         table {
             tr {
                 th.l { "coefficient" } th { "value" } th { "se" } th { "95 % interval" } th { "prior (file)" }
@@ -112,9 +159,25 @@ fn coefficients(d: &ReportData, wing: &str, id: &Identification) -> Markup {
         @for u in &id.undetermined {
             p.note { (u) } (NL)
         }
+        @if let Some(t) = &id.trajectory {
+            @for k in &t.skipped {
+                p.bad { "Left out: " (k.trial_id) ": " (k.reason) } (NL)
+            }
+            table {
+                tr { th.l { "trial" } th { "release (s)" } th { "current u, w (mm/s)" } th { "RMS x, z (mm)" } th { "RMS pitch (deg)" } th { "left out, predicted: RMS z (mm)" } } (NL)
+                @for tr in &t.trials {
+                    @let rms = |v: &[crate::artifact::ChannelRms], ch: &str| v.iter().find(|c| c.channel == ch).map(|c| format!("{:.2}", c.rms)).unwrap_or_else(|| "–".into());
+                    tr {
+                        td.l { (tr.trial_id) } td { (format!("{:.3}", tr.release_s)) }
+                        td { (format!("{:+.2} ± {:.2}, {:+.2} ± {:.2}", tr.current_u_mm_s, tr.current_u_se_mm_s, tr.current_w_mm_s, tr.current_w_se_mm_s)) }
+                        td { (rms(&tr.rms, "x")) ", " (rms(&tr.rms, "z")) } td { (rms(&tr.rms, "pitch")) } td { (rms(&tr.loo_rms, "z")) }
+                    } (NL)
+                }
+            } (NL)
+        }
         p.note {
-            "Glider file with this wing set: " a href={ "identified/" (wing) ".toml" } { "identified/" (wing) ".toml" }
-            " (use it with " code { "glidelab solve" } "); full report " a href={ "identified/" (wing) ".json" } { "identified/" (wing) ".json" } "."
+            "Glider file with this wing set: " a href={ (stem) ".toml" } { (stem) ".toml" }
+            " (use it with " code { "glidelab solve" } "); full report " a href={ (stem) ".json" } { (stem) ".json" } "."
         } (NL)
     }
 }

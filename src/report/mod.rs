@@ -23,12 +23,16 @@ use crate::model::GliderFile;
 use crate::onboard::{read_log, OnboardLog};
 use crate::table::read_rows;
 
-/// A wing set's identification, or why there is none.
+/// A wing set's identifications by both methods, or why there is none.
 #[derive(Debug, Clone, Serialize)]
 pub struct WingResult {
     pub wing: String,
+    /// The steady method's.
     pub identification: Option<Identification>,
     pub error: Option<String>,
+    /// The trajectory method's.
+    pub trajectory: Option<Identification>,
+    pub trajectory_error: Option<String>,
 }
 
 /// One trial's results, as the figures draw them (None for a trial that failed).
@@ -107,16 +111,23 @@ impl<'a> ReportData<'a> {
         let mut wings = Vec::new();
         for w in &campaign.file.wings {
             let p = out.identification(w);
-            wings.push(if p.is_file() {
-                WingResult { wing: w.clone(), identification: Some(files::read_json(&p)?), error: None }
+            let (identification, error) = if p.is_file() {
+                (Some(files::read_json(&p)?), None)
             } else {
                 // No report: say why the wing set cannot be identified, as `run` did.
                 let error = match identify_from_segments(&out.segments(), &segments, &prior, w) {
                     Err(e) => e.chain(),
                     Ok(_) => format!("no identification report {} (glidelab run or glidelab identify writes it)", p.display()),
                 };
-                WingResult { wing: w.clone(), identification: None, error: Some(error) }
-            });
+                (None, Some(error))
+            };
+            let tp = out.trajectory_identification(w);
+            let (trajectory, trajectory_error) = if tp.is_file() {
+                (Some(files::read_json(&tp)?), None)
+            } else {
+                (None, Some(format!("no trajectory identification report {} (glidelab run or glidelab identify --method trajectory writes it)", tp.display())))
+            };
+            wings.push(WingResult { wing: w.clone(), identification, error, trajectory, trajectory_error });
         }
         let truth = campaign.truth_glider().map(|p| GliderFile::load(&p)).transpose()?;
         Ok(ReportData { campaign, out, calibration, statuses, segments, summary, trials, wings, prior, truth })

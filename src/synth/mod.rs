@@ -16,6 +16,7 @@
 //! truth/steady.csv  truth/trials/<id>/frames.csv
 //! ```
 
+pub mod records;
 pub mod render;
 pub mod spec;
 pub mod trial;

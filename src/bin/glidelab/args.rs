@@ -8,6 +8,15 @@ use clap::{Args, Parser, Subcommand};
 use glidelab::calib::ChessMethod;
 use glidelab::error::Result;
 use glidelab::identify::PitchSource;
+
+/// Identification method.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum Method {
+    /// From the steady segments (speed, glide angle, pitch per steady glide).
+    Steady,
+    /// From whole trajectories: the dynamics fitted to every frame, release transient included.
+    Trajectory,
+}
 use glidelab::model::Controls;
 use glidelab::units::{parse_quantity, Dim};
 
@@ -209,17 +218,28 @@ pub enum Command {
     },
     /// A whole campaign: calibrate once, then track and segment every trial in parallel.
     Batch(JobArgs),
-    /// Identify drag, lift and moment coefficients of a wing set from steady glides.
+    /// Identify drag, lift and moment coefficients of a wing set: from steady glides (segments.csv)
+    /// or from whole trajectories (a batch output folder's tracks and the campaign's logs).
     Identify {
-        /// segments.csv (or summary.csv) from `glidelab batch`.
+        /// steady: the steady segments; trajectory: every tracked frame and log sample, transient included.
+        #[arg(long, value_enum, default_value_t = Method::Steady)]
+        method: Method,
+        /// segments.csv (or summary.csv) from `glidelab batch` (steady method).
+        #[arg(long, required_if_eq("method", "steady"))]
+        segments: Option<PathBuf>,
+        /// Campaign folder (trajectory method): trials.csv, the logs and campaign.toml.
+        #[arg(long, required_if_eq("method", "trajectory"))]
+        campaign: Option<PathBuf>,
+        /// The batch output folder with the tracks (trajectory method; default reports/<campaign name>).
         #[arg(long)]
-        segments: PathBuf,
+        tracks: Option<PathBuf>,
         #[command(flatten)]
         glider: GliderArgs,
-        /// Coefficients to fit (the others stay at the file's values).
+        /// Parameters to fit (the others stay at the file's values). The trajectory method can also
+        /// fit added_mass_axial_kg, added_mass_normal_kg and pitch_damping_n_m_s.
         #[arg(long, default_value = "cd0,cd_alpha2,cl0,cl_alpha,cm0,cm_alpha")]
         fit: String,
-        /// Pitch measurements to use.
+        /// Pitch measurements to use (steady method).
         #[arg(long, value_enum, default_value_t = PitchSource::Any)]
         pitch: PitchSource,
         /// Output glider file with the identified wing set (TOML); a JSON report is written beside it.

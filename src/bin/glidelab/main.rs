@@ -19,7 +19,7 @@ use glidelab::units::{parse_list, parse_range, Dim};
 mod args;
 mod print;
 
-use args::{Cli, Command, GliderArgs};
+use args::{Cli, Command, GliderArgs, Method};
 use print::{glide_line, GLIDE_HEADER};
 
 fn main() -> ExitCode {
@@ -235,12 +235,24 @@ fn run(cli: &Cli) -> Result<()> {
             }
             println!("results in {}: segments.csv, summary.csv, status.json", s.out.display());
         }
-        Command::Identify { segments, glider: ga, fit, pitch, output } => {
-            use glidelab::identify::{describe, identify, load_measurements, parse_fit, write_identification, IdentifyOptions};
+        Command::Identify { method, segments, campaign, tracks, glider: ga, fit, pitch, output } => {
+            use glidelab::identify::{describe, write_identification};
             let file = model::GliderFile::load(&ga.glider)?;
-            let data = load_measurements(segments, &ga.wing, *pitch)?;
-            let id = identify(&file, &ga.wing, &data, &IdentifyOptions { fit: parse_fit(fit)?, ..Default::default() })?;
-            write_identification(output, &file, &id, &segments.display().to_string())?;
+            let (id, source) = match method {
+                Method::Steady => {
+                    use glidelab::identify::{identify, load_measurements, parse_fit, IdentifyOptions};
+                    let segments = segments.as_ref().ok_or_else(|| Error::input("--segments is needed with --method steady"))?;
+                    let data = load_measurements(segments, &ga.wing, *pitch)?;
+                    (identify(&file, &ga.wing, &data, &IdentifyOptions { fit: parse_fit(fit)?, ..Default::default() })?, segments.display().to_string())
+                }
+                Method::Trajectory => {
+                    let campaign = campaign.as_ref().ok_or_else(|| Error::input("--campaign is needed with --method trajectory"))?;
+                    let c = Campaign::load(campaign)?;
+                    let out = OutputDir::new(tracks.clone().unwrap_or_else(|| PathBuf::from("reports").join(&c.file.name)));
+                    (glidelab::identify::identify_campaign(&c, &out, &file, &ga.wing, fit)?, format!("the trajectories in {}", out.path().display()))
+                }
+            };
+            write_identification(output, &file, &id, &source)?;
             if cli.json {
                 return print_json(&id);
             }

@@ -50,16 +50,41 @@ pub fn run(s: &RunSummary) {
         println!("  FAILED {id}: {e}");
     }
     for w in &s.wings {
-        let Some(id) = &w.identification else {
-            println!("wing {}: not identified: {}", w.wing, w.error.as_deref().unwrap_or(""));
-            continue;
-        };
-        println!("wing {}: {} steady glides at {} settings, chi^2/dof {:.2}", w.wing, id.measurements, id.settings, id.chi2_per_dof);
         let truth = s.truth.as_ref().and_then(|t| t.wings.get(&w.wing)).map(|x| x.to_array());
-        println!("  coefficient   identified     95 % interval             prior{}", if truth.is_some() { "       truth" } else { "" });
-        for (i, c) in id.coefficients.iter().enumerate() {
+        match (&w.identification, &w.error) {
+            (Some(id), _) => println!("wing {}, steady method: {} steady glides at {} settings, chi^2/dof {:.2}", w.wing, id.measurements, id.settings, id.chi2_per_dof),
+            (None, e) => println!("wing {}, steady method: not identified: {}", w.wing, e.as_deref().unwrap_or("")),
+        }
+        match (&w.trajectory, &w.trajectory_error) {
+            (Some(id), _) => println!(
+                "wing {}, trajectory method: {} trajectories ({} left out) at {} settings",
+                w.wing,
+                id.measurements,
+                id.trajectory.as_ref().map_or(0, |t| t.skipped.len()),
+                id.settings
+            ),
+            (None, e) => println!("wing {}, trajectory method: not identified: {}", w.wing, e.as_deref().unwrap_or("")),
+        }
+        if w.identification.is_none() && w.trajectory.is_none() {
+            continue;
+        }
+        let cell = |id: &Option<glidelab::artifact::Identification>, i: usize| match id {
+            Some(id) => {
+                let c = &id.coefficients[i];
+                format!("{:>10.5} [{:>9.5}, {:>9.5}]", c.value, c.ci_low, c.ci_high)
+            }
+            None => format!("{:>33}", "-"),
+        };
+        println!(
+            "  coefficient  {:<33}  {:<33}      prior{}",
+            "steady [95 % interval]",
+            "trajectory [95 % interval]",
+            if truth.is_some() { "       truth" } else { "" }
+        );
+        for (i, name) in glidelab::model::COEFFICIENT_NAMES.iter().enumerate() {
+            let prior = w.identification.as_ref().or(w.trajectory.as_ref()).map(|id| id.coefficients[i].prior).unwrap_or(f64::NAN);
             let t = truth.map(|t| format!("  {:>10.5}", t[i])).unwrap_or_default();
-            println!("  {:<10} {:>12.5}   [{:>9.5}, {:>9.5}]   {:>9.5}{t}", c.name, c.value, c.ci_low, c.ci_high, c.prior);
+            println!("  {:<10}   {}  {}  {:>9.5}{t}", name, cell(&w.identification, i), cell(&w.trajectory, i), prior);
         }
     }
     println!("report: {}", s.report.display());

@@ -1,0 +1,134 @@
+//! The forward model of the trajectory method: the project's dynamics (model::dynamics, the same
+//! RK4 step as `simulate`) integrated from a trial's release through its measured times, with the
+//! trial's controls and a constant water current ([`predict`]). Principal items: the physical
+//! [`PARAMETER_NAMES`] a fit may estimate ([`glider_with`] puts them in a glider) and the per-trial
+//! nuisance parameters ([`NUISANCE_NAMES`]).
+
+use super::data::{Channel, Obs, TrialRecord};
+use crate::error::{Error, Result};
+use crate::model::dynamics::{rk4_step, State};
+use crate::model::{Glider, Wing};
+
+/// What a trajectory fit may estimate: the six coefficients, then the added masses and the pitch
+/// damping, which only the transient shows.
+pub const PARAMETER_NAMES: [&str; 9] =
+    ["cd0", "cd_alpha2", "cl0", "cl_alpha", "cm0", "cm_alpha", "added_mass_axial_kg", "added_mass_normal_kg", "pitch_damping_n_m_s"];
+
+/// A typical size of each parameter, for finite-difference steps and scaling.
+pub const PARAMETER_SCALES: [f64; 9] = [0.1, 1.0, 0.01, 1.0, 1e-3, 0.1, 0.1, 0.1, 0.01];
+
+/// Per-trial nuisance parameters: the release (time, position, pitch), the current, and the turn
+/// time where the controls are a step, or the pump's end where they come from a log.
+pub const NUISANCE_NAMES: [&str; 7] = ["release_s", "release_x_m", "release_z_m", "release_pitch_rad", "current_u_m_s", "current_w_m_s", "turn_or_pump_end_s"];
+pub const NUISANCE_SCALES: [f64; 7] = [1.0, 1.0, 1.0, 1.0, 0.01, 0.01, 1.0];
+
+/// Longest integration step (s). The release transient's fastest mode (the pitch oscillation)
+/// has a period of about a second; a test checks that this step matches a five times finer one
+/// within 1e-5 m and rad, a hundred times below the tracking noise.
+pub const STEP_S: f64 = 0.02;
+
+/// The parameter values of a glider, in the order of [`PARAMETER_NAMES`].
+pub fn parameters_of(g: &Glider) -> [f64; 9] {
+    let w = g.wing.to_array();
+    let b = &g.body;
+    [w[0], w[1], w[2], w[3], w[4], w[5], b.added_mass_axial_kg, b.added_mass_normal_kg, b.pitch_damping_n_m_s]
+}
+
+/// `base` with the parameters `fit` (indices into [`PARAMETER_NAMES`]) set to `p`.
+pub fn glider_with(base: &Glider, fit: &[usize], p: &[f64]) -> Glider {
+    let mut a = parameters_of(base);
+    for (k, &i) in fit.iter().enumerate() {
+        a[i] = p[k];
+    }
+    let mut g = *base;
+    g.wing = Wing::from_array([a[0], a[1], a[2], a[3], a[4], a[5]]);
+    g.body.added_mass_axial_kg = a[6];
+    g.body.added_mass_normal_kg = a[7];
+    g.body.pitch_damping_n_m_s = a[8];
+    g
+}
+
+/// How many nuisance parameters a trial has.
+pub fn nuisance_count(rec: &TrialRecord) -> usize {
+    6 + usize::from(rec.schedule.extra_guess(0.0).is_some())
+}
+
+/// The first guess of a trial's nuisance parameters.
+pub fn nuisance_guess(rec: &TrialRecord) -> Vec<f64> {
+    let [t0, x0, z0, th0] = rec.release_guess;
+    let mut v = vec![t0, x0, z0, th0, 0.0, 0.0];
+    v.extend(rec.schedule.extra_guess(rec.turn_guess_s));
+    v
+}
+
+/// What a state shows on a channel.
+fn observe(s: &State, c: Channel) -> f64 {
+    match c {
+        Channel::X => s.x_m,
+        Channel::Z | Channel::LogDepth => s.z_m,
+        Channel::Pitch | Channel::LogPitch => s.theta,
+    }
+}
+
+/// The simulated state at every distinct measurement time of `rec` (held still before the
+/// release), calling `visit(obs index, state)` for each measurement. Err names where the glide
+/// leaves the model's valid range.
+pub fn integrate(g: &Glider, rec: &TrialRecord, local: &[f64], visit: impl FnMut(usize, &State)) -> Result<()> {
+    integrate_until(g, rec, local, rec.obs.len(), visit)
+}
+
+/// [`integrate`] through the first `count` measurements only.
+pub fn integrate_until(g: &Glider, rec: &TrialRecord, local: &[f64], count: usize, mut visit: impl FnMut(usize, &State)) -> Result<()> {
+    let (t0, flow) = (local[0], (local[4], local[5]));
+    let extra = local.get(6).copied().unwrap_or(f64::INFINITY);
+    let held = State::at_rest(local[1], local[2], local[3]);
+    let mut s = held;
+    let mut t = t0;
+    for (k, o) in rec.obs.iter().enumerate().take(count) {
+        if o.t_s <= t0 {
+            visit(k, &held);
+            continue;
+        }
+        if o.t_s > t {
+            let n = ((o.t_s - t) / STEP_S).ceil().max(1.0);
+            let h = (o.t_s - t) / n;
+            for i in 0..n as usize {
+                let mid = t + (i as f64 + 0.5) * h;
+                s = rk4_step(g, rec.schedule.at(mid, extra), &s, flow, h);
+            }
+            t = o.t_s;
+            let v = s.speed();
+            if !(v.is_finite() && v < 5.0 && s.theta.abs() < 3.0 * std::f64::consts::PI) {
+                return Err(Error::input(format!(
+                    "the simulated glide leaves the model's valid range at t = {t:.2} s (speed {v:.2} m/s, pitch {:.0} deg)",
+                    s.theta.to_degrees()
+                )));
+            }
+        }
+        visit(k, &s);
+    }
+    Ok(())
+}
+
+/// Predicted value of every measurement of `rec` for glider `g` and nuisance parameters `local`.
+pub fn predict(g: &Glider, rec: &TrialRecord, local: &[f64]) -> Result<Vec<f64>> {
+    predict_until(g, rec, local, rec.obs.len())
+}
+
+/// [`predict`] for the first `count` measurements (the others are left at zero).
+pub fn predict_until(g: &Glider, rec: &TrialRecord, local: &[f64], count: usize) -> Result<Vec<f64>> {
+    let mut out = vec![0.0; rec.obs.len()];
+    integrate_until(g, rec, local, count, |k, s| out[k] = observe(s, rec.obs[k].channel))?;
+    Ok(out)
+}
+
+/// Simulated measurements of a trial: the predictions of `g` and `local` at the times and
+/// channels of `like` (a record whose values are replaced), for tests and coverage studies.
+pub fn simulated(g: &Glider, like: &TrialRecord, local: &[f64]) -> Result<TrialRecord> {
+    let values = predict(g, like, local)?;
+    let mut rec = like.clone();
+    for (o, v) in rec.obs.iter_mut().zip(values) {
+        *o = Obs { value: v, ..*o };
+    }
+    Ok(rec)
+}

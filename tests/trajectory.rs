@@ -1,0 +1,259 @@
+//! The trajectory method against trajectories simulated without video: exact recovery from the
+//! fit's own model, recovery from the campaign simulator's independent integration, the
+//! integration step, bad trials, and the coverage of its intervals over seeded campaigns.
+
+use glidelab::artifact::{Identification, SkippedTrial};
+use glidelab::identify::trajectory::{glider_with, nuisance_guess, simulated, TrialRecord, STEP_S};
+use glidelab::identify::{identify_trajectory, TrajectoryOptions};
+use glidelab::model::{Controls, Glider, GliderFile, Wing};
+use glidelab::synth::records::{trial_record, RecordNoise};
+use glidelab::synth::spec::TankSpec;
+use glidelab::synth::trial::simulate_trial;
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+
+const GLIDER: &str = "datasets/gliders/reference-miniature.toml";
+
+fn truth_file() -> GliderFile {
+    GliderFile::load(std::path::Path::new(GLIDER)).unwrap()
+}
+
+/// The file with wing set `wing` moved off the truth, as a lab's prior; with `body`, the added
+/// masses and the pitch damping too.
+fn prior(truth: &GliderFile, wing: &str, body: bool) -> GliderFile {
+    let mut f = truth.clone();
+    let a = truth.wings[wing].to_array();
+    f.wings.insert(wing.into(), Wing::from_array([a[0] * 1.25, a[1] * 0.8, 0.02, a[3] * 1.15, 0.005, a[5] * 0.85]));
+    if body {
+        f.body.added_mass_axial_kg *= 1.2;
+        f.body.added_mass_normal_kg *= 0.8;
+        f.body.pitch_damping_n_m_s *= 1.3;
+    }
+    f
+}
+
+/// A 1.5 m deep tank like the paper's, where no glide settles.
+fn shallow_tank() -> TankSpec {
+    TankSpec { length_m: 6.0, depth_m: 1.5, release_x_m: 0.4, programmed_depth_m: 1.2 }
+}
+
+fn settings() -> Vec<Controls> {
+    let mut c = Vec::new();
+    for m0 in [0.015, 0.025] {
+        for rp1 in [0.005, 0.008] {
+            c.push(Controls { m0_kg: m0, rp1_m: rp1 });
+        }
+    }
+    c
+}
+
+/// Simulated records of `settings` in `tank` with currents of `flow_sigma` and the given noise.
+fn records(g: &Glider, tank: &TankSpec, controls: &[Controls], flow_sigma: f64, noise: &RecordNoise, seed: u64) -> Vec<TrialRecord> {
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    controls
+        .iter()
+        .enumerate()
+        .map(|(i, c)| {
+            let run = simulate_trial(g, *c, tank, flow_sigma, &mut rng);
+            trial_record(g, &format!("t{i}"), *c, &run, noise, (tank.length_m, tank.depth_m), &mut rng).unwrap()
+        })
+        .collect()
+}
+
+fn value(id: &Identification, name: &str) -> f64 {
+    id.coefficients.iter().chain(&id.trajectory.as_ref().unwrap().body).find(|c| c.name == name).unwrap().value
+}
+
+/// The fit's own model, no noise: all nine parameters come back to 1e-6 relative from a prior
+/// 15-30 % off.
+#[test]
+fn noise_free_trajectories_give_back_every_parameter() {
+    let truth = truth_file();
+    let g = truth.glider("large").unwrap();
+    let like = records(&g, &shallow_tank(), &settings(), 0.0, &RecordNoise::none(30.0), 1);
+    // Measurements from the fit's own forward model, with release and a current the fit must find.
+    let data: Vec<TrialRecord> = like
+        .iter()
+        .enumerate()
+        .map(|(i, r)| {
+            let mut local = nuisance_guess(r);
+            local[0] += 0.2;
+            local[4] = 0.002 * (i as f64 - 1.5);
+            local[5] = -0.001 * (i as f64 - 1.0);
+            simulated(&g, r, &local).unwrap()
+        })
+        .collect();
+    let opts = TrajectoryOptions { fit: (0..9).collect(), leave_one_out: false, ..Default::default() };
+    let id = identify_trajectory(&prior(&truth, "large", true), "large", &data, vec![], &opts).unwrap();
+    let want = glidelab::identify::trajectory::parameters_of(&g);
+    for (k, name) in glidelab::identify::trajectory::PARAMETER_NAMES.iter().enumerate() {
+        let got = value(&id, name);
+        let rel = (got - want[k]).abs() / want[k].abs().max(1e-3);
+        assert!(rel < 1e-6, "{name}: {got} against {} ({rel:.1e})", want[k]);
+    }
+}
+
+/// The campaign simulator's own integration (its 2 ms steps, its turn logic, the log's pump and
+/// actuator at 10 Hz), no currents, no noise: cd0 and the slopes within 0.1 %, cl0 within 1e-4
+/// and cm0 within 1e-5 m (a hundredth of what a video campaign must reach).
+#[test]
+fn simulator_trajectories_give_back_the_coefficients() {
+    let truth = truth_file();
+    let g = truth.glider("large").unwrap();
+    let noise = RecordNoise { exact_controls: false, ..RecordNoise::none(30.0) };
+    let data = records(&g, &shallow_tank(), &settings(), 0.0, &noise, 2);
+    let id = identify_trajectory(&prior(&truth, "large", false), "large", &data, vec![], &TrajectoryOptions { leave_one_out: false, ..Default::default() }).unwrap();
+    let want = truth.wings["large"].to_array();
+    for (k, c) in id.coefficients.iter().enumerate() {
+        let (err, bound) = match c.name.as_str() {
+            "cl0" => ((c.value - want[k]).abs(), 1e-4),
+            "cm0" => ((c.value - want[k]).abs(), 1e-5),
+            _ => ((c.value / want[k] - 1.0).abs(), 1e-3),
+        };
+        assert!(err < bound, "{}: {} against {} ({err:.1e})", c.name, c.value, want[k]);
+    }
+}
+
+/// The fit's integration step against one five times finer: positions and pitch agree within
+/// 1e-5 (m, rad), a hundred times below a tracker's noise (1 mm, 0.05 deg).
+#[test]
+fn integration_step_is_fine_enough() {
+    let truth = truth_file();
+    let g = truth.glider("small").unwrap();
+    let rec = &records(&g, &shallow_tank(), &[Controls { m0_kg: 0.03, rp1_m: 0.004 }], 0.0, &RecordNoise::none(30.0), 3)[0];
+    let local = nuisance_guess(rec);
+    let coarse = glidelab::identify::trajectory::predict(&g, rec, &local).unwrap();
+    // The same record with four extra times between frames forces steps of at most a fifth.
+    let mut fine_rec = rec.clone();
+    let extra: Vec<_> = rec.obs.windows(2).flat_map(|w| (1..5).map(move |k| glidelab::identify::trajectory::Obs { t_s: w[0].t_s + (w[1].t_s - w[0].t_s) * k as f64 / 5.0, ..w[0] })).collect();
+    fine_rec.obs.extend(extra);
+    fine_rec.obs.sort_by(|a, b| a.t_s.total_cmp(&b.t_s));
+    let fine = glidelab::identify::trajectory::predict(&g, &fine_rec, &local).unwrap();
+    let mut worst: f64 = 0.0;
+    for (o, y) in rec.obs.iter().zip(&coarse) {
+        let k = fine_rec.obs.iter().position(|f| f.t_s == o.t_s && f.channel == o.channel).unwrap();
+        worst = worst.max((y - fine[k]).abs());
+    }
+    assert!(worst < 1e-5, "step {STEP_S} s against a fifth of it: {worst:.2e} (m or rad)");
+    let _ = glider_with;
+}
+
+/// A trial whose simulation cannot follow its data is reported by name; the others are fitted.
+#[test]
+fn a_trial_that_cannot_be_fitted_is_named_and_the_rest_fitted() {
+    let truth = truth_file();
+    let g = truth.glider("large").unwrap();
+    let mut data = records(&g, &shallow_tank(), &settings(), 0.0, &RecordNoise { exact_controls: false, position_sigma_m: 0.002, ..RecordNoise::none(30.0) }, 4);
+    // A trial whose recorded controls make the glider rise instead of sink: nothing fits it.
+    let mut bad = data[0].clone();
+    bad.id = "broken".into();
+    bad.controls = Controls { m0_kg: -0.2, rp1_m: 0.0 };
+    bad.schedule = glidelab::identify::trajectory::Schedule::Knots(vec![(0.0, bad.controls)]);
+    data.push(bad);
+    let id = identify_trajectory(&prior(&truth, "large", false), "large", &data, vec![SkippedTrial { trial_id: "lost".into(), reason: "no track".into() }], &TrajectoryOptions { leave_one_out: false, ..Default::default() }).unwrap();
+    let t = id.trajectory.as_ref().unwrap();
+    assert_eq!(t.trials.len(), 4);
+    let names: Vec<&str> = t.skipped.iter().map(|s| s.trial_id.as_str()).collect();
+    assert_eq!(names, ["lost", "broken"], "{:?}", t.skipped);
+    assert!((id.coefficients[0].value / truth.wings["large"].cd0 - 1.0).abs() < 0.01);
+}
+
+
+/// The demo's sweep: r_p1 at fixed m0, m0 at fixed r_p1, `repeats` each.
+fn sweep(repeats: usize) -> Vec<Controls> {
+    let mut c = Vec::new();
+    for (m0, rp1) in [(0.020, 0.005), (0.020, 0.007), (0.020, 0.009), (0.015, 0.007), (0.030, 0.007)] {
+        for _ in 0..repeats {
+            c.push(Controls { m0_kg: m0, rp1_m: rp1 });
+        }
+    }
+    c
+}
+
+/// Noise like the tracker's and the synthetic logs'.
+fn tracker_noise() -> RecordNoise {
+    RecordNoise { fps: 30.0, position_sigma_m: 0.001, pitch_sigma_deg: 0.05, log_rate_hz: 10.0, log_depth_sigma_m: 0.003, log_pitch_sigma_deg: 0.3, exact_controls: false }
+}
+
+/// One kind of campaign for a coverage test.
+struct Kind {
+    truth: GliderFile,
+    wing: &'static str,
+    tank: TankSpec,
+    controls: Vec<Controls>,
+}
+
+/// Per coefficient: (name, intervals holding the truth, campaigns, RMS of (estimate - truth) / se),
+/// over the campaigns of `kind` with the given seeds.
+fn coverage(kind: &Kind, noise: &RecordNoise, seeds: std::ops::Range<u64>) -> Vec<(String, usize, usize, f64)> {
+    let g = kind.truth.glider(kind.wing).unwrap();
+    let want = kind.truth.wings[kind.wing].to_array();
+    let mut hits = vec![(0usize, 0usize, 0.0f64); 6];
+    for seed in seeds {
+        let data = records(&g, &kind.tank, &kind.controls, 0.0005, noise, seed);
+        let id = identify_trajectory(&prior(&kind.truth, kind.wing, false), kind.wing, &data, vec![], &TrajectoryOptions { leave_one_out: false, ..Default::default() }).unwrap();
+        for (k, c) in id.coefficients.iter().enumerate() {
+            hits[k].1 += 1;
+            if c.ci_low <= want[k] && want[k] <= c.ci_high {
+                hits[k].0 += 1;
+            }
+            hits[k].2 += ((c.value - want[k]) / c.se).powi(2);
+        }
+    }
+    hits.iter().enumerate().map(|(k, h)| (glidelab::model::COEFFICIENT_NAMES[k].to_string(), h.0, h.1, (h.2 / h.1 as f64).sqrt())).collect()
+}
+
+/// Campaigns none of whose glides settle fully, unlike the demo's: the small wing set in a 1.5 m
+/// tank (nothing steady), the large in a 2.2 m tank, and the reference glider scaled up by a
+/// quarter (masses by its cube) in a 2 m tank, each with its own seeds.
+fn kinds() -> Vec<Kind> {
+    let reference = truth_file();
+    let mut scaled = reference.clone();
+    let g = glidelab::model::scale_glider(&reference.glider("large").unwrap(), 1.25);
+    scaled.body = g.body;
+    let l3 = 1.25f64.powi(3);
+    let scaled_controls: Vec<Controls> = sweep(2).iter().map(|c| Controls { m0_kg: c.m0_kg * l3, rp1_m: c.rp1_m * 1.25 }).collect();
+    vec![
+        Kind { truth: reference.clone(), wing: "small", tank: shallow_tank(), controls: sweep(2) },
+        Kind { truth: reference, wing: "large", tank: TankSpec { length_m: 7.0, depth_m: 2.2, release_x_m: 0.4, programmed_depth_m: 1.9 }, controls: sweep(2) },
+        Kind { truth: scaled, wing: "large", tank: TankSpec { length_m: 8.0, depth_m: 2.0, release_x_m: 0.5, programmed_depth_m: 1.7 }, controls: scaled_controls },
+    ]
+}
+
+/// The trajectory method's 95 % intervals over 12 seeded campaigns of three kinds that settle
+/// only partly: pooled coverage within 85-100 % (binomially, 95 % coverage gives 68 or more of
+/// 72 with probability 0.9), none of the coefficients below 9 of 12, and the errors in units of
+/// their standard errors of RMS below 1.5. `coverage_study` runs the same over many more.
+#[test]
+fn trajectory_intervals_cover_the_truth_on_campaigns_that_do_not_settle() {
+    // Per coefficient over all campaigns: intervals holding the truth, campaigns, sum of z^2.
+    let mut per = vec![(0usize, 0usize, 0.0f64); 6];
+    for (i, kind) in kinds().iter().enumerate() {
+        let seeds = 500 + 10 * i as u64..504 + 10 * i as u64;
+        for (k, (name, hits, n, rms_z)) in coverage(kind, &tracker_noise(), seeds).into_iter().enumerate() {
+            eprintln!("kind {i} {name}: {hits}/{n}, RMS z {rms_z:.2}");
+            per[k].0 += hits;
+            per[k].1 += n;
+            per[k].2 += rms_z * rms_z * n as f64;
+        }
+    }
+    let (covered, total): (usize, usize) = per.iter().fold((0, 0), |a, p| (a.0 + p.0, a.1 + p.1));
+    for (k, (hits, n, z2)) in per.iter().enumerate() {
+        let name = glidelab::model::COEFFICIENT_NAMES[k];
+        let rms_z = (z2 / *n as f64).sqrt();
+        assert!(*hits >= 9, "{name}: {hits} of {n} intervals hold the truth");
+        assert!(rms_z < 1.5, "{name}: errors of RMS {rms_z:.2} standard errors");
+    }
+    assert!(covered as f64 >= 0.85 * total as f64, "{covered} of {total} intervals hold the truth");
+}
+
+#[test]
+#[ignore]
+fn coverage_study() {
+    let n: u64 = std::env::var("COVERAGE_CAMPAIGNS").ok().and_then(|s| s.parse().ok()).unwrap_or(10);
+    for (i, kind) in kinds().iter().enumerate() {
+        for (name, hits, total, rms_z) in coverage(kind, &tracker_noise(), 1000 + 100 * i as u64..1000 + 100 * i as u64 + n) {
+            eprintln!("kind {i} ({} wing, {} m tank) {name}: {hits}/{total} covered, RMS z {rms_z:.2}", kind.wing, kind.tank.depth_m);
+        }
+    }
+}
