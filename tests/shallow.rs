@@ -1,0 +1,46 @@
+//! A tank like the source paper's, too shallow for any glide to settle (datasets/shallow.toml,
+//! made small here: 640 x 360 at 15 frames/s, five settings of the large wing set), through
+//! video: synthesis, calibration, tracking, and both identifications by `glidelab run`.
+
+mod common;
+
+use glidelab::campaign::Campaign;
+use glidelab::model::GliderFile;
+use glidelab::pipeline::{run, BatchOptions};
+
+#[test]
+fn a_shallow_tank_gives_the_coefficients_from_the_trajectories() {
+    let spec = common::variant("shallow", |t| {
+        let trials = "\n[[trials]]\nwing = \"large\"\nm0_kg = 0.020\nrp1_m = 0.005\nrepeats = 1\n\n[[trials]]\nwing = \"large\"\nm0_kg = 0.020\nrp1_m = 0.007\nrepeats = 1\n\n[[trials]]\nwing = \"large\"\nm0_kg = 0.020\nrp1_m = 0.009\nrepeats = 1\n\n[[trials]]\nwing = \"large\"\nm0_kg = 0.015\nrp1_m = 0.007\nrepeats = 1\n\n[[trials]]\nwing = \"large\"\nm0_kg = 0.030\nrp1_m = 0.007\nrepeats = 1\n";
+        let head = &t[..t.find("[[trials]]").unwrap()];
+        head.replace("depth_m = 2.6", "depth_m = 1.5")
+            .replace("programmed_depth_m = 2.0", "programmed_depth_m = 1.2")
+            .replace("center_z_m = 1.25", "center_z_m = 0.75")
+            .replace("origin_z_m = 0.8", "origin_z_m = 0.31")
+            + trials
+    });
+    let dir = common::tmp().join("shallow");
+    let _ = std::fs::remove_dir_all(&dir);
+    let made = common::make(&spec, &dir);
+    assert_eq!(made.reached_steady, 0, "no glide may settle in this tank");
+    let c = Campaign::load(&dir).unwrap();
+    let s = run(&c, &BatchOptions { out: dir.join("report"), threads: Some(2), progress: false, force: false }).unwrap();
+    assert_eq!(s.batch.ok, 5, "{:?}", s.batch.failed);
+    let w = s.wings.iter().find(|w| w.wing == "large").unwrap();
+    assert!(w.identification.is_none(), "the steady method should have too few steady glides: {:?}", w.identification.as_ref().map(|i| i.measurements));
+    let id = w.trajectory.as_ref().unwrap_or_else(|| panic!("trajectory method: {:?}", w.trajectory_error));
+    let truth = GliderFile::load(&dir.join("truth/glider.toml")).unwrap().wings["large"].to_array();
+    for (k, co) in id.coefficients.iter().enumerate() {
+        let ok = match co.name.as_str() {
+            "cl0" => (co.value - truth[k]).abs() < 0.01,
+            "cm0" => (co.value - truth[k]).abs() < 0.001,
+            _ => (co.value / truth[k] - 1.0).abs() < 0.03,
+        };
+        assert!(ok, "{}: {} against the truth {}", co.name, co.value, truth[k]);
+        assert!(co.ci_low <= truth[k] && truth[k] <= co.ci_high, "{}: truth {} outside [{}, {}]", co.name, truth[k], co.ci_low, co.ci_high);
+    }
+    // The report shows both methods and each trial against its simulation.
+    let page = std::fs::read_to_string(dir.join("report/index.html")).unwrap();
+    assert!(page.contains("Trajectory method") && page.contains("trajectory method [95 % interval]"));
+    assert!(dir.join("report/identified/large-trajectory.toml").is_file());
+}
