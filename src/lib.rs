@@ -5,7 +5,7 @@
 //! every trial [`track`] follows the glider through its video, [`onboard`] reads its log and
 //! aligns the log's clock with the video, and [`segment`] finds the steady descent and ascent and
 //! measures them with standard errors; [`identify`] fits the drag, lift and moment coefficients of
-//! each wing set to the steady glides through the [`model`]; [`report`] draws the figures and the
+//! each wing set through the [`model`], to the steady glides or to the whole trajectories; [`report`] draws the figures and the
 //! HTML page. [`pipeline`] runs these stages in order (`glidelab batch`, `glidelab run`), hands
 //! each stage's results to the next in memory and writes every result as an [`artifact`] on the
 //! way, so that any stage can also be run alone on the files (`glidelab track`, `segment`,
@@ -21,7 +21,8 @@
 //! | log | [`onboard`] | [`LogMapping`](onboard::LogMapping), [`OnboardLog`](onboard::OnboardLog), [`Alignment`](artifact::Alignment) | log CSV, track | (in memory) |
 //! | segment | [`segment`] | [`SegmentOptions`](segment::SegmentOptions), [`SegmentResult`](artifact::SegmentResult) | track, aligned log | trials/&lt;id&gt;/segment.json |
 //! | batch | [`pipeline`] | [`BatchOptions`](pipeline::BatchOptions), [`TrialOutput`](pipeline::TrialOutput), [`BatchResult`](pipeline::BatchResult) | campaign folder | segments.csv ([`SegmentRow`](artifact::SegmentRow)), summary.csv ([`SummaryRow`](artifact::SummaryRow)), status.json ([`TrialStatus`](artifact::TrialStatus)) |
-//! | identify | [`identify`] | [`Measurement`](identify::Measurement), [`IdentifyOptions`](identify::IdentifyOptions), [`Identification`](artifact::Identification) | segments.csv or summary.csv, glider TOML | identified/&lt;wing&gt;.toml and .json |
+//! | identify (steady) | [`identify`] | [`Measurement`](identify::Measurement), [`IdentifyOptions`](identify::IdentifyOptions), [`Identification`](artifact::Identification) | segments.csv or summary.csv, glider TOML | identified/&lt;wing&gt;.toml and .json |
+//! | identify (trajectory) | [`identify::trajectory`] | [`TrialRecord`](identify::trajectory::TrialRecord), [`TrajectoryOptions`](identify::TrajectoryOptions), [`TrajectoryReport`](artifact::TrajectoryReport) | tracks, segment.json's alignment, logs, trials.csv | identified/&lt;wing&gt;-trajectory.toml and .json |
 //! | report | [`report`] | [`ReportData`](report::ReportData), [`Figures`](report::Figures) | all of the above | figures/ (PNG and SVG), index.html |
 //! | run | [`pipeline`] | [`RunSummary`](pipeline::RunSummary) | campaign folder | everything above, under reports/&lt;campaign&gt;/ |
 //!

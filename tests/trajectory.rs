@@ -257,3 +257,29 @@ fn coverage_study() {
         }
     }
 }
+
+/// A track mostly lost is refused with the trial named; a trial without a log (no pump or
+/// actuator) is fitted with step controls at a fitted turn time, and says so.
+#[test]
+fn a_lost_track_is_refused_and_a_missing_log_gives_step_controls() {
+    use glidelab::artifact::{Quality, TrackRow};
+    let rows: Vec<TrackRow> = (0..300)
+        .map(|k| TrackRow { frame: k, t_s: k as f64 / 30.0, x_m: Some(0.4), z_m: Some(0.04), pitch_deg: Some(-12.0), quality: if k % 3 == 0 { Quality::Ok } else { Quality::Lost }, ..Default::default() })
+        .collect();
+    let e = TrialRecord::from_track("half-lost", Controls { m0_kg: 0.02, rp1_m: 0.005 }, &rows, None, None, 0.25).unwrap_err().chain();
+    assert!(e.contains("half-lost") && e.contains("100 of 300 frames"), "{e}");
+
+    let truth = truth_file();
+    let g = truth.glider("large").unwrap();
+    let no_log = RecordNoise { log_rate_hz: 0.0, exact_controls: false, position_sigma_m: 0.001, pitch_sigma_deg: 0.05, ..RecordNoise::none(30.0) };
+    let data = records(&g, &shallow_tank(), &settings(), 0.0, &no_log, 7);
+    assert!(data.iter().all(|r| r.schedule.is_step() && r.warnings.iter().any(|w| w.contains("step"))));
+    let id = identify_trajectory(&prior(&truth, "large", false), "large", &data, vec![], &TrajectoryOptions { leave_one_out: false, ..Default::default() }).unwrap();
+    let t = id.trajectory.as_ref().unwrap();
+    assert_eq!(t.trials.len(), 4, "{:?}", t.skipped);
+    for tr in &t.trials {
+        let turn = tr.turn_s.expect("a fitted turn time");
+        assert!(tr.warnings.iter().any(|w| w.contains("step")), "{:?}", tr.warnings);
+        assert!(turn > 5.0 && turn < tr.simulated.last().unwrap()[0], "{}: turn at {turn} s", tr.trial_id);
+    }
+}

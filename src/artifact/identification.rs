@@ -20,6 +20,15 @@ pub struct Coefficient {
     pub fitted: bool,
 }
 
+impl Coefficient {
+    /// A coefficient fitted to (value, se) with the interval value -+ q se, or held at `prior`
+    /// when `estimate` is None.
+    pub fn new(name: &str, estimate: Option<(f64, f64)>, q: f64, start: f64, prior: f64) -> Self {
+        let (value, se) = estimate.unwrap_or((prior, 0.0));
+        Coefficient { name: name.into(), value, se, ci_low: value - q * se, ci_high: value + q * se, start, prior, fitted: estimate.is_some() }
+    }
+}
+
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct TrialResidual {
     pub id: String,

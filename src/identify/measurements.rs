@@ -138,18 +138,24 @@ fn pick_pitch(src: PitchSource, video: Option<(f64, f64)>, log: Option<(f64, f64
 
 /// Parses a list like "cd0,cl_alpha,cm_alpha" into coefficient indices (in the file's order).
 pub fn parse_fit(list: &str) -> Result<Vec<usize>> {
+    parse_names(list, &COEFFICIENT_NAMES, "the coefficients are")
+}
+
+/// Parses a --fit list into indices of `names` (sorted, without repeats); `listing` introduces
+/// the names in the error for an unknown one.
+pub fn parse_names(list: &str, names: &[&str], listing: &str) -> Result<Vec<usize>> {
     let mut idx = Vec::new();
     for name in list.split(',').map(str::trim).filter(|s| !s.is_empty()) {
-        let i = COEFFICIENT_NAMES
+        let i = names
             .iter()
             .position(|n| *n == name)
-            .ok_or_else(|| Error::input(format!("--fit: unknown coefficient {name:?}; the coefficients are {}", COEFFICIENT_NAMES.join(", "))))?;
+            .ok_or_else(|| Error::input(format!("--fit: unknown name {name:?}; {listing} {}", names.join(", "))))?;
         if !idx.contains(&i) {
             idx.push(i);
         }
     }
     if idx.is_empty() {
-        return Err(Error::input("--fit: name at least one coefficient"));
+        return Err(Error::input("--fit: name at least one"));
     }
     idx.sort();
     Ok(idx)

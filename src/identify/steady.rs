@@ -309,18 +309,7 @@ pub fn identify(file: &GliderFile, wing: &str, data: &[Measurement], opts: &Iden
     let coefficients: Vec<Coefficient> = (0..6)
         .map(|i| {
             let k = fit.iter().position(|&x| x == i);
-            let value = k.map(|k| f.p[k]).unwrap_or(prior[i]);
-            let s = k.map(|k| se[k]).unwrap_or(0.0);
-            Coefficient {
-                name: COEFFICIENT_NAMES[i].into(),
-                value,
-                se: s,
-                ci_low: value - q * s,
-                ci_high: value + q * s,
-                start: start_full[i],
-                prior: prior[i],
-                fitted: k.is_some(),
-            }
+            Coefficient::new(COEFFICIENT_NAMES[i], k.map(|k| (f.p[k], se[k])), q, start_full[i], prior[i])
         })
         .collect();
     let intervals: Vec<(f64, f64)> = coefficients.iter().filter(|c| c.fitted).map(|c| (c.ci_low, c.ci_high)).collect();

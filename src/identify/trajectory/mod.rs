@@ -69,21 +69,7 @@ impl Default for TrajectoryOptions {
 
 /// Parses a --fit list for the trajectory method (the coefficients and the body parameters).
 pub fn parse_trajectory_fit(list: &str) -> Result<Vec<usize>> {
-    let mut idx = Vec::new();
-    for name in list.split(',').map(str::trim).filter(|s| !s.is_empty()) {
-        let i = PARAMETER_NAMES
-            .iter()
-            .position(|n| *n == name)
-            .ok_or_else(|| Error::input(format!("--fit: unknown parameter {name:?}; the trajectory method fits {}", PARAMETER_NAMES.join(", "))))?;
-        if !idx.contains(&i) {
-            idx.push(i);
-        }
-    }
-    if idx.is_empty() {
-        return Err(Error::input("--fit: name at least one parameter"));
-    }
-    idx.sort();
-    Ok(idx)
+    super::measurements::parse_names(list, &PARAMETER_NAMES, "the trajectory method fits")
 }
 
 /// Noise floors per channel (SI): a noise-free record is weighted as if this noisy.
@@ -394,18 +380,7 @@ pub fn identify_trajectory(
     let correlation: Vec<Vec<f64>> = (0..ns).map(|a| (0..ns).map(|b| cov[(a, b)] / (se[a] * se[b])).collect()).collect();
     let coefficient = |i: usize| {
         let k = fit.iter().position(|&x| x == i);
-        let value = k.map(|k| p[k]).unwrap_or(prior[i]);
-        let s = k.map(|k| se[k]).unwrap_or(0.0);
-        Coefficient {
-            name: PARAMETER_NAMES[i].into(),
-            value,
-            se: s,
-            ci_low: value - q * s,
-            ci_high: value + q * s,
-            start: start_values[i],
-            prior: prior[i],
-            fitted: k.is_some(),
-        }
+        Coefficient::new(PARAMETER_NAMES[i], k.map(|k| (p[k], se[k])), q, start_values[i], prior[i])
     };
     let coefficients: Vec<Coefficient> = (0..6).map(coefficient).collect();
     let body: Vec<Coefficient> = (6..9).map(coefficient).collect();
