@@ -118,6 +118,10 @@ fn bad_input_is_named() {
     assert!(!ok && err.contains("unknown unit 'mm'"), "{err}");
     let (ok, _, err) = glidelab(&["solve", "--glider", "nowhere.toml", "--wing", "large", "--m0", "20g", "--rp1", "6mm"]);
     assert!(!ok && err.contains("nowhere.toml"), "{err}");
+    let (ok, _, err) = glidelab(&["identify", "--method", "trajectory", "--glider", G, "--wing", "large", "-o", "x.toml"]);
+    assert!(!ok && err.contains("--campaign"), "{err}");
+    let (ok, _, err) = glidelab(&["identify", "--glider", G, "--wing", "large", "-o", "x.toml"]);
+    assert!(!ok && err.contains("--segments"), "{err}");
     let out = dir.path().join("x.xlsx");
     let (ok, _, err) = glidelab(&["scan", "--glider", G, "--wing", "large", "--m0", "10g:20g:2", "--rp1", "5mm:6mm:2", "-o", out.to_str().unwrap()]);
     assert!(!ok && err.contains(".csv or .parquet") && !out.exists(), "{err}");

@@ -517,11 +517,14 @@ fn sampled(g: &crate::model::Glider, rec: &TrialRecord, local: &[f64]) -> Vec<[f
 /// failed in the batch or cannot be read or fitted are reported in the result; the others are fitted.
 pub fn identify_campaign(c: &crate::campaign::Campaign, out: &crate::artifact::OutputDir, prior: &GliderFile, wing: &str, fit_list: &str) -> Result<Identification> {
     let fit = parse_trajectory_fit(fit_list)?;
-    let half_length = 0.5 * prior.body.length_m;
-    let (records, skipped) = load_trials(c, out, wing, half_length)?;
-    let skipped = skipped.into_iter().map(|(trial_id, reason)| SkippedTrial { trial_id, reason }).collect();
     if !c.file.wings.iter().any(|w| w == wing) {
         return Err(Error::input(format!("wing {wing:?} is not one of the campaign's wing sets {:?}", c.file.wings)));
     }
+    if !out.path().is_dir() {
+        return Err(Error::file(out.path(), "no such batch output folder: `glidelab batch` (or `run`) writes the tracks there first"));
+    }
+    let half_length = 0.5 * prior.body.length_m;
+    let (records, skipped) = load_trials(c, out, wing, half_length)?;
+    let skipped = skipped.into_iter().map(|(trial_id, reason)| SkippedTrial { trial_id, reason }).collect();
     identify_trajectory(prior, wing, &records, skipped, &TrajectoryOptions { fit, ..Default::default() })
 }
