@@ -314,14 +314,6 @@ impl TrialRecord {
         })
     }
 
-    /// How many measurements of each channel.
-    pub fn counts(&self) -> [usize; 5] {
-        let mut n = [0; 5];
-        for o in &self.obs {
-            n[o.channel.index()] += 1;
-        }
-        n
-    }
 }
 
 /// One trial's record, from the batch output folder `out` (track.csv, segment.json's log

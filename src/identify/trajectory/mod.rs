@@ -8,11 +8,12 @@
 //! 2. **Model** ([`predict`]): the project's dynamics from release at rest, with per-trial
 //!    nuisance parameters: release time, position and pitch, a constant current (u, w), and the
 //!    turn time where the log gives no controls.
-//! 3. **Fit** ([`identify_trajectory`]): each trial's nuisance parameters first with the file's
-//!    coefficients (a trial that cannot be fitted is reported and left out), then everything
-//!    jointly by Levenberg-Marquardt in argmin ([`lm`]), the Jacobian by forward differences
-//!    trial by trial in parallel ([`problem`]). The measurement noise of each trial and channel
-//!    is re-estimated from the residuals between rounds, and values beyond 5 sigma are dropped.
+//! 3. **Fit** ([`identify_trajectory`]): coefficients started by equation error on the
+//!    trajectories (`start`), each trial's nuisance parameters first with them (a trial that
+//!    cannot be fitted is reported and left out), then everything jointly by Levenberg-Marquardt
+//!    in argmin ([`lm`]), the Jacobian by forward differences trial by trial in parallel
+//!    ([`problem`]). The measurement noise of each channel is re-estimated from the residuals,
+//!    pooled over the trials, between rounds, and values beyond 5 sigma are dropped.
 //! 4. **Uncertainty**: the residuals are not white (the tank's currents wander, the tracker's
 //!    errors persist), so the Cramer-Rao bound is too optimistic (by about ten times on the
 //!    demo). The intervals come from the delete-one-trial jackknife, each deletion refitted from
@@ -72,8 +73,9 @@ pub fn parse_trajectory_fit(list: &str) -> Result<Vec<usize>> {
     super::measurements::parse_names(list, &PARAMETER_NAMES, "the trajectory method fits")
 }
 
-/// Noise floors per channel (SI): a noise-free record is weighted as if this noisy.
-const SIGMA_FLOOR: [f64; 5] = [1e-6, 1e-6, 1e-6, 1e-6, 1e-6];
+/// Noise floor of every channel (SI units: m or rad): a noise-free record is weighted as if
+/// this noisy.
+const SIGMA_FLOOR: f64 = 1e-6;
 /// The current's nuisance parameters.
 const CURRENT: [usize; 2] = [4, 5];
 /// Residuals beyond this many sigma are dropped as outliers.
@@ -116,7 +118,7 @@ fn reweight(trials: &[TrialRecord], resid: &[Vec<f64>], old: &[Vec<f64>]) -> Vec
     }
     let mut sigma = [0.0; 5];
     for c in 0..5 {
-        sigma[c] = if counts[c] > 0 { (sums[c] / counts[c] as f64).sqrt().max(SIGMA_FLOOR[c]) } else { 1.0 };
+        sigma[c] = if counts[c] > 0 { (sums[c] / counts[c] as f64).sqrt().max(SIGMA_FLOOR) } else { 1.0 };
     }
     trials
         .iter()
@@ -155,6 +157,11 @@ fn unfollowable(rms: f64, median: f64, when: &str) -> String {
         rms * 1e3,
         median * 1e3
     )
+}
+
+/// Simulated minus measured, per measurement of `rec`, unweighted (SI).
+fn misfit(g: &crate::model::Glider, rec: &TrialRecord, local: &[f64]) -> Result<Vec<f64>> {
+    Ok(predict(g, rec, local)?.iter().zip(&rec.obs).map(|(y, o)| y - o.value).collect())
 }
 
 /// RMS of the video position residuals of a trial (m).
@@ -221,7 +228,7 @@ pub fn identify_trajectory(
     }
     let start_method = if ee.is_some() { "equation error on the trajectories" } else { "glider file (equation error on the trajectories gave no glider)" };
     let shared0: Vec<f64> = fit.iter().map(|&i| start_values[i]).collect();
-    // Each trial's nuisance parameters with the file's coefficients; a trial that fails is left out.
+    // Each trial's nuisance parameters with the starting coefficients; a trial that fails is left out.
     let all_weights = guessed_weights(trials);
     let g0 = glider_with(&base, fit, &shared0);
     let starts: Vec<Result<(Vec<f64>, f64)>> = trials
@@ -229,8 +236,7 @@ pub fn identify_trajectory(
         .zip(&all_weights)
         .map(|(t, w)| {
             let v = fit_nuisance(&base, fit, &shared0, t, w, nuisance_guess(t), &CURRENT)?;
-            let pred = predict(&g0, t, &v)?;
-            let resid: Vec<f64> = pred.iter().zip(&t.obs).map(|(y, o)| y - o.value).collect();
+            let resid = misfit(&g0, t, &v)?;
             Ok((v, position_rms(t, &resid)))
         })
         .collect();
@@ -271,8 +277,7 @@ pub fn identify_trajectory(
         let g = glider_with(&base, fit, &p[..ns]);
         let mut resid = Vec::with_capacity(trials.len());
         for (i, t) in trials.iter().enumerate() {
-            let pred = predict(&g, t, layout.local(&p, i)).map_err(|e| e.in_trial(&t.id))?;
-            resid.push(pred.iter().zip(&t.obs).map(|(y, o)| y - o.value).collect::<Vec<f64>>());
+            resid.push(misfit(&g, t, layout.local(&p, i)).map_err(|e| e.in_trial(&t.id))?);
         }
         // After the first fit, a trial the model cannot follow at all (a position residual ten
         // times the others') is left out with its residual named, and the rest refitted.

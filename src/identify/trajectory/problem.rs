@@ -60,9 +60,8 @@ pub struct Problem<'a> {
     pub frozen: &'a [usize],
 }
 
-/// One trial's share of the normal equations, and its weighted residuals.
+/// One trial's share of the normal equations and of the cost.
 pub struct TrialBlock {
-    pub residuals: Vec<f64>,
     pub cost: f64,
     /// Shared-shared, shared-nuisance and nuisance-nuisance blocks of J^T J.
     pub ss: DMatrix<f64>,
@@ -142,7 +141,6 @@ impl Problem<'_> {
         }
         Ok(TrialBlock {
             cost: r0.iter().map(|r| r * r).sum(),
-            residuals: r0,
             ss: jtj.view((0, 0), (ns, ns)).into_owned(),
             sn: jtj.view((0, ns), (ns, nl)).into_owned(),
             nn: jtj.view((ns, ns), (nl, nl)).into_owned(),
