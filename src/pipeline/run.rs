@@ -7,11 +7,13 @@ use std::path::PathBuf;
 use serde::Serialize;
 
 use super::batch::{batch_held, hold, BatchOptions, BatchResult, BatchSummary};
-use crate::artifact::{OutputDir, SegmentRow};
+use super::trial::TrialOutput;
+use crate::artifact::{Identification, OutputDir, SegmentRow, SkippedTrial};
 use crate::campaign::Campaign;
 use crate::error::Result;
 use crate::files;
-use crate::identify::{identify_campaign, identify_from_segments, write_identification};
+use crate::identify::trajectory::{failed_in_batch, record_of};
+use crate::identify::{identify_from_segments, identify_trajectory, write_identification, TrajectoryOptions};
 use crate::model::GliderFile;
 use crate::report::{self, ReportData, TrialData, WingResult};
 
@@ -26,9 +28,10 @@ pub struct RunSummary {
 
 /// Identifies every wing set of the campaign by both methods: from segments.csv's rows (the
 /// steady method, identified/<wing>.toml and .json, and identified/glider.toml with all of them)
-/// and from the whole trajectories in the output folder (identified/<wing>-trajectory.toml and
-/// .json). A wing set that a method cannot identify is reported with the reason; the rest go on.
-pub fn identify_wings(c: &Campaign, out: &OutputDir, prior: &GliderFile, segments: &[SegmentRow]) -> Result<Vec<WingResult>> {
+/// and from the whole trajectories the batch tracked (`trials`, in the campaign's order: the
+/// trajectory method, identified/<wing>-trajectory.toml and .json). A wing set that a method
+/// cannot identify is reported with the reason; the rest go on.
+pub fn identify_wings(c: &Campaign, out: &OutputDir, prior: &GliderFile, segments: &[SegmentRow], trials: &[TrialOutput]) -> Result<Vec<WingResult>> {
     files::create_dir_all(&out.identified())?;
     let mut wings = Vec::new();
     let mut all = prior.clone();
@@ -42,7 +45,7 @@ pub fn identify_wings(c: &Campaign, out: &OutputDir, prior: &GliderFile, segment
             }
             Err(e) => r.error = Some(e.chain()),
         }
-        match identify_campaign(c, out, prior, w, DEFAULT_FIT) {
+        match trajectory_of(c, prior, w, trials) {
             Ok(id) => {
                 write_identification(&out.identified_trajectory_glider(w), prior, &id, "the tracked trajectories")?;
                 r.trajectory = Some(id);
@@ -55,8 +58,23 @@ pub fn identify_wings(c: &Campaign, out: &OutputDir, prior: &GliderFile, segment
     Ok(wings)
 }
 
-/// The coefficients both methods fit in `glidelab run`.
-const DEFAULT_FIT: &str = "cd0,cd_alpha2,cl0,cl_alpha,cm0,cm_alpha";
+/// The trajectory method on wing set `wing`, from the tracks and aligned logs the batch handed
+/// on in memory; trials that failed or cannot be made records are reported in the result.
+fn trajectory_of(c: &Campaign, prior: &GliderFile, wing: &str, trials: &[TrialOutput]) -> Result<Identification> {
+    let (mut records, mut skipped) = (Vec::new(), Vec::new());
+    for (t, o) in c.trials.iter().zip(trials).filter(|(t, _)| t.wing == wing) {
+        let (Some(rows), true) = (&o.track, o.status.ok()) else {
+            skipped.push(failed_in_batch(&o.status));
+            continue;
+        };
+        let alignment = o.segment.as_ref().and_then(|s| s.alignment.as_ref());
+        match record_of(c, t, rows, o.log.as_ref().zip(alignment), 0.5 * prior.body.length_m) {
+            Ok(r) => records.push(r),
+            Err(e) => skipped.push(SkippedTrial { trial_id: t.trial_id.clone(), reason: e.chain() }),
+        }
+    }
+    identify_trajectory(prior, wing, &records, skipped, &TrajectoryOptions::default())
+}
 
 /// Runs batch, identification and the report for a campaign.
 pub fn run(c: &Campaign, opts: &BatchOptions) -> Result<RunSummary> {
@@ -65,7 +83,7 @@ pub fn run(c: &Campaign, opts: &BatchOptions) -> Result<RunSummary> {
     let BatchResult { summary, trials, segments, summary_rows } = batch_held(c, opts)?;
     let prior = GliderFile::load(&c.glider_path())?;
     let truth = c.truth_glider().map(|p| GliderFile::load(&p)).transpose()?;
-    let wings = identify_wings(c, &out, &prior, &segments)?;
+    let wings = identify_wings(c, &out, &prior, &segments, &trials)?;
     let data = ReportData {
         campaign: c,
         out,

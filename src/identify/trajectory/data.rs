@@ -1,16 +1,17 @@
 //! What the trajectory method fits, per trial: a [`TrialRecord`] holds the measurements ([`Obs`],
 //! one value of one [`Channel`] at one video time) and the controls through time ([`Schedule`]),
-//! built from a track and an aligned onboard log by [`TrialRecord::from_track`], or read for a
-//! whole wing set from a batch output folder by [`load_trials`].
+//! built from a track and an aligned onboard log by [`TrialRecord::from_track`] (for a campaign's
+//! trial, [`record_of`]), or read for a whole wing set from a batch output folder by
+//! [`load_trials`].
 
 use serde::Serialize;
 
-use crate::artifact::{read_track, OutputDir, Quality, SegmentResult, Status, TrackRow, TrialStatus};
+use crate::artifact::{read_track, Alignment, OutputDir, Quality, SegmentResult, SkippedTrial, Status, TrackRow, TrialStatus};
 use crate::campaign::{Campaign, TrialEntry};
 use crate::error::{Error, Result};
 use crate::files;
-use crate::model::Controls;
-use crate::onboard::{read_log, OnboardLog};
+use crate::model::{Controls, GliderFile};
+use crate::onboard::{read_log, LogSample, OnboardLog};
 
 /// What a measurement measures.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Serialize)]
@@ -316,56 +317,62 @@ impl TrialRecord {
 
 }
 
-/// One trial's record, from the batch output folder `out` (track.csv, segment.json's log
-/// alignment) and the campaign (trials.csv's controls, the log).
-fn load_trial(c: &Campaign, out: &OutputDir, t: &TrialEntry, half_length_m: f64) -> Result<TrialRecord> {
-    let rows = read_track(&out.track(&t.trial_id))?;
+/// One trial's record from its track and, where the batch aligned one, its log (the
+/// alignment's clock map and depth bias applied here).
+pub fn record_of(c: &Campaign, t: &TrialEntry, rows: &[TrackRow], log: Option<(&OnboardLog, &Alignment)>, half_length_m: f64) -> Result<TrialRecord> {
     let controls = Controls { m0_kg: t.m0_kg, rp1_m: t.rp1_m };
     let tank = c.file.tank.map(|k| (k.length_m, k.depth_m));
-    let seg_path = out.segment(&t.trial_id);
-    let alignment = if seg_path.exists() { files::read_json::<SegmentResult>(&seg_path)?.alignment } else { None };
-    let log = match (&t.log, alignment) {
-        (Some(p), Some(al)) => {
-            let glider = crate::model::GliderFile::load(&c.dir.join(&c.file.glider))?;
-            Some((read_log(p, &c.log_mapping(), glider.environment.rho_g())?, al))
-        }
-        _ => None,
-    };
-    let map = |al: crate::artifact::Alignment| move |tl: f64| al.to_video(tl);
-    match &log {
+    match log {
         Some((l, al)) => {
-            let f = map(*al);
+            let to_video = |tl: f64| al.to_video(tl);
             let shifted = OnboardLog {
-                samples: l.samples.iter().map(|s| crate::onboard::LogSample { depth_m: s.depth_m.map(|d| d - al.depth_bias_m), ..*s }).collect(),
+                samples: l.samples.iter().map(|s| LogSample { depth_m: s.depth_m.map(|d| d - al.depth_bias_m), ..*s }).collect(),
                 warnings: vec![],
             };
-            TrialRecord::from_track(&t.trial_id, controls, &rows, Some((&shifted, &f)), tank, half_length_m)
+            TrialRecord::from_track(&t.trial_id, controls, rows, Some((&shifted, &to_video)), tank, half_length_m)
         }
-        None => TrialRecord::from_track(&t.trial_id, controls, &rows, None, tank, half_length_m),
+        None => TrialRecord::from_track(&t.trial_id, controls, rows, None, tank, half_length_m),
     }
 }
 
+/// Why a trial that failed in the batch has no record.
+pub fn failed_in_batch(s: &TrialStatus) -> SkippedTrial {
+    SkippedTrial { trial_id: s.trial_id.clone(), reason: format!("failed in the batch: {}", s.error.clone().unwrap_or_default()) }
+}
+
+/// One trial's record, read from the batch output folder `out` (track.csv, segment.json's log
+/// alignment) and the campaign's log, read with `rho_g` (water density times gravity).
+fn load_trial(c: &Campaign, out: &OutputDir, t: &TrialEntry, rho_g: f64, half_length_m: f64) -> Result<TrialRecord> {
+    let rows = read_track(&out.track(&t.trial_id))?;
+    let seg_path = out.segment(&t.trial_id);
+    let alignment = if seg_path.exists() { files::read_json::<SegmentResult>(&seg_path)?.alignment } else { None };
+    let log = match (&t.log, alignment) {
+        (Some(p), Some(al)) => Some((read_log(p, &c.log_mapping(), rho_g)?, al)),
+        _ => None,
+    };
+    record_of(c, t, &rows, log.as_ref().map(|(l, al)| (l, al)), half_length_m)
+}
+
 /// Every trial of wing set `wing` that the batch in `out` tracked, as records; the trials that
-/// failed in the batch or cannot be read come back as (trial, reason), to be reported.
-pub fn load_trials(c: &Campaign, out: &OutputDir, wing: &str, half_length_m: f64) -> Result<(Vec<TrialRecord>, Vec<(String, String)>)> {
+/// failed in the batch or cannot be read come back with the reason, to be reported.
+pub fn load_trials(c: &Campaign, out: &OutputDir, wing: &str, half_length_m: f64) -> Result<(Vec<TrialRecord>, Vec<SkippedTrial>)> {
     let status_path = out.status();
     let status: Vec<TrialStatus> = if status_path.exists() { files::read_json(&status_path)? } else { vec![] };
+    let rho_g = GliderFile::load(&c.glider_path())?.environment.rho_g();
     let mut records = Vec::new();
     let mut skipped = Vec::new();
     for t in c.trials.iter().filter(|t| t.wing == wing) {
-        if let Some(s) = status.iter().find(|s| s.trial_id == t.trial_id) {
-            if s.status == Status::Failed {
-                skipped.push((t.trial_id.clone(), format!("failed in the batch: {}", s.error.clone().unwrap_or_default())));
-                continue;
-            }
-        }
-        if !out.track(&t.trial_id).exists() {
-            skipped.push((t.trial_id.clone(), format!("no track {} (run `glidelab batch` first)", out.track(&t.trial_id).display())));
+        if let Some(s) = status.iter().find(|s| s.trial_id == t.trial_id && s.status == Status::Failed) {
+            skipped.push(failed_in_batch(s));
             continue;
         }
-        match load_trial(c, out, t, half_length_m) {
+        if !out.track(&t.trial_id).exists() {
+            skipped.push(SkippedTrial { trial_id: t.trial_id.clone(), reason: format!("no track {} (run `glidelab batch` first)", out.track(&t.trial_id).display()) });
+            continue;
+        }
+        match load_trial(c, out, t, rho_g, half_length_m) {
             Ok(r) => records.push(r),
-            Err(e) => skipped.push((t.trial_id.clone(), e.chain())),
+            Err(e) => skipped.push(SkippedTrial { trial_id: t.trial_id.clone(), reason: e.chain() }),
         }
     }
     Ok((records, skipped))

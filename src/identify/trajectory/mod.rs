@@ -32,7 +32,7 @@ mod predict;
 mod problem;
 mod start;
 
-pub use data::{load_trials, Channel, Obs, Schedule, TrialRecord};
+pub use data::{failed_in_batch, load_trials, record_of, Channel, Obs, Schedule, TrialRecord};
 pub use predict::{glider_with, integrate, nuisance_guess, parameters_of, predict, simulated, NUISANCE_NAMES, PARAMETER_NAMES, STEP_S};
 pub use problem::{Layout, Problem};
 
@@ -528,8 +528,6 @@ pub fn identify_campaign(c: &crate::campaign::Campaign, out: &crate::artifact::O
     if !out.path().is_dir() {
         return Err(Error::file(out.path(), "no such batch output folder: `glidelab batch` (or `run`) writes the tracks there first"));
     }
-    let half_length = 0.5 * prior.body.length_m;
-    let (records, skipped) = load_trials(c, out, wing, half_length)?;
-    let skipped = skipped.into_iter().map(|(trial_id, reason)| SkippedTrial { trial_id, reason }).collect();
+    let (records, skipped) = load_trials(c, out, wing, 0.5 * prior.body.length_m)?;
     identify_trajectory(prior, wing, &records, skipped, &TrajectoryOptions { fit, ..Default::default() })
 }
