@@ -211,7 +211,9 @@ pub fn write_figures(d: &ReportData) -> Result<Figures> {
             pitch.series.push(Series { label: "video".into(), colour: palette(0), style: Style::Line, points: video_pitch });
             pitch.series.push(Series { label: "simulated".into(), colour, style: Style::Dashed, points: sim.iter().map(|p| (p[0], p[3], 0.0)).collect() });
             let mut speed = Panel { title: "speed over ground against video time".into(), x_label: "t (s)".into(), y_label: "speed (m/s)".into(), ..Default::default() };
-            speed.series.push(Series { label: "video (differences over 1/3 s)".into(), colour: palette(0), style: Style::Line, points: differenced(&good, 5) });
+            // Differences 5 frames either side: 10 frame intervals, whatever the frame rate.
+            let span_s = if good.len() > 1 { 10.0 * (good[good.len() - 1].0 - good[0].0) / (good.len() - 1) as f64 } else { 0.0 };
+            speed.series.push(Series { label: format!("video (differences over {span_s:.2} s)"), colour: palette(0), style: Style::Line, points: differenced(&good, 5) });
             let sim_pts: Vec<(f64, f64, f64)> = sim.iter().map(|p| (p[0], p[1], p[2])).collect();
             speed.series.push(Series { label: "simulated".into(), colour, style: Style::Dashed, points: differenced(&sim_pts, 1) });
             ps.push(pitch);
