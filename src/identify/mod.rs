@@ -7,16 +7,26 @@
 //!    (measured - predicted) / standard error of V, theta_g and, where measured, theta; predictions
 //!    from the steady solver, the Jacobian by central finite differences of the solver (whose roots
 //!    are polished to machine precision, so a relative step of 1e-6 gives about nine digits).
-//! 3. **Uncertainty**: covariance (J^T J)^-1, scaled by chi^2 per degree of freedom when that exceeds
-//!    one (the scatter then says the standard errors were too small: currents, model error);
-//!    95 % intervals with Student's t; correlations; the singular values of the Jacobian with
-//!    equilibrated columns say which combinations the data cannot determine.
-//! 4. **Leave one setting out**: refit without each control setting and predict it.
+//! 3. **Honest segments**: a steady segment in a tank still carries some of the approach to the
+//!    steady glide, and over the segment a slow current moves it by more than its own standard
+//!    errors say. Each segment is corrected for the approach the dynamics predict it still carries
+//!    ([`approach`], where the tracks and logs are given: `run`, or `identify --campaign`), and
+//!    speed, glide angle and pitch each get an extra scatter, estimated from the residuals, added to
+//!    the segments' standard errors (the Paule-Mandel random effect), the fit repeated with it.
+//! 4. **Uncertainty**: covariance (J^T J)^-1 with those standard errors (scaled by chi^2 per degree
+//!    of freedom when that still exceeds one), bounded from below by a delete-one-trial jackknife
+//!    (a trial's descent and ascent share its current); 95 % intervals with Student's t;
+//!    correlations; the singular values of the Jacobian with equilibrated columns say which
+//!    combinations the data cannot determine. Coverage is tested over seeded campaigns that settle
+//!    only partly (tests/steady.rs).
+//! 5. **Leave one setting out**: refit without each control setting and predict it.
 //!
 //! Principal types: [`Measurement`] (one steady glide as measured, read from segments.csv or
-//! summary.csv by [`load_measurements`]), [`IdentifyOptions`], and the report
+//! summary.csv by [`load_measurements`]), [`SteadyInput`] (segments.csv's rows with the trials'
+//! records, for [`identify_from_segments`]), [`IdentifyOptions`], and the report
 //! [`Identification`](crate::artifact::Identification) that every method returns.
 
+pub mod approach;
 mod identifiability;
 mod measurements;
 mod report;
@@ -30,13 +40,89 @@ pub use trajectory::{identify_campaign, identify_trajectory, load_trials, parse_
 
 use std::path::Path;
 
-use crate::artifact::{Identification, SegmentRow};
-use crate::error::Result;
-use crate::model::GliderFile;
+use crate::artifact::{Identification, OutputDir, SegmentRow};
+use crate::campaign::Campaign;
+use crate::error::{Error, Result};
+use crate::model::{Controls, GliderFile};
+use approach::{correct_for_approach, Window};
+use trajectory::TrialRecord;
 
-/// What `glidelab run` identifies for wing set `wing`: every coefficient, from the steady rows of
-/// segments.csv (`path`, for errors naming its lines), with the pitch from video, else log.
-pub fn identify_from_segments(path: &Path, rows: &[SegmentRow], prior: &GliderFile, wing: &str) -> Result<Identification> {
-    let data = measurements_from_segments(path, rows, wing, PitchSource::Any)?;
-    identify(prior, wing, &data, &IdentifyOptions::default())
+/// The steady segments of one wing set as the steady method reads them: segments.csv's rows
+/// (`path`, for errors naming its lines), which pitch to use, and the trials' records (from the
+/// tracks and logs) for the approach correction; without records the segments are fitted as
+/// they are, and the report says so.
+pub struct SteadyInput<'a> {
+    pub path: &'a Path,
+    pub rows: &'a [SegmentRow],
+    pub pitch: PitchSource,
+    pub records: &'a [TrialRecord],
+}
+
+/// The steady method on wing set `wing` from segments.csv's rows, each steady segment corrected
+/// for the approach the dynamics predict it still carries where its trial's record is given
+/// ([`identify_corrected`]).
+pub fn identify_from_segments(input: &SteadyInput, prior: &GliderFile, wing: &str, opts: &IdentifyOptions) -> Result<Identification> {
+    let data = measurements_from_segments(input.path, input.rows, wing, input.pitch)?;
+    let windows: Vec<Window> = input
+        .rows
+        .iter()
+        .filter(|r| r.wing == wing && r.steady)
+        .filter_map(|r| {
+            Some(Window {
+                id: format!("{}/{}", r.trial_id, r.phase),
+                record: input.records.iter().find(|t| t.id == r.trial_id)?,
+                controls: Controls { m0_kg: r.m0_kg, rp1_m: r.rp1_m },
+                t_from_s: r.t_from_s?,
+                t_to_s: r.t_to_s?,
+            })
+        })
+        .collect();
+    identify_corrected(prior, wing, &data, &windows, opts)
+}
+
+/// `glidelab identify --method steady --campaign DIR`: segments.csv and the tracks of the batch
+/// output folder `out`, the campaign's logs, corrected for the remaining approach.
+pub fn identify_steady_campaign(c: &Campaign, out: &OutputDir, prior: &GliderFile, wing: &str, pitch: PitchSource, opts: &IdentifyOptions) -> Result<Identification> {
+    if !c.file.wings.iter().any(|w| w == wing) {
+        return Err(Error::input(format!("wing {wing:?} is not one of the campaign's wing sets {:?}", c.file.wings)));
+    }
+    let path = out.segments();
+    let rows: Vec<SegmentRow> = crate::table::read_rows(&path)?;
+    let (records, _) = load_trials(c, out, wing, 0.5 * prior.body.length_m)?;
+    identify_from_segments(&SteadyInput { path: &path, rows: &rows, pitch, records: &records }, prior, wing, opts)
+}
+
+/// The steady method with each measurement corrected for the approach left in its window (see
+/// [`approach`]): identify, correct with the identified coefficients, identify again, twice.
+/// Without windows, the plain steady method, with a note that nothing was corrected.
+pub fn identify_corrected(file: &GliderFile, wing: &str, raw: &[Measurement], windows: &[Window], opts: &IdentifyOptions) -> Result<Identification> {
+    if windows.is_empty() {
+        let mut id = identify(file, wing, raw, opts)?;
+        id.undetermined.push(
+            "the steady segments are not corrected for the approach to the steady glide they may still carry (the tracks and logs were not given: \
+             `glidelab identify --method steady --campaign DIR` corrects them)"
+                .into(),
+        );
+        return Ok(id);
+    }
+    // The rounds before the last need only the coefficients.
+    let quick = IdentifyOptions { leave_one_out: false, jackknife: false, ..opts.clone() };
+    let mut id = identify(file, wing, raw, &quick)?;
+    let base = file.glider(wing)?;
+    let mut worst = (0.0, 0.0);
+    for round in 0..2 {
+        let g = crate::model::Glider { wing: id.wing_set(), ..base };
+        let (data, wv, wg) = correct_for_approach(&g, raw, windows);
+        id = identify(file, wing, &data, if round == 1 { opts } else { &quick })?;
+        worst = (wv, wg);
+    }
+    id.undetermined.push(format!(
+        "{} of {} steady segments are corrected for the approach to the steady glide the dynamics predict they still carry (at most {:.2} % in speed and {:.3} deg in glide angle)",
+        windows.len(),
+        raw.len(),
+        100.0 * worst.0,
+        worst.1
+    ));
+    id.interval_method.push_str("; segments corrected for the remaining approach");
+    Ok(id)
 }

@@ -1,7 +1,9 @@
 //! The steady method: the coefficients of a wing set from steady glides, by output error on the
 //! steady solver's predictions ([`identify`]), started from the equation-error estimate
-//! ([`equation_error`]). Principal types: [`IdentifyOptions`] in, [`Identification`] out; the
-//! residual model is the argmin problem `Problem`, solved by Gauss-Newton with a line search.
+//! ([`equation_error`]), with per-channel extra scatter (`channel_scatter`) and a delete-one-trial
+//! jackknife (`jackknife`) for honest intervals. Principal types: [`IdentifyOptions`] in,
+//! [`Identification`] out; the residual model is the argmin problem `Problem`, solved by
+//! Gauss-Newton with a line search.
 
 use std::collections::BTreeMap;
 use std::time::Instant;
@@ -22,11 +24,13 @@ use crate::model::{solve_steady, Controls, Glider, GliderFile, Wing, COEFFICIENT
 pub struct IdentifyOptions {
     pub fit: Vec<usize>,
     pub leave_one_out: bool,
+    /// Bound the standard errors from below by a delete-one-trial jackknife.
+    pub jackknife: bool,
 }
 
 impl Default for IdentifyOptions {
     fn default() -> Self {
-        IdentifyOptions { fit: (0..6).collect(), leave_one_out: true }
+        IdentifyOptions { fit: (0..6).collect(), leave_one_out: true, jackknife: true }
     }
 }
 
@@ -203,6 +207,116 @@ fn setting_key(c: &Controls) -> String {
     format!("m0={:.2}g rp1={:.2}mm", c.m0_kg * 1e3, c.rp1_m * 1e3)
 }
 
+/// Residuals of channel `c` (0 speed, 1 glide angle, 2 pitch) in a measurement, if it has one.
+fn has_channel(m: &Measurement, c: usize) -> bool {
+    channel(m, c).is_some()
+}
+
+/// Degrees of freedom of channel `c`'s scatter: its residuals less its share of the `p` fitted
+/// coefficients.
+fn channel_dof(data: &[Measurement], c: usize, p: usize) -> usize {
+    let n: usize = data.iter().filter(|m| has_channel(m, c)).count();
+    let all: usize = data.iter().map(|m| 2 + usize::from(m.pitch.is_some())).sum();
+    let share = (p * n).div_ceil(all.max(1));
+    n.saturating_sub(share).max(1)
+}
+
+/// A measurement's value and standard error in channel `c`.
+fn channel(m: &Measurement, c: usize) -> Option<(f64, f64)> {
+    match c {
+        0 => Some((m.speed_m_s, m.speed_se_m_s)),
+        1 => Some((m.glide_angle_deg, m.glide_angle_se_deg)),
+        _ => m.pitch,
+    }
+}
+
+/// Per channel, the scatter (in the channel's unit) that every measurement carries beyond its
+/// own standard error, a random effect like a slow current's: the sigma with
+/// sum r^2 / (se^2 + sigma^2) equal to the channel's degrees of freedom (the Paule-Mandel
+/// estimate), 0 where the standard errors alone explain the residuals.
+fn channel_scatter(problem: &Problem, data: &[Measurement], p: &[f64], fitted: usize) -> [f64; 3] {
+    let unweighted = Problem { data, ..*problem };
+    let z = unweighted.residuals(p);
+    let mut per: [Vec<(f64, f64)>; 3] = Default::default();
+    let mut k = 0;
+    for m in data {
+        for (c, v) in per.iter_mut().enumerate() {
+            if let Some((_, se)) = channel(m, c) {
+                v.push((z[k] * se, se));
+                k += 1;
+            }
+        }
+    }
+    let mut out = [0.0; 3];
+    for (c, v) in per.iter().enumerate() {
+        if v.is_empty() {
+            continue;
+        }
+        let dof = channel_dof(data, c, fitted) as f64;
+        let q = |s2: f64| v.iter().map(|(r, se)| r * r / (se * se + s2)).sum::<f64>();
+        if q(0.0) <= dof {
+            continue;
+        }
+        // q falls with sigma^2: bisect on it between 0 and the largest squared residual.
+        let (mut lo, mut hi) = (0.0, v.iter().map(|(r, _)| r * r).fold(0.0, f64::max) * v.len() as f64);
+        for _ in 0..100 {
+            let mid = 0.5 * (lo + hi);
+            if q(mid) > dof {
+                lo = mid;
+            } else {
+                hi = mid;
+            }
+        }
+        out[c] = (0.5 * (lo + hi)).sqrt();
+    }
+    out
+}
+
+/// The measurements with each channel's extra scatter added to its standard error.
+fn with_scatter(data: &[Measurement], s: &[f64; 3]) -> Vec<Measurement> {
+    let add = |se: f64, extra: f64| se.hypot(extra);
+    data.iter()
+        .map(|m| Measurement {
+            speed_se_m_s: add(m.speed_se_m_s, s[0]),
+            glide_angle_se_deg: add(m.glide_angle_se_deg, s[1]),
+            pitch: m.pitch.map(|(v, e)| (v, add(e, s[2]))),
+            ..m.clone()
+        })
+        .collect()
+}
+
+/// The trial a measurement comes from (its id is trial/phase).
+fn trial_of(m: &Measurement) -> &str {
+    m.id.rsplit_once('/').map_or(&m.id, |(t, _)| t)
+}
+
+/// Delete-one-trial jackknife standard errors of the fit `p` (each deletion refitted from `p`)
+/// and the number of trials; None with fewer than 4 trials or where a deletion cannot be fitted.
+fn jackknife(base: &Glider, fit: &[usize], data: &[Measurement], p: &[f64]) -> Option<(Vec<f64>, usize)> {
+    let trials: std::collections::BTreeSet<&str> = data.iter().map(trial_of).collect();
+    let n = trials.len();
+    if n < 4 {
+        return None;
+    }
+    let mut fits = Vec::with_capacity(n);
+    for t in &trials {
+        let rest: Vec<Measurement> = data.iter().filter(|m| trial_of(m) != *t).cloned().collect();
+        let f = fit_once(base, fit, &rest, p).ok()?;
+        let problem = Problem { base: *base, fit, data: &rest };
+        if problem.predict(&f.p).iter().any(Option::is_none) {
+            return None;
+        }
+        fits.push(f.p);
+    }
+    let se = (0..fit.len())
+        .map(|k| {
+            let mean = fits.iter().map(|f| f[k]).sum::<f64>() / n as f64;
+            ((n - 1) as f64 / n as f64 * fits.iter().map(|f| (f[k] - mean).powi(2)).sum::<f64>()).sqrt()
+        })
+        .collect();
+    Some((se, n))
+}
+
 /// Identifies the chosen coefficients of `wing` from the measurements.
 pub fn identify(file: &GliderFile, wing: &str, data: &[Measurement], opts: &IdentifyOptions) -> Result<Identification> {
     let started = Instant::now();
@@ -265,7 +379,24 @@ pub fn identify(file: &GliderFile, wing: &str, data: &[Measurement], opts: &Iden
             bad.join(", ")
         )));
     };
-    let f = fit_once(&base, fit, data, &p0)?;
+    let mut f = fit_once(&base, fit, data, &p0)?;
+    // Variance components: speed, glide angle and pitch each get their own extra scatter. A slow
+    // current moves a segment's speed and glide angle by more than the segment's own standard
+    // errors say, by about as much in a long segment as in a short one, and not its pitch; one
+    // common chi^2 scale would be right for none of them.
+    let raw = data;
+    let mut scatter = [0.0; 3];
+    for _ in 0..6 {
+        let new = channel_scatter(&problem, raw, &f.p, fit.len());
+        let done = new.iter().zip(&scatter).all(|(a, b)| (a - b).abs() <= 1e-3 * a.max(*b));
+        scatter = new;
+        if done {
+            break;
+        }
+        f = fit_once(&base, fit, &with_scatter(raw, &scatter), &f.p)?;
+    }
+    let data = &with_scatter(raw, &scatter);
+    let problem = Problem { base, fit, data };
     let pred = problem.predict(&f.p);
     if let Some(i) = pred.iter().position(Option::is_none) {
         return Err(Error::input(format!(
@@ -296,8 +427,35 @@ pub fn identify(file: &GliderFile, wing: &str, data: &[Measurement], opts: &Iden
     let cov0 = jtj.try_inverse().ok_or_else(|| Error::input(format!("wing {wing}: the normal matrix is singular")))?;
     let scaled = chi2_dof > 1.0;
     let cov = if scaled { cov0 * chi2_dof } else { cov0 };
-    let q = if scaled { t975(dof) } else { Z975 };
-    let se: Vec<f64> = (0..fit.len()).map(|k| cov[(k, k)].sqrt()).collect();
+    // Where a channel's scatter was estimated from the residuals, the quantile carries its
+    // degrees of freedom (the fewest of the channels estimated so).
+    let rescaled_dof = (0..3).filter(|&c| scatter[c] > 0.0).map(|c| channel_dof(raw, c, fit.len())).min();
+    let q = match rescaled_dof {
+        Some(d) => t975(d.min(dof)),
+        None if scaled => t975(dof),
+        None => Z975,
+    };
+    let se_model: Vec<f64> = (0..fit.len()).map(|k| cov[(k, k)].sqrt()).collect();
+    // The segments of one trial share its current, and a handful of segments estimate their
+    // extra scatter poorly: a delete-one-trial jackknife bounds the standard errors from below.
+    let jack = if opts.jackknife { jackknife(&base, fit, data, &f.p) } else { None };
+    let mut se = se_model.clone();
+    let mut qs = vec![q; fit.len()];
+    let mut jack_note = String::new();
+    if let Some((jse, trials)) = &jack {
+        let mut larger = Vec::new();
+        for k in 0..fit.len() {
+            if jse[k] > se[k] {
+                se[k] = jse[k];
+                qs[k] = t975(trials - 1);
+                larger.push(COEFFICIENT_NAMES[fit[k]]);
+            }
+        }
+        if !larger.is_empty() {
+            jack_note = format!("; the delete-one-trial jackknife over {trials} trials (t with {} dof) where larger: {}", trials - 1, larger.join(", "));
+        }
+    }
+    let cov = DMatrix::from_fn(fit.len(), fit.len(), |a, b| cov[(a, b)] / (se_model[a] * se_model[b]) * se[a] * se[b]);
     let correlation: Vec<Vec<f64>> = (0..fit.len()).map(|a| (0..fit.len()).map(|b| cov[(a, b)] / (se[a] * se[b])).collect()).collect();
     let start_full: [f64; 6] = {
         let mut a = prior;
@@ -309,7 +467,7 @@ pub fn identify(file: &GliderFile, wing: &str, data: &[Measurement], opts: &Iden
     let coefficients: Vec<Coefficient> = (0..6)
         .map(|i| {
             let k = fit.iter().position(|&x| x == i);
-            Coefficient::new(COEFFICIENT_NAMES[i], k.map(|k| (f.p[k], se[k])), q, start_full[i], prior[i])
+            Coefficient::new(COEFFICIENT_NAMES[i], k.map(|k| (f.p[k], se[k])), k.map_or(q, |k| qs[k]), start_full[i], prior[i])
         })
         .collect();
     let intervals: Vec<(f64, f64)> = coefficients.iter().filter(|c| c.fitted).map(|c| (c.ci_low, c.ci_high)).collect();
@@ -381,11 +539,18 @@ pub fn identify(file: &GliderFile, wing: &str, data: &[Measurement], opts: &Iden
         residuals,
         seconds: started.elapsed().as_secs_f64(),
         method: "steady".into(),
-        interval_method: if scaled {
-            format!("(J^T J)^-1 scaled by chi^2/dof = {chi2_dof:.2}, Student's t with {dof} dof")
-        } else {
-            "(J^T J)^-1 from the segments' standard errors, normal quantile".into()
-        },
+        interval_method: match (rescaled_dof, scaled) {
+            (Some(d), _) => format!(
+                "(J^T J)^-1 with a scatter estimated from the residuals added to the segments' standard errors (speed {:.2} mm/s, glide angle {:.3} deg, pitch {:.3} deg){}, Student's t with {} dof",
+                1e3 * scatter[0],
+                scatter[1],
+                scatter[2],
+                if scaled { format!(" and by chi^2/dof = {chi2_dof:.2}") } else { String::new() },
+                d.min(dof)
+            ),
+            (None, true) => format!("(J^T J)^-1 scaled by chi^2/dof = {chi2_dof:.2}, Student's t with {dof} dof"),
+            (None, false) => "(J^T J)^-1 from the segments' standard errors, normal quantile".into(),
+        } + &jack_note,
         trajectory: None,
     })
 }

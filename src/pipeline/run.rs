@@ -8,12 +8,12 @@ use serde::Serialize;
 
 use super::batch::{batch_held, hold, BatchOptions, BatchResult, BatchSummary};
 use super::trial::TrialOutput;
-use crate::artifact::{Identification, OutputDir, SegmentRow, SkippedTrial};
+use crate::artifact::{OutputDir, SegmentRow, SkippedTrial};
 use crate::campaign::Campaign;
 use crate::error::Result;
 use crate::files;
-use crate::identify::trajectory::{failed_in_batch, record_of};
-use crate::identify::{identify_from_segments, identify_trajectory, write_identification, TrajectoryOptions};
+use crate::identify::trajectory::{failed_in_batch, record_of, TrialRecord};
+use crate::identify::{identify_from_segments, identify_trajectory, write_identification, IdentifyOptions, PitchSource, SteadyInput, TrajectoryOptions};
 use crate::model::GliderFile;
 use crate::report::{self, ReportData, TrialData, WingResult};
 
@@ -37,7 +37,9 @@ pub fn identify_wings(c: &Campaign, out: &OutputDir, prior: &GliderFile, segment
     let mut all = prior.clone();
     for w in &c.file.wings {
         let mut r = WingResult { wing: w.clone(), identification: None, error: None, trajectory: None, trajectory_error: None };
-        match identify_from_segments(&out.segments(), segments, prior, w) {
+        let (records, skipped) = records_of(c, prior, w, trials);
+        let input = SteadyInput { path: &out.segments(), rows: segments, pitch: PitchSource::Any, records: &records };
+        match identify_from_segments(&input, prior, w, &IdentifyOptions::default()) {
             Ok(id) => {
                 write_identification(&out.identified_glider(w), prior, &id, "segments.csv")?;
                 all.wings.insert(w.clone(), id.wing_set());
@@ -45,7 +47,7 @@ pub fn identify_wings(c: &Campaign, out: &OutputDir, prior: &GliderFile, segment
             }
             Err(e) => r.error = Some(e.chain()),
         }
-        match trajectory_of(c, prior, w, trials) {
+        match identify_trajectory(prior, w, &records, skipped, &TrajectoryOptions::default()) {
             Ok(id) => {
                 write_identification(&out.identified_trajectory_glider(w), prior, &id, "the tracked trajectories")?;
                 r.trajectory = Some(id);
@@ -58,9 +60,10 @@ pub fn identify_wings(c: &Campaign, out: &OutputDir, prior: &GliderFile, segment
     Ok(wings)
 }
 
-/// The trajectory method on wing set `wing`, from the tracks and aligned logs the batch handed
-/// on in memory; trials that failed or cannot be made records are reported in the result.
-fn trajectory_of(c: &Campaign, prior: &GliderFile, wing: &str, trials: &[TrialOutput]) -> Result<Identification> {
+/// The records of wing set `wing`'s trials (for the trajectory method, and the steady method's
+/// approach correction), from the tracks and aligned logs the batch handed on in memory; and the
+/// trials that failed or cannot be made records, with why.
+fn records_of(c: &Campaign, prior: &GliderFile, wing: &str, trials: &[TrialOutput]) -> (Vec<TrialRecord>, Vec<SkippedTrial>) {
     let (mut records, mut skipped) = (Vec::new(), Vec::new());
     for (t, o) in c.trials.iter().zip(trials).filter(|(t, _)| t.wing == wing) {
         let (Some(rows), true) = (&o.track, o.status.ok()) else {
@@ -73,7 +76,7 @@ fn trajectory_of(c: &Campaign, prior: &GliderFile, wing: &str, trials: &[TrialOu
             Err(e) => skipped.push(SkippedTrial { trial_id: t.trial_id.clone(), reason: e.chain() }),
         }
     }
-    identify_trajectory(prior, wing, &records, skipped, &TrajectoryOptions::default())
+    (records, skipped)
 }
 
 /// Runs batch, identification and the report for a campaign.

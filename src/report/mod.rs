@@ -18,7 +18,7 @@ use crate::artifact::{CalibrationReport, Identification, OutputDir, SegmentResul
 use crate::campaign::Campaign;
 use crate::error::{Error, Result};
 use crate::files;
-use crate::identify::identify_from_segments;
+use crate::identify::{identify_from_segments, IdentifyOptions, PitchSource, SteadyInput};
 use crate::model::GliderFile;
 use crate::onboard::{read_log, OnboardLog};
 use crate::table::read_rows;
@@ -115,7 +115,8 @@ impl<'a> ReportData<'a> {
                 (Some(files::read_json(&p)?), None)
             } else {
                 // No report: say why the wing set cannot be identified, as `run` did.
-                let error = match identify_from_segments(&out.segments(), &segments, &prior, w) {
+                let input = SteadyInput { path: &out.segments(), rows: &segments, pitch: PitchSource::Any, records: &[] };
+                let error = match identify_from_segments(&input, &prior, w, &IdentifyOptions::default()) {
                     Err(e) => e.chain(),
                     Ok(_) => format!("no identification report {} (glidelab run or glidelab identify writes it)", p.display()),
                 };

@@ -53,6 +53,19 @@ pub fn exact_schedule(run: &TrialRun) -> Schedule {
 /// The trial `run` (descent controls `controls`) as the trajectory method's record, sampled and
 /// perturbed by `noise`; `tank` = (length, depth) ends the glide at the floor and walls.
 pub fn trial_record<R: Rng>(g: &Glider, id: &str, controls: Controls, run: &TrialRun, noise: &RecordNoise, tank: (f64, f64), rng: &mut R) -> Result<TrialRecord> {
+    let (rows, log) = sampled(controls, run, noise, rng);
+    let same = |t: f64| t;
+    let with_log = (noise.log_rate_hz > 0.0).then_some((&log, &same as &dyn Fn(f64) -> f64));
+    let mut rec = TrialRecord::from_track(id, controls, &rows, with_log, Some(tank), 0.5 * g.body.length_m)?;
+    if noise.exact_controls {
+        rec.schedule = exact_schedule(run);
+    }
+    Ok(rec)
+}
+
+/// The track and the onboard log (on the video's clock) of the trial `run` (descent controls
+/// `controls`), sampled and perturbed by `noise`: what the tracker and the glider would record.
+pub fn sampled<R: Rng>(controls: Controls, run: &TrialRun, noise: &RecordNoise, rng: &mut R) -> (Vec<TrackRow>, OnboardLog) {
     let mut n = || -> f64 { StandardNormal.sample(rng) };
     let frames = (run.duration() * noise.fps).floor() as usize;
     let mut rows = Vec::with_capacity(frames + 1);
@@ -87,12 +100,5 @@ pub fn trial_record<R: Rng>(g: &Glider, id: &str, controls: Controls, run: &Tria
             });
         }
     }
-    let log = OnboardLog { samples, warnings: vec![] };
-    let same = |t: f64| t;
-    let with_log = (noise.log_rate_hz > 0.0).then_some((&log, &same as &dyn Fn(f64) -> f64));
-    let mut rec = TrialRecord::from_track(id, controls, &rows, with_log, Some(tank), 0.5 * g.body.length_m)?;
-    if noise.exact_controls {
-        rec.schedule = exact_schedule(run);
-    }
-    Ok(rec)
+    (rows, OnboardLog { samples, warnings: vec![] })
 }

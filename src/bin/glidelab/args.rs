@@ -224,13 +224,15 @@ pub enum Command {
         /// steady: the steady segments; trajectory: every tracked frame and log sample, transient included.
         #[arg(long, value_enum, default_value_t = Method::Steady)]
         method: Method,
-        /// segments.csv (or summary.csv) from `glidelab batch` (steady method).
-        #[arg(long, required_if_eq("method", "steady"))]
+        /// segments.csv (or summary.csv) from `glidelab batch` (steady method, segments fitted as they
+        /// are; with --campaign instead, they are corrected for the approach they still carry).
+        #[arg(long, required_unless_present("campaign"))]
         segments: Option<PathBuf>,
-        /// Campaign folder (trajectory method): trials.csv, the logs and campaign.toml.
+        /// Campaign folder: trials.csv, the logs and campaign.toml (trajectory method; steady method
+        /// with the segments.csv and tracks of the batch output folder).
         #[arg(long, required_if_eq("method", "trajectory"))]
         campaign: Option<PathBuf>,
-        /// The batch output folder with the tracks (trajectory method; default reports/<campaign name>).
+        /// The batch output folder with the tracks and segments.csv (with --campaign; default reports/<campaign name>).
         #[arg(long)]
         tracks: Option<PathBuf>,
         #[command(flatten)]

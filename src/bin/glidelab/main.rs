@@ -240,10 +240,20 @@ fn run(cli: &Cli) -> Result<()> {
             let file = model::GliderFile::load(&ga.glider)?;
             let (id, source) = match method {
                 Method::Steady => {
-                    use glidelab::identify::{identify, load_measurements, parse_fit, IdentifyOptions};
-                    let segments = segments.as_ref().ok_or_else(|| Error::input("--segments is needed with --method steady"))?;
-                    let data = load_measurements(segments, &ga.wing, *pitch)?;
-                    (identify(&file, &ga.wing, &data, &IdentifyOptions { fit: parse_fit(fit)?, ..Default::default() })?, segments.display().to_string())
+                    use glidelab::identify::{identify_corrected, identify_steady_campaign, load_measurements, parse_fit, IdentifyOptions};
+                    let opts = IdentifyOptions { fit: parse_fit(fit)?, ..Default::default() };
+                    match (campaign, segments) {
+                        (Some(campaign), _) => {
+                            let c = Campaign::load(campaign)?;
+                            let out = OutputDir::new(tracks.clone().unwrap_or_else(|| PathBuf::from("reports").join(&c.file.name)));
+                            (identify_steady_campaign(&c, &out, &file, &ga.wing, *pitch, &opts)?, out.segments().display().to_string())
+                        }
+                        (None, Some(segments)) => {
+                            let data = load_measurements(segments, &ga.wing, *pitch)?;
+                            (identify_corrected(&file, &ga.wing, &data, &[], &opts)?, segments.display().to_string())
+                        }
+                        (None, None) => return Err(Error::input("--method steady needs --segments FILE or --campaign DIR")),
+                    }
                 }
                 Method::Trajectory => {
                     let campaign = campaign.as_ref().ok_or_else(|| Error::input("--campaign is needed with --method trajectory"))?;

@@ -33,7 +33,7 @@ mod problem;
 mod start;
 
 pub use data::{failed_in_batch, load_trials, record_of, Channel, Obs, Schedule, TrialRecord};
-pub use predict::{glider_with, integrate, nuisance_guess, parameters_of, predict, simulated, NUISANCE_NAMES, PARAMETER_NAMES, STEP_S};
+pub use predict::{glider_with, integrate, nuisance_count, nuisance_guess, parameters_of, predict, simulated, NUISANCE_NAMES, PARAMETER_NAMES, STEP_S};
 pub use problem::{Layout, Problem};
 
 use std::collections::BTreeSet;
@@ -195,6 +195,14 @@ fn held_fixed(mut a: DMatrix<f64>) -> DMatrix<f64> {
         }
     }
     a
+}
+
+/// A trial's nuisance parameters (release, current, pump end) fitted to its measurements with
+/// glider `g` as it is: where the trial's glide starts and how it runs, for the steady method's
+/// approach correction.
+pub fn fit_release(g: &crate::model::Glider, rec: &TrialRecord) -> Result<Vec<f64>> {
+    let w = guessed_weights(std::slice::from_ref(rec));
+    fit_nuisance(g, &[], &[], rec, &w[0], nuisance_guess(rec), &[])
 }
 
 /// Schur complement of the nuisance block of one trial: ss - sn nn^-1 sn^T, and the shared

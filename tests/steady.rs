@@ -1,0 +1,167 @@
+//! The steady method on campaigns whose glides settle only partly, without video: each trial
+//! simulated by the campaign simulator, sampled as the tracker and the log would record it,
+//! segmented by the segment stage and identified from its steady segments, as `glidelab run`
+//! does. Its 95 % intervals must hold the truth as often as they claim.
+
+use std::path::Path;
+
+use glidelab::artifact::{Alignment, SegmentRow};
+use glidelab::identify::trajectory::TrialRecord;
+use glidelab::identify::{identify_from_segments, IdentifyOptions, PitchSource, SteadyInput};
+use glidelab::model::{Controls, GliderFile, Wing, COEFFICIENT_NAMES};
+use glidelab::segment::{segment, SegmentOptions};
+use glidelab::synth::records::{sampled, RecordNoise};
+use glidelab::synth::spec::TankSpec;
+use glidelab::synth::trial::simulate_trial;
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+
+const GLIDER: &str = "datasets/gliders/reference-miniature.toml";
+
+/// A campaign kind: glider, wing set, tank, descent settings.
+struct Kind {
+    truth: GliderFile,
+    wing: &'static str,
+    tank: TankSpec,
+    controls: Vec<Controls>,
+}
+
+/// The demo's sweep, `repeats` each.
+fn sweep(repeats: usize) -> Vec<Controls> {
+    let mut c = Vec::new();
+    for (m0, rp1) in [(0.020, 0.005), (0.020, 0.007), (0.020, 0.009), (0.015, 0.007), (0.030, 0.007)] {
+        for _ in 0..repeats {
+            c.push(Controls { m0_kg: m0, rp1_m: rp1 });
+        }
+    }
+    c
+}
+
+/// Campaigns where some glides settle and some do not: both wing sets in the demo's 3.2 m tank,
+/// the large set in a 2.6 m tank, and the reference glider scaled up by a quarter in a 3 m tank.
+fn kinds() -> Vec<Kind> {
+    let reference = GliderFile::load(Path::new(GLIDER)).unwrap();
+    let mut scaled = reference.clone();
+    scaled.body = glidelab::model::scale_glider(&reference.glider("large").unwrap(), 1.25).body;
+    let l3 = 1.25f64.powi(3);
+    let demo = TankSpec { length_m: 6.0, depth_m: 3.2, release_x_m: 0.4, programmed_depth_m: 2.7 };
+    vec![
+        Kind { truth: reference.clone(), wing: "small", tank: demo, controls: sweep(3) },
+        Kind { truth: reference.clone(), wing: "large", tank: demo, controls: sweep(3) },
+        Kind { truth: reference, wing: "large", tank: TankSpec { length_m: 7.0, depth_m: 2.6, release_x_m: 0.4, programmed_depth_m: 2.2 }, controls: sweep(3) },
+        Kind {
+            truth: scaled,
+            wing: "large",
+            tank: TankSpec { length_m: 9.0, depth_m: 3.0, release_x_m: 0.5, programmed_depth_m: 2.6 },
+            controls: sweep(3).iter().map(|c| Controls { m0_kg: c.m0_kg * l3, rp1_m: c.rp1_m * 1.25 }).collect(),
+        },
+    ]
+}
+
+/// Noise like the tracker's and the synthetic logs'.
+fn tracker_noise() -> RecordNoise {
+    RecordNoise { fps: 30.0, position_sigma_m: 0.001, pitch_sigma_deg: 0.05, log_rate_hz: 10.0, log_depth_sigma_m: 0.003, log_pitch_sigma_deg: 0.3, exact_controls: false }
+}
+
+/// The truth moved off as a lab's prior.
+fn prior(truth: &GliderFile, wing: &str) -> GliderFile {
+    let mut f = truth.clone();
+    let a = truth.wings[wing].to_array();
+    f.wings.insert(wing.into(), Wing::from_array([a[0] * 1.25, a[1] * 0.8, 0.02, a[3] * 1.15, 0.005, a[5] * 0.85]));
+    f
+}
+
+/// One simulated campaign as the steady method sees it: segments.csv's rows and, per trial, the
+/// record the approach correction reads.
+fn campaign(kind: &Kind, seed: u64) -> (Vec<SegmentRow>, Vec<TrialRecord>) {
+    let g = kind.truth.glider(kind.wing).unwrap();
+    let tank = (kind.tank.length_m, kind.tank.depth_m);
+    let noise = tracker_noise();
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    let same = Alignment { offset_s: 0.0, drift_ppm: 0.0, depth_bias_m: 0.0, rms_m: noise.log_depth_sigma_m, samples: 0 };
+    let opts = SegmentOptions { tank: Some(tank), ..Default::default() };
+    let (mut rows, mut records) = (Vec::new(), Vec::new());
+    for (i, c) in kind.controls.iter().enumerate() {
+        let id = format!("t{i}");
+        let flow: f64 = std::env::var("FLOW").ok().and_then(|s| s.parse().ok()).unwrap_or(0.0005);
+        let run = simulate_trial(&g, *c, &kind.tank, flow, &mut rng);
+        let (track, log) = sampled(*c, &run, &noise, &mut rng);
+        let s = segment(&track, Some((&log, &same)), &opts);
+        for p in [&s.descent, &s.ascent] {
+            rows.push(SegmentRow::new(&id, kind.wing, c.m0_kg, c.rp1_m, i as i64, p, Some(&same)));
+        }
+        let to_video = |t: f64| t;
+        records.push(TrialRecord::from_track(&id, *c, &track, Some((&log, &to_video)), Some(tank), 0.5 * g.body.length_m).unwrap());
+    }
+    (rows, records)
+}
+
+/// Per coefficient over campaigns of `kind` with `seeds`: (intervals holding the truth,
+/// campaigns, sum of squared errors in standard errors); `corrected` for the approach correction
+/// (as `glidelab run` does), else the segments as they are.
+fn coverage(kind: &Kind, seeds: std::ops::Range<u64>, corrected: bool) -> Vec<(usize, usize, f64)> {
+    let want = kind.truth.wings[kind.wing].to_array();
+    let mut per = vec![(0, 0, 0.0); 6];
+    let opts = IdentifyOptions { leave_one_out: false, ..Default::default() };
+    for seed in seeds {
+        let (rows, records) = campaign(kind, seed);
+        let input = SteadyInput { path: Path::new("segments.csv"), rows: &rows, pitch: PitchSource::Any, records: if corrected { &records } else { &[] } };
+        let steady = rows.iter().filter(|r| r.steady).count();
+        let Ok(id) = identify_from_segments(&input, &prior(&kind.truth, kind.wing), kind.wing, &opts) else {
+            eprintln!("seed {seed}: {steady} steady segments, not identifiable");
+            continue;
+        };
+        eprintln!(
+            "seed {seed}: {steady} steady segments: {}",
+            id.coefficients.iter().zip(want).map(|(c, w)| format!("{} {:+.1}%/{:.1}se", c.name, 100.0 * (c.value / w - 1.0), (c.value - w) / c.se)).collect::<Vec<_>>().join(", ")
+        );
+        for (k, c) in id.coefficients.iter().enumerate() {
+            per[k].1 += 1;
+            per[k].0 += usize::from(c.ci_low <= want[k] && want[k] <= c.ci_high);
+            per[k].2 += ((c.value - want[k]) / c.se).powi(2);
+        }
+    }
+    per
+}
+
+/// The steady method's 95 % intervals over 20 seeded campaigns of four kinds whose glides settle
+/// only partly, segments corrected for the approach as `glidelab run` does: pooled coverage of at
+/// least 88 % (95 % coverage gives fewer than 106 of 120 with probability 2e-4), none of the
+/// coefficients below 16 of 20, errors of RMS below 1.6 standard errors. Without the correction
+/// the same campaigns cover cd0 in about a third of them (steady_coverage_study).
+#[test]
+fn steady_intervals_cover_the_truth_on_campaigns_that_settle_partly() {
+    let mut pooled = [(0, 0, 0.0); 6];
+    for (i, kind) in kinds().iter().enumerate() {
+        let seeds = 7000 + 10 * i as u64..7005 + 10 * i as u64;
+        for (k, (hits, n, z2)) in coverage(kind, seeds, true).into_iter().enumerate() {
+            eprintln!("kind {i} {}: {hits}/{n}, RMS z {:.2}", COEFFICIENT_NAMES[k], (z2 / n as f64).sqrt());
+            pooled[k].0 += hits;
+            pooled[k].1 += n;
+            pooled[k].2 += z2;
+        }
+    }
+    let (covered, total) = pooled.iter().fold((0, 0), |a, p| (a.0 + p.0, a.1 + p.1));
+    assert_eq!(total, 120, "every campaign identified");
+    for (k, (hits, n, z2)) in pooled.iter().enumerate() {
+        let rms_z = (z2 / *n as f64).sqrt();
+        assert!(*hits >= 16, "{}: {hits} of {n} intervals hold the truth", COEFFICIENT_NAMES[k]);
+        assert!(rms_z < 1.6, "{}: errors of RMS {rms_z:.2} standard errors", COEFFICIENT_NAMES[k]);
+    }
+    assert!(covered * 100 >= 88 * total, "{covered} of {total} intervals hold the truth");
+}
+
+/// The study behind the test, over more campaigns: COVERAGE_CAMPAIGNS per kind (default 20),
+/// FLOW the currents' sigma (m/s, default the demo's 0.0005), PLAIN=1 for the segments as they are.
+#[test]
+#[ignore]
+fn steady_coverage_study() {
+    let n: u64 = std::env::var("COVERAGE_CAMPAIGNS").ok().and_then(|s| s.parse().ok()).unwrap_or(20);
+    let corrected = !std::env::var("PLAIN").is_ok_and(|v| !v.is_empty());
+    for (i, kind) in kinds().iter().enumerate() {
+        let per = coverage(kind, 2000 + 100 * i as u64..2000 + 100 * i as u64 + n, corrected);
+        for (k, (hits, total, z2)) in per.iter().enumerate() {
+            eprintln!("kind {i} ({} wing, {} m tank) {}: {hits}/{total} covered, RMS z {:.2}", kind.wing, kind.tank.depth_m, COEFFICIENT_NAMES[k], (z2 / *total as f64).sqrt());
+        }
+    }
+}
