@@ -128,7 +128,7 @@ fn coverage(kind: &Kind, seeds: std::ops::Range<u64>, corrected: bool) -> Vec<(u
 /// only partly, segments corrected for the approach as `glidelab run` does: pooled coverage of at
 /// least 88 % (95 % coverage gives fewer than 106 of 120 with probability 2e-4), none of the
 /// coefficients below 16 of 20, errors of RMS below 1.6 standard errors. Without the correction
-/// the same campaigns cover cd0 in about a third of them (steady_coverage_study).
+/// cd0's intervals hold the truth in 18 of 80 such campaigns (steady_coverage_study, PLAIN=1).
 #[test]
 fn steady_intervals_cover_the_truth_on_campaigns_that_settle_partly() {
     let mut pooled = [(0, 0, 0.0); 6];

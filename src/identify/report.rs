@@ -65,22 +65,25 @@ pub fn describe(id: &Identification) -> String {
     if !id.interval_method.is_empty() {
         s.push_str(&format!("  intervals: {}\n", id.interval_method));
     }
-    s.push_str("  parameter          value           se      95 % interval              file\n");
     let body = id.trajectory.iter().flat_map(|t| t.body.iter().filter(|c| c.fitted));
-    for c in id.coefficients.iter().chain(body) {
+    let rows: Vec<_> = id.coefficients.iter().chain(body).collect();
+    // Names as wide as the widest (the body's are longer than the coefficients').
+    let w = rows.iter().map(|c| c.name.len()).max().unwrap_or(0).max(10);
+    s.push_str(&format!("  {:<w$}         value           se      95 % interval              file\n", "parameter"));
+    for c in rows {
         if c.fitted {
             s.push_str(&format!(
-                "  {:<10} {:>13.6} {:>12.6}   [{:>10.6}, {:>10.6}]   {:>10.6}\n",
+                "  {:<w$} {:>13.6} {:>12.6}   [{:>10.6}, {:>10.6}]   {:>10.6}\n",
                 c.name, c.value, c.se, c.ci_low, c.ci_high, c.prior
             ));
         } else {
-            s.push_str(&format!("  {:<10} {:>13.6}   (held at the file's value)\n", c.name, c.value));
+            s.push_str(&format!("  {:<w$} {:>13.6}   (held at the file's value)\n", c.name, c.value));
         }
     }
     if id.fitted.len() > 1 {
         s.push_str("  correlations:\n");
         for (a, row) in id.correlation.iter().enumerate() {
-            s.push_str(&format!("    {:<10}", id.fitted[a]));
+            s.push_str(&format!("    {:<w$}", id.fitted[a]));
             for v in row {
                 s.push_str(&format!(" {v:>6.2}"));
             }
