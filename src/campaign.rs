@@ -33,6 +33,9 @@ pub struct TrackSection {
     pub pitch_offset_deg: f64,
     /// Smallest silhouette that counts as the glider (pixels).
     pub min_area_px: Option<f64>,
+    /// "dark" (the glider darker than the scene behind it), "light", or "auto" (from the data).
+    #[serde(default)]
+    pub polarity: crate::track::Polarity,
 }
 
 /// The tank, for keeping steady segments away from its walls, floor and surface.

@@ -33,7 +33,7 @@ pub fn segment_options(c: &Campaign) -> SegmentOptions {
 
 /// The tracking options campaign.toml sets.
 pub fn track_options(c: &Campaign) -> TrackOptions {
-    let mut o = TrackOptions { fps: c.file.fps, pitch_offset_deg: c.file.track.pitch_offset_deg, ..Default::default() };
+    let mut o = TrackOptions { fps: c.file.fps, pitch_offset_deg: c.file.track.pitch_offset_deg, polarity: c.file.track.polarity, ..Default::default() };
     if let Some(a) = c.file.track.min_area_px {
         o.min_area_px = a;
     }

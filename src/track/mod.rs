@@ -35,6 +35,7 @@
 
 mod background;
 pub mod planemap;
+pub mod polarity;
 mod run;
 mod tracker;
 mod video;
@@ -45,6 +46,7 @@ use serde::Serialize;
 
 pub use background::BACKGROUND_SAMPLES;
 pub use planemap::PlaneMap;
+pub use polarity::Polarity;
 pub use run::track_video;
 pub use video::{decode_only, open_video, peak_rss_mb};
 
@@ -61,6 +63,8 @@ pub struct TrackOptions {
     /// Seconds between snapshots.
     pub snapshot_interval_s: f64,
     pub progress: bool,
+    /// Darker or lighter than the scene, or chosen from the data.
+    pub polarity: Polarity,
 }
 
 impl Default for TrackOptions {
@@ -72,6 +76,7 @@ impl Default for TrackOptions {
             snapshots: None,
             snapshot_interval_s: 1.0,
             progress: false,
+            polarity: Polarity::Auto,
         }
     }
 }
@@ -96,6 +101,8 @@ pub struct TrackSummary {
     /// dropped or repeated frames) and the rows' times were taken from the timestamps.
     pub timing: Option<String>,
     pub background: String,
+    /// Whether the object was tracked as darker or lighter than the background, and why.
+    pub polarity: String,
     pub seconds: f64,
     pub frames_per_second: f64,
     pub peak_rss_mb: Option<f64>,

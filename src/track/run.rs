@@ -11,6 +11,7 @@ use opencv::prelude::*;
 use opencv::{imgcodecs, videoio};
 
 use super::background::{frame_gain, median_background};
+use super::polarity::{invert, polarity_of, Polarity};
 use super::tracker::Tracker;
 use super::video::{open_video, peak_rss_mb, timestamp_times, to_grey};
 use super::{PlaneMap, TrackOptions, TrackSummary};
@@ -52,6 +53,16 @@ pub fn track_video(path: &Path, cam: &PlaneCamera, opts: &TrackOptions) -> Resul
         crate::stats::upper_median(&mut v, Ord::cmp).unwrap_or_default() as f64
     };
     let mut tracker = Tracker::new(&map, cam, opts)?;
+    // Polarity: as given, else from the first frame that shows an object. A light object is
+    // tracked as a dark one on the inverted frame and background.
+    let mut polarity = opts.polarity;
+    let mut polarity_note = match polarity {
+        Polarity::Auto => "not decided: no frame showed an object".to_string(),
+        p => format!("{} (as given)", polarity_words(p)),
+    };
+    let bg_inv: Vec<u8> = bgd.iter().map(|v| 255 - v).collect();
+    let bg_level_inv = 255.0 - bg_level;
+    let mut inv: Vec<u8> = Vec::with_capacity(bgd.len());
     let bar = if opts.progress { ProgressBar::new(count.unwrap_or(0) as u64) } else { ProgressBar::hidden() };
     bar.set_style(
         ProgressStyle::with_template("{prefix} [{bar:30}] {pos}/{len} frames, {per_sec}, eta {eta}")
@@ -111,13 +122,31 @@ pub fn track_video(path: &Path, cam: &PlaneCamera, opts: &TrackOptions) -> Resul
                 truncated = Some(format!("frame {n} has a different size ({}x{}); stopped there", grey.cols(), grey.rows()));
                 break;
             }
+            if polarity == Polarity::Auto {
+                if let Some(p) = polarity_of(&grey, &bg, opts.min_area_px)? {
+                    polarity = p;
+                    polarity_note = format!("{} (from the data, frame {n})", polarity_words(p));
+                }
+            }
             let g = grey.data_bytes()?;
-            let gain = frame_gain(g, &bgd, w as usize, &mut gains);
-            let (m, quality, pitch) = tracker.step(g, &bgd, gain, bg_level)?;
+            let (g, b, level) = if polarity == Polarity::Light {
+                invert(g, &mut inv);
+                (&inv[..], &bg_inv[..], bg_level_inv)
+            } else {
+                (g, &bgd[..], bg_level)
+            };
+            let gain = frame_gain(g, b, w as usize, &mut gains);
+            let (m, quality, pitch) = tracker.step(g, b, gain, level)?;
             if let (Some(s), Some(_)) = (snap.as_mut(), m.as_ref()) {
-                if n % snap_every == 0 && quality == Quality::Ok {
+                // Every measured frame counts (not only ok ones): the image shows the object
+                // wherever the track has a position.
+                if n % snap_every == 0 {
                     let mut out = Mat::default();
-                    cvcore::min(&*s, &grey, &mut out)?;
+                    if polarity == Polarity::Light {
+                        cvcore::max(&*s, &grey, &mut out)?;
+                    } else {
+                        cvcore::min(&*s, &grey, &mut out)?;
+                    }
                     *s = out;
                 }
             }
@@ -196,9 +225,17 @@ pub fn track_video(path: &Path, cam: &PlaneCamera, opts: &TrackOptions) -> Resul
         out_of_view: tally(Quality::OutOfView),
         truncated,
         background: format!("per-pixel median of {nbg} sampled frames"),
+        polarity: polarity_note,
         seconds: secs,
         frames_per_second: n as f64 / secs,
         peak_rss_mb: peak_rss_mb(),
     };
     Ok((rows, summary))
+}
+
+fn polarity_words(p: Polarity) -> &'static str {
+    match p {
+        Polarity::Light => "lighter than the background",
+        _ => "darker than the background",
+    }
 }

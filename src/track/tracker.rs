@@ -365,7 +365,14 @@ impl<'a> Tracker<'a> {
                     near.sort_by(|a, b| b.area.total_cmp(&a.area));
                     near
                 }
-                None => cands.into_iter().max_by(|a, b| a.area.total_cmp(&b.area)).into_iter().collect(),
+                // A new track starts on the largest candidate wholly inside the view: one cut by the
+                // image border is more often a fixed feature at the edge of the scene than the object.
+                None => {
+                    let inside = |c: &Candidate| c.bbox.x > 0 && c.bbox.y > 0 && c.bbox.x + c.bbox.width < self.width && c.bbox.y + c.bbox.height < self.height;
+                    let best = |v: Vec<Candidate>| v.into_iter().max_by(|a, b| a.area.total_cmp(&b.area));
+                    let (whole, cut): (Vec<Candidate>, Vec<Candidate>) = cands.into_iter().partition(inside);
+                    best(whole).or_else(|| best(cut)).into_iter().collect()
+                }
             };
             if !parts.is_empty() {
                 chosen = Some((parts, labels));
@@ -395,7 +402,9 @@ impl<'a> Tracker<'a> {
             self.glider_grey = Some(m.glider_grey);
             let t2 = self.threshold(bg_level);
             let (cands, labels) = self.candidates(grey, bg, gain, win, t2)?;
-            if let Some(c) = cands.into_iter().max_by(|a, b| a.area.total_cmp(&b.area)) {
+            // The same object again: the candidate nearest the first measurement.
+            let gap = |c: &Candidate| (c.centroid.0 - m.u).hypot(c.centroid.1 - m.v);
+            if let Some(c) = cands.into_iter().min_by(|a, b| gap(a).total_cmp(&gap(b))) {
                 m = self.measure(grey, bg, gain, win, &labels, &[c], t2)?;
             }
         }

@@ -204,6 +204,10 @@ pub enum Command {
         /// Also write a superimposed-snapshots image (PNG), one snapshot per second.
         #[arg(long)]
         snapshots: Option<PathBuf>,
+        /// The glider darker (dark) or lighter (light) than the scene behind it; auto chooses from
+        /// the first frame that shows an object.
+        #[arg(long, value_enum, default_value_t = glidelab::track::Polarity::Auto)]
+        polarity: glidelab::track::Polarity,
     },
     /// The steady descent and ascent of a tracked trial: speed, glide angle, pitch, with errors.
     Segment {

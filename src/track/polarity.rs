@@ -1,0 +1,74 @@
+//! Which way the object differs from the scene: darker ([`Polarity::Dark`], a glider against a
+//! lit tank wall) or lighter ([`Polarity::Light`], a white glider against a dark wall). Chosen
+//! from the data ([`polarity_of`]) unless the campaign or the command line says. The tracker
+//! itself looks for dark objects; a light one is tracked on the inverted frames ([`invert`]).
+
+use opencv::core::{self as cvcore, Mat, Scalar};
+use opencv::imgproc;
+use opencv::prelude::*;
+use serde::{Deserialize, Serialize};
+
+use crate::error::Result;
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize, clap::ValueEnum)]
+#[serde(rename_all = "lowercase")]
+pub enum Polarity {
+    /// From the first frame that shows an object: the polarity of its largest candidate wholly
+    /// inside the view.
+    #[default]
+    Auto,
+    /// Darker than the scene behind it.
+    Dark,
+    /// Lighter than the scene behind it.
+    Light,
+}
+
+/// Difference from the background (grey levels) that counts when choosing the polarity.
+const CONTRAST: f64 = 30.0;
+
+/// The area of the largest connected component of `mask` that does not touch the image border.
+fn largest_whole(mask: &Mat) -> Result<f64> {
+    let (mut labels, mut stats, mut cents) = (Mat::default(), Mat::default(), Mat::default());
+    let n = imgproc::connected_components_with_stats(mask, &mut labels, &mut stats, &mut cents, 8, cvcore::CV_32S)?;
+    let (w, h) = (mask.cols(), mask.rows());
+    let mut best = 0.0f64;
+    for k in 1..n {
+        let s = |c| stats.at_2d::<i32>(k, c).map(|v| *v).unwrap_or(0);
+        let (x, y, bw, bh) = (s(imgproc::CC_STAT_LEFT), s(imgproc::CC_STAT_TOP), s(imgproc::CC_STAT_WIDTH), s(imgproc::CC_STAT_HEIGHT));
+        if x > 0 && y > 0 && x + bw < w && y + bh < h {
+            best = best.max(s(imgproc::CC_STAT_AREA) as f64);
+        }
+    }
+    Ok(best)
+}
+
+/// The polarity that frame `grey` shows against background `bg`: the side (darker or lighter by
+/// more than 30 grey levels) with the larger whole object, if either has one of at least
+/// `min_area` pixels; None when the frame shows no object yet.
+pub fn polarity_of(grey: &Mat, bg: &Mat, min_area: f64) -> Result<Option<Polarity>> {
+    let mut area = [0.0; 2];
+    for (k, (a, b)) in [(bg, grey), (grey, bg)].into_iter().enumerate() {
+        let (mut diff, mut mask) = (Mat::default(), Mat::default());
+        cvcore::subtract_def(a, b, &mut diff)?;
+        imgproc::threshold(&diff, &mut mask, CONTRAST, 255.0, imgproc::THRESH_BINARY)?;
+        area[k] = largest_whole(&mask)?;
+    }
+    Ok(match (area[0] >= min_area, area[1] >= min_area) {
+        (false, false) => None,
+        _ if area[0] >= area[1] => Some(Polarity::Dark),
+        _ => Some(Polarity::Light),
+    })
+}
+
+/// `dst` = 255 - `src`, into a buffer kept between frames.
+pub fn invert(src: &[u8], dst: &mut Vec<u8>) {
+    dst.clear();
+    dst.extend(src.iter().map(|v| 255 - v));
+}
+
+/// A new Mat of the same size, every pixel inverted.
+pub fn inverted(m: &Mat) -> Result<Mat> {
+    let mut out = Mat::default();
+    cvcore::subtract_def(&Scalar::all(255.0), m, &mut out)?;
+    Ok(out)
+}
