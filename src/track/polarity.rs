@@ -42,9 +42,14 @@ fn largest_whole(mask: &Mat) -> Result<f64> {
     Ok(best)
 }
 
-/// The polarity that frame `grey` shows against background `bg`: the side (darker or lighter by
-/// more than 30 grey levels) with the larger whole object, if either has one of at least
-/// `min_area` pixels; None when the frame shows no object yet.
+/// How much larger than the smallest glider silhouette a light object must be to make the
+/// polarity light: bubbles are light too, and smaller than a glider.
+const LIGHT_AREA_FACTOR: f64 = 4.0;
+
+/// The polarity that frame `grey` shows against background `bg`, from its largest objects wholly
+/// inside the view on either side (darker or lighter by more than 30 grey levels): light where the
+/// light one is the larger and at least four times `min_area` (a bubble is not a glider), dark where
+/// a dark one has at least `min_area` pixels; None when the frame shows neither yet.
 pub fn polarity_of(grey: &Mat, bg: &Mat, min_area: f64) -> Result<Option<Polarity>> {
     let mut area = [0.0; 2];
     for (k, (a, b)) in [(bg, grey), (grey, bg)].into_iter().enumerate() {
@@ -53,10 +58,12 @@ pub fn polarity_of(grey: &Mat, bg: &Mat, min_area: f64) -> Result<Option<Polarit
         imgproc::threshold(&diff, &mut mask, CONTRAST, 255.0, imgproc::THRESH_BINARY)?;
         area[k] = largest_whole(&mask)?;
     }
-    Ok(match (area[0] >= min_area, area[1] >= min_area) {
-        (false, false) => None,
-        _ if area[0] >= area[1] => Some(Polarity::Dark),
-        _ => Some(Polarity::Light),
+    Ok(if area[1] > area[0] && area[1] >= LIGHT_AREA_FACTOR * min_area {
+        Some(Polarity::Light)
+    } else if area[0] >= min_area {
+        Some(Polarity::Dark)
+    } else {
+        None
     })
 }
 
