@@ -146,3 +146,36 @@ fn a_light_object_on_a_dark_scene_is_tracked_the_same() {
         }
     }
 }
+
+/// `--annotate`: a video with a frame per tracked frame, the centroid drawn in the flag's colour
+/// (green for ok) where the track puts it, and no temporary left beside it; a container it cannot
+/// write is refused by name before any tracking.
+#[test]
+fn the_annotated_video_shows_the_track() {
+    let cam = PlaneCamera::read(&Path::new(DIR).join("camera.yaml")).unwrap();
+    let tmp = Path::new(env!("CARGO_TARGET_TMPDIR")).join("annotate");
+    std::fs::create_dir_all(&tmp).unwrap();
+    let video = tmp.join("mouse-150.avi");
+    rewrite(150, false, &video);
+    let out = tmp.join("annotated.avi");
+    let opts = TrackOptions { annotate: Some(out.clone()), ..Default::default() };
+    let (rows, _) = track_video(&video, &cam, &opts).unwrap();
+    let left: Vec<_> = std::fs::read_dir(&tmp).unwrap().flatten().map(|e| e.file_name()).filter(|n| n.to_string_lossy().starts_with('.')).collect();
+    assert!(left.is_empty(), "temporaries left: {left:?}");
+    let mut cap = opencv::videoio::VideoCapture::from_file(out.to_str().unwrap(), opencv::videoio::CAP_ANY).unwrap();
+    let mut f = opencv::core::Mat::default();
+    let mut green = 0;
+    for r in &rows {
+        assert!(cap.read(&mut f).unwrap(), "the annotated video ends before frame {}", r.frame);
+        let p = *f.at_2d::<opencv::core::Vec3b>(r.v_px.unwrap().round() as i32, r.u_px.unwrap().round() as i32).unwrap();
+        // BGR: the ok colour is (60, 200, 60); the mouse itself is near black.
+        if r.quality == Quality::Ok && p[1] > 150 && p[0] < 120 && p[2] < 120 {
+            green += 1;
+        }
+    }
+    let ok = rows.iter().filter(|r| r.quality == Quality::Ok).count();
+    assert!(green * 10 >= ok * 9, "the centroid is drawn green in {green} of {ok} ok frames");
+    let bad = TrackOptions { annotate: Some(tmp.join("annotated.gif")), ..Default::default() };
+    let e = track_video(&video, &cam, &bad).unwrap_err().to_string();
+    assert!(e.contains("annotated.gif") && e.contains(".mp4"), "{e}");
+}

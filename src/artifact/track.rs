@@ -22,6 +22,16 @@ pub enum Quality {
 }
 
 impl Quality {
+    /// The flag as track files write it.
+    pub fn name(self) -> &'static str {
+        match self {
+            Quality::Ok => "ok",
+            Quality::Partial => "partial",
+            Quality::Occluded => "occluded",
+            Quality::Lost => "lost",
+            Quality::OutOfView => "out_of_view",
+        }
+    }
     /// A position was measured (possibly biased, for partial and occluded frames).
     pub fn measured(self) -> bool {
         matches!(self, Quality::Ok | Quality::Partial | Quality::Occluded)

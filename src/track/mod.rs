@@ -33,6 +33,7 @@
 //! (the median background and the frame's gain), `tracker` (detection, gating and measurement of
 //! one frame) and `run` (the pass over the video); [`PlaneMap`] maps pixels to the glide plane.
 
+mod annotate;
 mod background;
 pub mod planemap;
 pub mod polarity;
@@ -65,6 +66,8 @@ pub struct TrackOptions {
     pub progress: bool,
     /// Darker or lighter than the scene, or chosen from the data.
     pub polarity: Polarity,
+    /// Write the annotated video here (.mp4, .avi or .mkv): outline, centroid, heading and flag.
+    pub annotate: Option<PathBuf>,
 }
 
 impl Default for TrackOptions {
@@ -77,6 +80,7 @@ impl Default for TrackOptions {
             snapshot_interval_s: 1.0,
             progress: false,
             polarity: Polarity::Auto,
+            annotate: None,
         }
     }
 }

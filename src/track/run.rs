@@ -10,6 +10,7 @@ use opencv::core::{self as cvcore, Mat, Vector};
 use opencv::prelude::*;
 use opencv::{imgcodecs, videoio};
 
+use super::annotate::{Annotator, Overlay};
 use super::background::{frame_gain, median_background};
 use super::polarity::{invert, polarity_of, Polarity};
 use super::tracker::Tracker;
@@ -63,6 +64,7 @@ pub fn track_video(path: &Path, cam: &PlaneCamera, opts: &TrackOptions) -> Resul
     let bg_inv: Vec<u8> = bgd.iter().map(|v| 255 - v).collect();
     let bg_level_inv = 255.0 - bg_level;
     let mut inv: Vec<u8> = Vec::with_capacity(bgd.len());
+    let mut annotator = opts.annotate.as_ref().map(|p| Annotator::new(p, fps, w, h)).transpose()?;
     let bar = if opts.progress { ProgressBar::new(count.unwrap_or(0) as u64) } else { ProgressBar::hidden() };
     bar.set_style(
         ProgressStyle::with_template("{prefix} [{bar:30}] {pos}/{len} frames, {per_sec}, eta {eta}")
@@ -117,8 +119,8 @@ pub fn track_video(path: &Path, cam: &PlaneCamera, opts: &TrackOptions) -> Resul
                 }
             };
             let grey = to_grey(&frame)?;
-            let _ = free_tx.send(frame);
             if grey.cols() != w || grey.rows() != h {
+                let _ = free_tx.send(frame);
                 truncated = Some(format!("frame {n} has a different size ({}x{}); stopped there", grey.cols(), grey.rows()));
                 break;
             }
@@ -137,6 +139,19 @@ pub fn track_video(path: &Path, cam: &PlaneCamera, opts: &TrackOptions) -> Resul
             };
             let gain = frame_gain(g, b, w as usize, &mut gains);
             let (m, quality, pitch) = tracker.step(g, b, gain, level)?;
+            if let Some(a) = annotator.as_mut() {
+                let overlay = m.as_ref().and_then(|m| {
+                    Some(Overlay {
+                        outline: m.outline.as_ref()?,
+                        centroid_px: (m.u, m.v),
+                        centroid_m: (m.x, m.z),
+                        pitch_deg: pitch,
+                        half_size_px: 0.5 * m.bbox.width.max(m.bbox.height) as f64,
+                    })
+                });
+                a.frame(&frame, n, quality, overlay, cam)?;
+            }
+            let _ = free_tx.send(frame);
             if let (Some(s), Some(_)) = (snap.as_mut(), m.as_ref()) {
                 // Every measured frame counts (not only ok ones): the image shows the object
                 // wherever the track has a position.
@@ -203,6 +218,9 @@ pub fn track_video(path: &Path, cam: &PlaneCamera, opts: &TrackOptions) -> Resul
             path,
             format!("no glider found in any of its {n} frames (nothing darker than the background by the detection threshold and at least {} px)", opts.min_area_px),
         ));
+    }
+    if let Some(a) = annotator {
+        a.finish()?;
     }
     if let (Some(s), Some(p)) = (snap, opts.snapshots.as_ref()) {
         let mut buf = Vector::<u8>::new();

@@ -34,6 +34,8 @@ pub(super) struct Measurement {
     pub(super) bbox: Rect,
     pub(super) glider_grey: f64,
     pub(super) touches_border: bool,
+    /// The silhouette's outline in pixels, kept only for the annotated video.
+    pub(super) outline: Option<Vector<Point>>,
 }
 
 pub(super) struct Tracker<'a> {
@@ -200,6 +202,13 @@ impl<'a> Tracker<'a> {
         imgproc::morphology_ex_def(&mask, &mut closed, imgproc::MORPH_CLOSE, &k7)?;
         let mut contours: Vector<Vector<Point>> = Vector::new();
         imgproc::find_contours_def(&closed, &mut contours, imgproc::RETR_EXTERNAL, imgproc::CHAIN_APPROX_SIMPLE)?;
+        let outline = match self.opts.annotate {
+            Some(_) => contours
+                .iter()
+                .max_by(|a, b| a.len().cmp(&b.len()))
+                .map(|c| c.iter().map(|p| Point::new(p.x + x0, p.y + y0)).collect::<Vector<Point>>()),
+            None => None,
+        };
         let mut hull_mask = Mat::new_rows_cols_with_default(wh as i32, ww as i32, cvcore::CV_8UC1, Scalar::all(0.0))?;
         imgproc::draw_contours(&mut hull_mask, &contours, -1, Scalar::all(255.0), imgproc::FILLED, imgproc::LINE_8, &cvcore::no_array(), i32::MAX, Point::new(0, 0))
             ?;
@@ -290,6 +299,7 @@ impl<'a> Tracker<'a> {
             bbox,
             glider_grey: if deep_n > 10.0 { deep_sum / deep_n } else { grey_level },
             touches_border: touches,
+            outline,
         })
     }
 

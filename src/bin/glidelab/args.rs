@@ -208,6 +208,10 @@ pub enum Command {
         /// the first frame that shows an object.
         #[arg(long, value_enum, default_value_t = glidelab::track::Polarity::Auto)]
         polarity: glidelab::track::Polarity,
+        /// Also write an annotated video (.mp4, .avi or .mkv): per frame the outline, centroid,
+        /// heading and quality flag.
+        #[arg(long)]
+        annotate: Option<PathBuf>,
     },
     /// The steady descent and ascent of a tracked trial: speed, glide angle, pitch, with errors.
     Segment {
