@@ -30,6 +30,7 @@ pub mod approach;
 mod identifiability;
 mod measurements;
 mod report;
+mod scatter;
 mod steady;
 pub mod trajectory;
 

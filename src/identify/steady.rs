@@ -1,6 +1,6 @@
 //! The steady method: the coefficients of a wing set from steady glides, by output error on the
 //! steady solver's predictions ([`identify`]), started from the equation-error estimate
-//! ([`equation_error`]), with per-channel extra scatter (`channel_scatter`) and a delete-one-trial
+//! ([`equation_error`]), with per-channel extra scatter (`super::scatter`) and a delete-one-trial
 //! jackknife (`jackknife`) for honest intervals. Principal types: [`IdentifyOptions`] in,
 //! [`Identification`] out; the residual model is the argmin problem `Problem`, solved by
 //! Gauss-Newton with a line search.
@@ -15,6 +15,7 @@ use nalgebra::{DMatrix, DVector};
 use statrs::distribution::{ContinuousCDF, StudentsT};
 
 use super::identifiability::{estimate_notes, Identifiability};
+use super::scatter::{channel_dof, channel_scatter, with_scatter};
 use super::Measurement;
 use crate::artifact::{Coefficient, Identification, LeaveOneOut, TrialResidual};
 use crate::error::{Error, Result};
@@ -207,84 +208,6 @@ fn setting_key(c: &Controls) -> String {
     format!("m0={:.2}g rp1={:.2}mm", c.m0_kg * 1e3, c.rp1_m * 1e3)
 }
 
-/// Residuals of channel `c` (0 speed, 1 glide angle, 2 pitch) in a measurement, if it has one.
-fn has_channel(m: &Measurement, c: usize) -> bool {
-    channel(m, c).is_some()
-}
-
-/// Degrees of freedom of channel `c`'s scatter: its residuals less its share of the `p` fitted
-/// coefficients.
-fn channel_dof(data: &[Measurement], c: usize, p: usize) -> usize {
-    let n: usize = data.iter().filter(|m| has_channel(m, c)).count();
-    let all: usize = data.iter().map(|m| 2 + usize::from(m.pitch.is_some())).sum();
-    let share = (p * n).div_ceil(all.max(1));
-    n.saturating_sub(share).max(1)
-}
-
-/// A measurement's value and standard error in channel `c`.
-fn channel(m: &Measurement, c: usize) -> Option<(f64, f64)> {
-    match c {
-        0 => Some((m.speed_m_s, m.speed_se_m_s)),
-        1 => Some((m.glide_angle_deg, m.glide_angle_se_deg)),
-        _ => m.pitch,
-    }
-}
-
-/// Per channel, the scatter (in the channel's unit) that every measurement carries beyond its
-/// own standard error, a random effect like a slow current's: the sigma with
-/// sum r^2 / (se^2 + sigma^2) equal to the channel's degrees of freedom (the Paule-Mandel
-/// estimate), 0 where the standard errors alone explain the residuals.
-fn channel_scatter(problem: &Problem, data: &[Measurement], p: &[f64], fitted: usize) -> [f64; 3] {
-    let unweighted = Problem { data, ..*problem };
-    let z = unweighted.residuals(p);
-    let mut per: [Vec<(f64, f64)>; 3] = Default::default();
-    let mut k = 0;
-    for m in data {
-        for (c, v) in per.iter_mut().enumerate() {
-            if let Some((_, se)) = channel(m, c) {
-                v.push((z[k] * se, se));
-                k += 1;
-            }
-        }
-    }
-    let mut out = [0.0; 3];
-    for (c, v) in per.iter().enumerate() {
-        if v.is_empty() {
-            continue;
-        }
-        let dof = channel_dof(data, c, fitted) as f64;
-        let q = |s2: f64| v.iter().map(|(r, se)| r * r / (se * se + s2)).sum::<f64>();
-        if q(0.0) <= dof {
-            continue;
-        }
-        // q falls with sigma^2: bisect on it between 0 and the largest squared residual.
-        let (mut lo, mut hi) = (0.0, v.iter().map(|(r, _)| r * r).fold(0.0, f64::max) * v.len() as f64);
-        for _ in 0..100 {
-            let mid = 0.5 * (lo + hi);
-            if q(mid) > dof {
-                lo = mid;
-            } else {
-                hi = mid;
-            }
-        }
-        out[c] = (0.5 * (lo + hi)).sqrt();
-    }
-    out
-}
-
-/// The measurements with each channel's extra scatter added to its standard error.
-fn with_scatter(data: &[Measurement], s: &[f64; 3]) -> Vec<Measurement> {
-    let add = |se: f64, extra: f64| se.hypot(extra);
-    data.iter()
-        .map(|m| Measurement {
-            speed_se_m_s: add(m.speed_se_m_s, s[0]),
-            glide_angle_se_deg: add(m.glide_angle_se_deg, s[1]),
-            pitch: m.pitch.map(|(v, e)| (v, add(e, s[2]))),
-            ..m.clone()
-        })
-        .collect()
-}
-
 /// The trial a measurement comes from (its id is trial/phase).
 fn trial_of(m: &Measurement) -> &str {
     m.id.rsplit_once('/').map_or(&m.id, |(t, _)| t)
@@ -387,7 +310,8 @@ pub fn identify(file: &GliderFile, wing: &str, data: &[Measurement], opts: &Iden
     let raw = data;
     let mut scatter = [0.0; 3];
     for _ in 0..6 {
-        let new = channel_scatter(&problem, raw, &f.p, fit.len());
+        let z = Problem { base, fit, data: raw }.residuals(&f.p);
+        let new = channel_scatter(raw, &z, fit.len());
         let done = new.iter().zip(&scatter).all(|(a, b)| (a - b).abs() <= 1e-3 * a.max(*b));
         scatter = new;
         if done {
