@@ -41,7 +41,9 @@ pub fn page(d: &ReportData, figs: &Figures) -> String {
                 } (NL)
                 h2 { "Identified coefficients" } (NL)
                 p.note {
-                    "Two methods. Steady: the steady segments' speed, glide angle and pitch against the steady solution. "
+                    "Two methods. Steady: the steady segments' speed, glide angle and pitch against the steady solution, each "
+                    "segment corrected for the approach to the steady glide it still carries, with an extra scatter per channel "
+                    "(currents) estimated from the residuals and the delete-one-trial jackknife as a floor of the errors. "
                     "Trajectory: the dynamics integrated from each release with the logged controls and fitted to every tracked "
                     "frame and log sample, the release transient included, with each trial's release and a constant current "
                     "fitted beside the coefficients; its intervals come from the delete-one-trial jackknife."
