@@ -185,14 +185,21 @@ struct Kind {
 
 /// Per coefficient: (name, intervals holding the truth, campaigns, RMS of (estimate - truth) / se),
 /// over the campaigns of `kind` with the given seeds.
-fn coverage(kind: &Kind, noise: &RecordNoise, seeds: std::ops::Range<u64>) -> Vec<(String, usize, usize, f64)> {
+fn coverage(kind: &Kind, noise: &RecordNoise, seeds: std::ops::Range<u64>, body: bool) -> Vec<(String, usize, usize, f64)> {
     let g = kind.truth.glider(kind.wing).unwrap();
-    let want = kind.truth.wings[kind.wing].to_array();
-    let mut hits = vec![(0usize, 0usize, 0.0f64); 6];
+    let mut want = kind.truth.wings[kind.wing].to_array().to_vec();
+    let b = &kind.truth.body;
+    let count = if body { 9 } else { 6 };
+    if body {
+        want.extend([b.added_mass_axial_kg, b.added_mass_normal_kg, b.pitch_damping_n_m_s]);
+    }
+    let mut hits = vec![(0usize, 0usize, 0.0f64); count];
     for seed in seeds {
         let data = records(&g, &kind.tank, &kind.controls, 0.0005, noise, seed);
-        let id = identify_trajectory(&prior(&kind.truth, kind.wing, false), kind.wing, &data, vec![], &TrajectoryOptions { leave_one_out: false, ..Default::default() }).unwrap();
-        for (k, c) in id.coefficients.iter().enumerate() {
+        let opts = TrajectoryOptions { leave_one_out: false, fit: (0..count).collect(), ..Default::default() };
+        let id = identify_trajectory(&prior(&kind.truth, kind.wing, body), kind.wing, &data, vec![], &opts).unwrap();
+        let body_fits = id.trajectory.as_ref().map(|t| t.body.iter().filter(|c| c.fitted).cloned().collect::<Vec<_>>()).unwrap_or_default();
+        for (k, c) in id.coefficients.iter().chain(&body_fits).enumerate() {
             hits[k].1 += 1;
             if c.ci_low <= want[k] && want[k] <= c.ci_high {
                 hits[k].0 += 1;
@@ -200,7 +207,7 @@ fn coverage(kind: &Kind, noise: &RecordNoise, seeds: std::ops::Range<u64>) -> Ve
             hits[k].2 += ((c.value - want[k]) / c.se).powi(2);
         }
     }
-    hits.iter().enumerate().map(|(k, h)| (glidelab::model::COEFFICIENT_NAMES[k].to_string(), h.0, h.1, (h.2 / h.1 as f64).sqrt())).collect()
+    hits.iter().enumerate().map(|(k, h)| (glidelab::identify::trajectory::PARAMETER_NAMES[k].to_string(), h.0, h.1, (h.2 / h.1 as f64).sqrt())).collect()
 }
 
 /// Campaigns none of whose glides settle fully, unlike the demo's: the small wing set in a 1.5 m
@@ -230,7 +237,7 @@ fn trajectory_intervals_cover_the_truth_on_campaigns_that_do_not_settle() {
     let mut per = vec![(0usize, 0usize, 0.0f64); 6];
     for (i, kind) in kinds().iter().enumerate() {
         let seeds = 500 + 10 * i as u64..504 + 10 * i as u64;
-        for (k, (name, hits, n, rms_z)) in coverage(kind, &tracker_noise(), seeds).into_iter().enumerate() {
+        for (k, (name, hits, n, rms_z)) in coverage(kind, &tracker_noise(), seeds, false).into_iter().enumerate() {
             eprintln!("kind {i} {name}: {hits}/{n}, RMS z {rms_z:.2}");
             per[k].0 += hits;
             per[k].1 += n;
@@ -251,8 +258,10 @@ fn trajectory_intervals_cover_the_truth_on_campaigns_that_do_not_settle() {
 #[ignore]
 fn coverage_study() {
     let n: u64 = std::env::var("COVERAGE_CAMPAIGNS").ok().and_then(|s| s.parse().ok()).unwrap_or(10);
+    // BODY=1 fits the added masses and the pitch damping too.
+    let body = std::env::var("BODY").is_ok_and(|v| !v.is_empty());
     for (i, kind) in kinds().iter().enumerate() {
-        for (name, hits, total, rms_z) in coverage(kind, &tracker_noise(), 1000 + 100 * i as u64..1000 + 100 * i as u64 + n) {
+        for (name, hits, total, rms_z) in coverage(kind, &tracker_noise(), 1000 + 100 * i as u64..1000 + 100 * i as u64 + n, body) {
             eprintln!("kind {i} ({} wing, {} m tank) {name}: {hits}/{total} covered, RMS z {rms_z:.2}", kind.wing, kind.tank.depth_m);
         }
     }
