@@ -17,7 +17,7 @@
 //! | synthesise | [`synth`] | [`spec::CampaignSpec`](synth::spec::CampaignSpec), [`SynthSummary`](synth::SynthSummary) | campaign spec TOML | a campaign folder, with truth/ |
 //! | campaign | [`campaign`] | [`Campaign`](campaign::Campaign), [`TrialsRow`](campaign::TrialsRow) | campaign.toml, trials.csv | (configuration only) |
 //! | calibrate | [`calib`], [`camera`] | [`BoardSpec`](calib::BoardSpec), [`Calibration`](calib::Calibration), [`PlaneCamera`](camera::PlaneCamera) | board TOML, images, videos | camera.yaml, calibration.json, calibration/ |
-//! | track | [`track`] | [`TrackOptions`](track::TrackOptions), [`TrackRow`](artifact::TrackRow), [`TrackSummary`](track::TrackSummary) | video, camera.yaml | trials/&lt;id&gt;/track.csv (+ .parquet), snapshots.png |
+//! | track | [`track`] | [`TrackOptions`](track::TrackOptions), [`Polarity`](track::Polarity), [`TrackRow`](artifact::TrackRow), [`TrackSummary`](track::TrackSummary) | video, camera.yaml | trials/&lt;id&gt;/track.csv (+ .parquet), snapshots.png, the annotated video (`--annotate`) |
 //! | log | [`onboard`] | [`LogMapping`](onboard::LogMapping), [`OnboardLog`](onboard::OnboardLog), [`Alignment`](artifact::Alignment) | log CSV, track | (in memory) |
 //! | segment | [`segment`] | [`SegmentOptions`](segment::SegmentOptions), [`SegmentResult`](artifact::SegmentResult) | track, aligned log | trials/&lt;id&gt;/segment.json |
 //! | batch | [`pipeline`] | [`BatchOptions`](pipeline::BatchOptions), [`TrialOutput`](pipeline::TrialOutput), [`BatchResult`](pipeline::BatchResult) | campaign folder | segments.csv ([`SegmentRow`](artifact::SegmentRow)), summary.csv ([`SummaryRow`](artifact::SummaryRow)), status.json ([`TrialStatus`](artifact::TrialStatus)) |

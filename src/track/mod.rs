@@ -15,7 +15,7 @@
 //!    glider's contrast once it is known) form connected components.
 //! 4. **Gating**: an OpenCV Kalman filter (constant velocity, pixels) predicts where the glider is;
 //!    only components near the prediction and of a plausible size are taken, inside a window
-//!    around it. With no track, the largest dark component in the whole frame starts one.
+//!    around it. With no track, the largest dark component wholly inside the frame starts one.
 //! 5. **Measurement** in tank coordinates: every pixel of the silhouette gets a coverage between 0
 //!    and 1 from its darkness (so edge pixels count in part), bright pixels enclosed by it (a bubble
 //!    in front) count as covered, and the position is the coverage- and area-weighted
@@ -27,11 +27,16 @@
 //! Every frame gets a quality: `ok`, `partial` (touching the image border), `occluded` (a bubble
 //! covers a noticeable part), `lost` (expected in view but not found) or `out_of_view`.
 //!
+//! Polarity: the glider may be darker or lighter than the scene ([`Polarity`], `polarity`); a
+//! light one is tracked on the inverted frames. A new track starts on the largest candidate wholly
+//! inside the view. `annotate` writes the annotated video.
+//!
 //! Principal types: [`TrackOptions`] in; per frame a [`TrackRow`](crate::artifact::TrackRow)
 //! with its [`Quality`](crate::artifact::Quality) (the artifact `track.csv`), and a
 //! [`TrackSummary`], from [`track_video`]. The steps live in `video` (decoding), `background`
 //! (the median background and the frame's gain), `tracker` (detection, gating and measurement of
-//! one frame) and `run` (the pass over the video); [`PlaneMap`] maps pixels to the glide plane.
+//! one frame), `polarity`, `annotate` (the annotated video) and `run` (the pass over the video);
+//! [`PlaneMap`] maps pixels to the glide plane.
 
 mod annotate;
 mod background;
