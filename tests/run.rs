@@ -96,4 +96,18 @@ fn a_whole_campaign_from_videos_to_coefficients_and_report() {
     for (f, b) in ["index.html", "identified/large.json", "identified/large.toml", "segments.csv", "figures/model_large.png"].iter().zip(before) {
         assert_eq!(std::fs::read(out.join(f)).unwrap(), b, "{f} changed on a rerun with nothing changed");
     }
+
+    // `identify --method steady --campaign` reads the same tracks, logs and segments back from
+    // disk and corrects the segments as `run` does: the same coefficients.
+    let cli_out = common::tmp().join("e2e-identify-large.toml");
+    let printed = glidelab(&[
+        "--json", "identify", "--campaign", dir.to_str().unwrap(), "--tracks", out.to_str().unwrap(),
+        "--glider", c.glider_path().to_str().unwrap(), "--wing", "large", "-o", cli_out.to_str().unwrap(),
+    ]);
+    let cli: serde_json::Value = serde_json::from_str(&printed).unwrap();
+    assert!(cli["interval_method"].as_str().unwrap().contains("corrected for the remaining approach"), "{}", cli["interval_method"]);
+    for (co, c2) in id.coefficients.iter().zip(cli["coefficients"].as_array().unwrap()) {
+        let v = c2["value"].as_f64().unwrap();
+        assert!((v - co.value).abs() <= 1e-3 * co.se, "{}: run {} against identify {}", co.name, co.value, v);
+    }
 }
