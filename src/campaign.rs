@@ -109,6 +109,15 @@ pub struct Campaign {
 }
 
 impl Campaign {
+    /// Fails, naming the campaign's wing sets, unless `wing` is one of them.
+    pub fn check_wing(&self, wing: &str) -> Result<()> {
+        if self.file.wings.iter().any(|w| w == wing) {
+            Ok(())
+        } else {
+            Err(Error::input(format!("wing {wing:?} is not one of the campaign's wing sets {:?}", self.file.wings)))
+        }
+    }
+
     /// Loads a campaign from its folder (or its campaign.toml), checking every trial row.
     pub fn load(path: &Path) -> Result<Self> {
         let toml_path = if path.is_dir() { path.join("campaign.toml") } else { path.to_path_buf() };

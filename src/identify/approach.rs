@@ -2,9 +2,9 @@
 //! still carries some of the approach to the steady glide, which the steady solver does not. The
 //! dynamics predict it ([`remaining_approach`]): simulate the trial from its release (fitted to
 //! its own track) with its controls, average speed, glide angle and pitch over the segment's
-//! window, and take the steady solution off. [`correct_for_approach`] removes that [`Approach`] from the measurements, with
-//! the coefficients identified so far (the correction depends on them only weakly, so two rounds
-//! settle it).
+//! window, and take the steady solution off. [`correct_for_approach`] removes that [`Approach`]
+//! from the measurements ([`Corrected`]), with the coefficients identified so far (the correction
+//! depends on them only weakly, so two rounds settle it).
 
 use std::collections::HashMap;
 
@@ -25,14 +25,6 @@ pub struct Approach {
 /// Samples per second of the simulated window.
 const RATE_HZ: f64 = 20.0;
 
-/// The approach left in the window [t_from, t_to] (video time) of trial `rec` whose phase has
-/// controls `c`, for glider `g` released when and where the trial's own track says (its release
-/// fitted with `g`), in still water. None when the phase has no steady glide or a fit or
-/// simulation fails.
-pub fn remaining_approach(g: &Glider, rec: &TrialRecord, c: Controls, t_from: f64, t_to: f64) -> Option<Approach> {
-    approach_from(g, rec, &still_release(g, rec)?, c, t_from, t_to)
-}
-
 /// The trial's release and pump end fitted to its record, in still water: the current moves the
 /// glider over ground, not its approach to the steady glide.
 fn still_release(g: &Glider, rec: &TrialRecord) -> Option<Vec<f64>> {
@@ -42,8 +34,10 @@ fn still_release(g: &Glider, rec: &TrialRecord) -> Option<Vec<f64>> {
     Some(local)
 }
 
-/// [`remaining_approach`] with the trial's still-water nuisance parameters `local` given.
-fn approach_from(g: &Glider, rec: &TrialRecord, local: &[f64], c: Controls, t_from: f64, t_to: f64) -> Option<Approach> {
+/// The approach left in the window [t_from, t_to] (video time) of trial `rec` whose phase has
+/// controls `c`, for glider `g` released as the trial's still-water nuisance parameters `local`
+/// say (`still_release`). None when the phase has no steady glide or the simulation fails.
+pub fn remaining_approach(g: &Glider, rec: &TrialRecord, local: &[f64], c: Controls, t_from: f64, t_to: f64) -> Option<Approach> {
     let steady = *solve_steady(g, c).preferred()?;
     let n = ((t_to - t_from) * RATE_HZ).ceil().max(1.0) as usize;
     let window = TrialRecord {
@@ -74,11 +68,21 @@ pub struct Window<'a> {
     pub t_to_s: f64,
 }
 
+/// What [`correct_for_approach`] made of the measurements.
+#[derive(Debug, Clone, Default)]
+pub struct Corrected {
+    pub measurements: Vec<Measurement>,
+    /// How many were corrected (the others had no window, or their fit or simulation failed).
+    pub count: usize,
+    /// The largest correction in speed (relative) and in glide angle (deg).
+    pub worst_speed: f64,
+    pub worst_glide_angle_deg: f64,
+}
+
 /// The measurements `raw` with the approach that glider `g` predicts in each one's window taken
-/// off; measurements without a window (or whose simulation fails) are left as they are. Returns
-/// them and the largest correction in speed (relative) and glide angle (deg).
-pub fn correct_for_approach(g: &Glider, raw: &[Measurement], windows: &[Window]) -> (Vec<Measurement>, f64, f64) {
-    let (mut worst_v, mut worst_g) = (0.0f64, 0.0f64);
+/// off; measurements without a window (or whose fit or simulation fails) are left as they are.
+pub fn correct_for_approach(g: &Glider, raw: &[Measurement], windows: &[Window]) -> Corrected {
+    let (mut worst_v, mut worst_g, mut count) = (0.0f64, 0.0f64, 0);
     // One release fit per trial, in parallel: a trial's descent and ascent share it.
     let mut trials: Vec<&TrialRecord> = windows.iter().map(|w| w.record).collect();
     trials.sort_by(|a, b| a.id.cmp(&b.id));
@@ -90,7 +94,8 @@ pub fn correct_for_approach(g: &Glider, raw: &[Measurement], windows: &[Window])
             let mut m = m.clone();
             let Some(w) = windows.iter().find(|w| w.id == m.id) else { return m };
             let Some(Some(local)) = releases.get(w.record.id.as_str()) else { return m };
-            let Some(a) = approach_from(g, w.record, local, w.controls, w.t_from_s, w.t_to_s) else { return m };
+            let Some(a) = remaining_approach(g, w.record, local, w.controls, w.t_from_s, w.t_to_s) else { return m };
+            count += 1;
             m.speed_m_s -= a.speed_m_s;
             m.glide_angle_deg -= a.glide_angle_deg;
             if let Some((p, s)) = m.pitch {
@@ -101,5 +106,5 @@ pub fn correct_for_approach(g: &Glider, raw: &[Measurement], windows: &[Window])
             m
         })
         .collect();
-    (out, worst_v, worst_g)
+    Corrected { measurements: out, count, worst_speed: worst_v, worst_glide_angle_deg: worst_g }
 }

@@ -24,6 +24,18 @@ pub struct Measurement {
     pub pitch: Option<(f64, f64)>,
 }
 
+impl Measurement {
+    /// How many measured values it holds: speed, glide angle and, where measured, pitch.
+    pub fn values(&self) -> usize {
+        2 + usize::from(self.pitch.is_some())
+    }
+}
+
+/// The id of the measurement of segments.csv row `r`: trial/phase.
+pub fn segment_id(r: &SegmentRow) -> String {
+    format!("{}/{}", r.trial_id, r.phase)
+}
+
 /// Where the pitch comes from.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, clap::ValueEnum)]
 pub enum PitchSource {
@@ -114,7 +126,7 @@ pub fn measurements_from_segments(path: &Path, rows: &[SegmentRow], wing: &str, 
             return Err(Error::line(path, line, "standard errors must be positive"));
         }
         out.push(Measurement {
-            id: format!("{}/{}", r.trial_id, r.phase),
+            id: segment_id(r),
             controls: Controls { m0_kg: r.m0_kg, rp1_m: r.rp1_m },
             speed_m_s: vi,
             speed_se_m_s: svi,

@@ -34,7 +34,7 @@ mod scatter;
 mod steady;
 pub mod trajectory;
 
-pub use measurements::{load_measurements, measurements_from_segments, parse_fit, Measurement, PitchSource};
+pub use measurements::{load_measurements, measurements_from_segments, parse_fit, segment_id, Measurement, PitchSource};
 pub use report::{describe, identified_glider_toml, write_identification};
 pub use steady::{equation_error, identify, t975, IdentifyOptions};
 pub use trajectory::{identify_campaign, identify_trajectory, load_trials, parse_trajectory_fit, TrajectoryOptions};
@@ -43,9 +43,9 @@ use std::path::Path;
 
 use crate::artifact::{Identification, OutputDir, SegmentRow};
 use crate::campaign::Campaign;
-use crate::error::{Error, Result};
+use crate::error::Result;
 use crate::model::{Controls, GliderFile};
-use approach::{correct_for_approach, Window};
+use approach::{correct_for_approach, Corrected, Window};
 use trajectory::TrialRecord;
 
 /// The steady segments of one wing set as the steady method reads them: segments.csv's rows
@@ -70,7 +70,7 @@ pub fn identify_from_segments(input: &SteadyInput, prior: &GliderFile, wing: &st
         .filter(|r| r.wing == wing && r.steady)
         .filter_map(|r| {
             Some(Window {
-                id: format!("{}/{}", r.trial_id, r.phase),
+                id: segment_id(r),
                 record: input.records.iter().find(|t| t.id == r.trial_id)?,
                 controls: Controls { m0_kg: r.m0_kg, rp1_m: r.rp1_m },
                 t_from_s: r.t_from_s?,
@@ -84,9 +84,7 @@ pub fn identify_from_segments(input: &SteadyInput, prior: &GliderFile, wing: &st
 /// `glidelab identify --method steady --campaign DIR`: segments.csv and the tracks of the batch
 /// output folder `out`, the campaign's logs, corrected for the remaining approach.
 pub fn identify_steady_campaign(c: &Campaign, out: &OutputDir, prior: &GliderFile, wing: &str, pitch: PitchSource, opts: &IdentifyOptions) -> Result<Identification> {
-    if !c.file.wings.iter().any(|w| w == wing) {
-        return Err(Error::input(format!("wing {wing:?} is not one of the campaign's wing sets {:?}", c.file.wings)));
-    }
+    c.check_wing(wing)?;
     let path = out.segments();
     let rows: Vec<SegmentRow> = crate::table::read_rows(&path)?;
     let (records, _) = load_trials(c, out, wing, 0.5 * prior.body.length_m)?;
@@ -110,19 +108,19 @@ pub fn identify_corrected(file: &GliderFile, wing: &str, raw: &[Measurement], wi
     let quick = IdentifyOptions { leave_one_out: false, jackknife: false, ..opts.clone() };
     let mut id = identify(file, wing, raw, &quick)?;
     let base = file.glider(wing)?;
-    let mut worst = (0.0, 0.0);
+    let mut corrected = Corrected::default();
     for round in 0..2 {
         let g = crate::model::Glider { wing: id.wing_set(), ..base };
-        let (data, wv, wg) = correct_for_approach(&g, raw, windows);
-        id = identify(file, wing, &data, if round == 1 { opts } else { &quick })?;
-        worst = (wv, wg);
+        let c = correct_for_approach(&g, raw, windows);
+        id = identify(file, wing, &c.measurements, if round == 1 { opts } else { &quick })?;
+        corrected = c;
     }
     id.undetermined.push(format!(
         "{} of {} steady segments are corrected for the approach to the steady glide the dynamics predict they still carry (at most {:.2} % in speed and {:.3} deg in glide angle)",
-        windows.len(),
+        corrected.count,
         raw.len(),
-        100.0 * worst.0,
-        worst.1
+        100.0 * corrected.worst_speed,
+        corrected.worst_glide_angle_deg
     ));
     id.interval_method.push_str("; segments corrected for the remaining approach");
     Ok(id)

@@ -8,21 +8,17 @@ use nalgebra::DVector;
 
 use super::Measurement;
 
-/// Residuals of channel `c` (0 speed, 1 glide angle, 2 pitch) in a measurement, if it has one.
-fn has_channel(m: &Measurement, c: usize) -> bool {
-    channel(m, c).is_some()
-}
-
 /// Degrees of freedom of channel `c`'s scatter: its residuals less its share of the `p` fitted
 /// coefficients.
 pub(super) fn channel_dof(data: &[Measurement], c: usize, p: usize) -> usize {
-    let n: usize = data.iter().filter(|m| has_channel(m, c)).count();
-    let all: usize = data.iter().map(|m| 2 + usize::from(m.pitch.is_some())).sum();
+    let n: usize = data.iter().filter(|m| channel(m, c).is_some()).count();
+    let all: usize = data.iter().map(Measurement::values).sum();
     let share = (p * n).div_ceil(all.max(1));
     n.saturating_sub(share).max(1)
 }
 
-/// A measurement's value and standard error in channel `c`.
+/// A measurement's value and standard error in channel `c` (0 speed, 1 glide angle, 2 pitch),
+/// if it has one.
 fn channel(m: &Measurement, c: usize) -> Option<(f64, f64)> {
     match c {
         0 => Some((m.speed_m_s, m.speed_se_m_s)),

@@ -54,7 +54,7 @@ impl Problem<'_> {
         Glider { wing: Wing::from_array(a), ..self.base }
     }
     fn count(&self) -> usize {
-        self.data.iter().map(|m| 2 + usize::from(m.pitch.is_some())).sum()
+        self.data.iter().map(Measurement::values).sum()
     }
     /// Predicted (V, theta_g deg, theta deg) per measurement; None where no glide exists.
     fn predict(&self, p: &[f64]) -> Vec<Option<(f64, f64, f64)>> {
@@ -208,7 +208,7 @@ fn setting_key(c: &Controls) -> String {
     format!("m0={:.2}g rp1={:.2}mm", c.m0_kg * 1e3, c.rp1_m * 1e3)
 }
 
-/// The trial a measurement comes from (its id is trial/phase).
+/// The trial a measurement comes from (its id is trial/phase, see `segment_id`).
 fn trial_of(m: &Measurement) -> &str {
     m.id.rsplit_once('/').map_or(&m.id, |(t, _)| t)
 }
@@ -250,7 +250,7 @@ pub fn identify(file: &GliderFile, wing: &str, data: &[Measurement], opts: &Iden
         *m.entry(setting_key(&d.controls)).or_insert(0) += 1;
         m
     });
-    let n_res: usize = data.iter().map(|m| 2 + usize::from(m.pitch.is_some())).sum();
+    let n_res: usize = data.iter().map(Measurement::values).sum();
     if data.is_empty() {
         return Err(Error::input(format!("wing {wing}: no steady glides to fit")));
     }
@@ -423,7 +423,7 @@ pub fn identify(file: &GliderFile, wing: &str, data: &[Measurement], opts: &Iden
         for key in settings.keys() {
             let rest: Vec<Measurement> = data.iter().filter(|d| &setting_key(&d.controls) != key).cloned().collect();
             let held: Vec<&Measurement> = data.iter().filter(|d| &setting_key(&d.controls) == key).collect();
-            let n_rest: usize = rest.iter().map(|m| 2 + usize::from(m.pitch.is_some())).sum();
+            let n_rest: usize = rest.iter().map(Measurement::values).sum();
             if n_rest <= fit.len() {
                 continue;
             }

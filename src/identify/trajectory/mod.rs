@@ -530,9 +530,7 @@ fn sampled(g: &crate::model::Glider, rec: &TrialRecord, local: &[f64]) -> Vec<[f
 /// failed in the batch or cannot be read or fitted are reported in the result; the others are fitted.
 pub fn identify_campaign(c: &crate::campaign::Campaign, out: &crate::artifact::OutputDir, prior: &GliderFile, wing: &str, fit_list: &str) -> Result<Identification> {
     let fit = parse_trajectory_fit(fit_list)?;
-    if !c.file.wings.iter().any(|w| w == wing) {
-        return Err(Error::input(format!("wing {wing:?} is not one of the campaign's wing sets {:?}", c.file.wings)));
-    }
+    c.check_wing(wing)?;
     if !out.path().is_dir() {
         return Err(Error::file(out.path(), "no such batch output folder: `glidelab batch` (or `run`) writes the tracks there first"));
     }
