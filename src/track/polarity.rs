@@ -3,7 +3,7 @@
 //! from the data ([`polarity_of`]) unless the campaign or the command line says. The tracker
 //! itself looks for dark objects; a light one is tracked on the inverted frames ([`invert`]).
 
-use opencv::core::{self as cvcore, Mat, Scalar};
+use opencv::core::{self as cvcore, Mat};
 use opencv::imgproc;
 use opencv::prelude::*;
 use serde::{Deserialize, Serialize};
@@ -71,11 +71,4 @@ pub fn polarity_of(grey: &Mat, bg: &Mat, min_area: f64) -> Result<Option<Polarit
 pub fn invert(src: &[u8], dst: &mut Vec<u8>) {
     dst.clear();
     dst.extend(src.iter().map(|v| 255 - v));
-}
-
-/// A new Mat of the same size, every pixel inverted.
-pub fn inverted(m: &Mat) -> Result<Mat> {
-    let mut out = Mat::default();
-    cvcore::subtract_def(&Scalar::all(255.0), m, &mut out)?;
-    Ok(out)
 }

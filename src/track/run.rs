@@ -61,9 +61,9 @@ pub fn track_video(path: &Path, cam: &PlaneCamera, opts: &TrackOptions) -> Resul
         Polarity::Auto => "not decided: no frame showed an object".to_string(),
         p => format!("{} (as given)", polarity_words(p)),
     };
-    let bg_inv: Vec<u8> = bgd.iter().map(|v| 255 - v).collect();
-    let bg_level_inv = 255.0 - bg_level;
-    let mut inv: Vec<u8> = Vec::with_capacity(bgd.len());
+    // The inverted background and frame buffer, made only for a light object.
+    let mut bg_inv: Option<Vec<u8>> = None;
+    let mut inv: Vec<u8> = Vec::new();
     let mut annotator = opts.annotate.as_ref().map(|p| Annotator::new(p, fps, w, h)).transpose()?;
     let bar = if opts.progress { ProgressBar::new(count.unwrap_or(0) as u64) } else { ProgressBar::hidden() };
     bar.set_style(
@@ -133,7 +133,8 @@ pub fn track_video(path: &Path, cam: &PlaneCamera, opts: &TrackOptions) -> Resul
             let g = grey.data_bytes()?;
             let (g, b, level) = if polarity == Polarity::Light {
                 invert(g, &mut inv);
-                (&inv[..], &bg_inv[..], bg_level_inv)
+                let b = bg_inv.get_or_insert_with(|| bgd.iter().map(|v| 255 - v).collect());
+                (&inv[..], &b[..], 255.0 - bg_level)
             } else {
                 (g, &bgd[..], bg_level)
             };
@@ -216,7 +217,11 @@ pub fn track_video(path: &Path, cam: &PlaneCamera, opts: &TrackOptions) -> Resul
     if measured == 0 {
         return Err(Error::file(
             path,
-            format!("no glider found in any of its {n} frames (nothing darker than the background by the detection threshold and at least {} px)", opts.min_area_px),
+            format!(
+                "no glider found in any of its {n} frames (nothing {} by the detection threshold and at least {} px)",
+                polarity_words(polarity),
+                opts.min_area_px
+            ),
         ));
     }
     if let Some(a) = annotator {
