@@ -8,39 +8,21 @@ use std::path::Path;
 use glidelab::artifact::{Alignment, SegmentRow};
 use glidelab::identify::trajectory::TrialRecord;
 use glidelab::identify::{identify_from_segments, IdentifyOptions, PitchSource, SteadyInput};
-use glidelab::model::{Controls, GliderFile, Wing, COEFFICIENT_NAMES};
+use glidelab::model::{Controls, COEFFICIENT_NAMES};
 use glidelab::segment::{segment, SegmentOptions};
-use glidelab::synth::records::{sampled, RecordNoise};
+use glidelab::synth::records::sampled;
 use glidelab::synth::spec::TankSpec;
 use glidelab::synth::trial::simulate_trial;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 
-const GLIDER: &str = "datasets/gliders/reference-miniature.toml";
-
-/// A campaign kind: glider, wing set, tank, descent settings.
-struct Kind {
-    truth: GliderFile,
-    wing: &'static str,
-    tank: TankSpec,
-    controls: Vec<Controls>,
-}
-
-/// The demo's sweep, `repeats` each.
-fn sweep(repeats: usize) -> Vec<Controls> {
-    let mut c = Vec::new();
-    for (m0, rp1) in [(0.020, 0.005), (0.020, 0.007), (0.020, 0.009), (0.015, 0.007), (0.030, 0.007)] {
-        for _ in 0..repeats {
-            c.push(Controls { m0_kg: m0, rp1_m: rp1 });
-        }
-    }
-    c
-}
+mod common;
+use common::simulated::{prior, sweep, tally, tracker_noise, truth_file, Kind};
 
 /// Campaigns where some glides settle and some do not: both wing sets in the demo's 3.2 m tank,
 /// the large set in a 2.6 m tank, and the reference glider scaled up by a quarter in a 3 m tank.
 fn kinds() -> Vec<Kind> {
-    let reference = GliderFile::load(Path::new(GLIDER)).unwrap();
+    let reference = truth_file();
     let mut scaled = reference.clone();
     scaled.body = glidelab::model::scale_glider(&reference.glider("large").unwrap(), 1.25).body;
     let l3 = 1.25f64.powi(3);
@@ -56,19 +38,6 @@ fn kinds() -> Vec<Kind> {
             controls: sweep(3).iter().map(|c| Controls { m0_kg: c.m0_kg * l3, rp1_m: c.rp1_m * 1.25 }).collect(),
         },
     ]
-}
-
-/// Noise like the tracker's and the synthetic logs'.
-fn tracker_noise() -> RecordNoise {
-    RecordNoise { fps: 30.0, position_sigma_m: 0.001, pitch_sigma_deg: 0.05, log_rate_hz: 10.0, log_depth_sigma_m: 0.003, log_pitch_sigma_deg: 0.3, exact_controls: false }
-}
-
-/// The truth moved off as a lab's prior.
-fn prior(truth: &GliderFile, wing: &str) -> GliderFile {
-    let mut f = truth.clone();
-    let a = truth.wings[wing].to_array();
-    f.wings.insert(wing.into(), Wing::from_array([a[0] * 1.25, a[1] * 0.8, 0.02, a[3] * 1.15, 0.005, a[5] * 0.85]));
-    f
 }
 
 /// One simulated campaign as the steady method sees it: segments.csv's rows and, per trial, the
@@ -107,7 +76,7 @@ fn coverage(kind: &Kind, seeds: std::ops::Range<u64>, corrected: bool) -> Vec<(u
         let (rows, records) = campaign(kind, seed);
         let input = SteadyInput { path: Path::new("segments.csv"), rows: &rows, pitch: PitchSource::Any, records: if corrected { &records } else { &[] } };
         let steady = rows.iter().filter(|r| r.steady).count();
-        let Ok(id) = identify_from_segments(&input, &prior(&kind.truth, kind.wing), kind.wing, &opts) else {
+        let Ok(id) = identify_from_segments(&input, &prior(&kind.truth, kind.wing, false), kind.wing, &opts) else {
             eprintln!("seed {seed}: {steady} steady segments, not identifiable");
             continue;
         };
@@ -115,11 +84,7 @@ fn coverage(kind: &Kind, seeds: std::ops::Range<u64>, corrected: bool) -> Vec<(u
             "seed {seed}: {steady} steady segments: {}",
             id.coefficients.iter().zip(want).map(|(c, w)| format!("{} {:+.1}%/{:.1}se", c.name, 100.0 * (c.value / w - 1.0), (c.value - w) / c.se)).collect::<Vec<_>>().join(", ")
         );
-        for (k, c) in id.coefficients.iter().enumerate() {
-            per[k].1 += 1;
-            per[k].0 += usize::from(c.ci_low <= want[k] && want[k] <= c.ci_high);
-            per[k].2 += ((c.value - want[k]) / c.se).powi(2);
-        }
+        tally(&mut per, id.coefficients.iter(), &want);
     }
     per
 }

@@ -5,32 +5,15 @@
 use glidelab::artifact::{Identification, SkippedTrial};
 use glidelab::identify::trajectory::{glider_with, nuisance_guess, simulated, TrialRecord, STEP_S};
 use glidelab::identify::{identify_trajectory, TrajectoryOptions};
-use glidelab::model::{Controls, Glider, GliderFile, Wing};
+use glidelab::model::{Controls, Glider};
 use glidelab::synth::records::{trial_record, RecordNoise};
 use glidelab::synth::spec::TankSpec;
 use glidelab::synth::trial::simulate_trial;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 
-const GLIDER: &str = "datasets/gliders/reference-miniature.toml";
-
-fn truth_file() -> GliderFile {
-    GliderFile::load(std::path::Path::new(GLIDER)).unwrap()
-}
-
-/// The file with wing set `wing` moved off the truth, as a lab's prior; with `body`, the added
-/// masses and the pitch damping too.
-fn prior(truth: &GliderFile, wing: &str, body: bool) -> GliderFile {
-    let mut f = truth.clone();
-    let a = truth.wings[wing].to_array();
-    f.wings.insert(wing.into(), Wing::from_array([a[0] * 1.25, a[1] * 0.8, 0.02, a[3] * 1.15, 0.005, a[5] * 0.85]));
-    if body {
-        f.body.added_mass_axial_kg *= 1.2;
-        f.body.added_mass_normal_kg *= 0.8;
-        f.body.pitch_damping_n_m_s *= 1.3;
-    }
-    f
-}
+mod common;
+use common::simulated::{prior, sweep, tally, tracker_noise, truth_file, Kind};
 
 /// A 1.5 m deep tank like the paper's, where no glide settles.
 fn shallow_tank() -> TankSpec {
@@ -159,30 +142,6 @@ fn a_trial_that_cannot_be_fitted_is_named_and_the_rest_fitted() {
 }
 
 
-/// The demo's sweep: r_p1 at fixed m0, m0 at fixed r_p1, `repeats` each.
-fn sweep(repeats: usize) -> Vec<Controls> {
-    let mut c = Vec::new();
-    for (m0, rp1) in [(0.020, 0.005), (0.020, 0.007), (0.020, 0.009), (0.015, 0.007), (0.030, 0.007)] {
-        for _ in 0..repeats {
-            c.push(Controls { m0_kg: m0, rp1_m: rp1 });
-        }
-    }
-    c
-}
-
-/// Noise like the tracker's and the synthetic logs'.
-fn tracker_noise() -> RecordNoise {
-    RecordNoise { fps: 30.0, position_sigma_m: 0.001, pitch_sigma_deg: 0.05, log_rate_hz: 10.0, log_depth_sigma_m: 0.003, log_pitch_sigma_deg: 0.3, exact_controls: false }
-}
-
-/// One kind of campaign for a coverage test.
-struct Kind {
-    truth: GliderFile,
-    wing: &'static str,
-    tank: TankSpec,
-    controls: Vec<Controls>,
-}
-
 /// Per coefficient: (name, intervals holding the truth, campaigns, RMS of (estimate - truth) / se),
 /// over the campaigns of `kind` with the given seeds.
 fn coverage(kind: &Kind, noise: &RecordNoise, seeds: std::ops::Range<u64>, body: bool) -> Vec<(String, usize, usize, f64)> {
@@ -199,13 +158,7 @@ fn coverage(kind: &Kind, noise: &RecordNoise, seeds: std::ops::Range<u64>, body:
         let opts = TrajectoryOptions { leave_one_out: false, fit: (0..count).collect(), ..Default::default() };
         let id = identify_trajectory(&prior(&kind.truth, kind.wing, body), kind.wing, &data, vec![], &opts).unwrap();
         let body_fits = id.trajectory.as_ref().map(|t| t.body.iter().filter(|c| c.fitted).cloned().collect::<Vec<_>>()).unwrap_or_default();
-        for (k, c) in id.coefficients.iter().chain(&body_fits).enumerate() {
-            hits[k].1 += 1;
-            if c.ci_low <= want[k] && want[k] <= c.ci_high {
-                hits[k].0 += 1;
-            }
-            hits[k].2 += ((c.value - want[k]) / c.se).powi(2);
-        }
+        tally(&mut hits, id.coefficients.iter().chain(&body_fits), &want);
     }
     hits.iter().enumerate().map(|(k, h)| (glidelab::identify::trajectory::PARAMETER_NAMES[k].to_string(), h.0, h.1, (h.2 / h.1 as f64).sqrt())).collect()
 }

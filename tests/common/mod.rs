@@ -1,6 +1,8 @@
 //! Helpers shared by the integration tests: simulated campaigns made from the tiny spec.
 #![allow(dead_code)]
 
+pub mod simulated;
+
 use std::path::{Path, PathBuf};
 
 use glidelab::synth::spec::load_campaign;
