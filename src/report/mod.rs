@@ -114,9 +114,11 @@ impl<'a> ReportData<'a> {
             let (identification, error) = if p.is_file() {
                 (Some(files::read_json(&p)?), None)
             } else {
-                // No report: say why the wing set cannot be identified, as `run` did.
+                // No report: say why the wing set cannot be identified, as `run` did (only whether
+                // the fit fails matters here, so neither jackknife nor leave-one-out).
                 let input = SteadyInput { path: &out.segments(), rows: &segments, pitch: PitchSource::Any, records: &[] };
-                let error = match identify_from_segments(&input, &prior, w, &IdentifyOptions::default()) {
+                let quick = IdentifyOptions { leave_one_out: false, jackknife: false, ..Default::default() };
+                let error = match identify_from_segments(&input, &prior, w, &quick) {
                     Err(e) => e.chain(),
                     Ok(_) => format!("no identification report {} (glidelab run or glidelab identify writes it)", p.display()),
                 };
