@@ -84,25 +84,65 @@ fn force_balance(g: &Glider, m0: f64, alpha: f64) -> Option<(f64, f64)> {
     Some((glide_angle, (q / g.half_rho_s()).sqrt()))
 }
 
-/// The reduced pitch-moment equation f(alpha) at a force-balanced glide. This is the solver's hot
-/// loop, so the trigonometry of theta = theta_g + alpha is done algebraically: with the force
-/// balance, sin and cos of theta_g are -s C_D / H and s C_L / H, where H = hypot(C_D, C_L).
-fn moment_balance(g: &Glider, c: Controls, alpha: f64) -> Option<f64> {
-    let s = c.m0_kg.signum();
+/// The parts of the reduced pitch-moment equation at a force-balanced glide that do not depend on
+/// the controls beyond the sign s of m0: with the force balance, the moment is
+/// f(alpha) = |m0| P(alpha) - g (A sin(theta) + B cos(theta)), where P = g (C_M + (m_f3 - m_f1)
+/// cos(alpha) sin(alpha) / (0.5 rho S)) / H, sin(theta) and cos(theta) follow from theta = theta_g +
+/// alpha with sin and cos of theta_g equal to -s C_D / H and s C_L / H (H = hypot(C_D, C_L)), and
+/// only A and B (the gravity-moment coefficients) depend on the controls. Returns [P, sin(theta),
+/// cos(theta)], or None where the lift points the wrong way for s.
+fn moment_terms(g: &Glider, s: f64, alpha: f64) -> Option<[f64; 3]> {
     let (cd, cl) = (g.wing.cd(alpha), g.wing.cl(alpha));
     if s * cl <= 0.0 {
         return None;
     }
     let h = cd.hypot(cl);
-    let grav = g.env.gravity_m_s2;
-    let q = c.m0_kg.abs() * grav / h;
-    let v2 = q / g.half_rho_s();
     let (sa, ca) = alpha.sin_cos();
     let (sg, cg) = (-s * cd / h, s * cl / h);
-    let (st, ct) = (sg * ca + cg * sa, cg * ca - sg * sa);
+    let p = g.env.gravity_m_s2 * (g.wing.cm(alpha) + g.munk_moment(ca, sa) / g.half_rho_s()) / h;
+    Some([p, sg * ca + cg * sa, cg * ca - sg * sa])
+}
+
+/// The moment equation f(alpha) for controls `c` from its [`moment_terms`].
+fn moment_from_terms(g: &Glider, c: Controls, [p, st, ct]: [f64; 3]) -> f64 {
     let (arm_sin, arm_cos) = g.gravity_moment_coefficients(c);
-    let munk = g.munk_moment(ca, sa) * v2; // (m_f3 - m_f1) v1 v3 with v1 = V cos(alpha), v3 = V sin(alpha)
-    Some(q * g.wing.cm(alpha) + munk - grav * (arm_sin * st + arm_cos * ct))
+    c.m0_kg.abs() * p - g.env.gravity_m_s2 * (arm_sin * st + arm_cos * ct)
+}
+
+/// The reduced pitch-moment equation f(alpha) at a force-balanced glide, or None where the lift
+/// points the wrong way for the sign of m0.
+fn moment_balance(g: &Glider, c: Controls, alpha: f64) -> Option<f64> {
+    moment_terms(g, c.m0_kg.signum(), alpha).map(|t| moment_from_terms(g, c, t))
+}
+
+/// The moment equation's [`moment_terms`] on the bracketing search's angles, for one glider and
+/// one sign of m0: every control pair of that sign shares them, so a scan computes them once and
+/// each pair's samples cost a multiply-add each ([`solve_steady_sampled`]).
+#[derive(Debug, Clone)]
+pub struct MomentSamples {
+    sign: f64,
+    alphas: Vec<f64>,
+    terms: Vec<Option<[f64; 3]>>,
+}
+
+impl MomentSamples {
+    /// The samples over [-ALPHA_MAX, ALPHA_MAX] for controls whose m0 has the sign of `sign`,
+    /// plus the two sides of the lift's zero, where the admissible interval begins.
+    pub fn new(g: &Glider, sign: f64) -> MomentSamples {
+        let n = (2.0 * ALPHA_MAX_RAD / ALPHA_STEP_RAD).round() as usize;
+        let mut alphas: Vec<f64> = (0..=n).map(|i| -ALPHA_MAX_RAD + i as f64 * ALPHA_STEP_RAD).collect();
+        if g.wing.cl_alpha != 0.0 {
+            let zero_lift = -g.wing.cl0 / g.wing.cl_alpha;
+            if zero_lift.abs() < ALPHA_MAX_RAD {
+                let eps = 1e-9 * (1.0 + zero_lift.abs());
+                alphas.extend([zero_lift - eps, zero_lift + eps]);
+                alphas.sort_by(f64::total_cmp);
+            }
+        }
+        let sign = sign.signum();
+        let terms = alphas.iter().map(|&a| moment_terms(g, sign, a)).collect();
+        MomentSamples { sign, alphas, terms }
+    }
 }
 
 struct MomentEquation<'a> {
@@ -152,6 +192,12 @@ pub fn glide_at(g: &Glider, c: Controls, alpha: f64) -> Option<SteadyGlide> {
 /// assert!((glide.speed_m_s - 0.20023).abs() < 1e-4);
 /// ```
 pub fn solve_steady(g: &Glider, c: Controls) -> SteadySolution {
+    solve_steady_sampled(g, c, &MomentSamples::new(g, c.m0_kg))
+}
+
+/// [`solve_steady`] with the moment equation's samples given: `samples` must be this glider's for
+/// the sign of `c.m0_kg` (a scan makes them once per sign).
+pub fn solve_steady_sampled(g: &Glider, c: Controls, samples: &MomentSamples) -> SteadySolution {
     let none = |reason: String| SteadySolution { glides: vec![], reason: Some(reason) };
     if !(c.m0_kg.is_finite() && c.rp1_m.is_finite()) {
         return none(format!("controls must be finite numbers (m0 = {}, r_p1 = {})", c.m0_kg, c.rp1_m));
@@ -159,19 +205,9 @@ pub fn solve_steady(g: &Glider, c: Controls) -> SteadySolution {
     if c.m0_kg == 0.0 {
         return none("m0 = 0: a neutrally buoyant glider has no steady glide (V = 0)".into());
     }
-    // Samples over [-ALPHA_MAX, ALPHA_MAX], plus the two sides of the lift's zero, where the
-    // admissible interval begins.
-    let n = (2.0 * ALPHA_MAX_RAD / ALPHA_STEP_RAD).round() as usize;
-    let mut samples: Vec<f64> = (0..=n).map(|i| -ALPHA_MAX_RAD + i as f64 * ALPHA_STEP_RAD).collect();
-    if g.wing.cl_alpha != 0.0 {
-        let zero_lift = -g.wing.cl0 / g.wing.cl_alpha;
-        if zero_lift.abs() < ALPHA_MAX_RAD {
-            let eps = 1e-9 * (1.0 + zero_lift.abs());
-            samples.extend([zero_lift - eps, zero_lift + eps]);
-            samples.sort_by(f64::total_cmp);
-        }
-    }
-    let mut values: Vec<Option<f64>> = samples.iter().map(|&a| moment_balance(g, c, a)).collect();
+    debug_assert_eq!(samples.sign, c.m0_kg.signum(), "moment samples of the other sign of m0");
+    let mut values: Vec<Option<f64>> = samples.terms.iter().map(|t| t.map(|t| moment_from_terms(g, c, t))).collect();
+    let mut samples = std::borrow::Cow::Borrowed(&samples.alphas);
     // Two roots closer than the step show as an extremum of f that stays near zero without a sign
     // change: sample such places eight times finer.
     let mut extra = Vec::new();
@@ -184,9 +220,10 @@ pub fn solve_steady(g: &Glider, c: Controls) -> SteadySolution {
         }
     }
     if !extra.is_empty() {
-        samples.extend(extra);
-        samples.sort_by(f64::total_cmp);
-        values = samples.iter().map(|&a| moment_balance(g, c, a)).collect();
+        let alphas = samples.to_mut();
+        alphas.extend(extra);
+        alphas.sort_by(f64::total_cmp);
+        values = alphas.iter().map(|&a| moment_balance(g, c, a)).collect();
     }
     if values.iter().all(Option::is_none) {
         let dir = if c.m0_kg > 0.0 { "positive" } else { "negative" };

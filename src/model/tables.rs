@@ -8,7 +8,7 @@ use serde::{Deserialize, Serialize};
 use super::dynamics::Sample;
 use super::glider::Glider;
 use super::physics::Controls;
-use super::steady::{solve_steady, GlideRecord};
+use super::steady::{solve_steady_sampled, GlideRecord, MomentSamples};
 
 /// One row of a scan: a control pair and one of its steady glides, or the reason it has none.
 #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
@@ -52,33 +52,41 @@ pub struct Scan {
 }
 
 /// Every steady glide over the grid m0s x rp1s (in parallel over control pairs), row by row in
-/// the grid's order.
+/// the grid's order. The moment equation's control-free part is sampled once per sign of m0
+/// ([`MomentSamples`]) and shared by every pair.
 pub fn scan(g: &Glider, m0s: &[f64], rp1s: &[f64]) -> Scan {
     let grid: Vec<Controls> = m0s.iter().flat_map(|&m| rp1s.iter().map(move |&r| Controls { m0_kg: m, rp1_m: r })).collect();
-    let solutions: Vec<_> = grid.par_iter().map(|c| solve_steady(g, *c)).collect();
-    let mut rows = Vec::new();
-    for (c, sol) in grid.iter().zip(&solutions) {
-        let base = ScanRow { m0_kg: c.m0_kg, rp1_m: c.rp1_m, ..Default::default() };
-        if sol.glides.is_empty() {
-            rows.push(ScanRow { reason: sol.reason.clone(), ..base.clone() });
-        }
-        for (i, gl) in sol.glides.iter().enumerate() {
-            let r = GlideRecord::from(gl);
-            rows.push(ScanRow {
-                solution: Some(i + 1),
-                speed_m_s: Some(r.speed_m_s),
-                alpha_deg: Some(r.alpha_deg),
-                pitch_deg: Some(r.pitch_deg),
-                glide_angle_deg: Some(r.glide_angle_deg),
-                horizontal_speed_m_s: Some(r.horizontal_speed_m_s),
-                vertical_speed_m_s: Some(r.vertical_speed_m_s),
-                residual: Some(r.residual),
-                stable: Some(r.stable),
-                ..base.clone()
-            });
-        }
-    }
-    let with_glide = solutions.iter().filter(|s| !s.glides.is_empty()).count();
+    let (rising, sinking) = (MomentSamples::new(g, -1.0), MomentSamples::new(g, 1.0));
+    let rows: Vec<ScanRow> = grid
+        .par_iter()
+        .flat_map_iter(|c| {
+            let sol = solve_steady_sampled(g, *c, if c.m0_kg < 0.0 { &rising } else { &sinking });
+            let base = ScanRow { m0_kg: c.m0_kg, rp1_m: c.rp1_m, ..Default::default() };
+            let none = sol.glides.is_empty().then(|| ScanRow { reason: sol.reason.clone(), ..base.clone() });
+            let glides: Vec<ScanRow> = sol
+                .glides
+                .iter()
+                .enumerate()
+                .map(|(i, gl)| {
+                    let r = GlideRecord::from(gl);
+                    ScanRow {
+                        solution: Some(i + 1),
+                        speed_m_s: Some(r.speed_m_s),
+                        alpha_deg: Some(r.alpha_deg),
+                        pitch_deg: Some(r.pitch_deg),
+                        glide_angle_deg: Some(r.glide_angle_deg),
+                        horizontal_speed_m_s: Some(r.horizontal_speed_m_s),
+                        vertical_speed_m_s: Some(r.vertical_speed_m_s),
+                        residual: Some(r.residual),
+                        stable: Some(r.stable),
+                        ..base.clone()
+                    }
+                })
+                .collect();
+            none.into_iter().chain(glides)
+        })
+        .collect();
+    let with_glide = rows.iter().filter(|r| r.solution == Some(1)).count();
     Scan { rows, controls: grid.len(), with_glide }
 }
 
@@ -106,6 +114,39 @@ impl From<&Sample> for SimRow {
             alpha_deg: st.alpha().to_degrees(),
             speed_m_s: st.speed(),
             glide_angle_deg: (st.speed() > 0.0).then(|| st.glide_angle().to_degrees()),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::model::{solve_steady, GliderFile};
+
+    /// The scan shares the moment equation's samples between control pairs of one sign of m0: each
+    /// row must still be what solving that pair alone gives (rising, sinking and m0 = 0 alike).
+    #[test]
+    fn scan_rows_are_the_single_solves() {
+        let file = GliderFile::load("datasets/gliders/reference-miniature.toml".as_ref()).unwrap();
+        for wing in ["large", "small"] {
+            let g = file.glider(wing).unwrap();
+            let m0s = [-0.03, -0.004, -0.0, 0.0, 0.001, 0.02];
+            let rp1s = [-0.01, -0.002, 0.0, 0.004, 0.012];
+            let s = scan(&g, &m0s, &rp1s);
+            let mut expected = Vec::new();
+            for &m in &m0s {
+                for &r in &rp1s {
+                    let sol = solve_steady(&g, Controls { m0_kg: m, rp1_m: r });
+                    if sol.glides.is_empty() {
+                        expected.push((m, r, None, sol.reason.clone()));
+                    }
+                    expected.extend(sol.glides.iter().map(|gl| (m, r, Some(GlideRecord::from(gl)), None)));
+                }
+            }
+            let got: Vec<_> = s.rows.iter().map(|row| (row.m0_kg, row.rp1_m, row.glide(), row.reason.clone())).collect();
+            assert_eq!(got, expected, "{wing}");
+            assert_eq!(s.controls, 30);
+            assert!(s.with_glide >= 12 && s.with_glide < 30, "{wing}: {} pairs glide", s.with_glide);
         }
     }
 }

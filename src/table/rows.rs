@@ -213,8 +213,24 @@ pub fn has_columns<T: Serialize + Default>(path: &Path) -> Result<bool> {
 }
 
 /// Writes rows as CSV or Parquet (by the extension), atomically.
+///
+/// CSV goes straight from the rows to the file through the csv crate (the same crate that reads it
+/// back); only Parquet goes through a polars frame, which CSV does not need and which cost more
+/// than solving a 90,000-row scan.
 pub fn write_rows<T: Serialize + Default>(rows: &[T], path: &Path) -> Result<()> {
-    to_table(rows)?.write(path)
+    match Format::of(path)? {
+        Format::Csv => crate::files::write_atomic_with(path, |f| {
+            let mut w = csv::WriterBuilder::new().buffer_capacity(1 << 16).from_writer(f);
+            if rows.is_empty() {
+                w.write_record(column_names::<T>()).map_err(|e| Error::csv(path, e))?;
+            }
+            for (i, row) in rows.iter().enumerate() {
+                w.serialize(row).map_err(|e| Error::input(format!("{}: table row {}: {e}", path.display(), i + 1)))?;
+            }
+            w.flush().map_err(|e| Error::io(path, "cannot write", e))
+        }),
+        Format::Parquet => to_table(rows)?.write(path),
+    }
 }
 
 /// Reads a CSV or Parquet table into rows of `T`. Columns are matched by name (their order and
