@@ -2,6 +2,7 @@
 //! own thread and handed to the [`Tracker`](super::tracker::Tracker), a row per frame, the
 //! superimposed snapshots, and the [`TrackSummary`].
 
+use std::collections::VecDeque;
 use std::path::Path;
 use std::time::Instant;
 
@@ -14,7 +15,13 @@ use super::annotate::{Annotator, Overlay};
 use super::background::{frame_gain, median_background};
 use super::polarity::{invert, polarity_of, Polarity};
 use super::tracker::Tracker;
-use super::video::{open_video, peak_rss_mb, timestamp_times, to_grey};
+use super::video::{grey_into, open_video, peak_rss_mb, timestamp_times, Decoded, Decoder};
+
+/// How many colour frames decoding may run ahead of the tracking.
+const DECODE_AHEAD: usize = 4;
+/// At most this many bytes of grey frames are held while the background is built (about 120
+/// frames at 720p, where building it takes as long as decoding some 120 frames).
+const HOLD_BYTES: usize = 112 << 20;
 use super::{PlaneMap, TrackOptions, TrackSummary};
 use crate::artifact::{Quality, TrackRow};
 use crate::camera::PlaneCamera;
@@ -24,7 +31,7 @@ use crate::error::{Error, Result};
 /// cannot be read at all or holds no glider.
 pub fn track_video(path: &Path, cam: &PlaneCamera, opts: &TrackOptions) -> Result<(Vec<TrackRow>, TrackSummary)> {
     let started = Instant::now();
-    let mut cap = open_video(path)?;
+    let cap = open_video(path)?;
     let fps = match opts.fps {
         Some(f) if f.is_finite() && f > 0.0 => f,
         Some(f) => return Err(Error::input(format!("--fps {f}: the frame rate must be positive"))),
@@ -38,7 +45,36 @@ pub fn track_video(path: &Path, cam: &PlaneCamera, opts: &TrackOptions) -> Resul
     };
     let count = cap.get(videoio::CAP_PROP_FRAME_COUNT)?;
     let count = (count.is_finite() && count >= 1.0).then_some(count as usize);
-    let (bg, nbg) = median_background(&mut cap, count, path)?;
+    // Decoding starts at once, while the background is built on another thread from a second
+    // reader of the same file: its seeks (each decodes some 17 frames) would otherwise all come
+    // before the first frame, a tenth of a short trial's time. The frames decoded meanwhile are
+    // kept in grey, a third of their colour size and HOLD_BYTES at most, so that decoding does not
+    // wait (with an annotated video, whose frames are drawn in colour, it does).
+    let decoder = Decoder::start(cap, DECODE_AHEAD);
+    let background = {
+        let path = path.to_path_buf();
+        std::thread::spawn(move || median_background(&mut open_video(&path)?, count, &path))
+    };
+    let mut held: VecDeque<Option<Decoded>> = VecDeque::new();
+    if opts.annotate.is_none() {
+        let mut bytes = 0usize;
+        while !background.is_finished() && bytes < HOLD_BYTES {
+            match decoder.next() {
+                Some(Ok((frame, ms))) => {
+                    let mut g = Mat::default();
+                    grey_into(&frame, &mut g)?;
+                    decoder.recycle(frame);
+                    bytes += g.total();
+                    held.push_back(Some(Ok((g, ms))));
+                }
+                end => {
+                    held.push_back(end);
+                    break;
+                }
+            }
+        }
+    }
+    let (bg, nbg) = background.join().map_err(|_| Error::file(path, "the background could not be built (its thread failed)"))??;
 
     let (w, h) = (cam.intrinsics.width_px as i32, cam.intrinsics.height_px as i32);
     if bg.cols() != w || bg.rows() != h {
@@ -79,112 +115,97 @@ pub fn track_video(path: &Path, cam: &PlaneCamera, opts: &TrackOptions) -> Resul
     let mut truncated = None;
     let mut stamps: Vec<Option<f64>> = Vec::with_capacity(count.unwrap_or(1024));
     let mut n = 0usize;
-    // Decoding runs on its own thread, a few frames ahead of the tracking, so that on a machine with
-    // two cores the tracking hides behind the decoding. Frames go round between the two threads
-    // through a fixed set of buffers, so memory stays constant.
-    let (full_tx, full_rx) = std::sync::mpsc::sync_channel::<std::result::Result<(Mat, Option<f64>), opencv::Error>>(3);
-    let (free_tx, free_rx) = std::sync::mpsc::channel::<Mat>();
-    for _ in 0..5 {
-        let _ = free_tx.send(Mat::default());
-    }
-    std::thread::scope(|scope| -> Result<()> {
-        scope.spawn(move || {
-            while let Ok(mut m) = free_rx.recv() {
-                match cap.read(&mut m) {
-                    Ok(true) if !m.empty() => {
-                        // The container's timestamp of this frame (ms), where the backend has one.
-                        let ms = cap.get(videoio::CAP_PROP_POS_MSEC).ok().filter(|v| v.is_finite());
-                        if full_tx.send(Ok((m, ms))).is_err() {
-                            break;
-                        }
-                    }
-                    Ok(_) => break,
-                    Err(e) => {
-                        let _ = full_tx.send(Err(e));
-                        break;
-                    }
-                }
-            }
-        });
-        let (full_rx, free_tx) = (full_rx, free_tx);
-        for item in full_rx.iter() {
-            let frame = match item {
-                Ok((f, ms)) => {
-                    stamps.push(ms);
-                    f
-                }
-                Err(e) => {
-                    truncated = Some(format!("frame {n} could not be decoded ({e}); tracked frames 0 to {}", n.saturating_sub(1)));
-                    break;
-                }
-            };
-            let grey = to_grey(&frame)?;
-            if grey.cols() != w || grey.rows() != h {
-                let _ = free_tx.send(frame);
-                truncated = Some(format!("frame {n} has a different size ({}x{}); stopped there", grey.cols(), grey.rows()));
+    let mut grey = Mat::default();
+    // Decoding runs on its own thread ahead of the tracking (see above), so that on a machine with
+    // two cores the tracking hides behind the decoding.
+    loop {
+        // The held grey frames first, then the decoder's colour frames.
+        let (item, held_grey) = match held.pop_front() {
+            Some(h) => (h, true),
+            None => (decoder.next(), false),
+        };
+        let Some(item) = item else { break };
+        let (frame, ms) = match item {
+            Ok(f) => f,
+            Err(e) => {
+                truncated = Some(format!("frame {n} could not be decoded ({e}); tracked frames 0 to {}", n.saturating_sub(1)));
                 break;
             }
-            if polarity == Polarity::Auto {
-                if let Some(p) = polarity_of(&grey, &bg, opts.min_area_px)? {
-                    polarity = p;
-                    polarity_note = format!("{} (from the data, frame {n})", polarity_words(p));
-                }
+        };
+        stamps.push(ms);
+        let colour = if held_grey {
+            grey = frame;
+            None
+        } else {
+            grey_into(&frame, &mut grey)?;
+            Some(frame)
+        };
+        if grey.cols() != w || grey.rows() != h {
+            if let Some(f) = colour {
+                decoder.recycle(f);
             }
-            let g = grey.data_bytes()?;
-            let (g, b, level) = if polarity == Polarity::Light {
-                invert(g, &mut inv);
-                let b = bg_inv.get_or_insert_with(|| bgd.iter().map(|v| 255 - v).collect());
-                (&inv[..], &b[..], 255.0 - bg_level)
-            } else {
-                (g, &bgd[..], bg_level)
-            };
-            let gain = frame_gain(g, b, w as usize, &mut gains);
-            let (m, quality, pitch) = tracker.step(g, b, gain, level)?;
-            if let Some(a) = annotator.as_mut() {
-                let overlay = m.as_ref().and_then(|m| {
-                    Some(Overlay {
-                        outline: m.outline.as_ref()?,
-                        centroid_px: (m.u, m.v),
-                        centroid_m: (m.x, m.z),
-                        pitch_deg: pitch,
-                        half_size_px: 0.5 * m.bbox.width.max(m.bbox.height) as f64,
-                    })
-                });
-                a.frame(&frame, n, quality, overlay, cam)?;
-            }
-            let _ = free_tx.send(frame);
-            if let (Some(s), Some(_)) = (snap.as_mut(), m.as_ref()) {
-                // Every measured frame counts (not only ok ones): the image shows the object
-                // wherever the track has a position.
-                if n % snap_every == 0 {
-                    let mut out = Mat::default();
-                    if polarity == Polarity::Light {
-                        cvcore::max(&*s, &grey, &mut out)?;
-                    } else {
-                        cvcore::min(&*s, &grey, &mut out)?;
-                    }
-                    *s = out;
-                }
-            }
-            rows.push(TrackRow {
-                frame: n,
-                t_s: n as f64 / fps,
-                u_px: m.as_ref().map(|m| m.u),
-                v_px: m.as_ref().map(|m| m.v),
-                x_m: m.as_ref().map(|m| m.x),
-                z_m: m.as_ref().map(|m| m.z),
-                pitch_deg: pitch,
-                area_px: m.as_ref().map(|m| m.area_px),
-                quality,
-            });
-            n += 1;
-            bar.inc(1);
+            truncated = Some(format!("frame {n} has a different size ({}x{}); stopped there", grey.cols(), grey.rows()));
+            break;
         }
-        // Dropping both ends stops the decoder wherever it waits.
-        drop(full_rx);
-        drop(free_tx);
-        Ok(())
-    })?;
+        if polarity == Polarity::Auto {
+            if let Some(p) = polarity_of(&grey, &bg, opts.min_area_px)? {
+                polarity = p;
+                polarity_note = format!("{} (from the data, frame {n})", polarity_words(p));
+            }
+        }
+        let g = grey.data_bytes()?;
+        let (g, b, level) = if polarity == Polarity::Light {
+            invert(g, &mut inv);
+            let b = bg_inv.get_or_insert_with(|| bgd.iter().map(|v| 255 - v).collect());
+            (&inv[..], &b[..], 255.0 - bg_level)
+        } else {
+            (g, &bgd[..], bg_level)
+        };
+        let gain = frame_gain(g, b, w as usize, &mut gains);
+        let (m, quality, pitch) = tracker.step(g, b, gain, level)?;
+        if let (Some(a), Some(frame)) = (annotator.as_mut(), colour.as_ref()) {
+            let overlay = m.as_ref().and_then(|m| {
+                Some(Overlay {
+                    outline: m.outline.as_ref()?,
+                    centroid_px: (m.u, m.v),
+                    centroid_m: (m.x, m.z),
+                    pitch_deg: pitch,
+                    half_size_px: 0.5 * m.bbox.width.max(m.bbox.height) as f64,
+                })
+            });
+            a.frame(frame, n, quality, overlay, cam)?;
+        }
+        if let Some(f) = colour {
+            decoder.recycle(f);
+        }
+        if let (Some(s), Some(_)) = (snap.as_mut(), m.as_ref()) {
+            // Every measured frame counts (not only ok ones): the image shows the object
+            // wherever the track has a position.
+            if n % snap_every == 0 {
+                let mut out = Mat::default();
+                if polarity == Polarity::Light {
+                    cvcore::max(&*s, &grey, &mut out)?;
+                } else {
+                    cvcore::min(&*s, &grey, &mut out)?;
+                }
+                *s = out;
+            }
+        }
+        rows.push(TrackRow {
+            frame: n,
+            t_s: n as f64 / fps,
+            u_px: m.as_ref().map(|m| m.u),
+            v_px: m.as_ref().map(|m| m.v),
+            x_m: m.as_ref().map(|m| m.x),
+            z_m: m.as_ref().map(|m| m.z),
+            pitch_deg: pitch,
+            area_px: m.as_ref().map(|m| m.area_px),
+            quality,
+        });
+        n += 1;
+        bar.inc(1);
+    }
+    drop(decoder);
     bar.finish_and_clear();
     if n == 0 {
         return Err(Error::file(path, "no frame of this video can be decoded"));

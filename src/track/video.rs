@@ -1,7 +1,9 @@
-//! Reading tank video through OpenCV's FFmpeg backend: opening ([`open_video`]), decoding alone
-//! (the speed limit of tracking, [`decode_only`]) and grey conversion.
+//! Reading tank video through OpenCV's FFmpeg backend: opening ([`open_video`]), decoding on a
+//! thread of its own ahead of the consumer ([`Decoder`]), decoding alone (the speed limit of
+//! tracking, [`decode_only`]) and grey conversion.
 
 use std::path::Path;
+use std::sync::mpsc;
 
 use opencv::core::Mat;
 use opencv::prelude::*;
@@ -29,6 +31,71 @@ pub fn open_video(path: &Path) -> Result<videoio::VideoCapture> {
     Ok(cap)
 }
 
+/// A decoded frame with the container's timestamp (ms), where the backend has one.
+pub(super) type Decoded = std::result::Result<(Mat, Option<f64>), opencv::Error>;
+
+/// Frames decoded on a thread of their own, up to `depth` ahead of the consumer. Frames go round
+/// between the two threads through a fixed set of buffers ([`Decoder::recycle`]), allocated as
+/// they are first filled, so memory is bounded by the depth whatever the video's length. Dropping
+/// the decoder stops its thread wherever it waits and joins it.
+pub(super) struct Decoder {
+    frames: Option<mpsc::Receiver<Decoded>>,
+    free: Option<mpsc::Sender<Mat>>,
+    thread: Option<std::thread::JoinHandle<()>>,
+}
+
+impl Decoder {
+    pub(super) fn start(mut cap: videoio::VideoCapture, depth: usize) -> Decoder {
+        let depth = depth.max(1);
+        let (full_tx, full_rx) = mpsc::sync_channel::<Decoded>(depth);
+        let (free_tx, free_rx) = mpsc::channel::<Mat>();
+        for _ in 0..depth + 2 {
+            let _ = free_tx.send(Mat::default());
+        }
+        let thread = std::thread::spawn(move || {
+            while let Ok(mut m) = free_rx.recv() {
+                match cap.read(&mut m) {
+                    Ok(true) if !m.empty() => {
+                        let ms = cap.get(videoio::CAP_PROP_POS_MSEC).ok().filter(|v| v.is_finite());
+                        if full_tx.send(Ok((m, ms))).is_err() {
+                            break;
+                        }
+                    }
+                    Ok(_) => break,
+                    Err(e) => {
+                        let _ = full_tx.send(Err(e));
+                        break;
+                    }
+                }
+            }
+        });
+        Decoder { frames: Some(full_rx), free: Some(free_tx), thread: Some(thread) }
+    }
+
+    /// The next frame; None at the end of the video.
+    pub(super) fn next(&self) -> Option<Decoded> {
+        self.frames.as_ref()?.recv().ok()
+    }
+
+    /// Hands a frame's buffer back for decoding into.
+    pub(super) fn recycle(&self, m: Mat) {
+        if let Some(f) = &self.free {
+            let _ = f.send(m);
+        }
+    }
+}
+
+impl Drop for Decoder {
+    fn drop(&mut self) {
+        // Dropping both ends wakes the thread whether it waits for a buffer or for room.
+        self.frames = None;
+        self.free = None;
+        if let Some(t) = self.thread.take() {
+            let _ = t.join();
+        }
+    }
+}
+
 /// Decodes every frame and does nothing else: the speed limit of tracking. Returns the frame count.
 pub fn decode_only(path: &Path) -> Result<usize> {
     let mut cap = open_video(path)?;
@@ -41,12 +108,20 @@ pub fn decode_only(path: &Path) -> Result<usize> {
 }
 
 pub(super) fn to_grey(frame: &Mat) -> Result<Mat> {
-    if frame.channels() == 1 {
-        return frame.try_clone().map_err(Error::from);
-    }
     let mut g = Mat::default();
-    imgproc::cvt_color_def(frame, &mut g, imgproc::COLOR_BGR2GRAY)?;
+    grey_into(frame, &mut g)?;
     Ok(g)
+}
+
+/// The frame in grey, into `grey` (whose buffer is reused when it has the frame's size: the
+/// per-frame path allocates nothing).
+pub(super) fn grey_into(frame: &Mat, grey: &mut Mat) -> Result<()> {
+    if frame.channels() == 1 {
+        frame.copy_to(grey)?;
+    } else {
+        imgproc::cvt_color_def(frame, grey, imgproc::COLOR_BGR2GRAY)?;
+    }
+    Ok(())
 }
 
 /// The frames' times (s from the first frame) from the container's timestamps (ms), when they do
