@@ -157,9 +157,13 @@ pub(super) fn render_video(ctx: &VideoContext, plan: &TrialPlan, run: &TrialRun,
     let above: Vec<usize> = (0..ctx.pc1.x.len()).filter(|&i| ctx.pc1.z[i] < 0.0).collect();
     let exposure = [-0.25 / fps, 0.0, 0.25 / fps];
     let noise = NoisePool::new(w as usize, h as usize, spec.noise.pixel_sigma, &mut rng);
+    // One frame buffer and one 8-bit buffer for the whole video (a fresh 1280 x 720 float frame
+    // each time cost its page faults).
+    let mut frame = Mat::default();
+    let mut grey = Mat::new_rows_cols_with_default(h as i32, w as i32, cvcore::CV_8U, Scalar::all(0.0))?;
     for n in 0..n_frames {
         let t = n as f64 / fps;
-        let mut frame = ctx.background.try_clone()?;
+        ctx.background.copy_to(&mut frame)?;
         let dt = 1.0 / fps;
         for b in bubbles.iter_mut() {
             b.v -= b.rise * dt;
@@ -232,7 +236,6 @@ pub(super) fn render_video(ctx: &VideoContext, plan: &TrialPlan, run: &TrialRun,
         }
         let noise_field = &noise.fields[rng.gen_range(0..noise.fields.len())];
         let (ox, oy) = (rng.gen_range(0..noise.pad), rng.gen_range(0..noise.pad));
-        let mut grey = Mat::new_rows_cols_with_default(h as i32, w as i32, cvcore::CV_8U, Scalar::all(0.0))?;
         {
             let src = frame.data_typed::<f32>()?;
             let dst = grey.data_typed_mut::<u8>()?;
@@ -240,7 +243,7 @@ pub(super) fn render_video(ctx: &VideoContext, plan: &TrialPlan, run: &TrialRun,
             for y in 0..h as usize {
                 let nrow = &noise_field[(y + oy) * nw + ox..(y + oy) * nw + ox + wu];
                 for ((d, s), z) in dst[y * wu..(y + 1) * wu].iter_mut().zip(&src[y * wu..(y + 1) * wu]).zip(nrow) {
-                    *d = (s * gain + z).round().clamp(0.0, 255.0) as u8;
+                    *d = round_to_u8(s * gain + z);
                 }
             }
         }
@@ -252,6 +255,20 @@ pub(super) fn render_video(ctx: &VideoContext, plan: &TrialPlan, run: &TrialRun,
     crate::files::rename(&tmp_path, &final_path)?;
     crate::files::create_dir_all(truth_dir)?;
     write_frame_truth(&rows, &truth_dir.join("frames.csv"))
+}
+
+/// `v.round().clamp(0.0, 255.0) as u8`, exactly, without the call to libm's roundf that
+/// `f32::round` becomes on baseline x86-64 (it was a twentieth of the synthesis time).
+fn round_to_u8(v: f32) -> u8 {
+    if !(v > 0.0) {
+        0
+    } else if v >= 255.0 {
+        255
+    } else {
+        // v - trunc(v) is exact for |v| < 2^23.
+        let t = v as u32;
+        (t + (v - t as f32 >= 0.5) as u32) as u8
+    }
 }
 
 /// Gaussian sensor noise for video frames: a few fields larger than the frame, each frame taking
@@ -321,4 +338,19 @@ fn write_frame_truth(rows: &[FrameTruth], path: &Path) -> Result<()> {
         .str("visibility", rows.iter().map(|r| Some(r.visibility.to_string())).collect())
         .i64("front_bubbles", rows.iter().map(|r| Some(r.front_bubbles as i64)).collect())
         .write(path)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::round_to_u8;
+
+    #[test]
+    fn round_to_u8_is_round_then_clamp() {
+        let mut values: Vec<f32> = vec![f32::NAN, f32::INFINITY, f32::NEG_INFINITY, -0.0, 0.0, 0.5, 1.5, 2.5, 254.5, 254.49998, 255.0, 255.5, 1e9, -1e9];
+        values.extend((-2000..300_000).map(|i| i as f32 * 0.001 - 0.5));
+        values.extend((0..=255).flat_map(|k| [k as f32 + 0.5, (k as f32 + 0.5).next_down(), (k as f32 + 0.5).next_up()]));
+        for v in values {
+            assert_eq!(round_to_u8(v), v.round().clamp(0.0, 255.0) as u8, "{v}");
+        }
+    }
 }
