@@ -31,7 +31,7 @@ build: deps
 DEMO_DIR := datasets/demo
 demo: build
 	@if [ ! -f $(DEMO_DIR)/trials.csv ]; then \
-	  echo "glidelab: synthesising the demo campaign into $(DEMO_DIR) (about 9 minutes on 2 cores)"; \
+	  echo "glidelab: synthesising the demo campaign into $(DEMO_DIR) (about 3 minutes on 2 cores)"; \
 	  $(RUN) synth datasets/demo.toml -o $(DEMO_DIR) || exit 1; \
 	fi
 	$(RUN) run $(DEMO_DIR) -o reports/demo

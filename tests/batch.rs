@@ -121,9 +121,11 @@ fn a_corrupted_video_and_a_broken_log_fail_alone() {
     let _ = std::fs::remove_dir_all(&dir);
     common::copy_dir(three(), &dir);
     let c = Campaign::load(&dir).unwrap();
-    // Trial 0: the video's header overwritten. Trial 2: a non-numeric pressure in its log.
+    // Trial 0: the whole video overwritten (with only its first 4 KB gone, the AVI header, the
+    // frames are still read from the stream: the track comes out within 0.07 px of the intact
+    // video's). Trial 2: a non-numeric pressure in its log.
     let mut bytes = std::fs::read(&c.trials[0].video).unwrap();
-    bytes[..4096].iter_mut().for_each(|b| *b = 0x5a);
+    bytes.iter_mut().for_each(|b| *b = 0x5a);
     std::fs::write(&c.trials[0].video, bytes).unwrap();
     let log = c.trials[2].log.clone().unwrap();
     let text = std::fs::read_to_string(&log).unwrap();

@@ -10,7 +10,7 @@
 use serde::Serialize;
 
 use super::glider::Glider;
-use super::physics::{angle_of_attack, Controls};
+use super::physics::{angle_of_attack, Controls, ALPHA_SPEED_FLOOR_M_S};
 
 /// The state of the glider in the glide plane.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
@@ -81,25 +81,35 @@ pub fn body_masses(g: &Glider, c: Controls) -> (f64, f64) {
 
 /// (dv1/dt, dv3/dt, dq/dt) at body velocity (v1, v3), pitch rate q and pitch theta.
 pub fn body_derivatives(g: &Glider, c: Controls, v1: f64, v3: f64, q: f64, theta: f64) -> [f64; 3] {
+    let (st, ct) = theta.sin_cos();
+    body_derivatives_at(g, c, v1, v3, q, st, ct)
+}
+
+/// [`body_derivatives`] with sin and cos of theta given. This is the integrator's hot loop (most
+/// of the trajectory method's time), so the angle of attack's sine and cosine are v3 / V and
+/// v1 / V rather than trigonometry of alpha, and V is one square root.
+#[allow(clippy::too_many_arguments)]
+fn body_derivatives_at(g: &Glider, c: Controls, v1: f64, v3: f64, q: f64, st: f64, ct: f64) -> [f64; 3] {
     let b = &g.body;
     let grav = g.env.gravity_m_s2;
     let (m1, m3) = body_masses(g, c);
-    let alpha = angle_of_attack(v1, v3);
-    let h = g.hydro(v1.hypot(v3), alpha);
-    let (sa, ca) = alpha.sin_cos();
-    let (st, ct) = theta.sin_cos();
+    let speed = (v1 * v1 + v3 * v3).sqrt();
+    // As angle_of_attack: zero near rest, where it is undefined.
+    let (alpha, sa, ca) = if speed < ALPHA_SPEED_FLOOR_M_S { (0.0, 0.0, 1.0) } else { (v3.atan2(v1), v3 / speed, v1 / speed) };
+    let h = g.hydro(speed, alpha);
+    let (arm_sin, arm_cos) = g.gravity_moment_coefficients(c);
     [
         (-m3 * v3 * q - c.m0_kg * grav * st + h.lift * sa - h.drag * ca) / m1,
         (m1 * v1 * q + c.m0_kg * grav * ct - h.lift * ca - h.drag * sa) / m3,
-        (g.munk_moment(v1, v3) + h.moment + b.pitch_damping_n_m_s * q - grav * g.gravity_moment_arm(theta, c))
-            / b.pitch_inertia_kg_m2,
+        (g.munk_moment(v1, v3) + h.moment + b.pitch_damping_n_m_s * q - grav * (arm_sin * st + arm_cos * ct)) / b.pitch_inertia_kg_m2,
     ]
 }
 
 /// Time derivative of the whole state, with a tank current `flow` = (u_x, u_z).
 pub fn derivatives(g: &Glider, c: Controls, s: &State, flow: (f64, f64)) -> State {
-    let [dv1, dv3, dq] = body_derivatives(g, c, s.v1, s.v3, s.q, s.theta);
-    let (dx, dz) = s.tank_velocity();
+    let (st, ct) = s.theta.sin_cos();
+    let [dv1, dv3, dq] = body_derivatives_at(g, c, s.v1, s.v3, s.q, st, ct);
+    let (dx, dz) = (s.v1 * ct + s.v3 * st, -s.v1 * st + s.v3 * ct);
     State { x_m: dx + flow.0, z_m: dz + flow.1, theta: s.q, v1: dv1, v3: dv3, q: dq }
 }
 
