@@ -8,8 +8,9 @@
 //! - [`design`] goes the other way, from a desired glide angle and speed to the controls;
 //! - [`simulate`] integrates the sagittal-plane dynamics from release;
 //! - [`scaling_table`] answers what the same design does at another size;
-//! - [`scan`] solves over a grid of controls ([`ScanRow`]), and [`SimRow`] is a simulated sample as
-//!   a table row.
+//! - [`scan`] solves over a grid of controls ([`ScanRow`]), sharing the moment equation's
+//!   control-free samples ([`MomentSamples`], one per sign of m0) between all its pairs, and
+//!   [`SimRow`] is a simulated sample as a table row.
 //!
 //! ```
 //! use glidelab::model::{GliderFile, Controls, solve_steady, design};

@@ -4,6 +4,8 @@
 //! glide angle and speed as functions of the angle of attack alone (model.md). What remains is one
 //! scalar equation, the pitch-moment balance f(alpha) = 0. [`solve_steady`] samples f over the
 //! admissible angles, brackets every sign change and polishes each root with argmin's Brent solver.
+//! Only two coefficients of f depend on the controls beyond the sign of m0, so the samples' other
+//! terms are a [`MomentSamples`] that a scan computes once ([`solve_steady_sampled`]).
 //! [`solve_full_newton`] is an independent check: Newton on all three equations at once.
 //!
 //! The glides found are the upright ones that run towards +X (|theta_g| < 90 deg, lift on the side

@@ -2,7 +2,8 @@
 //!
 //! One pass over the video, in constant memory:
 //! 1. **Background**: the per-pixel median of [`BACKGROUND_SAMPLES`] frames spread evenly over the
-//!    video (read by seeking, so the whole video is not decoded twice). The tank background is
+//!    video (read by seeking on a second reader, so the whole video is not decoded twice, while
+//!    decoding for the pass has already begun and its frames wait in grey). The tank background is
 //!    static, the glider crosses it, and bubbles are brief, so the median is the empty tank as long
 //!    as the glider covers a pixel in fewer than half the samples. A
 //!    median is preferred to MOG2 because MOG2 learns a glider that hangs still before release (or

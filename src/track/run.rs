@@ -1,6 +1,7 @@
-//! The pass over a video ([`track_video`]): the background first, then every frame decoded on its
-//! own thread and handed to the [`Tracker`](super::tracker::Tracker), a row per frame, the
-//! superimposed snapshots, and the [`TrackSummary`].
+//! The pass over a video ([`track_video`]): the background built while the first frames are decoded,
+//! then every frame decoded on its own thread ([`Decoder`](super::video::Decoder)) and handed to
+//! the [`Tracker`](super::tracker::Tracker), a row per frame, the superimposed snapshots, and the
+//! [`TrackSummary`].
 
 use std::collections::VecDeque;
 use std::path::Path;
@@ -16,16 +17,16 @@ use super::background::{frame_gain, median_background};
 use super::polarity::{invert, polarity_of, Polarity};
 use super::tracker::Tracker;
 use super::video::{grey_into, open_video, peak_rss_mb, timestamp_times, Decoded, Decoder};
+use super::{PlaneMap, TrackOptions, TrackSummary};
+use crate::artifact::{Quality, TrackRow};
+use crate::camera::PlaneCamera;
+use crate::error::{Error, Result};
 
 /// How many colour frames decoding may run ahead of the tracking.
 const DECODE_AHEAD: usize = 4;
 /// At most this many bytes of grey frames are held while the background is built (about 120
 /// frames at 720p, where building it takes as long as decoding some 120 frames).
 const HOLD_BYTES: usize = 112 << 20;
-use super::{PlaneMap, TrackOptions, TrackSummary};
-use crate::artifact::{Quality, TrackRow};
-use crate::camera::PlaneCamera;
-use crate::error::{Error, Result};
 
 /// Tracks the glider through a video. Returns the per-frame rows and a summary; fails when the video
 /// cannot be read at all or holds no glider.
