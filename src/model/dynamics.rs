@@ -46,7 +46,11 @@ impl State {
     /// Velocity over ground in the tank frame (dX/dt, dZ/dt) without current.
     pub fn tank_velocity(&self) -> (f64, f64) {
         let (s, c) = self.theta.sin_cos();
-        (self.v1 * c + self.v3 * s, -self.v1 * s + self.v3 * c)
+        self.tank_velocity_at(s, c)
+    }
+    /// [`State::tank_velocity`] from sin(theta) and cos(theta), where the caller has them.
+    fn tank_velocity_at(&self, sin_theta: f64, cos_theta: f64) -> (f64, f64) {
+        (self.v1 * cos_theta + self.v3 * sin_theta, -self.v1 * sin_theta + self.v3 * cos_theta)
     }
     /// The state a fraction `f` of the way from `self` to `other`.
     pub fn lerp(&self, other: &State, f: f64) -> State {
@@ -97,11 +101,10 @@ fn body_derivatives_at(g: &Glider, c: Controls, v1: f64, v3: f64, q: f64, st: f6
     // As angle_of_attack: zero near rest, where it is undefined.
     let (alpha, sa, ca) = if speed < ALPHA_SPEED_FLOOR_M_S { (0.0, 0.0, 1.0) } else { (v3.atan2(v1), v3 / speed, v1 / speed) };
     let h = g.hydro(speed, alpha);
-    let (arm_sin, arm_cos) = g.gravity_moment_coefficients(c);
     [
         (-m3 * v3 * q - c.m0_kg * grav * st + h.lift * sa - h.drag * ca) / m1,
         (m1 * v1 * q + c.m0_kg * grav * ct - h.lift * ca - h.drag * sa) / m3,
-        (g.munk_moment(v1, v3) + h.moment + b.pitch_damping_n_m_s * q - grav * (arm_sin * st + arm_cos * ct)) / b.pitch_inertia_kg_m2,
+        (g.munk_moment(v1, v3) + h.moment + b.pitch_damping_n_m_s * q - grav * g.gravity_moment_arm_at(st, ct, c)) / b.pitch_inertia_kg_m2,
     ]
 }
 
@@ -109,7 +112,7 @@ fn body_derivatives_at(g: &Glider, c: Controls, v1: f64, v3: f64, q: f64, st: f6
 pub fn derivatives(g: &Glider, c: Controls, s: &State, flow: (f64, f64)) -> State {
     let (st, ct) = s.theta.sin_cos();
     let [dv1, dv3, dq] = body_derivatives_at(g, c, s.v1, s.v3, s.q, st, ct);
-    let (dx, dz) = (s.v1 * ct + s.v3 * st, -s.v1 * st + s.v3 * ct);
+    let (dx, dz) = s.tank_velocity_at(st, ct);
     State { x_m: dx + flow.0, z_m: dz + flow.1, theta: s.q, v1: dv1, v3: dv3, q: dq }
 }
 

@@ -59,9 +59,14 @@ impl Glider {
     /// The gravity-moment bracket of model.md, without the factor -g:
     /// m_s r_cg sin(theta) + m_bar (r_p1 cos(theta) + r_p3 sin(theta)) + m0 (k1 m0 cos(theta) + k3 sin(theta)).
     pub fn gravity_moment_arm(&self, theta: f64, c: Controls) -> f64 {
-        let (a, b) = self.gravity_moment_coefficients(c);
         let (s, co) = theta.sin_cos();
-        a * s + b * co
+        self.gravity_moment_arm_at(s, co, c)
+    }
+
+    /// [`Glider::gravity_moment_arm`] from sin(theta) and cos(theta), where the caller has them.
+    pub fn gravity_moment_arm_at(&self, sin_theta: f64, cos_theta: f64, c: Controls) -> f64 {
+        let (a, b) = self.gravity_moment_coefficients(c);
+        a * sin_theta + b * cos_theta
     }
 
     /// Munk moment (m_f3 - m_f1) v1 v3.

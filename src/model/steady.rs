@@ -107,8 +107,7 @@ fn moment_terms(g: &Glider, s: f64, alpha: f64) -> Option<[f64; 3]> {
 
 /// The moment equation f(alpha) for controls `c` from its [`moment_terms`].
 fn moment_from_terms(g: &Glider, c: Controls, [p, st, ct]: [f64; 3]) -> f64 {
-    let (arm_sin, arm_cos) = g.gravity_moment_coefficients(c);
-    c.m0_kg.abs() * p - g.env.gravity_m_s2 * (arm_sin * st + arm_cos * ct)
+    c.m0_kg.abs() * p - g.env.gravity_m_s2 * g.gravity_moment_arm_at(st, ct, c)
 }
 
 /// The reduced pitch-moment equation f(alpha) at a force-balanced glide, or None where the lift

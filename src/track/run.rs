@@ -16,7 +16,7 @@ use super::annotate::{Annotator, Overlay};
 use super::background::{frame_gain, median_background};
 use super::polarity::{invert, polarity_of, Polarity};
 use super::tracker::Tracker;
-use super::video::{grey_into, open_video, peak_rss_mb, timestamp_times, Decoded, Decoder};
+use super::video::{grey_into, open_video, peak_rss_mb, timestamp_times, to_grey, Decoded, Decoder};
 use super::{PlaneMap, TrackOptions, TrackSummary};
 use crate::artifact::{Quality, TrackRow};
 use crate::camera::PlaneCamera;
@@ -62,8 +62,7 @@ pub fn track_video(path: &Path, cam: &PlaneCamera, opts: &TrackOptions) -> Resul
         while !background.is_finished() && bytes < HOLD_BYTES {
             match decoder.next() {
                 Some(Ok((frame, ms))) => {
-                    let mut g = Mat::default();
-                    grey_into(&frame, &mut g)?;
+                    let g = to_grey(&frame)?;
                     decoder.recycle(frame);
                     bytes += g.total();
                     held.push_back(Some(Ok((g, ms))));
