@@ -9,7 +9,9 @@
 //! HTML page. [`pipeline`] runs these stages in order (`glidelab batch`, `glidelab run`), hands
 //! each stage's results to the next in memory and writes every result as an [`artifact`] on the
 //! way, so that any stage can also be run alone on the files (`glidelab track`, `segment`,
-//! `identify`, `report`). [`synth`] makes whole campaigns with known truth, for the tests.
+//! `identify`, `report`). [`plan`] chooses the settings of the next trials that shrink the
+//! coefficients' uncertainty most in the given tank. [`synth`] makes whole campaigns with known
+//! truth, for the tests.
 //!
 //! | stage | module | principal types | reads | writes |
 //! |---|---|---|---|---|
@@ -23,6 +25,7 @@
 //! | batch | [`pipeline`] | [`BatchOptions`](pipeline::BatchOptions), [`TrialOutput`](pipeline::TrialOutput), [`BatchResult`](pipeline::BatchResult) | campaign folder | segments.csv ([`SegmentRow`](artifact::SegmentRow)), summary.csv ([`SummaryRow`](artifact::SummaryRow)), status.json ([`TrialStatus`](artifact::TrialStatus)) |
 //! | identify (steady) | [`identify`], [`identify::approach`] | [`SteadyInput`](identify::SteadyInput), [`Measurement`](identify::Measurement), [`IdentifyOptions`](identify::IdentifyOptions), [`Identification`](artifact::Identification) | segments.csv or summary.csv, glider TOML; tracks and logs for the approach correction | identified/&lt;wing&gt;.toml and .json |
 //! | identify (trajectory) | [`identify::trajectory`] | [`TrialRecord`](identify::trajectory::TrialRecord), [`TrajectoryOptions`](identify::TrajectoryOptions), [`TrajectoryReport`](artifact::TrajectoryReport) | tracks, segment.json's alignment, logs, trials.csv | identified/&lt;wing&gt;-trajectory.toml and .json |
+//! | plan | [`plan`] | [`PlanFiles`](plan::PlanFiles), [`PlanRequest`](plan::PlanRequest), [`Criterion`](plan::Criterion), [`Plan`](artifact::Plan) | glider TOML, a synth spec or campaign.toml's [tank], camera.yaml, segments.csv, identified/&lt;wing&gt;.json | plan/&lt;wing&gt;.json and .csv, its figure, a synth spec with the plan (`--spec-out`) |
 //! | report | [`report`] | [`ReportData`](report::ReportData), [`Figures`](report::Figures) | all of the above | figures/ (PNG and SVG), index.html |
 //! | run | [`pipeline`] | [`RunSummary`](pipeline::RunSummary) | campaign folder | everything above, under reports/&lt;campaign&gt;/ |
 //!
@@ -52,6 +55,7 @@ pub mod identify;
 pub mod model;
 pub mod onboard;
 pub mod pipeline;
+pub mod plan;
 pub mod plot;
 pub mod report;
 pub mod segment;

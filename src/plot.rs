@@ -153,6 +153,10 @@ pub enum Style {
     Points,
     /// A thick line, for highlighting part of another series.
     Thick,
+    /// Filled markers alone (the third value of each point is ignored).
+    Markers,
+    /// Hollow rings around points, to mark some of the points of other series.
+    Rings,
 }
 
 /// One series of a panel: (x, y, error) points.
@@ -255,6 +259,20 @@ where
                         .map_err(e)?
                         .label(s.label.as_str())
                         .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 8, y), (x + 14, y), (x + 22, y)], c.stroke_width(1)));
+                }
+                Style::Markers => {
+                    chart
+                        .draw_series(pts.iter().map(|&p| Circle::new(p, 4, c.filled())))
+                        .map_err(e)?
+                        .label(s.label.as_str())
+                        .legend(move |(x, y)| Circle::new((x + 11, y), 4, c.filled()));
+                }
+                Style::Rings => {
+                    chart
+                        .draw_series(pts.iter().map(|&p| Circle::new(p, 9, c.stroke_width(3))))
+                        .map_err(e)?
+                        .label(s.label.as_str())
+                        .legend(move |(x, y)| Circle::new((x + 11, y), 7, c.stroke_width(3)));
                 }
                 Style::Points => {
                     chart

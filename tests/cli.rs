@@ -126,3 +126,46 @@ fn bad_input_is_named() {
     let (ok, _, err) = glidelab(&["scan", "--glider", G, "--wing", "large", "--m0", "10g:20g:2", "--rp1", "5mm:6mm:2", "-o", out.to_str().unwrap()]);
     assert!(!ok && err.contains(".csv or .parquet") && !out.exists(), "{err}");
 }
+
+/// `glidelab plan` as a user runs it on the demo's spec: the plan's trials as CSV, the whole plan
+/// as JSON and its figure beside it, a synth spec with the plan appended that `synth` accepts
+/// (checked, not rendered), and clear errors for an unknown wing set, no usable setting and no
+/// tank.
+#[test]
+fn plan_writes_its_files_and_names_bad_input() {
+    let dir = std::path::PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("cli-plan");
+    let _ = std::fs::remove_dir_all(&dir);
+    let csv = dir.join("plan.csv");
+    let spec_out = dir.join("demo-plan.toml");
+    let base = ["plan", "--glider", G, "--wing", "small", "--spec", "datasets/demo.toml", "--m0", "10g:40g:8", "--rp1", "2mm:12mm:8", "--trials", "6"];
+    let mut args = base.to_vec();
+    args.extend(["-o", csv.to_str().unwrap(), "--spec-out", spec_out.to_str().unwrap(), "--json"]);
+    let v = json(&args);
+    assert_eq!(v["trials"].as_array().unwrap().len(), 6);
+    assert_eq!(v["criterion"], "a");
+    for c in v["coefficients"].as_array().unwrap() {
+        assert!(c["se_before"].is_null(), "no existing trials: nothing is determined before");
+        assert!(c["se_after"].as_f64().unwrap() > 0.0);
+    }
+    let rows = std::fs::read_to_string(&csv).unwrap();
+    assert_eq!(rows.lines().count(), 7, "a header and 6 trials: {rows}");
+    for f in ["plan.json", "plan.png", "plan.svg"] {
+        assert!(dir.join(f).is_file(), "{f} missing");
+    }
+    let spec = glidelab::synth::spec::load_campaign(&spec_out).expect("synth accepts the spec with the plan");
+    let added: u32 = spec.spec.trials.iter().skip(10).map(|t| t.repeats).sum();
+    assert_eq!(added, 6, "the demo's 10 entries, then the plan's");
+    let ids: std::collections::BTreeSet<String> = spec.spec.plan().into_iter().map(|t| t.trial_id).collect();
+    assert_eq!(ids.len(), 36, "every trial id distinct");
+
+    let mut unknown = base.to_vec();
+    unknown[4] = "medium";
+    let (ok, _, err) = glidelab(&unknown);
+    assert!(!ok && err.contains("medium"), "{err}");
+    let mut shallow = base.to_vec();
+    shallow.extend(["--tank-depth", "0.8", "--turn-depth", "0.5"]);
+    let (ok, _, err) = glidelab(&shallow);
+    assert!(!ok && err.contains("no setting of the grid") && err.contains("0.8 m deep"), "{err}");
+    let (ok, _, err) = glidelab(&["plan", "--glider", G, "--wing", "small", "--m0", "10g:40g:8", "--rp1", "2mm:12mm:8", "--trials", "6"]);
+    assert!(!ok && err.contains("the tank is unknown"), "{err}");
+}

@@ -5,19 +5,14 @@
 
 use std::path::Path;
 
-use glidelab::artifact::{Alignment, SegmentRow};
+use glidelab::artifact::SegmentRow;
 use glidelab::identify::trajectory::TrialRecord;
 use glidelab::identify::{identify_from_segments, IdentifyOptions, PitchSource, SteadyInput};
 use glidelab::model::{Controls, COEFFICIENT_NAMES};
-use glidelab::segment::{segment, SegmentOptions};
-use glidelab::synth::records::sampled;
 use glidelab::synth::spec::TankSpec;
-use glidelab::synth::trial::simulate_trial;
-use rand::SeedableRng;
-use rand_chacha::ChaCha8Rng;
 
 mod common;
-use common::simulated::{prior, sweep, tally, tracker_noise, truth_file, Kind};
+use common::simulated::{prior, steady_campaign, sweep, tally, truth_file, Kind};
 
 /// Campaigns where some glides settle and some do not: both wing sets in the demo's 3.2 m tank,
 /// the large set in a 2.6 m tank, and the reference glider scaled up by a quarter in a 3 m tank.
@@ -40,29 +35,10 @@ fn kinds() -> Vec<Kind> {
     ]
 }
 
-/// One simulated campaign as the steady method sees it: segments.csv's rows and, per trial, the
-/// record the approach correction reads.
+/// One simulated campaign of `kind` as the steady method sees it (currents FLOW, default the demo's).
 fn campaign(kind: &Kind, seed: u64) -> (Vec<SegmentRow>, Vec<TrialRecord>) {
-    let g = kind.truth.glider(kind.wing).unwrap();
-    let tank = (kind.tank.length_m, kind.tank.depth_m);
-    let noise = tracker_noise();
-    let mut rng = ChaCha8Rng::seed_from_u64(seed);
-    let same = Alignment { offset_s: 0.0, drift_ppm: 0.0, depth_bias_m: 0.0, rms_m: noise.log_depth_sigma_m, samples: 0 };
-    let opts = SegmentOptions { tank: Some(tank), ..Default::default() };
-    let (mut rows, mut records) = (Vec::new(), Vec::new());
-    for (i, c) in kind.controls.iter().enumerate() {
-        let id = format!("t{i}");
-        let flow: f64 = std::env::var("FLOW").ok().and_then(|s| s.parse().ok()).unwrap_or(0.0005);
-        let run = simulate_trial(&g, *c, &kind.tank, flow, &mut rng);
-        let (track, log) = sampled(*c, &run, &noise, &mut rng);
-        let s = segment(&track, Some((&log, &same)), &opts);
-        for p in [&s.descent, &s.ascent] {
-            rows.push(SegmentRow::new(&id, kind.wing, c.m0_kg, c.rp1_m, i as i64, p, Some(&same)));
-        }
-        let to_video = |t: f64| t;
-        records.push(TrialRecord::from_track(&id, *c, &track, Some((&log, &to_video)), Some(tank), 0.5 * g.body.length_m).unwrap());
-    }
-    (rows, records)
+    let flow: f64 = std::env::var("FLOW").ok().and_then(|s| s.parse().ok()).unwrap_or(0.0005);
+    steady_campaign(kind, &kind.controls, flow, seed, "t")
 }
 
 /// Per coefficient over campaigns of `kind` with `seeds`: (intervals holding the truth,

@@ -87,6 +87,10 @@ pub struct Identification {
     /// How the standard errors and intervals were computed, in plain words.
     #[serde(default)]
     pub interval_method: String,
+    /// Steady method: the scatter per channel (speed m/s, glide angle deg, pitch deg) added to
+    /// every segment's standard errors, estimated from the residuals (zeros where none was needed).
+    #[serde(default)]
+    pub extra_scatter: Option<[f64; 3]>,
     /// What the trajectory method adds.
     #[serde(default)]
     pub trajectory: Option<TrajectoryReport>,

@@ -9,13 +9,15 @@
 //! | `summary.csv` | [`SummaryRow`] | [`crate::pipeline`] | identify, report |
 //! | `status.json` | `Vec<`[`TrialStatus`]`>` (with [`Status`]) | [`crate::pipeline`] | report |
 //! | `calibration.json` | [`CalibrationReport`] | [`crate::pipeline`] | a rerun (reuse), report |
-//! | `identified/<wing>.json` | [`Identification`] | [`crate::pipeline`], `glidelab identify` | report |
+//! | `identified/<wing>.json` | [`Identification`] | [`crate::pipeline`], `glidelab identify` | report, `glidelab plan` |
+//! | `plan/<wing>.json`, `plan/<wing>.csv` | [`Plan`] ([`PlannedTrial`], [`SePrediction`], [`CandidateRow`] with [`Feasibility`]) | [`crate::plan`] (`glidelab plan`, `run`) | report |
 //!
 //! [`OutputDir`] names every one of these paths, so the layout is written down once. The camera
 //! file (`camera.yaml`, OpenCV FileStorage) is [`crate::camera`]'s, and glider files (`.toml`) are
 //! [`crate::model::GliderFile`].
 
 mod identification;
+mod plan;
 mod segment;
 mod status;
 mod tables;
@@ -24,6 +26,7 @@ mod track;
 use std::path::{Path, PathBuf};
 
 pub use identification::{ChannelRms, Coefficient, Identification, LeaveOneOut, SkippedTrial, TrajectoryReport, TrialFit, TrialResidual};
+pub use plan::{CandidateRow, Feasibility, Plan, PlannedTrial, SePrediction};
 pub use segment::{Alignment, Est, PhaseSegment, SegmentResult, Steady};
 pub use status::{CalibrationReport, Status, TrialStatus};
 pub use tables::{Phase, SegmentRow, SummaryRow};
@@ -95,6 +98,10 @@ impl OutputDir {
     /// The glider file with every identified wing set.
     pub fn identified_all(&self) -> PathBuf {
         self.identified().join("glider.toml")
+    }
+    /// The plan for the next trials of wing set `wing` (JSON; its trials also as CSV beside it).
+    pub fn plan(&self, wing: &str) -> PathBuf {
+        self.root.join("plan").join(format!("{wing}.json"))
     }
     pub fn figures(&self) -> PathBuf {
         self.root.join("figures")

@@ -69,7 +69,7 @@ pub(super) fn channel_scatter(data: &[Measurement], z: &DVector<f64>, fitted: us
 }
 
 /// The measurements with each channel's extra scatter added to its standard error.
-pub(super) fn with_scatter(data: &[Measurement], s: &[f64; 3]) -> Vec<Measurement> {
+pub fn with_scatter(data: &[Measurement], s: &[f64; 3]) -> Vec<Measurement> {
     let add = |se: f64, extra: f64| se.hypot(extra);
     data.iter()
         .map(|m| Measurement {

@@ -117,6 +117,33 @@ impl Jacobian for Problem<'_> {
     }
 }
 
+/// The steady method's Jacobian at the glider `g` itself, whitened: one row per measured value of
+/// `data` (speed, glide angle and, where measured, pitch), d(predicted value)/d(coefficient) over
+/// the value's standard error, one column per coefficient of `fit`. Its J^T J is the Fisher
+/// information the fit would have from these measurements, which `glidelab plan` adds up over
+/// candidate trials. None where the steady solver finds no glide for some measurement.
+pub fn whitened_jacobian(g: &Glider, fit: &[usize], data: &[Measurement]) -> Option<DMatrix<f64>> {
+    let problem = Problem { base: *g, fit, data };
+    let p: Vec<f64> = fit.iter().map(|&i| g.wing.to_array()[i]).collect();
+    if problem.predict(&p).iter().any(Option::is_none) {
+        return None;
+    }
+    Some(problem.jacobian(&p))
+}
+
+/// The extra scatter per channel (speed m/s, glide angle deg, pitch deg) that `identify` would
+/// add to the standard errors of `data` with the coefficients of `g` (the Paule-Mandel random
+/// effect of `super::scatter`, from the residuals against `g`'s predictions); zeros where `g`
+/// cannot predict every measurement.
+pub fn residual_scatter(g: &Glider, fit: &[usize], data: &[Measurement]) -> [f64; 3] {
+    let problem = Problem { base: *g, fit, data };
+    let p: Vec<f64> = fit.iter().map(|&i| g.wing.to_array()[i]).collect();
+    if problem.predict(&p).iter().any(Option::is_none) {
+        return [0.0; 3];
+    }
+    channel_scatter(data, &problem.residuals(&p), fit.len())
+}
+
 /// Equation-error estimate of the fitted coefficients (model.md), from the measurements with pitch.
 /// Returns None when too few measurements have pitch or a design is singular.
 pub fn equation_error(base: &Glider, fit: &[usize], data: &[Measurement]) -> Option<[f64; 6]> {
@@ -475,6 +502,7 @@ pub fn identify(file: &GliderFile, wing: &str, data: &[Measurement], opts: &Iden
             (None, true) => format!("(J^T J)^-1 scaled by chi^2/dof = {chi2_dof:.2}, Student's t with {dof} dof"),
             (None, false) => "(J^T J)^-1 from the segments' standard errors, normal quantile".into(),
         } + &jack_note,
+        extra_scatter: Some(scatter),
         trajectory: None,
     })
 }

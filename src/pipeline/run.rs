@@ -36,7 +36,7 @@ pub fn identify_wings(c: &Campaign, out: &OutputDir, prior: &GliderFile, segment
     let mut wings = Vec::new();
     let mut all = prior.clone();
     for w in &c.file.wings {
-        let mut r = WingResult { wing: w.clone(), identification: None, error: None, trajectory: None, trajectory_error: None };
+        let mut r = WingResult { wing: w.clone(), identification: None, error: None, trajectory: None, trajectory_error: None, plan: None, plan_error: None };
         let (records, skipped) = records_of(c, prior, w, trials);
         let input = SteadyInput { path: &out.segments(), rows: segments, pitch: PitchSource::Any, records: &records };
         match identify_from_segments(&input, prior, w, &IdentifyOptions::default()) {
@@ -58,6 +58,32 @@ pub fn identify_wings(c: &Campaign, out: &OutputDir, prior: &GliderFile, segment
     }
     files::write_atomic(&out.identified_all(), all.to_toml().as_bytes())?;
     Ok(wings)
+}
+
+/// Plans the next trials of every wing set ([`crate::plan::inputs::campaign_request`]) and writes
+/// plan/<wing>.json and .csv; a wing set that cannot be planned is reported with the reason (and
+/// an earlier plan of it removed), and the rest go on.
+pub fn plan_wings(c: &Campaign, out: &OutputDir, segments: &[SegmentRow], trials: &[TrialOutput], wings: &mut [WingResult]) -> Result<()> {
+    for r in wings.iter_mut() {
+        let seen = c.trials.iter().zip(trials).filter(|(t, o)| t.wing == r.wing && o.status.ok()).filter_map(|(_, o)| {
+            let alignment = o.segment.as_ref().and_then(|s| s.alignment.as_ref());
+            Some((o.track.as_deref()?, o.log.as_ref().zip(alignment)))
+        });
+        let planned = crate::plan::inputs::campaign_request(c, out, &r.wing, r.identification.as_ref(), segments, seen).and_then(|req| crate::plan::plan(&req));
+        let path = out.plan(&r.wing);
+        match planned {
+            Ok(p) => {
+                crate::plan::write_plan(&p, &path)?;
+                r.plan = Some(p);
+            }
+            Err(e) => {
+                let _ = std::fs::remove_file(&path);
+                let _ = std::fs::remove_file(path.with_extension("csv"));
+                r.plan_error = Some(e.chain());
+            }
+        }
+    }
+    Ok(())
 }
 
 /// The records of wing set `wing`'s trials (for the trajectory method, and the steady method's
@@ -86,7 +112,8 @@ pub fn run(c: &Campaign, opts: &BatchOptions) -> Result<RunSummary> {
     let BatchResult { summary, trials, segments, summary_rows } = batch_held(c, opts)?;
     let prior = GliderFile::load(&c.glider_path())?;
     let truth = c.truth_glider().map(|p| GliderFile::load(&p)).transpose()?;
-    let wings = identify_wings(c, &out, &prior, &segments, &trials)?;
+    let mut wings = identify_wings(c, &out, &prior, &segments, &trials)?;
+    plan_wings(c, &out, &segments, &trials, &mut wings)?;
     let data = ReportData {
         campaign: c,
         out,

@@ -15,6 +15,8 @@ pub struct Figures {
     pub scaling: Option<String>,
     pub trials: Vec<(String, String, Option<String>)>,
     pub calibration: Vec<(String, String)>,
+    /// Per wing set with a plan, its figure.
+    pub plans: Vec<(String, String)>,
 }
 
 /// One control setting's steady descents, as the figures draw them.
@@ -155,6 +157,14 @@ pub fn write_figures(d: &ReportData) -> Result<Figures> {
         let d: Vec<&Setting> = rows.iter().filter(|r| &r.wing == w && (r.m0 - m0_fix).abs() < 1e-6).collect();
         pa.series.push(Series { label: format!("{w}, experiment"), colour: col, style: Style::Points, points: d.iter().map(|r| (r.rp1 * 1e3, r.g, r.g_sd)).collect() });
         pv.series.push(Series { label: format!("{w}, experiment"), colour: col, style: Style::Points, points: d.iter().map(|r| (r.rp1 * 1e3, r.v, r.v_sd)).collect() });
+    }
+    // The next trials' plan of each wing set.
+    for w in wings {
+        if let Some(p) = &w.plan {
+            let name = format!("figures/plan_{}", w.wing);
+            crate::plan::figure::plan_figure(p, &out.join(&name))?;
+            figs.plans.push((w.wing.clone(), format!("{name}.png")));
+        }
     }
     panels(&out.join("figures/wings"), "Both wing sets at the same controls", &[pa, pv], 2, (620, 450))?;
     figs.comparison = Some("figures/wings.png".into());

@@ -6,7 +6,7 @@ use maud::{html, Markup, PreEscaped, DOCTYPE};
 
 use super::figures::Figures;
 use super::{ReportData, WingResult};
-use crate::artifact::{Identification, Phase, SegmentRow, TrialStatus};
+use crate::artifact::{Feasibility, Identification, Phase, Plan, PlannedTrial, SegmentRow, TrialStatus};
 use crate::model::COEFFICIENT_NAMES;
 
 const STYLE: &str = "body{font-family:sans-serif;max-width:1250px;margin:2em auto;color:#222;line-height:1.4}\
@@ -61,6 +61,11 @@ pub fn page(d: &ReportData, figs: &Figures) -> String {
                         None => { p.bad { "Not identified: " (w.trajectory_error.as_deref().unwrap_or("")) } (NL) }
                         Some(id) => { (coefficients(d, &w.wing, id, &format!("identified/{}-trajectory", w.wing))) }
                     }
+                    h4 { "Next trials" } (NL)
+                    @match &w.plan {
+                        None => { p.bad { "No plan: " (w.plan_error.as_deref().unwrap_or("")) } (NL) }
+                        Some(p) => { (next_trials(p, figs.plans.iter().find(|f| f.0 == w.wing).map(|f| f.1.as_str()))) }
+                    }
                 }
                 h2 { "Model against experiment" } (NL)
                 p.note { "Experiment: mean and standard deviation over the repeats of each setting (steady descents). Model: the steady solution for the identified coefficients (solid) and the glider file's prior (dashed)." } (NL)
@@ -89,6 +94,42 @@ pub fn page(d: &ReportData, figs: &Figures) -> String {
         (NL)
     };
     markup.into_string()
+}
+
+/// The plan for a wing set's next trials: the settings grouped with their repeats, the standard
+/// errors before and after, what the plan fixes, and the feasible-region figure `fig`.
+fn next_trials(p: &Plan, fig: Option<&str>) -> Markup {
+    let mut settings: Vec<(f64, f64, usize, &PlannedTrial)> = Vec::new();
+    for t in &p.trials {
+        match settings.iter_mut().find(|s| s.0 == t.m0_kg && s.1 == t.rp1_m) {
+            Some(s) => s.2 += 1,
+            None => settings.push((t.m0_kg, t.rp1_m, 1, t)),
+        }
+    }
+    let usable = p.candidates.iter().filter(|c| c.feasibility == Feasibility::Usable).count();
+    html! {
+        p.note {
+            (p.trials.len()) " more trials chosen " (p.criterion.to_uppercase()) "-optimal for the " (p.method) " method at the coefficients "
+            (p.model) ", among " (usable) " of " (p.candidates.len()) " candidate settings that settle in view in this tank ("
+            (p.tank_length_m) " m by " (p.tank_depth_m) " m, turn at " (format!("{:.2}", p.programmed_depth_m)) " m), given the "
+            (p.existing) " steady glides run so far. Noise: " (p.noise) ". The plan file: plan/" (p.wing) ".json (its trials plan/" (p.wing) ".csv)."
+        } (NL)
+        table {
+            tr { th { "m0 (g)" } th { "r_p1 (mm)" } th { "trials" } th { "speed (m/s)" } th { "glide angle (deg)" } th { "steady from (m)" } th { "to (m)" } } (NL)
+            @for (m0, rp1, n, t) in &settings {
+                tr { td { (format!("{:.1}", m0 * 1e3)) } td { (format!("{:.2}", rp1 * 1e3)) } td { (n) } td { (num(Some(t.speed_m_s), 4)) }
+                     td { (num(Some(t.glide_angle_deg), 2)) } td { (num(t.steady_from_m, 2)) } td { (num(t.steady_to_m, 2)) } } (NL)
+            }
+        } (NL)
+        table {
+            tr { th.l { "coefficient" } th { "value" } th { "se now" } th { "se after the plan" } th { "se after a random plan (median of 20)" } } (NL)
+            @for c in &p.coefficients {
+                tr { td.l { (c.name) } td { (format!("{:.5}", c.value)) } td { (num(c.se_before, 6)) } td { (format!("{:.6}", c.se_after)) } td { (format!("{:.6}", c.se_random_median)) } } (NL)
+            }
+        } (NL)
+        ul { @for n in &p.notes { li.note { (n) } (NL) } } (NL)
+        @if let Some(f) = fig { img src=(f) alt={ "feasible settings and the plan, wing set " (p.wing) }; (NL) }
+    }
 }
 
 /// Both methods' estimates of a wing set in one table, with the truth where known.

@@ -14,7 +14,7 @@ use serde::Serialize;
 
 pub use figures::Figures;
 
-use crate::artifact::{CalibrationReport, Identification, OutputDir, SegmentResult, SegmentRow, SummaryRow, TrackRow, TrialStatus};
+use crate::artifact::{CalibrationReport, Identification, OutputDir, Plan, SegmentResult, SegmentRow, SummaryRow, TrackRow, TrialStatus};
 use crate::campaign::Campaign;
 use crate::error::{Error, Result};
 use crate::files;
@@ -33,6 +33,9 @@ pub struct WingResult {
     /// The trajectory method's.
     pub trajectory: Option<Identification>,
     pub trajectory_error: Option<String>,
+    /// The plan for its next trials (`glidelab run` makes one per wing set), or why there is none.
+    pub plan: Option<Plan>,
+    pub plan_error: Option<String>,
 }
 
 /// One trial's results, as the figures draw them (None for a trial that failed).
@@ -130,7 +133,9 @@ impl<'a> ReportData<'a> {
             } else {
                 (None, Some(format!("no trajectory identification report {} (glidelab run or glidelab identify --method trajectory writes it)", tp.display())))
             };
-            wings.push(WingResult { wing: w.clone(), identification, error, trajectory, trajectory_error });
+            let pp = out.plan(w);
+            let (plan, plan_error) = if pp.is_file() { (Some(files::read_json(&pp)?), None) } else { (None, Some(format!("no plan {} (glidelab run writes it)", pp.display()))) };
+            wings.push(WingResult { wing: w.clone(), identification, error, trajectory, trajectory_error, plan, plan_error });
         }
         let truth = campaign.truth_glider().map(|p| GliderFile::load(&p)).transpose()?;
         Ok(ReportData { campaign, out, calibration, statuses, segments, summary, trials, wings, prior, truth })

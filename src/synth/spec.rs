@@ -51,6 +51,17 @@ pub struct TankSpec {
     pub programmed_depth_m: f64,
 }
 
+impl TankSpec {
+    /// How far the steady glide `s` runs from release to the programmed depth (m).
+    pub fn descent_run_m(&self, s: &crate::model::SteadyGlide) -> f64 {
+        self.programmed_depth_m * s.horizontal_speed_m_s() / s.vertical_speed_m_s().max(1e-9)
+    }
+    /// Whether a descent at `s` turns before it reaches the far wall (estimated from the steady glide).
+    pub fn turns_inside(&self, s: &crate::model::SteadyGlide) -> bool {
+        self.release_x_m + self.descent_run_m(s) <= self.length_m
+    }
+}
+
 #[derive(Debug, Clone, Copy, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct CalibrationSpec {
@@ -248,12 +259,6 @@ fn check(spec: &CampaignSpec, glider: &GliderFile) -> Vec<String> {
     let planned: u64 = spec.trials.iter().map(|t| u64::from(t.repeats)).sum();
     if planned > MAX_TRIALS {
         p.push(format!("{planned} trials (repeats included): a campaign spec makes at most {MAX_TRIALS}"));
-    } else {
-        let mut ids: Vec<String> = spec.plan().into_iter().map(|t| t.trial_id).collect();
-        ids.sort();
-        for w in ids.windows(2).filter(|w| w[0] == w[1]) {
-            p.push(format!("two [[trials]] tables make the same trial {}: merge them and raise repeats", w[0]));
-        }
     }
     for (i, tr) in spec.trials.iter().enumerate() {
         let at = format!("trials[{i}] (wing {}, m0 {} kg, r_p1 {} m)", tr.wing, tr.m0_kg, tr.rp1_m);
@@ -272,9 +277,8 @@ fn check(spec: &CampaignSpec, glider: &GliderFile) -> Vec<String> {
         match sol.preferred() {
             None => p.push(format!("{at}: no steady glide at these controls: {}", sol.reason.unwrap_or_default())),
             Some(s) => {
-                // The descent must turn inside the tank: estimate where it reaches the programmed depth.
-                let run = t.programmed_depth_m * s.horizontal_speed_m_s() / s.vertical_speed_m_s().max(1e-9);
-                if t.release_x_m + run > t.length_m {
+                let run = t.descent_run_m(s);
+                if !t.turns_inside(s) {
                     p.push(format!(
                         "{at}: the glide down would reach the far wall (about {:.2} m from release to the programmed depth, {:.2} m left)",
                         run,
@@ -305,12 +309,16 @@ fn short(v: f64) -> String {
 }
 
 impl CampaignSpec {
-    /// Every trial, repeats expanded, with readable ids like `large_20g_6mm_r1`.
+    /// Every trial, repeats expanded, with readable ids like `large_20g_6mm_r1`. Repeats are
+    /// numbered on across entries of the same setting, so that trials appended to a spec (as
+    /// `glidelab plan --spec-out` does) keep the ids of those before them and get fresh ones.
     pub fn plan(&self) -> Vec<TrialPlan> {
-        let mut out = Vec::new();
+        let mut out: Vec<TrialPlan> = Vec::new();
         for t in &self.trials {
-            for r in 1..=t.repeats {
-                let trial_id = format!("{}_{}g_{}mm_r{}", t.wing, short(t.m0_kg * 1e3), short(t.rp1_m * 1e3), r);
+            let (m0, rp1) = (short(t.m0_kg * 1e3), short(t.rp1_m * 1e3));
+            let before = out.iter().filter(|p| p.wing == t.wing && short(p.m0_kg * 1e3) == m0 && short(p.rp1_m * 1e3) == rp1).count() as u32;
+            for r in before + 1..=before + t.repeats {
+                let trial_id = format!("{}_{m0}g_{rp1}mm_r{r}", t.wing);
                 out.push(TrialPlan { trial_id, wing: t.wing.clone(), m0_kg: t.m0_kg, rp1_m: t.rp1_m, repeat: r, index: out.len() });
             }
         }

@@ -2,10 +2,15 @@
 //! (tests/trajectory.rs, tests/steady.rs): the reference glider, a lab's prior, the demo's
 //! sweep of settings, tracker-like noise, and a campaign kind.
 
-use glidelab::artifact::Coefficient;
+use glidelab::artifact::{Alignment, Coefficient, SegmentRow};
+use glidelab::identify::trajectory::TrialRecord;
 use glidelab::model::{Controls, GliderFile, Wing};
-use glidelab::synth::records::RecordNoise;
+use glidelab::segment::{segment, SegmentOptions};
+use glidelab::synth::records::{sampled, RecordNoise};
 use glidelab::synth::spec::TankSpec;
+use glidelab::synth::trial::simulate_trial;
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
 
 pub const GLIDER: &str = "datasets/gliders/reference-miniature.toml";
 
@@ -60,4 +65,31 @@ pub struct Kind {
     pub wing: &'static str,
     pub tank: TankSpec,
     pub controls: Vec<Controls>,
+}
+
+/// The trials at `controls` of a campaign of `kind`'s glider and tank, with currents of `flow`
+/// (m/s), as the steady method sees them without video: each simulated by the campaign simulator,
+/// sampled as the tracker and the log would record it, segmented by the segment stage; returns
+/// segments.csv's rows and, per trial (ids `prefix`0, `prefix`1, ...), the record the approach
+/// correction reads.
+pub fn steady_campaign(kind: &Kind, controls: &[Controls], flow: f64, seed: u64, prefix: &str) -> (Vec<SegmentRow>, Vec<TrialRecord>) {
+    let g = kind.truth.glider(kind.wing).unwrap();
+    let tank = (kind.tank.length_m, kind.tank.depth_m);
+    let noise = tracker_noise();
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    let same = Alignment { offset_s: 0.0, drift_ppm: 0.0, depth_bias_m: 0.0, rms_m: noise.log_depth_sigma_m, samples: 0 };
+    let opts = SegmentOptions { tank: Some(tank), ..Default::default() };
+    let (mut rows, mut records) = (Vec::new(), Vec::new());
+    for (i, c) in controls.iter().enumerate() {
+        let id = format!("{prefix}{i}");
+        let run = simulate_trial(&g, *c, &kind.tank, flow, &mut rng);
+        let (track, log) = sampled(*c, &run, &noise, &mut rng);
+        let s = segment(&track, Some((&log, &same)), &opts);
+        for p in [&s.descent, &s.ascent] {
+            rows.push(SegmentRow::new(&id, kind.wing, c.m0_kg, c.rp1_m, i as i64, p, Some(&same)));
+        }
+        let to_video = |t: f64| t;
+        records.push(TrialRecord::from_track(&id, *c, &track, Some((&log, &to_video)), Some(tank), 0.5 * g.body.length_m).unwrap());
+    }
+    (rows, records)
 }

@@ -266,6 +266,77 @@ pub enum Command {
         #[arg(short, long)]
         output: Option<PathBuf>,
     },
+    /// Plan the next trials: the (m0, r_p1) settings that shrink the coefficients' uncertainty most
+    /// in a given tank (D-, A- or E-optimal), given the trials already run.
+    Plan {
+        #[command(flatten)]
+        glider: GliderArgs,
+        /// Identification report (identified/<wing>.json or -trajectory.json) whose coefficients to
+        /// plan at; default the batch output's (--tracks), else the glider file's.
+        #[arg(long, conflicts_with = "prior")]
+        identified: Option<PathBuf>,
+        /// Plan at the glider file's coefficients even where an identification exists.
+        #[arg(long)]
+        prior: bool,
+        /// A synth spec: its tank and camera (the view), and with --spec-out the campaign to append the plan to.
+        #[arg(long)]
+        spec: Option<PathBuf>,
+        /// Campaign folder: its [tank]; with --tracks its batch output's camera, segments and identification.
+        #[arg(long)]
+        campaign: Option<PathBuf>,
+        /// The batch output folder (camera.yaml, segments.csv, identified/) of the trials already run.
+        #[arg(long)]
+        tracks: Option<PathBuf>,
+        /// Tank length (overrides the spec's or the campaign's).
+        #[arg(long, value_parser = length)]
+        tank_length: Option<f64>,
+        /// Tank depth (overrides the spec's or the campaign's).
+        #[arg(long, value_parser = length)]
+        tank_depth: Option<f64>,
+        /// Release point's distance from the near wall (default the spec's, else 0.4 m).
+        #[arg(long, value_parser = length)]
+        release_x: Option<f64>,
+        /// Depth at which the glider turns (default the spec's, else 0.5 m above the floor).
+        #[arg(long, value_parser = length)]
+        turn_depth: Option<f64>,
+        /// The glide plane's rectangle the camera sees, X0:X1,Z0:Z1 in metres (default from the camera).
+        #[arg(long)]
+        camera_view: Option<String>,
+        /// Camera file with the glide plane (camera.yaml from calibrate or run), for the view.
+        #[arg(long)]
+        camera: Option<PathBuf>,
+        /// segments.csv of the trials already run (default the batch output's).
+        #[arg(long)]
+        existing: Option<PathBuf>,
+        /// Candidate net buoyancies START:STOP:COUNT, for example 10g:40g:30.
+        #[arg(long)]
+        m0: String,
+        /// Candidate movable-mass positions START:STOP:COUNT, for example 2mm:12mm:30.
+        #[arg(long, allow_hyphen_values = true)]
+        rp1: String,
+        /// Number of trials to plan (repeats of a setting count one each).
+        #[arg(long)]
+        trials: usize,
+        /// a: the sum of the squared relative standard errors (the default); d: the determinant of
+        /// the information; e: its smallest eigenvalue (the worst-determined combination).
+        #[arg(long, value_enum, default_value_t = glidelab::plan::Criterion::A)]
+        criterion: glidelab::plan::Criterion,
+        /// The identification the trials serve: steady (only trials that settle in view count) or trajectory.
+        #[arg(long, value_enum, default_value_t = glidelab::plan::PlanMethod::Steady)]
+        method: glidelab::plan::PlanMethod,
+        /// Coefficients the plan is for (the others held).
+        #[arg(long, default_value = "cd0,cd_alpha2,cl0,cl_alpha,cm0,cm_alpha")]
+        fit: String,
+        /// Largest steady angle of attack a planned glide may have (the polars do not hold towards the stall).
+        #[arg(long, default_value = "10deg", value_parser = angle)]
+        max_alpha: f64,
+        /// The planned trials (CSV); the whole plan as JSON and its figure (.png, .svg) beside it.
+        #[arg(short, long)]
+        output: Option<PathBuf>,
+        /// Write the synth spec (--spec) with the planned trials appended, to try the plan end to end.
+        #[arg(long, requires = "spec")]
+        spec_out: Option<PathBuf>,
+    },
     /// Simulate a whole tank campaign with known truth (videos, logs, calibration images).
     Synth {
         /// Campaign spec (TOML).

@@ -137,6 +137,80 @@ fn run(cli: &Cli) -> Result<()> {
                 rows.len(), output.display(), last.t_s, last.z_m, last.speed_m_s, last.glide_angle_deg.unwrap_or(0.0)
             );
         }
+        Command::Plan {
+            glider: ga,
+            identified,
+            prior,
+            spec,
+            campaign,
+            tracks,
+            tank_length,
+            tank_depth,
+            release_x,
+            turn_depth,
+            camera_view,
+            camera,
+            existing,
+            m0,
+            rp1,
+            trials,
+            criterion,
+            method,
+            fit,
+            max_alpha,
+            output,
+            spec_out,
+        } => {
+            use glidelab::plan::{self as planning, PlanFiles};
+            let files = PlanFiles {
+                glider: ga.glider.clone(),
+                wing: ga.wing.clone(),
+                identified: identified.clone(),
+                prior: *prior,
+                spec: spec.clone(),
+                campaign: campaign.clone(),
+                tracks: tracks.clone(),
+                tank_length_m: *tank_length,
+                tank_depth_m: *tank_depth,
+                release_x_m: *release_x,
+                turn_depth_m: *turn_depth,
+                camera_view: camera_view.clone(),
+                camera: camera.clone(),
+                existing: existing.clone(),
+                m0s: parse_range(m0, Dim::Mass).map_err(|e| e.context("--m0"))?,
+                rp1s: parse_range(rp1, Dim::Length).map_err(|e| e.context("--rp1"))?,
+                trials: *trials,
+                criterion: *criterion,
+                method: *method,
+                fit: glidelab::identify::parse_fit(fit)?,
+                max_alpha_rad: *max_alpha,
+            };
+            let started = std::time::Instant::now();
+            let (req, base_spec) = files.request()?;
+            let plan = planning::plan(&req)?;
+            let seconds = started.elapsed().as_secs_f64();
+            if let Some(csv) = output {
+                let json = planning::inputs::json_beside(csv);
+                planning::write_plan(&plan, &json)?;
+                if json.with_extension("csv") != *csv {
+                    write_rows(&plan.trials, csv)?;
+                }
+                planning::figure::plan_figure(&plan, &csv.with_extension(""))?;
+            }
+            if let (Some(path), Some(base)) = (spec_out, &base_spec) {
+                planning::write_spec_with_plan(base, &plan, path)?;
+            }
+            if cli.json {
+                return print_json(&plan);
+            }
+            print::plan(&plan, seconds);
+            if let Some(csv) = output {
+                println!("wrote {} (trials), {} and {} (figure)", csv.display(), planning::inputs::json_beside(csv).display(), csv.with_extension("png").display());
+            }
+            if let Some(path) = spec_out {
+                println!("wrote {}: `glidelab synth {}` makes the campaign with the planned trials", path.display(), path.display());
+            }
+        }
         Command::Synth { spec, output } => {
             let campaign = glidelab::synth::spec::load_campaign(spec)?;
             let out = output.clone().unwrap_or_else(|| Path::new("datasets").join(&campaign.spec.name));

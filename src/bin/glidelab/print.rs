@@ -1,6 +1,6 @@
 //! What the commands print as text: glide tables, steady segments, the run's coefficients.
 
-use glidelab::artifact::{Est, SegmentResult};
+use glidelab::artifact::{Est, Feasibility, Plan, SegmentResult};
 use glidelab::model::GlideRecord;
 use glidelab::pipeline::RunSummary;
 
@@ -65,6 +65,21 @@ pub fn run(s: &RunSummary) {
             ),
             (None, e) => println!("wing {}, trajectory method: not identified: {}", w.wing, e.as_deref().unwrap_or("")),
         }
+        match (&w.plan, &w.plan_error) {
+            (Some(p), _) => {
+                let mut settings: Vec<String> = Vec::new();
+                for t in &p.trials {
+                    let s = format!("{:.1} g / {:.2} mm", t.m0_kg * 1e3, t.rp1_m * 1e3);
+                    if !settings.contains(&s) {
+                        settings.push(s);
+                    }
+                }
+                let before = p.coefficients.iter().filter_map(|c| c.se_before.map(|b| b / c.se_after)).fold(f64::NAN, f64::min);
+                let gain = if before.is_finite() { format!("standard errors {before:.1} times smaller at least") } else { "every coefficient determined".into() };
+                println!("wing {}, next trials: {} at {} ({gain}; plan/{}.csv)", w.wing, p.trials.len(), settings.join(", "), w.wing);
+            }
+            (None, e) => println!("wing {}, next trials: no plan: {}", w.wing, e.as_deref().unwrap_or("")),
+        }
         if w.identification.is_none() && w.trajectory.is_none() {
             continue;
         }
@@ -90,3 +105,74 @@ pub fn run(s: &RunSummary) {
     println!("report: {}", s.report.display());
 }
 
+pub fn plan(p: &Plan, seconds: f64) {
+    let usable = p.candidates.iter().filter(|c| c.feasibility == Feasibility::Usable).count();
+    let others: Vec<String> = Feasibility::ALL[1..]
+        .iter()
+        .map(|f| (f, p.candidates.iter().filter(|c| c.feasibility == *f).count()))
+        .filter(|(_, n)| *n > 0)
+        .map(|(f, n)| format!("{n} {}", f.describe()))
+        .collect();
+    println!(
+        "wing {}: {} trials, {}-optimal for the {} method, at the coefficients {}; {} existing {} ({:.1} s)",
+        p.wing,
+        p.trials.len(),
+        p.criterion.to_uppercase(),
+        p.method,
+        p.model,
+        p.existing,
+        if p.method == "steady" { "steady glides" } else { "trials" },
+        seconds
+    );
+    println!(
+        "  tank {} m x {} m, release at x = {} m, turn at {} m{}; {} of {} candidate settings usable{}{}",
+        p.tank_length_m,
+        p.tank_depth_m,
+        p.release_x_m,
+        p.programmed_depth_m,
+        p.view.map(|v| format!(", camera view x {:.2} to {:.2} m, z {:.2} to {:.2} m", v[0], v[1], v[2], v[3])).unwrap_or_default(),
+        usable,
+        p.candidates.len(),
+        if others.is_empty() { "" } else { "; " },
+        others.join(", ")
+    );
+    println!("  noise: {}", p.noise);
+    println!("  trial   m0 g  r_p1 mm  speed m/s  glide deg  pitch deg  steady depth m  se / final");
+    for t in &p.trials {
+        let depth = match (t.steady_from_m, t.steady_to_m) {
+            (Some(a), Some(b)) => format!("{a:.2} to {b:.2}"),
+            _ => "(not steady)".into(),
+        };
+        println!(
+            "  {:5}  {:5.1}  {:7.2}  {:9.4}  {:9.2}  {:9.2}  {:>14}  {:>10}",
+            t.trial,
+            t.m0_kg * 1e3,
+            t.rp1_m * 1e3,
+            t.speed_m_s,
+            t.glide_angle_deg,
+            t.pitch_deg,
+            depth,
+            t.se_over_final.map_or("undetermined".to_string(), |r| format!("{r:.3}"))
+        );
+    }
+    println!("  coefficient      value    se before     se after  random plan (median of 20)");
+    for c in &p.coefficients {
+        let before = c.se_before.map_or("undetermined".to_string(), |s| format!("{s:.6}"));
+        println!("  {:<10} {:10.5} {:>12} {:12.6} {:12.6}", c.name, c.value, before, c.se_after, c.se_random_median);
+    }
+    let names: Vec<&str> = p.coefficients.iter().map(|c| c.name.as_str()).collect();
+    println!("  correlations after: {}", correlation_pairs(&names, &p.correlation_after));
+    for n in &p.notes {
+        println!("  note: {n}");
+    }
+}
+
+fn correlation_pairs(names: &[&str], r: &[Vec<f64>]) -> String {
+    let mut out = Vec::new();
+    for a in 0..names.len() {
+        for b in a + 1..names.len() {
+            out.push(format!("{}/{} {:+.2}", names[a], names[b], r[a][b]));
+        }
+    }
+    out.join(", ")
+}

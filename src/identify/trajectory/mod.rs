@@ -480,6 +480,7 @@ pub fn identify_trajectory(
         seconds: started.elapsed().as_secs_f64(),
         method: "trajectory".into(),
         interval_method,
+        extra_scatter: None,
         trajectory: Some(TrajectoryReport {
             body,
             trials: trial_fits,

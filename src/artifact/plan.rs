@@ -1,0 +1,117 @@
+//! A plan for the next trials of one wing set (`plan.json`, with `plan.csv` holding its trials),
+//! written by `glidelab plan` and, per wing set, by `glidelab run` under `plan/`: the [`Plan`],
+//! its [`PlannedTrial`]s, the predicted [`SePrediction`] of every coefficient, and the map of the
+//! candidate settings ([`CandidateRow`], each with its [`Feasibility`]) that the figure draws.
+
+use serde::{Deserialize, Serialize};
+
+/// What becomes of a trial at one candidate setting in the tank.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Feasibility {
+    /// The glide settles with room for a steady segment (steady method), or stays in the tank and
+    /// the view long enough to be fitted (trajectory method).
+    Usable,
+    /// The glide is still closing in on its steady state when the turn comes: the tank is too shallow.
+    RunsOutOfDepth,
+    /// It meets the floor or a wall on the way down.
+    LeavesTank,
+    /// It would settle, but not where the camera sees it.
+    LeavesView,
+    /// The steady glide's angle of attack is beyond the range the model is trusted over.
+    BeyondAlpha,
+    /// The model has no stable steady glide at these controls.
+    NoGlide,
+}
+
+impl Feasibility {
+    pub const ALL: [Feasibility; 6] =
+        [Feasibility::Usable, Feasibility::RunsOutOfDepth, Feasibility::LeavesTank, Feasibility::LeavesView, Feasibility::BeyondAlpha, Feasibility::NoGlide];
+
+    /// In words, for figures and messages.
+    pub fn describe(self) -> &'static str {
+        match self {
+            Feasibility::Usable => "usable",
+            Feasibility::RunsOutOfDepth => "runs out of depth before it settles",
+            Feasibility::LeavesTank => "meets the floor or a wall on the way down",
+            Feasibility::LeavesView => "settles out of the camera's view",
+            Feasibility::BeyondAlpha => "angle of attack beyond the model's range",
+            Feasibility::NoGlide => "no stable glide",
+        }
+    }
+}
+
+/// One candidate setting and what a trial there would give.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct CandidateRow {
+    pub m0_kg: f64,
+    pub rp1_m: f64,
+    pub feasibility: Feasibility,
+    /// The fraction of the simulated trials there (draws of currents and noise) that settled in view.
+    pub settle_fraction: f64,
+}
+
+/// One trial of the plan (a line of plan.csv): its setting, the steady glide the model predicts,
+/// and how much of the criterion it adds where it stands in the plan.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+pub struct PlannedTrial {
+    /// 1, 2, ...: the order to run them in (the first gains most).
+    pub trial: usize,
+    pub wing: String,
+    pub m0_kg: f64,
+    pub rp1_m: f64,
+    pub speed_m_s: f64,
+    pub glide_angle_deg: f64,
+    pub pitch_deg: f64,
+    /// Depth range of the descent's steady segment in the simulated trial (m).
+    pub steady_from_m: Option<f64>,
+    pub steady_to_m: Option<f64>,
+    /// The predicted standard errors once this trial and those before it are run, over those
+    /// after the whole plan (geometric mean over the coefficients); None while some coefficient
+    /// is still undetermined.
+    pub se_over_final: Option<f64>,
+}
+
+/// The predicted standard error of one coefficient before and after the plan, and for a random
+/// plan of the same size.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct SePrediction {
+    pub name: String,
+    /// The value the plan was computed at (identified, or the glider file's).
+    pub value: f64,
+    /// From the existing trials alone; None where they cannot determine it.
+    pub se_before: Option<f64>,
+    pub se_after: f64,
+    /// The median over 20 random plans of the same number of trials, drawn from the usable settings.
+    pub se_random_median: f64,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Plan {
+    pub wing: String,
+    /// "steady" or "trajectory".
+    pub method: String,
+    /// "d", "a" or "e".
+    pub criterion: String,
+    /// Where the coefficients came from: "identified (FILE)" or "glider file".
+    pub model: String,
+    pub tank_length_m: f64,
+    pub tank_depth_m: f64,
+    pub release_x_m: f64,
+    pub programmed_depth_m: f64,
+    /// The glide plane's rectangle the camera sees (x0, x1, z0, z1; m), where known.
+    pub view: Option<[f64; 4]>,
+    /// Existing measurements (steady glides, or trajectories) the plan builds on.
+    pub existing: usize,
+    /// The existing settings (m0, r_p1).
+    pub existing_settings: Vec<(f64, f64)>,
+    /// Standard errors per channel assumed for a new measurement: how they were obtained.
+    pub noise: String,
+    pub trials: Vec<PlannedTrial>,
+    pub coefficients: Vec<SePrediction>,
+    /// Predicted correlations between the coefficients after the plan (order of `coefficients`).
+    pub correlation_after: Vec<Vec<f64>>,
+    /// What the plan fixes, in plain words.
+    pub notes: Vec<String>,
+    pub candidates: Vec<CandidateRow>,
+}

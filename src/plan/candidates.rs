@@ -1,0 +1,273 @@
+//! What a trial at one candidate setting would give in a given tank: [`assess`] simulates it (the
+//! campaign simulator's trial, release to surface, without currents), samples it as the tracker
+//! and the log would, hides what the camera's [`View`] does not see and applies the segment stage,
+//! the same steadiness test `batch` applies. The result is an [`Assessed`] candidate: its
+//! [`Feasibility`] and the steady glides (with standard errors) or trajectory samples it yields.
+
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+
+use crate::artifact::{Alignment, Feasibility, Quality, SegmentRow, TrackRow};
+use crate::camera::PlaneCamera;
+use crate::error::{Error, Result};
+use crate::identify::{measurements_from_segments, Measurement, PitchSource};
+use crate::artifact::Identification;
+use crate::model::{solve_steady, Controls, Glider, Wing, COEFFICIENT_NAMES};
+use rand_distr::{Distribution, StandardNormal};
+use crate::segment::{segment, SegmentOptions};
+use crate::onboard::OnboardLog;
+use crate::synth::records::{sampled, RecordNoise};
+use crate::synth::spec::TankSpec;
+use crate::synth::trial::{simulate_trial, Phase, TrialRun};
+use crate::units::{parse_quantity, Dim};
+
+/// The rectangle of the glide plane the camera sees (tank coordinates, m; z down).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct View {
+    pub x0: f64,
+    pub x1: f64,
+    pub z0: f64,
+    pub z1: f64,
+}
+
+impl View {
+    pub fn contains(&self, x: f64, z: f64) -> bool {
+        (self.x0..=self.x1).contains(&x) && (self.z0..=self.z1).contains(&z)
+    }
+    pub fn to_array(self) -> [f64; 4] {
+        [self.x0, self.x1, self.z0, self.z1]
+    }
+    /// Parses `X0:X1,Z0:Z1` (metres, or with units: `0.5m:5.5m,0:3m`).
+    pub fn parse(text: &str) -> Result<View> {
+        let bad = || Error::input(format!("--camera-view '{text}': give X0:X1,Z0:Z1 in metres, for example 0.6:5.2,0.1:2.9"));
+        let (x, z) = text.split_once(',').ok_or_else(bad)?;
+        let pair = |s: &str| -> Result<(f64, f64)> {
+            let (a, b) = s.split_once(':').ok_or_else(bad)?;
+            Ok((parse_quantity(a.trim(), Dim::Length)?, parse_quantity(b.trim(), Dim::Length)?))
+        };
+        let ((x0, x1), (z0, z1)) = (pair(x)?, pair(z)?);
+        if !(x0 < x1 && z0 < z1) {
+            return Err(Error::input(format!("--camera-view '{text}': each range must run from the smaller value to the larger")));
+        }
+        Ok(View { x0, x1, z0, z1 })
+    }
+    /// The largest axis-aligned rectangle of the glide plane inside the image of `cam`, shrunk by
+    /// `margin_m` (half a glider, so that the whole glider is in view).
+    pub fn from_camera(cam: &PlaneCamera, margin_m: f64) -> Result<View> {
+        let (w, h) = (cam.intrinsics.width_px as f64, cam.intrinsics.height_px as f64);
+        let n = 40;
+        let edge = |f: &dyn Fn(f64) -> (f64, f64)| -> Result<Vec<(f64, f64)>> {
+            let px: Vec<(f64, f64)> = (0..=n).map(|i| f(i as f64 / n as f64)).collect();
+            cam.pixel_to_plane(&crate::camera::points(&px))?
+                .into_iter()
+                .collect::<Option<Vec<_>>>()
+                .ok_or_else(|| Error::input("the camera's image border does not all meet the glide plane: give --camera-view"))
+        };
+        let left = edge(&|s| (0.5, s * (h - 1.0)))?;
+        let right = edge(&|s| (w - 1.5, s * (h - 1.0)))?;
+        let top = edge(&|s| (s * (w - 1.0), 0.5))?;
+        let bottom = edge(&|s| (s * (w - 1.0), h - 1.5))?;
+        let max = |v: &[(f64, f64)], f: fn(&(f64, f64)) -> f64| v.iter().map(f).fold(f64::NEG_INFINITY, f64::max);
+        let min = |v: &[(f64, f64)], f: fn(&(f64, f64)) -> f64| v.iter().map(f).fold(f64::INFINITY, f64::min);
+        let (xl, xr) = (max(&left, |p| p.0), min(&right, |p| p.0));
+        let (zt, zb) = (max(&top, |p| p.1), min(&bottom, |p| p.1));
+        // The image may be mirrored in either axis relative to the tank's.
+        let (x0, x1) = if xl < xr { (xl, xr) } else { (max(&right, |p| p.0), min(&left, |p| p.0)) };
+        let (z0, z1) = if zt < zb { (zt, zb) } else { (max(&bottom, |p| p.1), min(&top, |p| p.1)) };
+        let v = View { x0: x0 + margin_m, x1: x1 - margin_m, z0: z0 + margin_m, z1: z1 - margin_m };
+        if !(v.x0 < v.x1 && v.z0 < v.z1) {
+            return Err(Error::input("the camera sees too little of the glide plane for a whole glider"));
+        }
+        Ok(v)
+    }
+}
+
+/// A candidate setting as a trial there would turn out.
+#[derive(Debug, Clone)]
+pub struct Assessed {
+    pub controls: Controls,
+    pub feasibility: Feasibility,
+    /// Per simulated draw (currents and tracker noise; the first at the coefficients planned at,
+    /// the others at coefficients drawn from their uncertainty), the steady glides it gives
+    /// (descent, and the ascent where that settles too): the values and the segment stage's
+    /// standard errors on the simulated, noisy track. Empty where that draw did not settle.
+    pub glides: Vec<Vec<Measurement>>,
+    /// Depth range of the descent's steady segment in the first draw that has one (m).
+    pub steady_depth: Option<(f64, f64)>,
+    /// Times (s) of the in-view samples the trajectory method would fit, release to end (first draw).
+    pub seen_times: Vec<f64>,
+    /// The same trial without currents or noise, segmented the same way: what the draws scatter
+    /// about (the approach it still carries included).
+    pub ideal: Vec<Measurement>,
+}
+
+impl Assessed {
+    /// The fraction of the draws that settled in view.
+    pub fn settle_fraction(&self) -> f64 {
+        if self.glides.is_empty() {
+            return 0.0;
+        }
+        self.glides.iter().filter(|g| !g.is_empty()).count() as f64 / self.glides.len() as f64
+    }
+}
+
+/// Shortest stretch in view (s) for a trial to count for the trajectory method.
+pub const MIN_TRAJECTORY_S: f64 = 5.0;
+
+/// How a candidate is simulated: the tracker-like noise, the tank's currents (m/s, standard
+/// deviation per axis, as in a synth spec), how many draws of both, and how uncertain the
+/// coefficients are (a square root F of their covariance, F F^T = covariance, over all six;
+/// zeros where they are known or held).
+#[derive(Debug, Clone, Copy)]
+pub struct Simulation {
+    pub noise: RecordNoise,
+    pub flow_sigma_m_s: f64,
+    pub draws: usize,
+    pub spread: [[f64; 6]; 6],
+    /// Largest steady angle of attack (rad) a candidate may glide at: the quadratic drag and
+    /// linear lift and moment polars are not to be extrapolated towards the stall.
+    pub max_alpha_rad: f64,
+}
+
+impl Simulation {
+    /// The glider of draw `draw`: the first is `g` itself, the others have coefficients drawn
+    /// from their uncertainty (normal, with `spread`), so that a setting counts as usable only
+    /// where it settles for the coefficients the data still allow, not only for the estimate.
+    fn glider(&self, g: &Glider, draw: usize, rng: &mut ChaCha8Rng) -> Glider {
+        if draw <= 1 || self.spread.iter().flatten().all(|v| *v == 0.0) {
+            return *g;
+        }
+        let z: [f64; 6] = std::array::from_fn(|_| StandardNormal.sample(rng));
+        let mut a = g.wing.to_array();
+        for (i, row) in self.spread.iter().enumerate() {
+            a[i] += row.iter().zip(&z).map(|(f, z)| f * z).sum::<f64>();
+        }
+        Glider { wing: Wing::from_array(a), ..*g }
+    }
+}
+
+/// A square root of the covariance of an identification's fitted coefficients (the eigen
+/// decomposition, so that the correlations near -1 of the steady method's cl0/cm0 and
+/// cl_alpha/cm_alpha pairs are kept), for [`Simulation::spread`].
+pub fn spread_of(id: &Identification) -> [[f64; 6]; 6] {
+    let k = id.fitted.len();
+    let se: Vec<f64> = id.fitted.iter().map(|n| id.coefficients.iter().find(|c| &c.name == n).map_or(0.0, |c| c.se)).collect();
+    let cov = nalgebra::DMatrix::from_fn(k, k, |a, b| id.correlation.get(a).and_then(|r| r.get(b)).copied().unwrap_or(0.0) * se[a] * se[b]);
+    let eig = cov.symmetric_eigen();
+    let mut out = [[0.0; 6]; 6];
+    let index = |n: &str| COEFFICIENT_NAMES.iter().position(|c| *c == n);
+    for (a, na) in id.fitted.iter().enumerate() {
+        let Some(i) = index(na) else { continue };
+        // Column b of F is the b-th eigenvector scaled by the root of its eigenvalue.
+        for b in 0..k {
+            out[i][b] = eig.eigenvectors[(a, b)] * eig.eigenvalues[b].max(0.0).sqrt();
+        }
+    }
+    out
+}
+
+/// Simulates `sim.draws` trials at `c` in `tank` (currents and noise seeded by `seed`, so that
+/// a plan is the same every time), and one without either, and applies the segment stage to what
+/// the camera in `view` would record. The candidate is usable when the trial without them
+/// settles in view and most draws do too.
+pub fn assess(g: &Glider, wing: &str, c: Controls, tank: &TankSpec, view: Option<&View>, sim: &Simulation, seed: u64) -> Assessed {
+    let mut out = Assessed { controls: c, feasibility: Feasibility::NoGlide, glides: vec![], steady_depth: None, seen_times: vec![], ideal: vec![] };
+    let Some(steady) = solve_steady(g, c).preferred().copied() else {
+        return out;
+    };
+    if steady.alpha_rad.abs() > sim.max_alpha_rad {
+        out.feasibility = Feasibility::BeyondAlpha;
+        return out;
+    }
+    // A descent that meets the far wall before it turns is not a trial a lab runs (nor one `synth` makes).
+    if !tank.turns_inside(&steady) {
+        out.feasibility = Feasibility::LeavesTank;
+        return out;
+    }
+    let same = Alignment { offset_s: 0.0, drift_ppm: 0.0, depth_bias_m: 0.0, rms_m: sim.noise.log_depth_sigma_m, samples: 0 };
+    let opts = SegmentOptions { tank: Some((tank.length_m, tank.depth_m)), ..Default::default() };
+    let mut first_failure = None;
+    let quiet = RecordNoise { fps: sim.noise.fps, log_rate_hz: sim.noise.log_rate_hz, ..RecordNoise::none(sim.noise.fps) };
+    for draw in 0..=sim.draws.max(1) {
+        // Draw 0 is the ideal trial; the others carry currents and noise.
+        let ideal = draw == 0;
+        let mut rng = ChaCha8Rng::seed_from_u64(seed.wrapping_add(draw as u64));
+        let gd = sim.glider(g, draw, &mut rng);
+        if solve_steady(&gd, c).preferred().is_none_or(|s| !tank.turns_inside(s)) {
+            out.glides.push(Vec::new());
+            continue;
+        }
+        let run = simulate_trial(&gd, c, tank, if ideal { 0.0 } else { sim.flow_sigma_m_s }, &mut rng);
+        let (mut rows, log) = sampled(c, &run, if ideal { &quiet } else { &sim.noise }, &mut rng);
+        let full = rows.clone();
+        if let Some(v) = view {
+            for r in rows.iter_mut().filter(|r| !v.contains(r.x_m.unwrap_or(f64::NAN), r.z_m.unwrap_or(f64::NAN))) {
+                *r = TrackRow { frame: r.frame, t_s: r.t_s, quality: Quality::OutOfView, ..Default::default() };
+            }
+        }
+        if ideal {
+            out.seen_times = rows.iter().filter(|r| r.quality == Quality::Ok && run.phase_at(r.t_s) != Phase::Held).map(|r| r.t_s).collect();
+        }
+        let seen = segment(&rows, Some((&log, &same)), &opts);
+        let segment_rows: Vec<SegmentRow> = [&seen.descent, &seen.ascent].iter().map(|p| SegmentRow::new("candidate", wing, c.m0_kg, c.rp1_m, 1, p, Some(&same))).collect();
+        let glides = measurements_from_segments(std::path::Path::new("candidate"), &segment_rows, wing, PitchSource::Any).unwrap_or_default();
+        if ideal {
+            // A trial that meets the floor or a wall on the way down, or does not settle even
+            // without currents or noise, is not run again.
+            if left_tank_descending(&run) {
+                out.feasibility = Feasibility::LeavesTank;
+                return out;
+            }
+            if glides.is_empty() {
+                out.feasibility = why_not(seen_free(&full, &log, &same, &opts, view), &run);
+                return out;
+            }
+            out.ideal = glides;
+            continue;
+        }
+        if out.steady_depth.is_none() {
+            out.steady_depth = seen.descent.steady.as_ref().map(|s| (s.depth_from_m, s.depth_to_m));
+        }
+        if glides.is_empty() && first_failure.is_none() {
+            first_failure = Some(why_not(seen_free(&full, &log, &same, &opts, view), &run));
+        }
+        out.glides.push(glides);
+    }
+    out.feasibility = if out.settle_fraction() > 0.5 { Feasibility::Usable } else { first_failure.unwrap_or(Feasibility::RunsOutOfDepth) };
+    out
+}
+
+/// Whether the whole track, the camera's view aside, settles (only asked where a view hid part of it).
+fn seen_free(full: &[TrackRow], log: &OnboardLog, same: &Alignment, opts: &SegmentOptions, view: Option<&View>) -> bool {
+    view.is_some() && {
+        let free = segment(full, Some((log, same)), opts);
+        free.descent.steady.is_some() || free.ascent.steady.is_some()
+    }
+}
+
+/// Why a trial gave no steady glide: it settled where the camera does not see it, met the floor
+/// or a wall, or the tank was too shallow for it to settle.
+fn why_not(settled_unseen: bool, run: &TrialRun) -> Feasibility {
+    if settled_unseen {
+        Feasibility::LeavesView
+    } else if left_tank_descending(run) {
+        Feasibility::LeavesTank
+    } else {
+        Feasibility::RunsOutOfDepth
+    }
+}
+
+/// Whether the trial ended at the floor or a wall before it turned.
+fn left_tank_descending(run: &TrialRun) -> bool {
+    run.end_reason != "surface" && run.end_reason != "time limit" && run.phase.last() == Some(&Phase::Descent)
+}
+
+/// The trajectory method's feasibility of an assessed candidate: a stable glide seen for at
+/// least [`MIN_TRAJECTORY_S`] after release, whether or not it settles.
+pub fn trajectory_feasibility(a: &Assessed, fps: f64) -> Feasibility {
+    match a.feasibility {
+        Feasibility::NoGlide => Feasibility::NoGlide,
+        _ if a.seen_times.len() as f64 >= MIN_TRAJECTORY_S * fps => Feasibility::Usable,
+        _ => Feasibility::LeavesView,
+    }
+}

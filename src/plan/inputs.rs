@@ -1,0 +1,262 @@
+//! Where `glidelab plan` takes its inputs from: [`PlanFiles`], the command line's files and values
+//! (a synth spec, a campaign and its batch output, or the tank and view given outright), turned
+//! into a [`PlanRequest`] by [`PlanFiles::request`], each missing piece with its documented default.
+
+use std::path::{Path, PathBuf};
+
+use super::candidates::{spread_of, Simulation};
+use super::{default_simulation, Criterion, DEFAULT_FLOW_M_S, Existing, PlanMethod, PlanRequest, View};
+use crate::artifact::{Alignment, Identification, OutputDir, Phase, Quality, SegmentRow, TrackRow};
+use crate::onboard::OnboardLog;
+use crate::camera::PlaneCamera;
+use crate::campaign::Campaign;
+use crate::error::{Error, Result};
+use crate::identify::{measurements_from_segments, PitchSource};
+use crate::model::{Controls, GliderFile, COEFFICIENT_NAMES};
+use crate::synth::spec::{load_campaign, Campaign as SynthCampaign, TankSpec};
+
+/// Release point's distance from the near wall when neither the spec nor the command line gives it (m).
+pub const DEFAULT_RELEASE_X_M: f64 = 0.4;
+/// How far above the floor the glider turns when neither the spec nor the command line says (m).
+pub const DEFAULT_TURN_CLEARANCE_M: f64 = 0.5;
+
+#[derive(Debug, Clone)]
+pub struct PlanFiles {
+    pub glider: PathBuf,
+    pub wing: String,
+    /// An identification report to plan at; else the batch output's, else the glider file's.
+    pub identified: Option<PathBuf>,
+    /// Plan at the glider file's coefficients even where an identification exists.
+    pub prior: bool,
+    pub spec: Option<PathBuf>,
+    pub campaign: Option<PathBuf>,
+    /// The batch output folder of `campaign` (camera.yaml, segments.csv, identified/).
+    pub tracks: Option<PathBuf>,
+    pub tank_length_m: Option<f64>,
+    pub tank_depth_m: Option<f64>,
+    pub release_x_m: Option<f64>,
+    pub turn_depth_m: Option<f64>,
+    pub camera_view: Option<String>,
+    pub camera: Option<PathBuf>,
+    pub existing: Option<PathBuf>,
+    pub m0s: Vec<f64>,
+    pub rp1s: Vec<f64>,
+    pub trials: usize,
+    pub criterion: Criterion,
+    pub method: PlanMethod,
+    pub fit: Vec<usize>,
+    /// Largest steady angle of attack of a planned glide (rad).
+    pub max_alpha_rad: f64,
+}
+
+impl PlanFiles {
+    /// The request, and the synth spec it was read from (for `--spec-out`).
+    pub fn request(&self) -> Result<(PlanRequest, Option<SynthCampaign>)> {
+        let file = GliderFile::load(&self.glider)?;
+        let base = file.glider(&self.wing)?;
+        let spec = self.spec.as_deref().map(load_campaign).transpose()?;
+        let campaign = self.campaign.as_deref().map(Campaign::load).transpose()?;
+        if let Some(c) = &campaign {
+            c.check_wing(&self.wing)?;
+        }
+        let out = self.tracks.as_ref().map(OutputDir::new);
+
+        // The tank: the command line, else the spec's, else the campaign's [tank].
+        let spec_tank = spec.as_ref().map(|s| s.spec.tank);
+        let campaign_tank = campaign.as_ref().and_then(|c| c.file.tank);
+        let length = self.tank_length_m.or(spec_tank.map(|t| t.length_m)).or(campaign_tank.map(|t| t.length_m));
+        let depth = self.tank_depth_m.or(spec_tank.map(|t| t.depth_m)).or(campaign_tank.map(|t| t.depth_m));
+        let (Some(length_m), Some(depth_m)) = (length, depth) else {
+            return Err(Error::input("the tank is unknown: give --tank-length and --tank-depth, a synth spec (--spec), or a campaign whose campaign.toml has a [tank] section"));
+        };
+        let tank = TankSpec {
+            length_m,
+            depth_m,
+            release_x_m: self.release_x_m.or(spec_tank.map(|t| t.release_x_m)).unwrap_or(DEFAULT_RELEASE_X_M),
+            programmed_depth_m: self.turn_depth_m.or(spec_tank.map(|t| t.programmed_depth_m)).unwrap_or(depth_m - DEFAULT_TURN_CLEARANCE_M),
+        };
+
+        // The view: given, else from a camera file, the spec's camera, or the batch output's camera.yaml.
+        let margin = 0.5 * base.body.length_m;
+        let camera_file = self.camera.clone().or(out.as_ref().map(OutputDir::camera).filter(|p| p.exists()));
+        let view = match (&self.camera_view, &camera_file, &spec) {
+            (Some(text), _, _) => Some(View::parse(text)?),
+            (None, Some(path), _) => Some(View::from_camera(&PlaneCamera::read(path)?, margin).map_err(|e| e.in_file(path))?),
+            (None, None, Some(s)) => Some(View::from_camera(&PlaneCamera { intrinsics: s.spec.intrinsics(), pose: s.spec.plane_pose() }, margin).map_err(|e| e.in_file(&s.spec_path))?),
+            _ => None,
+        };
+
+        // What was run already: segments.csv's rows of this wing set.
+        let segments = self.existing.clone().or(out.as_ref().map(OutputDir::segments).filter(|p| p.exists()));
+        let existing = match &segments {
+            Some(path) => existing_of(path, &crate::table::read_rows(path)?, &self.wing)?,
+            None => Existing::default(),
+        };
+
+        // The coefficients to plan at, and the trajectory method's interval widening.
+        let steady_report = out.as_ref().map(|o| o.identification(&self.wing)).filter(|p| p.exists());
+        let trajectory_report = out.as_ref().map(|o| o.trajectory_identification(&self.wing)).filter(|p| p.exists());
+        let chosen = match (self.prior, &self.identified, self.method) {
+            (true, _, _) => None,
+            (false, Some(p), _) => Some(p.clone()),
+            (false, None, PlanMethod::Steady) => steady_report.clone(),
+            (false, None, PlanMethod::Trajectory) => trajectory_report.clone().or(steady_report.clone()),
+        };
+        let mut glider = base;
+        let mut model = format!("the glider file's ({})", self.glider.display());
+        let mut crb_ratio = None;
+        let mut scatter = None;
+        let mut simulation = default_simulation(spec.as_ref().map_or(30.0, |s| s.spec.camera.fps), spec.as_ref().map_or(DEFAULT_FLOW_M_S, |s| s.spec.noise.flow_sigma_m_s));
+        simulation.max_alpha_rad = self.max_alpha_rad;
+        if let Some(path) = &chosen {
+            let id: Identification = crate::files::read_json(path)?;
+            if id.wing != self.wing {
+                return Err(Error::file(path, format!("this identification is of wing set '{}', not '{}'", id.wing, self.wing)));
+            }
+            scatter = id.extra_scatter;
+            simulation.spread = spread_of(&id);
+            glider.wing = id.wing_set();
+            model = format!("identified ({})", path.display());
+            crb_ratio = crb_ratios(&id, &self.fit);
+        }
+        if self.method == PlanMethod::Trajectory && crb_ratio.is_none() {
+            if let Some(path) = &trajectory_report {
+                crb_ratio = crb_ratios(&crate::files::read_json(path)?, &self.fit);
+            }
+        }
+        let req = PlanRequest {
+            glider,
+            model,
+            wing: self.wing.clone(),
+            fit: self.fit.clone(),
+            tank,
+            view,
+            m0s: self.m0s.clone(),
+            rp1s: self.rp1s.clone(),
+            trials: self.trials,
+            criterion: self.criterion,
+            method: self.method,
+            existing,
+            simulation,
+            scatter,
+            crb_ratio,
+        };
+        Ok((req, spec))
+    }
+}
+
+/// Trials `glidelab run` plans for each wing set.
+pub const RUN_PLAN_TRIALS: usize = 10;
+/// Candidates per control in the plan of `glidelab run` (20 x 20 settings).
+pub const RUN_PLAN_GRID: usize = 20;
+
+/// One trial as the run's plan reads it: its track, and its log with the log's alignment.
+pub type TrialView<'t> = (&'t [TrackRow], Option<(&'t OnboardLog, &'t Alignment)>);
+
+/// The plan `glidelab run` makes for wing set `wing` of campaign `c`: the tank of campaign.toml's
+/// [tank], the release point and the turn depth the trials show (medians over the trials: the
+/// first tracked x, and the depth where the log's pump first runs, in the video's depth; without
+/// logs 0.5 m above the floor), the calibrated camera's view, the batch's segments and the steady
+/// identification `id` (or the glider file's coefficients where there is none), over settings
+/// from half the smallest to 1.5 times the largest m0 and r_p1 run so far, [`RUN_PLAN_TRIALS`] trials.
+pub fn campaign_request<'t>(
+    c: &Campaign,
+    out: &OutputDir,
+    wing: &str,
+    id: Option<&Identification>,
+    segments: &[SegmentRow],
+    trials: impl Iterator<Item = TrialView<'t>>,
+) -> Result<PlanRequest> {
+    let file = GliderFile::load(&c.glider_path())?;
+    let mut glider = file.glider(wing)?;
+    let tank = c.file.tank.ok_or_else(|| Error::input("campaign.toml has no [tank] section (length_m, depth_m), so the tank the trials must fit is unknown"))?;
+    let (mut xs, mut zs) = (Vec::new(), Vec::new());
+    for (rows, log) in trials {
+        if let Some(x) = rows.iter().filter(|r| r.quality == Quality::Ok).find_map(|r| r.x_m) {
+            xs.push(x);
+        }
+        if let Some((log, al)) = log {
+            let first = log.samples.iter().find_map(|s| s.pump);
+            let turn = log.samples.iter().find(|s| s.pump.is_some() && s.pump != first).and_then(|s| s.depth_m);
+            zs.extend(turn.map(|d| d - al.depth_bias_m));
+        }
+    }
+    let median = |mut v: Vec<f64>| -> Option<f64> {
+        v.sort_by(f64::total_cmp);
+        (!v.is_empty()).then(|| v[v.len() / 2])
+    };
+    let tank = TankSpec {
+        length_m: tank.length_m,
+        depth_m: tank.depth_m,
+        release_x_m: median(xs).unwrap_or(DEFAULT_RELEASE_X_M),
+        programmed_depth_m: median(zs).unwrap_or(tank.depth_m - DEFAULT_TURN_CLEARANCE_M).min(tank.depth_m - 0.05),
+    };
+    let view = View::from_camera(&PlaneCamera::read(&out.camera())?, 0.5 * glider.body.length_m).map_err(|e| e.in_file(&out.camera()))?;
+    let existing = existing_of(&out.segments(), segments, wing)?;
+    if existing.settings.is_empty() {
+        return Err(Error::input(format!("wing {wing}: no trial was run, so there are no ranges to plan over")));
+    }
+    let range = |v: Vec<f64>| -> Vec<f64> {
+        let lo = v.iter().copied().fold(f64::INFINITY, f64::min);
+        let hi = v.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+        let (a, b) = if lo > 0.0 { (0.5 * lo, 1.5 * hi) } else { (lo - 0.5 * (hi - lo).max(1e-3), hi + 0.5 * (hi - lo).max(1e-3)) };
+        (0..RUN_PLAN_GRID).map(|i| a + (b - a) * i as f64 / (RUN_PLAN_GRID - 1) as f64).collect()
+    };
+    let m0s = range(existing.settings.iter().map(|s| s.m0_kg).collect());
+    let rp1s = range(existing.settings.iter().map(|s| s.rp1_m).collect());
+    let mut model = format!("the glider file's ({})", c.glider_path().display());
+    if let Some(id) = id {
+        glider.wing = id.wing_set();
+        model = "identified by the steady method".into();
+    }
+    Ok(PlanRequest {
+        glider,
+        model,
+        wing: wing.into(),
+        fit: (0..6).collect(),
+        tank,
+        view: Some(view),
+        m0s,
+        rp1s,
+        trials: RUN_PLAN_TRIALS,
+        criterion: Criterion::A,
+        method: PlanMethod::Steady,
+        existing,
+        simulation: Simulation { spread: id.map_or([[0.0; 6]; 6], spread_of), ..default_simulation(c.file.fps.unwrap_or(30.0), DEFAULT_FLOW_M_S) },
+        scatter: id.and_then(|i| i.extra_scatter),
+        crb_ratio: None,
+    })
+}
+
+/// A trajectory identification's standard errors over its Cramer-Rao bound for the coefficients
+/// `fit`; None for a steady identification or where one is missing.
+fn crb_ratios(id: &Identification, fit: &[usize]) -> Option<Vec<f64>> {
+    let t = id.trajectory.as_ref()?;
+    fit.iter()
+        .map(|&i| {
+            let name = COEFFICIENT_NAMES[i];
+            let se = id.coefficients.iter().find(|c| c.name == name && c.fitted)?.se;
+            let crb = t.crb_names.iter().position(|n| n == name).map(|k| t.crb_se[k])?;
+            (crb > 0.0 && se > 0.0).then(|| se / crb)
+        })
+        .collect()
+}
+
+/// What segments.csv's rows `rows` (read from `path`) say was run of wing set `wing`: its steady
+/// glides and each trial's descent controls.
+fn existing_of(path: &Path, rows: &[SegmentRow], wing: &str) -> Result<Existing> {
+    let mut existing = Existing { glides: measurements_from_segments(path, rows, wing, PitchSource::Any)?, settings: Vec::new() };
+    let mut seen: Vec<&str> = Vec::new();
+    for r in rows.iter().filter(|r| r.wing == wing && r.phase == Phase::Descent) {
+        if !seen.contains(&r.trial_id.as_str()) {
+            seen.push(&r.trial_id);
+            existing.settings.push(Controls { m0_kg: r.m0_kg, rp1_m: r.rp1_m });
+        }
+    }
+    Ok(existing)
+}
+
+/// The path of a plan's JSON beside its CSV `-o` path.
+pub fn json_beside(csv: &Path) -> PathBuf {
+    csv.with_extension("json")
+}

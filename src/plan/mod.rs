@@ -1,0 +1,506 @@
+//! Planning the next trials: `glidelab plan`, and the plan of each wing set in `glidelab run`'s report.
+//!
+//! Tank time is what a glider lab runs short of, so the trials to run next should be those that
+//! shrink the coefficients' uncertainty most. Over a grid of candidate (m0, r_p1) settings:
+//! 1. **Feasibility** ([`candidates`]): each candidate's trial is simulated in the given tank
+//!    from release, sampled as the tracker and the log would record it, cut to the camera's view,
+//!    and segmented by the segment stage, the test `batch` applies: once without currents or
+//!    noise, then three times with them, the first at the coefficients planned at and the others
+//!    at coefficients drawn from their uncertainty (the identification's covariance). For the
+//!    steady method a candidate is usable when the first settles into a steady segment in view
+//!    and most of the others do too, and it counts with the fraction that does; for the
+//!    trajectory method when the glider is seen for at least 5 s (settled or not).
+//! 2. **Information** ([`information`]): the Fisher information of the fitted coefficients each
+//!    trial adds, at the current coefficients (identified, or the glider file's): for the steady
+//!    method from the steady solver's Jacobian, the standard errors those of the simulated segment
+//!    widened by a scatter, the larger of what the steady method estimates from the existing
+//!    segments and what the simulated currents add ([`current_scatter`]); for the trajectory method from the simulation's
+//!    sensitivities with white noise, its standard errors multiplied by the ratio of the
+//!    identified intervals to the Cramer-Rao bound (from the trajectory identification, or 15).
+//!    The steady method's standard errors are those `identify` is expected to report: its
+//!    jackknife bounds them from below ([`information::jackknife_floor`]).
+//! 3. **Design** ([`optimal`]): the N trials (repeats allowed) that maximise the D, A or E
+//!    criterion of the existing information plus theirs, by a greedy choice and Fedorov exchange.
+//! 4. **Report**: the settings in the order to run them, the standard error of every coefficient
+//!    before and after (and after a random plan of the same size, the median of 20), the predicted
+//!    correlations, and in words what the plan fixes.
+//!
+//! Principal types: [`PlanFiles`] (the command line's inputs) make a [`PlanRequest`] (with [`View`], [`Existing`], [`Criterion`],
+//! [`PlanMethod`]); the artifact [`Plan`] out, by [`plan`]; [`write_plan`] writes it and its
+//! trials, [`spec_with_plan`] appends them to a synth spec, [`figure::plan_figure`] draws the
+//! feasible region.
+
+pub mod candidates;
+pub mod figure;
+pub mod information;
+pub mod inputs;
+pub mod optimal;
+
+use std::path::Path;
+
+use nalgebra::DMatrix;
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use rayon::prelude::*;
+
+pub use candidates::View;
+pub use inputs::PlanFiles;
+pub use optimal::Criterion;
+
+use crate::artifact::{CandidateRow, Feasibility, Plan, PlannedTrial, SePrediction};
+use crate::error::{Error, Result};
+use crate::identify::{residual_scatter, Measurement};
+use crate::model::{solve_steady, Controls, Glider, COEFFICIENT_NAMES};
+use crate::synth::records::RecordNoise;
+use crate::synth::spec::{Campaign as SynthCampaign, CampaignSpec, TankSpec, TrialSpec};
+use candidates::{assess, trajectory_feasibility, Assessed, Simulation};
+use information::{jackknife_floor, steady_information, trajectory_information};
+use optimal::{coefficient_scales, exchange, scale_information, Design};
+
+/// Which identification the plan serves.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, clap::ValueEnum)]
+pub enum PlanMethod {
+    /// Steady segments: only trials that settle in view count.
+    #[default]
+    Steady,
+    /// Whole trajectories: every trial seen long enough counts, settled or not.
+    Trajectory,
+}
+
+/// Interval width over the Cramer-Rao bound assumed for the trajectory method without a
+/// trajectory identification to take it from (8 to 23 on the demo, see the README).
+pub const DEFAULT_CRB_RATIO: f64 = 15.0;
+
+/// Largest steady angle of attack a candidate may glide at by default (deg): small gliders'
+/// wings are identified at a few degrees, and the polars do not hold towards the stall.
+pub const DEFAULT_MAX_ALPHA_DEG: f64 = 10.0;
+
+/// Draws of currents and tracker noise each candidate is simulated with.
+pub const DRAWS: usize = 3;
+/// The tank's currents where the spec does not give them (m/s per axis): the demo's.
+pub const DEFAULT_FLOW_M_S: f64 = 0.0005;
+
+/// How candidates are simulated by default: the tracker's noise on the demo (1 mm in position,
+/// 0.05 deg in pitch, at `fps`), the synthetic logs', currents of `flow_sigma_m_s`, [`DRAWS`]
+/// draws, the coefficients taken as known (set `spread` from an identification with
+/// [`candidates::spread_of`]).
+pub fn default_simulation(fps: f64, flow_sigma_m_s: f64) -> Simulation {
+    let noise = RecordNoise { fps, position_sigma_m: 0.001, pitch_sigma_deg: 0.05, log_rate_hz: 10.0, log_depth_sigma_m: 0.003, log_pitch_sigma_deg: 0.3, exact_controls: false };
+    Simulation { noise, flow_sigma_m_s, draws: DRAWS, spread: [[0.0; 6]; 6], max_alpha_rad: DEFAULT_MAX_ALPHA_DEG.to_radians() }
+}
+
+/// What has been run already.
+#[derive(Debug, Clone, Default)]
+pub struct Existing {
+    /// Its steady glides (segments.csv's steady rows of the wing set).
+    pub glides: Vec<Measurement>,
+    /// Its trials' settings (descent controls), steady or not.
+    pub settings: Vec<Controls>,
+}
+
+pub struct PlanRequest {
+    /// The glider at the coefficients the plan is computed at.
+    pub glider: Glider,
+    /// Where those coefficients came from, in words.
+    pub model: String,
+    pub wing: String,
+    pub fit: Vec<usize>,
+    pub tank: TankSpec,
+    pub view: Option<View>,
+    pub m0s: Vec<f64>,
+    pub rp1s: Vec<f64>,
+    pub trials: usize,
+    pub criterion: Criterion,
+    pub method: PlanMethod,
+    pub existing: Existing,
+    /// How candidates are simulated.
+    pub simulation: Simulation,
+    /// The scatter to widen the standard errors with (the steady identification's
+    /// `extra_scatter`); None: estimated from the existing segments' residuals.
+    pub scatter: Option<[f64; 3]>,
+    /// Trajectory method: interval width over the Cramer-Rao bound per fitted coefficient.
+    pub crb_ratio: Option<Vec<f64>>,
+}
+
+/// The most trials one plan may hold.
+pub const MAX_TRIALS: usize = 1000;
+/// Random plans the plan is compared with.
+pub const RANDOM_PLANS: u64 = 20;
+
+fn check(req: &PlanRequest) -> Result<()> {
+    let t = &req.tank;
+    if !(t.length_m > 0.0 && t.depth_m > 0.0) {
+        return Err(Error::input(format!("the tank must have a positive length and depth (got {} m by {} m)", t.length_m, t.depth_m)));
+    }
+    if !(t.release_x_m > 0.0 && t.release_x_m < t.length_m) {
+        return Err(Error::input(format!("the release point x = {} m is not inside the {} m tank", t.release_x_m, t.length_m)));
+    }
+    if !(t.programmed_depth_m > 0.0 && t.programmed_depth_m < t.depth_m) {
+        return Err(Error::input(format!("the programmed turn depth {} m must lie between the surface and the {} m floor", t.programmed_depth_m, t.depth_m)));
+    }
+    if req.trials == 0 || req.trials > MAX_TRIALS {
+        return Err(Error::input(format!("--trials {}: plan between 1 and {MAX_TRIALS} trials", req.trials)));
+    }
+    if req.m0s.iter().any(|m| *m <= 0.0) {
+        return Err(Error::input("--m0: a descent needs positive net buoyancy (m0 > 0); the ascent reverses it"));
+    }
+    if req.fit.is_empty() {
+        return Err(Error::input("--fit: name at least one coefficient"));
+    }
+    Ok(())
+}
+
+/// A seed per candidate, so that a plan is the same every time.
+fn candidate_seed(i: usize) -> u64 {
+    0x9E37_79B9_7F4A_7C15u64.wrapping_mul(i as u64 + 1)
+}
+
+/// The covariance of an information matrix, with the trajectory method's widening; None where
+/// it is singular (relative to the coefficients' scales).
+fn covariance(info: &DMatrix<f64>, scales: &[f64], widen: &[f64]) -> Option<DMatrix<f64>> {
+    let s = scale_information(info, scales);
+    let eig = s.clone().symmetric_eigen().eigenvalues;
+    if !(eig.min() > 1e-12 * eig.max().max(f64::MIN_POSITIVE)) {
+        return None;
+    }
+    let inv = s.try_inverse()?;
+    Some(DMatrix::from_fn(info.nrows(), info.ncols(), |a, b| inv[(a, b)] * scales[a] * scales[b] * widen[a] * widen[b]))
+}
+
+fn standard_errors(cov: &DMatrix<f64>) -> Vec<f64> {
+    (0..cov.nrows()).map(|k| cov[(k, k)].sqrt()).collect()
+}
+
+/// Per channel (speed m/s, glide angle deg, pitch deg), the scatter the currents and the noise
+/// add to the candidates' steady glides beyond their segments' standard errors: each draw's glide
+/// against the same trial's without currents or noise, by moments (mean squared difference less
+/// mean squared standard error), pooled over the candidates.
+pub fn current_scatter<'a>(candidates: impl Iterator<Item = &'a Assessed>) -> [f64; 3] {
+    let mut sums = [(0.0, 0.0, 0usize); 3];
+    for a in candidates {
+        // The first draw only: the others have other coefficients than the ideal trial.
+        for m in a.glides.iter().take(1).flatten() {
+            let Some(ideal) = a.ideal.iter().find(|i| i.controls == m.controls) else { continue };
+            let pairs = [
+                Some((m.speed_m_s - ideal.speed_m_s, m.speed_se_m_s)),
+                Some((m.glide_angle_deg - ideal.glide_angle_deg, m.glide_angle_se_deg)),
+                m.pitch.zip(ideal.pitch).map(|((v, se), (vi, _))| (v - vi, se)),
+            ];
+            for (acc, p) in sums.iter_mut().zip(pairs) {
+                if let Some((r, se)) = p {
+                    acc.0 += r * r;
+                    acc.1 += se * se;
+                    acc.2 += 1;
+                }
+            }
+        }
+    }
+    sums.map(|(r2, se2, n)| if n == 0 { 0.0 } else { ((r2 - se2) / n as f64).max(0.0).sqrt() })
+}
+
+/// Plans the next `req.trials` trials.
+pub fn plan(req: &PlanRequest) -> Result<Plan> {
+    check(req)?;
+    let g = &req.glider;
+    let fit = &req.fit;
+    let k = fit.len();
+    let values = g.wing.to_array();
+    let grid: Vec<Controls> = req.m0s.iter().flat_map(|&m0| req.rp1s.iter().map(move |&rp1| Controls { m0_kg: m0, rp1_m: rp1 })).collect();
+    let mut assessed: Vec<Assessed> =
+        grid.par_iter().enumerate().map(|(i, &c)| assess(g, &req.wing, c, &req.tank, req.view.as_ref(), &req.simulation, candidate_seed(i))).collect();
+    if req.method == PlanMethod::Trajectory {
+        for a in &mut assessed {
+            a.feasibility = trajectory_feasibility(a, req.simulation.noise.fps);
+        }
+    }
+    let ranges = format!(
+        "m0 {:.1} to {:.1} g, r_p1 {:.2} to {:.2} mm",
+        1e3 * req.m0s.iter().cloned().fold(f64::INFINITY, f64::min),
+        1e3 * req.m0s.iter().cloned().fold(f64::NEG_INFINITY, f64::max),
+        1e3 * req.rp1s.iter().cloned().fold(f64::INFINITY, f64::min),
+        1e3 * req.rp1s.iter().cloned().fold(f64::NEG_INFINITY, f64::max)
+    );
+    let count = |f: Feasibility| assessed.iter().filter(|a| a.feasibility == f).count();
+    if count(Feasibility::NoGlide) == assessed.len() {
+        return Err(Error::input(format!(
+            "wing {}: no setting of the grid ({ranges}) has a stable steady glide in the model: widen or move the ranges (`glidelab scan` shows where glides exist)",
+            req.wing
+        )));
+    }
+    let usable: Vec<usize> = (0..assessed.len()).filter(|&i| assessed[i].feasibility == Feasibility::Usable).collect();
+    if usable.is_empty() {
+        let why: Vec<String> = Feasibility::ALL[1..].iter().filter(|f| count(**f) > 0).map(|f| format!("{} {}", count(*f), f.describe())).collect();
+        return Err(Error::input(format!(
+            "wing {}: no setting of the grid ({ranges}) gives a usable {} trial in this tank ({} m long, {} m deep, turn at {} m): of {} settings, {}",
+            req.wing,
+            if req.method == PlanMethod::Steady { "steady" } else { "trajectory" },
+            req.tank.length_m,
+            req.tank.depth_m,
+            req.tank.programmed_depth_m,
+            assessed.len(),
+            why.join(", ")
+        )));
+    }
+
+    // The noise a new steady glide carries beyond its segment's standard errors: the larger of
+    // what the existing segments show and what the simulated currents give.
+    let simulated = current_scatter(usable.iter().map(|&i| &assessed[i]));
+    let (found, found_note) = match (req.scatter, req.existing.glides.len()) {
+        (Some(s), _) => (s, "the steady identification's estimate from the existing segments"),
+        (None, n) if n > k => (residual_scatter(g, fit, &req.existing.glides), "the estimate from the existing segments' residuals"),
+        _ => ([0.0; 3], "too few existing segments to estimate it from"),
+    };
+    let scatter: [f64; 3] = std::array::from_fn(|c| found[c].max(simulated[c]));
+    let noise_note = format!(
+        "the larger per channel of {found_note} ({:.2} mm/s, {:.3} deg, {:.3} deg) and of what the simulated currents add ({:.2} mm/s, {:.3} deg, {:.3} deg)",
+        1e3 * found[0],
+        found[1],
+        found[2],
+        1e3 * simulated[0],
+        simulated[1],
+        simulated[2]
+    );
+    let noise = match req.method {
+        PlanMethod::Steady => format!(
+            "each new steady glide: the standard errors of its segment in {} simulated trials (currents {:.1} mm/s, tracker noise {:.1} mm and {:.2} deg at {} frames/s; a setting is usable when most settle, and counts with the fraction that does) widened by a scatter of {:.2} mm/s in speed, {:.3} deg in glide angle and {:.3} deg in pitch, {noise_note}",
+            req.simulation.draws,
+            1e3 * req.simulation.flow_sigma_m_s,
+            1e3 * req.simulation.noise.position_sigma_m,
+            req.simulation.noise.pitch_sigma_deg,
+            req.simulation.noise.fps,
+            1e3 * scatter[0],
+            scatter[1],
+            scatter[2]
+        ),
+        PlanMethod::Trajectory => format!(
+            "white noise of {:.1} mm in position and {:.2} deg in pitch every {} s of the glide in view, the standard errors widened by the identified intervals' ratio to the Cramer-Rao bound ({})",
+            1e3 * req.simulation.noise.position_sigma_m,
+            req.simulation.noise.pitch_sigma_deg,
+            information::TRAJECTORY_SAMPLE_S,
+            match &req.crb_ratio {
+                Some(r) => format!("{} from the trajectory identification", r.iter().map(|x| format!("{x:.1}")).collect::<Vec<_>>().join(", ")),
+                None => format!("{DEFAULT_CRB_RATIO}, the default"),
+            }
+        ),
+    };
+    let widen: Vec<f64> = match req.method {
+        PlanMethod::Steady => vec![1.0; k],
+        PlanMethod::Trajectory => req.crb_ratio.clone().filter(|r| r.len() == k).unwrap_or(vec![DEFAULT_CRB_RATIO; k]),
+    };
+
+    // Information in hand, and per usable candidate.
+    let info_of = |a: &Assessed| -> Option<DMatrix<f64>> {
+        match req.method {
+            // The expected information: the draws that did not settle give none.
+            PlanMethod::Steady => {
+                let per: Option<Vec<DMatrix<f64>>> = a.glides.iter().map(|gl| steady_information(g, fit, gl, &scatter)).collect();
+                per.map(|m| m.iter().fold(DMatrix::zeros(k, k), |s, x| s + x) / m.len().max(1) as f64)
+            }
+            PlanMethod::Trajectory => Some(trajectory_information(g, fit, a.controls, &req.tank, &a.seen_times, &req.simulation.noise)),
+        }
+    };
+    let base = match req.method {
+        PlanMethod::Steady => steady_information(g, fit, &req.existing.glides, &scatter).ok_or_else(|| {
+            Error::input(format!("wing {}: the steady solver finds no glide at some existing setting for the coefficients planned with ({})", req.wing, req.model))
+        })?,
+        PlanMethod::Trajectory => req
+            .existing
+            .settings
+            .par_iter()
+            .enumerate()
+            .map(|(i, &c)| {
+                let a = assess(g, &req.wing, c, &req.tank, req.view.as_ref(), &req.simulation, candidate_seed(usize::MAX / 2 + i));
+                trajectory_information(g, fit, c, &req.tank, &a.seen_times, &req.simulation.noise)
+            })
+            .reduce(|| DMatrix::zeros(k, k), |a, b| a + b),
+    };
+    let infos: Vec<Option<DMatrix<f64>>> = usable.par_iter().map(|&i| info_of(&assessed[i])).collect();
+    let (pool, infos): (Vec<usize>, Vec<DMatrix<f64>>) = usable.iter().zip(infos).filter_map(|(&i, m)| Some((i, m?))).unzip();
+    let scales = coefficient_scales(fit, &values);
+    let design = Design::new(req.criterion, scale_information(&base, &scales), infos.iter().map(|m| scale_information(m, &scales)).collect());
+    let chosen = exchange(&design, req.trials);
+
+    let sum = |idx: &[usize]| -> DMatrix<f64> { idx.iter().fold(base.clone(), |m, &c| m + &infos[c]) };
+    // The steady method's errors are bounded from below by its jackknife over the trials.
+    let existing_trials = req.existing.glides.iter().map(|m| m.id.rsplit_once('/').map_or(m.id.as_str(), |(t, _)| t)).collect::<std::collections::BTreeSet<_>>().len();
+    let floor = |trials: usize| if req.method == PlanMethod::Steady { jackknife_floor(trials) } else { 1.0 };
+    let se_of = |c: &DMatrix<f64>, trials: usize| -> Vec<f64> { standard_errors(c).into_iter().map(|s| s * floor(trials)).collect() };
+    let cov_before = covariance(&base, &scales, &widen);
+    let se_before = cov_before.as_ref().map(|c| se_of(c, existing_trials));
+    let cov_after = covariance(&sum(&chosen), &scales, &widen)
+        .ok_or_else(|| Error::input(format!("wing {}: even with the planned trials the coefficients {ranges} cannot all be determined: fit fewer (--fit)", req.wing)))?;
+    let se_after = se_of(&cov_after, existing_trials + req.trials);
+    // Random plans of the same size from the usable settings.
+    let mut random: Vec<Vec<f64>> = vec![Vec::new(); k];
+    for seed in 0..RANDOM_PLANS {
+        let mut rng = ChaCha8Rng::seed_from_u64(seed);
+        let pick: Vec<usize> = (0..req.trials).map(|_| rng.gen_range(0..infos.len())).collect();
+        let se = covariance(&sum(&pick), &scales, &widen).map(|c| se_of(&c, existing_trials + req.trials)).unwrap_or(vec![f64::INFINITY; k]);
+        for (r, s) in random.iter_mut().zip(se) {
+            r.push(s);
+        }
+    }
+    let median = |v: &mut Vec<f64>| {
+        v.sort_by(f64::total_cmp);
+        0.5 * (v[(v.len() - 1) / 2] + v[v.len() / 2])
+    };
+    let coefficients: Vec<SePrediction> = fit
+        .iter()
+        .enumerate()
+        .map(|(j, &i)| SePrediction {
+            name: COEFFICIENT_NAMES[i].into(),
+            value: values[i],
+            se_before: se_before.as_ref().map(|s| s[j]),
+            se_after: se_after[j],
+            se_random_median: median(&mut random[j]),
+        })
+        .collect();
+    let corr = |c: &DMatrix<f64>| DMatrix::from_fn(k, k, |a, b| c[(a, b)] / (c[(a, a)] * c[(b, b)]).sqrt());
+    let corr_after = corr(&cov_after);
+    let notes = plain_words(&coefficients, fit, cov_before.as_ref().map(corr).as_ref(), &corr_after);
+
+    let trials: Vec<PlannedTrial> = chosen
+        .iter()
+        .enumerate()
+        .map(|(n, &c)| {
+            let a = &assessed[pool[c]];
+            let s = solve_steady(g, a.controls).preferred().copied();
+            let so_far = covariance(&sum(&chosen[..=n]), &scales, &widen).map(|c| se_of(&c, existing_trials + n + 1));
+            let se_over_final = so_far.map(|now| (now.iter().zip(&se_after).map(|(a, b)| (a / b).ln()).sum::<f64>() / k as f64).exp());
+            PlannedTrial {
+                trial: n + 1,
+                wing: req.wing.clone(),
+                m0_kg: a.controls.m0_kg,
+                rp1_m: a.controls.rp1_m,
+                speed_m_s: s.map_or(f64::NAN, |s| s.speed_m_s),
+                glide_angle_deg: s.map_or(f64::NAN, |s| s.glide_angle_rad.to_degrees()),
+                pitch_deg: s.map_or(f64::NAN, |s| s.pitch_rad.to_degrees()),
+                steady_from_m: a.steady_depth.map(|d| d.0),
+                steady_to_m: a.steady_depth.map(|d| d.1),
+                se_over_final,
+            }
+        })
+        .collect();
+    let mut existing_settings: Vec<(f64, f64)> = req.existing.settings.iter().map(|c| (c.m0_kg, c.rp1_m)).collect();
+    existing_settings.sort_by(|a, b| a.partial_cmp(b).unwrap_or(std::cmp::Ordering::Equal));
+    existing_settings.dedup();
+    Ok(Plan {
+        wing: req.wing.clone(),
+        method: match req.method {
+            PlanMethod::Steady => "steady",
+            PlanMethod::Trajectory => "trajectory",
+        }
+        .into(),
+        criterion: req.criterion.name().into(),
+        model: req.model.clone(),
+        tank_length_m: req.tank.length_m,
+        tank_depth_m: req.tank.depth_m,
+        release_x_m: req.tank.release_x_m,
+        programmed_depth_m: req.tank.programmed_depth_m,
+        view: req.view.map(View::to_array),
+        existing: match req.method {
+            PlanMethod::Steady => req.existing.glides.len(),
+            PlanMethod::Trajectory => req.existing.settings.len(),
+        },
+        existing_settings,
+        noise,
+        trials,
+        coefficients,
+        correlation_after: (0..k).map(|a| (0..k).map(|b| corr_after[(a, b)]).collect()).collect(),
+        notes,
+        candidates: assessed
+            .iter()
+            .map(|a| CandidateRow { m0_kg: a.controls.m0_kg, rp1_m: a.controls.rp1_m, feasibility: a.feasibility, settle_fraction: a.settle_fraction() })
+            .collect(),
+    })
+}
+
+/// Correlations beyond this make two coefficients inseparable in practice.
+const INSEPARABLE: f64 = 0.95;
+
+/// What the plan fixes, in words: coefficients the existing trials cannot determine, pairs it
+/// separates or leaves entangled, and each standard error's change.
+fn plain_words(c: &[SePrediction], fit: &[usize], before: Option<&DMatrix<f64>>, after: &DMatrix<f64>) -> Vec<String> {
+    let mut notes = Vec::new();
+    if before.is_none() {
+        notes.push("the existing trials cannot determine every coefficient on their own; after these trials they can".to_string());
+    }
+    let name = |j: usize| COEFFICIENT_NAMES[fit[j]];
+    let (mut separated, mut entangled) = (Vec::new(), Vec::new());
+    for a in 0..fit.len() {
+        for b in a + 1..fit.len() {
+            let r1 = after[(a, b)];
+            match before.map(|m| m[(a, b)]) {
+                Some(r0) if r0.abs() > INSEPARABLE && r1.abs() <= INSEPARABLE => separated.push(format!("{} and {} ({r0:+.3} before, {r1:+.3} after)", name(a), name(b))),
+                _ if r1.abs() > INSEPARABLE => entangled.push(format!("{} and {} ({r1:+.3})", name(a), name(b))),
+                _ => {}
+            }
+        }
+    }
+    if !separated.is_empty() {
+        notes.push(format!("separable after these trials (correlation at most {INSEPARABLE}): {}", separated.join(", ")));
+    }
+    if !entangled.is_empty() {
+        notes.push(format!(
+            "still strongly correlated after these trials (beyond {INSEPARABLE}): {}; the data will determine each pair's combination better than either",
+            entangled.join(", ")
+        ));
+    }
+    let changes: Vec<String> = c
+        .iter()
+        .map(|p| match p.se_before {
+            Some(b) => format!("{} {:.1}x", p.name, b / p.se_after),
+            None => format!("{} from undetermined", p.name),
+        })
+        .collect();
+    notes.push(format!("standard errors smaller by: {}", changes.join(", ")));
+    let random: Vec<String> = c.iter().map(|p| format!("{} {:.1}x", p.name, p.se_random_median / p.se_after)).collect();
+    notes.push(format!("against a random plan of as many usable trials (median of {RANDOM_PLANS}), smaller by: {}", random.join(", ")));
+    notes
+}
+
+/// Writes the plan as JSON at `path` and its trials as CSV beside it (same stem), atomically.
+pub fn write_plan(plan: &Plan, path: &Path) -> Result<()> {
+    if let Some(dir) = path.parent().filter(|p| !p.as_os_str().is_empty()) {
+        crate::files::create_dir_all(dir)?;
+    }
+    crate::table::write_rows(&plan.trials, &path.with_extension("csv"))?;
+    crate::files::write_json(path, plan)
+}
+
+/// Writes the synth spec `base` with the plan's trials appended ([`spec_with_plan`]) to `path`
+/// (atomically), its glider path rewritten to be found from there.
+pub fn write_spec_with_plan(base: &SynthCampaign, plan: &Plan, path: &Path) -> Result<()> {
+    let mut spec = spec_with_plan(&base.spec, plan);
+    let here = path.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."));
+    let there = base.spec_path.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."));
+    let same = |a: &Path, b: &Path| a.canonicalize().ok().zip(b.canonicalize().ok()).is_some_and(|(a, b)| a == b);
+    if !same(here, there) {
+        spec.glider = base.glider_path.canonicalize().map_err(|e| Error::io(&base.glider_path, "cannot resolve the glider file", e))?;
+    }
+    let text = toml::to_string(&spec).map_err(|e| Error::input(format!("cannot write the spec: {e}")))?;
+    let head = format!(
+        "# {} with the {} trials `glidelab plan` chose for wing set {} appended ({}-optimal, {} method).\n",
+        base.spec_path.display(),
+        plan.trials.len(),
+        plan.wing,
+        plan.criterion.to_uppercase(),
+        plan.method
+    );
+    crate::files::write_atomic(path, (head + &text).as_bytes())
+}
+
+/// The synth spec `base` with the plan's trials appended (one [[trials]] entry per setting, in
+/// the plan's order of first appearance): its existing trials keep their ids and their noise.
+pub fn spec_with_plan(base: &CampaignSpec, plan: &Plan) -> CampaignSpec {
+    let mut spec = base.clone();
+    let mut added: Vec<TrialSpec> = Vec::new();
+    for t in &plan.trials {
+        match added.iter_mut().find(|a| a.m0_kg == t.m0_kg && a.rp1_m == t.rp1_m) {
+            Some(a) => a.repeats += 1,
+            None => added.push(TrialSpec { wing: t.wing.clone(), m0_kg: t.m0_kg, rp1_m: t.rp1_m, repeats: 1 }),
+        }
+    }
+    spec.trials.extend(added);
+    spec
+}

@@ -1,0 +1,244 @@
+//! `glidelab plan` against the pipeline it plans for, without video: the demo's small wing set
+//! run as in the demo (its sweep of 5 settings, 3 repeats, in the demo's 3.2 m tank, currents of
+//! 0.5 mm/s), identified by the steady method; then the planned trials simulated, segmented and
+//! identified with the existing ones, as `glidelab run` would, and compared with random plans of
+//! the same size.
+
+use std::path::Path;
+
+use glidelab::artifact::{Feasibility, Identification, SegmentRow};
+use glidelab::identify::trajectory::TrialRecord;
+use glidelab::identify::{identify_from_segments, identify_trajectory, measurements_from_segments, IdentifyOptions, PitchSource, SteadyInput, TrajectoryOptions};
+use glidelab::model::{Controls, COEFFICIENT_NAMES};
+use glidelab::plan::candidates::{spread_of, Simulation};
+use glidelab::plan::{default_simulation, plan, Criterion, Existing, PlanMethod, PlanRequest};
+use glidelab::synth::spec::TankSpec;
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+
+mod common;
+use common::simulated::{prior, steady_campaign, sweep, truth_file, Kind};
+
+const FLOW: f64 = 0.0005;
+const TRIALS: usize = 10;
+/// The coefficients the done-when names: the two the steady method cannot separate from them
+/// (cl0 from cm0) are fitted too and must hold the truth, but are not asked to be within 3 %.
+const NAMED: [&str; 4] = ["cd0", "cd_alpha2", "cl_alpha", "cm_alpha"];
+
+fn demo_tank() -> TankSpec {
+    TankSpec { length_m: 6.0, depth_m: 3.2, release_x_m: 0.4, programmed_depth_m: 2.7 }
+}
+
+fn small() -> Kind {
+    Kind { truth: truth_file(), wing: "small", tank: demo_tank(), controls: sweep(3) }
+}
+
+fn identify(kind: &Kind, rows: &[SegmentRow], records: &[TrialRecord]) -> Option<Identification> {
+    let input = SteadyInput { path: Path::new("segments.csv"), rows, pitch: PitchSource::Any, records };
+    let opts = IdentifyOptions { leave_one_out: false, ..Default::default() };
+    identify_from_segments(&input, &prior(&kind.truth, kind.wing, false), kind.wing, &opts).ok()
+}
+
+fn request(kind: &Kind, at: &Identification, rows: &[SegmentRow], trials: usize) -> PlanRequest {
+    let mut g = kind.truth.glider(kind.wing).unwrap();
+    g.wing = at.wing_set();
+    let glides = measurements_from_segments(Path::new("segments.csv"), rows, kind.wing, PitchSource::Any).unwrap();
+    let settings = kind.controls.clone();
+    PlanRequest {
+        glider: g,
+        model: "identified".into(),
+        wing: kind.wing.into(),
+        fit: (0..6).collect(),
+        tank: kind.tank,
+        view: None,
+        m0s: (0..30).map(|i| 0.010 + 0.030 * i as f64 / 29.0).collect(),
+        rp1s: (0..30).map(|i| 0.002 + 0.010 * i as f64 / 29.0).collect(),
+        trials,
+        criterion: Criterion::A,
+        method: PlanMethod::Steady,
+        existing: Existing { glides, settings },
+        simulation: Simulation { spread: spread_of(at), ..default_simulation(30.0, FLOW) },
+        scatter: at.extra_scatter,
+        crb_ratio: None,
+    }
+}
+
+/// The existing trials and the extra ones at `extra`, identified together.
+fn with_extra(kind: &Kind, existing: &(Vec<SegmentRow>, Vec<TrialRecord>), extra: &[Controls], seed: u64) -> Option<Identification> {
+    let (mut rows, mut records) = existing.clone();
+    let (r, t) = steady_campaign(kind, extra, FLOW, seed, "extra");
+    rows.extend(r);
+    records.extend(t);
+    identify(kind, &rows, &records)
+}
+
+fn se(id: &Identification, name: &str) -> f64 {
+    id.coefficients.iter().find(|c| c.name == name).unwrap().se
+}
+
+/// Geometric mean of the standard errors of the named coefficients relative to their truth.
+fn relative_se(id: &Identification, truth: &[f64; 6]) -> f64 {
+    let logs: f64 = NAMED.iter().map(|n| (se(id, n) / truth[COEFFICIENT_NAMES.iter().position(|c| c == n).unwrap()].abs()).ln()).sum();
+    (logs / NAMED.len() as f64).exp()
+}
+
+/// Plans `TRIALS` more trials for `kind` from its existing trials (seed `seed`), runs them
+/// (simulated, segmented, identified with the existing ones) and returns the problems found: a
+/// coefficient whose interval misses the truth, one of [`NAMED`] more than 3 % off, a reported
+/// standard error beyond a factor 1.5 of the predicted one; with `random`, also a plan that does
+/// no better than the median of 20 random plans of as many usable trials.
+fn check_plan(kind: &Kind, seed: u64, random: bool) -> Vec<String> {
+    let truth = kind.truth.wings[kind.wing].to_array();
+    let existing = steady_campaign(kind, &kind.controls, FLOW, seed, "e");
+    let before = identify(kind, &existing.0, &existing.1).expect("the existing trials are identifiable");
+    let req = request(kind, &before, &existing.0, TRIALS);
+    let p = plan(&req).unwrap();
+    assert_eq!(p.trials.len(), TRIALS);
+    let usable: Vec<Controls> =
+        p.candidates.iter().filter(|c| c.feasibility == Feasibility::Usable).map(|c| Controls { m0_kg: c.m0_kg, rp1_m: c.rp1_m }).collect();
+    eprintln!("{} wing: {} of {} candidates usable; plan: {:?}", kind.wing, usable.len(), p.candidates.len(), p.trials.iter().map(|t| (t.m0_kg * 1e3, t.rp1_m * 1e3)).collect::<Vec<_>>());
+    assert!(usable.len() > 50 && usable.len() < p.candidates.len(), "{} usable: the tank must cut the grid", usable.len());
+
+    let planned: Vec<Controls> = p.trials.iter().map(|t| Controls { m0_kg: t.m0_kg, rp1_m: t.rp1_m }).collect();
+    let after = with_extra(kind, &existing, &planned, seed + 100).expect("the planned campaign is identifiable");
+    let mut problems = Vec::new();
+    for c in &after.coefficients {
+        let i = COEFFICIENT_NAMES.iter().position(|n| *n == c.name).unwrap();
+        let err = 100.0 * (c.value / truth[i] - 1.0);
+        let pred = p.coefficients.iter().find(|q| q.name == c.name).unwrap();
+        let ratio = c.se / pred.se_after;
+        eprintln!(
+            "{}: {:.5} [{:.5}, {:.5}] truth {} ({err:+.2} %), se {:.3e} (before {:.3e}, predicted {:.3e}), predicted {:.3e} (ratio {ratio:.2})",
+            c.name,
+            c.value,
+            c.ci_low,
+            c.ci_high,
+            truth[i],
+            c.se,
+            se(&before, &c.name),
+            pred.se_before.unwrap_or(f64::NAN),
+            pred.se_after
+        );
+        if !(c.ci_low <= truth[i] && truth[i] <= c.ci_high) {
+            problems.push(format!("{}: the truth {} outside [{}, {}]", c.name, truth[i], c.ci_low, c.ci_high));
+        }
+        if NAMED.contains(&c.name.as_str()) && err.abs() >= 3.0 {
+            problems.push(format!("{}: {err:+.2} % from the truth", c.name));
+        }
+        if !(1.0 / 1.5..=1.5).contains(&ratio) {
+            problems.push(format!("{}: the pipeline's se {} over the predicted {} is {ratio:.2}", c.name, c.se, pred.se_after));
+        }
+    }
+    eprintln!("  before: {}\n  after: {}\n  noise: {}", before.interval_method, after.interval_method, p.noise);
+    if random {
+        let mut random: Vec<f64> = (0..20u64)
+            .map(|s| {
+                let mut rng = ChaCha8Rng::seed_from_u64(s);
+                let pick: Vec<Controls> = (0..TRIALS).map(|_| usable[rng.gen_range(0..usable.len())]).collect();
+                with_extra(kind, &existing, &pick, seed + 200 + s).map_or(f64::INFINITY, |id| relative_se(&id, &truth))
+            })
+            .collect();
+        random.sort_by(f64::total_cmp);
+        let median = 0.5 * (random[9] + random[10]);
+        let ours = relative_se(&after, &truth);
+        eprintln!("relative se of {NAMED:?} (geometric mean): planned {ours:.4}, random plans' median {median:.4} (range {:.4} to {:.4})", random[0], random[19]);
+        if ours >= median {
+            problems.push(format!("the planned trials ({ours:.4}) do no better than the median random plan ({median:.4})"));
+        }
+    }
+    problems
+}
+
+/// The done-when of the planning issue, measured: from the demo's small-wing trials, 10 planned
+/// trials bring cd0, cd_alpha2, cl_alpha and cm_alpha within 3 % with the truth inside every
+/// interval; the standard errors the pipeline then reports are within a factor 1.5 of the
+/// predicted ones; random plans of 10 trials from the usable settings (median of 20) give larger
+/// standard errors.
+#[test]
+fn planned_trials_shrink_the_intervals_as_predicted_and_beat_random_ones() {
+    let problems = check_plan(&small(), 4100, true);
+    assert!(problems.is_empty(), "{}", problems.join("; "));
+}
+
+/// The same on a campaign the planner was not developed on: the large wing set in a 2.6 m tank
+/// (turn at 2.2 m), other seeds.
+#[test]
+fn plans_hold_in_another_tank_with_the_other_wing_set() {
+    let kind = Kind { truth: truth_file(), wing: "large", tank: TankSpec { length_m: 7.0, depth_m: 2.6, release_x_m: 0.4, programmed_depth_m: 2.2 }, controls: sweep(3) };
+    let problems = check_plan(&kind, 5100, false);
+    assert!(problems.is_empty(), "{}", problems.join("; "));
+}
+
+fn tiny_request(tank: TankSpec, m0s: Vec<f64>, rp1s: Vec<f64>) -> PlanRequest {
+    let kind = small();
+    PlanRequest {
+        glider: kind.truth.glider("small").unwrap(),
+        model: "file".into(),
+        wing: "small".into(),
+        fit: (0..6).collect(),
+        tank,
+        view: None,
+        m0s,
+        rp1s,
+        trials: 4,
+        criterion: Criterion::A,
+        method: PlanMethod::Steady,
+        existing: Existing::default(),
+        simulation: default_simulation(30.0, FLOW),
+        scatter: None,
+        crb_ratio: None,
+    }
+}
+
+/// A tank too shallow for any glide to settle, and ranges where the model has no glide, are
+/// clear errors that say what happened to the candidates.
+#[test]
+fn impossible_plans_say_why() {
+    let shallow = TankSpec { length_m: 6.0, depth_m: 0.8, release_x_m: 0.4, programmed_depth_m: 0.5 };
+    let e = plan(&tiny_request(shallow, vec![0.02, 0.03], vec![0.005, 0.007])).unwrap_err().to_string();
+    assert!(e.contains("no setting of the grid") && e.contains("runs out of depth"), "{e}");
+    // The movable mass aft while descending: the glider pitches up and has no steady descent.
+    let e = plan(&tiny_request(demo_tank(), vec![0.02, 0.03], vec![-0.02, -0.03])).unwrap_err().to_string();
+    assert!(e.contains("has a stable steady glide"), "{e}");
+    let e = plan(&tiny_request(TankSpec { programmed_depth_m: 4.0, ..demo_tank() }, vec![0.02], vec![0.005])).unwrap_err().to_string();
+    assert!(e.contains("turn depth"), "{e}");
+}
+
+/// The trajectory method's plan, from the same existing trials identified by the trajectory
+/// method: settings whose glides never settle are usable too; the planned trials, simulated and
+/// fitted with the existing ones, give standard errors within a factor 2 of the predicted ones
+/// (the prediction is the Cramer-Rao bound of samples 0.5 s apart, widened by the existing fit's
+/// own ratio of its jackknife errors to its bound). Measured: 0.63 to 0.80 of the prediction, so
+/// the steady method's bar of 1.5 is not met, on the conservative side.
+#[test]
+fn trajectory_plans_count_unsettled_trials_and_predict_their_errors() {
+    let kind = small();
+    let existing = steady_campaign(&kind, &kind.controls, FLOW, 4100, "e");
+    let file = prior(&kind.truth, kind.wing, false);
+    let before = identify_trajectory(&file, kind.wing, &existing.1, vec![], &TrajectoryOptions::default()).unwrap();
+    let t = before.trajectory.as_ref().unwrap();
+    let ratio: Vec<f64> = COEFFICIENT_NAMES.iter().map(|n| se(&before, n) / t.crb_se[t.crb_names.iter().position(|c| c == n).unwrap()]).collect();
+    let mut req = request(&kind, &before, &existing.0, TRIALS);
+    req.method = PlanMethod::Trajectory;
+    req.crb_ratio = Some(ratio.clone());
+    req.m0s = (0..12).map(|i| 0.010 + 0.030 * i as f64 / 11.0).collect();
+    req.rp1s = (0..12).map(|i| 0.002 + 0.010 * i as f64 / 11.0).collect();
+    let p = plan(&req).unwrap();
+    let unsettled = p.candidates.iter().filter(|c| c.feasibility == Feasibility::Usable && c.settle_fraction < 0.5).count();
+    eprintln!("se over Cramer-Rao of the existing fit: {ratio:?}; {unsettled} usable settings that do not settle; plan {:?}", p.trials.iter().map(|t| (t.m0_kg * 1e3, t.rp1_m * 1e3)).collect::<Vec<_>>());
+    assert!(unsettled > 0, "the trajectory method's plan must count trials that do not settle");
+    let planned: Vec<Controls> = p.trials.iter().map(|t| Controls { m0_kg: t.m0_kg, rp1_m: t.rp1_m }).collect();
+    let (_, extra) = steady_campaign(&kind, &planned, FLOW, 4200, "extra");
+    let all: Vec<TrialRecord> = existing.1.iter().chain(&extra).cloned().collect();
+    let after = identify_trajectory(&file, kind.wing, &all, vec![], &TrajectoryOptions::default()).unwrap();
+    let mut problems = Vec::new();
+    for c in &p.coefficients {
+        let (actual, before_se) = (se(&after, &c.name), se(&before, &c.name));
+        let r = actual / c.se_after;
+        eprintln!("{}: se {before_se:.3e} before (predicted {:.3e}), {actual:.3e} after, predicted {:.3e} (ratio {r:.2})", c.name, c.se_before.unwrap_or(f64::NAN), c.se_after);
+        if !(0.5..=2.0).contains(&r) {
+            problems.push(format!("{}: se {actual:.3e} against the predicted {:.3e}", c.name, c.se_after));
+        }
+    }
+    assert!(problems.is_empty(), "{}", problems.join("; "));
+}
