@@ -262,11 +262,12 @@ fn left_tank_descending(run: &TrialRun) -> bool {
     run.end_reason != "surface" && run.end_reason != "time limit" && run.phase.last() == Some(&Phase::Descent)
 }
 
-/// The trajectory method's feasibility of an assessed candidate: a stable glide seen for at
-/// least [`MIN_TRAJECTORY_S`] after release, whether or not it settles.
+/// The trajectory method's feasibility of an assessed candidate: a stable glide within the
+/// model's range of angle of attack that turns inside the tank, seen for at least
+/// [`MIN_TRAJECTORY_S`] after release, whether or not it settles.
 pub fn trajectory_feasibility(a: &Assessed, fps: f64) -> Feasibility {
     match a.feasibility {
-        Feasibility::NoGlide => Feasibility::NoGlide,
+        f @ (Feasibility::NoGlide | Feasibility::BeyondAlpha | Feasibility::LeavesTank) => f,
         _ if a.seen_times.len() as f64 >= MIN_TRAJECTORY_S * fps => Feasibility::Usable,
         _ => Feasibility::LeavesView,
     }
