@@ -123,12 +123,15 @@ impl Jacobian for Problem<'_> {
 /// information the fit would have from these measurements, which `glidelab plan` adds up over
 /// candidate trials. None where the steady solver finds no glide for some measurement.
 pub fn whitened_jacobian(g: &Glider, fit: &[usize], data: &[Measurement]) -> Option<DMatrix<f64>> {
+    let (problem, p) = at_glider(g, fit, data)?;
+    Some(problem.jacobian(&p))
+}
+
+/// The residual model of `data` and the parameters of `g` itself, where `g` predicts every glide.
+fn at_glider<'a>(g: &Glider, fit: &'a [usize], data: &'a [Measurement]) -> Option<(Problem<'a>, Vec<f64>)> {
     let problem = Problem { base: *g, fit, data };
     let p: Vec<f64> = fit.iter().map(|&i| g.wing.to_array()[i]).collect();
-    if problem.predict(&p).iter().any(Option::is_none) {
-        return None;
-    }
-    Some(problem.jacobian(&p))
+    problem.predict(&p).iter().all(Option::is_some).then_some((problem, p))
 }
 
 /// The extra scatter per channel (speed m/s, glide angle deg, pitch deg) that `identify` would
@@ -136,12 +139,7 @@ pub fn whitened_jacobian(g: &Glider, fit: &[usize], data: &[Measurement]) -> Opt
 /// effect of `super::scatter`, from the residuals against `g`'s predictions); zeros where `g`
 /// cannot predict every measurement.
 pub fn residual_scatter(g: &Glider, fit: &[usize], data: &[Measurement]) -> [f64; 3] {
-    let problem = Problem { base: *g, fit, data };
-    let p: Vec<f64> = fit.iter().map(|&i| g.wing.to_array()[i]).collect();
-    if problem.predict(&p).iter().any(Option::is_none) {
-        return [0.0; 3];
-    }
-    channel_scatter(data, &problem.residuals(&p), fit.len())
+    at_glider(g, fit, data).map_or([0.0; 3], |(problem, p)| channel_scatter(data, &problem.residuals(&p), fit.len()))
 }
 
 /// Equation-error estimate of the fitted coefficients (model.md), from the measurements with pitch.
