@@ -115,3 +115,18 @@ pub struct Plan {
     pub notes: Vec<String>,
     pub candidates: Vec<CandidateRow>,
 }
+
+impl Plan {
+    /// The plan's distinct settings in the order they first appear, each as its first trial and
+    /// the number of trials at it.
+    pub fn settings(&self) -> Vec<(&PlannedTrial, u32)> {
+        let mut out: Vec<(&PlannedTrial, u32)> = Vec::new();
+        for t in &self.trials {
+            match out.iter_mut().find(|(s, _)| s.m0_kg == t.m0_kg && s.rp1_m == t.rp1_m) {
+                Some(s) => s.1 += 1,
+                None => out.push((t, 1)),
+            }
+        }
+        out
+    }
+}

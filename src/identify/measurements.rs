@@ -29,6 +29,10 @@ impl Measurement {
     pub fn values(&self) -> usize {
         2 + usize::from(self.pitch.is_some())
     }
+    /// The trial it comes from (its id is trial/phase, see [`segment_id`]).
+    pub fn trial(&self) -> &str {
+        self.id.rsplit_once('/').map_or(&self.id, |(t, _)| t)
+    }
 }
 
 /// The id of the measurement of segments.csv row `r`: trial/phase.

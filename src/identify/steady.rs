@@ -233,22 +233,17 @@ fn setting_key(c: &Controls) -> String {
     format!("m0={:.2}g rp1={:.2}mm", c.m0_kg * 1e3, c.rp1_m * 1e3)
 }
 
-/// The trial a measurement comes from (its id is trial/phase, see `segment_id`).
-fn trial_of(m: &Measurement) -> &str {
-    m.id.rsplit_once('/').map_or(&m.id, |(t, _)| t)
-}
-
 /// Delete-one-trial jackknife standard errors of the fit `p` (each deletion refitted from `p`)
 /// and the number of trials; None with fewer than 4 trials or where a deletion cannot be fitted.
 fn jackknife(base: &Glider, fit: &[usize], data: &[Measurement], p: &[f64]) -> Option<(Vec<f64>, usize)> {
-    let trials: std::collections::BTreeSet<&str> = data.iter().map(trial_of).collect();
+    let trials: std::collections::BTreeSet<&str> = data.iter().map(Measurement::trial).collect();
     let n = trials.len();
     if n < 4 {
         return None;
     }
     let mut fits = Vec::with_capacity(n);
     for t in &trials {
-        let rest: Vec<Measurement> = data.iter().filter(|m| trial_of(m) != *t).cloned().collect();
+        let rest: Vec<Measurement> = data.iter().filter(|m| m.trial() != *t).cloned().collect();
         let f = fit_once(base, fit, &rest, p).ok()?;
         let problem = Problem { base: *base, fit, data: &rest };
         if problem.predict(&f.p).iter().any(Option::is_none) {

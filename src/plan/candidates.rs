@@ -193,13 +193,15 @@ pub fn assess(g: &Glider, wing: &str, c: Controls, tank: &TankSpec, view: Option
         let ideal = draw == 0;
         let mut rng = ChaCha8Rng::seed_from_u64(seed.wrapping_add(draw as u64));
         let gd = sim.glider(g, draw, &mut rng);
-        if solve_steady(&gd, c).preferred().is_none_or(|s| !tank.turns_inside(s)) {
+        // Drawn coefficients may have no glide here, or one that meets the far wall.
+        if gd != *g && solve_steady(&gd, c).preferred().is_none_or(|s| !tank.turns_inside(s)) {
             out.glides.push(Vec::new());
             continue;
         }
         let run = simulate_trial(&gd, c, tank, if ideal { 0.0 } else { sim.flow_sigma_m_s }, &mut rng);
         let (mut rows, log) = sampled(c, &run, if ideal { &quiet } else { &sim.noise }, &mut rng);
-        let full = rows.clone();
+        // The whole track, kept where the view hides part of it, to tell why a glide gave nothing.
+        let full = view.map(|_| rows.clone());
         if let Some(v) = view {
             for r in rows.iter_mut().filter(|r| !v.contains(r.x_m.unwrap_or(f64::NAN), r.z_m.unwrap_or(f64::NAN))) {
                 *r = TrackRow { frame: r.frame, t_s: r.t_s, quality: Quality::OutOfView, ..Default::default() };
@@ -219,7 +221,7 @@ pub fn assess(g: &Glider, wing: &str, c: Controls, tank: &TankSpec, view: Option
                 return out;
             }
             if glides.is_empty() {
-                out.feasibility = why_not(seen_free(&full, &log, &same, &opts, view), &run);
+                out.feasibility = why_not(settles_unseen(full.as_deref(), &log, &same, &opts), &run);
                 return out;
             }
             out.ideal = glides;
@@ -229,7 +231,7 @@ pub fn assess(g: &Glider, wing: &str, c: Controls, tank: &TankSpec, view: Option
             out.steady_depth = seen.descent.steady.as_ref().map(|s| (s.depth_from_m, s.depth_to_m));
         }
         if glides.is_empty() && first_failure.is_none() {
-            first_failure = Some(why_not(seen_free(&full, &log, &same, &opts, view), &run));
+            first_failure = Some(why_not(settles_unseen(full.as_deref(), &log, &same, &opts), &run));
         }
         out.glides.push(glides);
     }
@@ -237,12 +239,12 @@ pub fn assess(g: &Glider, wing: &str, c: Controls, tank: &TankSpec, view: Option
     out
 }
 
-/// Whether the whole track, the camera's view aside, settles (only asked where a view hid part of it).
-fn seen_free(full: &[TrackRow], log: &OnboardLog, same: &Alignment, opts: &SegmentOptions, view: Option<&View>) -> bool {
-    view.is_some() && {
-        let free = segment(full, Some((log, same)), opts);
+/// Whether the whole track `full`, the camera's view aside, settles (None: no view hid any of it).
+fn settles_unseen(full: Option<&[TrackRow]>, log: &OnboardLog, same: &Alignment, opts: &SegmentOptions) -> bool {
+    full.is_some_and(|rows| {
+        let free = segment(rows, Some((log, same)), opts);
         free.descent.steady.is_some() || free.ascent.steady.is_some()
-    }
+    })
 }
 
 /// Why a trial gave no steady glide: it settled where the camera does not see it, met the floor

@@ -181,10 +181,7 @@ pub fn campaign_request<'t>(
             zs.extend(turn.map(|d| d - al.depth_bias_m));
         }
     }
-    let median = |mut v: Vec<f64>| -> Option<f64> {
-        v.sort_by(f64::total_cmp);
-        (!v.is_empty()).then(|| v[v.len() / 2])
-    };
+    let median = |mut v: Vec<f64>| crate::stats::upper_median(&mut v, f64::total_cmp);
     let tank = TankSpec {
         length_m: tank.length_m,
         depth_m: tank.depth_m,

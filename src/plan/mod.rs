@@ -322,7 +322,7 @@ pub fn plan(req: &PlanRequest) -> Result<Plan> {
 
     let sum = |idx: &[usize]| -> DMatrix<f64> { idx.iter().fold(base.clone(), |m, &c| m + &infos[c]) };
     // The steady method's errors are bounded from below by its jackknife over the trials.
-    let existing_trials = req.existing.glides.iter().map(|m| m.id.rsplit_once('/').map_or(m.id.as_str(), |(t, _)| t)).collect::<std::collections::BTreeSet<_>>().len();
+    let existing_trials = req.existing.glides.iter().map(Measurement::trial).collect::<std::collections::BTreeSet<_>>().len();
     let floor = |trials: usize| if req.method == PlanMethod::Steady { jackknife_floor(trials) } else { 1.0 };
     let se_of = |c: &DMatrix<f64>, trials: usize| -> Vec<f64> { standard_errors(c).into_iter().map(|s| s * floor(trials)).collect() };
     let cov_before = covariance(&base, &scales, &widen);
@@ -494,13 +494,6 @@ pub fn write_spec_with_plan(base: &SynthCampaign, plan: &Plan, path: &Path) -> R
 /// the plan's order of first appearance): its existing trials keep their ids and their noise.
 pub fn spec_with_plan(base: &CampaignSpec, plan: &Plan) -> CampaignSpec {
     let mut spec = base.clone();
-    let mut added: Vec<TrialSpec> = Vec::new();
-    for t in &plan.trials {
-        match added.iter_mut().find(|a| a.m0_kg == t.m0_kg && a.rp1_m == t.rp1_m) {
-            Some(a) => a.repeats += 1,
-            None => added.push(TrialSpec { wing: t.wing.clone(), m0_kg: t.m0_kg, rp1_m: t.rp1_m, repeats: 1 }),
-        }
-    }
-    spec.trials.extend(added);
+    spec.trials.extend(plan.settings().into_iter().map(|(t, repeats)| TrialSpec { wing: t.wing.clone(), m0_kg: t.m0_kg, rp1_m: t.rp1_m, repeats }));
     spec
 }

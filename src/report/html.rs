@@ -6,7 +6,7 @@ use maud::{html, Markup, PreEscaped, DOCTYPE};
 
 use super::figures::Figures;
 use super::{ReportData, WingResult};
-use crate::artifact::{Feasibility, Identification, Phase, Plan, PlannedTrial, SegmentRow, TrialStatus};
+use crate::artifact::{Feasibility, Identification, Phase, Plan, SegmentRow, TrialStatus};
 use crate::model::COEFFICIENT_NAMES;
 
 const STYLE: &str = "body{font-family:sans-serif;max-width:1250px;margin:2em auto;color:#222;line-height:1.4}\
@@ -99,13 +99,6 @@ pub fn page(d: &ReportData, figs: &Figures) -> String {
 /// The plan for a wing set's next trials: the settings grouped with their repeats, the standard
 /// errors before and after, what the plan fixes, and the feasible-region figure `fig`.
 fn next_trials(p: &Plan, fig: Option<&str>) -> Markup {
-    let mut settings: Vec<(f64, f64, usize, &PlannedTrial)> = Vec::new();
-    for t in &p.trials {
-        match settings.iter_mut().find(|s| s.0 == t.m0_kg && s.1 == t.rp1_m) {
-            Some(s) => s.2 += 1,
-            None => settings.push((t.m0_kg, t.rp1_m, 1, t)),
-        }
-    }
     let usable = p.candidates.iter().filter(|c| c.feasibility == Feasibility::Usable).count();
     html! {
         p.note {
@@ -116,8 +109,8 @@ fn next_trials(p: &Plan, fig: Option<&str>) -> Markup {
         } (NL)
         table {
             tr { th { "m0 (g)" } th { "r_p1 (mm)" } th { "trials" } th { "speed (m/s)" } th { "glide angle (deg)" } th { "steady from (m)" } th { "to (m)" } } (NL)
-            @for (m0, rp1, n, t) in &settings {
-                tr { td { (format!("{:.1}", m0 * 1e3)) } td { (format!("{:.2}", rp1 * 1e3)) } td { (n) } td { (num(Some(t.speed_m_s), 4)) }
+            @for (t, n) in p.settings() {
+                tr { td { (format!("{:.1}", t.m0_kg * 1e3)) } td { (format!("{:.2}", t.rp1_m * 1e3)) } td { (n) } td { (num(Some(t.speed_m_s), 4)) }
                      td { (num(Some(t.glide_angle_deg), 2)) } td { (num(t.steady_from_m, 2)) } td { (num(t.steady_to_m, 2)) } } (NL)
             }
         } (NL)

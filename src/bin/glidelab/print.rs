@@ -67,13 +67,7 @@ pub fn run(s: &RunSummary) {
         }
         match (&w.plan, &w.plan_error) {
             (Some(p), _) => {
-                let mut settings: Vec<String> = Vec::new();
-                for t in &p.trials {
-                    let s = format!("{:.1} g / {:.2} mm", t.m0_kg * 1e3, t.rp1_m * 1e3);
-                    if !settings.contains(&s) {
-                        settings.push(s);
-                    }
-                }
+                let settings: Vec<String> = p.settings().iter().map(|(t, _)| format!("{:.1} g / {:.2} mm", t.m0_kg * 1e3, t.rp1_m * 1e3)).collect();
                 let before = p.coefficients.iter().filter_map(|c| c.se_before.map(|b| b / c.se_after)).fold(f64::NAN, f64::min);
                 let gain = if before.is_finite() { format!("standard errors {before:.1} times smaller at least") } else { "every coefficient determined".into() };
                 println!("wing {}, next trials: {} at {} ({gain}; plan/{}.csv)", w.wing, p.trials.len(), settings.join(", "), w.wing);
