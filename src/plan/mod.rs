@@ -21,6 +21,14 @@
 //!    jackknife bounds them from below ([`information::jackknife_floor`]).
 //! 3. **Design** ([`optimal`]): the N trials (repeats allowed) that maximise the D, A or E
 //!    criterion of the existing information plus theirs, by a greedy choice and Fedorov exchange.
+//!    A candidate's steady information rests on three draws, and the exchange favours the
+//!    candidates whose draws were kind (the optimiser's curse: over 10 campaigns the reported
+//!    errors of cl0, cl_alpha, cm0 and cm_alpha came out a median 2 times the prediction). So each
+//!    chosen setting is simulated again with 12 new draws, its information replaced (or dropped
+//!    where fewer than 10 settle), and the exchange run again until it keeps to settings so
+//!    checked; the predicted errors are the mean
+//!    over 400 campaigns in which each planned trial turns out as one of its checked draws,
+//!    settled or not.
 //! 4. **Report**: the settings in the order to run them, the standard error of every coefficient
 //!    before and after (and after a random plan of the same size, the median of 20), the predicted
 //!    correlations, and in words what the plan fixes.
@@ -77,6 +85,16 @@ pub const DEFAULT_MAX_ALPHA_DEG: f64 = 10.0;
 
 /// Draws of currents and tracker noise each candidate is simulated with.
 pub const DRAWS: usize = 3;
+/// Draws a chosen setting is simulated with again before the plan's errors are predicted.
+pub const CHECK_DRAWS: usize = 12;
+/// Of the [`CHECK_DRAWS`], how many must settle for a chosen setting to be kept.
+const RELIABLE_DRAWS: usize = 10;
+/// Simulated campaigns the steady method's predicted errors are the mean of.
+const CAMPAIGNS: usize = 400;
+/// Rounds of checking the chosen settings and choosing again.
+const MAX_CHECK_ROUNDS: usize = 6;
+/// Mixed into a candidate's seed for its check, so that its draws are new.
+const CHECK_SEED: u64 = 0x5DEE_CE66_D1CE_4E5B;
 /// The tank's currents where the spec does not give them (m/s per axis): the demo's.
 pub const DEFAULT_FLOW_M_S: f64 = 0.0005;
 
@@ -262,7 +280,7 @@ pub fn plan(req: &PlanRequest) -> Result<Plan> {
     );
     let noise = match req.method {
         PlanMethod::Steady => format!(
-            "each new steady glide: the standard errors of its segment in {} simulated trials (currents {:.1} mm/s, tracker noise {:.1} mm and {:.2} deg at {} frames/s; a setting is usable when most settle, and counts with the fraction that does) widened by a scatter of {:.2} mm/s in speed, {:.3} deg in glide angle and {:.3} deg in pitch, {noise_note}",
+            "each new steady glide: the standard errors of its segment in {} simulated trials ({CHECK_DRAWS} more for each chosen setting; currents {:.1} mm/s, tracker noise {:.1} mm and {:.2} deg at {} frames/s; a setting is usable when most settle, and counts with the fraction that does) widened by a scatter of {:.2} mm/s in speed, {:.3} deg in glide angle and {:.3} deg in pitch, {noise_note}",
             req.simulation.draws,
             1e3 * req.simulation.flow_sigma_m_s,
             1e3 * req.simulation.noise.position_sigma_m,
@@ -289,16 +307,16 @@ pub fn plan(req: &PlanRequest) -> Result<Plan> {
     };
 
     // Information in hand, and per usable candidate.
-    let info_of = |a: &Assessed| -> Option<DMatrix<f64>> {
+    // Per draw, the information of one trial at a candidate (none where that draw did not settle).
+    let draws_of = |a: &Assessed| -> Option<Vec<DMatrix<f64>>> {
         match req.method {
-            // The expected information: the draws that did not settle give none.
-            PlanMethod::Steady => {
-                let per: Option<Vec<DMatrix<f64>>> = a.glides.iter().map(|gl| steady_information(g, fit, gl, &scatter)).collect();
-                per.map(|m| m.iter().fold(DMatrix::zeros(k, k), |s, x| s + x) / m.len().max(1) as f64)
-            }
-            PlanMethod::Trajectory => Some(trajectory_information(g, fit, a.controls, &req.tank, &a.seen_times, &req.simulation.noise)),
+            PlanMethod::Steady => a.glides.iter().map(|gl| steady_information(g, fit, gl, &scatter)).collect(),
+            PlanMethod::Trajectory => Some(vec![trajectory_information(g, fit, a.controls, &req.tank, &a.seen_times, &req.simulation.noise)]),
         }
     };
+    // The expected information: the mean over the draws.
+    let mean = |m: &[DMatrix<f64>]| m.iter().fold(DMatrix::zeros(k, k), |s, x| s + x) / m.len().max(1) as f64;
+    let info_of = |a: &Assessed| draws_of(a).map(|m| mean(&m));
     let base = match req.method {
         PlanMethod::Steady => steady_information(g, fit, &req.existing.glides, &scatter).ok_or_else(|| {
             Error::input(format!("wing {}: the steady solver finds no glide at some existing setting for the coefficients planned with ({})", req.wing, req.model))
@@ -315,10 +333,44 @@ pub fn plan(req: &PlanRequest) -> Result<Plan> {
             .reduce(|| DMatrix::zeros(k, k), |a, b| a + b),
     };
     let infos: Vec<Option<DMatrix<f64>>> = usable.par_iter().map(|&i| info_of(&assessed[i])).collect();
-    let (pool, infos): (Vec<usize>, Vec<DMatrix<f64>>) = usable.iter().zip(infos).filter_map(|(&i, m)| Some((i, m?))).unzip();
+    let (pool, screened): (Vec<usize>, Vec<DMatrix<f64>>) = usable.iter().zip(infos).filter_map(|(&i, m)| Some((i, m?))).unzip();
     let scales = coefficient_scales(fit, &values);
-    let design = Design::new(req.criterion, scale_information(&base, &scales), infos.iter().map(|m| scale_information(m, &scales)).collect());
-    let chosen = exchange(&design, req.trials);
+    // The steady method's information of a candidate rests on a few simulated draws, and the
+    // exchange picks the candidates whose draws happened to be kind (the optimiser's curse: the
+    // plan's errors came out twice too optimistic). Every chosen setting is therefore simulated
+    // again with fresh, more numerous draws, its information replaced by that, and the exchange
+    // run again until it chooses only settings so checked; the prediction uses only those.
+    let mut infos = screened.clone();
+    let mut checked_draws: std::collections::HashMap<usize, Vec<DMatrix<f64>>> = std::collections::HashMap::new();
+    let mut chosen;
+    let mut rounds = 0;
+    loop {
+        let design = Design::new(req.criterion, scale_information(&base, &scales), infos.iter().map(|m| scale_information(m, &scales)).collect());
+        chosen = exchange(&design, req.trials);
+        let mut todo: Vec<usize> = chosen.iter().copied().filter(|&c| req.method == PlanMethod::Steady && !checked_draws.contains_key(&c)).collect();
+        todo.sort_unstable();
+        todo.dedup();
+        if todo.is_empty() {
+            break;
+        }
+        let check = Simulation { draws: CHECK_DRAWS, ..req.simulation };
+        let again: Vec<Vec<DMatrix<f64>>> = todo
+            .par_iter()
+            .map(|&c| draws_of(&assess(g, &req.wing, assessed[pool[c]].controls, &req.tank, req.view.as_ref(), &check, candidate_seed(pool[c]) ^ CHECK_SEED)).unwrap_or_default())
+            .collect();
+        for (&c, m) in todo.iter().zip(again) {
+            // A setting that does not settle reliably is left out: a trial there is tank time
+            // that may give nothing, and it makes the campaign's outcome a gamble.
+            let settled = m.iter().filter(|i| i.trace() > 0.0).count();
+            infos[c] = if settled < RELIABLE_DRAWS { DMatrix::zeros(k, k) } else { mean(&m) };
+            checked_draws.insert(c, m);
+        }
+        rounds += 1;
+        // The last round's choice keeps its settings, now all checked.
+        if rounds == MAX_CHECK_ROUNDS {
+            break;
+        }
+    }
 
     let sum = |idx: &[usize]| -> DMatrix<f64> { idx.iter().fold(base.clone(), |m, &c| m + &infos[c]) };
     // The steady method's errors are bounded from below by its jackknife over the trials.
@@ -329,13 +381,41 @@ pub fn plan(req: &PlanRequest) -> Result<Plan> {
     let se_before = cov_before.as_ref().map(|c| se_of(c, existing_trials));
     let cov_after = covariance(&sum(&chosen), &scales, &widen)
         .ok_or_else(|| Error::input(format!("wing {}: even with the planned trials the coefficients {ranges} cannot all be determined: fit fewer (--fit)", req.wing)))?;
-    let se_after = se_of(&cov_after, existing_trials + req.trials);
+    let se_expected = se_of(&cov_after, existing_trials + req.trials);
+    // What the steady method will report is the mean over campaigns in which each planned trial
+    // turns out as one of its checked draws (settled or not), not the error of the mean
+    // information: trials that do not settle cost more than their share.
+    let se_after = match req.method {
+        PlanMethod::Steady => {
+            let mut rng = ChaCha8Rng::seed_from_u64(CHECK_SEED);
+            let (mut total, mut count) = (vec![0.0; k], 0usize);
+            for _ in 0..CAMPAIGNS {
+                let (mut info, mut settled) = (base.clone(), 0);
+                for &c in &chosen {
+                    let one = match checked_draws.get(&c).filter(|d| !d.is_empty()) {
+                        Some(d) => &d[rng.gen_range(0..d.len())],
+                        None => &infos[c],
+                    };
+                    settled += usize::from(one.trace() > 0.0);
+                    info += one;
+                }
+                if let Some(cov) = covariance(&info, &scales, &widen) {
+                    for (t, s) in total.iter_mut().zip(se_of(&cov, existing_trials + settled)) {
+                        *t += s;
+                    }
+                    count += 1;
+                }
+            }
+            if count > 0 { total.iter().map(|t| t / count as f64).collect() } else { se_expected.clone() }
+        }
+        PlanMethod::Trajectory => se_expected.clone(),
+    };
     // Random plans of the same size from the usable settings.
     let mut random: Vec<Vec<f64>> = vec![Vec::new(); k];
     for seed in 0..RANDOM_PLANS {
         let mut rng = ChaCha8Rng::seed_from_u64(seed);
-        let pick: Vec<usize> = (0..req.trials).map(|_| rng.gen_range(0..infos.len())).collect();
-        let se = covariance(&sum(&pick), &scales, &widen).map(|c| se_of(&c, existing_trials + req.trials)).unwrap_or(vec![f64::INFINITY; k]);
+        let pick: Vec<usize> = (0..req.trials).map(|_| rng.gen_range(0..screened.len())).collect();
+        let se = covariance(&pick.iter().fold(base.clone(), |m, &c| m + &screened[c]), &scales, &widen).map(|c| se_of(&c, existing_trials + req.trials)).unwrap_or(vec![f64::INFINITY; k]);
         for (r, s) in random.iter_mut().zip(se) {
             r.push(s);
         }
@@ -366,7 +446,7 @@ pub fn plan(req: &PlanRequest) -> Result<Plan> {
             let a = &assessed[pool[c]];
             let s = solve_steady(g, a.controls).preferred().copied();
             let so_far = covariance(&sum(&chosen[..=n]), &scales, &widen).map(|c| se_of(&c, existing_trials + n + 1));
-            let se_over_final = so_far.map(|now| (now.iter().zip(&se_after).map(|(a, b)| (a / b).ln()).sum::<f64>() / k as f64).exp());
+            let se_over_final = so_far.map(|now| (now.iter().zip(&se_expected).map(|(a, b)| (a / b).ln()).sum::<f64>() / k as f64).exp());
             PlannedTrial {
                 trial: n + 1,
                 wing: req.wing.clone(),
