@@ -133,6 +133,15 @@ impl PlanePose {
         Vector3::new(self.tvec[0], self.tvec[1], self.tvec[2])
     }
 
+    /// The camera seen from the plane: the foot of its centre on the plane (X, Z) and its
+    /// distance from it (m). A point `y` closer to the camera than the plane is seen where the
+    /// ray through it meets the plane: `foot + (p - foot) D / (D - y)` for its own plane
+    /// coordinates p.
+    pub fn eye(&self) -> (f64, f64, f64) {
+        let c = -(self.rotation().transpose() * self.translation());
+        (c.x, c.y, c.z.abs())
+    }
+
     /// Plane points (X, Z) hit by rays with normalised image coordinates; None where a ray misses
     /// the plane (parallel, or the plane behind the camera).
     pub fn intersect_normalized(&self, rays: &[Point2d]) -> Vec<Option<(f64, f64)>> {

@@ -42,13 +42,41 @@ fn narrow() -> &'static (PathBuf, PlaneCamera) {
     campaign("track-narrow", |t| t.replace("distance_m = 2.6", "distance_m = 1.5").replace("bubbles = 3.0", "bubbles = 10.0"), &NARROW)
 }
 
+static DRIFTING: OnceLock<(PathBuf, PlaneCamera)> = OnceLock::new();
+
+/// The tiny campaign with the glider's path heading 3 deg out of the plane towards the camera
+/// (5 cm nearer for every metre it crosses, 23 cm by the end: 9 % of the camera's distance).
+fn drifting() -> &'static (PathBuf, PlaneCamera) {
+    campaign("track-drifting", |t| t.replacen("[[trials]]", "[disturbances]\nlateral_drift_deg = 3.0\n\n[[trials]]", 1), &DRIFTING)
+}
+
+static DISTURBED: OnceLock<(PathBuf, PlaneCamera)> = OnceLock::new();
+static LIGHT: OnceLock<(PathBuf, PlaneCamera)> = OnceLock::new();
+
+/// The real tank's disturbances but the drift and the pole: the auto-exposure wandering by 15 %,
+/// turbid water that takes 43 % of the glider's contrast, six people a minute passing beyond the
+/// window, and a tether cable. (Through the pole that holds the glider until release the tracker
+/// does not meet these bars yet: see the README.)
+const DISTURBANCES: &str = "[disturbances]\nexposure_drift = 0.15\nturbidity = 0.4\npassers_by_per_min = 6.0\ntether = true\n";
+
+fn disturbed() -> &'static (PathBuf, PlaneCamera) {
+    campaign("track-disturbed", |t| t.replacen("[[trials]]", &format!("{DISTURBANCES}\n[[trials]]"), 1), &DISTURBED)
+}
+
+/// The same with a light glider in front of a dark wall.
+fn light() -> &'static (PathBuf, PlaneCamera) {
+    campaign("track-light", |t| t.replacen("[[trials]]", &format!("{DISTURBANCES}light_glider = true\n\n[[trials]]"), 1), &LIGHT)
+}
+
 struct Truth {
     u: Vec<f64>,
     v: Vec<f64>,
     x: Vec<f64>,
     z: Vec<f64>,
     pitch: Vec<f64>,
+    offset: Vec<f64>,
     visibility: Vec<String>,
+    pole: Vec<bool>,
 }
 
 fn truth(dir: &Path, trial: &str) -> Truth {
@@ -60,12 +88,17 @@ fn truth(dir: &Path, trial: &str) -> Truth {
         x: f("x_m"),
         z: f("z_m"),
         pitch: f("pitch_deg"),
+        offset: f("offset_m"),
+        pole: f("pole_touches").into_iter().map(|v| v > 0.5).collect(),
         visibility: column_str(&df, "visibility").unwrap().into_iter().map(|s| s.unwrap()).collect(),
     }
 }
 
 #[derive(Debug, Default)]
 struct Score {
+    /// Frames the glider is wholly in view with a position more than 5 cm from the truth's (on a
+    /// bubble, a passer-by, the cable).
+    astray: usize,
     in_view: usize,
     ok_in_view: usize,
     measured_while_out: usize,
@@ -79,6 +112,16 @@ impl Score {
     fn add(&mut self, rows: &[TrackRow], t: &Truth) {
         assert_eq!(rows.len(), t.u.len(), "one track row per video frame");
         for (r, i) in rows.iter().zip(0..) {
+            // While the pole holds the glider their silhouettes are one: those frames are not scored.
+            if t.pole[i] {
+                continue;
+            }
+            if let (Some(x), Some(z)) = (r.x_m, r.z_m) {
+                // (Where the glider is only partly in view, the part seen has its own centroid.)
+                if t.visibility[i] == "full" && (x - t.x[i]).hypot(z - t.z[i]) > 0.05 {
+                    self.astray += 1;
+                }
+            }
             let full = t.visibility[i] == "full";
             if full {
                 self.in_view += 1;
@@ -113,6 +156,7 @@ impl Score {
         assert!(rms(self.sq_deg) <= 1.0, "{what}: pitch error {:.2} deg RMS", rms(self.sq_deg));
         assert!(ok >= 0.99, "{what}: only {:.2} % of in-view frames ok", 100.0 * ok);
         assert_eq!(self.measured_while_out, 0, "{what}: a track where the truth has no glider (bubbles?)");
+        assert_eq!(self.astray, 0, "{what}: positions more than 5 cm from the glider (on a bubble, the pole, the cable?)");
     }
 }
 
@@ -123,6 +167,9 @@ fn track_campaign(dir: &Path, cam: &PlaneCamera) -> Score {
     for t in &c.trials {
         let (rows, summary) = track_video(&t.video, cam, &opts).unwrap();
         assert!(summary.truncated.is_none(), "{}: {:?}", t.trial_id, summary.truncated);
+        if let Some(d) = &summary.drift {
+            eprintln!("{}: {}", t.trial_id, d.describe());
+        }
         score.add(&rows, &truth(dir, &t.trial_id));
     }
     score
@@ -132,6 +179,16 @@ fn track_campaign(dir: &Path, cam: &PlaneCamera) -> Score {
 fn tracks_the_tiny_campaign_to_a_fraction_of_a_pixel() {
     let (dir, cam) = tiny();
     track_campaign(dir, cam).check("tiny campaign");
+}
+
+/// The real tank's disturbances in synth (a dark and a light glider): the bars of the tiny
+/// campaign hold (centroid within 0.3 px RMS, 99 % of the frames the glider is fully seen `ok`, no
+/// position more than 5 cm off the glider, on a passer-by or the cable).
+#[test]
+fn tracks_through_a_real_tank_s_disturbances() {
+    for (name, (dir, cam)) in [("disturbed", disturbed()), ("light glider, disturbed", light())] {
+        track_campaign(dir, cam).check(name);
+    }
 }
 
 #[test]
@@ -146,6 +203,65 @@ fn follows_the_glider_in_and_out_of_a_narrow_view_among_bubbles() {
     assert_eq!(rows[0].quality, Quality::OutOfView);
     assert_eq!(rows.last().unwrap().quality, Quality::OutOfView);
     assert!(rows.iter().any(|r| r.quality == Quality::Partial), "entering the view is partial");
+}
+
+/// The glider's speed over the middle of its descent (from 0.6 m to 1.8 m deep in the truth), by
+/// least squares on the fully seen, ok frames of `rows`, and the truth's over the same frames.
+fn descent_speeds(rows: &[TrackRow], t: &Truth) -> (f64, f64) {
+    let start = t.z.iter().position(|&z| z > 0.6).unwrap();
+    let end = start + t.z[start..].iter().position(|&z| z > 1.8).unwrap();
+    let slope = |pts: &[(f64, f64)]| {
+        let n = pts.len() as f64;
+        let (mt, mv) = (pts.iter().map(|p| p.0).sum::<f64>() / n, pts.iter().map(|p| p.1).sum::<f64>() / n);
+        pts.iter().map(|p| (p.0 - mt) * (p.1 - mv)).sum::<f64>() / pts.iter().map(|p| (p.0 - mt).powi(2)).sum::<f64>()
+    };
+    let frames: Vec<usize> = (start..end).filter(|&i| rows[i].quality == Quality::Ok && t.visibility[i] == "full").collect();
+    let speed = |x: &dyn Fn(usize) -> f64, z: &dyn Fn(usize) -> f64| {
+        let tx: Vec<(f64, f64)> = frames.iter().map(|&i| (rows[i].t_s, x(i))).collect();
+        let tz: Vec<(f64, f64)> = frames.iter().map(|&i| (rows[i].t_s, z(i))).collect();
+        slope(&tx).hypot(slope(&tz))
+    };
+    (speed(&|i| rows[i].x_m.unwrap(), &|i| rows[i].z_m.unwrap()), speed(&|i| t.x[i], &|i| t.z[i]))
+}
+
+/// A glider drifting out of the calibrated plane: its distance from the plane is estimated from
+/// its apparent size and its positions corrected, which brings the speed within 1 % of the truth
+/// (uncorrected it is beyond the 1 % the analysis promises: measured +2.5 % and +1.2 %); the
+/// trial is flagged beyond the tolerance. The tiny campaign, in the plane, is not corrected.
+#[test]
+fn a_glider_drifting_out_of_the_plane_is_measured_and_corrected() {
+    let (dir, cam) = drifting();
+    let c = Campaign::load(dir).unwrap();
+    let opts = glidelab::pipeline::track_options(&c);
+    for t in &c.trials {
+        let truth = truth(dir, &t.trial_id);
+        let (corrected, summary) = track_video(&t.video, cam, &opts).unwrap();
+        let (raw, _) = track_video(&t.video, cam, &TrackOptions { correct_drift: false, ..opts.clone() }).unwrap();
+        let drift = summary.drift.expect("a drift estimate");
+        let (v_raw, v_true) = descent_speeds(&raw, &truth);
+        let (v_corr, _) = descent_speeds(&corrected, &truth);
+        let (e_raw, e_corr) = (100.0 * (v_raw / v_true - 1.0), 100.0 * (v_corr / v_true - 1.0));
+        let err: Vec<f64> = corrected.iter().zip(&truth.offset).filter(|(r, _)| r.quality == Quality::Ok).map(|(r, y)| r.offset_m.unwrap() - y).collect();
+        let rms = (err.iter().map(|e| e * e).sum::<f64>() / err.len() as f64).sqrt();
+        eprintln!(
+            "{}: drift up to {:.1} cm (truth {:.1} cm), estimate off by {:.1} mm RMS; descent speed {e_raw:+.2} % from the truth uncorrected, {e_corr:+.2} % corrected",
+            t.trial_id,
+            100.0 * drift.max_offset_m,
+            100.0 * truth.offset.iter().cloned().fold(0.0, f64::max),
+            1e3 * rms
+        );
+        assert!(e_raw.abs() > 1.0, "{}: the drift should put the uncorrected speed beyond the 1 % the analysis promises, it is {e_raw:+.2} %", t.trial_id);
+        assert!(e_corr.abs() < 1.0, "{}: the corrected speed is {e_corr:+.2} % from the truth", t.trial_id);
+        assert!(drift.corrected && drift.beyond_tolerance(), "{}: {drift:?}", t.trial_id);
+    }
+    let (dir, cam) = tiny();
+    let c = Campaign::load(dir).unwrap();
+    for t in &c.trials {
+        let (_, summary) = track_video(&t.video, cam, &glidelab::pipeline::track_options(&c)).unwrap();
+        let d = summary.drift.expect("a drift estimate");
+        eprintln!("{} (in the plane): {}", t.trial_id, d.describe());
+        assert!(!d.corrected, "{}: a glider in the plane was corrected: {d:?}", t.trial_id);
+    }
 }
 
 #[test]
@@ -264,3 +380,4 @@ fn dropped_and_repeated_frames_keep_their_true_times() {
     assert!(summary.truncated.is_none(), "{:?}", summary.truncated);
     assert!(rows.iter().filter(|r| r.quality == Quality::Ok).count() > 180);
 }
+

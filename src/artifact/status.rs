@@ -25,6 +25,10 @@ pub struct TrialStatus {
     pub ascent_steady: bool,
     pub frames: Option<usize>,
     pub track_seconds: Option<f64>,
+    /// The largest distance the glider drifted out of the calibrated plane, towards the camera
+    /// positive (m, from its apparent size; `track::drift`); None where it could not be estimated.
+    #[serde(default)]
+    pub lateral_drift_m: Option<f64>,
 }
 
 impl TrialStatus {
@@ -39,6 +43,7 @@ impl TrialStatus {
             ascent_steady: false,
             frames: None,
             track_seconds: None,
+            lateral_drift_m: None,
         }
     }
     pub fn ok(&self) -> bool {

@@ -49,7 +49,15 @@ pub struct TrackRow {
     pub z_m: Option<f64>,
     pub pitch_deg: Option<f64>,
     pub area_px: Option<f64>,
+    /// The silhouette's area on the glide plane (m^2; older tracks have none).
+    #[serde(default)]
+    pub area_m2: Option<f64>,
     pub quality: Quality,
+    /// How far the glider was estimated to have left the calibrated plane towards the camera (m),
+    /// from its apparent size; x_m and z_m are corrected for it where the track's drift exceeds
+    /// `track::drift::CORRECTED_BEYOND` of the camera's distance.
+    #[serde(default)]
+    pub offset_m: Option<f64>,
 }
 
 /// Writes a track as CSV (or Parquet, by extension), and the other format beside it. The other

@@ -72,9 +72,14 @@ fn trial_steps(ctx: &TrialContext, t: &TrialEntry, out: &mut TrialOutput) -> Res
             status.warnings.push(format!("{}: {note}", t.video.display()));
         }
         status.track_seconds = Some(summary.seconds);
+        if let Some(d) = summary.drift.filter(|d| d.beyond_tolerance()) {
+            status.warnings.push(format!("{}: {}", t.video.display(), d.describe()));
+        }
         write_track(&rows, &track_path)?;
         rows
     };
+    // The track holds the drift it was corrected for (a reused one too).
+    status.lateral_drift_m = rows.iter().filter_map(|r| r.offset_m).fold(None, |m: Option<f64>, y| Some(m.map_or(y, |m| if y.abs() > m.abs() { y } else { m })));
     status.frames = Some(rows.len());
     let log = match &t.log {
         Some(p) => {

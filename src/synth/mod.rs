@@ -20,6 +20,7 @@ pub mod records;
 pub mod render;
 pub mod spec;
 pub mod trial;
+mod scene;
 mod video;
 
 use std::path::{Path, PathBuf};

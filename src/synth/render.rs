@@ -349,25 +349,52 @@ impl Sprite {
     }
 }
 
-/// Where the glider is during one sub-exposure: centre (X, Z) and pitch.
+/// Where the glider is during one sub-exposure: centre (X, Z) and pitch, and how far it has
+/// left the glide plane towards the camera (m; it is then drawn where the camera sees it, larger)
+/// with the cosine of its yaw out of the plane (its length foreshortened by it).
 #[derive(Debug, Clone, Copy)]
 pub struct Pose2 {
     pub x: f64,
     pub z: f64,
     pub theta: f64,
+    pub offset_m: f64,
+    pub yaw_cos: f64,
+}
+
+impl Pose2 {
+    /// A pose in the glide plane.
+    pub fn in_plane(x: f64, z: f64, theta: f64) -> Pose2 {
+        Pose2 { x, z, theta, offset_m: 0.0, yaw_cos: 1.0 }
+    }
+}
+
+/// Where a point of the plane `offset_m` closer to the camera than the glide plane, at its
+/// own plane coordinates `p`, is seen on the glide plane, for the camera's [`PlanePose::eye`].
+pub fn seen_at(eye: (f64, f64, f64), offset_m: f64, p: (f64, f64)) -> (f64, f64) {
+    if offset_m == 0.0 {
+        return p;
+    }
+    let k = eye.2 / (eye.2 - offset_m);
+    (eye.0 + (p.0 - eye.0) * k, eye.1 + (p.1 - eye.1) * k)
 }
 
 /// Coverage (0..1) of the glider over a final-resolution window `roi`, averaged over the
 /// sub-exposures `poses` (motion blur). `mirror` renders the reflection seen in the underside of
 /// the surface instead (only where the plane point lies above the water).
-pub fn glider_coverage(pc: &PlaneCoords, roi: Rect, sprite: &Sprite, poses: &[Pose2], mirror: bool) -> Result<Mat> {
+pub fn glider_coverage(pc: &PlaneCoords, roi: Rect, sprite: &Sprite, poses: &[Pose2], mirror: bool, eye: (f64, f64, f64)) -> Result<Mat> {
     let k = pc.k as i32;
     let sub = Rect::new(roi.x * k, roi.y * k, roi.width * k, roi.height * k);
     let mut acc = Mat::new_rows_cols_with_default(sub.height, sub.width, CV_32F, Scalar::all(0.0))?;
     for p in poses {
         let (s, c) = p.theta.sin_cos();
+        // A ray that meets the glide plane at (x, z) meets the glider's own plane nearer the eye.
+        let near = (eye.2 - p.offset_m) / eye.2;
         let tf = |x: f32, z: f32| -> Option<(f64, f64)> {
-            let (x, mut z) = (x as f64, z as f64);
+            let (mut x, mut z) = (x as f64, z as f64);
+            if p.offset_m != 0.0 {
+                x = eye.0 + (x - eye.0) * near;
+                z = eye.1 + (z - eye.1) * near;
+            }
             if mirror {
                 if z >= 0.0 {
                     return None;
@@ -375,7 +402,7 @@ pub fn glider_coverage(pc: &PlaneCoords, roi: Rect, sprite: &Sprite, poses: &[Po
                 z = -z;
             }
             let (dx, dz) = (x - p.x, z - p.z);
-            Some((dx * c - dz * s, dx * s + dz * c))
+            Some(((dx * c - dz * s) / p.yaw_cos, dx * s + dz * c))
         };
         let mut cov = remap_window(pc, sub, &sprite.tex, &tf)?;
         fill_nan(&mut cov, 0.0)?;

@@ -85,6 +85,39 @@ pub struct NoiseSpec {
     pub log_clock_drift_ppm: f64,
 }
 
+/// What real tanks bring beyond the noise, each off unless the spec's `[disturbances]` turns it on.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct DisturbanceSpec {
+    /// The glider's path heads out of the calibrated plane by this angle (deg, positive towards
+    /// the camera): it comes closer by tan(angle) for every metre it travels along the tank, and
+    /// its body is yawed by as much. 0: it stays in the plane.
+    pub lateral_drift_deg: f64,
+    /// The camera's auto-exposure wanders slowly: every frame's brightness by up to this
+    /// fraction either way (0.15: 15 %).
+    pub exposure_drift: f64,
+    /// Turbid water: a veil of scattered light between the camera and the scene; the glider's
+    /// own light is let through by 1 - turbidity, the wall's (half as far again) by less
+    /// (0: clear; 0.4: the glider's contrast against the wall down to about 57 %).
+    pub turbidity: f64,
+    /// A light glider in front of a dark wall (instead of a dark glider on a light one).
+    pub light_glider: bool,
+    /// People and things moving beyond the tank's window, faint and out of focus: how many cross
+    /// the view per minute.
+    pub passers_by_per_min: f64,
+    /// A pole holds the glider from above until release, then withdraws up through the surface
+    /// in this many seconds (0: no pole).
+    pub pole_withdraw_s: f64,
+    /// A thin tether cable trails from the glider's tail up through the surface.
+    pub tether: bool,
+}
+
+impl DisturbanceSpec {
+    pub fn is_none(&self) -> bool {
+        *self == DisturbanceSpec::default()
+    }
+}
+
 #[derive(Debug, Clone, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct TrialSpec {
@@ -108,6 +141,8 @@ pub struct CampaignSpec {
     pub board: BoardSpec,
     pub calibration: CalibrationSpec,
     pub noise: NoiseSpec,
+    #[serde(default, skip_serializing_if = "DisturbanceSpec::is_none")]
+    pub disturbances: DisturbanceSpec,
     pub trials: Vec<TrialSpec>,
 }
 
@@ -209,6 +244,15 @@ fn check(spec: &CampaignSpec, glider: &GliderFile) -> Vec<String> {
             "camera.distortion has {} values: give 5 (k1 k2 p1 p2 k3) or 8 (k1 k2 p1 p2 k3 k4 k5 k6, the rational model)",
             c.distortion.len()
         ));
+    }
+    let d = &spec.disturbances;
+    if !(d.lateral_drift_deg.abs() <= 20.0) {
+        p.push(format!("disturbances.lateral_drift_deg = {}: give at most 20 deg either way", d.lateral_drift_deg));
+    }
+    for (name, v, hi) in [("exposure_drift", d.exposure_drift, 0.5), ("turbidity", d.turbidity, 0.9), ("passers_by_per_min", d.passers_by_per_min, 60.0), ("pole_withdraw_s", d.pole_withdraw_s, 10.0)] {
+        if !(0.0..=hi).contains(&v) {
+            p.push(format!("disturbances.{name} = {v}: give a value from 0 to {hi}"));
+        }
     }
     if !spec.name.chars().all(|ch| ch.is_ascii_alphanumeric() || ch == '-' || ch == '_') || spec.name.is_empty() {
         p.push(format!("name = '{}': use letters, digits, '-' and '_' only (it names a folder)", spec.name));

@@ -15,9 +15,10 @@ use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, Poisson};
 
 use super::render::{PlaneCoords, Pose2, Sprite};
+use super::scene::Disturbances;
 use super::spec::{CampaignSpec, TrialPlan};
 use super::trial::TrialRun;
-use super::{seed_for, GLIDER_GREY};
+use super::seed_for;
 use crate::camera::PlaneCamera;
 use crate::error::{Error, Result};
 use crate::table::Table;
@@ -143,6 +144,11 @@ pub(super) fn render_video(ctx: &VideoContext, plan: &TrialPlan, run: &TrialRun,
         phase: rng.gen_range(0.0..6.3),
         front: rng.gen_bool(0.5),
     };
+    // Lateral drift: the path heads out of the glide plane, towards the camera for a positive angle.
+    let eye = ctx.cam.pose.eye();
+    let psi = spec.disturbances.lateral_drift_deg.to_radians();
+    let (release_x, yaw_cos) = (spec.tank.release_x_m, psi.cos());
+    let drift = |x: f64| (x - release_x) * psi.tan();
     let mut bubbles: Vec<Bubble> = Vec::new();
     if spec.noise.bubbles > 0.0 {
         let n0 = Poisson::new(spec.noise.bubbles).map(|p| p.sample(&mut rng) as usize).unwrap_or(0);
@@ -157,13 +163,17 @@ pub(super) fn render_video(ctx: &VideoContext, plan: &TrialPlan, run: &TrialRun,
     let above: Vec<usize> = (0..ctx.pc1.x.len()).filter(|&i| ctx.pc1.z[i] < 0.0).collect();
     let exposure = [-0.25 / fps, 0.0, 0.25 / fps];
     let noise = NoisePool::new(w as usize, h as usize, spec.noise.pixel_sigma, &mut rng);
+    // The tank's disturbances draw from their own generator, so that a spec without them makes
+    // the same videos as before they existed.
+    let scene = Disturbances::new(spec, ctx.cam, plan.index, run.duration(), px_per_m)?;
+    let background = scene.wall(ctx.background)?;
     // One frame buffer and one 8-bit buffer for the whole video (a fresh 1280 x 720 float frame
     // each time cost its page faults).
     let mut frame = Mat::default();
     let mut grey = Mat::new_rows_cols_with_default(h as i32, w as i32, cvcore::CV_8U, Scalar::all(0.0))?;
     for n in 0..n_frames {
         let t = n as f64 / fps;
-        ctx.background.copy_to(&mut frame)?;
+        background.copy_to(&mut frame)?;
         let dt = 1.0 / fps;
         for b in bubbles.iter_mut() {
             b.v -= b.rise * dt;
@@ -179,15 +189,23 @@ pub(super) fn render_video(ctx: &VideoContext, plan: &TrialPlan, run: &TrialRun,
             draw_bubble(&mut frame, b, t)?;
         }
         let st = run.state_at(t);
+        scene.draw_behind(&mut frame, t, &st, length)?;
         let poses: Vec<Pose2> = exposure
             .iter()
             .map(|&d| {
                 let s = run.state_at((t + d).max(0.0));
-                Pose2 { x: s.x_m, z: s.z_m, theta: s.theta }
+                Pose2 { x: s.x_m, z: s.z_m, theta: s.theta, offset_m: drift(s.x_m), yaw_cos }
             })
             .collect();
         let mut truth = FrameTruth::new(n, t, &st);
-        let centre = ctx.cam.project(&[(st.x_m, st.z_m)])?[0];
+        truth.pole_touches = scene.pole_touches(t, st.z_m);
+        let offset = drift(st.x_m);
+        truth.offset_m = offset;
+        // Where the camera sees a point of the glider (on the glide plane, unless it drifts off it).
+        let seen = |p: (f64, f64)| super::render::seen_at(eye, offset, p);
+        let (sx, sz) = seen((st.x_m, st.z_m));
+        let magnified = eye.2 / (eye.2 - offset);
+        let centre = ctx.cam.project(&[(sx, sz)])?[0];
         truth.u_px = centre.x;
         truth.v_px = centre.y;
         // Which part of the outline is in the image.
@@ -197,28 +215,29 @@ pub(super) fn render_video(ctx: &VideoContext, plan: &TrialPlan, run: &TrialRun,
             .iter()
             .map(|&(bx, bz)| {
                 let (s, c) = st.theta.sin_cos();
-                (st.x_m + bx * c + bz * s, st.z_m - bx * s + bz * c)
+                seen((st.x_m + bx * yaw_cos * c + bz * s, st.z_m - bx * yaw_cos * s + bz * c))
             })
             .collect();
         let outline_px = ctx.cam.project(&outline_tank)?;
         let inside = outline_px.iter().filter(|p| p.x >= 0.0 && p.y >= 0.0 && p.x <= w - 1.0 && p.y <= h - 1.0).count();
         truth.visibility = if inside == outline_px.len() { "full" } else if inside > 0 { "partial" } else { "out" };
-        if let Some(roi) = glider_window(ctx.cam, st.x_m, st.z_m, 0.6 * length)? {
-            let cov = super::render::glider_coverage(ctx.pc2, roi, ctx.sprite, &poses, false)?;
+        if let Some(roi) = glider_window(ctx.cam, sx, sz, 0.6 * length * magnified)? {
+            let cov = super::render::glider_coverage(ctx.pc2, roi, ctx.sprite, &poses, false, eye)?;
             if let Some((u, v, a)) = super::render::coverage_centroid(&cov, roi)? {
                 truth.silhouette_u_px = Some(u);
                 truth.silhouette_v_px = Some(v);
                 truth.area_px = a;
             }
-            composite(&mut frame, &cov, roi, GLIDER_GREY, 1.0)?;
+            composite(&mut frame, &cov, roi, scene.glider_grey, 1.0)?;
             truth.front_bubbles = bubbles
                 .iter()
                 .filter(|b| b.front && b.u + b.r >= roi.x as f64 && b.u - b.r <= (roi.x + roi.width) as f64 && b.v + b.r >= roi.y as f64 && b.v - b.r <= (roi.y + roi.height) as f64)
                 .count();
         }
         if st.z_m < 0.8 * length {
-            if let Some(roi) = glider_window(ctx.cam, st.x_m, -st.z_m, 0.6 * length)? {
-                let cov = super::render::glider_coverage(ctx.pc2, roi, ctx.sprite, &poses, true)?;
+            let (mx, mz) = seen((st.x_m, -st.z_m));
+            if let Some(roi) = glider_window(ctx.cam, mx, mz, 0.6 * length * magnified)? {
+                let cov = super::render::glider_coverage(ctx.pc2, roi, ctx.sprite, &poses, true, eye)?;
                 composite(&mut frame, &cov, roi, 120.0, 0.45)?;
             }
         }
@@ -226,7 +245,8 @@ pub(super) fn render_video(ctx: &VideoContext, plan: &TrialPlan, run: &TrialRun,
             draw_bubble(&mut frame, b, t)?;
         }
         // Flicker of the lights, the moving glitter of the surface, sensor noise: one pass to 8 bits.
-        let gain = (1.0 + 0.02 * (std::f64::consts::TAU * 1.3 * t).sin() + 0.006 * rng.gen_range(-1.0..1.0)) as f32;
+        let gain = (1.0 + 0.02 * (std::f64::consts::TAU * 1.3 * t).sin() + 0.006 * rng.gen_range(-1.0..1.0)) as f32 * scene.exposure(t);
+        let (keep, veil) = scene.veil();
         {
             let data = frame.data_typed_mut::<f32>()?;
             for &i in &above {
@@ -243,7 +263,7 @@ pub(super) fn render_video(ctx: &VideoContext, plan: &TrialPlan, run: &TrialRun,
             for y in 0..h as usize {
                 let nrow = &noise_field[(y + oy) * nw + ox..(y + oy) * nw + ox + wu];
                 for ((d, s), z) in dst[y * wu..(y + 1) * wu].iter_mut().zip(&src[y * wu..(y + 1) * wu]).zip(nrow) {
-                    *d = round_to_u8(s * gain + z);
+                    *d = round_to_u8((s * keep + veil) * gain + z);
                 }
             }
         }
@@ -295,6 +315,10 @@ struct FrameTruth {
     x_m: f64,
     z_m: f64,
     pitch_deg: f64,
+    /// How far the glider has left the glide plane towards the camera (m).
+    offset_m: f64,
+    /// The holding pole touches the glider (or is within a few centimetres of it).
+    pole_touches: bool,
     u_px: f64,
     v_px: f64,
     silhouette_u_px: Option<f64>,
@@ -312,6 +336,8 @@ impl FrameTruth {
             x_m: s.x_m,
             z_m: s.z_m,
             pitch_deg: s.theta.to_degrees(),
+            offset_m: 0.0,
+            pole_touches: false,
             u_px: f64::NAN,
             v_px: f64::NAN,
             silhouette_u_px: None,
@@ -330,6 +356,7 @@ fn write_frame_truth(rows: &[FrameTruth], path: &Path) -> Result<()> {
         .f64("x_m", rows.iter().map(|r| Some(r.x_m)).collect())
         .f64("z_m", rows.iter().map(|r| Some(r.z_m)).collect())
         .f64("pitch_deg", rows.iter().map(|r| Some(r.pitch_deg)).collect())
+        .f64("offset_m", rows.iter().map(|r| Some(r.offset_m)).collect())
         .f64("u_px", rows.iter().map(|r| Some(r.u_px)).collect())
         .f64("v_px", rows.iter().map(|r| Some(r.v_px)).collect())
         .f64("silhouette_u_px", rows.iter().map(|r| r.silhouette_u_px).collect())
@@ -337,6 +364,7 @@ fn write_frame_truth(rows: &[FrameTruth], path: &Path) -> Result<()> {
         .f64("area_px", rows.iter().map(|r| Some(r.area_px)).collect())
         .str("visibility", rows.iter().map(|r| Some(r.visibility.to_string())).collect())
         .i64("front_bubbles", rows.iter().map(|r| Some(r.front_bubbles as i64)).collect())
+        .i64("pole_touches", rows.iter().map(|r| Some(r.pole_touches as i64)).collect())
         .write(path)
 }
 

@@ -41,6 +41,7 @@
 
 mod annotate;
 mod background;
+pub mod drift;
 pub mod planemap;
 pub mod polarity;
 mod run;
@@ -74,6 +75,9 @@ pub struct TrackOptions {
     pub polarity: Polarity,
     /// Write the annotated video here (.mp4, .avi or .mkv): outline, centroid, heading and flag.
     pub annotate: Option<PathBuf>,
+    /// Estimate how far the glider drifts out of the calibrated plane from its apparent size and
+    /// correct the positions for it ([`drift`]).
+    pub correct_drift: bool,
 }
 
 impl Default for TrackOptions {
@@ -87,6 +91,7 @@ impl Default for TrackOptions {
             progress: false,
             polarity: Polarity::Auto,
             annotate: None,
+            correct_drift: true,
         }
     }
 }
@@ -113,6 +118,8 @@ pub struct TrackSummary {
     pub background: String,
     /// Whether the object was tracked as darker or lighter than the background, and why.
     pub polarity: String,
+    /// The out-of-plane drift found and corrected for (None: not estimated, or too few frames).
+    pub drift: Option<drift::Drift>,
     pub seconds: f64,
     pub frames_per_second: f64,
     pub peak_rss_mb: Option<f64>,

@@ -200,7 +200,9 @@ pub fn track_video(path: &Path, cam: &PlaneCamera, opts: &TrackOptions) -> Resul
             z_m: m.as_ref().map(|m| m.z),
             pitch_deg: pitch,
             area_px: m.as_ref().map(|m| m.area_px),
+            area_m2: m.as_ref().map(|m| m.area_m2),
             quality,
+            offset_m: None,
         });
         n += 1;
         bar.inc(1);
@@ -233,6 +235,7 @@ pub fn track_video(path: &Path, cam: &PlaneCamera, opts: &TrackOptions) -> Resul
             }
         }
     }
+    let drift = if opts.correct_drift { super::drift::correct_track(&mut rows, cam) } else { None };
     let tally = |q: Quality| rows.iter().filter(|r| r.quality == q).count();
     let measured = rows.iter().filter(|r| r.quality.measured()).count();
     if measured == 0 {
@@ -270,6 +273,7 @@ pub fn track_video(path: &Path, cam: &PlaneCamera, opts: &TrackOptions) -> Resul
         truncated,
         background: format!("per-pixel median of {nbg} sampled frames"),
         polarity: polarity_note,
+        drift,
         seconds: secs,
         frames_per_second: n as f64 / secs,
         peak_rss_mb: peak_rss_mb(),

@@ -20,6 +20,10 @@ struct Candidate {
     centroid: (f64, f64),
 }
 
+/// Frames in a row whose area alone is off the reference, all alike, after which their area
+/// becomes the reference (half a second at 30 frames/s).
+const STALE_AREA_FRAMES: usize = 15;
+
 /// What one frame's measurement found.
 pub(super) struct Measurement {
     pub(super) u: f64,
@@ -28,6 +32,8 @@ pub(super) struct Measurement {
     pub(super) z: f64,
     pub(super) axis_deg: f64,
     pub(super) area_px: f64,
+    /// The silhouette's area on the glide plane (m^2): how large the camera sees it.
+    pub(super) area_m2: f64,
     pub(super) occluded_px: f64,
     /// Bright pixels at the silhouette's edge (a bubble over its outline).
     pub(super) notch_px: f64,
@@ -46,10 +52,12 @@ pub(super) struct Tracker<'a> {
     kf: video::KalmanFilter,
     tracking: bool,
     misses: usize,
-    /// Glider grey level (running).
+    /// The glider's grey level (running), at the background's exposure (the frame's gain taken out).
     glider_grey: Option<f64>,
     /// Reference silhouette area (running median of recent ok frames).
     areas: Vec<f64>,
+    /// Areas of the latest run of frames flagged for their area alone (see [`STALE_AREA_FRAMES`]).
+    off_areas: Vec<f64>,
     last_bbox: Rect,
     last_pitch: Option<f64>,
     last_touched_border: bool,
@@ -89,6 +97,7 @@ impl<'a> Tracker<'a> {
             misses: 0,
             glider_grey: None,
             areas: Vec::new(),
+            off_areas: Vec::new(),
             last_bbox: Rect::default(),
             last_pitch: None,
             last_touched_border: false,
@@ -119,7 +128,7 @@ impl<'a> Tracker<'a> {
     /// Dark components in `win` (pixels darker than gain x background by `thresh`).
     fn candidates(&self, grey: &[u8], bg: &[u8], gain: f32, win: Rect, thresh: f32) -> Result<(Vec<Candidate>, Mat)> {
         let w = self.width as usize;
-        let glider = self.glider_grey.map(|g| g as f32);
+        let glider = self.glider_grey.map(|g| g as f32 * gain);
         let mut mask = Mat::new_rows_cols_with_default(win.height, win.width, cvcore::CV_8UC1, Scalar::all(0.0))?;
         {
             let m = mask.data_bytes_mut()?;
@@ -217,7 +226,7 @@ impl<'a> Tracker<'a> {
         let mm = mask.data_bytes()?;
         // Glider grey: median of the component's pixels darker than 75 % of its deepest contrast.
         let grey_level = match self.glider_grey {
-            Some(g) => g,
+            Some(g) => g * gain as f64,
             None => {
                 let mut vals: Vec<(f32, u8)> = Vec::new();
                 for j in 0..wh {
@@ -294,6 +303,7 @@ impl<'a> Tracker<'a> {
             // The axis direction (cos phi, sin phi) in (X, Z) with Z down is a pitch of -phi.
             axis_deg: -phi.to_degrees(),
             area_px: cov_px,
+            area_m2: s0,
             occluded_px: occ,
             notch_px: notch,
             bbox,
@@ -362,10 +372,17 @@ impl<'a> Tracker<'a> {
                     let gate = 0.5 * size + 3.0 * sigma + 5.0;
                     let mut near: Vec<Candidate> =
                         cands.into_iter().filter(|c| (c.centroid.0 - pu).hypot(c.centroid.1 - pv) < gate).collect();
-                    let total: f64 = near.iter().map(|c| c.area).sum();
                     let at_border = |c: &Candidate| {
                         c.bbox.x <= 0 || c.bbox.y <= 0 || c.bbox.x + c.bbox.width >= self.width || c.bbox.y + c.bbox.height >= self.height
                     };
+                    // What reaches the image border from nearby is not the glider when the parts
+                    // wholly in view make a glider of the size it had: it is a pole or a cable held
+                    // from outside the view.
+                    let inner: f64 = near.iter().filter(|c| !at_border(c)).map(|c| c.area).sum();
+                    if ref_area.is_some_and(|a| inner > 0.6 * a && inner < 1.6 * a) {
+                        near.retain(|c| !at_border(c));
+                    }
+                    let total: f64 = near.iter().map(|c| c.area).sum();
                     // A glider entering or leaving the view may be any size; otherwise it must be
                     // of about the size it had.
                     let plausible = ref_area.is_none_or(|a| total > 0.25 * a && total < 4.0 * a) || near.iter().any(at_border);
@@ -409,7 +426,7 @@ impl<'a> Tracker<'a> {
         if self.glider_grey.is_none() {
             // First sight: measure again with the threshold that the glider's own contrast sets, which
             // keeps the faint reflection in the surface out of the silhouette.
-            self.glider_grey = Some(m.glider_grey);
+            self.glider_grey = Some(m.glider_grey / gain as f64);
             let t2 = self.threshold(bg_level);
             let (cands, labels) = self.candidates(grey, bg, gain, win, t2)?;
             // The same object again: the candidate nearest the first measurement.
@@ -434,21 +451,42 @@ impl<'a> Tracker<'a> {
         // The nose is told by the motion once the glider moves clearly (half a pixel per frame); before
         // that (hanging still before release) the pitch keeps its last orientation.
         let pitch = self.pitch(m.axis_deg, (xb - xa, zb - za), du.hypot(dv) > 0.5);
+        let covered = m.occluded_px > 0.1 * m.area_px || m.notch_px > 0.02 * m.area_px;
+        let off_area = self.ref_area().is_some_and(|a| m.area_px < 0.85 * a || m.area_px > 1.15 * a);
         let quality = if m.touches_border {
             Quality::Partial
-        } else if m.occluded_px > 0.1 * m.area_px || m.notch_px > 0.02 * m.area_px || self.ref_area().is_some_and(|a| m.area_px < 0.85 * a || m.area_px > 1.15 * a) {
+        } else if covered || off_area {
             Quality::Occluded
         } else {
             Quality::Ok
         };
+        // A reference area learnt from a wrong silhouette (the pole that held the glider merged with
+        // it) would flag every later frame: a long, steady run of frames off it for their area
+        // alone replaces it.
+        if !m.touches_border && !covered && off_area {
+            self.off_areas.push(m.area_px);
+            if self.off_areas.len() >= STALE_AREA_FRAMES {
+                let mut v = self.off_areas.clone();
+                let mid = crate::stats::upper_median(&mut v, |x, y| x.total_cmp(y)).unwrap_or(m.area_px);
+                if self.off_areas.iter().all(|a| (a / mid - 1.0).abs() < 0.15) {
+                    self.areas = std::mem::take(&mut self.off_areas);
+                } else {
+                    self.off_areas.remove(0);
+                }
+            }
+        } else {
+            self.off_areas.clear();
+        }
         if quality == Quality::Ok {
             self.areas.push(m.area_px);
             if self.areas.len() > 31 {
                 self.areas.remove(0);
             }
+            // Kept at the background's exposure, so that it follows the camera's gain.
+            let g_now = m.glider_grey / gain as f64;
             self.glider_grey = Some(match self.glider_grey {
-                Some(g) => 0.9 * g + 0.1 * m.glider_grey,
-                None => m.glider_grey,
+                Some(g) => 0.9 * g + 0.1 * g_now,
+                None => g_now,
             });
         }
         Ok((Some(m), quality, Some(pitch)))

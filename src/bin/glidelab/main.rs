@@ -278,6 +278,9 @@ fn run(cli: &Cli) -> Result<()> {
             }
             println!("{}: {} frames at {} fps tracked in {:.1} s ({:.0} frames/s)", video.display(), s.frames_read, s.fps, s.seconds, s.frames_per_second);
             println!("  ok {}, partial {}, occluded {}, lost {}, out of view {}; the object {}", s.ok, s.partial, s.occluded, s.lost, s.out_of_view, s.polarity);
+            if let Some(d) = &s.drift {
+                println!("  {}", d.describe());
+            }
             for t in s.truncated.iter().chain(&s.timing) {
                 println!("  warning: {t}");
             }
