@@ -55,7 +55,7 @@ pub struct TrackRow {
     pub quality: Quality,
     /// How far the glider was estimated to have left the calibrated plane towards the camera (m),
     /// from its apparent size; x_m and z_m are corrected for it where the track's drift exceeds
-    /// `track::drift::CORRECTED_BEYOND` of the camera's distance.
+    /// `track::drift::TOLERANCE` of the camera's distance.
     #[serde(default)]
     pub offset_m: Option<f64>,
 }

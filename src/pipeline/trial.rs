@@ -79,7 +79,7 @@ fn trial_steps(ctx: &TrialContext, t: &TrialEntry, out: &mut TrialOutput) -> Res
         rows
     };
     // The track holds the drift it was corrected for (a reused one too).
-    status.lateral_drift_m = rows.iter().filter_map(|r| r.offset_m).fold(None, |m: Option<f64>, y| Some(m.map_or(y, |m| if y.abs() > m.abs() { y } else { m })));
+    status.lateral_drift_m = crate::track::drift::largest(rows.iter().filter_map(|r| r.offset_m));
     status.frames = Some(rows.len());
     let log = match &t.log {
         Some(p) => {

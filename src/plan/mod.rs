@@ -372,7 +372,9 @@ pub fn plan(req: &PlanRequest) -> Result<Plan> {
         }
     }
 
-    let sum = |idx: &[usize]| -> DMatrix<f64> { idx.iter().fold(base.clone(), |m, &c| m + &infos[c]) };
+    // The information in hand plus that of the trials `idx` of a pool.
+    let with = |pool: &[DMatrix<f64>], idx: &[usize]| -> DMatrix<f64> { idx.iter().fold(base.clone(), |m, &c| m + &pool[c]) };
+    let sum = |idx: &[usize]| with(&infos, idx);
     // The steady method's errors are bounded from below by its jackknife over the trials.
     let existing_trials = req.existing.glides.iter().map(Measurement::trial).collect::<std::collections::BTreeSet<_>>().len();
     let floor = |trials: usize| if req.method == PlanMethod::Steady { jackknife_floor(trials) } else { 1.0 };
@@ -415,7 +417,7 @@ pub fn plan(req: &PlanRequest) -> Result<Plan> {
     for seed in 0..RANDOM_PLANS {
         let mut rng = ChaCha8Rng::seed_from_u64(seed);
         let pick: Vec<usize> = (0..req.trials).map(|_| rng.gen_range(0..screened.len())).collect();
-        let se = covariance(&pick.iter().fold(base.clone(), |m, &c| m + &screened[c]), &scales, &widen).map(|c| se_of(&c, existing_trials + req.trials)).unwrap_or(vec![f64::INFINITY; k]);
+        let se = covariance(&with(&screened, &pick), &scales, &widen).map(|c| se_of(&c, existing_trials + req.trials)).unwrap_or(vec![f64::INFINITY; k]);
         for (r, s) in random.iter_mut().zip(se) {
             r.push(s);
         }

@@ -28,6 +28,9 @@ const POLE_TOP_M: f64 = -0.8;
 /// The tether's diameter (m) and its anchor above the surface, behind the release point (m).
 const TETHER_M: f64 = 0.004;
 const TETHER_ANCHOR: (f64, f64) = (-0.3, -0.4);
+/// Bits of OpenCV's fixed-point drawing coordinates, and the factor they make.
+const SHIFT: i32 = 4;
+const SUBPIXEL: f64 = (1 << SHIFT) as f64;
 /// The grey level the veil of scattered light in turbid water tends to, and how much farther
 /// than the glider the wall is.
 const VEIL_GREY: f32 = 140.0;
@@ -58,7 +61,7 @@ pub(super) struct Disturbances<'a> {
 }
 
 impl<'a> Disturbances<'a> {
-    pub(super) fn new(spec: &CampaignSpec, cam: &'a PlaneCamera, trial: usize, duration_s: f64, px_per_m: f64) -> Result<Self> {
+    pub(super) fn new(spec: &CampaignSpec, cam: &'a PlaneCamera, trial: usize, duration_s: f64, px_per_m: f64) -> Self {
         let d = spec.disturbances;
         let mut rng = ChaCha8Rng::seed_from_u64(seed_for(spec.seed, 9000 + trial as u64));
         let (w, h) = (spec.camera.width_px as f64, spec.camera.height_px as f64);
@@ -81,14 +84,14 @@ impl<'a> Disturbances<'a> {
             })
             .collect();
         let exposure_phase = (rng.gen_range(0.0..std::f64::consts::TAU), rng.gen_range(0.0..std::f64::consts::TAU));
-        Ok(Disturbances {
+        Disturbances {
             spec: d,
             cam,
             release_x: spec.tank.release_x_m,
             passers,
             exposure_phase,
             glider_grey: veiled_glider_grey(if d.light_glider { LIGHT_GLIDER_GREY } else { GLIDER_GREY }, d.turbidity),
-        })
+        }
     }
 
     /// The wall behind the glide plane: darkened behind a light glider.
@@ -162,25 +165,25 @@ impl<'a> Disturbances<'a> {
                     (a * tail.0 + b * ctrl.0 + cc * anchor.0, a * tail.1 + b * ctrl.1 + cc * anchor.1)
                 })
                 .collect();
-            let px = self.cam.project(&pts)?;
-            let scale = 16.0;
-            let line: Vector<Point> = px.iter().map(|p| Point::new((p.x * scale) as i32, (p.y * scale) as i32)).collect();
-            let mut v = Vector::<Vector<Point>>::new();
-            v.push(line);
+            let v = self.fixed_point(&pts)?;
             let px_per_m = self.cam.intrinsics.fx_px / self.cam.pose.eye().2;
             let thick = (TETHER_M * px_per_m).round().max(1.0) as i32;
-            imgproc::polylines(frame, &v, false, Scalar::all(DARK_GREY), thick, imgproc::LINE_AA, 4)?;
+            imgproc::polylines(frame, &v, false, Scalar::all(DARK_GREY), thick, imgproc::LINE_AA, SHIFT)?;
         }
         Ok(())
     }
 
-    fn fill_polygon(&self, frame: &mut Mat, tank: &[(f64, f64)]) -> Result<()> {
+    /// The pixels of tank points `tank` as one polyline in OpenCV's fixed point ([`SHIFT`] bits).
+    fn fixed_point(&self, tank: &[(f64, f64)]) -> Result<Vector<Vector<Point>>> {
         let px = self.cam.project(tank)?;
-        let scale = 16.0;
-        let pts: Vector<Point> = px.iter().map(|p| Point::new((p.x * scale) as i32, (p.y * scale) as i32)).collect();
+        let pts: Vector<Point> = px.iter().map(|p| Point::new((p.x * SUBPIXEL) as i32, (p.y * SUBPIXEL) as i32)).collect();
         let mut v = Vector::<Vector<Point>>::new();
         v.push(pts);
-        imgproc::fill_poly(frame, &v, Scalar::all(DARK_GREY), imgproc::LINE_AA, 4, Point::new(0, 0))?;
+        Ok(v)
+    }
+
+    fn fill_polygon(&self, frame: &mut Mat, tank: &[(f64, f64)]) -> Result<()> {
+        imgproc::fill_poly(frame, &self.fixed_point(tank)?, Scalar::all(DARK_GREY), imgproc::LINE_AA, SHIFT, Point::new(0, 0))?;
         Ok(())
     }
 
@@ -196,9 +199,9 @@ impl<'a> Disturbances<'a> {
             return Ok(());
         }
         let mut mask = Mat::new_rows_cols_with_default(y1 - y0, x1 - x0, cvcore::CV_32F, Scalar::all(0.0))?;
-        let centre = Point::new(((u - x0 as f64) * 16.0) as i32, ((v - y0 as f64) * 16.0) as i32);
-        let axes = Size::new((rx * 16.0) as i32, (ry * 16.0) as i32);
-        imgproc::ellipse(&mut mask, centre, axes, 0.0, 0.0, 360.0, Scalar::all(1.0), -1, imgproc::LINE_AA, 4)?;
+        let centre = Point::new(((u - x0 as f64) * SUBPIXEL) as i32, ((v - y0 as f64) * SUBPIXEL) as i32);
+        let axes = Size::new((rx * SUBPIXEL) as i32, (ry * SUBPIXEL) as i32);
+        imgproc::ellipse(&mut mask, centre, axes, 0.0, 0.0, 360.0, Scalar::all(1.0), -1, imgproc::LINE_AA, SHIFT)?;
         let mut soft = Mat::default();
         let k = ((pad as i32) | 1).max(3);
         imgproc::gaussian_blur_def(&mask, &mut soft, Size::new(k, k), 0.0)?;

@@ -165,7 +165,7 @@ pub(super) fn render_video(ctx: &VideoContext, plan: &TrialPlan, run: &TrialRun,
     let noise = NoisePool::new(w as usize, h as usize, spec.noise.pixel_sigma, &mut rng);
     // The tank's disturbances draw from their own generator, so that a spec without them makes
     // the same videos as before they existed.
-    let scene = Disturbances::new(spec, ctx.cam, plan.index, run.duration(), px_per_m)?;
+    let scene = Disturbances::new(spec, ctx.cam, plan.index, run.duration(), px_per_m);
     let background = scene.wall(ctx.background)?;
     // One frame buffer and one 8-bit buffer for the whole video (a fresh 1280 x 720 float frame
     // each time cost its page faults).

@@ -24,20 +24,22 @@ pub const NEAR_SURFACE_M: f64 = 0.4;
 /// Fewest fully seen frames, and the least travel along the tank between them (m), for an estimate.
 const MIN_FRAMES: usize = 30;
 const MIN_TRAVEL_M: f64 = 0.5;
-/// Drift beyond this fraction of the camera's distance changes speeds by more than the 1 % the
-/// analysis promises: the trial is flagged.
+/// Drift beyond this fraction of the camera's distance somewhere in the track changes speeds by
+/// more than the 1 % the analysis promises: the trial is flagged and its positions corrected.
+/// Within it they are left alone, so that a glider in the plane is: the estimate on gliders that
+/// stay in it was at most 0.10 % on the demo's 30 trials (the calibration's own residual scale
+/// error across the image), 0.05 % on the tests' tiny campaign, 0.31 % with people passing beyond
+/// the window (they darken the wall behind the glider), 0.64 % for a light glider on a dark wall
+/// under exposure drift, turbidity and passers-by together.
 pub const TOLERANCE: f64 = 0.01;
-/// Positions are corrected where the drift exceeds this fraction of the camera's distance
-/// somewhere in the track (the same as the flag's [`TOLERANCE`]), so that a glider in the plane is
-/// left alone: the estimate on gliders that stay in it was at most 0.10 % on the demo's 30 trials
-/// (the calibration's own residual scale error across the image), 0.05 % on the tests' tiny
-/// campaign, 0.31 % with people passing beyond the window (they darken the wall behind the
-/// glider), 0.64 % for a light glider on a dark wall under exposure drift, turbidity and
-/// passers-by together.
-pub const CORRECTED_BEYOND: f64 = TOLERANCE;
 
 fn median(v: &[f64]) -> f64 {
     Data::new(v.to_vec()).median()
+}
+
+/// The value of largest magnitude, with its sign (None for none): the drift a track reaches.
+pub fn largest(values: impl Iterator<Item = f64>) -> Option<f64> {
+    values.fold(None, |m, y| Some(m.map_or(y, |m: f64| if y.abs() > m.abs() { y } else { m })))
 }
 
 /// What one track's drift estimate says.
@@ -51,7 +53,7 @@ pub struct Drift {
     pub max_offset_m: f64,
     /// The estimate at the last frame that has one (m).
     pub last_offset_m: f64,
-    /// Whether the positions were corrected for it (the drift exceeds [`CORRECTED_BEYOND`]).
+    /// Whether the positions were corrected for it (the drift exceeds [`TOLERANCE`]).
     pub corrected: bool,
 }
 
@@ -103,10 +105,9 @@ pub fn estimate(rows: &[TrackRow], cam: &PlaneCamera) -> Option<(Vec<Option<f64>
     }
     let k = -b / a;
     let per: Vec<Option<f64>> = rows.iter().map(|r| r.x_m.map(|x| k * (x - x0))).collect();
-    let seen: Vec<f64> = per.iter().flatten().copied().collect();
-    let max = seen.iter().copied().fold(0.0f64, |m, y| if y.abs() > m.abs() { y } else { m });
-    let last = seen.last().copied().unwrap_or(0.0);
-    Some((per, Drift { camera_distance_m: d, reference_area_m2: 1.0 / (a * a), max_offset_m: max, last_offset_m: last, corrected: max.abs() > CORRECTED_BEYOND * d }))
+    let max = largest(per.iter().flatten().copied()).unwrap_or(0.0);
+    let last = per.iter().rev().flatten().next().copied().unwrap_or(0.0);
+    Some((per, Drift { camera_distance_m: d, reference_area_m2: 1.0 / (a * a), max_offset_m: max, last_offset_m: last, corrected: max.abs() > TOLERANCE * d }))
 }
 
 /// Least-squares line w = a + b u through `pts` (u, w); None when all u are the same.
@@ -146,7 +147,7 @@ pub fn correct(rows: &mut [TrackRow], cam: &PlaneCamera, per: &[Option<f64>], mo
 }
 
 /// [`estimate`] then [`correct`]: the track in the glider's own plane where it drifts beyond
-/// [`CORRECTED_BEYOND`], and what was found.
+/// [`TOLERANCE`], and what was found.
 pub fn correct_track(rows: &mut [TrackRow], cam: &PlaneCamera) -> Option<Drift> {
     let (per, drift) = estimate(rows, cam)?;
     correct(rows, cam, &per, drift.corrected);
