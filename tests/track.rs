@@ -53,11 +53,11 @@ fn drifting() -> &'static (PathBuf, PlaneCamera) {
 static DISTURBED: OnceLock<(PathBuf, PlaneCamera)> = OnceLock::new();
 static LIGHT: OnceLock<(PathBuf, PlaneCamera)> = OnceLock::new();
 
-/// The real tank's disturbances but the drift and the pole: the auto-exposure wandering by 15 %,
-/// turbid water that takes 43 % of the glider's contrast, six people a minute passing beyond the
-/// window, and a tether cable. (Through the pole that holds the glider until release the tracker
-/// does not meet these bars yet: see the README.)
-const DISTURBANCES: &str = "[disturbances]\nexposure_drift = 0.15\nturbidity = 0.4\npassers_by_per_min = 6.0\ntether = true\n";
+/// The real tank's disturbances but the drift: the auto-exposure wandering by 15 %, turbid water
+/// that takes 43 % of the glider's contrast, six people a minute passing beyond the window, a
+/// tether cable, and a pole that holds the glider from above the view until release and then
+/// withdraws in 1.5 s.
+const DISTURBANCES: &str = "[disturbances]\nexposure_drift = 0.15\nturbidity = 0.4\npassers_by_per_min = 6.0\ntether = true\npole_withdraw_s = 1.5\n";
 
 fn disturbed() -> &'static (PathBuf, PlaneCamera) {
     campaign("track-disturbed", |t| t.replacen("[[trials]]", &format!("{DISTURBANCES}\n[[trials]]"), 1), &DISTURBED)
@@ -381,3 +381,65 @@ fn dropped_and_repeated_frames_keep_their_true_times() {
     assert!(rows.iter().filter(|r| r.quality == Quality::Ok).count() > 180);
 }
 
+
+/// The second real recording, redrawn: a dark ball falling down a column in front of dark
+/// graduation lines 12 px wide (darker than the wall: 13 % of the ball's contrast left where it
+/// crosses them, below the tracker's noise guard). The ball, first seen clear of them, keeps its
+/// track across every line: a position in every frame it is wholly in view, within half a pixel of
+/// its centre, and `ok` in all but a few. (With one segmentation for every frame it was off by up
+/// to 6.5 px, and `occluded` in 108 of 147 frames.)
+#[test]
+fn a_dark_ball_keeps_its_track_across_dark_graduation_lines() {
+    let (_, cam) = tiny();
+    let p = common::tmp().join("graduations.avi");
+    let frames = 170;
+    // Sub-pixel centres: drawn in 1/16 px fixed point.
+    let centre = |i: usize| (320.0 + 6.0 * (i as f64 * 0.07).sin(), -20.0 + 2.3 * i as f64);
+    let radius = 11.0;
+    write_video(&p, 15.0, frames, |i, m| {
+        for k in 0..7 {
+            let y = 65 + 45 * k;
+            imgproc::rectangle(m, opencv::core::Rect::new(0, y, 640, 12), Scalar::all(50.0), -1, imgproc::LINE_8, 0).unwrap();
+        }
+        let (u, v) = centre(i);
+        let c = Point::new((u * 16.0).round() as i32, (v * 16.0).round() as i32);
+        imgproc::circle(m, c, (radius * 16.0) as i32, Scalar::all(35.0), -1, imgproc::LINE_AA, 4).unwrap();
+    });
+    let (rows, summary) = track_video(&p, cam, &TrackOptions::default()).unwrap();
+    eprintln!("ok {}, partial {}, occluded {}, lost {}, out of view {}", summary.ok, summary.partial, summary.occluded, summary.lost, summary.out_of_view);
+    let (mut whole, mut ok, mut missing, mut worst, mut sq) = (0, 0, 0, 0.0f64, 0.0);
+    for (r, i) in rows.iter().zip(0..) {
+        let (u, v) = centre(i);
+        // (Blurred, it reaches a pixel beyond its radius.)
+        if v - radius < 2.0 || v + radius > 358.0 {
+            continue;
+        }
+        whole += 1;
+        let (Some(mu), Some(mv)) = (r.u_px, r.v_px) else {
+            missing += 1;
+            continue;
+        };
+        let e = (mu - u).hypot(mv - v);
+        worst = worst.max(e);
+        sq += e * e;
+        ok += (r.quality == Quality::Ok) as usize;
+    }
+    let rms = (sq / (whole - missing) as f64).sqrt();
+    eprintln!("ball wholly in view in {whole} frames: {missing} without a position, {ok} ok, centre {rms:.3} px RMS, {worst:.2} px at worst");
+    assert_eq!(missing, 0, "frames without a position while the ball is in plain view");
+    assert!(worst < 0.5, "centre off by up to {worst:.2} px");
+    assert!(ok as f64 >= 0.95 * whole as f64, "only {ok} of {whole} frames ok");
+}
+
+/// A tool more than a test: scores the tracking of any synthetic campaign (with its camera.yaml)
+/// against its truth, with the bars above. `SCORE_DIR=path cargo test --test track
+/// score_the_campaign_in_score_dir -- --ignored --nocapture`
+#[test]
+#[ignore]
+fn score_the_campaign_in_score_dir() {
+    let dir = PathBuf::from(std::env::var("SCORE_DIR").expect("SCORE_DIR: a synthetic campaign with camera.yaml"));
+    let cam = PlaneCamera::read(&dir.join("camera.yaml")).unwrap();
+    let s = track_campaign(&dir, &cam);
+    eprintln!("{s:?}");
+    s.check(&dir.display().to_string());
+}

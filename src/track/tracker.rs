@@ -20,6 +20,24 @@ struct Candidate {
     centroid: (f64, f64),
 }
 
+/// A silhouette's area outside these fractions of the glider's (the running median of recent ok
+/// frames) is not the glider's whole and alone: the frame is occluded.
+const OFF_AREA: (f64, f64) = (0.85, 1.15);
+
+/// Where the glider crosses a feature of the background nearly as dark as itself (a dark line of
+/// the wall), too little contrast is left for the noise guard and it is cut. When a frame's
+/// silhouette comes out smaller than the glider's, the frame is segmented again with a pixel
+/// taken as the glider's where it covers more than this fraction of the contrast left there, by
+/// at least CONTRAST_FLOOR grey levels (above the noise); that silhouette is kept when its area is
+/// nearer the glider's. (Not in every frame: in Tracktor's mouse video the mouse's dark
+/// reflection in the arena's dark glossy wall would then join it.)
+const DARK_FEATURE_COVERAGE: f32 = 0.75;
+const CONTRAST_FLOOR: f32 = 6.0;
+
+/// At a track's start, a candidate cut by the image border is taken over the largest one wholly in
+/// view when it is this many times larger.
+const SPECK_RATIO: f64 = 4.0;
+
 /// Frames in a row whose area alone is off the reference, all alike, after which their area
 /// becomes the reference (half a second at 30 frames/s).
 const STALE_AREA_FRAMES: usize = 15;
@@ -125,8 +143,10 @@ impl<'a> Tracker<'a> {
         Ok(())
     }
 
-    /// Dark components in `win` (pixels darker than gain x background by `thresh`).
-    fn candidates(&self, grey: &[u8], bg: &[u8], gain: f32, win: Rect, thresh: f32) -> Result<(Vec<Candidate>, Mat)> {
+    /// Dark components in `win`: pixels darker than gain x background by `thresh`, and once the
+    /// glider's grey is known, covered by it more than half. `relaxed`: also where the background
+    /// is nearly as dark as the glider (see [`DARK_FEATURE_COVERAGE`]).
+    fn candidates(&self, grey: &[u8], bg: &[u8], gain: f32, win: Rect, thresh: f32, relaxed: bool) -> Result<(Vec<Candidate>, Mat)> {
         let w = self.width as usize;
         let glider = self.glider_grey.map(|g| g as f32 * gain);
         let mut mask = Mat::new_rows_cols_with_default(win.height, win.width, cvcore::CV_8UC1, Scalar::all(0.0))?;
@@ -139,10 +159,22 @@ impl<'a> Tracker<'a> {
                 let out = &mut m[j * win.width as usize..(j + 1) * win.width as usize];
                 match glider {
                     // Coverage above one half: the faint reflection in the surface stays out.
-                    Some(gl) => {
+                    Some(gl) if !relaxed => {
                         for i in 0..win.width as usize {
                             let bb = gain * b[i] as f32;
                             out[i] = if bb - g[i] as f32 > (0.5 * (bb - gl)).max(thresh) { 255 } else { 0 };
+                        }
+                    }
+                    // In front of a feature nearly as dark as the glider, where half its contrast
+                    // is below the noise guard: coverage above DARK_FEATURE_COVERAGE of the
+                    // contrast left there (the background is known per pixel), by CONTRAST_FLOOR
+                    // grey levels at least.
+                    Some(gl) => {
+                        for i in 0..win.width as usize {
+                            let bb = gain * b[i] as f32;
+                            let left = bb - gl;
+                            let need = (0.5 * left).max(thresh.min((DARK_FEATURE_COVERAGE * left).max(CONTRAST_FLOOR)));
+                            out[i] = if bb - g[i] as f32 > need { 255 } else { 0 };
                         }
                     }
                     None => {
@@ -260,7 +292,7 @@ impl<'a> Tracker<'a> {
                 let p = v as usize * w + u as usize;
                 let b = gain as f64 * bg[p] as f64;
                 let d = b - grey[p] as f64;
-                let mut cov = if gm[k] != 0 { (d / (b - grey_level).max(thresh as f64)).clamp(0.0, 1.0) } else { 0.0 };
+                let mut cov = if gm[k] != 0 { (d / (b - grey_level).max(2.0 * CONTRAST_FLOOR as f64)).clamp(0.0, 1.0) } else { 0.0 };
                 if hm[k] != 0 && d < bright {
                     cov = 1.0;
                     occ += 1.0;
@@ -346,6 +378,52 @@ impl<'a> Tracker<'a> {
         p
     }
 
+    /// The parts of `cands` that make the glider: every dark part near the prediction when
+    /// tracking, else the candidate a new track starts on.
+    fn choose(&self, cands: Vec<Candidate>, predicted: Option<(f64, f64, f64, f64)>) -> Vec<Candidate> {
+        let ref_area = self.ref_area();
+        match predicted {
+            Some((pu, pv, sigma, size)) => {
+                // Every dark part near the prediction: a bubble in front can cut the silhouette in two.
+                let gate = 0.5 * size + 3.0 * sigma + 5.0;
+                let mut near: Vec<Candidate> =
+                    cands.into_iter().filter(|c| (c.centroid.0 - pu).hypot(c.centroid.1 - pv) < gate).collect();
+                let at_border = |c: &Candidate| {
+                    c.bbox.x <= 0 || c.bbox.y <= 0 || c.bbox.x + c.bbox.width >= self.width || c.bbox.y + c.bbox.height >= self.height
+                };
+                // What reaches the image border from nearby is not the glider when the parts
+                // wholly in view make a glider of the size it had: it is a pole or a cable held
+                // from outside the view.
+                let inner: f64 = near.iter().filter(|c| !at_border(c)).map(|c| c.area).sum();
+                if ref_area.is_some_and(|a| inner > 0.6 * a && inner < 1.6 * a) {
+                    near.retain(|c| !at_border(c));
+                }
+                let total: f64 = near.iter().map(|c| c.area).sum();
+                // A glider entering or leaving the view may be any size; otherwise it must be
+                // of about the size it had.
+                let plausible = ref_area.is_none_or(|a| total > 0.25 * a && total < 4.0 * a) || near.iter().any(at_border);
+                if !plausible {
+                    near.clear();
+                }
+                near.sort_by(|a, b| b.area.total_cmp(&a.area));
+                near
+            }
+            // A new track starts on the largest candidate wholly inside the view: one cut by the
+            // image border is more often a fixed feature at the edge of the scene than the object.
+            // Unless the whole ones are specks beside it (the glitter of the surface beside a
+            // glider held on a pole from above the view).
+            None => {
+                let inside = |c: &Candidate| c.bbox.x > 0 && c.bbox.y > 0 && c.bbox.x + c.bbox.width < self.width && c.bbox.y + c.bbox.height < self.height;
+                let best = |v: Vec<Candidate>| v.into_iter().max_by(|a, b| a.area.total_cmp(&b.area));
+                let (whole, cut): (Vec<Candidate>, Vec<Candidate>) = cands.into_iter().partition(inside);
+                match (best(whole), best(cut)) {
+                    (Some(w), Some(c)) if c.area > SPECK_RATIO * w.area => vec![c],
+                    (w, c) => w.or(c).into_iter().collect(),
+                }
+            }
+        }
+    }
+
     pub(super) fn step(&mut self, grey: &[u8], bg: &[u8], gain: f32, bg_level: f64) -> Result<(Option<Measurement>, Quality, Option<f64>)> {
         let full = Rect::new(0, 0, self.width, self.height);
         let thresh = self.threshold(bg_level);
@@ -364,43 +442,8 @@ impl<'a> Tracker<'a> {
         };
         let mut chosen: Option<(Vec<Candidate>, Mat)> = None;
         if win.width > 2 && win.height > 2 {
-            let (cands, labels) = self.candidates(grey, bg, gain, win, thresh)?;
-            let ref_area = self.ref_area();
-            let parts: Vec<Candidate> = match predicted {
-                Some((pu, pv, sigma, size)) => {
-                    // Every dark part near the prediction: a bubble in front can cut the silhouette in two.
-                    let gate = 0.5 * size + 3.0 * sigma + 5.0;
-                    let mut near: Vec<Candidate> =
-                        cands.into_iter().filter(|c| (c.centroid.0 - pu).hypot(c.centroid.1 - pv) < gate).collect();
-                    let at_border = |c: &Candidate| {
-                        c.bbox.x <= 0 || c.bbox.y <= 0 || c.bbox.x + c.bbox.width >= self.width || c.bbox.y + c.bbox.height >= self.height
-                    };
-                    // What reaches the image border from nearby is not the glider when the parts
-                    // wholly in view make a glider of the size it had: it is a pole or a cable held
-                    // from outside the view.
-                    let inner: f64 = near.iter().filter(|c| !at_border(c)).map(|c| c.area).sum();
-                    if ref_area.is_some_and(|a| inner > 0.6 * a && inner < 1.6 * a) {
-                        near.retain(|c| !at_border(c));
-                    }
-                    let total: f64 = near.iter().map(|c| c.area).sum();
-                    // A glider entering or leaving the view may be any size; otherwise it must be
-                    // of about the size it had.
-                    let plausible = ref_area.is_none_or(|a| total > 0.25 * a && total < 4.0 * a) || near.iter().any(at_border);
-                    if !plausible {
-                        near.clear();
-                    }
-                    near.sort_by(|a, b| b.area.total_cmp(&a.area));
-                    near
-                }
-                // A new track starts on the largest candidate wholly inside the view: one cut by the
-                // image border is more often a fixed feature at the edge of the scene than the object.
-                None => {
-                    let inside = |c: &Candidate| c.bbox.x > 0 && c.bbox.y > 0 && c.bbox.x + c.bbox.width < self.width && c.bbox.y + c.bbox.height < self.height;
-                    let best = |v: Vec<Candidate>| v.into_iter().max_by(|a, b| a.area.total_cmp(&b.area));
-                    let (whole, cut): (Vec<Candidate>, Vec<Candidate>) = cands.into_iter().partition(inside);
-                    best(whole).or_else(|| best(cut)).into_iter().collect()
-                }
-            };
+            let (cands, labels) = self.candidates(grey, bg, gain, win, thresh, false)?;
+            let parts = self.choose(cands, predicted);
             if !parts.is_empty() {
                 chosen = Some((parts, labels));
             }
@@ -428,11 +471,25 @@ impl<'a> Tracker<'a> {
             // keeps the faint reflection in the surface out of the silhouette.
             self.glider_grey = Some(m.glider_grey / gain as f64);
             let t2 = self.threshold(bg_level);
-            let (cands, labels) = self.candidates(grey, bg, gain, win, t2)?;
+            let (cands, labels) = self.candidates(grey, bg, gain, win, t2, false)?;
             // The same object again: the candidate nearest the first measurement.
             let gap = |c: &Candidate| (c.centroid.0 - m.u).hypot(c.centroid.1 - m.v);
             if let Some(c) = cands.into_iter().min_by(|a, b| gap(a).total_cmp(&gap(b))) {
                 m = self.measure(grey, bg, gain, win, &labels, &[c], t2)?;
+            }
+        }
+        // Smaller than the glider (cut by a dark feature of the background?): segmented again with
+        // the contrast left there, kept if nearer the glider's size.
+        if let (Some(a), Some(_)) = (self.ref_area(), self.glider_grey) {
+            if m.area_px < a && !m.touches_border {
+                let (cands, labels) = self.candidates(grey, bg, gain, win, thresh, true)?;
+                let parts = self.choose(cands, predicted);
+                if !parts.is_empty() {
+                    let r = self.measure(grey, bg, gain, win, &labels, &parts, thresh)?;
+                    if (r.area_px - a).abs() < (m.area_px - a).abs() {
+                        m = r;
+                    }
+                }
             }
         }
         self.last_touched_border = m.touches_border;
@@ -452,7 +509,7 @@ impl<'a> Tracker<'a> {
         // that (hanging still before release) the pitch keeps its last orientation.
         let pitch = self.pitch(m.axis_deg, (xb - xa, zb - za), du.hypot(dv) > 0.5);
         let covered = m.occluded_px > 0.1 * m.area_px || m.notch_px > 0.02 * m.area_px;
-        let off_area = self.ref_area().is_some_and(|a| m.area_px < 0.85 * a || m.area_px > 1.15 * a);
+        let off_area = self.ref_area().is_some_and(|a| m.area_px < OFF_AREA.0 * a || m.area_px > OFF_AREA.1 * a);
         let quality = if m.touches_border {
             Quality::Partial
         } else if covered || off_area {
