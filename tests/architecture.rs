@@ -139,5 +139,5 @@ fn the_tables_keep_their_documented_columns() {
             "pitch_deg_mean", "pitch_deg_sd", "log_pitch_deg_mean", "log_pitch_deg_sd", "alpha_deg_mean", "alpha_deg_sd"
         ]
     );
-    assert_eq!(column_names::<TrackRow>(), ["frame", "t_s", "u_px", "v_px", "x_m", "z_m", "pitch_deg", "area_px", "area_m2", "quality", "offset_m"]);
+    assert_eq!(column_names::<TrackRow>(), ["frame", "t_s", "u_px", "v_px", "x_m", "z_m", "pitch_deg", "area_px", "area_m2", "length_m", "quality", "offset_m"]);
 }

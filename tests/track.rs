@@ -224,15 +224,13 @@ fn descent_speeds(rows: &[TrackRow], t: &Truth) -> (f64, f64) {
     (speed(&|i| rows[i].x_m.unwrap(), &|i| rows[i].z_m.unwrap()), speed(&|i| t.x[i], &|i| t.z[i]))
 }
 
-/// A glider drifting out of the calibrated plane: its distance from the plane is estimated from
-/// its apparent size and its positions corrected, which brings the speed within 1 % of the truth
-/// (uncorrected it is beyond the 1 % the analysis promises: measured +2.5 % and +1.2 %); the
-/// trial is flagged beyond the tolerance. The tiny campaign, in the plane, is not corrected.
-#[test]
-fn a_glider_drifting_out_of_the_plane_is_measured_and_corrected() {
-    let (dir, cam) = drifting();
+/// Tracks every trial of a campaign whose glider is off the calibrated plane, with and without the
+/// drift's correction: the uncorrected descent speed must be beyond the 1 % the analysis promises,
+/// the corrected one within it, and the trial flagged. Returns each trial's drift estimate.
+fn check_off_plane_corrected(dir: &Path, cam: &PlaneCamera) -> Vec<glidelab::track::drift::Drift> {
     let c = Campaign::load(dir).unwrap();
     let opts = glidelab::pipeline::track_options(&c);
+    let mut out = Vec::new();
     for t in &c.trials {
         let truth = truth(dir, &t.trial_id);
         let (corrected, summary) = track_video(&t.video, cam, &opts).unwrap();
@@ -244,15 +242,29 @@ fn a_glider_drifting_out_of_the_plane_is_measured_and_corrected() {
         let err: Vec<f64> = corrected.iter().zip(&truth.offset).filter(|(r, _)| r.quality == Quality::Ok).map(|(r, y)| r.offset_m.unwrap() - y).collect();
         let rms = (err.iter().map(|e| e * e).sum::<f64>() / err.len() as f64).sqrt();
         eprintln!(
-            "{}: drift up to {:.1} cm (truth {:.1} cm), estimate off by {:.1} mm RMS; descent speed {e_raw:+.2} % from the truth uncorrected, {e_corr:+.2} % corrected",
+            "{}: off the plane by up to {:.1} cm (truth {:.1} cm), estimate off by {:.1} mm RMS; descent speed {e_raw:+.2} % from the truth uncorrected, {e_corr:+.2} % corrected",
             t.trial_id,
             100.0 * drift.max_offset_m,
             100.0 * truth.offset.iter().cloned().fold(0.0, f64::max),
             1e3 * rms
         );
-        assert!(e_raw.abs() > 1.0, "{}: the drift should put the uncorrected speed beyond the 1 % the analysis promises, it is {e_raw:+.2} %", t.trial_id);
+        assert!(e_raw.abs() > 1.0, "{}: being off the plane should put the uncorrected speed beyond the 1 % the analysis promises, it is {e_raw:+.2} %", t.trial_id);
         assert!(e_corr.abs() < 1.0, "{}: the corrected speed is {e_corr:+.2} % from the truth", t.trial_id);
         assert!(drift.corrected && drift.beyond_tolerance(), "{}: {drift:?}", t.trial_id);
+        out.push(drift);
+    }
+    out
+}
+
+/// A glider drifting out of the calibrated plane: its distance from the plane is estimated from
+/// its apparent size and its positions corrected, which brings the speed within 1 % of the truth
+/// (uncorrected it is beyond the 1 % the analysis promises: measured +2.5 % and +1.2 %); the
+/// trial is flagged beyond the tolerance. The tiny campaign, in the plane, is not corrected.
+#[test]
+fn a_glider_drifting_out_of_the_plane_is_measured_and_corrected() {
+    let (dir, cam) = drifting();
+    for d in check_off_plane_corrected(dir, cam) {
+        assert!(!d.release_offset_applied, "released in the plane, but taken as off it: {d:?}");
     }
     let (dir, cam) = tiny();
     let c = Campaign::load(dir).unwrap();
@@ -260,7 +272,25 @@ fn a_glider_drifting_out_of_the_plane_is_measured_and_corrected() {
         let (_, summary) = track_video(&t.video, cam, &glidelab::pipeline::track_options(&c)).unwrap();
         let d = summary.drift.expect("a drift estimate");
         eprintln!("{} (in the plane): {}", t.trial_id, d.describe());
-        assert!(!d.corrected, "{}: a glider in the plane was corrected: {d:?}", t.trial_id);
+        assert!(!d.corrected && !d.release_offset_applied, "{}: a glider in the plane was corrected: {d:?}", t.trial_id);
+    }
+}
+
+static RELEASED_OFF: OnceLock<(PathBuf, PlaneCamera)> = OnceLock::new();
+
+/// A glider released 10 cm nearer the camera than the calibrated plane (3.8 % of the camera's
+/// distance), gliding parallel to it: its apparent size does not change along the path, and only
+/// its apparent length against the glider file's tells. Found within 1 % of the camera's distance
+/// (measured: the length reads about 0.85 % long), and the speed corrected within 1 %.
+#[test]
+fn a_glider_released_off_the_plane_is_found_by_its_length_and_corrected() {
+    let (dir, cam) = campaign("track-released-off", |t| t.replacen("[[trials]]", "[disturbances]\nrelease_offset_m = 0.1\n\n[[trials]]", 1), &RELEASED_OFF);
+    let d_cam = cam.pose.eye().2;
+    for d in check_off_plane_corrected(dir, cam) {
+        eprintln!("{}", d.describe());
+        let y0 = d.release_offset_m.expect("the release's distance from the glider's length");
+        assert!(d.release_offset_applied, "{d:?}");
+        assert!((y0 - 0.1).abs() < 0.01 * d_cam, "released {:.1} cm off the plane by its length, truth 10 cm", 100.0 * y0);
     }
 }
 

@@ -52,9 +52,13 @@ pub struct TrackRow {
     /// The silhouette's area on the glide plane (m^2; older tracks have none).
     #[serde(default)]
     pub area_m2: Option<f64>,
+    /// The silhouette's length on the glide plane along its principal axis (m; older tracks have
+    /// none).
+    #[serde(default)]
+    pub length_m: Option<f64>,
     pub quality: Quality,
     /// How far the glider was estimated to have left the calibrated plane towards the camera (m),
-    /// from its apparent size; x_m and z_m are corrected for it where the track's drift exceeds
+    /// from its apparent size (and its release's distance from its apparent length); x_m and z_m are corrected for it where the track's drift exceeds
     /// `track::drift::TOLERANCE` of the camera's distance.
     #[serde(default)]
     pub offset_m: Option<f64>,

@@ -93,6 +93,10 @@ pub struct DisturbanceSpec {
     /// the camera): it comes closer by tan(angle) for every metre it travels along the tank, and
     /// its body is yawed by as much. 0: it stays in the plane.
     pub lateral_drift_deg: f64,
+    /// The glider is released this far from the calibrated plane (m, positive towards the
+    /// camera), and its path keeps to that distance (plus any lateral drift): a lab that hangs it
+    /// a little off the plane its board was in.
+    pub release_offset_m: f64,
     /// The camera's auto-exposure wanders slowly: every frame's brightness by up to this
     /// fraction either way (0.15: 15 %).
     pub exposure_drift: f64,
@@ -246,6 +250,9 @@ fn check(spec: &CampaignSpec, glider: &GliderFile) -> Vec<String> {
         ));
     }
     let d = &spec.disturbances;
+    if !(d.release_offset_m.abs() <= 0.5) {
+        p.push(format!("disturbances.release_offset_m = {}: give at most 0.5 m either way", d.release_offset_m));
+    }
     if !(d.lateral_drift_deg.abs() <= 20.0) {
         p.push(format!("disturbances.lateral_drift_deg = {}: give at most 20 deg either way", d.lateral_drift_deg));
     }

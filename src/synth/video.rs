@@ -144,11 +144,13 @@ pub(super) fn render_video(ctx: &VideoContext, plan: &TrialPlan, run: &TrialRun,
         phase: rng.gen_range(0.0..6.3),
         front: rng.gen_bool(0.5),
     };
-    // Lateral drift: the path heads out of the glide plane, towards the camera for a positive angle.
+    // Lateral drift: the path heads out of the glide plane, towards the camera for a positive angle,
+    // from the release's distance to it.
     let eye = ctx.cam.pose.eye();
     let psi = spec.disturbances.lateral_drift_deg.to_radians();
     let (release_x, yaw_cos) = (spec.tank.release_x_m, psi.cos());
-    let drift = |x: f64| (x - release_x) * psi.tan();
+    let y0 = spec.disturbances.release_offset_m;
+    let drift = |x: f64| y0 + (x - release_x) * psi.tan();
     let mut bubbles: Vec<Bubble> = Vec::new();
     if spec.noise.bubbles > 0.0 {
         let n0 = Poisson::new(spec.noise.bubbles).map(|p| p.sample(&mut rng) as usize).unwrap_or(0);

@@ -6,9 +6,15 @@
 //! released (where a lab sets its board); [`correct`] puts each position back, p' = foot + (p -
 //! foot)(D - y) / D, and records y in the row's `offset_m`.
 //!
-//! The area, not the length: it is the sum of a thousand pixels' coverage, unmoved by motion blur
-//! (blur spreads coverage, it does not add any), where the silhouette's length depends on how its
-//! blurred, tapering ends are cut.
+//! The area, not the length, for the drift along the path: it is the sum of a thousand pixels'
+//! coverage, unmoved by motion blur (blur spreads coverage, it does not add any), where the
+//! silhouette's length depends on how its blurred, tapering ends are cut. But the area says
+//! nothing of where the glider was at release, and the length does: with the glider file's length
+//! L, [`release_offset`] takes the apparent length the glider would have at release in every frame
+//! (its length times the area's magnification back to release), L D / (D - y0). A frame's length
+//! is cut to the pixel at either end, and the median over hundreds of frames is not: but the
+//! ends' shape biases it, so a release nearer the plane than [`RELEASE_TOLERANCE`] of D is not
+//! told from one in it; beyond, y0 is added to the drift.
 //!
 //! Principal types: [`Drift`], what one track's estimate says.
 
@@ -33,6 +39,12 @@ const MIN_TRAVEL_M: f64 = 0.5;
 /// under exposure drift, turbidity and passers-by together.
 pub const TOLERANCE: f64 = 0.01;
 
+/// The release's distance from the plane, from the glider's apparent length, is taken into the
+/// drift beyond this fraction of the camera's distance. Nearer, it is reported only: on synth's
+/// glider (60 to 100 pixels long) the length reads 0.3 to 0.4 % long in the plane, and a real
+/// glider's nose and tail are shaped otherwise.
+pub const RELEASE_TOLERANCE: f64 = 0.02;
+
 fn median(v: &[f64]) -> f64 {
     Data::new(v.to_vec()).median()
 }
@@ -55,6 +67,13 @@ pub struct Drift {
     pub last_offset_m: f64,
     /// Whether the positions were corrected for it (the drift exceeds [`TOLERANCE`]).
     pub corrected: bool,
+    /// The release's distance from the plane from the glider's apparent length (m, towards the
+    /// camera; None without the glider's length or frames of it still and fully seen), and
+    /// whether it is in the drift above (beyond [`RELEASE_TOLERANCE`]).
+    #[serde(default)]
+    pub release_offset_m: Option<f64>,
+    #[serde(default)]
+    pub release_offset_applied: bool,
 }
 
 impl Drift {
@@ -64,8 +83,16 @@ impl Drift {
     }
     /// A one-line account for the trial's status.
     pub fn describe(&self) -> String {
+        let release = match self.release_offset_m {
+            Some(y0) => format!(
+                "released {:+.1} cm from it by its apparent length ({})",
+                100.0 * y0,
+                if self.release_offset_applied { "taken in" } else { "too near to tell from the plane, taken as in it" }
+            ),
+            None => "released in it (no glider length to tell otherwise)".to_string(),
+        };
         format!(
-            "the glider drifted up to {:+.1} cm out of the calibrated plane (towards the camera positive; from its apparent size: {:+.2} % of the camera's distance, {} the {:.0} % tolerance); {}",
+            "the glider was up to {:+.1} cm off the calibrated plane (towards the camera positive; {:+.2} % of the camera's distance, {} the {:.0} % tolerance): {release}, drifting along its path by its apparent size; {}",
             100.0 * self.max_offset_m,
             100.0 * self.max_offset_m / self.camera_distance_m,
             if self.beyond_tolerance() { "beyond" } else { "within" },
@@ -83,9 +110,12 @@ impl Drift {
 /// from the release point x0, and the camera sees an area A0 (D / (D - y))^2, so that 1/sqrt(A)
 /// is exactly linear in x: 1/sqrt(A) = (1 - k (x - x0) / D) / sqrt(A0). The least-squares line
 /// (refitted once without the frames beyond 4 robust standard deviations: a bubble's edge, a
-/// partly hidden outline) gives k and A0; the glider is in the calibrated plane at release.
-pub fn estimate(rows: &[TrackRow], cam: &PlaneCamera) -> Option<(Vec<Option<f64>>, Drift)> {
+/// partly hidden outline) gives k and A0. The glider is released in the calibrated plane, unless
+/// `glider_length_m` is given and [`release_offset`] finds it beyond [`RELEASE_TOLERANCE`] from
+/// it: then y = y0 + k (x - x0), and the fit's slope is k / (D - y0).
+pub fn estimate(rows: &[TrackRow], cam: &PlaneCamera, glider_length_m: Option<f64>) -> Option<(Vec<Option<f64>>, Drift)> {
     let (_, _, d) = cam.pose.eye();
+
     let x0 = rows.iter().find(|r| r.quality == Quality::Ok).and_then(|r| r.x_m)?;
     let pts: Vec<(f64, f64)> = rows
         .iter()
@@ -103,11 +133,36 @@ pub fn estimate(rows: &[TrackRow], cam: &PlaneCamera) -> Option<(Vec<Option<f64>
     if kept.len() >= MIN_FRAMES {
         (a, b) = line(&kept)?;
     }
-    let k = -b / a;
-    let per: Vec<Option<f64>> = rows.iter().map(|r| r.x_m.map(|x| k * (x - x0))).collect();
+    let a0 = 1.0 / (a * a);
+    let y0_seen = glider_length_m.and_then(|l| release_offset(rows, d, l, a0));
+    let y0 = y0_seen.filter(|y| y.abs() > RELEASE_TOLERANCE * d).unwrap_or(0.0);
+    let k = -b / a * (d - y0) / d;
+    let per: Vec<Option<f64>> = rows.iter().map(|r| r.x_m.map(|x| y0 + k * (x - x0))).collect();
     let max = largest(per.iter().flatten().copied()).unwrap_or(0.0);
     let last = per.iter().rev().flatten().next().copied().unwrap_or(0.0);
-    Some((per, Drift { camera_distance_m: d, reference_area_m2: 1.0 / (a * a), max_offset_m: max, last_offset_m: last, corrected: max.abs() > TOLERANCE * d }))
+    let drift = Drift {
+        camera_distance_m: d,
+        reference_area_m2: a0,
+        max_offset_m: max,
+        last_offset_m: last,
+        corrected: max.abs() > TOLERANCE * d,
+        release_offset_m: y0_seen,
+        release_offset_applied: y0 != 0.0,
+    };
+    Some((per, drift))
+}
+
+/// How far from the calibrated plane the glider was released (m towards the camera), from its
+/// apparent length: over the fully seen frames deeper than [`NEAR_SURFACE_M`], the median of the
+/// length on the plane brought back to the release's magnification (times sqrt(`area_at_release`
+/// / area)), which is `length_m` D / (D - y0). None for fewer than [`MIN_FRAMES`] such frames.
+pub fn release_offset(rows: &[TrackRow], d: f64, length_m: f64, area_at_release: f64) -> Option<f64> {
+    let seen: Vec<f64> = rows
+        .iter()
+        .filter(|r| r.quality == Quality::Ok && r.z_m.is_some_and(|z| z >= NEAR_SURFACE_M))
+        .filter_map(|r| Some(r.length_m? * (area_at_release / r.area_m2.filter(|a| *a > 0.0)?).sqrt()))
+        .collect();
+    (seen.len() >= MIN_FRAMES).then(|| d * (1.0 - length_m / median(&seen)))
 }
 
 /// Least-squares line w = a + b u through `pts` (u, w); None when all u are the same.
@@ -148,8 +203,8 @@ pub fn correct(rows: &mut [TrackRow], cam: &PlaneCamera, per: &[Option<f64>], mo
 
 /// [`estimate`] then [`correct`]: the track in the glider's own plane where it drifts beyond
 /// [`TOLERANCE`], and what was found.
-pub fn correct_track(rows: &mut [TrackRow], cam: &PlaneCamera) -> Option<Drift> {
-    let (per, drift) = estimate(rows, cam)?;
+pub fn correct_track(rows: &mut [TrackRow], cam: &PlaneCamera, glider_length_m: Option<f64>) -> Option<Drift> {
+    let (per, drift) = estimate(rows, cam, glider_length_m)?;
     correct(rows, cam, &per, drift.corrected);
     Some(drift)
 }

@@ -78,6 +78,9 @@ pub struct TrackOptions {
     /// Estimate how far the glider drifts out of the calibrated plane from its apparent size and
     /// correct the positions for it ([`drift`]).
     pub correct_drift: bool,
+    /// The glider's length (m, glider.toml's body.length_m): its apparent length then tells how
+    /// far from the calibrated plane it was released ([`drift::release_offset`]).
+    pub glider_length_m: Option<f64>,
 }
 
 impl Default for TrackOptions {
@@ -92,6 +95,7 @@ impl Default for TrackOptions {
             polarity: Polarity::Auto,
             annotate: None,
             correct_drift: true,
+            glider_length_m: None,
         }
     }
 }

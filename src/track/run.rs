@@ -201,6 +201,7 @@ pub fn track_video(path: &Path, cam: &PlaneCamera, opts: &TrackOptions) -> Resul
             pitch_deg: pitch,
             area_px: m.as_ref().map(|m| m.area_px),
             area_m2: m.as_ref().map(|m| m.area_m2),
+            length_m: m.as_ref().and_then(|m| m.length_m),
             quality,
             offset_m: None,
         });
@@ -235,7 +236,7 @@ pub fn track_video(path: &Path, cam: &PlaneCamera, opts: &TrackOptions) -> Resul
             }
         }
     }
-    let drift = if opts.correct_drift { super::drift::correct_track(&mut rows, cam) } else { None };
+    let drift = if opts.correct_drift { super::drift::correct_track(&mut rows, cam, opts.glider_length_m) } else { None };
     let tally = |q: Quality| rows.iter().filter(|r| r.quality == q).count();
     let measured = rows.iter().filter(|r| r.quality.measured()).count();
     if measured == 0 {

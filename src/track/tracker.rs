@@ -52,6 +52,8 @@ pub(super) struct Measurement {
     pub(super) area_px: f64,
     /// The silhouette's area on the glide plane (m^2): how large the camera sees it.
     pub(super) area_m2: f64,
+    /// The silhouette's length on the glide plane along its principal axis (m).
+    pub(super) length_m: Option<f64>,
     pub(super) occluded_px: f64,
     /// Bright pixels at the silhouette's edge (a bubble over its outline).
     pub(super) notch_px: f64,
@@ -282,6 +284,8 @@ impl<'a> Tracker<'a> {
         let mut deep_sum = 0.0;
         let mut deep_n = 0.0;
         let mut touches = false;
+        // The points of the plane that the pixels covered more than half see, for the length.
+        let mut half_covered: Vec<(f64, f64)> = Vec::new();
         for j in 0..wh {
             for i in 0..ww {
                 let k = j * ww + i;
@@ -310,6 +314,9 @@ impl<'a> Tracker<'a> {
                     touches = true;
                 }
                 let (x, z, area) = self.map.at_with_area(u as f64, v as f64);
+                if cov >= 0.5 {
+                    half_covered.push((x, z));
+                }
                 let a = area * cov;
                 s0 += a;
                 sx += a * x;
@@ -326,6 +333,13 @@ impl<'a> Tracker<'a> {
         let (x, z) = (sx / s0, sz / s0);
         let (mxx, mzz, mxz) = (sxx / s0 - x * x, szz / s0 - z * z, sxz / s0 - x * z);
         let phi = 0.5 * (2.0 * mxz).atan2(mxx - mzz);
+        // The silhouette's length on the plane: the extent of the pixels covered more than half
+        // along its principal axis, plus half a pixel (at a rounded nose and a tapering tail the
+        // last such pixels' centres lie about a quarter of a pixel inside the ends; measured on
+        // synth's glider, the length then reads 0.3 to 0.4 % long).
+        let (sin, cos) = phi.sin_cos();
+        let (lo, hi) = half_covered.iter().map(|p| (p.0 - x) * cos + (p.1 - z) * sin).fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), s| (lo.min(s), hi.max(s)));
+        let length_m = (hi > lo).then(|| hi - lo + 0.5 * (s0 / cov_px).sqrt());
         let uv = self.cam.project(&[(x, z)])?[0];
         Ok(Measurement {
             u: uv.x,
@@ -336,6 +350,7 @@ impl<'a> Tracker<'a> {
             axis_deg: -phi.to_degrees(),
             area_px: cov_px,
             area_m2: s0,
+            length_m,
             occluded_px: occ,
             notch_px: notch,
             bbox,

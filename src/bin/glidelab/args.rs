@@ -212,6 +212,10 @@ pub enum Command {
         /// heading and quality flag.
         #[arg(long)]
         annotate: Option<PathBuf>,
+        /// The glider file (glider.toml): with its length, the glider's apparent length tells how
+        /// far from the calibrated plane it was released.
+        #[arg(long)]
+        glider: Option<PathBuf>,
     },
     /// The steady descent and ascent of a tracked trial: speed, glide angle, pitch, with errors.
     Segment {

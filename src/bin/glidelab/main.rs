@@ -266,9 +266,10 @@ fn run(cli: &Cli) -> Result<()> {
                 .ok_or_else(|| Error::input(format!("pixel ({a}, {b}): its ray does not meet the glide plane")))?;
             return if cli.json { print_json(&json!({"x_m": q.0, "z_m": q.1})) } else { Ok(println!("pixel ({a}, {b}) -> tank X = {:.5} m, Z = {:.5} m", q.0, q.1)) };
         }
-        Command::Track { video, calib, output, fps, pitch_offset, min_area, snapshots, polarity, annotate } => {
+        Command::Track { video, calib, output, fps, pitch_offset, min_area, snapshots, polarity, annotate, glider } => {
+            let glider_length_m = glider.as_deref().map(glidelab::model::GliderFile::load).transpose()?.map(|g| g.body.length_m);
             let opts = glidelab::track::TrackOptions {
-                fps: *fps, pitch_offset_deg: *pitch_offset, min_area_px: *min_area, snapshots: snapshots.clone(), progress: progress(cli), polarity: *polarity, annotate: annotate.clone(), ..Default::default()
+                fps: *fps, pitch_offset_deg: *pitch_offset, min_area_px: *min_area, snapshots: snapshots.clone(), progress: progress(cli), polarity: *polarity, annotate: annotate.clone(), glider_length_m, ..Default::default()
             };
             let cam = glidelab::camera::PlaneCamera::read(calib)?;
             let (rows, s) = glidelab::track::track_video(video, &cam, &opts)?;
