@@ -461,6 +461,36 @@ fn a_dark_ball_keeps_its_track_across_dark_graduation_lines() {
     assert!(ok as f64 >= 0.95 * whole as f64, "only {ok} of {whole} frames ok");
 }
 
+/// A static difference is not the object: a large dark cloth lies in view for the first 40 % of
+/// the video (so it is not in the median background) while a smaller dark ball moves across. The
+/// track is on the ball from the first frame, never on the cloth.
+#[test]
+fn a_static_difference_is_not_taken_for_the_moving_object() {
+    let (_, cam) = tiny();
+    let p = common::tmp().join("static-cloth.avi");
+    let frames = 100;
+    let centre = |i: usize| (80.0 + 4.5 * i as f64, 200.0 + 40.0 * (i as f64 * 0.05).sin());
+    write_video(&p, 15.0, frames, |i, m| {
+        if i < 40 {
+            imgproc::rectangle(m, opencv::core::Rect::new(420, 60, 90, 50), Scalar::all(40.0), -1, imgproc::LINE_8, 0).unwrap();
+        }
+        let (u, v) = centre(i);
+        let c = Point::new((u * 16.0).round() as i32, (v * 16.0).round() as i32);
+        imgproc::circle(m, c, 10 * 16, Scalar::all(35.0), -1, imgproc::LINE_AA, 4).unwrap();
+    });
+    let (rows, _) = track_video(&p, cam, &TrackOptions::default()).unwrap();
+    let off: Vec<usize> = rows
+        .iter()
+        .zip(0..)
+        .filter(|(r, i)| {
+            let (u, v) = centre(*i);
+            !r.u_px.zip(r.v_px).is_some_and(|(mu, mv)| (mu - u).hypot(mv - v) < 1.0)
+        })
+        .map(|(_, i)| i)
+        .collect();
+    assert!(off.is_empty(), "{} frames not on the ball, the first {:?}", off.len(), &off[..off.len().min(5)]);
+}
+
 /// A tool more than a test: scores the tracking of any synthetic campaign (with its camera.yaml)
 /// against its truth, with the bars above. `SCORE_DIR=path cargo test --test track
 /// score_the_campaign_in_score_dir -- --ignored --nocapture`

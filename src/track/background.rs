@@ -1,5 +1,5 @@
-//! The empty tank: the per-pixel median background of sampled frames, its grey level, and each
-//! frame's gain against it (lamp flicker).
+//! The empty tank: [`Background`], the per-pixel median of sampled frames and where they differ
+//! from it for long; its grey level; and each frame's gain against it (lamp flicker).
 
 use std::path::Path;
 
@@ -23,8 +23,25 @@ pub(super) fn bg_level_of(bg: &[u8], gain: f32) -> f64 {
     crate::stats::upper_median(&mut v, Ord::cmp).unwrap_or_default() as f64 * gain as f64
 }
 
-/// Median of sampled frames. Returns the background and how many frames went into it.
-pub(super) fn median_background(cap: &mut videoio::VideoCapture, count: Option<usize>, path: &Path) -> Result<(Mat, usize)> {
+/// A sampled frame's pixel differs from the median by more than this (grey levels, either way)
+/// for [`Background::stays`].
+const DIFFERS_BY: f32 = 25.0;
+
+/// The background model.
+pub(super) struct Background {
+    /// Per-pixel median of the sampled frames (grey).
+    pub median: Mat,
+    /// Per pixel, whether more than a third of the sampled frames differ from the median there by
+    /// more than [`DIFFERS_BY`] (each frame's gain taken out): something that stays there for a
+    /// good part of the video without being the background (a cloth or an object in view for part
+    /// of it). A moving glider is at one place in one sample, two where it hangs before release.
+    pub stays: Vec<bool>,
+    /// How many frames went into it.
+    pub samples: usize,
+}
+
+/// Median of sampled frames, and where the samples differ from it.
+pub(super) fn median_background(cap: &mut videoio::VideoCapture, count: Option<usize>, path: &Path) -> Result<Background> {
     let mut samples: Vec<Mat> = Vec::new();
     let mut frame = Mat::default();
     if let Some(n) = count.filter(|&n| n >= 2) {
@@ -74,7 +91,13 @@ pub(super) fn median_background(cap: &mut videoio::VideoCapture, count: Option<u
             *op = crate::stats::upper_median(&mut buf, Ord::cmp).unwrap_or_default();
         }
     }
-    Ok((out, samples.len()))
+    let median = out.data_bytes()?;
+    let mut scratch = Vec::new();
+    let gains: Vec<f32> = data.iter().map(|d| frame_gain(d, median, cols as usize, &mut scratch)).collect();
+    let stays = (0..median.len())
+        .map(|p| 3 * data.iter().zip(&gains).filter(|(d, g)| (d[p] as f32 - *g * median[p] as f32).abs() > DIFFERS_BY).count() > data.len())
+        .collect();
+    Ok(Background { median: out, stays, samples: samples.len() })
 }
 
 /// The frame's brightness relative to the background (lamp flicker): median ratio over a grid.

@@ -13,7 +13,7 @@ use opencv::prelude::*;
 use opencv::{imgcodecs, videoio};
 
 use super::annotate::{Annotator, Overlay};
-use super::background::{frame_gain, median_background};
+use super::background::{frame_gain, median_background, Background};
 use super::polarity::{invert, polarity_of, Polarity};
 use super::tracker::Tracker;
 use super::video::{grey_into, open_video, peak_rss_mb, timestamp_times, to_grey, Decoded, Decoder};
@@ -74,7 +74,8 @@ pub fn track_video(path: &Path, cam: &PlaneCamera, opts: &TrackOptions) -> Resul
             }
         }
     }
-    let (bg, nbg) = background.join().map_err(|_| Error::file(path, "the background could not be built (its thread failed)"))??;
+    let Background { median: bg, stays, samples: nbg } =
+        background.join().map_err(|_| Error::file(path, "the background could not be built (its thread failed)"))??;
 
     let (w, h) = (cam.intrinsics.width_px as i32, cam.intrinsics.height_px as i32);
     if bg.cols() != w || bg.rows() != h {
@@ -89,7 +90,7 @@ pub fn track_video(path: &Path, cam: &PlaneCamera, opts: &TrackOptions) -> Resul
         let mut v: Vec<u8> = bgd.iter().step_by(97).copied().collect();
         crate::stats::upper_median(&mut v, Ord::cmp).unwrap_or_default() as f64
     };
-    let mut tracker = Tracker::new(&map, cam, opts)?;
+    let mut tracker = Tracker::new(&map, cam, opts, &stays)?;
     // Polarity: as given, else from the first frame that shows an object. A light object is
     // tracked as a dark one on the inverted frame and background.
     let mut polarity = opts.polarity;

@@ -18,6 +18,10 @@ struct Candidate {
     bbox: Rect,
     area: f64,
     centroid: (f64, f64),
+    /// Most of its pixels are where the background's samples differ for long
+    /// ([`super::background::Background::stays`]): a static difference, not a moving glider
+    /// (worked out only where a track starts).
+    in_samples: bool,
 }
 
 /// A silhouette's area outside these fractions of the glider's (the running median of recent ok
@@ -82,6 +86,8 @@ pub(super) struct Tracker<'a> {
     last_pitch: Option<f64>,
     last_touched_border: bool,
     opts: &'a TrackOptions,
+    /// The background model's [`super::background::Background::stays`].
+    stays: &'a [bool],
 }
 
 fn mat_at(m: &Mat, r: i32, c: i32) -> f64 {
@@ -89,7 +95,7 @@ fn mat_at(m: &Mat, r: i32, c: i32) -> f64 {
 }
 
 impl<'a> Tracker<'a> {
-    pub(super) fn new(map: &'a PlaneMap, cam: &'a PlaneCamera, opts: &'a TrackOptions) -> Result<Self> {
+    pub(super) fn new(map: &'a PlaneMap, cam: &'a PlaneCamera, opts: &'a TrackOptions, stays: &'a [bool]) -> Result<Self> {
         let mut kf = video::KalmanFilter::new(4, 2, 0, CV_64F)?;
         let f = Mat::from_slice_2d(&[[1.0, 0.0, 1.0, 0.0], [0.0, 1.0, 0.0, 1.0], [0.0, 0.0, 1.0, 0.0], [0.0, 0.0, 0.0, 1.0]])
             ?;
@@ -122,6 +128,7 @@ impl<'a> Tracker<'a> {
             last_pitch: None,
             last_touched_border: false,
             opts,
+            stays,
         })
     }
 
@@ -204,7 +211,28 @@ impl<'a> Tracker<'a> {
                 s(imgproc::CC_STAT_HEIGHT),
             );
             let centroid = (win.x as f64 + mat_at(&cents, k, 0), win.y as f64 + mat_at(&cents, k, 1));
-            out.push(Candidate { label: k, bbox, area, centroid });
+            out.push(Candidate { label: k, bbox, area, centroid, in_samples: false });
+        }
+        // Where a track starts: which candidates are mostly where the background's samples differ
+        // for long.
+        if !self.tracking && !out.is_empty() {
+            let mut tally = vec![(0usize, 0usize); n as usize];
+            let lab = labels.data_typed::<i32>()?;
+            let lw = win.width as usize;
+            for (j, row) in lab.chunks(lw).enumerate() {
+                let base = (win.y as usize + j) * w + win.x as usize;
+                for (i, &l) in row.iter().enumerate() {
+                    if l > 0 {
+                        let t = &mut tally[l as usize];
+                        t.0 += 1;
+                        t.1 += self.stays[base + i] as usize;
+                    }
+                }
+            }
+            for c in &mut out {
+                let (all, differ) = tally[c.label as usize];
+                c.in_samples = 2 * differ > all;
+            }
         }
         Ok((out, labels))
     }
@@ -423,15 +451,21 @@ impl<'a> Tracker<'a> {
                 near.sort_by(|a, b| b.area.total_cmp(&a.area));
                 near
             }
-            // A new track starts on the largest candidate wholly inside the view: one cut by the
-            // image border is more often a fixed feature at the edge of the scene than the object.
-            // Unless the whole ones are specks beside it (the glitter of the surface beside a
-            // glider held on a pole from above the view).
+            // A new track starts on the largest candidate wholly inside the view that is not a
+            // static difference (where the background's samples differ too: an object in view for
+            // part of the video, the glitter of the surface). Else on the largest wholly inside:
+            // one cut by the image border is more often a fixed feature at the edge of the scene
+            // than the object, unless the whole ones are specks beside it (the glitter of the
+            // surface beside a glider held on a pole from above the view).
             None => {
                 let inside = |c: &Candidate| c.bbox.x > 0 && c.bbox.y > 0 && c.bbox.x + c.bbox.width < self.width && c.bbox.y + c.bbox.height < self.height;
                 let best = |v: Vec<Candidate>| v.into_iter().max_by(|a, b| a.area.total_cmp(&b.area));
                 let (whole, cut): (Vec<Candidate>, Vec<Candidate>) = cands.into_iter().partition(inside);
-                match (best(whole), best(cut)) {
+                let (moving, still): (Vec<Candidate>, Vec<Candidate>) = whole.into_iter().partition(|c| !c.in_samples);
+                if let Some(m) = best(moving) {
+                    return vec![m];
+                }
+                match (best(still), best(cut)) {
                     (Some(w), Some(c)) if c.area > SPECK_RATIO * w.area => vec![c],
                     (w, c) => w.or(c).into_iter().collect(),
                 }
