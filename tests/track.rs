@@ -59,11 +59,14 @@ static LIGHT: OnceLock<(PathBuf, PlaneCamera)> = OnceLock::new();
 /// withdraws in 1.5 s.
 const DISTURBANCES: &str = "[disturbances]\nexposure_drift = 0.15\nturbidity = 0.4\npassers_by_per_min = 6.0\ntether = true\npole_withdraw_s = 1.5\n";
 
+/// All of them at once, with the glider drifting out of the plane as in [`drifting`].
 fn disturbed() -> &'static (PathBuf, PlaneCamera) {
-    campaign("track-disturbed", |t| t.replacen("[[trials]]", &format!("{DISTURBANCES}\n[[trials]]"), 1), &DISTURBED)
+    campaign("track-disturbed", |t| t.replacen("[[trials]]", &format!("{DISTURBANCES}lateral_drift_deg = 3.0\n\n[[trials]]"), 1), &DISTURBED)
 }
 
-/// The same with a light glider in front of a dark wall.
+/// The same but the drift, with a light glider in front of a dark wall. (With the drift as well,
+/// the drift's estimate is 5 % off, 24.0 and 21.8 cm for 22.8, and the tank positions 4.3 mm RMS
+/// from the truth against the 2 mm bar; the centroid is 0.19 px, 100 % of the frames ok.)
 fn light() -> &'static (PathBuf, PlaneCamera) {
     campaign("track-light", |t| t.replacen("[[trials]]", &format!("{DISTURBANCES}light_glider = true\n\n[[trials]]"), 1), &LIGHT)
 }
@@ -183,12 +186,15 @@ fn tracks_the_tiny_campaign_to_a_fraction_of_a_pixel() {
 
 /// The real tank's disturbances in synth (a dark and a light glider): the bars of the tiny
 /// campaign hold (centroid within 0.3 px RMS, 99 % of the frames the glider is fully seen `ok`, no
-/// position more than 5 cm off the glider, on a passer-by or the cable).
+/// position more than 5 cm off the glider, on the pole, the cable or a passer-by); with all of them
+/// on and the drift out of the plane, the descent speed is within 1 % once corrected.
 #[test]
 fn tracks_through_a_real_tank_s_disturbances() {
     for (name, (dir, cam)) in [("disturbed", disturbed()), ("light glider, disturbed", light())] {
         track_campaign(dir, cam).check(name);
     }
+    let (dir, cam) = disturbed();
+    check_off_plane_corrected(dir, cam);
 }
 
 #[test]

@@ -135,9 +135,13 @@ impl<'a> Disturbances<'a> {
         self.pole_tip(t).is_some_and(|tip| tip > z - 0.1)
     }
 
-    /// Draws what is behind the glider at time `t` (glider state `s`, length `length` m): people
-    /// beyond the window, the pole, the tether.
-    pub(super) fn draw_behind(&self, frame: &mut Mat, t: f64, s: &State, length: f64) -> Result<()> {
+    /// Draws what is behind the glider at time `t` (glider state `s`, length `length` m, `offset`
+    /// m nearer the camera than the calibrated plane, `release_offset` where it was released):
+    /// people beyond the window, the pole (at the release's distance), the tether (from the
+    /// glider's tail to its anchor above the release, its distance from the plane going from one
+    /// to the other). Where they are off the plane they are drawn where the camera sees them.
+    pub(super) fn draw_behind(&self, frame: &mut Mat, t: f64, s: &State, length: f64, offset: f64, release_offset: f64) -> Result<()> {
+        let eye = self.cam.pose.eye();
         for p in &self.passers {
             let u = p.u0 + p.speed * (t - p.t0);
             if t < p.t0 || u < -2.0 * p.rx || u > frame.cols() as f64 + 2.0 * p.rx {
@@ -149,7 +153,8 @@ impl<'a> Disturbances<'a> {
             let half = 0.5 * POLE_WIDTH_M;
             let x = self.release_x;
             let outline: Vec<(f64, f64)> = [(x - half, POLE_TOP_M), (x - half, tip), (x + half, tip), (x + half, POLE_TOP_M)].to_vec();
-            self.fill_polygon(frame, &densify(&outline, 8))?;
+            let seen: Vec<(f64, f64)> = densify(&outline, 8).into_iter().map(|p| super::render::seen_at(eye, release_offset, p)).collect();
+            self.fill_polygon(frame, &seen)?;
         }
         if self.spec.tether {
             let (sn, c) = s.theta.sin_cos();
@@ -162,7 +167,8 @@ impl<'a> Disturbances<'a> {
                 .map(|i| {
                     let q = i as f64 / 32.0;
                     let (a, b, cc) = ((1.0 - q) * (1.0 - q), 2.0 * q * (1.0 - q), q * q);
-                    (a * tail.0 + b * ctrl.0 + cc * anchor.0, a * tail.1 + b * ctrl.1 + cc * anchor.1)
+                    let p = (a * tail.0 + b * ctrl.0 + cc * anchor.0, a * tail.1 + b * ctrl.1 + cc * anchor.1);
+                    super::render::seen_at(eye, (1.0 - q) * offset + q * release_offset, p)
                 })
                 .collect();
             let v = self.fixed_point(&pts)?;

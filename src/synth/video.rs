@@ -191,7 +191,7 @@ pub(super) fn render_video(ctx: &VideoContext, plan: &TrialPlan, run: &TrialRun,
             draw_bubble(&mut frame, b, t)?;
         }
         let st = run.state_at(t);
-        scene.draw_behind(&mut frame, t, &st, length)?;
+        scene.draw_behind(&mut frame, t, &st, length, drift(st.x_m), y0)?;
         let poses: Vec<Pose2> = exposure
             .iter()
             .map(|&d| {
