@@ -57,7 +57,7 @@ static LIGHT: OnceLock<(PathBuf, PlaneCamera)> = OnceLock::new();
 /// that takes 43 % of the glider's contrast, six people a minute passing beyond the window, a
 /// tether cable, and a pole that holds the glider from above the view until release and then
 /// withdraws in 1.5 s.
-const DISTURBANCES: &str = "[disturbances]\nexposure_drift = 0.15\nturbidity = 0.4\npassers_by_per_min = 6.0\ntether = true\npole_withdraw_s = 1.5\n";
+const DISTURBANCES: &str = "[disturbances]\nexposure_drift = 0.15\nwhite_balance_drift = 0.1\nturbidity = 0.4\npassers_by_per_min = 6.0\ntether = true\npole_withdraw_s = 1.5\n";
 
 /// All of them at once, with the glider drifting out of the plane as in [`drifting`].
 fn disturbed() -> &'static (PathBuf, PlaneCamera) {

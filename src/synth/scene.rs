@@ -20,6 +20,8 @@ use crate::model::State;
 /// Grey level of a light glider, and the factor that darkens the wall behind it.
 const LIGHT_GLIDER_GREY: f32 = 215.0;
 const DARK_WALL: f64 = 0.4;
+/// The (blue, green, red) gains of the water's tint in a colour video.
+const WATER_TINT: (f64, f64, f64) = (1.0, 0.95, 0.8);
 /// Grey of the pole and the tether.
 const DARK_GREY: f64 = 45.0;
 /// The pole's width and where its top is (tank coordinates, m; above the surface).
@@ -106,6 +108,22 @@ impl<'a> Disturbances<'a> {
         let a = self.spec.exposure_drift;
         let tau = std::f64::consts::TAU;
         (1.0 + a * (0.6 * (tau * t / 23.0 + self.exposure_phase.0).sin() + 0.4 * (tau * t / 9.7 + self.exposure_phase.1).sin())) as f32
+    }
+
+    /// The white balance at time `t`: the (blue, green, red) gains of a grey level, the water's
+    /// blue-green tint times two slow waves of the red and blue gains against green, within the
+    /// spec's drift either way. None for a grey video.
+    pub(super) fn white_balance(&self, t: f64) -> Option<(f64, f64, f64)> {
+        let a = self.spec.white_balance_drift;
+        if a <= 0.0 {
+            return None;
+        }
+        let tau = std::f64::consts::TAU;
+        // (The exposure's phases, shifted: a spec without this drift draws what it drew before.)
+        let (p, q) = (self.exposure_phase.1 + 1.9, self.exposure_phase.0 + 4.1);
+        let blue = 1.0 + a * (tau * t / 17.0 + p).sin();
+        let red = 1.0 + a * (tau * t / 13.0 + q).sin();
+        Some((WATER_TINT.0 * blue, WATER_TINT.1, WATER_TINT.2 * red))
     }
 
     /// Turbid water's veil over the wall: each pixel becomes `keep` of itself plus `veil` grey

@@ -100,6 +100,10 @@ pub struct DisturbanceSpec {
     /// The camera's auto-exposure wanders slowly: every frame's brightness by up to this
     /// fraction either way (0.15: 15 %).
     pub exposure_drift: f64,
+    /// The camera's white balance wanders slowly: the red and the blue channel's gains against
+    /// the green one by up to this fraction either way (0.1: 10 %). The video is then written in
+    /// colour, the water tinting the scene blue-green (0: grey video).
+    pub white_balance_drift: f64,
     /// Turbid water: a veil of scattered light between the camera and the scene; the glider's
     /// own light is let through by 1 - turbidity, the wall's (half as far again) by less
     /// (0: clear; 0.4: the glider's contrast against the wall down to about 57 %).
@@ -256,7 +260,7 @@ fn check(spec: &CampaignSpec, glider: &GliderFile) -> Vec<String> {
     if !(d.lateral_drift_deg.abs() <= 20.0) {
         p.push(format!("disturbances.lateral_drift_deg = {}: give at most 20 deg either way", d.lateral_drift_deg));
     }
-    for (name, v, hi) in [("exposure_drift", d.exposure_drift, 0.5), ("turbidity", d.turbidity, 0.9), ("passers_by_per_min", d.passers_by_per_min, 60.0), ("pole_withdraw_s", d.pole_withdraw_s, 10.0)] {
+    for (name, v, hi) in [("exposure_drift", d.exposure_drift, 0.5), ("white_balance_drift", d.white_balance_drift, 0.5), ("turbidity", d.turbidity, 0.9), ("passers_by_per_min", d.passers_by_per_min, 60.0), ("pole_withdraw_s", d.pole_withdraw_s, 10.0)] {
         if !(0.0..=hi).contains(&v) {
             p.push(format!("disturbances.{name} = {v}: give a value from 0 to {hi}"));
         }

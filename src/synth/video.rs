@@ -125,8 +125,10 @@ pub(super) fn render_video(ctx: &VideoContext, plan: &TrialPlan, run: &TrialRun,
     let final_path = tdir.join(format!("video.{ext}"));
     let tmp_path = tdir.join(format!(".video.partial.{ext}"));
     let size = Size::new(w as i32, h as i32);
-    // Grey frames go to the encoder as they are (no BGR conversion on either side).
-    let mut writer = VideoWriter::new(crate::error::utf8(&tmp_path)?, ctx.fourcc, fps, size, false)?;
+    // Grey frames go to the encoder as they are (no BGR conversion on either side), unless the
+    // white balance drifts.
+    let colour = spec.disturbances.white_balance_drift > 0.0;
+    let mut writer = VideoWriter::new(crate::error::utf8(&tmp_path)?, ctx.fourcc, fps, size, colour)?;
     if !writer.is_opened()? {
         return Err(Error::file(&final_path, "cannot open the video writer"));
     }
@@ -269,7 +271,16 @@ pub(super) fn render_video(ctx: &VideoContext, plan: &TrialPlan, run: &TrialRun,
                 }
             }
         }
-        writer.write(&grey)?;
+        match scene.white_balance(t) {
+            Some((b, g, r)) => {
+                let mut bgr = Mat::default();
+                imgproc::cvt_color_def(&grey, &mut bgr, imgproc::COLOR_GRAY2BGR)?;
+                let mut balanced = Mat::default();
+                cvcore::multiply(&bgr, &Scalar::new(b, g, r, 1.0), &mut balanced, 1.0, -1)?;
+                writer.write(&balanced)?;
+            }
+            None => writer.write(&grey)?,
+        }
         rows.push(truth);
         ctx.bar.inc(1);
     }
