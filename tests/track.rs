@@ -420,10 +420,11 @@ fn dropped_and_repeated_frames_keep_their_true_times() {
 
 /// The second real recording, redrawn: a dark ball falling down a column in front of dark
 /// graduation lines 12 px wide (darker than the wall: 13 % of the ball's contrast left where it
-/// crosses them, below the tracker's noise guard). The ball, first seen clear of them, keeps its
-/// track across every line: a position in every frame it is wholly in view, within half a pixel of
-/// its centre, and `ok` in all but a few. (With one segmentation for every frame it was off by up
-/// to 6.5 px, and `occluded` in 108 of 147 frames.)
+/// crosses them, below the tracker's noise guard), with bright marks between them. The ball, first
+/// seen clear of them, keeps its track across every line: a position in every frame it is wholly
+/// in view, within half a pixel of its centre, and `ok` in all but a few. (With one segmentation
+/// for every frame, and no bright marks, it was off by up to 6.5 px and `occluded` in 108 of 147
+/// frames.)
 #[test]
 fn a_dark_ball_keeps_its_track_across_dark_graduation_lines() {
     let (_, cam) = tiny();
@@ -436,6 +437,8 @@ fn a_dark_ball_keeps_its_track_across_dark_graduation_lines() {
         for k in 0..7 {
             let y = 65 + 45 * k;
             imgproc::rectangle(m, opencv::core::Rect::new(0, y, 640, 12), Scalar::all(50.0), -1, imgproc::LINE_8, 0).unwrap();
+            // Between them, a bright mark.
+            imgproc::rectangle(m, opencv::core::Rect::new(0, y + 25, 640, 5), Scalar::all(230.0), -1, imgproc::LINE_8, 0).unwrap();
         }
         let (u, v) = centre(i);
         let c = Point::new((u * 16.0).round() as i32, (v * 16.0).round() as i32);
