@@ -41,8 +41,8 @@ pub const TOLERANCE: f64 = 0.01;
 
 /// The release's distance from the plane, from the glider's apparent length, is taken into the
 /// drift beyond this fraction of the camera's distance. Nearer, it is reported only: on synth's
-/// glider (60 to 100 pixels long) the length reads 0.3 to 0.4 % long in the plane, and a real
-/// glider's nose and tail are shaped otherwise.
+/// glider (60 to 100 pixels long) in the plane the length reads 0.36 to 0.50 % long (as if
+/// released that fraction of D nearer), and a real glider's nose and tail are shaped otherwise.
 pub const RELEASE_TOLERANCE: f64 = 0.02;
 
 fn median(v: &[f64]) -> f64 {
@@ -68,7 +68,7 @@ pub struct Drift {
     /// Whether the positions were corrected for it (the drift exceeds [`TOLERANCE`]).
     pub corrected: bool,
     /// The release's distance from the plane from the glider's apparent length (m, towards the
-    /// camera; None without the glider's length or frames of it still and fully seen), and
+    /// camera; None without the glider's length or enough fully seen frames), and
     /// whether it is in the drift above (beyond [`RELEASE_TOLERANCE`]).
     #[serde(default)]
     pub release_offset_m: Option<f64>,

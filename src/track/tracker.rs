@@ -21,7 +21,7 @@ struct Candidate {
     /// Most of its pixels are where the background's samples differ for long
     /// ([`super::background::Background::stays`]): a static difference, not a moving glider
     /// (worked out only where a track starts).
-    in_samples: bool,
+    stays_put: bool,
 }
 
 /// A silhouette's area outside these fractions of the glider's (the running median of recent ok
@@ -211,7 +211,7 @@ impl<'a> Tracker<'a> {
                 s(imgproc::CC_STAT_HEIGHT),
             );
             let centroid = (win.x as f64 + mat_at(&cents, k, 0), win.y as f64 + mat_at(&cents, k, 1));
-            out.push(Candidate { label: k, bbox, area, centroid, in_samples: false });
+            out.push(Candidate { label: k, bbox, area, centroid, stays_put: false });
         }
         // Where a track starts: which candidates are mostly where the background's samples differ
         // for long.
@@ -231,7 +231,7 @@ impl<'a> Tracker<'a> {
             }
             for c in &mut out {
                 let (all, differ) = tally[c.label as usize];
-                c.in_samples = 2 * differ > all;
+                c.stays_put = 2 * differ > all;
             }
         }
         Ok((out, labels))
@@ -364,7 +364,7 @@ impl<'a> Tracker<'a> {
         // The silhouette's length on the plane: the extent of the pixels covered more than half
         // along its principal axis, plus half a pixel (at a rounded nose and a tapering tail the
         // last such pixels' centres lie about a quarter of a pixel inside the ends; measured on
-        // synth's glider, the length then reads 0.3 to 0.4 % long).
+        // synth's glider, the length then reads 0.36 to 0.50 % long).
         let (sin, cos) = phi.sin_cos();
         let (lo, hi) = half_covered.iter().map(|p| (p.0 - x) * cos + (p.1 - z) * sin).fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), s| (lo.min(s), hi.max(s)));
         let length_m = (hi > lo).then(|| hi - lo + 0.5 * (s0 / cov_px).sqrt());
@@ -453,7 +453,7 @@ impl<'a> Tracker<'a> {
             }
             // A new track starts on the largest candidate wholly inside the view that is not a
             // static difference (where the background's samples differ too: an object in view for
-            // part of the video, the glitter of the surface). Else on the largest wholly inside:
+            // part of the video). Else on the largest wholly inside:
             // one cut by the image border is more often a fixed feature at the edge of the scene
             // than the object, unless the whole ones are specks beside it (the glitter of the
             // surface beside a glider held on a pole from above the view).
@@ -461,7 +461,7 @@ impl<'a> Tracker<'a> {
                 let inside = |c: &Candidate| c.bbox.x > 0 && c.bbox.y > 0 && c.bbox.x + c.bbox.width < self.width && c.bbox.y + c.bbox.height < self.height;
                 let best = |v: Vec<Candidate>| v.into_iter().max_by(|a, b| a.area.total_cmp(&b.area));
                 let (whole, cut): (Vec<Candidate>, Vec<Candidate>) = cands.into_iter().partition(inside);
-                let (moving, still): (Vec<Candidate>, Vec<Candidate>) = whole.into_iter().partition(|c| !c.in_samples);
+                let (moving, still): (Vec<Candidate>, Vec<Candidate>) = whole.into_iter().partition(|c| !c.stays_put);
                 if let Some(m) = best(moving) {
                     return vec![m];
                 }
