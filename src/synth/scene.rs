@@ -1,6 +1,6 @@
 //! What real tanks bring into a trial's video beyond the glider, bubbles and sensor noise, each
 //! switched on by the spec's `[disturbances]` ([`DisturbanceSpec`]): the camera's auto-exposure
-//! drifting, turbid water, a light glider on a dark wall, people passing beyond the window, the
+//! and white balance drifting, turbid water, a light glider on a dark wall, people passing beyond the window, the
 //! pole that holds the glider until release, and a tether cable. Principal type: [`Disturbances`],
 //! one trial's, drawn into each frame by `video::render_video`.
 

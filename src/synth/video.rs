@@ -193,7 +193,8 @@ pub(super) fn render_video(ctx: &VideoContext, plan: &TrialPlan, run: &TrialRun,
             draw_bubble(&mut frame, b, t)?;
         }
         let st = run.state_at(t);
-        scene.draw_behind(&mut frame, t, &st, length, drift(st.x_m), y0)?;
+        let offset = drift(st.x_m);
+        scene.draw_behind(&mut frame, t, &st, length, offset, y0)?;
         let poses: Vec<Pose2> = exposure
             .iter()
             .map(|&d| {
@@ -203,7 +204,6 @@ pub(super) fn render_video(ctx: &VideoContext, plan: &TrialPlan, run: &TrialRun,
             .collect();
         let mut truth = FrameTruth::new(n, t, &st);
         truth.pole_touches = scene.pole_touches(t, st.z_m);
-        let offset = drift(st.x_m);
         truth.offset_m = offset;
         // Where the camera sees a point of the glider (on the glide plane, unless it drifts off it).
         let seen = |p: (f64, f64)| super::render::seen_at(eye, offset, p);

@@ -102,6 +102,11 @@ impl Drift {
     }
 }
 
+/// The frames both estimates use: fully seen (`ok`) and deeper than [`NEAR_SURFACE_M`].
+fn seen_whole_and_deep(r: &TrackRow) -> bool {
+    r.quality == Quality::Ok && r.z_m.is_some_and(|z| z >= NEAR_SURFACE_M)
+}
+
 /// The heading out of the plane that best explains the areas of the fully seen frames deeper
 /// than [`NEAR_SURFACE_M`], and the drift it gives every frame (m towards the camera); None where
 /// the track has fewer than [`MIN_FRAMES`] such frames or they do not span [`MIN_TRAVEL_M`].
@@ -115,11 +120,10 @@ impl Drift {
 /// it: then y = y0 + k (x - x0), and the fit's slope is k / (D - y0).
 pub fn estimate(rows: &[TrackRow], cam: &PlaneCamera, glider_length_m: Option<f64>) -> Option<(Vec<Option<f64>>, Drift)> {
     let (_, _, d) = cam.pose.eye();
-
     let x0 = rows.iter().find(|r| r.quality == Quality::Ok).and_then(|r| r.x_m)?;
     let pts: Vec<(f64, f64)> = rows
         .iter()
-        .filter(|r| r.quality == Quality::Ok && r.z_m.is_some_and(|z| z >= NEAR_SURFACE_M))
+        .filter(|r| seen_whole_and_deep(r))
         .filter_map(|r| Some(((r.x_m? - x0) / d, 1.0 / r.area_m2.filter(|a| *a > 0.0)?.sqrt())))
         .collect();
     let span = pts.iter().map(|p| p.0).fold(f64::NEG_INFINITY, f64::max) - pts.iter().map(|p| p.0).fold(f64::INFINITY, f64::min);
@@ -159,7 +163,7 @@ pub fn estimate(rows: &[TrackRow], cam: &PlaneCamera, glider_length_m: Option<f6
 pub fn release_offset(rows: &[TrackRow], d: f64, length_m: f64, area_at_release: f64) -> Option<f64> {
     let seen: Vec<f64> = rows
         .iter()
-        .filter(|r| r.quality == Quality::Ok && r.z_m.is_some_and(|z| z >= NEAR_SURFACE_M))
+        .filter(|r| seen_whole_and_deep(r))
         .filter_map(|r| Some(r.length_m? * (area_at_release / r.area_m2.filter(|a| *a > 0.0)?).sqrt()))
         .collect();
     (seen.len() >= MIN_FRAMES).then(|| d * (1.0 - length_m / median(&seen)))

@@ -423,8 +423,8 @@ impl<'a> Tracker<'a> {
 
     /// The parts of `cands` that make the glider: every dark part near the prediction when
     /// tracking, else the candidate a new track starts on.
-    fn choose(&self, cands: Vec<Candidate>, predicted: Option<(f64, f64, f64, f64)>) -> Vec<Candidate> {
-        let ref_area = self.ref_area();
+    /// `ref_area` is [`Self::ref_area`].
+    fn choose(&self, cands: Vec<Candidate>, predicted: Option<(f64, f64, f64, f64)>, ref_area: Option<f64>) -> Vec<Candidate> {
         match predicted {
             Some((pu, pv, sigma, size)) => {
                 // Every dark part near the prediction: a bubble in front can cut the silhouette in two.
@@ -476,6 +476,8 @@ impl<'a> Tracker<'a> {
     pub(super) fn step(&mut self, grey: &[u8], bg: &[u8], gain: f32, bg_level: f64) -> Result<(Option<Measurement>, Quality, Option<f64>)> {
         let full = Rect::new(0, 0, self.width, self.height);
         let thresh = self.threshold(bg_level);
+        // (Learnt from earlier frames: it changes only at the end of this one.)
+        let ref_area = self.ref_area();
         let (win, predicted) = if self.tracking {
             let p = self.kf.predict_def()?;
             let (pu, pv) = (mat_at(&p, 0, 0), mat_at(&p, 1, 0));
@@ -492,7 +494,7 @@ impl<'a> Tracker<'a> {
         let mut chosen: Option<(Vec<Candidate>, Mat)> = None;
         if win.width > 2 && win.height > 2 {
             let (cands, labels) = self.candidates(grey, bg, gain, win, thresh, false)?;
-            let parts = self.choose(cands, predicted);
+            let parts = self.choose(cands, predicted, ref_area);
             if !parts.is_empty() {
                 chosen = Some((parts, labels));
             }
@@ -529,10 +531,10 @@ impl<'a> Tracker<'a> {
         }
         // Smaller than the glider (cut by a dark feature of the background?): segmented again with
         // the contrast left there, kept if nearer the glider's size.
-        if let (Some(a), Some(_)) = (self.ref_area(), self.glider_grey) {
+        if let (Some(a), Some(_)) = (ref_area, self.glider_grey) {
             if m.area_px < a && !m.touches_border {
                 let (cands, labels) = self.candidates(grey, bg, gain, win, thresh, true)?;
-                let parts = self.choose(cands, predicted);
+                let parts = self.choose(cands, predicted, ref_area);
                 if !parts.is_empty() {
                     let r = self.measure(grey, bg, gain, win, &labels, &parts, thresh)?;
                     if (r.area_px - a).abs() < (m.area_px - a).abs() {
@@ -558,7 +560,7 @@ impl<'a> Tracker<'a> {
         // that (hanging still before release) the pitch keeps its last orientation.
         let pitch = self.pitch(m.axis_deg, (xb - xa, zb - za), du.hypot(dv) > 0.5);
         let covered = m.occluded_px > 0.1 * m.area_px || m.notch_px > 0.02 * m.area_px;
-        let off_area = self.ref_area().is_some_and(|a| m.area_px < OFF_AREA.0 * a || m.area_px > OFF_AREA.1 * a);
+        let off_area = ref_area.is_some_and(|a| m.area_px < OFF_AREA.0 * a || m.area_px > OFF_AREA.1 * a);
         let quality = if m.touches_border {
             Quality::Partial
         } else if covered || off_area {
