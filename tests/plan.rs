@@ -94,8 +94,8 @@ fn check_plan(kind: &Kind, seed: u64, random: bool) -> Vec<String> {
 }
 
 /// [`check_plan`] over a `grid` x `grid` of candidates, also returning each coefficient's
-/// reported over predicted standard error.
-fn check_plan_ratios(kind: &Kind, seed: u64, random: bool, grid: usize) -> (Vec<String>, Vec<(String, f64)>) {
+/// reported over predicted standard error and whether it fell in the predicted 80 % range.
+fn check_plan_ratios(kind: &Kind, seed: u64, random: bool, grid: usize) -> (Vec<String>, Vec<(String, f64, bool)>) {
     let truth = kind.truth.wings[kind.wing].to_array();
     let existing = steady_campaign(kind, &kind.controls, FLOW, seed, "e");
     let before = identify(kind, &existing.0, &existing.1).expect("the existing trials are identifiable");
@@ -118,9 +118,10 @@ fn check_plan_ratios(kind: &Kind, seed: u64, random: bool, grid: usize) -> (Vec<
         let err = 100.0 * (c.value / truth[i] - 1.0);
         let pred = p.coefficients.iter().find(|q| q.name == c.name).unwrap();
         let ratio = c.se / pred.se_after;
-        ratios.push((c.name.clone(), ratio));
+        let (low, high) = (pred.se_after_low.unwrap(), pred.se_after_high.unwrap());
+        ratios.push((c.name.clone(), ratio, (low..=high).contains(&c.se)));
         eprintln!(
-            "{}: {:.5} [{:.5}, {:.5}] truth {} ({err:+.2} %), se {:.3e} (before {:.3e}, predicted {:.3e}), predicted {:.3e} (ratio {ratio:.2})",
+            "{}: {:.5} [{:.5}, {:.5}] truth {} ({err:+.2} %), se {:.3e} (before {:.3e}, predicted {:.3e}), predicted {:.3e} (ratio {ratio:.2}; 80 % range {low:.3e} to {high:.3e})",
             c.name,
             c.value,
             c.ci_low,
@@ -168,34 +169,45 @@ fn planned_trials_shrink_the_intervals_as_predicted_and_beat_random_ones() {
     assert!(problems.is_empty(), "{}", problems.join("; "));
 }
 
-/// The prediction is unbiased over campaigns: for 10 campaigns of the demo's small wing set
-/// (existing trials, plan on run's 20 x 20 grid, planned trials, all drawn again), the median
-/// over campaigns of each coefficient's reported over predicted standard error lies within a
-/// factor 1.25 of one. One campaign's reported error scatters by itself (for one fixed plan, 8
-/// campaigns' cl0 errors ranged 0.61 to 1.23 of their mean), so the factor 1.5 is also counted
-/// per campaign, and printed, not asserted. Before the chosen settings were checked with fresh
-/// draws the medians were 1.1 to 2.2 (cl0 and cm0 1.94): the optimiser's curse.
+/// The prediction is unbiased over campaigns, and its range honest: for 10 campaigns of the
+/// demo's small wing set (existing trials, plan on run's 20 x 20 grid, planned trials, all drawn
+/// again), the median over campaigns of each coefficient's reported over predicted standard
+/// error lies within a factor 1.25 of one, and the reported errors fall inside their predicted
+/// 80 % ranges in 43 to 55 of the 60 (coefficient, campaign) pairs: a one-sided binomial test at
+/// 5 % (as if the pairs were independent) puts the lower bound at 43; the upper catches ranges
+/// too wide to say anything. One campaign's reported error scatters by itself (mostly the
+/// jackknife's, which rests on the few trials that carry a slope), so the factor 1.5 is counted
+/// per campaign and printed, not asserted. Measured: medians 1.01, 0.81, 1.11, 0.91, 1.11, 0.92;
+/// 48 of 60 inside. Before the chosen settings were checked with fresh draws the medians were
+/// 1.1 to 2.2 (the optimiser's curse); with a range from the information alone (the jackknife's
+/// chi with all trials' degrees of freedom) 21 of 60 fell inside.
 /// About 2 minutes; `cargo test --test plan prediction -- --nocapture` prints every campaign.
 #[test]
 fn predicted_errors_are_unbiased_over_campaigns() {
     let campaigns = 10u64;
-    let all: Vec<Vec<(String, f64)>> = (0..campaigns)
+    let all: Vec<Vec<(String, f64, bool)>> = (0..campaigns)
         .map(|s| {
             let (_, r) = check_plan_ratios(&small(), 7000 + 10 * s, false, 20);
-            eprintln!("campaign {s}: {}", r.iter().map(|(n, x)| format!("{n} {x:.2}")).collect::<Vec<_>>().join(", "));
+            eprintln!("campaign {s}: {}", r.iter().map(|(n, x, inside)| format!("{n} {x:.2}{}", if *inside { "" } else { " (outside its range)" })).collect::<Vec<_>>().join(", "));
             r
         })
         .collect();
     let mut problems = Vec::new();
-    for (k, (name, _)) in all[0].iter().enumerate() {
+    for (k, (name, _, _)) in all[0].iter().enumerate() {
         let mut v: Vec<f64> = all.iter().map(|r| r[k].1).collect();
         v.sort_by(f64::total_cmp);
         let median = 0.5 * (v[v.len() / 2 - 1] + v[v.len() / 2]);
         let within = v.iter().filter(|x| (1.0 / 1.5..=1.5).contains(*x)).count();
-        eprintln!("{name}: reported over predicted se, median {median:.2}, range {:.2} to {:.2}, within a factor 1.5 in {within} of {campaigns}", v[0], v[v.len() - 1]);
+        let inside = all.iter().filter(|r| r[k].2).count();
+        eprintln!("{name}: reported over predicted se, median {median:.2}, range {:.2} to {:.2}, within a factor 1.5 in {within} of {campaigns}, inside the predicted 80 % range in {inside}", v[0], v[v.len() - 1]);
         if !(1.0 / 1.25..=1.25).contains(&median) {
             problems.push(format!("{name}: the median over campaigns of the reported over the predicted se is {median:.2}"));
         }
+    }
+    let inside = all.iter().flatten().filter(|r| r.2).count();
+    eprintln!("reported errors inside their predicted 80 % range: {inside} of {}", all.len() * all[0].len());
+    if !(43..=55).contains(&inside) {
+        problems.push(format!("{inside} of 60 reported errors inside their predicted 80 % ranges (43 to 55 expected)"));
     }
     assert!(problems.is_empty(), "{}", problems.join("; "));
 }
@@ -281,4 +293,83 @@ fn trajectory_plans_count_unsettled_trials_and_predict_their_errors() {
         }
     }
     assert!(problems.is_empty(), "{}", problems.join("; "));
+}
+
+/// Where the per-campaign disagreement comes from (a tool, not a check): for the campaigns of
+/// [`predicted_errors_are_unbiased_over_campaigns`], the reported errors over the plan's
+/// prediction, whether they fall in its 80 % range, and the model's errors alone (no jackknife)
+/// over their prediction; with REPS=n, also over the mean of the errors reported by n more runs of
+/// the same planned trials (the best any prediction from the existing trials could do).
+/// `REPS=8 cargo test --test plan diagnose -- --ignored --nocapture`.
+#[test]
+#[ignore]
+fn diagnose_the_prediction() {
+    use glidelab::plan::evaluate;
+    let kind = small();
+    let reps: u64 = std::env::var("REPS").ok().and_then(|r| r.parse().ok()).unwrap_or(0);
+    let f = |v: &[f64]| v.iter().map(|x| format!("{x:.2}")).collect::<Vec<_>>().join(" ");
+    let ratio = |a: &[f64], b: &[f64]| a.iter().zip(b).map(|(r, p)| r / p).collect::<Vec<f64>>();
+    let (mut over_plan, mut over_mean, mut model_over, mut inside) = (Vec::new(), Vec::new(), Vec::new(), [0usize; 6]);
+    for s in 0..10u64 {
+        let seed = 7000 + 10 * s;
+        let existing = steady_campaign(&kind, &kind.controls, FLOW, seed, "e");
+        let before = identify(&kind, &existing.0, &existing.1).unwrap();
+        let mut req = request(&kind, &before, &existing.0, TRIALS);
+        req.m0s = (0..20).map(|i| 0.010 + 0.030 * i as f64 / 19.0).collect();
+        req.rp1s = (0..20).map(|i| 0.002 + 0.010 * i as f64 / 19.0).collect();
+        let p = plan(&req).unwrap();
+        let planned: Vec<Controls> = p.trials.iter().map(|t| Controls { m0_kg: t.m0_kg, rp1_m: t.rp1_m }).collect();
+        let run = |x: u64, jackknife: bool| {
+            let (mut rows, mut records) = existing.clone();
+            let (r, t) = steady_campaign(&kind, &planned, FLOW, x, "extra");
+            let settled = r.iter().filter(|r| r.steady && r.phase == glidelab::artifact::Phase::Descent).count();
+            rows.extend(r);
+            records.extend(t);
+            let input = SteadyInput { path: Path::new("segments.csv"), rows: &rows, pitch: PitchSource::Any, records: &records };
+            let opts = IdentifyOptions { leave_one_out: false, jackknife, ..Default::default() };
+            let id = identify_from_segments(&input, &prior(&kind.truth, kind.wing, false), kind.wing, &opts).unwrap();
+            (settled, id.coefficients.iter().map(|c| c.se).collect::<Vec<f64>>(), id.extra_scatter.unwrap())
+        };
+        let (settled, reported, scatter) = run(seed + 100, true);
+        let (_, model, _) = run(seed + 100, false);
+        let predicted: Vec<f64> = p.coefficients.iter().map(|c| c.se_after).collect();
+        let ev = evaluate(&req, &planned, &p.scatter).unwrap();
+        for (j, c) in p.coefficients.iter().enumerate() {
+            inside[j] += usize::from((c.se_after_low.unwrap()..=c.se_after_high.unwrap()).contains(&reported[j]));
+        }
+        eprintln!(
+            "campaign {s}: {settled} of {TRIALS} settled ({:.1} predicted); glide-angle scatter {:.3} deg planned, {:.3} found\n  reported/predicted {} | range {}\n  model alone: real/predicted {}",
+            ev.settled,
+            p.scatter[1],
+            scatter[1],
+            f(&ratio(&reported, &predicted)),
+            p.coefficients.iter().map(|c| format!("{:.2}-{:.2}", c.se_after_low.unwrap() / c.se_after, c.se_after_high.unwrap() / c.se_after)).collect::<Vec<_>>().join(" "),
+            f(&ratio(&model, &ev.model))
+        );
+        over_plan.push(ratio(&reported, &predicted));
+        model_over.push(ratio(&model, &ev.model));
+        if reps > 0 {
+            let mean: Vec<f64> = (0..6).map(|c| (1..=reps).map(|r| run(seed + 100 + 1000 * r, true).1[c]).sum::<f64>() / reps as f64).collect();
+            eprintln!("  reported/mean of {reps} reruns {} | that mean/predicted {}", f(&ratio(&reported, &mean)), f(&ratio(&mean, &predicted)));
+            over_mean.push(ratio(&reported, &mean));
+        }
+    }
+    let summary = |name: &str, v: &[Vec<f64>]| {
+        if v.is_empty() {
+            return;
+        }
+        let med: Vec<f64> = (0..6)
+            .map(|c| {
+                let mut x: Vec<f64> = v.iter().map(|r| r[c]).collect();
+                x.sort_by(f64::total_cmp);
+                0.5 * (x[(x.len() - 1) / 2] + x[x.len() / 2])
+            })
+            .collect();
+        let within: Vec<usize> = (0..6).map(|c| v.iter().filter(|r| (1.0 / 1.5..=1.5).contains(&r[c])).count()).collect();
+        eprintln!("{name}: medians {}, within a factor 1.5 {within:?} of {}", f(&med), v.len());
+    };
+    summary("reported/predicted", &over_plan);
+    summary("model alone, real/predicted", &model_over);
+    summary("reported/mean of reruns", &over_mean);
+    eprintln!("reported inside the predicted 80 % range: {inside:?} of 10");
 }

@@ -82,8 +82,19 @@ pub struct SePrediction {
     /// From the existing trials alone; None where they cannot determine it.
     pub se_before: Option<f64>,
     pub se_after: f64,
+    /// Steady method: the range one campaign's reported error falls in, 80 % of simulated
+    /// campaigns (the jackknife's own scatter); None for the trajectory method.
+    #[serde(default)]
+    pub se_after_low: Option<f64>,
+    #[serde(default)]
+    pub se_after_high: Option<f64>,
     /// The median over 20 random plans of the same number of trials, drawn from the usable settings.
     pub se_random_median: f64,
+    /// Steady method: the plan's error worked out as the random plans' are (at the coefficients
+    /// planned with, from the candidates' screening draws), what `se_random_median` compares with;
+    /// `se_after` also draws the coefficients from their uncertainty.
+    #[serde(default)]
+    pub se_after_as_random: Option<f64>,
 }
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -107,6 +118,10 @@ pub struct Plan {
     pub existing_settings: Vec<(f64, f64)>,
     /// Standard errors per channel assumed for a new measurement: how they were obtained.
     pub noise: String,
+    /// The scatter each new steady glide's standard errors are widened by (speed m/s, glide
+    /// angle deg, pitch deg); zeros for the trajectory method.
+    #[serde(default)]
+    pub scatter: [f64; 3],
     pub trials: Vec<PlannedTrial>,
     pub coefficients: Vec<SePrediction>,
     /// Predicted correlations between the coefficients after the plan (order of `coefficients`).

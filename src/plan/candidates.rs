@@ -134,7 +134,16 @@ impl Simulation {
     /// from their uncertainty (normal, with `spread`), so that a setting counts as usable only
     /// where it settles for the coefficients the data still allow, not only for the estimate.
     fn glider(&self, g: &Glider, draw: usize, rng: &mut ChaCha8Rng) -> Glider {
-        if draw <= 1 || self.spread.iter().flatten().all(|v| *v == 0.0) {
+        if draw <= 1 {
+            return *g;
+        }
+        self.drawn(g, rng)
+    }
+
+    /// `g` with coefficients drawn from their uncertainty (normal, with `spread`; `g` itself
+    /// where the spread is zero).
+    pub fn drawn(&self, g: &Glider, rng: &mut ChaCha8Rng) -> Glider {
+        if self.spread.iter().flatten().all(|v| *v == 0.0) {
             return *g;
         }
         let z: [f64; 6] = std::array::from_fn(|_| StandardNormal.sample(rng));

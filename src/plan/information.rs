@@ -25,26 +25,6 @@ pub fn steady_information(g: &Glider, fit: &[usize], glides: &[Measurement], sca
     Some(j.tr_mul(&j))
 }
 
-/// What the steady method's reported standard error is expected to be, in units of the model's
-/// (J^T J)^-1 one, with `trials` trials: `identify` bounds it from below by a delete-one-trial
-/// jackknife, an estimate of the same error that scatters like a chi distribution with
-/// `trials` - 1 degrees of freedom, so the reported error is on average E[max(1, chi/sqrt(dof))]
-/// times the model's (1.11 with 17 trials, 1.0 below the 4 trials the jackknife needs).
-pub fn jackknife_floor(trials: usize) -> f64 {
-    if trials < 4 {
-        return 1.0;
-    }
-    let dof = (trials - 1) as f64;
-    let Ok(chi2) = statrs::distribution::ChiSquared::new(dof) else { return 1.0 };
-    use statrs::distribution::Continuous;
-    // Trapezoids over the density of Y = chi^2, up to 12 standard deviations past the mean.
-    let hi = dof + 12.0 * (2.0 * dof).sqrt();
-    let n = 4000;
-    let h = hi / n as f64;
-    let f = |y: f64| (y / dof).sqrt().max(1.0) * chi2.pdf(y);
-    (1..n).map(|i| f(i as f64 * h)).sum::<f64>() * h + 0.5 * h * (f(0.0) + f(hi))
-}
-
 /// Interval between the samples the trajectory information sums over (s). Tracker errors and
 /// the tank's currents are correlated over about this long, so denser samples would only
 /// pretend to more information.
@@ -119,32 +99,5 @@ pub fn trajectory_information(g: &Glider, fit: &[usize], c: Controls, tank: &Tan
     match inn.try_inverse() {
         Some(inv) => &icc - &icn * inv * icn.transpose(),
         None => icc,
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    /// E[max(1, sqrt(Y/nu))] for Y ~ chi^2(nu) against a Monte Carlo estimate
-    /// (sums of squared normals from rand_distr) of 200,000 draws, and 1 where no jackknife is made.
-    #[test]
-    fn jackknife_floor_is_the_mean_of_the_bounded_chi() {
-        use rand_distr::{Distribution, StandardNormal};
-        let mut rng = ChaCha8Rng::seed_from_u64(7);
-        for trials in [5usize, 17] {
-            let dof = trials - 1;
-            let n = 200_000;
-            let mc = (0..n)
-                .map(|_| {
-                    let y: f64 = (0..dof).map(|_| StandardNormal.sample(&mut rng)).map(|z: f64| z * z).sum();
-                    (y / dof as f64).sqrt().max(1.0)
-                })
-                .sum::<f64>()
-                / n as f64;
-            let exact = jackknife_floor(trials);
-            assert!((exact - mc).abs() < 3e-3, "{trials} trials: {exact} against {mc}");
-        }
-        assert_eq!(jackknife_floor(3), 1.0);
     }
 }

@@ -17,8 +17,6 @@
 //!    segments and what the simulated currents add ([`current_scatter`]); for the trajectory method from the simulation's
 //!    sensitivities with white noise, its standard errors multiplied by the ratio of the
 //!    identified intervals to the Cramer-Rao bound (from the trajectory identification, or 15).
-//!    The steady method's standard errors are those `identify` is expected to report: its
-//!    jackknife bounds them from below ([`information::jackknife_floor`]).
 //! 3. **Design** ([`optimal`]): the N trials (repeats allowed) that maximise the D, A or E
 //!    criterion of the existing information plus theirs, by a greedy choice and Fedorov exchange.
 //!    A candidate's steady information rests on three draws, and the exchange favours the
@@ -26,10 +24,17 @@
 //!    errors of cl0, cl_alpha, cm0 and cm_alpha came out a median 2 times the prediction). So each
 //!    chosen setting is simulated again with 12 new draws, its information replaced (or dropped
 //!    where fewer than 10 settle), and the exchange run again until it keeps to settings so
-//!    checked; the predicted errors are the mean
-//!    over 400 campaigns in which each planned trial turns out as one of its checked draws,
-//!    settled or not.
-//! 4. **Report**: the settings in the order to run them, the standard error of every coefficient
+//!    checked.
+//! 4. **Prediction** ([`reported`], [`evaluate`]): what the steady method will report, simulated
+//!    on draws the choice never saw: 48 sets of coefficients (those planned with, and draws from
+//!    their uncertainty), at each the planned trials simulated afresh and every trial's
+//!    information at those coefficients; then 400 campaigns over these outcomes, each with its
+//!    own noise, the scatter estimated again and the delete-one-trial jackknife worked out, as
+//!    `identify` bounds its errors with it. The median is the predicted error, the 10th to 90th
+//!    percentiles the range one campaign's reported error falls in (tests/plan.rs holds the
+//!    range's coverage: one campaign's error scatters by up to a factor 2 about the median,
+//!    most of it the jackknife's, which rests on the few trials that carry a slope).
+//! 5. **Report**: the settings in the order to run them, the standard error of every coefficient
 //!    before and after (and after a random plan of the same size, the median of 20), the predicted
 //!    correlations, and in words what the plan fixes.
 //!
@@ -43,6 +48,7 @@ pub mod figure;
 pub mod information;
 pub mod inputs;
 pub mod optimal;
+pub mod reported;
 
 use std::path::Path;
 
@@ -62,7 +68,8 @@ use crate::model::{solve_steady, Controls, Glider, COEFFICIENT_NAMES};
 use crate::synth::records::RecordNoise;
 use crate::synth::spec::{Campaign as SynthCampaign, CampaignSpec, TankSpec, TrialSpec};
 use candidates::{assess, trajectory_feasibility, Assessed, Simulation};
-use information::{jackknife_floor, steady_information, trajectory_information};
+use information::{steady_information, trajectory_information};
+use reported::{expected_reported, Outcome, Reported, TrialInfo};
 use optimal::{coefficient_scales, exchange, scale_information, Design};
 
 /// Which identification the plan serves.
@@ -89,12 +96,20 @@ pub const DRAWS: usize = 3;
 pub const CHECK_DRAWS: usize = 12;
 /// Of the [`CHECK_DRAWS`], how many must settle for a chosen setting to be kept.
 const RELIABLE_DRAWS: usize = 10;
-/// Simulated campaigns the steady method's predicted errors are the mean of.
+/// Simulated campaigns the steady method's predicted errors are the median of.
 const CAMPAIGNS: usize = 400;
+/// Simulated campaigns per random plan, and the ways each may turn out.
+const RANDOM_CAMPAIGNS: usize = 100;
+const RANDOM_OUTCOMES: usize = 12;
 /// Rounds of checking the chosen settings and choosing again.
 const MAX_CHECK_ROUNDS: usize = 6;
 /// Mixed into a candidate's seed for its check, so that its draws are new.
 const CHECK_SEED: u64 = 0x5DEE_CE66_D1CE_4E5B;
+/// Draws each planned setting is simulated with afresh for the plan's predicted errors: draws
+/// the choice never saw, so that the settings it favoured for kind draws are not predicted by them.
+pub const PREDICT_DRAWS: usize = 48;
+/// Mixed into a setting's seed for the prediction's draws.
+const PREDICT_SEED: u64 = 0x2545_F491_4F6C_DD1D;
 /// The tank's currents where the spec does not give them (m/s per axis): the demo's.
 pub const DEFAULT_FLOW_M_S: f64 = 0.0005;
 
@@ -216,6 +231,65 @@ pub fn current_scatter<'a>(candidates: impl Iterator<Item = &'a Assessed>) -> [f
     sums.map(|(r2, se2, n)| if n == 0 { 0.0 } else { ((r2 - se2) / n as f64).max(0.0).sqrt() })
 }
 
+/// The scatter (speed m/s, glide angle deg, pitch deg) a new steady glide carries beyond its
+/// segment's standard errors: per channel the larger of what the existing segments show (the
+/// request's, or their residuals') and what the simulated currents add to `simulated`; and where
+/// it came from, in words.
+fn glide_scatter<'a>(req: &PlanRequest, simulated: impl Iterator<Item = &'a Assessed>) -> ([f64; 3], String) {
+    let simulated = current_scatter(simulated);
+    let (found, found_note) = match found_scatter(req) {
+        Some(s) if req.scatter.is_some() => (s, "the steady identification's estimate from the existing segments"),
+        Some(s) => (s, "the estimate from the existing segments' residuals"),
+        None => ([0.0; 3], "too few existing segments to estimate it from"),
+    };
+    let scatter: [f64; 3] = std::array::from_fn(|c| found[c].max(simulated[c]));
+    let note = format!(
+        "the larger per channel of {found_note} ({:.2} mm/s, {:.3} deg, {:.3} deg) and of what the simulated currents add ({:.2} mm/s, {:.3} deg, {:.3} deg)",
+        1e3 * found[0],
+        found[1],
+        found[2],
+        1e3 * simulated[0],
+        simulated[1],
+        simulated[2]
+    );
+    (scatter, note)
+}
+
+/// The scatter the existing segments show: the steady identification's (the request's), or
+/// estimated from their residuals; None with too few of them.
+fn found_scatter(req: &PlanRequest) -> Option<[f64; 3]> {
+    match (req.scatter, req.existing.glides.len()) {
+        (Some(s), _) => Some(s),
+        (None, n) if n > req.fit.len() => Some(residual_scatter(&req.glider, &req.fit, &req.existing.glides)),
+        _ => None,
+    }
+}
+
+/// The existing trials' measured values, one [`TrialInfo`] per trial (a trial's descent and
+/// ascent together, as the jackknife deletes them), in the scaled units, at the coefficients of
+/// `g`; None where `g` has no glide at one of them. Their noise is known to scatter as much as the
+/// existing segments show ([`found_scatter`]), not as much as a new trial's may: it has happened.
+fn existing_trials(req: &PlanRequest, g: &Glider, scales: &[f64]) -> Option<Vec<TrialInfo>> {
+    let ids: std::collections::BTreeSet<&str> = req.existing.glides.iter().map(Measurement::trial).collect();
+    let found = found_scatter(req);
+    ids.iter()
+        .map(|id| {
+            let glides: Vec<Measurement> = req.existing.glides.iter().filter(|m| m.trial() == *id).cloned().collect();
+            let t = TrialInfo::from_glides(g, &req.fit, &glides, scales)?;
+            Some(match found {
+                Some(s) => t.scattering(s),
+                None => t,
+            })
+        })
+        .collect()
+}
+
+/// [`Reported`] in scaled units back in the coefficients' own.
+fn unscaled(r: Reported, scales: &[f64]) -> Reported {
+    let back = |v: Vec<f64>| v.iter().zip(scales).map(|(x, s)| x * s).collect();
+    Reported { median: back(r.median), low: back(r.low), high: back(r.high), model: back(r.model), settled: r.settled }
+}
+
 /// Plans the next `req.trials` trials.
 pub fn plan(req: &PlanRequest) -> Result<Plan> {
     check(req)?;
@@ -262,22 +336,7 @@ pub fn plan(req: &PlanRequest) -> Result<Plan> {
 
     // The noise a new steady glide carries beyond its segment's standard errors: the larger of
     // what the existing segments show and what the simulated currents give.
-    let simulated = current_scatter(usable.iter().map(|&i| &assessed[i]));
-    let (found, found_note) = match (req.scatter, req.existing.glides.len()) {
-        (Some(s), _) => (s, "the steady identification's estimate from the existing segments"),
-        (None, n) if n > k => (residual_scatter(g, fit, &req.existing.glides), "the estimate from the existing segments' residuals"),
-        _ => ([0.0; 3], "too few existing segments to estimate it from"),
-    };
-    let scatter: [f64; 3] = std::array::from_fn(|c| found[c].max(simulated[c]));
-    let noise_note = format!(
-        "the larger per channel of {found_note} ({:.2} mm/s, {:.3} deg, {:.3} deg) and of what the simulated currents add ({:.2} mm/s, {:.3} deg, {:.3} deg)",
-        1e3 * found[0],
-        found[1],
-        found[2],
-        1e3 * simulated[0],
-        simulated[1],
-        simulated[2]
-    );
+    let (scatter, noise_note) = glide_scatter(req, usable.iter().map(|&i| &assessed[i]));
     let noise = match req.method {
         PlanMethod::Steady => format!(
             "each new steady glide: the standard errors of its segment in {} simulated trials ({CHECK_DRAWS} more for each chosen setting; currents {:.1} mm/s, tracker noise {:.1} mm and {:.2} deg at {} frames/s; a setting is usable when most settle, and counts with the fraction that does) widened by a scatter of {:.2} mm/s in speed, {:.3} deg in glide angle and {:.3} deg in pitch, {noise_note}",
@@ -375,53 +434,49 @@ pub fn plan(req: &PlanRequest) -> Result<Plan> {
     // The information in hand plus that of the trials `idx` of a pool.
     let with = |pool: &[DMatrix<f64>], idx: &[usize]| -> DMatrix<f64> { idx.iter().fold(base.clone(), |m, &c| m + &pool[c]) };
     let sum = |idx: &[usize]| with(&infos, idx);
-    // The steady method's errors are bounded from below by its jackknife over the trials.
-    let existing_trials = req.existing.glides.iter().map(Measurement::trial).collect::<std::collections::BTreeSet<_>>().len();
-    let floor = |trials: usize| if req.method == PlanMethod::Steady { jackknife_floor(trials) } else { 1.0 };
-    let se_of = |c: &DMatrix<f64>, trials: usize| -> Vec<f64> { standard_errors(c).into_iter().map(|s| s * floor(trials)).collect() };
     let cov_before = covariance(&base, &scales, &widen);
-    let se_before = cov_before.as_ref().map(|c| se_of(c, existing_trials));
     let cov_after = covariance(&sum(&chosen), &scales, &widen)
         .ok_or_else(|| Error::input(format!("wing {}: even with the planned trials the coefficients {ranges} cannot all be determined: fit fewer (--fit)", req.wing)))?;
-    let se_expected = se_of(&cov_after, existing_trials + req.trials);
-    // What the steady method will report is the mean over campaigns in which each planned trial
-    // turns out as one of its checked draws (settled or not), not the error of the mean
-    // information: trials that do not settle cost more than their share.
-    let se_after = match req.method {
+    let se_expected = standard_errors(&cov_after);
+    // What the steady method will report: the larger of the model's error and its jackknife's,
+    // over simulated campaigns in which each planned trial turns out as one of its draws
+    // (settled or not), drawn afresh for the prediction so that the settings the exchange
+    // favoured for kind draws are not predicted by those draws.
+    let mut like_plan: Option<Vec<f64>> = None;
+    let (se_before, after, random) = match req.method {
         PlanMethod::Steady => {
-            let mut rng = ChaCha8Rng::seed_from_u64(CHECK_SEED);
-            let (mut total, mut count) = (vec![0.0; k], 0usize);
-            for _ in 0..CAMPAIGNS {
-                let (mut info, mut settled) = (base.clone(), 0);
-                for &c in &chosen {
-                    let one = match checked_draws.get(&c).filter(|d| !d.is_empty()) {
-                        Some(d) => &d[rng.gen_range(0..d.len())],
-                        None => &infos[c],
-                    };
-                    settled += usize::from(one.trace() > 0.0);
-                    info += one;
-                }
-                if let Some(cov) = covariance(&info, &scales, &widen) {
-                    for (t, s) in total.iter_mut().zip(se_of(&cov, existing_trials + settled)) {
-                        *t += s;
-                    }
-                    count += 1;
-                }
-            }
-            if count > 0 { total.iter().map(|t| t / count as f64).collect() } else { se_expected.clone() }
+            let existing = existing_trials(req, g, &scales).ok_or_else(|| no_glide(req, "existing"))?;
+            let settings: Vec<Controls> = chosen.iter().map(|&c| assessed[pool[c]].controls).collect();
+            let after = expected_errors(req, &settings, &scatter, &scales, PREDICT_DRAWS, PREDICT_SEED)?;
+            let before = expected_errors(req, &[], &scatter, &scales, PREDICT_DRAWS, PREDICT_SEED).ok().map(|r| r.median);
+            // Random plans at the coefficients planned with, from each usable candidate's
+            // screening draws (simulating them as the plan is would take 20 times as long).
+            let draws: Vec<Vec<TrialInfo>> =
+                pool.iter().map(|&i| assessed[i].glides.iter().filter_map(|gl| TrialInfo::from_glides(g, fit, gl, &scales)).collect()).collect();
+            let like_random = |pick: &[usize], n: usize| -> Vec<f64> {
+                let mut rng = ChaCha8Rng::seed_from_u64(CHECK_SEED ^ n as u64);
+                let outcomes: Vec<Outcome> = (0..RANDOM_OUTCOMES)
+                    .map(|_| Outcome {
+                        existing: existing.clone(),
+                        planned: pick.iter().filter(|&&c| !draws[c].is_empty()).map(|&c| draws[c][rng.gen_range(0..draws[c].len())].clone()).collect(),
+                    })
+                    .collect();
+                expected_reported(&outcomes, Some(&scatter), RANDOM_CAMPAIGNS, CHECK_SEED).map_or(vec![f64::INFINITY; k], |r| unscaled(r, &scales).median)
+            };
+            let random: Vec<Vec<f64>> = random_plans(screened.len(), req.trials).par_iter().enumerate().map(|(n, pick)| like_random(pick, n)).collect();
+            like_plan = Some(like_random(&chosen, usize::MAX));
+            (before, Some(after), random)
         }
-        PlanMethod::Trajectory => se_expected.clone(),
+        PlanMethod::Trajectory => {
+            let random = random_plans(screened.len(), req.trials)
+                .iter()
+                .map(|pick| covariance(&with(&screened, pick), &scales, &widen).map_or(vec![f64::INFINITY; k], |c| standard_errors(&c)))
+                .collect();
+            (cov_before.as_ref().map(standard_errors), None, random)
+        }
     };
-    // Random plans of the same size from the usable settings.
-    let mut random: Vec<Vec<f64>> = vec![Vec::new(); k];
-    for seed in 0..RANDOM_PLANS {
-        let mut rng = ChaCha8Rng::seed_from_u64(seed);
-        let pick: Vec<usize> = (0..req.trials).map(|_| rng.gen_range(0..screened.len())).collect();
-        let se = covariance(&with(&screened, &pick), &scales, &widen).map(|c| se_of(&c, existing_trials + req.trials)).unwrap_or(vec![f64::INFINITY; k]);
-        for (r, s) in random.iter_mut().zip(se) {
-            r.push(s);
-        }
-    }
+    let se_after = after.as_ref().map_or(se_expected.clone(), |r| r.median.clone());
+    let mut random: Vec<Vec<f64>> = (0..k).map(|j| random.iter().map(|r| r[j]).collect()).collect();
     let median = |v: &mut Vec<f64>| {
         v.sort_by(f64::total_cmp);
         0.5 * (v[(v.len() - 1) / 2] + v[v.len() / 2])
@@ -434,7 +489,10 @@ pub fn plan(req: &PlanRequest) -> Result<Plan> {
             value: values[i],
             se_before: se_before.as_ref().map(|s| s[j]),
             se_after: se_after[j],
+            se_after_low: after.as_ref().map(|r| r.low[j]),
+            se_after_high: after.as_ref().map(|r| r.high[j]),
             se_random_median: median(&mut random[j]),
+            se_after_as_random: like_plan.as_ref().map(|v| v[j]),
         })
         .collect();
     let corr = |c: &DMatrix<f64>| DMatrix::from_fn(k, k, |a, b| c[(a, b)] / (c[(a, a)] * c[(b, b)]).sqrt());
@@ -447,7 +505,7 @@ pub fn plan(req: &PlanRequest) -> Result<Plan> {
         .map(|(n, &c)| {
             let a = &assessed[pool[c]];
             let s = solve_steady(g, a.controls).preferred().copied();
-            let so_far = covariance(&sum(&chosen[..=n]), &scales, &widen).map(|c| se_of(&c, existing_trials + n + 1));
+            let so_far = covariance(&sum(&chosen[..=n]), &scales, &widen).map(|c| standard_errors(&c));
             let se_over_final = so_far.map(|now| (now.iter().zip(&se_expected).map(|(a, b)| (a / b).ln()).sum::<f64>() / k as f64).exp());
             PlannedTrial {
                 trial: n + 1,
@@ -486,6 +544,7 @@ pub fn plan(req: &PlanRequest) -> Result<Plan> {
         },
         existing_settings,
         noise,
+        scatter: if req.method == PlanMethod::Steady { scatter } else { [0.0; 3] },
         trials,
         coefficients,
         correlation_after: (0..k).map(|a| (0..k).map(|b| corr_after[(a, b)]).collect()).collect(),
@@ -495,6 +554,74 @@ pub fn plan(req: &PlanRequest) -> Result<Plan> {
             .map(|a| CandidateRow { m0_kg: a.controls.m0_kg, rp1_m: a.controls.rp1_m, feasibility: a.feasibility, settle_fraction: a.settle_fraction() })
             .collect(),
     })
+}
+
+/// The standard errors the steady method is expected to report after the existing trials and
+/// one trial at each of `settings` (repeats as often as they appear), planned or not: each
+/// distinct setting simulated with [`PREDICT_DRAWS`] draws of its own, every glide's standard
+/// errors widened by `scatter` (a plan's [`Plan::scatter`]), and the reported errors simulated
+/// over campaigns as [`plan`] simulates them. In the order of `req.fit`.
+pub fn evaluate(req: &PlanRequest, settings: &[Controls], scatter: &[f64; 3]) -> Result<Reported> {
+    check(req)?;
+    if req.method != PlanMethod::Steady {
+        return Err(Error::input("evaluating a given plan is done for the steady method only"));
+    }
+    let scales = coefficient_scales(&req.fit, &req.glider.wing.to_array());
+    expected_errors(req, settings, scatter, &scales, PREDICT_DRAWS, PREDICT_SEED)
+}
+
+fn no_glide(req: &PlanRequest, what: &str) -> Error {
+    Error::input(format!("wing {}: the steady solver finds no glide at some {what} setting for the coefficients planned with ({})", req.wing, req.model))
+}
+
+/// A seed of its own for every setting, whatever list it is in.
+fn setting_seed(c: Controls, mix: u64) -> u64 {
+    c.m0_kg.to_bits().wrapping_mul(0x9E37_79B9_7F4A_7C15) ^ c.rp1_m.to_bits().wrapping_mul(0xC2B2_AE3D_27D4_EB4F) ^ mix
+}
+
+/// The trials of [`RANDOM_PLANS`] random plans of `trials` trials from a pool of `pool`.
+fn random_plans(pool: usize, trials: usize) -> Vec<Vec<usize>> {
+    (0..RANDOM_PLANS)
+        .map(|seed| {
+            let mut rng = ChaCha8Rng::seed_from_u64(seed);
+            (0..trials).map(|_| rng.gen_range(0..pool)).collect()
+        })
+        .collect()
+}
+
+/// [`evaluate`]'s work: `draws` sets of coefficients (the first those planned with, the others
+/// drawn from their uncertainty, the request's `spread`), and at each the existing trials'
+/// information and one simulated trial per entry of `settings` (seeded by the setting, the draw
+/// and `mix`), the information of both at those coefficients: what the campaign would give if
+/// they were the truth. The reported errors are then simulated over these outcomes.
+fn expected_errors(req: &PlanRequest, settings: &[Controls], scatter: &[f64; 3], scales: &[f64], draws: usize, mix: u64) -> Result<Reported> {
+    let g = &req.glider;
+    let mut rng = ChaCha8Rng::seed_from_u64(mix);
+    let gliders: Vec<Glider> = (0..draws.max(1)).map(|d| if d == 0 { *g } else { req.simulation.drawn(g, &mut rng) }).collect();
+    let one = Simulation { draws: 1, spread: [[0.0; 6]; 6], ..req.simulation };
+    let outcomes: Vec<Outcome> = gliders
+        .par_iter()
+        .enumerate()
+        .filter_map(|(d, gd)| {
+            // Drawn coefficients with no glide at an existing setting are not what the data allow.
+            let existing = existing_trials(req, gd, scales)?;
+            let planned = settings
+                .iter()
+                .enumerate()
+                .map(|(i, &c)| {
+                    let a = assess(gd, &req.wing, c, &req.tank, req.view.as_ref(), &one, setting_seed(c, mix.wrapping_add((d * MAX_TRIALS + i) as u64)));
+                    a.glides.first().and_then(|gl| TrialInfo::from_glides(gd, &req.fit, gl, scales)).unwrap_or_default()
+                })
+                .collect();
+            Some(Outcome { existing, planned })
+        })
+        .collect();
+    if outcomes.is_empty() {
+        return Err(no_glide(req, "existing"));
+    }
+    expected_reported(&outcomes, Some(scatter), CAMPAIGNS, mix)
+        .map(|r| unscaled(r, scales))
+        .ok_or_else(|| Error::input(format!("wing {}: even with the given trials the coefficients cannot all be determined", req.wing)))
 }
 
 /// Correlations beyond this make two coefficients inseparable in practice.
@@ -536,8 +663,11 @@ fn plain_words(c: &[SePrediction], fit: &[usize], before: Option<&DMatrix<f64>>,
         })
         .collect();
     notes.push(format!("standard errors smaller by: {}", changes.join(", ")));
-    let random: Vec<String> = c.iter().map(|p| format!("{} {:.1}x", p.name, p.se_random_median / p.se_after)).collect();
-    notes.push(format!("against a random plan of as many usable trials (median of {RANDOM_PLANS}), smaller by: {}", random.join(", ")));
+    let random: Vec<String> = c.iter().map(|p| format!("{} {:.1}x", p.name, p.se_random_median / p.se_after_as_random.unwrap_or(p.se_after))).collect();
+    notes.push(format!(
+        "against a random plan of as many usable trials (median of {RANDOM_PLANS}, both at the coefficients planned with), smaller by: {}",
+        random.join(", ")
+    ));
     notes
 }
 

@@ -115,9 +115,10 @@ fn next_trials(p: &Plan, fig: Option<&str>) -> Markup {
             }
         } (NL)
         table {
-            tr { th.l { "coefficient" } th { "value" } th { "se now" } th { "se after the plan" } th { "se after a random plan (median of 20)" } } (NL)
+            tr { th.l { "coefficient" } th { "value" } th { "se now" } th { "se after the plan" } th { "80 % of campaigns report" } th { "se after a random plan (median of 20)" } } (NL)
             @for c in &p.coefficients {
-                tr { td.l { (c.name) } td { (format!("{:.5}", c.value)) } td { (num(c.se_before, 6)) } td { (format!("{:.6}", c.se_after)) } td { (format!("{:.6}", c.se_random_median)) } } (NL)
+                tr { td.l { (c.name) } td { (format!("{:.5}", c.value)) } td { (num(c.se_before, 6)) } td { (format!("{:.6}", c.se_after)) }
+                     td { (c.se_after_low.zip(c.se_after_high).map_or(String::new(), |(l, h)| format!("{l:.6} to {h:.6}"))) } td { (format!("{:.6}", c.se_random_median)) } } (NL)
             }
         } (NL)
         ul { @for n in &p.notes { li.note { (n) } (NL) } } (NL)

@@ -149,10 +149,14 @@ pub fn plan(p: &Plan, seconds: f64) {
             t.se_over_final.map_or("undetermined".to_string(), |r| format!("{r:.3}"))
         );
     }
-    println!("  coefficient      value    se before     se after  random plan (median of 20)");
+    println!("  coefficient      value    se before     se after   80 % of campaigns  random plan (median of 20)");
     for c in &p.coefficients {
         let before = c.se_before.map_or("undetermined".to_string(), |s| format!("{s:.6}"));
-        println!("  {:<10} {:10.5} {:>12} {:12.6} {:12.6}", c.name, c.value, before, c.se_after, c.se_random_median);
+        let range = c.se_after_low.zip(c.se_after_high).map_or(String::new(), |(l, h)| format!("{l:.6} to {h:.6}"));
+        println!("  {:<10} {:10.5} {:>12} {:12.6} {:>19} {:12.6}", c.name, c.value, before, c.se_after, range, c.se_random_median);
+    }
+    if p.coefficients.iter().any(|c| c.se_after_low.is_some()) {
+        println!("  (se after: the median of what the steady method reports over simulated campaigns; one campaign's reported error falls in the range 80 % of the time)");
     }
     let names: Vec<&str> = p.coefficients.iter().map(|c| c.name.as_str()).collect();
     println!("  correlations after: {}", correlation_pairs(&names, &p.correlation_after));
