@@ -184,10 +184,30 @@ fn planned_trials_shrink_the_intervals_as_predicted_and_beat_random_ones() {
 /// About 2 minutes; `cargo test --test plan prediction -- --nocapture` prints every campaign.
 #[test]
 fn predicted_errors_are_unbiased_over_campaigns() {
+    let problems = over_campaigns(&small(), 7000);
+    assert!(problems.is_empty(), "{}", problems.join("; "));
+}
+
+/// [`predicted_errors_are_unbiased_over_campaigns`] on what the prediction was not developed
+/// on: the large wing set in a 2.6 m tank, other seeds. Measured: medians 0.87, 0.84, 1.05,
+/// 0.97, 1.05, 0.97; within a factor 1.5 in 10, 10, 9, 8, 9, 9 of 10; 47 of 60 inside their
+/// ranges (the drag coefficients' misses all below: the simulated currents' scatter in speed is
+/// larger than what `identify` finds after its approach correction). About 2 minutes.
+#[test]
+fn predicted_ranges_hold_elsewhere() {
+    let kind = Kind { truth: truth_file(), wing: "large", tank: TankSpec { length_m: 7.0, depth_m: 2.6, release_x_m: 0.4, programmed_depth_m: 2.2 }, controls: sweep(3) };
+    let problems = over_campaigns(&kind, 9000);
+    assert!(problems.is_empty(), "{}", problems.join("; "));
+}
+
+/// The problems of 10 campaigns of `kind` from `seed` on: a median over campaigns of reported
+/// over predicted errors beyond a factor 1.25, or a count of reported errors inside their
+/// predicted 80 % ranges outside 43 to 55 of 60.
+fn over_campaigns(kind: &Kind, seed: u64) -> Vec<String> {
     let campaigns = 10u64;
     let all: Vec<Vec<(String, f64, bool)>> = (0..campaigns)
         .map(|s| {
-            let (_, r) = check_plan_ratios(&small(), 7000 + 10 * s, false, 20);
+            let (_, r) = check_plan_ratios(kind, seed + 10 * s, false, 20);
             eprintln!("campaign {s}: {}", r.iter().map(|(n, x, inside)| format!("{n} {x:.2}{}", if *inside { "" } else { " (outside its range)" })).collect::<Vec<_>>().join(", "));
             r
         })
@@ -209,7 +229,7 @@ fn predicted_errors_are_unbiased_over_campaigns() {
     if !(43..=55).contains(&inside) {
         problems.push(format!("{inside} of 60 reported errors inside their predicted 80 % ranges (43 to 55 expected)"));
     }
-    assert!(problems.is_empty(), "{}", problems.join("; "));
+    problems
 }
 
 /// The same on a campaign the planner was not developed on: the large wing set in a 2.6 m tank
