@@ -36,7 +36,7 @@ pub mod trajectory;
 
 pub use measurements::{load_measurements, measurements_from_segments, parse_fit, segment_id, Measurement, PitchSource};
 pub use report::{describe, identified_glider_toml, write_identification};
-pub use scatter::with_scatter;
+pub use scatter::{paule_mandel, with_scatter};
 pub use steady::{equation_error, identify, residual_scatter, t975, whitened_jacobian, IdentifyOptions};
 pub use trajectory::{identify_campaign, identify_trajectory, load_trials, parse_trajectory_fit, TrajectoryOptions};
 

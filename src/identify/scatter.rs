@@ -48,24 +48,30 @@ pub(super) fn channel_scatter(data: &[Measurement], z: &DVector<f64>, fitted: us
         if v.is_empty() {
             continue;
         }
-        let dof = channel_dof(data, c, fitted) as f64;
-        let q = |s2: f64| v.iter().map(|(r, se)| r * r / (se * se + s2)).sum::<f64>();
-        if q(0.0) <= dof {
-            continue;
-        }
-        // q falls with sigma^2: bisect on it between 0 and the largest squared residual.
-        let (mut lo, mut hi) = (0.0, v.iter().map(|(r, _)| r * r).fold(0.0, f64::max) * v.len() as f64);
-        for _ in 0..100 {
-            let mid = 0.5 * (lo + hi);
-            if q(mid) > dof {
-                lo = mid;
-            } else {
-                hi = mid;
-            }
-        }
-        out[c] = (0.5 * (lo + hi)).sqrt();
+        out[c] = paule_mandel(v, channel_dof(data, c, fitted) as f64);
     }
     out
+}
+
+/// The Paule-Mandel scatter of values whose residuals and standard errors are `v` (r, se): the
+/// sigma with sum r^2 / (se^2 + sigma^2) equal to `dof`, 0 where the standard errors alone
+/// explain the residuals.
+pub fn paule_mandel(v: &[(f64, f64)], dof: f64) -> f64 {
+    let q = |s2: f64| v.iter().map(|(r, se)| r * r / (se * se + s2)).sum::<f64>();
+    if v.is_empty() || q(0.0) <= dof {
+        return 0.0;
+    }
+    // q falls with sigma^2: bisect on it between 0 and the largest squared residual.
+    let (mut lo, mut hi) = (0.0, v.iter().map(|(r, _)| r * r).fold(0.0, f64::max) * v.len() as f64);
+    for _ in 0..100 {
+        let mid = 0.5 * (lo + hi);
+        if q(mid) > dof {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    (0.5 * (lo + hi)).sqrt()
 }
 
 /// The measurements with each channel's extra scatter added to its standard error.

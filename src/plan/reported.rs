@@ -25,7 +25,7 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rand_distr::StandardNormal;
 
-use crate::identify::{whitened_jacobian, Measurement};
+use crate::identify::{paule_mandel, whitened_jacobian, Measurement};
 use crate::model::Glider;
 
 /// The jackknife needs this many trials (as in `identify`).
@@ -108,27 +108,6 @@ fn inverse(info: &DMatrix<f64>) -> Option<DMatrix<f64>> {
     info.clone().try_inverse()
 }
 
-/// The Paule-Mandel scatter of one channel from its values' noise `e` and standard errors: the
-/// sigma with sum e^2 / (se^2 + sigma^2) equal to their number, 0 where the standard errors
-/// alone explain the noise (as `identify` estimates it from its residuals).
-fn paule_mandel(v: &[(f64, f64)]) -> f64 {
-    let n = v.len() as f64;
-    let q = |s2: f64| v.iter().map(|(e, se)| e * e / (se * se + s2)).sum::<f64>();
-    if v.is_empty() || q(0.0) <= n {
-        return 0.0;
-    }
-    let (mut lo, mut hi) = (0.0, v.iter().map(|(e, _)| e * e).fold(0.0, f64::max) * n);
-    for _ in 0..100 {
-        let mid = 0.5 * (lo + hi);
-        if q(mid) > n {
-            lo = mid;
-        } else {
-            hi = mid;
-        }
-    }
-    (0.5 * (lo + hi)).sqrt()
-}
-
 /// One campaign's reported errors and the model's alone from the trials `trials`, with noise
 /// drawn from `rng`: each value's noise normal with its standard error widened by the true
 /// `scatter`, which the campaign estimates again (`None`: the standard errors are taken as
@@ -150,7 +129,8 @@ fn one_campaign(trials: &[&TrialInfo], scatter: Option<&[f64; 3]>, rng: &mut Cha
         None => [0.0; 3],
         Some(_) => std::array::from_fn(|c| {
             let v: Vec<(f64, f64)> = trials.iter().zip(&noise).flat_map(|(t, e)| t.rows.iter().zip(e).filter(|(r, _)| r.channel == c).map(|(r, e)| (*e, r.se))).collect();
-            paule_mandel(&v)
+            // Raw noise, not a fit's residuals: all its values are degrees of freedom.
+            paule_mandel(&v, v.len() as f64)
         }),
     };
     let infos: Vec<DMatrix<f64>> = trials.iter().map(|t| t.information(k, &estimated)).collect();
