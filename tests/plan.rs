@@ -34,8 +34,13 @@ fn small() -> Kind {
 }
 
 fn identify(kind: &Kind, rows: &[SegmentRow], records: &[TrialRecord]) -> Option<Identification> {
+    identify_with(kind, rows, records, true)
+}
+
+/// [`identify`], with the jackknife bounding the errors or without.
+fn identify_with(kind: &Kind, rows: &[SegmentRow], records: &[TrialRecord], jackknife: bool) -> Option<Identification> {
     let input = SteadyInput { path: Path::new("segments.csv"), rows, pitch: PitchSource::Any, records };
-    let opts = IdentifyOptions { leave_one_out: false, ..Default::default() };
+    let opts = IdentifyOptions { leave_one_out: false, jackknife, ..Default::default() };
     identify_from_segments(&input, &prior(&kind.truth, kind.wing, false), kind.wing, &opts).ok()
 }
 
@@ -65,11 +70,19 @@ fn request(kind: &Kind, at: &Identification, rows: &[SegmentRow], trials: usize)
 
 /// The existing trials and the extra ones at `extra`, identified together.
 fn with_extra(kind: &Kind, existing: &(Vec<SegmentRow>, Vec<TrialRecord>), extra: &[Controls], seed: u64) -> Option<Identification> {
+    let ((rows, records), _) = extra_campaign(kind, existing, extra, seed);
+    identify(kind, &rows, &records)
+}
+
+/// The existing trials' segments and records with those of extra trials at `extra`, and how
+/// many of the extra descents settled.
+fn extra_campaign(kind: &Kind, existing: &(Vec<SegmentRow>, Vec<TrialRecord>), extra: &[Controls], seed: u64) -> ((Vec<SegmentRow>, Vec<TrialRecord>), usize) {
     let (mut rows, mut records) = existing.clone();
     let (r, t) = steady_campaign(kind, extra, FLOW, seed, "extra");
+    let settled = r.iter().filter(|r| r.steady && r.phase == glidelab::artifact::Phase::Descent).count();
     rows.extend(r);
     records.extend(t);
-    identify(kind, &rows, &records)
+    ((rows, records), settled)
 }
 
 fn se(id: &Identification, name: &str) -> f64 {
@@ -339,19 +352,11 @@ fn diagnose_the_prediction() {
         req.rp1s = (0..20).map(|i| 0.002 + 0.010 * i as f64 / 19.0).collect();
         let p = plan(&req).unwrap();
         let planned: Vec<Controls> = p.trials.iter().map(|t| Controls { m0_kg: t.m0_kg, rp1_m: t.rp1_m }).collect();
-        let run = |x: u64, jackknife: bool| {
-            let (mut rows, mut records) = existing.clone();
-            let (r, t) = steady_campaign(&kind, &planned, FLOW, x, "extra");
-            let settled = r.iter().filter(|r| r.steady && r.phase == glidelab::artifact::Phase::Descent).count();
-            rows.extend(r);
-            records.extend(t);
-            let input = SteadyInput { path: Path::new("segments.csv"), rows: &rows, pitch: PitchSource::Any, records: &records };
-            let opts = IdentifyOptions { leave_one_out: false, jackknife, ..Default::default() };
-            let id = identify_from_segments(&input, &prior(&kind.truth, kind.wing, false), kind.wing, &opts).unwrap();
-            (settled, id.coefficients.iter().map(|c| c.se).collect::<Vec<f64>>(), id.extra_scatter.unwrap())
-        };
-        let (settled, reported, scatter) = run(seed + 100, true);
-        let (_, model, _) = run(seed + 100, false);
+        let ses = |id: &Identification| id.coefficients.iter().map(|c| c.se).collect::<Vec<f64>>();
+        let ((rows, records), settled) = extra_campaign(&kind, &existing, &planned, seed + 100);
+        let after = identify(&kind, &rows, &records).unwrap();
+        let (reported, scatter) = (ses(&after), after.extra_scatter.unwrap());
+        let model = ses(&identify_with(&kind, &rows, &records, false).unwrap());
         let predicted: Vec<f64> = p.coefficients.iter().map(|c| c.se_after).collect();
         let ev = evaluate(&req, &planned, &p.scatter).unwrap();
         for (j, c) in p.coefficients.iter().enumerate() {
@@ -369,7 +374,8 @@ fn diagnose_the_prediction() {
         over_plan.push(ratio(&reported, &predicted));
         model_over.push(ratio(&model, &ev.model));
         if reps > 0 {
-            let mean: Vec<f64> = (0..6).map(|c| (1..=reps).map(|r| run(seed + 100 + 1000 * r, true).1[c]).sum::<f64>() / reps as f64).collect();
+            let reruns: Vec<Vec<f64>> = (1..=reps).map(|r| ses(&with_extra(&kind, &existing, &planned, seed + 100 + 1000 * r).unwrap())).collect();
+            let mean: Vec<f64> = (0..6).map(|c| reruns.iter().map(|r| r[c]).sum::<f64>() / reps as f64).collect();
             eprintln!("  reported/mean of {reps} reruns {} | that mean/predicted {}", f(&ratio(&reported, &mean)), f(&ratio(&mean, &predicted)));
             over_mean.push(ratio(&reported, &mean));
         }

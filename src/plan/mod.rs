@@ -191,12 +191,7 @@ fn candidate_seed(i: usize) -> u64 {
 /// The covariance of an information matrix, with the trajectory method's widening; None where
 /// it is singular (relative to the coefficients' scales).
 fn covariance(info: &DMatrix<f64>, scales: &[f64], widen: &[f64]) -> Option<DMatrix<f64>> {
-    let s = scale_information(info, scales);
-    let eig = s.clone().symmetric_eigen().eigenvalues;
-    if !(eig.min() > 1e-12 * eig.max().max(f64::MIN_POSITIVE)) {
-        return None;
-    }
-    let inv = s.try_inverse()?;
+    let inv = reported::inverse(&scale_information(info, scales))?;
     Some(DMatrix::from_fn(info.nrows(), info.ncols(), |a, b| inv[(a, b)] * scales[a] * scales[b] * widen[a] * widen[b]))
 }
 
@@ -268,10 +263,10 @@ fn found_scatter(req: &PlanRequest) -> Option<[f64; 3]> {
 /// The existing trials' measured values, one [`TrialInfo`] per trial (a trial's descent and
 /// ascent together, as the jackknife deletes them), in the scaled units, at the coefficients of
 /// `g`; None where `g` has no glide at one of them. Their noise is known to scatter as much as the
-/// existing segments show ([`found_scatter`]), not as much as a new trial's may: it has happened.
-fn existing_trials(req: &PlanRequest, g: &Glider, scales: &[f64]) -> Option<Vec<TrialInfo>> {
+/// existing segments show (`found`, [`found_scatter`]), not as much as a new trial's may: it has
+/// happened.
+fn existing_trials(req: &PlanRequest, g: &Glider, scales: &[f64], found: Option<[f64; 3]>) -> Option<Vec<TrialInfo>> {
     let ids: std::collections::BTreeSet<&str> = req.existing.glides.iter().map(Measurement::trial).collect();
-    let found = found_scatter(req);
     ids.iter()
         .map(|id| {
             let glides: Vec<Measurement> = req.existing.glides.iter().filter(|m| m.trial() == *id).cloned().collect();
@@ -398,15 +393,16 @@ pub fn plan(req: &PlanRequest) -> Result<Plan> {
     // exchange picks the candidates whose draws happened to be kind (the optimiser's curse: the
     // plan's errors came out twice too optimistic). Every chosen setting is therefore simulated
     // again with fresh, more numerous draws, its information replaced by that, and the exchange
-    // run again until it chooses only settings so checked; the prediction uses only those.
+    // run again until it chooses only settings so checked. (The predicted errors are simulated
+    // on draws of their own, `expected_errors`.)
     let mut infos = screened.clone();
-    let mut checked_draws: std::collections::HashMap<usize, Vec<DMatrix<f64>>> = std::collections::HashMap::new();
+    let mut checked = std::collections::HashSet::new();
     let mut chosen;
     let mut rounds = 0;
     loop {
         let design = Design::new(req.criterion, scale_information(&base, &scales), infos.iter().map(|m| scale_information(m, &scales)).collect());
         chosen = exchange(&design, req.trials);
-        let mut todo: Vec<usize> = chosen.iter().copied().filter(|&c| req.method == PlanMethod::Steady && !checked_draws.contains_key(&c)).collect();
+        let mut todo: Vec<usize> = chosen.iter().copied().filter(|&c| req.method == PlanMethod::Steady && !checked.contains(&c)).collect();
         todo.sort_unstable();
         todo.dedup();
         if todo.is_empty() {
@@ -422,7 +418,7 @@ pub fn plan(req: &PlanRequest) -> Result<Plan> {
             // that may give nothing, and it makes the campaign's outcome a gamble.
             let settled = m.iter().filter(|i| i.trace() > 0.0).count();
             infos[c] = if settled < RELIABLE_DRAWS { DMatrix::zeros(k, k) } else { mean(&m) };
-            checked_draws.insert(c, m);
+            checked.insert(c);
         }
         rounds += 1;
         // The last round's choice keeps its settings, now all checked.
@@ -442,10 +438,9 @@ pub fn plan(req: &PlanRequest) -> Result<Plan> {
     // over simulated campaigns in which each planned trial turns out as one of its draws
     // (settled or not), drawn afresh for the prediction so that the settings the exchange
     // favoured for kind draws are not predicted by those draws.
-    let mut like_plan: Option<Vec<f64>> = None;
-    let (se_before, after, random) = match req.method {
+    let (se_before, after, random, like_plan) = match req.method {
         PlanMethod::Steady => {
-            let existing = existing_trials(req, g, &scales).ok_or_else(|| no_glide(req, "existing"))?;
+            let existing = existing_trials(req, g, &scales, found_scatter(req)).ok_or_else(|| no_glide(req, "existing"))?;
             let settings: Vec<Controls> = chosen.iter().map(|&c| assessed[pool[c]].controls).collect();
             let after = expected_errors(req, &settings, &scatter, &scales, PREDICT_DRAWS, PREDICT_SEED)?;
             let before = expected_errors(req, &[], &scatter, &scales, PREDICT_DRAWS, PREDICT_SEED).ok().map(|r| r.median);
@@ -464,15 +459,14 @@ pub fn plan(req: &PlanRequest) -> Result<Plan> {
                 expected_reported(&outcomes, Some(&scatter), RANDOM_CAMPAIGNS, CHECK_SEED).map_or(vec![f64::INFINITY; k], |r| unscaled(r, &scales).median)
             };
             let random: Vec<Vec<f64>> = random_plans(screened.len(), req.trials).par_iter().enumerate().map(|(n, pick)| like_random(pick, n)).collect();
-            like_plan = Some(like_random(&chosen, usize::MAX));
-            (before, Some(after), random)
+            (before, Some(after), random, Some(like_random(&chosen, usize::MAX)))
         }
         PlanMethod::Trajectory => {
             let random = random_plans(screened.len(), req.trials)
                 .iter()
                 .map(|pick| covariance(&with(&screened, pick), &scales, &widen).map_or(vec![f64::INFINITY; k], |c| standard_errors(&c)))
                 .collect();
-            (cov_before.as_ref().map(standard_errors), None, random)
+            (cov_before.as_ref().map(standard_errors), None, random, None)
         }
     };
     let se_after = after.as_ref().map_or(se_expected.clone(), |r| r.median.clone());
@@ -599,12 +593,13 @@ fn expected_errors(req: &PlanRequest, settings: &[Controls], scatter: &[f64; 3],
     let mut rng = ChaCha8Rng::seed_from_u64(mix);
     let gliders: Vec<Glider> = (0..draws.max(1)).map(|d| if d == 0 { *g } else { req.simulation.drawn(g, &mut rng) }).collect();
     let one = Simulation { draws: 1, spread: [[0.0; 6]; 6], ..req.simulation };
+    let found = found_scatter(req);
     let outcomes: Vec<Outcome> = gliders
         .par_iter()
         .enumerate()
         .filter_map(|(d, gd)| {
             // Drawn coefficients with no glide at an existing setting are not what the data allow.
-            let existing = existing_trials(req, gd, scales)?;
+            let existing = existing_trials(req, gd, scales, found)?;
             let planned = settings
                 .iter()
                 .enumerate()

@@ -99,8 +99,9 @@ pub struct Reported {
     pub settled: f64,
 }
 
-/// The inverse of a symmetric information, None where it is singular.
-fn inverse(info: &DMatrix<f64>) -> Option<DMatrix<f64>> {
+/// The inverse of a symmetric information, None where it is singular (its smallest eigenvalue
+/// below 1e-12 of its largest).
+pub(super) fn inverse(info: &DMatrix<f64>) -> Option<DMatrix<f64>> {
     let eig = info.clone().symmetric_eigen().eigenvalues;
     if !(eig.min() > 1e-12 * eig.max().max(f64::MIN_POSITIVE)) {
         return None;
@@ -181,7 +182,7 @@ pub fn expected_reported(outcomes: &[Outcome], scatter: Option<&[f64; 3]>, campa
     let mut runs: Vec<Vec<f64>> = Vec::with_capacity(campaigns);
     let mut models: Vec<Vec<f64>> = Vec::with_capacity(campaigns);
     let mut settled = 0;
-    for o in outcomes.iter().cycle().take(if outcomes.is_empty() { 0 } else { campaigns }) {
+    for o in outcomes.iter().cycle().take(campaigns) {
         let trials: Vec<&TrialInfo> = o.existing.iter().chain(&o.planned).filter(|t| t.settled()).collect();
         settled += o.planned.iter().filter(|t| t.settled()).count();
         if let Some((se, model)) = one_campaign(&trials, scatter, &mut rng) {
