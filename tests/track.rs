@@ -32,6 +32,11 @@ fn campaign(name: &'static str, edit: fn(String) -> String, cell: &'static OnceL
 static TINY: OnceLock<(PathBuf, PlaneCamera)> = OnceLock::new();
 static NARROW: OnceLock<(PathBuf, PlaneCamera)> = OnceLock::new();
 
+/// The tracking options of campaign `c`, with its glider's length.
+fn options(c: &Campaign) -> TrackOptions {
+    glidelab::pipeline::track_options(c, &glidelab::model::GliderFile::load(&c.glider_path()).unwrap())
+}
+
 fn tiny() -> &'static (PathBuf, PlaneCamera) {
     campaign("track-tiny", |t| t, &TINY)
 }
@@ -165,7 +170,7 @@ impl Score {
 
 fn track_campaign(dir: &Path, cam: &PlaneCamera) -> Score {
     let c = Campaign::load(dir).unwrap();
-    let opts = glidelab::pipeline::track_options(&c);
+    let opts = options(&c);
     let mut score = Score::default();
     for t in &c.trials {
         let (rows, summary) = track_video(&t.video, cam, &opts).unwrap();
@@ -205,7 +210,7 @@ fn follows_the_glider_in_and_out_of_a_narrow_view_among_bubbles() {
     score.check("narrow view");
     // The glider starts outside this view: the first frames are out of view, and a stretch of
     // frames at the end too (it glides out at the far side).
-    let (rows, _) = track_video(&c.trials[0].video, cam, &glidelab::pipeline::track_options(&c)).unwrap();
+    let (rows, _) = track_video(&c.trials[0].video, cam, &options(&c)).unwrap();
     assert_eq!(rows[0].quality, Quality::OutOfView);
     assert_eq!(rows.last().unwrap().quality, Quality::OutOfView);
     assert!(rows.iter().any(|r| r.quality == Quality::Partial), "entering the view is partial");
@@ -235,7 +240,7 @@ fn descent_speeds(rows: &[TrackRow], t: &Truth) -> (f64, f64) {
 /// the corrected one within it, and the trial flagged. Returns each trial's drift estimate.
 fn check_off_plane_corrected(dir: &Path, cam: &PlaneCamera) -> Vec<glidelab::track::drift::Drift> {
     let c = Campaign::load(dir).unwrap();
-    let opts = glidelab::pipeline::track_options(&c);
+    let opts = options(&c);
     let mut out = Vec::new();
     for t in &c.trials {
         let truth = truth(dir, &t.trial_id);
@@ -275,7 +280,7 @@ fn a_glider_drifting_out_of_the_plane_is_measured_and_corrected() {
     let (dir, cam) = tiny();
     let c = Campaign::load(dir).unwrap();
     for t in &c.trials {
-        let (_, summary) = track_video(&t.video, cam, &glidelab::pipeline::track_options(&c)).unwrap();
+        let (_, summary) = track_video(&t.video, cam, &options(&c)).unwrap();
         let d = summary.drift.expect("a drift estimate");
         eprintln!("{} (in the plane): {}", t.trial_id, d.describe());
         assert!(!d.corrected && !d.release_offset_applied, "{}: a glider in the plane was corrected: {d:?}", t.trial_id);
@@ -304,7 +309,7 @@ fn a_glider_released_off_the_plane_is_found_by_its_length_and_corrected() {
 fn track_files_round_trip_in_csv_and_parquet() {
     let (dir, cam) = tiny();
     let c = Campaign::load(dir).unwrap();
-    let (rows, _) = track_video(&c.trials[0].video, cam, &glidelab::pipeline::track_options(&c)).unwrap();
+    let (rows, _) = track_video(&c.trials[0].video, cam, &options(&c)).unwrap();
     let out = common::tmp().join("track-roundtrip/track.csv");
     std::fs::create_dir_all(out.parent().unwrap()).unwrap();
     write_track(&rows, &out).unwrap();
@@ -370,8 +375,8 @@ fn a_truncated_video_is_tracked_up_to_where_it_breaks_and_says_so() {
     let bytes = std::fs::read(video).unwrap();
     let cut = common::tmp().join("truncated.avi");
     std::fs::write(&cut, &bytes[..bytes.len() * 6 / 10]).unwrap();
-    let (full, _) = track_video(video, cam, &glidelab::pipeline::track_options(&c)).unwrap();
-    let (rows, summary) = track_video(&cut, cam, &glidelab::pipeline::track_options(&c)).unwrap();
+    let (full, _) = track_video(video, cam, &options(&c)).unwrap();
+    let (rows, summary) = track_video(&cut, cam, &options(&c)).unwrap();
     let msg = summary.truncated.expect("the summary reports the truncation");
     eprintln!("{msg}");
     assert!(rows.len() > full.len() / 2 && rows.len() < full.len(), "{} of {} frames", rows.len(), full.len());
@@ -386,11 +391,11 @@ fn the_fps_flag_overrides_the_container() {
     let (dir, cam) = tiny();
     let c = Campaign::load(dir).unwrap();
     let video = &c.trials[0].video;
-    let opts = TrackOptions { fps: Some(30.0), ..glidelab::pipeline::track_options(&c) };
+    let opts = TrackOptions { fps: Some(30.0), ..options(&c) };
     let (rows, summary) = track_video(video, cam, &opts).unwrap();
     assert_eq!(summary.fps, 30.0);
     assert!((rows[45].t_s - 1.5).abs() < 1e-12);
-    let opts = TrackOptions { fps: None, ..glidelab::pipeline::track_options(&c) };
+    let opts = TrackOptions { fps: None, ..options(&c) };
     let (rows, summary) = track_video(video, cam, &opts).unwrap();
     assert_eq!(summary.fps, 15.0, "the tiny campaign's container says 15 fps");
     assert!((rows[45].t_s - 3.0).abs() < 1e-12);

@@ -59,7 +59,10 @@ pub fn campaign_toml(data: &[u8]) {
     if let Ok(c) = glidelab::campaign::Campaign::load(&p) {
         let _ = c.log_mapping();
         let _ = glidelab::pipeline::segment_options(&c);
-        let _ = glidelab::pipeline::track_options(&c);
+        let glider = concat!(env!("CARGO_MANIFEST_DIR"), "/../datasets/gliders/reference-miniature.toml");
+        if let Ok(g) = glidelab::model::GliderFile::load(std::path::Path::new(glider)) {
+            let _ = glidelab::pipeline::track_options(&c, &g);
+        }
     }
 }
 

@@ -129,7 +129,7 @@ pub(super) fn batch_held(c: &Campaign, opts: &BatchOptions) -> Result<BatchResul
         out: &out,
         rho_g: glider.environment.rho_g(),
         mapping: c.log_mapping(),
-        track: config::track_options(c),
+        track: config::track_options(c, &glider),
         segment: config::segment_options(c),
         force: opts.force,
     };

@@ -31,11 +31,15 @@ pub fn segment_options(c: &Campaign) -> SegmentOptions {
     o
 }
 
-/// The tracking options campaign.toml sets.
-pub fn track_options(c: &Campaign) -> TrackOptions {
-    // (A glider file that does not load is reported by the stages that need it for the physics.)
-    let glider_length_m = crate::model::GliderFile::load(&c.glider_path()).ok().map(|g| g.body.length_m);
-    let mut o = TrackOptions { fps: c.file.fps, pitch_offset_deg: c.file.track.pitch_offset_deg, polarity: c.file.track.polarity, glider_length_m, ..Default::default() };
+/// The tracking options campaign.toml sets, for the campaign's glider `glider` (its length).
+pub fn track_options(c: &Campaign, glider: &crate::model::GliderFile) -> TrackOptions {
+    let mut o = TrackOptions {
+        fps: c.file.fps,
+        pitch_offset_deg: c.file.track.pitch_offset_deg,
+        polarity: c.file.track.polarity,
+        glider_length_m: Some(glider.body.length_m),
+        ..Default::default()
+    };
     if let Some(a) = c.file.track.min_area_px {
         o.min_area_px = a;
     }
