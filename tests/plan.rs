@@ -6,7 +6,7 @@
 
 use std::path::Path;
 
-use glidelab::artifact::{Feasibility, Identification, SegmentRow};
+use glidelab::artifact::{Feasibility, Identification, Plan, SegmentRow};
 use glidelab::identify::trajectory::TrialRecord;
 use glidelab::identify::{identify_from_segments, identify_trajectory, measurements_from_segments, IdentifyOptions, PitchSource, SteadyInput, TrajectoryOptions};
 use glidelab::model::{Controls, COEFFICIENT_NAMES};
@@ -95,6 +95,26 @@ fn relative_se(id: &Identification, truth: &[f64; 6]) -> f64 {
     (logs / NAMED.len() as f64).exp()
 }
 
+/// A campaign's existing trials (seed `seed`), their identification, and the plan of `TRIALS`
+/// more over a `grid` x `grid` of candidates from there, with its request.
+struct Planned {
+    existing: (Vec<SegmentRow>, Vec<TrialRecord>),
+    before: Identification,
+    request: PlanRequest,
+    plan: Plan,
+}
+
+fn planned(kind: &Kind, seed: u64, grid: usize) -> Planned {
+    let existing = steady_campaign(kind, &kind.controls, FLOW, seed, "e");
+    let before = identify(kind, &existing.0, &existing.1).expect("the existing trials are identifiable");
+    let mut request = request(kind, &before, &existing.0, TRIALS);
+    request.m0s = (0..grid).map(|i| 0.010 + 0.030 * i as f64 / (grid - 1) as f64).collect();
+    request.rp1s = (0..grid).map(|i| 0.002 + 0.010 * i as f64 / (grid - 1) as f64).collect();
+    let plan = plan(&request).unwrap();
+    assert_eq!(plan.trials.len(), TRIALS);
+    Planned { existing, before, request, plan }
+}
+
 /// Plans `TRIALS` more trials for `kind` from its existing trials (seed `seed`), runs them
 /// (simulated, segmented, identified with the existing ones) and returns the problems found: a
 /// coefficient whose interval misses the truth, one of [`NAMED`] more than 3 % off; with
@@ -110,20 +130,13 @@ fn check_plan(kind: &Kind, seed: u64, random: bool) -> Vec<String> {
 /// reported over predicted standard error and whether it fell in the predicted 80 % range.
 fn check_plan_ratios(kind: &Kind, seed: u64, random: bool, grid: usize) -> (Vec<String>, Vec<(String, f64, bool)>) {
     let truth = kind.truth.wings[kind.wing].to_array();
-    let existing = steady_campaign(kind, &kind.controls, FLOW, seed, "e");
-    let before = identify(kind, &existing.0, &existing.1).expect("the existing trials are identifiable");
-    let mut req = request(kind, &before, &existing.0, TRIALS);
-    req.m0s = (0..grid).map(|i| 0.010 + 0.030 * i as f64 / (grid - 1) as f64).collect();
-    req.rp1s = (0..grid).map(|i| 0.002 + 0.010 * i as f64 / (grid - 1) as f64).collect();
-    let p = plan(&req).unwrap();
-    assert_eq!(p.trials.len(), TRIALS);
+    let Planned { existing, before, plan: p, .. } = planned(kind, seed, grid);
     let usable: Vec<Controls> =
         p.candidates.iter().filter(|c| c.feasibility == Feasibility::Usable).map(|c| Controls { m0_kg: c.m0_kg, rp1_m: c.rp1_m }).collect();
     eprintln!("{} wing: {} of {} candidates usable; plan: {:?}", kind.wing, usable.len(), p.candidates.len(), p.trials.iter().map(|t| (t.m0_kg * 1e3, t.rp1_m * 1e3)).collect::<Vec<_>>());
     assert!(usable.len() > 50 && usable.len() < p.candidates.len(), "{} usable: the tank must cut the grid", usable.len());
 
-    let planned: Vec<Controls> = p.trials.iter().map(|t| Controls { m0_kg: t.m0_kg, rp1_m: t.rp1_m }).collect();
-    let after = with_extra(kind, &existing, &planned, seed + 100).expect("the planned campaign is identifiable");
+    let after = with_extra(kind, &existing, &p.controls(), seed + 100).expect("the planned campaign is identifiable");
     let mut problems = Vec::new();
     let mut ratios = Vec::new();
     for c in &after.coefficients {
@@ -190,8 +203,10 @@ fn planned_trials_shrink_the_intervals_as_predicted_and_beat_random_ones() {
 /// 5 % (as if the pairs were independent) puts the lower bound at 43; the upper catches ranges
 /// too wide to say anything. One campaign's reported error scatters by itself (mostly the
 /// jackknife's, which rests on the few trials that carry a slope), so the factor 1.5 is counted
-/// per campaign and printed, not asserted. Measured: medians 1.01, 0.81, 1.11, 0.91, 1.11, 0.92;
-/// 48 of 60 inside. Before the chosen settings were checked with fresh draws the medians were
+/// per campaign and printed, not asserted. Measured: medians 1.03, 0.99, 1.23, 1.14, 1.23, 1.13;
+/// within a factor 1.5 in 7, 8, 6, 6, 6, 6 of 10; 55 of 60 inside (before the simulated scatter
+/// was taken over the same windows as in still water: medians 1.01, 0.81, 1.11, 0.91, 1.11,
+/// 0.92, 48 of 60 inside). Before the chosen settings were checked with fresh draws the medians were
 /// 1.1 to 2.2 (the optimiser's curse); with a range from the information alone (the jackknife's
 /// chi with all trials' degrees of freedom) 21 of 60 fell inside.
 /// About 2 minutes; `cargo test --test plan prediction -- --nocapture` prints every campaign.
@@ -202,14 +217,60 @@ fn predicted_errors_are_unbiased_over_campaigns() {
 }
 
 /// [`predicted_errors_are_unbiased_over_campaigns`] on what the prediction was not developed
-/// on: the large wing set in a 2.6 m tank, other seeds. Measured: medians 0.87, 0.84, 1.05,
-/// 0.97, 1.05, 0.97; within a factor 1.5 in 10, 10, 9, 8, 9, 9 of 10; 47 of 60 inside their
-/// ranges (the drag coefficients' misses all below: the simulated currents' scatter in speed is
-/// larger than what `identify` finds after its approach correction). About 2 minutes.
+/// on: the large wing set in a 2.6 m tank, other seeds. Measured: medians 0.99, 0.89, 1.07,
+/// 0.99, 1.07, 0.99; within a factor 1.5 in 10, 10, 9, 9, 9, 9 of 10; 52 of 60 inside their
+/// ranges (before the simulated scatter was taken over the same windows as in still water:
+/// medians 0.87 and 0.84 for the drag coefficients, whose misses were all below their ranges;
+/// 47 of 60 inside). About 2 minutes.
 #[test]
 fn predicted_ranges_hold_elsewhere() {
     let kind = Kind { truth: truth_file(), wing: "large", tank: TankSpec { length_m: 7.0, depth_m: 2.6, release_x_m: 0.4, programmed_depth_m: 2.2 }, controls: sweep(3) };
     let problems = over_campaigns(&kind, 9000);
+    assert!(problems.is_empty(), "{}", problems.join("; "));
+}
+
+/// Runs of the planned trials the rerun test makes.
+const RUNS: u64 = 12;
+
+/// The done-when's "the predicted standard errors agree with those the pipeline then reports
+/// within a factor of 1.5", on its own campaign: the plan made from the demo's small-wing trials
+/// (seed 4100, 30 x 30 grid) against what the pipeline reports when the planned trials are run,
+/// 12 times over with new currents and tracker noise (the existing trials kept). Per
+/// coefficient, the median of the 12 reported errors lies within a factor 1.5 of the predicted,
+/// and at least 7 of the 12 fall inside the predicted 80 % range (fewer has a chance under 2 %
+/// if the range is right). One run's error scatters about that median by itself, mostly as the
+/// jackknife does, so one run within 1.5 is counted and printed, not asserted. About 1 minute.
+#[test]
+fn predicted_errors_match_the_planned_trials_run_again() {
+    let kind = small();
+    let Planned { existing, plan: p, .. } = planned(&kind, 4100, 30);
+    let controls = p.controls();
+    let runs: Vec<Vec<f64>> = (1..=RUNS)
+        .map(|r| {
+            let id = with_extra(&kind, &existing, &controls, 4200 + 1000 * r).expect("the planned campaign is identifiable");
+            p.coefficients.iter().map(|c| se(&id, &c.name)).collect()
+        })
+        .collect();
+    let mut problems = Vec::new();
+    for (j, c) in p.coefficients.iter().enumerate() {
+        let mut ratios: Vec<f64> = runs.iter().map(|r| r[j] / c.se_after).collect();
+        let inside = runs.iter().filter(|r| (c.se_after_low.unwrap()..=c.se_after_high.unwrap()).contains(&r[j])).count();
+        ratios.sort_by(f64::total_cmp);
+        let median = 0.5 * (ratios[ratios.len() / 2 - 1] + ratios[ratios.len() / 2]);
+        let within = ratios.iter().filter(|x| (1.0 / 1.5..=1.5).contains(*x)).count();
+        eprintln!(
+            "{}: reported over predicted se over {RUNS} runs, median {median:.2}, range {:.2} to {:.2}; one run within a factor 1.5 in {within}, inside the predicted 80 % range in {inside}",
+            c.name,
+            ratios[0],
+            ratios[ratios.len() - 1]
+        );
+        if !(1.0 / 1.5..=1.5).contains(&median) {
+            problems.push(format!("{}: the median over {RUNS} runs of the reported over the predicted se is {median:.2}", c.name));
+        }
+        if inside < 7 {
+            problems.push(format!("{}: {inside} of {RUNS} reported errors inside the predicted 80 % range", c.name));
+        }
+    }
     assert!(problems.is_empty(), "{}", problems.join("; "));
 }
 
@@ -252,6 +313,32 @@ fn plans_hold_in_another_tank_with_the_other_wing_set() {
     let kind = Kind { truth: truth_file(), wing: "large", tank: TankSpec { length_m: 7.0, depth_m: 2.6, release_x_m: 0.4, programmed_depth_m: 2.2 }, controls: sweep(3) };
     let problems = check_plan(&kind, 5100, false);
     assert!(problems.is_empty(), "{}", problems.join("; "));
+}
+
+/// What a new glide scatters by beyond its segment's standard errors, simulated
+/// (`current_scatter`: each glide against the same trial in still water over the same window),
+/// is the currents' alone: with the tracker's noise alone, which the segments' standard errors
+/// carry, it is all but zero in speed and glide angle over the demo tank's settings (measured
+/// 0.000 mm/s and 0.0000 deg; bars a tenth of the currents' effect); with the demo's currents it
+/// is 0.22 mm/s and 0.088 deg.
+#[test]
+fn simulated_scatter_is_what_the_approach_correction_leaves() {
+    use glidelab::plan::candidates::assess;
+    use glidelab::plan::current_scatter;
+    let kind = small();
+    let g = kind.truth.glider(kind.wing).unwrap();
+    let grid: Vec<Controls> = (0..6).flat_map(|i| (0..6).map(move |j| Controls { m0_kg: 0.010 + 0.006 * i as f64, rp1_m: 0.003 + 0.0015 * j as f64 })).collect();
+    let scatter = |flow: f64| {
+        let sim = Simulation { draws: 1, ..default_simulation(30.0, flow) };
+        let assessed: Vec<_> = grid.iter().enumerate().map(|(i, &c)| assess(&g, kind.wing, c, &kind.tank, None, &sim, 77 + i as u64)).filter(|a| a.feasibility == Feasibility::Usable).collect();
+        (current_scatter(assessed.iter()), assessed.len())
+    };
+    let (still, n) = scatter(0.0);
+    let (flowing, _) = scatter(FLOW);
+    eprintln!("{n} usable settings; tracker noise alone: {:.3} mm/s, {:.4} deg; with currents of {} mm/s: {:.3} mm/s, {:.4} deg", 1e3 * still[0], still[1], 1e3 * FLOW, 1e3 * flowing[0], flowing[1]);
+    assert!(n >= 10, "{n} usable settings");
+    assert!(still[0] < 0.05e-3 && still[1] < 0.01, "the tracker's noise alone scatters by {:.3} mm/s and {:.4} deg beyond the standard errors", 1e3 * still[0], still[1]);
+    assert!(flowing[0] > 0.1e-3 && flowing[1] > 0.03, "the currents scatter by only {:.3} mm/s and {:.4} deg", 1e3 * flowing[0], flowing[1]);
 }
 
 fn tiny_request(tank: TankSpec, m0s: Vec<f64>, rp1s: Vec<f64>) -> PlanRequest {
@@ -312,7 +399,7 @@ fn trajectory_plans_count_unsettled_trials_and_predict_their_errors() {
     let unsettled = p.candidates.iter().filter(|c| c.feasibility == Feasibility::Usable && c.settle_fraction < 0.5).count();
     eprintln!("se over Cramer-Rao of the existing fit: {ratio:?}; {unsettled} usable settings that do not settle; plan {:?}", p.trials.iter().map(|t| (t.m0_kg * 1e3, t.rp1_m * 1e3)).collect::<Vec<_>>());
     assert!(unsettled > 0, "the trajectory method's plan must count trials that do not settle");
-    let planned: Vec<Controls> = p.trials.iter().map(|t| Controls { m0_kg: t.m0_kg, rp1_m: t.rp1_m }).collect();
+    let planned = p.controls();
     let (_, extra) = steady_campaign(&kind, &planned, FLOW, 4200, "extra");
     let all: Vec<TrialRecord> = existing.1.iter().chain(&extra).cloned().collect();
     let after = identify_trajectory(&file, kind.wing, &all, vec![], &TrajectoryOptions::default()).unwrap();
@@ -333,25 +420,22 @@ fn trajectory_plans_count_unsettled_trials_and_predict_their_errors() {
 /// prediction, whether they fall in its 80 % range, and the model's errors alone (no jackknife)
 /// over their prediction; with REPS=n, also over the mean of the errors reported by n more runs of
 /// the same planned trials (the best any prediction from the existing trials could do).
-/// `REPS=8 cargo test --test plan diagnose -- --ignored --nocapture`.
+/// `REPS=8 cargo test --test plan diagnose -- --ignored --nocapture`; SEED=4100 CAMPAIGNS=1
+/// GRID=30 takes the done-when's campaign instead.
 #[test]
 #[ignore]
 fn diagnose_the_prediction() {
     use glidelab::plan::evaluate;
     let kind = small();
-    let reps: u64 = std::env::var("REPS").ok().and_then(|r| r.parse().ok()).unwrap_or(0);
+    let var = |name: &str, default: u64| std::env::var(name).ok().and_then(|r| r.parse().ok()).unwrap_or(default);
+    let (reps, first, campaigns, grid) = (var("REPS", 0), var("SEED", 7000), var("CAMPAIGNS", 10), var("GRID", 20) as usize);
     let f = |v: &[f64]| v.iter().map(|x| format!("{x:.2}")).collect::<Vec<_>>().join(" ");
     let ratio = |a: &[f64], b: &[f64]| a.iter().zip(b).map(|(r, p)| r / p).collect::<Vec<f64>>();
     let (mut over_plan, mut over_mean, mut model_over, mut inside) = (Vec::new(), Vec::new(), Vec::new(), [0usize; 6]);
-    for s in 0..10u64 {
-        let seed = 7000 + 10 * s;
-        let existing = steady_campaign(&kind, &kind.controls, FLOW, seed, "e");
-        let before = identify(&kind, &existing.0, &existing.1).unwrap();
-        let mut req = request(&kind, &before, &existing.0, TRIALS);
-        req.m0s = (0..20).map(|i| 0.010 + 0.030 * i as f64 / 19.0).collect();
-        req.rp1s = (0..20).map(|i| 0.002 + 0.010 * i as f64 / 19.0).collect();
-        let p = plan(&req).unwrap();
-        let planned: Vec<Controls> = p.trials.iter().map(|t| Controls { m0_kg: t.m0_kg, rp1_m: t.rp1_m }).collect();
+    for s in 0..campaigns {
+        let seed = first + 10 * s;
+        let Planned { existing, request: req, plan: p, .. } = planned(&kind, seed, grid);
+        let planned = p.controls();
         let ses = |id: &Identification| id.coefficients.iter().map(|c| c.se).collect::<Vec<f64>>();
         let ((rows, records), settled) = extra_campaign(&kind, &existing, &planned, seed + 100);
         let after = identify(&kind, &rows, &records).unwrap();
@@ -359,13 +443,16 @@ fn diagnose_the_prediction() {
         let model = ses(&identify_with(&kind, &rows, &records, false).unwrap());
         let predicted: Vec<f64> = p.coefficients.iter().map(|c| c.se_after).collect();
         let ev = evaluate(&req, &planned, &p.scatter).unwrap();
+        eprintln!("  plan {:?}; predicted jackknife-bounded over model-only medians {}", planned.iter().map(|c| (c.m0_kg * 1e3, c.rp1_m * 1e3)).collect::<Vec<_>>(), f(&ratio(&ev.median, &ev.model)));
         for (j, c) in p.coefficients.iter().enumerate() {
             inside[j] += usize::from((c.se_after_low.unwrap()..=c.se_after_high.unwrap()).contains(&reported[j]));
         }
         eprintln!(
-            "campaign {s}: {settled} of {TRIALS} settled ({:.1} predicted); glide-angle scatter {:.3} deg planned, {:.3} found\n  reported/predicted {} | range {}\n  model alone: real/predicted {}",
+            "campaign {s}: {settled} of {TRIALS} settled ({:.1} predicted); scatter {:.2} mm/s {:.3} deg planned, {:.2} mm/s {:.3} deg found\n  reported/predicted {} | range {}\n  model alone: real/predicted {}",
             ev.settled,
+            1e3 * p.scatter[0],
             p.scatter[1],
+            1e3 * scatter[0],
             scatter[1],
             f(&ratio(&reported, &predicted)),
             p.coefficients.iter().map(|c| format!("{:.2}-{:.2}", c.se_after_low.unwrap() / c.se_after, c.se_after_high.unwrap() / c.se_after)).collect::<Vec<_>>().join(" "),
@@ -374,7 +461,14 @@ fn diagnose_the_prediction() {
         over_plan.push(ratio(&reported, &predicted));
         model_over.push(ratio(&model, &ev.model));
         if reps > 0 {
-            let reruns: Vec<Vec<f64>> = (1..=reps).map(|r| ses(&with_extra(&kind, &existing, &planned, seed + 100 + 1000 * r).unwrap())).collect();
+            let reruns: Vec<Vec<f64>> = (1..=reps)
+                .map(|r| {
+                    let ((rows, records), settled) = extra_campaign(&kind, &existing, &planned, seed + 100 + 1000 * r);
+                    let id = identify(&kind, &rows, &records).unwrap();
+                    eprintln!("    rerun {r}: {settled} settled, scatter {:.2} mm/s {:.3} deg, reported/predicted {}", 1e3 * id.extra_scatter.unwrap()[0], id.extra_scatter.unwrap()[1], f(&ratio(&ses(&id), &predicted)));
+                    ses(&id)
+                })
+                .collect();
             let mean: Vec<f64> = (0..6).map(|c| reruns.iter().map(|r| r[c]).sum::<f64>() / reps as f64).collect();
             eprintln!("  reported/mean of {reps} reruns {} | that mean/predicted {}", f(&ratio(&reported, &mean)), f(&ratio(&mean, &predicted)));
             over_mean.push(ratio(&reported, &mean));
@@ -397,5 +491,5 @@ fn diagnose_the_prediction() {
     summary("reported/predicted", &over_plan);
     summary("model alone, real/predicted", &model_over);
     summary("reported/mean of reruns", &over_mean);
-    eprintln!("reported inside the predicted 80 % range: {inside:?} of 10");
+    eprintln!("reported inside the predicted 80 % range: {inside:?} of {campaigns}");
 }

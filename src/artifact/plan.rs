@@ -5,6 +5,8 @@
 
 use serde::{Deserialize, Serialize};
 
+use crate::model::Controls;
+
 /// What becomes of a trial at one candidate setting in the tank.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
@@ -143,5 +145,10 @@ impl Plan {
             }
         }
         out
+    }
+
+    /// The descent controls of its trials, in order.
+    pub fn controls(&self) -> Vec<Controls> {
+        self.trials.iter().map(|t| Controls { m0_kg: t.m0_kg, rp1_m: t.rp1_m }).collect()
     }
 }

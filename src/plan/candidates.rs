@@ -10,7 +10,7 @@ use rand_chacha::ChaCha8Rng;
 use crate::artifact::{Alignment, Feasibility, Quality, SegmentRow, TrackRow};
 use crate::camera::PlaneCamera;
 use crate::error::{Error, Result};
-use crate::identify::{measurements_from_segments, Measurement, PitchSource};
+use crate::identify::{measurements_from_segments, segment_id, Measurement, PitchSource};
 use crate::artifact::Identification;
 use crate::model::{solve_steady, Controls, Glider, Wing, COEFFICIENT_NAMES};
 use rand_distr::{Distribution, StandardNormal};
@@ -96,9 +96,10 @@ pub struct Assessed {
     pub steady_depth: Option<(f64, f64)>,
     /// Times (s) of the in-view samples the trajectory method would fit, release to end (first draw).
     pub seen_times: Vec<f64>,
-    /// The same trial without currents or noise, segmented the same way: what the draws scatter
-    /// about (the approach it still carries included).
-    pub ideal: Vec<Measurement>,
+    /// The first draw's steady glides as the same trial without currents or noise flies them
+    /// over the same windows (the approach it still carries there included): what that draw's
+    /// glides scatter about once the approach is taken off, as `identify` takes it off.
+    pub still_water: Vec<Measurement>,
 }
 
 impl Assessed {
@@ -180,7 +181,7 @@ pub fn spread_of(id: &Identification) -> [[f64; 6]; 6] {
 /// the camera in `view` would record. The candidate is usable when the trial without them
 /// settles in view and most draws do too.
 pub fn assess(g: &Glider, wing: &str, c: Controls, tank: &TankSpec, view: Option<&View>, sim: &Simulation, seed: u64) -> Assessed {
-    let mut out = Assessed { controls: c, feasibility: Feasibility::NoGlide, glides: vec![], steady_depth: None, seen_times: vec![], ideal: vec![] };
+    let mut out = Assessed { controls: c, feasibility: Feasibility::NoGlide, glides: vec![], steady_depth: None, seen_times: vec![], still_water: vec![] };
     let Some(steady) = solve_steady(g, c).preferred().copied() else {
         return out;
     };
@@ -197,6 +198,7 @@ pub fn assess(g: &Glider, wing: &str, c: Controls, tank: &TankSpec, view: Option
     let opts = SegmentOptions { tank: Some((tank.length_m, tank.depth_m)), ..Default::default() };
     let mut first_failure = None;
     let quiet = RecordNoise { fps: sim.noise.fps, log_rate_hz: sim.noise.log_rate_hz, ..RecordNoise::none(sim.noise.fps) };
+    let mut still = None;
     for draw in 0..=sim.draws.max(1) {
         // Draw 0 is the ideal trial; the others carry currents and noise.
         let ideal = draw == 0;
@@ -233,8 +235,20 @@ pub fn assess(g: &Glider, wing: &str, c: Controls, tank: &TankSpec, view: Option
                 out.feasibility = why_not(settles_unseen(full.as_deref(), &log, &same, &opts), &run);
                 return out;
             }
-            out.ideal = glides;
+            still = Some(run);
             continue;
+        }
+        if draw == 1 {
+            // The first draw has the coefficients of the ideal trial (draw 0).
+            if let Some(ideal) = &still {
+                out.still_water = glides
+                    .iter()
+                    .filter_map(|m| {
+                        let r = segment_rows.iter().find(|r| segment_id(r) == m.id)?;
+                        Some(over_window(ideal, m, r.t_from_s?, r.t_to_s?))
+                    })
+                    .collect();
+            }
         }
         if out.steady_depth.is_none() {
             out.steady_depth = seen.descent.steady.as_ref().map(|s| (s.depth_from_m, s.depth_to_m));
@@ -246,6 +260,23 @@ pub fn assess(g: &Glider, wing: &str, c: Controls, tank: &TankSpec, view: Option
     }
     out.feasibility = if out.settle_fraction() > 0.5 { Feasibility::Usable } else { first_failure.unwrap_or(Feasibility::RunsOutOfDepth) };
     out
+}
+
+/// Samples per second of [`over_window`]'s averages (as `identify`'s approach correction).
+const WINDOW_RATE_HZ: f64 = 20.0;
+
+/// Measurement `m` as trial `run` flies it over the window [from, to] (s): its mean speed,
+/// glide angle and pitch there, the standard errors kept.
+fn over_window(run: &TrialRun, m: &Measurement, from: f64, to: f64) -> Measurement {
+    let n = ((to - from) * WINDOW_RATE_HZ).ceil().max(1.0) as usize;
+    let states: Vec<_> = (0..=n).map(|k| run.state_at(from + (to - from) * k as f64 / n as f64)).collect();
+    let mean = |f: &dyn Fn(&crate::model::State) -> f64| states.iter().map(f).sum::<f64>() / states.len() as f64;
+    Measurement {
+        speed_m_s: mean(&|s| s.speed()),
+        glide_angle_deg: mean(&|s| s.glide_angle()).to_degrees(),
+        pitch: m.pitch.map(|(_, se)| (mean(&|s| s.theta).to_degrees(), se)),
+        ..m.clone()
+    }
 }
 
 /// Whether the whole track `full`, the camera's view aside, settles (None: no view hid any of it).

@@ -200,15 +200,16 @@ fn standard_errors(cov: &DMatrix<f64>) -> Vec<f64> {
 }
 
 /// Per channel (speed m/s, glide angle deg, pitch deg), the scatter the currents and the noise
-/// add to the candidates' steady glides beyond their segments' standard errors: each draw's glide
-/// against the same trial's without currents or noise, by moments (mean squared difference less
-/// mean squared standard error), pooled over the candidates.
+/// add to the candidates' steady glides beyond their segments' standard errors: the first draw's
+/// glides against the same trial's without currents or noise over the same windows (what is
+/// left once the approach is taken off, as `identify` takes it off), by moments (mean squared
+/// difference less mean squared standard error), pooled over the candidates.
 pub fn current_scatter<'a>(candidates: impl Iterator<Item = &'a Assessed>) -> [f64; 3] {
     let mut sums = [(0.0, 0.0, 0usize); 3];
     for a in candidates {
         // The first draw only: the others have other coefficients than the ideal trial.
         for m in a.glides.iter().take(1).flatten() {
-            let Some(ideal) = a.ideal.iter().find(|i| i.controls == m.controls) else { continue };
+            let Some(ideal) = a.still_water.iter().find(|i| i.id == m.id) else { continue };
             let pairs = [
                 Some((m.speed_m_s - ideal.speed_m_s, m.speed_se_m_s)),
                 Some((m.glide_angle_deg - ideal.glide_angle_deg, m.glide_angle_se_deg)),
