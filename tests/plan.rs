@@ -493,3 +493,66 @@ fn diagnose_the_prediction() {
     summary("reported/mean of reruns", &over_mean);
     eprintln!("reported inside the predicted 80 % range: {inside:?} of {campaigns}");
 }
+
+/// Planning in two rounds (a tool, not a check): for the campaigns of
+/// [`predicted_errors_are_unbiased_over_campaigns`], half the trials planned from the existing
+/// ones, run and identified, then the other half planned from all of them; the errors reported
+/// after both rounds over the second plan's prediction, and the named coefficients' relative
+/// error, against one plan of all the trials (the same campaigns' existing trials). Measured: the
+/// relative error smaller (median 0.89 % against 1.06 %), the prediction no closer (within a
+/// factor 1.5 in 9, 9, 5, 4, 5, 4 of 10; 39 of 60 inside its ranges; one plan of 10: 7, 8, 6, 6,
+/// 6, 6 and 55). `cargo test --test plan two_rounds -- --ignored --nocapture`, about 3.5 minutes.
+#[test]
+#[ignore]
+fn plan_in_two_rounds() {
+    let kind = small();
+    let truth = kind.truth.wings[kind.wing].to_array();
+    let half = TRIALS / 2;
+    let on_grid = |mut r: PlanRequest| {
+        r.m0s = (0..20).map(|i| 0.010 + 0.030 * i as f64 / 19.0).collect();
+        r.rp1s = (0..20).map(|i| 0.002 + 0.010 * i as f64 / 19.0).collect();
+        r
+    };
+    let (mut ratios, mut inside, mut relative) = (Vec::new(), 0, Vec::new());
+    for s in 0..10u64 {
+        let seed = 7000 + 10 * s;
+        let existing = steady_campaign(&kind, &kind.controls, FLOW, seed, "e");
+        let before = identify(&kind, &existing.0, &existing.1).unwrap();
+        let first = plan(&on_grid(request(&kind, &before, &existing.0, half))).unwrap();
+        let (mid, _) = extra_campaign(&kind, &existing, &first.controls(), seed + 100);
+        let at = identify(&kind, &mid.0, &mid.1).unwrap();
+        let second = plan(&on_grid(request(&kind, &at, &mid.0, half))).unwrap();
+        let (mut rows, mut records) = mid.clone();
+        let (r, t) = steady_campaign(&kind, &second.controls(), FLOW, seed + 300, "second");
+        rows.extend(r);
+        records.extend(t);
+        let after = identify(&kind, &rows, &records).unwrap();
+        let r: Vec<f64> = second.coefficients.iter().map(|c| se(&after, &c.name) / c.se_after).collect();
+        inside += second.coefficients.iter().filter(|c| (c.se_after_low.unwrap()..=c.se_after_high.unwrap()).contains(&se(&after, &c.name))).count();
+        let one = planned(&kind, seed, 20).plan;
+        let single = with_extra(&kind, &existing, &one.controls(), seed + 100).unwrap();
+        relative.push((relative_se(&after, &truth), relative_se(&single, &truth)));
+        eprintln!(
+            "campaign {s}: reported over the second round's prediction {}; relative se {:.4} (one plan of {TRIALS}: {:.4})",
+            r.iter().map(|x| format!("{x:.2}")).collect::<Vec<_>>().join(" "),
+            relative_se(&after, &truth),
+            relative_se(&single, &truth)
+        );
+        ratios.push(r);
+    }
+    for (j, name) in COEFFICIENT_NAMES.iter().enumerate() {
+        let mut v: Vec<f64> = ratios.iter().map(|r| r[j]).collect();
+        v.sort_by(f64::total_cmp);
+        let within = v.iter().filter(|x| (1.0 / 1.5..=1.5).contains(*x)).count();
+        eprintln!("{name}: median {:.2}, range {:.2} to {:.2}, within a factor 1.5 in {within} of 10", 0.5 * (v[4] + v[5]), v[0], v[9]);
+    }
+    let median = |mut v: Vec<f64>| {
+        v.sort_by(f64::total_cmp);
+        0.5 * (v[4] + v[5])
+    };
+    eprintln!(
+        "inside the second round's 80 % ranges: {inside} of 60; relative se of the named coefficients, median {:.4} (one plan of {TRIALS}: {:.4})",
+        median(relative.iter().map(|r| r.0).collect()),
+        median(relative.iter().map(|r| r.1).collect())
+    );
+}
