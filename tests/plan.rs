@@ -203,10 +203,11 @@ fn planned_trials_shrink_the_intervals_as_predicted_and_beat_random_ones() {
 /// 5 % (as if the pairs were independent) puts the lower bound at 43; the upper catches ranges
 /// too wide to say anything. One campaign's reported error scatters by itself (mostly the
 /// jackknife's, which rests on the few trials that carry a slope), so the factor 1.5 is counted
-/// per campaign and printed, not asserted. Measured: medians 1.03, 0.99, 1.23, 1.14, 1.23, 1.13;
-/// within a factor 1.5 in 7, 8, 6, 6, 6, 6 of 10; 55 of 60 inside (before the simulated scatter
-/// was taken over the same windows as in still water: medians 1.01, 0.81, 1.11, 0.91, 1.11,
-/// 0.92, 48 of 60 inside). Before the chosen settings were checked with fresh draws the medians were
+/// per campaign and printed, not asserted. Measured: medians 1.02, 1.00, 1.16, 1.10, 1.16, 1.09;
+/// within a factor 1.5 in 7, 8, 6, 6, 6, 6 of 10; 49 of 60 inside (with the currents' scatter
+/// pooled over the candidates, not each planned setting's own: medians 1.03, 0.99, 1.23, 1.14,
+/// 1.23, 1.13, 55 inside; before that scatter was taken over the same windows as in still water:
+/// medians 1.01, 0.81, 1.11, 0.91, 1.11, 0.92, 48 inside). Before the chosen settings were checked with fresh draws the medians were
 /// 1.1 to 2.2 (the optimiser's curse); with a range from the information alone (the jackknife's
 /// chi with all trials' degrees of freedom) 21 of 60 fell inside.
 /// About 2 minutes; `cargo test --test plan prediction -- --nocapture` prints every campaign.
@@ -217,9 +218,10 @@ fn predicted_errors_are_unbiased_over_campaigns() {
 }
 
 /// [`predicted_errors_are_unbiased_over_campaigns`] on what the prediction was not developed
-/// on: the large wing set in a 2.6 m tank, other seeds. Measured: medians 0.99, 0.89, 1.07,
-/// 0.99, 1.07, 0.99; within a factor 1.5 in 10, 10, 9, 9, 9, 9 of 10; 52 of 60 inside their
-/// ranges (before the simulated scatter was taken over the same windows as in still water:
+/// on: the large wing set in a 2.6 m tank, other seeds. Measured: medians 1.01, 0.91, 0.99,
+/// 0.94, 0.98, 0.94; within a factor 1.5 in 10, 10, 9, 9, 9, 9 of 10; 49 of 60 inside their
+/// ranges (with the currents' scatter pooled over the candidates: 52 inside; before that
+/// scatter was taken over the same windows as in still water:
 /// medians 0.87 and 0.84 for the drag coefficients, whose misses were all below their ranges;
 /// 47 of 60 inside). About 2 minutes.
 #[test]
@@ -239,7 +241,9 @@ const RUNS: u64 = 12;
 /// coefficient, the median of the 12 reported errors lies within a factor 1.5 of the predicted,
 /// and at least 7 of the 12 fall inside the predicted 80 % range (fewer has a chance under 2 %
 /// if the range is right). One run's error scatters about that median by itself, mostly as the
-/// jackknife does, so one run within 1.5 is counted and printed, not asserted. About 1 minute.
+/// jackknife does, so one run within 1.5 is counted and printed, not asserted. Measured: medians
+/// 0.81, 0.92, 0.87, 0.98, 0.86, 0.98; one run within 1.5 in 60 of 72; 65 of 72 inside.
+/// About 1 minute.
 #[test]
 fn predicted_errors_match_the_planned_trials_run_again() {
     let kind = small();
@@ -501,7 +505,8 @@ fn diagnose_the_prediction() {
 /// error, against one plan of all the trials (the same campaigns' existing trials). Measured: the
 /// relative error smaller (median 0.89 % against 1.06 %), the prediction no closer (within a
 /// factor 1.5 in 9, 9, 5, 4, 5, 4 of 10; 39 of 60 inside its ranges; one plan of 10: 7, 8, 6, 6,
-/// 6, 6 and 55). `cargo test --test plan two_rounds -- --ignored --nocapture`, about 3.5 minutes.
+/// 6, 6 and 55; both with the currents' scatter pooled over the candidates). `cargo test --test
+/// plan two_rounds -- --ignored --nocapture`, about 3.5 minutes.
 #[test]
 #[ignore]
 fn plan_in_two_rounds() {

@@ -29,7 +29,8 @@
 //!    on draws the choice never saw: 48 sets of coefficients (those planned with, and draws from
 //!    their uncertainty), at each the planned trials simulated afresh and every trial's
 //!    information at those coefficients; then 400 campaigns over these outcomes, each with its
-//!    own noise, the scatter estimated again and the delete-one-trial jackknife worked out, as
+//!    own noise (a planned trial's scattering as much as the currents make it at its own setting,
+//!    over all its draws), the scatter estimated again and the delete-one-trial jackknife worked out, as
 //!    `identify` bounds its errors with it. The median is the predicted error, the 10th to 90th
 //!    percentiles the range one campaign's reported error falls in (tests/plan.rs holds the
 //!    range's coverage: one campaign's error scatters by up to a factor 2 about the median,
@@ -553,9 +554,11 @@ pub fn plan(req: &PlanRequest) -> Result<Plan> {
 
 /// The standard errors the steady method is expected to report after the existing trials and
 /// one trial at each of `settings` (repeats as often as they appear), planned or not: each
-/// distinct setting simulated with [`PREDICT_DRAWS`] draws of its own, every glide's standard
-/// errors widened by `scatter` (a plan's [`Plan::scatter`]), and the reported errors simulated
-/// over campaigns as [`plan`] simulates them. In the order of `req.fit`.
+/// distinct setting simulated with [`PREDICT_DRAWS`] draws of its own, its glides' noise
+/// scattering beyond their standard errors as much as the currents make it there (at least as
+/// much as the existing segments show), the existing trials' as their segments show (`scatter`, a
+/// plan's [`Plan::scatter`], where there are too few of them to tell), and the reported errors
+/// simulated over campaigns as [`plan`] simulates them. In the order of `req.fit`.
 pub fn evaluate(req: &PlanRequest, settings: &[Controls], scatter: &[f64; 3]) -> Result<Reported> {
     check(req)?;
     if req.method != PlanMethod::Steady {
@@ -595,26 +598,39 @@ fn expected_errors(req: &PlanRequest, settings: &[Controls], scatter: &[f64; 3],
     let gliders: Vec<Glider> = (0..draws.max(1)).map(|d| if d == 0 { *g } else { req.simulation.drawn(g, &mut rng) }).collect();
     let one = Simulation { draws: 1, spread: [[0.0; 6]; 6], ..req.simulation };
     let found = found_scatter(req);
-    let outcomes: Vec<Outcome> = gliders
+    let simulated: Vec<(Outcome, Vec<Assessed>)> = gliders
         .par_iter()
         .enumerate()
         .filter_map(|(d, gd)| {
             // Drawn coefficients with no glide at an existing setting are not what the data allow.
             let existing = existing_trials(req, gd, scales, found)?;
-            let planned = settings
+            let assessed: Vec<Assessed> = settings
                 .iter()
                 .enumerate()
-                .map(|(i, &c)| {
-                    let a = assess(gd, &req.wing, c, &req.tank, req.view.as_ref(), &one, setting_seed(c, mix.wrapping_add((d * MAX_TRIALS + i) as u64)));
-                    a.glides.first().and_then(|gl| TrialInfo::from_glides(gd, &req.fit, gl, scales)).unwrap_or_default()
-                })
+                .map(|(i, &c)| assess(gd, &req.wing, c, &req.tank, req.view.as_ref(), &one, setting_seed(c, mix.wrapping_add((d * MAX_TRIALS + i) as u64))))
                 .collect();
-            Some(Outcome { existing, planned })
+            let planned = assessed.iter().map(|a| a.glides.first().and_then(|gl| TrialInfo::from_glides(gd, &req.fit, gl, scales)).unwrap_or_default()).collect();
+            Some((Outcome { existing, planned }, assessed))
         })
         .collect();
-    if outcomes.is_empty() {
+    if simulated.is_empty() {
         return Err(no_glide(req, "existing"));
     }
+    // A planned trial's noise scatters as much as the currents make it scatter at its own setting
+    // (over all its draws; a slow glide's angle more than a fast one's), or as much as the
+    // existing segments show where that is more.
+    let floor = found.unwrap_or([0.0; 3]);
+    let own: Vec<[f64; 3]> = settings
+        .iter()
+        .map(|&c| {
+            let s = current_scatter(simulated.iter().flat_map(|(_, a)| a.iter().filter(|x| x.controls == c)));
+            std::array::from_fn(|k| s[k].max(floor[k]))
+        })
+        .collect();
+    let outcomes: Vec<Outcome> = simulated
+        .into_iter()
+        .map(|(o, _)| Outcome { planned: o.planned.into_iter().zip(&own).map(|(t, s)| t.scattering(*s)).collect(), ..o })
+        .collect();
     expected_reported(&outcomes, Some(scatter), CAMPAIGNS, mix)
         .map(|r| unscaled(r, scales))
         .ok_or_else(|| Error::input(format!("wing {}: even with the given trials the coefficients cannot all be determined", req.wing)))
