@@ -44,20 +44,22 @@ fn identify_with(kind: &Kind, rows: &[SegmentRow], records: &[TrialRecord], jack
     identify_from_segments(&input, &prior(&kind.truth, kind.wing, false), kind.wing, &opts).ok()
 }
 
+/// The plan request for `kind` at the identification `at` of the existing segments `rows`, over
+/// the 30 x 30 grid.
 fn request(kind: &Kind, at: &Identification, rows: &[SegmentRow], trials: usize) -> PlanRequest {
     let mut g = kind.truth.glider(kind.wing).unwrap();
     g.wing = at.wing_set();
     let glides = measurements_from_segments(Path::new("segments.csv"), rows, kind.wing, PitchSource::Any).unwrap();
     let settings = kind.controls.clone();
-    PlanRequest {
+    let req = PlanRequest {
         glider: g,
         model: "identified".into(),
         wing: kind.wing.into(),
         fit: (0..6).collect(),
         tank: kind.tank,
         view: None,
-        m0s: (0..30).map(|i| 0.010 + 0.030 * i as f64 / 29.0).collect(),
-        rp1s: (0..30).map(|i| 0.002 + 0.010 * i as f64 / 29.0).collect(),
+        m0s: vec![],
+        rp1s: vec![],
         trials,
         criterion: Criterion::A,
         method: PlanMethod::Steady,
@@ -65,7 +67,8 @@ fn request(kind: &Kind, at: &Identification, rows: &[SegmentRow], trials: usize)
         simulation: Simulation { spread: spread_of(at), ..default_simulation(30.0, FLOW) },
         scatter: at.extra_scatter,
         crb_ratio: None,
-    }
+    };
+    on_grid(req, 30)
 }
 
 /// The existing trials and the extra ones at `extra`, identified together.
@@ -104,12 +107,17 @@ struct Planned {
     plan: Plan,
 }
 
+/// `req` over a `grid` x `grid` of candidates: m0 10 to 40 g, r_p1 2 to 12 mm.
+fn on_grid(mut req: PlanRequest, grid: usize) -> PlanRequest {
+    req.m0s = (0..grid).map(|i| 0.010 + 0.030 * i as f64 / (grid - 1) as f64).collect();
+    req.rp1s = (0..grid).map(|i| 0.002 + 0.010 * i as f64 / (grid - 1) as f64).collect();
+    req
+}
+
 fn planned(kind: &Kind, seed: u64, grid: usize) -> Planned {
     let existing = steady_campaign(kind, &kind.controls, FLOW, seed, "e");
     let before = identify(kind, &existing.0, &existing.1).expect("the existing trials are identifiable");
-    let mut request = request(kind, &before, &existing.0, TRIALS);
-    request.m0s = (0..grid).map(|i| 0.010 + 0.030 * i as f64 / (grid - 1) as f64).collect();
-    request.rp1s = (0..grid).map(|i| 0.002 + 0.010 * i as f64 / (grid - 1) as f64).collect();
+    let request = on_grid(request(kind, &before, &existing.0, TRIALS), grid);
     let plan = plan(&request).unwrap();
     assert_eq!(plan.trials.len(), TRIALS);
     Planned { existing, before, request, plan }
@@ -394,11 +402,9 @@ fn trajectory_plans_count_unsettled_trials_and_predict_their_errors() {
     let before = identify_trajectory(&file, kind.wing, &existing.1, vec![], &TrajectoryOptions::default()).unwrap();
     let t = before.trajectory.as_ref().unwrap();
     let ratio: Vec<f64> = COEFFICIENT_NAMES.iter().map(|n| se(&before, n) / t.crb_se[t.crb_names.iter().position(|c| c == n).unwrap()]).collect();
-    let mut req = request(&kind, &before, &existing.0, TRIALS);
+    let mut req = on_grid(request(&kind, &before, &existing.0, TRIALS), 12);
     req.method = PlanMethod::Trajectory;
     req.crb_ratio = Some(ratio.clone());
-    req.m0s = (0..12).map(|i| 0.010 + 0.030 * i as f64 / 11.0).collect();
-    req.rp1s = (0..12).map(|i| 0.002 + 0.010 * i as f64 / 11.0).collect();
     let p = plan(&req).unwrap();
     let unsettled = p.candidates.iter().filter(|c| c.feasibility == Feasibility::Usable && c.settle_fraction < 0.5).count();
     eprintln!("se over Cramer-Rao of the existing fit: {ratio:?}; {unsettled} usable settings that do not settle; plan {:?}", p.trials.iter().map(|t| (t.m0_kg * 1e3, t.rp1_m * 1e3)).collect::<Vec<_>>());
@@ -513,20 +519,15 @@ fn plan_in_two_rounds() {
     let kind = small();
     let truth = kind.truth.wings[kind.wing].to_array();
     let half = TRIALS / 2;
-    let on_grid = |mut r: PlanRequest| {
-        r.m0s = (0..20).map(|i| 0.010 + 0.030 * i as f64 / 19.0).collect();
-        r.rp1s = (0..20).map(|i| 0.002 + 0.010 * i as f64 / 19.0).collect();
-        r
-    };
     let (mut ratios, mut inside, mut relative) = (Vec::new(), 0, Vec::new());
     for s in 0..10u64 {
         let seed = 7000 + 10 * s;
         let existing = steady_campaign(&kind, &kind.controls, FLOW, seed, "e");
         let before = identify(&kind, &existing.0, &existing.1).unwrap();
-        let first = plan(&on_grid(request(&kind, &before, &existing.0, half))).unwrap();
+        let first = plan(&on_grid(request(&kind, &before, &existing.0, half), 20)).unwrap();
         let (mid, _) = extra_campaign(&kind, &existing, &first.controls(), seed + 100);
         let at = identify(&kind, &mid.0, &mid.1).unwrap();
-        let second = plan(&on_grid(request(&kind, &at, &mid.0, half))).unwrap();
+        let second = plan(&on_grid(request(&kind, &at, &mid.0, half), 20)).unwrap();
         let (mut rows, mut records) = mid.clone();
         let (r, t) = steady_campaign(&kind, &second.controls(), FLOW, seed + 300, "second");
         rows.extend(r);

@@ -22,8 +22,8 @@ pub struct Approach {
     pub pitch_deg: f64,
 }
 
-/// Samples per second of the simulated window.
-const RATE_HZ: f64 = 20.0;
+/// Samples per second of the simulated window (also the plan's still-water averages).
+pub const RATE_HZ: f64 = 20.0;
 
 /// The trial's release and pump end fitted to its record, in still water: the current moves the
 /// glider over ground, not its approach to the steady glide.

@@ -262,13 +262,11 @@ pub fn assess(g: &Glider, wing: &str, c: Controls, tank: &TankSpec, view: Option
     out
 }
 
-/// Samples per second of [`over_window`]'s averages (as `identify`'s approach correction).
-const WINDOW_RATE_HZ: f64 = 20.0;
-
 /// Measurement `m` as trial `run` flies it over the window [from, to] (s): its mean speed,
-/// glide angle and pitch there, the standard errors kept.
+/// glide angle and pitch there (sampled as `identify`'s approach correction samples its
+/// window), the standard errors kept.
 fn over_window(run: &TrialRun, m: &Measurement, from: f64, to: f64) -> Measurement {
-    let n = ((to - from) * WINDOW_RATE_HZ).ceil().max(1.0) as usize;
+    let n = ((to - from) * crate::identify::approach::RATE_HZ).ceil().max(1.0) as usize;
     let states: Vec<_> = (0..=n).map(|k| run.state_at(from + (to - from) * k as f64 / n as f64)).collect();
     let mean = |f: &dyn Fn(&crate::model::State) -> f64| states.iter().map(f).sum::<f64>() / states.len() as f64;
     Measurement {

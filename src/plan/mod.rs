@@ -230,11 +230,11 @@ pub fn current_scatter<'a>(candidates: impl Iterator<Item = &'a Assessed>) -> [f
 
 /// The scatter (speed m/s, glide angle deg, pitch deg) a new steady glide carries beyond its
 /// segment's standard errors: per channel the larger of what the existing segments show (the
-/// request's, or their residuals') and what the simulated currents add to `simulated`; and where
-/// it came from, in words.
-fn glide_scatter<'a>(req: &PlanRequest, simulated: impl Iterator<Item = &'a Assessed>) -> ([f64; 3], String) {
+/// request's, or their residuals': `found`, [`found_scatter`]) and what the simulated currents add
+/// to `simulated`; and where it came from, in words.
+fn glide_scatter<'a>(req: &PlanRequest, found: Option<[f64; 3]>, simulated: impl Iterator<Item = &'a Assessed>) -> ([f64; 3], String) {
     let simulated = current_scatter(simulated);
-    let (found, found_note) = match found_scatter(req) {
+    let (found, found_note) = match found {
         Some(s) if req.scatter.is_some() => (s, "the steady identification's estimate from the existing segments"),
         Some(s) => (s, "the estimate from the existing segments' residuals"),
         None => ([0.0; 3], "too few existing segments to estimate it from"),
@@ -333,7 +333,8 @@ pub fn plan(req: &PlanRequest) -> Result<Plan> {
 
     // The noise a new steady glide carries beyond its segment's standard errors: the larger of
     // what the existing segments show and what the simulated currents give.
-    let (scatter, noise_note) = glide_scatter(req, usable.iter().map(|&i| &assessed[i]));
+    let found = found_scatter(req);
+    let (scatter, noise_note) = glide_scatter(req, found, usable.iter().map(|&i| &assessed[i]));
     let noise = match req.method {
         PlanMethod::Steady => format!(
             "each new steady glide: the standard errors of its segment in {} simulated trials ({CHECK_DRAWS} more for each chosen setting; currents {:.1} mm/s, tracker noise {:.1} mm and {:.2} deg at {} frames/s; a setting is usable when most settle, and counts with the fraction that does) widened by a scatter of {:.2} mm/s in speed, {:.3} deg in glide angle and {:.3} deg in pitch, {noise_note}",
@@ -442,10 +443,10 @@ pub fn plan(req: &PlanRequest) -> Result<Plan> {
     // favoured for kind draws are not predicted by those draws.
     let (se_before, after, random, like_plan) = match req.method {
         PlanMethod::Steady => {
-            let existing = existing_trials(req, g, &scales, found_scatter(req)).ok_or_else(|| no_glide(req, "existing"))?;
+            let existing = existing_trials(req, g, &scales, found).ok_or_else(|| no_glide(req, "existing"))?;
             let settings: Vec<Controls> = chosen.iter().map(|&c| assessed[pool[c]].controls).collect();
-            let after = expected_errors(req, &settings, &scatter, &scales, PREDICT_DRAWS, PREDICT_SEED)?;
-            let before = expected_errors(req, &[], &scatter, &scales, PREDICT_DRAWS, PREDICT_SEED).ok().map(|r| r.median);
+            let after = expected_errors(req, &settings, &scatter, found, &scales, PREDICT_DRAWS, PREDICT_SEED)?;
+            let before = expected_errors(req, &[], &scatter, found, &scales, PREDICT_DRAWS, PREDICT_SEED).ok().map(|r| r.median);
             // Random plans at the coefficients planned with, from each usable candidate's
             // screening draws (simulating them as the plan is would take 20 times as long).
             let draws: Vec<Vec<TrialInfo>> =
@@ -565,7 +566,7 @@ pub fn evaluate(req: &PlanRequest, settings: &[Controls], scatter: &[f64; 3]) ->
         return Err(Error::input("evaluating a given plan is done for the steady method only"));
     }
     let scales = coefficient_scales(&req.fit, &req.glider.wing.to_array());
-    expected_errors(req, settings, scatter, &scales, PREDICT_DRAWS, PREDICT_SEED)
+    expected_errors(req, settings, scatter, found_scatter(req), &scales, PREDICT_DRAWS, PREDICT_SEED)
 }
 
 fn no_glide(req: &PlanRequest, what: &str) -> Error {
@@ -591,13 +592,13 @@ fn random_plans(pool: usize, trials: usize) -> Vec<Vec<usize>> {
 /// drawn from their uncertainty, the request's `spread`), and at each the existing trials'
 /// information and one simulated trial per entry of `settings` (seeded by the setting, the draw
 /// and `mix`), the information of both at those coefficients: what the campaign would give if
-/// they were the truth. The reported errors are then simulated over these outcomes.
-fn expected_errors(req: &PlanRequest, settings: &[Controls], scatter: &[f64; 3], scales: &[f64], draws: usize, mix: u64) -> Result<Reported> {
+/// they were the truth; `found` the scatter the existing segments show ([`found_scatter`]). The
+/// reported errors are then simulated over these outcomes.
+fn expected_errors(req: &PlanRequest, settings: &[Controls], scatter: &[f64; 3], found: Option<[f64; 3]>, scales: &[f64], draws: usize, mix: u64) -> Result<Reported> {
     let g = &req.glider;
     let mut rng = ChaCha8Rng::seed_from_u64(mix);
     let gliders: Vec<Glider> = (0..draws.max(1)).map(|d| if d == 0 { *g } else { req.simulation.drawn(g, &mut rng) }).collect();
     let one = Simulation { draws: 1, spread: [[0.0; 6]; 6], ..req.simulation };
-    let found = found_scatter(req);
     let simulated: Vec<(Outcome, Vec<Assessed>)> = gliders
         .par_iter()
         .enumerate()
