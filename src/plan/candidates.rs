@@ -3,11 +3,14 @@
 //! and the log would, hides what the camera's [`View`] does not see and applies the segment stage,
 //! the same steadiness test `batch` applies. The result is an [`Assessed`] candidate: its
 //! [`Feasibility`] and the steady glides (with standard errors) or trajectory samples it yields.
+//! Its first step, the trial without currents or noise, is a [`StillTrial`]: it does not depend on
+//! the seed, so the plan's prediction simulates it once per glider and setting, however many
+//! repeats of the setting it draws.
 
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 
-use crate::artifact::{Alignment, Feasibility, Quality, SegmentRow, TrackRow};
+use crate::artifact::{Alignment, Feasibility, Quality, SegmentResult, SegmentRow, TrackRow};
 use crate::camera::PlaneCamera;
 use crate::error::{Error, Result};
 use crate::identify::{measurements_from_segments, segment_id, Measurement, PitchSource};
@@ -103,6 +106,11 @@ pub struct Assessed {
 }
 
 impl Assessed {
+    /// A candidate ruled out (or not yet assessed) for `why`, nothing simulated kept.
+    fn ruled_out(controls: Controls, why: Feasibility) -> Assessed {
+        Assessed { controls, feasibility: why, glides: vec![], steady_depth: None, seen_times: vec![], still_water: vec![] }
+    }
+
     /// The fraction of the draws that settled in view.
     pub fn settle_fraction(&self) -> f64 {
         if self.glides.is_empty() {
@@ -179,87 +187,150 @@ pub fn spread_of(id: &Identification) -> [[f64; 6]; 6] {
 /// Simulates `sim.draws` trials at `c` in `tank` (currents and noise seeded by `seed`, so that
 /// a plan is the same every time), and one without either, and applies the segment stage to what
 /// the camera in `view` would record. The candidate is usable when the trial without them
-/// settles in view and most draws do too.
+/// settles in view and most draws do too. ([`StillTrial::assess`] where several seeds are
+/// assessed at one setting and glider.)
 pub fn assess(g: &Glider, wing: &str, c: Controls, tank: &TankSpec, view: Option<&View>, sim: &Simulation, seed: u64) -> Assessed {
-    let mut out = Assessed { controls: c, feasibility: Feasibility::NoGlide, glides: vec![], steady_depth: None, seen_times: vec![], still_water: vec![] };
-    let Some(steady) = solve_steady(g, c).preferred().copied() else {
-        return out;
-    };
-    if steady.alpha_rad.abs() > sim.max_alpha_rad {
-        out.feasibility = Feasibility::BeyondAlpha;
-        return out;
-    }
-    // A descent that meets the far wall before it turns is not a trial a lab runs (nor one `synth` makes).
-    if !tank.turns_inside(&steady) {
-        out.feasibility = Feasibility::LeavesTank;
-        return out;
-    }
-    let same = Alignment { offset_s: 0.0, drift_ppm: 0.0, depth_bias_m: 0.0, rms_m: sim.noise.log_depth_sigma_m, samples: 0 };
-    let opts = SegmentOptions { tank: Some((tank.length_m, tank.depth_m)), ..Default::default() };
-    let mut first_failure = None;
-    let quiet = RecordNoise { fps: sim.noise.fps, log_rate_hz: sim.noise.log_rate_hz, ..RecordNoise::none(sim.noise.fps) };
-    let mut still = None;
-    for draw in 0..=sim.draws.max(1) {
-        // Draw 0 is the ideal trial; the others carry currents and noise.
-        let ideal = draw == 0;
-        let mut rng = ChaCha8Rng::seed_from_u64(seed.wrapping_add(draw as u64));
-        let gd = sim.glider(g, draw, &mut rng);
-        // Drawn coefficients may have no glide here, or one that meets the far wall.
-        if gd != *g && solve_steady(&gd, c).preferred().is_none_or(|s| !tank.turns_inside(s)) {
-            out.glides.push(Vec::new());
-            continue;
+    StillTrial::new(g, wing, c, tank, view, sim).assess(seed)
+}
+
+/// A candidate's trial without currents or noise, the first step of [`assess`]: it depends on
+/// the glider and the setting, not on the seed, so one serves every set of seeded draws there.
+pub struct StillTrial<'a> {
+    g: &'a Glider,
+    wing: &'a str,
+    c: Controls,
+    tank: &'a TankSpec,
+    view: Option<&'a View>,
+    sim: &'a Simulation,
+    /// The run and the times of its samples in view; or the candidate as assessed already, where
+    /// the steady solution or the still trial rules the setting out.
+    outcome: std::result::Result<(TrialRun, Vec<f64>), Assessed>,
+}
+
+/// What the camera and the segment stage make of one simulated trial.
+struct Observed {
+    /// The whole track, kept where the view hides part of it, to tell why a glide gave nothing.
+    full: Option<Vec<TrackRow>>,
+    log: OnboardLog,
+    seen: SegmentResult,
+    segment_rows: Vec<SegmentRow>,
+    glides: Vec<Measurement>,
+}
+
+impl<'a> StillTrial<'a> {
+    pub fn new(g: &'a Glider, wing: &'a str, c: Controls, tank: &'a TankSpec, view: Option<&'a View>, sim: &'a Simulation) -> Self {
+        let mut trial = StillTrial { g, wing, c, tank, view, sim, outcome: Err(Assessed::ruled_out(c, Feasibility::NoGlide)) };
+        let Some(steady) = solve_steady(g, c).preferred().copied() else {
+            return trial;
+        };
+        let ruled_out = |f| Err(Assessed::ruled_out(c, f));
+        if steady.alpha_rad.abs() > sim.max_alpha_rad {
+            trial.outcome = ruled_out(Feasibility::BeyondAlpha);
+            return trial;
         }
-        let run = simulate_trial(&gd, c, tank, if ideal { 0.0 } else { sim.flow_sigma_m_s }, &mut rng);
-        let (mut rows, log) = sampled(c, &run, if ideal { &quiet } else { &sim.noise }, &mut rng);
-        // The whole track, kept where the view hides part of it, to tell why a glide gave nothing.
-        let full = view.map(|_| rows.clone());
-        if let Some(v) = view {
+        // A descent that meets the far wall before it turns is not a trial a lab runs (nor one `synth` makes).
+        if !tank.turns_inside(&steady) {
+            trial.outcome = ruled_out(Feasibility::LeavesTank);
+            return trial;
+        }
+        // Without currents or noise the seed draws nothing that matters.
+        let mut rng = ChaCha8Rng::seed_from_u64(0);
+        let run = simulate_trial(g, c, tank, 0.0, &mut rng);
+        let quiet = RecordNoise { fps: sim.noise.fps, log_rate_hz: sim.noise.log_rate_hz, ..RecordNoise::none(sim.noise.fps) };
+        let (rows, seen) = trial.observe(&run, &quiet, &mut rng);
+        let seen_times = rows.iter().filter(|r| r.quality == Quality::Ok && run.phase_at(r.t_s) != Phase::Held).map(|r| r.t_s).collect();
+        // A trial that meets the floor or a wall on the way down, or does not settle even
+        // without currents or noise, is not run again.
+        trial.outcome = if left_tank_descending(&run) {
+            Err(Assessed { seen_times, ..Assessed::ruled_out(c, Feasibility::LeavesTank) })
+        } else if seen.glides.is_empty() {
+            Err(Assessed { seen_times, ..Assessed::ruled_out(c, why_not(trial.settles_unseen(&seen), &run)) })
+        } else {
+            Ok((run, seen_times))
+        };
+        trial
+    }
+
+    pub fn controls(&self) -> Controls {
+        self.c
+    }
+
+    /// The candidate with `sim.draws` draws of currents and noise seeded by `seed`.
+    pub fn assess(&self, seed: u64) -> Assessed {
+        let (still, seen_times) = match &self.outcome {
+            Ok(o) => o,
+            Err(verdict) => return verdict.clone(),
+        };
+        let (g, c, tank, sim) = (self.g, self.c, self.tank, self.sim);
+        let mut out = Assessed { seen_times: seen_times.clone(), ..Assessed::ruled_out(c, Feasibility::NoGlide) };
+        let mut first_failure = None;
+        // Draw 0 is the still trial; the others carry currents and noise.
+        for draw in 1..=sim.draws.max(1) {
+            let mut rng = ChaCha8Rng::seed_from_u64(seed.wrapping_add(draw as u64));
+            let gd = sim.glider(g, draw, &mut rng);
+            // Drawn coefficients may have no glide here, or one that meets the far wall.
+            if gd != *g && solve_steady(&gd, c).preferred().is_none_or(|s| !tank.turns_inside(s)) {
+                out.glides.push(Vec::new());
+                continue;
+            }
+            let run = simulate_trial(&gd, c, tank, sim.flow_sigma_m_s, &mut rng);
+            let (_, seen) = self.observe(&run, &sim.noise, &mut rng);
+            if draw == 1 {
+                // The first draw has the coefficients of the still trial.
+                out.still_water = seen
+                    .glides
+                    .iter()
+                    .filter_map(|m| {
+                        let r = seen.segment_rows.iter().find(|r| segment_id(r) == m.id)?;
+                        Some(over_window(still, m, r.t_from_s?, r.t_to_s?))
+                    })
+                    .collect();
+            }
+            if out.steady_depth.is_none() {
+                out.steady_depth = seen.seen.descent.steady.as_ref().map(|s| (s.depth_from_m, s.depth_to_m));
+            }
+            if seen.glides.is_empty() && first_failure.is_none() {
+                first_failure = Some(why_not(self.settles_unseen(&seen), &run));
+            }
+            out.glides.push(seen.glides);
+        }
+        out.feasibility = if out.settle_fraction() > 0.5 { Feasibility::Usable } else { first_failure.unwrap_or(Feasibility::RunsOutOfDepth) };
+        out
+    }
+
+    /// Trial `run` sampled with `noise` as the tracker and the log would record it, the samples
+    /// the view hides marked so, and the segment stage applied: the rows and what it found.
+    fn observe(&self, run: &TrialRun, noise: &RecordNoise, rng: &mut ChaCha8Rng) -> (Vec<TrackRow>, Observed) {
+        let (mut rows, log) = sampled(self.c, run, noise, rng);
+        let full = self.view.map(|_| rows.clone());
+        if let Some(v) = self.view {
             for r in rows.iter_mut().filter(|r| !v.contains(r.x_m.unwrap_or(f64::NAN), r.z_m.unwrap_or(f64::NAN))) {
                 *r = TrackRow { frame: r.frame, t_s: r.t_s, quality: Quality::OutOfView, ..Default::default() };
             }
         }
-        if ideal {
-            out.seen_times = rows.iter().filter(|r| r.quality == Quality::Ok && run.phase_at(r.t_s) != Phase::Held).map(|r| r.t_s).collect();
-        }
-        let seen = segment(&rows, Some((&log, &same)), &opts);
-        let segment_rows: Vec<SegmentRow> = [&seen.descent, &seen.ascent].iter().map(|p| SegmentRow::new("candidate", wing, c.m0_kg, c.rp1_m, 1, p, Some(&same))).collect();
-        let glides = measurements_from_segments(std::path::Path::new("candidate"), &segment_rows, wing, PitchSource::Any).unwrap_or_default();
-        if ideal {
-            // A trial that meets the floor or a wall on the way down, or does not settle even
-            // without currents or noise, is not run again.
-            if left_tank_descending(&run) {
-                out.feasibility = Feasibility::LeavesTank;
-                return out;
-            }
-            if glides.is_empty() {
-                out.feasibility = why_not(settles_unseen(full.as_deref(), &log, &same, &opts), &run);
-                return out;
-            }
-            still = Some(run);
-            continue;
-        }
-        if draw == 1 {
-            // The first draw has the coefficients of the ideal trial (draw 0).
-            if let Some(ideal) = &still {
-                out.still_water = glides
-                    .iter()
-                    .filter_map(|m| {
-                        let r = segment_rows.iter().find(|r| segment_id(r) == m.id)?;
-                        Some(over_window(ideal, m, r.t_from_s?, r.t_to_s?))
-                    })
-                    .collect();
-            }
-        }
-        if out.steady_depth.is_none() {
-            out.steady_depth = seen.descent.steady.as_ref().map(|s| (s.depth_from_m, s.depth_to_m));
-        }
-        if glides.is_empty() && first_failure.is_none() {
-            first_failure = Some(why_not(settles_unseen(full.as_deref(), &log, &same, &opts), &run));
-        }
-        out.glides.push(glides);
+        let same = self.alignment();
+        let seen = segment(&rows, Some((&log, &same)), &self.segment_options());
+        let segment_rows: Vec<SegmentRow> = [&seen.descent, &seen.ascent].iter().map(|p| SegmentRow::new("candidate", self.wing, self.c.m0_kg, self.c.rp1_m, 1, p, Some(&same))).collect();
+        let glides = measurements_from_segments(std::path::Path::new("candidate"), &segment_rows, self.wing, PitchSource::Any).unwrap_or_default();
+        (rows, Observed { full, log, seen, segment_rows, glides })
     }
-    out.feasibility = if out.settle_fraction() > 0.5 { Feasibility::Usable } else { first_failure.unwrap_or(Feasibility::RunsOutOfDepth) };
-    out
+
+    /// Whether the whole track of `o`, the camera's view aside, settles (false: no view hid any of it).
+    fn settles_unseen(&self, o: &Observed) -> bool {
+        o.full.as_deref().is_some_and(|rows| {
+            let free = segment(rows, Some((&o.log, &self.alignment())), &self.segment_options());
+            free.descent.steady.is_some() || free.ascent.steady.is_some()
+        })
+    }
+
+    /// The log as aligned with the video: the same clock, its depth noise the log's.
+    fn alignment(&self) -> Alignment {
+        Alignment { offset_s: 0.0, drift_ppm: 0.0, depth_bias_m: 0.0, rms_m: self.sim.noise.log_depth_sigma_m, samples: 0 }
+    }
+
+    fn segment_options(&self) -> SegmentOptions {
+        SegmentOptions { tank: Some((self.tank.length_m, self.tank.depth_m)), ..Default::default() }
+    }
 }
 
 /// Measurement `m` as trial `run` flies it over the window [from, to] (s): its mean speed,
@@ -275,14 +346,6 @@ fn over_window(run: &TrialRun, m: &Measurement, from: f64, to: f64) -> Measureme
         pitch: m.pitch.map(|(_, se)| (mean(&|s| s.theta).to_degrees(), se)),
         ..m.clone()
     }
-}
-
-/// Whether the whole track `full`, the camera's view aside, settles (None: no view hid any of it).
-fn settles_unseen(full: Option<&[TrackRow]>, log: &OnboardLog, same: &Alignment, opts: &SegmentOptions) -> bool {
-    full.is_some_and(|rows| {
-        let free = segment(rows, Some((log, same)), opts);
-        free.descent.steady.is_some() || free.ascent.steady.is_some()
-    })
 }
 
 /// Why a trial gave no steady glide: it settled where the camera does not see it, met the floor

@@ -68,7 +68,7 @@ use crate::identify::{residual_scatter, Measurement};
 use crate::model::{solve_steady, Controls, Glider, COEFFICIENT_NAMES};
 use crate::synth::records::RecordNoise;
 use crate::synth::spec::{Campaign as SynthCampaign, CampaignSpec, TankSpec, TrialSpec};
-use candidates::{assess, trajectory_feasibility, Assessed, Simulation};
+use candidates::{assess, trajectory_feasibility, Assessed, Simulation, StillTrial};
 use information::{steady_information, trajectory_information};
 use reported::{expected_reported, Outcome, Reported, TrialInfo};
 use optimal::{coefficient_scales, exchange, scale_information, Design};
@@ -605,11 +605,16 @@ fn expected_errors(req: &PlanRequest, settings: &[Controls], scatter: &[f64; 3],
         .filter_map(|(d, gd)| {
             // Drawn coefficients with no glide at an existing setting are not what the data allow.
             let existing = existing_trials(req, gd, scales, found)?;
-            let assessed: Vec<Assessed> = settings
-                .iter()
-                .enumerate()
-                .map(|(i, &c)| assess(gd, &req.wing, c, &req.tank, req.view.as_ref(), &one, setting_seed(c, mix.wrapping_add((d * MAX_TRIALS + i) as u64))))
-                .collect();
+            // A repeated setting's still trial is the same for every repeat: simulated once.
+            let mut still: Vec<StillTrial> = Vec::new();
+            let mut assessed: Vec<Assessed> = Vec::with_capacity(settings.len());
+            for (i, &c) in settings.iter().enumerate() {
+                let j = still.iter().position(|t| t.controls() == c).unwrap_or_else(|| {
+                    still.push(StillTrial::new(gd, &req.wing, c, &req.tank, req.view.as_ref(), &one));
+                    still.len() - 1
+                });
+                assessed.push(still[j].assess(setting_seed(c, mix.wrapping_add((d * MAX_TRIALS + i) as u64))));
+            }
             let planned = assessed.iter().map(|a| a.glides.first().and_then(|gl| TrialInfo::from_glides(gd, &req.fit, gl, scales)).unwrap_or_default()).collect();
             Some((Outcome { existing, planned }, assessed))
         })
