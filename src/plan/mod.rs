@@ -445,8 +445,8 @@ pub fn plan(req: &PlanRequest) -> Result<Plan> {
         PlanMethod::Steady => {
             let existing = existing_trials(req, g, &scales, found).ok_or_else(|| no_glide(req, "existing"))?;
             let settings: Vec<Controls> = chosen.iter().map(|&c| assessed[pool[c]].controls).collect();
-            let after = expected_errors(req, &settings, &scatter, found, &scales, PREDICT_DRAWS, PREDICT_SEED)?;
-            let before = expected_errors(req, &[], &scatter, found, &scales, PREDICT_DRAWS, PREDICT_SEED).ok().map(|r| r.median);
+            let after = expected_errors(req, &settings, &scatter, found, &scales)?;
+            let before = expected_errors(req, &[], &scatter, found, &scales).ok().map(|r| r.median);
             // Random plans at the coefficients planned with, from each usable candidate's
             // screening draws (simulating them as the plan is would take 20 times as long).
             let draws: Vec<Vec<TrialInfo>> =
@@ -566,7 +566,7 @@ pub fn evaluate(req: &PlanRequest, settings: &[Controls], scatter: &[f64; 3]) ->
         return Err(Error::input("evaluating a given plan is done for the steady method only"));
     }
     let scales = coefficient_scales(&req.fit, &req.glider.wing.to_array());
-    expected_errors(req, settings, scatter, found_scatter(req), &scales, PREDICT_DRAWS, PREDICT_SEED)
+    expected_errors(req, settings, scatter, found_scatter(req), &scales)
 }
 
 fn no_glide(req: &PlanRequest, what: &str) -> Error {
@@ -588,14 +588,15 @@ fn random_plans(pool: usize, trials: usize) -> Vec<Vec<usize>> {
         .collect()
 }
 
-/// [`evaluate`]'s work: `draws` sets of coefficients (the first those planned with, the others
-/// drawn from their uncertainty, the request's `spread`), and at each the existing trials'
+/// [`evaluate`]'s work: [`PREDICT_DRAWS`] sets of coefficients (the first those planned with, the
+/// others drawn from their uncertainty, the request's `spread`), and at each the existing trials'
 /// information and one simulated trial per entry of `settings` (seeded by the setting, the draw
-/// and `mix`), the information of both at those coefficients: what the campaign would give if
+/// and [`PREDICT_SEED`]), the information of both at those coefficients: what the campaign would give if
 /// they were the truth; `found` the scatter the existing segments show ([`found_scatter`]). The
 /// reported errors are then simulated over these outcomes.
-fn expected_errors(req: &PlanRequest, settings: &[Controls], scatter: &[f64; 3], found: Option<[f64; 3]>, scales: &[f64], draws: usize, mix: u64) -> Result<Reported> {
+fn expected_errors(req: &PlanRequest, settings: &[Controls], scatter: &[f64; 3], found: Option<[f64; 3]>, scales: &[f64]) -> Result<Reported> {
     let g = &req.glider;
+    let (draws, mix) = (PREDICT_DRAWS, PREDICT_SEED);
     let mut rng = ChaCha8Rng::seed_from_u64(mix);
     let gliders: Vec<Glider> = (0..draws.max(1)).map(|d| if d == 0 { *g } else { req.simulation.drawn(g, &mut rng) }).collect();
     let one = Simulation { draws: 1, spread: [[0.0; 6]; 6], ..req.simulation };
