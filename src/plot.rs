@@ -177,6 +177,9 @@ pub struct Panel {
     pub series: Vec<Series>,
     /// Draw the y axis downwards (depth).
     pub y_down: bool,
+    /// Keep a band along the top free for the legend, for data that fill every corner (a grid
+    /// of candidate settings).
+    pub legend_above: bool,
 }
 
 fn range(vals: impl Iterator<Item = f64>) -> (f64, f64) {
@@ -221,7 +224,20 @@ where
     let cells = area.split_evenly((rows, cols));
     for (p, cell) in panels.iter().zip(cells.iter()) {
         let (x0, x1) = range(p.series.iter().flat_map(|s| s.points.iter().map(|q| q.0)));
-        let (y0, y1) = range(p.series.iter().flat_map(|s| s.points.iter().flat_map(|q| [q.1 - q.2, q.1 + q.2])));
+        let (y0, mut y1) = range(p.series.iter().flat_map(|s| s.points.iter().flat_map(|q| [q.1 - q.2, q.1 + q.2])));
+        let (mut y0, labelled) = (y0, p.series.iter().filter(|s| !s.label.is_empty()).count());
+        if p.legend_above {
+            // The legend's height (a row of 13 px text per series, and its border) out of the
+            // chart's (the cell less its caption, margins and axis labels), added above the data.
+            let legend_px = 17.0 * labelled as f64 + 14.0;
+            let chart_px = (f64::from(cell.dim_in_pixel().1) - 100.0).max(2.0 * legend_px);
+            let band = (y1 - y0) * legend_px / (chart_px - legend_px);
+            if p.y_down {
+                y0 -= band;
+            } else {
+                y1 += band;
+            }
+        }
         let yr = if p.y_down { y1..y0 } else { y0..y1 };
         let mut chart = ChartBuilder::on(cell)
             .caption(&p.title, ("sans-serif", 19))
@@ -299,16 +315,20 @@ where
                     })
                     .count()
             };
-            let pos = [
-                (corner(true, true), SeriesLabelPosition::UpperRight),
-                (corner(false, true), SeriesLabelPosition::UpperLeft),
-                (corner(true, false), SeriesLabelPosition::LowerRight),
-                (corner(false, false), SeriesLabelPosition::LowerLeft),
-            ]
-            .into_iter()
-            .min_by_key(|c| c.0)
-            .map(|c| c.1)
-            .unwrap_or(SeriesLabelPosition::UpperRight);
+            let pos = if p.legend_above {
+                SeriesLabelPosition::UpperRight
+            } else {
+                [
+                    (corner(true, true), SeriesLabelPosition::UpperRight),
+                    (corner(false, true), SeriesLabelPosition::UpperLeft),
+                    (corner(true, false), SeriesLabelPosition::LowerRight),
+                    (corner(false, false), SeriesLabelPosition::LowerLeft),
+                ]
+                .into_iter()
+                .min_by_key(|c| c.0)
+                .map(|c| c.1)
+                .unwrap_or(SeriesLabelPosition::UpperRight)
+            };
             chart
                 .configure_series_labels()
                 .label_font(("sans-serif", 13))

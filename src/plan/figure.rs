@@ -37,7 +37,7 @@ pub fn plan_figure(plan: &Plan, stem: &Path) -> Result<()> {
         });
     }
     series.push(Series {
-        label: format!("planned ({} trials)", plan.trials.len()),
+        label: format!("planned ({} trials at {} settings)", plan.trials.len(), plan.settings().len()),
         colour: palette(3),
         style: Style::Rings,
         points: plan.trials.iter().map(|t| (t.rp1_m * 1e3, t.m0_kg * 1e3, 0.0)).collect(),
@@ -57,6 +57,7 @@ pub fn plan_figure(plan: &Plan, stem: &Path) -> Result<()> {
         y_label: "net buoyancy m0 (g)".into(),
         series,
         y_down: false,
+        legend_above: true,
     };
     panels(stem, "", &[panel], 1, (1000, 640))
 }

@@ -136,6 +136,7 @@ pub fn write_figures(d: &ReportData) -> Result<Figures> {
                 y_label: if angle { "glide angle θg (deg)".into() } else { "speed V (m/s)".into() },
                 series,
                 y_down: false,
+                legend_above: false,
             });
         }
         let name = format!("figures/model_{w}");
