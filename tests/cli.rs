@@ -145,6 +145,7 @@ fn plan_writes_its_files_and_names_bad_input() {
     assert_eq!(v["criterion"], "a");
     for c in v["coefficients"].as_array().unwrap() {
         assert!(c["se_before"].is_null(), "no existing trials: nothing is determined before");
+        assert!(c["se_identified"].is_null(), "planned at the glider file's coefficients: nothing identified");
         assert!(c["se_after"].as_f64().unwrap() > 0.0);
     }
     let rows = std::fs::read_to_string(&csv).unwrap();

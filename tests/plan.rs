@@ -67,6 +67,7 @@ fn request(kind: &Kind, at: &Identification, rows: &[SegmentRow], trials: usize)
         simulation: Simulation { spread: spread_of(at), ..default_simulation(30.0, FLOW) },
         scatter: at.extra_scatter,
         crb_ratio: None,
+        se_identified: vec![],
     };
     on_grid(req, 30)
 }
@@ -371,6 +372,7 @@ fn tiny_request(tank: TankSpec, m0s: Vec<f64>, rp1s: Vec<f64>) -> PlanRequest {
         simulation: default_simulation(30.0, FLOW),
         scatter: None,
         crb_ratio: None,
+        se_identified: vec![],
     }
 }
 

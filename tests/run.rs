@@ -57,6 +57,12 @@ fn a_whole_campaign_from_videos_to_coefficients_and_report() {
         }
     }
     assert!(determined >= 4, "the drag polar and the lift and moment slopes are determined ({determined})");
+    // Its plan for the next trials shows, beside its prediction, the errors the identification
+    // it was made at reports.
+    let plan = large.plan.as_ref().unwrap_or_else(|| panic!("no plan: {:?}", large.plan_error));
+    for (p, co) in plan.coefficients.iter().zip(&id.coefficients) {
+        assert_eq!((p.name.as_str(), p.se_identified), (co.name.as_str(), Some(co.se)));
+    }
     // The small wing set has no steady glide here: said so, not fitted.
     let small = s.wings.iter().find(|w| w.wing == "small").unwrap();
     assert!(small.identification.is_none() && small.error.as_deref().unwrap().contains("no steady glides"));

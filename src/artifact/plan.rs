@@ -81,7 +81,12 @@ pub struct SePrediction {
     pub name: String,
     /// The value the plan was computed at (identified, or the glider file's).
     pub value: f64,
-    /// From the existing trials alone; None where they cannot determine it.
+    /// The standard error the identification planned at reports (the existing trials' as they
+    /// turned out); None where the plan is made at the glider file's coefficients.
+    #[serde(default)]
+    pub se_identified: Option<f64>,
+    /// Predicted from the existing trials alone, as `se_after` is with the plan (beside
+    /// `se_identified`, a check of the prediction); None where they cannot determine it.
     pub se_before: Option<f64>,
     pub se_after: f64,
     /// Steady method: the range one campaign's reported error falls in, 80 % of simulated

@@ -106,6 +106,7 @@ impl PlanFiles {
         let mut model = format!("the glider file's ({})", self.glider.display());
         let mut crb_ratio = None;
         let mut scatter = None;
+        let mut se_identified = Vec::new();
         let mut simulation = default_simulation(spec.as_ref().map_or(30.0, |s| s.spec.camera.fps), spec.as_ref().map_or(DEFAULT_FLOW_M_S, |s| s.spec.noise.flow_sigma_m_s));
         simulation.max_alpha_rad = self.max_alpha_rad;
         if let Some(path) = &chosen {
@@ -118,6 +119,7 @@ impl PlanFiles {
             glider.wing = id.wing_set();
             model = format!("identified ({})", path.display());
             crb_ratio = crb_ratios(&id, &self.fit);
+            se_identified = reported_se(&id, &self.fit);
         }
         if self.method == PlanMethod::Trajectory && crb_ratio.is_none() {
             if let Some(path) = &trajectory_report {
@@ -140,6 +142,7 @@ impl PlanFiles {
             simulation,
             scatter,
             crb_ratio,
+            se_identified,
         };
         Ok((req, spec))
     }
@@ -222,7 +225,14 @@ pub fn campaign_request<'t>(
         simulation: Simulation { spread: id.map_or([[0.0; 6]; 6], spread_of), ..default_simulation(c.file.fps.unwrap_or(30.0), DEFAULT_FLOW_M_S) },
         scatter: id.and_then(|i| i.extra_scatter),
         crb_ratio: None,
+        se_identified: id.map_or(Vec::new(), |id| reported_se(id, &(0..6).collect::<Vec<_>>())),
     })
+}
+
+/// The standard errors identification `id` reports for the coefficients `fit` (None for one it
+/// held).
+fn reported_se(id: &Identification, fit: &[usize]) -> Vec<Option<f64>> {
+    fit.iter().map(|&i| id.coefficients.iter().find(|c| c.fitted && c.name == COEFFICIENT_NAMES[i]).map(|c| c.se)).collect()
 }
 
 /// A trajectory identification's standard errors over its Cramer-Rao bound for the coefficients

@@ -154,6 +154,9 @@ pub struct PlanRequest {
     pub scatter: Option<[f64; 3]>,
     /// Trajectory method: interval width over the Cramer-Rao bound per fitted coefficient.
     pub crb_ratio: Option<Vec<f64>>,
+    /// The standard errors the identification planned at reports, per fitted coefficient (None
+    /// where it did not fit one, or the plan is made at the glider file's coefficients).
+    pub se_identified: Vec<Option<f64>>,
 }
 
 /// The most trials one plan may hold.
@@ -484,6 +487,7 @@ pub fn plan(req: &PlanRequest) -> Result<Plan> {
         .map(|(j, &i)| SePrediction {
             name: COEFFICIENT_NAMES[i].into(),
             value: values[i],
+            se_identified: req.se_identified.get(j).copied().flatten(),
             se_before: se_before.as_ref().map(|s| s[j]),
             se_after: se_after[j],
             se_after_low: after.as_ref().map(|r| r.low[j]),

@@ -105,7 +105,8 @@ fn next_trials(p: &Plan, fig: Option<&str>) -> Markup {
             (p.trials.len()) " more trials chosen " (p.criterion.to_uppercase()) "-optimal for the " (p.method) " method at the coefficients "
             (p.model) ", among " (usable) " of " (p.candidates.len()) " candidate settings that settle in view in this tank ("
             (p.tank_length_m) " m by " (p.tank_depth_m) " m, turn at " (format!("{:.2}", p.programmed_depth_m)) " m), given the "
-            (p.existing) " steady glides run so far. Noise: " (p.noise) ". The plan file: plan/" (p.wing) ".json (its trials plan/" (p.wing) ".csv)."
+            (p.existing) " steady glides run so far. Noise: " (p.noise) ". The standard errors predicted, now and after the plan, are the median of what the steady method reports over simulated campaigns; "
+            "beside those identified, the predicted ones for the trials run so far show how far to trust the prediction. The plan file: plan/" (p.wing) ".json (its trials plan/" (p.wing) ".csv)."
         } (NL)
         table {
             tr { th { "m0 (g)" } th { "r_p1 (mm)" } th { "trials" } th { "speed (m/s)" } th { "glide angle (deg)" } th { "steady from (m)" } th { "to (m)" } } (NL)
@@ -115,9 +116,9 @@ fn next_trials(p: &Plan, fig: Option<&str>) -> Markup {
             }
         } (NL)
         table {
-            tr { th.l { "coefficient" } th { "value" } th { "se now" } th { "se after the plan" } th { "80 % of campaigns report" } th { "se after a random plan (median of 20)" } } (NL)
+            tr { th.l { "coefficient" } th { "value" } th { "se now, identified" } th { "se now, predicted" } th { "se after the plan" } th { "80 % of campaigns report" } th { "se after a random plan (median of 20)" } } (NL)
             @for c in &p.coefficients {
-                tr { td.l { (c.name) } td { (format!("{:.5}", c.value)) } td { (num(c.se_before, 6)) } td { (format!("{:.6}", c.se_after)) }
+                tr { td.l { (c.name) } td { (format!("{:.5}", c.value)) } td { (num(c.se_identified, 6)) } td { (num(c.se_before, 6)) } td { (format!("{:.6}", c.se_after)) }
                      td { (c.se_after_low.zip(c.se_after_high).map_or(String::new(), |(l, h)| format!("{l:.6} to {h:.6}"))) } td { (format!("{:.6}", c.se_random_median)) } } (NL)
             }
         } (NL)

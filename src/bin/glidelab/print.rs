@@ -149,11 +149,19 @@ pub fn plan(p: &Plan, seconds: f64) {
             t.se_over_final.map_or("undetermined".to_string(), |r| format!("{r:.3}"))
         );
     }
-    println!("  coefficient      value    se before     se after   80 % of campaigns  random plan (median of 20)");
+    let identified = p.coefficients.iter().any(|c| c.se_identified.is_some());
+    println!(
+        "  coefficient      value{}    se before     se after   80 % of campaigns  random plan (median of 20)",
+        if identified { "  se identified" } else { "" }
+    );
     for c in &p.coefficients {
         let before = c.se_before.map_or("undetermined".to_string(), |s| format!("{s:.6}"));
+        let now = if identified { format!(" {:>14}", c.se_identified.map_or("held".to_string(), |s| format!("{s:.6}"))) } else { String::new() };
         let range = c.se_after_low.zip(c.se_after_high).map_or(String::new(), |(l, h)| format!("{l:.6} to {h:.6}"));
-        println!("  {:<10} {:10.5} {:>12} {:12.6} {:>19} {:12.6}", c.name, c.value, before, c.se_after, range, c.se_random_median);
+        println!("  {:<10} {:10.5}{now} {:>12} {:12.6} {:>19} {:12.6}", c.name, c.value, before, c.se_after, range, c.se_random_median);
+    }
+    if identified {
+        println!("  (se identified: what the identification planned at reports; se before: what the prediction gives for the same trials)");
     }
     if p.coefficients.iter().any(|c| c.se_after_low.is_some()) {
         println!("  (se after: the median of what the steady method reports over simulated campaigns; one campaign's reported error falls in the range 80 % of the time)");
