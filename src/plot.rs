@@ -274,7 +274,10 @@ where
                         .draw_series(segs.into_iter().map(|seg| PathElement::new(seg, c.stroke_width(2))))
                         .map_err(e)?
                         .label(s.label.as_str())
-                        .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 8, y), (x + 14, y), (x + 22, y)], c.stroke_width(1)));
+                        .legend(move |(x, y)| {
+                            // Two dashes with a gap, as the curve is drawn.
+                            EmptyElement::at((x, y)) + PathElement::new(vec![(0, 0), (8, 0)], c.stroke_width(2)) + PathElement::new(vec![(14, 0), (22, 0)], c.stroke_width(2))
+                        });
                 }
                 Style::Markers => {
                     chart
