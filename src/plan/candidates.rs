@@ -212,7 +212,8 @@ struct Observed {
     /// The whole track, kept where the view hides part of it, to tell why a glide gave nothing.
     full: Option<Vec<TrackRow>>,
     log: OnboardLog,
-    seen: SegmentResult,
+    /// The segment stage's result on what the camera saw.
+    segmented: SegmentResult,
     segment_rows: Vec<SegmentRow>,
     glides: Vec<Measurement>,
 }
@@ -237,14 +238,14 @@ impl<'a> StillTrial<'a> {
         let mut rng = ChaCha8Rng::seed_from_u64(0);
         let run = simulate_trial(g, c, tank, 0.0, &mut rng);
         let quiet = RecordNoise { fps: sim.noise.fps, log_rate_hz: sim.noise.log_rate_hz, ..RecordNoise::none(sim.noise.fps) };
-        let (rows, seen) = trial.observe(&run, &quiet, &mut rng);
+        let (rows, obs) = trial.observe(&run, &quiet, &mut rng);
         let seen_times = rows.iter().filter(|r| r.quality == Quality::Ok && run.phase_at(r.t_s) != Phase::Held).map(|r| r.t_s).collect();
         // A trial that meets the floor or a wall on the way down, or does not settle even
         // without currents or noise, is not run again.
         trial.outcome = if left_tank_descending(&run) {
             Err(Assessed { seen_times, ..Assessed::ruled_out(c, Feasibility::LeavesTank) })
-        } else if seen.glides.is_empty() {
-            Err(Assessed { seen_times, ..Assessed::ruled_out(c, why_not(trial.settles_unseen(&seen), &run)) })
+        } else if obs.glides.is_empty() {
+            Err(Assessed { seen_times, ..Assessed::ruled_out(c, why_not(trial.settles_unseen(&obs), &run)) })
         } else {
             Ok((run, seen_times))
         };
@@ -274,25 +275,25 @@ impl<'a> StillTrial<'a> {
                 continue;
             }
             let run = simulate_trial(&gd, c, tank, sim.flow_sigma_m_s, &mut rng);
-            let (_, seen) = self.observe(&run, &sim.noise, &mut rng);
+            let (_, obs) = self.observe(&run, &sim.noise, &mut rng);
             if draw == 1 {
                 // The first draw has the coefficients of the still trial.
-                out.still_water = seen
+                out.still_water = obs
                     .glides
                     .iter()
                     .filter_map(|m| {
-                        let r = seen.segment_rows.iter().find(|r| segment_id(r) == m.id)?;
+                        let r = obs.segment_rows.iter().find(|r| segment_id(r) == m.id)?;
                         Some(over_window(still, m, r.t_from_s?, r.t_to_s?))
                     })
                     .collect();
             }
             if out.steady_depth.is_none() {
-                out.steady_depth = seen.seen.descent.steady.as_ref().map(|s| (s.depth_from_m, s.depth_to_m));
+                out.steady_depth = obs.segmented.descent.steady.as_ref().map(|s| (s.depth_from_m, s.depth_to_m));
             }
-            if seen.glides.is_empty() && first_failure.is_none() {
-                first_failure = Some(why_not(self.settles_unseen(&seen), &run));
+            if obs.glides.is_empty() && first_failure.is_none() {
+                first_failure = Some(why_not(self.settles_unseen(&obs), &run));
             }
-            out.glides.push(seen.glides);
+            out.glides.push(obs.glides);
         }
         out.feasibility = if out.settle_fraction() > 0.5 { Feasibility::Usable } else { first_failure.unwrap_or(Feasibility::RunsOutOfDepth) };
         out
@@ -312,7 +313,7 @@ impl<'a> StillTrial<'a> {
         let seen = segment(&rows, Some((&log, &same)), &self.segment_options());
         let segment_rows: Vec<SegmentRow> = [&seen.descent, &seen.ascent].iter().map(|p| SegmentRow::new("candidate", self.wing, self.c.m0_kg, self.c.rp1_m, 1, p, Some(&same))).collect();
         let glides = measurements_from_segments(std::path::Path::new("candidate"), &segment_rows, self.wing, PitchSource::Any).unwrap_or_default();
-        (rows, Observed { full, log, seen, segment_rows, glides })
+        (rows, Observed { full, log, segmented: seen, segment_rows, glides })
     }
 
     /// Whether the whole track of `o`, the camera's view aside, settles (false: no view hid any of it).
