@@ -37,7 +37,7 @@
 //!    most of it the jackknife's, which rests on the few trials that carry a slope).
 //! 5. **Report**: the settings in the order to run them, the standard error of every coefficient
 //!    before and after (and after a random plan of the same size, the median of 20), the predicted
-//!    correlations, and in words what the plan fixes.
+//!    correlations, and in words what the plan fixes ([`words`]; the files by [`output`]).
 //!
 //! Principal types: [`PlanFiles`] (the command line's inputs) make a [`PlanRequest`] (with [`View`], [`Existing`], [`Criterion`],
 //! [`PlanMethod`]); the artifact [`Plan`] out, by [`plan`]; [`write_plan`] writes it and its
@@ -49,9 +49,9 @@ pub mod figure;
 pub mod information;
 pub mod inputs;
 pub mod optimal;
+pub mod output;
 pub mod reported;
-
-use std::path::Path;
+pub mod words;
 
 use nalgebra::DMatrix;
 use rand::{Rng, SeedableRng};
@@ -61,17 +61,19 @@ use rayon::prelude::*;
 pub use candidates::View;
 pub use inputs::PlanFiles;
 pub use optimal::Criterion;
+pub use output::{spec_with_plan, write_plan, write_spec_with_plan};
 
 use crate::artifact::{CandidateRow, Feasibility, Plan, PlannedTrial, SePrediction};
 use crate::error::{Error, Result};
 use crate::identify::{residual_scatter, Measurement};
 use crate::model::{solve_steady, Controls, Glider, COEFFICIENT_NAMES};
 use crate::synth::records::RecordNoise;
-use crate::synth::spec::{Campaign as SynthCampaign, CampaignSpec, TankSpec, TrialSpec};
+use crate::synth::spec::TankSpec;
 use candidates::{assess, trajectory_feasibility, Assessed, Simulation, StillTrial};
 use information::{steady_information, trajectory_information};
 use reported::{expected_reported, Outcome, Reported, TrialInfo};
 use optimal::{coefficient_scales, exchange, scale_information, Design};
+use words::plain_words;
 
 /// Which identification the plan serves.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, clap::ValueEnum)]
@@ -645,90 +647,4 @@ fn expected_errors(req: &PlanRequest, settings: &[Controls], scatter: &[f64; 3],
     expected_reported(&outcomes, Some(scatter), CAMPAIGNS, mix)
         .map(|r| unscaled(r, scales))
         .ok_or_else(|| Error::input(format!("wing {}: even with the given trials the coefficients cannot all be determined", req.wing)))
-}
-
-/// Correlations beyond this make two coefficients inseparable in practice.
-const INSEPARABLE: f64 = 0.95;
-
-/// What the plan fixes, in words: coefficients the existing trials cannot determine, pairs it
-/// separates or leaves entangled, and each standard error's change.
-fn plain_words(c: &[SePrediction], fit: &[usize], before: Option<&DMatrix<f64>>, after: &DMatrix<f64>) -> Vec<String> {
-    let mut notes = Vec::new();
-    if before.is_none() {
-        notes.push("the existing trials cannot determine every coefficient on their own; after these trials they can".to_string());
-    }
-    let name = |j: usize| COEFFICIENT_NAMES[fit[j]];
-    let (mut separated, mut entangled) = (Vec::new(), Vec::new());
-    for a in 0..fit.len() {
-        for b in a + 1..fit.len() {
-            let r1 = after[(a, b)];
-            match before.map(|m| m[(a, b)]) {
-                Some(r0) if r0.abs() > INSEPARABLE && r1.abs() <= INSEPARABLE => separated.push(format!("{} and {} ({r0:+.3} before, {r1:+.3} after)", name(a), name(b))),
-                _ if r1.abs() > INSEPARABLE => entangled.push(format!("{} and {} ({r1:+.3})", name(a), name(b))),
-                _ => {}
-            }
-        }
-    }
-    if !separated.is_empty() {
-        notes.push(format!("separable after these trials (correlation at most {INSEPARABLE}): {}", separated.join(", ")));
-    }
-    if !entangled.is_empty() {
-        notes.push(format!(
-            "still strongly correlated after these trials (beyond {INSEPARABLE}): {}; the data will determine each pair's combination better than either",
-            entangled.join(", ")
-        ));
-    }
-    let changes: Vec<String> = c
-        .iter()
-        .map(|p| match p.se_before {
-            Some(b) => format!("{} {:.1}x", p.name, b / p.se_after),
-            None => format!("{} from undetermined", p.name),
-        })
-        .collect();
-    notes.push(format!("standard errors smaller by: {}", changes.join(", ")));
-    let random: Vec<String> = c.iter().map(|p| format!("{} {:.1}x", p.name, p.se_random_median / p.se_after_as_random.unwrap_or(p.se_after))).collect();
-    notes.push(format!(
-        "against a random plan of as many usable trials (median of {RANDOM_PLANS}, both at the coefficients planned with), smaller by: {}",
-        random.join(", ")
-    ));
-    notes
-}
-
-/// Writes the plan as JSON at `path` and its trials as CSV beside it (same stem), atomically.
-pub fn write_plan(plan: &Plan, path: &Path) -> Result<()> {
-    if let Some(dir) = path.parent().filter(|p| !p.as_os_str().is_empty()) {
-        crate::files::create_dir_all(dir)?;
-    }
-    crate::table::write_rows(&plan.trials, &path.with_extension("csv"))?;
-    crate::files::write_json(path, plan)
-}
-
-/// Writes the synth spec `base` with the plan's trials appended ([`spec_with_plan`]) to `path`
-/// (atomically), its glider path rewritten to be found from there.
-pub fn write_spec_with_plan(base: &SynthCampaign, plan: &Plan, path: &Path) -> Result<()> {
-    let mut spec = spec_with_plan(&base.spec, plan);
-    let here = path.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."));
-    let there = base.spec_path.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."));
-    let same = |a: &Path, b: &Path| a.canonicalize().ok().zip(b.canonicalize().ok()).is_some_and(|(a, b)| a == b);
-    if !same(here, there) {
-        spec.glider = base.glider_path.canonicalize().map_err(|e| Error::io(&base.glider_path, "cannot resolve the glider file", e))?;
-    }
-    let text = toml::to_string(&spec).map_err(|e| Error::input(format!("cannot write the spec: {e}")))?;
-    let head = format!(
-        "# {} with the {} trials `glidelab plan` chose for wing set {} appended ({}-optimal, {} method).\n",
-        base.spec_path.display(),
-        plan.trials.len(),
-        plan.wing,
-        plan.criterion.to_uppercase(),
-        plan.method
-    );
-    crate::files::write_atomic(path, (head + &text).as_bytes())
-}
-
-/// The synth spec `base` with the plan's trials appended (one [[trials]] entry per setting, in
-/// the plan's order of first appearance): its existing trials keep their ids and their noise.
-pub fn spec_with_plan(base: &CampaignSpec, plan: &Plan) -> CampaignSpec {
-    let mut spec = base.clone();
-    spec.trials.extend(plan.settings().into_iter().map(|(t, repeats)| TrialSpec { wing: t.wing.clone(), m0_kg: t.m0_kg, rp1_m: t.rp1_m, repeats }));
-    spec
 }
