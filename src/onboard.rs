@@ -1,7 +1,7 @@
 //! The glider's onboard log: reading it through campaign.toml's column mapping ([`LogMapping`],
 //! the `[log]` table) into an [`OnboardLog`] of [`LogSample`]s ([`read_log`]), and aligning its
 //! clock with the video's by matching depths ([`align`], giving an
-//! [`Alignment`](crate::artifact::Alignment)).
+//! [`Alignment`]).
 
 use std::path::Path;
 

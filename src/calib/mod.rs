@@ -1,7 +1,7 @@
 //! Camera calibration and the glide-plane mapping (`glidelab calibrate`, `glidelab map`).
 //!
 //! [`calibrate`] reads the calibration images (or frames sampled from a calibration video), finds
-//! the board in each ([`detect`]), runs OpenCV's `calibrateCamera` for the intrinsics and lens
+//! the board in each ([`detect()`]), runs OpenCV's `calibrateCamera` for the intrinsics and lens
 //! distortion (k1 k2 p1 p2 k3), rejects views that fail or do not fit and says why, and from the
 //! image of the board standing in the glide plane finds the plane's pose (`solvePnP`), so that
 //! every pixel maps to tank coordinates ([`crate::camera::PlaneCamera`]). The result is written as

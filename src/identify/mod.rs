@@ -24,7 +24,7 @@
 //! Principal types: [`Measurement`] (one steady glide as measured, read from segments.csv or
 //! summary.csv by [`load_measurements`]), [`SteadyInput`] (segments.csv's rows with the trials'
 //! records, for [`identify_from_segments`]), [`IdentifyOptions`], and the report
-//! [`Identification`](crate::artifact::Identification) that every method returns.
+//! [`Identification`] that every method returns.
 
 pub mod approach;
 mod identifiability;

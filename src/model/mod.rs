@@ -5,7 +5,7 @@
 //! movable-mass position r_p1):
 //! - [`solve_steady`] returns every steady glide ([`SteadySolution`]), each checked against all three
 //!   equations and classified stable or not;
-//! - [`design`] goes the other way, from a desired glide angle and speed to the controls;
+//! - [`design()`] goes the other way, from a desired glide angle and speed to the controls;
 //! - [`simulate`] integrates the sagittal-plane dynamics from release;
 //! - [`scaling_table`] answers what the same design does at another size;
 //! - [`scan`] solves over a grid of controls ([`ScanRow`]), sharing the moment equation's

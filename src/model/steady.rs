@@ -116,7 +116,7 @@ fn moment_balance(g: &Glider, c: Controls, alpha: f64) -> Option<f64> {
     moment_terms(g, c.m0_kg.signum(), alpha).map(|t| moment_from_terms(g, c, t))
 }
 
-/// The moment equation's [`moment_terms`] on the bracketing search's angles, for one glider and
+/// The moment equation's `moment_terms` on the bracketing search's angles, for one glider and
 /// one sign of m0: every control pair of that sign shares them, so a scan computes them once and
 /// each pair's samples cost a multiply-add each ([`solve_steady_sampled`]).
 #[derive(Debug, Clone)]

@@ -27,9 +27,9 @@ pub struct RunSummary {
 }
 
 /// Identifies every wing set of the campaign by both methods: from segments.csv's rows (the
-/// steady method, identified/<wing>.toml and .json, and identified/glider.toml with all of them)
+/// steady method, `identified/<wing>.toml` and `.json`, and identified/glider.toml with all of them)
 /// and from the whole trajectories the batch tracked (`trials`, in the campaign's order: the
-/// trajectory method, identified/<wing>-trajectory.toml and .json). A wing set that a method
+/// trajectory method, `identified/<wing>-trajectory.toml` and `.json`). A wing set that a method
 /// cannot identify is reported with the reason; the rest go on.
 pub fn identify_wings(c: &Campaign, out: &OutputDir, prior: &GliderFile, segments: &[SegmentRow], trials: &[TrialOutput]) -> Result<Vec<WingResult>> {
     files::create_dir_all(&out.identified())?;

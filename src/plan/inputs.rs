@@ -157,7 +157,7 @@ pub const RUN_PLAN_GRID: usize = 20;
 pub type TrialView<'t> = (&'t [TrackRow], Option<(&'t OnboardLog, &'t Alignment)>);
 
 /// The plan `glidelab run` makes for wing set `wing` of campaign `c`: the tank of campaign.toml's
-/// [tank], the release point and the turn depth the trials show (medians over the trials: the
+/// `[tank]`, the release point and the turn depth the trials show (medians over the trials: the
 /// first tracked x, and the depth where the log's pump first runs, in the video's depth; without
 /// logs 0.5 m above the floor), the calibrated camera's view, the batch's segments and the steady
 /// identification `id` (or the glider file's coefficients where there is none), over settings

@@ -1,6 +1,6 @@
 //! The report of a campaign: figures and a self-contained HTML page, drawn from a [`ReportData`]
 //! (what the pipeline hands on in memory, or [`ReportData::load`] reads back from a finished
-//! output folder through the same artifact types). [`write`] writes `figures/` and `index.html`.
+//! output folder through the same artifact types). [`write()`] writes `figures/` and `index.html`.
 //!
 //! Everything written depends only on the inputs, never on the clock, so a rerun with nothing
 //! changed rewrites identical files.

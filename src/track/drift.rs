@@ -109,7 +109,7 @@ fn seen_whole_and_deep(r: &TrackRow) -> bool {
 
 /// The heading out of the plane that best explains the areas of the fully seen frames deeper
 /// than [`NEAR_SURFACE_M`], and the drift it gives every frame (m towards the camera); None where
-/// the track has fewer than [`MIN_FRAMES`] such frames or they do not span [`MIN_TRAVEL_M`].
+/// the track has fewer than `MIN_FRAMES` such frames or they do not span `MIN_TRAVEL_M`.
 ///
 /// A path heading out of the plane by k metres per metre along the tank is at y = k (x - x0)
 /// from the release point x0, and the camera sees an area A0 (D / (D - y))^2, so that 1/sqrt(A)
@@ -159,7 +159,7 @@ pub fn estimate(rows: &[TrackRow], cam: &PlaneCamera, glider_length_m: Option<f6
 /// How far from the calibrated plane the glider was released (m towards the camera), from its
 /// apparent length: over the fully seen frames deeper than [`NEAR_SURFACE_M`], the median of the
 /// length on the plane brought back to the release's magnification (times sqrt(`area_at_release`
-/// / area)), which is `length_m` D / (D - y0). None for fewer than [`MIN_FRAMES`] such frames.
+/// / area)), which is `length_m` D / (D - y0). None for fewer than `MIN_FRAMES` such frames.
 pub fn release_offset(rows: &[TrackRow], d: f64, length_m: f64, area_at_release: f64) -> Option<f64> {
     let seen: Vec<f64> = rows
         .iter()

@@ -12,7 +12,7 @@
 //!    trajectories (`start`), each trial's nuisance parameters first with them (a trial that
 //!    cannot be fitted is reported and left out), then everything jointly by Levenberg-Marquardt
 //!    in argmin ([`lm`]), the Jacobian by forward differences trial by trial in parallel
-//!    ([`problem`]). The measurement noise of each channel is re-estimated from the residuals,
+//!    (`problem`). The measurement noise of each channel is re-estimated from the residuals,
 //!    pooled over the trials, between rounds, and values beyond 5 sigma are dropped.
 //! 4. **Uncertainty**: the residuals are not white (the tank's currents wander, the tracker's
 //!    errors persist), so the Cramer-Rao bound is too optimistic (by about ten times on the
@@ -23,8 +23,8 @@
 //!    release and current fitted.
 //!
 //! Principal types: [`TrialRecord`] in, [`TrajectoryOptions`], and the
-//! [`Identification`](crate::artifact::Identification) with its
-//! [`TrajectoryReport`](crate::artifact::TrajectoryReport) out.
+//! [`Identification`] with its
+//! [`TrajectoryReport`] out.
 
 mod data;
 pub mod lm;
