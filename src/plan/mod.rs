@@ -14,7 +14,7 @@
 //!    trial adds, at the current coefficients (identified, or the glider file's): for the steady
 //!    method from the steady solver's Jacobian, the standard errors those of the simulated segment
 //!    widened by a scatter, the larger of what the steady method estimates from the existing
-//!    segments and what the simulated currents add ([`current_scatter`]); for the trajectory method from the simulation's
+//!    segments and what the simulated currents add ([`scatter`]); for the trajectory method from the simulation's
 //!    sensitivities with white noise, its standard errors multiplied by the ratio of the
 //!    identified intervals to the Cramer-Rao bound (from the trajectory identification, or 15).
 //! 3. **Design** ([`optimal`]): the N trials (repeats allowed) that maximise the D, A or E
@@ -25,7 +25,8 @@
 //!    chosen setting is simulated again with 12 new draws, its information replaced (or dropped
 //!    where fewer than 10 settle), and the exchange run again until it keeps to settings so
 //!    checked.
-//! 4. **Prediction** ([`reported`], [`evaluate`]): what the steady method will report, simulated
+//! 4. **Prediction** ([`predict`], over the campaigns of [`reported`]; [`evaluate`] for any given
+//!    plan): what the steady method will report, simulated
 //!    on draws the choice never saw: 48 sets of coefficients (those planned with, and draws from
 //!    their uncertainty), at each the planned trials simulated afresh and every trial's
 //!    information at those coefficients; then 400 campaigns over these outcomes, each with its
@@ -40,7 +41,7 @@
 //!    correlations, and in words what the plan fixes ([`words`]; the files by [`output`]).
 //!
 //! Principal types: [`PlanFiles`] (the command line's inputs) make a [`PlanRequest`] (with [`View`], [`Existing`], [`Criterion`],
-//! [`PlanMethod`]); the artifact [`Plan`] out, by [`plan`]; [`write_plan`] writes it and its
+//! [`PlanMethod`]); the artifact [`Plan`] out, by [`plan`], one function per step; [`write_plan`] writes it and its
 //! trials, [`spec_with_plan`] appends them to a synth spec, [`figure::plan_figure`] draws the
 //! feasible region.
 
@@ -50,29 +51,31 @@ pub mod information;
 pub mod inputs;
 pub mod optimal;
 pub mod output;
+pub mod predict;
 pub mod reported;
+pub mod scatter;
 pub mod words;
 
 use nalgebra::DMatrix;
-use rand::{Rng, SeedableRng};
-use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
 
 pub use candidates::View;
 pub use inputs::PlanFiles;
 pub use optimal::Criterion;
 pub use output::{spec_with_plan, write_plan, write_spec_with_plan};
+pub use predict::evaluate;
+pub use scatter::current_scatter;
 
 use crate::artifact::{CandidateRow, Feasibility, Plan, PlannedTrial, SePrediction};
 use crate::error::{Error, Result};
-use crate::identify::{residual_scatter, Measurement};
+use crate::identify::Measurement;
 use crate::model::{solve_steady, Controls, Glider, COEFFICIENT_NAMES};
 use crate::synth::records::RecordNoise;
 use crate::synth::spec::TankSpec;
-use candidates::{assess, trajectory_feasibility, Assessed, Simulation, StillTrial};
+use candidates::{assess, trajectory_feasibility, Assessed, Simulation};
 use information::{steady_information, trajectory_information};
-use reported::{expected_reported, Outcome, Reported, TrialInfo};
 use optimal::{coefficient_scales, exchange, scale_information, Design};
+use scatter::{found_scatter, glide_scatter};
 use words::plain_words;
 
 /// Which identification the plan serves.
@@ -205,128 +208,62 @@ fn standard_errors(cov: &DMatrix<f64>) -> Vec<f64> {
     (0..cov.nrows()).map(|k| cov[(k, k)].sqrt()).collect()
 }
 
-/// Per channel (speed m/s, glide angle deg, pitch deg), the scatter the currents and the noise
-/// add to the candidates' steady glides beyond their segments' standard errors: the first draw's
-/// glides against the same trial's without currents or noise over the same windows (what is
-/// left once the approach is taken off, as `identify` takes it off), by moments (mean squared
-/// difference less mean squared standard error), pooled over the candidates.
-pub fn current_scatter<'a>(candidates: impl Iterator<Item = &'a Assessed>) -> [f64; 3] {
-    let mut sums = [(0.0, 0.0, 0usize); 3];
-    for a in candidates {
-        // The first draw only: the others have other coefficients than the ideal trial.
-        for m in a.glides.iter().take(1).flatten() {
-            let Some(ideal) = a.still_water.iter().find(|i| i.id == m.id) else { continue };
-            let pairs = [
-                Some((m.speed_m_s - ideal.speed_m_s, m.speed_se_m_s)),
-                Some((m.glide_angle_deg - ideal.glide_angle_deg, m.glide_angle_se_deg)),
-                m.pitch.zip(ideal.pitch).map(|((v, se), (vi, _))| (v - vi, se)),
-            ];
-            for (acc, p) in sums.iter_mut().zip(pairs) {
-                if let Some((r, se)) = p {
-                    acc.0 += r * r;
-                    acc.1 += se * se;
-                    acc.2 += 1;
-                }
-            }
-        }
-    }
-    sums.map(|(r2, se2, n)| if n == 0 { 0.0 } else { ((r2 - se2) / n as f64).max(0.0).sqrt() })
+/// The correlation matrix of a covariance.
+fn correlation(c: &DMatrix<f64>) -> DMatrix<f64> {
+    DMatrix::from_fn(c.nrows(), c.ncols(), |a, b| c[(a, b)] / (c[(a, a)] * c[(b, b)]).sqrt())
 }
 
-/// The scatter (speed m/s, glide angle deg, pitch deg) a new steady glide carries beyond its
-/// segment's standard errors: per channel the larger of what the existing segments show (the
-/// request's, or their residuals': `found`, [`found_scatter`]) and what the simulated currents add
-/// to `simulated`; and where it came from, in words.
-fn glide_scatter<'a>(req: &PlanRequest, found: Option<[f64; 3]>, simulated: impl Iterator<Item = &'a Assessed>) -> ([f64; 3], String) {
-    let simulated = current_scatter(simulated);
-    let (found, found_note) = match found {
-        Some(s) if req.scatter.is_some() => (s, "the steady identification's estimate from the existing segments"),
-        Some(s) => (s, "the estimate from the existing segments' residuals"),
-        None => ([0.0; 3], "too few existing segments to estimate it from"),
-    };
-    let scatter: [f64; 3] = std::array::from_fn(|c| found[c].max(simulated[c]));
-    let note = format!(
-        "the larger per channel of {found_note} ({:.2} mm/s, {:.3} deg, {:.3} deg) and of what the simulated currents add ({:.2} mm/s, {:.3} deg, {:.3} deg)",
-        1e3 * found[0],
-        found[1],
-        found[2],
-        1e3 * simulated[0],
-        simulated[1],
-        simulated[2]
-    );
-    (scatter, note)
+/// The information in hand `base` plus that of the trials `idx` of a `pool`.
+fn with_trials(base: &DMatrix<f64>, pool: &[DMatrix<f64>], idx: &[usize]) -> DMatrix<f64> {
+    idx.iter().fold(base.clone(), |m, &c| m + &pool[c])
 }
 
-/// The scatter the existing segments show: the steady identification's (the request's), or
-/// estimated from their residuals; None with too few of them.
-fn found_scatter(req: &PlanRequest) -> Option<[f64; 3]> {
-    match (req.scatter, req.existing.glides.len()) {
-        (Some(s), _) => Some(s),
-        (None, n) if n > req.fit.len() => Some(residual_scatter(&req.glider, &req.fit, &req.existing.glides)),
-        _ => None,
-    }
+/// The mean of a candidate's per-draw information: what one trial there is expected to give.
+fn mean_information(m: &[DMatrix<f64>], k: usize) -> DMatrix<f64> {
+    m.iter().fold(DMatrix::zeros(k, k), |s, x| s + x) / m.len().max(1) as f64
 }
 
-/// The existing trials' measured values, one [`TrialInfo`] per trial (a trial's descent and
-/// ascent together, as the jackknife deletes them), in the scaled units, at the coefficients of
-/// `g`; None where `g` has no glide at one of them. Their noise is known to scatter as much as the
-/// existing segments show (`found`, [`found_scatter`]), not as much as a new trial's may: it has
-/// happened.
-fn existing_trials(req: &PlanRequest, g: &Glider, scales: &[f64], found: Option<[f64; 3]>) -> Option<Vec<TrialInfo>> {
-    let ids: std::collections::BTreeSet<&str> = req.existing.glides.iter().map(Measurement::trial).collect();
-    ids.iter()
-        .map(|id| {
-            let glides: Vec<Measurement> = req.existing.glides.iter().filter(|m| m.trial() == *id).cloned().collect();
-            let t = TrialInfo::from_glides(g, &req.fit, &glides, scales)?;
-            Some(match found {
-                Some(s) => t.scattering(s),
-                None => t,
-            })
-        })
-        .collect()
+/// The candidate grid, every setting simulated in the tank ([`assess`]).
+struct Screened {
+    /// Every candidate, m0 by m0 as the grid's ranges give them.
+    assessed: Vec<Assessed>,
+    /// The usable ones, as indices into `assessed`.
+    usable: Vec<usize>,
 }
 
-/// [`Reported`] in scaled units back in the coefficients' own.
-fn unscaled(r: Reported, scales: &[f64]) -> Reported {
-    let back = |v: Vec<f64>| v.iter().zip(scales).map(|(x, s)| x * s).collect();
-    Reported { median: back(r.median), low: back(r.low), high: back(r.high), model: back(r.model), settled: r.settled }
+/// The grid's ranges in words, for messages.
+fn grid_ranges(req: &PlanRequest) -> String {
+    let lo = |v: &[f64]| v.iter().cloned().fold(f64::INFINITY, f64::min);
+    let hi = |v: &[f64]| v.iter().cloned().fold(f64::NEG_INFINITY, f64::max);
+    format!("m0 {:.1} to {:.1} g, r_p1 {:.2} to {:.2} mm", 1e3 * lo(&req.m0s), 1e3 * hi(&req.m0s), 1e3 * lo(&req.rp1s), 1e3 * hi(&req.rp1s))
 }
 
-/// Plans the next `req.trials` trials.
-pub fn plan(req: &PlanRequest) -> Result<Plan> {
-    check(req)?;
-    let g = &req.glider;
-    let fit = &req.fit;
-    let k = fit.len();
-    let values = g.wing.to_array();
+/// Step 1: every candidate simulated in the tank and classified; an error that says why where
+/// none is usable.
+fn screen(req: &PlanRequest) -> Result<Screened> {
     let grid: Vec<Controls> = req.m0s.iter().flat_map(|&m0| req.rp1s.iter().map(move |&rp1| Controls { m0_kg: m0, rp1_m: rp1 })).collect();
     let mut assessed: Vec<Assessed> =
-        grid.par_iter().enumerate().map(|(i, &c)| assess(g, &req.wing, c, &req.tank, req.view.as_ref(), &req.simulation, candidate_seed(i))).collect();
+        grid.par_iter().enumerate().map(|(i, &c)| assess(&req.glider, &req.wing, c, &req.tank, req.view.as_ref(), &req.simulation, candidate_seed(i))).collect();
     if req.method == PlanMethod::Trajectory {
         for a in &mut assessed {
             a.feasibility = trajectory_feasibility(a, req.simulation.noise.fps);
         }
     }
-    let ranges = format!(
-        "m0 {:.1} to {:.1} g, r_p1 {:.2} to {:.2} mm",
-        1e3 * req.m0s.iter().cloned().fold(f64::INFINITY, f64::min),
-        1e3 * req.m0s.iter().cloned().fold(f64::NEG_INFINITY, f64::max),
-        1e3 * req.rp1s.iter().cloned().fold(f64::INFINITY, f64::min),
-        1e3 * req.rp1s.iter().cloned().fold(f64::NEG_INFINITY, f64::max)
-    );
     let count = |f: Feasibility| assessed.iter().filter(|a| a.feasibility == f).count();
     if count(Feasibility::NoGlide) == assessed.len() {
         return Err(Error::input(format!(
-            "wing {}: no setting of the grid ({ranges}) has a stable steady glide in the model: widen or move the ranges (`glidelab scan` shows where glides exist)",
-            req.wing
+            "wing {}: no setting of the grid ({}) has a stable steady glide in the model: widen or move the ranges (`glidelab scan` shows where glides exist)",
+            req.wing,
+            grid_ranges(req)
         )));
     }
     let usable: Vec<usize> = (0..assessed.len()).filter(|&i| assessed[i].feasibility == Feasibility::Usable).collect();
     if usable.is_empty() {
         let why: Vec<String> = Feasibility::ALL[1..].iter().filter(|f| count(**f) > 0).map(|f| format!("{} {}", count(*f), f.describe())).collect();
         return Err(Error::input(format!(
-            "wing {}: no setting of the grid ({ranges}) gives a usable {} trial in this tank ({} m long, {} m deep, turn at {} m): of {} settings, {}",
+            "wing {}: no setting of the grid ({}) gives a usable {} trial in this tank ({} m long, {} m deep, turn at {} m): of {} settings, {}",
             req.wing,
+            grid_ranges(req),
             if req.method == PlanMethod::Steady { "steady" } else { "trajectory" },
             req.tank.length_m,
             req.tank.depth_m,
@@ -335,14 +272,15 @@ pub fn plan(req: &PlanRequest) -> Result<Plan> {
             why.join(", ")
         )));
     }
+    Ok(Screened { assessed, usable })
+}
 
-    // The noise a new steady glide carries beyond its segment's standard errors: the larger of
-    // what the existing segments show and what the simulated currents give.
-    let found = found_scatter(req);
-    let (scatter, noise_note) = glide_scatter(req, found, usable.iter().map(|&i| &assessed[i]));
-    let noise = match req.method {
+/// The noise the plan assumes for a new trial, in words ([`Plan::noise`]); `scatter` and
+/// `scatter_note` from [`scatter::glide_scatter`].
+fn noise_description(req: &PlanRequest, scatter: &[f64; 3], scatter_note: &str) -> String {
+    match req.method {
         PlanMethod::Steady => format!(
-            "each new steady glide: the standard errors of its segment in {} simulated trials ({CHECK_DRAWS} more for each chosen setting; currents {:.1} mm/s, tracker noise {:.1} mm and {:.2} deg at {} frames/s; a setting is usable when most settle, and counts with the fraction that does) widened by a scatter of {:.2} mm/s in speed, {:.3} deg in glide angle and {:.3} deg in pitch, {noise_note}",
+            "each new steady glide: the standard errors of its segment in {} simulated trials ({CHECK_DRAWS} more for each chosen setting; currents {:.1} mm/s, tracker noise {:.1} mm and {:.2} deg at {} frames/s; a setting is usable when most settle, and counts with the fraction that does) widened by a scatter of {:.2} mm/s in speed, {:.3} deg in glide angle and {:.3} deg in pitch, {scatter_note}",
             req.simulation.draws,
             1e3 * req.simulation.flow_sigma_m_s,
             1e3 * req.simulation.noise.position_sigma_m,
@@ -362,154 +300,137 @@ pub fn plan(req: &PlanRequest) -> Result<Plan> {
                 None => format!("{DEFAULT_CRB_RATIO}, the default"),
             }
         ),
-    };
-    let widen: Vec<f64> = match req.method {
+    }
+}
+
+/// Per fitted coefficient, what its standard error from the information is multiplied by: one
+/// for the steady method, the intervals' ratio to the Cramer-Rao bound for the trajectory method.
+fn widening(req: &PlanRequest) -> Vec<f64> {
+    let k = req.fit.len();
+    match req.method {
         PlanMethod::Steady => vec![1.0; k],
         PlanMethod::Trajectory => req.crb_ratio.clone().filter(|r| r.len() == k).unwrap_or(vec![DEFAULT_CRB_RATIO; k]),
-    };
+    }
+}
 
-    // Information in hand, and per usable candidate.
-    // Per draw, the information of one trial at a candidate (none where that draw did not settle).
-    let draws_of = |a: &Assessed| -> Option<Vec<DMatrix<f64>>> {
+/// Step 2: the Fisher information of trials as the request's method works it out, at the
+/// coefficients planned with: the steady method's from each simulated glide's Jacobian, its
+/// standard errors widened by `scatter`; the trajectory method's from the simulation's
+/// sensitivities.
+struct Information<'a> {
+    req: &'a PlanRequest,
+    scatter: [f64; 3],
+}
+
+impl Information<'_> {
+    /// One trial's information at a candidate, per draw (zero where that draw did not settle);
+    /// None where the steady solver finds no glide for one.
+    fn per_draw(&self, a: &Assessed) -> Option<Vec<DMatrix<f64>>> {
+        let (req, g) = (self.req, &self.req.glider);
         match req.method {
-            PlanMethod::Steady => a.glides.iter().map(|gl| steady_information(g, fit, gl, &scatter)).collect(),
-            PlanMethod::Trajectory => Some(vec![trajectory_information(g, fit, a.controls, &req.tank, &a.seen_times, &req.simulation.noise)]),
+            PlanMethod::Steady => a.glides.iter().map(|gl| steady_information(g, &req.fit, gl, &self.scatter)).collect(),
+            PlanMethod::Trajectory => Some(vec![trajectory_information(g, &req.fit, a.controls, &req.tank, &a.seen_times, &req.simulation.noise)]),
         }
-    };
-    // The expected information: the mean over the draws.
-    let mean = |m: &[DMatrix<f64>]| m.iter().fold(DMatrix::zeros(k, k), |s, x| s + x) / m.len().max(1) as f64;
-    let info_of = |a: &Assessed| draws_of(a).map(|m| mean(&m));
-    let base = match req.method {
-        PlanMethod::Steady => steady_information(g, fit, &req.existing.glides, &scatter).ok_or_else(|| {
-            Error::input(format!("wing {}: the steady solver finds no glide at some existing setting for the coefficients planned with ({})", req.wing, req.model))
-        })?,
-        PlanMethod::Trajectory => req
-            .existing
-            .settings
-            .par_iter()
-            .enumerate()
-            .map(|(i, &c)| {
-                let a = assess(g, &req.wing, c, &req.tank, req.view.as_ref(), &req.simulation, candidate_seed(usize::MAX / 2 + i));
-                trajectory_information(g, fit, c, &req.tank, &a.seen_times, &req.simulation.noise)
-            })
-            .reduce(|| DMatrix::zeros(k, k), |a, b| a + b),
-    };
-    let infos: Vec<Option<DMatrix<f64>>> = usable.par_iter().map(|&i| info_of(&assessed[i])).collect();
-    let (pool, screened): (Vec<usize>, Vec<DMatrix<f64>>) = usable.iter().zip(infos).filter_map(|(&i, m)| Some((i, m?))).unzip();
-    let scales = coefficient_scales(fit, &values);
-    // The steady method's information of a candidate rests on a few simulated draws, and the
-    // exchange picks the candidates whose draws happened to be kind (the optimiser's curse: the
-    // plan's errors came out twice too optimistic). Every chosen setting is therefore simulated
-    // again with fresh, more numerous draws, its information replaced by that, and the exchange
-    // run again until it chooses only settings so checked. (The predicted errors are simulated
-    // on draws of their own, `expected_errors`.)
-    let mut infos = screened.clone();
+    }
+
+    /// What one trial at a candidate is expected to give: the mean over its draws.
+    fn expected(&self, a: &Assessed) -> Option<DMatrix<f64>> {
+        self.per_draw(a).map(|m| mean_information(&m, self.req.fit.len()))
+    }
+
+    /// The information of the trials already run.
+    fn in_hand(&self) -> Result<DMatrix<f64>> {
+        let (req, g, k) = (self.req, &self.req.glider, self.req.fit.len());
+        match req.method {
+            PlanMethod::Steady => steady_information(g, &req.fit, &req.existing.glides, &self.scatter).ok_or_else(|| predict::no_glide(req, "existing")),
+            PlanMethod::Trajectory => Ok(req
+                .existing
+                .settings
+                .par_iter()
+                .enumerate()
+                .map(|(i, &c)| {
+                    let a = assess(g, &req.wing, c, &req.tank, req.view.as_ref(), &req.simulation, candidate_seed(usize::MAX / 2 + i));
+                    trajectory_information(g, &req.fit, c, &req.tank, &a.seen_times, &req.simulation.noise)
+                })
+                .reduce(|| DMatrix::zeros(k, k), |a, b| a + b)),
+        }
+    }
+}
+
+/// The usable candidates whose information could be worked out, and that information from
+/// their screening draws.
+struct Pool {
+    /// Indices into [`Screened::assessed`].
+    at: Vec<usize>,
+    /// One trial's expected information at each.
+    screened: Vec<DMatrix<f64>>,
+}
+
+impl Pool {
+    fn new(grid: &Screened, info: &Information) -> Pool {
+        let infos: Vec<Option<DMatrix<f64>>> = grid.usable.par_iter().map(|&i| info.expected(&grid.assessed[i])).collect();
+        let (at, screened) = grid.usable.iter().zip(infos).filter_map(|(&i, m)| Some((i, m?))).unzip();
+        Pool { at, screened }
+    }
+}
+
+/// Step 3: the `req.trials` trials (indices into the pool, repeats allowed) the exchange
+/// chooses, and the pool's information as checked. The steady method's information of a
+/// candidate rests on a few simulated draws, and the exchange picks the candidates whose draws
+/// happened to be kind (the optimiser's curse: the plan's errors came out twice too
+/// optimistic). Every chosen setting is therefore simulated again with fresh, more numerous
+/// draws, its information replaced by that, and the exchange run again until it chooses only
+/// settings so checked. (The predicted errors are simulated on draws of their own, step 4.)
+fn choose(req: &PlanRequest, info: &Information, grid: &Screened, pool: &Pool, base: &DMatrix<f64>, scales: &[f64]) -> (Vec<usize>, Vec<DMatrix<f64>>) {
+    let k = req.fit.len();
+    let mut infos = pool.screened.clone();
     let mut checked = std::collections::HashSet::new();
-    let mut chosen;
     let mut rounds = 0;
     loop {
-        let design = Design::new(req.criterion, scale_information(&base, &scales), infos.iter().map(|m| scale_information(m, &scales)).collect());
-        chosen = exchange(&design, req.trials);
+        let design = Design::new(req.criterion, scale_information(base, scales), infos.iter().map(|m| scale_information(m, scales)).collect());
+        let chosen = exchange(&design, req.trials);
         let mut todo: Vec<usize> = chosen.iter().copied().filter(|&c| req.method == PlanMethod::Steady && !checked.contains(&c)).collect();
         todo.sort_unstable();
         todo.dedup();
         if todo.is_empty() {
-            break;
+            return (chosen, infos);
         }
         let check = Simulation { draws: CHECK_DRAWS, ..req.simulation };
         let again: Vec<Vec<DMatrix<f64>>> = todo
             .par_iter()
-            .map(|&c| draws_of(&assess(g, &req.wing, assessed[pool[c]].controls, &req.tank, req.view.as_ref(), &check, candidate_seed(pool[c]) ^ CHECK_SEED)).unwrap_or_default())
+            .map(|&c| {
+                let at = pool.at[c];
+                let a = assess(&req.glider, &req.wing, grid.assessed[at].controls, &req.tank, req.view.as_ref(), &check, candidate_seed(at) ^ CHECK_SEED);
+                info.per_draw(&a).unwrap_or_default()
+            })
             .collect();
         for (&c, m) in todo.iter().zip(again) {
             // A setting that does not settle reliably is left out: a trial there is tank time
             // that may give nothing, and it makes the campaign's outcome a gamble.
             let settled = m.iter().filter(|i| i.trace() > 0.0).count();
-            infos[c] = if settled < RELIABLE_DRAWS { DMatrix::zeros(k, k) } else { mean(&m) };
+            infos[c] = if settled < RELIABLE_DRAWS { DMatrix::zeros(k, k) } else { mean_information(&m, k) };
             checked.insert(c);
         }
         rounds += 1;
         // The last round's choice keeps its settings, now all checked.
         if rounds == MAX_CHECK_ROUNDS {
-            break;
+            return (chosen, infos);
         }
     }
+}
 
-    // The information in hand plus that of the trials `idx` of a pool.
-    let with = |pool: &[DMatrix<f64>], idx: &[usize]| -> DMatrix<f64> { idx.iter().fold(base.clone(), |m, &c| m + &pool[c]) };
-    let sum = |idx: &[usize]| with(&infos, idx);
-    let cov_before = covariance(&base, &scales, &widen);
-    let cov_after = covariance(&sum(&chosen), &scales, &widen)
-        .ok_or_else(|| Error::input(format!("wing {}: even with the planned trials the coefficients {ranges} cannot all be determined: fit fewer (--fit)", req.wing)))?;
-    let se_expected = standard_errors(&cov_after);
-    // What the steady method will report: the larger of the model's error and its jackknife's,
-    // over simulated campaigns in which each planned trial turns out as one of its draws
-    // (settled or not), drawn afresh for the prediction so that the settings the exchange
-    // favoured for kind draws are not predicted by those draws.
-    let (se_before, after, random, like_plan) = match req.method {
-        PlanMethod::Steady => {
-            let existing = existing_trials(req, g, &scales, found).ok_or_else(|| no_glide(req, "existing"))?;
-            let settings: Vec<Controls> = chosen.iter().map(|&c| assessed[pool[c]].controls).collect();
-            let after = expected_errors(req, &settings, &scatter, found, &scales)?;
-            let before = expected_errors(req, &[], &scatter, found, &scales).ok().map(|r| r.median);
-            // Random plans at the coefficients planned with, from each usable candidate's
-            // screening draws (simulating them as the plan is would take 20 times as long).
-            let draws: Vec<Vec<TrialInfo>> =
-                pool.iter().map(|&i| assessed[i].glides.iter().filter_map(|gl| TrialInfo::from_glides(g, fit, gl, &scales)).collect()).collect();
-            let like_random = |pick: &[usize], n: usize| -> Vec<f64> {
-                let mut rng = ChaCha8Rng::seed_from_u64(CHECK_SEED ^ n as u64);
-                let outcomes: Vec<Outcome> = (0..RANDOM_OUTCOMES)
-                    .map(|_| Outcome {
-                        existing: existing.clone(),
-                        planned: pick.iter().filter(|&&c| !draws[c].is_empty()).map(|&c| draws[c][rng.gen_range(0..draws[c].len())].clone()).collect(),
-                    })
-                    .collect();
-                expected_reported(&outcomes, Some(&scatter), RANDOM_CAMPAIGNS, CHECK_SEED).map_or(vec![f64::INFINITY; k], |r| unscaled(r, &scales).median)
-            };
-            let random: Vec<Vec<f64>> = random_plans(screened.len(), req.trials).par_iter().enumerate().map(|(n, pick)| like_random(pick, n)).collect();
-            (before, Some(after), random, Some(like_random(&chosen, usize::MAX)))
-        }
-        PlanMethod::Trajectory => {
-            let random = random_plans(screened.len(), req.trials)
-                .iter()
-                .map(|pick| covariance(&with(&screened, pick), &scales, &widen).map_or(vec![f64::INFINITY; k], |c| standard_errors(&c)))
-                .collect();
-            (cov_before.as_ref().map(standard_errors), None, random, None)
-        }
-    };
-    let se_after = after.as_ref().map_or(se_expected.clone(), |r| r.median.clone());
-    let mut random: Vec<Vec<f64>> = (0..k).map(|j| random.iter().map(|r| r[j]).collect()).collect();
-    let median = |v: &mut Vec<f64>| {
-        v.sort_by(f64::total_cmp);
-        0.5 * (v[(v.len() - 1) / 2] + v[v.len() / 2])
-    };
-    let coefficients: Vec<SePrediction> = fit
-        .iter()
-        .enumerate()
-        .map(|(j, &i)| SePrediction {
-            name: COEFFICIENT_NAMES[i].into(),
-            value: values[i],
-            se_identified: req.se_identified.get(j).copied().flatten(),
-            se_before: se_before.as_ref().map(|s| s[j]),
-            se_after: se_after[j],
-            se_after_low: after.as_ref().map(|r| r.low[j]),
-            se_after_high: after.as_ref().map(|r| r.high[j]),
-            se_random_median: median(&mut random[j]),
-            se_after_as_random: like_plan.as_ref().map(|v| v[j]),
-        })
-        .collect();
-    let corr = |c: &DMatrix<f64>| DMatrix::from_fn(k, k, |a, b| c[(a, b)] / (c[(a, a)] * c[(b, b)]).sqrt());
-    let corr_after = corr(&cov_after);
-    let notes = plain_words(&coefficients, fit, cov_before.as_ref().map(corr).as_ref(), &corr_after);
-
-    let trials: Vec<PlannedTrial> = chosen
+/// Step 5: the chosen trials in the order to run them, each with its steady solution and how far
+/// the information's standard errors (`errors` of the trials run so far) are from `expected`,
+/// theirs after every trial, once it has run (the geometric mean of the ratios).
+fn planned_trials(req: &PlanRequest, grid: &Screened, pool: &Pool, chosen: &[usize], expected: &[f64], errors: impl Fn(&[usize]) -> Option<Vec<f64>>) -> Vec<PlannedTrial> {
+    let k = req.fit.len();
+    chosen
         .iter()
         .enumerate()
         .map(|(n, &c)| {
-            let a = &assessed[pool[c]];
-            let s = solve_steady(g, a.controls).preferred().copied();
-            let so_far = covariance(&sum(&chosen[..=n]), &scales, &widen).map(|c| standard_errors(&c));
-            let se_over_final = so_far.map(|now| (now.iter().zip(&se_expected).map(|(a, b)| (a / b).ln()).sum::<f64>() / k as f64).exp());
+            let a = &grid.assessed[pool.at[c]];
+            let s = solve_steady(&req.glider, a.controls).preferred().copied();
+            let se_over_final = errors(&chosen[..=n]).map(|now| (now.iter().zip(expected).map(|(a, b)| (a / b).ln()).sum::<f64>() / k as f64).exp());
             PlannedTrial {
                 trial: n + 1,
                 wing: req.wing.clone(),
@@ -523,7 +444,62 @@ pub fn plan(req: &PlanRequest) -> Result<Plan> {
                 se_over_final,
             }
         })
+        .collect()
+}
+
+/// Plans the next `req.trials` trials: the steps of the module's comment, one function each.
+pub fn plan(req: &PlanRequest) -> Result<Plan> {
+    check(req)?;
+    let fit = &req.fit;
+    let k = fit.len();
+    let values = req.glider.wing.to_array();
+    let scales = coefficient_scales(fit, &values);
+    let widen = widening(req);
+    let grid = screen(req)?;
+
+    // The noise a new steady glide carries beyond its segment's standard errors: the larger of
+    // what the existing segments show and what the simulated currents give.
+    let found = found_scatter(req);
+    let (scatter, scatter_note) = glide_scatter(req, found, grid.usable.iter().map(|&i| &grid.assessed[i]));
+    let info = Information { req, scatter };
+    let base = info.in_hand()?;
+    let pool = Pool::new(&grid, &info);
+    let (chosen, infos) = choose(req, &info, &grid, &pool, &base, &scales);
+
+    let cov_before = covariance(&base, &scales, &widen);
+    let cov_after = covariance(&with_trials(&base, &infos, &chosen), &scales, &widen).ok_or_else(|| {
+        Error::input(format!("wing {}: even with the planned trials (grid {}) the coefficients cannot all be determined: fit fewer (--fit)", req.wing, grid_ranges(req)))
+    })?;
+    let prediction = match req.method {
+        PlanMethod::Steady => predict::steady_prediction(req, &grid.assessed, &pool.at, &chosen, &scatter, found, &scales)?,
+        PlanMethod::Trajectory => predict::trajectory_prediction(&base, &pool.screened, req.trials, &scales, &widen),
+    };
+    let se_information = standard_errors(&cov_after);
+    let se_after = prediction.after.as_ref().map_or_else(|| se_information.clone(), |r| r.median.clone());
+    let median = |mut v: Vec<f64>| {
+        v.sort_by(f64::total_cmp);
+        0.5 * (v[(v.len() - 1) / 2] + v[v.len() / 2])
+    };
+    let coefficients: Vec<SePrediction> = fit
+        .iter()
+        .enumerate()
+        .map(|(j, &i)| SePrediction {
+            name: COEFFICIENT_NAMES[i].into(),
+            value: values[i],
+            se_identified: req.se_identified.get(j).copied().flatten(),
+            se_before: prediction.before.as_ref().map(|s| s[j]),
+            se_after: se_after[j],
+            se_after_low: prediction.after.as_ref().map(|r| r.low[j]),
+            se_after_high: prediction.after.as_ref().map(|r| r.high[j]),
+            se_random_median: median(prediction.random.iter().map(|r| r[j]).collect()),
+            se_after_as_random: prediction.as_random.as_ref().map(|v| v[j]),
+        })
         .collect();
+    let corr_after = correlation(&cov_after);
+    let notes = plain_words(&coefficients, fit, cov_before.as_ref().map(correlation).as_ref(), &corr_after);
+
+    let so_far = |idx: &[usize]| covariance(&with_trials(&base, &infos, idx), &scales, &widen).map(|c| standard_errors(&c));
+    let trials = planned_trials(req, &grid, &pool, &chosen, &se_information, so_far);
     let mut existing_settings: Vec<(f64, f64)> = req.existing.settings.iter().map(|c| (c.m0_kg, c.rp1_m)).collect();
     existing_settings.sort_by(|a, b| a.partial_cmp(b).unwrap_or(std::cmp::Ordering::Equal));
     existing_settings.dedup();
@@ -546,105 +522,16 @@ pub fn plan(req: &PlanRequest) -> Result<Plan> {
             PlanMethod::Trajectory => req.existing.settings.len(),
         },
         existing_settings,
-        noise,
+        noise: noise_description(req, &scatter, &scatter_note),
         scatter: if req.method == PlanMethod::Steady { scatter } else { [0.0; 3] },
         trials,
         coefficients,
         correlation_after: (0..k).map(|a| (0..k).map(|b| corr_after[(a, b)]).collect()).collect(),
         notes,
-        candidates: assessed
+        candidates: grid
+            .assessed
             .iter()
             .map(|a| CandidateRow { m0_kg: a.controls.m0_kg, rp1_m: a.controls.rp1_m, feasibility: a.feasibility, settle_fraction: a.settle_fraction() })
             .collect(),
     })
-}
-
-/// The standard errors the steady method is expected to report after the existing trials and
-/// one trial at each of `settings` (repeats as often as they appear), planned or not: each
-/// distinct setting simulated with [`PREDICT_DRAWS`] draws of its own, its glides' noise
-/// scattering beyond their standard errors as much as the currents make it there (at least as
-/// much as the existing segments show), the existing trials' as their segments show (`scatter`, a
-/// plan's [`Plan::scatter`], where there are too few of them to tell), and the reported errors
-/// simulated over campaigns as [`plan`] simulates them. In the order of `req.fit`.
-pub fn evaluate(req: &PlanRequest, settings: &[Controls], scatter: &[f64; 3]) -> Result<Reported> {
-    check(req)?;
-    if req.method != PlanMethod::Steady {
-        return Err(Error::input("evaluating a given plan is done for the steady method only"));
-    }
-    let scales = coefficient_scales(&req.fit, &req.glider.wing.to_array());
-    expected_errors(req, settings, scatter, found_scatter(req), &scales)
-}
-
-fn no_glide(req: &PlanRequest, what: &str) -> Error {
-    Error::input(format!("wing {}: the steady solver finds no glide at some {what} setting for the coefficients planned with ({})", req.wing, req.model))
-}
-
-/// A seed of its own for every setting, whatever list it is in.
-fn setting_seed(c: Controls, mix: u64) -> u64 {
-    c.m0_kg.to_bits().wrapping_mul(0x9E37_79B9_7F4A_7C15) ^ c.rp1_m.to_bits().wrapping_mul(0xC2B2_AE3D_27D4_EB4F) ^ mix
-}
-
-/// The trials of [`RANDOM_PLANS`] random plans of `trials` trials from a pool of `pool`.
-fn random_plans(pool: usize, trials: usize) -> Vec<Vec<usize>> {
-    (0..RANDOM_PLANS)
-        .map(|seed| {
-            let mut rng = ChaCha8Rng::seed_from_u64(seed);
-            (0..trials).map(|_| rng.gen_range(0..pool)).collect()
-        })
-        .collect()
-}
-
-/// [`evaluate`]'s work: [`PREDICT_DRAWS`] sets of coefficients (the first those planned with, the
-/// others drawn from their uncertainty, the request's `spread`), and at each the existing trials'
-/// information and one simulated trial per entry of `settings` (seeded by the setting, the draw
-/// and [`PREDICT_SEED`]), the information of both at those coefficients: what the campaign would give if
-/// they were the truth; `found` the scatter the existing segments show ([`found_scatter`]). The
-/// reported errors are then simulated over these outcomes.
-fn expected_errors(req: &PlanRequest, settings: &[Controls], scatter: &[f64; 3], found: Option<[f64; 3]>, scales: &[f64]) -> Result<Reported> {
-    let g = &req.glider;
-    let (draws, mix) = (PREDICT_DRAWS, PREDICT_SEED);
-    let mut rng = ChaCha8Rng::seed_from_u64(mix);
-    let gliders: Vec<Glider> = (0..draws.max(1)).map(|d| if d == 0 { *g } else { req.simulation.drawn(g, &mut rng) }).collect();
-    let one = Simulation { draws: 1, spread: [[0.0; 6]; 6], ..req.simulation };
-    let simulated: Vec<(Outcome, Vec<Assessed>)> = gliders
-        .par_iter()
-        .enumerate()
-        .filter_map(|(d, gd)| {
-            // Drawn coefficients with no glide at an existing setting are not what the data allow.
-            let existing = existing_trials(req, gd, scales, found)?;
-            // A repeated setting's still trial is the same for every repeat: simulated once.
-            let mut still: Vec<StillTrial> = Vec::new();
-            let mut assessed: Vec<Assessed> = Vec::with_capacity(settings.len());
-            for (i, &c) in settings.iter().enumerate() {
-                let j = still.iter().position(|t| t.controls() == c).unwrap_or_else(|| {
-                    still.push(StillTrial::new(gd, &req.wing, c, &req.tank, req.view.as_ref(), &one));
-                    still.len() - 1
-                });
-                assessed.push(still[j].assess(setting_seed(c, mix.wrapping_add((d * MAX_TRIALS + i) as u64))));
-            }
-            let planned = assessed.iter().map(|a| a.glides.first().and_then(|gl| TrialInfo::from_glides(gd, &req.fit, gl, scales)).unwrap_or_default()).collect();
-            Some((Outcome { existing, planned }, assessed))
-        })
-        .collect();
-    if simulated.is_empty() {
-        return Err(no_glide(req, "existing"));
-    }
-    // A planned trial's noise scatters as much as the currents make it scatter at its own setting
-    // (over all its draws; a slow glide's angle more than a fast one's), or as much as the
-    // existing segments show where that is more.
-    let floor = found.unwrap_or([0.0; 3]);
-    let own: Vec<[f64; 3]> = settings
-        .iter()
-        .map(|&c| {
-            let s = current_scatter(simulated.iter().flat_map(|(_, a)| a.iter().filter(|x| x.controls == c)));
-            std::array::from_fn(|k| s[k].max(floor[k]))
-        })
-        .collect();
-    let outcomes: Vec<Outcome> = simulated
-        .into_iter()
-        .map(|(o, _)| Outcome { planned: o.planned.into_iter().zip(&own).map(|(t, s)| t.scattering(*s)).collect(), ..o })
-        .collect();
-    expected_reported(&outcomes, Some(scatter), CAMPAIGNS, mix)
-        .map(|r| unscaled(r, scales))
-        .ok_or_else(|| Error::input(format!("wing {}: even with the given trials the coefficients cannot all be determined", req.wing)))
 }
