@@ -235,7 +235,9 @@ struct Screened {
 fn grid_ranges(req: &PlanRequest) -> String {
     let lo = |v: &[f64]| v.iter().cloned().fold(f64::INFINITY, f64::min);
     let hi = |v: &[f64]| v.iter().cloned().fold(f64::NEG_INFINITY, f64::max);
-    format!("m0 {:.1} to {:.1} g, r_p1 {:.2} to {:.2} mm", 1e3 * lo(&req.m0s), 1e3 * hi(&req.m0s), 1e3 * lo(&req.rp1s), 1e3 * hi(&req.rp1s))
+    // In g and mm, to a ten-thousandth: a milligram range reads as such, not as "0.0 to 0.0 g".
+    let milli = |x: f64| (x * 1e7).round() / 1e4;
+    format!("m0 {} to {} g, r_p1 {} to {} mm", milli(lo(&req.m0s)), milli(hi(&req.m0s)), milli(lo(&req.rp1s)), milli(hi(&req.rp1s)))
 }
 
 /// Step 1: every candidate simulated in the tank and classified; an error that says why where
