@@ -129,8 +129,8 @@ fn bad_input_is_named() {
 
 /// `glidelab plan` as a user runs it on the demo's spec: the plan's trials as CSV, the whole plan
 /// as JSON and its figure beside it, a synth spec with the plan appended that `synth` accepts
-/// (checked, not rendered), and clear errors for an unknown wing set, no usable setting and no
-/// tank.
+/// (checked, not rendered), and clear errors for an unknown wing set, no usable setting, no
+/// tank and an output path of no table format.
 #[test]
 fn plan_writes_its_files_and_names_bad_input() {
     let dir = std::path::PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("cli-plan");
@@ -169,4 +169,11 @@ fn plan_writes_its_files_and_names_bad_input() {
     assert!(!ok && err.contains("no setting of the grid") && err.contains("0.8 m deep"), "{err}");
     let (ok, _, err) = glidelab(&["plan", "--glider", G, "--wing", "small", "--m0", "10g:40g:8", "--rp1", "2mm:12mm:8", "--trials", "6"]);
     assert!(!ok && err.contains("the tank is unknown"), "{err}");
+    // An -o no table can be written at is refused before anything is written.
+    let txt = dir.join("txt").join("plan.txt");
+    let mut args = base.to_vec();
+    args.extend(["-o", txt.to_str().unwrap()]);
+    let (ok, _, err) = glidelab(&args);
+    assert!(!ok && err.contains("plan.txt") && err.contains(".csv or .parquet"), "{err}");
+    assert!(!dir.join("txt").exists(), "nothing written");
 }

@@ -262,8 +262,3 @@ fn existing_of(path: &Path, rows: &[SegmentRow], wing: &str) -> Result<Existing>
     }
     Ok(existing)
 }
-
-/// The path of a plan's JSON beside its CSV `-o` path.
-pub fn json_beside(csv: &Path) -> PathBuf {
-    csv.with_extension("json")
-}

@@ -62,7 +62,7 @@ use rayon::prelude::*;
 pub use candidates::View;
 pub use inputs::PlanFiles;
 pub use optimal::Criterion;
-pub use output::{spec_with_plan, write_plan, write_spec_with_plan};
+pub use output::{spec_with_plan, write_plan, write_plan_files, write_spec_with_plan};
 pub use predict::evaluate;
 pub use scatter::current_scatter;
 

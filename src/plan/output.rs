@@ -1,8 +1,9 @@
-//! The plan's files: [`write_plan`] writes a [`Plan`] as JSON and its trials as CSV, and
+//! The plan's files: [`write_plan`] writes a [`Plan`] as JSON and its trials as CSV,
+//! [`write_plan_files`] those and the figure of `glidelab plan -o`, and
 //! [`spec_with_plan`] / [`write_spec_with_plan`] append its trials to a synth spec
 //! ([`CampaignSpec`]) so that the plan can be tried end to end.
 
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 use crate::artifact::Plan;
 use crate::error::{Error, Result};
@@ -15,6 +16,21 @@ pub fn write_plan(plan: &Plan, path: &Path) -> Result<()> {
     }
     crate::table::write_rows(&plan.trials, &path.with_extension("csv"))?;
     crate::files::write_json(path, plan)
+}
+
+/// The files of `glidelab plan -o CSV`: the trials at `csv`, the plan as JSON beside it (same
+/// stem) and its figure ([`super::figure::plan_figure`], same stem, .png), each atomically.
+/// Returns the JSON's and the figure's paths.
+pub fn write_plan_files(plan: &Plan, csv: &Path) -> Result<(PathBuf, PathBuf)> {
+    // A path no table can be written at is refused before anything is written.
+    crate::table::Format::of(csv)?;
+    let json = csv.with_extension("json");
+    write_plan(plan, &json)?;
+    if json.with_extension("csv") != csv {
+        crate::table::write_rows(&plan.trials, csv)?;
+    }
+    super::figure::plan_figure(plan, &csv.with_extension(""))?;
+    Ok((json, csv.with_extension("png")))
 }
 
 /// Writes the synth spec `base` with the plan's trials appended ([`spec_with_plan`]) to `path`

@@ -185,18 +185,14 @@ fn run(cli: &Cli) -> Result<()> {
                 fit: glidelab::identify::parse_fit(fit)?,
                 max_alpha_rad: *max_alpha,
             };
+            if let Some(csv) = output {
+                glidelab::table::Format::of(csv)?; // before the planning's seconds, not after
+            }
             let started = std::time::Instant::now();
             let (req, base_spec) = files.request()?;
             let plan = planning::plan(&req)?;
             let seconds = started.elapsed().as_secs_f64();
-            if let Some(csv) = output {
-                let json = planning::inputs::json_beside(csv);
-                planning::write_plan(&plan, &json)?;
-                if json.with_extension("csv") != *csv {
-                    write_rows(&plan.trials, csv)?;
-                }
-                planning::figure::plan_figure(&plan, &csv.with_extension(""))?;
-            }
+            let written = output.as_deref().map(|csv| planning::write_plan_files(&plan, csv)).transpose()?;
             if let (Some(path), Some(base)) = (spec_out, &base_spec) {
                 planning::write_spec_with_plan(base, &plan, path)?;
             }
@@ -204,8 +200,8 @@ fn run(cli: &Cli) -> Result<()> {
                 return print_json(&plan);
             }
             print::plan(&plan, seconds);
-            if let Some(csv) = output {
-                println!("wrote {} (trials), {} and {} (figure)", csv.display(), planning::inputs::json_beside(csv).display(), csv.with_extension("png").display());
+            if let (Some(csv), Some((json, figure))) = (output, written) {
+                println!("wrote {} (trials), {} and {} (figure)", csv.display(), json.display(), figure.display());
             }
             if let Some(path) = spec_out {
                 println!("wrote {}: `glidelab synth {}` makes the campaign with the planned trials", path.display(), path.display());
