@@ -382,7 +382,7 @@ fn tiny_request(tank: TankSpec, m0s: Vec<f64>, rp1s: Vec<f64>) -> PlanRequest {
 fn impossible_plans_say_why() {
     let shallow = TankSpec { length_m: 6.0, depth_m: 0.8, release_x_m: 0.4, programmed_depth_m: 0.5 };
     let e = plan(&tiny_request(shallow, vec![0.02, 0.03], vec![0.005, 0.007])).unwrap_err().to_string();
-    assert!(e.contains("no setting of the grid") && e.contains("runs out of depth"), "{e}");
+    assert!(e.contains("no setting of the grid") && e.contains("run out of depth before they settle"), "{e}");
     // The movable mass aft while descending: the glider pitches up and has no steady descent.
     let e = plan(&tiny_request(demo_tank(), vec![0.02, 0.03], vec![-0.02, -0.03])).unwrap_err().to_string();
     assert!(e.contains("has a stable steady glide"), "{e}");

@@ -41,6 +41,23 @@ impl Feasibility {
             Feasibility::NoGlide => "no stable glide",
         }
     }
+
+    /// `n` settings of this kind, in words: "1 runs out of depth before it settles", "473 run out
+    /// of depth before they settle".
+    pub fn counted(self, n: usize) -> String {
+        let what = match (self, n == 1) {
+            (Feasibility::Usable, _) => "usable",
+            (Feasibility::RunsOutOfDepth, true) => "runs out of depth before it settles",
+            (Feasibility::RunsOutOfDepth, false) => "run out of depth before they settle",
+            (Feasibility::LeavesTank, true) => "meets the floor or a wall on the way down",
+            (Feasibility::LeavesTank, false) => "meet the floor or a wall on the way down",
+            (Feasibility::LeavesView, true) => "settles out of the camera's view",
+            (Feasibility::LeavesView, false) => "settle out of the camera's view",
+            (Feasibility::BeyondAlpha, _) => "with the angle of attack beyond the model's range",
+            (Feasibility::NoGlide, _) => "with no stable glide",
+        };
+        format!("{n} {what}")
+    }
 }
 
 /// One candidate setting and what a trial there would give.
@@ -155,5 +172,24 @@ impl Plan {
     /// The descent controls of its trials, in order.
     pub fn controls(&self) -> Vec<Controls> {
         self.trials.iter().map(|t| Controls { m0_kg: t.m0_kg, rp1_m: t.rp1_m }).collect()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::Feasibility;
+
+    #[test]
+    fn counts_read_in_the_right_number() {
+        assert_eq!(Feasibility::RunsOutOfDepth.counted(1), "1 runs out of depth before it settles");
+        assert_eq!(Feasibility::RunsOutOfDepth.counted(473), "473 run out of depth before they settle");
+        assert_eq!(Feasibility::LeavesTank.counted(40), "40 meet the floor or a wall on the way down");
+        assert_eq!(Feasibility::LeavesView.counted(1), "1 settles out of the camera's view");
+        // Every kind reads as a count, in either number.
+        for f in Feasibility::ALL {
+            for n in [1, 2] {
+                assert!(f.counted(n).starts_with(&format!("{n} ")) && f.counted(n).len() > format!("{n} ").len(), "{f:?}");
+            }
+        }
     }
 }

@@ -261,7 +261,7 @@ fn screen(req: &PlanRequest) -> Result<Screened> {
     }
     let usable: Vec<usize> = (0..assessed.len()).filter(|&i| assessed[i].feasibility == Feasibility::Usable).collect();
     if usable.is_empty() {
-        let why: Vec<String> = Feasibility::ALL[1..].iter().filter(|f| count(**f) > 0).map(|f| format!("{} {}", count(*f), f.describe())).collect();
+        let why: Vec<String> = Feasibility::ALL[1..].iter().filter(|f| count(**f) > 0).map(|f| f.counted(count(*f))).collect();
         return Err(Error::input(format!(
             "wing {}: no setting of the grid ({}) gives a usable {} trial in this tank ({} m long, {} m deep, turn at {} m): of {} settings, {}",
             req.wing,

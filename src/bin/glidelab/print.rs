@@ -105,7 +105,7 @@ pub fn plan(p: &Plan, seconds: f64) {
         .iter()
         .map(|f| (f, p.candidates.iter().filter(|c| c.feasibility == *f).count()))
         .filter(|(_, n)| *n > 0)
-        .map(|(f, n)| format!("{n} {}", f.describe()))
+        .map(|(f, n)| f.counted(n))
         .collect();
     println!(
         "wing {}: {} trials, {}-optimal for the {} method, at the coefficients {}; {} existing {} ({:.1} s)",
