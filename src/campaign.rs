@@ -109,6 +109,11 @@ pub struct Campaign {
 }
 
 impl Campaign {
+    /// The batch output folder: `given`, or by default `reports/<campaign name>`.
+    pub fn output_dir(&self, given: Option<&Path>) -> PathBuf {
+        given.map(Path::to_path_buf).unwrap_or_else(|| PathBuf::from("reports").join(&self.file.name))
+    }
+
     /// Fails, naming the campaign's wing sets, unless `wing` is one of them.
     pub fn check_wing(&self, wing: &str) -> Result<()> {
         if self.file.wings.iter().any(|w| w == wing) {

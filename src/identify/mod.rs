@@ -24,9 +24,11 @@
 //! Principal types: [`Measurement`] (one steady glide as measured, read from segments.csv or
 //! summary.csv by [`load_measurements`]), [`SteadyInput`] (segments.csv's rows with the trials'
 //! records, for [`identify_from_segments`]), [`IdentifyOptions`], and the report
-//! [`Identification`] that every method returns.
+//! [`Identification`] that every method returns; [`IdentifyFiles`] is `glidelab identify`'s job
+//! (the [`Method`] and where its data are).
 
 pub mod approach;
+mod files;
 mod identifiability;
 mod measurements;
 mod report;
@@ -34,6 +36,7 @@ mod scatter;
 mod steady;
 pub mod trajectory;
 
+pub use files::{IdentifyFiles, Method};
 pub use measurements::{load_measurements, measurements_from_segments, parse_fit, segment_id, Measurement, PitchSource};
 pub use report::{describe, identified_glider_toml, write_identification};
 pub use scatter::{paule_mandel, with_scatter};

@@ -7,16 +7,7 @@ use clap::{Args, Parser, Subcommand};
 
 use glidelab::calib::ChessMethod;
 use glidelab::error::Result;
-use glidelab::identify::PitchSource;
-
-/// Identification method.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
-pub enum Method {
-    /// From the steady segments (speed, glide angle, pitch per steady glide).
-    Steady,
-    /// From whole trajectories: the dynamics fitted to every frame, release transient included.
-    Trajectory,
-}
+use glidelab::identify::{Method, PitchSource};
 use glidelab::model::Controls;
 use glidelab::units::{parse_quantity, Dim};
 

@@ -1,6 +1,6 @@
 //! The `glidelab` command line: each subcommand parses its arguments, calls the library and prints.
 
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::process::ExitCode;
 
 use clap::Parser;
@@ -19,7 +19,7 @@ use glidelab::units::{parse_list, parse_range, Dim};
 mod args;
 mod print;
 
-use args::{Cli, Command, GliderArgs, Method};
+use args::{Cli, Command, GliderArgs};
 use print::{glide_line, GLIDE_HEADER};
 
 fn main() -> ExitCode {
@@ -310,32 +310,10 @@ fn run(cli: &Cli) -> Result<()> {
             println!("results in {}: segments.csv, summary.csv, status.json", s.out.display());
         }
         Command::Identify { method, segments, campaign, tracks, glider: ga, fit, pitch, output } => {
-            use glidelab::identify::{describe, write_identification};
+            use glidelab::identify::{describe, write_identification, IdentifyFiles};
             let file = model::GliderFile::load(&ga.glider)?;
-            let (id, source) = match method {
-                Method::Steady => {
-                    use glidelab::identify::{identify_corrected, identify_steady_campaign, load_measurements, parse_fit, IdentifyOptions};
-                    let opts = IdentifyOptions { fit: parse_fit(fit)?, ..Default::default() };
-                    match (campaign, segments) {
-                        (Some(campaign), _) => {
-                            let c = Campaign::load(campaign)?;
-                            let out = OutputDir::new(tracks.clone().unwrap_or_else(|| PathBuf::from("reports").join(&c.file.name)));
-                            (identify_steady_campaign(&c, &out, &file, &ga.wing, *pitch, &opts)?, out.segments().display().to_string())
-                        }
-                        (None, Some(segments)) => {
-                            let data = load_measurements(segments, &ga.wing, *pitch)?;
-                            (identify_corrected(&file, &ga.wing, &data, &[], &opts)?, segments.display().to_string())
-                        }
-                        (None, None) => return Err(Error::input("--method steady needs --segments FILE or --campaign DIR")),
-                    }
-                }
-                Method::Trajectory => {
-                    let campaign = campaign.as_ref().ok_or_else(|| Error::input("--campaign is needed with --method trajectory"))?;
-                    let c = Campaign::load(campaign)?;
-                    let out = OutputDir::new(tracks.clone().unwrap_or_else(|| PathBuf::from("reports").join(&c.file.name)));
-                    (glidelab::identify::identify_campaign(&c, &out, &file, &ga.wing, fit)?, format!("the trajectories in {}", out.path().display()))
-                }
-            };
+            let files = IdentifyFiles { method: *method, segments: segments.clone(), campaign: campaign.clone(), tracks: tracks.clone(), fit: fit.clone(), pitch: *pitch };
+            let (id, source) = files.identify(&file, &ga.wing)?;
             write_identification(output, &file, &id, &source)?;
             if cli.json {
                 return print_json(&id);
@@ -353,7 +331,7 @@ fn run(cli: &Cli) -> Result<()> {
         }
         Command::Report { campaign, output } => {
             let c = Campaign::load(campaign)?;
-            let out = OutputDir::new(output.clone().unwrap_or_else(|| PathBuf::from("reports").join(&c.file.name)));
+            let out = OutputDir::new(c.output_dir(output.as_deref()));
             let page = glidelab::report::write(&glidelab::report::ReportData::load(&c, out)?)?;
             return if cli.json { print_json(&json!({"report": page})) } else { Ok(println!("report: {}", page.display())) };
         }
@@ -364,6 +342,6 @@ fn run(cli: &Cli) -> Result<()> {
 /// The campaign of `batch` and `run`, and their options (output under reports/<name> by default).
 fn campaign_job(cli: &Cli, campaign: &Path, output: Option<&Path>, threads: Option<usize>, force: bool) -> Result<(Campaign, BatchOptions)> {
     let c = Campaign::load(campaign)?;
-    let out = output.map(Path::to_path_buf).unwrap_or_else(|| PathBuf::from("reports").join(&c.file.name));
+    let out = c.output_dir(output);
     Ok((c, BatchOptions { out, threads, progress: progress(cli), force }))
 }
