@@ -42,21 +42,32 @@ impl Feasibility {
         }
     }
 
-    /// `n` settings of this kind, in words: "1 runs out of depth before it settles", "473 run out
-    /// of depth before they settle".
+    /// `n` settings of this kind, in words: "1 runs out of depth before it settles" (as
+    /// [`Feasibility::describe`] says it), "473 run out of depth before they settle".
     pub fn counted(self, n: usize) -> String {
-        let what = match (self, n == 1) {
-            (Feasibility::Usable, _) => "usable",
-            (Feasibility::RunsOutOfDepth, true) => "runs out of depth before it settles",
-            (Feasibility::RunsOutOfDepth, false) => "run out of depth before they settle",
-            (Feasibility::LeavesTank, true) => "meets the floor or a wall on the way down",
-            (Feasibility::LeavesTank, false) => "meet the floor or a wall on the way down",
-            (Feasibility::LeavesView, true) => "settles out of the camera's view",
-            (Feasibility::LeavesView, false) => "settle out of the camera's view",
-            (Feasibility::BeyondAlpha, _) => "with the angle of attack beyond the model's range",
-            (Feasibility::NoGlide, _) => "with no stable glide",
+        let plural = match self {
+            Feasibility::RunsOutOfDepth => Some("run out of depth before they settle"),
+            Feasibility::LeavesTank => Some("meet the floor or a wall on the way down"),
+            Feasibility::LeavesView => Some("settle out of the camera's view"),
+            _ => None,
         };
-        format!("{n} {what}")
+        match (self, plural) {
+            (_, Some(p)) if n != 1 => format!("{n} {p}"),
+            (Feasibility::BeyondAlpha, _) => format!("{n} with the {}", self.describe()),
+            (Feasibility::NoGlide, _) => format!("{n} with {}", self.describe()),
+            _ => format!("{n} {}", self.describe()),
+        }
+    }
+
+    /// The settings among `all` that are not usable, counted per kind in words ([`counted`](Feasibility::counted)),
+    /// the kinds with none left out.
+    pub fn not_usable(all: impl Iterator<Item = Feasibility> + Clone) -> Vec<String> {
+        Feasibility::ALL[1..]
+            .iter()
+            .map(|&f| (f, all.clone().filter(|x| *x == f).count()))
+            .filter(|(_, n)| *n > 0)
+            .map(|(f, n)| f.counted(n))
+            .collect()
     }
 }
 
@@ -185,6 +196,10 @@ mod tests {
         assert_eq!(Feasibility::RunsOutOfDepth.counted(473), "473 run out of depth before they settle");
         assert_eq!(Feasibility::LeavesTank.counted(40), "40 meet the floor or a wall on the way down");
         assert_eq!(Feasibility::LeavesView.counted(1), "1 settles out of the camera's view");
+        assert_eq!(Feasibility::BeyondAlpha.counted(2), "2 with the angle of attack beyond the model's range");
+        assert_eq!(Feasibility::NoGlide.counted(1), "1 with no stable glide");
+        let kinds = [Feasibility::Usable, Feasibility::LeavesTank, Feasibility::NoGlide, Feasibility::LeavesTank];
+        assert_eq!(Feasibility::not_usable(kinds.into_iter()), ["2 meet the floor or a wall on the way down", "1 with no stable glide"]);
         // Every kind reads as a count, in either number.
         for f in Feasibility::ALL {
             for n in [1, 2] {

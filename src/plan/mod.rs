@@ -261,7 +261,7 @@ fn screen(req: &PlanRequest) -> Result<Screened> {
     }
     let usable: Vec<usize> = (0..assessed.len()).filter(|&i| assessed[i].feasibility == Feasibility::Usable).collect();
     if usable.is_empty() {
-        let why: Vec<String> = Feasibility::ALL[1..].iter().filter(|f| count(**f) > 0).map(|f| f.counted(count(*f))).collect();
+        let why = Feasibility::not_usable(assessed.iter().map(|a| a.feasibility));
         return Err(Error::input(format!(
             "wing {}: no setting of the grid ({}) gives a usable {} trial in this tank ({} m long, {} m deep, turn at {} m): of {} settings, {}",
             req.wing,
@@ -474,7 +474,7 @@ pub fn plan(req: &PlanRequest) -> Result<Plan> {
     })?;
     let prediction = match req.method {
         PlanMethod::Steady => predict::steady_prediction(req, &grid.assessed, &pool.at, &chosen, &scatter, found, &scales)?,
-        PlanMethod::Trajectory => predict::trajectory_prediction(&base, &pool.screened, req.trials, &scales, &widen),
+        PlanMethod::Trajectory => predict::trajectory_prediction(cov_before.as_ref().map(standard_errors), &base, &pool.screened, req.trials, &scales, &widen),
     };
     let se_information = standard_errors(&cov_after);
     let se_after = prediction.after.as_ref().map_or_else(|| se_information.clone(), |r| r.median.clone());

@@ -67,12 +67,13 @@ pub(super) fn steady_prediction(
     Ok(Prediction { before, after: Some(after), random, as_random: Some(like_random(chosen, usize::MAX)) })
 }
 
-/// The trajectory method's prediction: the information's own standard errors, before (`base`,
-/// the trials in hand) and for random plans from the `pool`'s information, widened by `widen`.
-pub(super) fn trajectory_prediction(base: &DMatrix<f64>, pool: &[DMatrix<f64>], trials: usize, scales: &[f64], widen: &[f64]) -> Prediction {
+/// The trajectory method's prediction: the information's own standard errors, `before` (those
+/// of `base`, the trials in hand) and for random plans from the `pool`'s information, widened by
+/// `widen`.
+pub(super) fn trajectory_prediction(before: Option<Vec<f64>>, base: &DMatrix<f64>, pool: &[DMatrix<f64>], trials: usize, scales: &[f64], widen: &[f64]) -> Prediction {
     let errors = |info: &DMatrix<f64>| covariance(info, scales, widen).map(|c| standard_errors(&c));
     let random = random_plans(pool.len(), trials).iter().map(|pick| errors(&with_trials(base, pool, pick)).unwrap_or(vec![f64::INFINITY; scales.len()])).collect();
-    Prediction { before: errors(base), after: None, random, as_random: None }
+    Prediction { before, after: None, random, as_random: None }
 }
 
 /// The standard errors the steady method is expected to report after the existing trials and

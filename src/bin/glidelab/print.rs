@@ -101,12 +101,7 @@ pub fn run(s: &RunSummary) {
 
 pub fn plan(p: &Plan, seconds: f64) {
     let usable = p.candidates.iter().filter(|c| c.feasibility == Feasibility::Usable).count();
-    let others: Vec<String> = Feasibility::ALL[1..]
-        .iter()
-        .map(|f| (f, p.candidates.iter().filter(|c| c.feasibility == *f).count()))
-        .filter(|(_, n)| *n > 0)
-        .map(|(f, n)| f.counted(n))
-        .collect();
+    let others = Feasibility::not_usable(p.candidates.iter().map(|c| c.feasibility));
     println!(
         "wing {}: {} trials, {}-optimal for the {} method, at the coefficients {}; {} existing {} ({:.1} s)",
         p.wing,
