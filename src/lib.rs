@@ -44,6 +44,8 @@
 //! println!("{} steady descents; report {}", s.batch.steady_descents, s.report.display());
 //! # Ok::<(), glidelab::error::Error>(())
 //! ```
+// `!(x > 0.0)` is how input checks here reject NaN with the bad values: `x <= 0.0` would let it through.
+#![allow(clippy::neg_cmp_op_on_partial_ord)]
 
 pub mod artifact;
 pub mod calib;

@@ -187,7 +187,7 @@ fn kinds() -> Vec<Kind> {
 #[test]
 fn trajectory_intervals_cover_the_truth_on_campaigns_that_do_not_settle() {
     // Per coefficient over all campaigns: intervals holding the truth, campaigns, sum of z^2.
-    let mut per = vec![(0usize, 0usize, 0.0f64); 6];
+    let mut per = [(0usize, 0usize, 0.0f64); 6];
     for (i, kind) in kinds().iter().enumerate() {
         let seeds = 500 + 10 * i as u64..504 + 10 * i as u64;
         for (k, (name, hits, n, rms_z)) in coverage(kind, &tracker_noise(), seeds, false).into_iter().enumerate() {

@@ -5,9 +5,10 @@
 use serde::{Deserialize, Serialize};
 
 /// The two halves of a glide: down to the turn, and back up after it.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum Phase {
+    #[default]
     Descent,
     Ascent,
 }

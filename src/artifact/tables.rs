@@ -11,12 +11,6 @@ use crate::table::{frame_rows, to_table};
 pub use super::segment::Phase;
 use super::segment::{Alignment, Est, PhaseSegment};
 
-impl Default for Phase {
-    fn default() -> Self {
-        Phase::Descent
-    }
-}
-
 /// One row of segments.csv: a trial's phase, its controls, and what its steady segment measured
 /// (empty where it never became steady; `reason` says why).
 #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]

@@ -145,7 +145,7 @@ struct Frame {
 }
 
 fn read_gray(path: &Path) -> Result<Mat> {
-    let img = imgcodecs::imread(crate::error::utf8(&path)?, imgcodecs::IMREAD_GRAYSCALE)
+    let img = imgcodecs::imread(crate::error::utf8(path)?, imgcodecs::IMREAD_GRAYSCALE)
         .map_err(|e| Error::file(path, format!("cannot read the image: {e}")))?;
     if img.empty() {
         return Err(Error::file(path, "cannot read the image (missing, truncated or not an image)"));
@@ -155,7 +155,7 @@ fn read_gray(path: &Path) -> Result<Mat> {
 
 /// Evenly spaced frames of a calibration video.
 fn sample_video(path: &Path, n: usize) -> Result<Vec<Frame>> {
-    let mut cap = VideoCapture::from_file(crate::error::utf8(&path)?, videoio::CAP_ANY)
+    let mut cap = VideoCapture::from_file(crate::error::utf8(path)?, videoio::CAP_ANY)
         .map_err(|e| Error::file(path, format!("cannot open the video: {e}")))?;
     if !cap.is_opened().unwrap_or(false) {
         return Err(Error::file(path, "cannot open the video"));

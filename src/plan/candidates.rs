@@ -177,8 +177,8 @@ pub fn spread_of(id: &Identification) -> [[f64; 6]; 6] {
     for (a, na) in id.fitted.iter().enumerate() {
         let Some(i) = index(na) else { continue };
         // Column b of F is the b-th eigenvector scaled by the root of its eigenvalue.
-        for b in 0..k {
-            out[i][b] = eig.eigenvectors[(a, b)] * eig.eigenvalues[b].max(0.0).sqrt();
+        for (b, cell) in out[i].iter_mut().enumerate().take(k) {
+            *cell = eig.eigenvectors[(a, b)] * eig.eigenvalues[b].max(0.0).sqrt();
         }
     }
     out

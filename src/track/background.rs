@@ -64,7 +64,7 @@ pub(super) fn median_background(cap: &mut videoio::VideoCapture, count: Option<u
         let mut stride = 1usize;
         let mut i = 0usize;
         while cap.read(&mut frame).unwrap_or(false) && !frame.empty() {
-            if i % stride == 0 {
+            if i.is_multiple_of(stride) {
                 samples.push(to_grey(&frame)?);
                 if samples.len() >= 2 * BACKGROUND_SAMPLES {
                     samples = samples.into_iter().step_by(2).collect();

@@ -182,7 +182,7 @@ pub fn track_video(path: &Path, cam: &PlaneCamera, opts: &TrackOptions) -> Resul
         if let (Some(s), Some(_)) = (snap.as_mut(), m.as_ref()) {
             // Every measured frame counts (not only ok ones): the image shows the object
             // wherever the track has a position.
-            if n % snap_every == 0 {
+            if n.is_multiple_of(snap_every) {
                 let mut out = Mat::default();
                 if polarity == Polarity::Light {
                     cvcore::max(&*s, &grey, &mut out)?;

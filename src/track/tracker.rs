@@ -203,7 +203,7 @@ impl<'a> Tracker<'a> {
             if area < self.opts.min_area_px {
                 continue;
             }
-            let s = |c| stats.at_2d::<i32>(k, c).map(|v| *v).unwrap_or(0);
+            let s = |c| stats.at_2d::<i32>(k, c).copied().unwrap_or(0);
             let bbox = Rect::new(
                 win.x + s(imgproc::CC_STAT_LEFT),
                 win.y + s(imgproc::CC_STAT_TOP),

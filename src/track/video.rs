@@ -24,7 +24,7 @@ pub fn open_video(path: &Path) -> Result<videoio::VideoCapture> {
     if !path.is_file() {
         return Err(Error::file(path, "no such video file"));
     }
-    let cap = videoio::VideoCapture::from_file(crate::error::utf8(&path)?, videoio::CAP_FFMPEG)?;
+    let cap = videoio::VideoCapture::from_file(crate::error::utf8(path)?, videoio::CAP_FFMPEG)?;
     if !cap.is_opened()? {
         return Err(Error::file(path, "OpenCV's FFmpeg backend cannot open this file as a video"));
     }

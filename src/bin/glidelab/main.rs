@@ -256,11 +256,17 @@ fn run(cli: &Cli) -> Result<()> {
             let cam = glidelab::camera::PlaneCamera::read(calib)?;
             if *to_pixel {
                 let p = cam.project(&[(*a, *b)])?[0];
-                return if cli.json { print_json(&json!({"u_px": p.x, "v_px": p.y})) } else { Ok(println!("tank ({a}, {b}) m -> pixel ({:.3}, {:.3})", p.x, p.y)) };
+                return if cli.json { print_json(&json!({"u_px": p.x, "v_px": p.y})) } else {
+                    println!("tank ({a}, {b}) m -> pixel ({:.3}, {:.3})", p.x, p.y);
+                    Ok(())
+                };
             }
             let q = cam.pixel_to_plane(&glidelab::camera::points(&[(*a, *b)]))?[0]
                 .ok_or_else(|| Error::input(format!("pixel ({a}, {b}): its ray does not meet the glide plane")))?;
-            return if cli.json { print_json(&json!({"x_m": q.0, "z_m": q.1})) } else { Ok(println!("pixel ({a}, {b}) -> tank X = {:.5} m, Z = {:.5} m", q.0, q.1)) };
+            return if cli.json { print_json(&json!({"x_m": q.0, "z_m": q.1})) } else {
+                    println!("pixel ({a}, {b}) -> tank X = {:.5} m, Z = {:.5} m", q.0, q.1);
+                    Ok(())
+                };
         }
         Command::Track { video, calib, output, fps, pitch_offset, min_area, snapshots, polarity, annotate, glider } => {
             let glider_length_m = glider.as_deref().map(glidelab::model::GliderFile::load).transpose()?.map(|g| g.body.length_m);
@@ -333,7 +339,10 @@ fn run(cli: &Cli) -> Result<()> {
             let c = Campaign::load(campaign)?;
             let out = OutputDir::new(c.output_dir(output.as_deref()));
             let page = glidelab::report::write(&glidelab::report::ReportData::load(&c, out)?)?;
-            return if cli.json { print_json(&json!({"report": page})) } else { Ok(println!("report: {}", page.display())) };
+            return if cli.json { print_json(&json!({"report": page})) } else {
+                    println!("report: {}", page.display());
+                    Ok(())
+                };
         }
     }
     Ok(())
