@@ -433,7 +433,15 @@ fn trajectory_plans_count_unsettled_trials_and_predict_their_errors() {
 /// over their prediction; with REPS=n, also over the mean of the errors reported by n more runs of
 /// the same planned trials (the best any prediction from the existing trials could do).
 /// `REPS=8 cargo test --test plan diagnose -- --ignored --nocapture`; SEED=4100 CAMPAIGNS=1
-/// GRID=30 takes the done-when's campaign instead.
+/// GRID=30 takes the done-when's campaign instead. With REPS, it also correlates each campaign's
+/// bias (the reruns' mean over the prediction) with how far off the estimate planned at was.
+/// Measured with REPS=4 (about 3 minutes): for cl_alpha and cm_alpha r = -0.85 and -0.84, slopes
+/// -2.9 and -4.0 in logs (an estimate 20 % too large predicts errors 1.7 times too large); for cd0
+/// and cd_alpha2 r = -0.26 and -0.48. The reruns of one campaign's planned trials scatter by up to
+/// a factor 5 among themselves (0.30 to 1.92 of the prediction in one campaign), so the single
+/// run is within 1.5 of the reruns' mean in 5 or 6 of 10. Errors relative to each estimate (the
+/// reported se over the estimate after, the predicted over the estimate planned at) agreed within
+/// 1.5 no more often than the errors themselves (6 of 10 for cl_alpha and cm_alpha).
 #[test]
 #[ignore]
 fn diagnose_the_prediction() {
@@ -444,9 +452,13 @@ fn diagnose_the_prediction() {
     let f = |v: &[f64]| v.iter().map(|x| format!("{x:.2}")).collect::<Vec<_>>().join(" ");
     let ratio = |a: &[f64], b: &[f64]| a.iter().zip(b).map(|(r, p)| r / p).collect::<Vec<f64>>();
     let (mut over_plan, mut over_mean, mut model_over, mut inside) = (Vec::new(), Vec::new(), Vec::new(), [0usize; 6]);
+    let (mut mean_over, mut estimate_over) = (Vec::new(), Vec::new());
+    let truth = kind.truth.wings[kind.wing].to_array();
     for s in 0..campaigns {
         let seed = first + 10 * s;
-        let Planned { existing, request: req, plan: p, .. } = planned(&kind, seed, grid);
+        let Planned { existing, request: req, plan: p, before } = planned(&kind, seed, grid);
+        let values = |id: &Identification| id.coefficients.iter().map(|c| c.value.abs()).collect::<Vec<f64>>();
+        let truths: Vec<f64> = p.coefficients.iter().map(|c| truth[COEFFICIENT_NAMES.iter().position(|n| *n == c.name).unwrap()].abs()).collect();
         let planned = p.controls();
         let ses = |id: &Identification| id.coefficients.iter().map(|c| c.se).collect::<Vec<f64>>();
         let ((rows, records), settled) = extra_campaign(&kind, &existing, &planned, seed + 100);
@@ -472,6 +484,8 @@ fn diagnose_the_prediction() {
         );
         over_plan.push(ratio(&reported, &predicted));
         model_over.push(ratio(&model, &ev.model));
+        eprintln!("  estimate planned at over truth {}", f(&ratio(&values(&before), &truths)));
+        estimate_over.push(ratio(&values(&before), &truths));
         if reps > 0 {
             let reruns: Vec<Vec<f64>> = (1..=reps)
                 .map(|r| {
@@ -484,6 +498,7 @@ fn diagnose_the_prediction() {
             let mean: Vec<f64> = (0..6).map(|c| reruns.iter().map(|r| r[c]).sum::<f64>() / reps as f64).collect();
             eprintln!("  reported/mean of {reps} reruns {} | that mean/predicted {}", f(&ratio(&reported, &mean)), f(&ratio(&mean, &predicted)));
             over_mean.push(ratio(&reported, &mean));
+            mean_over.push(ratio(&mean, &predicted));
         }
     }
     let summary = |name: &str, v: &[Vec<f64>]| {
@@ -503,6 +518,20 @@ fn diagnose_the_prediction() {
     summary("reported/predicted", &over_plan);
     summary("model alone, real/predicted", &model_over);
     summary("reported/mean of reruns", &over_mean);
+    if !mean_over.is_empty() {
+        // Does the campaign's own bias follow how far off the estimate planned at was? (cl0 and
+        // cm0 are zero in truth, so their ratio is not defined.)
+        let corr: Vec<String> = (0..6)
+            .map(|c| {
+                let (x, y): (Vec<f64>, Vec<f64>) = estimate_over.iter().zip(&mean_over).map(|(e, m)| (e[c].ln(), m[c].ln())).unzip();
+                let (mx, my) = (x.iter().sum::<f64>() / x.len() as f64, y.iter().sum::<f64>() / y.len() as f64);
+                let sxy: f64 = x.iter().zip(&y).map(|(a, b)| (a - mx) * (b - my)).sum();
+                let (sxx, syy): (f64, f64) = (x.iter().map(|a| (a - mx).powi(2)).sum(), y.iter().map(|b| (b - my).powi(2)).sum());
+                format!("r {:.2} slope {:.2}", sxy / (sxx * syy).sqrt(), sxy / sxx)
+            })
+            .collect();
+        eprintln!("log(mean of reruns/predicted) against log(estimate planned at/truth): {}", corr.join("; "));
+    }
     eprintln!("reported inside the predicted 80 % range: {inside:?} of {campaigns}");
 }
 
