@@ -12,6 +12,16 @@ use crate::artifact::Quality;
 use crate::camera::PlaneCamera;
 use crate::error::{Error, Result};
 
+/// What one frame's search looks at: the frame's grey levels and the background's (row-major, the
+/// tracker's width), the exposure gain between them, and the search window.
+#[derive(Clone, Copy)]
+struct Frame<'a> {
+    grey: &'a [u8],
+    bg: &'a [u8],
+    gain: f32,
+    win: Rect,
+}
+
 /// A dark connected component in a search window.
 struct Candidate {
     label: i32,
@@ -155,7 +165,8 @@ impl<'a> Tracker<'a> {
     /// Dark components in `win`: pixels darker than gain x background by `thresh`, and once the
     /// glider's grey is known, covered by it more than half. `relaxed`: also where the background
     /// is nearly as dark as the glider (see [`DARK_FEATURE_COVERAGE`]).
-    fn candidates(&self, grey: &[u8], bg: &[u8], gain: f32, win: Rect, thresh: f32, relaxed: bool) -> Result<(Vec<Candidate>, Mat)> {
+    fn candidates(&self, frame: Frame, thresh: f32, relaxed: bool) -> Result<(Vec<Candidate>, Mat)> {
+        let Frame { grey, bg, gain, win } = frame;
         let w = self.width as usize;
         let glider = self.glider_grey.map(|g| g as f32 * gain);
         let mut mask = Mat::new_rows_cols_with_default(win.height, win.width, cvcore::CV_8UC1, Scalar::all(0.0))?;
@@ -238,7 +249,8 @@ impl<'a> Tracker<'a> {
     }
 
     /// Sub-pixel measurement of one component.
-    fn measure(&self, grey: &[u8], bg: &[u8], gain: f32, win: Rect, labels: &Mat, parts: &[Candidate], thresh: f32) -> Result<Measurement> {
+    fn measure(&self, frame: Frame, labels: &Mat, parts: &[Candidate], thresh: f32) -> Result<Measurement> {
+        let Frame { grey, bg, gain, win } = frame;
         let w = self.width as usize;
         let bbox = parts.iter().skip(1).fold(parts[0].bbox, |a, c| a | c.bbox);
         let wanted: Vec<i32> = parts.iter().map(|c| c.label).collect();
@@ -491,9 +503,10 @@ impl<'a> Tracker<'a> {
         } else {
             (full, None)
         };
+        let frame = Frame { grey, bg, gain, win };
         let mut chosen: Option<(Vec<Candidate>, Mat)> = None;
         if win.width > 2 && win.height > 2 {
-            let (cands, labels) = self.candidates(grey, bg, gain, win, thresh, false)?;
+            let (cands, labels) = self.candidates(frame, thresh, false)?;
             let parts = self.choose(cands, predicted, ref_area);
             if !parts.is_empty() {
                 chosen = Some((parts, labels));
@@ -516,27 +529,27 @@ impl<'a> Tracker<'a> {
             }
             return Ok((None, quality, None));
         };
-        let mut m = self.measure(grey, bg, gain, win, &labels, &parts, thresh)?;
+        let mut m = self.measure(frame, &labels, &parts, thresh)?;
         if self.glider_grey.is_none() {
             // First sight: measure again with the threshold that the glider's own contrast sets, which
             // keeps the faint reflection in the surface out of the silhouette.
             self.glider_grey = Some(m.glider_grey / gain as f64);
             let t2 = self.threshold(bg_level);
-            let (cands, labels) = self.candidates(grey, bg, gain, win, t2, false)?;
+            let (cands, labels) = self.candidates(frame, t2, false)?;
             // The same object again: the candidate nearest the first measurement.
             let gap = |c: &Candidate| (c.centroid.0 - m.u).hypot(c.centroid.1 - m.v);
             if let Some(c) = cands.into_iter().min_by(|a, b| gap(a).total_cmp(&gap(b))) {
-                m = self.measure(grey, bg, gain, win, &labels, &[c], t2)?;
+                m = self.measure(frame, &labels, &[c], t2)?;
             }
         }
         // Smaller than the glider (cut by a dark feature of the background?): segmented again with
         // the contrast left there, kept if nearer the glider's size.
         if let (Some(a), Some(_)) = (ref_area, self.glider_grey) {
             if m.area_px < a && !m.touches_border {
-                let (cands, labels) = self.candidates(grey, bg, gain, win, thresh, true)?;
+                let (cands, labels) = self.candidates(frame, thresh, true)?;
                 let parts = self.choose(cands, predicted, ref_area);
                 if !parts.is_empty() {
-                    let r = self.measure(grey, bg, gain, win, &labels, &parts, thresh)?;
+                    let r = self.measure(frame, &labels, &parts, thresh)?;
                     if (r.area_px - a).abs() < (m.area_px - a).abs() {
                         m = r;
                     }
