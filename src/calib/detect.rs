@@ -612,6 +612,15 @@ fn fit_parabola(pts: &[(f32, f32)]) -> Option<(f32, f32)> {
     Some((x[0] as f32, x[1] as f32))
 }
 
+/// One grid line near a crossing `p`, in the frame of its approximate direction: the points
+/// `p + s along + (offset + slope s) normal`.
+struct LineFit {
+    along: (f32, f32),
+    normal: (f32, f32),
+    offset: f32,
+    slope: f32,
+}
+
 /// Intersection of the two grid lines through the approximate crossing `p`, whose neighbours lie
 /// at `p + ax` and `p + az`, for lines `width` cells wide: each line's centre is found on profiles
 /// across it on either side of the crossing (clear of the other line), fitted by a straight line,
@@ -626,7 +635,7 @@ fn refine_crossing(
     anchors_z: &[Point2f],
 ) -> Option<Point2f> {
     let s_min = (0.5 * width + 0.15).clamp(0.2, 0.42);
-    let fit = |u: (f32, f32), across: (f32, f32), anchors: &[Point2f]| -> Option<((f32, f32), (f32, f32), f32, f32)> {
+    let fit = |u: (f32, f32), across: (f32, f32), anchors: &[Point2f]| -> Option<LineFit> {
         let len = u.0.hypot(u.1);
         let uu = (u.0 / len, u.1 / len);
         let n = (-uu.1, uu.0);
@@ -659,11 +668,11 @@ fn refine_crossing(
         // sides the parabola is fitted; else (a line that ends at the board's border) the line.
         let reach = 0.3 * len;
         let both = pts.iter().any(|q| q.0 < -reach) && pts.iter().any(|q| q.0 > reach);
-        let (a, b) = if both { fit_parabola(&pts)? } else { fit_line(&pts)? };
-        Some((uu, n, a, b))
+        let (offset, slope) = if both { fit_parabola(&pts)? } else { fit_line(&pts)? };
+        Some(LineFit { along: uu, normal: n, offset, slope })
     };
-    let (u1, n1, a1, b1) = fit(ax, az, anchors_x)?;
-    let (u2, n2, a2, b2) = fit(az, ax, anchors_z)?;
+    let LineFit { along: u1, normal: n1, offset: a1, slope: b1 } = fit(ax, az, anchors_x)?;
+    let LineFit { along: u2, normal: n2, offset: a2, slope: b2 } = fit(az, ax, anchors_z)?;
     // p + s (u1 + b1 n1) + a1 n1 = p + t (u2 + b2 n2) + a2 n2
     let d1 = (u1.0 + b1 * n1.0, u1.1 + b1 * n1.1);
     let d2 = (u2.0 + b2 * n2.0, u2.1 + b2 * n2.1);
