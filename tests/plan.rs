@@ -441,7 +441,11 @@ fn trajectory_plans_count_unsettled_trials_and_predict_their_errors() {
 /// a factor 5 among themselves (0.30 to 1.92 of the prediction in one campaign), so the single
 /// run is within 1.5 of the reruns' mean in 5 or 6 of 10. Errors relative to each estimate (the
 /// reported se over the estimate after, the predicted over the estimate planned at) agreed within
-/// 1.5 no more often than the errors themselves (6 of 10 for cl_alpha and cm_alpha).
+/// 1.5 no more often than the errors themselves (6 of 10 for cl_alpha and cm_alpha). The same
+/// prediction made at the true coefficients is no closer to the reruns' mean: within 1.5 in 7,
+/// 8, 9, 9, 9, 9 of 10 (at the estimate 9, 9, 8, 8, 8, 8). It moves campaigns whose estimate was
+/// far off towards one (cl_alpha 1.96 to 1.25, 0.55 to 0.82) and one whose edge settings settle
+/// in fewer draws at the truth away (0.88 to 0.26).
 #[test]
 #[ignore]
 fn diagnose_the_prediction() {
@@ -452,7 +456,7 @@ fn diagnose_the_prediction() {
     let f = |v: &[f64]| v.iter().map(|x| format!("{x:.2}")).collect::<Vec<_>>().join(" ");
     let ratio = |a: &[f64], b: &[f64]| a.iter().zip(b).map(|(r, p)| r / p).collect::<Vec<f64>>();
     let (mut over_plan, mut over_mean, mut model_over, mut inside) = (Vec::new(), Vec::new(), Vec::new(), [0usize; 6]);
-    let (mut mean_over, mut estimate_over) = (Vec::new(), Vec::new());
+    let (mut mean_over, mut estimate_over, mut truth_over) = (Vec::new(), Vec::new(), Vec::new());
     let truth = kind.truth.wings[kind.wing].to_array();
     for s in 0..campaigns {
         let seed = first + 10 * s;
@@ -496,7 +500,17 @@ fn diagnose_the_prediction() {
                 })
                 .collect();
             let mean: Vec<f64> = (0..6).map(|c| reruns.iter().map(|r| r[c]).sum::<f64>() / reps as f64).collect();
-            eprintln!("  reported/mean of {reps} reruns {} | that mean/predicted {}", f(&ratio(&reported, &mean)), f(&ratio(&mean, &predicted)));
+            // The same prediction made at the true coefficients: what is left once the estimate
+            // planned at is right.
+            let at_truth = PlanRequest { glider: kind.truth.glider(kind.wing).unwrap(), ..req.clone() };
+            let ev_truth = evaluate(&at_truth, &planned, &p.scatter).unwrap();
+            eprintln!(
+                "  reported/mean of {reps} reruns {} | that mean/predicted {} | that mean/predicted at the truth {}",
+                f(&ratio(&reported, &mean)),
+                f(&ratio(&mean, &predicted)),
+                f(&ratio(&mean, &ev_truth.median))
+            );
+            truth_over.push(ratio(&mean, &ev_truth.median));
             over_mean.push(ratio(&reported, &mean));
             mean_over.push(ratio(&mean, &predicted));
         }
@@ -518,6 +532,8 @@ fn diagnose_the_prediction() {
     summary("reported/predicted", &over_plan);
     summary("model alone, real/predicted", &model_over);
     summary("reported/mean of reruns", &over_mean);
+    summary("mean of reruns/predicted", &mean_over);
+    summary("mean of reruns/predicted at the truth", &truth_over);
     if !mean_over.is_empty() {
         // Does the campaign's own bias follow how far off the estimate planned at was? (cl0 and
         // cm0 are zero in truth, so their ratio is not defined.)

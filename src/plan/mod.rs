@@ -137,6 +137,9 @@ pub struct Existing {
     pub settings: Vec<Controls>,
 }
 
+/// What to plan: the glider at the coefficients planned at, the tank and camera view, the
+/// candidate grid, how many trials by which criterion and method, and the trials already run.
+#[derive(Clone)]
 pub struct PlanRequest {
     /// The glider at the coefficients the plan is computed at.
     pub glider: Glider,
