@@ -142,6 +142,15 @@ pub fn residual_scatter(g: &Glider, fit: &[usize], data: &[Measurement]) -> [f64
     at_glider(g, fit, data).map_or([0.0; 3], |(problem, p)| channel_scatter(data, &problem.residuals(&p), fit.len()))
 }
 
+/// One glide with pitch as the equation-error estimate sees it: its angle of attack (rad) and the
+/// drag, lift and moment coefficients the force and moment balances imply.
+struct PolarPoint {
+    alpha: f64,
+    cd: f64,
+    cl: f64,
+    cm: f64,
+}
+
 /// Equation-error estimate of the fitted coefficients (model.md), from the measurements with pitch.
 /// Returns None when too few measurements have pitch or a design is singular.
 pub fn equation_error(base: &Glider, fit: &[usize], data: &[Measurement]) -> Option<[f64; 6]> {
@@ -153,7 +162,7 @@ pub fn equation_error(base: &Glider, fit: &[usize], data: &[Measurement]) -> Opt
     let hrs = base.half_rho_s();
     let mut coef = base.wing.to_array();
     // Per measurement: alpha and the three coefficients it implies.
-    let rows: Vec<(f64, f64, f64, f64)> = with
+    let rows: Vec<PolarPoint> = with
         .iter()
         .filter_map(|m| Some((m, m.pitch?.0)))
         .map(|(m, pitch_deg)| {
@@ -166,12 +175,12 @@ pub fn equation_error(base: &Glider, fit: &[usize], data: &[Measurement]) -> Opt
             let cl = m0 * g * tg.cos() / q;
             let (v1, v3) = (m.speed_m_s * alpha.cos(), m.speed_m_s * alpha.sin());
             let moment = g * base.gravity_moment_arm(theta, m.controls) - base.munk_moment(v1, v3);
-            (alpha, cd, cl, moment / q)
+            PolarPoint { alpha, cd, cl, cm: moment / q }
         })
         .collect();
     // Each polar y = c0 + c1 x(alpha), fitted for its coefficients in `fit`, the others held.
-    let groups: [(usize, usize, fn(&(f64, f64, f64, f64)) -> (f64, f64)); 3] =
-        [(0, 1, |r| (r.0 * r.0, r.1)), (2, 3, |r| (r.0, r.2)), (4, 5, |r| (r.0, r.3))];
+    let groups: [(usize, usize, fn(&PolarPoint) -> (f64, f64)); 3] =
+        [(0, 1, |r| (r.alpha * r.alpha, r.cd)), (2, 3, |r| (r.alpha, r.cl)), (4, 5, |r| (r.alpha, r.cm))];
     for (i0, i1, xy) in groups {
         let (f0, f1) = (fit.contains(&i0), fit.contains(&i1));
         if !f0 && !f1 {
