@@ -1,5 +1,5 @@
 //! Numbers with units on the command line: [`parse_quantity`], [`parse_range`] and [`parse_list`]
-//! of a quantity of kind [`Dim`].
+//! of a quantity of kind [`Dim`]; [`trimmed`] prints one back.
 //!
 //! Inside glidelab everything is SI (kg, m, s, rad). At the command line a number may carry a unit
 //! suffix (`20g`, `6mm`, `0.6cm`, `-30deg`, `0.25m/s`); a plain number is taken in SI units, except
@@ -112,9 +112,24 @@ pub fn parse_list(text: &str, dim: Dim) -> Result<Vec<f64>> {
     text.split(',').map(|s| parse_quantity(s, dim)).collect()
 }
 
+/// `v` to three decimals with the trailing zeros cut (`6`, `2.7`, `0.3`): how glidelab prints a
+/// length in m or a setting in g or mm, so that 0.8 - 0.5 reads 0.3 and not 0.30000000000000004.
+pub fn trimmed(v: f64) -> String {
+    let s = format!("{v:.3}");
+    let s = s.trim_end_matches('0').trim_end_matches('.');
+    if s == "-0" { "0".to_string() } else { s.to_string() }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn trimmed_prints_to_three_decimals_without_trailing_zeros() {
+        for (v, want) in [(6.0, "6"), (3.2, "3.2"), (0.8 - 0.5, "0.3"), (2.6987, "2.699"), (-0.0001, "0"), (-12.5, "-12.5"), (0.0005, "0.001")] {
+            assert_eq!(trimmed(v), want, "{v}");
+        }
+    }
 
     #[test]
     fn suffixes_convert_to_si() {

@@ -103,7 +103,7 @@ impl PlanFiles {
             (false, None, PlanMethod::Trajectory) => trajectory_report.clone().or(steady_report.clone()),
         };
         let mut glider = base;
-        let mut model = format!("the glider file's ({})", self.glider.display());
+        let mut model = format!("of the glider file ({})", self.glider.display());
         let mut crb_ratio = None;
         let mut scatter = None;
         let mut se_identified = Vec::new();
@@ -204,7 +204,7 @@ pub fn campaign_request<'t>(
     };
     let m0s = range(existing.settings.iter().map(|s| s.m0_kg).collect());
     let rp1s = range(existing.settings.iter().map(|s| s.rp1_m).collect());
-    let mut model = format!("the glider file's ({})", c.glider_path().display());
+    let mut model = format!("of the glider file ({})", c.glider_path().display());
     if let Some(id) = id {
         glider.wing = id.wing_set();
         model = "identified by the steady method".into();

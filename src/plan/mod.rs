@@ -72,6 +72,7 @@ use crate::identify::Measurement;
 use crate::model::{solve_steady, Controls, Glider, COEFFICIENT_NAMES};
 use crate::synth::records::RecordNoise;
 use crate::synth::spec::TankSpec;
+use crate::units::trimmed;
 use candidates::{assess, trajectory_feasibility, Assessed, Simulation};
 use information::{steady_information, trajectory_information};
 use optimal::{coefficient_scales, exchange, scale_information, Design};
@@ -270,9 +271,9 @@ fn screen(req: &PlanRequest) -> Result<Screened> {
             req.wing,
             grid_ranges(req),
             if req.method == PlanMethod::Steady { "steady" } else { "trajectory" },
-            req.tank.length_m,
-            req.tank.depth_m,
-            req.tank.programmed_depth_m,
+            trimmed(req.tank.length_m),
+            trimmed(req.tank.depth_m),
+            trimmed(req.tank.programmed_depth_m),
             assessed.len(),
             why.join(", ")
         )));

@@ -8,6 +8,7 @@ use super::figures::Figures;
 use super::{ReportData, WingResult};
 use crate::artifact::{Feasibility, Identification, Phase, Plan, SegmentRow, TrialStatus};
 use crate::model::COEFFICIENT_NAMES;
+use crate::units::trimmed;
 
 const STYLE: &str = "body{font-family:sans-serif;max-width:1250px;margin:2em auto;color:#222;line-height:1.4}\
 table{border-collapse:collapse;margin:0.6em 0;font-size:0.9em}td,th{border:1px solid #ccc;padding:3px 7px;text-align:right}\
@@ -104,7 +105,7 @@ fn next_trials(p: &Plan, fig: Option<&str>) -> Markup {
         p.note {
             (p.trials.len()) " more trials chosen " (p.criterion.to_uppercase()) "-optimal for the " (p.method) " method at the coefficients "
             (p.model) ", among " (usable) " of " (p.candidates.len()) " candidate settings that settle in view in this tank ("
-            (p.tank_length_m) " m by " (p.tank_depth_m) " m, turn at " (format!("{:.2}", p.programmed_depth_m)) " m), given the "
+            (trimmed(p.tank_length_m)) " m by " (trimmed(p.tank_depth_m)) " m, turn at " (trimmed(p.programmed_depth_m)) " m), given the "
             (p.existing) " steady glides run so far. Noise: " (p.noise) ". The standard errors predicted, now and after the plan, are the median of what the steady method reports over simulated campaigns; "
             "beside those identified, the predicted ones for the trials run so far show how far to trust the prediction. The plan file: plan/" (p.wing) ".json (its trials plan/" (p.wing) ".csv)."
         } (NL)

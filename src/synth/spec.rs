@@ -358,11 +358,6 @@ pub struct TrialPlan {
     pub index: usize,
 }
 
-fn short(v: f64) -> String {
-    let s = format!("{v:.3}");
-    s.trim_end_matches('0').trim_end_matches('.').to_string()
-}
-
 impl CampaignSpec {
     /// Every trial, repeats expanded, with readable ids like `large_20g_6mm_r1`. Repeats are
     /// numbered on across entries of the same setting, so that trials appended to a spec (as
@@ -370,8 +365,8 @@ impl CampaignSpec {
     pub fn plan(&self) -> Vec<TrialPlan> {
         let mut out: Vec<TrialPlan> = Vec::new();
         for t in &self.trials {
-            let (m0, rp1) = (short(t.m0_kg * 1e3), short(t.rp1_m * 1e3));
-            let before = out.iter().filter(|p| p.wing == t.wing && short(p.m0_kg * 1e3) == m0 && short(p.rp1_m * 1e3) == rp1).count() as u32;
+            let (m0, rp1) = (crate::units::trimmed(t.m0_kg * 1e3), crate::units::trimmed(t.rp1_m * 1e3));
+            let before = out.iter().filter(|p| p.wing == t.wing && crate::units::trimmed(p.m0_kg * 1e3) == m0 && crate::units::trimmed(p.rp1_m * 1e3) == rp1).count() as u32;
             for r in before + 1..=before + t.repeats {
                 let trial_id = format!("{}_{m0}g_{rp1}mm_r{r}", t.wing);
                 out.push(TrialPlan { trial_id, wing: t.wing.clone(), m0_kg: t.m0_kg, rp1_m: t.rp1_m, repeat: r, index: out.len() });

@@ -3,6 +3,7 @@
 use glidelab::artifact::{Est, Feasibility, Plan, SegmentResult};
 use glidelab::model::GlideRecord;
 use glidelab::pipeline::RunSummary;
+use glidelab::units::trimmed;
 
 pub const GLIDE_HEADER: &str = "speed m/s  alpha deg  pitch deg  glide deg  V_h m/s  V_v m/s  stable  residual";
 
@@ -115,10 +116,10 @@ pub fn plan(p: &Plan, seconds: f64) {
     );
     println!(
         "  tank {} m x {} m, release at x = {} m, turn at {} m{}; {} of {} candidate settings usable{}{}",
-        p.tank_length_m,
-        p.tank_depth_m,
-        p.release_x_m,
-        p.programmed_depth_m,
+        trimmed(p.tank_length_m),
+        trimmed(p.tank_depth_m),
+        trimmed(p.release_x_m),
+        trimmed(p.programmed_depth_m),
         p.view.map(|v| format!(", camera view x {:.2} to {:.2} m, z {:.2} to {:.2} m", v[0], v[1], v[2], v[3])).unwrap_or_default(),
         usable,
         p.candidates.len(),
