@@ -13,6 +13,7 @@ pub use crate::calib::board::{BoardKind, BoardSpec};
 use crate::camera::{Intrinsics, PlanePose};
 use crate::error::{Error, Result};
 use crate::model::{GliderFile, Controls};
+use crate::units::trimmed;
 
 #[derive(Debug, Clone, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -365,8 +366,8 @@ impl CampaignSpec {
     pub fn plan(&self) -> Vec<TrialPlan> {
         let mut out: Vec<TrialPlan> = Vec::new();
         for t in &self.trials {
-            let (m0, rp1) = (crate::units::trimmed(t.m0_kg * 1e3), crate::units::trimmed(t.rp1_m * 1e3));
-            let before = out.iter().filter(|p| p.wing == t.wing && crate::units::trimmed(p.m0_kg * 1e3) == m0 && crate::units::trimmed(p.rp1_m * 1e3) == rp1).count() as u32;
+            let (m0, rp1) = (trimmed(t.m0_kg * 1e3), trimmed(t.rp1_m * 1e3));
+            let before = out.iter().filter(|p| p.wing == t.wing && trimmed(p.m0_kg * 1e3) == m0 && trimmed(p.rp1_m * 1e3) == rp1).count() as u32;
             for r in before + 1..=before + t.repeats {
                 let trial_id = format!("{}_{m0}g_{rp1}mm_r{r}", t.wing);
                 out.push(TrialPlan { trial_id, wing: t.wing.clone(), m0_kg: t.m0_kg, rp1_m: t.rp1_m, repeat: r, index: out.len() });

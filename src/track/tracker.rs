@@ -162,9 +162,9 @@ impl<'a> Tracker<'a> {
         Ok(())
     }
 
-    /// Dark components in `win`: pixels darker than gain x background by `thresh`, and once the
-    /// glider's grey is known, covered by it more than half. `relaxed`: also where the background
-    /// is nearly as dark as the glider (see [`DARK_FEATURE_COVERAGE`]).
+    /// Dark components in the frame's window: pixels darker than gain x background by `thresh`,
+    /// and once the glider's grey is known, covered by it more than half. `relaxed`: also where
+    /// the background is nearly as dark as the glider (see [`DARK_FEATURE_COVERAGE`]).
     fn candidates(&self, frame: Frame, thresh: f32, relaxed: bool) -> Result<(Vec<Candidate>, Mat)> {
         let Frame { grey, bg, gain, win } = frame;
         let w = self.width as usize;
