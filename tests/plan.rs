@@ -440,8 +440,9 @@ fn trajectory_plans_count_unsettled_trials_and_predict_their_errors() {
 /// and cd_alpha2 r = -0.26 and -0.48. The reruns of one campaign's planned trials scatter by up to
 /// a factor 5 among themselves (0.30 to 1.92 of the prediction in one campaign), so the single
 /// run is within 1.5 of the reruns' mean in 5 or 6 of 10. Errors relative to each estimate (the
-/// reported se over the estimate after, the predicted over the estimate planned at) agreed within
-/// 1.5 no more often than the errors themselves (6 of 10 for cl_alpha and cm_alpha). The same
+/// reported se over the estimate after, the predicted over the estimate planned at; tried once and
+/// not kept in the tool) agreed within 1.5 no more often than the errors themselves (6 of 10 for
+/// cl_alpha and cm_alpha). The same
 /// prediction made at the true coefficients is no closer to the reruns' mean: within 1.5 in 7,
 /// 8, 9, 9, 9, 9 of 10 (at the estimate 9, 9, 8, 8, 8, 8). It moves campaigns whose estimate was
 /// far off towards one (cl_alpha 1.96 to 1.25, 0.55 to 0.82) and one whose edge settings settle
@@ -450,6 +451,7 @@ fn trajectory_plans_count_unsettled_trials_and_predict_their_errors() {
 #[ignore]
 fn diagnose_the_prediction() {
     use glidelab::plan::evaluate;
+    use statrs::statistics::Statistics;
     let kind = small();
     let var = |name: &str, default: u64| std::env::var(name).ok().and_then(|r| r.parse().ok()).unwrap_or(default);
     let (reps, first, campaigns, grid) = (var("REPS", 0), var("SEED", 7000), var("CAMPAIGNS", 10), var("GRID", 20) as usize);
@@ -540,10 +542,8 @@ fn diagnose_the_prediction() {
         let corr: Vec<String> = (0..6)
             .map(|c| {
                 let (x, y): (Vec<f64>, Vec<f64>) = estimate_over.iter().zip(&mean_over).map(|(e, m)| (e[c].ln(), m[c].ln())).unzip();
-                let (mx, my) = (x.iter().sum::<f64>() / x.len() as f64, y.iter().sum::<f64>() / y.len() as f64);
-                let sxy: f64 = x.iter().zip(&y).map(|(a, b)| (a - mx) * (b - my)).sum();
-                let (sxx, syy): (f64, f64) = (x.iter().map(|a| (a - mx).powi(2)).sum(), y.iter().map(|b| (b - my).powi(2)).sum());
-                format!("r {:.2} slope {:.2}", sxy / (sxx * syy).sqrt(), sxy / sxx)
+                let (cov, var_x) = (x.iter().covariance(y.iter()), x.iter().variance());
+                format!("r {:.2} slope {:.2}", cov / (var_x.sqrt() * y.iter().std_dev()), cov / var_x)
             })
             .collect();
         eprintln!("log(mean of reruns/predicted) against log(estimate planned at/truth): {}", corr.join("; "));
