@@ -159,13 +159,16 @@ pub enum Style {
     Rings,
 }
 
+/// One point of a series: (x, y, error).
+pub type Point = (f64, f64, f64);
+
 /// One series of a panel: (x, y, error) points.
 #[derive(Debug, Clone)]
 pub struct Series {
     pub label: String,
     pub colour: RGBColor,
     pub style: Style,
-    pub points: Vec<(f64, f64, f64)>,
+    pub points: Vec<Point>,
 }
 
 /// One chart of a figure.

@@ -252,12 +252,14 @@ fn same_seed_same_files_other_seed_other_noise() {
 
 #[test]
 fn bad_specs_fail_before_rendering() {
-    let cases: Vec<(&str, Box<dyn Fn(String) -> String>, &str)> = vec![
-        ("bad-wing", Box::new(|t: String| t.replacen("wing = \"small\"", "wing = \"medium\"", 1)), "unknown wing set 'medium'"),
-        ("bad-release", Box::new(|t: String| t.replace("release_x_m = 0.4", "release_x_m = 7.0")), "tank.release_x_m = 7 is outside the tank"),
-        ("bad-missing", Box::new(|t: String| t.replace("fps = 15\n", "")), "missing field `fps`"),
-        ("bad-codec", Box::new(|t: String| t.replace("codec = \"MJPG\"", "codec = \"H265\"")), "camera.codec = 'H265'"),
-        ("bad-far", Box::new(|t: String| t.replace("length_m = 5.0", "length_m = 2.5")), "far wall"),
+    // Each case: its name, the edit that breaks the spec and what the error must say.
+    type Edit = fn(String) -> String;
+    let cases: [(&str, Edit, &str); 5] = [
+        ("bad-wing", |t: String| t.replacen("wing = \"small\"", "wing = \"medium\"", 1), "unknown wing set 'medium'"),
+        ("bad-release", |t: String| t.replace("release_x_m = 0.4", "release_x_m = 7.0"), "tank.release_x_m = 7 is outside the tank"),
+        ("bad-missing", |t: String| t.replace("fps = 15\n", ""), "missing field `fps`"),
+        ("bad-codec", |t: String| t.replace("codec = \"MJPG\"", "codec = \"H265\""), "camera.codec = 'H265'"),
+        ("bad-far", |t: String| t.replace("length_m = 5.0", "length_m = 2.5"), "far wall"),
     ];
     for (name, edit, want) in cases {
         let spec = variant(name, edit);

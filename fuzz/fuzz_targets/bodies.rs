@@ -27,8 +27,11 @@ fn file(name: &str, data: &[u8]) -> PathBuf {
     p
 }
 
+/// A fuzz target: its name and the body that reads one input.
+pub type Target = (&'static str, fn(&[u8]));
+
 /// Every target by name, for the corpus replay.
-pub const TARGETS: [(&str, fn(&[u8])); 9] = [
+pub const TARGETS: [Target; 9] = [
     ("glider_toml", glider_toml),
     ("campaign_toml", campaign_toml),
     ("synth_spec", synth_spec),

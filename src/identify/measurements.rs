@@ -66,9 +66,12 @@ pub fn load_measurements(path: &Path, wing: &str, pitch: PitchSource) -> Result<
     }
 }
 
+/// One measured quantity of a summary row: its mean and standard deviation over the repeats.
+type Column = fn(&SummaryRow) -> (Option<f64>, Option<f64>);
+
 fn from_summary(path: &Path, rows: &[SummaryRow], wing: &str, pitch: PitchSource) -> Result<Vec<Measurement>> {
     // Pooled relative spreads for settings with one repeat.
-    let pool = |f: &dyn Fn(&SummaryRow) -> (Option<f64>, Option<f64>), rel: bool| -> Option<f64> {
+    let pool = |f: Column, rel: bool| -> Option<f64> {
         let v: Vec<f64> = rows
             .iter()
             .filter(|r| r.n >= 2 && r.wing == wing)
@@ -80,11 +83,11 @@ fn from_summary(path: &Path, rows: &[SummaryRow], wing: &str, pitch: PitchSource
             .collect();
         (!v.is_empty()).then(|| (v.iter().map(|x| x * x).sum::<f64>() / v.len() as f64).sqrt())
     };
-    let speed = |r: &SummaryRow| (r.speed_m_s_mean, r.speed_m_s_sd);
-    let angle = |r: &SummaryRow| (r.glide_angle_deg_mean, r.glide_angle_deg_sd);
-    let video_pitch = |r: &SummaryRow| (r.pitch_deg_mean, r.pitch_deg_sd);
-    let log_pitch = |r: &SummaryRow| (r.log_pitch_deg_mean, r.log_pitch_deg_sd);
-    let (pv, pg, pp, plp) = (pool(&speed, true), pool(&angle, false), pool(&video_pitch, false), pool(&log_pitch, false));
+    let speed: Column = |r| (r.speed_m_s_mean, r.speed_m_s_sd);
+    let angle: Column = |r| (r.glide_angle_deg_mean, r.glide_angle_deg_sd);
+    let video_pitch: Column = |r| (r.pitch_deg_mean, r.pitch_deg_sd);
+    let log_pitch: Column = |r| (r.log_pitch_deg_mean, r.log_pitch_deg_sd);
+    let (pv, pg, pp, plp) = (pool(speed, true), pool(angle, false), pool(video_pitch, false), pool(log_pitch, false));
     let mut out = Vec::new();
     for (i, r) in rows.iter().enumerate() {
         if r.wing != wing {

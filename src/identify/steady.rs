@@ -179,8 +179,8 @@ pub fn equation_error(base: &Glider, fit: &[usize], data: &[Measurement]) -> Opt
         })
         .collect();
     // Each polar y = c0 + c1 x(alpha), fitted for its coefficients in `fit`, the others held.
-    let groups: [(usize, usize, fn(&PolarPoint) -> (f64, f64)); 3] =
-        [(0, 1, |r| (r.alpha * r.alpha, r.cd)), (2, 3, |r| (r.alpha, r.cl)), (4, 5, |r| (r.alpha, r.cm))];
+    type Regressor = fn(&PolarPoint) -> (f64, f64);
+    let groups: [(usize, usize, Regressor); 3] = [(0, 1, |r| (r.alpha * r.alpha, r.cd)), (2, 3, |r| (r.alpha, r.cl)), (4, 5, |r| (r.alpha, r.cm))];
     for (i0, i1, xy) in groups {
         let (f0, f1) = (fit.contains(&i0), fit.contains(&i1));
         if !f0 && !f1 {

@@ -6,7 +6,7 @@ use super::ReportData;
 use crate::artifact::{Phase, Quality, SummaryRow};
 use crate::error::Result;
 use crate::model::{scaling_table, solve_steady, Controls, Glider};
-use crate::plot::{palette, panels, Panel, Series, Style};
+use crate::plot::{palette, panels, Panel, Point, Series, Style};
 
 #[derive(Debug, Default)]
 pub struct Figures {
@@ -58,7 +58,7 @@ fn most_common(vals: impl Iterator<Item = f64>) -> Option<f64> {
     counts.into_iter().max_by_key(|c| (c.1, -c.0)).map(|c| c.2)
 }
 
-fn model_curve(g: &Glider, xs: &[f64], controls: impl Fn(f64) -> Controls, scale_x: f64) -> (Vec<(f64, f64, f64)>, Vec<(f64, f64, f64)>) {
+fn model_curve(g: &Glider, xs: &[f64], controls: impl Fn(f64) -> Controls, scale_x: f64) -> (Vec<Point>, Vec<Point>) {
     let mut gl = Vec::new();
     let mut sp = Vec::new();
     for &x in xs {

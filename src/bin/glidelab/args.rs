@@ -83,6 +83,8 @@ fn time(s: &str) -> Result<f64> {
     parse_quantity(s, Dim::Time)
 }
 
+// One Command is parsed per run, so the size of its largest variant costs nothing worth boxing for.
+#[allow(clippy::large_enum_variant)]
 #[derive(Subcommand)]
 pub enum Command {
     /// Every steady glide for given controls.

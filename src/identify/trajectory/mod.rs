@@ -315,7 +315,7 @@ pub fn identify_trajectory(
     }
     let n_obs: usize = trials.iter().map(|t| t.obs.len()).sum();
     let problem = Problem { base, fit, trials: &trials, weights: &weights, layout: layout.clone(), frozen: &[] };
-    let blocks = problem.blocks(&p).map_err(|(i, e)| e.in_trial(&trials[i].id))?;
+    let blocks = problem.blocks(&p)?;
     let lin = problem.assemble(&blocks);
     let n_used: usize = weights.iter().flatten().filter(|w| **w > 0.0).count();
     let outliers = n_obs - n_used;

@@ -11,7 +11,7 @@ use rayon::prelude::*;
 use super::data::TrialRecord;
 use super::lm::{Linearised, NormalEquations};
 use super::predict::{glider_with, nuisance_count, predict_until, NUISANCE_SCALES, PARAMETER_SCALES};
-use crate::error::{Error, Result};
+use crate::error::Result;
 use crate::model::Glider;
 
 /// Where each trial's nuisance parameters sit in the parameter vector.
@@ -149,9 +149,9 @@ impl Problem<'_> {
         })
     }
 
-    /// Every trial's block at `p`, in parallel; Err names the first trial that fails.
-    pub fn blocks(&self, p: &[f64]) -> std::result::Result<Vec<TrialBlock>, (usize, Error)> {
-        (0..self.trials.len()).into_par_iter().map(|i| self.block(p, i).map_err(|e| (i, e))).collect()
+    /// Every trial's block at `p`, in parallel; the error is the first failing trial's, in that trial.
+    pub fn blocks(&self, p: &[f64]) -> Result<Vec<TrialBlock>> {
+        (0..self.trials.len()).into_par_iter().map(|i| self.block(p, i).map_err(|e| e.in_trial(&self.trials[i].id))).collect()
     }
 
     /// The full normal equations from the blocks.
@@ -190,7 +190,7 @@ impl NormalEquations for Problem<'_> {
     }
 
     fn linearise(&self, p: &[f64]) -> std::result::Result<Linearised, argmin::core::Error> {
-        let blocks = self.blocks(p).map_err(|(i, e)| argmin::core::Error::msg(format!("trial {}: {}", self.trials[i].id, e.chain())))?;
+        let blocks = self.blocks(p).map_err(|e| argmin::core::Error::msg(e.chain()))?;
         Ok(self.assemble(&blocks))
     }
 }
