@@ -446,7 +446,11 @@ fn trajectory_plans_count_unsettled_trials_and_predict_their_errors() {
 /// prediction made at the true coefficients is no closer to the reruns' mean: within 1.5 in 7,
 /// 8, 9, 9, 9, 9 of 10 (at the estimate 9, 9, 8, 8, 8, 8). It moves campaigns whose estimate was
 /// far off towards one (cl_alpha 1.96 to 1.25, 0.55 to 0.82) and one whose edge settings settle
-/// in fewer draws at the truth away (0.88 to 0.26).
+/// in fewer draws at the truth away (0.88 to 0.26). Without REPS (2 minutes): the model's errors
+/// alone, the steadiest `identify` could report, are within 1.5 of their own prediction in 10,
+/// 10, 8, 8, 7, 8 of 10 (the reported errors 7, 8, 6, 6, 6, 6); in the two campaigns furthest off
+/// (1.9 to 2.1 and 1.7 to 1.9 times for cl0 to cm_alpha) as many planned trials settled as
+/// predicted and the scatter found was the scatter planned.
 #[test]
 #[ignore]
 fn diagnose_the_prediction() {
