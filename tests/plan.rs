@@ -450,7 +450,7 @@ fn trajectory_plans_count_unsettled_trials_and_predict_their_errors() {
 /// alone, the steadiest `identify` could report, are within 1.5 of their own prediction in 10,
 /// 10, 8, 8, 7, 8 of 10 (the reported errors 7, 8, 6, 6, 6, 6); in the two campaigns furthest off
 /// (1.9 to 2.1 and 1.7 to 1.9 times for cl0 to cm_alpha) as many planned trials settled as
-/// predicted and the scatter found was the scatter planned.
+/// predicted and the scatter found was no larger than planned.
 #[test]
 #[ignore]
 fn diagnose_the_prediction() {
