@@ -47,6 +47,31 @@ fn design_json_keys() {
     assert!(!ok && err.contains("no steady glide at -5.00 deg"), "{err}");
 }
 
+/// Controls the model accepts but no glider of this body could have are answered with a note.
+#[test]
+fn controls_outside_the_body_are_noted() {
+    let notes = |v: &serde_json::Value| v["notes"].as_array().unwrap().iter().map(|n| n.as_str().unwrap().to_string()).collect::<Vec<_>>();
+    // A steep fast climb needs the movable mass 174 m forward and m0 of -4.6 kg: a 0.5 m hull of
+    // 3 kg with a 0.5 kg movable mass can have neither.
+    let steep = json(&["design", "--glider", G, "--wing", "small", "--glide-angle", "89deg", "--speed", "5", "--json"]);
+    let n = notes(&steep);
+    assert_eq!(n.len(), 2, "{n:?}");
+    let (rp1, m0) = (steep["rp1_m"].as_f64().unwrap(), steep["m0_kg"].as_f64().unwrap());
+    assert!(rp1 > 0.25 && m0 < -2.5, "the design is beyond this body: r_p1 {rp1} m, m0 {m0} kg");
+    let trimmed = glidelab::units::trimmed;
+    assert_eq!(n[0], format!("r_p1 = {} m puts the movable mass outside the hull (half its length is 0.25 m)", trimmed(rp1)));
+    assert_eq!(n[1], format!("m0 = {} kg would leave the glider lighter than its movable mass alone: m0 must stay above -2.5 kg (its stationary mass)", trimmed(m0)));
+    let (ok, text, _) = glidelab(&["design", "--glider", G, "--wing", "small", "--glide-angle", "89deg", "--speed", "5"]);
+    assert!(ok && text.contains(&format!("\nnote: {}\nnote: {}\n", n[0], n[1])), "{text}");
+    // The paper's design and an ordinary setting: nothing to say.
+    let paper = json(&["design", "--glider", "datasets/gliders/slocum-leonard-graver.toml", "--wing", "default", "--glide-angle", "-25deg", "--speed", "0.3", "--json"]);
+    assert!(notes(&paper).is_empty(), "{:?}", notes(&paper));
+    assert!(notes(&json(&["solve", "--glider", G, "--wing", "small", "--m0", "20g", "--rp1", "6mm", "--json"])).is_empty());
+    // A unit typed wrong (1 m for 1 mm) is still solved, and said to be outside the hull.
+    let typo = json(&["solve", "--glider", G, "--wing", "small", "--m0", "20g", "--rp1", "1m", "--json"]);
+    assert_eq!(notes(&typo), ["r_p1 = 1 m puts the movable mass outside the hull (half its length is 0.25 m)"]);
+}
+
 #[test]
 fn scan_keeps_controls_without_glide() {
     let dir = tempfile::tempdir().unwrap();

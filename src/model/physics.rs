@@ -5,6 +5,7 @@
 //! forces and moment at a speed and angle of attack.
 
 use super::glider::Glider;
+use crate::units::trimmed;
 
 /// The two control inputs of a glide.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
@@ -67,6 +68,31 @@ impl Glider {
     pub fn gravity_moment_arm_at(&self, sin_theta: f64, cos_theta: f64, c: Controls) -> f64 {
         let (a, b) = self.gravity_moment_coefficients(c);
         a * sin_theta + b * cos_theta
+    }
+
+    /// What this body cannot do at controls `c`, in words (empty where it can): the movable mass
+    /// beyond the hull's ends (|r_p1| over half the length), or an m0 so negative that the glider
+    /// would weigh less than its movable mass alone (m0 at or below minus the stationary mass).
+    /// The model's equations hold for any controls; these say where its answer is not a glider's.
+    pub fn outside_body(&self, c: Controls) -> Vec<String> {
+        let b = &self.body;
+        let mut notes = Vec::new();
+        let half = 0.5 * b.length_m;
+        if c.rp1_m.abs() > half {
+            notes.push(format!(
+                "r_p1 = {} m puts the movable mass outside the hull (half its length is {} m)",
+                trimmed(c.rp1_m),
+                trimmed(half)
+            ));
+        }
+        if c.m0_kg <= -b.stationary_mass_kg() {
+            notes.push(format!(
+                "m0 = {} kg would leave the glider lighter than its movable mass alone: m0 must stay above -{} kg (its stationary mass)",
+                trimmed(c.m0_kg),
+                trimmed(b.stationary_mass_kg())
+            ));
+        }
+        notes
     }
 
     /// Munk moment (m_f3 - m_f1) v1 v3.

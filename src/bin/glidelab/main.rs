@@ -49,10 +49,12 @@ fn run(cli: &Cli) -> Result<()> {
     match &cli.command {
         Command::Solve { glider: ga, controls } => {
             let c = controls.controls();
-            let sol = model::solve_steady(&glider(ga)?, c);
+            let g = glider(ga)?;
+            let sol = model::solve_steady(&g, c);
             let records: Vec<GlideRecord> = sol.glides.iter().map(GlideRecord::from).collect();
+            let notes = g.outside_body(c);
             if cli.json {
-                return print_json(&json!({"glider": ga.glider, "wing": ga.wing, "m0_kg": c.m0_kg, "rp1_m": c.rp1_m, "solutions": records, "reason": sol.reason}));
+                return print_json(&json!({"glider": ga.glider, "wing": ga.wing, "m0_kg": c.m0_kg, "rp1_m": c.rp1_m, "solutions": records, "reason": sol.reason, "notes": notes}));
             }
             println!("{} [{}], m0 = {:.4} kg, r_p1 = {:.2} mm", ga.glider.display(), ga.wing, c.m0_kg, c.rp1_m * 1e3);
             match &sol.reason {
@@ -64,19 +66,23 @@ fn run(cli: &Cli) -> Result<()> {
                     }
                 }
             }
+            notes.iter().for_each(|n| println!("note: {n}"));
         }
         Command::Design { glider: ga, glide_angle, speed } => {
-            let d = model::design(&glider(ga)?, *glide_angle, *speed).map_err(|e| e.context(format!("{} [{}]", ga.glider.display(), ga.wing)))?;
+            let g = glider(ga)?;
+            let d = model::design(&g, *glide_angle, *speed).map_err(|e| e.context(format!("{} [{}]", ga.glider.display(), ga.wing)))?;
             let check = GlideRecord::from(&d.check);
             let (m0, rp1) = (d.controls.m0_kg, d.controls.rp1_m);
+            let notes = g.outside_body(d.controls);
             if cli.json {
                 return print_json(&json!({"glide_angle_deg": glide_angle.to_degrees(), "speed_m_s": speed, "m0_kg": m0, "rp1_m": rp1,
-                    "alpha_deg": d.alpha_rad.to_degrees(), "pitch_deg": d.pitch_rad.to_degrees(), "check": check}));
+                    "alpha_deg": d.alpha_rad.to_degrees(), "pitch_deg": d.pitch_rad.to_degrees(), "check": check, "notes": notes}));
             }
             println!("glide {:.3} deg at {:.4} m/s needs m0 = {m0:.6} kg ({:.2} g), r_p1 = {rp1:.6} m ({:.3} mm)", glide_angle.to_degrees(), speed, m0 * 1e3, rp1 * 1e3);
             println!("angle of attack {:.4} deg, pitch {:.4} deg", d.alpha_rad.to_degrees(), d.pitch_rad.to_degrees());
             let stable = if check.stable { "stable" } else { "unstable" };
             println!("forward check: V = {:.6} m/s, glide angle {:.6} deg, {stable}", check.speed_m_s, check.glide_angle_deg);
+            notes.iter().for_each(|n| println!("note: {n}"));
         }
         Command::Scan { glider: ga, m0, rp1, output } => {
             let m0s = parse_range(m0, Dim::Mass).map_err(|e| e.context("--m0"))?;
