@@ -85,11 +85,12 @@ impl Glider {
                 trimmed(half)
             ));
         }
-        if c.m0_kg <= -b.stationary_mass_kg() {
+        let stationary = b.stationary_mass_kg();
+        if c.m0_kg <= -stationary {
             notes.push(format!(
                 "m0 = {} kg would leave the glider lighter than its movable mass alone: m0 must stay above -{} kg (its stationary mass)",
                 trimmed(c.m0_kg),
-                trimmed(b.stationary_mass_kg())
+                trimmed(stationary)
             ));
         }
         notes

@@ -8,7 +8,7 @@ use plotters::style::RGBColor;
 
 use crate::artifact::{Feasibility, Plan};
 use crate::error::Result;
-use crate::plot::{palette, panels, Panel, Series, Style};
+use crate::plot::{palette, panels, Panel, Point, Series, Style};
 
 /// Draws `plan`'s figure into `stem.png` and `stem.svg`.
 pub fn plan_figure(plan: &Plan, stem: &Path) -> Result<()> {
@@ -23,7 +23,7 @@ pub fn plan_figure(plan: &Plan, stem: &Path) -> Result<()> {
     let mut series: Vec<Series> = Feasibility::ALL
         .iter()
         .filter_map(|&f| {
-            let points: Vec<(f64, f64, f64)> = plan.candidates.iter().filter(|c| c.feasibility == f).map(|c| (c.rp1_m * 1e3, c.m0_kg * 1e3, 0.0)).collect();
+            let points: Vec<Point> = plan.candidates.iter().filter(|c| c.feasibility == f).map(|c| (c.rp1_m * 1e3, c.m0_kg * 1e3, 0.0)).collect();
             let n = points.len();
             (n > 0).then(|| Series { label: format!("{} ({n})", f.describe()), colour: colour(f), style: Style::Markers, points })
         })

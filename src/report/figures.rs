@@ -82,7 +82,7 @@ fn span(v: &[f64]) -> (f64, f64) {
 }
 
 /// Speed (t, |dX/dt|) by central differences `k` samples either side, from (t, x, z) samples.
-fn differenced(p: &[(f64, f64, f64)], k: usize) -> Vec<(f64, f64, f64)> {
+fn differenced(p: &[(f64, f64, f64)], k: usize) -> Vec<Point> {
     (k..p.len().saturating_sub(k))
         .filter_map(|i| {
             let (a, b) = (p[i - k], p[i + k]);
@@ -113,7 +113,7 @@ pub fn write_figures(d: &ReportData) -> Result<Figures> {
         let mut ps: Vec<Panel> = Vec::new();
         for (by_rp1, angle) in [(true, true), (true, false), (false, true), (false, false)] {
             let mut series = Vec::new();
-            let pts: Vec<(f64, f64, f64)> = if by_rp1 { &at_m0 } else { &at_rp1 }
+            let pts: Vec<Point> = if by_rp1 { &at_m0 } else { &at_rp1 }
                 .iter()
                 .map(|r| {
                     let x = if by_rp1 { r.rp1 * 1e3 } else { r.m0 * 1e3 };
@@ -202,12 +202,12 @@ pub fn write_figures(d: &ReportData) -> Result<Figures> {
         depth.series.push(Series { label: "video".into(), colour: palette(0), style: Style::Line, points: good.iter().map(|p| (p.0, p.2, 0.0)).collect() });
         for (k, ph) in [&seg.descent, &seg.ascent].iter().enumerate() {
             if let Some(s) = &ph.steady {
-                let pts: Vec<(f64, f64, f64)> = good.iter().filter(|p| p.0 >= s.t_from_s && p.0 <= s.t_to_s).map(|p| (p.1, p.2, 0.0)).collect();
+                let pts: Vec<Point> = good.iter().filter(|p| p.0 >= s.t_from_s && p.0 <= s.t_to_s).map(|p| (p.1, p.2, 0.0)).collect();
                 traj.series.push(Series { label: format!("steady {}", ph.phase), colour: palette(3 + k), style: Style::Thick, points: pts });
             }
         }
         if let (Some(al), Some(log)) = (seg.alignment, &data.log) {
-            let pts: Vec<(f64, f64, f64)> = log.samples.iter().filter_map(|s| Some((al.to_video(s.t_s), s.depth_m? - al.depth_bias_m, 0.0))).collect();
+            let pts: Vec<Point> = log.samples.iter().filter_map(|s| Some((al.to_video(s.t_s), s.depth_m? - al.depth_bias_m, 0.0))).collect();
             depth.series.push(Series { label: format!("log, aligned (offset {:.3} s)", al.offset_s), colour: palette(1), style: Style::Dashed, points: pts });
         }
         let mut ps = vec![traj, depth];
@@ -218,14 +218,14 @@ pub fn write_figures(d: &ReportData) -> Result<Figures> {
             ps[0].series.push(Series { label: "simulated, identified (trajectory method)".into(), colour, style: Style::Dashed, points: sim.iter().map(|p| (p[1], p[2], 0.0)).collect() });
             ps[1].series.push(Series { label: "simulated".into(), colour, style: Style::Dashed, points: sim.iter().map(|p| (p[0], p[2], 0.0)).collect() });
             let mut pitch = Panel { title: "pitch against video time".into(), x_label: "t (s)".into(), y_label: "pitch θ (deg)".into(), ..Default::default() };
-            let video_pitch: Vec<(f64, f64, f64)> = rows.iter().filter(|r| r.quality == Quality::Ok).filter_map(|r| Some((r.t_s, r.pitch_deg?, 0.0))).collect();
+            let video_pitch: Vec<Point> = rows.iter().filter(|r| r.quality == Quality::Ok).filter_map(|r| Some((r.t_s, r.pitch_deg?, 0.0))).collect();
             pitch.series.push(Series { label: "video".into(), colour: palette(0), style: Style::Line, points: video_pitch });
             pitch.series.push(Series { label: "simulated".into(), colour, style: Style::Dashed, points: sim.iter().map(|p| (p[0], p[3], 0.0)).collect() });
             let mut speed = Panel { title: "speed over ground against video time".into(), x_label: "t (s)".into(), y_label: "speed (m/s)".into(), ..Default::default() };
             // Differences 5 frames either side: 10 frame intervals, whatever the frame rate.
             let span_s = if good.len() > 1 { 10.0 * (good[good.len() - 1].0 - good[0].0) / (good.len() - 1) as f64 } else { 0.0 };
             speed.series.push(Series { label: format!("video (differences over {span_s:.2} s)"), colour: palette(0), style: Style::Line, points: differenced(&good, 5) });
-            let sim_pts: Vec<(f64, f64, f64)> = sim.iter().map(|p| (p[0], p[1], p[2])).collect();
+            let sim_pts: Vec<Point> = sim.iter().map(|p| (p[0], p[1], p[2])).collect();
             speed.series.push(Series { label: "simulated".into(), colour, style: Style::Dashed, points: differenced(&sim_pts, 1) });
             ps.push(pitch);
             ps.push(speed);
