@@ -354,6 +354,80 @@ fn simulated_scatter_is_what_the_approach_correction_leaves() {
     assert!(flowing[0] > 0.1e-3 && flowing[1] > 0.03, "the currents scatter by only {:.3} mm/s and {:.4} deg", 1e3 * flowing[0], flowing[1]);
 }
 
+/// The plan integrates its candidates' trials at a coarser step than `synth` (`candidates::STEP_S`,
+/// 5 ms against 2 ms). The same trial without currents at both steps, over a 6 x 6 grid of the
+/// demo tank's settings and both wing sets:
+/// - the descent's track agrees within a hundredth of the tracker's noise (0.01 mm, 0.0005 deg):
+///   the Runge-Kutta scheme's own error;
+/// - the turn begins at the first step past the turn depth, so up to a step later in either trial
+///   than the depth is reached: within 5 ms (the track after it differs by that shift, printed);
+/// - where a phase settles (synth's truth: within 1 % of V and 0.3 deg of the glide angle), the
+///   mean speed and glide angle over its last 3 s agree within a tenth of what the currents
+///   scatter a steady glide by (0.03 mm/s, 0.01 deg).
+#[test]
+fn the_plans_step_flies_the_campaign_simulators_trials() {
+    use glidelab::model::State;
+    use glidelab::plan::candidates::STEP_S as PLAN_STEP_S;
+    use glidelab::synth::trial::{simulate_trial_with_step, steady_truth, Phase, TrialRun, STEP_S};
+    let truth = truth_file();
+    let (mut descent, mut after, mut turn, mut steady) = ([0.0f64; 2], [0.0f64; 2], 0.0f64, [0.0f64; 2]);
+    let mut settled = 0;
+    // The step at which the turn begins: the last one of the descent.
+    let turn_at = |r: &TrialRun| r.t.iter().zip(&r.phase).rev().find(|(_, q)| **q == Phase::Descent).map(|(t, _)| *t).filter(|_| r.phase.contains(&Phase::Turn));
+    for wing in ["small", "large"] {
+        let g = truth.glider(wing).unwrap();
+        for i in 0..6 {
+            for j in 0..6 {
+                let c = Controls { m0_kg: 0.010 + 0.006 * i as f64, rp1_m: 0.003 + 0.0015 * j as f64 };
+                let run = |step: f64| simulate_trial_with_step(&g, c, &demo_tank(), 0.0, step, &mut ChaCha8Rng::seed_from_u64(0));
+                let (fine, coarse) = (run(STEP_S), run(PLAN_STEP_S));
+                let turns = turn_at(&fine).zip(turn_at(&coarse));
+                if let Some((a, b)) = turns {
+                    turn = turn.max((a - b).abs());
+                }
+                let end = fine.duration().min(coarse.duration());
+                for k in 0..(end * 30.0) as usize {
+                    let t = k as f64 / 30.0;
+                    let (a, b) = (fine.state_at(t), coarse.state_at(t));
+                    let before = turns.is_none_or(|(a, b)| t < a.min(b));
+                    let w = if before { &mut descent } else { &mut after };
+                    w[0] = w[0].max((a.x_m - b.x_m).abs().max((a.z_m - b.z_m).abs()));
+                    w[1] = w[1].max((a.theta - b.theta).abs().to_degrees());
+                }
+                let mean = |r: &TrialRun, from: f64, to: f64, f: &dyn Fn(&State) -> f64| {
+                    let n = 100;
+                    (0..=n).map(|k| f(&r.state_at(from + (to - from) * k as f64 / n as f64))).sum::<f64>() / (n + 1) as f64
+                };
+                for phase in [Phase::Descent, Phase::Ascent] {
+                    let Some(truth) = steady_truth(&g, &fine, phase).filter(|s| s.reached) else { continue };
+                    let (Some(from), Some(last)) = (truth.settled_from_s, (0..fine.t.len()).rev().find(|&k| fine.phase[k] == phase)) else { continue };
+                    let to = fine.t[last].min(end);
+                    let from = from.max(to - 3.0);
+                    settled += 1;
+                    let speed = |s: &State| s.speed();
+                    let angle = |s: &State| s.glide_angle().to_degrees();
+                    steady[0] = steady[0].max((mean(&fine, from, to, &speed) - mean(&coarse, from, to, &speed)).abs());
+                    steady[1] = steady[1].max((mean(&fine, from, to, &angle) - mean(&coarse, from, to, &angle)).abs());
+                }
+            }
+        }
+    }
+    eprintln!(
+        "{PLAN_STEP_S} s against {STEP_S} s, 72 trials: descent's track {:.5} mm and {:.6} deg; turns {:.1} ms apart at most, the track after it {:.3} mm and {:.4} deg; {settled} steady phases: mean speed {:.1e} mm/s, glide angle {:.1e} deg",
+        1e3 * descent[0],
+        descent[1],
+        1e3 * turn,
+        1e3 * after[0],
+        after[1],
+        1e3 * steady[0],
+        steady[1]
+    );
+    assert!(settled >= 40, "only {settled} steady phases to compare");
+    assert!(descent[0] < 0.01e-3 && descent[1] < 0.0005, "the descent's track differs by {:.5} mm and {:.6} deg", 1e3 * descent[0], descent[1]);
+    assert!(turn < PLAN_STEP_S, "the turn begins {:.1} ms apart", 1e3 * turn);
+    assert!(steady[0] < 0.03e-3 && steady[1] < 0.01, "a steady glide's mean speed differs by {:.5} mm/s, its glide angle by {:.5} deg", 1e3 * steady[0], steady[1]);
+}
+
 fn tiny_request(tank: TankSpec, m0s: Vec<f64>, rp1s: Vec<f64>) -> PlanRequest {
     let kind = small();
     PlanRequest {

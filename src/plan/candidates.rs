@@ -21,7 +21,7 @@ use crate::segment::{segment, SegmentOptions};
 use crate::onboard::OnboardLog;
 use crate::synth::records::{sampled, RecordNoise};
 use crate::synth::spec::TankSpec;
-use crate::synth::trial::{simulate_trial, Phase, TrialRun};
+use crate::synth::trial::{simulate_trial_with_step, Phase, TrialRun};
 use crate::units::{parse_quantity, Dim};
 
 /// The rectangle of the glide plane the camera sees (tank coordinates, m; z down).
@@ -119,6 +119,18 @@ impl Assessed {
         self.glides.iter().filter(|g| !g.is_empty()).count() as f64 / self.glides.len() as f64
     }
 }
+
+/// Integration step of a candidate's simulated trials (s): 2.5 times the campaign simulator's
+/// ([`crate::synth::trial::STEP_S`]), which makes planning about 2.2 times faster (nearly all of
+/// its time is integrating trials). The same trial at both steps (tests/plan.rs,
+/// `the_plans_step_flies_the_campaign_simulators_trials`): the descent's track within 0.0002 mm,
+/// a steady glide's mean speed and angle within 1e-6 mm/s and 1e-7 deg; the turn begins at the
+/// first step past the turn depth, so up to 4 ms apart, which shifts the turn and what follows
+/// (up to 2.5 mm and 0.17 deg while it pitches over). The currents are drawn once per step, so
+/// the plan's simulated trials draw other currents than they would at synth's step. (The
+/// trajectory method's information keeps synth's step: its differences of 1 % in the
+/// coefficients move the turn by a few milliseconds.)
+pub const STEP_S: f64 = 0.005;
 
 /// Shortest stretch in view (s) for a trial to count for the trajectory method.
 pub const MIN_TRAJECTORY_S: f64 = 5.0;
@@ -236,7 +248,7 @@ impl<'a> StillTrial<'a> {
         }
         // Without currents or noise the seed draws nothing that matters.
         let mut rng = ChaCha8Rng::seed_from_u64(0);
-        let run = simulate_trial(g, c, tank, 0.0, &mut rng);
+        let run = simulate_trial_with_step(g, c, tank, 0.0, STEP_S, &mut rng);
         let quiet = RecordNoise { fps: sim.noise.fps, log_rate_hz: sim.noise.log_rate_hz, ..RecordNoise::none(sim.noise.fps) };
         let (rows, obs) = trial.observe(&run, &quiet, &mut rng);
         let seen_times = rows.iter().filter(|r| r.quality == Quality::Ok && run.phase_at(r.t_s) != Phase::Held).map(|r| r.t_s).collect();
@@ -274,7 +286,7 @@ impl<'a> StillTrial<'a> {
                 out.glides.push(Vec::new());
                 continue;
             }
-            let run = simulate_trial(&gd, c, tank, sim.flow_sigma_m_s, &mut rng);
+            let run = simulate_trial_with_step(&gd, c, tank, sim.flow_sigma_m_s, STEP_S, &mut rng);
             let (_, obs) = self.observe(&run, &sim.noise, &mut rng);
             if draw == 1 {
                 // The first draw has the coefficients of the still trial.

@@ -6,7 +6,7 @@
 use rand::Rng;
 use rand_distr::{Distribution, StandardNormal};
 
-use super::trial::{Phase, TrialRun, STEP_S};
+use super::trial::{Phase, TrialRun};
 use crate::artifact::{Quality, TrackRow};
 use crate::error::Result;
 use crate::identify::trajectory::{Schedule, TrialRecord};
@@ -43,7 +43,7 @@ pub fn exact_schedule(run: &TrialRun) -> Schedule {
     for i in 1..c.len() {
         let changes = c[i] != c[i - 1] || c.get(i + 1).is_some_and(|n| *n != c[i]);
         if changes {
-            knots.push((run.t[i] - 0.5 * STEP_S, c[i]));
+            knots.push((run.t[i] - 0.5 * run.step_s, c[i]));
         }
     }
     knots.push((run.duration(), c[c.len() - 1]));

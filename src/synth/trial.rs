@@ -41,6 +41,8 @@ pub enum Phase {
 /// The dense record of a trial, at the integration step, in video time (0 = first frame).
 #[derive(Debug, Clone)]
 pub struct TrialRun {
+    /// Integration step (s): the spacing of the samples.
+    pub step_s: f64,
     pub t: Vec<f64>,
     pub states: Vec<State>,
     pub controls: Vec<Controls>,
@@ -55,7 +57,7 @@ impl TrialRun {
     }
     /// Index of the last sample at or before time `t`.
     fn index(&self, t: f64) -> usize {
-        (((t / STEP_S).floor() as isize).clamp(0, self.t.len() as isize - 1)) as usize
+        (((t / self.step_s).floor() as isize).clamp(0, self.t.len() as isize - 1)) as usize
     }
     /// State at time `t`, linearly interpolated.
     pub fn state_at(&self, t: f64) -> State {
@@ -63,7 +65,7 @@ impl TrialRun {
         if i + 1 >= self.t.len() {
             return self.states[i];
         }
-        let f = ((t - self.t[i]) / STEP_S).clamp(0.0, 1.0);
+        let f = ((t - self.t[i]) / self.step_s).clamp(0.0, 1.0);
         self.states[i].lerp(&self.states[i + 1], f)
     }
     pub fn controls_at(&self, t: f64) -> Controls {
@@ -74,19 +76,23 @@ impl TrialRun {
     }
 }
 
-/// Ornstein-Uhlenbeck current with standard deviation `sigma` per axis.
+/// Ornstein-Uhlenbeck current with standard deviation `sigma` per axis, advanced by steps of `dt`
+/// (exactly discretised: `a` = exp(-dt / T) and `b` = sigma sqrt(1 - a^2) are the same every step).
 struct Current {
     u: (f64, f64),
-    sigma: f64,
+    a: f64,
+    b: f64,
 }
 
 impl Current {
-    fn step<R: Rng>(&mut self, rng: &mut R, dt: f64) {
+    fn new(sigma: f64, dt: f64) -> Current {
         let a = (-dt / FLOW_TIME_S).exp();
-        let b = self.sigma * (1.0 - a * a).sqrt();
+        Current { u: (0.0, 0.0), a, b: sigma * (1.0 - a * a).sqrt() }
+    }
+    fn step<R: Rng>(&mut self, rng: &mut R) {
         let n1: f64 = StandardNormal.sample(rng);
         let n2: f64 = StandardNormal.sample(rng);
-        self.u = (a * self.u.0 + b * n1, a * self.u.1 + b * n2);
+        self.u = (self.a * self.u.0 + self.b * n1, self.a * self.u.1 + self.b * n2);
     }
 }
 
@@ -98,18 +104,35 @@ fn approach(value: f64, target: f64, max_step: f64) -> f64 {
     }
 }
 
-/// Simulates one trial of a glider with controls `c` (descent) in `tank`, released at `release_x`.
+/// Simulates one trial of a glider with controls `c` (descent) in `tank`, released at `release_x`,
+/// at the campaign simulator's step [`STEP_S`].
 pub fn simulate_trial<R: Rng>(g: &Glider, c: Controls, tank: &TankSpec, flow_sigma: f64, rng: &mut R) -> TrialRun {
+    simulate_trial_with_step(g, c, tank, flow_sigma, STEP_S, rng)
+}
+
+/// [`simulate_trial`] with an integration step of `step` s (the currents are drawn once per
+/// step, so another step draws other currents from the same process).
+pub fn simulate_trial_with_step<R: Rng>(g: &Glider, c: Controls, tank: &TankSpec, flow_sigma: f64, step: f64, rng: &mut R) -> TrialRun {
     let up = Controls { m0_kg: -c.m0_kg, rp1_m: -c.rp1_m };
     let mut s = State::at_rest(tank.release_x_m, RELEASE_DEPTH_M, g.rest_pitch(c));
     let mut ctl = c;
     let mut phase = Phase::Held;
-    let mut current = Current { u: (0.0, 0.0), sigma: flow_sigma };
+    let mut current = Current::new(flow_sigma, step);
     let half_length = 0.5 * g.body.length_m;
-    let mut run = TrialRun { t: vec![], states: vec![], controls: vec![], phase: vec![], flow: vec![], end_reason: "time limit" };
-    let steps = ((PRE_ROLL_S + MAX_TRIAL_S) / STEP_S) as usize;
+    let steps = ((PRE_ROLL_S + MAX_TRIAL_S) / step) as usize;
+    // A trial rarely runs to the time limit; a minute's samples are reserved.
+    let reserve = steps.min((60.0 / step) as usize);
+    let mut run = TrialRun {
+        step_s: step,
+        t: Vec::with_capacity(reserve),
+        states: Vec::with_capacity(reserve),
+        controls: Vec::with_capacity(reserve),
+        phase: Vec::with_capacity(reserve),
+        flow: Vec::with_capacity(reserve),
+        end_reason: "time limit",
+    };
     for i in 0..=steps {
-        let t = i as f64 * STEP_S;
+        let t = i as f64 * step;
         run.t.push(t);
         run.states.push(s);
         run.controls.push(ctl);
@@ -135,14 +158,14 @@ pub fn simulate_trial<R: Rng>(g: &Glider, c: Controls, tank: &TankSpec, flow_sig
         }
         // Controls and phase for the next step.
         match phase {
-            Phase::Held if t + STEP_S > PRE_ROLL_S => phase = Phase::Descent,
+            Phase::Held if t + step > PRE_ROLL_S => phase = Phase::Descent,
             Phase::Held => {}
             Phase::Descent if s.z_m >= tank.programmed_depth_m => phase = Phase::Turn,
             Phase::Descent => {}
             Phase::Turn | Phase::Ascent => {
                 ctl = Controls {
-                    m0_kg: approach(ctl.m0_kg, up.m0_kg, PUMP_RATE_KG_S * STEP_S),
-                    rp1_m: approach(ctl.rp1_m, up.rp1_m, ACTUATOR_RATE_M_S * STEP_S),
+                    m0_kg: approach(ctl.m0_kg, up.m0_kg, PUMP_RATE_KG_S * step),
+                    rp1_m: approach(ctl.rp1_m, up.rp1_m, ACTUATOR_RATE_M_S * step),
                 };
                 if ctl == up {
                     phase = Phase::Ascent;
@@ -150,8 +173,8 @@ pub fn simulate_trial<R: Rng>(g: &Glider, c: Controls, tank: &TankSpec, flow_sig
             }
         }
         if phase != Phase::Held {
-            current.step(rng, STEP_S);
-            s = rk4_step(g, ctl, &s, current.u, STEP_S);
+            current.step(rng);
+            s = rk4_step(g, ctl, &s, current.u, step);
         }
     }
     run
