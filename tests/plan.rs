@@ -212,8 +212,9 @@ fn planned_trials_shrink_the_intervals_as_predicted_and_beat_random_ones() {
 /// 5 % (as if the pairs were independent) puts the lower bound at 43; the upper catches ranges
 /// too wide to say anything. One campaign's reported error scatters by itself (mostly the
 /// jackknife's, which rests on the few trials that carry a slope), so the factor 1.5 is counted
-/// per campaign and printed, not asserted. Measured: medians 1.02, 1.00, 1.16, 1.10, 1.16, 1.09;
-/// within a factor 1.5 in 7, 8, 6, 6, 6, 6 of 10; 49 of 60 inside (with the currents' scatter
+/// per campaign and printed, not asserted. Measured: medians 0.96, 1.04, 1.11, 1.06, 1.09, 1.05;
+/// within a factor 1.5 in 7, 7, 6, 6, 6, 6 of 10; 53 of 60 inside (with the candidates' trials at
+/// synth's 2 ms step: medians 1.02, 1.00, 1.16, 1.10, 1.16, 1.09, 49 inside; with the currents' scatter
 /// pooled over the candidates, not each planned setting's own: medians 1.03, 0.99, 1.23, 1.14,
 /// 1.23, 1.13, 55 inside; before that scatter was taken over the same windows as in still water:
 /// medians 1.01, 0.81, 1.11, 0.91, 1.11, 0.92, 48 inside). Before the chosen settings were checked with fresh draws the medians were
@@ -227,9 +228,10 @@ fn predicted_errors_are_unbiased_over_campaigns() {
 }
 
 /// [`predicted_errors_are_unbiased_over_campaigns`] on what the prediction was not developed
-/// on: the large wing set in a 2.6 m tank, other seeds. Measured: medians 1.01, 0.91, 0.99,
-/// 0.94, 0.98, 0.94; within a factor 1.5 in 10, 10, 9, 9, 9, 9 of 10; 49 of 60 inside their
-/// ranges (with the currents' scatter pooled over the candidates: 52 inside; before that
+/// on: the large wing set in a 2.6 m tank, other seeds. Measured: medians 1.00, 0.87, 1.01,
+/// 0.91, 1.02, 0.91; within a factor 1.5 in all 10 for each; 46 of 60 inside their ranges (at
+/// synth's 2 ms step: medians 1.01, 0.91, 0.99, 0.94, 0.98, 0.94, 49 inside; with the currents'
+/// scatter pooled over the candidates: 52 inside; before that
 /// scatter was taken over the same windows as in still water:
 /// medians 0.87 and 0.84 for the drag coefficients, whose misses were all below their ranges;
 /// 47 of 60 inside). About 2 minutes.
@@ -251,7 +253,9 @@ const RUNS: u64 = 12;
 /// and at least 7 of the 12 fall inside the predicted 80 % range (fewer has a chance under 2 %
 /// if the range is right). One run's error scatters about that median by itself, mostly as the
 /// jackknife does, so one run within 1.5 is counted and printed, not asserted. Measured: medians
-/// 0.81, 0.92, 0.87, 0.98, 0.86, 0.98; one run within 1.5 in 60 of 72; 65 of 72 inside.
+/// 1.06, 1.11, 1.42, 1.38, 1.44, 1.41; one run within 1.5 in 40 of 72; 64 of 72 inside (with the
+/// candidates' trials at synth's 2 ms step, which chose other settings: medians 0.81 to 0.98, 60
+/// of 72 within 1.5, 65 inside).
 /// About 1 minute.
 #[test]
 fn predicted_errors_match_the_planned_trials_run_again() {
@@ -333,7 +337,7 @@ fn plans_hold_in_another_tank_with_the_other_wing_set() {
 /// is the currents' alone: with the tracker's noise alone, which the segments' standard errors
 /// carry, it is all but zero in speed and glide angle over the demo tank's settings (measured
 /// 0.000 mm/s and 0.0000 deg; bars a tenth of the currents' effect); with the demo's currents it
-/// is 0.22 mm/s and 0.088 deg.
+/// is 0.25 mm/s and 0.074 deg.
 #[test]
 fn simulated_scatter_is_what_the_approach_correction_leaves() {
     use glidelab::plan::candidates::assess;
@@ -468,8 +472,9 @@ fn impossible_plans_say_why() {
 /// method: settings whose glides never settle are usable too; the planned trials, simulated and
 /// fitted with the existing ones, give standard errors within a factor 2 of the predicted ones
 /// (the prediction is the Cramer-Rao bound of samples 0.5 s apart, widened by the existing fit's
-/// own ratio of its jackknife errors to its bound). Measured: 0.63 to 0.80 of the prediction, so
-/// the steady method's bar of 1.5 is not met, on the conservative side.
+/// own ratio of its jackknife errors to its bound). Measured: 0.55 to 1.04 of the prediction
+/// (cd0 0.87, cd_alpha2 0.55, cl0 1.04, cl_alpha 0.72, cm0 0.95, cm_alpha 0.67), so the steady
+/// method's bar of 1.5 is not met for cd_alpha2 and cm_alpha, on the conservative side.
 #[test]
 fn trajectory_plans_count_unsettled_trials_and_predict_their_errors() {
     let kind = small();
@@ -509,22 +514,21 @@ fn trajectory_plans_count_unsettled_trials_and_predict_their_errors() {
 /// `REPS=8 cargo test --test plan diagnose -- --ignored --nocapture`; SEED=4100 CAMPAIGNS=1
 /// GRID=30 takes the done-when's campaign instead. With REPS, it also correlates each campaign's
 /// bias (the reruns' mean over the prediction) with how far off the estimate planned at was.
-/// Measured with REPS=4 (about 3 minutes): for cl_alpha and cm_alpha r = -0.85 and -0.84, slopes
-/// -2.9 and -4.0 in logs (an estimate 20 % too large predicts errors 1.7 times too large); for cd0
-/// and cd_alpha2 r = -0.26 and -0.48. The reruns of one campaign's planned trials scatter by up to
-/// a factor 5 among themselves (0.30 to 1.92 of the prediction in one campaign), so the single
-/// run is within 1.5 of the reruns' mean in 5 or 6 of 10. Errors relative to each estimate (the
-/// reported se over the estimate after, the predicted over the estimate planned at; tried once and
-/// not kept in the tool) agreed within 1.5 no more often than the errors themselves (6 of 10 for
-/// cl_alpha and cm_alpha). The same
-/// prediction made at the true coefficients is no closer to the reruns' mean: within 1.5 in 7,
-/// 8, 9, 9, 9, 9 of 10 (at the estimate 9, 9, 8, 8, 8, 8). It moves campaigns whose estimate was
-/// far off towards one (cl_alpha 1.96 to 1.25, 0.55 to 0.82) and one whose edge settings settle
-/// in fewer draws at the truth away (0.88 to 0.26). Without REPS (2 minutes): the model's errors
-/// alone, the steadiest `identify` could report, are within 1.5 of their own prediction in 10,
-/// 10, 8, 8, 7, 8 of 10 (the reported errors 7, 8, 6, 6, 6, 6); in the two campaigns furthest off
-/// (1.9 to 2.1 and 1.7 to 1.9 times for cl0 to cm_alpha) as many planned trials settled as
-/// predicted and the scatter found was no larger than planned.
+/// Measured with REPS=8 (about 4 minutes): one run within 1.5 of the reruns' mean in 7, 6, 6, 7,
+/// 6, 7 of 10 (0.50 to 1.83): the reruns of one campaign's planned trials scatter that much among
+/// themselves; the reruns' mean within 1.5 of the prediction in 9, 9, 8, 9, 9, 9 (0.41 to 1.50);
+/// that bias against how far off the estimate planned at was: for cl_alpha and cm_alpha r = -0.53
+/// and -0.52, slopes -1.9 and -2.6 in logs (cd_alpha2 -0.50, cd0 -0.07). The same prediction
+/// made at the true coefficients is no closer to the reruns' mean: within 1.5 in 7, 9, 7, 7, 7, 7
+/// (0.22 to 2.03). The model's errors alone, the steadiest `identify` could report, are within
+/// 1.5 of their own prediction in 9, 8, 8, 7, 8, 7 of 10 (the reported errors 7, 7, 6, 6, 6, 6);
+/// the two campaigns furthest off (2.36 to 2.53 and 0.34 to 0.38 times for cl0 to cm_alpha) had
+/// more planned trials settled than predicted (9 against 7.7, 8 against 6.1). Measured before
+/// with the candidates' trials at synth's 2 ms step, REPS=4: r = -0.85 and -0.84; at the truth
+/// within 1.5 in 7, 8, 9, 9, 9, 9 (at the estimate 9, 9, 8, 8, 8, 8); the model's errors alone
+/// in 10, 10, 8, 8, 7, 8. Errors relative to each estimate (the reported se over the estimate
+/// after, the predicted over the estimate planned at; tried once and not kept in the tool)
+/// agreed within 1.5 no more often than the errors themselves (6 of 10 for cl_alpha and cm_alpha).
 #[test]
 #[ignore]
 fn diagnose_the_prediction() {
@@ -634,10 +638,11 @@ fn diagnose_the_prediction() {
 /// ones, run and identified, then the other half planned from all of them; the errors reported
 /// after both rounds over the second plan's prediction, and the named coefficients' relative
 /// error, against one plan of all the trials (the same campaigns' existing trials). Measured: the
-/// relative error smaller (median 0.89 % against 1.06 %), the prediction no closer (within a
-/// factor 1.5 in 9, 9, 5, 4, 5, 4 of 10; 39 of 60 inside its ranges; one plan of 10: 7, 8, 6, 6,
-/// 6, 6 and 55; both with the currents' scatter pooled over the candidates). `cargo test --test
-/// plan two_rounds -- --ignored --nocapture`, about 3.5 minutes.
+/// relative error smaller (median 0.75 % against 0.98 %), the prediction no closer (within a
+/// factor 1.5 in 8, 8, 5, 5, 5, 5 of 10, up to 4.2 times; 43 of 60 inside its ranges; one plan of
+/// 10: 7, 7, 6, 6, 6, 6 and 53). With the currents' scatter pooled over the candidates and the
+/// candidates' trials at synth's 2 ms step: 0.89 % against 1.06 %, 9, 9, 5, 4, 5, 4 and 39.
+/// `cargo test --test plan two_rounds -- --ignored --nocapture`, about 2.5 minutes.
 #[test]
 #[ignore]
 fn plan_in_two_rounds() {

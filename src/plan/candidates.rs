@@ -1,5 +1,5 @@
 //! What a trial at one candidate setting would give in a given tank: [`assess`] simulates it (the
-//! campaign simulator's trial, release to surface, without currents), samples it as the tracker
+//! campaign simulator's trial, release to surface, at the plan's [`STEP_S`]), samples it as the tracker
 //! and the log would, hides what the camera's [`View`] does not see and applies the segment stage,
 //! the same steadiness test `batch` applies. The result is an [`Assessed`] candidate: its
 //! [`Feasibility`] and the steady glides (with standard errors) or trajectory samples it yields.
