@@ -155,25 +155,54 @@ fn windowed(g: &Good, idx: &[usize], half: f64, frame_s: f64) -> Vec<(usize, Win
 
 /// The longest stretch of window estimates (no time gap above `max_gap`) over which speed and glide
 /// angle each stay within +-tolerance of a common value (their range at most twice the tolerance).
+/// The furthest end b(a) a stretch from `a` reaches never decreases with `a` (the stretch [a + 1, b]
+/// is as constant as [a, b]), so one pass finds every b(a), the running extremes kept in queues of
+/// indices (one per extreme, each the candidates for it in order): linear in the windows, where
+/// extending every start afresh was quadratic in a long steady glide. The extremes are the
+/// windows' own values, so the stretch found is the same.
 fn longest_constant(w: &[(usize, WinVel)], tol_v: f64, tol_a: f64, max_gap: f64) -> Option<(usize, usize)> {
+    use std::collections::VecDeque;
+    let value: [fn(&WinVel) -> f64; 2] = [|v| v.speed, |v| v.angle];
+    // (lowest speed, highest speed, lowest angle, highest angle): each queue's front is its extreme.
+    let mut queues: [VecDeque<usize>; 4] = Default::default();
+    let push = |queues: &mut [VecDeque<usize>; 4], j: usize| {
+        for (k, q) in queues.iter_mut().enumerate() {
+            let (f, high) = (value[k / 2], k % 2 == 1);
+            let x = f(&w[j].1);
+            while q.back().is_some_and(|&i| if high { f(&w[i].1) <= x } else { f(&w[i].1) >= x }) {
+                q.pop_back();
+            }
+            q.push_back(j);
+        }
+    };
+    let extreme = |queues: &[VecDeque<usize>; 4], k: usize| value[k / 2](&w[queues[k][0]].1);
     let mut best: Option<(usize, usize)> = None;
-    let mut a = 0;
-    while a < w.len() {
-        let (mut lo_v, mut hi_v, mut lo_a, mut hi_a) = (w[a].1.speed, w[a].1.speed, w[a].1.angle, w[a].1.angle);
-        let mut b = a;
+    let mut b = 0;
+    for a in 0..w.len() {
+        if a == 0 || a > b {
+            b = a;
+            queues.iter_mut().for_each(VecDeque::clear);
+            push(&mut queues, a);
+        } else {
+            for q in queues.iter_mut() {
+                while q.front().is_some_and(|&i| i < a) {
+                    q.pop_front();
+                }
+            }
+        }
         while b + 1 < w.len() && w[b + 1].1.t - w[b].1.t <= max_gap {
             let n = &w[b + 1].1;
-            let (lv, hv, la, ha) = (lo_v.min(n.speed), hi_v.max(n.speed), lo_a.min(n.angle), hi_a.max(n.angle));
+            let (lv, hv) = (extreme(&queues, 0).min(n.speed), extreme(&queues, 1).max(n.speed));
+            let (la, ha) = (extreme(&queues, 2).min(n.angle), extreme(&queues, 3).max(n.angle));
             if hv - lv > 2.0 * tol_v || ha - la > 2.0 * tol_a {
                 break;
             }
-            (lo_v, hi_v, lo_a, hi_a) = (lv, hv, la, ha);
             b += 1;
+            push(&mut queues, b);
         }
         if best.is_none_or(|(p, q)| w[b].1.t - w[a].1.t > w[q].1.t - w[p].1.t) {
             best = Some((a, b));
         }
-        a += 1;
     }
     best
 }
@@ -325,5 +354,68 @@ pub fn segment(rows: &[TrackRow], log: Option<(&OnboardLog, &Alignment)>, opts: 
         descent: find_steady(&g, &desc, Phase::Descent, opts, frame_s, log),
         ascent: find_steady(&g, &asc, Phase::Ascent, opts, frame_s, log),
         alignment,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::{Rng, SeedableRng};
+
+    /// The stretch [`longest_constant`] finds, found by extending every start afresh: the
+    /// definition, quadratic in the windows.
+    fn every_start(w: &[(usize, WinVel)], tol_v: f64, tol_a: f64, max_gap: f64) -> Option<(usize, usize)> {
+        let mut best: Option<(usize, usize)> = None;
+        for a in 0..w.len() {
+            let mut b = a;
+            while b + 1 < w.len() && w[b + 1].1.t - w[b].1.t <= max_gap {
+                let s = &w[a..=b + 1];
+                let range = |f: fn(&WinVel) -> f64| {
+                    let v: Vec<f64> = s.iter().map(|x| f(&x.1)).collect();
+                    v.iter().cloned().fold(f64::NEG_INFINITY, f64::max) - v.iter().cloned().fold(f64::INFINITY, f64::min)
+                };
+                if range(|v| v.speed) > 2.0 * tol_v || range(|v| v.angle) > 2.0 * tol_a {
+                    break;
+                }
+                b += 1;
+            }
+            if best.is_none_or(|(p, q)| w[b].1.t - w[a].1.t > w[q].1.t - w[p].1.t) {
+                best = Some((a, b));
+            }
+        }
+        best
+    }
+
+    /// Random walks of speed and angle with steady stretches, jumps and time gaps: the one-pass
+    /// search finds the same stretch as the definition, ties included.
+    #[test]
+    fn one_pass_finds_the_stretch_every_start_finds() {
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(5);
+        let mut lengths = Vec::new();
+        for case in 0..400 {
+            let n = rng.gen_range(1..400);
+            let (mut t, mut v, mut a) = (0.0, 0.2, -30.0);
+            let w: Vec<(usize, WinVel)> = (0..n)
+                .map(|k| {
+                    t += if rng.gen_bool(0.004) { rng.gen_range(0.5..2.0) } else { 1.0 / 30.0 };
+                    let calm = (k / 120) % 2 == 0;
+                    let step = if calm { 0.0005 } else { 0.01 };
+                    v += rng.gen_range(-step..step);
+                    a += rng.gen_range(-50.0 * step..50.0 * step);
+                    if rng.gen_bool(0.01) {
+                        v += 0.05;
+                    }
+                    // Repeated values make ties between the queues' candidates.
+                    let (v, a) = if case % 3 == 0 { ((v * 200.0_f64).round() / 200.0, a.round()) } else { (v, a) };
+                    (k, WinVel { t, speed: v, angle: a, speed_sd: 0.0, angle_sd: 0.0 })
+                })
+                .collect();
+            let (tol_v, tol_a) = (rng.gen_range(0.001..0.02), rng.gen_range(0.05..1.0));
+            let found = longest_constant(&w, tol_v, tol_a, 0.5);
+            assert_eq!(found, every_start(&w, tol_v, tol_a, 0.5), "case {case}: {n} windows, tolerances {tol_v} and {tol_a}");
+            lengths.extend(found.map(|(a, b)| b - a));
+        }
+        // The cases must hold long stretches and short ones, not only the trivial.
+        assert!(lengths.iter().any(|&l| l > 100) && lengths.iter().any(|&l| l < 10), "{lengths:?}");
     }
 }
