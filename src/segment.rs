@@ -153,52 +153,80 @@ fn windowed(g: &Good, idx: &[usize], half: f64, frame_s: f64) -> Vec<(usize, Win
     out
 }
 
+/// The lowest and the highest of one value of the windows over a stretch that only ever gains
+/// windows at its end and loses them at its start: each queue holds, in order, the windows that
+/// may yet be its extreme (a later window at least as extreme drops the earlier ones), its front
+/// the extreme now.
+struct Extremes {
+    value: fn(&WinVel) -> f64,
+    low: std::collections::VecDeque<usize>,
+    high: std::collections::VecDeque<usize>,
+}
+
+impl Extremes {
+    fn new(value: fn(&WinVel) -> f64) -> Extremes {
+        Extremes { value, low: Default::default(), high: Default::default() }
+    }
+    /// The stretch of window `a` alone.
+    fn start(&mut self, w: &[(usize, WinVel)], a: usize) {
+        self.low.clear();
+        self.high.clear();
+        self.push(w, a);
+    }
+    /// Window `j` added at the stretch's end.
+    fn push(&mut self, w: &[(usize, WinVel)], j: usize) {
+        let x = (self.value)(&w[j].1);
+        while self.low.back().is_some_and(|&i| (self.value)(&w[i].1) >= x) {
+            self.low.pop_back();
+        }
+        while self.high.back().is_some_and(|&i| (self.value)(&w[i].1) <= x) {
+            self.high.pop_back();
+        }
+        self.low.push_back(j);
+        self.high.push_back(j);
+    }
+    /// The windows before `a` dropped from the stretch's start.
+    fn drop_before(&mut self, a: usize) {
+        for q in [&mut self.low, &mut self.high] {
+            while q.front().is_some_and(|&i| i < a) {
+                q.pop_front();
+            }
+        }
+    }
+    /// The value's range over the stretch with a value `x` added.
+    fn range_with(&self, w: &[(usize, WinVel)], x: f64) -> f64 {
+        let at = |i: usize| (self.value)(&w[i].1);
+        at(self.high[0]).max(x) - at(self.low[0]).min(x)
+    }
+}
+
 /// The longest stretch of window estimates (no time gap above `max_gap`) over which speed and glide
 /// angle each stay within +-tolerance of a common value (their range at most twice the tolerance).
 /// The furthest end b(a) a stretch from `a` reaches never decreases with `a` (the stretch [a + 1, b]
-/// is as constant as [a, b]), so one pass finds every b(a), the running extremes kept in queues of
-/// indices (one per extreme, each the candidates for it in order): linear in the windows, where
-/// extending every start afresh was quadratic in a long steady glide. The extremes are the
-/// windows' own values, so the stretch found is the same.
+/// is as constant as [a, b]), so one pass finds every b(a), the running [`Extremes`] kept as the
+/// stretch moves: linear in the windows, where extending every start afresh was quadratic in a
+/// long steady glide. The extremes are the windows' own values, so the stretch found is the same.
 fn longest_constant(w: &[(usize, WinVel)], tol_v: f64, tol_a: f64, max_gap: f64) -> Option<(usize, usize)> {
-    use std::collections::VecDeque;
-    let value: [fn(&WinVel) -> f64; 2] = [|v| v.speed, |v| v.angle];
-    // (lowest speed, highest speed, lowest angle, highest angle): each queue's front is its extreme.
-    let mut queues: [VecDeque<usize>; 4] = Default::default();
-    let push = |queues: &mut [VecDeque<usize>; 4], j: usize| {
-        for (k, q) in queues.iter_mut().enumerate() {
-            let (f, high) = (value[k / 2], k % 2 == 1);
-            let x = f(&w[j].1);
-            while q.back().is_some_and(|&i| if high { f(&w[i].1) <= x } else { f(&w[i].1) >= x }) {
-                q.pop_back();
-            }
-            q.push_back(j);
-        }
-    };
-    let extreme = |queues: &[VecDeque<usize>; 4], k: usize| value[k / 2](&w[queues[k][0]].1);
+    let (mut speed, mut angle) = (Extremes::new(|v| v.speed), Extremes::new(|v| v.angle));
     let mut best: Option<(usize, usize)> = None;
     let mut b = 0;
     for a in 0..w.len() {
         if a == 0 || a > b {
             b = a;
-            queues.iter_mut().for_each(VecDeque::clear);
-            push(&mut queues, a);
+            speed.start(w, a);
+            angle.start(w, a);
         } else {
-            for q in queues.iter_mut() {
-                while q.front().is_some_and(|&i| i < a) {
-                    q.pop_front();
-                }
-            }
+            speed.drop_before(a);
+            angle.drop_before(a);
         }
         while b + 1 < w.len() && w[b + 1].1.t - w[b].1.t <= max_gap {
             let n = &w[b + 1].1;
-            let (lv, hv) = (extreme(&queues, 0).min(n.speed), extreme(&queues, 1).max(n.speed));
-            let (la, ha) = (extreme(&queues, 2).min(n.angle), extreme(&queues, 3).max(n.angle));
-            if hv - lv > 2.0 * tol_v || ha - la > 2.0 * tol_a {
+            if speed.range_with(w, n.speed) > 2.0 * tol_v || angle.range_with(w, n.angle) > 2.0 * tol_a {
                 break;
             }
             b += 1;
-            push(&mut queues, b);
+            speed.push(w, b);
+            angle.push(w, b);
         }
         if best.is_none_or(|(p, q)| w[b].1.t - w[a].1.t > w[q].1.t - w[p].1.t) {
             best = Some((a, b));
