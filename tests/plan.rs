@@ -404,8 +404,9 @@ fn the_plans_step_flies_the_campaign_simulators_trials() {
                 };
                 for phase in [Phase::Descent, Phase::Ascent] {
                     let Some(truth) = steady_truth(&g, &fine, phase).filter(|s| s.reached) else { continue };
-                    let (Some(from), Some(last)) = (truth.settled_from_s, (0..fine.t.len()).rev().find(|&k| fine.phase[k] == phase)) else { continue };
-                    let to = fine.t[last].min(end);
+                    let Some(from) = truth.settled_from_s else { continue };
+                    // Steady from `from` until the phase ends.
+                    let to = (from + truth.steady_duration_s).min(end);
                     let from = from.max(to - 3.0);
                     settled += 1;
                     let speed = |s: &State| s.speed();
