@@ -225,7 +225,7 @@ pub fn write_figures(d: &ReportData) -> Result<Figures> {
             // Differences 5 frames either side: 10 frame intervals, whatever the frame rate.
             let span_s = if good.len() > 1 { 10.0 * (good[good.len() - 1].0 - good[0].0) / (good.len() - 1) as f64 } else { 0.0 };
             speed.series.push(Series { label: format!("video (differences over {span_s:.2} s)"), colour: palette(0), style: Style::Line, points: differenced(&good, 5) });
-            let sim_pts: Vec<Point> = sim.iter().map(|p| (p[0], p[1], p[2])).collect();
+            let sim_pts: Vec<(f64, f64, f64)> = sim.iter().map(|p| (p[0], p[1], p[2])).collect();
             speed.series.push(Series { label: "simulated".into(), colour, style: Style::Dashed, points: differenced(&sim_pts, 1) });
             ps.push(pitch);
             ps.push(speed);
