@@ -173,6 +173,11 @@ fn plan_writes_its_files_and_names_bad_input() {
         assert!(c["se_identified"].is_null(), "planned at the glider file's coefficients: nothing identified");
         assert!(c["se_after"].as_f64().unwrap() > 0.0);
     }
+    // How often one campaign agrees with the prediction within a factor 1.5: each coefficient
+    // alone at least as often as all of them at once.
+    let all = v["all_within_1_5"].as_f64().unwrap();
+    let each: Vec<f64> = v["coefficients"].as_array().unwrap().iter().map(|c| c["within_1_5"].as_f64().unwrap()).collect();
+    assert!((0.0..=1.0).contains(&all) && each.iter().all(|w| (all..=1.0).contains(w)), "all {all}, each {each:?}");
     let rows = std::fs::read_to_string(&csv).unwrap();
     assert_eq!(rows.lines().count(), 7, "a header and 6 trials: {rows}");
     for f in ["plan.json", "plan.png", "plan.svg"] {

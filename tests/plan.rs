@@ -135,11 +135,32 @@ fn check_plan(kind: &Kind, seed: u64, random: bool) -> Vec<String> {
     check_plan_ratios(kind, seed, random, 30).0
 }
 
-/// [`check_plan`] over a `grid` x `grid` of candidates, also returning each coefficient's
-/// reported over predicted standard error and whether it fell in the predicted 80 % range.
-fn check_plan_ratios(kind: &Kind, seed: u64, random: bool, grid: usize) -> (Vec<String>, Vec<(String, f64, bool)>) {
+/// One coefficient of one campaign: its reported over predicted standard error, whether the
+/// reported fell in the predicted 80 % range, and how often the plan predicts it to fall within a
+/// factor 1.5 of the prediction.
+struct Agreement {
+    name: String,
+    ratio: f64,
+    inside: bool,
+    within_predicted: f64,
+}
+
+impl Agreement {
+    fn within(&self) -> bool {
+        (1.0 / 1.5..=1.5).contains(&self.ratio)
+    }
+}
+
+/// [`check_plan`] over a `grid` x `grid` of candidates, also returning for each coefficient its
+/// [`Agreement`], and the predicted distribution of how many of them agree within a factor 1.5
+/// (`Reported::agreeing`, from [`glidelab::plan::evaluate`] of the plan's trials, which
+/// reproduces the plan's prediction).
+fn check_plan_ratios(kind: &Kind, seed: u64, random: bool, grid: usize) -> (Vec<String>, Vec<Agreement>, Vec<f64>) {
     let truth = kind.truth.wings[kind.wing].to_array();
-    let Planned { existing, before, plan: p, .. } = planned(kind, seed, grid);
+    let Planned { existing, before, plan: p, request } = planned(kind, seed, grid);
+    let ev = glidelab::plan::evaluate(&request, &p.controls(), &p.scatter).unwrap();
+    let se_after: Vec<f64> = p.coefficients.iter().map(|c| c.se_after).collect();
+    assert_eq!(ev.median, se_after, "evaluate reproduces the plan's prediction");
     let usable: Vec<Controls> =
         p.candidates.iter().filter(|c| c.feasibility == Feasibility::Usable).map(|c| Controls { m0_kg: c.m0_kg, rp1_m: c.rp1_m }).collect();
     eprintln!("{} wing: {} of {} candidates usable; plan: {:?}", kind.wing, usable.len(), p.candidates.len(), p.trials.iter().map(|t| (t.m0_kg * 1e3, t.rp1_m * 1e3)).collect::<Vec<_>>());
@@ -154,7 +175,7 @@ fn check_plan_ratios(kind: &Kind, seed: u64, random: bool, grid: usize) -> (Vec<
         let pred = p.coefficients.iter().find(|q| q.name == c.name).unwrap();
         let ratio = c.se / pred.se_after;
         let (low, high) = (pred.se_after_low.unwrap(), pred.se_after_high.unwrap());
-        ratios.push((c.name.clone(), ratio, (low..=high).contains(&c.se)));
+        ratios.push(Agreement { name: c.name.clone(), ratio, inside: (low..=high).contains(&c.se), within_predicted: pred.within_1_5.unwrap() });
         eprintln!(
             "{}: {:.5} [{:.5}, {:.5}] truth {} ({err:+.2} %), se {:.3e} (before {:.3e}, predicted {:.3e}), predicted {:.3e} (ratio {ratio:.2}; 80 % range {low:.3e} to {high:.3e})",
             c.name,
@@ -191,7 +212,7 @@ fn check_plan_ratios(kind: &Kind, seed: u64, random: bool, grid: usize) -> (Vec<
             problems.push(format!("the planned trials ({ours:.4}) do no better than the median random plan ({median:.4})"));
         }
     }
-    (problems, ratios)
+    (problems, ratios, ev.agreeing)
 }
 
 /// The done-when of the planning issue, measured: from the demo's small-wing trials, 10 planned
@@ -276,10 +297,11 @@ fn predicted_errors_match_the_planned_trials_run_again() {
         let median = 0.5 * (ratios[ratios.len() / 2 - 1] + ratios[ratios.len() / 2]);
         let within = ratios.iter().filter(|x| (1.0 / 1.5..=1.5).contains(*x)).count();
         eprintln!(
-            "{}: reported over predicted se over {RUNS} runs, median {median:.2}, range {:.2} to {:.2}; one run within a factor 1.5 in {within}, inside the predicted 80 % range in {inside}",
+            "{}: reported over predicted se over {RUNS} runs, median {median:.2}, range {:.2} to {:.2}; one run within a factor 1.5 in {within} ({:.1} predicted), inside the predicted 80 % range in {inside}",
             c.name,
             ratios[0],
-            ratios[ratios.len() - 1]
+            ratios[ratios.len() - 1],
+            RUNS as f64 * c.within_1_5.unwrap()
         );
         if !(1.0 / 1.5..=1.5).contains(&median) {
             problems.push(format!("{}: the median over {RUNS} runs of the reported over the predicted se is {median:.2}", c.name));
@@ -296,31 +318,79 @@ fn predicted_errors_match_the_planned_trials_run_again() {
 /// predicted 80 % ranges outside 43 to 55 of 60.
 fn over_campaigns(kind: &Kind, seed: u64) -> Vec<String> {
     let campaigns = 10u64;
-    let all: Vec<Vec<(String, f64, bool)>> = (0..campaigns)
+    let mut agreeing = Vec::new();
+    let all: Vec<Vec<Agreement>> = (0..campaigns)
         .map(|s| {
-            let (_, r) = check_plan_ratios(kind, seed + 10 * s, false, 20);
-            eprintln!("campaign {s}: {}", r.iter().map(|(n, x, inside)| format!("{n} {x:.2}{}", if *inside { "" } else { " (outside its range)" })).collect::<Vec<_>>().join(", "));
+            let (_, r, a) = check_plan_ratios(kind, seed + 10 * s, false, 20);
+            agreeing.push(a);
+            eprintln!(
+                "campaign {s}: {}",
+                r.iter().map(|a| format!("{} {:.2}{} ({:.0} % predicted within 1.5)", a.name, a.ratio, if a.inside { "" } else { " outside its range" }, 100.0 * a.within_predicted)).collect::<Vec<_>>().join(", ")
+            );
             r
         })
         .collect();
     let mut problems = Vec::new();
-    for (k, (name, _, _)) in all[0].iter().enumerate() {
-        let mut v: Vec<f64> = all.iter().map(|r| r[k].1).collect();
+    for (k, first) in all[0].iter().enumerate() {
+        let mut v: Vec<f64> = all.iter().map(|r| r[k].ratio).collect();
         v.sort_by(f64::total_cmp);
         let median = 0.5 * (v[v.len() / 2 - 1] + v[v.len() / 2]);
-        let within = v.iter().filter(|x| (1.0 / 1.5..=1.5).contains(*x)).count();
-        let inside = all.iter().filter(|r| r[k].2).count();
-        eprintln!("{name}: reported over predicted se, median {median:.2}, range {:.2} to {:.2}, within a factor 1.5 in {within} of {campaigns}, inside the predicted 80 % range in {inside}", v[0], v[v.len() - 1]);
+        let within = all.iter().filter(|r| r[k].within()).count();
+        let predicted: f64 = all.iter().map(|r| r[k].within_predicted).sum();
+        let inside = all.iter().filter(|r| r[k].inside).count();
+        eprintln!(
+            "{}: reported over predicted se, median {median:.2}, range {:.2} to {:.2}, within a factor 1.5 in {within} of {campaigns} ({predicted:.1} predicted), inside the predicted 80 % range in {inside}",
+            first.name,
+            v[0],
+            v[v.len() - 1]
+        );
         if !(1.0 / 1.25..=1.25).contains(&median) {
-            problems.push(format!("{name}: the median over campaigns of the reported over the predicted se is {median:.2}"));
+            problems.push(format!("{}: the median over campaigns of the reported over the predicted se is {median:.2}", first.name));
         }
     }
-    let inside = all.iter().flatten().filter(|r| r.2).count();
+    // How often the factor 1.5 holds, against how often the plan said it would. The campaigns
+    // are independent; within one the coefficients move together, and the plan's simulated
+    // campaigns give the distribution of how many agree. The count over the 60 pairs must not
+    // lie in either 2.5 % tail of the campaigns' distributions convolved.
+    let pairs: Vec<&Agreement> = all.iter().flatten().collect();
+    let within = pairs.iter().filter(|a| a.within()).count();
+    let count = agreeing.iter().fold(vec![1.0], |total, one| convolve(&total, one));
+    let (below, above) = (count[..=within].iter().sum::<f64>(), count[within..].iter().sum::<f64>());
+    let expected: f64 = pairs.iter().map(|a| a.within_predicted).sum();
+    let all_agree = all.iter().filter(|r| r.iter().all(Agreement::within)).count();
+    let all_predicted: f64 = agreeing.iter().map(|a| a[a.len() - 1]).sum();
+    eprintln!(
+        "reported within a factor 1.5 of the predicted: {within} of {}, {expected:.1} predicted (P(at most) {below:.3}, P(at least) {above:.3}); all six at once in {all_agree} of {campaigns} campaigns, {all_predicted:.1} predicted",
+        pairs.len()
+    );
+    if below < 0.025 || above < 0.025 {
+        problems.push(format!("{within} of {} reported errors within a factor 1.5 of the predicted, where the plan predicted {expected:.1}", pairs.len()));
+    }
+    let inside = pairs.iter().filter(|a| a.inside).count();
     eprintln!("reported errors inside their predicted 80 % range: {inside} of {}", all.len() * all[0].len());
     if !(43..=55).contains(&inside) {
         problems.push(format!("{inside} of 60 reported errors inside their predicted 80 % ranges (43 to 55 expected)"));
     }
     problems
+}
+
+/// The distribution of the sum of two independent counts whose distributions are `a` and `b`
+/// (element n: the chance of exactly n).
+fn convolve(a: &[f64], b: &[f64]) -> Vec<f64> {
+    (0..a.len() + b.len() - 1).map(|n| (n.saturating_sub(b.len() - 1)..=n.min(a.len() - 1)).map(|i| a[i] * b[n - i]).sum()).collect()
+}
+
+/// [`convolve`] of 12 counts of one trial each, every one succeeding with chance 0.3, is statrs'
+/// binomial distribution.
+#[test]
+fn convolved_counts_of_equal_chances_are_the_binomial() {
+    use statrs::distribution::{Binomial, Discrete};
+    let dist = (0..12).fold(vec![1.0], |d, _| convolve(&d, &[0.7, 0.3]));
+    let binomial = Binomial::new(0.3, 12).unwrap();
+    assert_eq!(dist.len(), 13);
+    for (n, d) in dist.iter().enumerate() {
+        assert!((d - binomial.pmf(n as u64)).abs() < 1e-12, "{n}: {d} against {}", binomial.pmf(n as u64));
+    }
 }
 
 /// The same on a campaign the planner was not developed on: the large wing set in a 2.6 m tank

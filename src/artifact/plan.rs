@@ -123,6 +123,10 @@ pub struct SePrediction {
     pub se_after_low: Option<f64>,
     #[serde(default)]
     pub se_after_high: Option<f64>,
+    /// Steady method: the fraction of simulated campaigns whose reported error lies within a
+    /// factor 1.5 of `se_after` (`plan::reported::AGREEMENT`); None for the trajectory method.
+    #[serde(default)]
+    pub within_1_5: Option<f64>,
     /// The median over 20 random plans of the same number of trials, drawn from the usable settings.
     pub se_random_median: f64,
     /// Steady method: the plan's error worked out as the random plans' are (at the coefficients
@@ -159,6 +163,10 @@ pub struct Plan {
     pub scatter: [f64; 3],
     pub trials: Vec<PlannedTrial>,
     pub coefficients: Vec<SePrediction>,
+    /// Steady method: the fraction of simulated campaigns in which every coefficient's reported
+    /// error lies within a factor 1.5 of its `se_after`; None for the trajectory method.
+    #[serde(default)]
+    pub all_within_1_5: Option<f64>,
     /// Predicted correlations between the coefficients after the plan (order of `coefficients`).
     pub correlation_after: Vec<Vec<f64>>,
     /// What the plan fixes, in plain words.

@@ -497,6 +497,7 @@ pub fn plan(req: &PlanRequest) -> Result<Plan> {
             se_after: se_after[j],
             se_after_low: prediction.after.as_ref().map(|r| r.low[j]),
             se_after_high: prediction.after.as_ref().map(|r| r.high[j]),
+            within_1_5: prediction.after.as_ref().map(|r| r.within[j]),
             se_random_median: median(prediction.random.iter().map(|r| r[j]).collect()),
             se_after_as_random: prediction.as_random.as_ref().map(|v| v[j]),
         })
@@ -531,6 +532,7 @@ pub fn plan(req: &PlanRequest) -> Result<Plan> {
         noise: noise_description(req, &scatter, &scatter_note),
         scatter: if req.method == PlanMethod::Steady { scatter } else { [0.0; 3] },
         trials,
+        all_within_1_5: prediction.after.as_ref().and_then(|r| r.agreeing.last().copied()),
         coefficients,
         correlation_after: (0..k).map(|a| (0..k).map(|b| corr_after[(a, b)]).collect()).collect(),
         notes,

@@ -170,7 +170,7 @@ fn existing_trials(req: &PlanRequest, g: &Glider, scales: &[f64], found: Option<
 /// [`Reported`] in scaled units back in the coefficients' own.
 fn unscaled(r: Reported, scales: &[f64]) -> Reported {
     let back = |v: Vec<f64>| v.iter().zip(scales).map(|(x, s)| x * s).collect();
-    Reported { median: back(r.median), low: back(r.low), high: back(r.high), model: back(r.model), settled: r.settled }
+    Reported { median: back(r.median), low: back(r.low), high: back(r.high), within: r.within, agreeing: r.agreeing, model: back(r.model), settled: r.settled }
 }
 
 pub(super) fn no_glide(req: &PlanRequest, what: &str) -> Error {

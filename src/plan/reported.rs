@@ -31,6 +31,10 @@ use crate::model::Glider;
 /// The jackknife needs this many trials (as in `identify`).
 const JACKKNIFE_TRIALS: usize = 4;
 
+/// The factor within which the planning issue asks the predicted and the reported errors to
+/// agree: [`Reported::within`] is how often one campaign's reported error does.
+pub const AGREEMENT: f64 = 1.5;
+
 /// One measured value of a trial: its channel (0 speed, 1 glide angle, 2 pitch), the derivative
 /// of the prediction with respect to the coefficients (scaled units) and its segment's standard
 /// error.
@@ -93,6 +97,13 @@ pub struct Reported {
     /// The 10th and 90th percentiles: the range 80 % of campaigns report within.
     pub low: Vec<f64>,
     pub high: Vec<f64>,
+    /// The fraction of campaigns whose reported error lies within a factor [`AGREEMENT`] of the
+    /// median.
+    pub within: Vec<f64>,
+    /// Element n: the fraction of campaigns in which exactly n of the coefficients' reported
+    /// errors lie within a factor [`AGREEMENT`] of their medians (the last: all of them). The
+    /// coefficients move together, so this is not what `within` would give if they did not.
+    pub agreeing: Vec<f64>,
     /// The median of the model's errors alone, (J^T J)^-1, without the jackknife.
     pub model: Vec<f64>,
     /// The mean number of planned trials that settle.
@@ -198,8 +209,17 @@ pub fn expected_reported(outcomes: &[Outcome], scatter: Option<&[f64; 3]>, campa
         let (a, b) = (x.floor() as usize, x.ceil() as usize);
         v[a] + (x - a as f64) * (v[b] - v[a])
     };
+    let median: Vec<f64> = (0..k).map(|j| quantile(&runs, j, 0.5)).collect();
+    let agrees = |r: &[f64], j: usize| (median[j] / AGREEMENT..=median[j] * AGREEMENT).contains(&r[j]);
+    let within = (0..k).map(|j| runs.iter().filter(|r| agrees(r, j)).count() as f64 / runs.len() as f64).collect();
+    let mut agreeing = vec![0.0; k + 1];
+    for r in &runs {
+        agreeing[(0..k).filter(|&j| agrees(r, j)).count()] += 1.0 / runs.len() as f64;
+    }
     Some(Reported {
-        median: (0..k).map(|j| quantile(&runs, j, 0.5)).collect(),
+        within,
+        agreeing,
+        median,
         low: (0..k).map(|j| quantile(&runs, j, 0.1)).collect(),
         high: (0..k).map(|j| quantile(&runs, j, 0.9)).collect(),
         model: (0..k).map(|j| quantile(&models, j, 0.5)).collect(),
@@ -239,6 +259,13 @@ mod tests {
             .collect();
         slope.sort_by(f64::total_cmp);
         let (p10, median, p90) = (slope[2_000], slope[10_000], slope[18_000]);
+        let within = slope.iter().filter(|s| (median / AGREEMENT..=median * AGREEMENT).contains(*s)).count() as f64 / slope.len() as f64;
+        eprintln!("within a factor {AGREEMENT} of the median: refits {within:.3}, simulated {:.3}", sim.within[1]);
+        // Both fractions from 20,000 campaigns: a binomial standard error of 0.3 % each.
+        assert!((sim.within[1] - within).abs() < 0.015, "within a factor {AGREEMENT}: simulated {}, refits {within}", sim.within[1]);
+        // The count of coefficients that agree, campaign by campaign, adds up to the fractions.
+        let mean_count: f64 = sim.agreeing.iter().enumerate().map(|(n, f)| n as f64 * f).sum();
+        assert!((sim.agreeing.iter().sum::<f64>() - 1.0).abs() < 1e-9 && (mean_count - sim.within.iter().sum::<f64>()).abs() < 1e-9, "{:?} against {:?}", sim.agreeing, sim.within);
         eprintln!("model {model:.4}; refits median {median:.4}, 10 % {p10:.4}, 90 % {p90:.4}; simulated {:.4}, {:.4}, {:.4}", sim.median[1], sim.low[1], sim.high[1]);
         // The far point's leverage makes the jackknife larger than the model's error in most campaigns.
         assert!(median > 1.2 * model, "refits: median {median} against the model's {model}");

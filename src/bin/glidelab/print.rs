@@ -147,20 +147,24 @@ pub fn plan(p: &Plan, seconds: f64) {
     }
     let identified = p.coefficients.iter().any(|c| c.se_identified.is_some());
     println!(
-        "  coefficient      value{}    se before     se after   80 % of campaigns  random plan (median of 20)",
+        "  coefficient      value{}    se before     se after   80 % of campaigns  within 1.5  random plan (median of 20)",
         if identified { "  se identified" } else { "" }
     );
     for c in &p.coefficients {
         let before = c.se_before.map_or("undetermined".to_string(), |s| format!("{s:.6}"));
         let now = if identified { format!(" {:>14}", c.se_identified.map_or("held".to_string(), |s| format!("{s:.6}"))) } else { String::new() };
         let range = c.se_after_low.zip(c.se_after_high).map_or(String::new(), |(l, h)| format!("{l:.6} to {h:.6}"));
-        println!("  {:<10} {:10.5}{now} {:>12} {:12.6} {:>19} {:12.6}", c.name, c.value, before, c.se_after, range, c.se_random_median);
+        let within = c.within_1_5.map_or(String::new(), |w| format!("{:.0} %", 100.0 * w));
+        println!("  {:<10} {:10.5}{now} {:>12} {:12.6} {:>19} {:>11} {:12.6}", c.name, c.value, before, c.se_after, range, within, c.se_random_median);
     }
     if identified {
         println!("  (se identified: what the identification planned at reports; se before: what the prediction gives for the same trials)");
     }
     if p.coefficients.iter().any(|c| c.se_after_low.is_some()) {
-        println!("  (se after: the median of what the steady method reports over simulated campaigns; one campaign's reported error falls in the range 80 % of the time)");
+        println!("  (se after: the median of what the steady method reports over simulated campaigns; one campaign's reported error falls in the range 80 % of the time, and within a factor 1.5 of se after as often as \"within 1.5\" says)");
+    }
+    if let Some(all) = p.all_within_1_5 {
+        println!("  (every coefficient's reported error within a factor 1.5 of its se after at once: {:.0} % of campaigns)", 100.0 * all);
     }
     let names: Vec<&str> = p.coefficients.iter().map(|c| c.name.as_str()).collect();
     println!("  correlations after: {}", correlation_pairs(&names, &p.correlation_after));
