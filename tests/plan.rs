@@ -177,7 +177,7 @@ fn check_plan_ratios(kind: &Kind, seed: u64, random: bool, grid: usize) -> (Vec<
         let (low, high) = (pred.se_after_low.unwrap(), pred.se_after_high.unwrap());
         ratios.push(Agreement { name: c.name.clone(), ratio, inside: (low..=high).contains(&c.se), within_predicted: pred.within_1_5.unwrap() });
         eprintln!(
-            "{}: {:.5} [{:.5}, {:.5}] truth {} ({err:+.2} %), se {:.3e} (before {:.3e}, predicted {:.3e}), predicted {:.3e} (ratio {ratio:.2}; 80 % range {low:.3e} to {high:.3e})",
+            "{}: {:.5} [{:.5}, {:.5}] truth {} ({err:+.2} %), se {:.3e} (before {:.3e}, predicted {:.3e}), predicted {:.3e} (ratio {ratio:.2}; 80 % range {low:.3e} to {high:.3e}; within 1.5 in {:.0} % of campaigns)",
             c.name,
             c.value,
             c.ci_low,
@@ -186,7 +186,8 @@ fn check_plan_ratios(kind: &Kind, seed: u64, random: bool, grid: usize) -> (Vec<
             c.se,
             se(&before, &c.name),
             pred.se_before.unwrap_or(f64::NAN),
-            pred.se_after
+            pred.se_after,
+            100.0 * pred.within_1_5.unwrap()
         );
         if !(c.ci_low <= truth[i] && truth[i] <= c.ci_high) {
             problems.push(format!("{}: the truth {} outside [{}, {}]", c.name, truth[i], c.ci_low, c.ci_high));
@@ -195,6 +196,7 @@ fn check_plan_ratios(kind: &Kind, seed: u64, random: bool, grid: usize) -> (Vec<
             problems.push(format!("{}: {err:+.2} % from the truth", c.name));
         }
     }
+    eprintln!("  all within 1.5 at once in {:.0} % of campaigns", 100.0 * p.all_within_1_5.unwrap());
     eprintln!("  before: {}\n  after: {}\n  noise: {}", before.interval_method, after.interval_method, p.noise);
     if random {
         let mut random: Vec<f64> = (0..20u64)
@@ -232,9 +234,14 @@ fn planned_trials_shrink_the_intervals_as_predicted_and_beat_random_ones() {
 /// 80 % ranges in 43 to 55 of the 60 (coefficient, campaign) pairs: a one-sided binomial test at
 /// 5 % (as if the pairs were independent) puts the lower bound at 43; the upper catches ranges
 /// too wide to say anything. One campaign's reported error scatters by itself (mostly the
-/// jackknife's, which rests on the few trials that carry a slope), so the factor 1.5 is counted
-/// per campaign and printed, not asserted. Measured: medians 0.96, 1.04, 1.11, 1.06, 1.09, 1.05;
-/// within a factor 1.5 in 7, 7, 6, 6, 6, 6 of 10; 53 of 60 inside (with the candidates' trials at
+/// jackknife's, which rests on the few trials that carry a slope), so the factor 1.5 cannot hold
+/// in every campaign; the plan says how often it will (`within_1_5`), and the count of pairs
+/// within 1.5 must lie outside neither 2.5 % tail of what the campaigns' simulated counts give
+/// (convolved over the campaigns, which are independent; within one the coefficients move
+/// together). Over 10 campaigns that test has little power: a prediction for a factor 2 instead
+/// (45.6 of 60) passes it too. Measured: medians 0.96, 1.04, 1.11, 1.06, 1.09, 1.05;
+/// within a factor 1.5 in 7, 7, 6, 6, 6, 6 of 10, 38 of 60 against 34.4 predicted (all six at
+/// once in 4 campaigns, 4.1 predicted); 53 of 60 inside (with the candidates' trials at
 /// synth's 2 ms step: medians 1.02, 1.00, 1.16, 1.10, 1.16, 1.09, 49 inside; with the currents' scatter
 /// pooled over the candidates, not each planned setting's own: medians 1.03, 0.99, 1.23, 1.14,
 /// 1.23, 1.13, 55 inside; before that scatter was taken over the same windows as in still water:
@@ -250,7 +257,8 @@ fn predicted_errors_are_unbiased_over_campaigns() {
 
 /// [`predicted_errors_are_unbiased_over_campaigns`] on what the prediction was not developed
 /// on: the large wing set in a 2.6 m tank, other seeds. Measured: medians 1.00, 0.87, 1.01,
-/// 0.91, 1.02, 0.91; within a factor 1.5 in all 10 for each; 46 of 60 inside their ranges (at
+/// 0.91, 1.02, 0.91; within a factor 1.5 in all 10 for each, 60 of 60 against 56.6 predicted (all
+/// six at once in 10 campaigns, 8.5 predicted); 46 of 60 inside their ranges (at
 /// synth's 2 ms step: medians 1.01, 0.91, 0.99, 0.94, 0.98, 0.94, 49 inside; with the currents'
 /// scatter pooled over the candidates: 52 inside; before that
 /// scatter was taken over the same windows as in still water:
@@ -274,7 +282,9 @@ const RUNS: u64 = 12;
 /// and at least 7 of the 12 fall inside the predicted 80 % range (fewer has a chance under 2 %
 /// if the range is right). One run's error scatters about that median by itself, mostly as the
 /// jackknife does, so one run within 1.5 is counted and printed, not asserted. Measured: medians
-/// 1.06, 1.11, 1.42, 1.38, 1.44, 1.41; one run within 1.5 in 40 of 72; 64 of 72 inside (with the
+/// 1.06, 1.11, 1.42, 1.38, 1.44, 1.41; one run within 1.5 in 40 of 72 (46.1 predicted for
+/// campaigns, whose existing trials and coefficients are drawn too; the reruns keep this one's);
+/// 64 of 72 inside (with the
 /// candidates' trials at synth's 2 ms step, which chose other settings: medians 0.81 to 0.98, 60
 /// of 72 within 1.5, 65 inside).
 /// About 1 minute.
