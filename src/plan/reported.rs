@@ -101,8 +101,9 @@ pub struct Reported {
     /// median.
     pub within: Vec<f64>,
     /// Element n: the fraction of campaigns in which exactly n of the coefficients' reported
-    /// errors lie within a factor [`AGREEMENT`] of their medians (the last: all of them). The
-    /// coefficients move together, so this is not what `within` would give if they did not.
+    /// errors lie within a factor [`AGREEMENT`] of their medians (the last: all of them); not
+    /// what the `within` fractions would give for independent errors, as the coefficients'
+    /// errors move together.
     pub agreeing: Vec<f64>,
     /// The median of the model's errors alone, (J^T J)^-1, without the jackknife.
     pub model: Vec<f64>,
@@ -261,7 +262,8 @@ mod tests {
         let (p10, median, p90) = (slope[2_000], slope[10_000], slope[18_000]);
         let within = slope.iter().filter(|s| (median / AGREEMENT..=median * AGREEMENT).contains(*s)).count() as f64 / slope.len() as f64;
         eprintln!("within a factor {AGREEMENT} of the median: refits {within:.3}, simulated {:.3}", sim.within[1]);
-        // Both fractions from 20,000 campaigns: a binomial standard error of 0.3 % each.
+        // Both fractions from 20,000 campaigns, a binomial standard error of 0.3 % each: the bar
+        // is over three standard errors of their difference.
         assert!((sim.within[1] - within).abs() < 0.015, "within a factor {AGREEMENT}: simulated {}, refits {within}", sim.within[1]);
         // The count of coefficients that agree, campaign by campaign, adds up to the fractions.
         let mean_count: f64 = sim.agreeing.iter().enumerate().map(|(n, f)| n as f64 * f).sum();

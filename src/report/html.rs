@@ -8,6 +8,7 @@ use super::figures::Figures;
 use super::{ReportData, WingResult};
 use crate::artifact::{Feasibility, Identification, Phase, Plan, SegmentRow, TrialStatus};
 use crate::model::COEFFICIENT_NAMES;
+use crate::plan::reported::AGREEMENT;
 use crate::units::trimmed;
 
 const STYLE: &str = "body{font-family:sans-serif;max-width:1250px;margin:2em auto;color:#222;line-height:1.4}\
@@ -117,7 +118,7 @@ fn next_trials(p: &Plan, fig: Option<&str>) -> Markup {
             }
         } (NL)
         table {
-            tr { th.l { "coefficient" } th { "value" } th { "se now, identified" } th { "se now, predicted" } th { "se after the plan" } th { "80 % of campaigns report" } th { "campaigns within a factor 1.5 of se after" } th { "se after a random plan (median of 20)" } } (NL)
+            tr { th.l { "coefficient" } th { "value" } th { "se now, identified" } th { "se now, predicted" } th { "se after the plan" } th { "80 % of campaigns report" } th { "campaigns within a factor " (AGREEMENT) " of se after" } th { "se after a random plan (median of 20)" } } (NL)
             @for c in &p.coefficients {
                 tr { td.l { (c.name) } td { (format!("{:.5}", c.value)) } td { (num(c.se_identified, 6)) } td { (num(c.se_before, 6)) } td { (format!("{:.6}", c.se_after)) }
                      td { (c.se_after_low.zip(c.se_after_high).map_or(String::new(), |(l, h)| format!("{l:.6} to {h:.6}"))) }
@@ -125,7 +126,7 @@ fn next_trials(p: &Plan, fig: Option<&str>) -> Markup {
             }
         } (NL)
         @if let Some(all) = p.all_within_1_5 {
-            p.note { "One campaign's reported errors all lie within a factor 1.5 of those predicted after the plan in " (format!("{:.0} %", 100.0 * all)) " of simulated campaigns." } (NL)
+            p.note { "One campaign's reported errors all lie within a factor " (AGREEMENT) " of those predicted after the plan in " (format!("{:.0} %", 100.0 * all)) " of simulated campaigns." } (NL)
         }
         ul { @for n in &p.notes { li.note { (n) } (NL) } } (NL)
         @if let Some(f) = fig { img src=(f) alt={ "feasible settings and the plan, wing set " (p.wing) }; (NL) }

@@ -2,6 +2,7 @@
 
 use glidelab::artifact::{Est, Feasibility, Plan, SegmentResult};
 use glidelab::model::GlideRecord;
+use glidelab::plan::reported::AGREEMENT;
 use glidelab::pipeline::RunSummary;
 use glidelab::units::trimmed;
 
@@ -147,7 +148,7 @@ pub fn plan(p: &Plan, seconds: f64) {
     }
     let identified = p.coefficients.iter().any(|c| c.se_identified.is_some());
     println!(
-        "  coefficient      value{}    se before     se after   80 % of campaigns  within 1.5  random plan (median of 20)",
+        "  coefficient      value{}    se before     se after   80 % of campaigns  within {AGREEMENT}  random plan (median of 20)",
         if identified { "  se identified" } else { "" }
     );
     for c in &p.coefficients {
@@ -161,10 +162,10 @@ pub fn plan(p: &Plan, seconds: f64) {
         println!("  (se identified: what the identification planned at reports; se before: what the prediction gives for the same trials)");
     }
     if p.coefficients.iter().any(|c| c.se_after_low.is_some()) {
-        println!("  (se after: the median of what the steady method reports over simulated campaigns; one campaign's reported error falls in the range 80 % of the time, and within a factor 1.5 of se after as often as \"within 1.5\" says)");
+        println!("  (se after: the median of what the steady method reports over simulated campaigns; one campaign's reported error falls in the range 80 % of the time, and within a factor {AGREEMENT} of se after as often as \"within {AGREEMENT}\" says)");
     }
     if let Some(all) = p.all_within_1_5 {
-        println!("  (every coefficient's reported error within a factor 1.5 of its se after at once: {:.0} % of campaigns)", 100.0 * all);
+        println!("  (every coefficient's reported error within a factor {AGREEMENT} of its se after at once: {:.0} % of campaigns)", 100.0 * all);
     }
     let names: Vec<&str> = p.coefficients.iter().map(|c| c.name.as_str()).collect();
     println!("  correlations after: {}", correlation_pairs(&names, &p.correlation_after));
