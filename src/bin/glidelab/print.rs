@@ -147,21 +147,26 @@ pub fn plan(p: &Plan, seconds: f64) {
         );
     }
     let identified = p.coefficients.iter().any(|c| c.se_identified.is_some());
+    // The steady method's prediction simulates campaigns: the range they report and how often
+    // they agree with it; the trajectory method's is the information's own.
+    let simulated = p.coefficients.iter().any(|c| c.se_after_low.is_some());
     println!(
-        "  coefficient      value{}    se before     se after   80 % of campaigns  within {AGREEMENT}  random plan (median of 20)",
-        if identified { "  se identified" } else { "" }
+        "  coefficient      value{}    se before     se after{}  random plan (median of 20)",
+        if identified { "  se identified" } else { "" },
+        if simulated { format!("   80 % of campaigns  within {AGREEMENT}") } else { String::new() }
     );
     for c in &p.coefficients {
         let before = c.se_before.map_or("undetermined".to_string(), |s| format!("{s:.6}"));
         let now = if identified { format!(" {:>14}", c.se_identified.map_or("held".to_string(), |s| format!("{s:.6}"))) } else { String::new() };
         let range = c.se_after_low.zip(c.se_after_high).map_or(String::new(), |(l, h)| format!("{l:.6} to {h:.6}"));
         let within = c.within_1_5.map_or(String::new(), |w| format!("{:.0} %", 100.0 * w));
-        println!("  {:<10} {:10.5}{now} {:>12} {:12.6} {:>19} {:>11} {:12.6}", c.name, c.value, before, c.se_after, range, within, c.se_random_median);
+        let campaigns = if simulated { format!(" {range:>19} {within:>11}") } else { String::new() };
+        println!("  {:<10} {:10.5}{now} {:>12} {:12.6}{campaigns} {:12.6}", c.name, c.value, before, c.se_after, c.se_random_median);
     }
     if identified {
         println!("  (se identified: what the identification planned at reports; se before: what the prediction gives for the same trials)");
     }
-    if p.coefficients.iter().any(|c| c.se_after_low.is_some()) {
+    if simulated {
         println!("  (se after: the median of what the steady method reports over simulated campaigns; one campaign's reported error falls in the range 80 % of the time, and within a factor {AGREEMENT} of se after as often as \"within {AGREEMENT}\" says)");
     }
     if let Some(all) = p.all_within_1_5 {
