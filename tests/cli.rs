@@ -175,7 +175,9 @@ fn plan_writes_its_files_and_names_bad_input() {
     }
     // How often one campaign agrees with the prediction within a factor 1.5: each coefficient
     // alone at least as often as all of them at once.
-    let all = v["all_within_1_5"].as_f64().unwrap();
+    let agreeing: Vec<f64> = v["agreeing_1_5"].as_array().unwrap().iter().map(|a| a.as_f64().unwrap()).collect();
+    assert!((agreeing.iter().sum::<f64>() - 1.0).abs() < 1e-9 && agreeing.len() == 7, "a distribution over 0 to 6 coefficients: {agreeing:?}");
+    let all = agreeing[6];
     let each: Vec<f64> = v["coefficients"].as_array().unwrap().iter().map(|c| c["within_1_5"].as_f64().unwrap()).collect();
     assert!((0.0..=1.0).contains(&all) && each.iter().all(|w| (all..=1.0).contains(w)), "all {all}, each {each:?}");
     let rows = std::fs::read_to_string(&csv).unwrap();

@@ -152,15 +152,11 @@ impl Agreement {
 }
 
 /// [`check_plan`] over a `grid` x `grid` of candidates, also returning for each coefficient its
-/// [`Agreement`], and the predicted distribution of how many of them agree within a factor 1.5
-/// (`Reported::agreeing`, from [`glidelab::plan::evaluate`] of the plan's trials, which
-/// reproduces the plan's prediction).
+/// [`Agreement`], and the plan's predicted distribution of how many of them agree within a
+/// factor 1.5 (`Plan::agreeing_1_5`).
 fn check_plan_ratios(kind: &Kind, seed: u64, random: bool, grid: usize) -> (Vec<String>, Vec<Agreement>, Vec<f64>) {
     let truth = kind.truth.wings[kind.wing].to_array();
-    let Planned { existing, before, plan: p, request } = planned(kind, seed, grid);
-    let ev = glidelab::plan::evaluate(&request, &p.controls(), &p.scatter).unwrap();
-    let se_after: Vec<f64> = p.coefficients.iter().map(|c| c.se_after).collect();
-    assert_eq!(ev.median, se_after, "evaluate reproduces the plan's prediction");
+    let Planned { existing, before, plan: p, .. } = planned(kind, seed, grid);
     let usable: Vec<Controls> =
         p.candidates.iter().filter(|c| c.feasibility == Feasibility::Usable).map(|c| Controls { m0_kg: c.m0_kg, rp1_m: c.rp1_m }).collect();
     eprintln!("{} wing: {} of {} candidates usable; plan: {:?}", kind.wing, usable.len(), p.candidates.len(), p.trials.iter().map(|t| (t.m0_kg * 1e3, t.rp1_m * 1e3)).collect::<Vec<_>>());
@@ -196,7 +192,7 @@ fn check_plan_ratios(kind: &Kind, seed: u64, random: bool, grid: usize) -> (Vec<
             problems.push(format!("{}: {err:+.2} % from the truth", c.name));
         }
     }
-    eprintln!("  all within 1.5 at once in {:.0} % of campaigns", 100.0 * p.all_within_1_5.unwrap());
+    eprintln!("  all within 1.5 at once in {:.0} % of campaigns", 100.0 * p.all_within_1_5().unwrap());
     eprintln!("  before: {}\n  after: {}\n  noise: {}", before.interval_method, after.interval_method, p.noise);
     if random {
         let mut random: Vec<f64> = (0..20u64)
@@ -214,7 +210,8 @@ fn check_plan_ratios(kind: &Kind, seed: u64, random: bool, grid: usize) -> (Vec<
             problems.push(format!("the planned trials ({ours:.4}) do no better than the median random plan ({median:.4})"));
         }
     }
-    (problems, ratios, ev.agreeing)
+    let agreeing = p.agreeing_1_5.expect("the steady method's plan predicts how many agree");
+    (problems, ratios, agreeing)
 }
 
 /// The done-when of the planning issue, measured: from the demo's small-wing trials, 10 planned

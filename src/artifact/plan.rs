@@ -163,10 +163,11 @@ pub struct Plan {
     pub scatter: [f64; 3],
     pub trials: Vec<PlannedTrial>,
     pub coefficients: Vec<SePrediction>,
-    /// Steady method: the fraction of simulated campaigns in which every coefficient's reported
-    /// error lies within a factor 1.5 of its `se_after`; None for the trajectory method.
+    /// Steady method: element n is the fraction of simulated campaigns in which exactly n of the
+    /// coefficients' reported errors lie within a factor 1.5 of their `se_after` (the last: all of
+    /// them, [`Plan::all_within_1_5`]); None for the trajectory method.
     #[serde(default)]
-    pub all_within_1_5: Option<f64>,
+    pub agreeing_1_5: Option<Vec<f64>>,
     /// Predicted correlations between the coefficients after the plan (order of `coefficients`).
     pub correlation_after: Vec<Vec<f64>>,
     /// What the plan fixes, in plain words.
@@ -175,6 +176,11 @@ pub struct Plan {
 }
 
 impl Plan {
+    /// Steady method: the fraction of simulated campaigns in which every coefficient's reported
+    /// error lies within a factor 1.5 of its `se_after`.
+    pub fn all_within_1_5(&self) -> Option<f64> {
+        self.agreeing_1_5.as_ref().and_then(|a| a.last().copied())
+    }
     /// The plan's distinct settings in the order they first appear, each as its first trial and
     /// the number of trials at it.
     pub fn settings(&self) -> Vec<(&PlannedTrial, u32)> {

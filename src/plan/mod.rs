@@ -532,7 +532,7 @@ pub fn plan(req: &PlanRequest) -> Result<Plan> {
         noise: noise_description(req, &scatter, &scatter_note),
         scatter: if req.method == PlanMethod::Steady { scatter } else { [0.0; 3] },
         trials,
-        all_within_1_5: prediction.after.as_ref().and_then(|r| r.agreeing.last().copied()),
+        agreeing_1_5: prediction.after.as_ref().map(|r| r.agreeing.clone()),
         coefficients,
         correlation_after: (0..k).map(|a| (0..k).map(|b| corr_after[(a, b)]).collect()).collect(),
         notes,

@@ -125,7 +125,7 @@ fn next_trials(p: &Plan, fig: Option<&str>) -> Markup {
                      td { (c.within_1_5.map_or(String::new(), |w| format!("{:.0} %", 100.0 * w))) } td { (format!("{:.6}", c.se_random_median)) } } (NL)
             }
         } (NL)
-        @if let Some(all) = p.all_within_1_5 {
+        @if let Some(all) = p.all_within_1_5() {
             p.note { "One campaign's reported errors all lie within a factor " (AGREEMENT) " of those predicted after the plan in " (format!("{:.0} %", 100.0 * all)) " of simulated campaigns." } (NL)
         }
         ul { @for n in &p.notes { li.note { (n) } (NL) } } (NL)

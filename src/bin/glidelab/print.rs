@@ -169,7 +169,7 @@ pub fn plan(p: &Plan, seconds: f64) {
     if simulated {
         println!("  (se after: the median of what the steady method reports over simulated campaigns; one campaign's reported error falls in the range 80 % of the time, and within a factor {AGREEMENT} of se after as often as \"within {AGREEMENT}\" says)");
     }
-    if let Some(all) = p.all_within_1_5 {
+    if let Some(all) = p.all_within_1_5() {
         println!("  (every coefficient's reported error within a factor {AGREEMENT} of its se after at once: {:.0} % of campaigns)", 100.0 * all);
     }
     let names: Vec<&str> = p.coefficients.iter().map(|c| c.name.as_str()).collect();
