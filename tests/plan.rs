@@ -11,6 +11,7 @@ use glidelab::identify::trajectory::TrialRecord;
 use glidelab::identify::{identify_from_segments, identify_trajectory, measurements_from_segments, IdentifyOptions, PitchSource, SteadyInput, TrajectoryOptions};
 use glidelab::model::{Controls, COEFFICIENT_NAMES};
 use glidelab::plan::candidates::{spread_of, Simulation};
+use glidelab::plan::reported::AGREEMENT;
 use glidelab::plan::{default_simulation, plan, Criterion, Existing, PlanMethod, PlanRequest};
 use glidelab::synth::spec::TankSpec;
 use rand::{Rng, SeedableRng};
@@ -147,8 +148,14 @@ struct Agreement {
 
 impl Agreement {
     fn within(&self) -> bool {
-        (1.0 / 1.5..=1.5).contains(&self.ratio)
+        agrees(self.ratio)
     }
+}
+
+/// Whether a reported over predicted error lies within the factor 1.5 (the
+/// [`AGREEMENT`] the plan predicts how often it will) either way.
+fn agrees(ratio: f64) -> bool {
+    (1.0 / AGREEMENT..=AGREEMENT).contains(&ratio)
 }
 
 /// [`check_plan`] over a `grid` x `grid` of candidates, also returning for each coefficient its
@@ -302,7 +309,7 @@ fn predicted_errors_match_the_planned_trials_run_again() {
         let inside = runs.iter().filter(|r| (c.se_after_low.unwrap()..=c.se_after_high.unwrap()).contains(&r[j])).count();
         ratios.sort_by(f64::total_cmp);
         let median = 0.5 * (ratios[ratios.len() / 2 - 1] + ratios[ratios.len() / 2]);
-        let within = ratios.iter().filter(|x| (1.0 / 1.5..=1.5).contains(*x)).count();
+        let within = ratios.iter().filter(|x| agrees(**x)).count();
         eprintln!(
             "{}: reported over predicted se over {RUNS} runs, median {median:.2}, range {:.2} to {:.2}; one run within a factor 1.5 in {within} ({:.1} predicted), inside the predicted 80 % range in {inside}",
             c.name,
@@ -310,7 +317,7 @@ fn predicted_errors_match_the_planned_trials_run_again() {
             ratios[ratios.len() - 1],
             RUNS as f64 * c.within_1_5.unwrap()
         );
-        if !(1.0 / 1.5..=1.5).contains(&median) {
+        if !agrees(median) {
             problems.push(format!("{}: the median over {RUNS} runs of the reported over the predicted se is {median:.2}", c.name));
         }
         if inside < 7 {
@@ -688,7 +695,7 @@ fn diagnose_the_prediction() {
                 0.5 * (x[(x.len() - 1) / 2] + x[x.len() / 2])
             })
             .collect();
-        let within: Vec<usize> = (0..6).map(|c| v.iter().filter(|r| (1.0 / 1.5..=1.5).contains(&r[c])).count()).collect();
+        let within: Vec<usize> = (0..6).map(|c| v.iter().filter(|r| agrees(r[c])).count()).collect();
         eprintln!("{name}: medians {}, within a factor 1.5 {within:?} of {}", f(&med), v.len());
     };
     summary("reported/predicted", &over_plan);
@@ -757,7 +764,7 @@ fn plan_in_two_rounds() {
     for (j, name) in COEFFICIENT_NAMES.iter().enumerate() {
         let mut v: Vec<f64> = ratios.iter().map(|r| r[j]).collect();
         v.sort_by(f64::total_cmp);
-        let within = v.iter().filter(|x| (1.0 / 1.5..=1.5).contains(*x)).count();
+        let within = v.iter().filter(|x| agrees(**x)).count();
         eprintln!("{name}: median {:.2}, range {:.2} to {:.2}, within a factor 1.5 in {within} of 10", 0.5 * (v[4] + v[5]), v[0], v[9]);
     }
     let median = |mut v: Vec<f64>| {
