@@ -46,6 +46,27 @@ fn suffixes(dim: Dim) -> &'static [(&'static str, f64)] {
     }
 }
 
+/// A mass from the command line (kg, or with a unit: `20g`); for clap's value parsers.
+pub fn mass(text: &str) -> Result<f64> {
+    parse_quantity(text, Dim::Mass)
+}
+/// A length from the command line (m, or with a unit: `6mm`).
+pub fn length(text: &str) -> Result<f64> {
+    parse_quantity(text, Dim::Length)
+}
+/// An angle from the command line (degrees, or with a unit: `-0.4rad`), in radians.
+pub fn angle(text: &str) -> Result<f64> {
+    parse_quantity(text, Dim::Angle)
+}
+/// A speed from the command line (m/s, or with a unit: `30cm/s`).
+pub fn speed(text: &str) -> Result<f64> {
+    parse_quantity(text, Dim::Speed)
+}
+/// A time from the command line (s, or with a unit: `250ms`).
+pub fn time(text: &str) -> Result<f64> {
+    parse_quantity(text, Dim::Time)
+}
+
 /// Parses `text` as a quantity of kind `dim` and returns it in SI units.
 ///
 /// ```

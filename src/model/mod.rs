@@ -30,7 +30,7 @@ pub mod steady;
 pub mod tables;
 
 pub use design::{design, Design};
-pub use dynamics::{simulate, SimOptions, State};
+pub use dynamics::{simulate, SimOptions, State, StopReason};
 pub use glider::{load_glider, Body, Environment, Glider, GliderFile, Wing, COEFFICIENT_NAMES};
 pub use physics::Controls;
 pub use scaling::{scale_controls, scale_glider, scaling_table, ScaleRow};

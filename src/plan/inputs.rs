@@ -14,44 +14,90 @@ use crate::error::{Error, Result};
 use crate::identify::{measurements_from_segments, PitchSource};
 use crate::model::{Controls, GliderFile, COEFFICIENT_NAMES};
 use crate::synth::spec::{load_campaign, Campaign as SynthCampaign, TankSpec};
+use crate::units::{self, parse_range, Dim};
 
 /// Release point's distance from the near wall when neither the spec nor the command line gives it (m).
 pub const DEFAULT_RELEASE_X_M: f64 = 0.4;
 /// How far above the floor the glider turns when neither the spec nor the command line says (m).
 pub const DEFAULT_TURN_CLEARANCE_M: f64 = 0.5;
 
-#[derive(Debug, Clone)]
+/// The inputs of `glidelab plan` as the command line gives them (clap derives the options from
+/// these fields and their docs); [`PlanFiles::request`] reads the files and checks the values.
+#[derive(Debug, Clone, clap::Args)]
 pub struct PlanFiles {
+    /// Glider description file (TOML).
+    #[arg(long)]
     pub glider: PathBuf,
+    /// Wing set (a [wings.NAME] table of the glider file).
+    #[arg(long)]
     pub wing: String,
-    /// An identification report to plan at; else the batch output's, else the glider file's.
+    /// Identification report (identified/<wing>.json or -trajectory.json) whose coefficients to
+    /// plan at; default the batch output's (--tracks), else the glider file's.
+    #[arg(long, conflicts_with = "prior")]
     pub identified: Option<PathBuf>,
     /// Plan at the glider file's coefficients even where an identification exists.
+    #[arg(long)]
     pub prior: bool,
+    /// A synth spec: its tank and camera (the view), and with --spec-out the campaign to append the plan to.
+    #[arg(long)]
     pub spec: Option<PathBuf>,
+    /// Campaign folder: its [tank]; with --tracks its batch output's camera, segments and identification.
+    #[arg(long)]
     pub campaign: Option<PathBuf>,
-    /// The batch output folder of `campaign` (camera.yaml, segments.csv, identified/).
+    /// The batch output folder (camera.yaml, segments.csv, identified/) of the trials already run.
+    #[arg(long)]
     pub tracks: Option<PathBuf>,
+    /// Tank length (overrides the spec's or the campaign's).
+    #[arg(long = "tank-length", value_name = "TANK_LENGTH", value_parser = units::length)]
     pub tank_length_m: Option<f64>,
+    /// Tank depth (overrides the spec's or the campaign's).
+    #[arg(long = "tank-depth", value_name = "TANK_DEPTH", value_parser = units::length)]
     pub tank_depth_m: Option<f64>,
+    /// Release point's distance from the near wall (default the spec's, else 0.4 m).
+    #[arg(long = "release-x", value_name = "RELEASE_X", value_parser = units::length)]
     pub release_x_m: Option<f64>,
+    /// Depth at which the glider turns (default the spec's, else 0.5 m above the floor).
+    #[arg(long = "turn-depth", value_name = "TURN_DEPTH", value_parser = units::length)]
     pub turn_depth_m: Option<f64>,
+    /// The glide plane's rectangle the camera sees, X0:X1,Z0:Z1 in metres (default from the camera).
+    #[arg(long)]
     pub camera_view: Option<String>,
+    /// Camera file with the glide plane (camera.yaml from calibrate or run), for the view.
+    #[arg(long)]
     pub camera: Option<PathBuf>,
+    /// segments.csv of the trials already run (default the batch output's).
+    #[arg(long)]
     pub existing: Option<PathBuf>,
-    pub m0s: Vec<f64>,
-    pub rp1s: Vec<f64>,
+    /// Candidate net buoyancies START:STOP:COUNT, for example 10g:40g:30.
+    #[arg(long)]
+    pub m0: String,
+    /// Candidate movable-mass positions START:STOP:COUNT, for example 2mm:12mm:30.
+    #[arg(long, allow_hyphen_values = true)]
+    pub rp1: String,
+    /// Number of trials to plan (repeats of a setting count one each).
+    #[arg(long)]
     pub trials: usize,
+    /// a: the sum of the squared relative standard errors (the default); d: the determinant of
+    /// the information; e: its smallest eigenvalue (the worst-determined combination).
+    #[arg(long, value_enum, default_value_t = Criterion::A)]
     pub criterion: Criterion,
+    /// The identification the trials serve: steady (only trials that settle in view count) or trajectory.
+    #[arg(long, value_enum, default_value_t = PlanMethod::Steady)]
     pub method: PlanMethod,
-    pub fit: Vec<usize>,
-    /// Largest steady angle of attack of a planned glide (rad).
+    /// Coefficients the plan is for (the others held).
+    #[arg(long, default_value_t = COEFFICIENT_NAMES.join(","))]
+    pub fit: String,
+    /// Largest steady angle of attack a planned glide may have (the polars do not hold towards the stall).
+    #[arg(long = "max-alpha", value_name = "MAX_ALPHA", default_value = "10deg", value_parser = units::angle)]
     pub max_alpha_rad: f64,
 }
 
 impl PlanFiles {
     /// The request, and the synth spec it was read from (for `--spec-out`).
     pub fn request(&self) -> Result<(PlanRequest, Option<SynthCampaign>)> {
+        let m0s = parse_range(&self.m0, Dim::Mass).map_err(|e| e.context("--m0"))?;
+        let rp1s = parse_range(&self.rp1, Dim::Length).map_err(|e| e.context("--rp1"))?;
+        let fit = crate::identify::parse_fit(&self.fit)?;
         let file = GliderFile::load(&self.glider)?;
         let base = file.glider(&self.wing)?;
         let spec = self.spec.as_deref().map(load_campaign).transpose()?;
@@ -118,23 +164,23 @@ impl PlanFiles {
             simulation.spread = spread_of(&id);
             glider.wing = id.wing_set();
             model = format!("identified ({})", path.display());
-            crb_ratio = crb_ratios(&id, &self.fit);
-            se_identified = reported_se(&id, &self.fit);
+            crb_ratio = crb_ratios(&id, &fit);
+            se_identified = reported_se(&id, &fit);
         }
         if self.method == PlanMethod::Trajectory && crb_ratio.is_none() {
             if let Some(path) = &trajectory_report {
-                crb_ratio = crb_ratios(&crate::files::read_json(path)?, &self.fit);
+                crb_ratio = crb_ratios(&crate::files::read_json(path)?, &fit);
             }
         }
         let req = PlanRequest {
             glider,
             model,
             wing: self.wing.clone(),
-            fit: self.fit.clone(),
+            fit,
             tank,
             view,
-            m0s: self.m0s.clone(),
-            rp1s: self.rp1s.clone(),
+            m0s,
+            rp1s,
             trials: self.trials,
             criterion: self.criterion,
             method: self.method,

@@ -6,10 +6,12 @@ use std::path::PathBuf;
 use clap::{Args, Parser, Subcommand};
 
 use glidelab::calib::ChessMethod;
-use glidelab::error::Result;
 use glidelab::identify::{Method, PitchSource};
 use glidelab::model::Controls;
-use glidelab::units::{parse_quantity, Dim};
+use glidelab::model::COEFFICIENT_NAMES;
+use glidelab::plan::PlanFiles;
+use glidelab::track::TrackOptions;
+use glidelab::units::{angle, length, mass, speed, time};
 
 #[derive(Parser)]
 #[command(name = "glidelab", version, about = "Tank trials of miniature underwater gliders: from video and logs to hydrodynamic coefficients")]
@@ -67,299 +69,275 @@ impl ControlArgs {
     }
 }
 
-fn mass(s: &str) -> Result<f64> {
-    parse_quantity(s, Dim::Mass)
-}
-fn length(s: &str) -> Result<f64> {
-    parse_quantity(s, Dim::Length)
-}
-fn angle(s: &str) -> Result<f64> {
-    parse_quantity(s, Dim::Angle)
-}
-fn speed(s: &str) -> Result<f64> {
-    parse_quantity(s, Dim::Speed)
-}
-fn time(s: &str) -> Result<f64> {
-    parse_quantity(s, Dim::Time)
-}
-
 // One Command is parsed per run, so the size of its largest variant costs nothing worth boxing for.
 #[allow(clippy::large_enum_variant)]
 #[derive(Subcommand)]
 pub enum Command {
     /// Every steady glide for given controls.
-    Solve {
-        #[command(flatten)]
-        glider: GliderArgs,
-        #[command(flatten)]
-        controls: ControlArgs,
-    },
+    Solve(SolveArgs),
     /// The controls that give a desired glide angle and speed (Leonard & Graver's inverse).
-    Design {
-        #[command(flatten)]
-        glider: GliderArgs,
-        /// Glide-path angle: degrees (-25, -25deg) or radians (-0.44rad); negative descends.
-        #[arg(long, allow_hyphen_values = true, value_parser = angle)]
-        glide_angle: f64,
-        /// Total speed: m/s, or with a unit (30cm/s).
-        #[arg(long, value_parser = speed)]
-        speed: f64,
-    },
+    Design(DesignArgs),
     /// Steady glides over a grid of controls (the paper's Table I), to CSV or Parquet.
-    Scan {
-        #[command(flatten)]
-        glider: GliderArgs,
-        /// Net buoyancy range START:STOP:COUNT, for example 10g:40g:4.
-        #[arg(long, allow_hyphen_values = true)]
-        m0: String,
-        /// Movable-mass range START:STOP:COUNT, for example 2mm:10mm:5.
-        #[arg(long, allow_hyphen_values = true)]
-        rp1: String,
-        /// Output table (.csv or .parquet); without it the table is printed.
-        #[arg(short, long)]
-        output: Option<PathBuf>,
-    },
+    Scan(ScanArgs),
     /// The same design at other sizes (the paper's Table II).
-    Scale {
-        #[command(flatten)]
-        glider: GliderArgs,
-        #[command(flatten)]
-        controls: ControlArgs,
-        /// Length scale factors, comma separated.
-        #[arg(long, default_value = "0.5,1,2,4")]
-        scales: String,
-        /// Dive depth h for the distance and energy per dive.
-        #[arg(long, default_value = "10m", value_parser = length)]
-        dive_depth: f64,
-    },
+    Scale(ScaleArgs),
     /// Calibrate the camera (intrinsics, distortion) and the glide plane from board images.
-    Calibrate {
-        /// Board file (TOML: kind line-grid/chessboard/charuco, cols, rows, cell_m, line_width_m, marker_m, dictionary, origin_x_m, origin_z_m).
-        #[arg(long)]
-        board: PathBuf,
-        /// Image of the board standing in the glide plane (fixes the tank coordinates).
-        #[arg(long)]
-        plane: Option<PathBuf>,
-        /// Calibration images, folders of them, or calibration videos.
-        #[arg(required = true)]
-        inputs: Vec<PathBuf>,
-        /// Output camera file (OpenCV FileStorage YAML).
-        #[arg(short, long)]
-        output: PathBuf,
-        /// Also write a ROS camera_info YAML file.
-        #[arg(long)]
-        ros: Option<PathBuf>,
-        /// Also write diagnostics into this folder: reprojection.png/.svg (residuals of every point)
-        /// and plane_undistorted.png (the undistorted glide-plane view with the detected grid).
-        #[arg(long)]
-        diagnostics: Option<PathBuf>,
-        /// Chessboard detector.
-        #[arg(long, value_enum, default_value_t = ChessMethod::Classic)]
-        detector: ChessMethod,
-        /// Fit OpenCV's rational distortion model (k1 ... k6, p1, p2: eight coefficients) instead of
-        /// k1 k2 p1 p2 k3, for strongly distorting (wide-angle or dome-port) lenses.
-        #[arg(long)]
-        rational: bool,
-    },
+    Calibrate(CalibrateArgs),
     /// Tank coordinates of a pixel (or, with --to-pixel, the pixel of a tank point).
-    Map {
-        /// Camera file with the glide plane (from `calibrate --plane`).
-        #[arg(long)]
-        calib: PathBuf,
-        /// Map a tank point (X Z, metres) to its pixel instead.
-        #[arg(long)]
-        to_pixel: bool,
-        #[arg(allow_hyphen_values = true)]
-        a: f64,
-        #[arg(allow_hyphen_values = true)]
-        b: f64,
-    },
+    Map(MapArgs),
     /// Track the glider through a tank video: position, pitch and quality per frame.
-    Track {
-        /// The video (anything OpenCV's FFmpeg backend reads).
-        video: PathBuf,
-        /// Camera file with the glide plane (from `calibrate --plane`).
-        #[arg(long)]
-        calib: PathBuf,
-        /// Output track (CSV or Parquet; the other format is written beside it).
-        #[arg(short, long)]
-        output: PathBuf,
-        /// Frame rate, when the container's is wrong or missing (frames per second); the container's
-        /// timestamps are then not used either.
-        #[arg(long)]
-        fps: Option<f64>,
-        /// Body pitch minus the pitch of the silhouette's principal axis (deg).
-        #[arg(long, allow_hyphen_values = true, default_value_t = 0.0)]
-        pitch_offset: f64,
-        /// Smallest silhouette that counts as the glider (pixels).
-        #[arg(long, default_value_t = 40.0)]
-        min_area: f64,
-        /// Also write a superimposed-snapshots image (PNG), one snapshot per second.
-        #[arg(long)]
-        snapshots: Option<PathBuf>,
-        /// The glider darker (dark) or lighter (light) than the scene behind it; auto chooses from
-        /// the first frame that shows an object.
-        #[arg(long, value_enum, default_value_t = glidelab::track::Polarity::Auto)]
-        polarity: glidelab::track::Polarity,
-        /// Also write an annotated video (.mp4, .avi or .mkv): per frame the outline, centroid,
-        /// heading and quality flag.
-        #[arg(long)]
-        annotate: Option<PathBuf>,
-        /// The glider file (glider.toml): with its length, the glider's apparent length tells how
-        /// far from the calibrated plane it was released.
-        #[arg(long)]
-        glider: Option<PathBuf>,
-    },
+    Track(TrackArgs),
     /// The steady descent and ascent of a tracked trial: speed, glide angle, pitch, with errors.
-    Segment {
-        /// Track file from `glidelab track` (CSV or Parquet).
-        track: PathBuf,
-        /// The trial's onboard log (aligned with the video by matching depths).
-        #[arg(long)]
-        log: Option<PathBuf>,
-        /// Campaign folder or campaign.toml: the log's columns, the glider's water density, the tank.
-        #[arg(long)]
-        campaign: Option<PathBuf>,
-    },
+    Segment(SegmentArgs),
     /// A whole campaign: calibrate once, then track and segment every trial in parallel.
     Batch(JobArgs),
     /// Identify drag, lift and moment coefficients of a wing set: from steady glides (segments.csv)
     /// or from whole trajectories (a batch output folder's tracks and the campaign's logs).
-    Identify {
-        /// steady: the steady segments; trajectory: every tracked frame and log sample, transient included.
-        #[arg(long, value_enum, default_value_t = Method::Steady)]
-        method: Method,
-        /// segments.csv (or summary.csv) from `glidelab batch` (steady method, segments fitted as they
-        /// are; with --campaign instead, they are corrected for the approach they still carry).
-        #[arg(long, required_unless_present("campaign"))]
-        segments: Option<PathBuf>,
-        /// Campaign folder: trials.csv, the logs and campaign.toml (trajectory method; steady method
-        /// with the segments.csv and tracks of the batch output folder).
-        #[arg(long, required_if_eq("method", "trajectory"))]
-        campaign: Option<PathBuf>,
-        /// The batch output folder with the tracks and segments.csv (with --campaign; default reports/<campaign name>).
-        #[arg(long)]
-        tracks: Option<PathBuf>,
-        #[command(flatten)]
-        glider: GliderArgs,
-        /// Parameters to fit (the others stay at the file's values). The trajectory method can also
-        /// fit added_mass_axial_kg, added_mass_normal_kg and pitch_damping_n_m_s.
-        #[arg(long, default_value = "cd0,cd_alpha2,cl0,cl_alpha,cm0,cm_alpha")]
-        fit: String,
-        /// Pitch measurements to use (steady method).
-        #[arg(long, value_enum, default_value_t = PitchSource::Any)]
-        pitch: PitchSource,
-        /// Output glider file with the identified wing set (TOML); a JSON report is written beside it.
-        #[arg(short, long)]
-        output: PathBuf,
-    },
+    Identify(IdentifyArgs),
     /// The whole pipeline: calibrate, track, segment, identify and write the report.
     Run(JobArgs),
     /// The figures and HTML report of a finished `run` (or `batch`) output folder, redrawn from its files.
-    Report {
-        /// Campaign folder (with campaign.toml).
-        campaign: PathBuf,
-        /// The output folder (default reports/<campaign name>).
-        #[arg(short, long)]
-        output: Option<PathBuf>,
-    },
+    Report(ReportArgs),
     /// Plan the next trials: the (m0, r_p1) settings that shrink the coefficients' uncertainty most
     /// in a given tank (D-, A- or E-optimal), given the trials already run.
-    Plan {
-        #[command(flatten)]
-        glider: GliderArgs,
-        /// Identification report (identified/<wing>.json or -trajectory.json) whose coefficients to
-        /// plan at; default the batch output's (--tracks), else the glider file's.
-        #[arg(long, conflicts_with = "prior")]
-        identified: Option<PathBuf>,
-        /// Plan at the glider file's coefficients even where an identification exists.
-        #[arg(long)]
-        prior: bool,
-        /// A synth spec: its tank and camera (the view), and with --spec-out the campaign to append the plan to.
-        #[arg(long)]
-        spec: Option<PathBuf>,
-        /// Campaign folder: its [tank]; with --tracks its batch output's camera, segments and identification.
-        #[arg(long)]
-        campaign: Option<PathBuf>,
-        /// The batch output folder (camera.yaml, segments.csv, identified/) of the trials already run.
-        #[arg(long)]
-        tracks: Option<PathBuf>,
-        /// Tank length (overrides the spec's or the campaign's).
-        #[arg(long, value_parser = length)]
-        tank_length: Option<f64>,
-        /// Tank depth (overrides the spec's or the campaign's).
-        #[arg(long, value_parser = length)]
-        tank_depth: Option<f64>,
-        /// Release point's distance from the near wall (default the spec's, else 0.4 m).
-        #[arg(long, value_parser = length)]
-        release_x: Option<f64>,
-        /// Depth at which the glider turns (default the spec's, else 0.5 m above the floor).
-        #[arg(long, value_parser = length)]
-        turn_depth: Option<f64>,
-        /// The glide plane's rectangle the camera sees, X0:X1,Z0:Z1 in metres (default from the camera).
-        #[arg(long)]
-        camera_view: Option<String>,
-        /// Camera file with the glide plane (camera.yaml from calibrate or run), for the view.
-        #[arg(long)]
-        camera: Option<PathBuf>,
-        /// segments.csv of the trials already run (default the batch output's).
-        #[arg(long)]
-        existing: Option<PathBuf>,
-        /// Candidate net buoyancies START:STOP:COUNT, for example 10g:40g:30.
-        #[arg(long)]
-        m0: String,
-        /// Candidate movable-mass positions START:STOP:COUNT, for example 2mm:12mm:30.
-        #[arg(long, allow_hyphen_values = true)]
-        rp1: String,
-        /// Number of trials to plan (repeats of a setting count one each).
-        #[arg(long)]
-        trials: usize,
-        /// a: the sum of the squared relative standard errors (the default); d: the determinant of
-        /// the information; e: its smallest eigenvalue (the worst-determined combination).
-        #[arg(long, value_enum, default_value_t = glidelab::plan::Criterion::A)]
-        criterion: glidelab::plan::Criterion,
-        /// The identification the trials serve: steady (only trials that settle in view count) or trajectory.
-        #[arg(long, value_enum, default_value_t = glidelab::plan::PlanMethod::Steady)]
-        method: glidelab::plan::PlanMethod,
-        /// Coefficients the plan is for (the others held).
-        #[arg(long, default_value = "cd0,cd_alpha2,cl0,cl_alpha,cm0,cm_alpha")]
-        fit: String,
-        /// Largest steady angle of attack a planned glide may have (the polars do not hold towards the stall).
-        #[arg(long, default_value = "10deg", value_parser = angle)]
-        max_alpha: f64,
-        /// The planned trials (CSV); the whole plan as JSON and its figure (.png, .svg) beside it.
-        #[arg(short, long)]
-        output: Option<PathBuf>,
-        /// Write the synth spec (--spec) with the planned trials appended, to try the plan end to end.
-        #[arg(long, requires = "spec")]
-        spec_out: Option<PathBuf>,
-    },
+    Plan(PlanArgs),
     /// Simulate a whole tank campaign with known truth (videos, logs, calibration images).
-    Synth {
-        /// Campaign spec (TOML).
-        spec: PathBuf,
-        /// Output folder; default datasets/<name>/.
-        #[arg(short, long)]
-        output: Option<PathBuf>,
-    },
+    Synth(SynthArgs),
     /// Sagittal-plane dynamics from release at rest at the surface.
-    Simulate {
-        #[command(flatten)]
-        glider: GliderArgs,
-        #[command(flatten)]
-        controls: ControlArgs,
-        /// Simulated time.
-        #[arg(long, default_value = "30s", value_parser = time)]
-        duration: f64,
-        /// Stop at this depth, as a tank floor would.
-        #[arg(long, value_parser = length)]
-        max_depth: Option<f64>,
-        /// Interval between output rows.
-        #[arg(long, default_value = "0.05s", value_parser = time)]
-        interval: f64,
-        /// Output table (.csv or .parquet).
-        #[arg(short, long)]
-        output: PathBuf,
-    },
+    Simulate(SimulateArgs),
 }
 
+/// The arguments of `glidelab solve`.
+#[derive(Args)]
+pub struct SolveArgs {
+    #[command(flatten)]
+    pub glider: GliderArgs,
+    #[command(flatten)]
+    pub controls: ControlArgs,
+}
+
+/// The arguments of `glidelab design`.
+#[derive(Args)]
+pub struct DesignArgs {
+    #[command(flatten)]
+    pub glider: GliderArgs,
+    /// Glide-path angle: degrees (-25, -25deg) or radians (-0.44rad); negative descends.
+    #[arg(long, allow_hyphen_values = true, value_parser = angle)]
+    pub glide_angle: f64,
+    /// Total speed: m/s, or with a unit (30cm/s).
+    #[arg(long, value_parser = speed)]
+    pub speed: f64,
+}
+
+/// The arguments of `glidelab scan`.
+#[derive(Args)]
+pub struct ScanArgs {
+    #[command(flatten)]
+    pub glider: GliderArgs,
+    /// Net buoyancy range START:STOP:COUNT, for example 10g:40g:4.
+    #[arg(long, allow_hyphen_values = true)]
+    pub m0: String,
+    /// Movable-mass range START:STOP:COUNT, for example 2mm:10mm:5.
+    #[arg(long, allow_hyphen_values = true)]
+    pub rp1: String,
+    /// Output table (.csv or .parquet); without it the table is printed.
+    #[arg(short, long)]
+    pub output: Option<PathBuf>,
+}
+
+/// The arguments of `glidelab scale`.
+#[derive(Args)]
+pub struct ScaleArgs {
+    #[command(flatten)]
+    pub glider: GliderArgs,
+    #[command(flatten)]
+    pub controls: ControlArgs,
+    /// Length scale factors, comma separated.
+    #[arg(long, default_value = "0.5,1,2,4")]
+    pub scales: String,
+    /// Dive depth h for the distance and energy per dive.
+    #[arg(long, default_value = "10m", value_parser = length)]
+    pub dive_depth: f64,
+}
+
+/// The arguments of `glidelab calibrate`.
+#[derive(Args)]
+pub struct CalibrateArgs {
+    /// Board file (TOML: kind line-grid/chessboard/charuco, cols, rows, cell_m, line_width_m, marker_m, dictionary, origin_x_m, origin_z_m).
+    #[arg(long)]
+    pub board: PathBuf,
+    /// Image of the board standing in the glide plane (fixes the tank coordinates).
+    #[arg(long)]
+    pub plane: Option<PathBuf>,
+    /// Calibration images, folders of them, or calibration videos.
+    #[arg(required = true)]
+    pub inputs: Vec<PathBuf>,
+    /// Output camera file (OpenCV FileStorage YAML).
+    #[arg(short, long)]
+    pub output: PathBuf,
+    /// Also write a ROS camera_info YAML file.
+    #[arg(long)]
+    pub ros: Option<PathBuf>,
+    /// Also write diagnostics into this folder: reprojection.png/.svg (residuals of every point)
+    /// and plane_undistorted.png (the undistorted glide-plane view with the detected grid).
+    #[arg(long)]
+    pub diagnostics: Option<PathBuf>,
+    /// Chessboard detector.
+    #[arg(long, value_enum, default_value_t = ChessMethod::Classic)]
+    pub detector: ChessMethod,
+    /// Fit OpenCV's rational distortion model (k1 ... k6, p1, p2: eight coefficients) instead of
+    /// k1 k2 p1 p2 k3, for strongly distorting (wide-angle or dome-port) lenses.
+    #[arg(long)]
+    pub rational: bool,
+}
+
+/// The arguments of `glidelab map`.
+#[derive(Args)]
+pub struct MapArgs {
+    /// Camera file with the glide plane (from `calibrate --plane`).
+    #[arg(long)]
+    pub calib: PathBuf,
+    /// Map a tank point (X Z, metres) to its pixel instead.
+    #[arg(long)]
+    pub to_pixel: bool,
+    #[arg(allow_hyphen_values = true)]
+    pub a: f64,
+    #[arg(allow_hyphen_values = true)]
+    pub b: f64,
+}
+
+/// The arguments of `glidelab track`.
+#[derive(Args)]
+pub struct TrackArgs {
+    /// The video (anything OpenCV's FFmpeg backend reads).
+    pub video: PathBuf,
+    /// Camera file with the glide plane (from `calibrate --plane`).
+    #[arg(long)]
+    pub calib: PathBuf,
+    /// Output track (CSV or Parquet; the other format is written beside it).
+    #[arg(short, long)]
+    pub output: PathBuf,
+    /// Frame rate, when the container's is wrong or missing (frames per second); the container's
+    /// timestamps are then not used either.
+    #[arg(long)]
+    pub fps: Option<f64>,
+    /// Body pitch minus the pitch of the silhouette's principal axis (deg).
+    #[arg(long, allow_hyphen_values = true, default_value_t = 0.0)]
+    pub pitch_offset: f64,
+    /// Smallest silhouette that counts as the glider (pixels).
+    #[arg(long, default_value_t = TrackOptions::default().min_area_px)]
+    pub min_area: f64,
+    /// Also write a superimposed-snapshots image (PNG), one snapshot per second.
+    #[arg(long)]
+    pub snapshots: Option<PathBuf>,
+    /// The glider darker (dark) or lighter (light) than the scene behind it; auto chooses from
+    /// the first frame that shows an object.
+    #[arg(long, value_enum, default_value_t = glidelab::track::Polarity::Auto)]
+    pub polarity: glidelab::track::Polarity,
+    /// Also write an annotated video (.mp4, .avi or .mkv): per frame the outline, centroid,
+    /// heading and quality flag.
+    #[arg(long)]
+    pub annotate: Option<PathBuf>,
+    /// The glider file (glider.toml): with its length, the glider's apparent length tells how
+    /// far from the calibrated plane it was released.
+    #[arg(long)]
+    pub glider: Option<PathBuf>,
+}
+
+/// The arguments of `glidelab segment`.
+#[derive(Args)]
+pub struct SegmentArgs {
+    /// Track file from `glidelab track` (CSV or Parquet).
+    pub track: PathBuf,
+    /// The trial's onboard log (aligned with the video by matching depths).
+    #[arg(long)]
+    pub log: Option<PathBuf>,
+    /// Campaign folder or campaign.toml: the log's columns, the glider's water density, the tank.
+    #[arg(long)]
+    pub campaign: Option<PathBuf>,
+}
+
+/// The arguments of `glidelab identify`.
+#[derive(Args)]
+pub struct IdentifyArgs {
+    /// steady: the steady segments; trajectory: every tracked frame and log sample, transient included.
+    #[arg(long, value_enum, default_value_t = Method::Steady)]
+    pub method: Method,
+    /// segments.csv (or summary.csv) from `glidelab batch` (steady method, segments fitted as they
+    /// are; with --campaign instead, they are corrected for the approach they still carry).
+    #[arg(long, required_unless_present("campaign"))]
+    pub segments: Option<PathBuf>,
+    /// Campaign folder: trials.csv, the logs and campaign.toml (trajectory method; steady method
+    /// with the segments.csv and tracks of the batch output folder).
+    #[arg(long, required_if_eq("method", "trajectory"))]
+    pub campaign: Option<PathBuf>,
+    /// The batch output folder with the tracks and segments.csv (with --campaign; default reports/<campaign name>).
+    #[arg(long)]
+    pub tracks: Option<PathBuf>,
+    #[command(flatten)]
+    pub glider: GliderArgs,
+    /// Parameters to fit (the others stay at the file's values). The trajectory method can also
+    /// fit added_mass_axial_kg, added_mass_normal_kg and pitch_damping_n_m_s.
+    #[arg(long, default_value_t = COEFFICIENT_NAMES.join(","))]
+    pub fit: String,
+    /// Pitch measurements to use (steady method).
+    #[arg(long, value_enum, default_value_t = PitchSource::Any)]
+    pub pitch: PitchSource,
+    /// Output glider file with the identified wing set (TOML); a JSON report is written beside it.
+    #[arg(short, long)]
+    pub output: PathBuf,
+}
+
+/// The arguments of `glidelab report`.
+#[derive(Args)]
+pub struct ReportArgs {
+    /// Campaign folder (with campaign.toml).
+    pub campaign: PathBuf,
+    /// The output folder (default reports/<campaign name>).
+    #[arg(short, long)]
+    pub output: Option<PathBuf>,
+}
+
+/// The arguments of `glidelab plan`.
+#[derive(Args)]
+pub struct PlanArgs {
+    #[command(flatten)]
+    pub files: PlanFiles,
+    /// The planned trials (CSV); the whole plan as JSON and its figure (.png, .svg) beside it.
+    #[arg(short, long)]
+    pub output: Option<PathBuf>,
+    /// Write the synth spec (--spec) with the planned trials appended, to try the plan end to end.
+    #[arg(long, requires = "spec")]
+    pub spec_out: Option<PathBuf>,
+}
+
+/// The arguments of `glidelab synth`.
+#[derive(Args)]
+pub struct SynthArgs {
+    /// Campaign spec (TOML).
+    pub spec: PathBuf,
+    /// Output folder; default datasets/<name>/.
+    #[arg(short, long)]
+    pub output: Option<PathBuf>,
+}
+
+/// The arguments of `glidelab simulate`.
+#[derive(Args)]
+pub struct SimulateArgs {
+    #[command(flatten)]
+    pub glider: GliderArgs,
+    #[command(flatten)]
+    pub controls: ControlArgs,
+    /// Simulated time.
+    #[arg(long, default_value = "30s", value_parser = time)]
+    pub duration: f64,
+    /// Stop at this depth, as a tank floor would.
+    #[arg(long, value_parser = length)]
+    pub max_depth: Option<f64>,
+    /// Interval between output rows.
+    #[arg(long, default_value = "0.05s", value_parser = time)]
+    pub interval: f64,
+    /// Output table (.csv or .parquet).
+    #[arg(short, long)]
+    pub output: PathBuf,
+}

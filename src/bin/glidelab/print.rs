@@ -1,9 +1,15 @@
-//! What the commands print as text: glide tables, steady segments, the run's coefficients.
+//! What the commands print as text: glide tables, steady segments, the run's coefficients, one
+//! function per command's output.
+
+use std::path::Path;
 
 use glidelab::artifact::{Est, Feasibility, Plan, SegmentResult};
-use glidelab::model::GlideRecord;
+use glidelab::calib::Calibration;
+use glidelab::model::{Controls, Design, GlideRecord, ScaleRow, Scan, SimRow, StopReason};
+use glidelab::pipeline::{BatchSummary, RunSummary};
 use glidelab::plan::reported::AGREEMENT;
-use glidelab::pipeline::RunSummary;
+use glidelab::synth::SynthSummary;
+use glidelab::track::TrackSummary;
 use glidelab::units::trimmed;
 
 pub const GLIDE_HEADER: &str = "speed m/s  alpha deg  pitch deg  glide deg  V_h m/s  V_v m/s  stable  residual";
@@ -13,6 +19,118 @@ pub fn glide_line(r: &GlideRecord) -> String {
         "{:9.5}  {:9.4}  {:9.4}  {:9.4}  {:7.4}  {:7.4}  {:>6}  {:8.1e}",
         r.speed_m_s, r.alpha_deg, r.pitch_deg, r.glide_angle_deg, r.horizontal_speed_m_s, r.vertical_speed_m_s, if r.stable { "yes" } else { "no" }, r.residual
     )
+}
+
+/// `solve`: the steady glides at controls `c` of `what` (the glider file and wing), or why none.
+pub fn solutions(what: &str, c: Controls, records: &[GlideRecord], reason: Option<&str>, notes: &[String]) {
+    println!("{what}, m0 = {:.4} kg, r_p1 = {:.2} mm", c.m0_kg, c.rp1_m * 1e3);
+    match reason {
+        Some(r) => println!("no steady glide: {r}"),
+        None => {
+            println!("  #  {GLIDE_HEADER}");
+            for (i, r) in records.iter().enumerate() {
+                println!("{:3}  {}", i + 1, glide_line(r));
+            }
+        }
+    }
+    notes.iter().for_each(|n| println!("note: {n}"));
+}
+
+/// `design`: the controls for the glide asked for, and the forward check.
+pub fn design(glide_angle: f64, speed: f64, d: &Design, check: &GlideRecord, notes: &[String]) {
+    let (m0, rp1) = (d.controls.m0_kg, d.controls.rp1_m);
+    println!("glide {:.3} deg at {:.4} m/s needs m0 = {m0:.6} kg ({:.2} g), r_p1 = {rp1:.6} m ({:.3} mm)", glide_angle.to_degrees(), speed, m0 * 1e3, rp1 * 1e3);
+    println!("angle of attack {:.4} deg, pitch {:.4} deg", d.alpha_rad.to_degrees(), d.pitch_rad.to_degrees());
+    let stable = if check.stable { "stable" } else { "unstable" };
+    println!("forward check: V = {:.6} m/s, glide angle {:.6} deg, {stable}", check.speed_m_s, check.glide_angle_deg);
+    notes.iter().for_each(|n| println!("note: {n}"));
+}
+
+/// `scan`: what was written, or the whole table.
+pub fn scan(what: &str, s: &Scan, output: Option<&Path>) {
+    if let Some(p) = output {
+        println!("{} control pairs, {} with a steady glide, {} rows written to {}", s.controls, s.with_glide, s.rows.len(), p.display());
+        return;
+    }
+    println!("{what}");
+    println!("  m0 g  r_p1 mm  {GLIDE_HEADER}");
+    for r in &s.rows {
+        let (m, p) = (r.m0_kg * 1e3, r.rp1_m * 1e3);
+        match r.glide() {
+            Some(g) => println!("{m:6.1}  {p:7.2}  {}", glide_line(&g)),
+            None => println!("{m:6.1}  {p:7.2}  no glide: {}", r.reason.clone().unwrap_or_default()),
+        }
+    }
+}
+
+/// `scale`: the design at every scale.
+pub fn scale(what: &str, c: Controls, dive_depth: f64, rows: &[ScaleRow]) {
+    println!("{what}, at scale 1: m0 = {:.1} g, r_p1 = {:.2} mm; dives of {} m", c.m0_kg * 1e3, c.rp1_m * 1e3, dive_depth);
+    println!("scale  length m   mass kg     m0 kg  V_h m/s  V_v m/s  cost 1/kg  glide ratio  dist/dive m  energy/dive J");
+    for r in rows {
+        println!(
+            "{:5.2}  {:8.3}  {:8.3}  {:8.4}  {:7.4}  {:7.4}  {:9.3}  {:11.3}  {:11.2}  {:13.2}",
+            r.scale, r.length_m, r.mass_kg, r.m0_kg, r.horizontal_speed_m_s, r.vertical_speed_m_s, r.cost_index_per_kg, r.glide_ratio, r.distance_per_dive_m, r.energy_per_dive_j
+        );
+    }
+}
+
+/// `simulate`: where the simulation stopped.
+pub fn simulation(rows: usize, output: &Path, stop: StopReason, last: &SimRow) {
+    println!(
+        "{} rows to {}; stopped by {stop:?} at t = {:.2} s, depth {:.3} m, V = {:.4} m/s, glide angle {:.2} deg",
+        rows, output.display(), last.t_s, last.z_m, last.speed_m_s, last.glide_angle_deg.unwrap_or(0.0)
+    );
+}
+
+/// `synth`: what the campaign holds.
+pub fn synthesis(s: &SynthSummary) {
+    println!(
+        "{}: {} trials ({} reached steady glide on the way down), {} frames, {} calibration views in {:.1} s ({:.1} frames/s)",
+        s.output.display(), s.trials, s.reached_steady, s.frames, s.calibration_views, s.seconds, s.frames_per_second
+    );
+}
+
+/// `calibrate`: the camera and how well it fits.
+pub fn calibration(output: &Path, c: &Calibration) {
+    let k = &c.intrinsics;
+    let rejected: Vec<_> = c.views.iter().filter(|v| !v.used).collect();
+    println!("{}: RMS {:.4} px over {} views ({} rejected)", output.display(), c.rms_px, c.views_used(), rejected.len());
+    println!("fx {:.3} fy {:.3} cx {:.3} cy {:.3} px", k.fx_px, k.fy_px, k.cx_px, k.cy_px);
+    println!("distortion {} = [{}]", k.coefficient_names(), k.coefficients().iter().map(|d| format!("{d:.6}")).collect::<Vec<_>>().join(", "));
+    for v in rejected {
+        println!("rejected {}: {}", v.image, v.reason.clone().unwrap_or_default());
+    }
+    if let Some(p) = &c.plane {
+        println!("glide plane from {}: {} intersections, RMS {:.4} px", p.image, p.points, p.rms_px);
+    }
+    println!("detection {:.3} s per view, calibration {:.3} s", c.detect_seconds_per_view, c.calibrate_seconds);
+}
+
+/// `track`: the frames tracked and their qualities.
+pub fn track(video: &Path, s: &TrackSummary, output: &Path) {
+    println!("{}: {} frames at {} fps tracked in {:.1} s ({:.0} frames/s)", video.display(), s.frames_read, s.fps, s.seconds, s.frames_per_second);
+    println!("  ok {}, partial {}, occluded {}, lost {}, out of view {}; the object {}", s.ok, s.partial, s.occluded, s.lost, s.out_of_view, s.polarity);
+    if let Some(d) = &s.drift {
+        println!("  {}", d.describe());
+    }
+    for t in s.truncated.iter().chain(&s.timing) {
+        println!("  warning: {t}");
+    }
+    println!("  track written to {}", output.display());
+}
+
+/// `batch`: the trials, the calibration and where the results are.
+pub fn batch(s: &BatchSummary) {
+    println!(
+        "{}: {} trials in {:.1} s on {} threads ({} ok, {} failed, {} tracks reused); {} steady descents, {} steady ascents",
+        s.campaign, s.trials, s.seconds, s.threads, s.ok, s.failed.len(), s.tracks_reused, s.steady_descents, s.steady_ascents
+    );
+    println!("calibration: RMS {:.3} px over {} views{}", s.calibration.rms_px, s.calibration.views_used, if s.calibration.reused { " (reused)" } else { "" });
+    for (id, e) in &s.failed {
+        println!("  FAILED {id}: {e}");
+    }
+    println!("results in {}: segments.csv, summary.csv, status.json", s.out.display());
 }
 
 fn fmt_est(e: &Est, digits: usize) -> String {
