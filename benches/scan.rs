@@ -8,7 +8,10 @@ use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Through
 use glidelab::model::{scan as scan_grid, solve_steady, Controls, GliderFile};
 
 fn scan(c: &mut Criterion) {
-    let g = GliderFile::load("datasets/gliders/reference-miniature.toml".as_ref()).unwrap().glider("large").unwrap();
+    let g = GliderFile::load("datasets/gliders/reference-miniature.toml".as_ref())
+        .unwrap()
+        .glider("large")
+        .unwrap();
     let mut group = c.benchmark_group("scan");
     group.sample_size(10);
     for n in [10usize, 30, 100] {
@@ -32,7 +35,9 @@ fn scan(c: &mut Criterion) {
         let m0s: Vec<f64> = (0..n).map(|i| 0.005 + 0.035 * i as f64 / (n - 1) as f64).collect();
         let rp1s: Vec<f64> = (0..n).map(|j| -0.002 + 0.012 * j as f64 / (n - 1) as f64).collect();
         group.throughput(Throughput::Elements((n * n) as u64));
-        group.bench_function(BenchmarkId::from_parameter(format!("{n}x{n}")), |b| b.iter(|| scan_grid(&g, &m0s, &rp1s).with_glide));
+        group.bench_function(BenchmarkId::from_parameter(format!("{n}x{n}")), |b| {
+            b.iter(|| scan_grid(&g, &m0s, &rp1s).with_glide)
+        });
     }
     group.finish();
 }

@@ -22,7 +22,10 @@ fn video(width: u32, height: u32) -> (PathBuf, PlaneCamera, f64) {
     if !dir.join("trials.csv").exists() {
         let text = std::fs::read_to_string(root.join("tests/specs/tiny.toml"))
             .unwrap()
-            .replace("../../datasets/gliders/reference-miniature.toml", glider.to_str().unwrap())
+            .replace(
+                "../../datasets/gliders/reference-miniature.toml",
+                glider.to_str().unwrap(),
+            )
             .replace("width_px = 640", &format!("width_px = {width}"))
             .replace("height_px = 360", &format!("height_px = {height}"))
             .replace("fps = 15", "fps = 30")
@@ -54,7 +57,10 @@ fn doubled(src: &Path) -> PathBuf {
         return out;
     }
     let mut cap = videoio::VideoCapture::from_file(src.to_str().unwrap(), videoio::CAP_FFMPEG).unwrap();
-    let size = opencv::core::Size::new(cap.get(videoio::CAP_PROP_FRAME_WIDTH).unwrap() as i32, cap.get(videoio::CAP_PROP_FRAME_HEIGHT).unwrap() as i32);
+    let size = opencv::core::Size::new(
+        cap.get(videoio::CAP_PROP_FRAME_WIDTH).unwrap() as i32,
+        cap.get(videoio::CAP_PROP_FRAME_HEIGHT).unwrap() as i32,
+    );
     let fourcc = videoio::VideoWriter::fourcc('M', 'J', 'P', 'G').unwrap();
     let mut w = videoio::VideoWriter::new(out.to_str().unwrap(), fourcc, 30.0, size, true).unwrap();
     for _ in 0..2 {
@@ -80,7 +86,10 @@ fn peak_rss(video: &Path, dir: &Path) -> (f64, usize) {
         .unwrap();
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
-    (v["peak_rss_mb"].as_f64().unwrap(), v["frames_read"].as_u64().unwrap() as usize)
+    (
+        v["peak_rss_mb"].as_f64().unwrap(),
+        v["frames_read"].as_u64().unwrap() as usize,
+    )
 }
 
 fn bench(c: &mut Criterion) {
@@ -91,7 +100,10 @@ fn bench(c: &mut Criterion) {
         g.sample_size(10);
         g.throughput(Throughput::Elements(frames as u64));
         g.bench_function("decode_only", |b| b.iter(|| decode_only(&path).unwrap()));
-        let opts = TrackOptions { pitch_offset_deg: offset, ..Default::default() };
+        let opts = TrackOptions {
+            pitch_offset_deg: offset,
+            ..Default::default()
+        };
         g.bench_function("track", |b| b.iter(|| track_video(&path, &cam, &opts).unwrap()));
         g.finish();
         let dir = path.parent().unwrap().parent().unwrap().parent().unwrap();

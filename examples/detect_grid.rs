@@ -21,7 +21,11 @@ fn main() {
     let (nx, nz) = (board.corner_grid().0 as i32, board.corner_grid().1 as i32);
     let mut images: Vec<String> = args[1..].to_vec();
     if images.is_empty() {
-        images = std::fs::read_dir(dir.join("calib")).unwrap().filter_map(|e| e.ok()?.file_name().into_string().ok()).filter(|n| n.ends_with(".png")).collect();
+        images = std::fs::read_dir(dir.join("calib"))
+            .unwrap()
+            .filter_map(|e| e.ok()?.file_name().into_string().ok())
+            .filter(|n| n.ends_with(".png"))
+            .collect();
         images.sort();
     }
     let mut out = csv.map(|mut f| {
@@ -30,8 +34,14 @@ fn main() {
     });
     let rms = |x: &[f64]| (x.iter().map(|e| e * e).sum::<f64>() / x.len().max(1) as f64).sqrt();
     for name in &images {
-        let img = opencv::imgcodecs::imread(dir.join("calib").join(name).to_str().unwrap(), opencv::imgcodecs::IMREAD_GRAYSCALE).unwrap();
-        let rows: Vec<usize> = (0..names.len()).filter(|&i| names[i].as_deref() == Some(name.as_str())).collect();
+        let img = opencv::imgcodecs::imread(
+            dir.join("calib").join(name).to_str().unwrap(),
+            opencv::imgcodecs::IMREAD_GRAYSCALE,
+        )
+        .unwrap();
+        let rows: Vec<usize> = (0..names.len())
+            .filter(|&i| names[i].as_deref() == Some(name.as_str()))
+            .collect();
         let d = match glidelab::calib::detect(&img, &board, glidelab::calib::ChessMethod::Classic) {
             Ok(d) => d,
             Err(e) => {
@@ -47,11 +57,20 @@ fn main() {
             let r = rows[(b * nx + a) as usize];
             Some((p.x as f64 - u[r].unwrap(), p.y as f64 - v[r].unwrap()))
         };
-        let total = |o: (i32, i32)| -> f64 { d.pixels.iter().zip(&d.ids).map(|(p, &(i, j))| err(o, i, j, p).map(|e| e.0.hypot(e.1)).unwrap_or(f64::INFINITY)).sum() };
+        let total = |o: (i32, i32)| -> f64 {
+            d.pixels
+                .iter()
+                .zip(&d.ids)
+                .map(|(p, &(i, j))| err(o, i, j, p).map(|e| e.0.hypot(e.1)).unwrap_or(f64::INFINITY))
+                .sum()
+        };
         let offset = if d.complete {
             (0, 0)
         } else {
-            (-nx..=nx).flat_map(|a| (-nz..=nz).map(move |b| (a, b))).min_by(|&a, &b| total(a).total_cmp(&total(b))).unwrap()
+            (-nx..=nx)
+                .flat_map(|a| (-nz..=nz).map(move |b| (a, b)))
+                .min_by(|&a, &b| total(a).total_cmp(&total(b)))
+                .unwrap()
         };
         let (mut all, mut inner, mut mean) = (Vec::new(), Vec::new(), (0.0, 0.0));
         for (p, &(i, j)) in d.pixels.iter().zip(&d.ids) {
@@ -67,7 +86,11 @@ fn main() {
             }
         }
         let n = all.len() as f64;
-        let note = if d.complete { "" } else { " (partial: indices matched by offset)" };
+        let note = if d.complete {
+            ""
+        } else {
+            " (partial: indices matched by offset)"
+        };
         println!(
             "{name}: {} points, RMS {:.3} px ({:.3} px inside the border), mean ({:.3}, {:.3}){note}",
             all.len(),

@@ -4,8 +4,8 @@
 //! grey levels of that stretch of row y.
 
 use opencv::core::Vector;
-use opencv::prelude::*;
 use opencv::core::{Rect, Size};
+use opencv::prelude::*;
 use opencv::{imgcodecs, imgproc, videoio};
 
 fn main() -> opencv::Result<()> {
@@ -27,7 +27,14 @@ fn main() -> opencv::Result<()> {
             if let Ok(c) = std::env::var("CROP") {
                 let v: Vec<i32> = c.split(',').map(|x| x.parse().expect("CROP=x,y,w,h")).collect();
                 let roi = Mat::roi(&frame, Rect::new(v[0], v[1], v[2], v[3]))?.try_clone()?;
-                imgproc::resize(&roi, &mut out, Size::new(4 * v[2], 4 * v[3]), 0.0, 0.0, imgproc::INTER_NEAREST)?;
+                imgproc::resize(
+                    &roi,
+                    &mut out,
+                    Size::new(4 * v[2], 4 * v[3]),
+                    0.0,
+                    0.0,
+                    imgproc::INTER_NEAREST,
+                )?;
             }
             imgcodecs::imwrite(format!("{}{i:04}.png", args[2]).as_str(), &out, &Vector::new())?;
         }

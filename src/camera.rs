@@ -38,7 +38,11 @@ fn is_plain(r: &[f64; 3]) -> bool {
 
 /// Names of `n` distortion coefficients in OpenCV's order (5, or 8 for the rational model).
 pub fn coefficient_names(n: usize) -> &'static str {
-    if n > 5 { "k1 k2 p1 p2 k3 k4 k5 k6" } else { "k1 k2 p1 p2 k3" }
+    if n > 5 {
+        "k1 k2 p1 p2 k3 k4 k5 k6"
+    } else {
+        "k1 k2 p1 p2 k3"
+    }
 }
 
 /// The pose of the glide plane (object points (X, Z, 0)) in the camera frame.
@@ -50,17 +54,29 @@ pub struct PlanePose {
     pub tvec: [f64; 3],
 }
 
-
 impl Intrinsics {
     /// From OpenCV's camera matrix (3 x 3, row by row) and distortion coefficients (5 or 8).
     pub fn from_opencv(width_px: u32, height_px: u32, k: &[f64], d: &[f64]) -> Self {
-        let mut intr = Intrinsics { width_px, height_px, fx_px: k[0], fy_px: k[4], cx_px: k[2], cy_px: k[5], distortion: [0.0; 5], rational: [0.0; 3] };
+        let mut intr = Intrinsics {
+            width_px,
+            height_px,
+            fx_px: k[0],
+            fy_px: k[4],
+            cx_px: k[2],
+            cy_px: k[5],
+            distortion: [0.0; 5],
+            rational: [0.0; 3],
+        };
         intr.set_coefficients(d);
         intr
     }
     pub fn camera_matrix(&self) -> Mat {
-        Mat::from_slice_2d(&[[self.fx_px, 0.0, self.cx_px], [0.0, self.fy_px, self.cy_px], [0.0, 0.0, 1.0]])
-            .expect("a 3x3 matrix")
+        Mat::from_slice_2d(&[
+            [self.fx_px, 0.0, self.cx_px],
+            [0.0, self.fy_px, self.cy_px],
+            [0.0, 0.0, 1.0],
+        ])
+        .expect("a 3x3 matrix")
     }
     /// Whether the rational model's k4 k5 k6 are in use.
     pub fn is_rational(&self) -> bool {
@@ -87,7 +103,10 @@ impl Intrinsics {
         self.rational = [at(5), at(6), at(7)];
     }
     pub fn dist_coeffs(&self) -> Mat {
-        Mat::from_slice(&self.coefficients()).expect("distortion coefficients").try_clone().expect("clone")
+        Mat::from_slice(&self.coefficients())
+            .expect("distortion coefficients")
+            .try_clone()
+            .expect("clone")
     }
 
     /// Normalised, undistorted image coordinates (x/z, y/z) of pixels, to an accuracy of 1e-9 px.
@@ -106,8 +125,7 @@ impl Intrinsics {
             &cvcore::no_array(),
             &cvcore::no_array(),
             crit,
-        )
-        ?;
+        )?;
         Ok(dst.data_typed::<Point2d>()?.to_vec())
     }
 }
@@ -123,7 +141,10 @@ impl PlanePose {
             * Rotation3::from_axis_angle(&Vector3::y_axis(), yaw);
         let t = Vector3::new(0.0, 0.0, distance) - r * Vector3::new(center_x, center_z, 0.0);
         let rv = r.scaled_axis();
-        PlanePose { rvec: [rv.x, rv.y, rv.z], tvec: [t.x, t.y, t.z] }
+        PlanePose {
+            rvec: [rv.x, rv.y, rv.z],
+            tvec: [t.x, t.y, t.z],
+        }
     }
 
     pub fn rotation(&self) -> Matrix3<f64> {
@@ -175,12 +196,18 @@ pub struct PlaneCamera {
 impl PlaneCamera {
     /// Pixels of tank points (X, Z) in the glide plane, through the full lens model.
     pub fn project(&self, points: &[(f64, f64)]) -> Result<Vec<Point2d>> {
-        project_points(&self.intrinsics, &self.pose, &points.iter().map(|&(x, z)| Point3d::new(x, z, 0.0)).collect::<Vec<_>>())
+        project_points(
+            &self.intrinsics,
+            &self.pose,
+            &points.iter().map(|&(x, z)| Point3d::new(x, z, 0.0)).collect::<Vec<_>>(),
+        )
     }
 
     /// Tank points (X, Z) of pixels; None for a pixel whose ray misses the plane.
     pub fn pixel_to_plane(&self, pixels: &[Point2d]) -> Result<Vec<Option<(f64, f64)>>> {
-        Ok(self.pose.intersect_normalized(&self.intrinsics.undistort_normalized(pixels)?))
+        Ok(self
+            .pose
+            .intersect_normalized(&self.intrinsics.undistort_normalized(pixels)?))
     }
 }
 
@@ -188,7 +215,8 @@ impl PlaneCamera {
     /// Reads a camera file that holds the glide plane (from `calibrate --plane`).
     pub fn read(path: &Path) -> Result<Self> {
         let (intrinsics, pose) = read_camera_yaml(path)?;
-        let pose = pose.ok_or_else(|| Error::file(path, "no glide plane in this camera file (calibrate with --plane)"))?;
+        let pose =
+            pose.ok_or_else(|| Error::file(path, "no glide plane in this camera file (calibrate with --plane)"))?;
         Ok(PlaneCamera { intrinsics, pose })
     }
 }
@@ -202,8 +230,7 @@ pub fn project_points(k: &Intrinsics, pose: &PlanePose, points: &[Point3d]) -> R
     let rvec = Mat::from_slice(&pose.rvec)?;
     let tvec = Mat::from_slice(&pose.tvec)?;
     let mut out = Mat::default();
-    opencv::calib3d::project_points_def(&obj, &rvec, &tvec, &k.camera_matrix(), &k.dist_coeffs(), &mut out)
-        ?;
+    opencv::calib3d::project_points_def(&obj, &rvec, &tvec, &k.camera_matrix(), &k.dist_coeffs(), &mut out)?;
     Ok(out.data_typed::<Point2d>()?.to_vec())
 }
 
@@ -224,7 +251,10 @@ pub fn write_camera_yaml(path: &Path, k: &Intrinsics, pose: Option<&PlanePose>, 
         fs.write_i32("image_height", k.height_px as i32)?;
         fs.write_mat("camera_matrix", &k.camera_matrix())?;
         let d = k.coefficients();
-        fs.write_mat("distortion_coefficients", &Mat::from_slice(&d)?.reshape(1, d.len() as i32)?.try_clone()?)?;
+        fs.write_mat(
+            "distortion_coefficients",
+            &Mat::from_slice(&d)?.reshape(1, d.len() as i32)?.try_clone()?,
+        )?;
         if let Some(p) = pose {
             fs.write_mat("plane_rvec", &Mat::from_slice(&p.rvec)?.reshape(1, 3)?.try_clone()?)?;
             fs.write_mat("plane_tvec", &Mat::from_slice(&p.tvec)?.reshape(1, 3)?.try_clone()?)?;
@@ -259,12 +289,23 @@ fn parse_opencv_yaml(text: &str, path: &Path) -> Result<YamlEntries> {
     let mut lines = text.lines().enumerate().peekable();
     match lines.peek() {
         Some((_, l)) if l.starts_with("%YAML") => {}
-        _ => return Err(Error::file(path, "not an OpenCV FileStorage YAML file (it does not start with %YAML)")),
+        _ => {
+            return Err(Error::file(
+                path,
+                "not an OpenCV FileStorage YAML file (it does not start with %YAML)",
+            ))
+        }
     }
     let mut out = YamlEntries::default();
     while let Some((i, line)) = lines.next() {
         let t = line.trim_end();
-        if i == 0 || t.is_empty() || t.starts_with('#') || t == "---" || t == "..." || t.starts_with(char::is_whitespace) {
+        if i == 0
+            || t.is_empty()
+            || t.starts_with('#')
+            || t == "---"
+            || t == "..."
+            || t.starts_with(char::is_whitespace)
+        {
             continue;
         }
         let Some((key, rest)) = t.split_once(':') else {
@@ -278,8 +319,18 @@ fn parse_opencv_yaml(text: &str, path: &Path) -> Result<YamlEntries> {
         // The matrix's indented fields.
         let (mut rows, mut cols, mut data): (Option<usize>, Option<usize>, Option<String>) = (None, None, None);
         while let Some((j, l)) = lines.next_if(|(_, l)| l.starts_with(char::is_whitespace)) {
-            let Some((field, value)) = l.trim().split_once(':') else { continue };
-            let number = |v: &str| v.trim().parse::<usize>().map_err(|_| Error::line(path, j + 1, format!("{key}.{field}: {:?} is not a whole number", v.trim())));
+            let Some((field, value)) = l.trim().split_once(':') else {
+                continue;
+            };
+            let number = |v: &str| {
+                v.trim().parse::<usize>().map_err(|_| {
+                    Error::line(
+                        path,
+                        j + 1,
+                        format!("{key}.{field}: {:?} is not a whole number", v.trim()),
+                    )
+                })
+            };
             match field.trim() {
                 "rows" => rows = Some(number(value)?),
                 "cols" => cols = Some(number(value)?),
@@ -297,17 +348,28 @@ fn parse_opencv_yaml(text: &str, path: &Path) -> Result<YamlEntries> {
             }
         }
         let (Some(r), Some(c), Some(d)) = (rows, cols, data) else {
-            return Err(Error::line(path, i + 1, format!("{key}: a matrix needs rows, cols and data")));
+            return Err(Error::line(
+                path,
+                i + 1,
+                format!("{key}: a matrix needs rows, cols and data"),
+            ));
         };
         let inner = d.trim().trim_start_matches('[').split(']').next().unwrap_or("");
         let values: Vec<f64> = inner
             .split(',')
             .map(str::trim)
             .filter(|v| !v.is_empty())
-            .map(|v| v.parse::<f64>().map_err(|_| Error::line(path, i + 1, format!("{key}.data: {v:?} is not a number"))))
+            .map(|v| {
+                v.parse::<f64>()
+                    .map_err(|_| Error::line(path, i + 1, format!("{key}.data: {v:?} is not a number")))
+            })
             .collect::<Result<_>>()?;
         if r.checked_mul(c) != Some(values.len()) {
-            return Err(Error::line(path, i + 1, format!("{key}: {r} x {c} matrix with {} values", values.len())));
+            return Err(Error::line(
+                path,
+                i + 1,
+                format!("{key}: {r} x {c} matrix with {} values", values.len()),
+            ));
         }
         out.matrices.insert(key, values);
     }
@@ -315,9 +377,15 @@ fn parse_opencv_yaml(text: &str, path: &Path) -> Result<YamlEntries> {
 }
 
 fn read_vec(entries: &YamlEntries, name: &str, n: usize, path: &Path) -> Result<Vec<f64>> {
-    let v = entries.matrices.get(name).ok_or_else(|| Error::file(path, format!("missing entry '{name}'")))?;
+    let v = entries
+        .matrices
+        .get(name)
+        .ok_or_else(|| Error::file(path, format!("missing entry '{name}'")))?;
     if v.len() < n {
-        return Err(Error::file(path, format!("'{name}' has {} values, expected {n}", v.len())));
+        return Err(Error::file(
+            path,
+            format!("'{name}' has {} values, expected {n}", v.len()),
+        ));
     }
     Ok(v.clone())
 }
@@ -327,25 +395,36 @@ pub fn read_camera_yaml(path: &Path) -> Result<(Intrinsics, Option<PlanePose>)> 
     if !path.exists() {
         return Err(Error::file(path, "no such camera file"));
     }
-    let text = String::from_utf8_lossy(&std::fs::read(path).map_err(|e| Error::io(path, "cannot read", e))?).into_owned();
+    let text =
+        String::from_utf8_lossy(&std::fs::read(path).map_err(|e| Error::io(path, "cannot read", e))?).into_owned();
     let entries = parse_opencv_yaml(&text, path)?;
     let int = |name: &str| -> Result<u32> {
-        let v = entries.scalars.get(name).ok_or_else(|| Error::file(path, format!("missing entry '{name}'")))?;
-        v.parse::<u32>().map_err(|_| Error::file(path, format!("{name}: {v:?} is not a whole number")))
+        let v = entries
+            .scalars
+            .get(name)
+            .ok_or_else(|| Error::file(path, format!("missing entry '{name}'")))?;
+        v.parse::<u32>()
+            .map_err(|_| Error::file(path, format!("{name}: {v:?} is not a whole number")))
     };
     let k = read_vec(&entries, "camera_matrix", 9, path)?;
     let d = read_vec(&entries, "distortion_coefficients", 4, path)?;
     if ![4, 5, 8].contains(&d.len()) {
         return Err(Error::file(
             path,
-            format!("distortion_coefficients has {} values; glidelab reads 4, 5 (k1 k2 p1 p2 k3) or 8 (the rational model)", d.len()),
+            format!(
+                "distortion_coefficients has {} values; glidelab reads 4, 5 (k1 k2 p1 p2 k3) or 8 (the rational model)",
+                d.len()
+            ),
         ));
     }
     let intr = Intrinsics::from_opencv(int("image_width")?, int("image_height")?, &k, &d);
     let pose = if entries.matrices.contains_key("plane_rvec") {
         let r = read_vec(&entries, "plane_rvec", 3, path)?;
         let t = read_vec(&entries, "plane_tvec", 3, path)?;
-        Some(PlanePose { rvec: [r[0], r[1], r[2]], tvec: [t[0], t[1], t[2]] })
+        Some(PlanePose {
+            rvec: [r[0], r[1], r[2]],
+            tvec: [t[0], t[1], t[2]],
+        })
     } else {
         None
     };
@@ -356,7 +435,6 @@ pub fn read_camera_yaml(path: &Path) -> Result<(Intrinsics, Option<PlanePose>)> 
 pub fn points(uv: &[(f64, f64)]) -> Vec<Point2d> {
     uv.iter().map(|&(u, v)| Point2d::new(u, v)).collect()
 }
-
 
 #[cfg(test)]
 mod tests {
@@ -393,7 +471,9 @@ mod tests {
     #[test]
     fn pixel_to_plane_inverts_projection() {
         let c = cam();
-        let pts: Vec<(f64, f64)> = (0..50).map(|i| (0.4 + 0.045 * i as f64, 0.05 + 0.027 * i as f64)).collect();
+        let pts: Vec<(f64, f64)> = (0..50)
+            .map(|i| (0.4 + 0.045 * i as f64, 0.05 + 0.027 * i as f64))
+            .collect();
         let px = c.project(&pts).unwrap();
         let back = c.pixel_to_plane(&px).unwrap();
         for (p, b) in pts.iter().zip(back) {
@@ -407,7 +487,16 @@ mod tests {
         let c = cam();
         let dir = tempfile::tempdir().unwrap();
         let p = dir.path().join("camera.yaml");
-        write_camera_yaml(&p, &c.intrinsics, Some(&c.pose), &YamlExtras { reals: vec![("rms".into(), 0.25)], ..Default::default() }).unwrap();
+        write_camera_yaml(
+            &p,
+            &c.intrinsics,
+            Some(&c.pose),
+            &YamlExtras {
+                reals: vec![("rms".into(), 0.25)],
+                ..Default::default()
+            },
+        )
+        .unwrap();
         let text = std::fs::read_to_string(&p).unwrap();
         assert!(text.starts_with("%YAML:1.0"), "{text}");
         assert!(text.contains("camera_matrix: !!opencv-matrix") && text.contains("distortion_coefficients"));

@@ -111,7 +111,9 @@ pub struct Campaign {
 impl Campaign {
     /// The batch output folder: `given`, or by default `reports/<campaign name>`.
     pub fn output_dir(&self, given: Option<&Path>) -> PathBuf {
-        given.map(Path::to_path_buf).unwrap_or_else(|| PathBuf::from("reports").join(&self.file.name))
+        given
+            .map(Path::to_path_buf)
+            .unwrap_or_else(|| PathBuf::from("reports").join(&self.file.name))
     }
 
     /// Fails, naming the campaign's wing sets, unless `wing` is one of them.
@@ -119,14 +121,24 @@ impl Campaign {
         if self.file.wings.iter().any(|w| w == wing) {
             Ok(())
         } else {
-            Err(Error::input(format!("wing {wing:?} is not one of the campaign's wing sets {:?}", self.file.wings)))
+            Err(Error::input(format!(
+                "wing {wing:?} is not one of the campaign's wing sets {:?}",
+                self.file.wings
+            )))
         }
     }
 
     /// Loads a campaign from its folder (or its campaign.toml), checking every trial row.
     pub fn load(path: &Path) -> Result<Self> {
-        let toml_path = if path.is_dir() { path.join("campaign.toml") } else { path.to_path_buf() };
-        let dir = toml_path.parent().map(Path::to_path_buf).unwrap_or_else(|| PathBuf::from("."));
+        let toml_path = if path.is_dir() {
+            path.join("campaign.toml")
+        } else {
+            path.to_path_buf()
+        };
+        let dir = toml_path
+            .parent()
+            .map(Path::to_path_buf)
+            .unwrap_or_else(|| PathBuf::from("."));
         let text = crate::files::read_text(&toml_path)?;
         let file: CampaignFile = toml::from_str(&text).map_err(|e| Error::toml(&toml_path, e))?;
         if file.wings.is_empty() {
@@ -138,14 +150,26 @@ impl Campaign {
         for (i, r) in rows.into_iter().enumerate() {
             let line = i + 2;
             if !file.wings.contains(&r.wing) {
-                return Err(Error::line(&trials_path, line, format!("wing {:?} is not one of campaign.toml's wings {:?}", r.wing, file.wings)));
+                return Err(Error::line(
+                    &trials_path,
+                    line,
+                    format!("wing {:?} is not one of campaign.toml's wings {:?}", r.wing, file.wings),
+                ));
             }
             if trials.iter().any(|t| t.trial_id == r.trial_id) {
-                return Err(Error::line(&trials_path, line, format!("trial_id {:?} appears twice", r.trial_id)));
+                return Err(Error::line(
+                    &trials_path,
+                    line,
+                    format!("trial_id {:?} appears twice", r.trial_id),
+                ));
             }
             for (name, v) in [("m0_kg", r.m0_kg), ("rp1_m", r.rp1_m)] {
                 if !v.is_finite() {
-                    return Err(Error::line(&trials_path, line, format!("{name} is not a finite number")));
+                    return Err(Error::line(
+                        &trials_path,
+                        line,
+                        format!("{name} is not a finite number"),
+                    ));
                 }
             }
             if r.trial_id.is_empty() || r.video.is_empty() {

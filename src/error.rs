@@ -94,41 +94,74 @@ pub enum Error {
 
 impl Error {
     pub fn file(path: &Path, msg: impl Into<String>) -> Self {
-        Error::File { path: path.to_path_buf(), msg: msg.into() }
+        Error::File {
+            path: path.to_path_buf(),
+            msg: msg.into(),
+        }
     }
     pub fn line(path: &Path, line: usize, msg: impl Into<String>) -> Self {
-        Error::Line { path: path.to_path_buf(), line, msg: msg.into() }
+        Error::Line {
+            path: path.to_path_buf(),
+            line,
+            msg: msg.into(),
+        }
     }
     /// A file-system error on `path` while doing `what` ("cannot read", "cannot create").
     pub fn io(path: &Path, what: &'static str, source: std::io::Error) -> Self {
-        Error::Io { path: path.to_path_buf(), what, source }
+        Error::Io {
+            path: path.to_path_buf(),
+            what,
+            source,
+        }
     }
     pub fn toml(path: &Path, source: toml::de::Error) -> Self {
-        Error::Toml { path: path.to_path_buf(), source }
+        Error::Toml {
+            path: path.to_path_buf(),
+            source,
+        }
     }
     pub fn json(path: &Path, source: serde_json::Error) -> Self {
-        Error::Json { path: path.to_path_buf(), source }
+        Error::Json {
+            path: path.to_path_buf(),
+            source,
+        }
     }
     pub fn csv(path: &Path, source: csv::Error) -> Self {
-        Error::Csv { path: path.to_path_buf(), source }
+        Error::Csv {
+            path: path.to_path_buf(),
+            source,
+        }
     }
     pub fn polars(context: impl Into<String>, source: polars::prelude::PolarsError) -> Self {
-        Error::Polars { context: context.into(), source }
+        Error::Polars {
+            context: context.into(),
+            source,
+        }
     }
     pub fn input(msg: impl Into<String>) -> Self {
         Error::Input(msg.into())
     }
     /// This error as the cause of something that went wrong in trial `trial`.
     pub fn in_trial(self, trial: &str) -> Self {
-        Error::Trial { trial: trial.to_string(), source: Box::new(self) }
+        Error::Trial {
+            trial: trial.to_string(),
+            source: Box::new(self),
+        }
     }
     /// This error at frame `frame` of the video `path`.
     pub fn at_frame(self, path: &Path, frame: usize) -> Self {
-        Error::Frame { path: path.to_path_buf(), frame, source: Box::new(self) }
+        Error::Frame {
+            path: path.to_path_buf(),
+            frame,
+            source: Box::new(self),
+        }
     }
     /// This error with `context` in front of it.
     pub fn context(self, context: impl Into<String>) -> Self {
-        Error::Context { context: context.into(), source: Box::new(self) }
+        Error::Context {
+            context: context.into(),
+            source: Box::new(self),
+        }
     }
 
     /// This error as one about the file `path`: a bare message gets the path in front; an error
@@ -136,7 +169,12 @@ impl Error {
     pub fn in_file(self, path: &Path) -> Self {
         match self {
             Error::Input(msg) => Error::file(path, msg),
-            e @ (Error::File { .. } | Error::Line { .. } | Error::Io { .. } | Error::Toml { .. } | Error::Json { .. } | Error::Csv { .. }) => e,
+            e @ (Error::File { .. }
+            | Error::Line { .. }
+            | Error::Io { .. }
+            | Error::Toml { .. }
+            | Error::Json { .. }
+            | Error::Csv { .. }) => e,
             other => other.context(path.display().to_string()),
         }
     }
@@ -162,7 +200,12 @@ impl Error {
 /// A path as OpenCV takes it (UTF-8 text); a path that is not UTF-8 is an error naming it,
 /// never an empty string.
 pub fn utf8(path: &Path) -> Result<&str> {
-    path.to_str().ok_or_else(|| Error::file(path, "the path is not valid UTF-8, which OpenCV needs; rename the file or folder"))
+    path.to_str().ok_or_else(|| {
+        Error::file(
+            path,
+            "the path is not valid UTF-8, which OpenCV needs; rename the file or folder",
+        )
+    })
 }
 
 pub type Result<T> = std::result::Result<T, Error>;
@@ -174,8 +217,13 @@ mod tests {
     #[test]
     fn the_chain_names_every_cause() {
         let io = std::io::Error::new(std::io::ErrorKind::NotFound, "No such file or directory");
-        let e = Error::io(Path::new("logs/t01.csv"), "cannot read", io).context("log of the descent").in_trial("t01");
-        assert_eq!(e.chain(), "trial t01: log of the descent: logs/t01.csv: cannot read: No such file or directory");
+        let e = Error::io(Path::new("logs/t01.csv"), "cannot read", io)
+            .context("log of the descent")
+            .in_trial("t01");
+        assert_eq!(
+            e.chain(),
+            "trial t01: log of the descent: logs/t01.csv: cannot read: No such file or directory"
+        );
         assert!(std::error::Error::source(&e).is_some());
     }
 

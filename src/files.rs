@@ -38,7 +38,9 @@ pub fn write_json<T: serde::Serialize + ?Sized>(path: &Path, value: &T) -> Resul
 
 /// Writes `bytes` to `path` atomically: a temporary file beside it, then a rename.
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
-    write_atomic_with(path, |f| f.write_all(bytes).map_err(|e| Error::io(path, "cannot write", e)))
+    write_atomic_with(path, |f| {
+        f.write_all(bytes).map_err(|e| Error::io(path, "cannot write", e))
+    })
 }
 
 /// Creates `path` atomically with a writer callback; on any error nothing is left at `path`.
@@ -54,9 +56,12 @@ pub fn write_atomic_with(path: &Path, write: impl FnOnce(&mut std::fs::File) -> 
         .tempfile_in(dir)
         .map_err(|e| Error::io(dir, "cannot create a temporary file", e))?;
     write(tmp.as_file_mut())?;
-    tmp.as_file_mut().sync_all().map_err(|e| Error::io(path, "cannot write", e))?;
+    tmp.as_file_mut()
+        .sync_all()
+        .map_err(|e| Error::io(path, "cannot write", e))?;
     set_readable(tmp.path(), 0o644);
-    tmp.persist(path).map_err(|e| Error::io(path, "cannot move the result into place", e.error))?;
+    tmp.persist(path)
+        .map_err(|e| Error::io(path, "cannot move the result into place", e.error))?;
     Ok(())
 }
 
@@ -104,13 +109,20 @@ pub fn lock_dir(dir: &Path) -> Result<DirLock> {
     match f.try_lock() {
         Ok(()) => {
             let pid = std::process::id().to_string();
-            f.set_len(0).and_then(|_| f.rewind()).and_then(|_| f.write_all(pid.as_bytes())).map_err(|e| Error::io(&path, "cannot write the lock file", e))?;
+            f.set_len(0)
+                .and_then(|_| f.rewind())
+                .and_then(|_| f.write_all(pid.as_bytes()))
+                .map_err(|e| Error::io(&path, "cannot write the lock file", e))?;
             Ok(DirLock { _file: f, path })
         }
         Err(std::fs::TryLockError::WouldBlock) => {
             let mut holder = String::new();
             let _ = f.read_to_string(&mut holder);
-            let who = if holder.trim().is_empty() { "another process".to_string() } else { format!("process {}", holder.trim()) };
+            let who = if holder.trim().is_empty() {
+                "another process".to_string()
+            } else {
+                format!("process {}", holder.trim())
+            };
             Err(Error::file(
                 &path,
                 format!("{who} is writing to {}; wait until it has finished (glidelab runs one batch per output folder at a time)", dir.display()),

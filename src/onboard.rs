@@ -139,20 +139,33 @@ pub fn read_log(path: &Path, map: &LogMapping, rho_g: f64) -> Result<OnboardLog>
         .comment(Some(b'#'))
         .from_path(path)
         .map_err(|e| Error::file(path, format!("cannot read the log: {e}")))?;
-    let headers = rdr.headers().map_err(|e| Error::file(path, format!("line 1: {e}")))?.clone();
+    let headers = rdr
+        .headers()
+        .map_err(|e| Error::file(path, format!("line 1: {e}")))?
+        .clone();
     let find = |name: &Option<String>, role: &str| -> Result<Option<usize>> {
         match name {
             None => Ok(None),
             Some(n) => headers.iter().position(|h| h == n).map(Some).ok_or_else(|| {
-                Error::file(path, format!("line 1: no column {n:?} (the {role} column campaign.toml names); the columns are {:?}", headers.iter().collect::<Vec<_>>()))
+                Error::file(
+                    path,
+                    format!(
+                        "line 1: no column {n:?} (the {role} column campaign.toml names); the columns are {:?}",
+                        headers.iter().collect::<Vec<_>>()
+                    ),
+                )
             }),
         }
     };
-    let c_time = find(&Some(map.time.clone()), "time")?.ok_or_else(|| Error::file(path, "campaign.toml [log] names no time column"))?;
+    let c_time = find(&Some(map.time.clone()), "time")?
+        .ok_or_else(|| Error::file(path, "campaign.toml [log] names no time column"))?;
     let c_p = find(&map.pressure, "pressure")?;
     let c_d = find(&map.depth, "depth")?;
     if c_p.is_none() && c_d.is_none() {
-        return Err(Error::file(path, "campaign.toml [log] names neither a pressure nor a depth column"));
+        return Err(Error::file(
+            path,
+            "campaign.toml [log] names neither a pressure nor a depth column",
+        ));
     }
     let c_a = find(&map.actuator, "actuator")?;
     let c_pump = find(&map.pump, "pump")?;
@@ -189,16 +202,25 @@ pub fn read_log(path: &Path, map: &LogMapping, rho_g: f64) -> Result<OnboardLog>
             pump: cell(c_pump, "pump")?,
             pitch_deg: cell(c_pitch, "pitch")?.map(|v| v * fpitch),
         };
-        let nan = [Some(s.t_s), s.depth_m, s.actuator_m, s.pump, s.pitch_deg].iter().flatten().any(|v| !v.is_finite());
+        let nan = [Some(s.t_s), s.depth_m, s.actuator_m, s.pump, s.pitch_deg]
+            .iter()
+            .flatten()
+            .any(|v| !v.is_finite());
         if nan {
-            warnings.push(format!("{}: line {line}: a value is missing or NaN; the row is left out", path.display()));
+            warnings.push(format!(
+                "{}: line {line}: a value is missing or NaN; the row is left out",
+                path.display()
+            ));
             continue;
         }
         if let Some(prev) = samples.last() {
             if s.t_s <= prev.t_s {
                 return Err(Error::file(
                     path,
-                    format!("line {line}: time goes backwards ({} s after {} s on line {})", s.t_s, prev.t_s, prev.line),
+                    format!(
+                        "line {line}: time goes backwards ({} s after {} s on line {})",
+                        s.t_s, prev.t_s, prev.line
+                    ),
                 ));
             }
         }
@@ -235,8 +257,16 @@ pub struct DepthTrack {
 impl DepthTrack {
     pub fn new(rows: &[TrackRow]) -> Self {
         let good: Vec<&TrackRow> = rows.iter().filter(|r| r.quality == Quality::Ok).collect();
-        let dt = if rows.len() > 1 { (rows[rows.len() - 1].t_s - rows[0].t_s) / (rows.len() - 1) as f64 } else { 1.0 };
-        DepthTrack { t: good.iter().map(|r| r.t_s).collect(), z: good.iter().map(|r| r.z_m.unwrap_or(f64::NAN)).collect(), max_gap: 3.5 * dt }
+        let dt = if rows.len() > 1 {
+            (rows[rows.len() - 1].t_s - rows[0].t_s) / (rows.len() - 1) as f64
+        } else {
+            1.0
+        };
+        DepthTrack {
+            t: good.iter().map(|r| r.t_s).collect(),
+            z: good.iter().map(|r| r.z_m.unwrap_or(f64::NAN)).collect(),
+            max_gap: 3.5 * dt,
+        }
     }
     pub fn at(&self, t: f64) -> Option<f64> {
         let i = self.t.partition_point(|&x| x <= t);
@@ -258,7 +288,10 @@ impl DepthTrack {
 /// Mean squared depth misfit for a clock model, with the best depth bias; None with too few overlaps.
 fn misfit(log: &[(f64, f64)], video: &DepthTrack, offset: f64, drift_ppm: f64) -> Option<(f64, f64, usize)> {
     let scale = 1.0 + drift_ppm * 1e-6;
-    let pairs: Vec<(f64, f64)> = log.iter().filter_map(|&(t, d)| video.at((t - offset) / scale).map(|z| (d, z))).collect();
+    let pairs: Vec<(f64, f64)> = log
+        .iter()
+        .filter_map(|&(t, d)| video.at((t - offset) / scale).map(|z| (d, z)))
+        .collect();
     if pairs.len() < 10 {
         return None;
     }
@@ -289,10 +322,20 @@ pub const DRIFT_AFTER_S: f64 = 60.0;
 /// Finds the log's clock offset (and drift, for tracks longer than [`DRIFT_AFTER_S`]) by matching
 /// its depths with the video's: a scan over offsets one video frame apart, then Nelder-Mead.
 pub fn align(log: &OnboardLog, rows: &[TrackRow]) -> Result<Alignment> {
-    let frame_s = if rows.len() > 1 { rows[1].t_s - rows[0].t_s } else { 1.0 / 30.0 };
+    let frame_s = if rows.len() > 1 {
+        rows[1].t_s - rows[0].t_s
+    } else {
+        1.0 / 30.0
+    };
     let video = DepthTrack::new(rows);
-    let (v0, v1) = video.span().ok_or_else(|| Error::input("no tracked frames to align the log with"))?;
-    let pts: Vec<(f64, f64)> = log.samples.iter().filter_map(|s| s.depth_m.map(|d| (s.t_s, d))).collect();
+    let (v0, v1) = video
+        .span()
+        .ok_or_else(|| Error::input("no tracked frames to align the log with"))?;
+    let pts: Vec<(f64, f64)> = log
+        .samples
+        .iter()
+        .filter_map(|s| s.depth_m.map(|d| (s.t_s, d)))
+        .collect();
     if pts.len() < 10 {
         return Err(Error::input("the log has fewer than 10 depth samples"));
     }
@@ -311,20 +354,41 @@ pub fn align(log: &OnboardLog, rows: &[TrackRow]) -> Result<Alignment> {
         }
         off += step;
     }
-    let (start, _) = best.ok_or_else(|| Error::input("the log and the video do not overlap in time for any clock offset"))?;
+    let (start, _) =
+        best.ok_or_else(|| Error::input("the log and the video do not overlap in time for any clock offset"))?;
     let fit_drift = (v1 - v0) > DRIFT_AFTER_S;
     let simplex = if fit_drift {
         vec![vec![start, 0.0], vec![start + step, 0.0], vec![start, 1.0]]
     } else {
         vec![vec![start], vec![start + step]]
     };
-    let solver = NelderMead::new(simplex).with_sd_tolerance(1e-12).map_err(|e| Error::input(e.to_string()))?;
-    let res = Executor::new(ClockFit { log: &pts, video: &video, fit_drift }, solver)
-        .configure(|s| s.max_iters(400))
-        .run()
-        .map_err(|e| Error::input(format!("clock alignment: {e}")))?;
-    let p = res.state().get_best_param().cloned().unwrap_or_else(|| vec![start, 0.0]);
+    let solver = NelderMead::new(simplex)
+        .with_sd_tolerance(1e-12)
+        .map_err(|e| Error::input(e.to_string()))?;
+    let res = Executor::new(
+        ClockFit {
+            log: &pts,
+            video: &video,
+            fit_drift,
+        },
+        solver,
+    )
+    .configure(|s| s.max_iters(400))
+    .run()
+    .map_err(|e| Error::input(format!("clock alignment: {e}")))?;
+    let p = res
+        .state()
+        .get_best_param()
+        .cloned()
+        .unwrap_or_else(|| vec![start, 0.0]);
     let drift = if fit_drift { p[1] * 100.0 } else { 0.0 };
-    let (ms, bias, n) = misfit(&pts, &video, p[0], drift).ok_or_else(|| Error::input("clock alignment lost the overlap"))?;
-    Ok(Alignment { offset_s: p[0], drift_ppm: drift, depth_bias_m: bias, rms_m: ms.sqrt(), samples: n })
+    let (ms, bias, n) =
+        misfit(&pts, &video, p[0], drift).ok_or_else(|| Error::input("clock alignment lost the overlap"))?;
+    Ok(Alignment {
+        offset_s: p[0],
+        drift_ppm: drift,
+        depth_bias_m: bias,
+        rms_m: ms.sqrt(),
+        samples: n,
+    })
 }

@@ -45,13 +45,20 @@ pub fn palette(i: usize) -> RGBColor {
 type DrawResult = std::result::Result<(), Box<dyn std::error::Error + Send + Sync>>;
 
 fn err(path: &Path, e: Box<dyn std::error::Error + Send + Sync>) -> Error {
-    Error::Plot { path: path.to_path_buf(), source: e }
+    Error::Plot {
+        path: path.to_path_buf(),
+        source: e,
+    }
 }
 
 /// Scatter of reprojection residuals (du, dv) in px, coloured by view, with the RMS circle;
 /// written to `stem.png` and `stem.svg`.
 pub fn residual_scatter(stem: &Path, title: &str, points: &[(usize, f64, f64)], rms: f64) -> Result<()> {
-    let lim = points.iter().map(|p| p.1.abs().max(p.2.abs())).fold(rms * 1.5, f64::max) * 1.1;
+    let lim = points
+        .iter()
+        .map(|p| p.1.abs().max(p.2.abs()))
+        .fold(rms * 1.5, f64::max)
+        * 1.1;
     write_png_svg(
         stem,
         (720, 720),
@@ -77,7 +84,10 @@ fn write_png_svg(
     }
     // Hidden temporary names beside the targets (see files::TEMP_PREFIX), with the extensions
     // plotters picks the format from.
-    let name = stem.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
+    let name = stem
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_default();
     let tmp_png = stem.with_file_name(format!("{}{name}.part.png", crate::files::TEMP_PREFIX));
     let tmp_svg = stem.with_file_name(format!("{}{name}.part.svg", crate::files::TEMP_PREFIX));
     let drawn = png_draw(BitMapBackend::new(&tmp_png, size).into_drawing_area())
@@ -104,44 +114,44 @@ fn draw_scatter<DB: DrawingBackend>(
 where
     DB::ErrorType: 'static,
 {
-        root.fill(&WHITE)?;
-        let mut chart = ChartBuilder::on(&root)
-            .caption(title, ("sans-serif", 22))
-            .margin(12)
-            .x_label_area_size(48)
-            .y_label_area_size(64)
-            .build_cartesian_2d(-lim..lim, -lim..lim)
-            ?;
-        chart
-            .configure_mesh()
-            .x_desc("u residual (px)")
-            .y_desc("v residual (px)")
-            .label_style(("sans-serif", 15))
-            .axis_desc_style(("sans-serif", 17))
-            .draw()
-            ?;
-        chart
-            .draw_series(points.iter().map(|&(v, du, dv)| Circle::new((du, dv), 2, palette(v).filled())))
-            ?;
-        let ring: Vec<(f64, f64)> = (0..=120).map(|i| {
+    root.fill(&WHITE)?;
+    let mut chart = ChartBuilder::on(&root)
+        .caption(title, ("sans-serif", 22))
+        .margin(12)
+        .x_label_area_size(48)
+        .y_label_area_size(64)
+        .build_cartesian_2d(-lim..lim, -lim..lim)?;
+    chart
+        .configure_mesh()
+        .x_desc("u residual (px)")
+        .y_desc("v residual (px)")
+        .label_style(("sans-serif", 15))
+        .axis_desc_style(("sans-serif", 17))
+        .draw()?;
+    chart.draw_series(
+        points
+            .iter()
+            .map(|&(v, du, dv)| Circle::new((du, dv), 2, palette(v).filled())),
+    )?;
+    let ring: Vec<(f64, f64)> = (0..=120)
+        .map(|i| {
             let a = i as f64 / 120.0 * std::f64::consts::TAU;
             (rms * a.cos(), rms * a.sin())
-        }).collect();
-        chart
-            .draw_series(LineSeries::new(ring, BLACK.stroke_width(2)))
-            ?
-            .label(format!("RMS {rms:.3} px"))
-            .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], BLACK.stroke_width(2)));
-        chart
-            .configure_series_labels()
-            .label_font(("sans-serif", 15))
-            .background_style(WHITE.mix(0.8))
-            .border_style(BLACK)
-            // Residuals cluster round the origin: a corner is the emptiest place.
-            .position(SeriesLabelPosition::UpperRight)
-            .draw()
-            ?;
-        Ok(root.present()?)
+        })
+        .collect();
+    chart
+        .draw_series(LineSeries::new(ring, BLACK.stroke_width(2)))?
+        .label(format!("RMS {rms:.3} px"))
+        .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], BLACK.stroke_width(2)));
+    chart
+        .configure_series_labels()
+        .label_font(("sans-serif", 15))
+        .background_style(WHITE.mix(0.8))
+        .border_style(BLACK)
+        // Residuals cluster round the origin: a corner is the emptiest place.
+        .position(SeriesLabelPosition::UpperRight)
+        .draw()?;
+    Ok(root.present()?)
 }
 
 /// How a series is drawn.
@@ -202,7 +212,10 @@ fn range(vals: impl Iterator<Item = f64>) -> (f64, f64) {
 pub fn panels(stem: &Path, title: &str, panels: &[Panel], cols: usize, panel_size: (u32, u32)) -> Result<()> {
     let cols = cols.max(1);
     let rows = panels.len().div_ceil(cols).max(1);
-    let size = (panel_size.0 * cols as u32, panel_size.1 * rows as u32 + if title.is_empty() { 0 } else { 40 });
+    let size = (
+        panel_size.0 * cols as u32,
+        panel_size.1 * rows as u32 + if title.is_empty() { 0 } else { 40 },
+    );
     write_png_svg(
         stem,
         size,
@@ -221,13 +234,23 @@ fn draw_panels<DB: DrawingBackend>(
 where
     DB::ErrorType: 'static,
 {
-    let e = |x: plotters::drawing::DrawingAreaErrorKind<DB::ErrorType>| -> Box<dyn std::error::Error + Send + Sync> { Box::new(x) };
+    let e = |x: plotters::drawing::DrawingAreaErrorKind<DB::ErrorType>| -> Box<dyn std::error::Error + Send + Sync> {
+        Box::new(x)
+    };
     root.fill(&WHITE).map_err(e)?;
-    let area = if title.is_empty() { root.clone() } else { root.titled(title, ("sans-serif", 26)).map_err(e)? };
+    let area = if title.is_empty() {
+        root.clone()
+    } else {
+        root.titled(title, ("sans-serif", 26)).map_err(e)?
+    };
     let cells = area.split_evenly((rows, cols));
     for (p, cell) in panels.iter().zip(cells.iter()) {
         let (x0, x1) = range(p.series.iter().flat_map(|s| s.points.iter().map(|q| q.0)));
-        let (y0, mut y1) = range(p.series.iter().flat_map(|s| s.points.iter().flat_map(|q| [q.1 - q.2, q.1 + q.2])));
+        let (y0, mut y1) = range(
+            p.series
+                .iter()
+                .flat_map(|s| s.points.iter().flat_map(|q| [q.1 - q.2, q.1 + q.2])),
+        );
         let (mut y0, labelled) = (y0, p.series.iter().filter(|s| !s.label.is_empty()).count());
         if p.legend_above {
             // The legend's height (a row of 13 px text per series, and its border) out of the
@@ -279,7 +302,9 @@ where
                         .label(s.label.as_str())
                         .legend(move |(x, y)| {
                             // Two dashes with a gap, as the curve is drawn.
-                            EmptyElement::at((x, y)) + PathElement::new(vec![(0, 0), (8, 0)], c.stroke_width(2)) + PathElement::new(vec![(14, 0), (22, 0)], c.stroke_width(2))
+                            EmptyElement::at((x, y))
+                                + PathElement::new(vec![(0, 0), (8, 0)], c.stroke_width(2))
+                                + PathElement::new(vec![(14, 0), (22, 0)], c.stroke_width(2))
                         });
                 }
                 Style::Markers => {
@@ -298,7 +323,11 @@ where
                 }
                 Style::Points => {
                     chart
-                        .draw_series(s.points.iter().map(|&(x, y, h)| ErrorBar::new_vertical(x, y - h, y, y + h, c.stroke_width(2), 8)))
+                        .draw_series(
+                            s.points
+                                .iter()
+                                .map(|&(x, y, h)| ErrorBar::new_vertical(x, y - h, y, y + h, c.stroke_width(2), 8)),
+                        )
                         .map_err(e)?;
                     chart
                         .draw_series(s.points.iter().map(|&(x, y, _)| Circle::new((x, y), 4, c.filled())))
@@ -316,7 +345,11 @@ where
                     .flat_map(|s| s.points.iter())
                     .filter(|q| {
                         let sx = (q.0 - x0) / (x1 - x0);
-                        let sy = if p.y_down { (q.1 - y0) / (y1 - y0) } else { (y1 - q.1) / (y1 - y0) };
+                        let sy = if p.y_down {
+                            (q.1 - y0) / (y1 - y0)
+                        } else {
+                            (y1 - q.1) / (y1 - y0)
+                        };
                         (if right { sx > 0.5 } else { sx < 0.5 }) && (if top { sy < 0.4 } else { sy > 0.6 })
                     })
                     .count()

@@ -34,7 +34,14 @@ pub struct SegmentOptions {
 
 impl Default for SegmentOptions {
     fn default() -> Self {
-        SegmentOptions { tank: None, wall_margin_m: 0.25, window_s: 1.0, min_duration_s: 3.0, speed_tolerance: 0.01, angle_tolerance_deg: 0.3 }
+        SegmentOptions {
+            tank: None,
+            wall_margin_m: 0.25,
+            window_s: 1.0,
+            min_duration_s: 3.0,
+            speed_tolerance: 0.01,
+            angle_tolerance_deg: 0.3,
+        }
     }
 }
 
@@ -69,7 +76,10 @@ fn mean_se(v: &[f64]) -> Option<Est> {
     }
     let m = v.iter().sum::<f64>() / n as f64;
     let sd = (v.iter().map(|x| (x - m).powi(2)).sum::<f64>() / (n - 1) as f64).sqrt();
-    Some(Est { value: m, se: batch_se(v, sd / (n as f64).sqrt()) })
+    Some(Est {
+        value: m,
+        se: batch_se(v, sd / (n as f64).sqrt()),
+    })
 }
 
 /// Standard error of the mean by batch means over five blocks of `v`, at least `white`.
@@ -79,7 +89,9 @@ fn batch_se(v: &[f64], white: f64) -> f64 {
         return white;
     }
     let size = v.len() / k;
-    let b: Vec<f64> = (0..k).map(|i| v[i * size..(i + 1) * size].iter().sum::<f64>() / size as f64).collect();
+    let b: Vec<f64> = (0..k)
+        .map(|i| v[i * size..(i + 1) * size].iter().sum::<f64>() / size as f64)
+        .collect();
     let m = b.iter().sum::<f64>() / k as f64;
     let sd = (b.iter().map(|x| (x - m).powi(2)).sum::<f64>() / (k - 1) as f64).sqrt();
     (sd / (k as f64).sqrt()).max(white)
@@ -94,7 +106,9 @@ fn slope_se(t: &[f64], y: &[f64], white: f64) -> f64 {
     if size < 5 {
         return white;
     }
-    let b: Vec<f64> = (0..k).filter_map(|i| line_fit(&t[i * size..(i + 1) * size], &y[i * size..(i + 1) * size]).map(|f| f.1)).collect();
+    let b: Vec<f64> = (0..k)
+        .filter_map(|i| line_fit(&t[i * size..(i + 1) * size], &y[i * size..(i + 1) * size]).map(|f| f.1))
+        .collect();
     if b.len() < k {
         return white;
     }
@@ -140,7 +154,9 @@ fn windowed(g: &Good, idx: &[usize], half: f64, frame_s: f64) -> Vec<(usize, Win
         let ts: Vec<f64> = sel.iter().map(|&j| g.t[j]).collect();
         let xs: Vec<f64> = sel.iter().map(|&j| g.x[j]).collect();
         let zs: Vec<f64> = sel.iter().map(|&j| g.z[j]).collect();
-        let (Some((_, vx, sx, _)), Some((_, vz, sz, _))) = (line_fit(&ts, &xs), line_fit(&ts, &zs)) else { continue };
+        let (Some((_, vx, sx, _)), Some((_, vz, sz, _))) = (line_fit(&ts, &xs), line_fit(&ts, &zs)) else {
+            continue;
+        };
         let speed = vx.hypot(vz);
         if speed <= 0.0 {
             continue;
@@ -148,7 +164,16 @@ fn windowed(g: &Good, idx: &[usize], half: f64, frame_s: f64) -> Vec<(usize, Win
         let angle = (-vz).atan2(vx).to_degrees();
         let speed_sd = ((vx * sx).powi(2) + (vz * sz).powi(2)).sqrt() / speed;
         let angle_sd = ((vz * sx).powi(2) + (vx * sz).powi(2)).sqrt() / (speed * speed) * 180.0 / std::f64::consts::PI;
-        out.push((k, WinVel { t, speed, angle, speed_sd, angle_sd }));
+        out.push((
+            k,
+            WinVel {
+                t,
+                speed,
+                angle,
+                speed_sd,
+                angle_sd,
+            },
+        ));
     }
     out
 }
@@ -165,7 +190,11 @@ struct Extremes {
 
 impl Extremes {
     fn new(value: fn(&WinVel) -> f64) -> Extremes {
-        Extremes { value, low: Default::default(), high: Default::default() }
+        Extremes {
+            value,
+            low: Default::default(),
+            high: Default::default(),
+        }
     }
     /// The stretch of window `a` alone.
     fn start(&mut self, w: &[(usize, WinVel)], a: usize) {
@@ -235,14 +264,27 @@ fn longest_constant(w: &[(usize, WinVel)], tol_v: f64, tol_a: f64, max_gap: f64)
     best
 }
 
-fn find_steady(g: &Good, idx: &[usize], phase: Phase, opts: &SegmentOptions, frame_s: f64, log: Option<(&OnboardLog, &Alignment)>) -> PhaseSegment {
-    let none = |reason: String| PhaseSegment { phase, steady: None, reason: Some(reason) };
+fn find_steady(
+    g: &Good,
+    idx: &[usize],
+    phase: Phase,
+    opts: &SegmentOptions,
+    frame_s: f64,
+    log: Option<(&OnboardLog, &Alignment)>,
+) -> PhaseSegment {
+    let none = |reason: String| PhaseSegment {
+        phase,
+        steady: None,
+        reason: Some(reason),
+    };
     if idx.len() < 10 {
         return none(format!("the {phase} has only {} well-tracked frames", idx.len()));
     }
     let w = windowed(g, idx, 0.5 * opts.window_s, frame_s);
     if w.len() < 5 {
-        return none(format!("the {phase} is too short or too broken for a velocity estimate"));
+        return none(format!(
+            "the {phase} is too short or too broken for a velocity estimate"
+        ));
     }
     let noise_v = median(&w.iter().map(|v| v.1.speed_sd).collect::<Vec<_>>());
     let noise_a = median(&w.iter().map(|v| v.1.angle_sd).collect::<Vec<_>>());
@@ -271,7 +313,9 @@ fn find_steady(g: &Good, idx: &[usize], phase: Phase, opts: &SegmentOptions, fra
         let wt: Vec<f64> = w[a..=b].iter().map(|v| v.1.t).collect();
         let ws: Vec<f64> = w[a..=b].iter().map(|v| v.1.speed).collect();
         let wa: Vec<f64> = w[a..=b].iter().map(|v| v.1.angle).collect();
-        let (Some((_, sv, _, _)), Some((_, sa, _, _))) = (line_fit(&wt, &ws), line_fit(&wt, &wa)) else { break };
+        let (Some((_, sv, _, _)), Some((_, sa, _, _))) = (line_fit(&wt, &ws), line_fit(&wt, &wa)) else {
+            break;
+        };
         let (dv, da) = (sv * (t1 - t0), sa * (t1 - t0));
         if dv.abs() <= 0.75 * tol_v && da.abs() <= 0.75 * tol_a {
             break;
@@ -289,7 +333,10 @@ fn find_steady(g: &Good, idx: &[usize], phase: Phase, opts: &SegmentOptions, fra
     }
     let (t0, t1) = (w[a].1.t, w[b].1.t);
     if t1 - t0 < opts.min_duration_s {
-        return none(format!("never steady: the {phase}'s steady stretch lasts only {:.1} s", t1 - t0));
+        return none(format!(
+            "never steady: the {phase}'s steady stretch lasts only {:.1} s",
+            t1 - t0
+        ));
     }
     let sel: Vec<usize> = idx[w[a].0..=w[b].0].to_vec();
     let ts: Vec<f64> = sel.iter().map(|&i| g.t[i]).collect();
@@ -317,13 +364,22 @@ fn find_steady(g: &Good, idx: &[usize], phase: Phase, opts: &SegmentOptions, fra
             .collect();
         mean_se(&v)
     });
-    let alpha = pitch.or(log_pitch).map(|p| Est { value: p.value - angle, se: p.se.hypot(angle_se) });
+    let alpha = pitch.or(log_pitch).map(|p| Est {
+        value: p.value - angle,
+        se: p.se.hypot(angle_se),
+    });
     let steady = Steady {
         t_from_s: ts[0],
         t_to_s: ts[ts.len() - 1],
         frames: sel.len(),
-        speed_m_s: Est { value: speed, se: speed_se },
-        glide_angle_deg: Est { value: angle, se: angle_se },
+        speed_m_s: Est {
+            value: speed,
+            se: speed_se,
+        },
+        glide_angle_deg: Est {
+            value: angle,
+            se: angle_se,
+        },
         horizontal_speed_m_s: Est { value: vx, se: sx },
         vertical_speed_m_s: Est { value: vz, se: sz },
         pitch_deg: pitch,
@@ -334,14 +390,27 @@ fn find_steady(g: &Good, idx: &[usize], phase: Phase, opts: &SegmentOptions, fra
         distance_m: xs[xs.len() - 1] - xs[0],
         duration_s: ts[ts.len() - 1] - ts[0],
     };
-    PhaseSegment { phase, steady: Some(steady), reason: None }
+    PhaseSegment {
+        phase,
+        steady: Some(steady),
+        reason: None,
+    }
 }
 
 /// Finds the steady descent and ascent of one trial's track (and uses the aligned log's pitch and
 /// pump state where given).
 pub fn segment(rows: &[TrackRow], log: Option<(&OnboardLog, &Alignment)>, opts: &SegmentOptions) -> SegmentResult {
-    let frame_s = if rows.len() > 1 { (rows[rows.len() - 1].t_s - rows[0].t_s) / (rows.len() - 1) as f64 } else { 1.0 };
-    let mut g = Good { t: vec![], x: vec![], z: vec![], pitch: vec![] };
+    let frame_s = if rows.len() > 1 {
+        (rows[rows.len() - 1].t_s - rows[0].t_s) / (rows.len() - 1) as f64
+    } else {
+        1.0
+    };
+    let mut g = Good {
+        t: vec![],
+        x: vec![],
+        z: vec![],
+        pitch: vec![],
+    };
     for r in rows.iter().filter(|r| r.quality == Quality::Ok) {
         let (Some(x), Some(z)) = (r.x_m, r.z_m) else { continue };
         if let Some((len, depth)) = opts.tank {
@@ -359,8 +428,16 @@ pub fn segment(rows: &[TrackRow], log: Option<(&OnboardLog, &Alignment)>, opts: 
     if g.t.is_empty() {
         let r = "no well-tracked frame away from the walls".to_string();
         return SegmentResult {
-            descent: PhaseSegment { phase: Phase::Descent, steady: None, reason: Some(r.clone()) },
-            ascent: PhaseSegment { phase: Phase::Ascent, steady: None, reason: Some(r) },
+            descent: PhaseSegment {
+                phase: Phase::Descent,
+                steady: None,
+                reason: Some(r.clone()),
+            },
+            ascent: PhaseSegment {
+                phase: Phase::Ascent,
+                steady: None,
+                reason: Some(r),
+            },
             alignment,
         };
     }
@@ -368,7 +445,12 @@ pub fn segment(rows: &[TrackRow], log: Option<(&OnboardLog, &Alignment)>, opts: 
     let deepest = g.t[(0..g.z.len()).max_by(|&a, &b| g.z[a].total_cmp(&g.z[b])).unwrap_or(0)];
     let (turn_start, turn_end) = match log {
         Some((l, al)) => {
-            let on: Vec<f64> = l.samples.iter().filter(|s| s.pump.is_some_and(|p| p != 0.0)).map(|s| al.to_video(s.t_s)).collect();
+            let on: Vec<f64> = l
+                .samples
+                .iter()
+                .filter(|s| s.pump.is_some_and(|p| p != 0.0))
+                .map(|s| al.to_video(s.t_s))
+                .collect();
             match (on.first(), on.last()) {
                 (Some(&a), Some(&b)) => (a, b + opts.window_s),
                 _ => (deepest, deepest),
@@ -376,7 +458,9 @@ pub fn segment(rows: &[TrackRow], log: Option<(&OnboardLog, &Alignment)>, opts: 
         }
         None => (deepest, deepest),
     };
-    let desc: Vec<usize> = (0..g.t.len()).filter(|&i| g.t[i] < turn_start.min(deepest + 1e-9)).collect();
+    let desc: Vec<usize> = (0..g.t.len())
+        .filter(|&i| g.t[i] < turn_start.min(deepest + 1e-9))
+        .collect();
     let asc: Vec<usize> = (0..g.t.len()).filter(|&i| g.t[i] > turn_end.max(deepest)).collect();
     SegmentResult {
         descent: find_steady(&g, &desc, Phase::Descent, opts, frame_s, log),
@@ -400,7 +484,8 @@ mod tests {
                 let s = &w[a..=b + 1];
                 let range = |f: fn(&WinVel) -> f64| {
                     let v: Vec<f64> = s.iter().map(|x| f(&x.1)).collect();
-                    v.iter().cloned().fold(f64::NEG_INFINITY, f64::max) - v.iter().cloned().fold(f64::INFINITY, f64::min)
+                    v.iter().cloned().fold(f64::NEG_INFINITY, f64::max)
+                        - v.iter().cloned().fold(f64::INFINITY, f64::min)
                 };
                 if range(|v| v.speed) > 2.0 * tol_v || range(|v| v.angle) > 2.0 * tol_a {
                     break;
@@ -425,7 +510,11 @@ mod tests {
             let (mut t, mut v, mut a) = (0.0, 0.2, -30.0);
             let w: Vec<(usize, WinVel)> = (0..n)
                 .map(|k| {
-                    t += if rng.gen_bool(0.004) { rng.gen_range(0.5..2.0) } else { 1.0 / 30.0 };
+                    t += if rng.gen_bool(0.004) {
+                        rng.gen_range(0.5..2.0)
+                    } else {
+                        1.0 / 30.0
+                    };
                     let calm = (k / 120) % 2 == 0;
                     let step = if calm { 0.0005 } else { 0.01 };
                     v += rng.gen_range(-step..step);
@@ -434,16 +523,36 @@ mod tests {
                         v += 0.05;
                     }
                     // Repeated values make ties between the queues' candidates.
-                    let (v, a) = if case % 3 == 0 { ((v * 200.0_f64).round() / 200.0, a.round()) } else { (v, a) };
-                    (k, WinVel { t, speed: v, angle: a, speed_sd: 0.0, angle_sd: 0.0 })
+                    let (v, a) = if case % 3 == 0 {
+                        ((v * 200.0_f64).round() / 200.0, a.round())
+                    } else {
+                        (v, a)
+                    };
+                    (
+                        k,
+                        WinVel {
+                            t,
+                            speed: v,
+                            angle: a,
+                            speed_sd: 0.0,
+                            angle_sd: 0.0,
+                        },
+                    )
                 })
                 .collect();
             let (tol_v, tol_a) = (rng.gen_range(0.001..0.02), rng.gen_range(0.05..1.0));
             let found = longest_constant(&w, tol_v, tol_a, 0.5);
-            assert_eq!(found, every_start(&w, tol_v, tol_a, 0.5), "case {case}: {n} windows, tolerances {tol_v} and {tol_a}");
+            assert_eq!(
+                found,
+                every_start(&w, tol_v, tol_a, 0.5),
+                "case {case}: {n} windows, tolerances {tol_v} and {tol_a}"
+            );
             lengths.extend(found.map(|(a, b)| b - a));
         }
         // The cases must hold long stretches and short ones, not only the trivial.
-        assert!(lengths.iter().any(|&l| l > 100) && lengths.iter().any(|&l| l < 10), "{lengths:?}");
+        assert!(
+            lengths.iter().any(|&l| l > 100) && lengths.iter().any(|&l| l < 10),
+            "{lengths:?}"
+        );
     }
 }

@@ -112,17 +112,23 @@ pub const MAX_RANGE_COUNT: usize = 1_000_000;
 pub fn parse_range(text: &str, dim: Dim) -> Result<Vec<f64>> {
     let parts: Vec<&str> = text.split(':').collect();
     if parts.len() != 3 {
-        return Err(Error::input(format!("'{text}': a range is START:STOP:COUNT, for example 10g:40g:4")));
+        return Err(Error::input(format!(
+            "'{text}': a range is START:STOP:COUNT, for example 10g:40g:4"
+        )));
     }
     let a = parse_quantity(parts[0], dim)?;
     let b = parse_quantity(parts[1], dim)?;
-    let n: usize = parts[2]
-        .trim()
-        .parse()
-        .map_err(|_| Error::input(format!("'{text}': the count '{}' is not a positive whole number", parts[2])))?;
+    let n: usize = parts[2].trim().parse().map_err(|_| {
+        Error::input(format!(
+            "'{text}': the count '{}' is not a positive whole number",
+            parts[2]
+        ))
+    })?;
     match n {
         0 => Err(Error::input(format!("'{text}': the count must be at least 1"))),
-        n if n > MAX_RANGE_COUNT => Err(Error::input(format!("'{text}': at most {MAX_RANGE_COUNT} values in a range"))),
+        n if n > MAX_RANGE_COUNT => Err(Error::input(format!(
+            "'{text}': at most {MAX_RANGE_COUNT} values in a range"
+        ))),
         1 => Ok(vec![a]),
         _ => Ok((0..n).map(|i| a + (b - a) * i as f64 / (n - 1) as f64).collect()),
     }
@@ -138,7 +144,11 @@ pub fn parse_list(text: &str, dim: Dim) -> Result<Vec<f64>> {
 pub fn trimmed(v: f64) -> String {
     let s = format!("{v:.3}");
     let s = s.trim_end_matches('0').trim_end_matches('.');
-    if s == "-0" { "0".to_string() } else { s.to_string() }
+    if s == "-0" {
+        "0".to_string()
+    } else {
+        s.to_string()
+    }
 }
 
 #[cfg(test)]
@@ -147,7 +157,15 @@ mod tests {
 
     #[test]
     fn trimmed_prints_to_three_decimals_without_trailing_zeros() {
-        for (v, want) in [(6.0, "6"), (3.2, "3.2"), (0.8 - 0.5, "0.3"), (2.6987, "2.699"), (-0.0001, "0"), (-12.5, "-12.5"), (0.0005, "0.001")] {
+        for (v, want) in [
+            (6.0, "6"),
+            (3.2, "3.2"),
+            (0.8 - 0.5, "0.3"),
+            (2.6987, "2.699"),
+            (-0.0001, "0"),
+            (-12.5, "-12.5"),
+            (0.0005, "0.001"),
+        ] {
             assert_eq!(trimmed(v), want, "{v}");
         }
     }
@@ -181,10 +199,16 @@ mod tests {
     fn bad_units_are_named() {
         let e = parse_quantity("20mm", Dim::Mass).unwrap_err().to_string();
         assert!(e.contains("unknown unit 'mm'"), "{e}");
-        assert!(parse_quantity("abc", Dim::Mass).unwrap_err().to_string().contains("not a number"));
+        assert!(parse_quantity("abc", Dim::Mass)
+            .unwrap_err()
+            .to_string()
+            .contains("not a number"));
         assert!(parse_range("1:2", Dim::Mass).is_err());
         assert!(parse_range("1:2:0", Dim::Mass).is_err());
-        assert!(parse_range("1:2:99999999999999", Dim::Mass).unwrap_err().to_string().contains("at most"));
+        assert!(parse_range("1:2:99999999999999", Dim::Mass)
+            .unwrap_err()
+            .to_string()
+            .contains("at most"));
     }
 
     #[test]

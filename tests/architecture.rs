@@ -37,7 +37,12 @@ fn dependencies() -> BTreeMap<String, BTreeSet<String>> {
     for f in files {
         let Some(m) = module_of(&f) else { continue };
         // Code only: doc comments may name any module.
-        let text: String = std::fs::read_to_string(&f).unwrap().lines().filter(|l| !l.trim_start().starts_with("//")).collect::<Vec<_>>().join("\n");
+        let text: String = std::fs::read_to_string(&f)
+            .unwrap()
+            .lines()
+            .filter(|l| !l.trim_start().starts_with("//"))
+            .collect::<Vec<_>>()
+            .join("\n");
         let entry = deps.entry(m.clone()).or_default();
         for (i, _) in text.match_indices("crate::") {
             let rest = &text[i + "crate::".len()..];
@@ -50,7 +55,10 @@ fn dependencies() -> BTreeMap<String, BTreeSet<String>> {
         for (i, _) in text.match_indices("use crate::{") {
             let rest = &text[i + "use crate::{".len()..];
             let group = &rest[..rest.find('}').unwrap_or(0)];
-            for name in group.split(',').map(|s| s.trim().split("::").next().unwrap_or("").to_string()) {
+            for name in group
+                .split(',')
+                .map(|s| s.trim().split("::").next().unwrap_or("").to_string())
+            {
                 if !name.is_empty() && name != m {
                     entry.insert(name);
                 }
@@ -87,7 +95,10 @@ fn the_modules_import_each_other_without_a_cycle() {
     }
     // The layering the overview in src/lib.rs describes.
     let uses = |a: &str, b: &str| deps.get(a).is_some_and(|d| d.contains(b));
-    assert!(!uses("campaign", "pipeline") && !uses("campaign", "segment") && !uses("campaign", "calib"), "campaign.rs is configuration only");
+    assert!(
+        !uses("campaign", "pipeline") && !uses("campaign", "segment") && !uses("campaign", "calib"),
+        "campaign.rs is configuration only"
+    );
     assert!(!uses("onboard", "campaign"), "the log reader does not know campaigns");
     assert!(!uses("model", "artifact") && !uses("artifact", "pipeline") && !uses("report", "pipeline"));
 }
@@ -100,7 +111,10 @@ fn files_are_small_and_the_command_line_is_thin() {
         let n = std::fs::read_to_string(f).unwrap().lines().count();
         assert!(n <= 800, "{} has {n} lines", f.display());
     }
-    let main = std::fs::read_to_string("src/bin/glidelab/main.rs").unwrap().lines().count();
+    let main = std::fs::read_to_string("src/bin/glidelab/main.rs")
+        .unwrap()
+        .lines()
+        .count();
     assert!(main < 450, "main.rs has {main} lines");
 }
 
@@ -114,7 +128,12 @@ fn no_string_errors_lost_paths_or_second_opencv_converters() {
             assert!(!text.contains(bad), "{} has {bad:?}", f.display());
         }
         for (i, l) in text.lines().enumerate() {
-            assert!(!(l.contains("Result<") && l.contains(", String>")), "{}:{}: a Result with a String error: {l}", f.display(), i + 1);
+            assert!(
+                !(l.contains("Result<") && l.contains(", String>")),
+                "{}:{}: a Result with a String error: {l}",
+                f.display(),
+                i + 1
+            );
         }
     }
 }
@@ -126,18 +145,74 @@ fn the_tables_keep_their_documented_columns() {
     assert_eq!(
         column_names::<SegmentRow>(),
         [
-            "trial_id", "wing", "phase", "m0_kg", "rp1_m", "repeat", "steady", "speed_m_s", "speed_se_m_s", "glide_angle_deg",
-            "glide_angle_se_deg", "horizontal_speed_m_s", "horizontal_speed_se_m_s", "vertical_speed_m_s", "vertical_speed_se_m_s",
-            "pitch_deg", "pitch_se_deg", "log_pitch_deg", "log_pitch_se_deg", "alpha_deg", "alpha_se_deg", "depth_from_m", "depth_to_m",
-            "distance_m", "duration_s", "t_from_s", "t_to_s", "log_offset_s", "log_drift_ppm", "log_depth_rms_m", "reason"
+            "trial_id",
+            "wing",
+            "phase",
+            "m0_kg",
+            "rp1_m",
+            "repeat",
+            "steady",
+            "speed_m_s",
+            "speed_se_m_s",
+            "glide_angle_deg",
+            "glide_angle_se_deg",
+            "horizontal_speed_m_s",
+            "horizontal_speed_se_m_s",
+            "vertical_speed_m_s",
+            "vertical_speed_se_m_s",
+            "pitch_deg",
+            "pitch_se_deg",
+            "log_pitch_deg",
+            "log_pitch_se_deg",
+            "alpha_deg",
+            "alpha_se_deg",
+            "depth_from_m",
+            "depth_to_m",
+            "distance_m",
+            "duration_s",
+            "t_from_s",
+            "t_to_s",
+            "log_offset_s",
+            "log_drift_ppm",
+            "log_depth_rms_m",
+            "reason"
         ]
     );
     assert_eq!(
         column_names::<SummaryRow>(),
         [
-            "wing", "phase", "m0_kg", "rp1_m", "n", "speed_m_s_mean", "speed_m_s_sd", "glide_angle_deg_mean", "glide_angle_deg_sd",
-            "pitch_deg_mean", "pitch_deg_sd", "log_pitch_deg_mean", "log_pitch_deg_sd", "alpha_deg_mean", "alpha_deg_sd"
+            "wing",
+            "phase",
+            "m0_kg",
+            "rp1_m",
+            "n",
+            "speed_m_s_mean",
+            "speed_m_s_sd",
+            "glide_angle_deg_mean",
+            "glide_angle_deg_sd",
+            "pitch_deg_mean",
+            "pitch_deg_sd",
+            "log_pitch_deg_mean",
+            "log_pitch_deg_sd",
+            "alpha_deg_mean",
+            "alpha_deg_sd"
         ]
     );
-    assert_eq!(column_names::<TrackRow>(), ["frame", "t_s", "u_px", "v_px", "x_m", "z_m", "pitch_deg", "area_px", "area_m2", "length_m", "quality", "offset_m"]);
+    assert_eq!(
+        column_names::<TrackRow>(),
+        [
+            "frame",
+            "t_s",
+            "u_px",
+            "v_px",
+            "x_m",
+            "z_m",
+            "pitch_deg",
+            "area_px",
+            "area_m2",
+            "length_m",
+            "quality",
+            "offset_m"
+        ]
+    );
 }

@@ -15,7 +15,10 @@ fn prior_file() -> (GliderFile, Wing) {
     let mut f = GliderFile::load(std::path::Path::new(GLIDER)).unwrap();
     let truth = f.wings["large"];
     let a = truth.to_array();
-    f.wings.insert("large".into(), Wing::from_array([a[0] * 1.3, a[1] * 0.7, 0.05, a[3] * 1.2, 0.01, a[5] * 0.8]));
+    f.wings.insert(
+        "large".into(),
+        Wing::from_array([a[0] * 1.3, a[1] * 0.7, 0.05, a[3] * 1.2, 0.01, a[5] * 0.8]),
+    );
     (f, truth)
 }
 
@@ -25,7 +28,10 @@ fn settings() -> Vec<Controls> {
     for m0 in [0.015, 0.020, 0.025, 0.030] {
         for rp1 in [0.005, 0.007, 0.009] {
             c.push(Controls { m0_kg: m0, rp1_m: rp1 });
-            c.push(Controls { m0_kg: -m0, rp1_m: -rp1 });
+            c.push(Controls {
+                m0_kg: -m0,
+                rp1_m: -rp1,
+            });
         }
     }
     c
@@ -68,7 +74,10 @@ fn noise_free_measurements_give_back_the_true_coefficients() {
     for pitch in [true, false] {
         let data = measure(&truth, &settings(), pitch, None);
         let id = identify(&prior, "large", &data, &IdentifyOptions::default()).unwrap();
-        eprintln!("pitch {pitch}: start {}, {} iterations, {:.3} s", id.start_method, id.iterations, id.seconds);
+        eprintln!(
+            "pitch {pitch}: start {}, {} iterations, {:.3} s",
+            id.start_method, id.iterations, id.seconds
+        );
         for (c, t) in id.coefficients.iter().zip(truth.to_array()) {
             let err = (c.value - t).abs() / t.abs().max(1e-3);
             eprintln!("  {} {:.9} (truth {t}) rel {err:.1e}", c.name, c.value);
@@ -101,7 +110,16 @@ fn the_95_percent_intervals_cover_the_truth_about_95_percent_of_the_time() {
     for seed in 0..reps {
         let mut rng = ChaCha8Rng::seed_from_u64(1000 + seed);
         let data = measure(&truth, &settings(), seed % 2 == 0, Some(&mut rng));
-        let id = identify(&prior, "large", &data, &IdentifyOptions { leave_one_out: false, ..Default::default() }).unwrap();
+        let id = identify(
+            &prior,
+            "large",
+            &data,
+            &IdentifyOptions {
+                leave_one_out: false,
+                ..Default::default()
+            },
+        )
+        .unwrap();
         for (i, c) in id.coefficients.iter().enumerate() {
             let inside = c.ci_low <= t[i] && t[i] <= c.ci_high;
             hits += usize::from(inside);
@@ -110,7 +128,10 @@ fn the_95_percent_intervals_cover_the_truth_about_95_percent_of_the_time() {
         }
     }
     let cov = hits as f64 / total as f64;
-    eprintln!("coverage {:.1} % over {total} intervals; per coefficient {per:?} of {reps}", 100.0 * cov);
+    eprintln!(
+        "coverage {:.1} % over {total} intervals; per coefficient {per:?} of {reps}",
+        100.0 * cov
+    );
     assert!((0.90..=0.99).contains(&cov), "coverage {:.1} %", 100.0 * cov);
 }
 
@@ -120,9 +141,21 @@ fn thirty_trials_and_six_coefficients_fit_in_well_under_a_second() {
     let mut rng = ChaCha8Rng::seed_from_u64(7);
     let c: Vec<Controls> = settings().into_iter().cycle().take(30).collect();
     let data = measure(&truth, &c, true, Some(&mut rng));
-    let id = identify(&prior, "large", &data, &IdentifyOptions { leave_one_out: false, ..Default::default() }).unwrap();
+    let id = identify(
+        &prior,
+        "large",
+        &data,
+        &IdentifyOptions {
+            leave_one_out: false,
+            ..Default::default()
+        },
+    )
+    .unwrap();
     // Timing is reported here and measured properly in `cargo bench --bench scan`; no assertion on it.
-    eprintln!("30 trials, 6 coefficients: {:.3} s, {} iterations", id.seconds, id.iterations);
+    eprintln!(
+        "30 trials, 6 coefficients: {:.3} s, {} iterations",
+        id.seconds, id.iterations
+    );
     assert_eq!(id.measurements, 30);
 }
 
@@ -130,22 +163,48 @@ fn thirty_trials_and_six_coefficients_fit_in_well_under_a_second() {
 fn the_report_names_what_the_data_cannot_support() {
     let (prior, truth) = prior_file();
     // One setting only.
-    let one = measure(&truth, &[Controls { m0_kg: 0.02, rp1_m: 0.006 }; 3], true, None);
-    let e = identify(&prior, "large", &one, &IdentifyOptions::default()).unwrap_err().to_string();
+    let one = measure(
+        &truth,
+        &[Controls {
+            m0_kg: 0.02,
+            rp1_m: 0.006,
+        }; 3],
+        true,
+        None,
+    );
+    let e = identify(&prior, "large", &one, &IdentifyOptions::default())
+        .unwrap_err()
+        .to_string();
     assert!(e.contains("too few settings"), "{e}");
     // A single m0.
-    let c: Vec<Controls> = [0.005, 0.007, 0.009].iter().map(|&r| Controls { m0_kg: 0.02, rp1_m: r }).collect();
+    let c: Vec<Controls> = [0.005, 0.007, 0.009]
+        .iter()
+        .map(|&r| Controls { m0_kg: 0.02, rp1_m: r })
+        .collect();
     let same = measure(&truth, &c, true, None);
-    let e = identify(&prior, "large", &same, &IdentifyOptions::default()).unwrap_err().to_string();
+    let e = identify(&prior, "large", &same, &IdentifyOptions::default())
+        .unwrap_err()
+        .to_string();
     assert!(e.contains("same net buoyancy"), "{e}");
     // ... but the moment coefficients alone can be fitted from it.
-    let id = identify(&prior, "large", &same, &IdentifyOptions { fit: vec![4, 5], ..Default::default() }).unwrap();
+    let id = identify(
+        &prior,
+        "large",
+        &same,
+        &IdentifyOptions {
+            fit: vec![4, 5],
+            ..Default::default()
+        },
+    )
+    .unwrap();
     assert!(id.coefficients[5].fitted && !id.coefficients[0].fitted);
     // Controls where no glide exists for any candidate coefficients: the trial is named.
     let mut bad = measure(&truth, &settings(), false, None);
     bad[3].controls.rp1_m = 0.5;
     bad[3].id = "far-forward".into();
-    let e = identify(&prior, "large", &bad, &IdentifyOptions::default()).unwrap_err().to_string();
+    let e = identify(&prior, "large", &bad, &IdentifyOptions::default())
+        .unwrap_err()
+        .to_string();
     assert!(e.contains("far-forward") && e.contains("no glide"), "{e}");
 }
 
@@ -159,7 +218,11 @@ fn without_pitch_strongly_correlated_coefficients_are_named() {
     match identify(&prior, "large", &data, &IdentifyOptions::default()) {
         Ok(id) => {
             eprintln!("{}", glidelab::identify::describe(&id));
-            assert!(id.undetermined.iter().any(|u| u.contains("correlated")), "{:?}", id.undetermined);
+            assert!(
+                id.undetermined.iter().any(|u| u.contains("correlated")),
+                "{:?}",
+                id.undetermined
+            );
         }
         Err(e) => assert!(e.to_string().contains("cannot"), "{e}"),
     }

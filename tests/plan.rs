@@ -8,7 +8,10 @@ use std::path::Path;
 
 use glidelab::artifact::{Feasibility, Identification, Plan, SegmentRow};
 use glidelab::identify::trajectory::TrialRecord;
-use glidelab::identify::{identify_from_segments, identify_trajectory, measurements_from_segments, IdentifyOptions, PitchSource, SteadyInput, TrajectoryOptions};
+use glidelab::identify::{
+    identify_from_segments, identify_trajectory, measurements_from_segments, IdentifyOptions, PitchSource, SteadyInput,
+    TrajectoryOptions,
+};
 use glidelab::model::{Controls, COEFFICIENT_NAMES};
 use glidelab::plan::candidates::{spread_of, Simulation};
 use glidelab::plan::reported::AGREEMENT;
@@ -27,11 +30,21 @@ const TRIALS: usize = 10;
 const NAMED: [&str; 4] = ["cd0", "cd_alpha2", "cl_alpha", "cm_alpha"];
 
 fn demo_tank() -> TankSpec {
-    TankSpec { length_m: 6.0, depth_m: 3.2, release_x_m: 0.4, programmed_depth_m: 2.7 }
+    TankSpec {
+        length_m: 6.0,
+        depth_m: 3.2,
+        release_x_m: 0.4,
+        programmed_depth_m: 2.7,
+    }
 }
 
 fn small() -> Kind {
-    Kind { truth: truth_file(), wing: "small", tank: demo_tank(), controls: sweep(3) }
+    Kind {
+        truth: truth_file(),
+        wing: "small",
+        tank: demo_tank(),
+        controls: sweep(3),
+    }
 }
 
 fn identify(kind: &Kind, rows: &[SegmentRow], records: &[TrialRecord]) -> Option<Identification> {
@@ -40,8 +53,17 @@ fn identify(kind: &Kind, rows: &[SegmentRow], records: &[TrialRecord]) -> Option
 
 /// [`identify`], with the jackknife bounding the errors or without.
 fn identify_with(kind: &Kind, rows: &[SegmentRow], records: &[TrialRecord], jackknife: bool) -> Option<Identification> {
-    let input = SteadyInput { path: Path::new("segments.csv"), rows, pitch: PitchSource::Any, records };
-    let opts = IdentifyOptions { leave_one_out: false, jackknife, ..Default::default() };
+    let input = SteadyInput {
+        path: Path::new("segments.csv"),
+        rows,
+        pitch: PitchSource::Any,
+        records,
+    };
+    let opts = IdentifyOptions {
+        leave_one_out: false,
+        jackknife,
+        ..Default::default()
+    };
     identify_from_segments(&input, &prior(&kind.truth, kind.wing, false), kind.wing, &opts).ok()
 }
 
@@ -65,7 +87,10 @@ fn request(kind: &Kind, at: &Identification, rows: &[SegmentRow], trials: usize)
         criterion: Criterion::A,
         method: PlanMethod::Steady,
         existing: Existing { glides, settings },
-        simulation: Simulation { spread: spread_of(at), ..default_simulation(30.0, FLOW) },
+        simulation: Simulation {
+            spread: spread_of(at),
+            ..default_simulation(30.0, FLOW)
+        },
         scatter: at.extra_scatter,
         crb_ratio: None,
         se_identified: vec![],
@@ -74,17 +99,30 @@ fn request(kind: &Kind, at: &Identification, rows: &[SegmentRow], trials: usize)
 }
 
 /// The existing trials and the extra ones at `extra`, identified together.
-fn with_extra(kind: &Kind, existing: &(Vec<SegmentRow>, Vec<TrialRecord>), extra: &[Controls], seed: u64) -> Option<Identification> {
+fn with_extra(
+    kind: &Kind,
+    existing: &(Vec<SegmentRow>, Vec<TrialRecord>),
+    extra: &[Controls],
+    seed: u64,
+) -> Option<Identification> {
     let ((rows, records), _) = extra_campaign(kind, existing, extra, seed);
     identify(kind, &rows, &records)
 }
 
 /// The existing trials' segments and records with those of extra trials at `extra`, and how
 /// many of the extra descents settled.
-fn extra_campaign(kind: &Kind, existing: &(Vec<SegmentRow>, Vec<TrialRecord>), extra: &[Controls], seed: u64) -> ((Vec<SegmentRow>, Vec<TrialRecord>), usize) {
+fn extra_campaign(
+    kind: &Kind,
+    existing: &(Vec<SegmentRow>, Vec<TrialRecord>),
+    extra: &[Controls],
+    seed: u64,
+) -> ((Vec<SegmentRow>, Vec<TrialRecord>), usize) {
     let (mut rows, mut records) = existing.clone();
     let (r, t) = steady_campaign(kind, extra, FLOW, seed, "extra");
-    let settled = r.iter().filter(|r| r.steady && r.phase == glidelab::artifact::Phase::Descent).count();
+    let settled = r
+        .iter()
+        .filter(|r| r.steady && r.phase == glidelab::artifact::Phase::Descent)
+        .count();
     rows.extend(r);
     records.extend(t);
     ((rows, records), settled)
@@ -96,7 +134,10 @@ fn se(id: &Identification, name: &str) -> f64 {
 
 /// Geometric mean of the standard errors of the named coefficients relative to their truth.
 fn relative_se(id: &Identification, truth: &[f64; 6]) -> f64 {
-    let logs: f64 = NAMED.iter().map(|n| (se(id, n) / truth[COEFFICIENT_NAMES.iter().position(|c| c == n).unwrap()].abs()).ln()).sum();
+    let logs: f64 = NAMED
+        .iter()
+        .map(|n| (se(id, n) / truth[COEFFICIENT_NAMES.iter().position(|c| c == n).unwrap()].abs()).ln())
+        .sum();
     (logs / NAMED.len() as f64).exp()
 }
 
@@ -111,8 +152,12 @@ struct Planned {
 
 /// `req` over a `grid` x `grid` of candidates: m0 10 to 40 g, r_p1 2 to 12 mm.
 fn on_grid(mut req: PlanRequest, grid: usize) -> PlanRequest {
-    req.m0s = (0..grid).map(|i| 0.010 + 0.030 * i as f64 / (grid - 1) as f64).collect();
-    req.rp1s = (0..grid).map(|i| 0.002 + 0.010 * i as f64 / (grid - 1) as f64).collect();
+    req.m0s = (0..grid)
+        .map(|i| 0.010 + 0.030 * i as f64 / (grid - 1) as f64)
+        .collect();
+    req.rp1s = (0..grid)
+        .map(|i| 0.002 + 0.010 * i as f64 / (grid - 1) as f64)
+        .collect();
     req
 }
 
@@ -122,7 +167,12 @@ fn planned(kind: &Kind, seed: u64, grid: usize) -> Planned {
     let request = on_grid(request(kind, &before, &existing.0, TRIALS), grid);
     let plan = plan(&request).unwrap();
     assert_eq!(plan.trials.len(), TRIALS);
-    Planned { existing, before, request, plan }
+    Planned {
+        existing,
+        before,
+        request,
+        plan,
+    }
 }
 
 /// Plans `TRIALS` more trials for `kind` from its existing trials (seed `seed`), runs them
@@ -163,11 +213,36 @@ fn agrees(ratio: f64) -> bool {
 /// factor 1.5 (`Plan::agreeing_1_5`).
 fn check_plan_ratios(kind: &Kind, seed: u64, random: bool, grid: usize) -> (Vec<String>, Vec<Agreement>, Vec<f64>) {
     let truth = kind.truth.wings[kind.wing].to_array();
-    let Planned { existing, before, plan: p, .. } = planned(kind, seed, grid);
-    let usable: Vec<Controls> =
-        p.candidates.iter().filter(|c| c.feasibility == Feasibility::Usable).map(|c| Controls { m0_kg: c.m0_kg, rp1_m: c.rp1_m }).collect();
-    eprintln!("{} wing: {} of {} candidates usable; plan: {:?}", kind.wing, usable.len(), p.candidates.len(), p.trials.iter().map(|t| (t.m0_kg * 1e3, t.rp1_m * 1e3)).collect::<Vec<_>>());
-    assert!(usable.len() > 50 && usable.len() < p.candidates.len(), "{} usable: the tank must cut the grid", usable.len());
+    let Planned {
+        existing,
+        before,
+        plan: p,
+        ..
+    } = planned(kind, seed, grid);
+    let usable: Vec<Controls> = p
+        .candidates
+        .iter()
+        .filter(|c| c.feasibility == Feasibility::Usable)
+        .map(|c| Controls {
+            m0_kg: c.m0_kg,
+            rp1_m: c.rp1_m,
+        })
+        .collect();
+    eprintln!(
+        "{} wing: {} of {} candidates usable; plan: {:?}",
+        kind.wing,
+        usable.len(),
+        p.candidates.len(),
+        p.trials
+            .iter()
+            .map(|t| (t.m0_kg * 1e3, t.rp1_m * 1e3))
+            .collect::<Vec<_>>()
+    );
+    assert!(
+        usable.len() > 50 && usable.len() < p.candidates.len(),
+        "{} usable: the tank must cut the grid",
+        usable.len()
+    );
 
     let after = with_extra(kind, &existing, &p.controls(), seed + 100).expect("the planned campaign is identifiable");
     let mut problems = Vec::new();
@@ -178,7 +253,12 @@ fn check_plan_ratios(kind: &Kind, seed: u64, random: bool, grid: usize) -> (Vec<
         let pred = p.coefficients.iter().find(|q| q.name == c.name).unwrap();
         let ratio = c.se / pred.se_after;
         let (low, high) = (pred.se_after_low.unwrap(), pred.se_after_high.unwrap());
-        ratios.push(Agreement { name: c.name.clone(), ratio, inside: (low..=high).contains(&c.se), within_predicted: pred.within_1_5.unwrap() });
+        ratios.push(Agreement {
+            name: c.name.clone(),
+            ratio,
+            inside: (low..=high).contains(&c.se),
+            within_predicted: pred.within_1_5.unwrap(),
+        });
         eprintln!(
             "{}: {:.5} [{:.5}, {:.5}] truth {} ({err:+.2} %), se {:.3e} (before {:.3e}, predicted {:.3e}), predicted {:.3e} (ratio {ratio:.2}; 80 % range {low:.3e} to {high:.3e}; within 1.5 in {:.0} % of campaigns)",
             c.name,
@@ -193,14 +273,23 @@ fn check_plan_ratios(kind: &Kind, seed: u64, random: bool, grid: usize) -> (Vec<
             100.0 * pred.within_1_5.unwrap()
         );
         if !(c.ci_low <= truth[i] && truth[i] <= c.ci_high) {
-            problems.push(format!("{}: the truth {} outside [{}, {}]", c.name, truth[i], c.ci_low, c.ci_high));
+            problems.push(format!(
+                "{}: the truth {} outside [{}, {}]",
+                c.name, truth[i], c.ci_low, c.ci_high
+            ));
         }
         if NAMED.contains(&c.name.as_str()) && err.abs() >= 3.0 {
             problems.push(format!("{}: {err:+.2} % from the truth", c.name));
         }
     }
-    eprintln!("  all within 1.5 at once in {:.0} % of campaigns", 100.0 * p.all_within_1_5().unwrap());
-    eprintln!("  before: {}\n  after: {}\n  noise: {}", before.interval_method, after.interval_method, p.noise);
+    eprintln!(
+        "  all within 1.5 at once in {:.0} % of campaigns",
+        100.0 * p.all_within_1_5().unwrap()
+    );
+    eprintln!(
+        "  before: {}\n  after: {}\n  noise: {}",
+        before.interval_method, after.interval_method, p.noise
+    );
     if random {
         let mut random: Vec<f64> = (0..20u64)
             .map(|s| {
@@ -214,10 +303,14 @@ fn check_plan_ratios(kind: &Kind, seed: u64, random: bool, grid: usize) -> (Vec<
         let ours = relative_se(&after, &truth);
         eprintln!("relative se of {NAMED:?} (geometric mean): planned {ours:.4}, random plans' median {median:.4} (range {:.4} to {:.4})", random[0], random[19]);
         if ours >= median {
-            problems.push(format!("the planned trials ({ours:.4}) do no better than the median random plan ({median:.4})"));
+            problems.push(format!(
+                "the planned trials ({ours:.4}) do no better than the median random plan ({median:.4})"
+            ));
         }
     }
-    let agreeing = p.agreeing_1_5.expect("the steady method's plan predicts how many agree");
+    let agreeing = p
+        .agreeing_1_5
+        .expect("the steady method's plan predicts how many agree");
     (problems, ratios, agreeing)
 }
 
@@ -270,7 +363,17 @@ fn predicted_errors_are_unbiased_over_campaigns() {
 /// 47 of 60 inside). About 2 minutes.
 #[test]
 fn predicted_ranges_hold_elsewhere() {
-    let kind = Kind { truth: truth_file(), wing: "large", tank: TankSpec { length_m: 7.0, depth_m: 2.6, release_x_m: 0.4, programmed_depth_m: 2.2 }, controls: sweep(3) };
+    let kind = Kind {
+        truth: truth_file(),
+        wing: "large",
+        tank: TankSpec {
+            length_m: 7.0,
+            depth_m: 2.6,
+            release_x_m: 0.4,
+            programmed_depth_m: 2.2,
+        },
+        controls: sweep(3),
+    };
     let problems = over_campaigns(&kind, 9000);
     assert!(problems.is_empty(), "{}", problems.join("; "));
 }
@@ -299,14 +402,18 @@ fn predicted_errors_match_the_planned_trials_run_again() {
     let controls = p.controls();
     let runs: Vec<Vec<f64>> = (1..=RUNS)
         .map(|r| {
-            let id = with_extra(&kind, &existing, &controls, 4200 + 1000 * r).expect("the planned campaign is identifiable");
+            let id =
+                with_extra(&kind, &existing, &controls, 4200 + 1000 * r).expect("the planned campaign is identifiable");
             p.coefficients.iter().map(|c| se(&id, &c.name)).collect()
         })
         .collect();
     let mut problems = Vec::new();
     for (j, c) in p.coefficients.iter().enumerate() {
         let mut ratios: Vec<f64> = runs.iter().map(|r| r[j] / c.se_after).collect();
-        let inside = runs.iter().filter(|r| (c.se_after_low.unwrap()..=c.se_after_high.unwrap()).contains(&r[j])).count();
+        let inside = runs
+            .iter()
+            .filter(|r| (c.se_after_low.unwrap()..=c.se_after_high.unwrap()).contains(&r[j]))
+            .count();
         ratios.sort_by(f64::total_cmp);
         let median = 0.5 * (ratios[ratios.len() / 2 - 1] + ratios[ratios.len() / 2]);
         let within = ratios.iter().filter(|x| agrees(**x)).count();
@@ -318,10 +425,16 @@ fn predicted_errors_match_the_planned_trials_run_again() {
             RUNS as f64 * c.within_1_5.unwrap()
         );
         if !agrees(median) {
-            problems.push(format!("{}: the median over {RUNS} runs of the reported over the predicted se is {median:.2}", c.name));
+            problems.push(format!(
+                "{}: the median over {RUNS} runs of the reported over the predicted se is {median:.2}",
+                c.name
+            ));
         }
         if inside < 7 {
-            problems.push(format!("{}: {inside} of {RUNS} reported errors inside the predicted 80 % range", c.name));
+            problems.push(format!(
+                "{}: {inside} of {RUNS} reported errors inside the predicted 80 % range",
+                c.name
+            ));
         }
     }
     assert!(problems.is_empty(), "{}", problems.join("; "));
@@ -339,7 +452,16 @@ fn over_campaigns(kind: &Kind, seed: u64) -> Vec<String> {
             agreeing.push(a);
             eprintln!(
                 "campaign {s}: {}",
-                r.iter().map(|a| format!("{} {:.2}{} ({:.0} % predicted within 1.5)", a.name, a.ratio, if a.inside { "" } else { " outside its range" }, 100.0 * a.within_predicted)).collect::<Vec<_>>().join(", ")
+                r.iter()
+                    .map(|a| format!(
+                        "{} {:.2}{} ({:.0} % predicted within 1.5)",
+                        a.name,
+                        a.ratio,
+                        if a.inside { "" } else { " outside its range" },
+                        100.0 * a.within_predicted
+                    ))
+                    .collect::<Vec<_>>()
+                    .join(", ")
             );
             r
         })
@@ -359,7 +481,10 @@ fn over_campaigns(kind: &Kind, seed: u64) -> Vec<String> {
             v[v.len() - 1]
         );
         if !(1.0 / 1.25..=1.25).contains(&median) {
-            problems.push(format!("{}: the median over campaigns of the reported over the predicted se is {median:.2}", first.name));
+            problems.push(format!(
+                "{}: the median over campaigns of the reported over the predicted se is {median:.2}",
+                first.name
+            ));
         }
     }
     // How often the factor 1.5 holds, against how often the plan said it would. The campaigns
@@ -369,7 +494,10 @@ fn over_campaigns(kind: &Kind, seed: u64) -> Vec<String> {
     let pairs: Vec<&Agreement> = all.iter().flatten().collect();
     let within = pairs.iter().filter(|a| a.within()).count();
     let count = agreeing.iter().fold(vec![1.0], |total, one| convolve(&total, one));
-    let (below, above) = (count[..=within].iter().sum::<f64>(), count[within..].iter().sum::<f64>());
+    let (below, above) = (
+        count[..=within].iter().sum::<f64>(),
+        count[within..].iter().sum::<f64>(),
+    );
     let expected: f64 = pairs.iter().map(|a| a.within_predicted).sum();
     let all_agree = all.iter().filter(|r| r.iter().all(Agreement::within)).count();
     let all_predicted: f64 = agreeing.iter().map(|a| a[a.len() - 1]).sum();
@@ -381,9 +509,14 @@ fn over_campaigns(kind: &Kind, seed: u64) -> Vec<String> {
         problems.push(format!("{within} of {} reported errors within a factor 1.5 of the predicted, where the plan predicted {expected:.1}", pairs.len()));
     }
     let inside = pairs.iter().filter(|a| a.inside).count();
-    eprintln!("reported errors inside their predicted 80 % range: {inside} of {}", all.len() * all[0].len());
+    eprintln!(
+        "reported errors inside their predicted 80 % range: {inside} of {}",
+        all.len() * all[0].len()
+    );
     if !(43..=55).contains(&inside) {
-        problems.push(format!("{inside} of 60 reported errors inside their predicted 80 % ranges (43 to 55 expected)"));
+        problems.push(format!(
+            "{inside} of 60 reported errors inside their predicted 80 % ranges (43 to 55 expected)"
+        ));
     }
     problems
 }
@@ -391,7 +524,13 @@ fn over_campaigns(kind: &Kind, seed: u64) -> Vec<String> {
 /// The distribution of the sum of two independent counts whose distributions are `a` and `b`
 /// (element n: the chance of exactly n).
 fn convolve(a: &[f64], b: &[f64]) -> Vec<f64> {
-    (0..a.len() + b.len() - 1).map(|n| (n.saturating_sub(b.len() - 1)..=n.min(a.len() - 1)).map(|i| a[i] * b[n - i]).sum()).collect()
+    (0..a.len() + b.len() - 1)
+        .map(|n| {
+            (n.saturating_sub(b.len() - 1)..=n.min(a.len() - 1))
+                .map(|i| a[i] * b[n - i])
+                .sum()
+        })
+        .collect()
 }
 
 /// [`convolve`] of 12 counts of one trial each, every one succeeding with chance 0.3, is statrs'
@@ -403,7 +542,11 @@ fn convolved_counts_of_equal_chances_are_the_binomial() {
     let binomial = Binomial::new(0.3, 12).unwrap();
     assert_eq!(dist.len(), 13);
     for (n, d) in dist.iter().enumerate() {
-        assert!((d - binomial.pmf(n as u64)).abs() < 1e-12, "{n}: {d} against {}", binomial.pmf(n as u64));
+        assert!(
+            (d - binomial.pmf(n as u64)).abs() < 1e-12,
+            "{n}: {d} against {}",
+            binomial.pmf(n as u64)
+        );
     }
 }
 
@@ -411,7 +554,17 @@ fn convolved_counts_of_equal_chances_are_the_binomial() {
 /// (turn at 2.2 m), other seeds.
 #[test]
 fn plans_hold_in_another_tank_with_the_other_wing_set() {
-    let kind = Kind { truth: truth_file(), wing: "large", tank: TankSpec { length_m: 7.0, depth_m: 2.6, release_x_m: 0.4, programmed_depth_m: 2.2 }, controls: sweep(3) };
+    let kind = Kind {
+        truth: truth_file(),
+        wing: "large",
+        tank: TankSpec {
+            length_m: 7.0,
+            depth_m: 2.6,
+            release_x_m: 0.4,
+            programmed_depth_m: 2.2,
+        },
+        controls: sweep(3),
+    };
     let problems = check_plan(&kind, 5100, false);
     assert!(problems.is_empty(), "{}", problems.join("; "));
 }
@@ -428,18 +581,43 @@ fn simulated_scatter_is_what_the_approach_correction_leaves() {
     use glidelab::plan::current_scatter;
     let kind = small();
     let g = kind.truth.glider(kind.wing).unwrap();
-    let grid: Vec<Controls> = (0..6).flat_map(|i| (0..6).map(move |j| Controls { m0_kg: 0.010 + 0.006 * i as f64, rp1_m: 0.003 + 0.0015 * j as f64 })).collect();
+    let grid: Vec<Controls> = (0..6)
+        .flat_map(|i| {
+            (0..6).map(move |j| Controls {
+                m0_kg: 0.010 + 0.006 * i as f64,
+                rp1_m: 0.003 + 0.0015 * j as f64,
+            })
+        })
+        .collect();
     let scatter = |flow: f64| {
-        let sim = Simulation { draws: 1, ..default_simulation(30.0, flow) };
-        let assessed: Vec<_> = grid.iter().enumerate().map(|(i, &c)| assess(&g, kind.wing, c, &kind.tank, None, &sim, 77 + i as u64)).filter(|a| a.feasibility == Feasibility::Usable).collect();
+        let sim = Simulation {
+            draws: 1,
+            ..default_simulation(30.0, flow)
+        };
+        let assessed: Vec<_> = grid
+            .iter()
+            .enumerate()
+            .map(|(i, &c)| assess(&g, kind.wing, c, &kind.tank, None, &sim, 77 + i as u64))
+            .filter(|a| a.feasibility == Feasibility::Usable)
+            .collect();
         (current_scatter(assessed.iter()), assessed.len())
     };
     let (still, n) = scatter(0.0);
     let (flowing, _) = scatter(FLOW);
     eprintln!("{n} usable settings; tracker noise alone: {:.3} mm/s, {:.4} deg; with currents of {} mm/s: {:.3} mm/s, {:.4} deg", 1e3 * still[0], still[1], 1e3 * FLOW, 1e3 * flowing[0], flowing[1]);
     assert!(n >= 10, "{n} usable settings");
-    assert!(still[0] < 0.05e-3 && still[1] < 0.01, "the tracker's noise alone scatters by {:.3} mm/s and {:.4} deg beyond the standard errors", 1e3 * still[0], still[1]);
-    assert!(flowing[0] > 0.1e-3 && flowing[1] > 0.03, "the currents scatter by only {:.3} mm/s and {:.4} deg", 1e3 * flowing[0], flowing[1]);
+    assert!(
+        still[0] < 0.05e-3 && still[1] < 0.01,
+        "the tracker's noise alone scatters by {:.3} mm/s and {:.4} deg beyond the standard errors",
+        1e3 * still[0],
+        still[1]
+    );
+    assert!(
+        flowing[0] > 0.1e-3 && flowing[1] > 0.03,
+        "the currents scatter by only {:.3} mm/s and {:.4} deg",
+        1e3 * flowing[0],
+        flowing[1]
+    );
 }
 
 /// The plan integrates its candidates' trials at a coarser step than `synth` (`candidates::STEP_S`,
@@ -461,13 +639,25 @@ fn the_plans_step_flies_the_campaign_simulators_trials() {
     let (mut descent, mut after, mut turn, mut steady) = ([0.0f64; 2], [0.0f64; 2], 0.0f64, [0.0f64; 2]);
     let mut settled = 0;
     // The step at which the turn begins: the last one of the descent.
-    let turn_at = |r: &TrialRun| r.t.iter().zip(&r.phase).rev().find(|(_, q)| **q == Phase::Descent).map(|(t, _)| *t).filter(|_| r.phase.contains(&Phase::Turn));
+    let turn_at = |r: &TrialRun| {
+        r.t.iter()
+            .zip(&r.phase)
+            .rev()
+            .find(|(_, q)| **q == Phase::Descent)
+            .map(|(t, _)| *t)
+            .filter(|_| r.phase.contains(&Phase::Turn))
+    };
     for wing in ["small", "large"] {
         let g = truth.glider(wing).unwrap();
         for i in 0..6 {
             for j in 0..6 {
-                let c = Controls { m0_kg: 0.010 + 0.006 * i as f64, rp1_m: 0.003 + 0.0015 * j as f64 };
-                let run = |step: f64| simulate_trial_with_step(&g, c, &demo_tank(), 0.0, step, &mut ChaCha8Rng::seed_from_u64(0));
+                let c = Controls {
+                    m0_kg: 0.010 + 0.006 * i as f64,
+                    rp1_m: 0.003 + 0.0015 * j as f64,
+                };
+                let run = |step: f64| {
+                    simulate_trial_with_step(&g, c, &demo_tank(), 0.0, step, &mut ChaCha8Rng::seed_from_u64(0))
+                };
                 let (fine, coarse) = (run(STEP_S), run(PLAN_STEP_S));
                 let turns = turn_at(&fine).zip(turn_at(&coarse));
                 if let Some((a, b)) = turns {
@@ -484,10 +674,15 @@ fn the_plans_step_flies_the_campaign_simulators_trials() {
                 }
                 let mean = |r: &TrialRun, from: f64, to: f64, f: &dyn Fn(&State) -> f64| {
                     let n = 100;
-                    (0..=n).map(|k| f(&r.state_at(from + (to - from) * k as f64 / n as f64))).sum::<f64>() / (n + 1) as f64
+                    (0..=n)
+                        .map(|k| f(&r.state_at(from + (to - from) * k as f64 / n as f64)))
+                        .sum::<f64>()
+                        / (n + 1) as f64
                 };
                 for phase in [Phase::Descent, Phase::Ascent] {
-                    let Some(truth) = steady_truth(&g, &fine, phase).filter(|s| s.reached) else { continue };
+                    let Some(truth) = steady_truth(&g, &fine, phase).filter(|s| s.reached) else {
+                        continue;
+                    };
                     let Some(from) = truth.settled_from_s else { continue };
                     // Steady from `from` until the phase ends.
                     let to = (from + truth.steady_duration_s).min(end);
@@ -512,9 +707,19 @@ fn the_plans_step_flies_the_campaign_simulators_trials() {
         steady[1]
     );
     assert!(settled >= 40, "only {settled} steady phases to compare");
-    assert!(descent[0] < 0.01e-3 && descent[1] < 0.0005, "the descent's track differs by {:.5} mm and {:.6} deg", 1e3 * descent[0], descent[1]);
+    assert!(
+        descent[0] < 0.01e-3 && descent[1] < 0.0005,
+        "the descent's track differs by {:.5} mm and {:.6} deg",
+        1e3 * descent[0],
+        descent[1]
+    );
     assert!(turn < PLAN_STEP_S, "the turn begins {:.1} ms apart", 1e3 * turn);
-    assert!(steady[0] < 0.03e-3 && steady[1] < 0.01, "a steady glide's mean speed differs by {:.5} mm/s, its glide angle by {:.5} deg", 1e3 * steady[0], steady[1]);
+    assert!(
+        steady[0] < 0.03e-3 && steady[1] < 0.01,
+        "a steady glide's mean speed differs by {:.5} mm/s, its glide angle by {:.5} deg",
+        1e3 * steady[0],
+        steady[1]
+    );
 }
 
 fn tiny_request(tank: TankSpec, m0s: Vec<f64>, rp1s: Vec<f64>) -> PlanRequest {
@@ -543,13 +748,34 @@ fn tiny_request(tank: TankSpec, m0s: Vec<f64>, rp1s: Vec<f64>) -> PlanRequest {
 /// clear errors that say what happened to the candidates.
 #[test]
 fn impossible_plans_say_why() {
-    let shallow = TankSpec { length_m: 6.0, depth_m: 0.8, release_x_m: 0.4, programmed_depth_m: 0.5 };
-    let e = plan(&tiny_request(shallow, vec![0.02, 0.03], vec![0.005, 0.007])).unwrap_err().to_string();
-    assert!(e.contains("no setting of the grid") && e.contains("run out of depth before they settle"), "{e}");
+    let shallow = TankSpec {
+        length_m: 6.0,
+        depth_m: 0.8,
+        release_x_m: 0.4,
+        programmed_depth_m: 0.5,
+    };
+    let e = plan(&tiny_request(shallow, vec![0.02, 0.03], vec![0.005, 0.007]))
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("no setting of the grid") && e.contains("run out of depth before they settle"),
+        "{e}"
+    );
     // The movable mass aft while descending: the glider pitches up and has no steady descent.
-    let e = plan(&tiny_request(demo_tank(), vec![0.02, 0.03], vec![-0.02, -0.03])).unwrap_err().to_string();
+    let e = plan(&tiny_request(demo_tank(), vec![0.02, 0.03], vec![-0.02, -0.03]))
+        .unwrap_err()
+        .to_string();
     assert!(e.contains("has a stable steady glide"), "{e}");
-    let e = plan(&tiny_request(TankSpec { programmed_depth_m: 4.0, ..demo_tank() }, vec![0.02], vec![0.005])).unwrap_err().to_string();
+    let e = plan(&tiny_request(
+        TankSpec {
+            programmed_depth_m: 4.0,
+            ..demo_tank()
+        },
+        vec![0.02],
+        vec![0.005],
+    ))
+    .unwrap_err()
+    .to_string();
     assert!(e.contains("turn depth"), "{e}");
 }
 
@@ -567,14 +793,30 @@ fn trajectory_plans_count_unsettled_trials_and_predict_their_errors() {
     let file = prior(&kind.truth, kind.wing, false);
     let before = identify_trajectory(&file, kind.wing, &existing.1, vec![], &TrajectoryOptions::default()).unwrap();
     let t = before.trajectory.as_ref().unwrap();
-    let ratio: Vec<f64> = COEFFICIENT_NAMES.iter().map(|n| se(&before, n) / t.crb_se[t.crb_names.iter().position(|c| c == n).unwrap()]).collect();
+    let ratio: Vec<f64> = COEFFICIENT_NAMES
+        .iter()
+        .map(|n| se(&before, n) / t.crb_se[t.crb_names.iter().position(|c| c == n).unwrap()])
+        .collect();
     let mut req = on_grid(request(&kind, &before, &existing.0, TRIALS), 12);
     req.method = PlanMethod::Trajectory;
     req.crb_ratio = Some(ratio.clone());
     let p = plan(&req).unwrap();
-    let unsettled = p.candidates.iter().filter(|c| c.feasibility == Feasibility::Usable && c.settle_fraction < 0.5).count();
-    eprintln!("se over Cramer-Rao of the existing fit: {ratio:?}; {unsettled} usable settings that do not settle; plan {:?}", p.trials.iter().map(|t| (t.m0_kg * 1e3, t.rp1_m * 1e3)).collect::<Vec<_>>());
-    assert!(unsettled > 0, "the trajectory method's plan must count trials that do not settle");
+    let unsettled = p
+        .candidates
+        .iter()
+        .filter(|c| c.feasibility == Feasibility::Usable && c.settle_fraction < 0.5)
+        .count();
+    eprintln!(
+        "se over Cramer-Rao of the existing fit: {ratio:?}; {unsettled} usable settings that do not settle; plan {:?}",
+        p.trials
+            .iter()
+            .map(|t| (t.m0_kg * 1e3, t.rp1_m * 1e3))
+            .collect::<Vec<_>>()
+    );
+    assert!(
+        unsettled > 0,
+        "the trajectory method's plan must count trials that do not settle"
+    );
     let planned = p.controls();
     let (_, extra) = steady_campaign(&kind, &planned, FLOW, 4200, "extra");
     let all: Vec<TrialRecord> = existing.1.iter().chain(&extra).cloned().collect();
@@ -583,9 +825,17 @@ fn trajectory_plans_count_unsettled_trials_and_predict_their_errors() {
     for c in &p.coefficients {
         let (actual, before_se) = (se(&after, &c.name), se(&before, &c.name));
         let r = actual / c.se_after;
-        eprintln!("{}: se {before_se:.3e} before (predicted {:.3e}), {actual:.3e} after, predicted {:.3e} (ratio {r:.2})", c.name, c.se_before.unwrap_or(f64::NAN), c.se_after);
+        eprintln!(
+            "{}: se {before_se:.3e} before (predicted {:.3e}), {actual:.3e} after, predicted {:.3e} (ratio {r:.2})",
+            c.name,
+            c.se_before.unwrap_or(f64::NAN),
+            c.se_after
+        );
         if !(0.5..=2.0).contains(&r) {
-            problems.push(format!("{}: se {actual:.3e} against the predicted {:.3e}", c.name, c.se_after));
+            problems.push(format!(
+                "{}: se {actual:.3e} against the predicted {:.3e}",
+                c.name, c.se_after
+            ));
         }
     }
     assert!(problems.is_empty(), "{}", problems.join("; "));
@@ -621,7 +871,12 @@ fn diagnose_the_prediction() {
     use statrs::statistics::Statistics;
     let kind = small();
     let var = |name: &str, default: u64| std::env::var(name).ok().and_then(|r| r.parse().ok()).unwrap_or(default);
-    let (reps, first, campaigns, grid) = (var("REPS", 0), var("SEED", 7000), var("CAMPAIGNS", 10), var("GRID", 20) as usize);
+    let (reps, first, campaigns, grid) = (
+        var("REPS", 0),
+        var("SEED", 7000),
+        var("CAMPAIGNS", 10),
+        var("GRID", 20) as usize,
+    );
     let f = |v: &[f64]| v.iter().map(|x| format!("{x:.2}")).collect::<Vec<_>>().join(" ");
     let ratio = |a: &[f64], b: &[f64]| a.iter().zip(b).map(|(r, p)| r / p).collect::<Vec<f64>>();
     let (mut over_plan, mut over_mean, mut model_over, mut inside) = (Vec::new(), Vec::new(), Vec::new(), [0usize; 6]);
@@ -629,9 +884,18 @@ fn diagnose_the_prediction() {
     let truth = kind.truth.wings[kind.wing].to_array();
     for s in 0..campaigns {
         let seed = first + 10 * s;
-        let Planned { existing, request: req, plan: p, before } = planned(&kind, seed, grid);
+        let Planned {
+            existing,
+            request: req,
+            plan: p,
+            before,
+        } = planned(&kind, seed, grid);
         let values = |id: &Identification| id.coefficients.iter().map(|c| c.value.abs()).collect::<Vec<f64>>();
-        let truths: Vec<f64> = p.coefficients.iter().map(|c| truth[COEFFICIENT_NAMES.iter().position(|n| *n == c.name).unwrap()].abs()).collect();
+        let truths: Vec<f64> = p
+            .coefficients
+            .iter()
+            .map(|c| truth[COEFFICIENT_NAMES.iter().position(|n| *n == c.name).unwrap()].abs())
+            .collect();
         let planned = p.controls();
         let ses = |id: &Identification| id.coefficients.iter().map(|c| c.se).collect::<Vec<f64>>();
         let ((rows, records), settled) = extra_campaign(&kind, &existing, &planned, seed + 100);
@@ -640,7 +904,14 @@ fn diagnose_the_prediction() {
         let model = ses(&identify_with(&kind, &rows, &records, false).unwrap());
         let predicted: Vec<f64> = p.coefficients.iter().map(|c| c.se_after).collect();
         let ev = evaluate(&req, &planned, &p.scatter).unwrap();
-        eprintln!("  plan {:?}; predicted jackknife-bounded over model-only medians {}", planned.iter().map(|c| (c.m0_kg * 1e3, c.rp1_m * 1e3)).collect::<Vec<_>>(), f(&ratio(&ev.median, &ev.model)));
+        eprintln!(
+            "  plan {:?}; predicted jackknife-bounded over model-only medians {}",
+            planned
+                .iter()
+                .map(|c| (c.m0_kg * 1e3, c.rp1_m * 1e3))
+                .collect::<Vec<_>>(),
+            f(&ratio(&ev.median, &ev.model))
+        );
         for (j, c) in p.coefficients.iter().enumerate() {
             inside[j] += usize::from((c.se_after_low.unwrap()..=c.se_after_high.unwrap()).contains(&reported[j]));
         }
@@ -657,21 +928,34 @@ fn diagnose_the_prediction() {
         );
         over_plan.push(ratio(&reported, &predicted));
         model_over.push(ratio(&model, &ev.model));
-        eprintln!("  estimate planned at over truth {}", f(&ratio(&values(&before), &truths)));
+        eprintln!(
+            "  estimate planned at over truth {}",
+            f(&ratio(&values(&before), &truths))
+        );
         estimate_over.push(ratio(&values(&before), &truths));
         if reps > 0 {
             let reruns: Vec<Vec<f64>> = (1..=reps)
                 .map(|r| {
                     let ((rows, records), settled) = extra_campaign(&kind, &existing, &planned, seed + 100 + 1000 * r);
                     let id = identify(&kind, &rows, &records).unwrap();
-                    eprintln!("    rerun {r}: {settled} settled, scatter {:.2} mm/s {:.3} deg, reported/predicted {}", 1e3 * id.extra_scatter.unwrap()[0], id.extra_scatter.unwrap()[1], f(&ratio(&ses(&id), &predicted)));
+                    eprintln!(
+                        "    rerun {r}: {settled} settled, scatter {:.2} mm/s {:.3} deg, reported/predicted {}",
+                        1e3 * id.extra_scatter.unwrap()[0],
+                        id.extra_scatter.unwrap()[1],
+                        f(&ratio(&ses(&id), &predicted))
+                    );
                     ses(&id)
                 })
                 .collect();
-            let mean: Vec<f64> = (0..6).map(|c| reruns.iter().map(|r| r[c]).sum::<f64>() / reps as f64).collect();
+            let mean: Vec<f64> = (0..6)
+                .map(|c| reruns.iter().map(|r| r[c]).sum::<f64>() / reps as f64)
+                .collect();
             // The same prediction made at the true coefficients: what is left once the estimate
             // planned at is right.
-            let at_truth = PlanRequest { glider: kind.truth.glider(kind.wing).unwrap(), ..req.clone() };
+            let at_truth = PlanRequest {
+                glider: kind.truth.glider(kind.wing).unwrap(),
+                ..req.clone()
+            };
             let ev_truth = evaluate(&at_truth, &planned, &p.scatter).unwrap();
             eprintln!(
                 "  reported/mean of {reps} reruns {} | that mean/predicted {} | that mean/predicted at the truth {}",
@@ -696,7 +980,11 @@ fn diagnose_the_prediction() {
             })
             .collect();
         let within: Vec<usize> = (0..6).map(|c| v.iter().filter(|r| agrees(r[c])).count()).collect();
-        eprintln!("{name}: medians {}, within a factor 1.5 {within:?} of {}", f(&med), v.len());
+        eprintln!(
+            "{name}: medians {}, within a factor 1.5 {within:?} of {}",
+            f(&med),
+            v.len()
+        );
     };
     summary("reported/predicted", &over_plan);
     summary("model alone, real/predicted", &model_over);
@@ -708,12 +996,23 @@ fn diagnose_the_prediction() {
         // cm0 are zero in truth, so their ratio is not defined.)
         let corr: Vec<String> = (0..6)
             .map(|c| {
-                let (x, y): (Vec<f64>, Vec<f64>) = estimate_over.iter().zip(&mean_over).map(|(e, m)| (e[c].ln(), m[c].ln())).unzip();
+                let (x, y): (Vec<f64>, Vec<f64>) = estimate_over
+                    .iter()
+                    .zip(&mean_over)
+                    .map(|(e, m)| (e[c].ln(), m[c].ln()))
+                    .unzip();
                 let (cov, var_x) = (x.iter().covariance(y.iter()), x.iter().variance());
-                format!("r {:.2} slope {:.2}", cov / (var_x.sqrt() * y.iter().std_dev()), cov / var_x)
+                format!(
+                    "r {:.2} slope {:.2}",
+                    cov / (var_x.sqrt() * y.iter().std_dev()),
+                    cov / var_x
+                )
             })
             .collect();
-        eprintln!("log(mean of reruns/predicted) against log(estimate planned at/truth): {}", corr.join("; "));
+        eprintln!(
+            "log(mean of reruns/predicted) against log(estimate planned at/truth): {}",
+            corr.join("; ")
+        );
     }
     eprintln!("reported inside the predicted 80 % range: {inside:?} of {campaigns}");
 }
@@ -748,8 +1047,16 @@ fn plan_in_two_rounds() {
         rows.extend(r);
         records.extend(t);
         let after = identify(&kind, &rows, &records).unwrap();
-        let r: Vec<f64> = second.coefficients.iter().map(|c| se(&after, &c.name) / c.se_after).collect();
-        inside += second.coefficients.iter().filter(|c| (c.se_after_low.unwrap()..=c.se_after_high.unwrap()).contains(&se(&after, &c.name))).count();
+        let r: Vec<f64> = second
+            .coefficients
+            .iter()
+            .map(|c| se(&after, &c.name) / c.se_after)
+            .collect();
+        inside += second
+            .coefficients
+            .iter()
+            .filter(|c| (c.se_after_low.unwrap()..=c.se_after_high.unwrap()).contains(&se(&after, &c.name)))
+            .count();
         let one = planned(&kind, seed, 20).plan;
         let single = with_extra(&kind, &existing, &one.controls(), seed + 100).unwrap();
         relative.push((relative_se(&after, &truth), relative_se(&single, &truth)));
@@ -765,7 +1072,12 @@ fn plan_in_two_rounds() {
         let mut v: Vec<f64> = ratios.iter().map(|r| r[j]).collect();
         v.sort_by(f64::total_cmp);
         let within = v.iter().filter(|x| agrees(**x)).count();
-        eprintln!("{name}: median {:.2}, range {:.2} to {:.2}, within a factor 1.5 in {within} of 10", 0.5 * (v[4] + v[5]), v[0], v[9]);
+        eprintln!(
+            "{name}: median {:.2}, range {:.2} to {:.2}, within a factor 1.5 in {within} of 10",
+            0.5 * (v[4] + v[5]),
+            v[0],
+            v[9]
+        );
     }
     let median = |mut v: Vec<f64>| {
         v.sort_by(f64::total_cmp);

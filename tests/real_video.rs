@@ -44,7 +44,10 @@ fn idtracker() -> HashMap<usize, (f64, f64)> {
 
 /// Median and 95th percentile of the distances from `ours` to `reference` over the frames both have.
 fn distances(ours: &HashMap<usize, (f64, f64)>, reference: &HashMap<usize, (f64, f64)>) -> (usize, f64, f64) {
-    let mut d: Vec<f64> = reference.iter().filter_map(|(f, r)| ours.get(f).map(|o| (o.0 - r.0).hypot(o.1 - r.1))).collect();
+    let mut d: Vec<f64> = reference
+        .iter()
+        .filter_map(|(f, r)| ours.get(f).map(|o| (o.0 - r.0).hypot(o.1 - r.1)))
+        .collect();
     d.sort_by(f64::total_cmp);
     let q = |p: f64| d[((d.len() - 1) as f64 * p).round() as usize];
     (d.len(), q(0.5), q(0.95))
@@ -57,20 +60,37 @@ fn distances(ours: &HashMap<usize, (f64, f64)>, reference: &HashMap<usize, (f64,
 fn real_video_tracks_like_two_established_trackers() {
     let cam = PlaneCamera::read(&Path::new(DIR).join("camera.yaml")).unwrap();
     let snapshots = Path::new(env!("CARGO_TARGET_TMPDIR")).join("mouse-snapshots.png");
-    let opts = TrackOptions { snapshots: Some(snapshots.clone()), ..Default::default() };
+    let opts = TrackOptions {
+        snapshots: Some(snapshots.clone()),
+        ..Default::default()
+    };
     let (rows, summary) = track_video(&Path::new(DIR).join("mouse_video.mp4"), &cam, &opts).unwrap();
     assert_eq!(rows.len(), 10_000);
     let missing: Vec<usize> = rows.iter().filter(|r| r.u_px.is_none()).map(|r| r.frame).collect();
-    assert!(missing.is_empty(), "no position in {} frames, the first {:?}", missing.len(), missing.first());
-    let ours: HashMap<usize, (f64, f64)> = rows.iter().filter_map(|r| Some((r.frame, (r.u_px?, r.v_px?)))).collect();
+    assert!(
+        missing.is_empty(),
+        "no position in {} frames, the first {:?}",
+        missing.len(),
+        missing.first()
+    );
+    let ours: HashMap<usize, (f64, f64)> = rows
+        .iter()
+        .filter_map(|r| Some((r.frame, (r.u_px?, r.v_px?))))
+        .collect();
     for (name, reference) in [("Tracktor", tracktor()), ("idtracker.ai", idtracker())] {
         let (n, median, p95) = distances(&ours, &reference);
         eprintln!("to {name}: {n} frames, median {median:.2} px, 95th percentile {p95:.2} px");
         assert!(n >= 9_990, "{name}: only {n} frames in common");
-        assert!(median <= 3.0 && p95 <= 8.0, "{name}: median {median:.2} px, 95th percentile {p95:.2} px");
+        assert!(
+            median <= 3.0 && p95 <= 8.0,
+            "{name}: median {median:.2} px, 95th percentile {p95:.2} px"
+        );
     }
     let ok = rows.iter().filter(|r| r.quality == Quality::Ok).count();
-    eprintln!("ok {ok}, occluded {}, partial {}, lost {}", summary.occluded, summary.partial, summary.lost);
+    eprintln!(
+        "ok {ok}, occluded {}, partial {}, lost {}",
+        summary.occluded, summary.partial, summary.lost
+    );
     assert!(ok * 10 >= rows.len() * 9, "only {ok} of {} frames ok", rows.len());
     // The snapshots: one per second; where the track puts the mouse, the image must be dark (the
     // arena is above 120 grey levels there, the mouse below 90).
@@ -79,7 +99,11 @@ fn real_video_tracks_like_two_established_trackers() {
     let shown: Vec<bool> = rows
         .iter()
         .step_by(30)
-        .map(|r| *img.at_2d::<u8>(r.v_px.unwrap().round() as i32, r.u_px.unwrap().round() as i32).unwrap() < 90)
+        .map(|r| {
+            *img.at_2d::<u8>(r.v_px.unwrap().round() as i32, r.u_px.unwrap().round() as i32)
+                .unwrap()
+                < 90
+        })
         .collect();
     let dark = shown.iter().filter(|s| **s).count();
     // And not dark everywhere: the arena still shows between the snapshots (about a third of the
@@ -93,8 +117,15 @@ fn real_video_tracks_like_two_established_trackers() {
             }
         }
     }
-    assert!(light * 5 >= all, "only {light} of {all} pixels of the arena are light in the snapshots");
-    assert!(dark * 100 >= shown.len() * 95, "the snapshots show the mouse at {dark} of {} of its positions", shown.len());
+    assert!(
+        light * 5 >= all,
+        "only {light} of {all} pixels of the arena are light in the snapshots"
+    );
+    assert!(
+        dark * 100 >= shown.len() * 95,
+        "the snapshots show the mouse at {dark} of {} of its positions",
+        shown.len()
+    );
 }
 
 /// Writes frames `0..n` of the mouse video to an MJPG file, inverted (a light object on a dark
@@ -103,7 +134,14 @@ fn rewrite(n: usize, invert: bool, out: &Path) {
     use opencv::videoio::{VideoCapture, VideoWriter, CAP_ANY};
     let mut cap = VideoCapture::from_file(Path::new(DIR).join("mouse_video.mp4").to_str().unwrap(), CAP_ANY).unwrap();
     let fourcc = VideoWriter::fourcc('M', 'J', 'P', 'G').unwrap();
-    let mut w = VideoWriter::new(out.to_str().unwrap(), fourcc, 30.0, opencv::core::Size::new(640, 480), true).unwrap();
+    let mut w = VideoWriter::new(
+        out.to_str().unwrap(),
+        fourcc,
+        30.0,
+        opencv::core::Size::new(640, 480),
+        true,
+    )
+    .unwrap();
     let mut f = opencv::core::Mat::default();
     for _ in 0..n {
         assert!(cap.read(&mut f).unwrap());
@@ -128,21 +166,50 @@ fn a_light_object_on_a_dark_scene_is_tracked_the_same() {
     rewrite(450, true, &light);
     let (a, sa) = track_video(&plain, &cam, &TrackOptions::default()).unwrap();
     let (b, sb) = track_video(&light, &cam, &TrackOptions::default()).unwrap();
-    assert!(sa.polarity.starts_with("darker") && sb.polarity.starts_with("lighter"), "{} / {}", sa.polarity, sb.polarity);
-    let mut d: Vec<f64> = a.iter().zip(&b).map(|(p, q)| (p.u_px.unwrap() - q.u_px.unwrap()).hypot(p.v_px.unwrap() - q.v_px.unwrap())).collect();
+    assert!(
+        sa.polarity.starts_with("darker") && sb.polarity.starts_with("lighter"),
+        "{} / {}",
+        sa.polarity,
+        sb.polarity
+    );
+    let mut d: Vec<f64> = a
+        .iter()
+        .zip(&b)
+        .map(|(p, q)| (p.u_px.unwrap() - q.u_px.unwrap()).hypot(p.v_px.unwrap() - q.v_px.unwrap()))
+        .collect();
     d.sort_by(f64::total_cmp);
     // Not bit for bit: the frame's gain is a ratio to the background, which inverting changes.
     let (median, p99, max) = (d[d.len() / 2], d[d.len() * 99 / 100], d[d.len() - 1]);
-    eprintln!("inverted against plain: median {median:.3} px, 99th percentile {p99:.3} px, max {max:.3} px; ok {} and {}", sa.ok, sb.ok);
-    assert!(median < 0.2 && p99 < 1.0 && max < 3.0, "median {median:.3} px, 99th percentile {p99:.3} px, max {max:.3} px");
+    eprintln!(
+        "inverted against plain: median {median:.3} px, 99th percentile {p99:.3} px, max {max:.3} px; ok {} and {}",
+        sa.ok, sb.ok
+    );
+    assert!(
+        median < 0.2 && p99 < 1.0 && max < 3.0,
+        "median {median:.3} px, 99th percentile {p99:.3} px, max {max:.3} px"
+    );
     assert!(sb.ok * 10 >= b.len() * 9, "{} of {} frames ok", sb.ok, b.len());
     // Forcing the wrong polarity finds no mouse: the choice matters.
-    let dark = TrackOptions { polarity: glidelab::track::Polarity::Dark, ..Default::default() };
+    let dark = TrackOptions {
+        polarity: glidelab::track::Polarity::Dark,
+        ..Default::default()
+    };
     match track_video(&light, &cam, &dark) {
         Err(_) => {}
         Ok((rows, _)) => {
-            let near = rows.iter().zip(&a).filter(|(r, p)| r.u_px.is_some_and(|u| (u - p.u_px.unwrap()).hypot(r.v_px.unwrap() - p.v_px.unwrap()) < 5.0)).count();
-            assert!(near * 10 < rows.len(), "tracked as dark, {near} of {} frames still on the mouse", rows.len());
+            let near = rows
+                .iter()
+                .zip(&a)
+                .filter(|(r, p)| {
+                    r.u_px
+                        .is_some_and(|u| (u - p.u_px.unwrap()).hypot(r.v_px.unwrap() - p.v_px.unwrap()) < 5.0)
+                })
+                .count();
+            assert!(
+                near * 10 < rows.len(),
+                "tracked as dark, {near} of {} frames still on the mouse",
+                rows.len()
+            );
         }
     }
 }
@@ -158,24 +225,44 @@ fn the_annotated_video_shows_the_track() {
     let video = tmp.join("mouse-150.avi");
     rewrite(150, false, &video);
     let out = tmp.join("annotated.avi");
-    let opts = TrackOptions { annotate: Some(out.clone()), ..Default::default() };
+    let opts = TrackOptions {
+        annotate: Some(out.clone()),
+        ..Default::default()
+    };
     let (rows, _) = track_video(&video, &cam, &opts).unwrap();
-    let left: Vec<_> = std::fs::read_dir(&tmp).unwrap().flatten().map(|e| e.file_name()).filter(|n| n.to_string_lossy().starts_with('.')).collect();
+    let left: Vec<_> = std::fs::read_dir(&tmp)
+        .unwrap()
+        .flatten()
+        .map(|e| e.file_name())
+        .filter(|n| n.to_string_lossy().starts_with('.'))
+        .collect();
     assert!(left.is_empty(), "temporaries left: {left:?}");
     let mut cap = opencv::videoio::VideoCapture::from_file(out.to_str().unwrap(), opencv::videoio::CAP_ANY).unwrap();
     let mut f = opencv::core::Mat::default();
     let mut green = 0;
     for r in &rows {
-        assert!(cap.read(&mut f).unwrap(), "the annotated video ends before frame {}", r.frame);
-        let p = *f.at_2d::<opencv::core::Vec3b>(r.v_px.unwrap().round() as i32, r.u_px.unwrap().round() as i32).unwrap();
+        assert!(
+            cap.read(&mut f).unwrap(),
+            "the annotated video ends before frame {}",
+            r.frame
+        );
+        let p = *f
+            .at_2d::<opencv::core::Vec3b>(r.v_px.unwrap().round() as i32, r.u_px.unwrap().round() as i32)
+            .unwrap();
         // BGR: the ok colour is (60, 200, 60); the mouse itself is near black.
         if r.quality == Quality::Ok && p[1] > 150 && p[0] < 120 && p[2] < 120 {
             green += 1;
         }
     }
     let ok = rows.iter().filter(|r| r.quality == Quality::Ok).count();
-    assert!(green * 10 >= ok * 9, "the centroid is drawn green in {green} of {ok} ok frames");
-    let bad = TrackOptions { annotate: Some(tmp.join("annotated.gif")), ..Default::default() };
+    assert!(
+        green * 10 >= ok * 9,
+        "the centroid is drawn green in {green} of {ok} ok frames"
+    );
+    let bad = TrackOptions {
+        annotate: Some(tmp.join("annotated.gif")),
+        ..Default::default()
+    };
     let e = track_video(&video, &cam, &bad).unwrap_err().to_string();
     assert!(e.contains("annotated.gif") && e.contains(".mp4"), "{e}");
 }

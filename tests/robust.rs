@@ -25,7 +25,14 @@ fn campaign() -> PathBuf {
 }
 
 fn batch(campaign: &Path, out: &Path) -> std::process::Output {
-    Command::new(BIN).args(["-q", "batch"]).arg(campaign).arg("-o").arg(out).args(["--threads", "2"]).output().unwrap()
+    Command::new(BIN)
+        .args(["-q", "batch"])
+        .arg(campaign)
+        .arg("-o")
+        .arg(out)
+        .args(["--threads", "2"])
+        .output()
+        .unwrap()
 }
 
 /// Every file under `dir` (relative path to bytes), without the lock file; status.json without the
@@ -68,8 +75,13 @@ fn only_complete_files(left: &BTreeMap<String, Vec<u8>>, reference: &BTreeMap<St
         if base.starts_with(glidelab::files::TEMP_PREFIX) {
             continue;
         }
-        let Some(r) = reference.get(name) else { panic!("{what}: {name} is not an output of an uninterrupted run") };
-        assert!(name == "status.json" || bytes == r, "{what}: {name} is left incomplete or different");
+        let Some(r) = reference.get(name) else {
+            panic!("{what}: {name} is not an output of an uninterrupted run")
+        };
+        assert!(
+            name == "status.json" || bytes == r,
+            "{what}: {name} is left incomplete or different"
+        );
     }
 }
 
@@ -88,7 +100,15 @@ fn a_batch_killed_anywhere_and_rerun_gives_the_uninterrupted_outputs() {
     let mut killed_mid_run = 0;
     for k in 0..10 {
         let out = root.join(format!("killed-{k}"));
-        let mut child = Command::new(BIN).args(["-q", "batch"]).arg(&c).arg("-o").arg(&out).stdout(Stdio::null()).stderr(Stdio::null()).spawn().unwrap();
+        let mut child = Command::new(BIN)
+            .args(["-q", "batch"])
+            .arg(&c)
+            .arg("-o")
+            .arg(&out)
+            .stdout(Stdio::null())
+            .stderr(Stdio::null())
+            .spawn()
+            .unwrap();
         std::thread::sleep(whole.mul_f64(0.05 + 0.1 * k as f64));
         let finished = child.try_wait().unwrap().is_some();
         child.kill().unwrap(); // SIGKILL
@@ -98,14 +118,28 @@ fn a_batch_killed_anywhere_and_rerun_gives_the_uninterrupted_outputs() {
         }
         killed_mid_run += usize::from(!finished);
         let rerun = batch(&c, &out);
-        assert!(rerun.status.success(), "rerun {k}: {}", String::from_utf8_lossy(&rerun.stderr));
+        assert!(
+            rerun.status.success(),
+            "rerun {k}: {}",
+            String::from_utf8_lossy(&rerun.stderr)
+        );
         let after = files(&out);
-        assert_eq!(after.keys().collect::<Vec<_>>(), reference.keys().collect::<Vec<_>>(), "rerun {k}: the files");
+        assert_eq!(
+            after.keys().collect::<Vec<_>>(),
+            reference.keys().collect::<Vec<_>>(),
+            "rerun {k}: the files"
+        );
         for (name, bytes) in &after {
-            assert!(bytes == &reference[name], "rerun {k}: {name} differs from the uninterrupted run's");
+            assert!(
+                bytes == &reference[name],
+                "rerun {k}: {name} differs from the uninterrupted run's"
+            );
         }
     }
-    assert!(killed_mid_run >= 5, "only {killed_mid_run} of the kills hit a running batch");
+    assert!(
+        killed_mid_run >= 5,
+        "only {killed_mid_run} of the kills hit a running batch"
+    );
 }
 
 #[test]
@@ -117,10 +151,19 @@ fn a_second_batch_on_a_folder_in_use_fails_naming_the_lock() {
     let o = batch(&c, &out);
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(!o.status.success());
-    assert!(err.contains(".glidelab.lock") && err.contains(&format!("process {}", std::process::id())), "{err}");
-    assert!(!out.join("segments.csv").exists() && !out.join("camera.yaml").exists(), "the second batch wrote nothing");
+    assert!(
+        err.contains(".glidelab.lock") && err.contains(&format!("process {}", std::process::id())),
+        "{err}"
+    );
+    assert!(
+        !out.join("segments.csv").exists() && !out.join("camera.yaml").exists(),
+        "the second batch wrote nothing"
+    );
     drop(lock);
-    assert!(batch(&c, &out).status.success(), "the folder is free again once its holder is gone");
+    assert!(
+        batch(&c, &out).status.success(),
+        "the folder is free again once its holder is gone"
+    );
 }
 
 /// A full disk: a small tmpfs where this machine lets us mount one (as root), else a file-size
@@ -147,22 +190,41 @@ fn a_full_disk_fails_by_name_and_leaves_nothing_incomplete() {
         let o = if mounted {
             batch(&c, &out)
         } else {
-            let script = format!("trap '' XFSZ; ulimit -f {}; exec \"$0\" -q batch \"$1\" -o \"$2\" --threads 2", kb / 4);
-            Command::new("sh").args(["-c", &script, BIN]).arg(&c).arg(&out).output().unwrap()
+            let script = format!(
+                "trap '' XFSZ; ulimit -f {}; exec \"$0\" -q batch \"$1\" -o \"$2\" --threads 2",
+                kb / 4
+            );
+            Command::new("sh")
+                .args(["-c", &script, BIN])
+                .arg(&c)
+                .arg(&out)
+                .output()
+                .unwrap()
         };
         let err = String::from_utf8_lossy(&o.stderr).into_owned();
         let status_text = std::fs::read_to_string(out.join("status.json")).unwrap_or_default();
         if !o.status.success() || status_text.contains("\"failed\"") {
             failures += 1;
             let said = format!("{err}{status_text}");
-            assert!(said.contains(&out.display().to_string()), "{kb} kB: the error names the file: {said}");
-            assert!(said.contains("No space left") || said.contains("too large"), "{kb} kB: the error says why: {said}");
+            assert!(
+                said.contains(&out.display().to_string()),
+                "{kb} kB: the error names the file: {said}"
+            );
+            assert!(
+                said.contains("No space left") || said.contains("too large"),
+                "{kb} kB: the error says why: {said}"
+            );
         }
         if out.is_dir() {
             let left = files(&out);
             // A failed trial's row says it failed; every other file is complete.
-            let left: BTreeMap<String, Vec<u8>> =
-                left.into_iter().filter(|(n, _)| !matches!(n.as_str(), "segments.csv" | "summary.csv") || o.status.success() && !status_text.contains("\"failed\"")).collect();
+            let left: BTreeMap<String, Vec<u8>> = left
+                .into_iter()
+                .filter(|(n, _)| {
+                    !matches!(n.as_str(), "segments.csv" | "summary.csv")
+                        || o.status.success() && !status_text.contains("\"failed\"")
+                })
+                .collect();
             only_complete_files(&left, &reference, &format!("{kb} kB disk"));
         }
         if mounted {
@@ -171,7 +233,6 @@ fn a_full_disk_fails_by_name_and_leaves_nothing_incomplete() {
     }
     assert!(failures >= 1, "no disk size made the batch fail");
 }
-
 
 /// An empty file and a text file where videos should be: both trials fail, each naming its file,
 /// in a campaign folder whose name has spaces (and, on Unix, a byte that is not UTF-8, which
@@ -192,7 +253,10 @@ fn bad_videos_and_awkward_paths_fail_by_name() {
     let status: Vec<glidelab::artifact::TrialStatus> = glidelab::files::read_json(&out.join("status.json")).unwrap();
     for (s, t) in status.iter().zip(&campaign.trials) {
         let e = s.error.clone().unwrap_or_default();
-        assert!(!s.ok() && e.contains(&t.video.display().to_string()) && e.contains("cannot open this file as a video"), "{e}");
+        assert!(
+            !s.ok() && e.contains(&t.video.display().to_string()) && e.contains("cannot open this file as a video"),
+            "{e}"
+        );
     }
     #[cfg(unix)]
     {
@@ -203,6 +267,9 @@ fn bad_videos_and_awkward_paths_fail_by_name() {
         let err = String::from_utf8_lossy(&o.stderr).into_owned();
         let status = std::fs::read_to_string(root.join("odd-out/status.json")).unwrap_or_default();
         let said = format!("{err}{status}");
-        assert!(said.contains("not valid UTF-8") && said.contains("tank \u{fffd}"), "{said}");
+        assert!(
+            said.contains("not valid UTF-8") && said.contains("tank \u{fffd}"),
+            "{said}"
+        );
     }
 }

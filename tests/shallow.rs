@@ -24,11 +24,27 @@ fn a_shallow_tank_gives_the_coefficients_from_the_trajectories() {
     let made = common::make(&spec, &dir);
     assert_eq!(made.reached_steady, 0, "no glide may settle in this tank");
     let c = Campaign::load(&dir).unwrap();
-    let s = run(&c, &BatchOptions { out: dir.join("report"), threads: Some(2), progress: false, force: false }).unwrap();
+    let s = run(
+        &c,
+        &BatchOptions {
+            out: dir.join("report"),
+            threads: Some(2),
+            progress: false,
+            force: false,
+        },
+    )
+    .unwrap();
     assert_eq!(s.batch.ok, 5, "{:?}", s.batch.failed);
     let w = s.wings.iter().find(|w| w.wing == "large").unwrap();
-    assert!(w.identification.is_none(), "the steady method should have too few steady glides: {:?}", w.identification.as_ref().map(|i| i.measurements));
-    let id = w.trajectory.as_ref().unwrap_or_else(|| panic!("trajectory method: {:?}", w.trajectory_error));
+    assert!(
+        w.identification.is_none(),
+        "the steady method should have too few steady glides: {:?}",
+        w.identification.as_ref().map(|i| i.measurements)
+    );
+    let id = w
+        .trajectory
+        .as_ref()
+        .unwrap_or_else(|| panic!("trajectory method: {:?}", w.trajectory_error));
     let truth = GliderFile::load(&dir.join("truth/glider.toml")).unwrap().wings["large"].to_array();
     for (k, co) in id.coefficients.iter().enumerate() {
         let ok = match co.name.as_str() {
@@ -37,7 +53,14 @@ fn a_shallow_tank_gives_the_coefficients_from_the_trajectories() {
             _ => (co.value / truth[k] - 1.0).abs() < 0.03,
         };
         assert!(ok, "{}: {} against the truth {}", co.name, co.value, truth[k]);
-        assert!(co.ci_low <= truth[k] && truth[k] <= co.ci_high, "{}: truth {} outside [{}, {}]", co.name, truth[k], co.ci_low, co.ci_high);
+        assert!(
+            co.ci_low <= truth[k] && truth[k] <= co.ci_high,
+            "{}: truth {} outside [{}, {}]",
+            co.name,
+            truth[k],
+            co.ci_low,
+            co.ci_high
+        );
     }
     // The report shows both methods and each trial against its simulation.
     let page = std::fs::read_to_string(dir.join("report/index.html")).unwrap();

@@ -21,23 +21,62 @@ fn kinds() -> Vec<Kind> {
     let mut scaled = reference.clone();
     scaled.body = glidelab::model::scale_glider(&reference.glider("large").unwrap(), 1.25).body;
     let l3 = 1.25f64.powi(3);
-    let demo = TankSpec { length_m: 6.0, depth_m: 3.2, release_x_m: 0.4, programmed_depth_m: 2.7 };
+    let demo = TankSpec {
+        length_m: 6.0,
+        depth_m: 3.2,
+        release_x_m: 0.4,
+        programmed_depth_m: 2.7,
+    };
     vec![
-        Kind { truth: reference.clone(), wing: "small", tank: demo, controls: sweep(3) },
-        Kind { truth: reference.clone(), wing: "large", tank: demo, controls: sweep(3) },
-        Kind { truth: reference, wing: "large", tank: TankSpec { length_m: 7.0, depth_m: 2.6, release_x_m: 0.4, programmed_depth_m: 2.2 }, controls: sweep(3) },
+        Kind {
+            truth: reference.clone(),
+            wing: "small",
+            tank: demo,
+            controls: sweep(3),
+        },
+        Kind {
+            truth: reference.clone(),
+            wing: "large",
+            tank: demo,
+            controls: sweep(3),
+        },
+        Kind {
+            truth: reference,
+            wing: "large",
+            tank: TankSpec {
+                length_m: 7.0,
+                depth_m: 2.6,
+                release_x_m: 0.4,
+                programmed_depth_m: 2.2,
+            },
+            controls: sweep(3),
+        },
         Kind {
             truth: scaled,
             wing: "large",
-            tank: TankSpec { length_m: 9.0, depth_m: 3.0, release_x_m: 0.5, programmed_depth_m: 2.6 },
-            controls: sweep(3).iter().map(|c| Controls { m0_kg: c.m0_kg * l3, rp1_m: c.rp1_m * 1.25 }).collect(),
+            tank: TankSpec {
+                length_m: 9.0,
+                depth_m: 3.0,
+                release_x_m: 0.5,
+                programmed_depth_m: 2.6,
+            },
+            controls: sweep(3)
+                .iter()
+                .map(|c| Controls {
+                    m0_kg: c.m0_kg * l3,
+                    rp1_m: c.rp1_m * 1.25,
+                })
+                .collect(),
         },
     ]
 }
 
 /// One simulated campaign of `kind` as the steady method sees it (currents FLOW, default the demo's).
 fn campaign(kind: &Kind, seed: u64) -> (Vec<SegmentRow>, Vec<TrialRecord>) {
-    let flow: f64 = std::env::var("FLOW").ok().and_then(|s| s.parse().ok()).unwrap_or(0.0005);
+    let flow: f64 = std::env::var("FLOW")
+        .ok()
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(0.0005);
     steady_campaign(kind, &kind.controls, flow, seed, "t")
 }
 
@@ -47,10 +86,18 @@ fn campaign(kind: &Kind, seed: u64) -> (Vec<SegmentRow>, Vec<TrialRecord>) {
 fn coverage(kind: &Kind, seeds: std::ops::Range<u64>, corrected: bool) -> Vec<(usize, usize, f64)> {
     let want = kind.truth.wings[kind.wing].to_array();
     let mut per = vec![(0, 0, 0.0); 6];
-    let opts = IdentifyOptions { leave_one_out: false, ..Default::default() };
+    let opts = IdentifyOptions {
+        leave_one_out: false,
+        ..Default::default()
+    };
     for seed in seeds {
         let (rows, records) = campaign(kind, seed);
-        let input = SteadyInput { path: Path::new("segments.csv"), rows: &rows, pitch: PitchSource::Any, records: if corrected { &records } else { &[] } };
+        let input = SteadyInput {
+            path: Path::new("segments.csv"),
+            rows: &rows,
+            pitch: PitchSource::Any,
+            records: if corrected { &records } else { &[] },
+        };
         let steady = rows.iter().filter(|r| r.steady).count();
         let Ok(id) = identify_from_segments(&input, &prior(&kind.truth, kind.wing, false), kind.wing, &opts) else {
             eprintln!("seed {seed}: {steady} steady segments, not identifiable");
@@ -58,7 +105,17 @@ fn coverage(kind: &Kind, seeds: std::ops::Range<u64>, corrected: bool) -> Vec<(u
         };
         eprintln!(
             "seed {seed}: {steady} steady segments: {}",
-            id.coefficients.iter().zip(want).map(|(c, w)| format!("{} {:+.1}%/{:.1}se", c.name, 100.0 * (c.value / w - 1.0), (c.value - w) / c.se)).collect::<Vec<_>>().join(", ")
+            id.coefficients
+                .iter()
+                .zip(want)
+                .map(|(c, w)| format!(
+                    "{} {:+.1}%/{:.1}se",
+                    c.name,
+                    100.0 * (c.value / w - 1.0),
+                    (c.value - w) / c.se
+                ))
+                .collect::<Vec<_>>()
+                .join(", ")
         );
         tally(&mut per, id.coefficients.iter(), &want);
     }
@@ -76,7 +133,11 @@ fn steady_intervals_cover_the_truth_on_campaigns_that_settle_partly() {
     for (i, kind) in kinds().iter().enumerate() {
         let seeds = 7000 + 10 * i as u64..7005 + 10 * i as u64;
         for (k, (hits, n, z2)) in coverage(kind, seeds, true).into_iter().enumerate() {
-            eprintln!("kind {i} {}: {hits}/{n}, RMS z {:.2}", COEFFICIENT_NAMES[k], (z2 / n as f64).sqrt());
+            eprintln!(
+                "kind {i} {}: {hits}/{n}, RMS z {:.2}",
+                COEFFICIENT_NAMES[k],
+                (z2 / n as f64).sqrt()
+            );
             pooled[k].0 += hits;
             pooled[k].1 += n;
             pooled[k].2 += z2;
@@ -86,10 +147,21 @@ fn steady_intervals_cover_the_truth_on_campaigns_that_settle_partly() {
     assert_eq!(total, 120, "every campaign identified");
     for (k, (hits, n, z2)) in pooled.iter().enumerate() {
         let rms_z = (z2 / *n as f64).sqrt();
-        assert!(*hits >= 16, "{}: {hits} of {n} intervals hold the truth", COEFFICIENT_NAMES[k]);
-        assert!(rms_z < 1.6, "{}: errors of RMS {rms_z:.2} standard errors", COEFFICIENT_NAMES[k]);
+        assert!(
+            *hits >= 16,
+            "{}: {hits} of {n} intervals hold the truth",
+            COEFFICIENT_NAMES[k]
+        );
+        assert!(
+            rms_z < 1.6,
+            "{}: errors of RMS {rms_z:.2} standard errors",
+            COEFFICIENT_NAMES[k]
+        );
     }
-    assert!(covered * 100 >= 88 * total, "{covered} of {total} intervals hold the truth");
+    assert!(
+        covered * 100 >= 88 * total,
+        "{covered} of {total} intervals hold the truth"
+    );
 }
 
 /// The study behind the test, over more campaigns: COVERAGE_CAMPAIGNS per kind (default 20),
@@ -97,12 +169,21 @@ fn steady_intervals_cover_the_truth_on_campaigns_that_settle_partly() {
 #[test]
 #[ignore]
 fn steady_coverage_study() {
-    let n: u64 = std::env::var("COVERAGE_CAMPAIGNS").ok().and_then(|s| s.parse().ok()).unwrap_or(20);
+    let n: u64 = std::env::var("COVERAGE_CAMPAIGNS")
+        .ok()
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(20);
     let corrected = !std::env::var("PLAIN").is_ok_and(|v| !v.is_empty());
     for (i, kind) in kinds().iter().enumerate() {
         let per = coverage(kind, 2000 + 100 * i as u64..2000 + 100 * i as u64 + n, corrected);
         for (k, (hits, total, z2)) in per.iter().enumerate() {
-            eprintln!("kind {i} ({} wing, {} m tank) {}: {hits}/{total} covered, RMS z {:.2}", kind.wing, kind.tank.depth_m, COEFFICIENT_NAMES[k], (z2 / *total as f64).sqrt());
+            eprintln!(
+                "kind {i} ({} wing, {} m tank) {}: {hits}/{total} covered, RMS z {:.2}",
+                kind.wing,
+                kind.tank.depth_m,
+                COEFFICIENT_NAMES[k],
+                (z2 / *total as f64).sqrt()
+            );
         }
     }
 }

@@ -46,22 +46,42 @@ fn chessboard_corners_sit_where_projectpoints_puts_them() {
     let mut names = images.clone();
     names.dedup();
     for name in names {
-        let img = imgcodecs::imread(out.join("calib").join(&name).to_str().unwrap(), imgcodecs::IMREAD_GRAYSCALE).unwrap();
+        let img = imgcodecs::imread(
+            out.join("calib").join(&name).to_str().unwrap(),
+            imgcodecs::IMREAD_GRAYSCALE,
+        )
+        .unwrap();
         let mut corners = Vector::<Point2f>::new();
-        let found = calib3d::find_chessboard_corners(&img, Size::new(9, 6), &mut corners, calib3d::CALIB_CB_ADAPTIVE_THRESH | calib3d::CALIB_CB_NORMALIZE_IMAGE).unwrap();
+        let found = calib3d::find_chessboard_corners(
+            &img,
+            Size::new(9, 6),
+            &mut corners,
+            calib3d::CALIB_CB_ADAPTIVE_THRESH | calib3d::CALIB_CB_NORMALIZE_IMAGE,
+        )
+        .unwrap();
         if !found {
             assert_ne!(name, "plane.png", "OpenCV must find the board in the glide-plane view");
             continue;
         }
-        let crit = TermCriteria::new(opencv::core::TermCriteria_COUNT + opencv::core::TermCriteria_EPS, 100, 1e-4).unwrap();
+        let crit = TermCriteria::new(
+            opencv::core::TermCriteria_COUNT + opencv::core::TermCriteria_EPS,
+            100,
+            1e-4,
+        )
+        .unwrap();
         imgproc::corner_sub_pix(&img, &mut corners, Size::new(5, 5), Size::new(-1, -1), crit).unwrap();
         let rows: Vec<usize> = (0..images.len()).filter(|&i| images[i] == name).collect();
         assert_eq!(rows.len(), corners.len());
         // OpenCV may list the corners from either end; match the order by the first corner.
         let first = corners.get(0).unwrap();
         let d0 = (first.x as f64 - u[rows[0]].unwrap()).hypot(first.y as f64 - v[rows[0]].unwrap());
-        let dn = (first.x as f64 - u[*rows.last().unwrap()].unwrap()).hypot(first.y as f64 - v[*rows.last().unwrap()].unwrap());
-        let order: Vec<usize> = if d0 < dn { rows.clone() } else { rows.iter().rev().copied().collect() };
+        let dn = (first.x as f64 - u[*rows.last().unwrap()].unwrap())
+            .hypot(first.y as f64 - v[*rows.last().unwrap()].unwrap());
+        let order: Vec<usize> = if d0 < dn {
+            rows.clone()
+        } else {
+            rows.iter().rev().copied().collect()
+        };
         let mut sq = 0.0;
         for (c, &r) in corners.iter().zip(&order) {
             let e = (c.x as f64 - u[r].unwrap()).hypot(c.y as f64 - v[r].unwrap());
@@ -70,9 +90,16 @@ fn chessboard_corners_sit_where_projectpoints_puts_them() {
         }
         let rms = (sq / corners.len() as f64).sqrt();
         assert!(rms < 0.1, "{name}: corner RMS {rms:.3} px against cv::projectPoints");
-        let bias = corners.iter().zip(&order).fold((0.0, 0.0), |b, (c, &r)| (b.0 + c.x as f64 - u[r].unwrap(), b.1 + c.y as f64 - v[r].unwrap()));
+        let bias = corners.iter().zip(&order).fold((0.0, 0.0), |b, (c, &r)| {
+            (b.0 + c.x as f64 - u[r].unwrap(), b.1 + c.y as f64 - v[r].unwrap())
+        });
         let n = corners.len() as f64;
-        assert!((bias.0 / n).hypot(bias.1 / n) < 0.03, "{name}: mean corner offset ({:.3}, {:.3}) px", bias.0 / n, bias.1 / n);
+        assert!(
+            (bias.0 / n).hypot(bias.1 / n) < 0.03,
+            "{name}: mean corner offset ({:.3}, {:.3}) px",
+            bias.0 / n,
+            bias.1 / n
+        );
         checked += 1;
     }
     assert!(checked >= 6, "OpenCV found the board in only {checked} images");
@@ -86,7 +113,12 @@ fn centroid_offsets(dir: &Path) -> Vec<(f64, f64, usize)> {
     for entry in std::fs::read_dir(dir.join("truth/trials")).unwrap() {
         let f = read_frame(&entry.unwrap().path().join("frames.csv")).unwrap();
         let vis = col_str(&f, "visibility");
-        let (u, v, su, sv) = (col_f64(&f, "u_px"), col_f64(&f, "v_px"), col_f64(&f, "silhouette_u_px"), col_f64(&f, "silhouette_v_px"));
+        let (u, v, su, sv) = (
+            col_f64(&f, "u_px"),
+            col_f64(&f, "v_px"),
+            col_f64(&f, "silhouette_u_px"),
+            col_f64(&f, "silhouette_v_px"),
+        );
         let d: Vec<f64> = (0..vis.len())
             .filter(|&i| vis[i] == "full")
             .map(|i| (u[i].unwrap() - su[i].unwrap()).hypot(v[i].unwrap() - sv[i].unwrap()))
@@ -102,23 +134,32 @@ fn truth_centroid_matches_the_rendered_silhouette() {
     // Without lens distortion or tilt the projection is a similarity, which maps centroids onto
     // centroids: the rendered silhouette must then sit exactly on the projected centre.
     let spec = variant("straight", |t| {
-        t.replace("distortion = [-0.12, 0.06, 0.0006, -0.0004, -0.01]", "distortion = [0.0, 0.0, 0.0, 0.0, 0.0]")
-            .replace("yaw_deg = 1.5", "yaw_deg = 0.0")
-            .replace("pitch_deg = -1.0", "pitch_deg = 0.0")
-            .replace("roll_deg = 0.5", "roll_deg = 0.0")
-            .replace("views = 14", "views = 4")
+        t.replace(
+            "distortion = [-0.12, 0.06, 0.0006, -0.0004, -0.01]",
+            "distortion = [0.0, 0.0, 0.0, 0.0, 0.0]",
+        )
+        .replace("yaw_deg = 1.5", "yaw_deg = 0.0")
+        .replace("pitch_deg = -1.0", "pitch_deg = 0.0")
+        .replace("roll_deg = 0.5", "roll_deg = 0.0")
+        .replace("views = 14", "views = 4")
     });
     let out = tmp().join("synth-straight");
     make(&spec, &out);
     for (rms, max, n) in centroid_offsets(&out) {
         assert!(n > 100, "only {n} frames with the glider fully in view");
-        assert!(rms < 0.05 && max < 0.15, "undistorted view: centroid offset RMS {rms:.3} px, max {max:.3} px");
+        assert!(
+            rms < 0.05 && max < 0.15,
+            "undistorted view: centroid offset RMS {rms:.3} px, max {max:.3} px"
+        );
     }
     // Through the distorting lens the silhouette's image centroid moves off the projected centre
     // by a small second-order amount (distortion is not affine); frames.csv records both.
     for (rms, max, n) in centroid_offsets(tiny()) {
         assert!(n > 100);
-        assert!(rms > 0.05 && max < 0.8, "distorted view: centroid offset RMS {rms:.3} px, max {max:.3} px");
+        assert!(
+            rms > 0.05 && max < 0.8,
+            "distorted view: centroid offset RMS {rms:.3} px, max {max:.3} px"
+        );
     }
 }
 
@@ -132,7 +173,11 @@ fn video_shows_the_glider_where_the_truth_says() {
     let id = col_str(&trials, "trial_id")[0].clone();
     let truth = read_frame(&dir.join("truth/trials").join(&id).join("frames.csv")).unwrap();
     let (su, sv) = (col_f64(&truth, "silhouette_u_px"), col_f64(&truth, "silhouette_v_px"));
-    let fronts: Vec<i64> = column_i64(&truth, "front_bubbles").unwrap().into_iter().map(|x| x.unwrap()).collect();
+    let fronts: Vec<i64> = column_i64(&truth, "front_bubbles")
+        .unwrap()
+        .into_iter()
+        .map(|x| x.unwrap())
+        .collect();
     let mut cap = VideoCapture::from_file(dir.join(&video).to_str().unwrap(), opencv::videoio::CAP_ANY).unwrap();
     let count = cap.get(CAP_PROP_FRAME_COUNT).unwrap();
     assert_eq!(count as usize, truth.height(), "frame count");
@@ -168,7 +213,10 @@ fn video_shows_the_glider_where_the_truth_says() {
     let mut sorted = errors.clone();
     sorted.sort_by(f64::total_cmp);
     let median = sorted[sorted.len() / 2];
-    assert!(median < 0.5, "median centroid offset {median:.3} px in the decoded video");
+    assert!(
+        median < 0.5,
+        "median centroid offset {median:.3} px in the decoded video"
+    );
 }
 
 #[test]
@@ -177,17 +225,31 @@ fn truth_steady_solution_equals_solve() {
     let g = GliderFile::load(&dir.join("truth/glider.toml")).unwrap();
     let s = read_frame(&dir.join("truth/steady.csv")).unwrap();
     let wings: Vec<String> = col_str(&s, "wing");
-    let (m0, rp1, v, ga) = (col_f64(&s, "m0_kg"), col_f64(&s, "rp1_m"), col_f64(&s, "speed_m_s"), col_f64(&s, "glide_angle_deg"));
+    let (m0, rp1, v, ga) = (
+        col_f64(&s, "m0_kg"),
+        col_f64(&s, "rp1_m"),
+        col_f64(&s, "speed_m_s"),
+        col_f64(&s, "glide_angle_deg"),
+    );
     assert!(s.height() >= 3);
     for i in 0..s.height() {
-        let sol = solve_steady(&g.glider(&wings[i]).unwrap(), Controls { m0_kg: m0[i].unwrap(), rp1_m: rp1[i].unwrap() });
+        let sol = solve_steady(
+            &g.glider(&wings[i]).unwrap(),
+            Controls {
+                m0_kg: m0[i].unwrap(),
+                rp1_m: rp1[i].unwrap(),
+            },
+        );
         let p = sol.preferred().unwrap();
         assert_eq!(p.speed_m_s, v[i].unwrap());
         assert_eq!(p.glide_angle_rad.to_degrees(), ga[i].unwrap());
     }
     let reached = column_bool(&s, "reached").unwrap();
     let phases = col_str(&s, "phase");
-    assert!((0..s.height()).any(|i| phases[i] == "descent" && reached[i] == Some(true)), "some descent reaches steady state");
+    assert!(
+        (0..s.height()).any(|i| phases[i] == "descent" && reached[i] == Some(true)),
+        "some descent reaches steady state"
+    );
 }
 
 #[test]
@@ -199,13 +261,25 @@ fn logs_parse_in_the_glider_clock() {
         let log = col_str(&trials, "log")[i].clone();
         let mut rdr = csv::Reader::from_path(dir.join(&log)).unwrap();
         let headers = rdr.headers().unwrap().clone();
-        assert_eq!(headers.iter().collect::<Vec<_>>(), ["time_s", "pressure_pa", "actuator_mm", "pump_state", "pitch_deg"]);
-        let rows: Vec<Vec<f64>> = rdr.records().map(|r| r.unwrap().iter().map(|x| x.parse().unwrap()).collect()).collect();
+        assert_eq!(
+            headers.iter().collect::<Vec<_>>(),
+            ["time_s", "pressure_pa", "actuator_mm", "pump_state", "pitch_deg"]
+        );
+        let rows: Vec<Vec<f64>> = rdr
+            .records()
+            .map(|r| r.unwrap().iter().map(|x| x.parse().unwrap()).collect())
+            .collect();
         assert!(rows.len() > 100);
-        assert!((rows[0][0] - spec.noise.log_clock_offset_s).abs() < 1e-9, "the log starts at the glider clock's offset");
+        assert!(
+            (rows[0][0] - spec.noise.log_clock_offset_s).abs() < 1e-9,
+            "the log starts at the glider clock's offset"
+        );
         assert!(rows.windows(2).all(|w| (w[1][0] - w[0][0] - 0.1).abs() < 1e-6), "10 Hz");
         let max_p = rows.iter().map(|r| r[1]).fold(0.0, f64::max);
-        assert!(max_p > 1000.0 * 9.81 * 1.9, "the log sees the dive to the programmed depth ({max_p} Pa)");
+        assert!(
+            max_p > 1000.0 * 9.81 * 1.9,
+            "the log sees the dive to the programmed depth ({max_p} Pa)"
+        );
         assert!(rows.iter().any(|r| r[3] == 1.0), "the pump runs at the turn");
         assert!(rows.iter().any(|r| r[2] < 0.0), "the mass moves aft for the glide up");
     }
@@ -213,9 +287,19 @@ fn logs_parse_in_the_glider_clock() {
 
 #[test]
 fn same_seed_same_files_other_seed_other_noise() {
-    let spec = variant("det", |t| t.replace("views = 14", "views = 4").replace("repeats = 1\n\n[[trials]]\nwing = \"small\"\nm0_kg = 0.025\nrp1_m = 0.007\nrepeats = 1", "repeats = 1"));
+    let spec = variant("det", |t| {
+        t.replace("views = 14", "views = 4").replace(
+            "repeats = 1\n\n[[trials]]\nwing = \"small\"\nm0_kg = 0.025\nrp1_m = 0.007\nrepeats = 1",
+            "repeats = 1",
+        )
+    });
     let other = variant("det2", |t| {
-        t.replace("views = 14", "views = 4").replace("seed = 20141", "seed = 7").replace("repeats = 1\n\n[[trials]]\nwing = \"small\"\nm0_kg = 0.025\nrp1_m = 0.007\nrepeats = 1", "repeats = 1")
+        t.replace("views = 14", "views = 4")
+            .replace("seed = 20141", "seed = 7")
+            .replace(
+                "repeats = 1\n\n[[trials]]\nwing = \"small\"\nm0_kg = 0.025\nrp1_m = 0.007\nrepeats = 1",
+                "repeats = 1",
+            )
     });
     let (a, b, c) = (tmp().join("det-a"), tmp().join("det-b"), tmp().join("det-c"));
     make(&spec, &a);
@@ -227,7 +311,11 @@ fn same_seed_same_files_other_seed_other_noise() {
         while let Some(p) = stack.pop() {
             for e in std::fs::read_dir(&p).unwrap() {
                 let e = e.unwrap().path();
-                if e.is_dir() { stack.push(e) } else { v.push(e.strip_prefix(d).unwrap().to_path_buf()) }
+                if e.is_dir() {
+                    stack.push(e)
+                } else {
+                    v.push(e.strip_prefix(d).unwrap().to_path_buf())
+                }
             }
         }
         v.sort();
@@ -235,18 +323,33 @@ fn same_seed_same_files_other_seed_other_noise() {
     };
     assert_eq!(files(&a), files(&b));
     for f in files(&a) {
-        assert!(std::fs::read(a.join(&f)).unwrap() == std::fs::read(b.join(&f)).unwrap(), "{} differs between two runs", f.display());
+        assert!(
+            std::fs::read(a.join(&f)).unwrap() == std::fs::read(b.join(&f)).unwrap(),
+            "{} differs between two runs",
+            f.display()
+        );
     }
     let id = "large_20g_7mm_r1";
     let video = format!("trials/{id}/video.avi");
-    assert_ne!(std::fs::read(a.join(&video)).unwrap(), std::fs::read(c.join(&video)).unwrap());
+    assert_ne!(
+        std::fs::read(a.join(&video)).unwrap(),
+        std::fs::read(c.join(&video)).unwrap()
+    );
     // The physics of the plan is the same; the noise and currents are not.
-    let (sa, sc) = (read_frame(&a.join("truth/steady.csv")).unwrap(), read_frame(&c.join("truth/steady.csv")).unwrap());
+    let (sa, sc) = (
+        read_frame(&a.join("truth/steady.csv")).unwrap(),
+        read_frame(&c.join("truth/steady.csv")).unwrap(),
+    );
     assert_eq!(col_f64(&sa, "speed_m_s"), col_f64(&sc, "speed_m_s"));
-    let (fa, fc) = (read_frame(&a.join(format!("truth/trials/{id}/frames.csv"))).unwrap(), read_frame(&c.join(format!("truth/trials/{id}/frames.csv"))).unwrap());
+    let (fa, fc) = (
+        read_frame(&a.join(format!("truth/trials/{id}/frames.csv"))).unwrap(),
+        read_frame(&c.join(format!("truth/trials/{id}/frames.csv"))).unwrap(),
+    );
     let (za, zc) = (col_f64(&fa, "z_m"), col_f64(&fc, "z_m"));
     let n = za.len().min(zc.len());
-    let diff = (0..n).map(|i| (za[i].unwrap() - zc[i].unwrap()).abs()).fold(0.0, f64::max);
+    let diff = (0..n)
+        .map(|i| (za[i].unwrap() - zc[i].unwrap()).abs())
+        .fold(0.0, f64::max);
     assert!(diff > 1e-5 && diff < 0.1, "currents move the glider a little: {diff} m");
 }
 
@@ -255,15 +358,38 @@ fn bad_specs_fail_before_rendering() {
     // Each case: its name, the edit that breaks the spec and what the error must say.
     type Edit = fn(String) -> String;
     let cases: [(&str, Edit, &str); 5] = [
-        ("bad-wing", |t: String| t.replacen("wing = \"small\"", "wing = \"medium\"", 1), "unknown wing set 'medium'"),
-        ("bad-release", |t: String| t.replace("release_x_m = 0.4", "release_x_m = 7.0"), "tank.release_x_m = 7 is outside the tank"),
-        ("bad-missing", |t: String| t.replace("fps = 15\n", ""), "missing field `fps`"),
-        ("bad-codec", |t: String| t.replace("codec = \"MJPG\"", "codec = \"H265\""), "camera.codec = 'H265'"),
-        ("bad-far", |t: String| t.replace("length_m = 5.0", "length_m = 2.5"), "far wall"),
+        (
+            "bad-wing",
+            |t: String| t.replacen("wing = \"small\"", "wing = \"medium\"", 1),
+            "unknown wing set 'medium'",
+        ),
+        (
+            "bad-release",
+            |t: String| t.replace("release_x_m = 0.4", "release_x_m = 7.0"),
+            "tank.release_x_m = 7 is outside the tank",
+        ),
+        (
+            "bad-missing",
+            |t: String| t.replace("fps = 15\n", ""),
+            "missing field `fps`",
+        ),
+        (
+            "bad-codec",
+            |t: String| t.replace("codec = \"MJPG\"", "codec = \"H265\""),
+            "camera.codec = 'H265'",
+        ),
+        (
+            "bad-far",
+            |t: String| t.replace("length_m = 5.0", "length_m = 2.5"),
+            "far wall",
+        ),
     ];
     for (name, edit, want) in cases {
         let spec = variant(name, edit);
         let err = load_campaign(&spec).map(|_| ()).unwrap_err().to_string();
-        assert!(err.contains(want) && err.contains(&format!("{name}.toml")), "{name}: {err}");
+        assert!(
+            err.contains(want) && err.contains(&format!("{name}.toml")),
+            "{name}: {err}"
+        );
     }
 }

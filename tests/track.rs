@@ -5,18 +5,22 @@ mod common;
 use std::path::{Path, PathBuf};
 use std::sync::OnceLock;
 
-use glidelab::calib::{write_calibration, CalibOptions};
-use glidelab::campaign::Campaign;
-use glidelab::camera::PlaneCamera;
-use glidelab::table::{column_f64, column_str, read_frame};
 use glidelab::artifact::{read_track, write_track, Quality, TrackRow};
+use glidelab::calib::{write_calibration, CalibOptions};
+use glidelab::camera::PlaneCamera;
+use glidelab::campaign::Campaign;
+use glidelab::table::{column_f64, column_str, read_frame};
 use glidelab::track::{track_video, TrackOptions};
 use opencv::core::{Mat, Point, Scalar, Size, CV_8UC3};
 use opencv::prelude::*;
 use opencv::{imgproc, videoio};
 
 /// A campaign synthesised once per test binary, calibrated with glidelab's own calibration.
-fn campaign(name: &'static str, edit: fn(String) -> String, cell: &'static OnceLock<(PathBuf, PlaneCamera)>) -> &'static (PathBuf, PlaneCamera) {
+fn campaign(
+    name: &'static str,
+    edit: fn(String) -> String,
+    cell: &'static OnceLock<(PathBuf, PlaneCamera)>,
+) -> &'static (PathBuf, PlaneCamera) {
     cell.get_or_init(|| {
         let spec = common::variant(name, edit);
         let dir = common::tmp().join(name);
@@ -44,7 +48,14 @@ fn tiny() -> &'static (PathBuf, PlaneCamera) {
 /// The camera close to the plane (a 2.7 m wide view of a 5 m tank), so the glider enters and
 /// leaves the view; and three times the bubbles.
 fn narrow() -> &'static (PathBuf, PlaneCamera) {
-    campaign("track-narrow", |t| t.replace("distance_m = 2.6", "distance_m = 1.5").replace("bubbles = 3.0", "bubbles = 10.0"), &NARROW)
+    campaign(
+        "track-narrow",
+        |t| {
+            t.replace("distance_m = 2.6", "distance_m = 1.5")
+                .replace("bubbles = 3.0", "bubbles = 10.0")
+        },
+        &NARROW,
+    )
 }
 
 static DRIFTING: OnceLock<(PathBuf, PlaneCamera)> = OnceLock::new();
@@ -52,7 +63,11 @@ static DRIFTING: OnceLock<(PathBuf, PlaneCamera)> = OnceLock::new();
 /// The tiny campaign with the glider's path heading 3 deg out of the plane towards the camera
 /// (5 cm nearer for every metre it crosses, 23 cm by the end: 9 % of the camera's distance).
 fn drifting() -> &'static (PathBuf, PlaneCamera) {
-    campaign("track-drifting", |t| t.replacen("[[trials]]", "[disturbances]\nlateral_drift_deg = 3.0\n\n[[trials]]", 1), &DRIFTING)
+    campaign(
+        "track-drifting",
+        |t| t.replacen("[[trials]]", "[disturbances]\nlateral_drift_deg = 3.0\n\n[[trials]]", 1),
+        &DRIFTING,
+    )
 }
 
 static DISTURBED: OnceLock<(PathBuf, PlaneCamera)> = OnceLock::new();
@@ -66,14 +81,34 @@ const DISTURBANCES: &str = "[disturbances]\nexposure_drift = 0.15\nwhite_balance
 
 /// All of them at once, with the glider drifting out of the plane as in [`drifting`].
 fn disturbed() -> &'static (PathBuf, PlaneCamera) {
-    campaign("track-disturbed", |t| t.replacen("[[trials]]", &format!("{DISTURBANCES}lateral_drift_deg = 3.0\n\n[[trials]]"), 1), &DISTURBED)
+    campaign(
+        "track-disturbed",
+        |t| {
+            t.replacen(
+                "[[trials]]",
+                &format!("{DISTURBANCES}lateral_drift_deg = 3.0\n\n[[trials]]"),
+                1,
+            )
+        },
+        &DISTURBED,
+    )
 }
 
 /// The same but the drift, with a light glider in front of a dark wall. (With the drift as well,
 /// the drift's estimate is 5 % off, 24.0 and 21.8 cm for 22.8, and the tank positions 4.3 mm RMS
 /// from the truth against the 2 mm bar; the centroid is 0.19 px, 100 % of the frames ok.)
 fn light() -> &'static (PathBuf, PlaneCamera) {
-    campaign("track-light", |t| t.replacen("[[trials]]", &format!("{DISTURBANCES}light_glider = true\n\n[[trials]]"), 1), &LIGHT)
+    campaign(
+        "track-light",
+        |t| {
+            t.replacen(
+                "[[trials]]",
+                &format!("{DISTURBANCES}light_glider = true\n\n[[trials]]"),
+                1,
+            )
+        },
+        &LIGHT,
+    )
 }
 
 struct Truth {
@@ -89,7 +124,13 @@ struct Truth {
 
 fn truth(dir: &Path, trial: &str) -> Truth {
     let df = read_frame(&dir.join(format!("truth/trials/{trial}/frames.csv"))).unwrap();
-    let f = |n: &str| column_f64(&df, n).unwrap().into_iter().map(|v| v.unwrap_or(f64::NAN)).collect::<Vec<_>>();
+    let f = |n: &str| {
+        column_f64(&df, n)
+            .unwrap()
+            .into_iter()
+            .map(|v| v.unwrap_or(f64::NAN))
+            .collect::<Vec<_>>()
+    };
     Truth {
         u: f("u_px"),
         v: f("v_px"),
@@ -98,7 +139,11 @@ fn truth(dir: &Path, trial: &str) -> Truth {
         pitch: f("pitch_deg"),
         offset: f("offset_m"),
         pole: f("pole_touches").into_iter().map(|v| v > 0.5).collect(),
-        visibility: column_str(&df, "visibility").unwrap().into_iter().map(|s| s.unwrap()).collect(),
+        visibility: column_str(&df, "visibility")
+            .unwrap()
+            .into_iter()
+            .map(|s| s.unwrap())
+            .collect(),
     }
 }
 
@@ -159,12 +204,30 @@ impl Score {
             self.n,
             100.0 * ok
         );
-        assert!(rms(self.sq_px) <= 0.3, "{what}: centroid error {:.3} px RMS", rms(self.sq_px));
-        assert!(rms(self.sq_m) <= 0.002, "{what}: tank position error {:.2} mm RMS", 1e3 * rms(self.sq_m));
-        assert!(rms(self.sq_deg) <= 1.0, "{what}: pitch error {:.2} deg RMS", rms(self.sq_deg));
+        assert!(
+            rms(self.sq_px) <= 0.3,
+            "{what}: centroid error {:.3} px RMS",
+            rms(self.sq_px)
+        );
+        assert!(
+            rms(self.sq_m) <= 0.002,
+            "{what}: tank position error {:.2} mm RMS",
+            1e3 * rms(self.sq_m)
+        );
+        assert!(
+            rms(self.sq_deg) <= 1.0,
+            "{what}: pitch error {:.2} deg RMS",
+            rms(self.sq_deg)
+        );
         assert!(ok >= 0.99, "{what}: only {:.2} % of in-view frames ok", 100.0 * ok);
-        assert_eq!(self.measured_while_out, 0, "{what}: a track where the truth has no glider (bubbles?)");
-        assert_eq!(self.astray, 0, "{what}: positions more than 5 cm from the glider (on a bubble, the pole, the cable?)");
+        assert_eq!(
+            self.measured_while_out, 0,
+            "{what}: a track where the truth has no glider (bubbles?)"
+        );
+        assert_eq!(
+            self.astray, 0,
+            "{what}: positions more than 5 cm from the glider (on a bubble, the pole, the cable?)"
+        );
     }
 }
 
@@ -213,7 +276,10 @@ fn follows_the_glider_in_and_out_of_a_narrow_view_among_bubbles() {
     let (rows, _) = track_video(&c.trials[0].video, cam, &options(&c)).unwrap();
     assert_eq!(rows[0].quality, Quality::OutOfView);
     assert_eq!(rows.last().unwrap().quality, Quality::OutOfView);
-    assert!(rows.iter().any(|r| r.quality == Quality::Partial), "entering the view is partial");
+    assert!(
+        rows.iter().any(|r| r.quality == Quality::Partial),
+        "entering the view is partial"
+    );
 }
 
 /// The glider's speed over the middle of its descent (from 0.6 m to 1.8 m deep in the truth), by
@@ -223,16 +289,24 @@ fn descent_speeds(rows: &[TrackRow], t: &Truth) -> (f64, f64) {
     let end = start + t.z[start..].iter().position(|&z| z > 1.8).unwrap();
     let slope = |pts: &[(f64, f64)]| {
         let n = pts.len() as f64;
-        let (mt, mv) = (pts.iter().map(|p| p.0).sum::<f64>() / n, pts.iter().map(|p| p.1).sum::<f64>() / n);
+        let (mt, mv) = (
+            pts.iter().map(|p| p.0).sum::<f64>() / n,
+            pts.iter().map(|p| p.1).sum::<f64>() / n,
+        );
         pts.iter().map(|p| (p.0 - mt) * (p.1 - mv)).sum::<f64>() / pts.iter().map(|p| (p.0 - mt).powi(2)).sum::<f64>()
     };
-    let frames: Vec<usize> = (start..end).filter(|&i| rows[i].quality == Quality::Ok && t.visibility[i] == "full").collect();
+    let frames: Vec<usize> = (start..end)
+        .filter(|&i| rows[i].quality == Quality::Ok && t.visibility[i] == "full")
+        .collect();
     let speed = |x: &dyn Fn(usize) -> f64, z: &dyn Fn(usize) -> f64| {
         let tx: Vec<(f64, f64)> = frames.iter().map(|&i| (rows[i].t_s, x(i))).collect();
         let tz: Vec<(f64, f64)> = frames.iter().map(|&i| (rows[i].t_s, z(i))).collect();
         slope(&tx).hypot(slope(&tz))
     };
-    (speed(&|i| rows[i].x_m.unwrap(), &|i| rows[i].z_m.unwrap()), speed(&|i| t.x[i], &|i| t.z[i]))
+    (
+        speed(&|i| rows[i].x_m.unwrap(), &|i| rows[i].z_m.unwrap()),
+        speed(&|i| t.x[i], &|i| t.z[i]),
+    )
 }
 
 /// Tracks every trial of a campaign whose glider is off the calibrated plane, with and without the
@@ -245,12 +319,25 @@ fn check_off_plane_corrected(dir: &Path, cam: &PlaneCamera) -> Vec<glidelab::tra
     for t in &c.trials {
         let truth = truth(dir, &t.trial_id);
         let (corrected, summary) = track_video(&t.video, cam, &opts).unwrap();
-        let (raw, _) = track_video(&t.video, cam, &TrackOptions { correct_drift: false, ..opts.clone() }).unwrap();
+        let (raw, _) = track_video(
+            &t.video,
+            cam,
+            &TrackOptions {
+                correct_drift: false,
+                ..opts.clone()
+            },
+        )
+        .unwrap();
         let drift = summary.drift.expect("a drift estimate");
         let (v_raw, v_true) = descent_speeds(&raw, &truth);
         let (v_corr, _) = descent_speeds(&corrected, &truth);
         let (e_raw, e_corr) = (100.0 * (v_raw / v_true - 1.0), 100.0 * (v_corr / v_true - 1.0));
-        let err: Vec<f64> = corrected.iter().zip(&truth.offset).filter(|(r, _)| r.quality == Quality::Ok).map(|(r, y)| r.offset_m.unwrap() - y).collect();
+        let err: Vec<f64> = corrected
+            .iter()
+            .zip(&truth.offset)
+            .filter(|(r, _)| r.quality == Quality::Ok)
+            .map(|(r, y)| r.offset_m.unwrap() - y)
+            .collect();
         let rms = (err.iter().map(|e| e * e).sum::<f64>() / err.len() as f64).sqrt();
         eprintln!(
             "{}: off the plane by up to {:.1} cm (truth {:.1} cm), estimate off by {:.1} mm RMS; descent speed {e_raw:+.2} % from the truth uncorrected, {e_corr:+.2} % corrected",
@@ -260,7 +347,11 @@ fn check_off_plane_corrected(dir: &Path, cam: &PlaneCamera) -> Vec<glidelab::tra
             1e3 * rms
         );
         assert!(e_raw.abs() > 1.0, "{}: being off the plane should put the uncorrected speed beyond the 1 % the analysis promises, it is {e_raw:+.2} %", t.trial_id);
-        assert!(e_corr.abs() < 1.0, "{}: the corrected speed is {e_corr:+.2} % from the truth", t.trial_id);
+        assert!(
+            e_corr.abs() < 1.0,
+            "{}: the corrected speed is {e_corr:+.2} % from the truth",
+            t.trial_id
+        );
         assert!(drift.corrected && drift.beyond_tolerance(), "{}: {drift:?}", t.trial_id);
         out.push(drift);
     }
@@ -275,7 +366,10 @@ fn check_off_plane_corrected(dir: &Path, cam: &PlaneCamera) -> Vec<glidelab::tra
 fn a_glider_drifting_out_of_the_plane_is_measured_and_corrected() {
     let (dir, cam) = drifting();
     for d in check_off_plane_corrected(dir, cam) {
-        assert!(!d.release_offset_applied, "released in the plane, but taken as off it: {d:?}");
+        assert!(
+            !d.release_offset_applied,
+            "released in the plane, but taken as off it: {d:?}"
+        );
     }
     let (dir, cam) = tiny();
     let c = Campaign::load(dir).unwrap();
@@ -283,7 +377,11 @@ fn a_glider_drifting_out_of_the_plane_is_measured_and_corrected() {
         let (_, summary) = track_video(&t.video, cam, &options(&c)).unwrap();
         let d = summary.drift.expect("a drift estimate");
         eprintln!("{} (in the plane): {}", t.trial_id, d.describe());
-        assert!(!d.corrected && !d.release_offset_applied, "{}: a glider in the plane was corrected: {d:?}", t.trial_id);
+        assert!(
+            !d.corrected && !d.release_offset_applied,
+            "{}: a glider in the plane was corrected: {d:?}",
+            t.trial_id
+        );
     }
 }
 
@@ -295,13 +393,23 @@ static RELEASED_OFF: OnceLock<(PathBuf, PlaneCamera)> = OnceLock::new();
 /// (measured: the length reads about 0.85 % long), and the speed corrected within 1 %.
 #[test]
 fn a_glider_released_off_the_plane_is_found_by_its_length_and_corrected() {
-    let (dir, cam) = campaign("track-released-off", |t| t.replacen("[[trials]]", "[disturbances]\nrelease_offset_m = 0.1\n\n[[trials]]", 1), &RELEASED_OFF);
+    let (dir, cam) = campaign(
+        "track-released-off",
+        |t| t.replacen("[[trials]]", "[disturbances]\nrelease_offset_m = 0.1\n\n[[trials]]", 1),
+        &RELEASED_OFF,
+    );
     let d_cam = cam.pose.eye().2;
     for d in check_off_plane_corrected(dir, cam) {
         eprintln!("{}", d.describe());
-        let y0 = d.release_offset_m.expect("the release's distance from the glider's length");
+        let y0 = d
+            .release_offset_m
+            .expect("the release's distance from the glider's length");
         assert!(d.release_offset_applied, "{d:?}");
-        assert!((y0 - 0.1).abs() < 0.01 * d_cam, "released {:.1} cm off the plane by its length, truth 10 cm", 100.0 * y0);
+        assert!(
+            (y0 - 0.1).abs() < 0.01 * d_cam,
+            "released {:.1} cm off the plane by its length, truth 10 cm",
+            100.0 * y0
+        );
     }
 }
 
@@ -354,16 +462,22 @@ fn unreadable_and_mismatched_videos_are_named() {
     let (dir, cam) = tiny();
     let bad = common::tmp().join("not-a-video.avi");
     std::fs::write(&bad, "this is text").unwrap();
-    let e = track_video(&bad, cam, &TrackOptions::default()).unwrap_err().to_string();
+    let e = track_video(&bad, cam, &TrackOptions::default())
+        .unwrap_err()
+        .to_string();
     assert!(e.contains("not-a-video.avi"), "{e}");
-    let e = track_video(&common::tmp().join("missing.avi"), cam, &TrackOptions::default()).unwrap_err().to_string();
+    let e = track_video(&common::tmp().join("missing.avi"), cam, &TrackOptions::default())
+        .unwrap_err()
+        .to_string();
     assert!(e.contains("missing.avi") && e.contains("no such"), "{e}");
     // A camera file for another frame size.
     let mut other = *cam;
     other.intrinsics.width_px = 1280;
     other.intrinsics.height_px = 720;
     let video = Campaign::load(dir).unwrap().trials[0].video.clone();
-    let e = track_video(&video, &other, &TrackOptions::default()).unwrap_err().to_string();
+    let e = track_video(&video, &other, &TrackOptions::default())
+        .unwrap_err()
+        .to_string();
     assert!(e.contains("640x360") && e.contains("1280x720"), "{e}");
 }
 
@@ -379,11 +493,27 @@ fn a_truncated_video_is_tracked_up_to_where_it_breaks_and_says_so() {
     let (rows, summary) = track_video(&cut, cam, &options(&c)).unwrap();
     let msg = summary.truncated.expect("the summary reports the truncation");
     eprintln!("{msg}");
-    assert!(rows.len() > full.len() / 2 && rows.len() < full.len(), "{} of {} frames", rows.len(), full.len());
-    assert!(msg.contains(&format!("{}", rows.len() - 1)), "the message names the last frame read: {msg}");
+    assert!(
+        rows.len() > full.len() / 2 && rows.len() < full.len(),
+        "{} of {} frames",
+        rows.len(),
+        full.len()
+    );
+    assert!(
+        msg.contains(&format!("{}", rows.len() - 1)),
+        "the message names the last frame read: {msg}"
+    );
     // What was read is tracked as well as in the whole video.
-    let same = rows.iter().zip(&full).filter(|(a, b)| a.quality == b.quality && (a.x_m.unwrap_or(0.0) - b.x_m.unwrap_or(0.0)).abs() < 1e-3).count();
-    assert!(same as f64 > 0.98 * rows.len() as f64, "{same} of {} frames agree with the whole video's track", rows.len());
+    let same = rows
+        .iter()
+        .zip(&full)
+        .filter(|(a, b)| a.quality == b.quality && (a.x_m.unwrap_or(0.0) - b.x_m.unwrap_or(0.0)).abs() < 1e-3)
+        .count();
+    assert!(
+        same as f64 > 0.98 * rows.len() as f64,
+        "{same} of {} frames agree with the whole video's track",
+        rows.len()
+    );
 }
 
 #[test]
@@ -391,15 +521,30 @@ fn the_fps_flag_overrides_the_container() {
     let (dir, cam) = tiny();
     let c = Campaign::load(dir).unwrap();
     let video = &c.trials[0].video;
-    let opts = TrackOptions { fps: Some(30.0), ..options(&c) };
+    let opts = TrackOptions {
+        fps: Some(30.0),
+        ..options(&c)
+    };
     let (rows, summary) = track_video(video, cam, &opts).unwrap();
     assert_eq!(summary.fps, 30.0);
     assert!((rows[45].t_s - 1.5).abs() < 1e-12);
-    let opts = TrackOptions { fps: None, ..options(&c) };
+    let opts = TrackOptions {
+        fps: None,
+        ..options(&c)
+    };
     let (rows, summary) = track_video(video, cam, &opts).unwrap();
     assert_eq!(summary.fps, 15.0, "the tiny campaign's container says 15 fps");
     assert!((rows[45].t_s - 3.0).abs() < 1e-12);
-    let e = track_video(video, cam, &TrackOptions { fps: Some(-1.0), ..Default::default() }).unwrap_err().to_string();
+    let e = track_video(
+        video,
+        cam,
+        &TrackOptions {
+            fps: Some(-1.0),
+            ..Default::default()
+        },
+    )
+    .unwrap_err()
+    .to_string();
     assert!(e.contains("--fps"), "{e}");
 }
 
@@ -414,14 +559,17 @@ fn dropped_and_repeated_frames_keep_their_true_times() {
     let mut kept: Vec<usize> = (0..220).filter(|i| !(150..160).contains(i)).collect();
     kept.insert(kept.iter().position(|&i| i == 200).unwrap(), 200);
     assert_eq!(rows.len(), kept.len());
-    let worst = rows.iter().zip(&kept).map(|(r, &i)| (r.t_s - i as f64 / 15.0).abs()).fold(0.0, f64::max);
+    let worst = rows
+        .iter()
+        .zip(&kept)
+        .map(|(r, &i)| (r.t_s - i as f64 / 15.0).abs())
+        .fold(0.0, f64::max);
     assert!(worst < 1.5e-3, "times off by up to {worst} s");
     let note = summary.timing.expect("the uneven timestamps are reported");
     assert!(note.contains("1 gaps") && note.contains("1 repeated"), "{note}");
     assert!(summary.truncated.is_none(), "{:?}", summary.truncated);
     assert!(rows.iter().filter(|r| r.quality == Quality::Ok).count() > 180);
 }
-
 
 /// The issue's second real recording, redrawn: a dark ball falling down a column in front of dark
 /// graduation lines 12 px wide (darker than the wall: 13 % of the ball's contrast left where it
@@ -441,16 +589,35 @@ fn a_dark_ball_keeps_its_track_across_dark_graduation_lines() {
     write_video(&p, 15.0, frames, |i, m| {
         for k in 0..7 {
             let y = 65 + 45 * k;
-            imgproc::rectangle(m, opencv::core::Rect::new(0, y, 640, 12), Scalar::all(50.0), -1, imgproc::LINE_8, 0).unwrap();
+            imgproc::rectangle(
+                m,
+                opencv::core::Rect::new(0, y, 640, 12),
+                Scalar::all(50.0),
+                -1,
+                imgproc::LINE_8,
+                0,
+            )
+            .unwrap();
             // Between them, a bright mark.
-            imgproc::rectangle(m, opencv::core::Rect::new(0, y + 25, 640, 5), Scalar::all(230.0), -1, imgproc::LINE_8, 0).unwrap();
+            imgproc::rectangle(
+                m,
+                opencv::core::Rect::new(0, y + 25, 640, 5),
+                Scalar::all(230.0),
+                -1,
+                imgproc::LINE_8,
+                0,
+            )
+            .unwrap();
         }
         let (u, v) = centre(i);
         let c = Point::new((u * 16.0).round() as i32, (v * 16.0).round() as i32);
         imgproc::circle(m, c, (radius * 16.0) as i32, Scalar::all(35.0), -1, imgproc::LINE_AA, 4).unwrap();
     });
     let (rows, summary) = track_video(&p, cam, &TrackOptions::default()).unwrap();
-    eprintln!("ok {}, partial {}, occluded {}, lost {}, out of view {}", summary.ok, summary.partial, summary.occluded, summary.lost, summary.out_of_view);
+    eprintln!(
+        "ok {}, partial {}, occluded {}, lost {}, out of view {}",
+        summary.ok, summary.partial, summary.occluded, summary.lost, summary.out_of_view
+    );
     let (mut whole, mut ok, mut missing, mut worst, mut sq) = (0, 0, 0, 0.0f64, 0.0);
     for (r, i) in rows.iter().zip(0..) {
         let (u, v) = centre(i);
@@ -486,7 +653,15 @@ fn a_static_difference_is_not_taken_for_the_moving_object() {
     let centre = |i: usize| (80.0 + 4.5 * i as f64, 200.0 + 40.0 * (i as f64 * 0.05).sin());
     write_video(&p, 15.0, frames, |i, m| {
         if i < 40 {
-            imgproc::rectangle(m, opencv::core::Rect::new(420, 60, 90, 50), Scalar::all(40.0), -1, imgproc::LINE_8, 0).unwrap();
+            imgproc::rectangle(
+                m,
+                opencv::core::Rect::new(420, 60, 90, 50),
+                Scalar::all(40.0),
+                -1,
+                imgproc::LINE_8,
+                0,
+            )
+            .unwrap();
         }
         let (u, v) = centre(i);
         let c = Point::new((u * 16.0).round() as i32, (v * 16.0).round() as i32);
@@ -502,7 +677,12 @@ fn a_static_difference_is_not_taken_for_the_moving_object() {
         })
         .map(|(_, i)| i)
         .collect();
-    assert!(off.is_empty(), "{} frames not on the ball, the first {:?}", off.len(), &off[..off.len().min(5)]);
+    assert!(
+        off.is_empty(),
+        "{} frames not on the ball, the first {:?}",
+        off.len(),
+        &off[..off.len().min(5)]
+    );
 }
 
 /// A tool more than a test: scores the tracking of any synthetic campaign (with its camera.yaml)

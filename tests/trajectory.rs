@@ -17,7 +17,12 @@ use common::simulated::{prior, sweep, tally, tracker_noise, truth_file, Kind};
 
 /// A 1.5 m deep tank like the paper's, where no glide settles.
 fn shallow_tank() -> TankSpec {
-    TankSpec { length_m: 6.0, depth_m: 1.5, release_x_m: 0.4, programmed_depth_m: 1.2 }
+    TankSpec {
+        length_m: 6.0,
+        depth_m: 1.5,
+        release_x_m: 0.4,
+        programmed_depth_m: 1.2,
+    }
 }
 
 fn settings() -> Vec<Controls> {
@@ -31,20 +36,41 @@ fn settings() -> Vec<Controls> {
 }
 
 /// Simulated records of `settings` in `tank` with currents of `flow_sigma` and the given noise.
-fn records(g: &Glider, tank: &TankSpec, controls: &[Controls], flow_sigma: f64, noise: &RecordNoise, seed: u64) -> Vec<TrialRecord> {
+fn records(
+    g: &Glider,
+    tank: &TankSpec,
+    controls: &[Controls],
+    flow_sigma: f64,
+    noise: &RecordNoise,
+    seed: u64,
+) -> Vec<TrialRecord> {
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     controls
         .iter()
         .enumerate()
         .map(|(i, c)| {
             let run = simulate_trial(g, *c, tank, flow_sigma, &mut rng);
-            trial_record(g, &format!("t{i}"), *c, &run, noise, (tank.length_m, tank.depth_m), &mut rng).unwrap()
+            trial_record(
+                g,
+                &format!("t{i}"),
+                *c,
+                &run,
+                noise,
+                (tank.length_m, tank.depth_m),
+                &mut rng,
+            )
+            .unwrap()
         })
         .collect()
 }
 
 fn value(id: &Identification, name: &str) -> f64 {
-    id.coefficients.iter().chain(&id.trajectory.as_ref().unwrap().body).find(|c| c.name == name).unwrap().value
+    id.coefficients
+        .iter()
+        .chain(&id.trajectory.as_ref().unwrap().body)
+        .find(|c| c.name == name)
+        .unwrap()
+        .value
 }
 
 /// The fit's own model, no noise: all nine parameters come back to 1e-6 relative from a prior
@@ -66,7 +92,11 @@ fn noise_free_trajectories_give_back_every_parameter() {
             simulated(&g, r, &local).unwrap()
         })
         .collect();
-    let opts = TrajectoryOptions { fit: (0..9).collect(), leave_one_out: false, ..Default::default() };
+    let opts = TrajectoryOptions {
+        fit: (0..9).collect(),
+        leave_one_out: false,
+        ..Default::default()
+    };
     let id = identify_trajectory(&prior(&truth, "large", true), "large", &data, vec![], &opts).unwrap();
     let want = glidelab::identify::trajectory::parameters_of(&g);
     for (k, name) in glidelab::identify::trajectory::PARAMETER_NAMES.iter().enumerate() {
@@ -83,9 +113,22 @@ fn noise_free_trajectories_give_back_every_parameter() {
 fn simulator_trajectories_give_back_the_coefficients() {
     let truth = truth_file();
     let g = truth.glider("large").unwrap();
-    let noise = RecordNoise { exact_controls: false, ..RecordNoise::none(30.0) };
+    let noise = RecordNoise {
+        exact_controls: false,
+        ..RecordNoise::none(30.0)
+    };
     let data = records(&g, &shallow_tank(), &settings(), 0.0, &noise, 2);
-    let id = identify_trajectory(&prior(&truth, "large", false), "large", &data, vec![], &TrajectoryOptions { leave_one_out: false, ..Default::default() }).unwrap();
+    let id = identify_trajectory(
+        &prior(&truth, "large", false),
+        "large",
+        &data,
+        vec![],
+        &TrajectoryOptions {
+            leave_one_out: false,
+            ..Default::default()
+        },
+    )
+    .unwrap();
     let want = truth.wings["large"].to_array();
     for (k, c) in id.coefficients.iter().enumerate() {
         let (err, bound) = match c.name.as_str() {
@@ -103,21 +146,47 @@ fn simulator_trajectories_give_back_the_coefficients() {
 fn integration_step_is_fine_enough() {
     let truth = truth_file();
     let g = truth.glider("small").unwrap();
-    let rec = &records(&g, &shallow_tank(), &[Controls { m0_kg: 0.03, rp1_m: 0.004 }], 0.0, &RecordNoise::none(30.0), 3)[0];
+    let rec = &records(
+        &g,
+        &shallow_tank(),
+        &[Controls {
+            m0_kg: 0.03,
+            rp1_m: 0.004,
+        }],
+        0.0,
+        &RecordNoise::none(30.0),
+        3,
+    )[0];
     let local = nuisance_guess(rec);
     let coarse = glidelab::identify::trajectory::predict(&g, rec, &local).unwrap();
     // The same record with four extra times between frames forces steps of at most a fifth.
     let mut fine_rec = rec.clone();
-    let extra: Vec<_> = rec.obs.windows(2).flat_map(|w| (1..5).map(move |k| glidelab::identify::trajectory::Obs { t_s: w[0].t_s + (w[1].t_s - w[0].t_s) * k as f64 / 5.0, ..w[0] })).collect();
+    let extra: Vec<_> = rec
+        .obs
+        .windows(2)
+        .flat_map(|w| {
+            (1..5).map(move |k| glidelab::identify::trajectory::Obs {
+                t_s: w[0].t_s + (w[1].t_s - w[0].t_s) * k as f64 / 5.0,
+                ..w[0]
+            })
+        })
+        .collect();
     fine_rec.obs.extend(extra);
     fine_rec.obs.sort_by(|a, b| a.t_s.total_cmp(&b.t_s));
     let fine = glidelab::identify::trajectory::predict(&g, &fine_rec, &local).unwrap();
     let mut worst: f64 = 0.0;
     for (o, y) in rec.obs.iter().zip(&coarse) {
-        let k = fine_rec.obs.iter().position(|f| f.t_s == o.t_s && f.channel == o.channel).unwrap();
+        let k = fine_rec
+            .obs
+            .iter()
+            .position(|f| f.t_s == o.t_s && f.channel == o.channel)
+            .unwrap();
         worst = worst.max((y - fine[k]).abs());
     }
-    assert!(worst < 1e-5, "step {STEP_S} s against a fifth of it: {worst:.2e} (m or rad)");
+    assert!(
+        worst < 1e-5,
+        "step {STEP_S} s against a fifth of it: {worst:.2e} (m or rad)"
+    );
     let _ = glider_with;
 }
 
@@ -126,14 +195,41 @@ fn integration_step_is_fine_enough() {
 fn a_trial_that_cannot_be_fitted_is_named_and_the_rest_fitted() {
     let truth = truth_file();
     let g = truth.glider("large").unwrap();
-    let mut data = records(&g, &shallow_tank(), &settings(), 0.0, &RecordNoise { exact_controls: false, position_sigma_m: 0.002, ..RecordNoise::none(30.0) }, 4);
+    let mut data = records(
+        &g,
+        &shallow_tank(),
+        &settings(),
+        0.0,
+        &RecordNoise {
+            exact_controls: false,
+            position_sigma_m: 0.002,
+            ..RecordNoise::none(30.0)
+        },
+        4,
+    );
     // A trial whose recorded controls make the glider rise instead of sink: nothing fits it.
     let mut bad = data[0].clone();
     bad.id = "broken".into();
-    bad.controls = Controls { m0_kg: -0.2, rp1_m: 0.0 };
+    bad.controls = Controls {
+        m0_kg: -0.2,
+        rp1_m: 0.0,
+    };
     bad.schedule = glidelab::identify::trajectory::Schedule::Knots(vec![(0.0, bad.controls)]);
     data.push(bad);
-    let id = identify_trajectory(&prior(&truth, "large", false), "large", &data, vec![SkippedTrial { trial_id: "lost".into(), reason: "no track".into() }], &TrajectoryOptions { leave_one_out: false, ..Default::default() }).unwrap();
+    let id = identify_trajectory(
+        &prior(&truth, "large", false),
+        "large",
+        &data,
+        vec![SkippedTrial {
+            trial_id: "lost".into(),
+            reason: "no track".into(),
+        }],
+        &TrajectoryOptions {
+            leave_one_out: false,
+            ..Default::default()
+        },
+    )
+    .unwrap();
     let t = id.trajectory.as_ref().unwrap();
     assert_eq!(t.trials.len(), 4);
     let names: Vec<&str> = t.skipped.iter().map(|s| s.trial_id.as_str()).collect();
@@ -141,10 +237,14 @@ fn a_trial_that_cannot_be_fitted_is_named_and_the_rest_fitted() {
     assert!((id.coefficients[0].value / truth.wings["large"].cd0 - 1.0).abs() < 0.01);
 }
 
-
 /// Per coefficient: (name, intervals holding the truth, campaigns, RMS of (estimate - truth) / se),
 /// over the campaigns of `kind` with the given seeds.
-fn coverage(kind: &Kind, noise: &RecordNoise, seeds: std::ops::Range<u64>, body: bool) -> Vec<(String, usize, usize, f64)> {
+fn coverage(
+    kind: &Kind,
+    noise: &RecordNoise,
+    seeds: std::ops::Range<u64>,
+    body: bool,
+) -> Vec<(String, usize, usize, f64)> {
     let g = kind.truth.glider(kind.wing).unwrap();
     let mut want = kind.truth.wings[kind.wing].to_array().to_vec();
     let b = &kind.truth.body;
@@ -155,12 +255,30 @@ fn coverage(kind: &Kind, noise: &RecordNoise, seeds: std::ops::Range<u64>, body:
     let mut hits = vec![(0usize, 0usize, 0.0f64); count];
     for seed in seeds {
         let data = records(&g, &kind.tank, &kind.controls, 0.0005, noise, seed);
-        let opts = TrajectoryOptions { leave_one_out: false, fit: (0..count).collect(), ..Default::default() };
+        let opts = TrajectoryOptions {
+            leave_one_out: false,
+            fit: (0..count).collect(),
+            ..Default::default()
+        };
         let id = identify_trajectory(&prior(&kind.truth, kind.wing, body), kind.wing, &data, vec![], &opts).unwrap();
-        let body_fits = id.trajectory.as_ref().map(|t| t.body.iter().filter(|c| c.fitted).cloned().collect::<Vec<_>>()).unwrap_or_default();
+        let body_fits = id
+            .trajectory
+            .as_ref()
+            .map(|t| t.body.iter().filter(|c| c.fitted).cloned().collect::<Vec<_>>())
+            .unwrap_or_default();
         tally(&mut hits, id.coefficients.iter().chain(&body_fits), &want);
     }
-    hits.iter().enumerate().map(|(k, h)| (glidelab::identify::trajectory::PARAMETER_NAMES[k].to_string(), h.0, h.1, (h.2 / h.1 as f64).sqrt())).collect()
+    hits.iter()
+        .enumerate()
+        .map(|(k, h)| {
+            (
+                glidelab::identify::trajectory::PARAMETER_NAMES[k].to_string(),
+                h.0,
+                h.1,
+                (h.2 / h.1 as f64).sqrt(),
+            )
+        })
+        .collect()
 }
 
 /// Campaigns none of whose glides settle fully, unlike the demo's: the small wing set in a 1.5 m
@@ -172,11 +290,42 @@ fn kinds() -> Vec<Kind> {
     let g = glidelab::model::scale_glider(&reference.glider("large").unwrap(), 1.25);
     scaled.body = g.body;
     let l3 = 1.25f64.powi(3);
-    let scaled_controls: Vec<Controls> = sweep(2).iter().map(|c| Controls { m0_kg: c.m0_kg * l3, rp1_m: c.rp1_m * 1.25 }).collect();
+    let scaled_controls: Vec<Controls> = sweep(2)
+        .iter()
+        .map(|c| Controls {
+            m0_kg: c.m0_kg * l3,
+            rp1_m: c.rp1_m * 1.25,
+        })
+        .collect();
     vec![
-        Kind { truth: reference.clone(), wing: "small", tank: shallow_tank(), controls: sweep(2) },
-        Kind { truth: reference, wing: "large", tank: TankSpec { length_m: 7.0, depth_m: 2.2, release_x_m: 0.4, programmed_depth_m: 1.9 }, controls: sweep(2) },
-        Kind { truth: scaled, wing: "large", tank: TankSpec { length_m: 8.0, depth_m: 2.0, release_x_m: 0.5, programmed_depth_m: 1.7 }, controls: scaled_controls },
+        Kind {
+            truth: reference.clone(),
+            wing: "small",
+            tank: shallow_tank(),
+            controls: sweep(2),
+        },
+        Kind {
+            truth: reference,
+            wing: "large",
+            tank: TankSpec {
+                length_m: 7.0,
+                depth_m: 2.2,
+                release_x_m: 0.4,
+                programmed_depth_m: 1.9,
+            },
+            controls: sweep(2),
+        },
+        Kind {
+            truth: scaled,
+            wing: "large",
+            tank: TankSpec {
+                length_m: 8.0,
+                depth_m: 2.0,
+                release_x_m: 0.5,
+                programmed_depth_m: 1.7,
+            },
+            controls: scaled_controls,
+        },
     ]
 }
 
@@ -204,18 +353,32 @@ fn trajectory_intervals_cover_the_truth_on_campaigns_that_do_not_settle() {
         assert!(*hits >= 9, "{name}: {hits} of {n} intervals hold the truth");
         assert!(rms_z < 1.5, "{name}: errors of RMS {rms_z:.2} standard errors");
     }
-    assert!(covered as f64 >= 0.85 * total as f64, "{covered} of {total} intervals hold the truth");
+    assert!(
+        covered as f64 >= 0.85 * total as f64,
+        "{covered} of {total} intervals hold the truth"
+    );
 }
 
 #[test]
 #[ignore]
 fn coverage_study() {
-    let n: u64 = std::env::var("COVERAGE_CAMPAIGNS").ok().and_then(|s| s.parse().ok()).unwrap_or(10);
+    let n: u64 = std::env::var("COVERAGE_CAMPAIGNS")
+        .ok()
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(10);
     // BODY=1 fits the added masses and the pitch damping too.
     let body = std::env::var("BODY").is_ok_and(|v| !v.is_empty());
     for (i, kind) in kinds().iter().enumerate() {
-        for (name, hits, total, rms_z) in coverage(kind, &tracker_noise(), 1000 + 100 * i as u64..1000 + 100 * i as u64 + n, body) {
-            eprintln!("kind {i} ({} wing, {} m tank) {name}: {hits}/{total} covered, RMS z {rms_z:.2}", kind.wing, kind.tank.depth_m);
+        for (name, hits, total, rms_z) in coverage(
+            kind,
+            &tracker_noise(),
+            1000 + 100 * i as u64..1000 + 100 * i as u64 + n,
+            body,
+        ) {
+            eprintln!(
+                "kind {i} ({} wing, {} m tank) {name}: {hits}/{total} covered, RMS z {rms_z:.2}",
+                kind.wing, kind.tank.depth_m
+            );
         }
     }
 }
@@ -226,22 +389,64 @@ fn coverage_study() {
 fn a_lost_track_is_refused_and_a_missing_log_gives_step_controls() {
     use glidelab::artifact::{Quality, TrackRow};
     let rows: Vec<TrackRow> = (0..300)
-        .map(|k| TrackRow { frame: k, t_s: k as f64 / 30.0, x_m: Some(0.4), z_m: Some(0.04), pitch_deg: Some(-12.0), quality: if k % 3 == 0 { Quality::Ok } else { Quality::Lost }, ..Default::default() })
+        .map(|k| TrackRow {
+            frame: k,
+            t_s: k as f64 / 30.0,
+            x_m: Some(0.4),
+            z_m: Some(0.04),
+            pitch_deg: Some(-12.0),
+            quality: if k % 3 == 0 { Quality::Ok } else { Quality::Lost },
+            ..Default::default()
+        })
         .collect();
-    let e = TrialRecord::from_track("half-lost", Controls { m0_kg: 0.02, rp1_m: 0.005 }, &rows, None, None, 0.25).unwrap_err().chain();
+    let e = TrialRecord::from_track(
+        "half-lost",
+        Controls {
+            m0_kg: 0.02,
+            rp1_m: 0.005,
+        },
+        &rows,
+        None,
+        None,
+        0.25,
+    )
+    .unwrap_err()
+    .chain();
     assert!(e.contains("half-lost") && e.contains("100 of 300 frames"), "{e}");
 
     let truth = truth_file();
     let g = truth.glider("large").unwrap();
-    let no_log = RecordNoise { log_rate_hz: 0.0, exact_controls: false, position_sigma_m: 0.001, pitch_sigma_deg: 0.05, ..RecordNoise::none(30.0) };
+    let no_log = RecordNoise {
+        log_rate_hz: 0.0,
+        exact_controls: false,
+        position_sigma_m: 0.001,
+        pitch_sigma_deg: 0.05,
+        ..RecordNoise::none(30.0)
+    };
     let data = records(&g, &shallow_tank(), &settings(), 0.0, &no_log, 7);
-    assert!(data.iter().all(|r| r.schedule.is_step() && r.warnings.iter().any(|w| w.contains("step"))));
-    let id = identify_trajectory(&prior(&truth, "large", false), "large", &data, vec![], &TrajectoryOptions { leave_one_out: false, ..Default::default() }).unwrap();
+    assert!(data
+        .iter()
+        .all(|r| r.schedule.is_step() && r.warnings.iter().any(|w| w.contains("step"))));
+    let id = identify_trajectory(
+        &prior(&truth, "large", false),
+        "large",
+        &data,
+        vec![],
+        &TrajectoryOptions {
+            leave_one_out: false,
+            ..Default::default()
+        },
+    )
+    .unwrap();
     let t = id.trajectory.as_ref().unwrap();
     assert_eq!(t.trials.len(), 4, "{:?}", t.skipped);
     for tr in &t.trials {
         let turn = tr.turn_s.expect("a fitted turn time");
         assert!(tr.warnings.iter().any(|w| w.contains("step")), "{:?}", tr.warnings);
-        assert!(turn > 5.0 && turn < tr.simulated.last().unwrap()[0], "{}: turn at {turn} s", tr.trial_id);
+        assert!(
+            turn > 5.0 && turn < tr.simulated.last().unwrap()[0],
+            "{}: turn at {turn} s",
+            tr.trial_id
+        );
     }
 }

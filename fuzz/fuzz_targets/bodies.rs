@@ -57,12 +57,18 @@ pub fn glider_toml(data: &[u8]) {
 
 /// campaign.toml (with a fixed trials.csv beside it), as `batch` and `run` load a campaign.
 pub fn campaign_toml(data: &[u8]) {
-    file("trials.csv", b"trial_id,wing,m0_kg,rp1_m,repeat,video,log\nt1,large,0.02,0.006,1,t1.avi,t1.csv\n");
+    file(
+        "trials.csv",
+        b"trial_id,wing,m0_kg,rp1_m,repeat,video,log\nt1,large,0.02,0.006,1,t1.avi,t1.csv\n",
+    );
     let p = file("campaign.toml", data);
     if let Ok(c) = glidelab::campaign::Campaign::load(&p) {
         let _ = c.log_mapping();
         let _ = glidelab::pipeline::segment_options(&c);
-        let glider = concat!(env!("CARGO_MANIFEST_DIR"), "/../datasets/gliders/reference-miniature.toml");
+        let glider = concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/../datasets/gliders/reference-miniature.toml"
+        );
         if let Ok(g) = glidelab::model::GliderFile::load(std::path::Path::new(glider)) {
             let _ = glidelab::pipeline::track_options(&c, &g);
         }
@@ -71,7 +77,10 @@ pub fn campaign_toml(data: &[u8]) {
 
 /// The campaign spec of `glidelab synth`: parsed and checked (nothing is rendered).
 pub fn synth_spec(data: &[u8]) {
-    let glider = concat!(env!("CARGO_MANIFEST_DIR"), "/../datasets/gliders/reference-miniature.toml");
+    let glider = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../datasets/gliders/reference-miniature.toml"
+    );
     let text = String::from_utf8_lossy(data).replace("@GLIDER@", glider);
     let p = file("spec.toml", text.as_bytes());
     if let Ok(c) = glidelab::synth::spec::load_campaign(&p) {
@@ -93,7 +102,12 @@ pub fn onboard_log(data: &[u8]) {
     let p = file("log.csv", data);
     let standard = glidelab::onboard::LogMapping::standard();
     let _ = glidelab::onboard::read_log(&p, &standard, 9810.0);
-    let depth = glidelab::onboard::LogMapping { pressure: None, depth: Some("depth".into()), depth_unit: "cm".into(), ..standard };
+    let depth = glidelab::onboard::LogMapping {
+        pressure: None,
+        depth: Some("depth".into()),
+        depth_unit: "cm".into(),
+        ..standard
+    };
     let _ = glidelab::onboard::read_log(&p, &depth, 9810.0);
 }
 
@@ -114,7 +128,11 @@ pub fn track_table(data: &[u8]) {
     if cfg!(fuzzing) && data.starts_with(b"PAR1") {
         return;
     }
-    let name = if data.starts_with(b"PAR1") { "track.parquet" } else { "track.csv" };
+    let name = if data.starts_with(b"PAR1") {
+        "track.parquet"
+    } else {
+        "track.csv"
+    };
     let p = file(name, data);
     if let Ok(rows) = glidelab::artifact::read_track(&p) {
         let _ = glidelab::segment::segment(&rows, None, &glidelab::segment::SegmentOptions::default());
@@ -132,7 +150,14 @@ pub fn measurements(data: &[u8]) {
 /// Numbers with unit suffixes, ranges and lists, as the command line takes them.
 pub fn units(data: &[u8]) {
     if let Ok(s) = std::str::from_utf8(data) {
-        for dim in [Dim::Mass, Dim::Length, Dim::Angle, Dim::Speed, Dim::Time, Dim::Dimensionless] {
+        for dim in [
+            Dim::Mass,
+            Dim::Length,
+            Dim::Angle,
+            Dim::Speed,
+            Dim::Time,
+            Dim::Dimensionless,
+        ] {
             let _ = parse_quantity(s, dim);
             if let Ok(r) = parse_range(s, dim) {
                 assert!(!r.is_empty());

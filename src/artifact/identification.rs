@@ -25,7 +25,16 @@ impl Coefficient {
     /// when `estimate` is None.
     pub fn new(name: &str, estimate: Option<(f64, f64)>, q: f64, start: f64, prior: f64) -> Self {
         let (value, se) = estimate.unwrap_or((prior, 0.0));
-        Coefficient { name: name.into(), value, se, ci_low: value - q * se, ci_high: value + q * se, start, prior, fitted: estimate.is_some() }
+        Coefficient {
+            name: name.into(),
+            value,
+            se,
+            ci_low: value - q * se,
+            ci_high: value + q * se,
+            start,
+            prior,
+            fitted: estimate.is_some(),
+        }
     }
 }
 

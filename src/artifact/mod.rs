@@ -25,7 +25,9 @@ mod track;
 
 use std::path::{Path, PathBuf};
 
-pub use identification::{ChannelRms, Coefficient, Identification, LeaveOneOut, SkippedTrial, TrajectoryReport, TrialFit, TrialResidual};
+pub use identification::{
+    ChannelRms, Coefficient, Identification, LeaveOneOut, SkippedTrial, TrajectoryReport, TrialFit, TrialResidual,
+};
 pub use plan::{CandidateRow, Feasibility, Plan, PlannedTrial, SePrediction};
 pub use segment::{Alignment, Est, PhaseSegment, SegmentResult, Steady};
 pub use status::{CalibrationReport, Status, TrialStatus};

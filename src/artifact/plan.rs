@@ -27,8 +27,14 @@ pub enum Feasibility {
 }
 
 impl Feasibility {
-    pub const ALL: [Feasibility; 6] =
-        [Feasibility::Usable, Feasibility::RunsOutOfDepth, Feasibility::LeavesTank, Feasibility::LeavesView, Feasibility::BeyondAlpha, Feasibility::NoGlide];
+    pub const ALL: [Feasibility; 6] = [
+        Feasibility::Usable,
+        Feasibility::RunsOutOfDepth,
+        Feasibility::LeavesTank,
+        Feasibility::LeavesView,
+        Feasibility::BeyondAlpha,
+        Feasibility::NoGlide,
+    ];
 
     /// In words, for figures and messages.
     pub fn describe(self) -> &'static str {
@@ -196,7 +202,13 @@ impl Plan {
 
     /// The descent controls of its trials, in order.
     pub fn controls(&self) -> Vec<Controls> {
-        self.trials.iter().map(|t| Controls { m0_kg: t.m0_kg, rp1_m: t.rp1_m }).collect()
+        self.trials
+            .iter()
+            .map(|t| Controls {
+                m0_kg: t.m0_kg,
+                rp1_m: t.rp1_m,
+            })
+            .collect()
     }
 }
 
@@ -206,18 +218,41 @@ mod tests {
 
     #[test]
     fn counts_read_in_the_right_number() {
-        assert_eq!(Feasibility::RunsOutOfDepth.counted(1), "1 runs out of depth before it settles");
-        assert_eq!(Feasibility::RunsOutOfDepth.counted(473), "473 run out of depth before they settle");
-        assert_eq!(Feasibility::LeavesTank.counted(40), "40 meet the floor or a wall on the way down");
+        assert_eq!(
+            Feasibility::RunsOutOfDepth.counted(1),
+            "1 runs out of depth before it settles"
+        );
+        assert_eq!(
+            Feasibility::RunsOutOfDepth.counted(473),
+            "473 run out of depth before they settle"
+        );
+        assert_eq!(
+            Feasibility::LeavesTank.counted(40),
+            "40 meet the floor or a wall on the way down"
+        );
         assert_eq!(Feasibility::LeavesView.counted(1), "1 settles out of the camera's view");
-        assert_eq!(Feasibility::BeyondAlpha.counted(2), "2 with the angle of attack beyond the model's range");
+        assert_eq!(
+            Feasibility::BeyondAlpha.counted(2),
+            "2 with the angle of attack beyond the model's range"
+        );
         assert_eq!(Feasibility::NoGlide.counted(1), "1 with no stable glide");
-        let kinds = [Feasibility::Usable, Feasibility::LeavesTank, Feasibility::NoGlide, Feasibility::LeavesTank];
-        assert_eq!(Feasibility::not_usable(kinds.into_iter()), ["2 meet the floor or a wall on the way down", "1 with no stable glide"]);
+        let kinds = [
+            Feasibility::Usable,
+            Feasibility::LeavesTank,
+            Feasibility::NoGlide,
+            Feasibility::LeavesTank,
+        ];
+        assert_eq!(
+            Feasibility::not_usable(kinds.into_iter()),
+            ["2 meet the floor or a wall on the way down", "1 with no stable glide"]
+        );
         // Every kind reads as a count, in either number.
         for f in Feasibility::ALL {
             for n in [1, 2] {
-                assert!(f.counted(n).starts_with(&format!("{n} ")) && f.counted(n).len() > format!("{n} ").len(), "{f:?}");
+                assert!(
+                    f.counted(n).starts_with(&format!("{n} ")) && f.counted(n).len() > format!("{n} ").len(),
+                    "{f:?}"
+                );
             }
         }
     }

@@ -82,7 +82,15 @@ fn se(e: Option<Est>) -> Option<f64> {
 
 impl SegmentRow {
     /// The row of one phase of a trial flown at (`m0_kg`, `rp1_m`) on the way down.
-    pub fn new(trial_id: &str, wing: &str, m0_kg: f64, rp1_m: f64, repeat: i64, p: &PhaseSegment, alignment: Option<&Alignment>) -> Self {
+    pub fn new(
+        trial_id: &str,
+        wing: &str,
+        m0_kg: f64,
+        rp1_m: f64,
+        repeat: i64,
+        p: &PhaseSegment,
+        alignment: Option<&Alignment>,
+    ) -> Self {
         let (m0_kg, rp1_m) = p.phase.controls(m0_kg, rp1_m);
         let s = p.steady.as_ref();
         SegmentRow {
@@ -172,7 +180,13 @@ impl SummaryRow {
 
 /// The columns of segments.csv that summary.csv averages: each gives `<name>_mean` and `<name>_sd`
 /// in [`SummaryRow`] (the test below holds the two types to that).
-const SUMMARISED: [&str; 5] = ["speed_m_s", "glide_angle_deg", "pitch_deg", "log_pitch_deg", "alpha_deg"];
+const SUMMARISED: [&str; 5] = [
+    "speed_m_s",
+    "glide_angle_deg",
+    "pitch_deg",
+    "log_pitch_deg",
+    "alpha_deg",
+];
 
 #[cfg(test)]
 mod tests {
@@ -185,7 +199,10 @@ mod tests {
         let sum = column_names::<SummaryRow>();
         for c in SUMMARISED {
             assert!(seg.contains(&c), "{c} is not a column of segments.csv");
-            assert!(sum.contains(&format!("{c}_mean").as_str()) && sum.contains(&format!("{c}_sd").as_str()), "{c}");
+            assert!(
+                sum.contains(&format!("{c}_mean").as_str()) && sum.contains(&format!("{c}_sd").as_str()),
+                "{c}"
+            );
         }
         assert_eq!(sum.len(), 5 + 2 * SUMMARISED.len());
     }

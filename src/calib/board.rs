@@ -105,7 +105,9 @@ impl BoardSpec {
     /// Board coordinates (m, from the top-left intersection) of every intersection, row by row.
     pub fn corner_points(&self) -> Vec<(f64, f64)> {
         let (nx, nz) = self.corner_grid();
-        (0..nz).flat_map(|j| (0..nx).map(move |i| (i as f64 * self.cell_m, j as f64 * self.cell_m))).collect()
+        (0..nz)
+            .flat_map(|j| (0..nx).map(move |i| (i as f64 * self.cell_m, j as f64 * self.cell_m)))
+            .collect()
     }
     pub fn aruco_dictionary(&self) -> ArucoDictionary {
         self.dictionary.unwrap_or_default()
@@ -116,17 +118,23 @@ impl BoardSpec {
             BoardKind::Chessboard | BoardKind::Charuco => 3,
         };
         if self.cols < min || self.rows < min {
-            return Err(Error::input(format!("board.cols and board.rows must be at least {min}")));
+            return Err(Error::input(format!(
+                "board.cols and board.rows must be at least {min}"
+            )));
         }
         if !(self.cell_m > 0.0) {
             return Err(Error::input("board.cell_m must be positive"));
         }
         if self.kind == BoardKind::LineGrid && !(self.line_width_m > 0.0 && self.line_width_m < 0.5 * self.cell_m) {
-            return Err(Error::input("board.line_width_m must be positive and below half of board.cell_m"));
+            return Err(Error::input(
+                "board.line_width_m must be positive and below half of board.cell_m",
+            ));
         }
         if self.kind == BoardKind::Charuco {
             if !(self.marker_m > 0.0 && self.marker_m < self.cell_m) {
-                return Err(Error::input("board.marker_m (the ArUco markers' side) must be positive and below board.cell_m"));
+                return Err(Error::input(
+                    "board.marker_m (the ArUco markers' side) must be positive and below board.cell_m",
+                ));
             }
             let markers = self.cols * self.rows / 2;
             if markers > self.aruco_dictionary().size() {
@@ -141,7 +149,6 @@ impl BoardSpec {
         Ok(())
     }
 }
-
 
 fn is_zero(x: &f64) -> bool {
     *x == 0.0

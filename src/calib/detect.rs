@@ -36,7 +36,10 @@ pub struct Detection {
 impl Detection {
     /// Board coordinates (m) of the detected intersections.
     pub fn object_points(&self, board: &BoardSpec) -> Vec<(f64, f64)> {
-        self.ids.iter().map(|&(i, j)| (i as f64 * board.cell_m, j as f64 * board.cell_m)).collect()
+        self.ids
+            .iter()
+            .map(|&(i, j)| (i as f64 * board.cell_m, j as f64 * board.cell_m))
+            .collect()
     }
 }
 
@@ -48,7 +51,6 @@ pub enum ChessMethod {
     /// findChessboardCornersSB with CALIB_CB_ACCURACY.
     Sectors,
 }
-
 
 /// Detects `board` in a grey 8-bit image.
 pub fn detect(gray: &Mat, board: &BoardSpec, method: ChessMethod) -> Result<Detection> {
@@ -66,8 +68,14 @@ fn aruco_dictionary(board: &BoardSpec) -> Result<cvcore::Ptr<opencv::aruco::Dict
 
 /// OpenCV's ChArUco board for a board file.
 pub fn charuco_board(board: &BoardSpec) -> Result<cvcore::Ptr<opencv::aruco::CharucoBoard>> {
-    opencv::aruco::CharucoBoard::create(board.cols as i32, board.rows as i32, board.cell_m as f32, board.marker_m as f32, &aruco_dictionary(board)?)
-        .map_err(Error::from)
+    opencv::aruco::CharucoBoard::create(
+        board.cols as i32,
+        board.rows as i32,
+        board.cell_m as f32,
+        board.marker_m as f32,
+        &aruco_dictionary(board)?,
+    )
+    .map_err(Error::from)
 }
 
 /// Grid indices (column, row from the top-left inner corner, as the board is drawn by
@@ -83,7 +91,11 @@ fn charuco_indices(cb: &cvcore::Ptr<opencv::aruco::CharucoBoard>, board: &BoardS
         .iter()
         .map(|c| {
             let i = (c.x / sq).round() as i32 - 1;
-            let j = if y_up { board.rows as i32 - 1 - (c.y / sq).round() as i32 } else { (c.y / sq).round() as i32 - 1 };
+            let j = if y_up {
+                board.rows as i32 - 1 - (c.y / sq).round() as i32
+            } else {
+                (c.y / sq).round() as i32 - 1
+            };
             (i, j)
         })
         .collect()
@@ -96,9 +108,19 @@ fn detect_charuco(gray: &Mat, board: &BoardSpec) -> Result<Detection> {
     let mut marker_ids = Vector::<i32>::new();
     let mut rejected = Vector::<Vector<Point2f>>::new();
     let params = opencv::aruco::DetectorParameters::create()?;
-    opencv::aruco::detect_markers(gray, &dict, &mut marker_corners, &mut marker_ids, &params, &mut rejected)?;
+    opencv::aruco::detect_markers(
+        gray,
+        &dict,
+        &mut marker_corners,
+        &mut marker_ids,
+        &params,
+        &mut rejected,
+    )?;
     if marker_ids.len() < 2 {
-        return Err(Error::input(format!("{} ArUco markers of the board found, at least 2 are needed", marker_ids.len())));
+        return Err(Error::input(format!(
+            "{} ArUco markers of the board found, at least 2 are needed",
+            marker_ids.len()
+        )));
     }
     let mut corners = Vector::<Point2f>::new();
     let mut ids = Vector::<i32>::new();
@@ -112,13 +134,19 @@ fn detect_charuco(gray: &Mat, board: &BoardSpec) -> Result<Detection> {
         &cvcore::no_array(),
         &cvcore::no_array(),
         2,
-    )
-    ?;
+    )?;
     if corners.len() < 6 {
-        return Err(Error::input(format!("only {} ChArUco corners found ({} markers)", corners.len(), marker_ids.len())));
+        return Err(Error::input(format!(
+            "only {} ChArUco corners found ({} markers)",
+            corners.len(),
+            marker_ids.len()
+        )));
     }
     if opencv::aruco::test_charuco_corners_collinear(&cb, &ids)? {
-        return Err(Error::input(format!("the {} ChArUco corners found lie on one line", corners.len())));
+        return Err(Error::input(format!(
+            "the {} ChArUco corners found lie on one line",
+            corners.len()
+        )));
     }
     // interpolateCornersCharuco leaves the corners half a pixel off on these images; a cornerSubPix
     // over a window short of the markers' edges (a margin of (square - marker) / 2 inside each
@@ -138,9 +166,17 @@ fn detect_charuco(gray: &Mat, board: &BoardSpec) -> Result<Detection> {
     let crit = TermCriteria::new(cvcore::TermCriteria_EPS + cvcore::TermCriteria_COUNT, 50, 0.001)?;
     imgproc::corner_sub_pix(gray, &mut corners, Size::new(win, win), Size::new(-1, -1), crit)?;
     let index = charuco_indices(&cb, board);
-    let mut found: Vec<((i32, i32), Point2f)> = ids.iter().zip(corners.iter()).map(|(id, p)| (index[id as usize], p)).collect();
+    let mut found: Vec<((i32, i32), Point2f)> = ids
+        .iter()
+        .zip(corners.iter())
+        .map(|(id, p)| (index[id as usize], p))
+        .collect();
     found.sort_by_key(|(l, _)| (l.1, l.0));
-    Ok(Detection { pixels: found.iter().map(|f| f.1).collect(), ids: found.iter().map(|f| f.0).collect(), complete: true })
+    Ok(Detection {
+        pixels: found.iter().map(|f| f.1).collect(),
+        ids: found.iter().map(|f| f.0).collect(),
+        complete: true,
+    })
 }
 
 fn detect_chessboard(gray: &Mat, board: &BoardSpec, method: ChessMethod) -> Result<Detection> {
@@ -154,8 +190,7 @@ fn detect_chessboard(gray: &Mat, board: &BoardSpec, method: ChessMethod) -> Resu
                 size,
                 &mut corners,
                 opencv::calib3d::CALIB_CB_ADAPTIVE_THRESH | opencv::calib3d::CALIB_CB_NORMALIZE_IMAGE,
-            )
-            ?;
+            )?;
             if f {
                 let crit = TermCriteria::new(cvcore::TermCriteria_EPS + cvcore::TermCriteria_COUNT, 30, 0.1)?;
                 imgproc::corner_sub_pix(gray, &mut corners, Size::new(5, 5), Size::new(-1, -1), crit)?;
@@ -167,8 +202,7 @@ fn detect_chessboard(gray: &Mat, board: &BoardSpec, method: ChessMethod) -> Resu
             size,
             &mut corners,
             opencv::calib3d::CALIB_CB_ACCURACY | opencv::calib3d::CALIB_CB_NORMALIZE_IMAGE,
-        )
-        ?,
+        )?,
     };
     if !found {
         return Err(Error::input(format!("no {} x {} chessboard corners found", nx, nz)));
@@ -192,8 +226,14 @@ fn detect_chessboard(gray: &Mat, board: &BoardSpec, method: ChessMethod) -> Resu
     if axes(&pixels).0 .0 < 0.0 {
         pixels.reverse();
     }
-    let ids = (0..nz as i32).flat_map(|j| (0..nx as i32).map(move |i| (i, j))).collect();
-    Ok(Detection { pixels, ids, complete: true })
+    let ids = (0..nz as i32)
+        .flat_map(|j| (0..nx as i32).map(move |i| (i, j)))
+        .collect();
+    Ok(Detection {
+        pixels,
+        ids,
+        complete: true,
+    })
 }
 
 /// A light cell of a line grid: its four corners in cyclic image order.
@@ -221,7 +261,14 @@ fn find_cells(gray: &Mat, k: i32) -> Result<(Vec<Cell>, Mat)> {
     let mut smooth = Mat::default();
     // Only a light blur: the closing keeps the edge of the light plate where it is, and a wide blur
     // would shade the lines next to it.
-    imgproc::gaussian_blur(&closed, &mut smooth, Size::new(0, 0), 1.0, 0.0, cvcore::BORDER_REPLICATE)?;
+    imgproc::gaussian_blur(
+        &closed,
+        &mut smooth,
+        Size::new(0, 0),
+        1.0,
+        0.0,
+        cvcore::BORDER_REPLICATE,
+    )?;
     let mut norm = Mat::default();
     cvcore::divide2(&g32, &smooth, &mut norm, 1.0, -1)?;
     let mut mask = Mat::default();
@@ -253,7 +300,9 @@ fn find_cells(gray: &Mat, k: i32) -> Result<(Vec<Cell>, Mat)> {
             continue;
         }
         let p: Vec<Point2f> = approx.iter().map(|q| Point2f::new(q.x as f32, q.y as f32)).collect();
-        cells.push(Cell { corners: [p[0], p[1], p[2], p[3]] });
+        cells.push(Cell {
+            corners: [p[0], p[1], p[2], p[3]],
+        });
     }
     // Keep cells of the common size (the grid), not stray light specks or the board margin.
     if cells.len() >= 4 {
@@ -390,7 +439,10 @@ fn detect_line_grid_with(gray: &Mat, board: &BoardSpec, k: i32) -> Result<Detect
             let want = [a, b, (b.0 + perp.0, b.1 + perp.1), (a.0 + perp.0, a.1 + perp.1)];
             // A cell whose corners already carry other labels (a quad found wrongly, or two
             // intersections merged) is left out rather than spoiling the grid.
-            let fits = want.iter().enumerate().all(|(m, w)| label.get(&ids[(q + m) % 4]).map(|l| l == w).unwrap_or(true));
+            let fits = want
+                .iter()
+                .enumerate()
+                .all(|(m, w)| label.get(&ids[(q + m) % 4]).map(|l| l == w).unwrap_or(true));
             if fits {
                 for (m, w) in want.iter().enumerate() {
                     label.entry(ids[(q + m) % 4]).or_insert(*w);
@@ -406,7 +458,9 @@ fn detect_line_grid_with(gray: &Mat, board: &BoardSpec, k: i32) -> Result<Detect
         }
     }
     if conflicts * 10 > n {
-        return Err(Error::input(format!("the grid's cells do not fit together ({conflicts} of {n} cells conflict)")));
+        return Err(Error::input(format!(
+            "the grid's cells do not fit together ({conflicts} of {n} cells conflict)"
+        )));
     }
     // Mean position of the corners that carry each label (the corners of one intersection can fall
     // into two clusters when small cells give imprecise quads).
@@ -419,8 +473,10 @@ fn detect_line_grid_with(gray: &Mat, board: &BoardSpec, k: i32) -> Result<Detect
             e.2 += 1;
         }
     }
-    let mut items: Vec<((i32, i32), Point2f)> =
-        sum.into_iter().map(|(l, (x, y, c))| (l, Point2f::new(x / c as f32, y / c as f32))).collect();
+    let mut items: Vec<((i32, i32), Point2f)> = sum
+        .into_iter()
+        .map(|(l, (x, y, c))| (l, Point2f::new(x / c as f32, y / c as f32)))
+        .collect();
     // Rotate the labels (a multiple of 90 deg, never a mirror) so that the grid's +x runs along the
     // image's +x, and the grid's +y along the image's +y.
     let dir = |items: &[((i32, i32), Point2f)], axis: (i32, i32)| -> (f32, f32) {
@@ -493,12 +549,17 @@ fn detect_line_grid_with(gray: &Mat, board: &BoardSpec, k: i32) -> Result<Detect
                 };
                 Some(v)
             };
-            let (Some(ax), Some(az)) = (axis((1, 0)), axis((0, 1))) else { continue };
+            let (Some(ax), Some(az)) = (axis((1, 0)), axis((0, 1))) else {
+                continue;
+            };
             let anchors = |d: (i32, i32)| -> Vec<Point2f> {
                 if pass == 0 {
                     return vec![];
                 }
-                [(d.0, d.1), (-d.0, -d.1)].iter().filter_map(|e| refined.get(&(l.0 + e.0, l.1 + e.1)).copied()).collect()
+                [(d.0, d.1), (-d.0, -d.1)]
+                    .iter()
+                    .filter_map(|e| refined.get(&(l.0 + e.0, l.1 + e.1)).copied())
+                    .collect()
             };
             if let Some(r) = refine_crossing(&img, p, ax, az, width, &anchors((1, 0)), &anchors((0, 1))) {
                 if (r.x - p0.x).hypot(r.y - p0.y) < 0.3 * side as f32 {
@@ -535,7 +596,11 @@ struct GreyF32 {
 impl GreyF32 {
     fn new(m: &Mat) -> Result<Self> {
         let data = m.data_typed::<f32>()?.to_vec();
-        Ok(GreyF32 { w: m.cols() as usize, h: m.rows() as usize, data })
+        Ok(GreyF32 {
+            w: m.cols() as usize,
+            h: m.rows() as usize,
+            data,
+        })
     }
     fn at(&self, x: f32, y: f32) -> Option<f32> {
         if !(x >= 0.0 && y >= 0.0 && x < (self.w - 1) as f32 && y < (self.h - 1) as f32) {
@@ -546,7 +611,9 @@ impl GreyF32 {
         let i = y0 * self.w + x0;
         let d = &self.data;
         Some(
-            d[i] * (1.0 - fx) * (1.0 - fy) + d[i + 1] * fx * (1.0 - fy) + d[i + self.w] * (1.0 - fx) * fy
+            d[i] * (1.0 - fx) * (1.0 - fy)
+                + d[i + 1] * fx * (1.0 - fy)
+                + d[i + self.w] * (1.0 - fx) * fy
                 + d[i + self.w + 1] * fx * fy,
         )
     }
@@ -565,7 +632,10 @@ fn line_centre(img: &GreyF32, q: (f32, f32), n: (f32, f32), h: f32) -> Option<f3
             let t = c - h + k as f32 * STEP;
             *v = img.at(q.0 + t * n.0, q.1 + t * n.1)?;
         }
-        let (kmin, vmin) = prof.iter().enumerate().fold((0, f32::INFINITY), |a, (k, &v)| if v < a.1 { (k, v) } else { a });
+        let (kmin, vmin) = prof
+            .iter()
+            .enumerate()
+            .fold((0, f32::INFINITY), |a, (k, &v)| if v < a.1 { (k, v) } else { a });
         if vmin > 0.8 || kmin == 0 || kmin == steps {
             return None;
         }
@@ -598,9 +668,16 @@ fn line_centre(img: &GreyF32, q: (f32, f32), n: (f32, f32), h: f32) -> Option<f3
 /// Least-squares line c = a + b s through (s, c) points: (a, b).
 fn fit_line(pts: &[(f32, f32)]) -> Option<(f32, f32)> {
     let m = pts.len() as f32;
-    let (ss, cs) = (pts.iter().map(|q| q.0).sum::<f32>() / m, pts.iter().map(|q| q.1).sum::<f32>() / m);
+    let (ss, cs) = (
+        pts.iter().map(|q| q.0).sum::<f32>() / m,
+        pts.iter().map(|q| q.1).sum::<f32>() / m,
+    );
     let var = pts.iter().map(|q| (q.0 - ss).powi(2)).sum::<f32>();
-    let b = if var > 0.0 { pts.iter().map(|q| (q.0 - ss) * (q.1 - cs)).sum::<f32>() / var } else { 0.0 };
+    let b = if var > 0.0 {
+        pts.iter().map(|q| (q.0 - ss) * (q.1 - cs)).sum::<f32>() / var
+    } else {
+        0.0
+    };
     Some((cs - b * ss, b))
 }
 
@@ -669,10 +746,25 @@ fn refine_crossing(
         let reach = 0.3 * len;
         let both = pts.iter().any(|q| q.0 < -reach) && pts.iter().any(|q| q.0 > reach);
         let (offset, slope) = if both { fit_parabola(&pts)? } else { fit_line(&pts)? };
-        Some(LineFit { along: uu, normal: n, offset, slope })
+        Some(LineFit {
+            along: uu,
+            normal: n,
+            offset,
+            slope,
+        })
     };
-    let LineFit { along: u1, normal: n1, offset: a1, slope: b1 } = fit(ax, az, anchors_x)?;
-    let LineFit { along: u2, normal: n2, offset: a2, slope: b2 } = fit(az, ax, anchors_z)?;
+    let LineFit {
+        along: u1,
+        normal: n1,
+        offset: a1,
+        slope: b1,
+    } = fit(ax, az, anchors_x)?;
+    let LineFit {
+        along: u2,
+        normal: n2,
+        offset: a2,
+        slope: b2,
+    } = fit(az, ax, anchors_z)?;
     // p + s (u1 + b1 n1) + a1 n1 = p + t (u2 + b2 n2) + a2 n2
     let d1 = (u1.0 + b1 * n1.0, u1.1 + b1 * n1.1);
     let d2 = (u2.0 + b2 * n2.0, u2.1 + b2 * n2.1);

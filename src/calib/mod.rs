@@ -78,7 +78,10 @@ impl Calibration {
         self.views.iter().filter(|v| v.used).count()
     }
     pub fn plane_camera(&self) -> Option<PlaneCamera> {
-        self.plane.as_ref().map(|p| PlaneCamera { intrinsics: self.intrinsics, pose: p.pose })
+        self.plane.as_ref().map(|p| PlaneCamera {
+            intrinsics: self.intrinsics,
+            pose: p.pose,
+        })
     }
 }
 
@@ -96,7 +99,12 @@ pub struct CalibOptions {
 
 impl Default for CalibOptions {
     fn default() -> Self {
-        CalibOptions { chess: ChessMethod::Classic, outlier_factor: 3.0, video_frames: 40, rational: false }
+        CalibOptions {
+            chess: ChessMethod::Classic,
+            outlier_factor: 3.0,
+            video_frames: 40,
+            rational: false,
+        }
     }
 }
 
@@ -104,7 +112,10 @@ const IMAGE_EXTENSIONS: [&str; 7] = ["png", "jpg", "jpeg", "bmp", "tif", "tiff",
 const VIDEO_EXTENSIONS: [&str; 5] = ["avi", "mp4", "mkv", "mov", "m4v"];
 
 fn extension(p: &Path) -> String {
-    p.extension().and_then(|e| e.to_str()).unwrap_or("").to_ascii_lowercase()
+    p.extension()
+        .and_then(|e| e.to_str())
+        .unwrap_or("")
+        .to_ascii_lowercase()
 }
 
 /// Expands folders into their images and videos (sorted by name), leaving out `exclude`.
@@ -123,7 +134,10 @@ pub fn collect_inputs(inputs: &[PathBuf], exclude: Option<&Path>) -> Result<Vec<
                 .collect();
             found.sort();
             if found.is_empty() {
-                return Err(Error::file(p, "the folder holds no images (png, jpg, bmp, tif) or videos"));
+                return Err(Error::file(
+                    p,
+                    "the folder holds no images (png, jpg, bmp, tif) or videos",
+                ));
             }
             out.extend(found);
         } else if p.exists() {
@@ -148,7 +162,10 @@ fn read_gray(path: &Path) -> Result<Mat> {
     let img = imgcodecs::imread(crate::error::utf8(path)?, imgcodecs::IMREAD_GRAYSCALE)
         .map_err(|e| Error::file(path, format!("cannot read the image: {e}")))?;
     if img.empty() {
-        return Err(Error::file(path, "cannot read the image (missing, truncated or not an image)"));
+        return Err(Error::file(
+            path,
+            "cannot read the image (missing, truncated or not an image)",
+        ));
     }
     Ok(img)
 }
@@ -170,7 +187,10 @@ fn sample_video(path: &Path, n: usize) -> Result<Vec<Frame>> {
             let mut g = Mat::default();
             opencv::imgproc::cvt_color_def(&img, &mut g, opencv::imgproc::COLOR_BGR2GRAY)
                 .map_err(|e| Error::file(path, format!("frame {i}: {e}")))?;
-            frames.push(Frame { name: format!("{}#frame{}", path.display(), i), gray: g });
+            frames.push(Frame {
+                name: format!("{}#frame{}", path.display(), i),
+                gray: g,
+            });
         }
         i += 1;
     }
@@ -180,22 +200,34 @@ fn sample_video(path: &Path, n: usize) -> Result<Vec<Frame>> {
     Ok(frames)
 }
 
-
 fn object_points(board: &BoardSpec, d: &Detection) -> Vector<Point3f> {
-    d.object_points(board).into_iter().map(|(x, z)| Point3f::new(x as f32, z as f32, 0.0)).collect()
+    d.object_points(board)
+        .into_iter()
+        .map(|(x, z)| Point3f::new(x as f32, z as f32, 0.0))
+        .collect()
 }
 
 /// Detected minus re-projected position (du, dv) of each detected point (px).
 fn point_offsets(k: &Intrinsics, pose: &PlanePose, board: &BoardSpec, d: &Detection) -> Result<Vec<(f64, f64)>> {
-    let obj: Vec<opencv::core::Point3d> =
-        d.object_points(board).into_iter().map(|(x, z)| opencv::core::Point3d::new(x, z, 0.0)).collect();
+    let obj: Vec<opencv::core::Point3d> = d
+        .object_points(board)
+        .into_iter()
+        .map(|(x, z)| opencv::core::Point3d::new(x, z, 0.0))
+        .collect();
     let px = project_points(k, pose, &obj)?;
-    Ok(px.iter().zip(&d.pixels).map(|(p, q)| (q.x as f64 - p.x, q.y as f64 - p.y)).collect())
+    Ok(px
+        .iter()
+        .zip(&d.pixels)
+        .map(|(p, q)| (q.x as f64 - p.x, q.y as f64 - p.y))
+        .collect())
 }
 
 /// Reprojection error (px) of each detected point.
 fn point_residuals(k: &Intrinsics, pose: &PlanePose, board: &BoardSpec, d: &Detection) -> Result<Vec<f64>> {
-    Ok(point_offsets(k, pose, board, d)?.into_iter().map(|(du, dv)| du.hypot(dv)).collect())
+    Ok(point_offsets(k, pose, board, d)?
+        .into_iter()
+        .map(|(du, dv)| du.hypot(dv))
+        .collect())
 }
 
 fn view_rms(k: &Intrinsics, pose: &PlanePose, board: &BoardSpec, d: &Detection) -> Result<f64> {
@@ -233,16 +265,23 @@ fn run_calibration(
     let mut rvecs = Vector::<Mat>::new();
     let mut tvecs = Vector::<Mat>::new();
     let crit = TermCriteria::new(cvcore::TermCriteria_COUNT + cvcore::TermCriteria_EPS, 100, f64::EPSILON)?;
-    let flags = if rational_model { opencv::calib3d::CALIB_RATIONAL_MODEL } else { 0 };
-    let rms = opencv::calib3d::calibrate_camera(&obj, &img, size, &mut k, &mut dist, &mut rvecs, &mut tvecs, flags, crit)
-        ?;
+    let flags = if rational_model {
+        opencv::calib3d::CALIB_RATIONAL_MODEL
+    } else {
+        0
+    };
+    let rms =
+        opencv::calib3d::calibrate_camera(&obj, &img, size, &mut k, &mut dist, &mut rvecs, &mut tvecs, flags, crit)?;
     let kv: Vec<f64> = k.data_typed::<f64>()?.to_vec();
     let dv: Vec<f64> = dist.reshape(1, 1)?.try_clone()?.data_typed::<f64>()?.to_vec();
     // Five coefficients, or eight with CALIB_RATIONAL_MODEL.
     let intr = Intrinsics::from_opencv(size.width as u32, size.height as u32, &kv, &dv);
     let mut poses = Vec::new();
     for (r, t) in rvecs.iter().zip(tvecs.iter()) {
-        poses.push(PlanePose { rvec: mat3(&r)?, tvec: mat3(&t)? });
+        poses.push(PlanePose {
+            rvec: mat3(&r)?,
+            tvec: mat3(&t)?,
+        });
     }
     Ok((intr, rms, poses))
 }
@@ -253,31 +292,57 @@ pub fn board_pose(k: &Intrinsics, board: &BoardSpec, d: &Detection) -> Result<(P
     let img: Vector<Point2f> = d.pixels.iter().copied().collect();
     let mut rvec = Mat::default();
     let mut tvec = Mat::default();
-    opencv::calib3d::solve_pnp(&obj, &img, &k.camera_matrix(), &k.dist_coeffs(), &mut rvec, &mut tvec, false, opencv::calib3d::SOLVEPNP_ITERATIVE)
-        ?;
-    let pose = PlanePose { rvec: mat3(&rvec)?, tvec: mat3(&tvec)? };
+    opencv::calib3d::solve_pnp(
+        &obj,
+        &img,
+        &k.camera_matrix(),
+        &k.dist_coeffs(),
+        &mut rvec,
+        &mut tvec,
+        false,
+        opencv::calib3d::SOLVEPNP_ITERATIVE,
+    )?;
+    let pose = PlanePose {
+        rvec: mat3(&rvec)?,
+        tvec: mat3(&tvec)?,
+    };
     let rms = view_rms(k, &pose, board, d)?;
     Ok((pose, rms))
 }
 
 /// The tank-plane pose from the pose of a board whose top-left intersection is at the board's origin.
 pub fn plane_from_board(board_pose: &PlanePose, board: &BoardSpec) -> PlanePose {
-    let t = board_pose.translation() - board_pose.rotation() * nalgebra::Vector3::new(board.origin_x_m, board.origin_z_m, 0.0);
-    PlanePose { rvec: board_pose.rvec, tvec: [t.x, t.y, t.z] }
+    let t = board_pose.translation()
+        - board_pose.rotation() * nalgebra::Vector3::new(board.origin_x_m, board.origin_z_m, 0.0);
+    PlanePose {
+        rvec: board_pose.rvec,
+        tvec: [t.x, t.y, t.z],
+    }
 }
 
 /// Calibrates from `inputs` (images and videos) and, if given, the glide-plane image `plane`.
-pub fn calibrate(board: &BoardSpec, inputs: &[PathBuf], plane: Option<&Path>, opts: &CalibOptions) -> Result<Calibration> {
+pub fn calibrate(
+    board: &BoardSpec,
+    inputs: &[PathBuf],
+    plane: Option<&Path>,
+    opts: &CalibOptions,
+) -> Result<Calibration> {
     let mut frames = Vec::new();
     for p in inputs {
         if VIDEO_EXTENSIONS.contains(&extension(p).as_str()) {
             frames.extend(sample_video(p, opts.video_frames)?);
         } else {
-            frames.push(Frame { name: p.display().to_string(), gray: read_gray(p)? });
+            frames.push(Frame {
+                name: p.display().to_string(),
+                gray: read_gray(p)?,
+            });
         }
     }
     let plane_frame = match plane {
-        Some(p) => Some(Frame { name: p.display().to_string(), gray: read_gray(p)? }),
+        Some(p) => Some(Frame {
+            name: p.display().to_string(),
+            gray: read_gray(p)?,
+        }),
         None => None,
     };
     let all: Vec<&Frame> = frames.iter().chain(plane_frame.iter()).collect();
@@ -312,7 +377,9 @@ pub fn calibrate(board: &BoardSpec, inputs: &[PathBuf], plane: Option<&Path>, op
     let mut views: Vec<ViewResult> = Vec::with_capacity(n_views);
     let mut detections: Vec<Option<Detection>> = Vec::with_capacity(n_views);
     for f in &frames {
-        let d = found.next().ok_or_else(|| Error::input("calibration: a view went missing in detection"))?;
+        let d = found
+            .next()
+            .ok_or_else(|| Error::input("calibration: a view went missing in detection"))?;
         views.push(ViewResult {
             image: f.name.clone(),
             used: d.is_ok(),
@@ -344,7 +411,11 @@ pub fn calibrate(board: &BoardSpec, inputs: &[PathBuf], plane: Option<&Path>, op
             dets.push(p);
         }
         if dets.len() < 3 {
-            let why: Vec<String> = views.iter().filter(|v| !v.used).map(|v| format!("{}: {}", v.image, v.reason.clone().unwrap_or_default())).collect();
+            let why: Vec<String> = views
+                .iter()
+                .filter(|v| !v.used)
+                .map(|v| format!("{}: {}", v.image, v.reason.clone().unwrap_or_default()))
+                .collect();
             return Err(Error::input(format!(
                 "too few views with the board found: {} usable, at least 3 are needed{}{}",
                 dets.len(),
@@ -353,7 +424,11 @@ pub fn calibrate(board: &BoardSpec, inputs: &[PathBuf], plane: Option<&Path>, op
             )));
         }
         let (intr, rms, poses) = run_calibration(board, &dets, size, opts.rational)?;
-        let used: Vec<(usize, &Detection)> = detections.iter().enumerate().filter_map(|(i, d)| Some((i, d.as_ref()?))).collect();
+        let used: Vec<(usize, &Detection)> = detections
+            .iter()
+            .enumerate()
+            .filter_map(|(i, d)| Some((i, d.as_ref()?)))
+            .collect();
         let used_idx: Vec<usize> = used.iter().map(|u| u.0).collect();
         for (j, &(i, d)) in used.iter().enumerate() {
             views[i].error_px = Some(view_rms(&intr, &poses[j], board, d)?);
@@ -362,7 +437,11 @@ pub fn calibrate(board: &BoardSpec, inputs: &[PathBuf], plane: Option<&Path>, op
         errs.sort_by(f64::total_cmp);
         let median = errs.get(errs.len() / 2).copied().unwrap_or(0.0);
         let limit = (opts.outlier_factor * median).max(0.5);
-        let bad: Vec<usize> = used_idx.iter().copied().filter(|&i| views[i].error_px.unwrap_or(0.0) > limit).collect();
+        let bad: Vec<usize> = used_idx
+            .iter()
+            .copied()
+            .filter(|&i| views[i].error_px.unwrap_or(0.0) > limit)
+            .collect();
         result = Some((intr, rms, poses.clone()));
         if round == 2 {
             break;
@@ -412,7 +491,8 @@ pub fn calibrate(board: &BoardSpec, inputs: &[PathBuf], plane: Option<&Path>, op
     }
     // The loop ends right after a fit (or after a round that changed nothing), so the used views
     // and the plane view are exactly those the last fit saw, in its order.
-    let (intrinsics, rms_px, final_poses) = result.ok_or_else(|| Error::input("calibration: no round of calibrateCamera ran"))?;
+    let (intrinsics, rms_px, final_poses) =
+        result.ok_or_else(|| Error::input("calibration: no round of calibrateCamera ran"))?;
     let final_dets = detections.iter().flatten().chain(plane_det.as_ref());
     let mut residuals = Vec::new();
     for (v, (pose, d)) in final_poses.iter().zip(final_dets).enumerate() {
@@ -423,7 +503,12 @@ pub fn calibrate(board: &BoardSpec, inputs: &[PathBuf], plane: Option<&Path>, op
     let plane = match (&plane_det, &plane_frame) {
         (Some(d), Some(f)) => {
             let (bp, rms) = board_pose(&intrinsics, board, d)?;
-            Some(PlaneResult { image: f.name.clone(), pose: plane_from_board(&bp, board), rms_px: rms, points: d.pixels.len() })
+            Some(PlaneResult {
+                image: f.name.clone(),
+                pose: plane_from_board(&bp, board),
+                rms_px: rms,
+                points: d.pixels.len(),
+            })
         }
         _ => None,
     };
@@ -447,9 +532,15 @@ pub fn write_calibration(path: &Path, c: &Calibration, board: &BoardSpec) -> Res
     extras.reals.push(("avg_reprojection_error".into(), c.rms_px));
     extras.reals.push(("nframes".into(), used.len() as f64));
     if !errs.is_empty() {
-        extras.mats.push(("per_view_reprojection_errors".into(), Mat::from_slice(&errs)?.reshape(1, errs.len() as i32)?.try_clone()?));
+        extras.mats.push((
+            "per_view_reprojection_errors".into(),
+            Mat::from_slice(&errs)?.reshape(1, errs.len() as i32)?.try_clone()?,
+        ));
     }
-    extras.strings.push(("views".into(), used.iter().map(|v| v.image.as_str()).collect::<Vec<_>>().join(";")));
+    extras.strings.push((
+        "views".into(),
+        used.iter().map(|v| v.image.as_str()).collect::<Vec<_>>().join(";"),
+    ));
     if let Some(p) = &c.plane {
         extras.reals.push(("plane_rms".into(), p.rms_px));
         extras.reals.push(("plane_origin_x_m".into(), board.origin_x_m));
@@ -463,7 +554,11 @@ pub fn write_calibration(path: &Path, c: &Calibration, board: &BoardSpec) -> Res
 /// coefficients) or rational_polynomial (eight).
 pub fn ros_camera_info(k: &Intrinsics, name: &str) -> String {
     let d = k.coefficients();
-    let model = if k.is_rational() { "rational_polynomial" } else { "plumb_bob" };
+    let model = if k.is_rational() {
+        "rational_polynomial"
+    } else {
+        "plumb_bob"
+    };
     format!(
         "image_width: {w}\nimage_height: {h}\ncamera_name: {name}\ncamera_matrix:\n  rows: 3\n  cols: 3\n  data: [{fx}, 0, {cx}, 0, {fy}, {cy}, 0, 0, 1]\n\
          distortion_model: {model}\ndistortion_coefficients:\n  rows: 1\n  cols: {n}\n  data: [{d}]\n\
@@ -488,7 +583,10 @@ pub fn ros_camera_info(k: &Intrinsics, name: &str) -> String {
 pub fn write_diagnostics(dir: &Path, c: &Calibration, board: &BoardSpec, plane: Option<&Path>) -> Result<()> {
     crate::files::create_dir_all(dir)?;
     let pts: Vec<(usize, f64, f64)> = c.residuals.iter().map(|r| (r.view, r.du, r.dv)).collect();
-    let title = format!("Reprojection errors, {} views", c.views_used() + usize::from(c.plane.is_some()));
+    let title = format!(
+        "Reprojection errors, {} views",
+        c.views_used() + usize::from(c.plane.is_some())
+    );
     crate::plot::residual_scatter(&dir.join("reprojection"), &title, &pts, c.rms_px)?;
     if let Some(p) = plane {
         plane_diagnostic(p, c, board, &dir.join("plane_undistorted.png"))?;
@@ -507,13 +605,26 @@ pub fn plane_diagnostic(plane_image: &Path, c: &Calibration, board: &BoardSpec, 
     // Detected points, undistorted into the same (pinhole) image.
     let src: Vector<Point2f> = det.pixels.iter().copied().collect();
     let mut dst = Vector::<Point2f>::new();
-    opencv::calib3d::undistort_points(&src, &mut dst, &k.camera_matrix(), &k.dist_coeffs(), &cvcore::no_array(), &k.camera_matrix())
-        ?;
+    opencv::calib3d::undistort_points(
+        &src,
+        &mut dst,
+        &k.camera_matrix(),
+        &k.dist_coeffs(),
+        &cvcore::no_array(),
+        &k.camera_matrix(),
+    )?;
     let scale = (k.width_px as f64 / 640.0).max(1.0);
     for p in dst.iter() {
         let c = cvcore::Point::new(p.x.round() as i32, p.y.round() as i32);
-        opencv::imgproc::circle(&mut color, c, (3.0 * scale) as i32, cvcore::Scalar::new(0.0, 0.0, 255.0, 0.0), 1, opencv::imgproc::LINE_AA, 0)
-            ?;
+        opencv::imgproc::circle(
+            &mut color,
+            c,
+            (3.0 * scale) as i32,
+            cvcore::Scalar::new(0.0, 0.0, 255.0, 0.0),
+            1,
+            opencv::imgproc::LINE_AA,
+            0,
+        )?;
     }
     let mut buf = Vector::<u8>::new();
     imgcodecs::imencode(".png", &color, &mut buf, &Vector::new())?;

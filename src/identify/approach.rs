@@ -37,11 +37,24 @@ fn still_release(g: &Glider, rec: &TrialRecord) -> Option<Vec<f64>> {
 /// The approach left in the window [t_from, t_to] (video time) of trial `rec` whose phase has
 /// controls `c`, for glider `g` released as the trial's still-water nuisance parameters `local`
 /// say (`still_release`). None when the phase has no steady glide or the simulation fails.
-pub fn remaining_approach(g: &Glider, rec: &TrialRecord, local: &[f64], c: Controls, t_from: f64, t_to: f64) -> Option<Approach> {
+pub fn remaining_approach(
+    g: &Glider,
+    rec: &TrialRecord,
+    local: &[f64],
+    c: Controls,
+    t_from: f64,
+    t_to: f64,
+) -> Option<Approach> {
     let steady = *solve_steady(g, c).preferred()?;
     let n = ((t_to - t_from) * RATE_HZ).ceil().max(1.0) as usize;
     let window = TrialRecord {
-        obs: (0..=n).map(|k| Obs { t_s: t_from + (t_to - t_from) * k as f64 / n as f64, channel: Channel::X, value: 0.0 }).collect(),
+        obs: (0..=n)
+            .map(|k| Obs {
+                t_s: t_from + (t_to - t_from) * k as f64 / n as f64,
+                channel: Channel::X,
+                value: 0.0,
+            })
+            .collect(),
         ..rec.clone()
     };
     let (mut v, mut gam, mut th) = (0.0, 0.0, 0.0);
@@ -87,14 +100,23 @@ pub fn correct_for_approach(g: &Glider, raw: &[Measurement], windows: &[Window])
     let mut trials: Vec<&TrialRecord> = windows.iter().map(|w| w.record).collect();
     trials.sort_by(|a, b| a.id.cmp(&b.id));
     trials.dedup_by(|a, b| a.id == b.id);
-    let releases: HashMap<&str, Option<Vec<f64>>> = trials.par_iter().map(|r| (r.id.as_str(), still_release(g, r))).collect();
+    let releases: HashMap<&str, Option<Vec<f64>>> = trials
+        .par_iter()
+        .map(|r| (r.id.as_str(), still_release(g, r)))
+        .collect();
     let out = raw
         .iter()
         .map(|m| {
             let mut m = m.clone();
-            let Some(w) = windows.iter().find(|w| w.id == m.id) else { return m };
-            let Some(Some(local)) = releases.get(w.record.id.as_str()) else { return m };
-            let Some(a) = remaining_approach(g, w.record, local, w.controls, w.t_from_s, w.t_to_s) else { return m };
+            let Some(w) = windows.iter().find(|w| w.id == m.id) else {
+                return m;
+            };
+            let Some(Some(local)) = releases.get(w.record.id.as_str()) else {
+                return m;
+            };
+            let Some(a) = remaining_approach(g, w.record, local, w.controls, w.t_from_s, w.t_to_s) else {
+                return m;
+            };
             count += 1;
             m.speed_m_s -= a.speed_m_s;
             m.glide_angle_deg -= a.glide_angle_deg;
@@ -106,5 +128,10 @@ pub fn correct_for_approach(g: &Glider, raw: &[Measurement], windows: &[Window])
             m
         })
         .collect();
-    Corrected { measurements: out, count, worst_speed: worst_v, worst_glide_angle_deg: worst_g }
+    Corrected {
+        measurements: out,
+        count,
+        worst_speed: worst_v,
+        worst_glide_angle_deg: worst_g,
+    }
 }

@@ -4,7 +4,10 @@
 
 use std::path::PathBuf;
 
-use super::{identify_campaign, identify_corrected, identify_steady_campaign, load_measurements, parse_fit, IdentifyOptions, Identification, PitchSource};
+use super::{
+    identify_campaign, identify_corrected, identify_steady_campaign, load_measurements, parse_fit, Identification,
+    IdentifyOptions, PitchSource,
+};
 use crate::artifact::OutputDir;
 use crate::campaign::Campaign;
 use crate::error::{Error, Result};
@@ -47,23 +50,38 @@ impl IdentifyFiles {
         };
         match self.method {
             Method::Steady => {
-                let opts = IdentifyOptions { fit: parse_fit(&self.fit)?, ..Default::default() };
+                let opts = IdentifyOptions {
+                    fit: parse_fit(&self.fit)?,
+                    ..Default::default()
+                };
                 match (&self.campaign, &self.segments) {
                     (Some(dir), _) => {
                         let (c, out) = campaign(dir)?;
-                        Ok((identify_steady_campaign(&c, &out, prior, wing, self.pitch, &opts)?, out.segments().display().to_string()))
+                        Ok((
+                            identify_steady_campaign(&c, &out, prior, wing, self.pitch, &opts)?,
+                            out.segments().display().to_string(),
+                        ))
                     }
                     (None, Some(segments)) => {
                         let data = load_measurements(segments, wing, self.pitch)?;
-                        Ok((identify_corrected(prior, wing, &data, &[], &opts)?, segments.display().to_string()))
+                        Ok((
+                            identify_corrected(prior, wing, &data, &[], &opts)?,
+                            segments.display().to_string(),
+                        ))
                     }
                     (None, None) => Err(Error::input("--method steady needs --segments FILE or --campaign DIR")),
                 }
             }
             Method::Trajectory => {
-                let dir = self.campaign.as_ref().ok_or_else(|| Error::input("--campaign is needed with --method trajectory"))?;
+                let dir = self
+                    .campaign
+                    .as_ref()
+                    .ok_or_else(|| Error::input("--campaign is needed with --method trajectory"))?;
                 let (c, out) = campaign(dir)?;
-                Ok((identify_campaign(&c, &out, prior, wing, &self.fit)?, format!("the trajectories in {}", out.path().display())))
+                Ok((
+                    identify_campaign(&c, &out, prior, wing, &self.fit)?,
+                    format!("the trajectories in {}", out.path().display()),
+                ))
             }
         }
     }

@@ -26,7 +26,10 @@ impl Identifiability {
             if ratio >= 1e-3 || rank == 0 {
                 continue;
             }
-            let mut parts: Vec<(f64, usize)> = (0..names.len()).map(|c| (vt[(k, c)], c)).filter(|(w, _)| w.abs() > 0.1).collect();
+            let mut parts: Vec<(f64, usize)> = (0..names.len())
+                .map(|c| (vt[(k, c)], c))
+                .filter(|(w, _)| w.abs() > 0.1)
+                .collect();
             parts.sort_by(|a, b| b.0.abs().total_cmp(&a.0.abs()));
             let combo: Vec<String> = parts.iter().map(|(w, c)| format!("{w:+.2} {}", names[*c])).collect();
             notes.push(format!(
@@ -37,7 +40,11 @@ impl Identifiability {
             ));
         }
         let singular = sv.last().copied().unwrap_or(0.0) < 1e-10 * sv.first().copied().unwrap_or(0.0);
-        Identifiability { singular_values: sv, notes, singular }
+        Identifiability {
+            singular_values: sv,
+            notes,
+            singular,
+        }
     }
 
     /// From a normal matrix J^T J (or a Schur complement of one): the singular values of the
@@ -73,7 +80,9 @@ pub fn estimate_notes(names: &[&str], correlation: &[Vec<f64>], intervals: &[(f6
     }
     for (name, (lo, hi)) in names.iter().zip(intervals) {
         if *lo < 0.0 && *hi > 0.0 {
-            notes.push(format!("{name} cannot be told from zero (95 % interval {lo:.4} to {hi:.4})"));
+            notes.push(format!(
+                "{name} cannot be told from zero (95 % interval {lo:.4} to {hi:.4})"
+            ));
         }
     }
     notes

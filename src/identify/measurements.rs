@@ -87,7 +87,12 @@ fn from_summary(path: &Path, rows: &[SummaryRow], wing: &str, pitch: PitchSource
     let angle: Column = |r| (r.glide_angle_deg_mean, r.glide_angle_deg_sd);
     let video_pitch: Column = |r| (r.pitch_deg_mean, r.pitch_deg_sd);
     let log_pitch: Column = |r| (r.log_pitch_deg_mean, r.log_pitch_deg_sd);
-    let (pv, pg, pp, plp) = (pool(speed, true), pool(angle, false), pool(video_pitch, false), pool(log_pitch, false));
+    let (pv, pg, pp, plp) = (
+        pool(speed, true),
+        pool(angle, false),
+        pool(video_pitch, false),
+        pool(log_pitch, false),
+    );
     let mut out = Vec::new();
     for (i, r) in rows.iter().enumerate() {
         if r.wing != wing {
@@ -96,17 +101,30 @@ fn from_summary(path: &Path, rows: &[SummaryRow], wing: &str, pitch: PitchSource
         let k = r.n.max(1) as f64;
         let line = i + 2;
         let (Some(vi), Some(gi)) = (r.speed_m_s_mean, r.glide_angle_deg_mean) else {
-            return Err(Error::line(path, line, "speed_m_s_mean and glide_angle_deg_mean are needed"));
+            return Err(Error::line(
+                path,
+                line,
+                "speed_m_s_mean and glide_angle_deg_mean are needed",
+            ));
         };
-        let sd = |s: Option<f64>, pooled: Option<f64>, scale: f64| s.filter(|x| k >= 2.0 && x.is_finite()).or(pooled.map(|p| p * scale));
+        let sd = |s: Option<f64>, pooled: Option<f64>, scale: f64| {
+            s.filter(|x| k >= 2.0 && x.is_finite()).or(pooled.map(|p| p * scale))
+        };
         let (Some(sv), Some(sg)) = (sd(r.speed_m_s_sd, pv, vi.abs()), sd(r.glide_angle_deg_sd, pg, 1.0)) else {
-            return Err(Error::line(path, line, "a single repeat and no other setting to pool a standard deviation from"));
+            return Err(Error::line(
+                path,
+                line,
+                "a single repeat and no other setting to pool a standard deviation from",
+            ));
         };
         let video = r.pitch_deg_mean.zip(sd(r.pitch_deg_sd, pp, 1.0));
         let logp = r.log_pitch_deg_mean.zip(sd(r.log_pitch_deg_sd, plp, 1.0));
         out.push(Measurement {
             id: format!("{wing} m0={:.1}g rp1={:.1}mm", r.m0_kg * 1e3, r.rp1_m * 1e3),
-            controls: Controls { m0_kg: r.m0_kg, rp1_m: r.rp1_m },
+            controls: Controls {
+                m0_kg: r.m0_kg,
+                rp1_m: r.rp1_m,
+            },
             speed_m_s: vi,
             speed_se_m_s: sv / k.sqrt(),
             glide_angle_deg: gi,
@@ -119,27 +137,45 @@ fn from_summary(path: &Path, rows: &[SummaryRow], wing: &str, pitch: PitchSource
 
 /// The steady glides of one wing set among segments.csv's rows (`path` is the file they are, or
 /// will be, in: errors name its lines).
-pub fn measurements_from_segments(path: &Path, rows: &[SegmentRow], wing: &str, pitch: PitchSource) -> Result<Vec<Measurement>> {
+pub fn measurements_from_segments(
+    path: &Path,
+    rows: &[SegmentRow],
+    wing: &str,
+    pitch: PitchSource,
+) -> Result<Vec<Measurement>> {
     let mut out = Vec::new();
     for (i, r) in rows.iter().enumerate() {
         if r.wing != wing || !r.steady {
             continue;
         }
         let line = i + 2;
-        let (Some(vi), Some(svi), Some(gi), Some(sgi)) = (r.speed_m_s, r.speed_se_m_s, r.glide_angle_deg, r.glide_angle_se_deg) else {
-            return Err(Error::line(path, line, "a steady row needs m0_kg, rp1_m, speed and glide angle with their standard errors"));
+        let (Some(vi), Some(svi), Some(gi), Some(sgi)) =
+            (r.speed_m_s, r.speed_se_m_s, r.glide_angle_deg, r.glide_angle_se_deg)
+        else {
+            return Err(Error::line(
+                path,
+                line,
+                "a steady row needs m0_kg, rp1_m, speed and glide angle with their standard errors",
+            ));
         };
         if !(svi > 0.0 && sgi > 0.0) {
             return Err(Error::line(path, line, "standard errors must be positive"));
         }
         out.push(Measurement {
             id: segment_id(r),
-            controls: Controls { m0_kg: r.m0_kg, rp1_m: r.rp1_m },
+            controls: Controls {
+                m0_kg: r.m0_kg,
+                rp1_m: r.rp1_m,
+            },
             speed_m_s: vi,
             speed_se_m_s: svi,
             glide_angle_deg: gi,
             glide_angle_se_deg: sgi,
-            pitch: pick_pitch(pitch, r.pitch_deg.zip(r.pitch_se_deg), r.log_pitch_deg.zip(r.log_pitch_se_deg)),
+            pitch: pick_pitch(
+                pitch,
+                r.pitch_deg.zip(r.pitch_se_deg),
+                r.log_pitch_deg.zip(r.log_pitch_se_deg),
+            ),
         });
     }
     Ok(out)

@@ -37,7 +37,9 @@ mod steady;
 pub mod trajectory;
 
 pub use files::{IdentifyFiles, Method};
-pub use measurements::{load_measurements, measurements_from_segments, parse_fit, segment_id, Measurement, PitchSource};
+pub use measurements::{
+    load_measurements, measurements_from_segments, parse_fit, segment_id, Measurement, PitchSource,
+};
 pub use report::{describe, identified_glider_toml, write_identification};
 pub use scatter::{paule_mandel, with_scatter};
 pub use steady::{equation_error, identify, residual_scatter, t975, whitened_jacobian, IdentifyOptions};
@@ -66,7 +68,12 @@ pub struct SteadyInput<'a> {
 /// The steady method on wing set `wing` from segments.csv's rows, each steady segment corrected
 /// for the approach the dynamics predict it still carries where its trial's record is given
 /// ([`identify_corrected`]).
-pub fn identify_from_segments(input: &SteadyInput, prior: &GliderFile, wing: &str, opts: &IdentifyOptions) -> Result<Identification> {
+pub fn identify_from_segments(
+    input: &SteadyInput,
+    prior: &GliderFile,
+    wing: &str,
+    opts: &IdentifyOptions,
+) -> Result<Identification> {
     let data = measurements_from_segments(input.path, input.rows, wing, input.pitch)?;
     let windows: Vec<Window> = input
         .rows
@@ -76,7 +83,10 @@ pub fn identify_from_segments(input: &SteadyInput, prior: &GliderFile, wing: &st
             Some(Window {
                 id: segment_id(r),
                 record: input.records.iter().find(|t| t.id == r.trial_id)?,
-                controls: Controls { m0_kg: r.m0_kg, rp1_m: r.rp1_m },
+                controls: Controls {
+                    m0_kg: r.m0_kg,
+                    rp1_m: r.rp1_m,
+                },
                 t_from_s: r.t_from_s?,
                 t_to_s: r.t_to_s?,
             })
@@ -87,18 +97,41 @@ pub fn identify_from_segments(input: &SteadyInput, prior: &GliderFile, wing: &st
 
 /// `glidelab identify --method steady --campaign DIR`: segments.csv and the tracks of the batch
 /// output folder `out`, the campaign's logs, corrected for the remaining approach.
-pub fn identify_steady_campaign(c: &Campaign, out: &OutputDir, prior: &GliderFile, wing: &str, pitch: PitchSource, opts: &IdentifyOptions) -> Result<Identification> {
+pub fn identify_steady_campaign(
+    c: &Campaign,
+    out: &OutputDir,
+    prior: &GliderFile,
+    wing: &str,
+    pitch: PitchSource,
+    opts: &IdentifyOptions,
+) -> Result<Identification> {
     c.check_wing(wing)?;
     let path = out.segments();
     let rows: Vec<SegmentRow> = crate::table::read_rows(&path)?;
     let (records, _) = load_trials(c, out, wing, 0.5 * prior.body.length_m)?;
-    identify_from_segments(&SteadyInput { path: &path, rows: &rows, pitch, records: &records }, prior, wing, opts)
+    identify_from_segments(
+        &SteadyInput {
+            path: &path,
+            rows: &rows,
+            pitch,
+            records: &records,
+        },
+        prior,
+        wing,
+        opts,
+    )
 }
 
 /// The steady method with each measurement corrected for the approach left in its window (see
 /// [`approach`]): identify, correct with the identified coefficients, identify again, twice.
 /// Without windows, the plain steady method, with a note that nothing was corrected.
-pub fn identify_corrected(file: &GliderFile, wing: &str, raw: &[Measurement], windows: &[Window], opts: &IdentifyOptions) -> Result<Identification> {
+pub fn identify_corrected(
+    file: &GliderFile,
+    wing: &str,
+    raw: &[Measurement],
+    windows: &[Window],
+    opts: &IdentifyOptions,
+) -> Result<Identification> {
     if windows.is_empty() {
         let mut id = identify(file, wing, raw, opts)?;
         id.undetermined.push(
@@ -109,12 +142,19 @@ pub fn identify_corrected(file: &GliderFile, wing: &str, raw: &[Measurement], wi
         return Ok(id);
     }
     // The rounds before the last need only the coefficients.
-    let quick = IdentifyOptions { leave_one_out: false, jackknife: false, ..opts.clone() };
+    let quick = IdentifyOptions {
+        leave_one_out: false,
+        jackknife: false,
+        ..opts.clone()
+    };
     let mut id = identify(file, wing, raw, &quick)?;
     let base = file.glider(wing)?;
     let mut corrected = Corrected::default();
     for round in 0..2 {
-        let g = crate::model::Glider { wing: id.wing_set(), ..base };
+        let g = crate::model::Glider {
+            wing: id.wing_set(),
+            ..base
+        };
         let c = correct_for_approach(&g, raw, windows);
         id = identify(file, wing, &c.measurements, if round == 1 { opts } else { &quick })?;
         corrected = c;
@@ -126,6 +166,7 @@ pub fn identify_corrected(file: &GliderFile, wing: &str, raw: &[Measurement], wi
         100.0 * corrected.worst_speed,
         corrected.worst_glide_angle_deg
     ));
-    id.interval_method.push_str("; segments corrected for the remaining approach");
+    id.interval_method
+        .push_str("; segments corrected for the remaining approach");
     Ok(id)
 }

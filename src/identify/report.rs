@@ -9,7 +9,11 @@ use crate::model::GliderFile;
 pub fn identified_glider_toml(file: &GliderFile, id: &Identification, source: &str) -> String {
     let mut f = file.clone();
     f.wings.insert(id.wing.clone(), id.wing_set());
-    let body: Vec<_> = id.trajectory.iter().flat_map(|t| t.body.iter().filter(|c| c.fitted)).collect();
+    let body: Vec<_> = id
+        .trajectory
+        .iter()
+        .flat_map(|t| t.body.iter().filter(|c| c.fitted))
+        .collect();
     for c in &body {
         match c.name.as_str() {
             "added_mass_axial_kg" => f.body.added_mass_axial_kg = c.value,
@@ -27,13 +31,22 @@ pub fn identified_glider_toml(file: &GliderFile, id: &Identification, source: &s
         id.wing,
         id.settings,
         id.chi2_per_dof,
-        if id.covariance_scaled { " (standard errors scaled by its root)" } else { "" }
+        if id.covariance_scaled {
+            " (standard errors scaled by its root)"
+        } else {
+            ""
+        }
     );
     if !body.is_empty() {
-        head.push_str("# the body's added masses and pitch damping were identified too (they apply to every wing set)\n");
+        head.push_str(
+            "# the body's added masses and pitch damping were identified too (they apply to every wing set)\n",
+        );
     }
     for c in id.coefficients.iter().filter(|c| c.fitted).chain(body.iter().copied()) {
-        head.push_str(&format!("# {:<10} {:>12.6} +- {:.6}  (95 % CI {:.6} to {:.6})\n", c.name, c.value, c.se, c.ci_low, c.ci_high));
+        head.push_str(&format!(
+            "# {:<10} {:>12.6} +- {:.6}  (95 % CI {:.6} to {:.6})\n",
+            c.name, c.value, c.se, c.ci_low, c.ci_high
+        ));
     }
     head.push('\n');
     head + &f.to_toml()
@@ -60,7 +73,11 @@ pub fn describe(id: &Identification) -> String {
         "  chi^2/dof = {:.3} ({} dof){}\n",
         id.chi2_per_dof,
         id.dof,
-        if id.covariance_scaled { ": the scatter exceeds the standard errors, which are scaled up by its root" } else { "" }
+        if id.covariance_scaled {
+            ": the scatter exceeds the standard errors, which are scaled up by its root"
+        } else {
+            ""
+        }
     ));
     if !id.interval_method.is_empty() {
         s.push_str(&format!("  intervals: {}\n", id.interval_method));
@@ -69,7 +86,10 @@ pub fn describe(id: &Identification) -> String {
     let rows: Vec<_> = id.coefficients.iter().chain(body).collect();
     // Names as wide as the widest (the body's are longer than the coefficients').
     let w = rows.iter().map(|c| c.name.len()).max().unwrap_or(0).max(10);
-    s.push_str(&format!("  {:<w$}         value           se      95 % interval              file\n", "parameter"));
+    s.push_str(&format!(
+        "  {:<w$}         value           se      95 % interval              file\n",
+        "parameter"
+    ));
     for c in rows {
         if c.fitted {
             s.push_str(&format!(
@@ -77,7 +97,10 @@ pub fn describe(id: &Identification) -> String {
                 c.name, c.value, c.se, c.ci_low, c.ci_high, c.prior
             ));
         } else {
-            s.push_str(&format!("  {:<w$} {:>13.6}   (held at the file's value)\n", c.name, c.value));
+            s.push_str(&format!(
+                "  {:<w$} {:>13.6}   (held at the file's value)\n",
+                c.name, c.value
+            ));
         }
     }
     if id.fitted.len() > 1 {
@@ -104,7 +127,10 @@ pub fn describe(id: &Identification) -> String {
                     Some(format!("{n} {:.1}", c.se / crb))
                 })
                 .collect();
-            s.push_str(&format!("  standard error over the Cramer-Rao bound (white residuals): {}\n", ratios.join(", ")));
+            s.push_str(&format!(
+                "  standard error over the Cramer-Rao bound (white residuals): {}\n",
+                ratios.join(", ")
+            ));
         }
         for k in &t.skipped {
             s.push_str(&format!("  left out: {}: {}\n", k.trial_id, k.reason));
@@ -112,8 +138,16 @@ pub fn describe(id: &Identification) -> String {
         for tr in t.trials.iter().filter(|tr| !tr.warnings.is_empty()) {
             s.push_str(&format!("  warning: {}: {}\n", tr.trial_id, tr.warnings.join("; ")));
         }
-        let loo: Vec<f64> = t.trials.iter().flat_map(|tr| tr.loo_rms.iter().filter(|c| c.channel == "z").map(|c| c.rms)).collect();
-        let fit: Vec<f64> = t.trials.iter().flat_map(|tr| tr.rms.iter().filter(|c| c.channel == "z").map(|c| c.rms)).collect();
+        let loo: Vec<f64> = t
+            .trials
+            .iter()
+            .flat_map(|tr| tr.loo_rms.iter().filter(|c| c.channel == "z").map(|c| c.rms))
+            .collect();
+        let fit: Vec<f64> = t
+            .trials
+            .iter()
+            .flat_map(|tr| tr.rms.iter().filter(|c| c.channel == "z").map(|c| c.rms))
+            .collect();
         if !loo.is_empty() {
             let mean = |v: &[f64]| v.iter().sum::<f64>() / v.len() as f64;
             s.push_str(&format!(
@@ -139,7 +173,12 @@ pub fn describe(id: &Identification) -> String {
 /// Writes an identification: the glider file with the identified wing set (TOML that `solve`
 /// reads) at `glider_path`, and the report beside it (`.json`). The fit's duration is left out of
 /// the file, so that a rerun with the same data writes the same bytes.
-pub fn write_identification(glider_path: &std::path::Path, prior: &GliderFile, id: &Identification, source: &str) -> crate::error::Result<()> {
+pub fn write_identification(
+    glider_path: &std::path::Path,
+    prior: &GliderFile,
+    id: &Identification,
+    source: &str,
+) -> crate::error::Result<()> {
     crate::files::write_atomic(glider_path, identified_glider_toml(prior, id, source).as_bytes())?;
     let json_path = glider_path.with_extension("json");
     let mut j = serde_json::to_value(id).map_err(|e| crate::error::Error::json(&json_path, e))?;

@@ -31,7 +31,11 @@ pub struct IdentifyOptions {
 
 impl Default for IdentifyOptions {
     fn default() -> Self {
-        IdentifyOptions { fit: (0..6).collect(), leave_one_out: true, jackknife: true }
+        IdentifyOptions {
+            fit: (0..6).collect(),
+            leave_one_out: true,
+            jackknife: true,
+        }
     }
 }
 
@@ -51,7 +55,10 @@ impl Problem<'_> {
         for (k, &i) in self.fit.iter().enumerate() {
             a[i] = p[k];
         }
-        Glider { wing: Wing::from_array(a), ..self.base }
+        Glider {
+            wing: Wing::from_array(a),
+            ..self.base
+        }
     }
     fn count(&self) -> usize {
         self.data.iter().map(Measurement::values).sum()
@@ -61,7 +68,11 @@ impl Problem<'_> {
         let g = self.glider(p);
         self.data
             .iter()
-            .map(|m| solve_steady(&g, m.controls).preferred().map(|s| (s.speed_m_s, s.glide_angle_rad.to_degrees(), s.pitch_rad.to_degrees())))
+            .map(|m| {
+                solve_steady(&g, m.controls)
+                    .preferred()
+                    .map(|s| (s.speed_m_s, s.glide_angle_rad.to_degrees(), s.pitch_rad.to_degrees()))
+            })
             .collect()
     }
     fn residuals(&self, p: &[f64]) -> DVector<f64> {
@@ -139,7 +150,9 @@ fn at_glider<'a>(g: &Glider, fit: &'a [usize], data: &'a [Measurement]) -> Optio
 /// effect of `super::scatter`, from the residuals against `g`'s predictions); zeros where `g`
 /// cannot predict every measurement.
 pub fn residual_scatter(g: &Glider, fit: &[usize], data: &[Measurement]) -> [f64; 3] {
-    at_glider(g, fit, data).map_or([0.0; 3], |(problem, p)| channel_scatter(data, &problem.residuals(&p), fit.len()))
+    at_glider(g, fit, data).map_or([0.0; 3], |(problem, p)| {
+        channel_scatter(data, &problem.residuals(&p), fit.len())
+    })
 }
 
 /// One glide with pitch as the equation-error estimate sees it: its angle of attack (rad) and the
@@ -175,12 +188,21 @@ pub fn equation_error(base: &Glider, fit: &[usize], data: &[Measurement]) -> Opt
             let cl = m0 * g * tg.cos() / q;
             let (v1, v3) = (m.speed_m_s * alpha.cos(), m.speed_m_s * alpha.sin());
             let moment = g * base.gravity_moment_arm(theta, m.controls) - base.munk_moment(v1, v3);
-            PolarPoint { alpha, cd, cl, cm: moment / q }
+            PolarPoint {
+                alpha,
+                cd,
+                cl,
+                cm: moment / q,
+            }
         })
         .collect();
     // Each polar y = c0 + c1 x(alpha), fitted for its coefficients in `fit`, the others held.
     type Regressor = fn(&PolarPoint) -> (f64, f64);
-    let groups: [(usize, usize, Regressor); 3] = [(0, 1, |r| (r.alpha * r.alpha, r.cd)), (2, 3, |r| (r.alpha, r.cl)), (4, 5, |r| (r.alpha, r.cm))];
+    let groups: [(usize, usize, Regressor); 3] = [
+        (0, 1, |r| (r.alpha * r.alpha, r.cd)),
+        (2, 3, |r| (r.alpha, r.cl)),
+        (4, 5, |r| (r.alpha, r.cm)),
+    ];
     for (i0, i1, xy) in groups {
         let (f0, f1) = (fit.contains(&i0), fit.contains(&i1));
         if !f0 && !f1 {
@@ -216,7 +238,9 @@ pub fn equation_error(base: &Glider, fit: &[usize], data: &[Measurement]) -> Opt
 /// The two-sided 95 % quantiles: Student's t for `dof` degrees of freedom (statrs), and the normal
 /// one for a covariance that is not scaled by the fit's scatter.
 pub fn t975(dof: usize) -> f64 {
-    StudentsT::new(0.0, 1.0, dof.max(1) as f64).map(|t| t.inverse_cdf(0.975)).unwrap_or(f64::NAN)
+    StudentsT::new(0.0, 1.0, dof.max(1) as f64)
+        .map(|t| t.inverse_cdf(0.975))
+        .unwrap_or(f64::NAN)
 }
 const Z975: f64 = 1.959_963_984_540_054;
 
@@ -228,14 +252,23 @@ struct Fit {
 fn fit_once(base: &Glider, fit: &[usize], data: &[Measurement], start: &[f64]) -> Result<Fit> {
     let problem = Problem { base: *base, fit, data };
     let ls = BacktrackingLineSearch::new(ArmijoCondition::new(1e-4).map_err(|e| Error::input(e.to_string()))?);
-    let solver = GaussNewtonLS::new(ls).with_tolerance(1e-13).map_err(|e| Error::input(e.to_string()))?;
+    let solver = GaussNewtonLS::new(ls)
+        .with_tolerance(1e-13)
+        .map_err(|e| Error::input(e.to_string()))?;
     let res = Executor::new(problem, solver)
         .configure(|s| s.param(DVector::from_column_slice(start)).max_iters(60))
         .run()
         .map_err(|e| Error::input(format!("the least-squares fit failed: {e}")))?;
     let state = res.state();
-    let p = state.get_best_param().or(state.get_param()).cloned().ok_or_else(|| Error::input("the fit returned no parameters"))?;
-    Ok(Fit { p: p.as_slice().to_vec(), iterations: state.get_iter() })
+    let p = state
+        .get_best_param()
+        .or(state.get_param())
+        .cloned()
+        .ok_or_else(|| Error::input("the fit returned no parameters"))?;
+    Ok(Fit {
+        p: p.as_slice().to_vec(),
+        iterations: state.get_iter(),
+    })
 }
 
 fn setting_key(c: &Controls) -> String {
@@ -254,7 +287,11 @@ fn jackknife(base: &Glider, fit: &[usize], data: &[Measurement], p: &[f64]) -> O
     for t in &trials {
         let rest: Vec<Measurement> = data.iter().filter(|m| m.trial() != *t).cloned().collect();
         let f = fit_once(base, fit, &rest, p).ok()?;
-        let problem = Problem { base: *base, fit, data: &rest };
+        let problem = Problem {
+            base: *base,
+            fit,
+            data: &rest,
+        };
         if problem.predict(&f.p).iter().any(Option::is_none) {
             return None;
         }
@@ -365,24 +402,38 @@ pub fn identify(file: &GliderFile, wing: &str, data: &[Measurement], opts: &Iden
     // Identifiability: singular values with unit-length columns.
     let norms: Vec<f64> = (0..fit.len()).map(|k| j.column(k).norm()).collect();
     if let Some(k) = norms.iter().position(|n| !(*n > 0.0)) {
-        return Err(Error::input(format!("wing {wing}: the measurements do not depend on {} at all", COEFFICIENT_NAMES[fit[k]])));
+        return Err(Error::input(format!(
+            "wing {wing}: the measurements do not depend on {} at all",
+            COEFFICIENT_NAMES[fit[k]]
+        )));
     }
     let js = DMatrix::from_fn(j.nrows(), j.ncols(), |r, c| j[(r, c)] / norms[c]);
     let svd = js.svd(false, true);
-    let vt = svd.v_t.as_ref().ok_or_else(|| Error::input(format!("wing {wing}: the singular value decomposition gave no V^T")))?;
+    let vt = svd
+        .v_t
+        .as_ref()
+        .ok_or_else(|| Error::input(format!("wing {wing}: the singular value decomposition gave no V^T")))?;
     let names: Vec<&str> = fit.iter().map(|&i| COEFFICIENT_NAMES[i]).collect();
     let ident = Identifiability::from_svd(&names, svd.singular_values.as_slice(), vt);
     let (sv, mut undetermined) = (ident.singular_values, ident.notes);
     if ident.singular {
-        return Err(Error::input(format!("wing {wing}: the data cannot support this fit: {}", undetermined.join("; "))));
+        return Err(Error::input(format!(
+            "wing {wing}: the data cannot support this fit: {}",
+            undetermined.join("; ")
+        )));
     }
     let jtj = j.transpose() * &j;
-    let cov0 = jtj.try_inverse().ok_or_else(|| Error::input(format!("wing {wing}: the normal matrix is singular")))?;
+    let cov0 = jtj
+        .try_inverse()
+        .ok_or_else(|| Error::input(format!("wing {wing}: the normal matrix is singular")))?;
     let scaled = chi2_dof > 1.0;
     let cov = if scaled { cov0 * chi2_dof } else { cov0 };
     // Where a channel's scatter was estimated from the residuals, the quantile carries its
     // degrees of freedom (the fewest of the channels estimated so).
-    let rescaled_dof = (0..3).filter(|&c| scatter[c] > 0.0).map(|c| channel_dof(raw, c, fit.len())).min();
+    let rescaled_dof = (0..3)
+        .filter(|&c| scatter[c] > 0.0)
+        .map(|c| channel_dof(raw, c, fit.len()))
+        .min();
     let q = match rescaled_dof {
         Some(d) => t975(d.min(dof)),
         None if scaled => t975(dof),
@@ -391,7 +442,11 @@ pub fn identify(file: &GliderFile, wing: &str, data: &[Measurement], opts: &Iden
     let se_model: Vec<f64> = (0..fit.len()).map(|k| cov[(k, k)].sqrt()).collect();
     // The segments of one trial share its current, and a handful of segments estimate their
     // extra scatter poorly: a delete-one-trial jackknife bounds the standard errors from below.
-    let jack = if opts.jackknife { jackknife(&base, fit, data, &f.p) } else { None };
+    let jack = if opts.jackknife {
+        jackknife(&base, fit, data, &f.p)
+    } else {
+        None
+    };
     let mut se = se_model.clone();
     let mut qs = vec![q; fit.len()];
     let mut jack_note = String::new();
@@ -405,11 +460,19 @@ pub fn identify(file: &GliderFile, wing: &str, data: &[Measurement], opts: &Iden
             }
         }
         if !larger.is_empty() {
-            jack_note = format!("; the delete-one-trial jackknife over {trials} trials (t with {} dof) where larger: {}", trials - 1, larger.join(", "));
+            jack_note = format!(
+                "; the delete-one-trial jackknife over {trials} trials (t with {} dof) where larger: {}",
+                trials - 1,
+                larger.join(", ")
+            );
         }
     }
-    let cov = DMatrix::from_fn(fit.len(), fit.len(), |a, b| cov[(a, b)] / (se_model[a] * se_model[b]) * se[a] * se[b]);
-    let correlation: Vec<Vec<f64>> = (0..fit.len()).map(|a| (0..fit.len()).map(|b| cov[(a, b)] / (se[a] * se[b])).collect()).collect();
+    let cov = DMatrix::from_fn(fit.len(), fit.len(), |a, b| {
+        cov[(a, b)] / (se_model[a] * se_model[b]) * se[a] * se[b]
+    });
+    let correlation: Vec<Vec<f64>> = (0..fit.len())
+        .map(|a| (0..fit.len()).map(|b| cov[(a, b)] / (se[a] * se[b])).collect())
+        .collect();
     let start_full: [f64; 6] = {
         let mut a = prior;
         for (k, &i) in fit.iter().enumerate() {
@@ -420,46 +483,62 @@ pub fn identify(file: &GliderFile, wing: &str, data: &[Measurement], opts: &Iden
     let coefficients: Vec<Coefficient> = (0..6)
         .map(|i| {
             let k = fit.iter().position(|&x| x == i);
-            Coefficient::new(COEFFICIENT_NAMES[i], k.map(|k| (f.p[k], se[k])), k.map_or(q, |k| qs[k]), start_full[i], prior[i])
+            Coefficient::new(
+                COEFFICIENT_NAMES[i],
+                k.map(|k| (f.p[k], se[k])),
+                k.map_or(q, |k| qs[k]),
+                start_full[i],
+                prior[i],
+            )
         })
         .collect();
-    let intervals: Vec<(f64, f64)> = coefficients.iter().filter(|c| c.fitted).map(|c| (c.ci_low, c.ci_high)).collect();
+    let intervals: Vec<(f64, f64)> = coefficients
+        .iter()
+        .filter(|c| c.fitted)
+        .map(|c| (c.ci_low, c.ci_high))
+        .collect();
     undetermined.extend(estimate_notes(&names, &correlation, &intervals));
     let residuals: Vec<TrialResidual> = data
         .iter()
         .zip(&pred)
         .filter_map(|(m, p)| Some((m, (*p)?)))
-        .map(|(m, (v, g, th))| {
-            TrialResidual {
-                id: m.id.clone(),
-                m0_kg: m.controls.m0_kg,
-                rp1_m: m.controls.rp1_m,
-                speed_m_s: m.speed_m_s,
-                speed_pred_m_s: v,
-                glide_angle_deg: m.glide_angle_deg,
-                glide_angle_pred_deg: g,
-                pitch_deg: m.pitch.map(|p| p.0),
-                pitch_pred_deg: th,
-                speed_z: (m.speed_m_s - v) / m.speed_se_m_s,
-                glide_angle_z: (m.glide_angle_deg - g) / m.glide_angle_se_deg,
-                pitch_z: m.pitch.map(|(pm, ps)| (pm - th) / ps),
-            }
+        .map(|(m, (v, g, th))| TrialResidual {
+            id: m.id.clone(),
+            m0_kg: m.controls.m0_kg,
+            rp1_m: m.controls.rp1_m,
+            speed_m_s: m.speed_m_s,
+            speed_pred_m_s: v,
+            glide_angle_deg: m.glide_angle_deg,
+            glide_angle_pred_deg: g,
+            pitch_deg: m.pitch.map(|p| p.0),
+            pitch_pred_deg: th,
+            speed_z: (m.speed_m_s - v) / m.speed_se_m_s,
+            glide_angle_z: (m.glide_angle_deg - g) / m.glide_angle_se_deg,
+            pitch_z: m.pitch.map(|(pm, ps)| (pm - th) / ps),
         })
         .collect();
     // Leave one setting out.
     let mut loo = Vec::new();
     if opts.leave_one_out && settings.len() >= 3 {
         for key in settings.keys() {
-            let rest: Vec<Measurement> = data.iter().filter(|d| &setting_key(&d.controls) != key).cloned().collect();
+            let rest: Vec<Measurement> = data
+                .iter()
+                .filter(|d| &setting_key(&d.controls) != key)
+                .cloned()
+                .collect();
             let held: Vec<&Measurement> = data.iter().filter(|d| &setting_key(&d.controls) == key).collect();
             let n_rest: usize = rest.iter().map(Measurement::values).sum();
             if n_rest <= fit.len() {
                 continue;
             }
-            let Ok(fr) = fit_once(&base, fit, &rest, &f.p) else { continue };
+            let Ok(fr) = fit_once(&base, fit, &rest, &f.p) else {
+                continue;
+            };
             let pr = Problem { base, fit, data: &rest };
             let g = pr.glider(&fr.p);
-            let Some(s) = solve_steady(&g, held[0].controls).preferred().copied() else { continue };
+            let Some(s) = solve_steady(&g, held[0].controls).preferred().copied() else {
+                continue;
+            };
             let mv = held.iter().map(|h| h.speed_m_s).sum::<f64>() / held.len() as f64;
             let mg = held.iter().map(|h| h.glide_angle_deg).sum::<f64>() / held.len() as f64;
             loo.push(LeaveOneOut {
@@ -516,7 +595,14 @@ mod tests {
     /// Student's t quantiles at 0.975 from the standard tables (Abramowitz & Stegun, table 26.10).
     #[test]
     fn t_quantiles_match_the_tables() {
-        for (dof, t) in [(1, 12.706), (2, 4.303), (5, 2.571), (12, 2.179), (30, 2.042), (120, 1.980)] {
+        for (dof, t) in [
+            (1, 12.706),
+            (2, 4.303),
+            (5, 2.571),
+            (12, 2.179),
+            (30, 2.042),
+            (120, 1.980),
+        ] {
             assert!((t975(dof) - t).abs() < 6e-4, "dof {dof}: {} against {t}", t975(dof));
         }
         assert!((Z975 - 1.959964).abs() < 1e-6);

@@ -1,8 +1,8 @@
 //! The inverse (design) problem of Leonard & Graver: the controls that give a desired glide
 //! ([`design`], returning a [`Design`]: controls, trim and the forward check).
 
-use serde::Serialize;
 use crate::error::{Error, Result};
+use serde::Serialize;
 
 use super::glider::Glider;
 use super::physics::Controls;
@@ -21,10 +21,18 @@ pub struct Design {
 /// Range of tan(glide angle) with no steady glide: glides need tan(xi) <= lo or tan(xi) >= hi.
 fn forbidden_tan_range(g: &Glider) -> (f64, f64) {
     let k = g.half_rho_s();
-    let (kd0, kd, kl0, kl) = (k * g.wing.cd0, k * g.wing.cd_alpha2, k * g.wing.cl0, k * g.wing.cl_alpha);
+    let (kd0, kd, kl0, kl) = (
+        k * g.wing.cd0,
+        k * g.wing.cd_alpha2,
+        k * g.wing.cl0,
+        k * g.wing.cl_alpha,
+    );
     // Discriminant of the alpha quadratic, as a quadratic in t = tan(xi): kl^2 t^2 - 4 kd kl0 t - 4 kd kd0.
     let root = (16.0 * kd * kd * kl0 * kl0 + 16.0 * kl * kl * kd * kd0).sqrt();
-    ((4.0 * kd * kl0 - root) / (2.0 * kl * kl), (4.0 * kd * kl0 + root) / (2.0 * kl * kl))
+    (
+        (4.0 * kd * kl0 - root) / (2.0 * kl * kl),
+        (4.0 * kd * kl0 + root) / (2.0 * kl * kl),
+    )
 }
 
 /// The controls (m0, r_p1) that give glide angle `glide_angle` (rad, negative descending) at speed
@@ -49,11 +57,17 @@ pub fn design(g: &Glider, glide_angle: f64, speed: f64) -> Result<Design> {
         return Err(Error::input(format!("speed {speed} m/s: it must be positive")));
     }
     if g.wing.cl_alpha == 0.0 {
-        return Err(Error::input("the wing set has cl_alpha = 0: its lift cannot be trimmed"));
+        return Err(Error::input(
+            "the wing set has cl_alpha = 0: its lift cannot be trimmed",
+        ));
     }
     let t = glide_angle.tan();
     let k = g.half_rho_s();
-    let (a, b, c) = (k * g.wing.cd_alpha2, k * g.wing.cl_alpha * t, k * (g.wing.cd0 + g.wing.cl0 * t));
+    let (a, b, c) = (
+        k * g.wing.cd_alpha2,
+        k * g.wing.cl_alpha * t,
+        k * (g.wing.cd0 + g.wing.cl0 * t),
+    );
     let disc = 1.0 - 4.0 * a * c / (b * b);
     if disc < 0.0 {
         let (lo, hi) = forbidden_tan_range(g);
@@ -97,5 +111,10 @@ pub fn design(g: &Glider, glide_angle: f64, speed: f64) -> Result<Design> {
                 forward.reason.unwrap_or_default()
             ))
         })?;
-    Ok(Design { controls, alpha_rad: alpha, pitch_rad: pitch, check })
+    Ok(Design {
+        controls,
+        alpha_rad: alpha,
+        pitch_rad: pitch,
+        check,
+    })
 }

@@ -31,7 +31,14 @@ pub struct State {
 impl State {
     /// At rest at (x, z) with pitch theta.
     pub fn at_rest(x_m: f64, z_m: f64, theta: f64) -> Self {
-        State { x_m, z_m, theta, v1: 0.0, v3: 0.0, q: 0.0 }
+        State {
+            x_m,
+            z_m,
+            theta,
+            v1: 0.0,
+            v3: 0.0,
+            q: 0.0,
+        }
     }
     pub fn speed(&self) -> f64 {
         self.v1.hypot(self.v3)
@@ -50,7 +57,10 @@ impl State {
     }
     /// [`State::tank_velocity`] from sin(theta) and cos(theta), where the caller has them.
     fn tank_velocity_at(&self, sin_theta: f64, cos_theta: f64) -> (f64, f64) {
-        (self.v1 * cos_theta + self.v3 * sin_theta, -self.v1 * sin_theta + self.v3 * cos_theta)
+        (
+            self.v1 * cos_theta + self.v3 * sin_theta,
+            -self.v1 * sin_theta + self.v3 * cos_theta,
+        )
     }
     /// The state a fraction `f` of the way from `self` to `other`.
     pub fn lerp(&self, other: &State, f: f64) -> State {
@@ -80,7 +90,10 @@ impl State {
 /// water, the excess mass m0 and the added mass in that direction.
 pub fn body_masses(g: &Glider, c: Controls) -> (f64, f64) {
     let b = &g.body;
-    (b.displaced_mass_kg + c.m0_kg + b.added_mass_axial_kg, b.displaced_mass_kg + c.m0_kg + b.added_mass_normal_kg)
+    (
+        b.displaced_mass_kg + c.m0_kg + b.added_mass_axial_kg,
+        b.displaced_mass_kg + c.m0_kg + b.added_mass_normal_kg,
+    )
 }
 
 /// (dv1/dt, dv3/dt, dq/dt) at body velocity (v1, v3), pitch rate q and pitch theta.
@@ -99,12 +112,17 @@ fn body_derivatives_at(g: &Glider, c: Controls, v1: f64, v3: f64, q: f64, st: f6
     let (m1, m3) = body_masses(g, c);
     let speed = (v1 * v1 + v3 * v3).sqrt();
     // As angle_of_attack: zero near rest, where it is undefined.
-    let (alpha, sa, ca) = if speed < ALPHA_SPEED_FLOOR_M_S { (0.0, 0.0, 1.0) } else { (v3.atan2(v1), v3 / speed, v1 / speed) };
+    let (alpha, sa, ca) = if speed < ALPHA_SPEED_FLOOR_M_S {
+        (0.0, 0.0, 1.0)
+    } else {
+        (v3.atan2(v1), v3 / speed, v1 / speed)
+    };
     let h = g.hydro(speed, alpha);
     [
         (-m3 * v3 * q - c.m0_kg * grav * st + h.lift * sa - h.drag * ca) / m1,
         (m1 * v1 * q + c.m0_kg * grav * ct - h.lift * ca - h.drag * sa) / m3,
-        (g.munk_moment(v1, v3) + h.moment + b.pitch_damping_n_m_s * q - grav * g.gravity_moment_arm_at(st, ct, c)) / b.pitch_inertia_kg_m2,
+        (g.munk_moment(v1, v3) + h.moment + b.pitch_damping_n_m_s * q - grav * g.gravity_moment_arm_at(st, ct, c))
+            / b.pitch_inertia_kg_m2,
     ]
 }
 
@@ -113,7 +131,14 @@ pub fn derivatives(g: &Glider, c: Controls, s: &State, flow: (f64, f64)) -> Stat
     let (st, ct) = s.theta.sin_cos();
     let [dv1, dv3, dq] = body_derivatives_at(g, c, s.v1, s.v3, s.q, st, ct);
     let (dx, dz) = s.tank_velocity_at(st, ct);
-    State { x_m: dx + flow.0, z_m: dz + flow.1, theta: s.q, v1: dv1, v3: dv3, q: dq }
+    State {
+        x_m: dx + flow.0,
+        z_m: dz + flow.1,
+        theta: s.q,
+        v1: dv1,
+        v3: dv3,
+        q: dq,
+    }
 }
 
 /// One classical fourth-order Runge-Kutta step of length `dt` with fixed controls and current.
@@ -171,7 +196,13 @@ pub struct SimOptions {
 
 impl Default for SimOptions {
     fn default() -> Self {
-        SimOptions { duration_s: 30.0, step_s: 0.002, output_interval_s: 0.05, max_depth_m: None, initial: None }
+        SimOptions {
+            duration_s: 30.0,
+            step_s: 0.002,
+            output_interval_s: 0.05,
+            max_depth_m: None,
+            initial: None,
+        }
     }
 }
 
@@ -193,7 +224,9 @@ pub enum StopReason {
 
 /// Integrates from release (at rest at the surface unless `opts.initial`) with fixed controls.
 pub fn simulate(g: &Glider, c: Controls, opts: &SimOptions) -> (Vec<Sample>, StopReason) {
-    let mut s = opts.initial.unwrap_or_else(|| State::at_rest(0.0, 0.0, g.rest_pitch(c)));
+    let mut s = opts
+        .initial
+        .unwrap_or_else(|| State::at_rest(0.0, 0.0, g.rest_pitch(c)));
     let steps_per_output = (opts.output_interval_s / opts.step_s).round().max(1.0) as u64;
     let total_steps = (opts.duration_s / opts.step_s).round() as u64;
     let mut out = vec![Sample { t_s: 0.0, state: s }];
@@ -206,7 +239,10 @@ pub fn simulate(g: &Glider, c: Controls, opts: &SimOptions) -> (Vec<Sample>, Sto
             if s.z_m >= floor {
                 // End exactly on the floor, interpolating linearly within the last step.
                 let f = (floor - prev.z_m) / (s.z_m - prev.z_m);
-                out.push(Sample { t_s: t - opts.step_s * (1.0 - f), state: prev.lerp(&s, f) });
+                out.push(Sample {
+                    t_s: t - opts.step_s * (1.0 - f),
+                    state: prev.lerp(&s, f),
+                });
                 return (out, StopReason::MaxDepth);
             }
         }

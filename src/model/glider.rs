@@ -19,7 +19,10 @@ pub struct Environment {
 
 impl Environment {
     /// Fresh water at standard gravity: what a log's pressure means when no glider file says.
-    pub const FRESH_WATER: Environment = Environment { water_density_kg_m3: 1000.0, gravity_m_s2: 9.81 };
+    pub const FRESH_WATER: Environment = Environment {
+        water_density_kg_m3: 1000.0,
+        gravity_m_s2: 9.81,
+    };
 
     /// Water density times gravity (Pa per metre of depth).
     pub fn rho_g(&self) -> f64 {
@@ -89,10 +92,24 @@ impl Wing {
         self.cm0 + self.cm_alpha * alpha
     }
     pub fn to_array(&self) -> [f64; 6] {
-        [self.cd0, self.cd_alpha2, self.cl0, self.cl_alpha, self.cm0, self.cm_alpha]
+        [
+            self.cd0,
+            self.cd_alpha2,
+            self.cl0,
+            self.cl_alpha,
+            self.cm0,
+            self.cm_alpha,
+        ]
     }
     pub fn from_array(a: [f64; 6]) -> Self {
-        Wing { cd0: a[0], cd_alpha2: a[1], cl0: a[2], cl_alpha: a[3], cm0: a[4], cm_alpha: a[5] }
+        Wing {
+            cd0: a[0],
+            cd_alpha2: a[1],
+            cl0: a[2],
+            cl_alpha: a[3],
+            cm0: a[4],
+            cm_alpha: a[5],
+        }
     }
 }
 
@@ -136,30 +153,72 @@ impl GliderFile {
         let problems = std::cell::RefCell::new(Vec::new());
         let check = |key: &str, value: f64, ok: bool, what: &str| {
             if !value.is_finite() {
-                problems.borrow_mut().push(format!("{key} = {value} is not a finite number"));
+                problems
+                    .borrow_mut()
+                    .push(format!("{key} = {value} is not a finite number"));
             } else if !ok {
                 problems.borrow_mut().push(format!("{key} = {value}: {what}"));
             }
         };
-        check("environment.water_density_kg_m3", e.water_density_kg_m3, e.water_density_kg_m3 > 0.0, "must be positive");
-        check("environment.gravity_m_s2", e.gravity_m_s2, e.gravity_m_s2 > 0.0, "must be positive");
+        check(
+            "environment.water_density_kg_m3",
+            e.water_density_kg_m3,
+            e.water_density_kg_m3 > 0.0,
+            "must be positive",
+        );
+        check(
+            "environment.gravity_m_s2",
+            e.gravity_m_s2,
+            e.gravity_m_s2 > 0.0,
+            "must be positive",
+        );
         check("body.length_m", b.length_m, b.length_m > 0.0, "must be positive");
-        check("body.displaced_mass_kg", b.displaced_mass_kg, b.displaced_mass_kg > 0.0, "must be positive");
-        check("body.movable_mass_kg", b.movable_mass_kg, b.movable_mass_kg > 0.0, "must be positive");
+        check(
+            "body.displaced_mass_kg",
+            b.displaced_mass_kg,
+            b.displaced_mass_kg > 0.0,
+            "must be positive",
+        );
+        check(
+            "body.movable_mass_kg",
+            b.movable_mass_kg,
+            b.movable_mass_kg > 0.0,
+            "must be positive",
+        );
         check(
             "body.movable_mass_kg",
             b.movable_mass_kg,
             b.movable_mass_kg < b.displaced_mass_kg,
             "must be smaller than body.displaced_mass_kg",
         );
-        check("body.added_mass_axial_kg", b.added_mass_axial_kg, b.added_mass_axial_kg >= 0.0, "must not be negative");
-        check("body.added_mass_normal_kg", b.added_mass_normal_kg, b.added_mass_normal_kg >= 0.0, "must not be negative");
+        check(
+            "body.added_mass_axial_kg",
+            b.added_mass_axial_kg,
+            b.added_mass_axial_kg >= 0.0,
+            "must not be negative",
+        );
+        check(
+            "body.added_mass_normal_kg",
+            b.added_mass_normal_kg,
+            b.added_mass_normal_kg >= 0.0,
+            "must not be negative",
+        );
         check("body.cg_offset_m", b.cg_offset_m, true, "");
         check("body.movable_mass_z_m", b.movable_mass_z_m, true, "");
         check("body.excess_mass_x_m_per_kg", b.excess_mass_x_m_per_kg, true, "");
         check("body.excess_mass_z_m", b.excess_mass_z_m, true, "");
-        check("body.reference_area_m2", b.reference_area_m2, b.reference_area_m2 > 0.0, "must be positive");
-        check("body.pitch_inertia_kg_m2", b.pitch_inertia_kg_m2, b.pitch_inertia_kg_m2 > 0.0, "must be positive");
+        check(
+            "body.reference_area_m2",
+            b.reference_area_m2,
+            b.reference_area_m2 > 0.0,
+            "must be positive",
+        );
+        check(
+            "body.pitch_inertia_kg_m2",
+            b.pitch_inertia_kg_m2,
+            b.pitch_inertia_kg_m2 > 0.0,
+            "must be positive",
+        );
         check(
             "body.pitch_damping_n_m_s",
             b.pitch_damping_n_m_s,
@@ -167,14 +226,26 @@ impl GliderFile {
             "must be zero or negative (a damping moment K_q q opposes the pitch rate)",
         );
         if self.wings.is_empty() {
-            problems.borrow_mut().push("no wing set: add at least one [wings.NAME] table".to_string());
+            problems
+                .borrow_mut()
+                .push("no wing set: add at least one [wings.NAME] table".to_string());
         }
         for (name, w) in &self.wings {
             for (key, v) in COEFFICIENT_NAMES.iter().zip(w.to_array()) {
                 check(&format!("wings.{name}.{key}"), v, true, "");
             }
-            check(&format!("wings.{name}.cd0"), w.cd0, w.cd0 >= 0.0, "drag cannot be negative");
-            check(&format!("wings.{name}.cd_alpha2"), w.cd_alpha2, w.cd_alpha2 >= 0.0, "drag cannot be negative");
+            check(
+                &format!("wings.{name}.cd0"),
+                w.cd0,
+                w.cd0 >= 0.0,
+                "drag cannot be negative",
+            );
+            check(
+                &format!("wings.{name}.cd_alpha2"),
+                w.cd_alpha2,
+                w.cd_alpha2 >= 0.0,
+                "drag cannot be negative",
+            );
         }
         let problems = problems.into_inner();
         if problems.is_empty() {
@@ -192,7 +263,11 @@ impl GliderFile {
                 self.wings.keys().cloned().collect::<Vec<_>>().join(", ")
             ))
         })?;
-        Ok(Glider { env: self.environment, body: self.body, wing: *wing })
+        Ok(Glider {
+            env: self.environment,
+            body: self.body,
+            wing: *wing,
+        })
     }
 
     /// Serialises back to TOML (round-trips through [`GliderFile::parse`]).
@@ -229,7 +304,11 @@ mod tests {
         let unknown = GOOD.replace("cg_offset_m", "cg_offset_m = 0.0\ncg_ofset_m");
         let e = GliderFile::parse(&unknown).unwrap_err().to_string();
         assert!(e.contains("cg_ofset_m"), "{e}");
-        let missing: String = GOOD.lines().filter(|l| !l.starts_with("reference_area_m2")).collect::<Vec<_>>().join("\n");
+        let missing: String = GOOD
+            .lines()
+            .filter(|l| !l.starts_with("reference_area_m2"))
+            .collect::<Vec<_>>()
+            .join("\n");
         let e = GliderFile::parse(&missing).unwrap_err().to_string();
         assert!(e.contains("reference_area_m2"), "{e}");
     }

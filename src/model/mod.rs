@@ -34,5 +34,7 @@ pub use dynamics::{simulate, SimOptions, State, StopReason};
 pub use glider::{load_glider, Body, Environment, Glider, GliderFile, Wing, COEFFICIENT_NAMES};
 pub use physics::Controls;
 pub use scaling::{scale_controls, scale_glider, scaling_table, ScaleRow};
-pub use steady::{solve_full_newton, solve_steady, solve_steady_sampled, GlideRecord, MomentSamples, SteadyGlide, SteadySolution};
+pub use steady::{
+    solve_full_newton, solve_steady, solve_steady_sampled, GlideRecord, MomentSamples, SteadyGlide, SteadySolution,
+};
 pub use tables::{scan, Scan, ScanRow, SimRow};

@@ -44,7 +44,11 @@ impl Glider {
 
     pub fn hydro(&self, speed: f64, alpha: f64) -> Hydro {
         let q = self.half_rho_s() * speed * speed;
-        Hydro { drag: q * self.wing.cd(alpha), lift: q * self.wing.cl(alpha), moment: q * self.wing.cm(alpha) }
+        Hydro {
+            drag: q * self.wing.cd(alpha),
+            lift: q * self.wing.cl(alpha),
+            moment: q * self.wing.cm(alpha),
+        }
     }
 
     /// The gravity-moment bracket of model.md, without the factor -g, as A sin(theta) + B cos(theta):
@@ -52,7 +56,9 @@ impl Glider {
     pub fn gravity_moment_coefficients(&self, c: Controls) -> (f64, f64) {
         let b = &self.body;
         (
-            b.stationary_mass_kg() * b.cg_offset_m + b.movable_mass_kg * b.movable_mass_z_m + c.m0_kg * b.excess_mass_z_m,
+            b.stationary_mass_kg() * b.cg_offset_m
+                + b.movable_mass_kg * b.movable_mass_z_m
+                + c.m0_kg * b.excess_mass_z_m,
             b.movable_mass_kg * c.rp1_m + b.excess_mass_x_m_per_kg * c.m0_kg * c.m0_kg,
         )
     }
@@ -121,6 +127,8 @@ impl Glider {
     pub fn rest_pitch(&self, c: Controls) -> f64 {
         let (sin_coef, cos_coef) = self.gravity_moment_coefficients(c);
         // sin_coef sin(theta) + cos_coef cos(theta) = 0; choose the root with the mass below (stable).
-        (-cos_coef).atan2(sin_coef).clamp(-std::f64::consts::FRAC_PI_2, std::f64::consts::FRAC_PI_2)
+        (-cos_coef)
+            .atan2(sin_coef)
+            .clamp(-std::f64::consts::FRAC_PI_2, std::f64::consts::FRAC_PI_2)
     }
 }

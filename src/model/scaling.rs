@@ -8,8 +8,8 @@
 //! Principal types: one [`ScaleRow`] per scale from [`scaling_table`], over [`scale_glider`] and
 //! [`scale_controls`].
 
-use serde::Serialize;
 use crate::error::{Error, Result};
+use serde::Serialize;
 
 use super::glider::Glider;
 use super::physics::Controls;
@@ -39,7 +39,10 @@ pub fn scale_glider(g: &Glider, lambda: f64) -> Glider {
 
 /// The controls at length scale `lambda`: m0 as lambda^3, r_p1 as lambda.
 pub fn scale_controls(c: Controls, lambda: f64) -> Controls {
-    Controls { m0_kg: c.m0_kg * lambda.powi(3), rp1_m: c.rp1_m * lambda }
+    Controls {
+        m0_kg: c.m0_kg * lambda.powi(3),
+        rp1_m: c.rp1_m * lambda,
+    }
 }
 
 /// Depth equivalent of atmospheric pressure, h0 in E_d = m0 g (h0 + h).
@@ -79,7 +82,10 @@ pub fn scaling_table(g: &Glider, c: Controls, scales: &[f64], dive_depth_m: f64)
             let cs = scale_controls(c, lambda);
             let sol = solve_steady(&gs, cs);
             let glide = sol.preferred().ok_or_else(|| {
-                Error::input(format!("no steady glide at scale {lambda}: {}", sol.reason.clone().unwrap_or_default()))
+                Error::input(format!(
+                    "no steady glide at scale {lambda}: {}",
+                    sol.reason.clone().unwrap_or_default()
+                ))
             })?;
             let (vh, vv) = (glide.horizontal_speed_m_s(), glide.vertical_speed_m_s());
             Ok(ScaleRow {

@@ -179,7 +179,14 @@ pub fn glide_at(g: &Glider, c: Controls, alpha: f64) -> Option<SteadyGlide> {
     let r = g.steady_residuals(v1, v3, pitch, c);
     let residual = r.iter().fold(0.0f64, |m, x| m.max(x.abs()));
     let stable = is_stable(g, c, v1, v3, pitch);
-    Some(SteadyGlide { speed_m_s: speed, alpha_rad: alpha, pitch_rad: pitch, glide_angle_rad: glide_angle, residual, stable })
+    Some(SteadyGlide {
+        speed_m_s: speed,
+        alpha_rad: alpha,
+        pitch_rad: pitch,
+        glide_angle_rad: glide_angle,
+        residual,
+        stable,
+    })
 }
 
 /// Every steady glide for controls `c`, sorted by angle of attack.
@@ -199,15 +206,25 @@ pub fn solve_steady(g: &Glider, c: Controls) -> SteadySolution {
 /// [`solve_steady`] with the moment equation's samples given: `samples` must be this glider's for
 /// the sign of `c.m0_kg` (a scan makes them once per sign).
 pub fn solve_steady_sampled(g: &Glider, c: Controls, samples: &MomentSamples) -> SteadySolution {
-    let none = |reason: String| SteadySolution { glides: vec![], reason: Some(reason) };
+    let none = |reason: String| SteadySolution {
+        glides: vec![],
+        reason: Some(reason),
+    };
     if !(c.m0_kg.is_finite() && c.rp1_m.is_finite()) {
-        return none(format!("controls must be finite numbers (m0 = {}, r_p1 = {})", c.m0_kg, c.rp1_m));
+        return none(format!(
+            "controls must be finite numbers (m0 = {}, r_p1 = {})",
+            c.m0_kg, c.rp1_m
+        ));
     }
     if c.m0_kg == 0.0 {
         return none("m0 = 0: a neutrally buoyant glider has no steady glide (V = 0)".into());
     }
     debug_assert_eq!(samples.sign, c.m0_kg.signum(), "moment samples of the other sign of m0");
-    let mut values: Vec<Option<f64>> = samples.terms.iter().map(|t| t.map(|t| moment_from_terms(g, c, t))).collect();
+    let mut values: Vec<Option<f64>> = samples
+        .terms
+        .iter()
+        .map(|t| t.map(|t| moment_from_terms(g, c, t)))
+        .collect();
     let mut samples = std::borrow::Cow::Borrowed(&samples.alphas);
     // Two roots closer than the step show as an extremum of f that stays near zero without a sign
     // change: sample such places eight times finer.
@@ -216,7 +233,11 @@ pub fn solve_steady_sampled(g: &Glider, c: Controls, samples: &MomentSamples) ->
         if let (Some(a), Some(b), Some(d)) = (values[i - 1], values[i], values[i + 1]) {
             let extremum = (b - a) * (d - b) < 0.0;
             if extremum && a * b > 0.0 && b * d > 0.0 && b.abs() < (b - a).abs() + (d - b).abs() {
-                extra.extend((1..16).filter(|k| k % 8 != 0).map(|k| samples[i - 1] + k as f64 * ALPHA_STEP_RAD / 8.0));
+                extra.extend(
+                    (1..16)
+                        .filter(|k| k % 8 != 0)
+                        .map(|k| samples[i - 1] + k as f64 * ALPHA_STEP_RAD / 8.0),
+                );
             }
         }
     }
@@ -237,7 +258,9 @@ pub fn solve_steady_sampled(g: &Glider, c: Controls, samples: &MomentSamples) ->
     }
     let mut roots = Vec::new();
     for i in 0..samples.len() - 1 {
-        let (Some(fa), Some(fb)) = (values[i], values[i + 1]) else { continue };
+        let (Some(fa), Some(fb)) = (values[i], values[i + 1]) else {
+            continue;
+        };
         if fa == 0.0 {
             roots.push(samples[i]);
         } else if fa * fb < 0.0 {
@@ -253,7 +276,12 @@ pub fn solve_steady_sampled(g: &Glider, c: Controls, samples: &MomentSamples) ->
     }
     let glides: Vec<SteadyGlide> = roots.into_iter().filter_map(|a| glide_at(g, c, a)).collect();
     if glides.is_empty() {
-        let admissible: Vec<f64> = samples.iter().zip(&values).filter(|(_, v)| v.is_some()).map(|(a, _)| *a).collect();
+        let admissible: Vec<f64> = samples
+            .iter()
+            .zip(&values)
+            .filter(|(_, v)| v.is_some())
+            .map(|(a, _)| *a)
+            .collect();
         let positive = values.iter().flatten().all(|&v| v > 0.0);
         return none(format!(
             "the pitch moment never balances for alpha in [{:.1}, {:.1}] deg: it stays {} there \
@@ -398,7 +426,9 @@ mod tests {
         // Random matrices: the Routh-Hurwitz verdict must equal the eigenvalues' (nalgebra's Schur).
         let mut state = 12345u64;
         let mut next = || {
-            state = state.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            state = state
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
             ((state >> 11) as f64 / (1u64 << 53) as f64) * 4.0 - 2.5
         };
         let (mut stable, mut unstable) = (0, 0);
@@ -406,7 +436,11 @@ mod tests {
             let m = Matrix4::from_fn(|_, _| next());
             let by_eig = m.complex_eigenvalues().iter().all(|e| e.re < 0.0);
             assert_eq!(hurwitz_stable(&m), by_eig, "{m}");
-            if by_eig { stable += 1 } else { unstable += 1 }
+            if by_eig {
+                stable += 1
+            } else {
+                unstable += 1
+            }
         }
         assert!(stable > 50 && unstable > 50, "{stable} stable, {unstable} unstable");
     }

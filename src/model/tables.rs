@@ -55,14 +55,24 @@ pub struct Scan {
 /// the grid's order. The moment equation's control-free part is sampled once per sign of m0
 /// ([`MomentSamples`]) and shared by every pair.
 pub fn scan(g: &Glider, m0s: &[f64], rp1s: &[f64]) -> Scan {
-    let grid: Vec<Controls> = m0s.iter().flat_map(|&m| rp1s.iter().map(move |&r| Controls { m0_kg: m, rp1_m: r })).collect();
+    let grid: Vec<Controls> = m0s
+        .iter()
+        .flat_map(|&m| rp1s.iter().map(move |&r| Controls { m0_kg: m, rp1_m: r }))
+        .collect();
     let (rising, sinking) = (MomentSamples::new(g, -1.0), MomentSamples::new(g, 1.0));
     let rows: Vec<ScanRow> = grid
         .par_iter()
         .flat_map_iter(|c| {
             let sol = solve_steady_sampled(g, *c, if c.m0_kg < 0.0 { &rising } else { &sinking });
-            let base = ScanRow { m0_kg: c.m0_kg, rp1_m: c.rp1_m, ..Default::default() };
-            let none = sol.glides.is_empty().then(|| ScanRow { reason: sol.reason.clone(), ..base.clone() });
+            let base = ScanRow {
+                m0_kg: c.m0_kg,
+                rp1_m: c.rp1_m,
+                ..Default::default()
+            };
+            let none = sol.glides.is_empty().then(|| ScanRow {
+                reason: sol.reason.clone(),
+                ..base.clone()
+            });
             let glides: Vec<ScanRow> = sol
                 .glides
                 .iter()
@@ -87,7 +97,11 @@ pub fn scan(g: &Glider, m0s: &[f64], rp1s: &[f64]) -> Scan {
         })
         .collect();
     let with_glide = rows.iter().filter(|r| r.solution == Some(1)).count();
-    Scan { rows, controls: grid.len(), with_glide }
+    Scan {
+        rows,
+        controls: grid.len(),
+        with_glide,
+    }
 }
 
 /// One output sample of a simulated trajectory.
@@ -143,10 +157,18 @@ mod tests {
                     expected.extend(sol.glides.iter().map(|gl| (m, r, Some(GlideRecord::from(gl)), None)));
                 }
             }
-            let got: Vec<_> = s.rows.iter().map(|row| (row.m0_kg, row.rp1_m, row.glide(), row.reason.clone())).collect();
+            let got: Vec<_> = s
+                .rows
+                .iter()
+                .map(|row| (row.m0_kg, row.rp1_m, row.glide(), row.reason.clone()))
+                .collect();
             assert_eq!(got, expected, "{wing}");
             assert_eq!(s.controls, 30);
-            assert!(s.with_glide >= 12 && s.with_glide < 30, "{wing}: {} pairs glide", s.with_glide);
+            assert!(
+                s.with_glide >= 12 && s.with_glide < 30,
+                "{wing}: {} pairs glide",
+                s.with_glide
+            );
         }
     }
 }

@@ -82,7 +82,12 @@ fn calibrate_once(c: &Campaign, out: &OutputDir, force: bool) -> Result<(PlaneCa
         cy_px: k.cy_px,
         distortion: k.coefficients(),
         views_used: cal.views_used(),
-        views_rejected: cal.views.iter().filter(|v| !v.used).map(|v| (v.image.clone(), v.reason.clone().unwrap_or_default())).collect(),
+        views_rejected: cal
+            .views
+            .iter()
+            .filter(|v| !v.used)
+            .map(|v| (v.image.clone(), v.reason.clone().unwrap_or_default()))
+            .collect(),
         plane_rms_px: cal.plane.as_ref().map(|p| p.rms_px),
         reused: false,
     };
@@ -96,7 +101,15 @@ pub fn segment_rows(c: &Campaign, trials: &[TrialOutput]) -> Vec<SegmentRow> {
     for (t, o) in c.trials.iter().zip(trials) {
         if let Some(s) = &o.segment {
             for p in Phase::BOTH {
-                rows.push(SegmentRow::new(&t.trial_id, &t.wing, t.m0_kg, t.rp1_m, t.repeat, s.phase(p), s.alignment.as_ref()));
+                rows.push(SegmentRow::new(
+                    &t.trial_id,
+                    &t.wing,
+                    t.m0_kg,
+                    t.rp1_m,
+                    t.repeat,
+                    s.phase(p),
+                    s.alignment.as_ref(),
+                ));
             }
         }
     }
@@ -140,7 +153,11 @@ pub(super) fn batch_held(c: &Campaign, opts: &BatchOptions) -> Result<BatchResul
         .map_err(|e| Error::input(format!("cannot start {threads} worker threads: {e}")))?;
     // Trials run in parallel; OpenCV's own threads would only compete with them.
     let _ = opencv::core::set_num_threads(1);
-    let bar = if opts.progress { ProgressBar::new(c.trials.len() as u64) } else { ProgressBar::hidden() };
+    let bar = if opts.progress {
+        ProgressBar::new(c.trials.len() as u64)
+    } else {
+        ProgressBar::hidden()
+    };
     bar.set_style(
         ProgressStyle::with_template("{prefix} [{bar:30}] {pos}/{len} trials, {elapsed} elapsed, eta {eta} {msg}")
             .unwrap_or_else(|_| ProgressStyle::default_bar())
@@ -166,8 +183,11 @@ pub(super) fn batch_held(c: &Campaign, opts: &BatchOptions) -> Result<BatchResul
     write_rows(&summary_rows, &out.summary())?;
     let statuses: Vec<&TrialStatus> = trials.iter().map(|o| &o.status).collect();
     files::write_json(&out.status(), &statuses)?;
-    let failed: Vec<(String, String)> =
-        statuses.iter().filter(|s| !s.ok()).map(|s| (s.trial_id.clone(), s.error.clone().unwrap_or_default())).collect();
+    let failed: Vec<(String, String)> = statuses
+        .iter()
+        .filter(|s| !s.ok())
+        .map(|s| (s.trial_id.clone(), s.error.clone().unwrap_or_default()))
+        .collect();
     let summary = BatchSummary {
         campaign: c.file.name.clone(),
         out: opts.out.clone(),
@@ -181,7 +201,12 @@ pub(super) fn batch_held(c: &Campaign, opts: &BatchOptions) -> Result<BatchResul
         seconds: started.elapsed().as_secs_f64(),
         calibration,
     };
-    Ok(BatchResult { summary, trials, segments, summary_rows })
+    Ok(BatchResult {
+        summary,
+        trials,
+        segments,
+        summary_rows,
+    })
 }
 
 /// Runs the whole campaign; the summary of [`batch`].

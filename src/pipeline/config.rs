@@ -17,7 +17,10 @@ pub fn calibrate(c: &Campaign, opts: &CalibOptions) -> Result<Calibration> {
     let board = board(c)?;
     let plane = c.plane_image();
     let inputs = calib::collect_inputs(&[c.calibration_images()], Some(&plane))?;
-    let opts = CalibOptions { rational: opts.rational || c.file.calibration.rational, ..*opts };
+    let opts = CalibOptions {
+        rational: opts.rational || c.file.calibration.rational,
+        ..*opts
+    };
     calib::calibrate(&board, &inputs, Some(&plane), &opts)
 }
 

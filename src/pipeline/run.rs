@@ -13,7 +13,10 @@ use crate::campaign::Campaign;
 use crate::error::Result;
 use crate::files;
 use crate::identify::trajectory::{failed_in_batch, record_of, TrialRecord};
-use crate::identify::{identify_from_segments, identify_trajectory, write_identification, IdentifyOptions, PitchSource, SteadyInput, TrajectoryOptions};
+use crate::identify::{
+    identify_from_segments, identify_trajectory, write_identification, IdentifyOptions, PitchSource, SteadyInput,
+    TrajectoryOptions,
+};
 use crate::model::GliderFile;
 use crate::report::{self, ReportData, TrialData, WingResult};
 
@@ -31,14 +34,33 @@ pub struct RunSummary {
 /// and from the whole trajectories the batch tracked (`trials`, in the campaign's order: the
 /// trajectory method, `identified/<wing>-trajectory.toml` and `.json`). A wing set that a method
 /// cannot identify is reported with the reason; the rest go on.
-pub fn identify_wings(c: &Campaign, out: &OutputDir, prior: &GliderFile, segments: &[SegmentRow], trials: &[TrialOutput]) -> Result<Vec<WingResult>> {
+pub fn identify_wings(
+    c: &Campaign,
+    out: &OutputDir,
+    prior: &GliderFile,
+    segments: &[SegmentRow],
+    trials: &[TrialOutput],
+) -> Result<Vec<WingResult>> {
     files::create_dir_all(&out.identified())?;
     let mut wings = Vec::new();
     let mut all = prior.clone();
     for w in &c.file.wings {
-        let mut r = WingResult { wing: w.clone(), identification: None, error: None, trajectory: None, trajectory_error: None, plan: None, plan_error: None };
+        let mut r = WingResult {
+            wing: w.clone(),
+            identification: None,
+            error: None,
+            trajectory: None,
+            trajectory_error: None,
+            plan: None,
+            plan_error: None,
+        };
         let (records, skipped) = records_of(c, prior, w, trials);
-        let input = SteadyInput { path: &out.segments(), rows: segments, pitch: PitchSource::Any, records: &records };
+        let input = SteadyInput {
+            path: &out.segments(),
+            rows: segments,
+            pitch: PitchSource::Any,
+            records: &records,
+        };
         match identify_from_segments(&input, prior, w, &IdentifyOptions::default()) {
             Ok(id) => {
                 write_identification(&out.identified_glider(w), prior, &id, "segments.csv")?;
@@ -49,7 +71,12 @@ pub fn identify_wings(c: &Campaign, out: &OutputDir, prior: &GliderFile, segment
         }
         match identify_trajectory(prior, w, &records, skipped, &TrajectoryOptions::default()) {
             Ok(id) => {
-                write_identification(&out.identified_trajectory_glider(w), prior, &id, "the tracked trajectories")?;
+                write_identification(
+                    &out.identified_trajectory_glider(w),
+                    prior,
+                    &id,
+                    "the tracked trajectories",
+                )?;
                 r.trajectory = Some(id);
             }
             Err(e) => r.trajectory_error = Some(e.chain()),
@@ -63,13 +90,25 @@ pub fn identify_wings(c: &Campaign, out: &OutputDir, prior: &GliderFile, segment
 /// Plans the next trials of every wing set ([`crate::plan::inputs::campaign_request`]) and writes
 /// plan/<wing>.json and .csv; a wing set that cannot be planned is reported with the reason (and
 /// an earlier plan of it removed), and the rest go on.
-pub fn plan_wings(c: &Campaign, out: &OutputDir, segments: &[SegmentRow], trials: &[TrialOutput], wings: &mut [WingResult]) -> Result<()> {
+pub fn plan_wings(
+    c: &Campaign,
+    out: &OutputDir,
+    segments: &[SegmentRow],
+    trials: &[TrialOutput],
+    wings: &mut [WingResult],
+) -> Result<()> {
     for r in wings.iter_mut() {
-        let seen = c.trials.iter().zip(trials).filter(|(t, o)| t.wing == r.wing && o.status.ok()).filter_map(|(_, o)| {
-            let alignment = o.segment.as_ref().and_then(|s| s.alignment.as_ref());
-            Some((o.track.as_deref()?, o.log.as_ref().zip(alignment)))
-        });
-        let planned = crate::plan::inputs::campaign_request(c, out, &r.wing, r.identification.as_ref(), segments, seen).and_then(|req| crate::plan::plan(&req));
+        let seen = c
+            .trials
+            .iter()
+            .zip(trials)
+            .filter(|(t, o)| t.wing == r.wing && o.status.ok())
+            .filter_map(|(_, o)| {
+                let alignment = o.segment.as_ref().and_then(|s| s.alignment.as_ref());
+                Some((o.track.as_deref()?, o.log.as_ref().zip(alignment)))
+            });
+        let planned = crate::plan::inputs::campaign_request(c, out, &r.wing, r.identification.as_ref(), segments, seen)
+            .and_then(|req| crate::plan::plan(&req));
         let path = out.plan(&r.wing);
         match planned {
             Ok(p) => {
@@ -89,7 +128,12 @@ pub fn plan_wings(c: &Campaign, out: &OutputDir, segments: &[SegmentRow], trials
 /// The records of wing set `wing`'s trials (for the trajectory method, and the steady method's
 /// approach correction), from the tracks and aligned logs the batch handed on in memory; and the
 /// trials that failed or cannot be made records, with why.
-fn records_of(c: &Campaign, prior: &GliderFile, wing: &str, trials: &[TrialOutput]) -> (Vec<TrialRecord>, Vec<SkippedTrial>) {
+fn records_of(
+    c: &Campaign,
+    prior: &GliderFile,
+    wing: &str,
+    trials: &[TrialOutput],
+) -> (Vec<TrialRecord>, Vec<SkippedTrial>) {
     let (mut records, mut skipped) = (Vec::new(), Vec::new());
     for (t, o) in c.trials.iter().zip(trials).filter(|(t, _)| t.wing == wing) {
         let (Some(rows), true) = (&o.track, o.status.ok()) else {
@@ -99,7 +143,10 @@ fn records_of(c: &Campaign, prior: &GliderFile, wing: &str, trials: &[TrialOutpu
         let alignment = o.segment.as_ref().and_then(|s| s.alignment.as_ref());
         match record_of(c, t, rows, o.log.as_ref().zip(alignment), 0.5 * prior.body.length_m) {
             Ok(r) => records.push(r),
-            Err(e) => skipped.push(SkippedTrial { trial_id: t.trial_id.clone(), reason: e.chain() }),
+            Err(e) => skipped.push(SkippedTrial {
+                trial_id: t.trial_id.clone(),
+                reason: e.chain(),
+            }),
         }
     }
     (records, skipped)
@@ -109,7 +156,12 @@ fn records_of(c: &Campaign, prior: &GliderFile, wing: &str, trials: &[TrialOutpu
 pub fn run(c: &Campaign, opts: &BatchOptions) -> Result<RunSummary> {
     let out = OutputDir::new(&opts.out);
     let _lock = hold(&out)?;
-    let BatchResult { summary, trials, segments, summary_rows } = batch_held(c, opts)?;
+    let BatchResult {
+        summary,
+        trials,
+        segments,
+        summary_rows,
+    } = batch_held(c, opts)?;
     let prior = GliderFile::load(&c.glider_path())?;
     let truth = c.truth_glider().map(|p| GliderFile::load(&p)).transpose()?;
     let mut wings = identify_wings(c, &out, &prior, &segments, &trials)?;
@@ -121,11 +173,23 @@ pub fn run(c: &Campaign, opts: &BatchOptions) -> Result<RunSummary> {
         statuses: trials.iter().map(|t| t.status.clone()).collect(),
         segments,
         summary: summary_rows,
-        trials: trials.into_iter().map(|t| TrialData { track: t.track, segment: t.segment, log: t.log }).collect(),
+        trials: trials
+            .into_iter()
+            .map(|t| TrialData {
+                track: t.track,
+                segment: t.segment,
+                log: t.log,
+            })
+            .collect(),
         wings,
         prior,
         truth,
     };
     let report = report::write(&data)?;
-    Ok(RunSummary { batch: summary, wings: data.wings, report, truth: data.truth })
+    Ok(RunSummary {
+        batch: summary,
+        wings: data.wings,
+        report,
+        truth: data.truth,
+    })
 }

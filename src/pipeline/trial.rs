@@ -40,7 +40,12 @@ pub struct TrialOutput {
 }
 
 /// Reads a log and aligns its clock with the track's.
-pub fn read_aligned_log(path: &Path, mapping: &LogMapping, rho_g: f64, rows: &[TrackRow]) -> Result<(OnboardLog, Alignment)> {
+pub fn read_aligned_log(
+    path: &Path,
+    mapping: &LogMapping,
+    rho_g: f64,
+    rows: &[TrackRow],
+) -> Result<(OnboardLog, Alignment)> {
     let log = read_log(path, mapping, rho_g)?;
     let al = align(&log, rows).map_err(|e| e.context(format!("log {}", path.display())))?;
     Ok((log, al))
@@ -48,7 +53,12 @@ pub fn read_aligned_log(path: &Path, mapping: &LogMapping, rho_g: f64, rows: &[T
 
 /// Tracks, aligns and segments one trial of a batch.
 pub fn run_trial(ctx: &TrialContext, t: &TrialEntry) -> TrialOutput {
-    let mut out = TrialOutput { status: TrialStatus::new(&t.trial_id), track: None, log: None, segment: None };
+    let mut out = TrialOutput {
+        status: TrialStatus::new(&t.trial_id),
+        track: None,
+        log: None,
+        segment: None,
+    };
     if let Err(e) = trial_steps(ctx, t, &mut out) {
         out.status.status = Status::Failed;
         out.status.error = Some(e.in_trial(&t.trial_id).chain());
@@ -66,7 +76,10 @@ fn trial_steps(ctx: &TrialContext, t: &TrialEntry, out: &mut TrialOutput) -> Res
         status.track_reused = true;
         read_track(&track_path)?
     } else {
-        let opts = TrackOptions { snapshots: Some(ctx.out.snapshots(&t.trial_id)), ..ctx.track.clone() };
+        let opts = TrackOptions {
+            snapshots: Some(ctx.out.snapshots(&t.trial_id)),
+            ..ctx.track.clone()
+        };
         let (rows, summary) = track_video(&t.video, ctx.camera, &opts)?;
         for note in summary.truncated.iter().chain(&summary.timing) {
             status.warnings.push(format!("{}: {note}", t.video.display()));
@@ -102,15 +115,27 @@ fn trial_steps(ctx: &TrialContext, t: &TrialEntry, out: &mut TrialOutput) -> Res
 /// `glidelab segment`: a track file's steady segments, with its log aligned where given, and the
 /// campaign (folder or campaign.toml) for the log's columns, the water and the tank. Returns the
 /// segments and the log reader's warnings.
-pub fn segment_track(track: &Path, log: Option<&Path>, campaign: Option<&Path>) -> Result<(SegmentResult, Vec<String>)> {
+pub fn segment_track(
+    track: &Path,
+    log: Option<&Path>,
+    campaign: Option<&Path>,
+) -> Result<(SegmentResult, Vec<String>)> {
     let rows = read_track(track)?;
     let (mapping, rho_g, opts) = match campaign {
         Some(p) => {
             let c = Campaign::load(p)?;
             let g = GliderFile::load(&c.glider_path())?;
-            (c.log_mapping(), g.environment.rho_g(), super::config::segment_options(&c))
+            (
+                c.log_mapping(),
+                g.environment.rho_g(),
+                super::config::segment_options(&c),
+            )
         }
-        None => (LogMapping::standard(), Environment::FRESH_WATER.rho_g(), SegmentOptions::default()),
+        None => (
+            LogMapping::standard(),
+            Environment::FRESH_WATER.rho_g(),
+            SegmentOptions::default(),
+        ),
     };
     let log = log.map(|p| read_aligned_log(p, &mapping, rho_g, &rows)).transpose()?;
     let warnings = log.as_ref().map(|(l, _)| l.warnings.clone()).unwrap_or_default();

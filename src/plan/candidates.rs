@@ -10,19 +10,19 @@
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 
+use crate::artifact::Identification;
 use crate::artifact::{Alignment, Feasibility, Quality, SegmentResult, SegmentRow, TrackRow};
 use crate::camera::PlaneCamera;
 use crate::error::{Error, Result};
 use crate::identify::{measurements_from_segments, segment_id, Measurement, PitchSource};
-use crate::artifact::Identification;
 use crate::model::{solve_steady, Controls, Glider, Wing, COEFFICIENT_NAMES};
-use rand_distr::{Distribution, StandardNormal};
-use crate::segment::{segment, SegmentOptions};
 use crate::onboard::OnboardLog;
+use crate::segment::{segment, SegmentOptions};
 use crate::synth::records::{sampled, RecordNoise};
 use crate::synth::spec::TankSpec;
 use crate::synth::trial::{simulate_trial_with_step, Phase, TrialRun};
 use crate::units::{parse_quantity, Dim};
+use rand_distr::{Distribution, StandardNormal};
 
 /// The rectangle of the glide plane the camera sees (tank coordinates, m; z down).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -42,15 +42,24 @@ impl View {
     }
     /// Parses `X0:X1,Z0:Z1` (metres, or with units: `0.5m:5.5m,0:3m`).
     pub fn parse(text: &str) -> Result<View> {
-        let bad = || Error::input(format!("--camera-view '{text}': give X0:X1,Z0:Z1 in metres, for example 0.6:5.2,0.1:2.9"));
+        let bad = || {
+            Error::input(format!(
+                "--camera-view '{text}': give X0:X1,Z0:Z1 in metres, for example 0.6:5.2,0.1:2.9"
+            ))
+        };
         let (x, z) = text.split_once(',').ok_or_else(bad)?;
         let pair = |s: &str| -> Result<(f64, f64)> {
             let (a, b) = s.split_once(':').ok_or_else(bad)?;
-            Ok((parse_quantity(a.trim(), Dim::Length)?, parse_quantity(b.trim(), Dim::Length)?))
+            Ok((
+                parse_quantity(a.trim(), Dim::Length)?,
+                parse_quantity(b.trim(), Dim::Length)?,
+            ))
         };
         let ((x0, x1), (z0, z1)) = (pair(x)?, pair(z)?);
         if !(x0 < x1 && z0 < z1) {
-            return Err(Error::input(format!("--camera-view '{text}': each range must run from the smaller value to the larger")));
+            return Err(Error::input(format!(
+                "--camera-view '{text}': each range must run from the smaller value to the larger"
+            )));
         }
         Ok(View { x0, x1, z0, z1 })
     }
@@ -64,7 +73,9 @@ impl View {
             cam.pixel_to_plane(&crate::camera::points(&px))?
                 .into_iter()
                 .collect::<Option<Vec<_>>>()
-                .ok_or_else(|| Error::input("the camera's image border does not all meet the glide plane: give --camera-view"))
+                .ok_or_else(|| {
+                    Error::input("the camera's image border does not all meet the glide plane: give --camera-view")
+                })
         };
         let left = edge(&|s| (0.5, s * (h - 1.0)))?;
         let right = edge(&|s| (w - 1.5, s * (h - 1.0)))?;
@@ -75,11 +86,26 @@ impl View {
         let (xl, xr) = (max(&left, |p| p.0), min(&right, |p| p.0));
         let (zt, zb) = (max(&top, |p| p.1), min(&bottom, |p| p.1));
         // The image may be mirrored in either axis relative to the tank's.
-        let (x0, x1) = if xl < xr { (xl, xr) } else { (max(&right, |p| p.0), min(&left, |p| p.0)) };
-        let (z0, z1) = if zt < zb { (zt, zb) } else { (max(&bottom, |p| p.1), min(&top, |p| p.1)) };
-        let v = View { x0: x0 + margin_m, x1: x1 - margin_m, z0: z0 + margin_m, z1: z1 - margin_m };
+        let (x0, x1) = if xl < xr {
+            (xl, xr)
+        } else {
+            (max(&right, |p| p.0), min(&left, |p| p.0))
+        };
+        let (z0, z1) = if zt < zb {
+            (zt, zb)
+        } else {
+            (max(&bottom, |p| p.1), min(&top, |p| p.1))
+        };
+        let v = View {
+            x0: x0 + margin_m,
+            x1: x1 - margin_m,
+            z0: z0 + margin_m,
+            z1: z1 - margin_m,
+        };
         if !(v.x0 < v.x1 && v.z0 < v.z1) {
-            return Err(Error::input("the camera sees too little of the glide plane for a whole glider"));
+            return Err(Error::input(
+                "the camera sees too little of the glide plane for a whole glider",
+            ));
         }
         Ok(v)
     }
@@ -108,7 +134,14 @@ pub struct Assessed {
 impl Assessed {
     /// A candidate ruled out (or not yet assessed) for `why`, nothing simulated kept.
     fn ruled_out(controls: Controls, why: Feasibility) -> Assessed {
-        Assessed { controls, feasibility: why, glides: vec![], steady_depth: None, seen_times: vec![], still_water: vec![] }
+        Assessed {
+            controls,
+            feasibility: why,
+            glides: vec![],
+            steady_depth: None,
+            seen_times: vec![],
+            still_water: vec![],
+        }
     }
 
     /// The fraction of the draws that settled in view.
@@ -172,7 +205,10 @@ impl Simulation {
         for (i, row) in self.spread.iter().enumerate() {
             a[i] += row.iter().zip(&z).map(|(f, z)| f * z).sum::<f64>();
         }
-        Glider { wing: Wing::from_array(a), ..*g }
+        Glider {
+            wing: Wing::from_array(a),
+            ..*g
+        }
     }
 }
 
@@ -181,8 +217,14 @@ impl Simulation {
 /// cl_alpha/cm_alpha pairs are kept), for [`Simulation::spread`].
 pub fn spread_of(id: &Identification) -> [[f64; 6]; 6] {
     let k = id.fitted.len();
-    let se: Vec<f64> = id.fitted.iter().map(|n| id.coefficients.iter().find(|c| &c.name == n).map_or(0.0, |c| c.se)).collect();
-    let cov = nalgebra::DMatrix::from_fn(k, k, |a, b| id.correlation.get(a).and_then(|r| r.get(b)).copied().unwrap_or(0.0) * se[a] * se[b]);
+    let se: Vec<f64> = id
+        .fitted
+        .iter()
+        .map(|n| id.coefficients.iter().find(|c| &c.name == n).map_or(0.0, |c| c.se))
+        .collect();
+    let cov = nalgebra::DMatrix::from_fn(k, k, |a, b| {
+        id.correlation.get(a).and_then(|r| r.get(b)).copied().unwrap_or(0.0) * se[a] * se[b]
+    });
     let eig = cov.symmetric_eigen();
     let mut out = [[0.0; 6]; 6];
     let index = |n: &str| COEFFICIENT_NAMES.iter().position(|c| *c == n);
@@ -201,7 +243,15 @@ pub fn spread_of(id: &Identification) -> [[f64; 6]; 6] {
 /// the camera in `view` would record. The candidate is usable when the trial without them
 /// settles in view and most draws do too. ([`StillTrial::assess`] where several seeds are
 /// assessed at one setting and glider.)
-pub fn assess(g: &Glider, wing: &str, c: Controls, tank: &TankSpec, view: Option<&View>, sim: &Simulation, seed: u64) -> Assessed {
+pub fn assess(
+    g: &Glider,
+    wing: &str,
+    c: Controls,
+    tank: &TankSpec,
+    view: Option<&View>,
+    sim: &Simulation,
+    seed: u64,
+) -> Assessed {
     StillTrial::new(g, wing, c, tank, view, sim).assess(seed)
 }
 
@@ -231,8 +281,23 @@ struct Observed {
 }
 
 impl<'a> StillTrial<'a> {
-    pub fn new(g: &'a Glider, wing: &'a str, c: Controls, tank: &'a TankSpec, view: Option<&'a View>, sim: &'a Simulation) -> Self {
-        let mut trial = StillTrial { g, wing, c, tank, view, sim, outcome: Err(Assessed::ruled_out(c, Feasibility::NoGlide)) };
+    pub fn new(
+        g: &'a Glider,
+        wing: &'a str,
+        c: Controls,
+        tank: &'a TankSpec,
+        view: Option<&'a View>,
+        sim: &'a Simulation,
+    ) -> Self {
+        let mut trial = StillTrial {
+            g,
+            wing,
+            c,
+            tank,
+            view,
+            sim,
+            outcome: Err(Assessed::ruled_out(c, Feasibility::NoGlide)),
+        };
         let Some(steady) = solve_steady(g, c).preferred().copied() else {
             return trial;
         };
@@ -249,15 +314,29 @@ impl<'a> StillTrial<'a> {
         // Without currents or noise the seed draws nothing that matters.
         let mut rng = ChaCha8Rng::seed_from_u64(0);
         let run = simulate_trial_with_step(g, c, tank, 0.0, STEP_S, &mut rng);
-        let quiet = RecordNoise { fps: sim.noise.fps, log_rate_hz: sim.noise.log_rate_hz, ..RecordNoise::none(sim.noise.fps) };
+        let quiet = RecordNoise {
+            fps: sim.noise.fps,
+            log_rate_hz: sim.noise.log_rate_hz,
+            ..RecordNoise::none(sim.noise.fps)
+        };
         let (rows, obs) = trial.observe(&run, &quiet, &mut rng);
-        let seen_times = rows.iter().filter(|r| r.quality == Quality::Ok && run.phase_at(r.t_s) != Phase::Held).map(|r| r.t_s).collect();
+        let seen_times = rows
+            .iter()
+            .filter(|r| r.quality == Quality::Ok && run.phase_at(r.t_s) != Phase::Held)
+            .map(|r| r.t_s)
+            .collect();
         // A trial that meets the floor or a wall on the way down, or does not settle even
         // without currents or noise, is not run again.
         trial.outcome = if left_tank_descending(&run) {
-            Err(Assessed { seen_times, ..Assessed::ruled_out(c, Feasibility::LeavesTank) })
+            Err(Assessed {
+                seen_times,
+                ..Assessed::ruled_out(c, Feasibility::LeavesTank)
+            })
         } else if obs.glides.is_empty() {
-            Err(Assessed { seen_times, ..Assessed::ruled_out(c, why_not(trial.settles_unseen(&obs), &run)) })
+            Err(Assessed {
+                seen_times,
+                ..Assessed::ruled_out(c, why_not(trial.settles_unseen(&obs), &run))
+            })
         } else {
             Ok((run, seen_times))
         };
@@ -275,7 +354,10 @@ impl<'a> StillTrial<'a> {
             Err(verdict) => return verdict.clone(),
         };
         let (g, c, tank, sim) = (self.g, self.c, self.tank, self.sim);
-        let mut out = Assessed { seen_times: seen_times.clone(), ..Assessed::ruled_out(c, Feasibility::NoGlide) };
+        let mut out = Assessed {
+            seen_times: seen_times.clone(),
+            ..Assessed::ruled_out(c, Feasibility::NoGlide)
+        };
         let mut first_failure = None;
         // Draw 0 is the still trial; the others carry currents and noise.
         for draw in 1..=sim.draws.max(1) {
@@ -300,14 +382,23 @@ impl<'a> StillTrial<'a> {
                     .collect();
             }
             if out.steady_depth.is_none() {
-                out.steady_depth = obs.segmented.descent.steady.as_ref().map(|s| (s.depth_from_m, s.depth_to_m));
+                out.steady_depth = obs
+                    .segmented
+                    .descent
+                    .steady
+                    .as_ref()
+                    .map(|s| (s.depth_from_m, s.depth_to_m));
             }
             if obs.glides.is_empty() && first_failure.is_none() {
                 first_failure = Some(why_not(self.settles_unseen(&obs), &run));
             }
             out.glides.push(obs.glides);
         }
-        out.feasibility = if out.settle_fraction() > 0.5 { Feasibility::Usable } else { first_failure.unwrap_or(Feasibility::RunsOutOfDepth) };
+        out.feasibility = if out.settle_fraction() > 0.5 {
+            Feasibility::Usable
+        } else {
+            first_failure.unwrap_or(Feasibility::RunsOutOfDepth)
+        };
         out
     }
 
@@ -317,15 +408,41 @@ impl<'a> StillTrial<'a> {
         let (mut rows, log) = sampled(self.c, run, noise, rng);
         let full = self.view.map(|_| rows.clone());
         if let Some(v) = self.view {
-            for r in rows.iter_mut().filter(|r| !v.contains(r.x_m.unwrap_or(f64::NAN), r.z_m.unwrap_or(f64::NAN))) {
-                *r = TrackRow { frame: r.frame, t_s: r.t_s, quality: Quality::OutOfView, ..Default::default() };
+            for r in rows
+                .iter_mut()
+                .filter(|r| !v.contains(r.x_m.unwrap_or(f64::NAN), r.z_m.unwrap_or(f64::NAN)))
+            {
+                *r = TrackRow {
+                    frame: r.frame,
+                    t_s: r.t_s,
+                    quality: Quality::OutOfView,
+                    ..Default::default()
+                };
             }
         }
         let same = self.alignment();
         let seen = segment(&rows, Some((&log, &same)), &self.segment_options());
-        let segment_rows: Vec<SegmentRow> = [&seen.descent, &seen.ascent].iter().map(|p| SegmentRow::new("candidate", self.wing, self.c.m0_kg, self.c.rp1_m, 1, p, Some(&same))).collect();
-        let glides = measurements_from_segments(std::path::Path::new("candidate"), &segment_rows, self.wing, PitchSource::Any).unwrap_or_default();
-        (rows, Observed { full, log, segmented: seen, segment_rows, glides })
+        let segment_rows: Vec<SegmentRow> = [&seen.descent, &seen.ascent]
+            .iter()
+            .map(|p| SegmentRow::new("candidate", self.wing, self.c.m0_kg, self.c.rp1_m, 1, p, Some(&same)))
+            .collect();
+        let glides = measurements_from_segments(
+            std::path::Path::new("candidate"),
+            &segment_rows,
+            self.wing,
+            PitchSource::Any,
+        )
+        .unwrap_or_default();
+        (
+            rows,
+            Observed {
+                full,
+                log,
+                segmented: seen,
+                segment_rows,
+                glides,
+            },
+        )
     }
 
     /// Whether the whole track of `o`, the camera's view aside, settles (false: no view hid any of it).
@@ -338,11 +455,20 @@ impl<'a> StillTrial<'a> {
 
     /// The log as aligned with the video: the same clock, its depth noise the log's.
     fn alignment(&self) -> Alignment {
-        Alignment { offset_s: 0.0, drift_ppm: 0.0, depth_bias_m: 0.0, rms_m: self.sim.noise.log_depth_sigma_m, samples: 0 }
+        Alignment {
+            offset_s: 0.0,
+            drift_ppm: 0.0,
+            depth_bias_m: 0.0,
+            rms_m: self.sim.noise.log_depth_sigma_m,
+            samples: 0,
+        }
     }
 
     fn segment_options(&self) -> SegmentOptions {
-        SegmentOptions { tank: Some((self.tank.length_m, self.tank.depth_m)), ..Default::default() }
+        SegmentOptions {
+            tank: Some((self.tank.length_m, self.tank.depth_m)),
+            ..Default::default()
+        }
     }
 }
 
@@ -351,7 +477,9 @@ impl<'a> StillTrial<'a> {
 /// window), the standard errors kept.
 fn over_window(run: &TrialRun, m: &Measurement, from: f64, to: f64) -> Measurement {
     let n = ((to - from) * crate::identify::approach::RATE_HZ).ceil().max(1.0) as usize;
-    let states: Vec<_> = (0..=n).map(|k| run.state_at(from + (to - from) * k as f64 / n as f64)).collect();
+    let states: Vec<_> = (0..=n)
+        .map(|k| run.state_at(from + (to - from) * k as f64 / n as f64))
+        .collect();
     let mean = |f: &dyn Fn(&crate::model::State) -> f64| states.iter().map(f).sum::<f64>() / states.len() as f64;
     Measurement {
         speed_m_s: mean(&|s| s.speed()),

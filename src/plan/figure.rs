@@ -23,9 +23,19 @@ pub fn plan_figure(plan: &Plan, stem: &Path) -> Result<()> {
     let mut series: Vec<Series> = Feasibility::ALL
         .iter()
         .filter_map(|&f| {
-            let points: Vec<Point> = plan.candidates.iter().filter(|c| c.feasibility == f).map(|c| (c.rp1_m * 1e3, c.m0_kg * 1e3, 0.0)).collect();
+            let points: Vec<Point> = plan
+                .candidates
+                .iter()
+                .filter(|c| c.feasibility == f)
+                .map(|c| (c.rp1_m * 1e3, c.m0_kg * 1e3, 0.0))
+                .collect();
             let n = points.len();
-            (n > 0).then(|| Series { label: format!("{} ({n})", f.describe()), colour: colour(f), style: Style::Markers, points })
+            (n > 0).then(|| Series {
+                label: format!("{} ({n})", f.describe()),
+                colour: colour(f),
+                style: Style::Markers,
+                points,
+            })
         })
         .collect();
     if !plan.existing_settings.is_empty() {
@@ -33,14 +43,26 @@ pub fn plan_figure(plan: &Plan, stem: &Path) -> Result<()> {
             label: "existing trials".into(),
             colour: RGBColor(0, 0, 0),
             style: Style::Rings,
-            points: plan.existing_settings.iter().map(|&(m0, rp1)| (rp1 * 1e3, m0 * 1e3, 0.0)).collect(),
+            points: plan
+                .existing_settings
+                .iter()
+                .map(|&(m0, rp1)| (rp1 * 1e3, m0 * 1e3, 0.0))
+                .collect(),
         });
     }
     series.push(Series {
-        label: format!("planned ({} trials at {} settings)", plan.trials.len(), plan.settings().len()),
+        label: format!(
+            "planned ({} trials at {} settings)",
+            plan.trials.len(),
+            plan.settings().len()
+        ),
         colour: palette(3),
         style: Style::Rings,
-        points: plan.trials.iter().map(|t| (t.rp1_m * 1e3, t.m0_kg * 1e3, 0.0)).collect(),
+        points: plan
+            .trials
+            .iter()
+            .map(|t| (t.rp1_m * 1e3, t.m0_kg * 1e3, 0.0))
+            .collect(),
     });
     let panel = Panel {
         title: format!(

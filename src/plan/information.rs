@@ -17,7 +17,12 @@ use crate::synth::trial::{simulate_trial, PRE_ROLL_S};
 
 /// The steady method's information from the glides `glides` of one trial, each standard error
 /// widened by the per-channel `scatter` (speed m/s, glide angle deg, pitch deg).
-pub fn steady_information(g: &Glider, fit: &[usize], glides: &[Measurement], scatter: &[f64; 3]) -> Option<DMatrix<f64>> {
+pub fn steady_information(
+    g: &Glider,
+    fit: &[usize],
+    glides: &[Measurement],
+    scatter: &[f64; 3],
+) -> Option<DMatrix<f64>> {
     if glides.is_empty() {
         return Some(DMatrix::zeros(fit.len(), fit.len()));
     }
@@ -42,7 +47,14 @@ const NUISANCE: usize = 5;
 /// of 1 % (the turn's timing makes smaller steps noisy), over the noise's position and pitch
 /// standard deviations. The nuisance columns are analytic: a later release shifts the whole
 /// trajectory in time, a release point moves it, a current carries it with the water.
-pub fn trajectory_information(g: &Glider, fit: &[usize], c: Controls, tank: &TankSpec, seen: &[f64], noise: &RecordNoise) -> DMatrix<f64> {
+pub fn trajectory_information(
+    g: &Glider,
+    fit: &[usize],
+    c: Controls,
+    tank: &TankSpec,
+    seen: &[f64],
+    noise: &RecordNoise,
+) -> DMatrix<f64> {
     let k = fit.len();
     let run_of = |wing: Wing| simulate_trial(&Glider { wing, ..*g }, c, tank, 0.0, &mut ChaCha8Rng::seed_from_u64(0));
     let base = g.wing.to_array();
@@ -95,7 +107,11 @@ pub fn trajectory_information(g: &Glider, fit: &[usize], c: Controls, tank: &Tan
         }
     }
     let full = j.tr_mul(&j);
-    let (icc, icn, inn) = (full.view((0, 0), (k, k)).into_owned(), full.view((0, k), (k, NUISANCE)).into_owned(), full.view((k, k), (NUISANCE, NUISANCE)).into_owned());
+    let (icc, icn, inn) = (
+        full.view((0, 0), (k, k)).into_owned(),
+        full.view((0, k), (k, NUISANCE)).into_owned(),
+        full.view((k, k), (NUISANCE, NUISANCE)).into_owned(),
+    );
     match inn.try_inverse() {
         Some(inv) => &icc - &icn * inv * icn.transpose(),
         None => icc,

@@ -5,14 +5,14 @@
 use std::path::{Path, PathBuf};
 
 use super::candidates::{spread_of, Simulation};
-use super::{default_simulation, Criterion, DEFAULT_FLOW_M_S, Existing, PlanMethod, PlanRequest, View};
+use super::{default_simulation, Criterion, Existing, PlanMethod, PlanRequest, View, DEFAULT_FLOW_M_S};
 use crate::artifact::{Alignment, Identification, OutputDir, Phase, Quality, SegmentRow, TrackRow};
-use crate::onboard::OnboardLog;
 use crate::camera::PlaneCamera;
 use crate::campaign::Campaign;
 use crate::error::{Error, Result};
 use crate::identify::{measurements_from_segments, PitchSource};
 use crate::model::{Controls, GliderFile, COEFFICIENT_NAMES};
+use crate::onboard::OnboardLog;
 use crate::synth::spec::{load_campaign, Campaign as SynthCampaign, TankSpec};
 use crate::units::{self, parse_range, Dim};
 
@@ -110,38 +110,73 @@ impl PlanFiles {
         // The tank: the command line, else the spec's, else the campaign's [tank].
         let spec_tank = spec.as_ref().map(|s| s.spec.tank);
         let campaign_tank = campaign.as_ref().and_then(|c| c.file.tank);
-        let length = self.tank_length_m.or(spec_tank.map(|t| t.length_m)).or(campaign_tank.map(|t| t.length_m));
-        let depth = self.tank_depth_m.or(spec_tank.map(|t| t.depth_m)).or(campaign_tank.map(|t| t.depth_m));
+        let length = self
+            .tank_length_m
+            .or(spec_tank.map(|t| t.length_m))
+            .or(campaign_tank.map(|t| t.length_m));
+        let depth = self
+            .tank_depth_m
+            .or(spec_tank.map(|t| t.depth_m))
+            .or(campaign_tank.map(|t| t.depth_m));
         let (Some(length_m), Some(depth_m)) = (length, depth) else {
             return Err(Error::input("the tank is unknown: give --tank-length and --tank-depth, a synth spec (--spec), or a campaign whose campaign.toml has a [tank] section"));
         };
         let tank = TankSpec {
             length_m,
             depth_m,
-            release_x_m: self.release_x_m.or(spec_tank.map(|t| t.release_x_m)).unwrap_or(DEFAULT_RELEASE_X_M),
-            programmed_depth_m: self.turn_depth_m.or(spec_tank.map(|t| t.programmed_depth_m)).unwrap_or(depth_m - DEFAULT_TURN_CLEARANCE_M),
+            release_x_m: self
+                .release_x_m
+                .or(spec_tank.map(|t| t.release_x_m))
+                .unwrap_or(DEFAULT_RELEASE_X_M),
+            programmed_depth_m: self
+                .turn_depth_m
+                .or(spec_tank.map(|t| t.programmed_depth_m))
+                .unwrap_or(depth_m - DEFAULT_TURN_CLEARANCE_M),
         };
 
         // The view: given, else from a camera file, the spec's camera, or the batch output's camera.yaml.
         let margin = 0.5 * base.body.length_m;
-        let camera_file = self.camera.clone().or(out.as_ref().map(OutputDir::camera).filter(|p| p.exists()));
+        let camera_file = self
+            .camera
+            .clone()
+            .or(out.as_ref().map(OutputDir::camera).filter(|p| p.exists()));
         let view = match (&self.camera_view, &camera_file, &spec) {
             (Some(text), _, _) => Some(View::parse(text)?),
-            (None, Some(path), _) => Some(View::from_camera(&PlaneCamera::read(path)?, margin).map_err(|e| e.in_file(path))?),
-            (None, None, Some(s)) => Some(View::from_camera(&PlaneCamera { intrinsics: s.spec.intrinsics(), pose: s.spec.plane_pose() }, margin).map_err(|e| e.in_file(&s.spec_path))?),
+            (None, Some(path), _) => {
+                Some(View::from_camera(&PlaneCamera::read(path)?, margin).map_err(|e| e.in_file(path))?)
+            }
+            (None, None, Some(s)) => Some(
+                View::from_camera(
+                    &PlaneCamera {
+                        intrinsics: s.spec.intrinsics(),
+                        pose: s.spec.plane_pose(),
+                    },
+                    margin,
+                )
+                .map_err(|e| e.in_file(&s.spec_path))?,
+            ),
             _ => None,
         };
 
         // What was run already: segments.csv's rows of this wing set.
-        let segments = self.existing.clone().or(out.as_ref().map(OutputDir::segments).filter(|p| p.exists()));
+        let segments = self
+            .existing
+            .clone()
+            .or(out.as_ref().map(OutputDir::segments).filter(|p| p.exists()));
         let existing = match &segments {
             Some(path) => existing_of(path, &crate::table::read_rows(path)?, &self.wing)?,
             None => Existing::default(),
         };
 
         // The coefficients to plan at, and the trajectory method's interval widening.
-        let steady_report = out.as_ref().map(|o| o.identification(&self.wing)).filter(|p| p.exists());
-        let trajectory_report = out.as_ref().map(|o| o.trajectory_identification(&self.wing)).filter(|p| p.exists());
+        let steady_report = out
+            .as_ref()
+            .map(|o| o.identification(&self.wing))
+            .filter(|p| p.exists());
+        let trajectory_report = out
+            .as_ref()
+            .map(|o| o.trajectory_identification(&self.wing))
+            .filter(|p| p.exists());
         let chosen = match (self.prior, &self.identified, self.method) {
             (true, _, _) => None,
             (false, Some(p), _) => Some(p.clone()),
@@ -153,12 +188,18 @@ impl PlanFiles {
         let mut crb_ratio = None;
         let mut scatter = None;
         let mut se_identified = Vec::new();
-        let mut simulation = default_simulation(spec.as_ref().map_or(30.0, |s| s.spec.camera.fps), spec.as_ref().map_or(DEFAULT_FLOW_M_S, |s| s.spec.noise.flow_sigma_m_s));
+        let mut simulation = default_simulation(
+            spec.as_ref().map_or(30.0, |s| s.spec.camera.fps),
+            spec.as_ref().map_or(DEFAULT_FLOW_M_S, |s| s.spec.noise.flow_sigma_m_s),
+        );
         simulation.max_alpha_rad = self.max_alpha_rad;
         if let Some(path) = &chosen {
             let id: Identification = crate::files::read_json(path)?;
             if id.wing != self.wing {
-                return Err(Error::file(path, format!("this identification is of wing set '{}', not '{}'", id.wing, self.wing)));
+                return Err(Error::file(
+                    path,
+                    format!("this identification is of wing set '{}', not '{}'", id.wing, self.wing),
+                ));
             }
             scatter = id.extra_scatter;
             simulation.spread = spread_of(&id);
@@ -218,7 +259,11 @@ pub fn campaign_request<'t>(
 ) -> Result<PlanRequest> {
     let file = GliderFile::load(&c.glider_path())?;
     let mut glider = file.glider(wing)?;
-    let tank = c.file.tank.ok_or_else(|| Error::input("campaign.toml has no [tank] section (length_m, depth_m), so the tank the trials must fit is unknown"))?;
+    let tank = c.file.tank.ok_or_else(|| {
+        Error::input(
+            "campaign.toml has no [tank] section (length_m, depth_m), so the tank the trials must fit is unknown",
+        )
+    })?;
     let (mut xs, mut zs) = (Vec::new(), Vec::new());
     for (rows, log) in trials {
         if let Some(x) = rows.iter().filter(|r| r.quality == Quality::Ok).find_map(|r| r.x_m) {
@@ -226,7 +271,11 @@ pub fn campaign_request<'t>(
         }
         if let Some((log, al)) = log {
             let first = log.samples.iter().find_map(|s| s.pump);
-            let turn = log.samples.iter().find(|s| s.pump.is_some() && s.pump != first).and_then(|s| s.depth_m);
+            let turn = log
+                .samples
+                .iter()
+                .find(|s| s.pump.is_some() && s.pump != first)
+                .and_then(|s| s.depth_m);
             zs.extend(turn.map(|d| d - al.depth_bias_m));
         }
     }
@@ -235,18 +284,29 @@ pub fn campaign_request<'t>(
         length_m: tank.length_m,
         depth_m: tank.depth_m,
         release_x_m: median(xs).unwrap_or(DEFAULT_RELEASE_X_M),
-        programmed_depth_m: median(zs).unwrap_or(tank.depth_m - DEFAULT_TURN_CLEARANCE_M).min(tank.depth_m - 0.05),
+        programmed_depth_m: median(zs)
+            .unwrap_or(tank.depth_m - DEFAULT_TURN_CLEARANCE_M)
+            .min(tank.depth_m - 0.05),
     };
-    let view = View::from_camera(&PlaneCamera::read(&out.camera())?, 0.5 * glider.body.length_m).map_err(|e| e.in_file(&out.camera()))?;
+    let view = View::from_camera(&PlaneCamera::read(&out.camera())?, 0.5 * glider.body.length_m)
+        .map_err(|e| e.in_file(&out.camera()))?;
     let existing = existing_of(&out.segments(), segments, wing)?;
     if existing.settings.is_empty() {
-        return Err(Error::input(format!("wing {wing}: no trial was run, so there are no ranges to plan over")));
+        return Err(Error::input(format!(
+            "wing {wing}: no trial was run, so there are no ranges to plan over"
+        )));
     }
     let range = |v: Vec<f64>| -> Vec<f64> {
         let lo = v.iter().copied().fold(f64::INFINITY, f64::min);
         let hi = v.iter().copied().fold(f64::NEG_INFINITY, f64::max);
-        let (a, b) = if lo > 0.0 { (0.5 * lo, 1.5 * hi) } else { (lo - 0.5 * (hi - lo).max(1e-3), hi + 0.5 * (hi - lo).max(1e-3)) };
-        (0..RUN_PLAN_GRID).map(|i| a + (b - a) * i as f64 / (RUN_PLAN_GRID - 1) as f64).collect()
+        let (a, b) = if lo > 0.0 {
+            (0.5 * lo, 1.5 * hi)
+        } else {
+            (lo - 0.5 * (hi - lo).max(1e-3), hi + 0.5 * (hi - lo).max(1e-3))
+        };
+        (0..RUN_PLAN_GRID)
+            .map(|i| a + (b - a) * i as f64 / (RUN_PLAN_GRID - 1) as f64)
+            .collect()
     };
     let m0s = range(existing.settings.iter().map(|s| s.m0_kg).collect());
     let rp1s = range(existing.settings.iter().map(|s| s.rp1_m).collect());
@@ -268,7 +328,10 @@ pub fn campaign_request<'t>(
         criterion: Criterion::A,
         method: PlanMethod::Steady,
         existing,
-        simulation: Simulation { spread: id.map_or([[0.0; 6]; 6], spread_of), ..default_simulation(c.file.fps.unwrap_or(30.0), DEFAULT_FLOW_M_S) },
+        simulation: Simulation {
+            spread: id.map_or([[0.0; 6]; 6], spread_of),
+            ..default_simulation(c.file.fps.unwrap_or(30.0), DEFAULT_FLOW_M_S)
+        },
         scatter: id.and_then(|i| i.extra_scatter),
         crb_ratio: None,
         se_identified: id.map_or(Vec::new(), |id| reported_se(id, &(0..6).collect::<Vec<_>>())),
@@ -278,7 +341,14 @@ pub fn campaign_request<'t>(
 /// The standard errors identification `id` reports for the coefficients `fit` (None for one it
 /// held).
 fn reported_se(id: &Identification, fit: &[usize]) -> Vec<Option<f64>> {
-    fit.iter().map(|&i| id.coefficients.iter().find(|c| c.fitted && c.name == COEFFICIENT_NAMES[i]).map(|c| c.se)).collect()
+    fit.iter()
+        .map(|&i| {
+            id.coefficients
+                .iter()
+                .find(|c| c.fitted && c.name == COEFFICIENT_NAMES[i])
+                .map(|c| c.se)
+        })
+        .collect()
 }
 
 /// A trajectory identification's standard errors over its Cramer-Rao bound for the coefficients
@@ -298,12 +368,18 @@ fn crb_ratios(id: &Identification, fit: &[usize]) -> Option<Vec<f64>> {
 /// What segments.csv's rows `rows` (read from `path`) say was run of wing set `wing`: its steady
 /// glides and each trial's descent controls.
 fn existing_of(path: &Path, rows: &[SegmentRow], wing: &str) -> Result<Existing> {
-    let mut existing = Existing { glides: measurements_from_segments(path, rows, wing, PitchSource::Any)?, settings: Vec::new() };
+    let mut existing = Existing {
+        glides: measurements_from_segments(path, rows, wing, PitchSource::Any)?,
+        settings: Vec::new(),
+    };
     let mut seen: Vec<&str> = Vec::new();
     for r in rows.iter().filter(|r| r.wing == wing && r.phase == Phase::Descent) {
         if !seen.contains(&r.trial_id.as_str()) {
             seen.push(&r.trial_id);
-            existing.settings.push(Controls { m0_kg: r.m0_kg, rp1_m: r.rp1_m });
+            existing.settings.push(Controls {
+                m0_kg: r.m0_kg,
+                rp1_m: r.rp1_m,
+            });
         }
     }
     Ok(existing)

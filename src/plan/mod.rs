@@ -125,8 +125,22 @@ pub const DEFAULT_FLOW_M_S: f64 = 0.0005;
 /// draws, the coefficients taken as known (set `spread` from an identification with
 /// [`candidates::spread_of`]).
 pub fn default_simulation(fps: f64, flow_sigma_m_s: f64) -> Simulation {
-    let noise = RecordNoise { fps, position_sigma_m: 0.001, pitch_sigma_deg: 0.05, log_rate_hz: 10.0, log_depth_sigma_m: 0.003, log_pitch_sigma_deg: 0.3, exact_controls: false };
-    Simulation { noise, flow_sigma_m_s, draws: DRAWS, spread: [[0.0; 6]; 6], max_alpha_rad: DEFAULT_MAX_ALPHA_DEG.to_radians() }
+    let noise = RecordNoise {
+        fps,
+        position_sigma_m: 0.001,
+        pitch_sigma_deg: 0.05,
+        log_rate_hz: 10.0,
+        log_depth_sigma_m: 0.003,
+        log_pitch_sigma_deg: 0.3,
+        exact_controls: false,
+    };
+    Simulation {
+        noise,
+        flow_sigma_m_s,
+        draws: DRAWS,
+        spread: [[0.0; 6]; 6],
+        max_alpha_rad: DEFAULT_MAX_ALPHA_DEG.to_radians(),
+    }
 }
 
 /// What has been run already.
@@ -176,19 +190,33 @@ pub const RANDOM_PLANS: u64 = 20;
 fn check(req: &PlanRequest) -> Result<()> {
     let t = &req.tank;
     if !(t.length_m > 0.0 && t.depth_m > 0.0) {
-        return Err(Error::input(format!("the tank must have a positive length and depth (got {} m by {} m)", t.length_m, t.depth_m)));
+        return Err(Error::input(format!(
+            "the tank must have a positive length and depth (got {} m by {} m)",
+            t.length_m, t.depth_m
+        )));
     }
     if !(t.release_x_m > 0.0 && t.release_x_m < t.length_m) {
-        return Err(Error::input(format!("the release point x = {} m is not inside the {} m tank", t.release_x_m, t.length_m)));
+        return Err(Error::input(format!(
+            "the release point x = {} m is not inside the {} m tank",
+            t.release_x_m, t.length_m
+        )));
     }
     if !(t.programmed_depth_m > 0.0 && t.programmed_depth_m < t.depth_m) {
-        return Err(Error::input(format!("the programmed turn depth {} m must lie between the surface and the {} m floor", t.programmed_depth_m, t.depth_m)));
+        return Err(Error::input(format!(
+            "the programmed turn depth {} m must lie between the surface and the {} m floor",
+            t.programmed_depth_m, t.depth_m
+        )));
     }
     if req.trials == 0 || req.trials > MAX_TRIALS {
-        return Err(Error::input(format!("--trials {}: plan between 1 and {MAX_TRIALS} trials", req.trials)));
+        return Err(Error::input(format!(
+            "--trials {}: plan between 1 and {MAX_TRIALS} trials",
+            req.trials
+        )));
     }
     if req.m0s.iter().any(|m| *m <= 0.0) {
-        return Err(Error::input("--m0: a descent needs positive net buoyancy (m0 > 0); the ascent reverses it"));
+        return Err(Error::input(
+            "--m0: a descent needs positive net buoyancy (m0 > 0); the ascent reverses it",
+        ));
     }
     if req.fit.is_empty() {
         return Err(Error::input("--fit: name at least one coefficient"));
@@ -205,7 +233,9 @@ fn candidate_seed(i: usize) -> u64 {
 /// it is singular (relative to the coefficients' scales).
 fn covariance(info: &DMatrix<f64>, scales: &[f64], widen: &[f64]) -> Option<DMatrix<f64>> {
     let inv = reported::inverse(&scale_information(info, scales))?;
-    Some(DMatrix::from_fn(info.nrows(), info.ncols(), |a, b| inv[(a, b)] * scales[a] * scales[b] * widen[a] * widen[b]))
+    Some(DMatrix::from_fn(info.nrows(), info.ncols(), |a, b| {
+        inv[(a, b)] * scales[a] * scales[b] * widen[a] * widen[b]
+    }))
 }
 
 fn standard_errors(cov: &DMatrix<f64>) -> Vec<f64> {
@@ -241,15 +271,38 @@ fn grid_ranges(req: &PlanRequest) -> String {
     let hi = |v: &[f64]| v.iter().cloned().fold(f64::NEG_INFINITY, f64::max);
     // In g and mm, to a ten-thousandth: a milligram range reads as such, not as "0.0 to 0.0 g".
     let milli = |x: f64| (x * 1e7).round() / 1e4;
-    format!("m0 {} to {} g, r_p1 {} to {} mm", milli(lo(&req.m0s)), milli(hi(&req.m0s)), milli(lo(&req.rp1s)), milli(hi(&req.rp1s)))
+    format!(
+        "m0 {} to {} g, r_p1 {} to {} mm",
+        milli(lo(&req.m0s)),
+        milli(hi(&req.m0s)),
+        milli(lo(&req.rp1s)),
+        milli(hi(&req.rp1s))
+    )
 }
 
 /// Step 1: every candidate simulated in the tank and classified; an error that says why where
 /// none is usable.
 fn screen(req: &PlanRequest) -> Result<Screened> {
-    let grid: Vec<Controls> = req.m0s.iter().flat_map(|&m0| req.rp1s.iter().map(move |&rp1| Controls { m0_kg: m0, rp1_m: rp1 })).collect();
-    let mut assessed: Vec<Assessed> =
-        grid.par_iter().enumerate().map(|(i, &c)| assess(&req.glider, &req.wing, c, &req.tank, req.view.as_ref(), &req.simulation, candidate_seed(i))).collect();
+    let grid: Vec<Controls> = req
+        .m0s
+        .iter()
+        .flat_map(|&m0| req.rp1s.iter().map(move |&rp1| Controls { m0_kg: m0, rp1_m: rp1 }))
+        .collect();
+    let mut assessed: Vec<Assessed> = grid
+        .par_iter()
+        .enumerate()
+        .map(|(i, &c)| {
+            assess(
+                &req.glider,
+                &req.wing,
+                c,
+                &req.tank,
+                req.view.as_ref(),
+                &req.simulation,
+                candidate_seed(i),
+            )
+        })
+        .collect();
     if req.method == PlanMethod::Trajectory {
         for a in &mut assessed {
             a.feasibility = trajectory_feasibility(a, req.simulation.noise.fps);
@@ -263,7 +316,9 @@ fn screen(req: &PlanRequest) -> Result<Screened> {
             grid_ranges(req)
         )));
     }
-    let usable: Vec<usize> = (0..assessed.len()).filter(|&i| assessed[i].feasibility == Feasibility::Usable).collect();
+    let usable: Vec<usize> = (0..assessed.len())
+        .filter(|&i| assessed[i].feasibility == Feasibility::Usable)
+        .collect();
     if usable.is_empty() {
         let why = Feasibility::not_usable(assessed.iter().map(|a| a.feasibility));
         return Err(Error::input(format!(
@@ -315,7 +370,11 @@ fn widening(req: &PlanRequest) -> Vec<f64> {
     let k = req.fit.len();
     match req.method {
         PlanMethod::Steady => vec![1.0; k],
-        PlanMethod::Trajectory => req.crb_ratio.clone().filter(|r| r.len() == k).unwrap_or(vec![DEFAULT_CRB_RATIO; k]),
+        PlanMethod::Trajectory => req
+            .crb_ratio
+            .clone()
+            .filter(|r| r.len() == k)
+            .unwrap_or(vec![DEFAULT_CRB_RATIO; k]),
     }
 }
 
@@ -334,8 +393,19 @@ impl Information<'_> {
     fn per_draw(&self, a: &Assessed) -> Option<Vec<DMatrix<f64>>> {
         let (req, g) = (self.req, &self.req.glider);
         match req.method {
-            PlanMethod::Steady => a.glides.iter().map(|gl| steady_information(g, &req.fit, gl, &self.scatter)).collect(),
-            PlanMethod::Trajectory => Some(vec![trajectory_information(g, &req.fit, a.controls, &req.tank, &a.seen_times, &req.simulation.noise)]),
+            PlanMethod::Steady => a
+                .glides
+                .iter()
+                .map(|gl| steady_information(g, &req.fit, gl, &self.scatter))
+                .collect(),
+            PlanMethod::Trajectory => Some(vec![trajectory_information(
+                g,
+                &req.fit,
+                a.controls,
+                &req.tank,
+                &a.seen_times,
+                &req.simulation.noise,
+            )]),
         }
     }
 
@@ -348,14 +418,23 @@ impl Information<'_> {
     fn in_hand(&self) -> Result<DMatrix<f64>> {
         let (req, g, k) = (self.req, &self.req.glider, self.req.fit.len());
         match req.method {
-            PlanMethod::Steady => steady_information(g, &req.fit, &req.existing.glides, &self.scatter).ok_or_else(|| predict::no_glide(req, "existing")),
+            PlanMethod::Steady => steady_information(g, &req.fit, &req.existing.glides, &self.scatter)
+                .ok_or_else(|| predict::no_glide(req, "existing")),
             PlanMethod::Trajectory => Ok(req
                 .existing
                 .settings
                 .par_iter()
                 .enumerate()
                 .map(|(i, &c)| {
-                    let a = assess(g, &req.wing, c, &req.tank, req.view.as_ref(), &req.simulation, candidate_seed(usize::MAX / 2 + i));
+                    let a = assess(
+                        g,
+                        &req.wing,
+                        c,
+                        &req.tank,
+                        req.view.as_ref(),
+                        &req.simulation,
+                        candidate_seed(usize::MAX / 2 + i),
+                    );
                     trajectory_information(g, &req.fit, c, &req.tank, &a.seen_times, &req.simulation.noise)
                 })
                 .reduce(|| DMatrix::zeros(k, k), |a, b| a + b)),
@@ -374,8 +453,17 @@ struct Pool {
 
 impl Pool {
     fn new(grid: &Screened, info: &Information) -> Pool {
-        let infos: Vec<Option<DMatrix<f64>>> = grid.usable.par_iter().map(|&i| info.expected(&grid.assessed[i])).collect();
-        let (at, screened) = grid.usable.iter().zip(infos).filter_map(|(&i, m)| Some((i, m?))).unzip();
+        let infos: Vec<Option<DMatrix<f64>>> = grid
+            .usable
+            .par_iter()
+            .map(|&i| info.expected(&grid.assessed[i]))
+            .collect();
+        let (at, screened) = grid
+            .usable
+            .iter()
+            .zip(infos)
+            .filter_map(|(&i, m)| Some((i, m?)))
+            .unzip();
         Pool { at, screened }
     }
 }
@@ -387,26 +475,52 @@ impl Pool {
 /// optimistic). Every chosen setting is therefore simulated again with fresh, more numerous
 /// draws, its information replaced by that, and the exchange run again until it chooses only
 /// settings so checked. (The predicted errors are simulated on draws of their own, step 4.)
-fn choose(req: &PlanRequest, info: &Information, grid: &Screened, pool: &Pool, base: &DMatrix<f64>, scales: &[f64]) -> (Vec<usize>, Vec<DMatrix<f64>>) {
+fn choose(
+    req: &PlanRequest,
+    info: &Information,
+    grid: &Screened,
+    pool: &Pool,
+    base: &DMatrix<f64>,
+    scales: &[f64],
+) -> (Vec<usize>, Vec<DMatrix<f64>>) {
     let k = req.fit.len();
     let mut infos = pool.screened.clone();
     let mut checked = std::collections::HashSet::new();
     let mut rounds = 0;
     loop {
-        let design = Design::new(req.criterion, scale_information(base, scales), infos.iter().map(|m| scale_information(m, scales)).collect());
+        let design = Design::new(
+            req.criterion,
+            scale_information(base, scales),
+            infos.iter().map(|m| scale_information(m, scales)).collect(),
+        );
         let chosen = exchange(&design, req.trials);
-        let mut todo: Vec<usize> = chosen.iter().copied().filter(|&c| req.method == PlanMethod::Steady && !checked.contains(&c)).collect();
+        let mut todo: Vec<usize> = chosen
+            .iter()
+            .copied()
+            .filter(|&c| req.method == PlanMethod::Steady && !checked.contains(&c))
+            .collect();
         todo.sort_unstable();
         todo.dedup();
         if todo.is_empty() {
             return (chosen, infos);
         }
-        let check = Simulation { draws: CHECK_DRAWS, ..req.simulation };
+        let check = Simulation {
+            draws: CHECK_DRAWS,
+            ..req.simulation
+        };
         let again: Vec<Vec<DMatrix<f64>>> = todo
             .par_iter()
             .map(|&c| {
                 let at = pool.at[c];
-                let a = assess(&req.glider, &req.wing, grid.assessed[at].controls, &req.tank, req.view.as_ref(), &check, candidate_seed(at) ^ CHECK_SEED);
+                let a = assess(
+                    &req.glider,
+                    &req.wing,
+                    grid.assessed[at].controls,
+                    &req.tank,
+                    req.view.as_ref(),
+                    &check,
+                    candidate_seed(at) ^ CHECK_SEED,
+                );
                 info.per_draw(&a).unwrap_or_default()
             })
             .collect();
@@ -414,7 +528,11 @@ fn choose(req: &PlanRequest, info: &Information, grid: &Screened, pool: &Pool, b
             // A setting that does not settle reliably is left out: a trial there is tank time
             // that may give nothing, and it makes the campaign's outcome a gamble.
             let settled = m.iter().filter(|i| i.trace() > 0.0).count();
-            infos[c] = if settled < RELIABLE_DRAWS { DMatrix::zeros(k, k) } else { mean_information(&m, k) };
+            infos[c] = if settled < RELIABLE_DRAWS {
+                DMatrix::zeros(k, k)
+            } else {
+                mean_information(&m, k)
+            };
             checked.insert(c);
         }
         rounds += 1;
@@ -428,7 +546,14 @@ fn choose(req: &PlanRequest, info: &Information, grid: &Screened, pool: &Pool, b
 /// Step 5: the chosen trials in the order to run them, each with its steady solution and how far
 /// the information's standard errors (`errors` of the trials run so far) are from `expected`,
 /// theirs after every trial, once it has run (the geometric mean of the ratios).
-fn planned_trials(req: &PlanRequest, grid: &Screened, pool: &Pool, chosen: &[usize], expected: &[f64], errors: impl Fn(&[usize]) -> Option<Vec<f64>>) -> Vec<PlannedTrial> {
+fn planned_trials(
+    req: &PlanRequest,
+    grid: &Screened,
+    pool: &Pool,
+    chosen: &[usize],
+    expected: &[f64],
+    errors: impl Fn(&[usize]) -> Option<Vec<f64>>,
+) -> Vec<PlannedTrial> {
     let k = req.fit.len();
     chosen
         .iter()
@@ -436,7 +561,8 @@ fn planned_trials(req: &PlanRequest, grid: &Screened, pool: &Pool, chosen: &[usi
         .map(|(n, &c)| {
             let a = &grid.assessed[pool.at[c]];
             let s = solve_steady(&req.glider, a.controls).preferred().copied();
-            let se_over_final = errors(&chosen[..=n]).map(|now| (now.iter().zip(expected).map(|(a, b)| (a / b).ln()).sum::<f64>() / k as f64).exp());
+            let se_over_final = errors(&chosen[..=n])
+                .map(|now| (now.iter().zip(expected).map(|(a, b)| (a / b).ln()).sum::<f64>() / k as f64).exp());
             PlannedTrial {
                 trial: n + 1,
                 wing: req.wing.clone(),
@@ -477,11 +603,23 @@ pub fn plan(req: &PlanRequest) -> Result<Plan> {
         Error::input(format!("wing {}: even with the planned trials (grid {}) the coefficients cannot all be determined: fit fewer (--fit)", req.wing, grid_ranges(req)))
     })?;
     let prediction = match req.method {
-        PlanMethod::Steady => predict::steady_prediction(req, &grid.assessed, &pool.at, &chosen, &scatter, found, &scales)?,
-        PlanMethod::Trajectory => predict::trajectory_prediction(cov_before.as_ref().map(standard_errors), &base, &pool.screened, req.trials, &scales, &widen),
+        PlanMethod::Steady => {
+            predict::steady_prediction(req, &grid.assessed, &pool.at, &chosen, &scatter, found, &scales)?
+        }
+        PlanMethod::Trajectory => predict::trajectory_prediction(
+            cov_before.as_ref().map(standard_errors),
+            &base,
+            &pool.screened,
+            req.trials,
+            &scales,
+            &widen,
+        ),
     };
     let se_information = standard_errors(&cov_after);
-    let se_after = prediction.after.as_ref().map_or_else(|| se_information.clone(), |r| r.median.clone());
+    let se_after = prediction
+        .after
+        .as_ref()
+        .map_or_else(|| se_information.clone(), |r| r.median.clone());
     let median = |mut v: Vec<f64>| {
         v.sort_by(f64::total_cmp);
         0.5 * (v[(v.len() - 1) / 2] + v[v.len() / 2])
@@ -503,9 +641,15 @@ pub fn plan(req: &PlanRequest) -> Result<Plan> {
         })
         .collect();
     let corr_after = correlation(&cov_after);
-    let notes = plain_words(&coefficients, fit, cov_before.as_ref().map(correlation).as_ref(), &corr_after);
+    let notes = plain_words(
+        &coefficients,
+        fit,
+        cov_before.as_ref().map(correlation).as_ref(),
+        &corr_after,
+    );
 
-    let so_far = |idx: &[usize]| covariance(&with_trials(&base, &infos, idx), &scales, &widen).map(|c| standard_errors(&c));
+    let so_far =
+        |idx: &[usize]| covariance(&with_trials(&base, &infos, idx), &scales, &widen).map(|c| standard_errors(&c));
     let trials = planned_trials(req, &grid, &pool, &chosen, &se_information, so_far);
     let mut existing_settings: Vec<(f64, f64)> = req.existing.settings.iter().map(|c| (c.m0_kg, c.rp1_m)).collect();
     existing_settings.sort_by(|a, b| a.partial_cmp(b).unwrap_or(std::cmp::Ordering::Equal));
@@ -530,7 +674,11 @@ pub fn plan(req: &PlanRequest) -> Result<Plan> {
         },
         existing_settings,
         noise: noise_description(req, &scatter, &scatter_note),
-        scatter: if req.method == PlanMethod::Steady { scatter } else { [0.0; 3] },
+        scatter: if req.method == PlanMethod::Steady {
+            scatter
+        } else {
+            [0.0; 3]
+        },
         trials,
         agreeing_1_5: prediction.after.as_ref().map(|r| r.agreeing.clone()),
         coefficients,
@@ -539,7 +687,12 @@ pub fn plan(req: &PlanRequest) -> Result<Plan> {
         candidates: grid
             .assessed
             .iter()
-            .map(|a| CandidateRow { m0_kg: a.controls.m0_kg, rp1_m: a.controls.rp1_m, feasibility: a.feasibility, settle_fraction: a.settle_fraction() })
+            .map(|a| CandidateRow {
+                m0_kg: a.controls.m0_kg,
+                rp1_m: a.controls.rp1_m,
+                feasibility: a.feasibility,
+                settle_fraction: a.settle_fraction(),
+            })
             .collect(),
     })
 }

@@ -62,7 +62,12 @@ impl Design {
     pub fn new(criterion: Criterion, base: DMatrix<f64>, candidates: Vec<DMatrix<f64>>) -> Design {
         let k = base.nrows().max(1) as f64;
         let mean_trace = candidates.iter().map(|m| m.trace()).sum::<f64>() / candidates.len().max(1) as f64 / k;
-        Design { criterion, base, candidates, ridge: 1e-9 * mean_trace.max(f64::MIN_POSITIVE) }
+        Design {
+            criterion,
+            base,
+            candidates,
+            ridge: 1e-9 * mean_trace.max(f64::MIN_POSITIVE),
+        }
     }
     /// The information with the trials `chosen` (candidate indices, repeats allowed) added.
     pub fn information(&self, chosen: &[usize]) -> DMatrix<f64> {
@@ -177,7 +182,11 @@ mod tests {
     fn exchange_builds_on_the_information_in_hand() {
         let one = DMatrix::from_row_slice(2, 2, &[1.0, 0.0, 0.0, 0.0]);
         let two = DMatrix::from_row_slice(2, 2, &[0.0, 0.0, 0.0, 1.0]);
-        let d = Design::new(Criterion::A, DMatrix::from_row_slice(2, 2, &[100.0, 0.0, 0.0, 0.01]), vec![one, two]);
+        let d = Design::new(
+            Criterion::A,
+            DMatrix::from_row_slice(2, 2, &[100.0, 0.0, 0.0, 0.01]),
+            vec![one, two],
+        );
         assert_eq!(exchange(&d, 3), vec![1, 1, 1]);
     }
 

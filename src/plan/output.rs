@@ -37,11 +37,26 @@ pub fn write_plan_files(plan: &Plan, csv: &Path) -> Result<(PathBuf, PathBuf)> {
 /// (atomically), its glider path rewritten to be found from there.
 pub fn write_spec_with_plan(base: &SynthCampaign, plan: &Plan, path: &Path) -> Result<()> {
     let mut spec = spec_with_plan(&base.spec, plan);
-    let here = path.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."));
-    let there = base.spec_path.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."));
-    let same = |a: &Path, b: &Path| a.canonicalize().ok().zip(b.canonicalize().ok()).is_some_and(|(a, b)| a == b);
+    let here = path
+        .parent()
+        .filter(|p| !p.as_os_str().is_empty())
+        .unwrap_or(Path::new("."));
+    let there = base
+        .spec_path
+        .parent()
+        .filter(|p| !p.as_os_str().is_empty())
+        .unwrap_or(Path::new("."));
+    let same = |a: &Path, b: &Path| {
+        a.canonicalize()
+            .ok()
+            .zip(b.canonicalize().ok())
+            .is_some_and(|(a, b)| a == b)
+    };
     if !same(here, there) {
-        spec.glider = base.glider_path.canonicalize().map_err(|e| Error::io(&base.glider_path, "cannot resolve the glider file", e))?;
+        spec.glider = base
+            .glider_path
+            .canonicalize()
+            .map_err(|e| Error::io(&base.glider_path, "cannot resolve the glider file", e))?;
     }
     let text = toml::to_string(&spec).map_err(|e| Error::input(format!("cannot write the spec: {e}")))?;
     let head = format!(
@@ -59,6 +74,12 @@ pub fn write_spec_with_plan(base: &SynthCampaign, plan: &Plan, path: &Path) -> R
 /// the plan's order of first appearance): its existing trials keep their ids and their noise.
 pub fn spec_with_plan(base: &CampaignSpec, plan: &Plan) -> CampaignSpec {
     let mut spec = base.clone();
-    spec.trials.extend(plan.settings().into_iter().map(|(t, repeats)| TrialSpec { wing: t.wing.clone(), m0_kg: t.m0_kg, rp1_m: t.rp1_m, repeats }));
+    spec.trials
+        .extend(plan.settings().into_iter().map(|(t, repeats)| TrialSpec {
+            wing: t.wing.clone(),
+            m0_kg: t.m0_kg,
+            rp1_m: t.rp1_m,
+            repeats,
+        }));
     spec
 }

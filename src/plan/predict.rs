@@ -51,29 +51,66 @@ pub(super) fn steady_prediction(
     let settings: Vec<Controls> = chosen.iter().map(|&c| assessed[pool[c]].controls).collect();
     let after = expected_errors(req, &settings, scatter, found, scales)?;
     let before = expected_errors(req, &[], scatter, found, scales).ok().map(|r| r.median);
-    let draws: Vec<Vec<TrialInfo>> =
-        pool.iter().map(|&i| assessed[i].glides.iter().filter_map(|gl| TrialInfo::from_glides(g, fit, gl, scales)).collect()).collect();
+    let draws: Vec<Vec<TrialInfo>> = pool
+        .iter()
+        .map(|&i| {
+            assessed[i]
+                .glides
+                .iter()
+                .filter_map(|gl| TrialInfo::from_glides(g, fit, gl, scales))
+                .collect()
+        })
+        .collect();
     let like_random = |pick: &[usize], n: usize| -> Vec<f64> {
         let mut rng = ChaCha8Rng::seed_from_u64(CHECK_SEED ^ n as u64);
         let outcomes: Vec<Outcome> = (0..RANDOM_OUTCOMES)
             .map(|_| Outcome {
                 existing: existing.clone(),
-                planned: pick.iter().filter(|&&c| !draws[c].is_empty()).map(|&c| draws[c][rng.gen_range(0..draws[c].len())].clone()).collect(),
+                planned: pick
+                    .iter()
+                    .filter(|&&c| !draws[c].is_empty())
+                    .map(|&c| draws[c][rng.gen_range(0..draws[c].len())].clone())
+                    .collect(),
             })
             .collect();
-        expected_reported(&outcomes, Some(scatter), RANDOM_CAMPAIGNS, CHECK_SEED).map_or(vec![f64::INFINITY; k], |r| unscaled(r, scales).median)
+        expected_reported(&outcomes, Some(scatter), RANDOM_CAMPAIGNS, CHECK_SEED)
+            .map_or(vec![f64::INFINITY; k], |r| unscaled(r, scales).median)
     };
-    let random = random_plans(pool.len(), req.trials).par_iter().enumerate().map(|(n, pick)| like_random(pick, n)).collect();
-    Ok(Prediction { before, after: Some(after), random, as_random: Some(like_random(chosen, usize::MAX)) })
+    let random = random_plans(pool.len(), req.trials)
+        .par_iter()
+        .enumerate()
+        .map(|(n, pick)| like_random(pick, n))
+        .collect();
+    Ok(Prediction {
+        before,
+        after: Some(after),
+        random,
+        as_random: Some(like_random(chosen, usize::MAX)),
+    })
 }
 
 /// The trajectory method's prediction: the information's own standard errors, `before` (those
 /// of `base`, the trials in hand) and for random plans from the `pool`'s information, widened by
 /// `widen`.
-pub(super) fn trajectory_prediction(before: Option<Vec<f64>>, base: &DMatrix<f64>, pool: &[DMatrix<f64>], trials: usize, scales: &[f64], widen: &[f64]) -> Prediction {
+pub(super) fn trajectory_prediction(
+    before: Option<Vec<f64>>,
+    base: &DMatrix<f64>,
+    pool: &[DMatrix<f64>],
+    trials: usize,
+    scales: &[f64],
+    widen: &[f64],
+) -> Prediction {
     let errors = |info: &DMatrix<f64>| covariance(info, scales, widen).map(|c| standard_errors(&c));
-    let random = random_plans(pool.len(), trials).iter().map(|pick| errors(&with_trials(base, pool, pick)).unwrap_or(vec![f64::INFINITY; scales.len()])).collect();
-    Prediction { before, after: None, random, as_random: None }
+    let random = random_plans(pool.len(), trials)
+        .iter()
+        .map(|pick| errors(&with_trials(base, pool, pick)).unwrap_or(vec![f64::INFINITY; scales.len()]))
+        .collect();
+    Prediction {
+        before,
+        after: None,
+        random,
+        as_random: None,
+    }
 }
 
 /// The standard errors the steady method is expected to report after the existing trials and
@@ -87,7 +124,9 @@ pub(super) fn trajectory_prediction(before: Option<Vec<f64>>, base: &DMatrix<f64
 pub fn evaluate(req: &PlanRequest, settings: &[Controls], scatter: &[f64; 3]) -> Result<Reported> {
     check(req)?;
     if req.method != PlanMethod::Steady {
-        return Err(Error::input("evaluating a given plan is done for the steady method only"));
+        return Err(Error::input(
+            "evaluating a given plan is done for the steady method only",
+        ));
     }
     let scales = coefficient_scales(&req.fit, &req.glider.wing.to_array());
     expected_errors(req, settings, scatter, found_scatter(req), &scales)
@@ -99,12 +138,24 @@ pub fn evaluate(req: &PlanRequest, settings: &[Controls], scatter: &[f64; 3]) ->
 /// and [`PREDICT_SEED`]), the information of both at those coefficients: what the campaign would give if
 /// they were the truth; `found` the scatter the existing segments show ([`found_scatter`]). The
 /// reported errors are then simulated over these outcomes.
-fn expected_errors(req: &PlanRequest, settings: &[Controls], scatter: &[f64; 3], found: Option<[f64; 3]>, scales: &[f64]) -> Result<Reported> {
+fn expected_errors(
+    req: &PlanRequest,
+    settings: &[Controls],
+    scatter: &[f64; 3],
+    found: Option<[f64; 3]>,
+    scales: &[f64],
+) -> Result<Reported> {
     let g = &req.glider;
     let (draws, mix) = (PREDICT_DRAWS, PREDICT_SEED);
     let mut rng = ChaCha8Rng::seed_from_u64(mix);
-    let gliders: Vec<Glider> = (0..draws.max(1)).map(|d| if d == 0 { *g } else { req.simulation.drawn(g, &mut rng) }).collect();
-    let one = Simulation { draws: 1, spread: [[0.0; 6]; 6], ..req.simulation };
+    let gliders: Vec<Glider> = (0..draws.max(1))
+        .map(|d| if d == 0 { *g } else { req.simulation.drawn(g, &mut rng) })
+        .collect();
+    let one = Simulation {
+        draws: 1,
+        spread: [[0.0; 6]; 6],
+        ..req.simulation
+    };
     let simulated: Vec<(Outcome, Vec<Assessed>)> = gliders
         .par_iter()
         .enumerate()
@@ -121,7 +172,15 @@ fn expected_errors(req: &PlanRequest, settings: &[Controls], scatter: &[f64; 3],
                 });
                 assessed.push(still[j].assess(setting_seed(c, mix.wrapping_add((d * MAX_TRIALS + i) as u64))));
             }
-            let planned = assessed.iter().map(|a| a.glides.first().and_then(|gl| TrialInfo::from_glides(gd, &req.fit, gl, scales)).unwrap_or_default()).collect();
+            let planned = assessed
+                .iter()
+                .map(|a| {
+                    a.glides
+                        .first()
+                        .and_then(|gl| TrialInfo::from_glides(gd, &req.fit, gl, scales))
+                        .unwrap_or_default()
+                })
+                .collect();
             Some((Outcome { existing, planned }, assessed))
         })
         .collect();
@@ -141,11 +200,19 @@ fn expected_errors(req: &PlanRequest, settings: &[Controls], scatter: &[f64; 3],
         .collect();
     let outcomes: Vec<Outcome> = simulated
         .into_iter()
-        .map(|(o, _)| Outcome { planned: o.planned.into_iter().zip(&own).map(|(t, s)| t.scattering(*s)).collect(), ..o })
+        .map(|(o, _)| Outcome {
+            planned: o.planned.into_iter().zip(&own).map(|(t, s)| t.scattering(*s)).collect(),
+            ..o
+        })
         .collect();
     expected_reported(&outcomes, Some(scatter), CAMPAIGNS, mix)
         .map(|r| unscaled(r, scales))
-        .ok_or_else(|| Error::input(format!("wing {}: even with the given trials the coefficients cannot all be determined", req.wing)))
+        .ok_or_else(|| {
+            Error::input(format!(
+                "wing {}: even with the given trials the coefficients cannot all be determined",
+                req.wing
+            ))
+        })
 }
 
 /// The existing trials' measured values, one [`TrialInfo`] per trial (a trial's descent and
@@ -157,7 +224,13 @@ fn existing_trials(req: &PlanRequest, g: &Glider, scales: &[f64], found: Option<
     let ids: std::collections::BTreeSet<&str> = req.existing.glides.iter().map(Measurement::trial).collect();
     ids.iter()
         .map(|id| {
-            let glides: Vec<Measurement> = req.existing.glides.iter().filter(|m| m.trial() == *id).cloned().collect();
+            let glides: Vec<Measurement> = req
+                .existing
+                .glides
+                .iter()
+                .filter(|m| m.trial() == *id)
+                .cloned()
+                .collect();
             let t = TrialInfo::from_glides(g, &req.fit, &glides, scales)?;
             Some(match found {
                 Some(s) => t.scattering(s),
@@ -170,11 +243,22 @@ fn existing_trials(req: &PlanRequest, g: &Glider, scales: &[f64], found: Option<
 /// [`Reported`] in scaled units back in the coefficients' own.
 fn unscaled(r: Reported, scales: &[f64]) -> Reported {
     let back = |v: Vec<f64>| v.iter().zip(scales).map(|(x, s)| x * s).collect();
-    Reported { median: back(r.median), low: back(r.low), high: back(r.high), within: r.within, agreeing: r.agreeing, model: back(r.model), settled: r.settled }
+    Reported {
+        median: back(r.median),
+        low: back(r.low),
+        high: back(r.high),
+        within: r.within,
+        agreeing: r.agreeing,
+        model: back(r.model),
+        settled: r.settled,
+    }
 }
 
 pub(super) fn no_glide(req: &PlanRequest, what: &str) -> Error {
-    Error::input(format!("wing {}: the steady solver finds no glide at some {what} setting for the coefficients planned with ({})", req.wing, req.model))
+    Error::input(format!(
+        "wing {}: the steady solver finds no glide at some {what} setting for the coefficients planned with ({})",
+        req.wing, req.model
+    ))
 }
 
 /// A seed of its own for every setting, whatever list it is in.

@@ -63,15 +63,33 @@ impl TrialInfo {
             return Some(TrialInfo::default());
         }
         let w = whitened_jacobian(g, fit, glides)?;
-        let ses = glides.iter().flat_map(|m| [Some((0, m.speed_se_m_s)), Some((1, m.glide_angle_se_deg)), m.pitch.map(|p| (2, p.1))].into_iter().flatten());
-        let rows = ses.enumerate().map(|(r, (channel, se))| Row { channel, j: DVector::from_fn(fit.len(), |k, _| w[(r, k)] * se * scales[k]), se }).collect();
+        let ses = glides.iter().flat_map(|m| {
+            [
+                Some((0, m.speed_se_m_s)),
+                Some((1, m.glide_angle_se_deg)),
+                m.pitch.map(|p| (2, p.1)),
+            ]
+            .into_iter()
+            .flatten()
+        });
+        let rows = ses
+            .enumerate()
+            .map(|(r, (channel, se))| Row {
+                channel,
+                j: DVector::from_fn(fit.len(), |k, _| w[(r, k)] * se * scales[k]),
+                se,
+            })
+            .collect();
         Some(TrialInfo { rows, scatter: None })
     }
 
     /// The trial with its noise scattering by `scatter` beyond the standard errors, whatever the
     /// campaign's.
     pub fn scattering(self, scatter: [f64; 3]) -> TrialInfo {
-        TrialInfo { scatter: Some(scatter), ..self }
+        TrialInfo {
+            scatter: Some(scatter),
+            ..self
+        }
     }
 
     /// Whether the trial gave a steady glide at all.
@@ -85,7 +103,9 @@ impl TrialInfo {
 
     /// The information with each standard error widened by the channel's `scatter`.
     pub fn information(&self, k: usize, scatter: &[f64; 3]) -> DMatrix<f64> {
-        self.rows.iter().fold(DMatrix::zeros(k, k), |m, r| m + &r.j * r.j.transpose() * Self::weight(r, scatter))
+        self.rows.iter().fold(DMatrix::zeros(k, k), |m, r| {
+            m + &r.j * r.j.transpose() * Self::weight(r, scatter)
+        })
     }
 }
 
@@ -125,7 +145,11 @@ pub(super) fn inverse(info: &DMatrix<f64>) -> Option<DMatrix<f64>> {
 /// drawn from `rng`: each value's noise normal with its standard error widened by the true
 /// `scatter`, which the campaign estimates again (`None`: the standard errors are taken as
 /// known and no scatter is estimated). None where the information is singular.
-fn one_campaign(trials: &[&TrialInfo], scatter: Option<&[f64; 3]>, rng: &mut ChaCha8Rng) -> Option<(Vec<f64>, Vec<f64>)> {
+fn one_campaign(
+    trials: &[&TrialInfo],
+    scatter: Option<&[f64; 3]>,
+    rng: &mut ChaCha8Rng,
+) -> Option<(Vec<f64>, Vec<f64>)> {
     let k = trials.iter().find_map(|t| t.rows.first())?.j.len();
     let truth = scatter.copied().unwrap_or([0.0; 3]);
     let noise: Vec<Vec<f64>> = trials
@@ -135,13 +159,26 @@ fn one_campaign(trials: &[&TrialInfo], scatter: Option<&[f64; 3]>, rng: &mut Cha
                 (Some(_), Some(own)) => own,
                 _ => truth,
             };
-            t.rows.iter().map(|r| (r.se * r.se + s[r.channel] * s[r.channel]).sqrt() * rng.sample::<f64, _>(StandardNormal)).collect()
+            t.rows
+                .iter()
+                .map(|r| (r.se * r.se + s[r.channel] * s[r.channel]).sqrt() * rng.sample::<f64, _>(StandardNormal))
+                .collect()
         })
         .collect();
     let estimated: [f64; 3] = match scatter {
         None => [0.0; 3],
         Some(_) => std::array::from_fn(|c| {
-            let v: Vec<(f64, f64)> = trials.iter().zip(&noise).flat_map(|(t, e)| t.rows.iter().zip(e).filter(|(r, _)| r.channel == c).map(|(r, e)| (*e, r.se))).collect();
+            let v: Vec<(f64, f64)> = trials
+                .iter()
+                .zip(&noise)
+                .flat_map(|(t, e)| {
+                    t.rows
+                        .iter()
+                        .zip(e)
+                        .filter(|(r, _)| r.channel == c)
+                        .map(|(r, e)| (*e, r.se))
+                })
+                .collect();
             // Raw noise, not a fit's residuals: all its values are degrees of freedom.
             paule_mandel(&v, v.len() as f64)
         }),
@@ -158,13 +195,19 @@ fn one_campaign(trials: &[&TrialInfo], scatter: Option<&[f64; 3]>, rng: &mut Cha
     let u: Vec<DVector<f64>> = trials
         .iter()
         .zip(&noise)
-        .map(|(t, e)| t.rows.iter().zip(e).fold(DVector::zeros(k), |s, (r, e)| s + &r.j * (e * TrialInfo::weight(r, &estimated))))
+        .map(|(t, e)| {
+            t.rows.iter().zip(e).fold(DVector::zeros(k), |s, (r, e)| {
+                s + &r.j * (e * TrialInfo::weight(r, &estimated))
+            })
+        })
         .collect();
     let shift = &c * u.iter().fold(DVector::zeros(k), |s, x| s + x);
     let mut d = Vec::with_capacity(n);
     for (info, ui) in infos.iter().zip(&u) {
         // A trial without which the rest cannot be fitted: `identify` then makes no jackknife.
-        let Some(rest) = inverse(&(&total - info)) else { return Some((model.clone(), model)) };
+        let Some(rest) = inverse(&(&total - info)) else {
+            return Some((model.clone(), model));
+        };
         d.push(rest * (ui - info * &shift));
     }
     let mean = d.iter().fold(DVector::zeros(k), |s, x| s + x) / n as f64;
@@ -189,7 +232,12 @@ pub struct Outcome {
 /// each one of the `outcomes` in turn with its own noise, widened by the true `scatter` and the
 /// scatter estimated again in every campaign (None: the standard errors taken as known), the
 /// median and the 10th and 90th percentiles. None where no campaign's information is regular.
-pub fn expected_reported(outcomes: &[Outcome], scatter: Option<&[f64; 3]>, campaigns: usize, seed: u64) -> Option<Reported> {
+pub fn expected_reported(
+    outcomes: &[Outcome],
+    scatter: Option<&[f64; 3]>,
+    campaigns: usize,
+    seed: u64,
+) -> Option<Reported> {
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     let mut runs: Vec<Vec<f64>> = Vec::with_capacity(campaigns);
     let mut models: Vec<Vec<f64>> = Vec::with_capacity(campaigns);
@@ -212,7 +260,9 @@ pub fn expected_reported(outcomes: &[Outcome], scatter: Option<&[f64; 3]>, campa
     };
     let median: Vec<f64> = (0..k).map(|j| quantile(&runs, j, 0.5)).collect();
     let agrees = |r: &[f64], j: usize| (median[j] / AGREEMENT..=median[j] * AGREEMENT).contains(&r[j]);
-    let within = (0..k).map(|j| runs.iter().filter(|r| agrees(r, j)).count() as f64 / runs.len() as f64).collect();
+    let within = (0..k)
+        .map(|j| runs.iter().filter(|r| agrees(r, j)).count() as f64 / runs.len() as f64)
+        .collect();
     let mut agreeing = vec![0.0; k + 1];
     for r in &runs {
         agreeing[(0..k).filter(|&j| agrees(r, j)).count()] += 1.0 / runs.len() as f64;
@@ -239,15 +289,36 @@ mod tests {
     fn the_simulated_jackknife_matches_refits_of_a_line() {
         // Points at x = 0..8 and one far out at 30: the far point carries the slope.
         let xs: Vec<f64> = (0..8).map(f64::from).chain([30.0]).collect();
-        let trials: Vec<TrialInfo> = xs.iter().map(|&x| TrialInfo { rows: vec![Row { channel: 0, j: DVector::from_vec(vec![1.0, x]), se: 1.0 }], scatter: None }).collect();
-        let sim = expected_reported(&[Outcome { existing: trials.clone(), planned: vec![] }], None, 20_000, 3).unwrap();
+        let trials: Vec<TrialInfo> = xs
+            .iter()
+            .map(|&x| TrialInfo {
+                rows: vec![Row {
+                    channel: 0,
+                    j: DVector::from_vec(vec![1.0, x]),
+                    se: 1.0,
+                }],
+                scatter: None,
+            })
+            .collect();
+        let sim = expected_reported(
+            &[Outcome {
+                existing: trials.clone(),
+                planned: vec![],
+            }],
+            None,
+            20_000,
+            3,
+        )
+        .unwrap();
         let fit = |pts: &[(f64, f64)]| {
             let a = DMatrix::from_fn(pts.len(), 2, |r, c| if c == 0 { 1.0 } else { pts[r].0 });
             let y = DVector::from_iterator(pts.len(), pts.iter().map(|p| p.1));
             (a.transpose() * &a).try_inverse().unwrap() * a.transpose() * y
         };
         let mut rng = ChaCha8Rng::seed_from_u64(11);
-        let total = trials.iter().fold(DMatrix::zeros(2, 2), |s, t| s + t.information(2, &[0.0; 3]));
+        let total = trials
+            .iter()
+            .fold(DMatrix::zeros(2, 2), |s, t| s + t.information(2, &[0.0; 3]));
         let model = total.try_inverse().unwrap()[(1, 1)].sqrt();
         let mut slope: Vec<f64> = (0..20_000)
             .map(|_| {
@@ -255,23 +326,52 @@ mod tests {
                 let n = pts.len();
                 let del: Vec<f64> = (0..n).map(|i| fit(&[&pts[..i], &pts[i + 1..]].concat())[1]).collect();
                 let m = del.iter().sum::<f64>() / n as f64;
-                ((n - 1) as f64 / n as f64 * del.iter().map(|d| (d - m).powi(2)).sum::<f64>()).sqrt().max(model)
+                ((n - 1) as f64 / n as f64 * del.iter().map(|d| (d - m).powi(2)).sum::<f64>())
+                    .sqrt()
+                    .max(model)
             })
             .collect();
         slope.sort_by(f64::total_cmp);
         let (p10, median, p90) = (slope[2_000], slope[10_000], slope[18_000]);
-        let within = slope.iter().filter(|s| (median / AGREEMENT..=median * AGREEMENT).contains(*s)).count() as f64 / slope.len() as f64;
-        eprintln!("within a factor {AGREEMENT} of the median: refits {within:.3}, simulated {:.3}", sim.within[1]);
+        let within = slope
+            .iter()
+            .filter(|s| (median / AGREEMENT..=median * AGREEMENT).contains(*s))
+            .count() as f64
+            / slope.len() as f64;
+        eprintln!(
+            "within a factor {AGREEMENT} of the median: refits {within:.3}, simulated {:.3}",
+            sim.within[1]
+        );
         // Both fractions from 20,000 campaigns, a binomial standard error of 0.3 % each: the bar
         // is over three standard errors of their difference.
-        assert!((sim.within[1] - within).abs() < 0.015, "within a factor {AGREEMENT}: simulated {}, refits {within}", sim.within[1]);
+        assert!(
+            (sim.within[1] - within).abs() < 0.015,
+            "within a factor {AGREEMENT}: simulated {}, refits {within}",
+            sim.within[1]
+        );
         // The count of coefficients that agree, campaign by campaign, adds up to the fractions.
         let mean_count: f64 = sim.agreeing.iter().enumerate().map(|(n, f)| n as f64 * f).sum();
-        assert!((sim.agreeing.iter().sum::<f64>() - 1.0).abs() < 1e-9 && (mean_count - sim.within.iter().sum::<f64>()).abs() < 1e-9, "{:?} against {:?}", sim.agreeing, sim.within);
-        eprintln!("model {model:.4}; refits median {median:.4}, 10 % {p10:.4}, 90 % {p90:.4}; simulated {:.4}, {:.4}, {:.4}", sim.median[1], sim.low[1], sim.high[1]);
+        assert!(
+            (sim.agreeing.iter().sum::<f64>() - 1.0).abs() < 1e-9
+                && (mean_count - sim.within.iter().sum::<f64>()).abs() < 1e-9,
+            "{:?} against {:?}",
+            sim.agreeing,
+            sim.within
+        );
+        eprintln!(
+            "model {model:.4}; refits median {median:.4}, 10 % {p10:.4}, 90 % {p90:.4}; simulated {:.4}, {:.4}, {:.4}",
+            sim.median[1], sim.low[1], sim.high[1]
+        );
         // The far point's leverage makes the jackknife larger than the model's error in most campaigns.
-        assert!(median > 1.2 * model, "refits: median {median} against the model's {model}");
-        for (name, a, b) in [("median", sim.median[1], median), ("10th percentile", sim.low[1], p10), ("90th percentile", sim.high[1], p90)] {
+        assert!(
+            median > 1.2 * model,
+            "refits: median {median} against the model's {model}"
+        );
+        for (name, a, b) in [
+            ("median", sim.median[1], median),
+            ("10th percentile", sim.low[1], p10),
+            ("90th percentile", sim.high[1], p90),
+        ] {
             assert!((a / b - 1.0).abs() < 0.03, "{name}: simulated {a}, refits {b}");
         }
     }

@@ -17,7 +17,9 @@ pub fn current_scatter<'a>(candidates: impl Iterator<Item = &'a Assessed>) -> [f
     for a in candidates {
         // The first draw only: the others have other coefficients than the ideal trial.
         for m in a.glides.iter().take(1).flatten() {
-            let Some(ideal) = a.still_water.iter().find(|i| i.id == m.id) else { continue };
+            let Some(ideal) = a.still_water.iter().find(|i| i.id == m.id) else {
+                continue;
+            };
             let pairs = [
                 Some((m.speed_m_s - ideal.speed_m_s, m.speed_se_m_s)),
                 Some((m.glide_angle_deg - ideal.glide_angle_deg, m.glide_angle_se_deg)),
@@ -32,14 +34,24 @@ pub fn current_scatter<'a>(candidates: impl Iterator<Item = &'a Assessed>) -> [f
             }
         }
     }
-    sums.map(|(r2, se2, n)| if n == 0 { 0.0 } else { ((r2 - se2) / n as f64).max(0.0).sqrt() })
+    sums.map(|(r2, se2, n)| {
+        if n == 0 {
+            0.0
+        } else {
+            ((r2 - se2) / n as f64).max(0.0).sqrt()
+        }
+    })
 }
 
 /// The scatter (speed m/s, glide angle deg, pitch deg) a new steady glide carries beyond its
 /// segment's standard errors: per channel the larger of what the existing segments show (the
 /// request's, or their residuals': `found`, [`found_scatter`]) and what the simulated currents add
 /// to `simulated`; and where it came from, in words.
-pub(super) fn glide_scatter<'a>(req: &PlanRequest, found: Option<[f64; 3]>, simulated: impl Iterator<Item = &'a Assessed>) -> ([f64; 3], String) {
+pub(super) fn glide_scatter<'a>(
+    req: &PlanRequest,
+    found: Option<[f64; 3]>,
+    simulated: impl Iterator<Item = &'a Assessed>,
+) -> ([f64; 3], String) {
     let simulated = current_scatter(simulated);
     let (found, found_note) = match found {
         Some(s) if req.scatter.is_some() => (s, "the steady identification's estimate from the existing segments"),

@@ -96,12 +96,20 @@ pub fn write_figures(d: &ReportData) -> Result<Figures> {
     let (c, out, prior, wings) = (d.campaign, d.out.path(), &d.prior, &d.wings);
     let mut figs = Figures::default();
     let rows = descent_settings(&d.summary);
-    let ident = |w: &str| wings.iter().find(|r| r.wing == w).and_then(|r| r.identification.as_ref());
+    let ident = |w: &str| {
+        wings
+            .iter()
+            .find(|r| r.wing == w)
+            .and_then(|r| r.identification.as_ref())
+    };
     // Model against experiment, per wing set.
     for w in &c.file.wings {
         let data: Vec<&Setting> = rows.iter().filter(|r| &r.wing == w).collect();
         let Ok(pg) = prior.glider(w) else { continue };
-        let idg = ident(w).map(|id| Glider { wing: id.wing_set(), ..pg });
+        let idg = ident(w).map(|id| Glider {
+            wing: id.wing_set(),
+            ..pg
+        });
         let m0_fix = most_common(data.iter().map(|r| r.m0)).unwrap_or(0.02);
         let rp1_fix = most_common(data.iter().map(|r| r.rp1)).unwrap_or(0.006);
         let at_m0: Vec<&&Setting> = data.iter().filter(|r| (r.m0 - m0_fix).abs() < 1e-6).collect();
@@ -117,47 +125,144 @@ pub fn write_figures(d: &ReportData) -> Result<Figures> {
                 .iter()
                 .map(|r| {
                     let x = if by_rp1 { r.rp1 * 1e3 } else { r.m0 * 1e3 };
-                    if angle { (x, r.g, r.g_sd) } else { (x, r.v, r.v_sd) }
+                    if angle {
+                        (x, r.g, r.g_sd)
+                    } else {
+                        (x, r.v, r.v_sd)
+                    }
                 })
                 .collect();
-            for (name, g, style, col) in [("identified", idg, Style::Line, palette(0)), ("prior (file)", Some(pg), Style::Dashed, palette(7))] {
+            for (name, g, style, col) in [
+                ("identified", idg, Style::Line, palette(0)),
+                ("prior (file)", Some(pg), Style::Dashed, palette(7)),
+            ] {
                 let Some(g) = g else { continue };
                 let (gl, sp) = if by_rp1 {
-                    model_curve(&g, &rp1s, |x| Controls { m0_kg: m0_fix, rp1_m: x }, 1e3)
+                    model_curve(
+                        &g,
+                        &rp1s,
+                        |x| Controls {
+                            m0_kg: m0_fix,
+                            rp1_m: x,
+                        },
+                        1e3,
+                    )
                 } else {
-                    model_curve(&g, &m0s, |x| Controls { m0_kg: x, rp1_m: rp1_fix }, 1e3)
+                    model_curve(
+                        &g,
+                        &m0s,
+                        |x| Controls {
+                            m0_kg: x,
+                            rp1_m: rp1_fix,
+                        },
+                        1e3,
+                    )
                 };
-                series.push(Series { label: format!("model, {name}"), colour: col, style, points: if angle { gl } else { sp } });
+                series.push(Series {
+                    label: format!("model, {name}"),
+                    colour: col,
+                    style,
+                    points: if angle { gl } else { sp },
+                });
             }
-            series.push(Series { label: "experiment (mean ± sd)".into(), colour: palette(3), style: Style::Points, points: pts });
+            series.push(Series {
+                label: "experiment (mean ± sd)".into(),
+                colour: palette(3),
+                style: Style::Points,
+                points: pts,
+            });
             ps.push(Panel {
-                title: if by_rp1 { format!("m0 = {:.0} g", m0_fix * 1e3) } else { format!("r_p1 = {:.0} mm", rp1_fix * 1e3) },
-                x_label: if by_rp1 { "movable-mass displacement r_p1 (mm)".into() } else { "net buoyancy m0 (g)".into() },
-                y_label: if angle { "glide angle θg (deg)".into() } else { "speed V (m/s)".into() },
+                title: if by_rp1 {
+                    format!("m0 = {:.0} g", m0_fix * 1e3)
+                } else {
+                    format!("r_p1 = {:.0} mm", rp1_fix * 1e3)
+                },
+                x_label: if by_rp1 {
+                    "movable-mass displacement r_p1 (mm)".into()
+                } else {
+                    "net buoyancy m0 (g)".into()
+                },
+                y_label: if angle {
+                    "glide angle θg (deg)".into()
+                } else {
+                    "speed V (m/s)".into()
+                },
                 series,
                 y_down: false,
                 legend_above: false,
             });
         }
         let name = format!("figures/model_{w}");
-        panels(&out.join(&name), &format!("Wing set {w}: steady descents, model against experiment"), &ps, 2, (620, 430))?;
+        panels(
+            &out.join(&name),
+            &format!("Wing set {w}: steady descents, model against experiment"),
+            &ps,
+            2,
+            (620, 430),
+        )?;
         figs.model.push((w.clone(), format!("{name}.png")));
     }
     // Both wing sets at the same controls.
     let m0_fix = most_common(rows.iter().map(|r| r.m0)).unwrap_or(0.02);
-    let mut pa = Panel { title: format!("glide angle at m0 = {:.0} g", m0_fix * 1e3), x_label: "r_p1 (mm)".into(), y_label: "glide angle θg (deg)".into(), ..Default::default() };
-    let mut pv = Panel { title: format!("speed at m0 = {:.0} g", m0_fix * 1e3), x_label: "r_p1 (mm)".into(), y_label: "speed V (m/s)".into(), ..Default::default() };
+    let mut pa = Panel {
+        title: format!("glide angle at m0 = {:.0} g", m0_fix * 1e3),
+        x_label: "r_p1 (mm)".into(),
+        y_label: "glide angle θg (deg)".into(),
+        ..Default::default()
+    };
+    let mut pv = Panel {
+        title: format!("speed at m0 = {:.0} g", m0_fix * 1e3),
+        x_label: "r_p1 (mm)".into(),
+        y_label: "speed V (m/s)".into(),
+        ..Default::default()
+    };
     for (k, w) in c.file.wings.iter().enumerate() {
         let Ok(pg) = prior.glider(w) else { continue };
-        let g = ident(w).map(|id| Glider { wing: id.wing_set(), ..pg }).unwrap_or(pg);
-        let (gl, sp) = model_curve(&g, &grid(0.0, 0.012, 60), |x| Controls { m0_kg: m0_fix, rp1_m: x }, 1e3);
+        let g = ident(w)
+            .map(|id| Glider {
+                wing: id.wing_set(),
+                ..pg
+            })
+            .unwrap_or(pg);
+        let (gl, sp) = model_curve(
+            &g,
+            &grid(0.0, 0.012, 60),
+            |x| Controls {
+                m0_kg: m0_fix,
+                rp1_m: x,
+            },
+            1e3,
+        );
         let col = palette(2 * k);
         let lab = if ident(w).is_some() { "identified" } else { "prior" };
-        pa.series.push(Series { label: format!("{w}, model ({lab})"), colour: col, style: Style::Line, points: gl });
-        pv.series.push(Series { label: format!("{w}, model ({lab})"), colour: col, style: Style::Line, points: sp });
-        let d: Vec<&Setting> = rows.iter().filter(|r| &r.wing == w && (r.m0 - m0_fix).abs() < 1e-6).collect();
-        pa.series.push(Series { label: format!("{w}, experiment"), colour: col, style: Style::Points, points: d.iter().map(|r| (r.rp1 * 1e3, r.g, r.g_sd)).collect() });
-        pv.series.push(Series { label: format!("{w}, experiment"), colour: col, style: Style::Points, points: d.iter().map(|r| (r.rp1 * 1e3, r.v, r.v_sd)).collect() });
+        pa.series.push(Series {
+            label: format!("{w}, model ({lab})"),
+            colour: col,
+            style: Style::Line,
+            points: gl,
+        });
+        pv.series.push(Series {
+            label: format!("{w}, model ({lab})"),
+            colour: col,
+            style: Style::Line,
+            points: sp,
+        });
+        let d: Vec<&Setting> = rows
+            .iter()
+            .filter(|r| &r.wing == w && (r.m0 - m0_fix).abs() < 1e-6)
+            .collect();
+        pa.series.push(Series {
+            label: format!("{w}, experiment"),
+            colour: col,
+            style: Style::Points,
+            points: d.iter().map(|r| (r.rp1 * 1e3, r.g, r.g_sd)).collect(),
+        });
+        pv.series.push(Series {
+            label: format!("{w}, experiment"),
+            colour: col,
+            style: Style::Points,
+            points: d.iter().map(|r| (r.rp1 * 1e3, r.v, r.v_sd)).collect(),
+        });
     }
     // The next trials' plan of each wing set.
     for w in wings {
@@ -167,75 +272,227 @@ pub fn write_figures(d: &ReportData) -> Result<Figures> {
             figs.plans.push((w.wing.clone(), format!("{name}.png")));
         }
     }
-    panels(&out.join("figures/wings"), "Both wing sets at the same controls", &[pa, pv], 2, (620, 450))?;
+    panels(
+        &out.join("figures/wings"),
+        "Both wing sets at the same controls",
+        &[pa, pv],
+        2,
+        (620, 450),
+    )?;
     figs.comparison = Some("figures/wings.png".into());
     // Scaling analysis of the first wing set.
     if let Some(w) = c.file.wings.first() {
         if let Ok(pg) = prior.glider(w) {
-            let g = ident(w).map(|id| Glider { wing: id.wing_set(), ..pg }).unwrap_or(pg);
+            let g = ident(w)
+                .map(|id| Glider {
+                    wing: id.wing_set(),
+                    ..pg
+                })
+                .unwrap_or(pg);
             let scales = grid(0.5, 4.0, 36);
-            let mut pt = Panel { title: "cost performance index τ = V_h / (V_v m0)".into(), x_label: "scale λ".into(), y_label: "log10 of τ (τ in 1/kg)".into(), ..Default::default() };
-            let mut ph = Panel { title: "horizontal speed".into(), x_label: "scale λ".into(), y_label: "V_h (m/s)".into(), ..Default::default() };
+            let mut pt = Panel {
+                title: "cost performance index τ = V_h / (V_v m0)".into(),
+                x_label: "scale λ".into(),
+                y_label: "log10 of τ (τ in 1/kg)".into(),
+                ..Default::default()
+            };
+            let mut ph = Panel {
+                title: "horizontal speed".into(),
+                x_label: "scale λ".into(),
+                y_label: "V_h (m/s)".into(),
+                ..Default::default()
+            };
             for (k, rp1) in [0.005, 0.007, 0.009].iter().enumerate() {
-                if let Ok(t) = scaling_table(&g, Controls { m0_kg: m0_fix, rp1_m: *rp1 }, &scales, 10.0) {
+                if let Ok(t) = scaling_table(
+                    &g,
+                    Controls {
+                        m0_kg: m0_fix,
+                        rp1_m: *rp1,
+                    },
+                    &scales,
+                    10.0,
+                ) {
                     let col = palette(k);
                     let lab = format!("r_p1 = {:.0} mm at λ = 1", rp1 * 1e3);
-                    pt.series.push(Series { label: lab.clone(), colour: col, style: Style::Line, points: t.iter().map(|r| (r.scale, r.cost_index_per_kg.log10(), 0.0)).collect() });
-                    ph.series.push(Series { label: lab, colour: col, style: Style::Line, points: t.iter().map(|r| (r.scale, r.horizontal_speed_m_s, 0.0)).collect() });
+                    pt.series.push(Series {
+                        label: lab.clone(),
+                        colour: col,
+                        style: Style::Line,
+                        points: t.iter().map(|r| (r.scale, r.cost_index_per_kg.log10(), 0.0)).collect(),
+                    });
+                    ph.series.push(Series {
+                        label: lab,
+                        colour: col,
+                        style: Style::Line,
+                        points: t.iter().map(|r| (r.scale, r.horizontal_speed_m_s, 0.0)).collect(),
+                    });
                 }
             }
-            panels(&out.join("figures/scaling"), &format!("Scaling of wing set {w} (m0 = {:.0} g at λ = 1, masses ∝ λ³)", m0_fix * 1e3), &[pt, ph], 2, (620, 450))?;
+            panels(
+                &out.join("figures/scaling"),
+                &format!(
+                    "Scaling of wing set {w} (m0 = {:.0} g at λ = 1, masses ∝ λ³)",
+                    m0_fix * 1e3
+                ),
+                &[pt, ph],
+                2,
+                (620, 450),
+            )?;
             figs.scaling = Some("figures/scaling.png".into());
         }
     }
     // Per trial: trajectory with the steady segment, and depth from video and log after alignment.
     for (t, data) in c.trials.iter().zip(&d.trials) {
-        let (Some(rows), Some(seg)) = (&data.track, &data.segment) else { continue };
+        let (Some(rows), Some(seg)) = (&data.track, &data.segment) else {
+            continue;
+        };
         let good: Vec<(f64, f64, f64)> = rows
             .iter()
             .filter(|r| r.quality == Quality::Ok)
             .filter_map(|r| Some((r.t_s, r.x_m?, r.z_m?)))
             .collect();
-        let mut traj = Panel { title: "path in the glide plane".into(), x_label: "X (m)".into(), y_label: "depth Z (m)".into(), y_down: true, ..Default::default() };
-        traj.series.push(Series { label: "tracked".into(), colour: palette(0), style: Style::Line, points: good.iter().map(|p| (p.1, p.2, 0.0)).collect() });
-        let mut depth = Panel { title: "depth against video time".into(), x_label: "t (s)".into(), y_label: "depth (m)".into(), y_down: true, ..Default::default() };
-        depth.series.push(Series { label: "video".into(), colour: palette(0), style: Style::Line, points: good.iter().map(|p| (p.0, p.2, 0.0)).collect() });
+        let mut traj = Panel {
+            title: "path in the glide plane".into(),
+            x_label: "X (m)".into(),
+            y_label: "depth Z (m)".into(),
+            y_down: true,
+            ..Default::default()
+        };
+        traj.series.push(Series {
+            label: "tracked".into(),
+            colour: palette(0),
+            style: Style::Line,
+            points: good.iter().map(|p| (p.1, p.2, 0.0)).collect(),
+        });
+        let mut depth = Panel {
+            title: "depth against video time".into(),
+            x_label: "t (s)".into(),
+            y_label: "depth (m)".into(),
+            y_down: true,
+            ..Default::default()
+        };
+        depth.series.push(Series {
+            label: "video".into(),
+            colour: palette(0),
+            style: Style::Line,
+            points: good.iter().map(|p| (p.0, p.2, 0.0)).collect(),
+        });
         for (k, ph) in [&seg.descent, &seg.ascent].iter().enumerate() {
             if let Some(s) = &ph.steady {
-                let pts: Vec<Point> = good.iter().filter(|p| p.0 >= s.t_from_s && p.0 <= s.t_to_s).map(|p| (p.1, p.2, 0.0)).collect();
-                traj.series.push(Series { label: format!("steady {}", ph.phase), colour: palette(3 + k), style: Style::Thick, points: pts });
+                let pts: Vec<Point> = good
+                    .iter()
+                    .filter(|p| p.0 >= s.t_from_s && p.0 <= s.t_to_s)
+                    .map(|p| (p.1, p.2, 0.0))
+                    .collect();
+                traj.series.push(Series {
+                    label: format!("steady {}", ph.phase),
+                    colour: palette(3 + k),
+                    style: Style::Thick,
+                    points: pts,
+                });
             }
         }
         if let (Some(al), Some(log)) = (seg.alignment, &data.log) {
-            let pts: Vec<Point> = log.samples.iter().filter_map(|s| Some((al.to_video(s.t_s), s.depth_m? - al.depth_bias_m, 0.0))).collect();
-            depth.series.push(Series { label: format!("log, aligned (offset {:.3} s)", al.offset_s), colour: palette(1), style: Style::Dashed, points: pts });
+            let pts: Vec<Point> = log
+                .samples
+                .iter()
+                .filter_map(|s| Some((al.to_video(s.t_s), s.depth_m? - al.depth_bias_m, 0.0)))
+                .collect();
+            depth.series.push(Series {
+                label: format!("log, aligned (offset {:.3} s)", al.offset_s),
+                colour: palette(1),
+                style: Style::Dashed,
+                points: pts,
+            });
         }
         let mut ps = vec![traj, depth];
-        let fit = wings.iter().filter_map(|w| w.trajectory.as_ref()?.trajectory.as_ref()).flat_map(|tr| tr.trials.iter()).find(|f| f.trial_id == t.trial_id);
+        let fit = wings
+            .iter()
+            .filter_map(|w| w.trajectory.as_ref()?.trajectory.as_ref())
+            .flat_map(|tr| tr.trials.iter())
+            .find(|f| f.trial_id == t.trial_id);
         if let Some(f) = fit {
             let sim = &f.simulated;
             let colour = palette(2);
-            ps[0].series.push(Series { label: "simulated, identified (trajectory method)".into(), colour, style: Style::Dashed, points: sim.iter().map(|p| (p[1], p[2], 0.0)).collect() });
-            ps[1].series.push(Series { label: "simulated".into(), colour, style: Style::Dashed, points: sim.iter().map(|p| (p[0], p[2], 0.0)).collect() });
-            let mut pitch = Panel { title: "pitch against video time".into(), x_label: "t (s)".into(), y_label: "pitch θ (deg)".into(), ..Default::default() };
-            let video_pitch: Vec<Point> = rows.iter().filter(|r| r.quality == Quality::Ok).filter_map(|r| Some((r.t_s, r.pitch_deg?, 0.0))).collect();
-            pitch.series.push(Series { label: "video".into(), colour: palette(0), style: Style::Line, points: video_pitch });
-            pitch.series.push(Series { label: "simulated".into(), colour, style: Style::Dashed, points: sim.iter().map(|p| (p[0], p[3], 0.0)).collect() });
-            let mut speed = Panel { title: "speed over ground against video time".into(), x_label: "t (s)".into(), y_label: "speed (m/s)".into(), ..Default::default() };
+            ps[0].series.push(Series {
+                label: "simulated, identified (trajectory method)".into(),
+                colour,
+                style: Style::Dashed,
+                points: sim.iter().map(|p| (p[1], p[2], 0.0)).collect(),
+            });
+            ps[1].series.push(Series {
+                label: "simulated".into(),
+                colour,
+                style: Style::Dashed,
+                points: sim.iter().map(|p| (p[0], p[2], 0.0)).collect(),
+            });
+            let mut pitch = Panel {
+                title: "pitch against video time".into(),
+                x_label: "t (s)".into(),
+                y_label: "pitch θ (deg)".into(),
+                ..Default::default()
+            };
+            let video_pitch: Vec<Point> = rows
+                .iter()
+                .filter(|r| r.quality == Quality::Ok)
+                .filter_map(|r| Some((r.t_s, r.pitch_deg?, 0.0)))
+                .collect();
+            pitch.series.push(Series {
+                label: "video".into(),
+                colour: palette(0),
+                style: Style::Line,
+                points: video_pitch,
+            });
+            pitch.series.push(Series {
+                label: "simulated".into(),
+                colour,
+                style: Style::Dashed,
+                points: sim.iter().map(|p| (p[0], p[3], 0.0)).collect(),
+            });
+            let mut speed = Panel {
+                title: "speed over ground against video time".into(),
+                x_label: "t (s)".into(),
+                y_label: "speed (m/s)".into(),
+                ..Default::default()
+            };
             // Differences 5 frames either side: 10 frame intervals, whatever the frame rate.
-            let span_s = if good.len() > 1 { 10.0 * (good[good.len() - 1].0 - good[0].0) / (good.len() - 1) as f64 } else { 0.0 };
-            speed.series.push(Series { label: format!("video (differences over {span_s:.2} s)"), colour: palette(0), style: Style::Line, points: differenced(&good, 5) });
+            let span_s = if good.len() > 1 {
+                10.0 * (good[good.len() - 1].0 - good[0].0) / (good.len() - 1) as f64
+            } else {
+                0.0
+            };
+            speed.series.push(Series {
+                label: format!("video (differences over {span_s:.2} s)"),
+                colour: palette(0),
+                style: Style::Line,
+                points: differenced(&good, 5),
+            });
             let sim_pts: Vec<(f64, f64, f64)> = sim.iter().map(|p| (p[0], p[1], p[2])).collect();
-            speed.series.push(Series { label: "simulated".into(), colour, style: Style::Dashed, points: differenced(&sim_pts, 1) });
+            speed.series.push(Series {
+                label: "simulated".into(),
+                colour,
+                style: Style::Dashed,
+                points: differenced(&sim_pts, 1),
+            });
             ps.push(pitch);
             ps.push(speed);
         }
         let name = format!("figures/trials/{}", t.trial_id);
         panels(&out.join(&name), &format!("Trial {}", t.trial_id), &ps, 2, (560, 380))?;
         let snap = d.out.snapshots(&t.trial_id);
-        figs.trials.push((t.trial_id.clone(), format!("{name}.png"), snap.is_file().then(|| format!("trials/{}/snapshots.png", t.trial_id))));
+        figs.trials.push((
+            t.trial_id.clone(),
+            format!("{name}.png"),
+            snap.is_file().then(|| format!("trials/{}/snapshots.png", t.trial_id)),
+        ));
     }
-    for (f, title) in [("calibration/reprojection.png", "reprojection errors"), ("calibration/plane_undistorted.png", "undistorted glide-plane view with the detected grid")] {
+    for (f, title) in [
+        ("calibration/reprojection.png", "reprojection errors"),
+        (
+            "calibration/plane_undistorted.png",
+            "undistorted glide-plane view with the detected grid",
+        ),
+    ] {
         if out.join(f).is_file() {
             figs.calibration.push((f.to_string(), title.to_string()));
         }

@@ -21,7 +21,9 @@ const NL: PreEscaped<&str> = PreEscaped("\n");
 
 /// A number with `d` decimals, or a dash where there is none.
 fn num(v: Option<f64>, d: usize) -> String {
-    v.filter(|x| x.is_finite()).map(|x| format!("{x:.d$}")).unwrap_or_else(|| "–".into())
+    v.filter(|x| x.is_finite())
+        .map(|x| format!("{x:.d$}"))
+        .unwrap_or_else(|| "–".into())
 }
 
 /// The page.
@@ -101,7 +103,11 @@ pub fn page(d: &ReportData, figs: &Figures) -> String {
 /// The plan for a wing set's next trials: the settings grouped with their repeats, the standard
 /// errors before and after, what the plan fixes, and the feasible-region figure `fig`.
 fn next_trials(p: &Plan, fig: Option<&str>) -> Markup {
-    let usable = p.candidates.iter().filter(|c| c.feasibility == Feasibility::Usable).count();
+    let usable = p
+        .candidates
+        .iter()
+        .filter(|c| c.feasibility == Feasibility::Usable)
+        .count();
     html! {
         p.note {
             (p.trials.len()) " more trials chosen " (p.criterion.to_uppercase()) "-optimal for the " (p.method) " method at the coefficients "
@@ -135,7 +141,11 @@ fn next_trials(p: &Plan, fig: Option<&str>) -> Markup {
 
 /// Both methods' estimates of a wing set in one table, with the truth where known.
 fn side_by_side(d: &ReportData, w: &WingResult) -> Markup {
-    let truth = d.truth.as_ref().and_then(|t| t.wings.get(&w.wing)).map(|x| x.to_array());
+    let truth = d
+        .truth
+        .as_ref()
+        .and_then(|t| t.wings.get(&w.wing))
+        .map(|x| x.to_array());
     let cell = |id: &Option<Identification>, i: usize| -> Markup {
         match id.as_ref().map(|id| &id.coefficients[i]) {
             Some(c) if c.fitted => {

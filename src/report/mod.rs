@@ -14,7 +14,9 @@ use serde::Serialize;
 
 pub use figures::Figures;
 
-use crate::artifact::{CalibrationReport, Identification, OutputDir, Plan, SegmentResult, SegmentRow, SummaryRow, TrackRow, TrialStatus};
+use crate::artifact::{
+    CalibrationReport, Identification, OutputDir, Plan, SegmentResult, SegmentRow, SummaryRow, TrackRow, TrialStatus,
+};
 use crate::campaign::Campaign;
 use crate::error::{Error, Result};
 use crate::files;
@@ -109,7 +111,11 @@ impl<'a> ReportData<'a> {
             let track = crate::artifact::read_track(&out.track(&t.trial_id))?;
             let segment: SegmentResult = files::read_json(&out.segment(&t.trial_id))?;
             let log = t.log.as_ref().map(|p| read_log(p, &mapping, rho_g)).transpose()?;
-            trials.push(TrialData { track: Some(track), segment: Some(segment), log });
+            trials.push(TrialData {
+                track: Some(track),
+                segment: Some(segment),
+                log,
+            });
         }
         let mut wings = Vec::new();
         for w in &campaign.file.wings {
@@ -119,11 +125,23 @@ impl<'a> ReportData<'a> {
             } else {
                 // No report: say why the wing set cannot be identified, as `run` did (only whether
                 // the fit fails matters here, so neither jackknife nor leave-one-out).
-                let input = SteadyInput { path: &out.segments(), rows: &segments, pitch: PitchSource::Any, records: &[] };
-                let quick = IdentifyOptions { leave_one_out: false, jackknife: false, ..Default::default() };
+                let input = SteadyInput {
+                    path: &out.segments(),
+                    rows: &segments,
+                    pitch: PitchSource::Any,
+                    records: &[],
+                };
+                let quick = IdentifyOptions {
+                    leave_one_out: false,
+                    jackknife: false,
+                    ..Default::default()
+                };
                 let error = match identify_from_segments(&input, &prior, w, &quick) {
                     Err(e) => e.chain(),
-                    Ok(_) => format!("no identification report {} (glidelab run or glidelab identify writes it)", p.display()),
+                    Ok(_) => format!(
+                        "no identification report {} (glidelab run or glidelab identify writes it)",
+                        p.display()
+                    ),
                 };
                 (None, Some(error))
             };
@@ -134,11 +152,34 @@ impl<'a> ReportData<'a> {
                 (None, Some(format!("no trajectory identification report {} (glidelab run or glidelab identify --method trajectory writes it)", tp.display())))
             };
             let pp = out.plan(w);
-            let (plan, plan_error) = if pp.is_file() { (Some(files::read_json(&pp)?), None) } else { (None, Some(format!("no plan {} (glidelab run writes it)", pp.display()))) };
-            wings.push(WingResult { wing: w.clone(), identification, error, trajectory, trajectory_error, plan, plan_error });
+            let (plan, plan_error) = if pp.is_file() {
+                (Some(files::read_json(&pp)?), None)
+            } else {
+                (None, Some(format!("no plan {} (glidelab run writes it)", pp.display())))
+            };
+            wings.push(WingResult {
+                wing: w.clone(),
+                identification,
+                error,
+                trajectory,
+                trajectory_error,
+                plan,
+                plan_error,
+            });
         }
         let truth = campaign.truth_glider().map(|p| GliderFile::load(&p)).transpose()?;
-        Ok(ReportData { campaign, out, calibration, statuses, segments, summary, trials, wings, prior, truth })
+        Ok(ReportData {
+            campaign,
+            out,
+            calibration,
+            statuses,
+            segments,
+            summary,
+            trials,
+            wings,
+            prior,
+            truth,
+        })
     }
 }
 

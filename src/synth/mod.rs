@@ -18,9 +18,9 @@
 
 pub mod records;
 pub mod render;
+mod scene;
 pub mod spec;
 pub mod trial;
-mod scene;
 mod video;
 
 use std::path::{Path, PathBuf};
@@ -33,14 +33,14 @@ use opencv::videoio::{VideoWriter, VideoWriterTrait};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rand_distr::Distribution;
-use spec::BoardKind;
 use rayon::prelude::*;
 use serde::Serialize;
+use spec::BoardKind;
 
 use crate::camera::{project_points, write_camera_yaml, Intrinsics, PlaneCamera, PlanePose, YamlExtras};
+use crate::campaign::TrialsRow;
 use crate::error::{Error, Result};
 use crate::files::write_atomic;
-use crate::campaign::TrialsRow;
 use crate::table::Table;
 
 use render::{RayGrid, Sprite};
@@ -68,7 +68,9 @@ const VIDEO_SUPERSAMPLING: usize = 2;
 const GLIDER_GREY: f32 = 38.0;
 
 fn seed_for(seed: u64, stream: u64) -> u64 {
-    seed.wrapping_mul(0x9E37_79B9_7F4A_7C15).wrapping_add(stream.wrapping_mul(0xD1B5_4A32_D192_ED03)) ^ 0x5DEE_CE66
+    seed.wrapping_mul(0x9E37_79B9_7F4A_7C15)
+        .wrapping_add(stream.wrapping_mul(0xD1B5_4A32_D192_ED03))
+        ^ 0x5DEE_CE66
 }
 
 /// The four-character code for OpenCV, after checking that this machine can write it.
@@ -106,7 +108,10 @@ fn check_codec(spec: &CampaignSpec, dir: &Path) -> Result<i32> {
 pub fn synthesize(campaign: &Campaign, out: &Path, quiet: bool) -> Result<SynthSummary> {
     let started = std::time::Instant::now();
     let spec = &campaign.spec;
-    let parent = out.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."));
+    let parent = out
+        .parent()
+        .filter(|p| !p.as_os_str().is_empty())
+        .unwrap_or(Path::new("."));
     crate::files::create_dir_all(parent)?;
     let fourcc = check_codec(spec, parent)?;
     let work = tempfile::Builder::new()
@@ -119,7 +124,10 @@ pub fn synthesize(campaign: &Campaign, out: &Path, quiet: bool) -> Result<SynthS
     }
     let intr = spec.intrinsics();
     let plane = spec.plane_pose();
-    let cam = PlaneCamera { intrinsics: intr, pose: plane };
+    let cam = PlaneCamera {
+        intrinsics: intr,
+        pose: plane,
+    };
 
     render_calibration(spec, &intr, &plane, dir)?;
 
@@ -129,7 +137,10 @@ pub fn synthesize(campaign: &Campaign, out: &Path, quiet: bool) -> Result<SynthS
     let background = wall_background(&pc2)?;
     // Sprite texels about the size of a subpixel (see render_calibration).
     let px_per_m = intr.fx_px / spec.plane.distance_m;
-    let sprite = Sprite::new(campaign.glider.body.length_m, (1.0 / px_per_m / VIDEO_SUPERSAMPLING as f64).max(1e-4))?;
+    let sprite = Sprite::new(
+        campaign.glider.body.length_m,
+        (1.0 / px_per_m / VIDEO_SUPERSAMPLING as f64).max(1e-4),
+    )?;
 
     let plans = spec.plan();
     let fps = spec.camera.fps;
@@ -138,18 +149,40 @@ pub fn synthesize(campaign: &Campaign, out: &Path, quiet: bool) -> Result<SynthS
         .map(|p| -> Result<(TrialRun, u64)> {
             let g = campaign.glider.glider(&p.wing)?;
             let mut rng = ChaCha8Rng::seed_from_u64(seed_for(spec.seed, 1000 + p.index as u64));
-            let run = trial::simulate_trial(&g, crate::model::Controls { m0_kg: p.m0_kg, rp1_m: p.rp1_m }, &spec.tank, spec.noise.flow_sigma_m_s, &mut rng);
+            let run = trial::simulate_trial(
+                &g,
+                crate::model::Controls {
+                    m0_kg: p.m0_kg,
+                    rp1_m: p.rp1_m,
+                },
+                &spec.tank,
+                spec.noise.flow_sigma_m_s,
+                &mut rng,
+            );
             let frames = (run.duration() * fps).floor() as u64 + 1;
             Ok((run, frames))
         })
         .collect::<Result<_>>()?;
     let total_frames: u64 = sims.iter().map(|s| s.1).sum();
-    let bar = if quiet { ProgressBar::hidden() } else { ProgressBar::new(total_frames) };
+    let bar = if quiet {
+        ProgressBar::hidden()
+    } else {
+        ProgressBar::new(total_frames)
+    };
     bar.set_style(
         ProgressStyle::with_template("synth {bar:40} {pos}/{len} frames, {per_sec}, eta {eta}")
             .unwrap_or_else(|_| ProgressStyle::default_bar()),
     );
-    let ctx = VideoContext { spec, cam: &cam, pc1: &pc1, pc2: &pc2, background: &background, sprite: &sprite, fourcc, bar: &bar };
+    let ctx = VideoContext {
+        spec,
+        cam: &cam,
+        pc1: &pc1,
+        pc2: &pc2,
+        background: &background,
+        sprite: &sprite,
+        fourcc,
+        bar: &bar,
+    };
     let truths: Vec<Result<Vec<SteadyTruth>>> = plans
         .par_iter()
         .zip(sims.par_iter())
@@ -160,14 +193,22 @@ pub fn synthesize(campaign: &Campaign, out: &Path, quiet: bool) -> Result<SynthS
             render_video(&ctx, p, run, &tdir, &dir.join("truth/trials").join(&p.trial_id))
                 .map_err(|e| Error::input(format!("trial {}: {e}", p.trial_id)))?;
             write_log(spec, &g, p, run, &tdir.join("log.csv"))?;
-            Ok([Phase::Descent, Phase::Ascent].iter().filter_map(|&ph| trial::steady_truth(&g, run, ph)).collect())
+            Ok([Phase::Descent, Phase::Ascent]
+                .iter()
+                .filter_map(|&ph| trial::steady_truth(&g, run, ph))
+                .collect())
         })
         .collect();
     bar.finish_and_clear();
     let truths: Vec<Vec<SteadyTruth>> = truths.into_iter().collect::<Result<_>>()?;
 
     write_campaign_files(campaign, &plans, &truths, &sims, sprite.principal_axis_deg()?, dir)?;
-    write_camera_yaml(&dir.join("truth/camera.yaml"), &intr, Some(&plane), &YamlExtras::default())?;
+    write_camera_yaml(
+        &dir.join("truth/camera.yaml"),
+        &intr,
+        Some(&plane),
+        &YamlExtras::default(),
+    )?;
     let plane_toml = toml::to_string(&serde_json::json!({ "pose": plane, "view": spec.plane }))
         .map_err(|e| Error::input(e.to_string()))?;
     write_atomic(&dir.join("truth/plane.toml"), plane_toml.as_bytes())?;
@@ -192,7 +233,10 @@ pub fn synthesize(campaign: &Campaign, out: &Path, quiet: bool) -> Result<SynthS
         calibration_views: spec.calibration.views as usize,
         seconds,
         frames_per_second: total_frames as f64 / seconds,
-        reached_steady: truths.iter().filter(|t| t.first().map(|d| d.reached).unwrap_or(false)).count(),
+        reached_steady: truths
+            .iter()
+            .filter(|t| t.first().map(|d| d.reached).unwrap_or(false))
+            .count(),
     })
 }
 
@@ -205,14 +249,33 @@ fn encode_png(img: &Mat, path: &Path) -> Result<()> {
 /// The pose of a board whose top-left intersection is at tank point (ox, oz) of the glide plane.
 pub fn board_in_plane(plane: &PlanePose, board: &BoardSpec) -> PlanePose {
     let t = plane.translation() + plane.rotation() * Vector3::new(board.origin_x_m, board.origin_z_m, 0.0);
-    PlanePose { rvec: plane.rvec, tvec: [t.x, t.y, t.z] }
+    PlanePose {
+        rvec: plane.rvec,
+        tvec: [t.x, t.y, t.z],
+    }
 }
 
 /// Where the calibration views put the board, cycling: the centre, the four corners, the four
 /// edges, then the centre and the corners twice more (the corners matter most for the distortion).
 const VIEW_ANCHORS: [(f64, f64); 18] = [
-    (0.5, 0.5), (0.0, 0.0), (1.0, 0.0), (0.0, 1.0), (1.0, 1.0), (0.5, 0.0), (0.5, 1.0), (0.0, 0.5), (1.0, 0.5),
-    (0.5, 0.5), (1.0, 1.0), (0.0, 1.0), (1.0, 0.0), (0.0, 0.0), (0.0, 0.0), (1.0, 1.0), (1.0, 0.0), (0.0, 1.0),
+    (0.5, 0.5),
+    (0.0, 0.0),
+    (1.0, 0.0),
+    (0.0, 1.0),
+    (1.0, 1.0),
+    (0.5, 0.0),
+    (0.5, 1.0),
+    (0.0, 0.5),
+    (1.0, 0.5),
+    (0.5, 0.5),
+    (1.0, 1.0),
+    (0.0, 1.0),
+    (1.0, 0.0),
+    (0.0, 0.0),
+    (0.0, 0.0),
+    (1.0, 1.0),
+    (1.0, 0.0),
+    (0.0, 1.0),
 ];
 
 /// Views from this index of [`VIEW_ANCHORS`] on (the second round of corners) put a line grid or
@@ -226,7 +289,11 @@ const OVERHANG: f64 = 0.3;
 fn calibration_board_pose<R: Rng>(rng: &mut R, k: &Intrinsics, board: &BoardSpec, i: usize) -> Result<PlanePose> {
     let (nx, nz) = board.corner_grid();
     let (bw, bh) = ((nx - 1) as f64 * board.cell_m, (nz - 1) as f64 * board.cell_m);
-    let corners: Vec<Point3d> = board.corner_points().iter().map(|&(x, z)| Point3d::new(x, z, 0.0)).collect();
+    let corners: Vec<Point3d> = board
+        .corner_points()
+        .iter()
+        .map(|&(x, z)| Point3d::new(x, z, 0.0))
+        .collect();
     let (w, h) = (k.width_px as f64, k.height_px as f64);
     let margin = 0.015 * w;
     let anchor = VIEW_ANCHORS[i % VIEW_ANCHORS.len()];
@@ -234,7 +301,10 @@ fn calibration_board_pose<R: Rng>(rng: &mut R, k: &Intrinsics, board: &BoardSpec
         let ray = Vector3::new((uc - k.cx_px) / k.fx_px, (vc - k.cy_px) / k.fy_px, 1.0);
         let t = ray * d - r * Vector3::new(0.5 * bw, 0.5 * bh, 0.0);
         let rv = r.scaled_axis();
-        PlanePose { rvec: [rv.x, rv.y, rv.z], tvec: [t.x, t.y, t.z] }
+        PlanePose {
+            rvec: [rv.x, rv.y, rv.z],
+            tvec: [t.x, t.y, t.z],
+        }
     };
     // A line grid's whole plate (one cell of margin around the grid) must be in view, for the
     // cells along its border to be seen; a chessboard's outer squares suffice.
@@ -262,7 +332,10 @@ fn calibration_board_pose<R: Rng>(rng: &mut R, k: &Intrinsics, board: &BoardSpec
             * Rotation3::from_axis_angle(&Vector3::y_axis(), rng.gen_range(-0.6..0.6));
         // A chessboard must be whole in view to be found: in the last corner views it is made small
         // instead, for its corners to come near the image's.
-        let small = board.kind == BoardKind::Chessboard && i % VIEW_ANCHORS.len() >= OVERHANG_FROM && anchor.0 != 0.5 && anchor.1 != 0.5;
+        let small = board.kind == BoardKind::Chessboard
+            && i % VIEW_ANCHORS.len() >= OVERHANG_FROM
+            && anchor.0 != 0.5
+            && anchor.1 != 0.5;
         let fill = if anchor == (0.5, 0.5) {
             rng.gen_range(0.55..0.8)
         } else if small {
@@ -275,7 +348,8 @@ fn calibration_board_pose<R: Rng>(rng: &mut R, k: &Intrinsics, board: &BoardSpec
         // width), and fit in it.
         let centred = pose_at(&r, d, 0.5 * w, 0.5 * h);
         let px = project_points(k, &centred, &corners)?;
-        let span = px.iter().map(|p| p.x).fold(f64::NEG_INFINITY, f64::max) - px.iter().map(|p| p.x).fold(f64::INFINITY, f64::min);
+        let span = px.iter().map(|p| p.x).fold(f64::NEG_INFINITY, f64::max)
+            - px.iter().map(|p| p.x).fold(f64::INFINITY, f64::min);
         if span < w * if small { 0.25 } else { 1.0 / 3.0 } || !inside(&centred)? {
             continue;
         }
@@ -290,7 +364,11 @@ fn calibration_board_pose<R: Rng>(rng: &mut R, k: &Intrinsics, board: &BoardSpec
             let (mut lo, mut hi) = (0.0, 1.0);
             for _ in 0..20 {
                 let mid = 0.5 * (lo + hi);
-                let (u, v) = if axis == 0 { (w * (0.5 + mid * (target - 0.5)), vc) } else { (uc, h * (0.5 + mid * (target - 0.5))) };
+                let (u, v) = if axis == 0 {
+                    (w * (0.5 + mid * (target - 0.5)), vc)
+                } else {
+                    (uc, h * (0.5 + mid * (target - 0.5)))
+                };
                 if inside(&pose_at(&r, d, u, v))? {
                     lo = mid;
                 } else {
@@ -306,15 +384,26 @@ fn calibration_board_pose<R: Rng>(rng: &mut R, k: &Intrinsics, board: &BoardSpec
         // Boards whose detector takes a partly visible board (not the chessboard) overhang the
         // image corner in the last corner views: only there do intersections reach the corners,
         // where the distortion is strongest and otherwise extrapolated.
-        if board.kind != BoardKind::Chessboard && i % VIEW_ANCHORS.len() >= OVERHANG_FROM && anchor.0 != 0.5 && anchor.1 != 0.5 {
-            let span_v = px.iter().map(|p| p.y).fold(f64::NEG_INFINITY, f64::max) - px.iter().map(|p| p.y).fold(f64::INFINITY, f64::min);
-            let f = if i % VIEW_ANCHORS.len() >= OVERHANG_FROM + 4 { 1.5 * OVERHANG } else { OVERHANG };
+        if board.kind != BoardKind::Chessboard
+            && i % VIEW_ANCHORS.len() >= OVERHANG_FROM
+            && anchor.0 != 0.5
+            && anchor.1 != 0.5
+        {
+            let span_v = px.iter().map(|p| p.y).fold(f64::NEG_INFINITY, f64::max)
+                - px.iter().map(|p| p.y).fold(f64::INFINITY, f64::min);
+            let f = if i % VIEW_ANCHORS.len() >= OVERHANG_FROM + 4 {
+                1.5 * OVERHANG
+            } else {
+                OVERHANG
+            };
             uc += (anchor.0 - 0.5) * 2.0 * f * span;
             vc += (anchor.1 - 0.5) * 2.0 * f * span_v;
         }
         return Ok(pose_at(&r, d, uc, vc));
     }
-    Err(Error::input("cannot place the board in the calibration views: make the board smaller or the camera wider"))
+    Err(Error::input(
+        "cannot place the board in the calibration views: make the board smaller or the camera wider",
+    ))
 }
 
 /// Renders calib/view_NN.png and calib/plane.png, writes calib/board.toml and the truth of the views.
@@ -326,7 +415,12 @@ fn render_calibration(spec: &CampaignSpec, k: &Intrinsics, plane: &PlanePose, di
     }
     let in_plane = board_in_plane(plane, &spec.board);
     let rays = RayGrid::new(k, STILL_SUPERSAMPLING)?;
-    let corners: Vec<Point3d> = spec.board.corner_points().iter().map(|&(x, z)| Point3d::new(x, z, 0.0)).collect();
+    let corners: Vec<Point3d> = spec
+        .board
+        .corner_points()
+        .iter()
+        .map(|&(x, z)| Point3d::new(x, z, 0.0))
+        .collect();
     let mut views_table: Vec<(String, PlanePose)> = Vec::new();
     let mut corner_rows: Vec<(String, usize, Point2d)> = Vec::new();
     let named: Vec<(String, PlanePose)> = poses
@@ -365,7 +459,10 @@ fn render_calibration(spec: &CampaignSpec, k: &Intrinsics, plane: &PlanePose, di
     let board_toml = toml::to_string(&spec.board).map_err(|e| Error::input(e.to_string()))?;
     write_atomic(&dir.join("calib/board.toml"), board_toml.as_bytes())?;
     Table::new()
-        .str("image", views_table.iter().map(|v| Some(format!("{}.png", v.0))).collect())
+        .str(
+            "image",
+            views_table.iter().map(|v| Some(format!("{}.png", v.0))).collect(),
+        )
         .f64("rvec_0", views_table.iter().map(|v| Some(v.1.rvec[0])).collect())
         .f64("rvec_1", views_table.iter().map(|v| Some(v.1.rvec[1])).collect())
         .f64("rvec_2", views_table.iter().map(|v| Some(v.1.rvec[2])).collect())
@@ -374,16 +471,24 @@ fn render_calibration(spec: &CampaignSpec, k: &Intrinsics, plane: &PlanePose, di
         .f64("tvec_2", views_table.iter().map(|v| Some(v.1.tvec[2])).collect())
         .write(&dir.join("truth/calib_views.csv"))?;
     Table::new()
-        .str("image", corner_rows.iter().map(|r| Some(format!("{}.png", r.0))).collect())
+        .str(
+            "image",
+            corner_rows.iter().map(|r| Some(format!("{}.png", r.0))).collect(),
+        )
         .i64("corner", corner_rows.iter().map(|r| Some(r.1 as i64)).collect())
         .f64("u_px", corner_rows.iter().map(|r| Some(r.2.x)).collect())
         .f64("v_px", corner_rows.iter().map(|r| Some(r.2.y)).collect())
         .write(&dir.join("truth/calib_corners.csv"))
 }
 
-
 /// The onboard log in the glider's clock: time_s, pressure_pa (gauge), actuator_mm, pump_state, pitch_deg.
-fn write_log(spec: &CampaignSpec, g: &crate::model::Glider, plan: &TrialPlan, run: &TrialRun, path: &Path) -> Result<()> {
+fn write_log(
+    spec: &CampaignSpec,
+    g: &crate::model::Glider,
+    plan: &TrialPlan,
+    run: &TrialRun,
+    path: &Path,
+) -> Result<()> {
     let n = &spec.noise;
     let mut rng = ChaCha8Rng::seed_from_u64(seed_for(spec.seed, 9000 + plan.index as u64));
     let scale = 1.0 + n.log_clock_drift_ppm * 1e-6;
@@ -438,8 +543,14 @@ fn write_campaign_files(
     let ext = spec::video_extension(&spec.camera.codec);
     // The lab's glider file holds a prior guess of the coefficients (as from a design study), not
     // the truth, which goes to truth/glider.toml: identification must get there from the data.
-    write_atomic(&dir.join("glider.toml"), prior_guess(&campaign.glider).to_toml().as_bytes())?;
-    write_atomic(&dir.join("truth").join("glider.toml"), campaign.glider.to_toml().as_bytes())?;
+    write_atomic(
+        &dir.join("glider.toml"),
+        prior_guess(&campaign.glider).to_toml().as_bytes(),
+    )?;
+    write_atomic(
+        &dir.join("truth").join("glider.toml"),
+        campaign.glider.to_toml().as_bytes(),
+    )?;
     let wings: Vec<String> = {
         let mut w: Vec<String> = plans.iter().map(|p| p.wing.clone()).collect();
         w.dedup();
@@ -511,16 +622,37 @@ fn write_campaign_files(
         .f64("m0_kg", rows.iter().map(|r| Some(r.1.m0_kg)).collect())
         .f64("rp1_m", rows.iter().map(|r| Some(r.1.rp1_m)).collect())
         .f64("speed_m_s", rows.iter().map(|r| Some(r.1.speed_m_s)).collect())
-        .f64("glide_angle_deg", rows.iter().map(|r| Some(r.1.glide_angle_deg)).collect())
+        .f64(
+            "glide_angle_deg",
+            rows.iter().map(|r| Some(r.1.glide_angle_deg)).collect(),
+        )
         .f64("pitch_deg", rows.iter().map(|r| Some(r.1.pitch_deg)).collect())
         .f64("alpha_deg", rows.iter().map(|r| Some(r.1.alpha_deg)).collect())
         .bool("reached", rows.iter().map(|r| Some(r.1.reached)).collect())
-        .f64("steady_duration_s", rows.iter().map(|r| Some(r.1.steady_duration_s)).collect())
+        .f64(
+            "steady_duration_s",
+            rows.iter().map(|r| Some(r.1.steady_duration_s)).collect(),
+        )
         .f64("settled_from_s", rows.iter().map(|r| r.1.settled_from_s).collect())
-        .f64("steady_depth_from_m", rows.iter().map(|r| r.1.steady_depth_from_m).collect())
-        .f64("steady_depth_to_m", rows.iter().map(|r| r.1.steady_depth_to_m).collect())
-        .str("end_reason", rows.iter().map(|r| Some(r.2.end_reason.to_string())).collect())
-        .f64("log_clock_offset_s", rows.iter().map(|_| Some(spec.noise.log_clock_offset_s)).collect())
-        .f64("log_clock_drift_ppm", rows.iter().map(|_| Some(spec.noise.log_clock_drift_ppm)).collect())
+        .f64(
+            "steady_depth_from_m",
+            rows.iter().map(|r| r.1.steady_depth_from_m).collect(),
+        )
+        .f64(
+            "steady_depth_to_m",
+            rows.iter().map(|r| r.1.steady_depth_to_m).collect(),
+        )
+        .str(
+            "end_reason",
+            rows.iter().map(|r| Some(r.2.end_reason.to_string())).collect(),
+        )
+        .f64(
+            "log_clock_offset_s",
+            rows.iter().map(|_| Some(spec.noise.log_clock_offset_s)).collect(),
+        )
+        .f64(
+            "log_clock_drift_ppm",
+            rows.iter().map(|_| Some(spec.noise.log_clock_drift_ppm)).collect(),
+        )
         .write(&dir.join("truth/steady.csv"))
 }

@@ -31,7 +31,15 @@ pub struct RecordNoise {
 impl RecordNoise {
     /// No noise at all, the exact controls.
     pub fn none(fps: f64) -> Self {
-        RecordNoise { fps, position_sigma_m: 0.0, pitch_sigma_deg: 0.0, log_rate_hz: 10.0, log_depth_sigma_m: 0.0, log_pitch_sigma_deg: 0.0, exact_controls: true }
+        RecordNoise {
+            fps,
+            position_sigma_m: 0.0,
+            pitch_sigma_deg: 0.0,
+            log_rate_hz: 10.0,
+            log_depth_sigma_m: 0.0,
+            log_pitch_sigma_deg: 0.0,
+            exact_controls: true,
+        }
     }
 }
 
@@ -52,7 +60,15 @@ pub fn exact_schedule(run: &TrialRun) -> Schedule {
 
 /// The trial `run` (descent controls `controls`) as the trajectory method's record, sampled and
 /// perturbed by `noise`; `tank` = (length, depth) ends the glide at the floor and walls.
-pub fn trial_record<R: Rng>(g: &Glider, id: &str, controls: Controls, run: &TrialRun, noise: &RecordNoise, tank: (f64, f64), rng: &mut R) -> Result<TrialRecord> {
+pub fn trial_record<R: Rng>(
+    g: &Glider,
+    id: &str,
+    controls: Controls,
+    run: &TrialRun,
+    noise: &RecordNoise,
+    tank: (f64, f64),
+    rng: &mut R,
+) -> Result<TrialRecord> {
     let (rows, log) = sampled(controls, run, noise, rng);
     let same = |t: f64| t;
     let with_log = (noise.log_rate_hz > 0.0).then_some((&log, &same as &dyn Fn(f64) -> f64));
@@ -65,7 +81,12 @@ pub fn trial_record<R: Rng>(g: &Glider, id: &str, controls: Controls, run: &Tria
 
 /// The track and the onboard log (on the video's clock) of the trial `run` (descent controls
 /// `controls`), sampled and perturbed by `noise`: what the tracker and the glider would record.
-pub fn sampled<R: Rng>(controls: Controls, run: &TrialRun, noise: &RecordNoise, rng: &mut R) -> (Vec<TrackRow>, OnboardLog) {
+pub fn sampled<R: Rng>(
+    controls: Controls,
+    run: &TrialRun,
+    noise: &RecordNoise,
+    rng: &mut R,
+) -> (Vec<TrackRow>, OnboardLog) {
     let mut n = || -> f64 { StandardNormal.sample(rng) };
     let frames = (run.duration() * noise.fps).floor() as usize;
     let mut rows = Vec::with_capacity(frames + 1);
@@ -100,5 +121,11 @@ pub fn sampled<R: Rng>(controls: Controls, run: &TrialRun, noise: &RecordNoise, 
             });
         }
     }
-    (rows, OnboardLog { samples, warnings: vec![] })
+    (
+        rows,
+        OnboardLog {
+            samples,
+            warnings: vec![],
+        },
+    )
 }

@@ -18,7 +18,6 @@ use crate::error::{Error, Result};
 
 use super::spec::{BoardKind, BoardSpec};
 
-
 /// Normalised rays of every subpixel of a camera, supersampled `k` times per axis.
 pub struct RayGrid {
     pub intr: Intrinsics,
@@ -40,7 +39,13 @@ impl RayGrid {
         for chunk in pixels.chunks(1 << 18) {
             rays.extend(intr.undistort_normalized(chunk)?);
         }
-        Ok(RayGrid { intr: *intr, k, w, h, rays })
+        Ok(RayGrid {
+            intr: *intr,
+            k,
+            w,
+            h,
+            rays,
+        })
     }
 
     /// Plane coordinates (X, Z) of every subpixel for a plane pose; NaN where the ray misses it.
@@ -53,7 +58,13 @@ impl RayGrid {
             x.push(a as f32);
             z.push(b as f32);
         }
-        PlaneCoords { w: self.w, h: self.h, k: self.k, x, z }
+        PlaneCoords {
+            w: self.w,
+            h: self.h,
+            k: self.k,
+            x,
+            z,
+        }
     }
 }
 
@@ -103,8 +114,15 @@ fn remap_window(
         }
     }
     let mut out = Mat::default();
-    imgproc::remap(&tex.mat, &mut out, &mx, &my, imgproc::INTER_LINEAR, cvcore::BORDER_CONSTANT, Scalar::all(f64::NAN))
-        ?;
+    imgproc::remap(
+        &tex.mat,
+        &mut out,
+        &mx,
+        &my,
+        imgproc::INTER_LINEAR,
+        cvcore::BORDER_CONSTANT,
+        Scalar::all(f64::NAN),
+    )?;
     Ok(out)
 }
 
@@ -130,7 +148,14 @@ pub fn render_plane(rays: &RayGrid, pose: &PlanePose, tex: &Texture, background:
     // times per pixel, moves in steps of a subpixel (chessboard corners off by up to 0.08 px).
     let mut blurred = Mat::default();
     let sigma = STILL_PSF_PX * rays.k as f64;
-    imgproc::gaussian_blur(&img, &mut blurred, Size::new(0, 0), sigma, sigma, cvcore::BORDER_REPLICATE)?;
+    imgproc::gaussian_blur(
+        &img,
+        &mut blurred,
+        Size::new(0, 0),
+        sigma,
+        sigma,
+        cvcore::BORDER_REPLICATE,
+    )?;
     downsample(&blurred, rays.k)
 }
 
@@ -226,7 +251,12 @@ pub fn board_texture(b: &BoardSpec, res: f64) -> Result<Texture> {
             data[j * nw as usize + i] = BOARD_WHITE - (BOARD_WHITE - BOARD_DARK) * dark as f32;
         }
     }
-    Ok(Texture { mat, x0: x_lo, z0: z_lo, res })
+    Ok(Texture {
+        mat,
+        x0: x_lo,
+        z0: z_lo,
+        res,
+    })
 }
 
 /// A ChArUco board as OpenCV draws it (`CharucoBoard::draw`), with a white margin of one square,
@@ -242,15 +272,32 @@ fn charuco_texture(b: &BoardSpec, res: f64) -> Result<Texture> {
     let mut drawn = Mat::default();
     cb.draw(size, &mut drawn, hi, 1)?;
     let mut small = Mat::default();
-    imgproc::resize(&drawn, &mut small, Size::new(size.width / UP, size.height / UP), 0.0, 0.0, imgproc::INTER_AREA)?;
+    imgproc::resize(
+        &drawn,
+        &mut small,
+        Size::new(size.width / UP, size.height / UP),
+        0.0,
+        0.0,
+        imgproc::INTER_AREA,
+    )?;
     let mut mat = Mat::default();
     // 0 (ink) to 255 (plate) becomes BOARD_DARK to BOARD_WHITE.
-    small.convert_to(&mut mat, CV_32F, ((BOARD_WHITE - BOARD_DARK) / 255.0) as f64, BOARD_DARK as f64)?;
+    small.convert_to(
+        &mut mat,
+        CV_32F,
+        ((BOARD_WHITE - BOARD_DARK) / 255.0) as f64,
+        BOARD_DARK as f64,
+    )?;
     let texel = b.cell_m / per_square as f64;
     // Texel (i, j) covers [i, i + 1) texels from the drawing's corner; the top-left inner corner
     // is a margin and a square (2 squares) in.
     let x0 = (0.5 - 2.0 * per_square as f64) * texel;
-    Ok(Texture { mat, x0, z0: x0, res: texel })
+    Ok(Texture {
+        mat,
+        x0,
+        z0: x0,
+        res: texel,
+    })
 }
 
 /// Multiplies an image by a smooth illumination field: brighter centre, a slope across, vignetting.
@@ -274,7 +321,13 @@ pub fn finish_u8(img: &Mat, sigma: f64, seed: u64) -> Result<Mat> {
     if sigma > 0.0 {
         let mut noise = Mat::new_rows_cols_with_default(img.rows(), img.cols(), CV_32F, Scalar::all(0.0))?;
         let mut rng = cvcore::RNG::new(seed.max(1))?;
-        rng.fill(&mut noise, cvcore::RNG_NORMAL, &Scalar::all(0.0), &Scalar::all(sigma), false)?;
+        rng.fill(
+            &mut noise,
+            cvcore::RNG_NORMAL,
+            &Scalar::all(0.0),
+            &Scalar::all(sigma),
+            false,
+        )?;
         let mut sum = Mat::default();
         cvcore::add(&noisy, &noise, &mut sum, &cvcore::no_array(), -1)?;
         noisy = sum;
@@ -310,8 +363,18 @@ fn hull_outline(length: f64) -> Vec<Vec<(f64, f64)>> {
     }
     let l = length;
     // A swept wing seen from the side and slightly below, and a vertical tail fin.
-    let wing = vec![(0.06 * l, 0.05 * l), (-0.05 * l, 0.16 * l), (-0.16 * l, 0.16 * l), (-0.10 * l, 0.05 * l)];
-    let fin = vec![(-0.34 * l, -0.04 * l), (-0.47 * l, -0.19 * l), (-0.50 * l, -0.18 * l), (-0.48 * l, -0.01 * l)];
+    let wing = vec![
+        (0.06 * l, 0.05 * l),
+        (-0.05 * l, 0.16 * l),
+        (-0.16 * l, 0.16 * l),
+        (-0.10 * l, 0.05 * l),
+    ];
+    let fin = vec![
+        (-0.34 * l, -0.04 * l),
+        (-0.47 * l, -0.19 * l),
+        (-0.50 * l, -0.18 * l),
+        (-0.48 * l, -0.01 * l),
+    ];
     vec![hull, wing, fin]
 }
 
@@ -327,17 +390,38 @@ impl Sprite {
         for poly in &polys {
             let pts: Vector<Point> = poly
                 .iter()
-                .map(|&(x, z)| Point::new((((x - x0) / res) * scale).round() as i32, (((z - z0) / res) * scale).round() as i32))
+                .map(|&(x, z)| {
+                    Point::new(
+                        (((x - x0) / res) * scale).round() as i32,
+                        (((z - z0) / res) * scale).round() as i32,
+                    )
+                })
                 .collect();
             let mut v = Vector::<Vector<Point>>::new();
             v.push(pts);
-            imgproc::fill_poly(&mut mat, &v, Scalar::all(1.0), imgproc::LINE_AA, shift, Point::new(0, 0))?;
+            imgproc::fill_poly(
+                &mut mat,
+                &v,
+                Scalar::all(1.0),
+                imgproc::LINE_AA,
+                shift,
+                Point::new(0, 0),
+            )?;
         }
         // Move the texture so that the area centroid sits at the body origin.
         let m = imgproc::moments(&mat, false)?;
         let (cx, cz) = (x0 + m.m10 / m.m00 * res, z0 + m.m01 / m.m00 * res);
         let outline = polys.iter().flatten().map(|&(x, z)| (x - cx, z - cz)).collect();
-        Ok(Sprite { tex: Texture { mat, x0: x0 - cx, z0: z0 - cz, res }, outline, area_m2: m.m00 * res * res })
+        Ok(Sprite {
+            tex: Texture {
+                mat,
+                x0: x0 - cx,
+                z0: z0 - cz,
+                res,
+            },
+            outline,
+            area_m2: m.m00 * res * res,
+        })
     }
 
     /// Angle of the silhouette's principal axis from the body's x axis (deg, positive towards +z,
@@ -364,7 +448,13 @@ pub struct Pose2 {
 impl Pose2 {
     /// A pose in the glide plane.
     pub fn in_plane(x: f64, z: f64, theta: f64) -> Pose2 {
-        Pose2 { x, z, theta, offset_m: 0.0, yaw_cos: 1.0 }
+        Pose2 {
+            x,
+            z,
+            theta,
+            offset_m: 0.0,
+            yaw_cos: 1.0,
+        }
     }
 }
 
@@ -381,7 +471,14 @@ pub fn seen_at(eye: (f64, f64, f64), offset_m: f64, p: (f64, f64)) -> (f64, f64)
 /// Coverage (0..1) of the glider over a final-resolution window `roi`, averaged over the
 /// sub-exposures `poses` (motion blur). `mirror` renders the reflection seen in the underside of
 /// the surface instead (only where the plane point lies above the water).
-pub fn glider_coverage(pc: &PlaneCoords, roi: Rect, sprite: &Sprite, poses: &[Pose2], mirror: bool, eye: (f64, f64, f64)) -> Result<Mat> {
+pub fn glider_coverage(
+    pc: &PlaneCoords,
+    roi: Rect,
+    sprite: &Sprite,
+    poses: &[Pose2],
+    mirror: bool,
+    eye: (f64, f64, f64),
+) -> Result<Mat> {
     let k = pc.k as i32;
     let sub = Rect::new(roi.x * k, roi.y * k, roi.width * k, roi.height * k);
     let mut acc = Mat::new_rows_cols_with_default(sub.height, sub.width, CV_32F, Scalar::all(0.0))?;
@@ -421,5 +518,9 @@ pub fn coverage_centroid(cov: &Mat, roi: Rect) -> Result<Option<(f64, f64, f64)>
     if m.m00 <= 1e-9 {
         return Ok(None);
     }
-    Ok(Some((roi.x as f64 + m.m10 / m.m00, roi.y as f64 + m.m01 / m.m00, m.m00)))
+    Ok(Some((
+        roi.x as f64 + m.m10 / m.m00,
+        roi.y as f64 + m.m01 / m.m00,
+        m.m00,
+    )))
 }

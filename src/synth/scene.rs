@@ -85,14 +85,20 @@ impl<'a> Disturbances<'a> {
                 }
             })
             .collect();
-        let exposure_phase = (rng.gen_range(0.0..std::f64::consts::TAU), rng.gen_range(0.0..std::f64::consts::TAU));
+        let exposure_phase = (
+            rng.gen_range(0.0..std::f64::consts::TAU),
+            rng.gen_range(0.0..std::f64::consts::TAU),
+        );
         Disturbances {
             spec: d,
             cam,
             release_x: spec.tank.release_x_m,
             passers,
             exposure_phase,
-            glider_grey: veiled_glider_grey(if d.light_glider { LIGHT_GLIDER_GREY } else { GLIDER_GREY }, d.turbidity),
+            glider_grey: veiled_glider_grey(
+                if d.light_glider { LIGHT_GLIDER_GREY } else { GLIDER_GREY },
+                d.turbidity,
+            ),
         }
     }
 
@@ -107,7 +113,9 @@ impl<'a> Disturbances<'a> {
     pub(super) fn exposure(&self, t: f64) -> f32 {
         let a = self.spec.exposure_drift;
         let tau = std::f64::consts::TAU;
-        (1.0 + a * (0.6 * (tau * t / 23.0 + self.exposure_phase.0).sin() + 0.4 * (tau * t / 9.7 + self.exposure_phase.1).sin())) as f32
+        (1.0 + a
+            * (0.6 * (tau * t / 23.0 + self.exposure_phase.0).sin()
+                + 0.4 * (tau * t / 9.7 + self.exposure_phase.1).sin())) as f32
     }
 
     /// The white balance at time `t`: the (blue, green, red) gains of a grey level, the water's
@@ -143,7 +151,11 @@ impl<'a> Disturbances<'a> {
         }
         // It grips the glider's top at release, then rises at a steady pace to above the surface.
         let grip = RELEASE_DEPTH_M - 0.015;
-        let tip = if t <= PRE_ROLL_S { grip } else { grip - (t - PRE_ROLL_S) / withdraw * (grip - POLE_TOP_M) };
+        let tip = if t <= PRE_ROLL_S {
+            grip
+        } else {
+            grip - (t - PRE_ROLL_S) / withdraw * (grip - POLE_TOP_M)
+        };
         (tip > POLE_TOP_M + 0.05).then_some(tip)
     }
 
@@ -158,7 +170,15 @@ impl<'a> Disturbances<'a> {
     /// people beyond the window, the pole (at the release's distance), the tether (from the
     /// glider's tail to its anchor above the release, its distance from the plane going from one
     /// to the other). Where they are off the plane they are drawn where the camera sees them.
-    pub(super) fn draw_behind(&self, frame: &mut Mat, t: f64, s: &State, length: f64, offset: f64, release_offset: f64) -> Result<()> {
+    pub(super) fn draw_behind(
+        &self,
+        frame: &mut Mat,
+        t: f64,
+        s: &State,
+        length: f64,
+        offset: f64,
+        release_offset: f64,
+    ) -> Result<()> {
         let eye = self.cam.pose.eye();
         for p in &self.passers {
             let u = p.u0 + p.speed * (t - p.t0);
@@ -170,8 +190,17 @@ impl<'a> Disturbances<'a> {
         if let Some(tip) = self.pole_tip(t) {
             let half = 0.5 * POLE_WIDTH_M;
             let x = self.release_x;
-            let outline: Vec<(f64, f64)> = [(x - half, POLE_TOP_M), (x - half, tip), (x + half, tip), (x + half, POLE_TOP_M)].to_vec();
-            let seen: Vec<(f64, f64)> = densify(&outline, 8).into_iter().map(|p| super::render::seen_at(eye, release_offset, p)).collect();
+            let outline: Vec<(f64, f64)> = [
+                (x - half, POLE_TOP_M),
+                (x - half, tip),
+                (x + half, tip),
+                (x + half, POLE_TOP_M),
+            ]
+            .to_vec();
+            let seen: Vec<(f64, f64)> = densify(&outline, 8)
+                .into_iter()
+                .map(|p| super::render::seen_at(eye, release_offset, p))
+                .collect();
             self.fill_polygon(frame, &seen)?;
         }
         if self.spec.tether {
@@ -185,7 +214,10 @@ impl<'a> Disturbances<'a> {
                 .map(|i| {
                     let q = i as f64 / 32.0;
                     let (a, b, cc) = ((1.0 - q) * (1.0 - q), 2.0 * q * (1.0 - q), q * q);
-                    let p = (a * tail.0 + b * ctrl.0 + cc * anchor.0, a * tail.1 + b * ctrl.1 + cc * anchor.1);
+                    let p = (
+                        a * tail.0 + b * ctrl.0 + cc * anchor.0,
+                        a * tail.1 + b * ctrl.1 + cc * anchor.1,
+                    );
                     super::render::seen_at(eye, (1.0 - q) * offset + q * release_offset, p)
                 })
                 .collect();
@@ -200,14 +232,24 @@ impl<'a> Disturbances<'a> {
     /// The pixels of tank points `tank` as one polyline in OpenCV's fixed point ([`SHIFT`] bits).
     fn fixed_point(&self, tank: &[(f64, f64)]) -> Result<Vector<Vector<Point>>> {
         let px = self.cam.project(tank)?;
-        let pts: Vector<Point> = px.iter().map(|p| Point::new((p.x * SUBPIXEL) as i32, (p.y * SUBPIXEL) as i32)).collect();
+        let pts: Vector<Point> = px
+            .iter()
+            .map(|p| Point::new((p.x * SUBPIXEL) as i32, (p.y * SUBPIXEL) as i32))
+            .collect();
         let mut v = Vector::<Vector<Point>>::new();
         v.push(pts);
         Ok(v)
     }
 
     fn fill_polygon(&self, frame: &mut Mat, tank: &[(f64, f64)]) -> Result<()> {
-        imgproc::fill_poly(frame, &self.fixed_point(tank)?, Scalar::all(DARK_GREY), imgproc::LINE_AA, SHIFT, Point::new(0, 0))?;
+        imgproc::fill_poly(
+            frame,
+            &self.fixed_point(tank)?,
+            Scalar::all(DARK_GREY),
+            imgproc::LINE_AA,
+            SHIFT,
+            Point::new(0, 0),
+        )?;
         Ok(())
     }
 
@@ -225,7 +267,18 @@ impl<'a> Disturbances<'a> {
         let mut mask = Mat::new_rows_cols_with_default(y1 - y0, x1 - x0, cvcore::CV_32F, Scalar::all(0.0))?;
         let centre = Point::new(((u - x0 as f64) * SUBPIXEL) as i32, ((v - y0 as f64) * SUBPIXEL) as i32);
         let axes = Size::new((rx * SUBPIXEL) as i32, (ry * SUBPIXEL) as i32);
-        imgproc::ellipse(&mut mask, centre, axes, 0.0, 0.0, 360.0, Scalar::all(1.0), -1, imgproc::LINE_AA, SHIFT)?;
+        imgproc::ellipse(
+            &mut mask,
+            centre,
+            axes,
+            0.0,
+            0.0,
+            360.0,
+            Scalar::all(1.0),
+            -1,
+            imgproc::LINE_AA,
+            SHIFT,
+        )?;
         let mut soft = Mat::default();
         let k = ((pad as i32) | 1).max(3);
         imgproc::gaussian_blur_def(&mask, &mut soft, Size::new(k, k), 0.0)?;

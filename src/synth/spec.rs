@@ -12,7 +12,7 @@ use serde::{Deserialize, Serialize};
 pub use crate::calib::board::{BoardKind, BoardSpec};
 use crate::camera::{Intrinsics, PlanePose};
 use crate::error::{Error, Result};
-use crate::model::{GliderFile, Controls};
+use crate::model::{Controls, GliderFile};
 use crate::units::trimmed;
 
 #[derive(Debug, Clone, Serialize, Deserialize)]
@@ -174,7 +174,9 @@ pub fn fourcc(codec: &str) -> Result<[char; 4]> {
             let c: Vec<char> = codec.chars().collect();
             Ok([c[0], c[1], c[2], c[3]])
         }
-        other => Err(Error::input(format!("camera.codec = '{other}': use one of MJPG, FFV1, avc1, mp4v, XVID"))),
+        other => Err(Error::input(format!(
+            "camera.codec = '{other}': use one of MJPG, FFV1, avc1, mp4v, XVID"
+        ))),
     }
 }
 
@@ -219,7 +221,8 @@ impl CampaignSpec {
 /// Reads and checks a campaign spec: every error names the spec file and the key or trial.
 pub fn load_campaign(path: &Path) -> Result<Campaign> {
     let text = crate::files::read_text(path)?;
-    let spec: CampaignSpec = toml::from_str(&text).map_err(|e| Error::file(path, e.to_string().trim_end().to_string()))?;
+    let spec: CampaignSpec =
+        toml::from_str(&text).map_err(|e| Error::file(path, e.to_string().trim_end().to_string()))?;
     let base = path.parent().unwrap_or(Path::new("."));
     let glider_path = base.join(&spec.glider);
     let glider = GliderFile::load(&glider_path)?;
@@ -227,7 +230,12 @@ pub fn load_campaign(path: &Path) -> Result<Campaign> {
     if !problems.is_empty() {
         return Err(Error::file(path, problems.join("; ")));
     }
-    Ok(Campaign { spec, spec_path: path.to_path_buf(), glider_path, glider })
+    Ok(Campaign {
+        spec,
+        spec_path: path.to_path_buf(),
+        glider_path,
+        glider,
+    })
 }
 
 fn check(spec: &CampaignSpec, glider: &GliderFile) -> Vec<String> {
@@ -256,26 +264,52 @@ fn check(spec: &CampaignSpec, glider: &GliderFile) -> Vec<String> {
     }
     let d = &spec.disturbances;
     if !(d.release_offset_m.abs() <= 0.5) {
-        p.push(format!("disturbances.release_offset_m = {}: give at most 0.5 m either way", d.release_offset_m));
+        p.push(format!(
+            "disturbances.release_offset_m = {}: give at most 0.5 m either way",
+            d.release_offset_m
+        ));
     }
     if !(d.lateral_drift_deg.abs() <= 20.0) {
-        p.push(format!("disturbances.lateral_drift_deg = {}: give at most 20 deg either way", d.lateral_drift_deg));
+        p.push(format!(
+            "disturbances.lateral_drift_deg = {}: give at most 20 deg either way",
+            d.lateral_drift_deg
+        ));
     }
-    for (name, v, hi) in [("exposure_drift", d.exposure_drift, 0.5), ("white_balance_drift", d.white_balance_drift, 0.5), ("turbidity", d.turbidity, 0.9), ("passers_by_per_min", d.passers_by_per_min, 60.0), ("pole_withdraw_s", d.pole_withdraw_s, 10.0)] {
+    for (name, v, hi) in [
+        ("exposure_drift", d.exposure_drift, 0.5),
+        ("white_balance_drift", d.white_balance_drift, 0.5),
+        ("turbidity", d.turbidity, 0.9),
+        ("passers_by_per_min", d.passers_by_per_min, 60.0),
+        ("pole_withdraw_s", d.pole_withdraw_s, 10.0),
+    ] {
         if !(0.0..=hi).contains(&v) {
             p.push(format!("disturbances.{name} = {v}: give a value from 0 to {hi}"));
         }
     }
-    if !spec.name.chars().all(|ch| ch.is_ascii_alphanumeric() || ch == '-' || ch == '_') || spec.name.is_empty() {
-        p.push(format!("name = '{}': use letters, digits, '-' and '_' only (it names a folder)", spec.name));
+    if !spec
+        .name
+        .chars()
+        .all(|ch| ch.is_ascii_alphanumeric() || ch == '-' || ch == '_')
+        || spec.name.is_empty()
+    {
+        p.push(format!(
+            "name = '{}': use letters, digits, '-' and '_' only (it names a folder)",
+            spec.name
+        ));
     }
     let pl = &spec.plane;
     if !(pl.distance_m > 0.0) {
         p.push("plane.distance_m must be positive".into());
     }
-    for (k, v) in [("plane.yaw_deg", pl.yaw_deg), ("plane.pitch_deg", pl.pitch_deg), ("plane.roll_deg", pl.roll_deg)] {
+    for (k, v) in [
+        ("plane.yaw_deg", pl.yaw_deg),
+        ("plane.pitch_deg", pl.pitch_deg),
+        ("plane.roll_deg", pl.roll_deg),
+    ] {
         if v.abs() > 30.0 {
-            p.push(format!("{k} = {v}: a misalignment of more than 30 deg is not a glide-plane view"));
+            p.push(format!(
+                "{k} = {v}: a misalignment of more than 30 deg is not a glide-plane view"
+            ));
         }
     }
     let t = &spec.tank;
@@ -283,10 +317,16 @@ fn check(spec: &CampaignSpec, glider: &GliderFile) -> Vec<String> {
         p.push("tank.length_m and tank.depth_m must be positive".into());
     }
     if !(t.release_x_m >= 0.0 && t.release_x_m < t.length_m) {
-        p.push(format!("tank.release_x_m = {} is outside the tank (0 to {} m)", t.release_x_m, t.length_m));
+        p.push(format!(
+            "tank.release_x_m = {} is outside the tank (0 to {} m)",
+            t.release_x_m, t.length_m
+        ));
     }
     if !(t.programmed_depth_m > 0.0 && t.programmed_depth_m < t.depth_m) {
-        p.push(format!("tank.programmed_depth_m = {} must lie between 0 and tank.depth_m = {}", t.programmed_depth_m, t.depth_m));
+        p.push(format!(
+            "tank.programmed_depth_m = {} must lie between 0 and tank.depth_m = {}",
+            t.programmed_depth_m, t.depth_m
+        ));
     }
     if let Err(e) = spec.board.validate() {
         p.push(e.chain());
@@ -314,24 +354,44 @@ fn check(spec: &CampaignSpec, glider: &GliderFile) -> Vec<String> {
     }
     let planned: u64 = spec.trials.iter().map(|t| u64::from(t.repeats)).sum();
     if planned > MAX_TRIALS {
-        p.push(format!("{planned} trials (repeats included): a campaign spec makes at most {MAX_TRIALS}"));
+        p.push(format!(
+            "{planned} trials (repeats included): a campaign spec makes at most {MAX_TRIALS}"
+        ));
     }
     for (i, tr) in spec.trials.iter().enumerate() {
-        let at = format!("trials[{i}] (wing {}, m0 {} kg, r_p1 {} m)", tr.wing, tr.m0_kg, tr.rp1_m);
+        let at = format!(
+            "trials[{i}] (wing {}, m0 {} kg, r_p1 {} m)",
+            tr.wing, tr.m0_kg, tr.rp1_m
+        );
         let Ok(g) = glider.glider(&tr.wing) else {
-            p.push(format!("{at}: unknown wing set '{}' (the glider has: {})", tr.wing, glider.wings.keys().cloned().collect::<Vec<_>>().join(", ")));
+            p.push(format!(
+                "{at}: unknown wing set '{}' (the glider has: {})",
+                tr.wing,
+                glider.wings.keys().cloned().collect::<Vec<_>>().join(", ")
+            ));
             continue;
         };
         if tr.repeats == 0 {
             p.push(format!("{at}: repeats must be at least 1"));
         }
         if !(tr.m0_kg > 0.0) {
-            p.push(format!("{at}: m0_kg must be positive (a trial starts with a glide down)"));
+            p.push(format!(
+                "{at}: m0_kg must be positive (a trial starts with a glide down)"
+            ));
             continue;
         }
-        let sol = crate::model::solve_steady(&g, Controls { m0_kg: tr.m0_kg, rp1_m: tr.rp1_m });
+        let sol = crate::model::solve_steady(
+            &g,
+            Controls {
+                m0_kg: tr.m0_kg,
+                rp1_m: tr.rp1_m,
+            },
+        );
         match sol.preferred() {
-            None => p.push(format!("{at}: no steady glide at these controls: {}", sol.reason.unwrap_or_default())),
+            None => p.push(format!(
+                "{at}: no steady glide at these controls: {}",
+                sol.reason.unwrap_or_default()
+            )),
             Some(s) => {
                 let run = t.descent_run_m(s);
                 if !t.turns_inside(s) {
@@ -367,10 +427,20 @@ impl CampaignSpec {
         let mut out: Vec<TrialPlan> = Vec::new();
         for t in &self.trials {
             let (m0, rp1) = (trimmed(t.m0_kg * 1e3), trimmed(t.rp1_m * 1e3));
-            let before = out.iter().filter(|p| p.wing == t.wing && trimmed(p.m0_kg * 1e3) == m0 && trimmed(p.rp1_m * 1e3) == rp1).count() as u32;
+            let before = out
+                .iter()
+                .filter(|p| p.wing == t.wing && trimmed(p.m0_kg * 1e3) == m0 && trimmed(p.rp1_m * 1e3) == rp1)
+                .count() as u32;
             for r in before + 1..=before + t.repeats {
                 let trial_id = format!("{}_{m0}g_{rp1}mm_r{r}", t.wing);
-                out.push(TrialPlan { trial_id, wing: t.wing.clone(), m0_kg: t.m0_kg, rp1_m: t.rp1_m, repeat: r, index: out.len() });
+                out.push(TrialPlan {
+                    trial_id,
+                    wing: t.wing.clone(),
+                    m0_kg: t.m0_kg,
+                    rp1_m: t.rp1_m,
+                    repeat: r,
+                    index: out.len(),
+                });
             }
         }
         out

@@ -87,7 +87,11 @@ struct Current {
 impl Current {
     fn new(sigma: f64, dt: f64) -> Current {
         let a = (-dt / FLOW_TIME_S).exp();
-        Current { u: (0.0, 0.0), a, b: sigma * (1.0 - a * a).sqrt() }
+        Current {
+            u: (0.0, 0.0),
+            a,
+            b: sigma * (1.0 - a * a).sqrt(),
+        }
     }
     fn step<R: Rng>(&mut self, rng: &mut R) {
         let n1: f64 = StandardNormal.sample(rng);
@@ -112,8 +116,18 @@ pub fn simulate_trial<R: Rng>(g: &Glider, c: Controls, tank: &TankSpec, flow_sig
 
 /// [`simulate_trial`] with an integration step of `step` s (the currents are drawn once per
 /// step, so another step draws other currents from the same process).
-pub fn simulate_trial_with_step<R: Rng>(g: &Glider, c: Controls, tank: &TankSpec, flow_sigma: f64, step: f64, rng: &mut R) -> TrialRun {
-    let up = Controls { m0_kg: -c.m0_kg, rp1_m: -c.rp1_m };
+pub fn simulate_trial_with_step<R: Rng>(
+    g: &Glider,
+    c: Controls,
+    tank: &TankSpec,
+    flow_sigma: f64,
+    step: f64,
+    rng: &mut R,
+) -> TrialRun {
+    let up = Controls {
+        m0_kg: -c.m0_kg,
+        rp1_m: -c.rp1_m,
+    };
     let mut s = State::at_rest(tank.release_x_m, RELEASE_DEPTH_M, g.rest_pitch(c));
     let mut ctl = c;
     let mut phase = Phase::Held;
@@ -210,7 +224,8 @@ pub fn steady_truth(g: &Glider, run: &TrialRun, phase: Phase) -> Option<SteadyTr
     let sol = solve_steady(g, c);
     let s: SteadyGlide = *sol.preferred()?;
     let steady = |st: &State| {
-        ((st.speed() - s.speed_m_s) / s.speed_m_s).abs() < 0.01 && (st.glide_angle() - s.glide_angle_rad).abs() < 0.3f64.to_radians()
+        ((st.speed() - s.speed_m_s) / s.speed_m_s).abs() < 0.01
+            && (st.glide_angle() - s.glide_angle_rad).abs() < 0.3f64.to_radians()
     };
     let mut from = None;
     for i in (first..=last).rev() {

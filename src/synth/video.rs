@@ -16,9 +16,9 @@ use rand_distr::{Distribution, Poisson};
 
 use super::render::{PlaneCoords, Pose2, Sprite};
 use super::scene::Disturbances;
+use super::seed_for;
 use super::spec::{CampaignSpec, TrialPlan};
 use super::trial::TrialRun;
-use super::seed_for;
 use crate::camera::PlaneCamera;
 use crate::error::{Error, Result};
 use crate::table::Table;
@@ -88,7 +88,12 @@ fn glider_window(cam: &PlaneCamera, x: f64, z: f64, radius: f64) -> Result<Optio
     if u1 - u0 < 2.0 || v1 - v0 < 2.0 {
         return Ok(None);
     }
-    Ok(Some(Rect::new(u0 as i32, v0 as i32, (u1 - u0) as i32, (v1 - v0) as i32)))
+    Ok(Some(Rect::new(
+        u0 as i32,
+        v0 as i32,
+        (u1 - u0) as i32,
+        (v1 - v0) as i32,
+    )))
 }
 
 fn composite(frame: &mut Mat, cov: &Mat, roi: Rect, grey: f32, alpha: f32) -> Result<()> {
@@ -117,7 +122,13 @@ fn draw_bubble(frame: &mut Mat, b: &Bubble, t: f64) -> Result<()> {
 }
 
 /// Renders one trial's video and its per-frame truth.
-pub(super) fn render_video(ctx: &VideoContext, plan: &TrialPlan, run: &TrialRun, tdir: &Path, truth_dir: &Path) -> Result<()> {
+pub(super) fn render_video(
+    ctx: &VideoContext,
+    plan: &TrialPlan,
+    run: &TrialRun,
+    tdir: &Path,
+    truth_dir: &Path,
+) -> Result<()> {
     let spec = ctx.spec;
     let (w, h) = (spec.camera.width_px as f64, spec.camera.height_px as f64);
     let fps = spec.camera.fps;
@@ -155,7 +166,9 @@ pub(super) fn render_video(ctx: &VideoContext, plan: &TrialPlan, run: &TrialRun,
     let drift = |x: f64| y0 + (x - release_x) * psi.tan();
     let mut bubbles: Vec<Bubble> = Vec::new();
     if spec.noise.bubbles > 0.0 {
-        let n0 = Poisson::new(spec.noise.bubbles).map(|p| p.sample(&mut rng) as usize).unwrap_or(0);
+        let n0 = Poisson::new(spec.noise.bubbles)
+            .map(|p| p.sample(&mut rng) as usize)
+            .unwrap_or(0);
         for _ in 0..n0 {
             let v = rng.gen_range(0.0..h);
             bubbles.push(new_bubble(&mut rng, v));
@@ -199,7 +212,13 @@ pub(super) fn render_video(ctx: &VideoContext, plan: &TrialPlan, run: &TrialRun,
             .iter()
             .map(|&d| {
                 let s = run.state_at((t + d).max(0.0));
-                Pose2 { x: s.x_m, z: s.z_m, theta: s.theta, offset_m: drift(s.x_m), yaw_cos }
+                Pose2 {
+                    x: s.x_m,
+                    z: s.z_m,
+                    theta: s.theta,
+                    offset_m: drift(s.x_m),
+                    yaw_cos,
+                }
             })
             .collect();
         let mut truth = FrameTruth::new(n, t, &st);
@@ -223,8 +242,17 @@ pub(super) fn render_video(ctx: &VideoContext, plan: &TrialPlan, run: &TrialRun,
             })
             .collect();
         let outline_px = ctx.cam.project(&outline_tank)?;
-        let inside = outline_px.iter().filter(|p| p.x >= 0.0 && p.y >= 0.0 && p.x <= w - 1.0 && p.y <= h - 1.0).count();
-        truth.visibility = if inside == outline_px.len() { "full" } else if inside > 0 { "partial" } else { "out" };
+        let inside = outline_px
+            .iter()
+            .filter(|p| p.x >= 0.0 && p.y >= 0.0 && p.x <= w - 1.0 && p.y <= h - 1.0)
+            .count();
+        truth.visibility = if inside == outline_px.len() {
+            "full"
+        } else if inside > 0 {
+            "partial"
+        } else {
+            "out"
+        };
         if let Some(roi) = glider_window(ctx.cam, sx, sz, 0.6 * length * magnified)? {
             let cov = super::render::glider_coverage(ctx.pc2, roi, ctx.sprite, &poses, false, eye)?;
             if let Some((u, v, a)) = super::render::coverage_centroid(&cov, roi)? {
@@ -235,7 +263,13 @@ pub(super) fn render_video(ctx: &VideoContext, plan: &TrialPlan, run: &TrialRun,
             composite(&mut frame, &cov, roi, scene.glider_grey, 1.0)?;
             truth.front_bubbles = bubbles
                 .iter()
-                .filter(|b| b.front && b.u + b.r >= roi.x as f64 && b.u - b.r <= (roi.x + roi.width) as f64 && b.v + b.r >= roi.y as f64 && b.v - b.r <= (roi.y + roi.height) as f64)
+                .filter(|b| {
+                    b.front
+                        && b.u + b.r >= roi.x as f64
+                        && b.u - b.r <= (roi.x + roi.width) as f64
+                        && b.v + b.r >= roi.y as f64
+                        && b.v - b.r <= (roi.y + roi.height) as f64
+                })
                 .count();
         }
         if st.z_m < 0.8 * length {
@@ -249,7 +283,8 @@ pub(super) fn render_video(ctx: &VideoContext, plan: &TrialPlan, run: &TrialRun,
             draw_bubble(&mut frame, b, t)?;
         }
         // Flicker of the lights, the moving glitter of the surface, sensor noise: one pass to 8 bits.
-        let gain = (1.0 + 0.02 * (std::f64::consts::TAU * 1.3 * t).sin() + 0.006 * rng.gen_range(-1.0..1.0)) as f32 * scene.exposure(t);
+        let gain = (1.0 + 0.02 * (std::f64::consts::TAU * 1.3 * t).sin() + 0.006 * rng.gen_range(-1.0..1.0)) as f32
+            * scene.exposure(t);
         let (keep, veil) = scene.veil();
         {
             let data = frame.data_typed_mut::<f32>()?;
@@ -266,7 +301,11 @@ pub(super) fn render_video(ctx: &VideoContext, plan: &TrialPlan, run: &TrialRun,
             let (wu, nw) = (w as usize, noise.width);
             for y in 0..h as usize {
                 let nrow = &noise_field[(y + oy) * nw + ox..(y + oy) * nw + ox + wu];
-                for ((d, s), z) in dst[y * wu..(y + 1) * wu].iter_mut().zip(&src[y * wu..(y + 1) * wu]).zip(nrow) {
+                for ((d, s), z) in dst[y * wu..(y + 1) * wu]
+                    .iter_mut()
+                    .zip(&src[y * wu..(y + 1) * wu])
+                    .zip(nrow)
+                {
                     *d = round_to_u8((s * keep + veil) * gain + z);
                 }
             }
@@ -317,7 +356,13 @@ impl NoisePool {
         let pad = 61;
         let (nw, nh) = (w + pad, h + pad);
         let normal = rand_distr::Normal::new(0.0, sigma.max(0.0) as f32).expect("a valid sigma");
-        let fields = (0..6).map(|_| (0..nw * nh).map(|_| if sigma > 0.0 { normal.sample(rng) } else { 0.0 }).collect()).collect();
+        let fields = (0..6)
+            .map(|_| {
+                (0..nw * nh)
+                    .map(|_| if sigma > 0.0 { normal.sample(rng) } else { 0.0 })
+                    .collect()
+            })
+            .collect();
         NoisePool { fields, width: nw, pad }
     }
 }
@@ -375,9 +420,18 @@ fn write_frame_truth(rows: &[FrameTruth], path: &Path) -> Result<()> {
         .f64("silhouette_u_px", rows.iter().map(|r| r.silhouette_u_px).collect())
         .f64("silhouette_v_px", rows.iter().map(|r| r.silhouette_v_px).collect())
         .f64("area_px", rows.iter().map(|r| Some(r.area_px)).collect())
-        .str("visibility", rows.iter().map(|r| Some(r.visibility.to_string())).collect())
-        .i64("front_bubbles", rows.iter().map(|r| Some(r.front_bubbles as i64)).collect())
-        .i64("pole_touches", rows.iter().map(|r| Some(r.pole_touches as i64)).collect())
+        .str(
+            "visibility",
+            rows.iter().map(|r| Some(r.visibility.to_string())).collect(),
+        )
+        .i64(
+            "front_bubbles",
+            rows.iter().map(|r| Some(r.front_bubbles as i64)).collect(),
+        )
+        .i64(
+            "pole_touches",
+            rows.iter().map(|r| Some(r.pole_touches as i64)).collect(),
+        )
         .write(path)
 }
 
@@ -387,9 +441,25 @@ mod tests {
 
     #[test]
     fn round_to_u8_is_round_then_clamp() {
-        let mut values: Vec<f32> = vec![f32::NAN, f32::INFINITY, f32::NEG_INFINITY, -0.0, 0.0, 0.5, 1.5, 2.5, 254.5, 254.49998, 255.0, 255.5, 1e9, -1e9];
+        let mut values: Vec<f32> = vec![
+            f32::NAN,
+            f32::INFINITY,
+            f32::NEG_INFINITY,
+            -0.0,
+            0.0,
+            0.5,
+            1.5,
+            2.5,
+            254.5,
+            254.49998,
+            255.0,
+            255.5,
+            1e9,
+            -1e9,
+        ];
         values.extend((-2000..300_000).map(|i| i as f32 * 0.001 - 0.5));
-        values.extend((0..=255).flat_map(|k| [k as f32 + 0.5, (k as f32 + 0.5).next_down(), (k as f32 + 0.5).next_up()]));
+        values
+            .extend((0..=255).flat_map(|k| [k as f32 + 0.5, (k as f32 + 0.5).next_down(), (k as f32 + 0.5).next_up()]));
         for v in values {
             assert_eq!(round_to_u8(v), v.round().clamp(0.0, 255.0) as u8, "{v}");
         }

@@ -64,10 +64,18 @@ pub enum Format {
 
 impl Format {
     pub fn of(path: &Path) -> Result<Format> {
-        match path.extension().and_then(|e| e.to_str()).map(|e| e.to_ascii_lowercase()).as_deref() {
+        match path
+            .extension()
+            .and_then(|e| e.to_str())
+            .map(|e| e.to_ascii_lowercase())
+            .as_deref()
+        {
             Some("csv") => Ok(Format::Csv),
             Some("parquet") | Some("pq") => Ok(Format::Parquet),
-            _ => Err(Error::file(path, "unknown table format: use a .csv or .parquet extension")),
+            _ => Err(Error::file(
+                path,
+                "unknown table format: use a .csv or .parquet extension",
+            )),
         }
     }
 }
@@ -76,10 +84,14 @@ impl Format {
 pub fn write_frame(df: &mut DataFrame, path: &Path) -> Result<()> {
     let format = Format::of(path)?;
     write_atomic_with(path, |f| match format {
-        Format::Csv => CsvWriter::new(f).include_header(true).finish(df).map_err(|e| Error::polars(format!("{}: cannot write", path.display()), e)),
-        Format::Parquet => {
-            ParquetWriter::new(f).finish(df).map(|_| ()).map_err(|e| Error::polars(format!("{}: cannot write", path.display()), e))
-        }
+        Format::Csv => CsvWriter::new(f)
+            .include_header(true)
+            .finish(df)
+            .map_err(|e| Error::polars(format!("{}: cannot write", path.display()), e)),
+        Format::Parquet => ParquetWriter::new(f)
+            .finish(df)
+            .map(|_| ())
+            .map_err(|e| Error::polars(format!("{}: cannot write", path.display()), e)),
     })
 }
 
@@ -94,12 +106,23 @@ pub fn read_frame(path: &Path) -> Result<DataFrame> {
         Format::Parquet => {
             // polars' Parquet reader panics on some damaged files (an index past the end of a
             // page, found by fuzzing): that is a damaged file, not a crash of glidelab.
-            let read = std::panic::catch_unwind(|| std::fs::File::open(path).map_err(PolarsError::from).and_then(|f| ParquetReader::new(f).finish()));
+            let read = std::panic::catch_unwind(|| {
+                std::fs::File::open(path)
+                    .map_err(PolarsError::from)
+                    .and_then(|f| ParquetReader::new(f).finish())
+            });
             match read {
                 Ok(r) => r,
                 Err(panic) => {
-                    let why = panic.downcast_ref::<String>().cloned().or_else(|| panic.downcast_ref::<&str>().map(|s| s.to_string())).unwrap_or_default();
-                    return Err(Error::file(path, format!("damaged Parquet file: the reader failed ({why})")));
+                    let why = panic
+                        .downcast_ref::<String>()
+                        .cloned()
+                        .or_else(|| panic.downcast_ref::<&str>().map(|s| s.to_string()))
+                        .unwrap_or_default();
+                    return Err(Error::file(
+                        path,
+                        format!("damaged Parquet file: the reader failed ({why})"),
+                    ));
                 }
             }
         }
@@ -116,7 +139,9 @@ fn column<'a>(df: &'a DataFrame, name: &str) -> Result<&'a polars::prelude::Colu
 
 /// Column `name` cast to `dtype`, with an error naming the column and what it should hold.
 fn cast(df: &DataFrame, name: &str, dtype: DataType, what: &str) -> Result<polars::prelude::Column> {
-    column(df, name)?.cast(&dtype).map_err(|e| Error::polars(format!("column '{name}' is not {what}"), e))
+    column(df, name)?
+        .cast(&dtype)
+        .map_err(|e| Error::polars(format!("column '{name}' is not {what}"), e))
 }
 
 fn chunked<T>(name: &str, ca: PolarsResult<T>) -> Result<T> {
@@ -174,7 +199,10 @@ mod tests {
             assert_eq!(r.get(1), Some("no glide"));
         }
         // No temporary files are left behind.
-        let left: Vec<_> = std::fs::read_dir(dir.path()).unwrap().map(|e| e.unwrap().file_name()).collect();
+        let left: Vec<_> = std::fs::read_dir(dir.path())
+            .unwrap()
+            .map(|e| e.unwrap().file_name())
+            .collect();
         assert_eq!(left.len(), 2, "{left:?}");
     }
 

@@ -51,8 +51,15 @@ struct StructCells(Vec<(&'static str, Cell)>);
 impl ser::SerializeStruct for StructCells {
     type Ok = Cell;
     type Error = NotACell;
-    fn serialize_field<T: ?Sized + Serialize>(&mut self, key: &'static str, value: &T) -> std::result::Result<(), NotACell> {
-        match value.serialize(CellSerializer).map_err(|e| NotACell(format!("field {key}: {e}")))? {
+    fn serialize_field<T: ?Sized + Serialize>(
+        &mut self,
+        key: &'static str,
+        value: &T,
+    ) -> std::result::Result<(), NotACell> {
+        match value
+            .serialize(CellSerializer)
+            .map_err(|e| NotACell(format!("field {key}: {e}")))?
+        {
             Cell::Row(_) => Err(NotACell(format!("field {key}: a nested struct does not fit a cell"))),
             cell => {
                 self.0.push((key, cell));
@@ -116,16 +123,31 @@ impl ser::Serializer for CellSerializer {
     fn serialize_unit_struct(self, _: &'static str) -> std::result::Result<Cell, NotACell> {
         Ok(Cell::Empty)
     }
-    fn serialize_unit_variant(self, _: &'static str, _: u32, variant: &'static str) -> std::result::Result<Cell, NotACell> {
+    fn serialize_unit_variant(
+        self,
+        _: &'static str,
+        _: u32,
+        variant: &'static str,
+    ) -> std::result::Result<Cell, NotACell> {
         Ok(Cell::Str(variant.to_string()))
     }
-    fn serialize_newtype_struct<T: ?Sized + Serialize>(self, _: &'static str, v: &T) -> std::result::Result<Cell, NotACell> {
+    fn serialize_newtype_struct<T: ?Sized + Serialize>(
+        self,
+        _: &'static str,
+        v: &T,
+    ) -> std::result::Result<Cell, NotACell> {
         v.serialize(self)
     }
     fn serialize_bytes(self, _: &[u8]) -> std::result::Result<Cell, NotACell> {
         Err(NotACell("bytes do not fit a cell".into()))
     }
-    fn serialize_newtype_variant<T: ?Sized + Serialize>(self, _: &'static str, _: u32, _: &'static str, _: &T) -> std::result::Result<Cell, NotACell> {
+    fn serialize_newtype_variant<T: ?Sized + Serialize>(
+        self,
+        _: &'static str,
+        _: u32,
+        _: &'static str,
+        _: &T,
+    ) -> std::result::Result<Cell, NotACell> {
         Err(NotACell("an enum with data does not fit a cell".into()))
     }
     fn serialize_seq(self, _: Option<usize>) -> std::result::Result<Self::SerializeSeq, NotACell> {
@@ -134,10 +156,20 @@ impl ser::Serializer for CellSerializer {
     fn serialize_tuple(self, _: usize) -> std::result::Result<Self::SerializeTuple, NotACell> {
         Err(NotACell("a tuple does not fit a cell".into()))
     }
-    fn serialize_tuple_struct(self, _: &'static str, _: usize) -> std::result::Result<Self::SerializeTupleStruct, NotACell> {
+    fn serialize_tuple_struct(
+        self,
+        _: &'static str,
+        _: usize,
+    ) -> std::result::Result<Self::SerializeTupleStruct, NotACell> {
         Err(NotACell("a tuple does not fit a cell".into()))
     }
-    fn serialize_tuple_variant(self, _: &'static str, _: u32, _: &'static str, _: usize) -> std::result::Result<Self::SerializeTupleVariant, NotACell> {
+    fn serialize_tuple_variant(
+        self,
+        _: &'static str,
+        _: u32,
+        _: &'static str,
+        _: usize,
+    ) -> std::result::Result<Self::SerializeTupleVariant, NotACell> {
         Err(NotACell("an enum with data does not fit a cell".into()))
     }
     fn serialize_map(self, _: Option<usize>) -> std::result::Result<Self::SerializeMap, NotACell> {
@@ -146,7 +178,13 @@ impl ser::Serializer for CellSerializer {
     fn serialize_struct(self, _: &'static str, len: usize) -> std::result::Result<StructCells, NotACell> {
         Ok(StructCells(Vec::with_capacity(len)))
     }
-    fn serialize_struct_variant(self, _: &'static str, _: u32, _: &'static str, _: usize) -> std::result::Result<Self::SerializeStructVariant, NotACell> {
+    fn serialize_struct_variant(
+        self,
+        _: &'static str,
+        _: u32,
+        _: &'static str,
+        _: usize,
+    ) -> std::result::Result<Self::SerializeStructVariant, NotACell> {
         Err(NotACell("an enum with data does not fit a cell".into()))
     }
 }
@@ -154,7 +192,11 @@ impl ser::Serializer for CellSerializer {
 /// Rows as a table: one column per field, in the struct's order, named as serde names the field.
 /// With no rows, the columns are still there (from `T::default()`), empty.
 pub fn to_table<T: Serialize + Default>(rows: &[T]) -> Result<Table> {
-    let mut names: Vec<&'static str> = if rows.is_empty() { column_names::<T>() } else { Vec::new() };
+    let mut names: Vec<&'static str> = if rows.is_empty() {
+        column_names::<T>()
+    } else {
+        Vec::new()
+    };
     let mut columns: Vec<Vec<Cell>> = vec![Vec::new(); names.len()];
     for (i, row) in rows.iter().enumerate() {
         let cells = row_cells(row).map_err(|e| Error::input(format!("table row {}: {e}", i + 1)))?;
@@ -163,7 +205,12 @@ pub fn to_table<T: Serialize + Default>(rows: &[T]) -> Result<Table> {
             columns = vec![Vec::with_capacity(rows.len()); names.len()];
         }
         if cells.len() != names.len() {
-            return Err(Error::input(format!("table row {}: {} fields where the first row has {}", i + 1, cells.len(), names.len())));
+            return Err(Error::input(format!(
+                "table row {}: {} fields where the first row has {}",
+                i + 1,
+                cells.len(),
+                names.len()
+            )));
         }
         for (k, (_, c)) in cells.into_iter().enumerate() {
             columns[k].push(c);
@@ -171,16 +218,58 @@ pub fn to_table<T: Serialize + Default>(rows: &[T]) -> Result<Table> {
     }
     let mut t = Table::new();
     for (name, cells) in names.into_iter().zip(columns) {
-        let kind = cells.iter().find(|c| **c != Cell::Empty).cloned().unwrap_or(Cell::F64(0.0));
+        let kind = cells
+            .iter()
+            .find(|c| **c != Cell::Empty)
+            .cloned()
+            .unwrap_or(Cell::F64(0.0));
         let mixed = || Error::input(format!("table column {name}: cells of more than one kind"));
         t = match kind {
             Cell::F64(_) | Cell::Empty => t.f64(
                 name,
-                cells.iter().map(|c| match c { Cell::F64(v) => Ok(Some(*v)), Cell::I64(v) => Ok(Some(*v as f64)), Cell::Empty => Ok(None), _ => Err(mixed()) }).collect::<Result<_>>()?,
+                cells
+                    .iter()
+                    .map(|c| match c {
+                        Cell::F64(v) => Ok(Some(*v)),
+                        Cell::I64(v) => Ok(Some(*v as f64)),
+                        Cell::Empty => Ok(None),
+                        _ => Err(mixed()),
+                    })
+                    .collect::<Result<_>>()?,
             ),
-            Cell::I64(_) => t.i64(name, cells.iter().map(|c| match c { Cell::I64(v) => Ok(Some(*v)), Cell::Empty => Ok(None), _ => Err(mixed()) }).collect::<Result<_>>()?),
-            Cell::Bool(_) => t.bool(name, cells.iter().map(|c| match c { Cell::Bool(v) => Ok(Some(*v)), Cell::Empty => Ok(None), _ => Err(mixed()) }).collect::<Result<_>>()?),
-            Cell::Str(_) => t.str(name, cells.into_iter().map(|c| match c { Cell::Str(v) => Ok(Some(v)), Cell::Empty => Ok(None), _ => Err(mixed()) }).collect::<Result<_>>()?),
+            Cell::I64(_) => t.i64(
+                name,
+                cells
+                    .iter()
+                    .map(|c| match c {
+                        Cell::I64(v) => Ok(Some(*v)),
+                        Cell::Empty => Ok(None),
+                        _ => Err(mixed()),
+                    })
+                    .collect::<Result<_>>()?,
+            ),
+            Cell::Bool(_) => t.bool(
+                name,
+                cells
+                    .iter()
+                    .map(|c| match c {
+                        Cell::Bool(v) => Ok(Some(*v)),
+                        Cell::Empty => Ok(None),
+                        _ => Err(mixed()),
+                    })
+                    .collect::<Result<_>>()?,
+            ),
+            Cell::Str(_) => t.str(
+                name,
+                cells
+                    .into_iter()
+                    .map(|c| match c {
+                        Cell::Str(v) => Ok(Some(v)),
+                        Cell::Empty => Ok(None),
+                        _ => Err(mixed()),
+                    })
+                    .collect::<Result<_>>()?,
+            ),
             Cell::Row(_) => return Err(mixed()),
         };
     }
@@ -197,17 +286,30 @@ fn row_cells<T: Serialize>(row: &T) -> std::result::Result<Vec<(&'static str, Ce
 
 /// The column names of row type `T`, in order.
 pub fn column_names<T: Serialize + Default>() -> Vec<&'static str> {
-    row_cells(&T::default()).map(|c| c.into_iter().map(|c| c.0).collect()).unwrap_or_default()
+    row_cells(&T::default())
+        .map(|c| c.into_iter().map(|c| c.0).collect())
+        .unwrap_or_default()
 }
 
 /// Whether the table at `path` has every column of row type `T` (its header is read, not the rows).
 pub fn has_columns<T: Serialize + Default>(path: &Path) -> Result<bool> {
     let header: Vec<String> = match Format::of(path)? {
         Format::Csv => {
-            let mut rdr = csv::ReaderBuilder::new().trim(csv::Trim::All).from_path(path).map_err(|e| Error::csv(path, e))?;
-            rdr.headers().map_err(|e| Error::csv(path, e))?.iter().map(str::to_string).collect()
+            let mut rdr = csv::ReaderBuilder::new()
+                .trim(csv::Trim::All)
+                .from_path(path)
+                .map_err(|e| Error::csv(path, e))?;
+            rdr.headers()
+                .map_err(|e| Error::csv(path, e))?
+                .iter()
+                .map(str::to_string)
+                .collect()
         }
-        Format::Parquet => read_frame(path)?.get_column_names().iter().map(|s| s.to_string()).collect(),
+        Format::Parquet => read_frame(path)?
+            .get_column_names()
+            .iter()
+            .map(|s| s.to_string())
+            .collect(),
     };
     Ok(column_names::<T>().iter().all(|c| header.iter().any(|h| h == c)))
 }
@@ -225,7 +327,8 @@ pub fn write_rows<T: Serialize + Default>(rows: &[T], path: &Path) -> Result<()>
                 w.write_record(column_names::<T>()).map_err(|e| Error::csv(path, e))?;
             }
             for (i, row) in rows.iter().enumerate() {
-                w.serialize(row).map_err(|e| Error::input(format!("{}: table row {}: {e}", path.display(), i + 1)))?;
+                w.serialize(row)
+                    .map_err(|e| Error::input(format!("{}: table row {}: {e}", path.display(), i + 1)))?;
             }
             w.flush().map_err(|e| Error::io(path, "cannot write", e))
         }),
@@ -238,7 +341,10 @@ pub fn write_rows<T: Serialize + Default>(rows: &[T], path: &Path) -> Result<()>
 pub fn read_rows<T: DeserializeOwned>(path: &Path) -> Result<Vec<T>> {
     match Format::of(path)? {
         Format::Csv => {
-            let mut rdr = csv::ReaderBuilder::new().trim(csv::Trim::All).from_path(path).map_err(|e| Error::csv(path, e))?;
+            let mut rdr = csv::ReaderBuilder::new()
+                .trim(csv::Trim::All)
+                .from_path(path)
+                .map_err(|e| Error::csv(path, e))?;
             let mut rows = Vec::new();
             for (i, rec) in rdr.deserialize().enumerate() {
                 rows.push(rec.map_err(|e: csv::Error| Error::line(path, i + 2, csv_message(&e)))?);
@@ -314,8 +420,22 @@ mod tests {
 
     fn rows() -> Vec<Row> {
         vec![
-            Row { id: "t1".into(), frame: 0, x_m: Some(0.00008310038495190529), kind: Kind::Descent, steady: true, reason: None },
-            Row { id: "007".into(), frame: 1, x_m: None, kind: Kind::OutOfView, steady: false, reason: Some("no glide, really".into()) },
+            Row {
+                id: "t1".into(),
+                frame: 0,
+                x_m: Some(0.00008310038495190529),
+                kind: Kind::Descent,
+                steady: true,
+                reason: None,
+            },
+            Row {
+                id: "007".into(),
+                frame: 1,
+                x_m: None,
+                kind: Kind::OutOfView,
+                steady: false,
+                reason: Some("no glide, really".into()),
+            },
         ]
     }
 
@@ -330,7 +450,10 @@ mod tests {
         }
         let text = std::fs::read_to_string(dir.path().join("r.csv")).unwrap();
         write_rows::<Row>(&[], &dir.path().join("empty.csv")).unwrap();
-        assert_eq!(std::fs::read_to_string(dir.path().join("empty.csv")).unwrap(), "id,frame,x_m,kind,steady,reason\n");
+        assert_eq!(
+            std::fs::read_to_string(dir.path().join("empty.csv")).unwrap(),
+            "id,frame,x_m,kind,steady,reason\n"
+        );
         assert_eq!(text.lines().next(), Some("id,frame,x_m,kind,steady,reason"));
         assert!(text.contains("t1,0,0.00008310038495190529,descent,true,\n"), "{text}");
         assert!(text.contains("007,1,,out_of_view,false,\"no glide, really\""), "{text}");
@@ -340,9 +463,16 @@ mod tests {
     fn a_bad_cell_names_the_file_and_line() {
         let dir = tempfile::tempdir().unwrap();
         let p = dir.path().join("bad.csv");
-        std::fs::write(&p, "id,frame,x_m,kind,steady,reason\nt1,0,1.5,descent,true,\nt2,1,abc,descent,true,\n").unwrap();
+        std::fs::write(
+            &p,
+            "id,frame,x_m,kind,steady,reason\nt1,0,1.5,descent,true,\nt2,1,abc,descent,true,\n",
+        )
+        .unwrap();
         let e = read_rows::<Row>(&p).unwrap_err().to_string();
-        assert!(e.contains("bad.csv") && e.contains("line 3") && e.contains("field 3"), "{e}");
+        assert!(
+            e.contains("bad.csv") && e.contains("line 3") && e.contains("field 3"),
+            "{e}"
+        );
         std::fs::write(&p, "id,frame,x_m,kind,steady\nt1,0,1.5,sideways,true\n").unwrap();
         let e = read_rows::<Row>(&p).unwrap_err().to_string();
         assert!(e.contains("line 2") && e.contains("sideways"), "{e}");

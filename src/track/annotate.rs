@@ -62,21 +62,42 @@ fn point(p: (f64, f64)) -> Point {
 impl Annotator {
     pub(super) fn new(path: &Path, fps: f64, width: i32, height: i32) -> Result<Self> {
         let fourcc = codec_for(path)?;
-        let dir = path.parent().filter(|d| !d.as_os_str().is_empty()).unwrap_or(Path::new("."));
+        let dir = path
+            .parent()
+            .filter(|d| !d.as_os_str().is_empty())
+            .unwrap_or(Path::new("."));
         crate::files::create_dir_all(dir)?;
-        let name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
-        let ext = path.extension().map(|e| e.to_string_lossy().into_owned()).unwrap_or_default();
+        let name = path
+            .file_name()
+            .map(|n| n.to_string_lossy().into_owned())
+            .unwrap_or_default();
+        let ext = path
+            .extension()
+            .map(|e| e.to_string_lossy().into_owned())
+            .unwrap_or_default();
         // The container comes from the extension, so the temporary name keeps it.
         let tmp = dir.join(format!("{TEMP_PREFIX}{name}.part.{ext}"));
         let writer = VideoWriter::new(crate::error::utf8(&tmp)?, fourcc, fps, Size::new(width, height), true)?;
         if !writer.is_opened()? {
             return Err(Error::file(path, "cannot open a video writer for the annotated video"));
         }
-        Ok(Annotator { writer, tmp, path: path.to_path_buf(), canvas: Mat::default() })
+        Ok(Annotator {
+            writer,
+            tmp,
+            path: path.to_path_buf(),
+            canvas: Mat::default(),
+        })
     }
 
     /// Draws frame `n` (as decoded) with what the tracker made of it and appends it.
-    pub(super) fn frame(&mut self, frame: &Mat, n: usize, quality: Quality, overlay: Option<Overlay>, cam: &PlaneCamera) -> Result<()> {
+    pub(super) fn frame(
+        &mut self,
+        frame: &Mat,
+        n: usize,
+        quality: Quality,
+        overlay: Option<Overlay>,
+        cam: &PlaneCamera,
+    ) -> Result<()> {
         if frame.channels() == 1 {
             imgproc::cvt_color_def(frame, &mut self.canvas, imgproc::COLOR_GRAY2BGR)?;
         } else {
@@ -98,13 +119,26 @@ impl Annotator {
                 let (du, dv) = (q[1].x - q[0].x, q[1].y - q[0].y);
                 let len = du.hypot(dv);
                 if len > 0.0 {
-                    let tip = (o.centroid_px.0 + du / len * o.half_size_px * 1.5, o.centroid_px.1 + dv / len * o.half_size_px * 1.5);
+                    let tip = (
+                        o.centroid_px.0 + du / len * o.half_size_px * 1.5,
+                        o.centroid_px.1 + dv / len * o.half_size_px * 1.5,
+                    );
                     imgproc::arrowed_line(&mut self.canvas, at, point(tip), c, 1, imgproc::LINE_AA, 0, 0.2)?;
                 }
             }
         }
         let label = format!("{n} {}", quality.name());
-        imgproc::put_text(&mut self.canvas, &label, Point::new(8, 20), imgproc::FONT_HERSHEY_SIMPLEX, 0.55, c, 1, imgproc::LINE_AA, false)?;
+        imgproc::put_text(
+            &mut self.canvas,
+            &label,
+            Point::new(8, 20),
+            imgproc::FONT_HERSHEY_SIMPLEX,
+            0.55,
+            c,
+            1,
+            imgproc::LINE_AA,
+            false,
+        )?;
         self.writer.write(&self.canvas)?;
         Ok(())
     }

@@ -41,7 +41,11 @@ pub(super) struct Background {
 }
 
 /// Median of sampled frames, and where the samples differ from it.
-pub(super) fn median_background(cap: &mut videoio::VideoCapture, count: Option<usize>, path: &Path) -> Result<Background> {
+pub(super) fn median_background(
+    cap: &mut videoio::VideoCapture,
+    count: Option<usize>,
+    path: &Path,
+) -> Result<Background> {
     let mut samples: Vec<Mat> = Vec::new();
     let mut frame = Mat::default();
     if let Some(n) = count.filter(|&n| n >= 2) {
@@ -79,7 +83,10 @@ pub(super) fn median_background(cap: &mut videoio::VideoCapture, count: Option<u
         return Err(Error::file(path, "no frame of this video can be decoded"));
     }
     let (rows, cols) = (samples[0].rows(), samples[0].cols());
-    let data: Vec<&[u8]> = samples.iter().map(|m| m.data_bytes()).collect::<std::result::Result<_, _>>()?;
+    let data: Vec<&[u8]> = samples
+        .iter()
+        .map(|m| m.data_bytes())
+        .collect::<std::result::Result<_, _>>()?;
     let mut out = Mat::new_rows_cols_with_default(rows, cols, cvcore::CV_8UC1, Scalar::all(0.0))?;
     {
         let o = out.data_bytes_mut()?;
@@ -93,11 +100,25 @@ pub(super) fn median_background(cap: &mut videoio::VideoCapture, count: Option<u
     }
     let median = out.data_bytes()?;
     let mut scratch = Vec::new();
-    let gains: Vec<f32> = data.iter().map(|d| frame_gain(d, median, cols as usize, &mut scratch)).collect();
-    let stays = (0..median.len())
-        .map(|p| 3 * data.iter().zip(&gains).filter(|(d, g)| (d[p] as f32 - *g * median[p] as f32).abs() > DIFFERS_BY).count() > data.len())
+    let gains: Vec<f32> = data
+        .iter()
+        .map(|d| frame_gain(d, median, cols as usize, &mut scratch))
         .collect();
-    Ok(Background { median: out, stays, samples: samples.len() })
+    let stays = (0..median.len())
+        .map(|p| {
+            3 * data
+                .iter()
+                .zip(&gains)
+                .filter(|(d, g)| (d[p] as f32 - *g * median[p] as f32).abs() > DIFFERS_BY)
+                .count()
+                > data.len()
+        })
+        .collect();
+    Ok(Background {
+        median: out,
+        stays,
+        samples: samples.len(),
+    })
 }
 
 /// The frame's brightness relative to the background (lamp flicker): median ratio over a grid.

@@ -51,7 +51,9 @@ fn median(v: &[f64]) -> f64 {
 
 /// The value of largest magnitude, with its sign (None for none): the drift a track reaches.
 pub fn largest(values: impl Iterator<Item = f64>) -> Option<f64> {
-    values.fold(None, |m, y| Some(m.map_or(y, |m: f64| if y.abs() > m.abs() { y } else { m })))
+    values.fold(None, |m, y| {
+        Some(m.map_or(y, |m: f64| if y.abs() > m.abs() { y } else { m }))
+    })
 }
 
 /// What one track's drift estimate says.
@@ -87,7 +89,11 @@ impl Drift {
             Some(y0) => format!(
                 "released {:+.1} cm from it by its apparent length ({})",
                 100.0 * y0,
-                if self.release_offset_applied { "taken in" } else { "too near to tell from the plane, taken as in it" }
+                if self.release_offset_applied {
+                    "taken in"
+                } else {
+                    "too near to tell from the plane, taken as in it"
+                }
             ),
             None => "released in it (no glider length to tell otherwise)".to_string(),
         };
@@ -118,7 +124,11 @@ fn seen_whole_and_deep(r: &TrackRow) -> bool {
 /// partly hidden outline) gives k and A0. The glider is released in the calibrated plane, unless
 /// `glider_length_m` is given and [`release_offset`] finds it beyond [`RELEASE_TOLERANCE`] from
 /// it: then y = y0 + k (x - x0), and the fit's slope is k / (D - y0).
-pub fn estimate(rows: &[TrackRow], cam: &PlaneCamera, glider_length_m: Option<f64>) -> Option<(Vec<Option<f64>>, Drift)> {
+pub fn estimate(
+    rows: &[TrackRow],
+    cam: &PlaneCamera,
+    glider_length_m: Option<f64>,
+) -> Option<(Vec<Option<f64>>, Drift)> {
     let (_, _, d) = cam.pose.eye();
     let x0 = rows.iter().find(|r| r.quality == Quality::Ok).and_then(|r| r.x_m)?;
     let pts: Vec<(f64, f64)> = rows
@@ -126,14 +136,20 @@ pub fn estimate(rows: &[TrackRow], cam: &PlaneCamera, glider_length_m: Option<f6
         .filter(|r| seen_whole_and_deep(r))
         .filter_map(|r| Some(((r.x_m? - x0) / d, 1.0 / r.area_m2.filter(|a| *a > 0.0)?.sqrt())))
         .collect();
-    let span = pts.iter().map(|p| p.0).fold(f64::NEG_INFINITY, f64::max) - pts.iter().map(|p| p.0).fold(f64::INFINITY, f64::min);
+    let span = pts.iter().map(|p| p.0).fold(f64::NEG_INFINITY, f64::max)
+        - pts.iter().map(|p| p.0).fold(f64::INFINITY, f64::min);
     if pts.len() < MIN_FRAMES || !(span * d >= MIN_TRAVEL_M) {
         return None;
     }
     let (mut a, mut b) = line(&pts)?;
     let resid: Vec<f64> = pts.iter().map(|&(u, w)| (w - a - b * u).abs()).collect();
     let mad = median(&resid) * 1.4826;
-    let kept: Vec<(f64, f64)> = pts.iter().zip(&resid).filter(|(_, r)| **r <= 4.0 * mad).map(|(p, _)| *p).collect();
+    let kept: Vec<(f64, f64)> = pts
+        .iter()
+        .zip(&resid)
+        .filter(|(_, r)| **r <= 4.0 * mad)
+        .map(|(p, _)| *p)
+        .collect();
     if kept.len() >= MIN_FRAMES {
         (a, b) = line(&kept)?;
     }
@@ -172,7 +188,10 @@ pub fn release_offset(rows: &[TrackRow], d: f64, length_m: f64, area_at_release:
 /// Least-squares line w = a + b u through `pts` (u, w); None when all u are the same.
 fn line(pts: &[(f64, f64)]) -> Option<(f64, f64)> {
     let n = pts.len() as f64;
-    let (mu, mw) = (pts.iter().map(|p| p.0).sum::<f64>() / n, pts.iter().map(|p| p.1).sum::<f64>() / n);
+    let (mu, mw) = (
+        pts.iter().map(|p| p.0).sum::<f64>() / n,
+        pts.iter().map(|p| p.1).sum::<f64>() / n,
+    );
     let suu: f64 = pts.iter().map(|p| (p.0 - mu).powi(2)).sum();
     let suw: f64 = pts.iter().map(|p| (p.0 - mu) * (p.1 - mw)).sum();
     (suu > 0.0).then(|| {

@@ -46,7 +46,13 @@ impl PlaneMap {
             x.push(*a);
             z.push(*b);
         }
-        let mut map = PlaneMap { nu, nv, x, z, area: vec![] };
+        let mut map = PlaneMap {
+            nu,
+            nv,
+            x,
+            z,
+            area: vec![],
+        };
         let area = px.iter().map(|p| map.pixel_area(p.x, p.y)).collect();
         map.area = area;
         Ok(map)
@@ -66,7 +72,11 @@ impl PlaneMap {
     /// Tank point and pixel area at once (one set of interpolation weights).
     pub fn at_with_area(&self, u: f64, v: f64) -> (f64, f64, f64) {
         let (k, a, b) = self.weights(u, v);
-        (self.lerp(&self.x, k, a, b), self.lerp(&self.z, k, a, b), self.lerp(&self.area, k, a, b))
+        (
+            self.lerp(&self.x, k, a, b),
+            self.lerp(&self.z, k, a, b),
+            self.lerp(&self.area, k, a, b),
+        )
     }
 
     /// Tank point (X, Z) of a pixel position (sub-pixel, pixel centres at integers).
@@ -106,7 +116,9 @@ mod tests {
             pose: PlanePose::from_view(2.6, 0.03, -0.02, 0.01, 2.5, 1.25),
         };
         let map = PlaneMap::new(&cam).unwrap();
-        let px: Vec<Point2d> = (0..400).map(|i| Point2d::new((i * 37 % 639) as f64 + 0.3, (i * 53 % 359) as f64 + 0.7)).collect();
+        let px: Vec<Point2d> = (0..400)
+            .map(|i| Point2d::new((i * 37 % 639) as f64 + 0.3, (i * 53 % 359) as f64 + 0.7))
+            .collect();
         let exact = cam.pixel_to_plane(&px).unwrap();
         let worst = px
             .iter()

@@ -34,7 +34,12 @@ fn largest_whole(mask: &Mat) -> Result<f64> {
     let mut best = 0.0f64;
     for k in 1..n {
         let s = |c| stats.at_2d::<i32>(k, c).copied().unwrap_or(0);
-        let (x, y, bw, bh) = (s(imgproc::CC_STAT_LEFT), s(imgproc::CC_STAT_TOP), s(imgproc::CC_STAT_WIDTH), s(imgproc::CC_STAT_HEIGHT));
+        let (x, y, bw, bh) = (
+            s(imgproc::CC_STAT_LEFT),
+            s(imgproc::CC_STAT_TOP),
+            s(imgproc::CC_STAT_WIDTH),
+            s(imgproc::CC_STAT_HEIGHT),
+        );
         if x > 0 && y > 0 && x + bw < w && y + bh < h {
             best = best.max(s(imgproc::CC_STAT_AREA) as f64);
         }

@@ -39,7 +39,10 @@ pub fn track_video(path: &Path, cam: &PlaneCamera, opts: &TrackOptions) -> Resul
         None => {
             let f = cap.get(videoio::CAP_PROP_FPS)?;
             if !f.is_finite() || f <= 0.0 || f > 1000.0 {
-                return Err(Error::file(path, format!("the container's frame rate ({f}) is not usable; give the real one with --fps")));
+                return Err(Error::file(
+                    path,
+                    format!("the container's frame rate ({f}) is not usable; give the real one with --fps"),
+                ));
             }
             f
         }
@@ -74,14 +77,25 @@ pub fn track_video(path: &Path, cam: &PlaneCamera, opts: &TrackOptions) -> Resul
             }
         }
     }
-    let Background { median: bg, stays, samples: nbg } =
-        background.join().map_err(|_| Error::file(path, "the background could not be built (its thread failed)"))??;
+    let Background {
+        median: bg,
+        stays,
+        samples: nbg,
+    } = background
+        .join()
+        .map_err(|_| Error::file(path, "the background could not be built (its thread failed)"))??;
 
     let (w, h) = (cam.intrinsics.width_px as i32, cam.intrinsics.height_px as i32);
     if bg.cols() != w || bg.rows() != h {
         return Err(Error::file(
             path,
-            format!("frames are {}x{} but the calibration is for {}x{}", bg.cols(), bg.rows(), w, h),
+            format!(
+                "frames are {}x{} but the calibration is for {}x{}",
+                bg.cols(),
+                bg.rows(),
+                w,
+                h
+            ),
         ));
     }
     let map = PlaneMap::new(cam)?;
@@ -101,14 +115,26 @@ pub fn track_video(path: &Path, cam: &PlaneCamera, opts: &TrackOptions) -> Resul
     // The inverted background and frame buffer, made only for a light object.
     let mut bg_inv: Option<Vec<u8>> = None;
     let mut inv: Vec<u8> = Vec::new();
-    let mut annotator = opts.annotate.as_ref().map(|p| Annotator::new(p, fps, w, h)).transpose()?;
-    let bar = if opts.progress { ProgressBar::new(count.unwrap_or(0) as u64) } else { ProgressBar::hidden() };
+    let mut annotator = opts
+        .annotate
+        .as_ref()
+        .map(|p| Annotator::new(p, fps, w, h))
+        .transpose()?;
+    let bar = if opts.progress {
+        ProgressBar::new(count.unwrap_or(0) as u64)
+    } else {
+        ProgressBar::hidden()
+    };
     bar.set_style(
         ProgressStyle::with_template("{prefix} [{bar:30}] {pos}/{len} frames, {per_sec}, eta {eta}")
             .unwrap_or_else(|_| ProgressStyle::default_bar())
             .progress_chars("=> "),
     );
-    bar.set_prefix(path.file_name().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default());
+    bar.set_prefix(
+        path.file_name()
+            .map(|s| s.to_string_lossy().into_owned())
+            .unwrap_or_default(),
+    );
     let snap_every = ((opts.snapshot_interval_s * fps).round() as usize).max(1);
     let mut snap: Option<Mat> = opts.snapshots.as_ref().map(|_| bg.try_clone()).transpose()?;
     let mut rows = Vec::with_capacity(count.unwrap_or(1024));
@@ -129,7 +155,10 @@ pub fn track_video(path: &Path, cam: &PlaneCamera, opts: &TrackOptions) -> Resul
         let (frame, ms) = match item {
             Ok(f) => f,
             Err(e) => {
-                truncated = Some(format!("frame {n} could not be decoded ({e}); tracked frames 0 to {}", n.saturating_sub(1)));
+                truncated = Some(format!(
+                    "frame {n} could not be decoded ({e}); tracked frames 0 to {}",
+                    n.saturating_sub(1)
+                ));
                 break;
             }
         };
@@ -145,7 +174,11 @@ pub fn track_video(path: &Path, cam: &PlaneCamera, opts: &TrackOptions) -> Resul
             if let Some(f) = colour {
                 decoder.recycle(f);
             }
-            truncated = Some(format!("frame {n} has a different size ({}x{}); stopped there", grey.cols(), grey.rows()));
+            truncated = Some(format!(
+                "frame {n} has a different size ({}x{}); stopped there",
+                grey.cols(),
+                grey.rows()
+            ));
             break;
         }
         if polarity == Polarity::Auto {
@@ -217,7 +250,11 @@ pub fn track_video(path: &Path, cam: &PlaneCamera, opts: &TrackOptions) -> Resul
     // Variable frame rate, dropped or repeated frames: the container's timestamps say when each
     // frame was taken, where they do not fall on the nominal rate.
     // (Unless the user gave the frame rate: then the container is not to be trusted.)
-    let trusted = if opts.fps.is_none() { &stamps[..rows.len().min(stamps.len())] } else { &[][..] };
+    let trusted = if opts.fps.is_none() {
+        &stamps[..rows.len().min(stamps.len())]
+    } else {
+        &[][..]
+    };
     let timing = timestamp_times(fps, trusted).map(|(times, note)| {
         for (r, t) in rows.iter_mut().zip(times) {
             r.t_s = t;
@@ -237,7 +274,11 @@ pub fn track_video(path: &Path, cam: &PlaneCamera, opts: &TrackOptions) -> Resul
             }
         }
     }
-    let drift = if opts.correct_drift { super::drift::correct_track(&mut rows, cam, opts.glider_length_m) } else { None };
+    let drift = if opts.correct_drift {
+        super::drift::correct_track(&mut rows, cam, opts.glider_length_m)
+    } else {
+        None
+    };
     let tally = |q: Quality| rows.iter().filter(|r| r.quality == q).count();
     let measured = rows.iter().filter(|r| r.quality.measured()).count();
     if measured == 0 {

@@ -105,23 +105,29 @@ fn mat_at(m: &Mat, r: i32, c: i32) -> f64 {
 }
 
 impl<'a> Tracker<'a> {
-    pub(super) fn new(map: &'a PlaneMap, cam: &'a PlaneCamera, opts: &'a TrackOptions, stays: &'a [bool]) -> Result<Self> {
+    pub(super) fn new(
+        map: &'a PlaneMap,
+        cam: &'a PlaneCamera,
+        opts: &'a TrackOptions,
+        stays: &'a [bool],
+    ) -> Result<Self> {
         let mut kf = video::KalmanFilter::new(4, 2, 0, CV_64F)?;
-        let f = Mat::from_slice_2d(&[[1.0, 0.0, 1.0, 0.0], [0.0, 1.0, 0.0, 1.0], [0.0, 0.0, 1.0, 0.0], [0.0, 0.0, 0.0, 1.0]])
-            ?;
+        let f = Mat::from_slice_2d(&[
+            [1.0, 0.0, 1.0, 0.0],
+            [0.0, 1.0, 0.0, 1.0],
+            [0.0, 0.0, 1.0, 0.0],
+            [0.0, 0.0, 0.0, 1.0],
+        ])?;
         kf.set_transition_matrix(f);
         kf.set_measurement_matrix(Mat::from_slice_2d(&[[1.0, 0.0, 0.0, 0.0], [0.0, 1.0, 0.0, 0.0]])?);
         // White acceleration of 0.3 px/frame^2 and 0.5 px of measurement noise.
         let q = 0.3f64.powi(2);
-        kf.set_process_noise_cov(
-            Mat::from_slice_2d(&[
-                [q / 4.0, 0.0, q / 2.0, 0.0],
-                [0.0, q / 4.0, 0.0, q / 2.0],
-                [q / 2.0, 0.0, q, 0.0],
-                [0.0, q / 2.0, 0.0, q],
-            ])
-            ?,
-        );
+        kf.set_process_noise_cov(Mat::from_slice_2d(&[
+            [q / 4.0, 0.0, q / 2.0, 0.0],
+            [0.0, q / 4.0, 0.0, q / 2.0],
+            [q / 2.0, 0.0, q, 0.0],
+            [0.0, q / 2.0, 0.0, q],
+        ])?);
         kf.set_measurement_noise_cov(Mat::from_slice_2d(&[[0.25, 0.0], [0.0, 0.25]])?);
         Ok(Tracker {
             map,
@@ -153,10 +159,12 @@ impl<'a> Tracker<'a> {
     fn start(&mut self, u: f64, v: f64) -> Result<()> {
         let state = Mat::from_slice(&[u, v, 0.0, 0.0])?.t()?.to_mat()?;
         self.kf.set_state_post(state);
-        self.kf.set_error_cov_post(
-            Mat::from_slice_2d(&[[1.0, 0.0, 0.0, 0.0], [0.0, 1.0, 0.0, 0.0], [0.0, 0.0, 4.0, 0.0], [0.0, 0.0, 0.0, 4.0]])
-                ?,
-        );
+        self.kf.set_error_cov_post(Mat::from_slice_2d(&[
+            [1.0, 0.0, 0.0, 0.0],
+            [0.0, 1.0, 0.0, 0.0],
+            [0.0, 0.0, 4.0, 0.0],
+            [0.0, 0.0, 0.0, 4.0],
+        ])?);
         self.tracking = true;
         self.misses = 0;
         Ok(())
@@ -182,7 +190,11 @@ impl<'a> Tracker<'a> {
                     Some(gl) if !relaxed => {
                         for i in 0..win.width as usize {
                             let bb = gain * b[i] as f32;
-                            out[i] = if bb - g[i] as f32 > (0.5 * (bb - gl)).max(thresh) { 255 } else { 0 };
+                            out[i] = if bb - g[i] as f32 > (0.5 * (bb - gl)).max(thresh) {
+                                255
+                            } else {
+                                0
+                            };
                         }
                     }
                     // In front of a feature nearly as dark as the glider, where half its contrast
@@ -199,15 +211,19 @@ impl<'a> Tracker<'a> {
                     }
                     None => {
                         for i in 0..win.width as usize {
-                            out[i] = if gain * b[i] as f32 - g[i] as f32 > thresh { 255 } else { 0 };
+                            out[i] = if gain * b[i] as f32 - g[i] as f32 > thresh {
+                                255
+                            } else {
+                                0
+                            };
                         }
                     }
                 }
             }
         }
         let (mut labels, mut stats, mut cents) = (Mat::default(), Mat::default(), Mat::default());
-        let n = imgproc::connected_components_with_stats(&mask, &mut labels, &mut stats, &mut cents, 8, cvcore::CV_32S)
-            ?;
+        let n =
+            imgproc::connected_components_with_stats(&mask, &mut labels, &mut stats, &mut cents, 8, cvcore::CV_32S)?;
         let mut out = Vec::new();
         for k in 1..n {
             let area = *stats.at_2d::<i32>(k, imgproc::CC_STAT_AREA)? as f64;
@@ -222,7 +238,13 @@ impl<'a> Tracker<'a> {
                 s(imgproc::CC_STAT_HEIGHT),
             );
             let centroid = (win.x as f64 + mat_at(&cents, k, 0), win.y as f64 + mat_at(&cents, k, 1));
-            out.push(Candidate { label: k, bbox, area, centroid, stays_put: false });
+            out.push(Candidate {
+                label: k,
+                bbox,
+                area,
+                centroid,
+                stays_put: false,
+            });
         }
         // Where a track starts: which candidates are mostly where the background's samples differ
         // for long.
@@ -284,17 +306,32 @@ impl<'a> Tracker<'a> {
         let k7 = imgproc::get_structuring_element_def(imgproc::MORPH_ELLIPSE, Size::new(7, 7))?;
         imgproc::morphology_ex_def(&mask, &mut closed, imgproc::MORPH_CLOSE, &k7)?;
         let mut contours: Vector<Vector<Point>> = Vector::new();
-        imgproc::find_contours_def(&closed, &mut contours, imgproc::RETR_EXTERNAL, imgproc::CHAIN_APPROX_SIMPLE)?;
+        imgproc::find_contours_def(
+            &closed,
+            &mut contours,
+            imgproc::RETR_EXTERNAL,
+            imgproc::CHAIN_APPROX_SIMPLE,
+        )?;
         let outline = match self.opts.annotate {
-            Some(_) => contours
-                .iter()
-                .max_by(|a, b| a.len().cmp(&b.len()))
-                .map(|c| c.iter().map(|p| Point::new(p.x + x0, p.y + y0)).collect::<Vector<Point>>()),
+            Some(_) => contours.iter().max_by(|a, b| a.len().cmp(&b.len())).map(|c| {
+                c.iter()
+                    .map(|p| Point::new(p.x + x0, p.y + y0))
+                    .collect::<Vector<Point>>()
+            }),
             None => None,
         };
         let mut hull_mask = Mat::new_rows_cols_with_default(wh as i32, ww as i32, cvcore::CV_8UC1, Scalar::all(0.0))?;
-        imgproc::draw_contours(&mut hull_mask, &contours, -1, Scalar::all(255.0), imgproc::FILLED, imgproc::LINE_8, &cvcore::no_array(), i32::MAX, Point::new(0, 0))
-            ?;
+        imgproc::draw_contours(
+            &mut hull_mask,
+            &contours,
+            -1,
+            Scalar::all(255.0),
+            imgproc::FILLED,
+            imgproc::LINE_8,
+            &cvcore::no_array(),
+            i32::MAX,
+            Point::new(0, 0),
+        )?;
         let gm = grown.data_bytes()?;
         let hm = hull_mask.data_bytes()?;
         let mm = mask.data_bytes()?;
@@ -319,7 +356,8 @@ impl<'a> Tracker<'a> {
         let bright = -(0.3 * thresh as f64).max(10.0);
         // Clearly brighter than the tank (a bubble's rim), not the glitter of the surface.
         let bright_edge = -(0.2 * (bg_level_of(bg, gain) - grey_level)).max(25.0);
-        let (mut s0, mut sx, mut sz, mut sxx, mut szz, mut sxz, mut cov_px, mut occ) = (0.0f64, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0);
+        let (mut s0, mut sx, mut sz, mut sxx, mut szz, mut sxz, mut cov_px, mut occ) =
+            (0.0f64, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0);
         let mut notch = 0.0;
         let mut deep_sum = 0.0;
         let mut deep_n = 0.0;
@@ -336,7 +374,11 @@ impl<'a> Tracker<'a> {
                 let p = v as usize * w + u as usize;
                 let b = gain as f64 * bg[p] as f64;
                 let d = b - grey[p] as f64;
-                let mut cov = if gm[k] != 0 { (d / (b - grey_level).max(2.0 * CONTRAST_FLOOR as f64)).clamp(0.0, 1.0) } else { 0.0 };
+                let mut cov = if gm[k] != 0 {
+                    (d / (b - grey_level).max(2.0 * CONTRAST_FLOOR as f64)).clamp(0.0, 1.0)
+                } else {
+                    0.0
+                };
                 if hm[k] != 0 && d < bright {
                     cov = 1.0;
                     occ += 1.0;
@@ -378,7 +420,10 @@ impl<'a> Tracker<'a> {
         // last such pixels' centres lie about a quarter of a pixel inside the ends; measured on
         // synth's glider, the length then reads 0.36 to 0.50 % long).
         let (sin, cos) = phi.sin_cos();
-        let (lo, hi) = half_covered.iter().map(|p| (p.0 - x) * cos + (p.1 - z) * sin).fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), s| (lo.min(s), hi.max(s)));
+        let (lo, hi) = half_covered
+            .iter()
+            .map(|p| (p.0 - x) * cos + (p.1 - z) * sin)
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), s| (lo.min(s), hi.max(s)));
         let length_m = (hi > lo).then(|| hi - lo + 0.5 * (s0 / cov_px).sqrt());
         let uv = self.cam.project(&[(x, z)])?[0];
         Ok(Measurement {
@@ -424,9 +469,17 @@ impl<'a> Tracker<'a> {
                 })
                 .unwrap_or(base)
         } else if let Some(prev) = self.last_pitch {
-            cands.iter().copied().min_by(|a, b| wrap(a - prev).abs().total_cmp(&wrap(b - prev).abs())).unwrap_or(base)
+            cands
+                .iter()
+                .copied()
+                .min_by(|a, b| wrap(a - prev).abs().total_cmp(&wrap(b - prev).abs()))
+                .unwrap_or(base)
         } else {
-            cands.iter().copied().find(|a| a.to_radians().cos() >= 0.0).unwrap_or(base)
+            cands
+                .iter()
+                .copied()
+                .find(|a| a.to_radians().cos() >= 0.0)
+                .unwrap_or(base)
         };
         let p = wrap(pick);
         self.last_pitch = Some(p);
@@ -436,15 +489,25 @@ impl<'a> Tracker<'a> {
     /// The parts of `cands` that make the glider: every dark part near the prediction when
     /// tracking, else the candidate a new track starts on.
     /// `ref_area` is [`Self::ref_area`].
-    fn choose(&self, cands: Vec<Candidate>, predicted: Option<(f64, f64, f64, f64)>, ref_area: Option<f64>) -> Vec<Candidate> {
+    fn choose(
+        &self,
+        cands: Vec<Candidate>,
+        predicted: Option<(f64, f64, f64, f64)>,
+        ref_area: Option<f64>,
+    ) -> Vec<Candidate> {
         match predicted {
             Some((pu, pv, sigma, size)) => {
                 // Every dark part near the prediction: a bubble in front can cut the silhouette in two.
                 let gate = 0.5 * size + 3.0 * sigma + 5.0;
-                let mut near: Vec<Candidate> =
-                    cands.into_iter().filter(|c| (c.centroid.0 - pu).hypot(c.centroid.1 - pv) < gate).collect();
+                let mut near: Vec<Candidate> = cands
+                    .into_iter()
+                    .filter(|c| (c.centroid.0 - pu).hypot(c.centroid.1 - pv) < gate)
+                    .collect();
                 let at_border = |c: &Candidate| {
-                    c.bbox.x <= 0 || c.bbox.y <= 0 || c.bbox.x + c.bbox.width >= self.width || c.bbox.y + c.bbox.height >= self.height
+                    c.bbox.x <= 0
+                        || c.bbox.y <= 0
+                        || c.bbox.x + c.bbox.width >= self.width
+                        || c.bbox.y + c.bbox.height >= self.height
                 };
                 // What reaches the image border from nearby is not the glider when the parts
                 // wholly in view make a glider of the size it had: it is a pole or a cable held
@@ -456,7 +519,8 @@ impl<'a> Tracker<'a> {
                 let total: f64 = near.iter().map(|c| c.area).sum();
                 // A glider entering or leaving the view may be any size; otherwise it must be
                 // of about the size it had.
-                let plausible = ref_area.is_none_or(|a| total > 0.25 * a && total < 4.0 * a) || near.iter().any(at_border);
+                let plausible =
+                    ref_area.is_none_or(|a| total > 0.25 * a && total < 4.0 * a) || near.iter().any(at_border);
                 if !plausible {
                     near.clear();
                 }
@@ -470,7 +534,12 @@ impl<'a> Tracker<'a> {
             // than the object, unless the whole ones are specks beside it (the glitter of the
             // surface beside a glider held on a pole from above the view).
             None => {
-                let inside = |c: &Candidate| c.bbox.x > 0 && c.bbox.y > 0 && c.bbox.x + c.bbox.width < self.width && c.bbox.y + c.bbox.height < self.height;
+                let inside = |c: &Candidate| {
+                    c.bbox.x > 0
+                        && c.bbox.y > 0
+                        && c.bbox.x + c.bbox.width < self.width
+                        && c.bbox.y + c.bbox.height < self.height
+                };
                 let best = |v: Vec<Candidate>| v.into_iter().max_by(|a, b| a.area.total_cmp(&b.area));
                 let (whole, cut): (Vec<Candidate>, Vec<Candidate>) = cands.into_iter().partition(inside);
                 let (moving, still): (Vec<Candidate>, Vec<Candidate>) = whole.into_iter().partition(|c| !c.stays_put);
@@ -485,7 +554,13 @@ impl<'a> Tracker<'a> {
         }
     }
 
-    pub(super) fn step(&mut self, grey: &[u8], bg: &[u8], gain: f32, bg_level: f64) -> Result<(Option<Measurement>, Quality, Option<f64>)> {
+    pub(super) fn step(
+        &mut self,
+        grey: &[u8],
+        bg: &[u8],
+        gain: f32,
+        bg_level: f64,
+    ) -> Result<(Option<Measurement>, Quality, Option<f64>)> {
         let full = Rect::new(0, 0, self.width, self.height);
         let thresh = self.threshold(bg_level);
         // (Learnt from earlier frames: it changes only at the end of this one.)
@@ -498,7 +573,12 @@ impl<'a> Tracker<'a> {
             let size = self.last_bbox.width.max(self.last_bbox.height) as f64;
             let mx = 0.5 * self.last_bbox.width as f64 + 0.4 * size + 3.0 * sigma + 6.0;
             let my = 0.5 * self.last_bbox.height as f64 + 0.4 * size + 3.0 * sigma + 6.0;
-            let r = Rect::new((pu - mx).floor() as i32, (pv - my).floor() as i32, (2.0 * mx).ceil() as i32, (2.0 * my).ceil() as i32);
+            let r = Rect::new(
+                (pu - mx).floor() as i32,
+                (pv - my).floor() as i32,
+                (2.0 * mx).ceil() as i32,
+                (2.0 * my).ceil() as i32,
+            );
             (r & full, Some((pu, pv, sigma, size)))
         } else {
             (full, None)
@@ -515,7 +595,11 @@ impl<'a> Tracker<'a> {
         let Some((parts, labels)) = chosen else {
             let quality = match predicted {
                 Some((pu, pv, _, _))
-                    if !self.last_touched_border && pu >= 0.0 && pv >= 0.0 && pu < self.width as f64 && pv < self.height as f64 =>
+                    if !self.last_touched_border
+                        && pu >= 0.0
+                        && pv >= 0.0
+                        && pu < self.width as f64
+                        && pv < self.height as f64 =>
                 {
                     Quality::Lost
                 }

@@ -26,7 +26,10 @@ pub fn open_video(path: &Path) -> Result<videoio::VideoCapture> {
     }
     let cap = videoio::VideoCapture::from_file(crate::error::utf8(path)?, videoio::CAP_FFMPEG)?;
     if !cap.is_opened()? {
-        return Err(Error::file(path, "OpenCV's FFmpeg backend cannot open this file as a video"));
+        return Err(Error::file(
+            path,
+            "OpenCV's FFmpeg backend cannot open this file as a video",
+        ));
     }
     Ok(cap)
 }
@@ -69,7 +72,11 @@ impl Decoder {
                 }
             }
         });
-        Decoder { frames: Some(full_rx), free: Some(free_tx), thread: Some(thread) }
+        Decoder {
+            frames: Some(full_rx),
+            free: Some(free_tx),
+            thread: Some(thread),
+        }
     }
 
     /// The next frame; None at the end of the video.
@@ -138,7 +145,11 @@ pub fn timestamp_times(fps: f64, stamps_ms: &[Option<f64>]) -> Option<(Vec<f64>,
     if t.windows(2).any(|w| w[1] < w[0]) || t.last().is_some_and(|&l| l <= 0.0) {
         return None;
     }
-    let worst = t.iter().enumerate().map(|(i, ti)| (ti - i as f64 / fps).abs()).fold(0.0, f64::max);
+    let worst = t
+        .iter()
+        .enumerate()
+        .map(|(i, ti)| (ti - i as f64 / fps).abs())
+        .fold(0.0, f64::max);
     if worst <= 0.25 / fps {
         return None;
     }
@@ -158,10 +169,18 @@ mod tests {
 
     #[test]
     fn timestamps_are_used_only_off_the_nominal_rate() {
-        let even: Vec<Option<f64>> = (0..50).map(|i| Some(1000.0 + i as f64 * 40.0 + 3.0 * (i % 2) as f64)).collect();
-        assert!(timestamp_times(25.0, &even).is_none(), "within a quarter frame of 25 fps");
+        let even: Vec<Option<f64>> = (0..50)
+            .map(|i| Some(1000.0 + i as f64 * 40.0 + 3.0 * (i % 2) as f64))
+            .collect();
+        assert!(
+            timestamp_times(25.0, &even).is_none(),
+            "within a quarter frame of 25 fps"
+        );
         // Frames 10 to 12 dropped: the rows after them keep their true times.
-        let dropped: Vec<Option<f64>> = (0..50).filter(|i| !(10..13).contains(i)).map(|i| Some(i as f64 * 40.0)).collect();
+        let dropped: Vec<Option<f64>> = (0..50)
+            .filter(|i| !(10..13).contains(i))
+            .map(|i| Some(i as f64 * 40.0))
+            .collect();
         let (t, note) = timestamp_times(25.0, &dropped).unwrap();
         assert_eq!(t.len(), 47);
         assert!((t[10] - 0.52).abs() < 1e-12 && note.contains("1 gaps"), "{note}");

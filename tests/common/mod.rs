@@ -20,7 +20,10 @@ pub fn variant(name: &str, edit: impl Fn(String) -> String) -> PathBuf {
     let glider = std::fs::canonicalize("datasets/gliders/reference-miniature.toml").unwrap();
     let text = std::fs::read_to_string(TINY)
         .unwrap()
-        .replace("../../datasets/gliders/reference-miniature.toml", glider.to_str().unwrap())
+        .replace(
+            "../../datasets/gliders/reference-miniature.toml",
+            glider.to_str().unwrap(),
+        )
         .replace("name = \"tiny\"", &format!("name = \"{name}\""));
     let p = tmp().join(format!("{name}.toml"));
     std::fs::write(&p, edit(text)).unwrap();
@@ -41,21 +44,34 @@ pub fn chess_variant(name: &str, noise: bool) -> PathBuf {
             .replace("cols = 18", "cols = 10")
             .replace("rows = 11", "rows = 7")
             .replace("cell_m = 0.08", "cell_m = 0.15");
-        if noise { t } else { t.replace("pixel_sigma = 2.0", "pixel_sigma = 0.0") }
+        if noise {
+            t
+        } else {
+            t.replace("pixel_sigma = 2.0", "pixel_sigma = 0.0")
+        }
     })
 }
 
-
 /// The tiny spec with a ChArUco board of `cols` x `rows` squares of `cell_m`, markers of `marker_m`
 /// (OpenCV's 4x4_50 dictionary), and `edit` applied on top.
-pub fn charuco_variant(name: &str, cols: u32, rows: u32, cell_m: f64, marker_m: f64, edit: impl Fn(String) -> String) -> PathBuf {
+pub fn charuco_variant(
+    name: &str,
+    cols: u32,
+    rows: u32,
+    cell_m: f64,
+    marker_m: f64,
+    edit: impl Fn(String) -> String,
+) -> PathBuf {
     variant(name, |t| {
         edit(
             t.replace("kind = \"line-grid\"", "kind = \"charuco\"")
                 .replace("cols = 18", &format!("cols = {cols}"))
                 .replace("rows = 11", &format!("rows = {rows}"))
                 .replace("cell_m = 0.08", &format!("cell_m = {cell_m}"))
-                .replace("line_width_m = 0.01", &format!("marker_m = {marker_m}\ndictionary = \"4x4_50\"")),
+                .replace(
+                    "line_width_m = 0.01",
+                    &format!("marker_m = {marker_m}\ndictionary = \"4x4_50\""),
+                ),
         )
     })
 }
@@ -65,10 +81,15 @@ pub fn charuco_variant(name: &str, cols: u32, rows: u32, cell_m: f64, marker_m: 
 pub fn truth_corners(dir: &Path) -> std::collections::HashMap<String, Vec<(f64, f64)>> {
     let truth = glidelab::table::read_frame(&dir.join("truth/calib_corners.csv")).unwrap();
     let names = glidelab::table::column_str(&truth, "image").unwrap();
-    let (u, v) = (glidelab::table::column_f64(&truth, "u_px").unwrap(), glidelab::table::column_f64(&truth, "v_px").unwrap());
+    let (u, v) = (
+        glidelab::table::column_f64(&truth, "u_px").unwrap(),
+        glidelab::table::column_f64(&truth, "v_px").unwrap(),
+    );
     let mut by = std::collections::HashMap::<String, Vec<(f64, f64)>>::new();
     for i in 0..names.len() {
-        by.entry(names[i].clone().unwrap()).or_default().push((u[i].unwrap(), v[i].unwrap()));
+        by.entry(names[i].clone().unwrap())
+            .or_default()
+            .push((u[i].unwrap(), v[i].unwrap()));
     }
     by
 }

@@ -24,7 +24,10 @@ pub fn truth_file() -> GliderFile {
 pub fn prior(truth: &GliderFile, wing: &str, body: bool) -> GliderFile {
     let mut f = truth.clone();
     let a = truth.wings[wing].to_array();
-    f.wings.insert(wing.into(), Wing::from_array([a[0] * 1.25, a[1] * 0.8, 0.02, a[3] * 1.15, 0.005, a[5] * 0.85]));
+    f.wings.insert(
+        wing.into(),
+        Wing::from_array([a[0] * 1.25, a[1] * 0.8, 0.02, a[3] * 1.15, 0.005, a[5] * 0.85]),
+    );
     if body {
         f.body.added_mass_axial_kg *= 1.2;
         f.body.added_mass_normal_kg *= 0.8;
@@ -36,7 +39,13 @@ pub fn prior(truth: &GliderFile, wing: &str, body: bool) -> GliderFile {
 /// The demo's sweep: r_p1 at fixed m0, m0 at fixed r_p1, `repeats` each.
 pub fn sweep(repeats: usize) -> Vec<Controls> {
     let mut c = Vec::new();
-    for (m0, rp1) in [(0.020, 0.005), (0.020, 0.007), (0.020, 0.009), (0.015, 0.007), (0.030, 0.007)] {
+    for (m0, rp1) in [
+        (0.020, 0.005),
+        (0.020, 0.007),
+        (0.020, 0.009),
+        (0.015, 0.007),
+        (0.030, 0.007),
+    ] {
         for _ in 0..repeats {
             c.push(Controls { m0_kg: m0, rp1_m: rp1 });
         }
@@ -46,7 +55,15 @@ pub fn sweep(repeats: usize) -> Vec<Controls> {
 
 /// Noise like the tracker's and the synthetic logs'.
 pub fn tracker_noise() -> RecordNoise {
-    RecordNoise { fps: 30.0, position_sigma_m: 0.001, pitch_sigma_deg: 0.05, log_rate_hz: 10.0, log_depth_sigma_m: 0.003, log_pitch_sigma_deg: 0.3, exact_controls: false }
+    RecordNoise {
+        fps: 30.0,
+        position_sigma_m: 0.001,
+        pitch_sigma_deg: 0.05,
+        log_rate_hz: 10.0,
+        log_depth_sigma_m: 0.003,
+        log_pitch_sigma_deg: 0.3,
+        exact_controls: false,
+    }
 }
 
 /// Adds one campaign's intervals to a coverage tally: per parameter (intervals holding the truth
@@ -72,13 +89,28 @@ pub struct Kind {
 /// sampled as the tracker and the log would record it, segmented by the segment stage; returns
 /// segments.csv's rows and, per trial (ids `prefix`0, `prefix`1, ...), the record the approach
 /// correction reads.
-pub fn steady_campaign(kind: &Kind, controls: &[Controls], flow: f64, seed: u64, prefix: &str) -> (Vec<SegmentRow>, Vec<TrialRecord>) {
+pub fn steady_campaign(
+    kind: &Kind,
+    controls: &[Controls],
+    flow: f64,
+    seed: u64,
+    prefix: &str,
+) -> (Vec<SegmentRow>, Vec<TrialRecord>) {
     let g = kind.truth.glider(kind.wing).unwrap();
     let tank = (kind.tank.length_m, kind.tank.depth_m);
     let noise = tracker_noise();
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
-    let same = Alignment { offset_s: 0.0, drift_ppm: 0.0, depth_bias_m: 0.0, rms_m: noise.log_depth_sigma_m, samples: 0 };
-    let opts = SegmentOptions { tank: Some(tank), ..Default::default() };
+    let same = Alignment {
+        offset_s: 0.0,
+        drift_ppm: 0.0,
+        depth_bias_m: 0.0,
+        rms_m: noise.log_depth_sigma_m,
+        samples: 0,
+    };
+    let opts = SegmentOptions {
+        tank: Some(tank),
+        ..Default::default()
+    };
     let (mut rows, mut records) = (Vec::new(), Vec::new());
     for (i, c) in controls.iter().enumerate() {
         let id = format!("{prefix}{i}");
@@ -86,10 +118,28 @@ pub fn steady_campaign(kind: &Kind, controls: &[Controls], flow: f64, seed: u64,
         let (track, log) = sampled(*c, &run, &noise, &mut rng);
         let s = segment(&track, Some((&log, &same)), &opts);
         for p in [&s.descent, &s.ascent] {
-            rows.push(SegmentRow::new(&id, kind.wing, c.m0_kg, c.rp1_m, i as i64, p, Some(&same)));
+            rows.push(SegmentRow::new(
+                &id,
+                kind.wing,
+                c.m0_kg,
+                c.rp1_m,
+                i as i64,
+                p,
+                Some(&same),
+            ));
         }
         let to_video = |t: f64| t;
-        records.push(TrialRecord::from_track(&id, *c, &track, Some((&log, &to_video)), Some(tank), 0.5 * g.body.length_m).unwrap());
+        records.push(
+            TrialRecord::from_track(
+                &id,
+                *c,
+                &track,
+                Some((&log, &to_video)),
+                Some(tank),
+                0.5 * g.body.length_m,
+            )
+            .unwrap(),
+        );
     }
     (rows, records)
 }

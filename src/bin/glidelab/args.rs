@@ -14,7 +14,11 @@ use glidelab::track::TrackOptions;
 use glidelab::units::{angle, length, mass, speed, time};
 
 #[derive(Parser)]
-#[command(name = "glidelab", version, about = "Tank trials of miniature underwater gliders: from video and logs to hydrodynamic coefficients")]
+#[command(
+    name = "glidelab",
+    version,
+    about = "Tank trials of miniature underwater gliders: from video and logs to hydrodynamic coefficients"
+)]
 pub struct Cli {
     /// Print one JSON document on stdout instead of text.
     #[arg(long, global = true)]
@@ -65,7 +69,10 @@ pub struct JobArgs {
 
 impl ControlArgs {
     pub fn controls(&self) -> Controls {
-        Controls { m0_kg: self.m0, rp1_m: self.rp1 }
+        Controls {
+            m0_kg: self.m0,
+            rp1_m: self.rp1,
+        }
     }
 }
 

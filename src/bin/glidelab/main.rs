@@ -91,7 +91,9 @@ fn solve(cli: &Cli, a: &SolveArgs) -> Result<()> {
     let notes = g.outside_body(c);
     let ga = &a.glider;
     let doc = json!({"glider": ga.glider, "wing": ga.wing, "m0_kg": c.m0_kg, "rp1_m": c.rp1_m, "solutions": records, "reason": sol.reason, "notes": notes});
-    emit(cli, &doc, || print::solutions(&configuration(ga), c, &records, sol.reason.as_deref(), &notes))
+    emit(cli, &doc, || {
+        print::solutions(&configuration(ga), c, &records, sol.reason.as_deref(), &notes)
+    })
 }
 
 fn design(cli: &Cli, a: &DesignArgs) -> Result<()> {
@@ -112,25 +114,37 @@ fn scan(cli: &Cli, a: &ScanArgs) -> Result<()> {
         write_rows(&s.rows, path)?;
     }
     let doc = json!({"controls": s.controls, "with_glide": s.with_glide, "rows": s.rows.len(), "output": a.output});
-    emit(cli, &doc, || print::scan(&configuration(&a.glider), &s, a.output.as_deref()))
+    emit(cli, &doc, || {
+        print::scan(&configuration(&a.glider), &s, a.output.as_deref())
+    })
 }
 
 fn scale(cli: &Cli, a: &ScaleArgs) -> Result<()> {
     let c = a.controls.controls();
     let scales = parse_list(&a.scales, Dim::Dimensionless).map_err(|e| e.context("--scales"))?;
-    let rows = model::scaling_table(&glider(&a.glider)?, c, &scales, a.dive_depth).map_err(|e| e.context(configuration(&a.glider)))?;
-    emit(cli, &json!({ "dive_depth_m": a.dive_depth, "rows": rows }), || print::scale(&configuration(&a.glider), c, a.dive_depth, &rows))
+    let rows = model::scaling_table(&glider(&a.glider)?, c, &scales, a.dive_depth)
+        .map_err(|e| e.context(configuration(&a.glider)))?;
+    emit(cli, &json!({ "dive_depth_m": a.dive_depth, "rows": rows }), || {
+        print::scale(&configuration(&a.glider), c, a.dive_depth, &rows)
+    })
 }
 
 fn simulate(cli: &Cli, a: &SimulateArgs) -> Result<()> {
     if !(a.duration > 0.0 && a.interval > 0.0) {
         return Err(Error::input("--duration and --interval must be positive"));
     }
-    let opts = SimOptions { duration_s: a.duration, max_depth_m: a.max_depth, output_interval_s: a.interval, ..Default::default() };
+    let opts = SimOptions {
+        duration_s: a.duration,
+        max_depth_m: a.max_depth,
+        output_interval_s: a.interval,
+        ..Default::default()
+    };
     let (samples, stop) = model::simulate(&glider(&a.glider)?, a.controls.controls(), &opts);
     let rows: Vec<SimRow> = samples.iter().map(SimRow::from).collect();
     write_rows(&rows, &a.output)?;
-    let last = rows.last().ok_or_else(|| Error::input("the simulation returned no sample"))?;
+    let last = rows
+        .last()
+        .ok_or_else(|| Error::input("the simulation returned no sample"))?;
     let doc = json!({"output": a.output, "samples": rows.len(), "stop_reason": stop, "final": {"t_s": last.t_s, "x_m": last.x_m, "z_m": last.z_m,
         "speed_m_s": last.speed_m_s, "pitch_deg": last.pitch_deg, "glide_angle_deg": last.glide_angle_deg.unwrap_or(0.0)}});
     emit(cli, &doc, || print::simulation(rows.len(), &a.output, stop, last))
@@ -145,26 +159,47 @@ fn plan(cli: &Cli, a: &PlanArgs) -> Result<()> {
     let (req, base_spec) = a.files.request()?;
     let plan = planning::plan(&req)?;
     let seconds = started.elapsed().as_secs_f64();
-    let written = a.output.as_deref().map(|csv| planning::write_plan_files(&plan, csv)).transpose()?;
+    let written = a
+        .output
+        .as_deref()
+        .map(|csv| planning::write_plan_files(&plan, csv))
+        .transpose()?;
     if let (Some(path), Some(base)) = (&a.spec_out, &base_spec) {
         planning::write_spec_with_plan(base, &plan, path)?;
     }
     emit(cli, &plan, || {
         print::plan(&plan, seconds);
         if let (Some(csv), Some((json, figure))) = (&a.output, written) {
-            println!("wrote {} (trials), {} and {} (figure)", csv.display(), json.display(), figure.display());
+            println!(
+                "wrote {} (trials), {} and {} (figure)",
+                csv.display(),
+                json.display(),
+                figure.display()
+            );
         }
         if let Some(path) = &a.spec_out {
-            println!("wrote {}: `glidelab synth {}` makes the campaign with the planned trials", path.display(), path.display());
+            println!(
+                "wrote {}: `glidelab synth {}` makes the campaign with the planned trials",
+                path.display(),
+                path.display()
+            );
         }
     })
 }
 
 fn synth(cli: &Cli, a: &SynthArgs) -> Result<()> {
     let campaign = glidelab::synth::spec::load_campaign(&a.spec)?;
-    let out = a.output.clone().unwrap_or_else(|| Path::new("datasets").join(&campaign.spec.name));
+    let out = a
+        .output
+        .clone()
+        .unwrap_or_else(|| Path::new("datasets").join(&campaign.spec.name));
     if progress(cli) {
-        eprintln!("synth: {} trials of '{}' into {}", campaign.spec.plan().len(), campaign.spec.name, out.display());
+        eprintln!(
+            "synth: {} trials of '{}' into {}",
+            campaign.spec.plan().len(),
+            campaign.spec.name,
+            out.display()
+        );
     }
     let s = glidelab::synth::synthesize(&campaign, &out, !progress(cli))?;
     emit(cli, &s, || print::synthesis(&s))
@@ -173,7 +208,11 @@ fn synth(cli: &Cli, a: &SynthArgs) -> Result<()> {
 fn calibrate(cli: &Cli, a: &CalibrateArgs) -> Result<()> {
     let board = calib::load_board(&a.board)?;
     let files = calib::collect_inputs(&a.inputs, a.plane.as_deref())?;
-    let opts = calib::CalibOptions { chess: a.detector, rational: a.rational, ..Default::default() };
+    let opts = calib::CalibOptions {
+        chess: a.detector,
+        rational: a.rational,
+        ..Default::default()
+    };
     let c = calib::calibrate(&board, &files, a.plane.as_deref(), &opts)?;
     calib::write_calibration(&a.output, &c, &board)?;
     if let Some(r) = &a.ros {
@@ -183,7 +222,12 @@ fn calibrate(cli: &Cli, a: &CalibrateArgs) -> Result<()> {
         calib::write_diagnostics(dir, &c, &board, a.plane.as_deref())?;
     }
     let k = &c.intrinsics;
-    let rejected: Vec<_> = c.views.iter().filter(|v| !v.used).map(|v| json!({"image": v.image, "reason": v.reason})).collect();
+    let rejected: Vec<_> = c
+        .views
+        .iter()
+        .filter(|v| !v.used)
+        .map(|v| json!({"image": v.image, "reason": v.reason}))
+        .collect();
     let doc = json!({"output": a.output, "rms_px": c.rms_px, "fx_px": k.fx_px, "fy_px": k.fy_px, "cx_px": k.cx_px, "cy_px": k.cy_px,
         "distortion": k.coefficients(), "views_used": c.views_used(), "views_rejected": rejected, "per_view": c.views, "plane": c.plane,
         "detect_seconds_per_view": c.detect_seconds_per_view, "calibrate_seconds": c.calibrate_seconds});
@@ -195,15 +239,24 @@ fn map(cli: &Cli, a: &MapArgs) -> Result<()> {
     let (x, y) = (a.a, a.b);
     if a.to_pixel {
         let p = cam.project(&[(x, y)])?[0];
-        return emit(cli, &json!({"u_px": p.x, "v_px": p.y}), || println!("tank ({x}, {y}) m -> pixel ({:.3}, {:.3})", p.x, p.y));
+        return emit(cli, &json!({"u_px": p.x, "v_px": p.y}), || {
+            println!("tank ({x}, {y}) m -> pixel ({:.3}, {:.3})", p.x, p.y)
+        });
     }
     let q = cam.pixel_to_plane(&glidelab::camera::points(&[(x, y)]))?[0]
         .ok_or_else(|| Error::input(format!("pixel ({x}, {y}): its ray does not meet the glide plane")))?;
-    emit(cli, &json!({"x_m": q.0, "z_m": q.1}), || println!("pixel ({x}, {y}) -> tank X = {:.5} m, Z = {:.5} m", q.0, q.1))
+    emit(cli, &json!({"x_m": q.0, "z_m": q.1}), || {
+        println!("pixel ({x}, {y}) -> tank X = {:.5} m, Z = {:.5} m", q.0, q.1)
+    })
 }
 
 fn track(cli: &Cli, a: &TrackArgs) -> Result<()> {
-    let glider_length_m = a.glider.as_deref().map(model::GliderFile::load).transpose()?.map(|g| g.body.length_m);
+    let glider_length_m = a
+        .glider
+        .as_deref()
+        .map(model::GliderFile::load)
+        .transpose()?
+        .map(|g| g.body.length_m);
     let opts = glidelab::track::TrackOptions {
         fps: a.fps,
         pitch_offset_deg: a.pitch_offset,
@@ -238,12 +291,23 @@ fn batch(cli: &Cli, a: &JobArgs) -> Result<()> {
 fn identify(cli: &Cli, a: &IdentifyArgs) -> Result<()> {
     use glidelab::identify::{describe, write_identification, IdentifyFiles};
     let file = model::GliderFile::load(&a.glider.glider)?;
-    let files = IdentifyFiles { method: a.method, segments: a.segments.clone(), campaign: a.campaign.clone(), tracks: a.tracks.clone(), fit: a.fit.clone(), pitch: a.pitch };
+    let files = IdentifyFiles {
+        method: a.method,
+        segments: a.segments.clone(),
+        campaign: a.campaign.clone(),
+        tracks: a.tracks.clone(),
+        fit: a.fit.clone(),
+        pitch: a.pitch,
+    };
     let (id, source) = files.identify(&file, &a.glider.wing)?;
     write_identification(&a.output, &file, &id, &source)?;
     emit(cli, &id, || {
         print!("{}", describe(&id));
-        println!("glider file with the identified wing set: {} (report {})", a.output.display(), a.output.with_extension("json").display());
+        println!(
+            "glider file with the identified wing set: {} (report {})",
+            a.output.display(),
+            a.output.with_extension("json").display()
+        );
     })
 }
 
@@ -264,5 +328,13 @@ fn report(cli: &Cli, a: &ReportArgs) -> Result<()> {
 fn campaign_job(cli: &Cli, a: &JobArgs) -> Result<(Campaign, BatchOptions)> {
     let c = Campaign::load(&a.campaign)?;
     let out = c.output_dir(a.output.as_deref());
-    Ok((c, BatchOptions { out, threads: a.threads, progress: progress(cli), force: a.force }))
+    Ok((
+        c,
+        BatchOptions {
+            out,
+            threads: a.threads,
+            progress: progress(cli),
+            force: a.force,
+        },
+    ))
 }

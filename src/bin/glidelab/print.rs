@@ -17,7 +17,14 @@ pub const GLIDE_HEADER: &str = "speed m/s  alpha deg  pitch deg  glide deg  V_h 
 pub fn glide_line(r: &GlideRecord) -> String {
     format!(
         "{:9.5}  {:9.4}  {:9.4}  {:9.4}  {:7.4}  {:7.4}  {:>6}  {:8.1e}",
-        r.speed_m_s, r.alpha_deg, r.pitch_deg, r.glide_angle_deg, r.horizontal_speed_m_s, r.vertical_speed_m_s, if r.stable { "yes" } else { "no" }, r.residual
+        r.speed_m_s,
+        r.alpha_deg,
+        r.pitch_deg,
+        r.glide_angle_deg,
+        r.horizontal_speed_m_s,
+        r.vertical_speed_m_s,
+        if r.stable { "yes" } else { "no" },
+        r.residual
     )
 }
 
@@ -39,17 +46,36 @@ pub fn solutions(what: &str, c: Controls, records: &[GlideRecord], reason: Optio
 /// `design`: the controls for the glide asked for, and the forward check.
 pub fn design(glide_angle: f64, speed: f64, d: &Design, check: &GlideRecord, notes: &[String]) {
     let (m0, rp1) = (d.controls.m0_kg, d.controls.rp1_m);
-    println!("glide {:.3} deg at {:.4} m/s needs m0 = {m0:.6} kg ({:.2} g), r_p1 = {rp1:.6} m ({:.3} mm)", glide_angle.to_degrees(), speed, m0 * 1e3, rp1 * 1e3);
-    println!("angle of attack {:.4} deg, pitch {:.4} deg", d.alpha_rad.to_degrees(), d.pitch_rad.to_degrees());
+    println!(
+        "glide {:.3} deg at {:.4} m/s needs m0 = {m0:.6} kg ({:.2} g), r_p1 = {rp1:.6} m ({:.3} mm)",
+        glide_angle.to_degrees(),
+        speed,
+        m0 * 1e3,
+        rp1 * 1e3
+    );
+    println!(
+        "angle of attack {:.4} deg, pitch {:.4} deg",
+        d.alpha_rad.to_degrees(),
+        d.pitch_rad.to_degrees()
+    );
     let stable = if check.stable { "stable" } else { "unstable" };
-    println!("forward check: V = {:.6} m/s, glide angle {:.6} deg, {stable}", check.speed_m_s, check.glide_angle_deg);
+    println!(
+        "forward check: V = {:.6} m/s, glide angle {:.6} deg, {stable}",
+        check.speed_m_s, check.glide_angle_deg
+    );
     notes.iter().for_each(|n| println!("note: {n}"));
 }
 
 /// `scan`: what was written, or the whole table.
 pub fn scan(what: &str, s: &Scan, output: Option<&Path>) {
     if let Some(p) = output {
-        println!("{} control pairs, {} with a steady glide, {} rows written to {}", s.controls, s.with_glide, s.rows.len(), p.display());
+        println!(
+            "{} control pairs, {} with a steady glide, {} rows written to {}",
+            s.controls,
+            s.with_glide,
+            s.rows.len(),
+            p.display()
+        );
         return;
     }
     println!("{what}");
@@ -65,12 +91,28 @@ pub fn scan(what: &str, s: &Scan, output: Option<&Path>) {
 
 /// `scale`: the design at every scale.
 pub fn scale(what: &str, c: Controls, dive_depth: f64, rows: &[ScaleRow]) {
-    println!("{what}, at scale 1: m0 = {:.1} g, r_p1 = {:.2} mm; dives of {} m", c.m0_kg * 1e3, c.rp1_m * 1e3, dive_depth);
-    println!("scale  length m   mass kg     m0 kg  V_h m/s  V_v m/s  cost 1/kg  glide ratio  dist/dive m  energy/dive J");
+    println!(
+        "{what}, at scale 1: m0 = {:.1} g, r_p1 = {:.2} mm; dives of {} m",
+        c.m0_kg * 1e3,
+        c.rp1_m * 1e3,
+        dive_depth
+    );
+    println!(
+        "scale  length m   mass kg     m0 kg  V_h m/s  V_v m/s  cost 1/kg  glide ratio  dist/dive m  energy/dive J"
+    );
     for r in rows {
         println!(
             "{:5.2}  {:8.3}  {:8.3}  {:8.4}  {:7.4}  {:7.4}  {:9.3}  {:11.3}  {:11.2}  {:13.2}",
-            r.scale, r.length_m, r.mass_kg, r.m0_kg, r.horizontal_speed_m_s, r.vertical_speed_m_s, r.cost_index_per_kg, r.glide_ratio, r.distance_per_dive_m, r.energy_per_dive_j
+            r.scale,
+            r.length_m,
+            r.mass_kg,
+            r.m0_kg,
+            r.horizontal_speed_m_s,
+            r.vertical_speed_m_s,
+            r.cost_index_per_kg,
+            r.glide_ratio,
+            r.distance_per_dive_m,
+            r.energy_per_dive_j
         );
     }
 }
@@ -79,7 +121,12 @@ pub fn scale(what: &str, c: Controls, dive_depth: f64, rows: &[ScaleRow]) {
 pub fn simulation(rows: usize, output: &Path, stop: StopReason, last: &SimRow) {
     println!(
         "{} rows to {}; stopped by {stop:?} at t = {:.2} s, depth {:.3} m, V = {:.4} m/s, glide angle {:.2} deg",
-        rows, output.display(), last.t_s, last.z_m, last.speed_m_s, last.glide_angle_deg.unwrap_or(0.0)
+        rows,
+        output.display(),
+        last.t_s,
+        last.z_m,
+        last.speed_m_s,
+        last.glide_angle_deg.unwrap_or(0.0)
     );
 }
 
@@ -95,22 +142,55 @@ pub fn synthesis(s: &SynthSummary) {
 pub fn calibration(output: &Path, c: &Calibration) {
     let k = &c.intrinsics;
     let rejected: Vec<_> = c.views.iter().filter(|v| !v.used).collect();
-    println!("{}: RMS {:.4} px over {} views ({} rejected)", output.display(), c.rms_px, c.views_used(), rejected.len());
-    println!("fx {:.3} fy {:.3} cx {:.3} cy {:.3} px", k.fx_px, k.fy_px, k.cx_px, k.cy_px);
-    println!("distortion {} = [{}]", k.coefficient_names(), k.coefficients().iter().map(|d| format!("{d:.6}")).collect::<Vec<_>>().join(", "));
+    println!(
+        "{}: RMS {:.4} px over {} views ({} rejected)",
+        output.display(),
+        c.rms_px,
+        c.views_used(),
+        rejected.len()
+    );
+    println!(
+        "fx {:.3} fy {:.3} cx {:.3} cy {:.3} px",
+        k.fx_px, k.fy_px, k.cx_px, k.cy_px
+    );
+    println!(
+        "distortion {} = [{}]",
+        k.coefficient_names(),
+        k.coefficients()
+            .iter()
+            .map(|d| format!("{d:.6}"))
+            .collect::<Vec<_>>()
+            .join(", ")
+    );
     for v in rejected {
         println!("rejected {}: {}", v.image, v.reason.clone().unwrap_or_default());
     }
     if let Some(p) = &c.plane {
-        println!("glide plane from {}: {} intersections, RMS {:.4} px", p.image, p.points, p.rms_px);
+        println!(
+            "glide plane from {}: {} intersections, RMS {:.4} px",
+            p.image, p.points, p.rms_px
+        );
     }
-    println!("detection {:.3} s per view, calibration {:.3} s", c.detect_seconds_per_view, c.calibrate_seconds);
+    println!(
+        "detection {:.3} s per view, calibration {:.3} s",
+        c.detect_seconds_per_view, c.calibrate_seconds
+    );
 }
 
 /// `track`: the frames tracked and their qualities.
 pub fn track(video: &Path, s: &TrackSummary, output: &Path) {
-    println!("{}: {} frames at {} fps tracked in {:.1} s ({:.0} frames/s)", video.display(), s.frames_read, s.fps, s.seconds, s.frames_per_second);
-    println!("  ok {}, partial {}, occluded {}, lost {}, out of view {}; the object {}", s.ok, s.partial, s.occluded, s.lost, s.out_of_view, s.polarity);
+    println!(
+        "{}: {} frames at {} fps tracked in {:.1} s ({:.0} frames/s)",
+        video.display(),
+        s.frames_read,
+        s.fps,
+        s.seconds,
+        s.frames_per_second
+    );
+    println!(
+        "  ok {}, partial {}, occluded {}, lost {}, out of view {}; the object {}",
+        s.ok, s.partial, s.occluded, s.lost, s.out_of_view, s.polarity
+    );
     if let Some(d) = &s.drift {
         println!("  {}", d.describe());
     }
@@ -126,7 +206,12 @@ pub fn batch(s: &BatchSummary) {
         "{}: {} trials in {:.1} s on {} threads ({} ok, {} failed, {} tracks reused); {} steady descents, {} steady ascents",
         s.campaign, s.trials, s.seconds, s.threads, s.ok, s.failed.len(), s.tracks_reused, s.steady_descents, s.steady_ascents
     );
-    println!("calibration: RMS {:.3} px over {} views{}", s.calibration.rms_px, s.calibration.views_used, if s.calibration.reused { " (reused)" } else { "" });
+    println!(
+        "calibration: RMS {:.3} px over {} views{}",
+        s.calibration.rms_px,
+        s.calibration.views_used,
+        if s.calibration.reused { " (reused)" } else { "" }
+    );
     for (id, e) in &s.failed {
         println!("  FAILED {id}: {e}");
     }
@@ -149,10 +234,25 @@ pub fn segments(seg: &SegmentResult) {
             println!("{}: not steady ({})", p.phase, p.reason.as_deref().unwrap_or(""));
             continue;
         };
-        println!("{}: steady from {:.2} s to {:.2} s ({} frames, depth {:.3} to {:.3} m, {:.3} m forward)", p.phase, s.t_from_s, s.t_to_s, s.frames, s.depth_from_m, s.depth_to_m, s.distance_m);
-        println!("  speed {} m/s, glide angle {} deg", fmt_est(&s.speed_m_s, 4), fmt_est(&s.glide_angle_deg, 3));
-        println!("  horizontal {} m/s, vertical (down) {} m/s", fmt_est(&s.horizontal_speed_m_s, 4), fmt_est(&s.vertical_speed_m_s, 4));
-        for (what, e) in [("pitch (video)", &s.pitch_deg), ("pitch (log)", &s.log_pitch_deg), ("angle of attack", &s.alpha_deg)] {
+        println!(
+            "{}: steady from {:.2} s to {:.2} s ({} frames, depth {:.3} to {:.3} m, {:.3} m forward)",
+            p.phase, s.t_from_s, s.t_to_s, s.frames, s.depth_from_m, s.depth_to_m, s.distance_m
+        );
+        println!(
+            "  speed {} m/s, glide angle {} deg",
+            fmt_est(&s.speed_m_s, 4),
+            fmt_est(&s.glide_angle_deg, 3)
+        );
+        println!(
+            "  horizontal {} m/s, vertical (down) {} m/s",
+            fmt_est(&s.horizontal_speed_m_s, 4),
+            fmt_est(&s.vertical_speed_m_s, 4)
+        );
+        for (what, e) in [
+            ("pitch (video)", &s.pitch_deg),
+            ("pitch (log)", &s.log_pitch_deg),
+            ("angle of attack", &s.alpha_deg),
+        ] {
             if let Some(e) = e {
                 println!("  {what} {} deg", fmt_est(e, 3));
             }
@@ -164,16 +264,34 @@ pub fn run(s: &RunSummary) {
     let b = &s.batch;
     println!(
         "{}: {} trials ({} ok, {} failed, {} tracks reused) in {:.1} s; {} steady descents, {} steady ascents",
-        b.campaign, b.trials, b.ok, b.failed.len(), b.tracks_reused, b.seconds, b.steady_descents, b.steady_ascents
+        b.campaign,
+        b.trials,
+        b.ok,
+        b.failed.len(),
+        b.tracks_reused,
+        b.seconds,
+        b.steady_descents,
+        b.steady_ascents
     );
     for (id, e) in &b.failed {
         println!("  FAILED {id}: {e}");
     }
     for w in &s.wings {
-        let truth = s.truth.as_ref().and_then(|t| t.wings.get(&w.wing)).map(|x| x.to_array());
+        let truth = s
+            .truth
+            .as_ref()
+            .and_then(|t| t.wings.get(&w.wing))
+            .map(|x| x.to_array());
         match (&w.identification, &w.error) {
-            (Some(id), _) => println!("wing {}, steady method: {} steady glides at {} settings, chi^2/dof {:.2}", w.wing, id.measurements, id.settings, id.chi2_per_dof),
-            (None, e) => println!("wing {}, steady method: not identified: {}", w.wing, e.as_deref().unwrap_or("")),
+            (Some(id), _) => println!(
+                "wing {}, steady method: {} steady glides at {} settings, chi^2/dof {:.2}",
+                w.wing, id.measurements, id.settings, id.chi2_per_dof
+            ),
+            (None, e) => println!(
+                "wing {}, steady method: not identified: {}",
+                w.wing,
+                e.as_deref().unwrap_or("")
+            ),
         }
         match (&w.trajectory, &w.trajectory_error) {
             (Some(id), _) => println!(
@@ -183,14 +301,36 @@ pub fn run(s: &RunSummary) {
                 id.trajectory.as_ref().map_or(0, |t| t.skipped.len()),
                 id.settings
             ),
-            (None, e) => println!("wing {}, trajectory method: not identified: {}", w.wing, e.as_deref().unwrap_or("")),
+            (None, e) => println!(
+                "wing {}, trajectory method: not identified: {}",
+                w.wing,
+                e.as_deref().unwrap_or("")
+            ),
         }
         match (&w.plan, &w.plan_error) {
             (Some(p), _) => {
-                let settings: Vec<String> = p.settings().iter().map(|(t, _)| format!("{:.1} g / {:.2} mm", t.m0_kg * 1e3, t.rp1_m * 1e3)).collect();
-                let before = p.coefficients.iter().filter_map(|c| c.se_before.map(|b| b / c.se_after)).fold(f64::NAN, f64::min);
-                let gain = if before.is_finite() { format!("standard errors {before:.1} times smaller at least") } else { "every coefficient determined".into() };
-                println!("wing {}, next trials: {} at {} ({gain}; plan/{}.csv)", w.wing, p.trials.len(), settings.join(", "), w.wing);
+                let settings: Vec<String> = p
+                    .settings()
+                    .iter()
+                    .map(|(t, _)| format!("{:.1} g / {:.2} mm", t.m0_kg * 1e3, t.rp1_m * 1e3))
+                    .collect();
+                let before = p
+                    .coefficients
+                    .iter()
+                    .filter_map(|c| c.se_before.map(|b| b / c.se_after))
+                    .fold(f64::NAN, f64::min);
+                let gain = if before.is_finite() {
+                    format!("standard errors {before:.1} times smaller at least")
+                } else {
+                    "every coefficient determined".into()
+                };
+                println!(
+                    "wing {}, next trials: {} at {} ({gain}; plan/{}.csv)",
+                    w.wing,
+                    p.trials.len(),
+                    settings.join(", "),
+                    w.wing
+                );
             }
             (None, e) => println!("wing {}, next trials: no plan: {}", w.wing, e.as_deref().unwrap_or("")),
         }
@@ -211,16 +351,31 @@ pub fn run(s: &RunSummary) {
             if truth.is_some() { "       truth" } else { "" }
         );
         for (i, name) in glidelab::model::COEFFICIENT_NAMES.iter().enumerate() {
-            let prior = w.identification.as_ref().or(w.trajectory.as_ref()).map(|id| id.coefficients[i].prior).unwrap_or(f64::NAN);
+            let prior = w
+                .identification
+                .as_ref()
+                .or(w.trajectory.as_ref())
+                .map(|id| id.coefficients[i].prior)
+                .unwrap_or(f64::NAN);
             let t = truth.map(|t| format!("  {:>10.5}", t[i])).unwrap_or_default();
-            println!("  {:<10}   {}  {}  {:>9.5}{t}", name, cell(&w.identification, i), cell(&w.trajectory, i), prior);
+            println!(
+                "  {:<10}   {}  {}  {:>9.5}{t}",
+                name,
+                cell(&w.identification, i),
+                cell(&w.trajectory, i),
+                prior
+            );
         }
     }
     println!("report: {}", s.report.display());
 }
 
 pub fn plan(p: &Plan, seconds: f64) {
-    let usable = p.candidates.iter().filter(|c| c.feasibility == Feasibility::Usable).count();
+    let usable = p
+        .candidates
+        .iter()
+        .filter(|c| c.feasibility == Feasibility::Usable)
+        .count();
     let others = Feasibility::not_usable(p.candidates.iter().map(|c| c.feasibility));
     println!(
         "wing {}: {} trials, {}-optimal for the {} method, at the coefficients {}; {} existing {} ({:.1} s)",
@@ -230,7 +385,11 @@ pub fn plan(p: &Plan, seconds: f64) {
         p.method,
         p.model,
         p.existing,
-        if p.method == "steady" { "steady glides" } else { "trials" },
+        if p.method == "steady" {
+            "steady glides"
+        } else {
+            "trials"
+        },
         seconds
     );
     println!(
@@ -239,7 +398,12 @@ pub fn plan(p: &Plan, seconds: f64) {
         trimmed(p.tank_depth_m),
         trimmed(p.release_x_m),
         trimmed(p.programmed_depth_m),
-        p.view.map(|v| format!(", camera view x {:.2} to {:.2} m, z {:.2} to {:.2} m", v[0], v[1], v[2], v[3])).unwrap_or_default(),
+        p.view
+            .map(|v| format!(
+                ", camera view x {:.2} to {:.2} m, z {:.2} to {:.2} m",
+                v[0], v[1], v[2], v[3]
+            ))
+            .unwrap_or_default(),
         usable,
         p.candidates.len(),
         if others.is_empty() { "" } else { "; " },
@@ -261,7 +425,8 @@ pub fn plan(p: &Plan, seconds: f64) {
             t.glide_angle_deg,
             t.pitch_deg,
             depth,
-            t.se_over_final.map_or("undetermined".to_string(), |r| format!("{r:.3}"))
+            t.se_over_final
+                .map_or("undetermined".to_string(), |r| format!("{r:.3}"))
         );
     }
     let identified = p.coefficients.iter().any(|c| c.se_identified.is_some());
@@ -271,15 +436,36 @@ pub fn plan(p: &Plan, seconds: f64) {
     println!(
         "  coefficient      value{}    se before     se after{}  random plan (median of 20)",
         if identified { "  se identified" } else { "" },
-        if simulated { format!("   80 % of campaigns  within {AGREEMENT}") } else { String::new() }
+        if simulated {
+            format!("   80 % of campaigns  within {AGREEMENT}")
+        } else {
+            String::new()
+        }
     );
     for c in &p.coefficients {
         let before = c.se_before.map_or("undetermined".to_string(), |s| format!("{s:.6}"));
-        let now = if identified { format!(" {:>14}", c.se_identified.map_or("held".to_string(), |s| format!("{s:.6}"))) } else { String::new() };
-        let range = c.se_after_low.zip(c.se_after_high).map_or(String::new(), |(l, h)| format!("{l:.6} to {h:.6}"));
+        let now = if identified {
+            format!(
+                " {:>14}",
+                c.se_identified.map_or("held".to_string(), |s| format!("{s:.6}"))
+            )
+        } else {
+            String::new()
+        };
+        let range = c
+            .se_after_low
+            .zip(c.se_after_high)
+            .map_or(String::new(), |(l, h)| format!("{l:.6} to {h:.6}"));
         let within = c.within_1_5.map_or(String::new(), |w| format!("{:.0} %", 100.0 * w));
-        let campaigns = if simulated { format!(" {range:>19} {within:>11}") } else { String::new() };
-        println!("  {:<10} {:10.5}{now} {:>12} {:12.6}{campaigns} {:12.6}", c.name, c.value, before, c.se_after, c.se_random_median);
+        let campaigns = if simulated {
+            format!(" {range:>19} {within:>11}")
+        } else {
+            String::new()
+        };
+        println!(
+            "  {:<10} {:10.5}{now} {:>12} {:12.6}{campaigns} {:12.6}",
+            c.name, c.value, before, c.se_after, c.se_random_median
+        );
     }
     if identified {
         println!("  (se identified: what the identification planned at reports; se before: what the prediction gives for the same trials)");
@@ -291,7 +477,10 @@ pub fn plan(p: &Plan, seconds: f64) {
         println!("  (every coefficient's reported error within a factor {AGREEMENT} of its se after at once: {:.0} % of campaigns)", 100.0 * all);
     }
     let names: Vec<&str> = p.coefficients.iter().map(|c| c.name.as_str()).collect();
-    println!("  correlations after: {}", correlation_pairs(&names, &p.correlation_after));
+    println!(
+        "  correlations after: {}",
+        correlation_pairs(&names, &p.correlation_after)
+    );
     for n in &p.notes {
         println!("  note: {n}");
     }

@@ -6,7 +6,9 @@
 
 use serde::Serialize;
 
-use crate::artifact::{read_track, Alignment, OutputDir, Quality, SegmentResult, SkippedTrial, Status, TrackRow, TrialStatus};
+use crate::artifact::{
+    read_track, Alignment, OutputDir, Quality, SegmentResult, SkippedTrial, Status, TrackRow, TrialStatus,
+};
 use crate::campaign::{Campaign, TrialEntry};
 use crate::error::{Error, Result};
 use crate::files;
@@ -30,7 +32,13 @@ pub enum Channel {
 }
 
 impl Channel {
-    pub const ALL: [Channel; 5] = [Channel::X, Channel::Z, Channel::Pitch, Channel::LogDepth, Channel::LogPitch];
+    pub const ALL: [Channel; 5] = [
+        Channel::X,
+        Channel::Z,
+        Channel::Pitch,
+        Channel::LogDepth,
+        Channel::LogPitch,
+    ];
     pub fn index(self) -> usize {
         self as usize
     }
@@ -71,7 +79,12 @@ pub enum Schedule {
     /// corners); m0 the descent's until the pump starts, then linear to -m0 at the pump's end,
     /// which the fit estimates (the log brackets it between two samples) starting from
     /// `pump_end_s`.
-    Logged { rp1: Vec<(f64, f64)>, m0_kg: f64, pump_start_s: f64, pump_end_s: f64 },
+    Logged {
+        rp1: Vec<(f64, f64)>,
+        m0_kg: f64,
+        pump_start_s: f64,
+        pump_end_s: f64,
+    },
     /// The descent's controls, then the ascent's from a turn time that the fit estimates (a log
     /// without pump or actuator columns).
     Step { descent: Controls, ascent: Controls },
@@ -102,8 +115,16 @@ impl Schedule {
                     *ascent
                 }
             }
-            Schedule::Knots(k) => interpolate(k, t, |a, b, f| Controls { m0_kg: a.m0_kg + f * (b.m0_kg - a.m0_kg), rp1_m: a.rp1_m + f * (b.rp1_m - a.rp1_m) }),
-            Schedule::Logged { rp1, m0_kg, pump_start_s, .. } => {
+            Schedule::Knots(k) => interpolate(k, t, |a, b, f| Controls {
+                m0_kg: a.m0_kg + f * (b.m0_kg - a.m0_kg),
+                rp1_m: a.rp1_m + f * (b.rp1_m - a.rp1_m),
+            }),
+            Schedule::Logged {
+                rp1,
+                m0_kg,
+                pump_start_s,
+                ..
+            } => {
                 let m0 = if t <= *pump_start_s {
                     *m0_kg
                 } else if t >= extra {
@@ -111,7 +132,10 @@ impl Schedule {
                 } else {
                     m0_kg - 2.0 * m0_kg * (t - pump_start_s) / (extra - pump_start_s).max(1e-6)
                 };
-                Controls { m0_kg: m0, rp1_m: interpolate(rp1, t, |a, b, f| a + f * (b - a)) }
+                Controls {
+                    m0_kg: m0,
+                    rp1_m: interpolate(rp1, t, |a, b, f| a + f * (b - a)),
+                }
             }
         }
     }
@@ -131,8 +155,19 @@ impl Schedule {
     /// `to_video`): see [`Schedule::Logged`]. None when the log lacks either column or the pump
     /// never runs.
     pub fn from_log(log: &OnboardLog, m0_kg: f64, to_video: impl Fn(f64) -> f64) -> Option<Schedule> {
-        let act: Vec<(f64, f64)> = log.samples.iter().filter_map(|s| Some((to_video(s.t_s), s.actuator_m?))).filter(|(_, a)| a.is_finite()).collect();
-        let pump: Vec<(f64, bool)> = log.samples.iter().filter_map(|s| Some((to_video(s.t_s), s.pump?))).filter(|(_, p)| p.is_finite()).map(|(t, p)| (t, p > 0.5)).collect();
+        let act: Vec<(f64, f64)> = log
+            .samples
+            .iter()
+            .filter_map(|s| Some((to_video(s.t_s), s.actuator_m?)))
+            .filter(|(_, a)| a.is_finite())
+            .collect();
+        let pump: Vec<(f64, bool)> = log
+            .samples
+            .iter()
+            .filter_map(|s| Some((to_video(s.t_s), s.pump?)))
+            .filter(|(_, p)| p.is_finite())
+            .map(|(t, p)| (t, p > 0.5))
+            .collect();
         if act.len() < 2 || pump.len() < 2 {
             return None;
         }
@@ -144,7 +179,11 @@ impl Schedule {
         // midway between the last on and the first off sample; its start is the actuator's,
         // where the mass starts moving within that bracket (the turn starts both).
         let on = pump.iter().position(|p| p.1)?;
-        let mut start = if on == 0 { pump[0].0 } else { 0.5 * (pump[on - 1].0 + pump[on].0) };
+        let mut start = if on == 0 {
+            pump[0].0
+        } else {
+            0.5 * (pump[on - 1].0 + pump[on].0)
+        };
         if on > 0 {
             if let Some(c) = corners.iter().find(|c| c.0 > pump[on - 1].0 && c.0 <= pump[on].0) {
                 start = c.0;
@@ -155,7 +194,12 @@ impl Schedule {
             Some(k) => 0.5 * (pump[k - 1].0 + pump[k].0),
             None => pump[pump.len() - 1].0,
         };
-        Some(Schedule::Logged { rp1: act, m0_kg, pump_start_s: start, pump_end_s: end })
+        Some(Schedule::Logged {
+            rp1: act,
+            m0_kg,
+            pump_start_s: start,
+            pump_end_s: end,
+        })
     }
 }
 
@@ -212,7 +256,9 @@ const RELEASE_MOVE_M: f64 = 0.004;
 /// Where the measured glide ends: at the first frame after the deepest one that is back at the
 /// release depth (the surface), or, with a tank, at its floor or walls.
 fn end_of_glide(rows: &[&TrackRow], z_start: f64, tank: Option<(f64, f64)>, half_length: f64) -> usize {
-    let deepest = (0..rows.len()).max_by(|&a, &b| rows[a].z_m.unwrap_or(0.0).total_cmp(&rows[b].z_m.unwrap_or(0.0))).unwrap_or(0);
+    let deepest = (0..rows.len())
+        .max_by(|&a, &b| rows[a].z_m.unwrap_or(0.0).total_cmp(&rows[b].z_m.unwrap_or(0.0)))
+        .unwrap_or(0);
     for (i, r) in rows.iter().enumerate() {
         let (x, z) = (r.x_m.unwrap_or(f64::NAN), r.z_m.unwrap_or(f64::NAN));
         if let Some((length, depth)) = tank {
@@ -238,7 +284,10 @@ impl TrialRecord {
         tank: Option<(f64, f64)>,
         half_length_m: f64,
     ) -> Result<TrialRecord> {
-        let ok: Vec<&TrackRow> = rows.iter().filter(|r| r.quality == Quality::Ok && r.x_m.is_some() && r.z_m.is_some()).collect();
+        let ok: Vec<&TrackRow> = rows
+            .iter()
+            .filter(|r| r.quality == Quality::Ok && r.x_m.is_some() && r.z_m.is_some())
+            .collect();
         if ok.len() < 30 || ok.len() * 2 < rows.len() {
             return Err(Error::input(format!(
                 "{} of {} frames are tracked with quality ok: too few to fit a trajectory",
@@ -272,16 +321,38 @@ impl TrialRecord {
         let ok = &ok[..end];
         let mut obs = Vec::with_capacity(3 * ok.len());
         for r in ok {
-            obs.push(Obs { t_s: r.t_s, channel: Channel::X, value: r.x_m.unwrap_or(0.0) });
-            obs.push(Obs { t_s: r.t_s, channel: Channel::Z, value: r.z_m.unwrap_or(0.0) });
+            obs.push(Obs {
+                t_s: r.t_s,
+                channel: Channel::X,
+                value: r.x_m.unwrap_or(0.0),
+            });
+            obs.push(Obs {
+                t_s: r.t_s,
+                channel: Channel::Z,
+                value: r.z_m.unwrap_or(0.0),
+            });
             if let Some(p) = r.pitch_deg.filter(|p| p.is_finite()) {
-                obs.push(Obs { t_s: r.t_s, channel: Channel::Pitch, value: p.to_radians() });
+                obs.push(Obs {
+                    t_s: r.t_s,
+                    channel: Channel::Pitch,
+                    value: p.to_radians(),
+                });
             }
         }
         let (t_first, t_last) = (ok[0].t_s, ok[ok.len() - 1].t_s);
-        let deepest = ok.iter().max_by(|a, b| a.z_m.unwrap_or(0.0).total_cmp(&b.z_m.unwrap_or(0.0))).map(|r| r.t_s).unwrap_or(t_last);
-        let ascent = Controls { m0_kg: -controls.m0_kg, rp1_m: -controls.rp1_m };
-        let mut schedule = Schedule::Step { descent: controls, ascent };
+        let deepest = ok
+            .iter()
+            .max_by(|a, b| a.z_m.unwrap_or(0.0).total_cmp(&b.z_m.unwrap_or(0.0)))
+            .map(|r| r.t_s)
+            .unwrap_or(t_last);
+        let ascent = Controls {
+            m0_kg: -controls.m0_kg,
+            rp1_m: -controls.rp1_m,
+        };
+        let mut schedule = Schedule::Step {
+            descent: controls,
+            ascent,
+        };
         match log {
             Some((log, to_video)) => {
                 for s in &log.samples {
@@ -290,10 +361,18 @@ impl TrialRecord {
                         continue;
                     }
                     if let Some(d) = s.depth_m.filter(|d| d.is_finite()) {
-                        obs.push(Obs { t_s: t, channel: Channel::LogDepth, value: d });
+                        obs.push(Obs {
+                            t_s: t,
+                            channel: Channel::LogDepth,
+                            value: d,
+                        });
                     }
                     if let Some(p) = s.pitch_deg.filter(|p| p.is_finite()) {
-                        obs.push(Obs { t_s: t, channel: Channel::LogPitch, value: p.to_radians() });
+                        obs.push(Obs {
+                            t_s: t,
+                            channel: Channel::LogPitch,
+                            value: p.to_radians(),
+                        });
                     }
                 }
                 match Schedule::from_log(log, controls.m0_kg, to_video) {
@@ -314,22 +393,44 @@ impl TrialRecord {
             warnings,
         })
     }
-
 }
 
 /// One trial's record from its track and, where the batch aligned one, its log (the
 /// alignment's clock map and depth bias applied here).
-pub fn record_of(c: &Campaign, t: &TrialEntry, rows: &[TrackRow], log: Option<(&OnboardLog, &Alignment)>, half_length_m: f64) -> Result<TrialRecord> {
-    let controls = Controls { m0_kg: t.m0_kg, rp1_m: t.rp1_m };
+pub fn record_of(
+    c: &Campaign,
+    t: &TrialEntry,
+    rows: &[TrackRow],
+    log: Option<(&OnboardLog, &Alignment)>,
+    half_length_m: f64,
+) -> Result<TrialRecord> {
+    let controls = Controls {
+        m0_kg: t.m0_kg,
+        rp1_m: t.rp1_m,
+    };
     let tank = c.file.tank.map(|k| (k.length_m, k.depth_m));
     match log {
         Some((l, al)) => {
             let to_video = |tl: f64| al.to_video(tl);
             let shifted = OnboardLog {
-                samples: l.samples.iter().map(|s| LogSample { depth_m: s.depth_m.map(|d| d - al.depth_bias_m), ..*s }).collect(),
+                samples: l
+                    .samples
+                    .iter()
+                    .map(|s| LogSample {
+                        depth_m: s.depth_m.map(|d| d - al.depth_bias_m),
+                        ..*s
+                    })
+                    .collect(),
                 warnings: vec![],
             };
-            TrialRecord::from_track(&t.trial_id, controls, rows, Some((&shifted, &to_video)), tank, half_length_m)
+            TrialRecord::from_track(
+                &t.trial_id,
+                controls,
+                rows,
+                Some((&shifted, &to_video)),
+                tank,
+                half_length_m,
+            )
         }
         None => TrialRecord::from_track(&t.trial_id, controls, rows, None, tank, half_length_m),
     }
@@ -337,7 +438,10 @@ pub fn record_of(c: &Campaign, t: &TrialEntry, rows: &[TrackRow], log: Option<(&
 
 /// Why a trial that failed in the batch has no record.
 pub fn failed_in_batch(s: &TrialStatus) -> SkippedTrial {
-    SkippedTrial { trial_id: s.trial_id.clone(), reason: format!("failed in the batch: {}", s.error.clone().unwrap_or_default()) }
+    SkippedTrial {
+        trial_id: s.trial_id.clone(),
+        reason: format!("failed in the batch: {}", s.error.clone().unwrap_or_default()),
+    }
 }
 
 /// One trial's record, read from the batch output folder `out` (track.csv, segment.json's log
@@ -345,7 +449,11 @@ pub fn failed_in_batch(s: &TrialStatus) -> SkippedTrial {
 fn load_trial(c: &Campaign, out: &OutputDir, t: &TrialEntry, rho_g: f64, half_length_m: f64) -> Result<TrialRecord> {
     let rows = read_track(&out.track(&t.trial_id))?;
     let seg_path = out.segment(&t.trial_id);
-    let alignment = if seg_path.exists() { files::read_json::<SegmentResult>(&seg_path)?.alignment } else { None };
+    let alignment = if seg_path.exists() {
+        files::read_json::<SegmentResult>(&seg_path)?.alignment
+    } else {
+        None
+    };
     let log = match (&t.log, alignment) {
         (Some(p), Some(al)) => Some((read_log(p, &c.log_mapping(), rho_g)?, al)),
         _ => None,
@@ -355,24 +463,45 @@ fn load_trial(c: &Campaign, out: &OutputDir, t: &TrialEntry, rho_g: f64, half_le
 
 /// Every trial of wing set `wing` that the batch in `out` tracked, as records; the trials that
 /// failed in the batch or cannot be read come back with the reason, to be reported.
-pub fn load_trials(c: &Campaign, out: &OutputDir, wing: &str, half_length_m: f64) -> Result<(Vec<TrialRecord>, Vec<SkippedTrial>)> {
+pub fn load_trials(
+    c: &Campaign,
+    out: &OutputDir,
+    wing: &str,
+    half_length_m: f64,
+) -> Result<(Vec<TrialRecord>, Vec<SkippedTrial>)> {
     let status_path = out.status();
-    let status: Vec<TrialStatus> = if status_path.exists() { files::read_json(&status_path)? } else { vec![] };
+    let status: Vec<TrialStatus> = if status_path.exists() {
+        files::read_json(&status_path)?
+    } else {
+        vec![]
+    };
     let rho_g = GliderFile::load(&c.glider_path())?.environment.rho_g();
     let mut records = Vec::new();
     let mut skipped = Vec::new();
     for t in c.trials.iter().filter(|t| t.wing == wing) {
-        if let Some(s) = status.iter().find(|s| s.trial_id == t.trial_id && s.status == Status::Failed) {
+        if let Some(s) = status
+            .iter()
+            .find(|s| s.trial_id == t.trial_id && s.status == Status::Failed)
+        {
             skipped.push(failed_in_batch(s));
             continue;
         }
         if !out.track(&t.trial_id).exists() {
-            skipped.push(SkippedTrial { trial_id: t.trial_id.clone(), reason: format!("no track {} (run `glidelab batch` first)", out.track(&t.trial_id).display()) });
+            skipped.push(SkippedTrial {
+                trial_id: t.trial_id.clone(),
+                reason: format!(
+                    "no track {} (run `glidelab batch` first)",
+                    out.track(&t.trial_id).display()
+                ),
+            });
             continue;
         }
         match load_trial(c, out, t, rho_g, half_length_m) {
             Ok(r) => records.push(r),
-            Err(e) => skipped.push(SkippedTrial { trial_id: t.trial_id.clone(), reason: e.chain() }),
+            Err(e) => skipped.push(SkippedTrial {
+                trial_id: t.trial_id.clone(),
+                reason: e.chain(),
+            }),
         }
     }
     Ok((records, skipped))

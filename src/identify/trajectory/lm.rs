@@ -33,7 +33,11 @@ pub struct LevenbergMarquardt {
 
 impl LevenbergMarquardt {
     pub fn new(tolerance: f64) -> Self {
-        LevenbergMarquardt { lambda: 1e-3, tolerance, converged: false }
+        LevenbergMarquardt {
+            lambda: 1e-3,
+            tolerance,
+            converged: false,
+        }
     }
 }
 
@@ -45,7 +49,10 @@ impl<O: NormalEquations> Solver<O, St> for LevenbergMarquardt {
     }
 
     fn init(&mut self, problem: &mut Problem<O>, state: St) -> Result<(St, Option<KV>), ArgminError> {
-        let p = state.get_param().cloned().ok_or_else(|| ArgminError::msg("Levenberg-Marquardt needs a starting point"))?;
+        let p = state
+            .get_param()
+            .cloned()
+            .ok_or_else(|| ArgminError::msg("Levenberg-Marquardt needs a starting point"))?;
         let cost = problem
             .problem("cost_count", |o| Ok(o.cost(&p)))?
             .ok_or_else(|| ArgminError::msg("the model cannot be evaluated at the starting point"))?;
@@ -53,7 +60,10 @@ impl<O: NormalEquations> Solver<O, St> for LevenbergMarquardt {
     }
 
     fn next_iter(&mut self, problem: &mut Problem<O>, state: St) -> Result<(St, Option<KV>), ArgminError> {
-        let p = state.get_param().cloned().ok_or_else(|| ArgminError::msg("no parameters"))?;
+        let p = state
+            .get_param()
+            .cloned()
+            .ok_or_else(|| ArgminError::msg("no parameters"))?;
         let lin = problem.problem("jacobian_count", |o| o.linearise(&p))?;
         let n = p.len();
         let free = |i: usize| lin.jtj[(i, i)] > 0.0;

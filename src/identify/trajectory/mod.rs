@@ -33,7 +33,10 @@ mod problem;
 mod start;
 
 pub use data::{failed_in_batch, load_trials, record_of, Channel, Obs, Schedule, TrialRecord};
-pub use predict::{glider_with, integrate, nuisance_count, nuisance_guess, parameters_of, predict, simulated, NUISANCE_NAMES, PARAMETER_NAMES, STEP_S};
+pub use predict::{
+    glider_with, integrate, nuisance_count, nuisance_guess, parameters_of, predict, simulated, NUISANCE_NAMES,
+    PARAMETER_NAMES, STEP_S,
+};
 pub use problem::{Layout, Problem};
 
 use std::collections::BTreeSet;
@@ -64,7 +67,12 @@ pub struct TrajectoryOptions {
 
 impl Default for TrajectoryOptions {
     fn default() -> Self {
-        TrajectoryOptions { fit: (0..6).collect(), max_iterations: 60, reweight_rounds: 2, leave_one_out: true }
+        TrajectoryOptions {
+            fit: (0..6).collect(),
+            max_iterations: 60,
+            reweight_rounds: 2,
+            leave_one_out: true,
+        }
     }
 }
 
@@ -92,13 +100,23 @@ fn run_lm(problem: Problem, start: Vec<f64>, max_iters: u64) -> Result<Fitted> {
         .run()
         .map_err(|e| Error::input(format!("the trajectory fit failed: {e}")))?;
     let st = res.state();
-    let p = st.get_best_param().or(st.get_param()).cloned().ok_or_else(|| Error::input("the trajectory fit returned no parameters"))?;
-    Ok(Fitted { p, iterations: st.get_iter() })
+    let p = st
+        .get_best_param()
+        .or(st.get_param())
+        .cloned()
+        .ok_or_else(|| Error::input("the trajectory fit returned no parameters"))?;
+    Ok(Fitted {
+        p,
+        iterations: st.get_iter(),
+    })
 }
 
 /// Initial weights: the channels' guessed noise.
 fn guessed_weights(trials: &[TrialRecord]) -> Vec<Vec<f64>> {
-    trials.iter().map(|t| t.obs.iter().map(|o| 1.0 / o.channel.sigma_guess()).collect()).collect()
+    trials
+        .iter()
+        .map(|t| t.obs.iter().map(|o| 1.0 / o.channel.sigma_guess()).collect())
+        .collect()
 }
 
 /// Weights from the residuals' scatter per channel, pooled over the trials (`resid` unweighted,
@@ -118,7 +136,11 @@ fn reweight(trials: &[TrialRecord], resid: &[Vec<f64>], old: &[Vec<f64>]) -> Vec
     }
     let mut sigma = [0.0; 5];
     for c in 0..5 {
-        sigma[c] = if counts[c] > 0 { (sums[c] / counts[c] as f64).sqrt().max(SIGMA_FLOOR) } else { 1.0 };
+        sigma[c] = if counts[c] > 0 {
+            (sums[c] / counts[c] as f64).sqrt().max(SIGMA_FLOOR)
+        } else {
+            1.0
+        };
     }
     trials
         .iter()
@@ -161,12 +183,22 @@ fn unfollowable(rms: f64, median: f64, when: &str) -> String {
 
 /// Simulated minus measured, per measurement of `rec`, unweighted (SI).
 fn misfit(g: &crate::model::Glider, rec: &TrialRecord, local: &[f64]) -> Result<Vec<f64>> {
-    Ok(predict(g, rec, local)?.iter().zip(&rec.obs).map(|(y, o)| y - o.value).collect())
+    Ok(predict(g, rec, local)?
+        .iter()
+        .zip(&rec.obs)
+        .map(|(y, o)| y - o.value)
+        .collect())
 }
 
 /// RMS of the video position residuals of a trial (m).
 fn position_rms(rec: &TrialRecord, resid: &[f64]) -> f64 {
-    let v: Vec<f64> = rec.obs.iter().zip(resid).filter(|(o, _)| matches!(o.channel, Channel::X | Channel::Z)).map(|(_, r)| r * r).collect();
+    let v: Vec<f64> = rec
+        .obs
+        .iter()
+        .zip(resid)
+        .filter(|(o, _)| matches!(o.channel, Channel::X | Channel::Z))
+        .map(|(_, r)| r * r)
+        .collect();
     if v.is_empty() {
         0.0
     } else {
@@ -175,11 +207,26 @@ fn position_rms(rec: &TrialRecord, resid: &[f64]) -> f64 {
 }
 
 /// Fits one trial's nuisance parameters with the physical parameters held at `shared`.
-fn fit_nuisance(base: &crate::model::Glider, fit: &[usize], shared: &[f64], rec: &TrialRecord, weights: &[f64], start: Vec<f64>, frozen: &[usize]) -> Result<Vec<f64>> {
+fn fit_nuisance(
+    base: &crate::model::Glider,
+    fit: &[usize],
+    shared: &[f64],
+    rec: &TrialRecord,
+    weights: &[f64],
+    start: Vec<f64>,
+    frozen: &[usize],
+) -> Result<Vec<f64>> {
     let g = glider_with(base, fit, shared);
     let trials = std::slice::from_ref(rec);
     let w = [weights.to_vec()];
-    let problem = Problem { base: g, fit: &[], trials, weights: &w, layout: Layout::new(0, trials), frozen };
+    let problem = Problem {
+        base: g,
+        fit: &[],
+        trials,
+        weights: &w,
+        layout: Layout::new(0, trials),
+        frozen,
+    };
     Ok(run_lm(problem, start, 40)?.p)
 }
 
@@ -234,7 +281,11 @@ pub fn identify_trajectory(
     if let Some(c) = ee {
         start_values[..6].copy_from_slice(&c);
     }
-    let start_method = if ee.is_some() { "equation error on the trajectories" } else { "glider file (equation error on the trajectories gave no glider)" };
+    let start_method = if ee.is_some() {
+        "equation error on the trajectories"
+    } else {
+        "glider file (equation error on the trajectories gave no glider)"
+    };
     let shared0: Vec<f64> = fit.iter().map(|&i| start_values[i]).collect();
     // Each trial's nuisance parameters with the starting coefficients; a trial that fails is left out.
     let all_weights = guessed_weights(trials);
@@ -254,17 +305,30 @@ pub fn identify_trajectory(
     let mut p = shared0.clone();
     for (t, s) in trials.iter().zip(starts) {
         match s {
-            Ok((_, r)) if r > limit => skipped.push(SkippedTrial { trial_id: t.id.clone(), reason: unfollowable(r, median, "with the starting coefficients") }),
+            Ok((_, r)) if r > limit => skipped.push(SkippedTrial {
+                trial_id: t.id.clone(),
+                reason: unfollowable(r, median, "with the starting coefficients"),
+            }),
             Ok((v, _)) => {
                 kept.push(t.clone());
                 p.extend(v);
             }
-            Err(e) => skipped.push(SkippedTrial { trial_id: t.id.clone(), reason: format!("its trajectory cannot be fitted: {}", e.chain()) }),
+            Err(e) => skipped.push(SkippedTrial {
+                trial_id: t.id.clone(),
+                reason: format!("its trajectory cannot be fitted: {}", e.chain()),
+            }),
         }
     }
     let mut trials = kept;
     if trials.is_empty() {
-        return Err(Error::input(format!("wing {wing}: no trial to fit ({})", skipped.iter().map(|s| format!("{}: {}", s.trial_id, s.reason)).collect::<Vec<_>>().join("; "))));
+        return Err(Error::input(format!(
+            "wing {wing}: no trial to fit ({})",
+            skipped
+                .iter()
+                .map(|s| format!("{}: {}", s.trial_id, s.reason))
+                .collect::<Vec<_>>()
+                .join("; ")
+        )));
     }
     let mut layout = Layout::new(ns, &trials);
     let mut weights = guessed_weights(&trials);
@@ -273,9 +337,19 @@ pub fn identify_trajectory(
     loop {
         let n_obs: usize = trials.iter().map(|t| t.obs.len()).sum();
         if n_obs <= layout.len() {
-            return Err(Error::input(format!("wing {wing}: {n_obs} measurements for {} parameters", layout.len())));
+            return Err(Error::input(format!(
+                "wing {wing}: {n_obs} measurements for {} parameters",
+                layout.len()
+            )));
         }
-        let problem = Problem { base, fit, trials: &trials, weights: &weights, layout: layout.clone(), frozen: &[] };
+        let problem = Problem {
+            base,
+            fit,
+            trials: &trials,
+            weights: &weights,
+            layout: layout.clone(),
+            frozen: &[],
+        };
         let f = run_lm(problem, p.clone(), opts.max_iterations).map_err(|e| e.context(format!("wing {wing}")))?;
         iterations += f.iterations;
         p = f.p;
@@ -297,7 +371,10 @@ pub fn identify_trajectory(
                 let mut keep = Vec::new();
                 for (i, t) in trials.iter().enumerate() {
                     if rms[i] > limit {
-                        skipped.push(SkippedTrial { trial_id: t.id.clone(), reason: unfollowable(rms[i], median, "after the joint fit") });
+                        skipped.push(SkippedTrial {
+                            trial_id: t.id.clone(),
+                            reason: unfollowable(rms[i], median, "after the joint fit"),
+                        });
                     } else {
                         q.extend_from_slice(layout.local(&p, i));
                         keep.push(t.clone());
@@ -314,7 +391,14 @@ pub fn identify_trajectory(
         round += 1;
     }
     let n_obs: usize = trials.iter().map(|t| t.obs.len()).sum();
-    let problem = Problem { base, fit, trials: &trials, weights: &weights, layout: layout.clone(), frozen: &[] };
+    let problem = Problem {
+        base,
+        fit,
+        trials: &trials,
+        weights: &weights,
+        layout: layout.clone(),
+        frozen: &[],
+    };
     let blocks = problem.blocks(&p)?;
     let lin = problem.assemble(&blocks);
     let n_used: usize = weights.iter().flatten().filter(|w| **w > 0.0).count();
@@ -322,21 +406,36 @@ pub fn identify_trajectory(
     let dof = n_used.saturating_sub(layout.len()).max(1);
     let chi2 = lin.cost;
     let chi2_dof = chi2 / dof as f64;
-    let full_inv = held_fixed(lin.jtj.clone()).try_inverse().ok_or_else(|| Error::input(format!("wing {wing}: the normal matrix is singular: the data cannot determine every parameter")))?;
+    let full_inv = held_fixed(lin.jtj.clone()).try_inverse().ok_or_else(|| {
+        Error::input(format!(
+            "wing {wing}: the normal matrix is singular: the data cannot determine every parameter"
+        ))
+    })?;
     // Shared parameters: Schur complement, identifiability, Cramer-Rao bound, jackknife.
     let names: Vec<&str> = fit.iter().map(|&i| PARAMETER_NAMES[i]).collect();
     let pieces: Vec<(DMatrix<f64>, DVector<f64>)> = blocks
         .iter()
         .zip(&trials)
-        .map(|(b, t)| schur(b).ok_or_else(|| Error::input("its release and current cannot be determined (singular nuisance block)").in_trial(&t.id)))
+        .map(|(b, t)| {
+            schur(b).ok_or_else(|| {
+                Error::input("its release and current cannot be determined (singular nuisance block)").in_trial(&t.id)
+            })
+        })
         .collect::<Result<_>>()?;
     let s_total = pieces.iter().fold(DMatrix::zeros(ns, ns), |a, (s, _)| a + s);
     let ident = Identifiability::from_normal_matrix(&names, &s_total);
     let mut undetermined = ident.notes.clone();
     if ident.singular {
-        return Err(Error::input(format!("wing {wing}: the data cannot support this fit: {}", undetermined.join("; "))));
+        return Err(Error::input(format!(
+            "wing {wing}: the data cannot support this fit: {}",
+            undetermined.join("; ")
+        )));
     }
-    let crb = s_total.clone().try_inverse().ok_or_else(|| Error::input(format!("wing {wing}: the shared normal matrix is singular")))? * chi2_dof.max(1.0);
+    let crb = s_total
+        .clone()
+        .try_inverse()
+        .ok_or_else(|| Error::input(format!("wing {wing}: the shared normal matrix is singular")))?
+        * chi2_dof.max(1.0);
     let crb_se: Vec<f64> = (0..ns).map(|k| crb[(k, k)].sqrt()).collect();
     let n_trials = trials.len();
     // Delete each trial in turn and refit the rest from the full fit (with its weights); the
@@ -348,14 +447,31 @@ pub fn identify_trajectory(
             if n_trials < 3 {
                 return None;
             }
-            let rest: Vec<TrialRecord> = trials.iter().enumerate().filter(|(j, _)| *j != i).map(|(_, t)| t.clone()).collect();
-            let w: Vec<Vec<f64>> = weights.iter().enumerate().filter(|(j, _)| *j != i).map(|(_, w)| w.clone()).collect();
+            let rest: Vec<TrialRecord> = trials
+                .iter()
+                .enumerate()
+                .filter(|(j, _)| *j != i)
+                .map(|(_, t)| t.clone())
+                .collect();
+            let w: Vec<Vec<f64>> = weights
+                .iter()
+                .enumerate()
+                .filter(|(j, _)| *j != i)
+                .map(|(_, w)| w.clone())
+                .collect();
             let lay = Layout::new(ns, &rest);
             let mut start = p[..ns].to_vec();
             for j in (0..n_trials).filter(|j| *j != i) {
                 start.extend_from_slice(layout.local(&p, j));
             }
-            let problem = Problem { base, fit, trials: &rest, weights: &w, layout: lay, frozen: &[] };
+            let problem = Problem {
+                base,
+                fit,
+                trials: &rest,
+                weights: &w,
+                layout: lay,
+                frozen: &[],
+            };
             match run_lm(problem, start, opts.max_iterations) {
                 Ok(f) => Some(DVector::from_iterator(ns, (0..ns).map(|k| f.p[k] - p[k]))),
                 Err(_) => {
@@ -387,17 +503,33 @@ pub fn identify_trajectory(
         undetermined.push(format!(
             "with {n_trials} trial(s) the jackknife over trials is not possible: the intervals are the Cramer-Rao bound, which takes the residuals as white and is too narrow when currents wander"
         ));
-        (crb.clone(), t975(dof), "Cramer-Rao bound scaled by chi^2/dof (too few trials for the jackknife)".into())
+        (
+            crb.clone(),
+            t975(dof),
+            "Cramer-Rao bound scaled by chi^2/dof (too few trials for the jackknife)".into(),
+        )
     };
     let se: Vec<f64> = (0..ns).map(|k| cov[(k, k)].max(0.0).sqrt()).collect();
-    let correlation: Vec<Vec<f64>> = (0..ns).map(|a| (0..ns).map(|b| cov[(a, b)] / (se[a] * se[b])).collect()).collect();
+    let correlation: Vec<Vec<f64>> = (0..ns)
+        .map(|a| (0..ns).map(|b| cov[(a, b)] / (se[a] * se[b])).collect())
+        .collect();
     let coefficient = |i: usize| {
         let k = fit.iter().position(|&x| x == i);
-        Coefficient::new(PARAMETER_NAMES[i], k.map(|k| (p[k], se[k])), q, start_values[i], prior[i])
+        Coefficient::new(
+            PARAMETER_NAMES[i],
+            k.map(|k| (p[k], se[k])),
+            q,
+            start_values[i],
+            prior[i],
+        )
     };
     let coefficients: Vec<Coefficient> = (0..6).map(coefficient).collect();
     let body: Vec<Coefficient> = (6..9).map(coefficient).collect();
-    let intervals: Vec<(f64, f64)> = fit.iter().map(|&i| if i < 6 { &coefficients[i] } else { &body[i - 6] }).map(|c| (c.ci_low, c.ci_high)).collect();
+    let intervals: Vec<(f64, f64)> = fit
+        .iter()
+        .map(|&i| if i < 6 { &coefficients[i] } else { &body[i - 6] })
+        .map(|c| (c.ci_low, c.ci_high))
+        .collect();
     undetermined.extend(estimate_notes(&names, &correlation, &intervals));
     // Leave each trial out: its shared parameters from the jackknife's refit, then its own
     // release and current refitted.
@@ -408,7 +540,16 @@ pub fn identify_trajectory(
             .map(|i| {
                 let d = deletes[i].as_ref()?;
                 let shared: Vec<f64> = (0..ns).map(|k| p[k] + d[k]).collect();
-                let local = fit_nuisance(&base, fit, &shared, &trials[i], &weights[i], layout.local(&p, i).to_vec(), &[]).ok()?;
+                let local = fit_nuisance(
+                    &base,
+                    fit,
+                    &shared,
+                    &trials[i],
+                    &weights[i],
+                    layout.local(&p, i).to_vec(),
+                    &[],
+                )
+                .ok()?;
                 let g = glider_with(&base, fit, &shared);
                 let pred = predict(&g, &trials[i], &local).ok()?;
                 Some(channel_rms(&trials[i], &pred, &weights[i]))
@@ -440,7 +581,10 @@ pub fn identify_trajectory(
             current_w_mm_s: cw,
             current_w_se_mm_s: sw,
             turn_s: l.get(6).copied().filter(|_| t.schedule.is_step()),
-            pump_end_s: l.get(6).copied().filter(|_| matches!(t.schedule, Schedule::Logged { .. })),
+            pump_end_s: l
+                .get(6)
+                .copied()
+                .filter(|_| matches!(t.schedule, Schedule::Logged { .. })),
             measurements: t.obs.len(),
             outliers: weights[i].iter().filter(|w| **w == 0.0).count(),
             rms: channel_rms(t, &pred, &weights[i]),
@@ -456,7 +600,10 @@ pub fn identify_trajectory(
             "the constant current of a trial is determined to about {mu:.2} mm/s horizontally and {mw:.2} mm/s vertically (mean standard error, Cramer-Rao)"
         ));
     }
-    let settings: BTreeSet<String> = trials.iter().map(|t| format!("{:.2}/{:.2}", t.controls.m0_kg * 1e3, t.controls.rp1_m * 1e3)).collect();
+    let settings: BTreeSet<String> = trials
+        .iter()
+        .map(|t| format!("{:.2}/{:.2}", t.controls.m0_kg * 1e3, t.controls.rp1_m * 1e3))
+        .collect();
     Ok(Identification {
         wing: wing.into(),
         coefficients,
@@ -498,7 +645,14 @@ fn channel_rms(rec: &TrialRecord, pred: &[f64], weights: &[f64]) -> Vec<ChannelR
     let mut out = Vec::new();
     for c in Channel::ALL {
         let (unit, f) = c.display_unit();
-        let v: Vec<f64> = rec.obs.iter().zip(pred).zip(weights).filter(|((o, _), w)| o.channel == c && **w > 0.0).map(|((o, y), _)| (y - o.value) * f).collect();
+        let v: Vec<f64> = rec
+            .obs
+            .iter()
+            .zip(pred)
+            .zip(weights)
+            .filter(|((o, _), w)| o.channel == c && **w > 0.0)
+            .map(|((o, y), _)| (y - o.value) * f)
+            .collect();
         if !v.is_empty() {
             let n = v.len() as f64;
             out.push(ChannelRms {
@@ -515,26 +669,54 @@ fn channel_rms(rec: &TrialRecord, pred: &[f64], weights: &[f64]) -> Vec<ChannelR
 
 /// The simulated trajectory at about 5 Hz (t, x, z, pitch deg), from the record's first to last time.
 fn sampled(g: &crate::model::Glider, rec: &TrialRecord, local: &[f64]) -> Vec<[f64; 4]> {
-    let (Some(first), Some(last)) = (rec.obs.first(), rec.obs.last()) else { return vec![] };
+    let (Some(first), Some(last)) = (rec.obs.first(), rec.obs.last()) else {
+        return vec![];
+    };
     let n = ((last.t_s - first.t_s) * 5.0).ceil().max(1.0) as usize;
     let times = TrialRecord {
-        obs: (0..=n).map(|k| Obs { t_s: first.t_s + (last.t_s - first.t_s) * k as f64 / n as f64, channel: Channel::X, value: 0.0 }).collect(),
+        obs: (0..=n)
+            .map(|k| Obs {
+                t_s: first.t_s + (last.t_s - first.t_s) * k as f64 / n as f64,
+                channel: Channel::X,
+                value: 0.0,
+            })
+            .collect(),
         ..rec.clone()
     };
     let mut out = Vec::with_capacity(n + 1);
-    let _ = integrate(g, &times, local, |k, s| out.push([times.obs[k].t_s, s.x_m, s.z_m, s.theta.to_degrees()]));
+    let _ = integrate(g, &times, local, |k, s| {
+        out.push([times.obs[k].t_s, s.x_m, s.z_m, s.theta.to_degrees()])
+    });
     out
 }
 
 /// `glidelab identify --method trajectory`: every tracked trial of wing set `wing` in the batch
 /// output folder `out` of campaign `c`, fitted with the parameters named in `fit_list`. Trials that
 /// failed in the batch or cannot be read or fitted are reported in the result; the others are fitted.
-pub fn identify_campaign(c: &crate::campaign::Campaign, out: &crate::artifact::OutputDir, prior: &GliderFile, wing: &str, fit_list: &str) -> Result<Identification> {
+pub fn identify_campaign(
+    c: &crate::campaign::Campaign,
+    out: &crate::artifact::OutputDir,
+    prior: &GliderFile,
+    wing: &str,
+    fit_list: &str,
+) -> Result<Identification> {
     let fit = parse_trajectory_fit(fit_list)?;
     c.check_wing(wing)?;
     if !out.path().is_dir() {
-        return Err(Error::file(out.path(), "no such batch output folder: `glidelab batch` (or `run`) writes the tracks there first"));
+        return Err(Error::file(
+            out.path(),
+            "no such batch output folder: `glidelab batch` (or `run`) writes the tracks there first",
+        ));
     }
     let (records, skipped) = load_trials(c, out, wing, 0.5 * prior.body.length_m)?;
-    identify_trajectory(prior, wing, &records, skipped, &TrajectoryOptions { fit, ..Default::default() })
+    identify_trajectory(
+        prior,
+        wing,
+        &records,
+        skipped,
+        &TrajectoryOptions {
+            fit,
+            ..Default::default()
+        },
+    )
 }

@@ -11,15 +11,32 @@ use crate::model::{Glider, Wing};
 
 /// What a trajectory fit may estimate: the six coefficients, then the added masses and the pitch
 /// damping, which only the transient shows.
-pub const PARAMETER_NAMES: [&str; 9] =
-    ["cd0", "cd_alpha2", "cl0", "cl_alpha", "cm0", "cm_alpha", "added_mass_axial_kg", "added_mass_normal_kg", "pitch_damping_n_m_s"];
+pub const PARAMETER_NAMES: [&str; 9] = [
+    "cd0",
+    "cd_alpha2",
+    "cl0",
+    "cl_alpha",
+    "cm0",
+    "cm_alpha",
+    "added_mass_axial_kg",
+    "added_mass_normal_kg",
+    "pitch_damping_n_m_s",
+];
 
 /// A typical size of each parameter, for finite-difference steps and scaling.
 pub const PARAMETER_SCALES: [f64; 9] = [0.1, 1.0, 0.01, 1.0, 1e-3, 0.1, 0.1, 0.1, 0.01];
 
 /// Per-trial nuisance parameters: the release (time, position, pitch), the current, and the turn
 /// time where the controls are a step, or the pump's end where they come from a log.
-pub const NUISANCE_NAMES: [&str; 7] = ["release_s", "release_x_m", "release_z_m", "release_pitch_rad", "current_u_m_s", "current_w_m_s", "turn_or_pump_end_s"];
+pub const NUISANCE_NAMES: [&str; 7] = [
+    "release_s",
+    "release_x_m",
+    "release_z_m",
+    "release_pitch_rad",
+    "current_u_m_s",
+    "current_w_m_s",
+    "turn_or_pump_end_s",
+];
 pub const NUISANCE_SCALES: [f64; 7] = [1.0, 1.0, 1.0, 1.0, 0.01, 0.01, 1.0];
 
 /// Longest integration step (s). The release transient's fastest mode (the pitch oscillation)
@@ -31,7 +48,17 @@ pub const STEP_S: f64 = 0.02;
 pub fn parameters_of(g: &Glider) -> [f64; 9] {
     let w = g.wing.to_array();
     let b = &g.body;
-    [w[0], w[1], w[2], w[3], w[4], w[5], b.added_mass_axial_kg, b.added_mass_normal_kg, b.pitch_damping_n_m_s]
+    [
+        w[0],
+        w[1],
+        w[2],
+        w[3],
+        w[4],
+        w[5],
+        b.added_mass_axial_kg,
+        b.added_mass_normal_kg,
+        b.pitch_damping_n_m_s,
+    ]
 }
 
 /// `base` with the parameters `fit` (indices into [`PARAMETER_NAMES`]) set to `p`.
@@ -78,7 +105,13 @@ pub fn integrate(g: &Glider, rec: &TrialRecord, local: &[f64], visit: impl FnMut
 }
 
 /// [`integrate`] through the first `count` measurements only.
-pub fn integrate_until(g: &Glider, rec: &TrialRecord, local: &[f64], count: usize, mut visit: impl FnMut(usize, &State)) -> Result<()> {
+pub fn integrate_until(
+    g: &Glider,
+    rec: &TrialRecord,
+    local: &[f64],
+    count: usize,
+    mut visit: impl FnMut(usize, &State),
+) -> Result<()> {
     let (t0, flow) = (local[0], (local[4], local[5]));
     let extra = local.get(6).copied().unwrap_or(f64::INFINITY);
     let held = State::at_rest(local[1], local[2], local[3]);

@@ -33,10 +33,17 @@ impl Layout {
             offsets.push(at);
             at += n;
         }
-        Layout { shared, offsets, counts }
+        Layout {
+            shared,
+            offsets,
+            counts,
+        }
     }
     pub fn len(&self) -> usize {
-        self.offsets.last().map(|o| o + self.counts[self.counts.len() - 1]).unwrap_or(self.shared)
+        self.offsets
+            .last()
+            .map(|o| o + self.counts[self.counts.len() - 1])
+            .unwrap_or(self.shared)
     }
     pub fn is_empty(&self) -> bool {
         self.len() == 0
@@ -84,7 +91,12 @@ impl Problem<'_> {
         // Measurements left out at the end need no simulation.
         let count = self.weights[i].iter().rposition(|w| *w > 0.0).map_or(0, |k| k + 1);
         let pred = predict_until(g, rec, self.layout.local(p, i), count)?;
-        Ok(pred.iter().zip(&rec.obs).zip(&self.weights[i]).map(|((y, o), w)| (y - o.value) * w).collect())
+        Ok(pred
+            .iter()
+            .zip(&rec.obs)
+            .zip(&self.weights[i])
+            .map(|((y, o), w)| (y - o.value) * w)
+            .collect())
     }
 
     /// Trial `i`'s block at `p`: the Jacobian by forward differences of its simulation.
@@ -100,7 +112,11 @@ impl Problem<'_> {
                 continue;
             }
             let at = if k < ns { k } else { self.layout.offsets[i] + k - ns };
-            let scale = if k < ns { PARAMETER_SCALES[self.fit[k]] } else { NUISANCE_SCALES[k - ns] };
+            let scale = if k < ns {
+                PARAMETER_SCALES[self.fit[k]]
+            } else {
+                NUISANCE_SCALES[k - ns]
+            };
             let h = 1e-6 * p[at].abs().max(scale);
             q[at] = p[at] + h;
             let r = self.residuals(&q, i);
@@ -151,7 +167,10 @@ impl Problem<'_> {
 
     /// Every trial's block at `p`, in parallel; the error is the first failing trial's, in that trial.
     pub fn blocks(&self, p: &[f64]) -> Result<Vec<TrialBlock>> {
-        (0..self.trials.len()).into_par_iter().map(|i| self.block(p, i).map_err(|e| e.in_trial(&self.trials[i].id))).collect()
+        (0..self.trials.len())
+            .into_par_iter()
+            .map(|i| self.block(p, i).map_err(|e| e.in_trial(&self.trials[i].id)))
+            .collect()
     }
 
     /// The full normal equations from the blocks.
@@ -184,7 +203,11 @@ impl NormalEquations for Problem<'_> {
         let g = glider_with(&self.base, self.fit, &p[..self.layout.shared]);
         let costs: Option<Vec<f64>> = (0..self.trials.len())
             .into_par_iter()
-            .map(|i| self.residuals_with(&g, p, i).ok().map(|r| r.iter().map(|x| x * x).sum()))
+            .map(|i| {
+                self.residuals_with(&g, p, i)
+                    .ok()
+                    .map(|r| r.iter().map(|x| x * x).sum())
+            })
             .collect();
         costs.map(|c| c.iter().sum())
     }

@@ -44,7 +44,12 @@ fn samples(g: &Glider, rec: &TrialRecord) -> Vec<[f64; 4]> {
     let mut k = 0;
     while k + 2 < rec.obs.len() {
         let (a, b, c) = (rec.obs[k], rec.obs[k + 1], rec.obs[k + 2]);
-        if a.channel == Channel::X && b.channel == Channel::Z && c.channel == Channel::Pitch && a.t_s == b.t_s && b.t_s == c.t_s {
+        if a.channel == Channel::X
+            && b.channel == Channel::Z
+            && c.channel == Channel::Pitch
+            && a.t_s == b.t_s
+            && b.t_s == c.t_s
+        {
             frames.push((a.t_s, a.value, b.value, c.value));
             k += 3;
         } else {
@@ -73,8 +78,11 @@ fn samples(g: &Glider, rec: &TrialRecord) -> Vec<[f64; 4]> {
             continue;
         }
         let t: Vec<f64> = w.iter().map(|f| f.0).collect();
-        let fit = |sel: fn(&(f64, f64, f64, f64)) -> f64| local_quadratic(&t, &w.iter().map(sel).collect::<Vec<f64>>(), tc);
-        let (Some(x), Some(z), Some(th)) = (fit(|f| f.1), fit(|f| f.2), fit(|f| f.3)) else { continue };
+        let fit =
+            |sel: fn(&(f64, f64, f64, f64)) -> f64| local_quadratic(&t, &w.iter().map(sel).collect::<Vec<f64>>(), tc);
+        let (Some(x), Some(z), Some(th)) = (fit(|f| f.1), fit(|f| f.2), fit(|f| f.3)) else {
+            continue;
+        };
         let (s, c) = th[0].sin_cos();
         let q = th[1];
         let v1 = x[1] * c - z[1] * s;
@@ -85,7 +93,9 @@ fn samples(g: &Glider, rec: &TrialRecord) -> Vec<[f64; 4]> {
         if speed < MIN_SPEED_M_S {
             continue;
         }
-        let controls = rec.schedule.at(tc, rec.schedule.extra_guess(rec.turn_guess_s).unwrap_or(f64::INFINITY));
+        let controls = rec
+            .schedule
+            .at(tc, rec.schedule.extra_guess(rec.turn_guess_s).unwrap_or(f64::INFINITY));
         let free = body_derivatives(&hydro_free, controls, v1, v3, q, th[0]);
         let (m1, m3) = body_masses(g, controls);
         let (h1, h3) = ((dv1 - free[0]) * m1, (dv3 - free[1]) * m3);
@@ -113,7 +123,11 @@ fn regress(rows: &[(Vec<f64>, f64)]) -> Option<Vec<f64>> {
 /// frames are too few or the result is not a glider's (drag not positive, lift slope not
 /// positive, or the pitch moment not restoring).
 pub fn equation_error_start(g: &Glider, trials: &[TrialRecord]) -> Option<[f64; 6]> {
-    let all: Vec<[f64; 4]> = trials.iter().flat_map(|t| samples(g, t)).filter(|s| s.iter().all(|v| v.is_finite())).collect();
+    let all: Vec<[f64; 4]> = trials
+        .iter()
+        .flat_map(|t| samples(g, t))
+        .filter(|s| s.iter().all(|v| v.is_finite()))
+        .collect();
     if all.len() < 30 {
         return None;
     }
