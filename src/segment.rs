@@ -18,7 +18,7 @@
 
 use crate::artifact::{Alignment, Est, Phase, PhaseSegment, Quality, SegmentResult, Steady, TrackRow};
 use crate::onboard::OnboardLog;
-use statrs::statistics::{Data, Median};
+use crate::stats::median;
 
 #[derive(Debug, Clone, Copy)]
 pub struct SegmentOptions {
@@ -62,11 +62,6 @@ fn line_fit(t: &[f64], y: &[f64]) -> Option<(f64, f64, f64, f64)> {
     let rss: f64 = t.iter().zip(y).map(|(ti, yi)| (yi - a - b * ti).powi(2)).sum();
     let sd = (rss / (n - 2) as f64).sqrt();
     Some((a, b, sd / stt.sqrt(), sd))
-}
-
-/// The median (the mean of the middle two for an even count; NaN for none).
-fn median(v: &[f64]) -> f64 {
-    Data::new(v.to_vec()).median()
 }
 
 fn mean_se(v: &[f64]) -> Option<Est> {

@@ -439,7 +439,7 @@ pub fn identify(file: &GliderFile, wing: &str, data: &[Measurement], opts: &Iden
         None if scaled => t975(dof),
         None => Z975,
     };
-    let se_model: Vec<f64> = (0..fit.len()).map(|k| cov[(k, k)].sqrt()).collect();
+    let se_model = crate::stats::standard_errors(&cov);
     // The segments of one trial share its current, and a handful of segments estimate their
     // extra scatter poorly: a delete-one-trial jackknife bounds the standard errors from below.
     let jack = if opts.jackknife {
@@ -470,9 +470,7 @@ pub fn identify(file: &GliderFile, wing: &str, data: &[Measurement], opts: &Iden
     let cov = DMatrix::from_fn(fit.len(), fit.len(), |a, b| {
         cov[(a, b)] / (se_model[a] * se_model[b]) * se[a] * se[b]
     });
-    let correlation: Vec<Vec<f64>> = (0..fit.len())
-        .map(|a| (0..fit.len()).map(|b| cov[(a, b)] / (se[a] * se[b])).collect())
-        .collect();
+    let correlation = crate::stats::rows(&crate::stats::correlations(&cov, &se));
     let start_full: [f64; 6] = {
         let mut a = prior;
         for (k, &i) in fit.iter().enumerate() {

@@ -70,6 +70,7 @@ use crate::artifact::{CandidateRow, Feasibility, Plan, PlannedTrial, SePredictio
 use crate::error::{Error, Result};
 use crate::identify::Measurement;
 use crate::model::{solve_steady, Controls, Glider, COEFFICIENT_NAMES};
+use crate::stats::{correlations, median, standard_errors};
 use crate::synth::records::RecordNoise;
 use crate::synth::spec::TankSpec;
 use crate::units::trimmed;
@@ -238,13 +239,9 @@ fn covariance(info: &DMatrix<f64>, scales: &[f64], widen: &[f64]) -> Option<DMat
     }))
 }
 
-fn standard_errors(cov: &DMatrix<f64>) -> Vec<f64> {
-    (0..cov.nrows()).map(|k| cov[(k, k)].sqrt()).collect()
-}
-
 /// The correlation matrix of a covariance.
 fn correlation(c: &DMatrix<f64>) -> DMatrix<f64> {
-    DMatrix::from_fn(c.nrows(), c.ncols(), |a, b| c[(a, b)] / (c[(a, a)] * c[(b, b)]).sqrt())
+    correlations(c, &standard_errors(c))
 }
 
 /// The information in hand `base` plus that of the trials `idx` of a `pool`.
@@ -583,7 +580,6 @@ fn planned_trials(
 pub fn plan(req: &PlanRequest) -> Result<Plan> {
     check(req)?;
     let fit = &req.fit;
-    let k = fit.len();
     let values = req.glider.wing.to_array();
     let scales = coefficient_scales(fit, &values);
     let widen = widening(req);
@@ -620,10 +616,6 @@ pub fn plan(req: &PlanRequest) -> Result<Plan> {
         .after
         .as_ref()
         .map_or_else(|| se_information.clone(), |r| r.median.clone());
-    let median = |mut v: Vec<f64>| {
-        v.sort_by(f64::total_cmp);
-        0.5 * (v[(v.len() - 1) / 2] + v[v.len() / 2])
-    };
     let coefficients: Vec<SePrediction> = fit
         .iter()
         .enumerate()
@@ -636,7 +628,7 @@ pub fn plan(req: &PlanRequest) -> Result<Plan> {
             se_after_low: prediction.after.as_ref().map(|r| r.low[j]),
             se_after_high: prediction.after.as_ref().map(|r| r.high[j]),
             within_1_5: prediction.after.as_ref().map(|r| r.within[j]),
-            se_random_median: median(prediction.random.iter().map(|r| r[j]).collect()),
+            se_random_median: median(&prediction.random.iter().map(|r| r[j]).collect::<Vec<_>>()),
             se_after_as_random: prediction.as_random.as_ref().map(|v| v[j]),
         })
         .collect();
@@ -682,7 +674,7 @@ pub fn plan(req: &PlanRequest) -> Result<Plan> {
         trials,
         agreeing_1_5: prediction.after.as_ref().map(|r| r.agreeing.clone()),
         coefficients,
-        correlation_after: (0..k).map(|a| (0..k).map(|b| corr_after[(a, b)]).collect()).collect(),
+        correlation_after: crate::stats::rows(&corr_after),
         notes,
         candidates: grid
             .assessed

@@ -22,7 +22,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::artifact::{Quality, TrackRow};
 use crate::camera::PlaneCamera;
-use statrs::statistics::{Data, Median};
+use crate::stats::median;
 
 /// Frames nearer the surface than this (m) are not used: the surface's reflection and glitter
 /// change the silhouette within about a glider's length of it.
@@ -44,10 +44,6 @@ pub const TOLERANCE: f64 = 0.01;
 /// glider (60 to 100 pixels long) in the plane the length reads 0.36 to 0.50 % long (as if
 /// released that fraction of D nearer), and a real glider's nose and tail are shaped otherwise.
 pub const RELEASE_TOLERANCE: f64 = 0.02;
-
-fn median(v: &[f64]) -> f64 {
-    Data::new(v.to_vec()).median()
-}
 
 /// The value of largest magnitude, with its sign (None for none): the drift a track reaches.
 pub fn largest(values: impl Iterator<Item = f64>) -> Option<f64> {

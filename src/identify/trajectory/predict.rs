@@ -37,7 +37,59 @@ pub const NUISANCE_NAMES: [&str; 7] = [
     "current_w_m_s",
     "turn_or_pump_end_s",
 ];
+/// A typical size of each nuisance parameter, for finite-difference steps and scaling.
 pub const NUISANCE_SCALES: [f64; 7] = [1.0, 1.0, 1.0, 1.0, 0.01, 0.01, 1.0];
+
+/// Where each nuisance parameter sits in a trial's slice of the parameter vector (the order of
+/// [`NUISANCE_NAMES`]).
+pub mod nuisance {
+    /// The release time (s).
+    pub const RELEASE_S: usize = 0;
+    /// The release point (m) and pitch (rad).
+    pub const RELEASE_X: usize = 1;
+    pub const RELEASE_Z: usize = 2;
+    pub const RELEASE_PITCH: usize = 3;
+    /// The constant current (m/s), horizontal and vertical.
+    pub const CURRENT_U: usize = 4;
+    pub const CURRENT_W: usize = 5;
+    pub const CURRENT: [usize; 2] = [CURRENT_U, CURRENT_W];
+    /// The turn time of step controls, or the pump's end of logged ones (s); only where the
+    /// trial's schedule has one.
+    pub const SCHEDULE: usize = 6;
+}
+
+/// The range of [`PARAMETER_NAMES`] that are hydrodynamic coefficients (a wing set's), and the
+/// range that are body parameters (added masses and pitch damping).
+pub const COEFFICIENT_PARAMETERS: std::ops::Range<usize> = 0..6;
+pub const BODY_PARAMETERS: std::ops::Range<usize> = 6..9;
+
+/// A trial's nuisance parameters by name: a view of its slice of the parameter vector.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Nuisance {
+    pub release_s: f64,
+    pub release_x_m: f64,
+    pub release_z_m: f64,
+    pub release_pitch_rad: f64,
+    /// The constant current (u, w) in the tank frame (m/s).
+    pub current_m_s: (f64, f64),
+    /// The turn time or the pump's end (s), where the schedule has one.
+    pub schedule_s: Option<f64>,
+}
+
+impl Nuisance {
+    /// The named view of a trial's slice `local` (in [`NUISANCE_NAMES`]' order).
+    pub fn of(local: &[f64]) -> Self {
+        use nuisance::*;
+        Nuisance {
+            release_s: local[RELEASE_S],
+            release_x_m: local[RELEASE_X],
+            release_z_m: local[RELEASE_Z],
+            release_pitch_rad: local[RELEASE_PITCH],
+            current_m_s: (local[CURRENT_U], local[CURRENT_W]),
+            schedule_s: local.get(SCHEDULE).copied(),
+        }
+    }
+}
 
 /// Longest integration step (s). The release transient's fastest mode (the pitch oscillation)
 /// has a period of about a second; a test checks that this step matches a five times finer one
@@ -77,7 +129,7 @@ pub fn glider_with(base: &Glider, fit: &[usize], p: &[f64]) -> Glider {
 
 /// How many nuisance parameters a trial has.
 pub fn nuisance_count(rec: &TrialRecord) -> usize {
-    6 + usize::from(rec.schedule.extra_guess(0.0).is_some())
+    nuisance::SCHEDULE + usize::from(rec.schedule.extra_guess(0.0).is_some())
 }
 
 /// The first guess of a trial's nuisance parameters.
@@ -112,9 +164,10 @@ pub fn integrate_until(
     count: usize,
     mut visit: impl FnMut(usize, &State),
 ) -> Result<()> {
-    let (t0, flow) = (local[0], (local[4], local[5]));
-    let extra = local.get(6).copied().unwrap_or(f64::INFINITY);
-    let held = State::at_rest(local[1], local[2], local[3]);
+    let n = Nuisance::of(local);
+    let (t0, flow) = (n.release_s, n.current_m_s);
+    let extra = n.schedule_s.unwrap_or(f64::INFINITY);
+    let held = State::at_rest(n.release_x_m, n.release_z_m, n.release_pitch_rad);
     let mut s = held;
     let mut t = t0;
     for (k, o) in rec.obs.iter().enumerate().take(count) {
