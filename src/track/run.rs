@@ -1,10 +1,11 @@
 //! The pass over a video ([`track_video`]): the background built while the first frames are decoded,
 //! then every frame decoded on its own thread ([`Decoder`](super::video::Decoder)) and handed to
 //! the [`Tracker`](super::tracker::Tracker), a row per frame, the superimposed snapshots, and the
-//! [`TrackSummary`].
+//! [`TrackSummary`]. The pass's state is a [`Pass`]: one method per step of a frame and of the end.
 
 use std::collections::VecDeque;
 use std::path::Path;
+use std::thread::JoinHandle;
 use std::time::Instant;
 
 use indicatif::{ProgressBar, ProgressStyle};
@@ -15,7 +16,7 @@ use opencv::{imgcodecs, videoio};
 use super::annotate::{Annotator, Overlay};
 use super::background::{frame_gain, median_background, Background};
 use super::polarity::{invert, polarity_of, Polarity};
-use super::tracker::Tracker;
+use super::tracker::{Measurement, Tracker};
 use super::video::{grey_into, open_video, peak_rss_mb, timestamp_times, to_grey, Decoded, Decoder};
 use super::{PlaneMap, TrackOptions, TrackSummary};
 use crate::artifact::{Quality, TrackRow};
@@ -27,99 +28,395 @@ const DECODE_AHEAD: usize = 4;
 /// At most this many bytes of grey frames are held while the background is built (about 120
 /// frames at 720p, where building it takes as long as decoding some 120 frames).
 const HOLD_BYTES: usize = 112 << 20;
+/// A container frame rate above this is not a camera's: it is a broken header.
+const MAX_CONTAINER_FPS: f64 = 1000.0;
+/// Every this many pixels of the background is sampled for its typical grey level.
+const BG_LEVEL_STRIDE: usize = 97;
+/// Rows reserved for a video whose container gives no frame count.
+const ROWS_WITHOUT_COUNT: usize = 1024;
 
 /// Tracks the glider through a video. Returns the per-frame rows and a summary; fails when the video
 /// cannot be read at all or holds no glider.
 pub fn track_video(path: &Path, cam: &PlaneCamera, opts: &TrackOptions) -> Result<(Vec<TrackRow>, TrackSummary)> {
     let started = Instant::now();
     let cap = open_video(path)?;
-    let fps = match opts.fps {
-        Some(f) if f.is_finite() && f > 0.0 => f,
-        Some(f) => return Err(Error::input(format!("--fps {f}: the frame rate must be positive"))),
-        None => {
-            let f = cap.get(videoio::CAP_PROP_FPS)?;
-            if !f.is_finite() || f <= 0.0 || f > 1000.0 {
-                return Err(Error::file(
-                    path,
-                    format!("the container's frame rate ({f}) is not usable; give the real one with --fps"),
-                ));
-            }
-            f
-        }
-    };
+    let fps = frame_rate(&cap, opts, path)?;
     let count = cap.get(videoio::CAP_PROP_FRAME_COUNT)?;
     let count = (count.is_finite() && count >= 1.0).then_some(count as usize);
-    // Decoding starts at once, while the background is built on another thread from a second
-    // reader of the same file: its seeks (each decodes some 17 frames) would otherwise all come
-    // before the first frame, a tenth of a short trial's time. The frames decoded meanwhile are
-    // kept in grey, a third of their colour size and HOLD_BYTES at most, so that decoding does not
-    // wait (with an annotated video, whose frames are drawn in colour, it does).
     let decoder = Decoder::start(cap, DECODE_AHEAD);
     let background = {
         let path = path.to_path_buf();
         std::thread::spawn(move || median_background(&mut open_video(&path)?, count, &path))
     };
-    let mut held: VecDeque<Option<Decoded>> = VecDeque::new();
-    if opts.annotate.is_none() {
-        let mut bytes = 0usize;
-        while !background.is_finished() && bytes < HOLD_BYTES {
-            match decoder.next() {
-                Some(Ok((frame, ms))) => {
-                    let g = to_grey(&frame)?;
-                    decoder.recycle(frame);
-                    bytes += g.total();
-                    held.push_back(Some(Ok((g, ms))));
-                }
-                end => {
-                    held.push_back(end);
-                    break;
-                }
+    let held = hold_while_building(&decoder, &background, opts)?;
+    let background = background
+        .join()
+        .map_err(|_| Error::file(path, "the background could not be built (its thread failed)"))??;
+    let scene = Scene::new(path, cam, background)?;
+    let map = PlaneMap::new(cam)?;
+    let mut pass = Pass::new(path, cam, opts, &map, &scene, fps, count)?;
+    pass.run(&decoder, held)?;
+    drop(decoder);
+    pass.finish(started)
+}
+
+/// The frame rate: the one given, else the container's where it is usable.
+fn frame_rate(cap: &videoio::VideoCapture, opts: &TrackOptions, path: &Path) -> Result<f64> {
+    match opts.fps {
+        Some(f) if f.is_finite() && f > 0.0 => Ok(f),
+        Some(f) => Err(Error::input(format!("--fps {f}: the frame rate must be positive"))),
+        None => {
+            let f = cap.get(videoio::CAP_PROP_FPS)?;
+            if !f.is_finite() || f <= 0.0 || f > MAX_CONTAINER_FPS {
+                return Err(Error::file(
+                    path,
+                    format!("the container's frame rate ({f}) is not usable; give the real one with --fps"),
+                ));
+            }
+            Ok(f)
+        }
+    }
+}
+
+/// The frames decoded while the background is built. Decoding starts at once, while the
+/// background is built on another thread from a second reader of the same file: its seeks (each
+/// decodes some 17 frames) would otherwise all come before the first frame, a tenth of a short
+/// trial's time. The frames decoded meanwhile are kept in grey, a third of their colour size and
+/// [`HOLD_BYTES`] at most, so that decoding does not wait (with an annotated video, whose frames
+/// are drawn in colour, it does).
+fn hold_while_building(
+    decoder: &Decoder,
+    background: &JoinHandle<Result<Background>>,
+    opts: &TrackOptions,
+) -> Result<VecDeque<Option<Decoded>>> {
+    let mut held = VecDeque::new();
+    if opts.annotate.is_some() {
+        return Ok(held);
+    }
+    let mut bytes = 0usize;
+    while !background.is_finished() && bytes < HOLD_BYTES {
+        match decoder.next() {
+            Some(Ok((frame, ms))) => {
+                let g = to_grey(&frame)?;
+                decoder.recycle(frame);
+                bytes += g.total();
+                held.push_back(Some(Ok((g, ms))));
+            }
+            end => {
+                held.push_back(end);
+                break;
             }
         }
     }
-    let Background {
-        median: bg,
-        stays,
-        samples: nbg,
-    } = background
-        .join()
-        .map_err(|_| Error::file(path, "the background could not be built (its thread failed)"))??;
+    Ok(held)
+}
 
-    let (w, h) = (cam.intrinsics.width_px as i32, cam.intrinsics.height_px as i32);
-    if bg.cols() != w || bg.rows() != h {
-        return Err(Error::file(
-            path,
-            format!(
-                "frames are {}x{} but the calibration is for {}x{}",
-                bg.cols(),
-                bg.rows(),
-                w,
-                h
-            ),
-        ));
+/// The empty tank the glider is found against: the median background (as a Mat and as bytes),
+/// its typical grey level, where its samples differ for long, and how many frames it is made of.
+struct Scene {
+    bg: Mat,
+    bytes: Vec<u8>,
+    level: f64,
+    stays: Vec<bool>,
+    samples: usize,
+    width: i32,
+    height: i32,
+}
+
+impl Scene {
+    /// The scene of `background`, which must be of the calibration's size.
+    fn new(path: &Path, cam: &PlaneCamera, background: Background) -> Result<Self> {
+        let Background { median: bg, stays, samples } = background;
+        let (w, h) = (cam.intrinsics.width_px as i32, cam.intrinsics.height_px as i32);
+        if bg.cols() != w || bg.rows() != h {
+            return Err(Error::file(
+                path,
+                format!("frames are {}x{} but the calibration is for {}x{}", bg.cols(), bg.rows(), w, h),
+            ));
+        }
+        let bytes = bg.data_bytes()?.to_vec();
+        let level = {
+            let mut v: Vec<u8> = bytes.iter().step_by(BG_LEVEL_STRIDE).copied().collect();
+            crate::stats::upper_median(&mut v, Ord::cmp).unwrap_or_default() as f64
+        };
+        Ok(Scene { bg, bytes, level, stays, samples, width: w, height: h })
     }
-    let map = PlaneMap::new(cam)?;
-    let bgd = bg.data_bytes()?.to_vec();
-    let bg_level = {
-        let mut v: Vec<u8> = bgd.iter().step_by(97).copied().collect();
-        crate::stats::upper_median(&mut v, Ord::cmp).unwrap_or_default() as f64
-    };
-    let mut tracker = Tracker::new(&map, cam, opts, &stays)?;
-    // Polarity: as given, else from the first frame that shows an object. A light object is
-    // tracked as a dark one on the inverted frame and background.
-    let mut polarity = opts.polarity;
-    let mut polarity_note = match polarity {
-        Polarity::Auto => "not decided: no frame showed an object".to_string(),
-        p => format!("{} (as given)", polarity_words(p)),
-    };
-    // The inverted background and frame buffer, made only for a light object.
-    let mut bg_inv: Option<Vec<u8>> = None;
-    let mut inv: Vec<u8> = Vec::new();
-    let mut annotator = opts
-        .annotate
-        .as_ref()
-        .map(|p| Annotator::new(p, fps, w, h))
-        .transpose()?;
+}
+
+/// The state of one pass over a video: the tracker, the polarity decided so far, the outputs
+/// being built (rows, snapshots, annotated video) and what the frames' timestamps said.
+struct Pass<'a> {
+    path: &'a Path,
+    cam: &'a PlaneCamera,
+    opts: &'a TrackOptions,
+    scene: &'a Scene,
+    fps: f64,
+    count: Option<usize>,
+    tracker: Tracker<'a>,
+    /// As given, else from the first frame that shows an object; a light object is tracked as a
+    /// dark one on the inverted frame and background.
+    polarity: Polarity,
+    polarity_note: String,
+    /// The inverted background and frame buffer, made only for a light object.
+    bg_inv: Option<Vec<u8>>,
+    inv: Vec<u8>,
+    annotator: Option<Annotator>,
+    bar: ProgressBar,
+    snap_every: usize,
+    snap: Option<Mat>,
+    rows: Vec<TrackRow>,
+    gains: Vec<f32>,
+    truncated: Option<String>,
+    stamps: Vec<Option<f64>>,
+    grey: Mat,
+}
+
+impl<'a> Pass<'a> {
+    fn new(
+        path: &'a Path,
+        cam: &'a PlaneCamera,
+        opts: &'a TrackOptions,
+        map: &'a PlaneMap,
+        scene: &'a Scene,
+        fps: f64,
+        count: Option<usize>,
+    ) -> Result<Self> {
+        let polarity_note = match opts.polarity {
+            Polarity::Auto => "not decided: no frame showed an object".to_string(),
+            p => format!("{} (as given)", polarity_words(p)),
+        };
+        let annotator = opts
+            .annotate
+            .as_ref()
+            .map(|p| Annotator::new(p, fps, scene.width, scene.height))
+            .transpose()?;
+        let reserve = count.unwrap_or(ROWS_WITHOUT_COUNT);
+        Ok(Pass {
+            path,
+            cam,
+            opts,
+            scene,
+            fps,
+            count,
+            tracker: Tracker::new(map, cam, opts, &scene.stays)?,
+            polarity: opts.polarity,
+            polarity_note,
+            bg_inv: None,
+            inv: Vec::new(),
+            annotator,
+            bar: progress_bar(path, opts, count),
+            snap_every: ((opts.snapshot_interval_s * fps).round() as usize).max(1),
+            snap: opts.snapshots.as_ref().map(|_| scene.bg.try_clone()).transpose()?,
+            rows: Vec::with_capacity(reserve),
+            gains: Vec::new(),
+            truncated: None,
+            stamps: Vec::with_capacity(reserve),
+            grey: Mat::default(),
+        })
+    }
+
+    /// Every frame: the held grey frames first, then the decoder's colour frames. Decoding runs on
+    /// its own thread ahead of the tracking, so that on a machine with two cores the tracking
+    /// hides behind the decoding. Stops at the video's end or at a frame that cannot be tracked
+    /// (`truncated` says which).
+    fn run(&mut self, decoder: &Decoder, mut held: VecDeque<Option<Decoded>>) -> Result<()> {
+        loop {
+            let (item, held_grey) = match held.pop_front() {
+                Some(h) => (h, true),
+                None => (decoder.next(), false),
+            };
+            let Some(item) = item else { return Ok(()) };
+            let n = self.rows.len();
+            let (frame, ms) = match item {
+                Ok(f) => f,
+                Err(e) => {
+                    self.truncated = Some(format!(
+                        "frame {n} could not be decoded ({e}); tracked frames 0 to {}",
+                        n.saturating_sub(1)
+                    ));
+                    return Ok(());
+                }
+            };
+            self.stamps.push(ms);
+            let colour = if held_grey {
+                self.grey = frame;
+                None
+            } else {
+                grey_into(&frame, &mut self.grey)?;
+                Some(frame)
+            };
+            let tracked = self.frame(colour.as_ref());
+            if let Some(f) = colour {
+                decoder.recycle(f);
+            }
+            if !tracked? {
+                return Ok(());
+            }
+            self.bar.inc(1);
+        }
+    }
+
+    /// Tracks the frame in `self.grey` (its colour original `colour` where the decoder gave one):
+    /// the polarity where it is not decided yet, the tracker's step, the annotated frame, the
+    /// snapshot and the row. False where the frame has another size, which ends the pass.
+    fn frame(&mut self, colour: Option<&Mat>) -> Result<bool> {
+        let n = self.rows.len();
+        let (w, h) = (self.scene.width, self.scene.height);
+        if self.grey.cols() != w || self.grey.rows() != h {
+            self.truncated = Some(format!(
+                "frame {n} has a different size ({}x{}); stopped there",
+                self.grey.cols(),
+                self.grey.rows()
+            ));
+            return Ok(false);
+        }
+        if self.polarity == Polarity::Auto {
+            if let Some(p) = polarity_of(&self.grey, &self.scene.bg, self.opts.min_area_px)? {
+                self.polarity = p;
+                self.polarity_note = format!("{} (from the data, frame {n})", polarity_words(p));
+            }
+        }
+        let g = self.grey.data_bytes()?;
+        let (g, b, level) = if self.polarity == Polarity::Light {
+            invert(g, &mut self.inv);
+            let bytes = &self.scene.bytes;
+            let b = self.bg_inv.get_or_insert_with(|| bytes.iter().map(|v| 255 - v).collect());
+            (&self.inv[..], &b[..], 255.0 - self.scene.level)
+        } else {
+            (g, &self.scene.bytes[..], self.scene.level)
+        };
+        let gain = frame_gain(g, b, w as usize, &mut self.gains);
+        let (m, quality, pitch) = self.tracker.step(g, b, gain, level)?;
+        if let (Some(a), Some(frame)) = (self.annotator.as_mut(), colour) {
+            a.frame(frame, n, quality, overlay(m.as_ref(), pitch), self.cam)?;
+        }
+        if m.is_some() {
+            self.snapshot(n)?;
+        }
+        self.rows.push(row(n, self.fps, m.as_ref(), quality, pitch));
+        Ok(true)
+    }
+
+    /// Frame `n` into the superimposed snapshots, every `snap_every` frames. Every measured frame
+    /// counts (not only ok ones): the image shows the object wherever the track has a position.
+    fn snapshot(&mut self, n: usize) -> Result<()> {
+        let Some(s) = self.snap.as_mut() else { return Ok(()) };
+        if n.is_multiple_of(self.snap_every) {
+            let mut out = Mat::default();
+            if self.polarity == Polarity::Light {
+                cvcore::max(&*s, &self.grey, &mut out)?;
+            } else {
+                cvcore::min(&*s, &self.grey, &mut out)?;
+            }
+            *s = out;
+        }
+        Ok(())
+    }
+
+    /// The end of the pass: the rows' times from the container's timestamps where they are uneven,
+    /// whether the file ended early, the out-of-plane drift, the files (annotated video,
+    /// snapshots) and the summary.
+    fn finish(mut self, started: Instant) -> Result<(Vec<TrackRow>, TrackSummary)> {
+        self.bar.finish_and_clear();
+        let n = self.rows.len();
+        if n == 0 {
+            return Err(Error::file(self.path, "no frame of this video can be decoded"));
+        }
+        let timing = self.retime();
+        self.check_length(timing.is_some());
+        let drift = if self.opts.correct_drift {
+            super::drift::correct_track(&mut self.rows, self.cam, self.opts.glider_length_m)
+        } else {
+            None
+        };
+        if !self.rows.iter().any(|r| r.quality.measured()) {
+            return Err(Error::file(
+                self.path,
+                format!(
+                    "no glider found in any of its {n} frames (nothing {} by the detection threshold and at least {} px)",
+                    polarity_words(self.polarity),
+                    self.opts.min_area_px
+                ),
+            ));
+        }
+        if let Some(a) = self.annotator.take() {
+            a.finish()?;
+        }
+        if let (Some(s), Some(p)) = (&self.snap, self.opts.snapshots.as_ref()) {
+            let mut buf = Vector::<u8>::new();
+            imgcodecs::imencode_def(".png", s, &mut buf)?;
+            crate::files::write_atomic(p, buf.as_slice())?;
+        }
+        let summary = self.summary(started, timing, drift);
+        Ok((self.rows, summary))
+    }
+
+    /// Variable frame rate, dropped or repeated frames: the container's timestamps say when each
+    /// frame was taken, where they do not fall on the nominal rate (unless the user gave the frame
+    /// rate: then the container is not to be trusted). The rows' times are set from them and the
+    /// note returned.
+    fn retime(&mut self) -> Option<String> {
+        let n = self.rows.len();
+        let trusted = if self.opts.fps.is_none() {
+            &self.stamps[..n.min(self.stamps.len())]
+        } else {
+            &[][..]
+        };
+        timestamp_times(self.fps, trusted).map(|(times, note)| {
+            for (r, t) in self.rows.iter_mut().zip(times) {
+                r.t_s = t;
+            }
+            note
+        })
+    }
+
+    /// Whether the file ends before the container said. A container's frame count is its
+    /// duration times the nominal rate: with uneven timestamps (`retimed`) it says nothing about
+    /// the file's end; containers often miscount by a frame, more than that means it ends early.
+    fn check_length(&mut self, retimed: bool) {
+        let n = self.rows.len();
+        if self.truncated.is_some() || retimed {
+            return;
+        }
+        if let Some(c) = self.count.filter(|c| n + 1 < *c) {
+            self.truncated = Some(format!(
+                "the container announces {c} frames but decoding stopped after frame {}; \
+                 the file is truncated or damaged there",
+                n - 1
+            ));
+        }
+    }
+
+    fn summary(&mut self, started: Instant, timing: Option<String>, drift: Option<super::drift::Drift>) -> TrackSummary {
+        let tally = |q: Quality| self.rows.iter().filter(|r| r.quality == q).count();
+        let n = self.rows.len();
+        let secs = started.elapsed().as_secs_f64();
+        TrackSummary {
+            video: self.path.to_path_buf(),
+            width_px: self.scene.width as u32,
+            height_px: self.scene.height as u32,
+            fps: self.fps,
+            frames_in_container: self.count,
+            frames_read: n,
+            timing,
+            ok: tally(Quality::Ok),
+            partial: tally(Quality::Partial),
+            occluded: tally(Quality::Occluded),
+            lost: tally(Quality::Lost),
+            out_of_view: tally(Quality::OutOfView),
+            truncated: self.truncated.take(),
+            background: format!("per-pixel median of {} sampled frames", self.scene.samples),
+            polarity: std::mem::take(&mut self.polarity_note),
+            drift,
+            seconds: secs,
+            frames_per_second: n as f64 / secs,
+            peak_rss_mb: peak_rss_mb(),
+        }
+    }
+}
+
+/// The progress bar over the video's frames (hidden unless asked for).
+fn progress_bar(path: &Path, opts: &TrackOptions, count: Option<usize>) -> ProgressBar {
     let bar = if opts.progress {
         ProgressBar::new(count.unwrap_or(0) as u64)
     } else {
@@ -135,193 +432,37 @@ pub fn track_video(path: &Path, cam: &PlaneCamera, opts: &TrackOptions) -> Resul
             .map(|s| s.to_string_lossy().into_owned())
             .unwrap_or_default(),
     );
-    let snap_every = ((opts.snapshot_interval_s * fps).round() as usize).max(1);
-    let mut snap: Option<Mat> = opts.snapshots.as_ref().map(|_| bg.try_clone()).transpose()?;
-    let mut rows = Vec::with_capacity(count.unwrap_or(1024));
-    let mut gains = Vec::new();
-    let mut truncated = None;
-    let mut stamps: Vec<Option<f64>> = Vec::with_capacity(count.unwrap_or(1024));
-    let mut n = 0usize;
-    let mut grey = Mat::default();
-    // Decoding runs on its own thread ahead of the tracking (see above), so that on a machine with
-    // two cores the tracking hides behind the decoding.
-    loop {
-        // The held grey frames first, then the decoder's colour frames.
-        let (item, held_grey) = match held.pop_front() {
-            Some(h) => (h, true),
-            None => (decoder.next(), false),
-        };
-        let Some(item) = item else { break };
-        let (frame, ms) = match item {
-            Ok(f) => f,
-            Err(e) => {
-                truncated = Some(format!(
-                    "frame {n} could not be decoded ({e}); tracked frames 0 to {}",
-                    n.saturating_sub(1)
-                ));
-                break;
-            }
-        };
-        stamps.push(ms);
-        let colour = if held_grey {
-            grey = frame;
-            None
-        } else {
-            grey_into(&frame, &mut grey)?;
-            Some(frame)
-        };
-        if grey.cols() != w || grey.rows() != h {
-            if let Some(f) = colour {
-                decoder.recycle(f);
-            }
-            truncated = Some(format!(
-                "frame {n} has a different size ({}x{}); stopped there",
-                grey.cols(),
-                grey.rows()
-            ));
-            break;
-        }
-        if polarity == Polarity::Auto {
-            if let Some(p) = polarity_of(&grey, &bg, opts.min_area_px)? {
-                polarity = p;
-                polarity_note = format!("{} (from the data, frame {n})", polarity_words(p));
-            }
-        }
-        let g = grey.data_bytes()?;
-        let (g, b, level) = if polarity == Polarity::Light {
-            invert(g, &mut inv);
-            let b = bg_inv.get_or_insert_with(|| bgd.iter().map(|v| 255 - v).collect());
-            (&inv[..], &b[..], 255.0 - bg_level)
-        } else {
-            (g, &bgd[..], bg_level)
-        };
-        let gain = frame_gain(g, b, w as usize, &mut gains);
-        let (m, quality, pitch) = tracker.step(g, b, gain, level)?;
-        if let (Some(a), Some(frame)) = (annotator.as_mut(), colour.as_ref()) {
-            let overlay = m.as_ref().and_then(|m| {
-                Some(Overlay {
-                    outline: m.outline.as_ref()?,
-                    centroid_px: (m.u, m.v),
-                    centroid_m: (m.x, m.z),
-                    pitch_deg: pitch,
-                    half_size_px: 0.5 * m.bbox.width.max(m.bbox.height) as f64,
-                })
-            });
-            a.frame(frame, n, quality, overlay, cam)?;
-        }
-        if let Some(f) = colour {
-            decoder.recycle(f);
-        }
-        if let (Some(s), Some(_)) = (snap.as_mut(), m.as_ref()) {
-            // Every measured frame counts (not only ok ones): the image shows the object
-            // wherever the track has a position.
-            if n.is_multiple_of(snap_every) {
-                let mut out = Mat::default();
-                if polarity == Polarity::Light {
-                    cvcore::max(&*s, &grey, &mut out)?;
-                } else {
-                    cvcore::min(&*s, &grey, &mut out)?;
-                }
-                *s = out;
-            }
-        }
-        rows.push(TrackRow {
-            frame: n,
-            t_s: n as f64 / fps,
-            u_px: m.as_ref().map(|m| m.u),
-            v_px: m.as_ref().map(|m| m.v),
-            x_m: m.as_ref().map(|m| m.x),
-            z_m: m.as_ref().map(|m| m.z),
-            pitch_deg: pitch,
-            area_px: m.as_ref().map(|m| m.area_px),
-            area_m2: m.as_ref().map(|m| m.area_m2),
-            length_m: m.as_ref().and_then(|m| m.length_m),
-            quality,
-            offset_m: None,
-        });
-        n += 1;
-        bar.inc(1);
+    bar
+}
+
+/// What the annotated video draws of a measurement: its outline, centroid and heading.
+fn overlay(m: Option<&Measurement>, pitch: Option<f64>) -> Option<Overlay<'_>> {
+    let m = m?;
+    Some(Overlay {
+        outline: m.outline.as_ref()?,
+        centroid_px: (m.u, m.v),
+        centroid_m: (m.x, m.z),
+        pitch_deg: pitch,
+        half_size_px: 0.5 * m.bbox.width.max(m.bbox.height) as f64,
+    })
+}
+
+/// Frame `n`'s row of the track.
+fn row(n: usize, fps: f64, m: Option<&Measurement>, quality: Quality, pitch: Option<f64>) -> TrackRow {
+    TrackRow {
+        frame: n,
+        t_s: n as f64 / fps,
+        u_px: m.map(|m| m.u),
+        v_px: m.map(|m| m.v),
+        x_m: m.map(|m| m.x),
+        z_m: m.map(|m| m.z),
+        pitch_deg: pitch,
+        area_px: m.map(|m| m.area_px),
+        area_m2: m.map(|m| m.area_m2),
+        length_m: m.and_then(|m| m.length_m),
+        quality,
+        offset_m: None,
     }
-    drop(decoder);
-    bar.finish_and_clear();
-    if n == 0 {
-        return Err(Error::file(path, "no frame of this video can be decoded"));
-    }
-    // Variable frame rate, dropped or repeated frames: the container's timestamps say when each
-    // frame was taken, where they do not fall on the nominal rate.
-    // (Unless the user gave the frame rate: then the container is not to be trusted.)
-    let trusted = if opts.fps.is_none() {
-        &stamps[..rows.len().min(stamps.len())]
-    } else {
-        &[][..]
-    };
-    let timing = timestamp_times(fps, trusted).map(|(times, note)| {
-        for (r, t) in rows.iter_mut().zip(times) {
-            r.t_s = t;
-        }
-        note
-    });
-    // A container's frame count is its duration times the nominal rate: with uneven timestamps it
-    // says nothing about the file's end.
-    if truncated.is_none() && timing.is_none() {
-        if let Some(c) = count {
-            // Containers often miscount by a frame; more than that means the file ends early.
-            if n + 1 < c {
-                truncated = Some(format!(
-                    "the container announces {c} frames but decoding stopped after frame {}; the file is truncated or damaged there",
-                    n - 1
-                ));
-            }
-        }
-    }
-    let drift = if opts.correct_drift {
-        super::drift::correct_track(&mut rows, cam, opts.glider_length_m)
-    } else {
-        None
-    };
-    let tally = |q: Quality| rows.iter().filter(|r| r.quality == q).count();
-    let measured = rows.iter().filter(|r| r.quality.measured()).count();
-    if measured == 0 {
-        return Err(Error::file(
-            path,
-            format!(
-                "no glider found in any of its {n} frames (nothing {} by the detection threshold and at least {} px)",
-                polarity_words(polarity),
-                opts.min_area_px
-            ),
-        ));
-    }
-    if let Some(a) = annotator {
-        a.finish()?;
-    }
-    if let (Some(s), Some(p)) = (snap, opts.snapshots.as_ref()) {
-        let mut buf = Vector::<u8>::new();
-        imgcodecs::imencode_def(".png", &s, &mut buf)?;
-        crate::files::write_atomic(p, buf.as_slice())?;
-    }
-    let secs = started.elapsed().as_secs_f64();
-    let summary = TrackSummary {
-        video: path.to_path_buf(),
-        width_px: w as u32,
-        height_px: h as u32,
-        fps,
-        frames_in_container: count,
-        frames_read: n,
-        timing,
-        ok: tally(Quality::Ok),
-        partial: tally(Quality::Partial),
-        occluded: tally(Quality::Occluded),
-        lost: tally(Quality::Lost),
-        out_of_view: tally(Quality::OutOfView),
-        truncated,
-        background: format!("per-pixel median of {nbg} sampled frames"),
-        polarity: polarity_note,
-        drift,
-        seconds: secs,
-        frames_per_second: n as f64 / secs,
-        peak_rss_mb: peak_rss_mb(),
-    };
-    Ok((rows, summary))
 }
 
 fn polarity_words(p: Polarity) -> &'static str {
