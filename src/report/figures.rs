@@ -2,7 +2,8 @@
 //! experiment per wing set, both wing sets at the same controls, the scaling analysis, and each
 //! trial's path and depths. [`write_figures`] returns the [`Figures`] written, by section.
 
-use super::ReportData;
+use super::{ReportData, TrialData};
+use crate::campaign::TrialEntry;
 use crate::artifact::{Phase, Quality, SummaryRow};
 use crate::error::Result;
 use crate::model::{scaling_table, solve_steady, Controls, Glider};
@@ -92,118 +93,141 @@ fn differenced(p: &[(f64, f64, f64)], k: usize) -> Vec<Point> {
         .collect()
 }
 
+/// Every figure of the report, each drawn by a function of its own.
 pub fn write_figures(d: &ReportData) -> Result<Figures> {
-    let (c, out, prior, wings) = (d.campaign, d.out.path(), &d.prior, &d.wings);
     let mut figs = Figures::default();
     let rows = descent_settings(&d.summary);
-    let ident = |w: &str| {
-        wings
+    model_figures(d, &rows, &mut figs)?;
+    let m0_fix = most_common(rows.iter().map(|r| r.m0)).unwrap_or(0.02);
+    comparison_figure(d, &rows, m0_fix, &mut figs)?;
+    plan_figures(d, &mut figs)?;
+    scaling_figure(d, m0_fix, &mut figs)?;
+    for (t, data) in d.campaign.trials.iter().zip(&d.trials) {
+        if let Some(f) = trial_figure(d, t, data)? {
+            figs.trials.push(f);
+        }
+    }
+    calibration_figures(d, &mut figs);
+    Ok(figs)
+}
+
+/// The identified glider of wing set `w` (the prior's body with the identified coefficients).
+fn identified(d: &ReportData, w: &str) -> Option<crate::artifact::Identification> {
+    d.wings.iter().find(|r| r.wing == w).and_then(|r| r.identification.clone())
+}
+
+/// Model against experiment, per wing set: glide angle and speed against r_p1 at the most common
+/// m0 and against m0 at the most common r_p1.
+fn model_figures(d: &ReportData, rows: &[Setting], figs: &mut Figures) -> Result<()> {
+    let (c, out, prior) = (d.campaign, d.out.path(), &d.prior);
+    let ident = |w: &str| identified(d, w);
+// Model against experiment, per wing set.
+for w in &c.file.wings {
+    let data: Vec<&Setting> = rows.iter().filter(|r| &r.wing == w).collect();
+    let Ok(pg) = prior.glider(w) else { continue };
+    let idg = ident(w).map(|id| Glider {
+        wing: id.wing_set(),
+        ..pg
+    });
+    let m0_fix = most_common(data.iter().map(|r| r.m0)).unwrap_or(0.02);
+    let rp1_fix = most_common(data.iter().map(|r| r.rp1)).unwrap_or(0.006);
+    let at_m0: Vec<&&Setting> = data.iter().filter(|r| (r.m0 - m0_fix).abs() < 1e-6).collect();
+    let at_rp1: Vec<&&Setting> = data.iter().filter(|r| (r.rp1 - rp1_fix).abs() < 1e-6).collect();
+    let (r0, r1) = span(&at_m0.iter().map(|r| r.rp1).chain([rp1_fix]).collect::<Vec<_>>());
+    let (m0a, m0b) = span(&at_rp1.iter().map(|r| r.m0).chain([m0_fix]).collect::<Vec<_>>());
+    let rp1s = grid(r0.max(-0.02), r1, 60);
+    let m0s = grid(m0a.max(0.002), m0b, 60);
+    let mut ps: Vec<Panel> = Vec::new();
+    for (by_rp1, angle) in [(true, true), (true, false), (false, true), (false, false)] {
+        let mut series = Vec::new();
+        let pts: Vec<Point> = if by_rp1 { &at_m0 } else { &at_rp1 }
             .iter()
-            .find(|r| r.wing == w)
-            .and_then(|r| r.identification.as_ref())
-    };
-    // Model against experiment, per wing set.
-    for w in &c.file.wings {
-        let data: Vec<&Setting> = rows.iter().filter(|r| &r.wing == w).collect();
-        let Ok(pg) = prior.glider(w) else { continue };
-        let idg = ident(w).map(|id| Glider {
-            wing: id.wing_set(),
-            ..pg
-        });
-        let m0_fix = most_common(data.iter().map(|r| r.m0)).unwrap_or(0.02);
-        let rp1_fix = most_common(data.iter().map(|r| r.rp1)).unwrap_or(0.006);
-        let at_m0: Vec<&&Setting> = data.iter().filter(|r| (r.m0 - m0_fix).abs() < 1e-6).collect();
-        let at_rp1: Vec<&&Setting> = data.iter().filter(|r| (r.rp1 - rp1_fix).abs() < 1e-6).collect();
-        let (r0, r1) = span(&at_m0.iter().map(|r| r.rp1).chain([rp1_fix]).collect::<Vec<_>>());
-        let (m0a, m0b) = span(&at_rp1.iter().map(|r| r.m0).chain([m0_fix]).collect::<Vec<_>>());
-        let rp1s = grid(r0.max(-0.02), r1, 60);
-        let m0s = grid(m0a.max(0.002), m0b, 60);
-        let mut ps: Vec<Panel> = Vec::new();
-        for (by_rp1, angle) in [(true, true), (true, false), (false, true), (false, false)] {
-            let mut series = Vec::new();
-            let pts: Vec<Point> = if by_rp1 { &at_m0 } else { &at_rp1 }
-                .iter()
-                .map(|r| {
-                    let x = if by_rp1 { r.rp1 * 1e3 } else { r.m0 * 1e3 };
-                    if angle {
-                        (x, r.g, r.g_sd)
-                    } else {
-                        (x, r.v, r.v_sd)
-                    }
-                })
-                .collect();
-            for (name, g, style, col) in [
-                ("identified", idg, Style::Line, palette(0)),
-                ("prior (file)", Some(pg), Style::Dashed, palette(7)),
-            ] {
-                let Some(g) = g else { continue };
-                let (gl, sp) = if by_rp1 {
-                    model_curve(
-                        &g,
-                        &rp1s,
-                        |x| Controls {
-                            m0_kg: m0_fix,
-                            rp1_m: x,
-                        },
-                        1e3,
-                    )
+            .map(|r| {
+                let x = if by_rp1 { r.rp1 * 1e3 } else { r.m0 * 1e3 };
+                if angle {
+                    (x, r.g, r.g_sd)
                 } else {
-                    model_curve(
-                        &g,
-                        &m0s,
-                        |x| Controls {
-                            m0_kg: x,
-                            rp1_m: rp1_fix,
-                        },
-                        1e3,
-                    )
-                };
-                series.push(Series {
-                    label: format!("model, {name}"),
-                    colour: col,
-                    style,
-                    points: if angle { gl } else { sp },
-                });
-            }
+                    (x, r.v, r.v_sd)
+                }
+            })
+            .collect();
+        for (name, g, style, col) in [
+            ("identified", idg, Style::Line, palette(0)),
+            ("prior (file)", Some(pg), Style::Dashed, palette(7)),
+        ] {
+            let Some(g) = g else { continue };
+            let (gl, sp) = if by_rp1 {
+                model_curve(
+                    &g,
+                    &rp1s,
+                    |x| Controls {
+                        m0_kg: m0_fix,
+                        rp1_m: x,
+                    },
+                    1e3,
+                )
+            } else {
+                model_curve(
+                    &g,
+                    &m0s,
+                    |x| Controls {
+                        m0_kg: x,
+                        rp1_m: rp1_fix,
+                    },
+                    1e3,
+                )
+            };
             series.push(Series {
-                label: "experiment (mean ± sd)".into(),
-                colour: palette(3),
-                style: Style::Points,
-                points: pts,
-            });
-            ps.push(Panel {
-                title: if by_rp1 {
-                    format!("m0 = {:.0} g", m0_fix * 1e3)
-                } else {
-                    format!("r_p1 = {:.0} mm", rp1_fix * 1e3)
-                },
-                x_label: if by_rp1 {
-                    "movable-mass displacement r_p1 (mm)".into()
-                } else {
-                    "net buoyancy m0 (g)".into()
-                },
-                y_label: if angle {
-                    "glide angle θg (deg)".into()
-                } else {
-                    "speed V (m/s)".into()
-                },
-                series,
-                y_down: false,
-                legend_above: false,
+                label: format!("model, {name}"),
+                colour: col,
+                style,
+                points: if angle { gl } else { sp },
             });
         }
-        let name = format!("figures/model_{w}");
-        panels(
-            &out.join(&name),
-            &format!("Wing set {w}: steady descents, model against experiment"),
-            &ps,
-            2,
-            (620, 430),
-        )?;
-        figs.model.push((w.clone(), format!("{name}.png")));
+        series.push(Series {
+            label: "experiment (mean ± sd)".into(),
+            colour: palette(3),
+            style: Style::Points,
+            points: pts,
+        });
+        ps.push(Panel {
+            title: if by_rp1 {
+                format!("m0 = {:.0} g", m0_fix * 1e3)
+            } else {
+                format!("r_p1 = {:.0} mm", rp1_fix * 1e3)
+            },
+            x_label: if by_rp1 {
+                "movable-mass displacement r_p1 (mm)".into()
+            } else {
+                "net buoyancy m0 (g)".into()
+            },
+            y_label: if angle {
+                "glide angle θg (deg)".into()
+            } else {
+                "speed V (m/s)".into()
+            },
+            series,
+            y_down: false,
+            legend_above: false,
+        });
     }
-    // Both wing sets at the same controls.
-    let m0_fix = most_common(rows.iter().map(|r| r.m0)).unwrap_or(0.02);
+    let name = format!("figures/model_{w}");
+    panels(
+        &out.join(&name),
+        &format!("Wing set {w}: steady descents, model against experiment"),
+        &ps,
+        2,
+        (620, 430),
+    )?;
+    figs.model.push((w.clone(), format!("{name}.png")));
+}
+    Ok(())
+}
+
+/// Both wing sets at the same controls (m0 = `m0_fix`, r_p1 from 0 to 12 mm).
+fn comparison_figure(d: &ReportData, rows: &[Setting], m0_fix: f64, figs: &mut Figures) -> Result<()> {
+    let (c, out, prior) = (d.campaign, d.out.path(), &d.prior);
+    let ident = |w: &str| identified(d, w);
     let mut pa = Panel {
         title: format!("glide angle at m0 = {:.0} g", m0_fix * 1e3),
         x_label: "r_p1 (mm)".into(),
@@ -264,14 +288,6 @@ pub fn write_figures(d: &ReportData) -> Result<Figures> {
             points: d.iter().map(|r| (r.rp1 * 1e3, r.v, r.v_sd)).collect(),
         });
     }
-    // The next trials' plan of each wing set.
-    for w in wings {
-        if let Some(p) = &w.plan {
-            let name = format!("figures/plan_{}", w.wing);
-            crate::plan::figure::plan_figure(p, &out.join(&name))?;
-            figs.plans.push((w.wing.clone(), format!("{name}.png")));
-        }
-    }
     panels(
         &out.join("figures/wings"),
         "Both wing sets at the same controls",
@@ -280,7 +296,27 @@ pub fn write_figures(d: &ReportData) -> Result<Figures> {
         (620, 450),
     )?;
     figs.comparison = Some("figures/wings.png".into());
-    // Scaling analysis of the first wing set.
+    Ok(())
+}
+
+/// The next trials' plan of each wing set.
+fn plan_figures(d: &ReportData, figs: &mut Figures) -> Result<()> {
+    let out = d.out.path();
+    for w in &d.wings {
+        if let Some(p) = &w.plan {
+            let name = format!("figures/plan_{}", w.wing);
+            crate::plan::figure::plan_figure(p, &out.join(&name))?;
+            figs.plans.push((w.wing.clone(), format!("{name}.png")));
+        }
+    }
+    Ok(())
+}
+
+/// The scaling analysis of the first wing set: cost index and horizontal speed against scale,
+/// one line per r_p1.
+fn scaling_figure(d: &ReportData, m0_fix: f64, figs: &mut Figures) -> Result<()> {
+    let (c, out, prior) = (d.campaign, d.out.path(), &d.prior);
+    let ident = |w: &str| identified(d, w);
     if let Some(w) = c.file.wings.first() {
         if let Ok(pg) = prior.glider(w) {
             let g = ident(w)
@@ -341,151 +377,161 @@ pub fn write_figures(d: &ReportData) -> Result<Figures> {
             figs.scaling = Some("figures/scaling.png".into());
         }
     }
-    // Per trial: trajectory with the steady segment, and depth from video and log after alignment.
-    for (t, data) in c.trials.iter().zip(&d.trials) {
-        let (Some(rows), Some(seg)) = (&data.track, &data.segment) else {
-            continue;
-        };
-        let good: Vec<(f64, f64, f64)> = rows
-            .iter()
-            .filter(|r| r.quality == Quality::Ok)
-            .filter_map(|r| Some((r.t_s, r.x_m?, r.z_m?)))
-            .collect();
-        let mut traj = Panel {
-            title: "path in the glide plane".into(),
-            x_label: "X (m)".into(),
-            y_label: "depth Z (m)".into(),
-            y_down: true,
-            ..Default::default()
-        };
-        traj.series.push(Series {
-            label: "tracked".into(),
-            colour: palette(0),
-            style: Style::Line,
-            points: good.iter().map(|p| (p.1, p.2, 0.0)).collect(),
-        });
-        let mut depth = Panel {
-            title: "depth against video time".into(),
-            x_label: "t (s)".into(),
-            y_label: "depth (m)".into(),
-            y_down: true,
-            ..Default::default()
-        };
-        depth.series.push(Series {
-            label: "video".into(),
-            colour: palette(0),
-            style: Style::Line,
-            points: good.iter().map(|p| (p.0, p.2, 0.0)).collect(),
-        });
-        for (k, ph) in [&seg.descent, &seg.ascent].iter().enumerate() {
-            if let Some(s) = &ph.steady {
-                let pts: Vec<Point> = good
-                    .iter()
-                    .filter(|p| p.0 >= s.t_from_s && p.0 <= s.t_to_s)
-                    .map(|p| (p.1, p.2, 0.0))
-                    .collect();
-                traj.series.push(Series {
-                    label: format!("steady {}", ph.phase),
-                    colour: palette(3 + k),
-                    style: Style::Thick,
-                    points: pts,
-                });
-            }
-        }
-        if let (Some(al), Some(log)) = (seg.alignment, &data.log) {
-            let pts: Vec<Point> = log
-                .samples
+    Ok(())
+}
+
+/// One trial's figure: the path with the steady segments, depth from video and aligned log, and
+/// (with the trajectory method's fit) pitch and speed against its simulation. None for a trial
+/// without a track or segments.
+fn trial_figure(d: &ReportData, t: &TrialEntry, data: &TrialData) -> Result<Option<(String, String, Option<String>)>> {
+    let (out, wings) = (d.out.path(), &d.wings);
+    let (Some(rows), Some(seg)) = (&data.track, &data.segment) else {
+        return Ok(None);
+    };
+    let good: Vec<(f64, f64, f64)> = rows
+        .iter()
+        .filter(|r| r.quality == Quality::Ok)
+        .filter_map(|r| Some((r.t_s, r.x_m?, r.z_m?)))
+        .collect();
+    let mut traj = Panel {
+        title: "path in the glide plane".into(),
+        x_label: "X (m)".into(),
+        y_label: "depth Z (m)".into(),
+        y_down: true,
+        ..Default::default()
+    };
+    traj.series.push(Series {
+        label: "tracked".into(),
+        colour: palette(0),
+        style: Style::Line,
+        points: good.iter().map(|p| (p.1, p.2, 0.0)).collect(),
+    });
+    let mut depth = Panel {
+        title: "depth against video time".into(),
+        x_label: "t (s)".into(),
+        y_label: "depth (m)".into(),
+        y_down: true,
+        ..Default::default()
+    };
+    depth.series.push(Series {
+        label: "video".into(),
+        colour: palette(0),
+        style: Style::Line,
+        points: good.iter().map(|p| (p.0, p.2, 0.0)).collect(),
+    });
+    for (k, ph) in [&seg.descent, &seg.ascent].iter().enumerate() {
+        if let Some(s) = &ph.steady {
+            let pts: Vec<Point> = good
                 .iter()
-                .filter_map(|s| Some((al.to_video(s.t_s), s.depth_m? - al.depth_bias_m, 0.0)))
+                .filter(|p| p.0 >= s.t_from_s && p.0 <= s.t_to_s)
+                .map(|p| (p.1, p.2, 0.0))
                 .collect();
-            depth.series.push(Series {
-                label: format!("log, aligned (offset {:.3} s)", al.offset_s),
-                colour: palette(1),
-                style: Style::Dashed,
+            traj.series.push(Series {
+                label: format!("steady {}", ph.phase),
+                colour: palette(3 + k),
+                style: Style::Thick,
                 points: pts,
             });
         }
-        let mut ps = vec![traj, depth];
-        let fit = wings
-            .iter()
-            .filter_map(|w| w.trajectory.as_ref()?.trajectory.as_ref())
-            .flat_map(|tr| tr.trials.iter())
-            .find(|f| f.trial_id == t.trial_id);
-        if let Some(f) = fit {
-            let sim = &f.simulated;
-            let colour = palette(2);
-            ps[0].series.push(Series {
-                label: "simulated, identified (trajectory method)".into(),
-                colour,
-                style: Style::Dashed,
-                points: sim.iter().map(|p| (p[1], p[2], 0.0)).collect(),
-            });
-            ps[1].series.push(Series {
-                label: "simulated".into(),
-                colour,
-                style: Style::Dashed,
-                points: sim.iter().map(|p| (p[0], p[2], 0.0)).collect(),
-            });
-            let mut pitch = Panel {
-                title: "pitch against video time".into(),
-                x_label: "t (s)".into(),
-                y_label: "pitch θ (deg)".into(),
-                ..Default::default()
-            };
-            let video_pitch: Vec<Point> = rows
-                .iter()
-                .filter(|r| r.quality == Quality::Ok)
-                .filter_map(|r| Some((r.t_s, r.pitch_deg?, 0.0)))
-                .collect();
-            pitch.series.push(Series {
-                label: "video".into(),
-                colour: palette(0),
-                style: Style::Line,
-                points: video_pitch,
-            });
-            pitch.series.push(Series {
-                label: "simulated".into(),
-                colour,
-                style: Style::Dashed,
-                points: sim.iter().map(|p| (p[0], p[3], 0.0)).collect(),
-            });
-            let mut speed = Panel {
-                title: "speed over ground against video time".into(),
-                x_label: "t (s)".into(),
-                y_label: "speed (m/s)".into(),
-                ..Default::default()
-            };
-            // Differences 5 frames either side: 10 frame intervals, whatever the frame rate.
-            let span_s = if good.len() > 1 {
-                10.0 * (good[good.len() - 1].0 - good[0].0) / (good.len() - 1) as f64
-            } else {
-                0.0
-            };
-            speed.series.push(Series {
-                label: format!("video (differences over {span_s:.2} s)"),
-                colour: palette(0),
-                style: Style::Line,
-                points: differenced(&good, 5),
-            });
-            let sim_pts: Vec<(f64, f64, f64)> = sim.iter().map(|p| (p[0], p[1], p[2])).collect();
-            speed.series.push(Series {
-                label: "simulated".into(),
-                colour,
-                style: Style::Dashed,
-                points: differenced(&sim_pts, 1),
-            });
-            ps.push(pitch);
-            ps.push(speed);
-        }
-        let name = format!("figures/trials/{}", t.trial_id);
-        panels(&out.join(&name), &format!("Trial {}", t.trial_id), &ps, 2, (560, 380))?;
-        let snap = d.out.snapshots(&t.trial_id);
-        figs.trials.push((
-            t.trial_id.clone(),
-            format!("{name}.png"),
-            snap.is_file().then(|| format!("trials/{}/snapshots.png", t.trial_id)),
-        ));
     }
+    if let (Some(al), Some(log)) = (seg.alignment, &data.log) {
+        let pts: Vec<Point> = log
+            .samples
+            .iter()
+            .filter_map(|s| Some((al.to_video(s.t_s), s.depth_m? - al.depth_bias_m, 0.0)))
+            .collect();
+        depth.series.push(Series {
+            label: format!("log, aligned (offset {:.3} s)", al.offset_s),
+            colour: palette(1),
+            style: Style::Dashed,
+            points: pts,
+        });
+    }
+    let mut ps = vec![traj, depth];
+    let fit = wings
+        .iter()
+        .filter_map(|w| w.trajectory.as_ref()?.trajectory.as_ref())
+        .flat_map(|tr| tr.trials.iter())
+        .find(|f| f.trial_id == t.trial_id);
+    if let Some(f) = fit {
+        let sim = &f.simulated;
+        let colour = palette(2);
+        ps[0].series.push(Series {
+            label: "simulated, identified (trajectory method)".into(),
+            colour,
+            style: Style::Dashed,
+            points: sim.iter().map(|p| (p[1], p[2], 0.0)).collect(),
+        });
+        ps[1].series.push(Series {
+            label: "simulated".into(),
+            colour,
+            style: Style::Dashed,
+            points: sim.iter().map(|p| (p[0], p[2], 0.0)).collect(),
+        });
+        let mut pitch = Panel {
+            title: "pitch against video time".into(),
+            x_label: "t (s)".into(),
+            y_label: "pitch θ (deg)".into(),
+            ..Default::default()
+        };
+        let video_pitch: Vec<Point> = rows
+            .iter()
+            .filter(|r| r.quality == Quality::Ok)
+            .filter_map(|r| Some((r.t_s, r.pitch_deg?, 0.0)))
+            .collect();
+        pitch.series.push(Series {
+            label: "video".into(),
+            colour: palette(0),
+            style: Style::Line,
+            points: video_pitch,
+        });
+        pitch.series.push(Series {
+            label: "simulated".into(),
+            colour,
+            style: Style::Dashed,
+            points: sim.iter().map(|p| (p[0], p[3], 0.0)).collect(),
+        });
+        let mut speed = Panel {
+            title: "speed over ground against video time".into(),
+            x_label: "t (s)".into(),
+            y_label: "speed (m/s)".into(),
+            ..Default::default()
+        };
+        // Differences 5 frames either side: 10 frame intervals, whatever the frame rate.
+        let span_s = if good.len() > 1 {
+            10.0 * (good[good.len() - 1].0 - good[0].0) / (good.len() - 1) as f64
+        } else {
+            0.0
+        };
+        speed.series.push(Series {
+            label: format!("video (differences over {span_s:.2} s)"),
+            colour: palette(0),
+            style: Style::Line,
+            points: differenced(&good, 5),
+        });
+        let sim_pts: Vec<(f64, f64, f64)> = sim.iter().map(|p| (p[0], p[1], p[2])).collect();
+        speed.series.push(Series {
+            label: "simulated".into(),
+            colour,
+            style: Style::Dashed,
+            points: differenced(&sim_pts, 1),
+        });
+        ps.push(pitch);
+        ps.push(speed);
+    }
+    let name = format!("figures/trials/{}", t.trial_id);
+    panels(&out.join(&name), &format!("Trial {}", t.trial_id), &ps, 2, (560, 380))?;
+    let snap = d.out.snapshots(&t.trial_id);
+    Ok(Some((
+        t.trial_id.clone(),
+        format!("{name}.png"),
+        snap.is_file().then(|| format!("trials/{}/snapshots.png", t.trial_id)),
+    )))
+}
+
+/// The calibration's figures, where the batch wrote them.
+fn calibration_figures(d: &ReportData, figs: &mut Figures) {
+    let out = d.out.path();
     for (f, title) in [
         ("calibration/reprojection.png", "reprojection errors"),
         (
@@ -497,5 +543,4 @@ pub fn write_figures(d: &ReportData) -> Result<Figures> {
             figs.calibration.push((f.to_string(), title.to_string()));
         }
     }
-    Ok(figs)
 }
