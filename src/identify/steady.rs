@@ -243,6 +243,8 @@ pub fn t975(dof: usize) -> f64 {
         .unwrap_or(f64::NAN)
 }
 const Z975: f64 = 1.959_963_984_540_054;
+/// Rounds of re-estimating each channel's extra scatter and refitting (it settles in two or three).
+const SCATTER_ROUNDS: usize = 6;
 
 struct Fit {
     p: Vec<f64>,
@@ -306,85 +308,18 @@ fn jackknife(base: &Glider, fit: &[usize], data: &[Measurement], p: &[f64]) -> O
     Some((se, n))
 }
 
-/// Identifies the chosen coefficients of `wing` from the measurements.
+/// Identifies the chosen coefficients of `wing` from the measurements: the data checked, the
+/// starting point, the fit with each channel's extra scatter, what the data determine, the
+/// standard errors (bounded below by the jackknife), and the report, one function each.
 pub fn identify(file: &GliderFile, wing: &str, data: &[Measurement], opts: &IdentifyOptions) -> Result<Identification> {
     let started = Instant::now();
     let base = file.glider(wing)?;
     let fit = &opts.fit;
     let prior = base.wing.to_array();
-    let settings: BTreeMap<String, usize> = data.iter().fold(BTreeMap::new(), |mut m, d| {
-        *m.entry(setting_key(&d.controls)).or_insert(0) += 1;
-        m
-    });
-    let n_res: usize = data.iter().map(Measurement::values).sum();
-    if data.is_empty() {
-        return Err(Error::input(format!("wing {wing}: no steady glides to fit")));
-    }
-    if settings.len() < 2 || n_res <= fit.len() {
-        return Err(Error::input(format!(
-            "wing {wing}: too few settings: {} steady glides at {} control setting(s) give {n_res} measured values for {} coefficients",
-            data.len(),
-            settings.len(),
-            fit.len()
-        )));
-    }
-    let m0s: Vec<f64> = data.iter().map(|d| d.controls.m0_kg).collect();
-    let single_m0 = m0s.iter().all(|m| (m - m0s[0]).abs() < 1e-6);
-    let forces = fit.iter().any(|&i| i < 4);
-    if single_m0 && forces {
-        return Err(Error::input(format!(
-            "wing {wing}: every glide has the same net buoyancy m0 = {:.1} g; with one m0 the drag and lift polars cannot be \
-             told apart from the moment, so the campaign needs a second m0 (or fit only cm0 and cm_alpha)",
-            m0s[0] * 1e3
-        )));
-    }
-    // Start: equation error where pitch was measured, else the file's values; keep the one the
-    // solver can predict every glide from.
-    let problem = Problem { base, fit, data };
-    let pick = |a: &[f64; 6]| fit.iter().map(|&i| a[i]).collect::<Vec<f64>>();
-    let ee = equation_error(&base, fit, data);
-    let mut candidates: Vec<(String, Vec<f64>)> = Vec::new();
-    if let Some(a) = ee {
-        candidates.push(("equation error".into(), pick(&a)));
-    }
-    candidates.push(("glider file".into(), pick(&prior)));
-    let mut start = None;
-    for (name, p) in &candidates {
-        if problem.predict(p).iter().all(Option::is_some) {
-            start = Some((name.clone(), p.clone()));
-            break;
-        }
-    }
-    let Some((start_method, p0)) = start else {
-        let bad: Vec<String> = problem
-            .predict(&pick(&prior))
-            .iter()
-            .zip(data)
-            .filter(|(p, _)| p.is_none())
-            .map(|(_, d)| format!("{} ({})", d.id, setting_key(&d.controls)))
-            .collect();
-        return Err(Error::input(format!(
-            "wing {wing}: the steady solver finds no glide at the controls of {} for the starting coefficients (equation error or the file's)",
-            bad.join(", ")
-        )));
-    };
-    let mut f = fit_once(&base, fit, data, &p0)?;
-    // Variance components: speed, glide angle and pitch each get their own extra scatter. A slow
-    // current moves a segment's speed and glide angle by more than the segment's own standard
-    // errors say, by about as much in a long segment as in a short one, and not its pitch; one
-    // common chi^2 scale would be right for none of them.
+    let (settings, n_res) = check_data(wing, data, fit)?;
+    let (start_method, p0) = starting_point(&base, fit, data, wing)?;
     let raw = data;
-    let mut scatter = [0.0; 3];
-    for _ in 0..6 {
-        let z = Problem { base, fit, data: raw }.residuals(&f.p);
-        let new = channel_scatter(raw, &z, fit.len());
-        let done = new.iter().zip(&scatter).all(|(a, b)| (a - b).abs() <= 1e-3 * a.max(*b));
-        scatter = new;
-        if done {
-            break;
-        }
-        f = fit_once(&base, fit, &with_scatter(raw, &scatter), &f.p)?;
-    }
+    let (f, scatter) = fit_with_scatter(&base, fit, raw, &p0)?;
     let data = &with_scatter(raw, &scatter);
     let problem = Problem { base, fit, data };
     let pred = problem.predict(&f.p);
@@ -399,29 +334,9 @@ pub fn identify(file: &GliderFile, wing: &str, data: &[Measurement], opts: &Iden
     let dof = n_res - fit.len();
     let chi2_dof = chi2 / dof as f64;
     let j = problem.jacobian(&f.p);
-    // Identifiability: singular values with unit-length columns.
-    let norms: Vec<f64> = (0..fit.len()).map(|k| j.column(k).norm()).collect();
-    if let Some(k) = norms.iter().position(|n| !(*n > 0.0)) {
-        return Err(Error::input(format!(
-            "wing {wing}: the measurements do not depend on {} at all",
-            COEFFICIENT_NAMES[fit[k]]
-        )));
-    }
-    let js = DMatrix::from_fn(j.nrows(), j.ncols(), |r, c| j[(r, c)] / norms[c]);
-    let svd = js.svd(false, true);
-    let vt = svd
-        .v_t
-        .as_ref()
-        .ok_or_else(|| Error::input(format!("wing {wing}: the singular value decomposition gave no V^T")))?;
     let names: Vec<&str> = fit.iter().map(|&i| COEFFICIENT_NAMES[i]).collect();
-    let ident = Identifiability::from_svd(&names, svd.singular_values.as_slice(), vt);
+    let ident = identifiability(&j, fit, &names, wing)?;
     let (sv, mut undetermined) = (ident.singular_values, ident.notes);
-    if ident.singular {
-        return Err(Error::input(format!(
-            "wing {wing}: the data cannot support this fit: {}",
-            undetermined.join("; ")
-        )));
-    }
     let jtj = j.transpose() * &j;
     let cov0 = jtj
         .try_inverse()
@@ -439,38 +354,8 @@ pub fn identify(file: &GliderFile, wing: &str, data: &[Measurement], opts: &Iden
         None if scaled => t975(dof),
         None => Z975,
     };
-    let se_model = crate::stats::standard_errors(&cov);
-    // The segments of one trial share its current, and a handful of segments estimate their
-    // extra scatter poorly: a delete-one-trial jackknife bounds the standard errors from below.
-    let jack = if opts.jackknife {
-        jackknife(&base, fit, data, &f.p)
-    } else {
-        None
-    };
-    let mut se = se_model.clone();
-    let mut qs = vec![q; fit.len()];
-    let mut jack_note = String::new();
-    if let Some((jse, trials)) = &jack {
-        let mut larger = Vec::new();
-        for k in 0..fit.len() {
-            if jse[k] > se[k] {
-                se[k] = jse[k];
-                qs[k] = t975(trials - 1);
-                larger.push(COEFFICIENT_NAMES[fit[k]]);
-            }
-        }
-        if !larger.is_empty() {
-            jack_note = format!(
-                "; the delete-one-trial jackknife over {trials} trials (t with {} dof) where larger: {}",
-                trials - 1,
-                larger.join(", ")
-            );
-        }
-    }
-    let cov = DMatrix::from_fn(fit.len(), fit.len(), |a, b| {
-        cov[(a, b)] / (se_model[a] * se_model[b]) * se[a] * se[b]
-    });
-    let correlation = crate::stats::rows(&crate::stats::correlations(&cov, &se));
+    let errors = bounded_errors(&base, fit, data, &f.p, &cov, q, opts.jackknife);
+    let correlation = crate::stats::rows(&crate::stats::correlations(&errors.cov, &errors.se));
     let start_full: [f64; 6] = {
         let mut a = prior;
         for (k, &i) in fit.iter().enumerate() {
@@ -483,8 +368,8 @@ pub fn identify(file: &GliderFile, wing: &str, data: &[Measurement], opts: &Iden
             let k = fit.iter().position(|&x| x == i);
             Coefficient::new(
                 COEFFICIENT_NAMES[i],
-                k.map(|k| (f.p[k], se[k])),
-                k.map_or(q, |k| qs[k]),
+                k.map(|k| (f.p[k], errors.se[k])),
+                k.map_or(q, |k| errors.quantiles[k]),
                 start_full[i],
                 prior[i],
             )
@@ -496,57 +381,14 @@ pub fn identify(file: &GliderFile, wing: &str, data: &[Measurement], opts: &Iden
         .map(|c| (c.ci_low, c.ci_high))
         .collect();
     undetermined.extend(estimate_notes(&names, &correlation, &intervals));
-    let residuals: Vec<TrialResidual> = data
-        .iter()
-        .zip(&pred)
-        .filter_map(|(m, p)| Some((m, (*p)?)))
-        .map(|(m, (v, g, th))| TrialResidual {
-            id: m.id.clone(),
-            m0_kg: m.controls.m0_kg,
-            rp1_m: m.controls.rp1_m,
-            speed_m_s: m.speed_m_s,
-            speed_pred_m_s: v,
-            glide_angle_deg: m.glide_angle_deg,
-            glide_angle_pred_deg: g,
-            pitch_deg: m.pitch.map(|p| p.0),
-            pitch_pred_deg: th,
-            speed_z: (m.speed_m_s - v) / m.speed_se_m_s,
-            glide_angle_z: (m.glide_angle_deg - g) / m.glide_angle_se_deg,
-            pitch_z: m.pitch.map(|(pm, ps)| (pm - th) / ps),
-        })
-        .collect();
-    // Leave one setting out.
-    let mut loo = Vec::new();
-    if opts.leave_one_out && settings.len() >= 3 {
-        for key in settings.keys() {
-            let rest: Vec<Measurement> = data
-                .iter()
-                .filter(|d| &setting_key(&d.controls) != key)
-                .cloned()
-                .collect();
-            let held: Vec<&Measurement> = data.iter().filter(|d| &setting_key(&d.controls) == key).collect();
-            let n_rest: usize = rest.iter().map(Measurement::values).sum();
-            if n_rest <= fit.len() {
-                continue;
-            }
-            let Ok(fr) = fit_once(&base, fit, &rest, &f.p) else {
-                continue;
-            };
-            let pr = Problem { base, fit, data: &rest };
-            let g = pr.glider(&fr.p);
-            let Some(s) = solve_steady(&g, held[0].controls).preferred().copied() else {
-                continue;
-            };
-            let mv = held.iter().map(|h| h.speed_m_s).sum::<f64>() / held.len() as f64;
-            let mg = held.iter().map(|h| h.glide_angle_deg).sum::<f64>() / held.len() as f64;
-            loo.push(LeaveOneOut {
-                setting: format!("{wing} {key}"),
-                speed_error_pct: 100.0 * (s.speed_m_s / mv - 1.0),
-                glide_angle_error_deg: s.glide_angle_rad.to_degrees() - mg,
-            });
-        }
-    }
+    let residuals = trial_residuals(data, &pred);
+    let loo = if opts.leave_one_out && settings.len() >= 3 {
+        leave_one_setting_out(&base, fit, data, &f.p, &settings, wing)
+    } else {
+        Vec::new()
+    };
     let rms = |v: Vec<f64>| (!v.is_empty()).then(|| (v.iter().map(|x| x * x).sum::<f64>() / v.len() as f64).sqrt());
+    let method = Intervals { scatter, rescaled_dof, scaled, chi2_dof, dof };
     Ok(Identification {
         wing: wing.into(),
         coefficients,
@@ -569,9 +411,257 @@ pub fn identify(file: &GliderFile, wing: &str, data: &[Measurement], opts: &Iden
         residuals,
         seconds: started.elapsed().as_secs_f64(),
         method: "steady".into(),
-        interval_method: match (rescaled_dof, scaled) {
+        interval_method: method.describe() + &errors.note,
+        extra_scatter: Some(scatter),
+        trajectory: None,
+    })
+}
+
+/// The settings of `data` (with their glides' counts) and the number of measured values; an
+/// error where they are too few for the coefficients `fit`, or where one m0 leaves the force
+/// coefficients inseparable from the moment.
+fn check_data(wing: &str, data: &[Measurement], fit: &[usize]) -> Result<(BTreeMap<String, usize>, usize)> {
+    let settings: BTreeMap<String, usize> = data.iter().fold(BTreeMap::new(), |mut m, d| {
+        *m.entry(setting_key(&d.controls)).or_insert(0) += 1;
+        m
+    });
+    let n_res: usize = data.iter().map(Measurement::values).sum();
+    if data.is_empty() {
+        return Err(Error::input(format!("wing {wing}: no steady glides to fit")));
+    }
+    if settings.len() < 2 || n_res <= fit.len() {
+        return Err(Error::input(format!(
+            "wing {wing}: too few settings: {} steady glides at {} control setting(s) give {n_res} measured values \
+             for {} coefficients",
+            data.len(),
+            settings.len(),
+            fit.len()
+        )));
+    }
+    let m0s: Vec<f64> = data.iter().map(|d| d.controls.m0_kg).collect();
+    let single_m0 = m0s.iter().all(|m| (m - m0s[0]).abs() < 1e-6);
+    let forces = fit.iter().any(|&i| i < 4);
+    if single_m0 && forces {
+        return Err(Error::input(format!(
+            "wing {wing}: every glide has the same net buoyancy m0 = {:.1} g; with one m0 the drag and lift polars cannot be \
+             told apart from the moment, so the campaign needs a second m0 (or fit only cm0 and cm_alpha)",
+            m0s[0] * 1e3
+        )));
+    }
+    Ok((settings, n_res))
+}
+
+/// The start: equation error where pitch was measured, else the file's values; the first the
+/// solver can predict every glide from, with its name.
+fn starting_point(base: &Glider, fit: &[usize], data: &[Measurement], wing: &str) -> Result<(String, Vec<f64>)> {
+    let prior = base.wing.to_array();
+    let problem = Problem { base: *base, fit, data };
+    let pick = |a: &[f64; 6]| fit.iter().map(|&i| a[i]).collect::<Vec<f64>>();
+    let mut candidates: Vec<(String, Vec<f64>)> = Vec::new();
+    if let Some(a) = equation_error(base, fit, data) {
+        candidates.push(("equation error".into(), pick(&a)));
+    }
+    candidates.push(("glider file".into(), pick(&prior)));
+    for (name, p) in candidates {
+        if problem.predict(&p).iter().all(Option::is_some) {
+            return Ok((name, p));
+        }
+    }
+    let bad: Vec<String> = problem
+        .predict(&pick(&prior))
+        .iter()
+        .zip(data)
+        .filter(|(p, _)| p.is_none())
+        .map(|(_, d)| format!("{} ({})", d.id, setting_key(&d.controls)))
+        .collect();
+    Err(Error::input(format!(
+        "wing {wing}: the steady solver finds no glide at the controls of {} for the starting coefficients \
+         (equation error or the file's)",
+        bad.join(", ")
+    )))
+}
+
+/// The fit from `p0` with variance components: speed, glide angle and pitch each get their own
+/// extra scatter. A slow current moves a segment's speed and glide angle by more than the
+/// segment's own standard errors say, by about as much in a long segment as in a short one, and
+/// not its pitch; one common chi^2 scale would be right for none of them. Returns the fit and the
+/// scatter (speed m/s, glide angle and pitch deg).
+fn fit_with_scatter(base: &Glider, fit: &[usize], raw: &[Measurement], p0: &[f64]) -> Result<(Fit, [f64; 3])> {
+    let mut f = fit_once(base, fit, raw, p0)?;
+    let mut scatter = [0.0; 3];
+    for _ in 0..SCATTER_ROUNDS {
+        let z = Problem { base: *base, fit, data: raw }.residuals(&f.p);
+        let new = channel_scatter(raw, &z, fit.len());
+        let done = new.iter().zip(&scatter).all(|(a, b)| (a - b).abs() <= 1e-3 * a.max(*b));
+        scatter = new;
+        if done {
+            break;
+        }
+        f = fit_once(base, fit, &with_scatter(raw, &scatter), &f.p)?;
+    }
+    Ok((f, scatter))
+}
+
+/// Identifiability: the singular values of the Jacobian `j` with unit-length columns, in words;
+/// an error where a coefficient does not matter at all or the data cannot support the fit.
+fn identifiability(j: &DMatrix<f64>, fit: &[usize], names: &[&str], wing: &str) -> Result<Identifiability> {
+    let norms: Vec<f64> = (0..fit.len()).map(|k| j.column(k).norm()).collect();
+    if let Some(k) = norms.iter().position(|n| !(*n > 0.0)) {
+        return Err(Error::input(format!(
+            "wing {wing}: the measurements do not depend on {} at all",
+            COEFFICIENT_NAMES[fit[k]]
+        )));
+    }
+    let js = DMatrix::from_fn(j.nrows(), j.ncols(), |r, c| j[(r, c)] / norms[c]);
+    let svd = js.svd(false, true);
+    let vt = svd
+        .v_t
+        .as_ref()
+        .ok_or_else(|| Error::input(format!("wing {wing}: the singular value decomposition gave no V^T")))?;
+    let ident = Identifiability::from_svd(names, svd.singular_values.as_slice(), vt);
+    if ident.singular {
+        return Err(Error::input(format!(
+            "wing {wing}: the data cannot support this fit: {}",
+            ident.notes.join("; ")
+        )));
+    }
+    Ok(ident)
+}
+
+/// The standard errors reported: the model's, bounded from below by the jackknife's.
+struct Errors {
+    se: Vec<f64>,
+    /// Each coefficient's quantile (the jackknife's t where it is larger).
+    quantiles: Vec<f64>,
+    /// The covariance with those standard errors and the model's correlations.
+    cov: DMatrix<f64>,
+    /// Where the jackknife is larger, in words ("" where nowhere).
+    note: String,
+}
+
+/// The segments of one trial share its current, and a handful of segments estimate their extra
+/// scatter poorly: a delete-one-trial jackknife bounds the model's standard errors (from `cov`,
+/// quantile `q`) from below.
+fn bounded_errors(
+    base: &Glider,
+    fit: &[usize],
+    data: &[Measurement],
+    p: &[f64],
+    cov: &DMatrix<f64>,
+    q: f64,
+    with_jackknife: bool,
+) -> Errors {
+    let se_model = crate::stats::standard_errors(cov);
+    let jack = if with_jackknife {
+        jackknife(base, fit, data, p)
+    } else {
+        None
+    };
+    let mut se = se_model.clone();
+    let mut quantiles = vec![q; fit.len()];
+    let mut note = String::new();
+    if let Some((jse, trials)) = &jack {
+        let mut larger = Vec::new();
+        for k in 0..fit.len() {
+            if jse[k] > se[k] {
+                se[k] = jse[k];
+                quantiles[k] = t975(trials - 1);
+                larger.push(COEFFICIENT_NAMES[fit[k]]);
+            }
+        }
+        if !larger.is_empty() {
+            note = format!(
+                "; the delete-one-trial jackknife over {trials} trials (t with {} dof) where larger: {}",
+                trials - 1,
+                larger.join(", ")
+            );
+        }
+    }
+    let cov = DMatrix::from_fn(fit.len(), fit.len(), |a, b| {
+        cov[(a, b)] / (se_model[a] * se_model[b]) * se[a] * se[b]
+    });
+    Errors { se, quantiles, cov, note }
+}
+
+/// Each glide's measured and predicted speed, glide angle and pitch, and their z-scores.
+fn trial_residuals(data: &[Measurement], pred: &[Option<(f64, f64, f64)>]) -> Vec<TrialResidual> {
+    data.iter()
+        .zip(pred)
+        .filter_map(|(m, p)| Some((m, (*p)?)))
+        .map(|(m, (v, g, th))| TrialResidual {
+            id: m.id.clone(),
+            m0_kg: m.controls.m0_kg,
+            rp1_m: m.controls.rp1_m,
+            speed_m_s: m.speed_m_s,
+            speed_pred_m_s: v,
+            glide_angle_deg: m.glide_angle_deg,
+            glide_angle_pred_deg: g,
+            pitch_deg: m.pitch.map(|p| p.0),
+            pitch_pred_deg: th,
+            speed_z: (m.speed_m_s - v) / m.speed_se_m_s,
+            glide_angle_z: (m.glide_angle_deg - g) / m.glide_angle_se_deg,
+            pitch_z: m.pitch.map(|(pm, ps)| (pm - th) / ps),
+        })
+        .collect()
+}
+
+/// Each setting left out in turn, refitted from `p` without it, and its mean speed and glide
+/// angle predicted.
+fn leave_one_setting_out(
+    base: &Glider,
+    fit: &[usize],
+    data: &[Measurement],
+    p: &[f64],
+    settings: &BTreeMap<String, usize>,
+    wing: &str,
+) -> Vec<LeaveOneOut> {
+    let mut loo = Vec::new();
+    for key in settings.keys() {
+        let rest: Vec<Measurement> = data
+            .iter()
+            .filter(|d| &setting_key(&d.controls) != key)
+            .cloned()
+            .collect();
+        let held: Vec<&Measurement> = data.iter().filter(|d| &setting_key(&d.controls) == key).collect();
+        let n_rest: usize = rest.iter().map(Measurement::values).sum();
+        if n_rest <= fit.len() {
+            continue;
+        }
+        let Ok(fr) = fit_once(base, fit, &rest, p) else {
+            continue;
+        };
+        let pr = Problem { base: *base, fit, data: &rest };
+        let g = pr.glider(&fr.p);
+        let Some(s) = solve_steady(&g, held[0].controls).preferred().copied() else {
+            continue;
+        };
+        let mv = held.iter().map(|h| h.speed_m_s).sum::<f64>() / held.len() as f64;
+        let mg = held.iter().map(|h| h.glide_angle_deg).sum::<f64>() / held.len() as f64;
+        loo.push(LeaveOneOut {
+            setting: format!("{wing} {key}"),
+            speed_error_pct: 100.0 * (s.speed_m_s / mv - 1.0),
+            glide_angle_error_deg: s.glide_angle_rad.to_degrees() - mg,
+        });
+    }
+    loo
+}
+
+/// How the intervals were found, for the report's `interval_method`.
+struct Intervals {
+    scatter: [f64; 3],
+    rescaled_dof: Option<usize>,
+    scaled: bool,
+    chi2_dof: f64,
+    dof: usize,
+}
+
+impl Intervals {
+    fn describe(&self) -> String {
+        let Intervals { scatter, rescaled_dof, scaled, chi2_dof, dof } = *self;
+        match (rescaled_dof, scaled) {
             (Some(d), _) => format!(
-                "(J^T J)^-1 with a scatter estimated from the residuals added to the segments' standard errors (speed {:.2} mm/s, glide angle {:.3} deg, pitch {:.3} deg){}, Student's t with {} dof",
+                "(J^T J)^-1 with a scatter estimated from the residuals added to the segments' standard errors \
+                 (speed {:.2} mm/s, glide angle {:.3} deg, pitch {:.3} deg){}, Student's t with {} dof",
                 1e3 * scatter[0],
                 scatter[1],
                 scatter[2],
@@ -580,10 +670,8 @@ pub fn identify(file: &GliderFile, wing: &str, data: &[Measurement], opts: &Iden
             ),
             (None, true) => format!("(J^T J)^-1 scaled by chi^2/dof = {chi2_dof:.2}, Student's t with {dof} dof"),
             (None, false) => "(J^T J)^-1 from the segments' standard errors, normal quantile".into(),
-        } + &jack_note,
-        extra_scatter: Some(scatter),
-        trajectory: None,
-    })
+        }
+    }
 }
 
 #[cfg(test)]
