@@ -36,7 +36,9 @@ pub fn correlations(cov: &DMatrix<f64>, se: &[f64]) -> DMatrix<f64> {
 
 /// The rows of a matrix, as the reports write them.
 pub fn rows(m: &DMatrix<f64>) -> Vec<Vec<f64>> {
-    (0..m.nrows()).map(|a| (0..m.ncols()).map(|b| m[(a, b)]).collect()).collect()
+    (0..m.nrows())
+        .map(|a| (0..m.ncols()).map(|b| m[(a, b)]).collect())
+        .collect()
 }
 
 #[cfg(test)]

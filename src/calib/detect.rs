@@ -14,6 +14,8 @@
 //! Principal types: a [`Detection`] (pixels and board indices of the intersections found) from
 //! [`detect`], with the chessboard detector chosen by [`ChessMethod`].
 
+use std::collections::HashMap;
+
 use opencv::core::{self as cvcore, Mat, Point, Point2f, Size, TermCriteria, Vector};
 use opencv::imgproc;
 use opencv::prelude::*;
@@ -349,14 +351,41 @@ pub fn detect_line_grid(gray: &Mat, board: &BoardSpec) -> Result<Detection> {
     best.ok_or(Error::input(last_err))
 }
 
+/// The line grid's intersections in one image, with the closing kernel `k` of [`find_cells`]: the
+/// light cells' corners clustered around the intersections, the grid's indices grown from cell to
+/// cell, oriented along the image, and each intersection refined on the grid lines.
 fn detect_line_grid_with(gray: &Mat, board: &BoardSpec, k: i32) -> Result<Detection> {
     let (cells, norm) = find_cells(gray, k)?;
     if cells.len() < 4 {
         return Err(Error::input(format!("only {} grid cells found", cells.len())));
     }
-    // Every quad in positive winding (in image coordinates, y down). The seed's labels below run
-    // (0,0), (1,0), (1,1), (0,1), also positive in grid coordinates, so the grid is never mirrored:
-    // a board seen from the front keeps its handedness in the image.
+    let (cells, side) = oriented_cells(cells);
+    let (pts, cluster) = cluster_corners(&cells);
+    let label = grow_labels(&cells, &pts, &cluster)?;
+    let mut items = labelled_points(&pts, &label, &cluster);
+    orient_along_image(&mut items);
+    let complete = index_from_zero(&mut items, board)?;
+    items.sort_by_key(|i| (i.0 .1, i.0 .0));
+    let refined = refine_intersections(&items, &GreyF32::new(&norm)?, board, side)?;
+    let mut pixels = Vec::new();
+    let mut ids = Vec::new();
+    for (l, _) in &items {
+        if let Some(r) = refined.get(l) {
+            pixels.push(*r);
+            ids.push(*l);
+        }
+    }
+    if pixels.len() < 6 {
+        return Err(Error::input(format!("only {} grid intersections found", pixels.len())));
+    }
+    Ok(Detection { pixels, ids, complete })
+}
+
+/// Every cell's quad in positive winding (in image coordinates, y down), and the median cell's
+/// side (px). The seed's labels (see [`grow_labels`]) run (0,0), (1,0), (1,1), (0,1), also
+/// positive in grid coordinates, so the grid is never mirrored: a board seen from the front keeps
+/// its handedness in the image.
+fn oriented_cells(cells: Vec<Cell>) -> (Vec<Cell>, f64) {
     let cells: Vec<Cell> = cells
         .into_iter()
         .map(|mut c| {
@@ -369,7 +398,12 @@ fn detect_line_grid_with(gray: &Mat, board: &BoardSpec, k: i32) -> Result<Detect
     let mut sides: Vec<f64> = cells.iter().map(|c| quad_area(&c.corners).sqrt()).collect();
     sides.sort_by(f64::total_cmp);
     let side = sides[sides.len() / 2];
-    // Cluster the corners of neighbouring cells: they surround the same intersection.
+    (cells, side)
+}
+
+/// The cells' corners (four per cell, in order) and the cluster each belongs to: corners of
+/// neighbouring cells surround the same intersection.
+fn cluster_corners(cells: &[Cell]) -> (Vec<Point2f>, Vec<usize>) {
     let pts: Vec<Point2f> = cells.iter().flat_map(|c| c.corners).collect();
     // Corners of one cell are a side apart, those around one crossing about a line width: half the
     // smaller of the two cells' sides separates the two (perspective makes cells differ in size).
@@ -391,8 +425,13 @@ fn detect_line_grid_with(gray: &Mat, board: &BoardSpec, k: i32) -> Result<Detect
         }
     }
     let cluster: Vec<usize> = (0..pts.len()).map(|i| union_find_root(&mut parent, i)).collect();
-    // A corner cluster may hold at most one corner of each cell (else the cells are too small).
-    // Grow grid labels from the cell nearest the centre of all cells.
+    (pts, cluster)
+}
+
+/// Grid labels for the corner clusters, grown from the cell nearest the centre of all cells
+/// across shared edges. A corner cluster may hold at most one corner of each cell (else the cells
+/// are too small); an error where too many cells conflict.
+fn grow_labels(cells: &[Cell], pts: &[Point2f], cluster: &[usize]) -> Result<HashMap<usize, (i32, i32)>> {
     let n = cells.len();
     let centre = pts.iter().fold((0.0f32, 0.0f32), |a, p| (a.0 + p.x, a.1 + p.y));
     let centre = (centre.0 / pts.len() as f32, centre.1 / pts.len() as f32);
@@ -406,7 +445,7 @@ fn detect_line_grid_with(gray: &Mat, board: &BoardSpec, k: i32) -> Result<Detect
             d(a).total_cmp(&d(b))
         })
         .ok_or_else(|| Error::input("no grid cells found"))?;
-    let mut label: std::collections::HashMap<usize, (i32, i32)> = std::collections::HashMap::new();
+    let mut label: HashMap<usize, (i32, i32)> = HashMap::new();
     let seed_labels = [(0, 0), (1, 0), (1, 1), (0, 1)];
     for (q, l) in seed_labels.iter().enumerate() {
         label.insert(cluster[seed * 4 + q], *l);
@@ -462,9 +501,17 @@ fn detect_line_grid_with(gray: &Mat, board: &BoardSpec, k: i32) -> Result<Detect
             "the grid's cells do not fit together ({conflicts} of {n} cells conflict)"
         )));
     }
-    // Mean position of the corners that carry each label (the corners of one intersection can fall
-    // into two clusters when small cells give imprecise quads).
-    let mut sum: std::collections::HashMap<(i32, i32), (f32, f32, u32)> = std::collections::HashMap::new();
+    Ok(label)
+}
+
+/// The mean position of the corners that carry each label (the corners of one intersection can
+/// fall into two clusters when small cells give imprecise quads).
+fn labelled_points(
+    pts: &[Point2f],
+    label: &HashMap<usize, (i32, i32)>,
+    cluster: &[usize],
+) -> Vec<((i32, i32), Point2f)> {
+    let mut sum: HashMap<(i32, i32), (f32, f32, u32)> = HashMap::new();
     for (i, p) in pts.iter().enumerate() {
         if let Some(&l) = label.get(&cluster[i]) {
             let e = sum.entry(l).or_insert((0.0, 0.0, 0));
@@ -473,14 +520,16 @@ fn detect_line_grid_with(gray: &Mat, board: &BoardSpec, k: i32) -> Result<Detect
             e.2 += 1;
         }
     }
-    let mut items: Vec<((i32, i32), Point2f)> = sum
-        .into_iter()
+    sum.into_iter()
         .map(|(l, (x, y, c))| (l, Point2f::new(x / c as f32, y / c as f32)))
-        .collect();
-    // Rotate the labels (a multiple of 90 deg, never a mirror) so that the grid's +x runs along the
-    // image's +x, and the grid's +y along the image's +y.
+        .collect()
+}
+
+/// The labels rotated (a multiple of 90 deg, never a mirror) so that the grid's +x runs along the
+/// image's +x, and the grid's +y along the image's +y.
+fn orient_along_image(items: &mut [((i32, i32), Point2f)]) {
     let dir = |items: &[((i32, i32), Point2f)], axis: (i32, i32)| -> (f32, f32) {
-        let map: std::collections::HashMap<(i32, i32), Point2f> = items.iter().cloned().collect();
+        let map: HashMap<(i32, i32), Point2f> = items.iter().cloned().collect();
         let mut acc = (0.0, 0.0);
         for (l, p) in items {
             if let Some(q) = map.get(&(l.0 + axis.0, l.1 + axis.1)) {
@@ -510,6 +559,11 @@ fn detect_line_grid_with(gray: &Mat, board: &BoardSpec, k: i32) -> Result<Detect
     for it in items.iter_mut() {
         it.0 = rot(it.0, best_r);
     }
+}
+
+/// The labels shifted to start at (0, 0); an error where the grid found is larger than the
+/// board. True where it spans the whole board (its indices are then absolute).
+fn index_from_zero(items: &mut [((i32, i32), Point2f)], board: &BoardSpec) -> Result<bool> {
     let (Some(min_i), Some(min_j)) = (items.iter().map(|i| i.0 .0).min(), items.iter().map(|i| i.0 .1).min()) else {
         return Err(Error::input("no grid intersections found"));
     };
@@ -524,19 +578,25 @@ fn detect_line_grid_with(gray: &Mat, board: &BoardSpec, k: i32) -> Result<Detect
             "found a grid of {span_i} x {span_j} intersections, larger than the board's {nx} x {nz}"
         )));
     }
-    // The indices are absolute when the grid found spans the whole board.
-    let complete = span_i == nx as i32 && span_j == nz as i32;
-    items.sort_by_key(|i| (i.0 .1, i.0 .0));
-    // Sub-pixel refinement: fit the centre lines of both grid lines near each intersection. A
-    // second pass adds the neighbouring intersections of the first pass as points of the same
-    // lines, which anchors the lines that exist on one side only (at the board's border).
-    let img = GreyF32::new(&norm)?;
+    Ok(span_i == nx as i32 && span_j == nz as i32)
+}
+
+/// Sub-pixel refinement: the centre lines of both grid lines fitted near each intersection. A
+/// second pass adds the neighbouring intersections of the first pass as points of the same lines,
+/// which anchors the lines that exist on one side only (at the board's border). An intersection
+/// that moves by more than 0.3 of a cell's side (`side`, px) is dropped.
+fn refine_intersections(
+    items: &[((i32, i32), Point2f)],
+    img: &GreyF32,
+    board: &BoardSpec,
+    side: f64,
+) -> Result<HashMap<(i32, i32), Point2f>> {
     let width = (board.line_width_m / board.cell_m) as f32;
-    let mut pos: std::collections::HashMap<(i32, i32), Point2f> = items.iter().cloned().collect();
-    let mut refined: std::collections::HashMap<(i32, i32), Point2f> = std::collections::HashMap::new();
+    let mut pos: HashMap<(i32, i32), Point2f> = items.iter().cloned().collect();
+    let mut refined: HashMap<(i32, i32), Point2f> = HashMap::new();
     for pass in 0..2 {
-        let mut next = std::collections::HashMap::new();
-        for (l, p0) in &items {
+        let mut next = HashMap::new();
+        for (l, p0) in items {
             let p = *pos.get(l).unwrap_or(p0);
             let axis = |d: (i32, i32)| -> Option<(f32, f32)> {
                 let fwd = pos.get(&(l.0 + d.0, l.1 + d.1));
@@ -561,7 +621,7 @@ fn detect_line_grid_with(gray: &Mat, board: &BoardSpec, k: i32) -> Result<Detect
                     .filter_map(|e| refined.get(&(l.0 + e.0, l.1 + e.1)).copied())
                     .collect()
             };
-            if let Some(r) = refine_crossing(&img, p, ax, az, width, &anchors((1, 0)), &anchors((0, 1))) {
+            if let Some(r) = refine_crossing(img, p, ax, az, width, &anchors((1, 0)), &anchors((0, 1))) {
                 if (r.x - p0.x).hypot(r.y - p0.y) < 0.3 * side as f32 {
                     next.insert(*l, r);
                 }
@@ -572,18 +632,7 @@ fn detect_line_grid_with(gray: &Mat, board: &BoardSpec, k: i32) -> Result<Detect
             pos.insert(*l, *r);
         }
     }
-    let mut pixels = Vec::new();
-    let mut ids = Vec::new();
-    for (l, _) in &items {
-        if let Some(r) = refined.get(l) {
-            pixels.push(*r);
-            ids.push(*l);
-        }
-    }
-    if pixels.len() < 6 {
-        return Err(Error::input(format!("only {} grid intersections found", pixels.len())));
-    }
-    Ok(Detection { pixels, ids, complete })
+    Ok(refined)
 }
 
 /// A single-channel f32 image with bilinear sampling.

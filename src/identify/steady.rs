@@ -388,7 +388,13 @@ pub fn identify(file: &GliderFile, wing: &str, data: &[Measurement], opts: &Iden
         Vec::new()
     };
     let rms = |v: Vec<f64>| (!v.is_empty()).then(|| (v.iter().map(|x| x * x).sum::<f64>() / v.len() as f64).sqrt());
-    let method = Intervals { scatter, rescaled_dof, scaled, chi2_dof, dof };
+    let method = Intervals {
+        scatter,
+        rescaled_dof,
+        scaled,
+        chi2_dof,
+        dof,
+    };
     Ok(Identification {
         wing: wing.into(),
         coefficients,
@@ -490,7 +496,12 @@ fn fit_with_scatter(base: &Glider, fit: &[usize], raw: &[Measurement], p0: &[f64
     let mut f = fit_once(base, fit, raw, p0)?;
     let mut scatter = [0.0; 3];
     for _ in 0..SCATTER_ROUNDS {
-        let z = Problem { base: *base, fit, data: raw }.residuals(&f.p);
+        let z = Problem {
+            base: *base,
+            fit,
+            data: raw,
+        }
+        .residuals(&f.p);
         let new = channel_scatter(raw, &z, fit.len());
         let done = new.iter().zip(&scatter).all(|(a, b)| (a - b).abs() <= 1e-3 * a.max(*b));
         scatter = new;
@@ -580,7 +591,12 @@ fn bounded_errors(
     let cov = DMatrix::from_fn(fit.len(), fit.len(), |a, b| {
         cov[(a, b)] / (se_model[a] * se_model[b]) * se[a] * se[b]
     });
-    Errors { se, quantiles, cov, note }
+    Errors {
+        se,
+        quantiles,
+        cov,
+        note,
+    }
 }
 
 /// Each glide's measured and predicted speed, glide angle and pitch, and their z-scores.
@@ -630,7 +646,11 @@ fn leave_one_setting_out(
         let Ok(fr) = fit_once(base, fit, &rest, p) else {
             continue;
         };
-        let pr = Problem { base: *base, fit, data: &rest };
+        let pr = Problem {
+            base: *base,
+            fit,
+            data: &rest,
+        };
         let g = pr.glider(&fr.p);
         let Some(s) = solve_steady(&g, held[0].controls).preferred().copied() else {
             continue;
@@ -657,7 +677,13 @@ struct Intervals {
 
 impl Intervals {
     fn describe(&self) -> String {
-        let Intervals { scatter, rescaled_dof, scaled, chi2_dof, dof } = *self;
+        let Intervals {
+            scatter,
+            rescaled_dof,
+            scaled,
+            chi2_dof,
+            dof,
+        } = *self;
         match (rescaled_dof, scaled) {
             (Some(d), _) => format!(
                 "(J^T J)^-1 with a scatter estimated from the residuals added to the segments' standard errors \
@@ -665,7 +691,11 @@ impl Intervals {
                 1e3 * scatter[0],
                 scatter[1],
                 scatter[2],
-                if scaled { format!(" and by chi^2/dof = {chi2_dof:.2}") } else { String::new() },
+                if scaled {
+                    format!(" and by chi^2/dof = {chi2_dof:.2}")
+                } else {
+                    String::new()
+                },
                 d.min(dof)
             ),
             (None, true) => format!("(J^T J)^-1 scaled by chi^2/dof = {chi2_dof:.2}, Student's t with {dof} dof"),

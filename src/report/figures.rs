@@ -3,8 +3,8 @@
 //! trial's path and depths. [`write_figures`] returns the [`Figures`] written, by section.
 
 use super::{ReportData, TrialData};
-use crate::campaign::TrialEntry;
 use crate::artifact::{Phase, Quality, SummaryRow};
+use crate::campaign::TrialEntry;
 use crate::error::Result;
 use crate::model::{scaling_table, solve_steady, Controls, Glider};
 use crate::plot::{palette, panels, Panel, Point, Series, Style};
@@ -113,7 +113,10 @@ pub fn write_figures(d: &ReportData) -> Result<Figures> {
 
 /// The identified glider of wing set `w` (the prior's body with the identified coefficients).
 fn identified(d: &ReportData, w: &str) -> Option<crate::artifact::Identification> {
-    d.wings.iter().find(|r| r.wing == w).and_then(|r| r.identification.clone())
+    d.wings
+        .iter()
+        .find(|r| r.wing == w)
+        .and_then(|r| r.identification.clone())
 }
 
 /// Model against experiment, per wing set: glide angle and speed against r_p1 at the most common
@@ -121,106 +124,106 @@ fn identified(d: &ReportData, w: &str) -> Option<crate::artifact::Identification
 fn model_figures(d: &ReportData, rows: &[Setting], figs: &mut Figures) -> Result<()> {
     let (c, out, prior) = (d.campaign, d.out.path(), &d.prior);
     let ident = |w: &str| identified(d, w);
-// Model against experiment, per wing set.
-for w in &c.file.wings {
-    let data: Vec<&Setting> = rows.iter().filter(|r| &r.wing == w).collect();
-    let Ok(pg) = prior.glider(w) else { continue };
-    let idg = ident(w).map(|id| Glider {
-        wing: id.wing_set(),
-        ..pg
-    });
-    let m0_fix = most_common(data.iter().map(|r| r.m0)).unwrap_or(0.02);
-    let rp1_fix = most_common(data.iter().map(|r| r.rp1)).unwrap_or(0.006);
-    let at_m0: Vec<&&Setting> = data.iter().filter(|r| (r.m0 - m0_fix).abs() < 1e-6).collect();
-    let at_rp1: Vec<&&Setting> = data.iter().filter(|r| (r.rp1 - rp1_fix).abs() < 1e-6).collect();
-    let (r0, r1) = span(&at_m0.iter().map(|r| r.rp1).chain([rp1_fix]).collect::<Vec<_>>());
-    let (m0a, m0b) = span(&at_rp1.iter().map(|r| r.m0).chain([m0_fix]).collect::<Vec<_>>());
-    let rp1s = grid(r0.max(-0.02), r1, 60);
-    let m0s = grid(m0a.max(0.002), m0b, 60);
-    let mut ps: Vec<Panel> = Vec::new();
-    for (by_rp1, angle) in [(true, true), (true, false), (false, true), (false, false)] {
-        let mut series = Vec::new();
-        let pts: Vec<Point> = if by_rp1 { &at_m0 } else { &at_rp1 }
-            .iter()
-            .map(|r| {
-                let x = if by_rp1 { r.rp1 * 1e3 } else { r.m0 * 1e3 };
-                if angle {
-                    (x, r.g, r.g_sd)
+    // Model against experiment, per wing set.
+    for w in &c.file.wings {
+        let data: Vec<&Setting> = rows.iter().filter(|r| &r.wing == w).collect();
+        let Ok(pg) = prior.glider(w) else { continue };
+        let idg = ident(w).map(|id| Glider {
+            wing: id.wing_set(),
+            ..pg
+        });
+        let m0_fix = most_common(data.iter().map(|r| r.m0)).unwrap_or(0.02);
+        let rp1_fix = most_common(data.iter().map(|r| r.rp1)).unwrap_or(0.006);
+        let at_m0: Vec<&&Setting> = data.iter().filter(|r| (r.m0 - m0_fix).abs() < 1e-6).collect();
+        let at_rp1: Vec<&&Setting> = data.iter().filter(|r| (r.rp1 - rp1_fix).abs() < 1e-6).collect();
+        let (r0, r1) = span(&at_m0.iter().map(|r| r.rp1).chain([rp1_fix]).collect::<Vec<_>>());
+        let (m0a, m0b) = span(&at_rp1.iter().map(|r| r.m0).chain([m0_fix]).collect::<Vec<_>>());
+        let rp1s = grid(r0.max(-0.02), r1, 60);
+        let m0s = grid(m0a.max(0.002), m0b, 60);
+        let mut ps: Vec<Panel> = Vec::new();
+        for (by_rp1, angle) in [(true, true), (true, false), (false, true), (false, false)] {
+            let mut series = Vec::new();
+            let pts: Vec<Point> = if by_rp1 { &at_m0 } else { &at_rp1 }
+                .iter()
+                .map(|r| {
+                    let x = if by_rp1 { r.rp1 * 1e3 } else { r.m0 * 1e3 };
+                    if angle {
+                        (x, r.g, r.g_sd)
+                    } else {
+                        (x, r.v, r.v_sd)
+                    }
+                })
+                .collect();
+            for (name, g, style, col) in [
+                ("identified", idg, Style::Line, palette(0)),
+                ("prior (file)", Some(pg), Style::Dashed, palette(7)),
+            ] {
+                let Some(g) = g else { continue };
+                let (gl, sp) = if by_rp1 {
+                    model_curve(
+                        &g,
+                        &rp1s,
+                        |x| Controls {
+                            m0_kg: m0_fix,
+                            rp1_m: x,
+                        },
+                        1e3,
+                    )
                 } else {
-                    (x, r.v, r.v_sd)
-                }
-            })
-            .collect();
-        for (name, g, style, col) in [
-            ("identified", idg, Style::Line, palette(0)),
-            ("prior (file)", Some(pg), Style::Dashed, palette(7)),
-        ] {
-            let Some(g) = g else { continue };
-            let (gl, sp) = if by_rp1 {
-                model_curve(
-                    &g,
-                    &rp1s,
-                    |x| Controls {
-                        m0_kg: m0_fix,
-                        rp1_m: x,
-                    },
-                    1e3,
-                )
-            } else {
-                model_curve(
-                    &g,
-                    &m0s,
-                    |x| Controls {
-                        m0_kg: x,
-                        rp1_m: rp1_fix,
-                    },
-                    1e3,
-                )
-            };
+                    model_curve(
+                        &g,
+                        &m0s,
+                        |x| Controls {
+                            m0_kg: x,
+                            rp1_m: rp1_fix,
+                        },
+                        1e3,
+                    )
+                };
+                series.push(Series {
+                    label: format!("model, {name}"),
+                    colour: col,
+                    style,
+                    points: if angle { gl } else { sp },
+                });
+            }
             series.push(Series {
-                label: format!("model, {name}"),
-                colour: col,
-                style,
-                points: if angle { gl } else { sp },
+                label: "experiment (mean ± sd)".into(),
+                colour: palette(3),
+                style: Style::Points,
+                points: pts,
+            });
+            ps.push(Panel {
+                title: if by_rp1 {
+                    format!("m0 = {:.0} g", m0_fix * 1e3)
+                } else {
+                    format!("r_p1 = {:.0} mm", rp1_fix * 1e3)
+                },
+                x_label: if by_rp1 {
+                    "movable-mass displacement r_p1 (mm)".into()
+                } else {
+                    "net buoyancy m0 (g)".into()
+                },
+                y_label: if angle {
+                    "glide angle θg (deg)".into()
+                } else {
+                    "speed V (m/s)".into()
+                },
+                series,
+                y_down: false,
+                legend_above: false,
             });
         }
-        series.push(Series {
-            label: "experiment (mean ± sd)".into(),
-            colour: palette(3),
-            style: Style::Points,
-            points: pts,
-        });
-        ps.push(Panel {
-            title: if by_rp1 {
-                format!("m0 = {:.0} g", m0_fix * 1e3)
-            } else {
-                format!("r_p1 = {:.0} mm", rp1_fix * 1e3)
-            },
-            x_label: if by_rp1 {
-                "movable-mass displacement r_p1 (mm)".into()
-            } else {
-                "net buoyancy m0 (g)".into()
-            },
-            y_label: if angle {
-                "glide angle θg (deg)".into()
-            } else {
-                "speed V (m/s)".into()
-            },
-            series,
-            y_down: false,
-            legend_above: false,
-        });
+        let name = format!("figures/model_{w}");
+        panels(
+            &out.join(&name),
+            &format!("Wing set {w}: steady descents, model against experiment"),
+            &ps,
+            2,
+            (620, 430),
+        )?;
+        figs.model.push((w.clone(), format!("{name}.png")));
     }
-    let name = format!("figures/model_{w}");
-    panels(
-        &out.join(&name),
-        &format!("Wing set {w}: steady descents, model against experiment"),
-        &ps,
-        2,
-        (620, 430),
-    )?;
-    figs.model.push((w.clone(), format!("{name}.png")));
-}
     Ok(())
 }
 

@@ -126,12 +126,22 @@ struct Scene {
 impl Scene {
     /// The scene of `background`, which must be of the calibration's size.
     fn new(path: &Path, cam: &PlaneCamera, background: Background) -> Result<Self> {
-        let Background { median: bg, stays, samples } = background;
+        let Background {
+            median: bg,
+            stays,
+            samples,
+        } = background;
         let (w, h) = (cam.intrinsics.width_px as i32, cam.intrinsics.height_px as i32);
         if bg.cols() != w || bg.rows() != h {
             return Err(Error::file(
                 path,
-                format!("frames are {}x{} but the calibration is for {}x{}", bg.cols(), bg.rows(), w, h),
+                format!(
+                    "frames are {}x{} but the calibration is for {}x{}",
+                    bg.cols(),
+                    bg.rows(),
+                    w,
+                    h
+                ),
             ));
         }
         let bytes = bg.data_bytes()?.to_vec();
@@ -139,7 +149,15 @@ impl Scene {
             let mut v: Vec<u8> = bytes.iter().step_by(BG_LEVEL_STRIDE).copied().collect();
             crate::stats::upper_median(&mut v, Ord::cmp).unwrap_or_default() as f64
         };
-        Ok(Scene { bg, bytes, level, stays, samples, width: w, height: h })
+        Ok(Scene {
+            bg,
+            bytes,
+            level,
+            stays,
+            samples,
+            width: w,
+            height: h,
+        })
     }
 }
 
@@ -280,7 +298,9 @@ impl<'a> Pass<'a> {
         let (g, b, level) = if self.polarity == Polarity::Light {
             invert(g, &mut self.inv);
             let bytes = &self.scene.bytes;
-            let b = self.bg_inv.get_or_insert_with(|| bytes.iter().map(|v| 255 - v).collect());
+            let b = self
+                .bg_inv
+                .get_or_insert_with(|| bytes.iter().map(|v| 255 - v).collect());
             (&self.inv[..], &b[..], 255.0 - self.scene.level)
         } else {
             (g, &self.scene.bytes[..], self.scene.level)
@@ -387,7 +407,12 @@ impl<'a> Pass<'a> {
         }
     }
 
-    fn summary(&mut self, started: Instant, timing: Option<String>, drift: Option<super::drift::Drift>) -> TrackSummary {
+    fn summary(
+        &mut self,
+        started: Instant,
+        timing: Option<String>,
+        drift: Option<super::drift::Drift>,
+    ) -> TrackSummary {
         let tally = |q: Quality| self.rows.iter().filter(|r| r.quality == q).count();
         let n = self.rows.len();
         let secs = started.elapsed().as_secs_f64();

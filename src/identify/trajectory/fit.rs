@@ -132,7 +132,11 @@ fn unfollowable(rms: f64, median: f64, when: &str) -> String {
 
 /// Simulated minus measured, per measurement of `rec`, unweighted (SI).
 pub(super) fn misfit(g: &Glider, rec: &TrialRecord, local: &[f64]) -> Result<Vec<f64>> {
-    Ok(predict(g, rec, local)?.iter().zip(&rec.obs).map(|(y, o)| y - o.value).collect())
+    Ok(predict(g, rec, local)?
+        .iter()
+        .zip(&rec.obs)
+        .map(|(y, o)| y - o.value)
+        .collect())
 }
 
 /// RMS of the video position residuals of a trial (m).
@@ -280,8 +284,14 @@ pub(super) fn start(
         }
     }
     if kept.is_empty() {
-        let why: Vec<String> = skipped.iter().map(|s| format!("{}: {}", s.trial_id, s.reason)).collect();
-        return Err(Error::input(format!("wing {wing}: no trial to fit ({})", why.join("; "))));
+        let why: Vec<String> = skipped
+            .iter()
+            .map(|s| format!("{}: {}", s.trial_id, s.reason))
+            .collect();
+        return Err(Error::input(format!(
+            "wing {wing}: no trial to fit ({})",
+            why.join("; ")
+        )));
     }
     Ok((Start { values, method }, Fitted::new(fit.len(), kept, p)))
 }

@@ -133,7 +133,19 @@ pub(super) struct Found<'a> {
 
 /// The identification report of a trajectory fit.
 pub(super) fn identification(found: Found) -> Result<Identification> {
-    let Found { base, wing, fit, prior, start, fitted: f, statistics: st, intervals: iv, loo, skipped, seconds } = found;
+    let Found {
+        base,
+        wing,
+        fit,
+        prior,
+        start,
+        fitted: f,
+        statistics: st,
+        intervals: iv,
+        loo,
+        skipped,
+        seconds,
+    } = found;
     let names: Vec<&str> = fit.iter().map(|&i| PARAMETER_NAMES[i]).collect();
     let se = crate::stats::standard_errors(&iv.cov);
     let correlation = crate::stats::rows(&crate::stats::correlations(&iv.cov, &se));
@@ -151,7 +163,13 @@ pub(super) fn identification(found: Found) -> Result<Identification> {
     let body: Vec<Coefficient> = BODY_PARAMETERS.map(coefficient).collect();
     let intervals: Vec<(f64, f64)> = fit
         .iter()
-        .map(|&i| if COEFFICIENT_PARAMETERS.contains(&i) { &coefficients[i] } else { &body[i - BODY_PARAMETERS.start] })
+        .map(|&i| {
+            if COEFFICIENT_PARAMETERS.contains(&i) {
+                &coefficients[i]
+            } else {
+                &body[i - BODY_PARAMETERS.start]
+            }
+        })
         .map(|c| (c.ci_low, c.ci_high))
         .collect();
     let mut undetermined = st.identifiability.notes.clone();

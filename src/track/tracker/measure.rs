@@ -152,7 +152,8 @@ impl Tracker<'_> {
     /// edge) cannot be told from a bubble beside it, so they only mark the frame as occluded.
     fn masks(&self, labels: &Mat, win: Rect, work: Rect, wanted: &[i32]) -> Result<Masks> {
         let (ww, wh) = (work.width as usize, work.height as usize);
-        let mut components = Mat::new_rows_cols_with_default(work.height, work.width, cvcore::CV_8UC1, Scalar::all(0.0))?;
+        let mut components =
+            Mat::new_rows_cols_with_default(work.height, work.width, cvcore::CV_8UC1, Scalar::all(0.0))?;
         {
             let m = components.data_bytes_mut()?;
             let lab = labels.data_typed::<i32>()?;
@@ -169,7 +170,12 @@ impl Tracker<'_> {
         let mut grown = Mat::default();
         imgproc::dilate_def(&components, &mut grown, &ellipse(GROW_KERNEL_PX)?)?;
         let mut closed = Mat::default();
-        imgproc::morphology_ex_def(&components, &mut closed, imgproc::MORPH_CLOSE, &ellipse(CLOSE_KERNEL_PX)?)?;
+        imgproc::morphology_ex_def(
+            &components,
+            &mut closed,
+            imgproc::MORPH_CLOSE,
+            &ellipse(CLOSE_KERNEL_PX)?,
+        )?;
         let mut contours: Vector<Vector<Point>> = Vector::new();
         imgproc::find_contours_def(
             &closed,

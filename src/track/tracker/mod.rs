@@ -339,8 +339,7 @@ impl<'a> Tracker<'a> {
             m = r;
         }
         let pitch = self.follow(&m)?;
-        let covered =
-            m.occluded_px > OCCLUDED_FRACTION * m.area_px || m.notch_px > NOTCH_FRACTION * m.area_px;
+        let covered = m.occluded_px > OCCLUDED_FRACTION * m.area_px || m.notch_px > NOTCH_FRACTION * m.area_px;
         let off_area = ref_area.is_some_and(|a| m.area_px < OFF_AREA.0 * a || m.area_px > OFF_AREA.1 * a);
         let quality = if m.touches_border {
             Quality::Partial
@@ -373,7 +372,15 @@ impl<'a> Tracker<'a> {
             (2.0 * mx).ceil() as i32,
             (2.0 * my).ceil() as i32,
         );
-        Ok((r & full, Some(Predicted { u: pu, v: pv, sigma, size })))
+        Ok((
+            r & full,
+            Some(Predicted {
+                u: pu,
+                v: pv,
+                sigma,
+                size,
+            }),
+        ))
     }
 
     /// The parts that make the glider in the frame's window, with the window's labels; None when
