@@ -320,13 +320,63 @@ pub fn plane_from_board(board_pose: &PlanePose, board: &BoardSpec) -> PlanePose 
     }
 }
 
-/// Calibrates from `inputs` (images and videos) and, if given, the glide-plane image `plane`.
+/// Calibrates from `inputs` (images and videos) and, if given, the glide-plane image `plane`:
+/// the views read and detected, then calibrated in rounds (views that do not fit rejected, then
+/// single points), and the plane's pose from the last round's camera.
 pub fn calibrate(
     board: &BoardSpec,
     inputs: &[PathBuf],
     plane: Option<&Path>,
     opts: &CalibOptions,
 ) -> Result<Calibration> {
+    let (frames, plane_frame) = read_frames(inputs, plane, opts)?;
+    let all: Vec<&Frame> = frames.iter().chain(plane_frame.iter()).collect();
+    let size = common_size(&all)?;
+    let started = Instant::now();
+    let found: Vec<Result<Detection>> = {
+        use rayon::prelude::*;
+        all.par_iter().map(|f| detect(&f.gray, board, opts.chess)).collect()
+    };
+    let detect_seconds_per_view = started.elapsed().as_secs_f64() / all.len() as f64;
+    let started = Instant::now();
+    let mut found = found.into_iter();
+    let mut state = Rounds::new(&frames, &mut found)?;
+    state.plane = plane_detection(plane_frame.as_ref(), found.next(), board)?;
+    let (intrinsics, rms_px, final_poses) = state.calibrate(board, size, opts)?;
+    // The rounds end right after a fit (or after a round that changed nothing), so the used views
+    // and the plane view are exactly those the last fit saw, in its order.
+    let final_dets = state.detections.iter().flatten().chain(state.plane.as_ref());
+    let mut residuals = Vec::new();
+    for (v, (pose, d)) in final_poses.iter().zip(final_dets).enumerate() {
+        for (du, dv) in point_offsets(&intrinsics, pose, board, d)? {
+            residuals.push(PointResidual { view: v, du, dv });
+        }
+    }
+    let plane = match (&state.plane, &plane_frame) {
+        (Some(d), Some(f)) => {
+            let (bp, rms) = board_pose(&intrinsics, board, d)?;
+            Some(PlaneResult {
+                image: f.name.clone(),
+                pose: plane_from_board(&bp, board),
+                rms_px: rms,
+                points: d.pixels.len(),
+            })
+        }
+        _ => None,
+    };
+    Ok(Calibration {
+        intrinsics,
+        rms_px,
+        views: state.views,
+        plane,
+        residuals,
+        detect_seconds_per_view,
+        calibrate_seconds: started.elapsed().as_secs_f64(),
+    })
+}
+
+/// The calibration views (images, and frames sampled from videos) and the glide-plane image.
+fn read_frames(inputs: &[PathBuf], plane: Option<&Path>, opts: &CalibOptions) -> Result<(Vec<Frame>, Option<Frame>)> {
     let mut frames = Vec::new();
     for p in inputs {
         if VIDEO_EXTENSIONS.contains(&extension(p).as_str()) {
@@ -345,7 +395,11 @@ pub fn calibrate(
         }),
         None => None,
     };
-    let all: Vec<&Frame> = frames.iter().chain(plane_frame.iter()).collect();
+    Ok((frames, plane_frame))
+}
+
+/// The images' one size; an error naming those of another size, or where there is none.
+fn common_size(all: &[&Frame]) -> Result<Size> {
     if all.is_empty() {
         return Err(Error::input("no calibration images given"));
     }
@@ -364,163 +418,178 @@ pub fn calibrate(
             odd.join(", ")
         )));
     }
-    let started = Instant::now();
-    let found: Vec<Result<Detection>> = {
-        use rayon::prelude::*;
-        all.par_iter().map(|f| detect(&f.gray, board, opts.chess)).collect()
-    };
-    let detect_seconds_per_view = started.elapsed().as_secs_f64() / all.len() as f64;
-    let started = Instant::now();
-    let n_views = frames.len();
-    // A view's detection stays in `detections` while the view is used; a rejected view's is None.
-    let mut found = found.into_iter();
-    let mut views: Vec<ViewResult> = Vec::with_capacity(n_views);
-    let mut detections: Vec<Option<Detection>> = Vec::with_capacity(n_views);
-    for f in &frames {
-        let d = found
-            .next()
-            .ok_or_else(|| Error::input("calibration: a view went missing in detection"))?;
-        views.push(ViewResult {
-            image: f.name.clone(),
-            used: d.is_ok(),
-            reason: d.as_ref().err().map(Error::chain),
-            error_px: None,
-            points: d.as_ref().map(|d| d.pixels.len()).unwrap_or(0),
-            points_dropped: 0,
-        });
-        detections.push(d.ok());
+    Ok(size)
+}
+
+/// The glide-plane view's detection: it must show the whole board, whose intersections then have
+/// absolute indices that fix the tank origin.
+fn plane_detection(frame: Option<&Frame>, found: Option<Result<Detection>>, board: &BoardSpec) -> Result<Option<Detection>> {
+    match (frame, found) {
+        (Some(_), Some(Ok(d))) if d.complete => Ok(Some(d)),
+        (Some(f), Some(Ok(d))) => Err(Error::input(format!(
+            "{}: the board standing in the glide plane must be fully in view to fix the tank origin; \
+             found {} of its {} intersections, not spanning the board",
+            f.name,
+            d.pixels.len(),
+            board.corner_grid().0 * board.corner_grid().1
+        ))),
+        (Some(f), Some(Err(e))) => Err(Error::input(format!(
+            "{}: the board in the glide plane was not found: {}",
+            f.name,
+            e.chain()
+        ))),
+        _ => Ok(None),
     }
-    let mut plane_det = match (&plane_frame, found.next()) {
-        (Some(_), Some(Ok(d))) if d.complete => Some(d),
-        (Some(f), Some(Ok(d))) => {
-            return Err(Error::input(format!(
-                "{}: the board standing in the glide plane must be fully in view to fix the tank origin; found {} of its {} intersections, not spanning the board",
-                f.name,
-                d.pixels.len(),
-                board.corner_grid().0 * board.corner_grid().1
-            )))
+}
+
+/// The calibration's rounds: each view's result, its detection while it is used (None once
+/// rejected), and the glide-plane view's detection.
+struct Rounds {
+    views: Vec<ViewResult>,
+    detections: Vec<Option<Detection>>,
+    plane: Option<Detection>,
+}
+
+/// Rounds of calibrating: the views that do not fit, then the points, rejected between them.
+const CALIBRATION_ROUNDS: usize = 3;
+/// A point whose residual is over this many times the median of all points (and over
+/// POINT_FLOOR_PX) is a detection gone wrong (a line grid's border next to clutter, a reflection
+/// on a corner).
+const POINT_OUTLIER_FACTOR: f64 = 4.0;
+const POINT_FLOOR_PX: f64 = 0.1;
+/// A view is rejected only where its error is over this much (px), whatever the median.
+const VIEW_FLOOR_PX: f64 = 0.5;
+
+/// A camera, its RMS reprojection error and the poses of the views it was fitted to.
+type Fit = (Intrinsics, f64, Vec<PlanePose>);
+
+impl Rounds {
+    /// Each of `frames`' views with its detection from `found` (in the same order).
+    fn new(frames: &[Frame], found: &mut impl Iterator<Item = Result<Detection>>) -> Result<Self> {
+        let mut views = Vec::with_capacity(frames.len());
+        let mut detections = Vec::with_capacity(frames.len());
+        for f in frames {
+            let d = found
+                .next()
+                .ok_or_else(|| Error::input("calibration: a view went missing in detection"))?;
+            views.push(ViewResult {
+                image: f.name.clone(),
+                used: d.is_ok(),
+                reason: d.as_ref().err().map(Error::chain),
+                error_px: None,
+                points: d.as_ref().map(|d| d.pixels.len()).unwrap_or(0),
+                points_dropped: 0,
+            });
+            detections.push(d.ok());
         }
-        (Some(f), Some(Err(e))) => return Err(Error::input(format!("{}: the board in the glide plane was not found: {}", f.name, e.chain()))),
-        _ => None,
-    };
-    // Calibrate; drop views that do not fit, then single points that do not; calibrate again.
-    let mut result = None;
-    for round in 0..3 {
-        let mut dets: Vec<&Detection> = detections.iter().flatten().collect();
-        if let Some(p) = &plane_det {
-            dets.push(p);
+        Ok(Rounds { views, detections, plane: None })
+    }
+
+    /// Calibrates; drops views that do not fit, then single points that do not; calibrates again.
+    fn calibrate(&mut self, board: &BoardSpec, size: Size, opts: &CalibOptions) -> Result<Fit> {
+        let mut result = None;
+        for round in 0..CALIBRATION_ROUNDS {
+            let mut dets: Vec<&Detection> = self.detections.iter().flatten().collect();
+            if let Some(p) = &self.plane {
+                dets.push(p);
+            }
+            if dets.len() < 3 {
+                return Err(self.too_few(dets.len()));
+            }
+            let (intr, rms, poses) = run_calibration(board, &dets, size, opts.rational)?;
+            let used: Vec<usize> = (0..self.detections.len()).filter(|&i| self.detections[i].is_some()).collect();
+            for (j, &i) in used.iter().enumerate() {
+                let d = self.detections[i].as_ref().ok_or_else(|| Error::input("calibration: a used view lost its detection"))?;
+                self.views[i].error_px = Some(view_rms(&intr, &poses[j], board, d)?);
+            }
+            result = Some((intr, rms, poses));
+            if round == CALIBRATION_ROUNDS - 1 {
+                break;
+            }
+            if self.reject_views(&used, opts) {
+                continue;
+            }
+            let (intr, _, poses) = result.as_ref().ok_or_else(|| Error::input("calibration: no fit"))?;
+            if self.drop_points(intr, poses, &used, board)? == 0 {
+                break;
+            }
         }
-        if dets.len() < 3 {
-            let why: Vec<String> = views
-                .iter()
-                .filter(|v| !v.used)
-                .map(|v| format!("{}: {}", v.image, v.reason.clone().unwrap_or_default()))
-                .collect();
-            return Err(Error::input(format!(
-                "too few views with the board found: {} usable, at least 3 are needed{}{}",
-                dets.len(),
-                if why.is_empty() { "" } else { "; rejected: " },
-                why.join("; ")
-            )));
-        }
-        let (intr, rms, poses) = run_calibration(board, &dets, size, opts.rational)?;
-        let used: Vec<(usize, &Detection)> = detections
+        result.ok_or_else(|| Error::input("calibration: no round of calibrateCamera ran"))
+    }
+
+    /// The error where fewer than three views have the board found.
+    fn too_few(&self, usable: usize) -> Error {
+        let why: Vec<String> = self
+            .views
             .iter()
-            .enumerate()
-            .filter_map(|(i, d)| Some((i, d.as_ref()?)))
+            .filter(|v| !v.used)
+            .map(|v| format!("{}: {}", v.image, v.reason.clone().unwrap_or_default()))
             .collect();
-        let used_idx: Vec<usize> = used.iter().map(|u| u.0).collect();
-        for (j, &(i, d)) in used.iter().enumerate() {
-            views[i].error_px = Some(view_rms(&intr, &poses[j], board, d)?);
-        }
-        let mut errs: Vec<f64> = used_idx.iter().filter_map(|&i| views[i].error_px).collect();
+        Error::input(format!(
+            "too few views with the board found: {usable} usable, at least 3 are needed{}{}",
+            if why.is_empty() { "" } else { "; rejected: " },
+            why.join("; ")
+        ))
+    }
+
+    /// Rejects the used views (`used`) whose error is over `opts.outlier_factor` times the median;
+    /// true where any was.
+    fn reject_views(&mut self, used: &[usize], opts: &CalibOptions) -> bool {
+        let mut errs: Vec<f64> = used.iter().filter_map(|&i| self.views[i].error_px).collect();
         errs.sort_by(f64::total_cmp);
         let median = errs.get(errs.len() / 2).copied().unwrap_or(0.0);
-        let limit = (opts.outlier_factor * median).max(0.5);
-        let bad: Vec<usize> = used_idx
+        let limit = (opts.outlier_factor * median).max(VIEW_FLOOR_PX);
+        let bad: Vec<usize> = used
             .iter()
             .copied()
-            .filter(|&i| views[i].error_px.unwrap_or(0.0) > limit)
+            .filter(|&i| self.views[i].error_px.unwrap_or(0.0) > limit)
             .collect();
-        result = Some((intr, rms, poses.clone()));
-        if round == 2 {
-            break;
+        for &i in &bad {
+            let v = &mut self.views[i];
+            v.used = false;
+            self.detections[i] = None;
+            v.reason = Some(format!(
+                "reprojection error {:.2} px, more than {} times the median {:.2} px: \
+                 the board was probably found wrongly",
+                v.error_px.unwrap_or(0.0),
+                opts.outlier_factor,
+                median
+            ));
         }
-        if !bad.is_empty() {
-            for i in bad {
-                views[i].used = false;
-                detections[i] = None;
-                views[i].reason = Some(format!(
-                    "reprojection error {:.2} px, more than {} times the median {:.2} px: the board was probably found wrongly",
-                    views[i].error_px.unwrap_or(0.0),
-                    opts.outlier_factor,
-                    median
-                ));
-            }
-            continue;
-        }
-        // Points: a residual over 4 times the median of all points (and over 0.1 px) is a detection
-        // gone wrong (a line grid's border next to clutter, a reflection on a corner).
+        !bad.is_empty()
+    }
+
+    /// Drops the points of the used views (`used`, fitted with `poses` in order, the plane view's
+    /// last) whose residual is an outlier (see [`POINT_OUTLIER_FACTOR`]); how many were dropped.
+    fn drop_points(&mut self, intr: &Intrinsics, poses: &[PlanePose], used: &[usize], board: &BoardSpec) -> Result<usize> {
         let mut all: Vec<(Option<usize>, Vec<f64>)> = Vec::new();
-        for (j, &(i, d)) in used.iter().enumerate() {
-            all.push((Some(i), point_residuals(&intr, &poses[j], board, d)?));
+        for (j, &i) in used.iter().enumerate() {
+            if let Some(d) = &self.detections[i] {
+                all.push((Some(i), point_residuals(intr, &poses[j], board, d)?));
+            }
         }
-        if let Some(p) = &plane_det {
-            all.push((None, point_residuals(&intr, &poses[used_idx.len()], board, p)?));
+        if let Some(p) = &self.plane {
+            all.push((None, point_residuals(intr, &poses[used.len()], board, p)?));
         }
         let mut flat: Vec<f64> = all.iter().flat_map(|(_, r)| r.iter().copied()).collect();
         flat.sort_by(f64::total_cmp);
-        let limit = (4.0 * flat[flat.len() / 2]).max(0.1);
+        let limit = (POINT_OUTLIER_FACTOR * flat[flat.len() / 2]).max(POINT_FLOOR_PX);
         let mut dropped = 0;
         for (i, r) in &all {
             let target = match i {
-                Some(i) => detections[*i].as_mut(),
-                None => plane_det.as_mut(),
+                Some(i) => self.detections[*i].as_mut(),
+                None => self.plane.as_mut(),
             };
             let Some(d) = target else { continue };
             let n = drop_points(d, r, limit);
             if let Some(i) = i {
-                views[*i].points_dropped += n;
-                views[*i].points -= n;
+                self.views[*i].points_dropped += n;
+                self.views[*i].points -= n;
             }
             dropped += n;
         }
-        if dropped == 0 {
-            break;
-        }
+        Ok(dropped)
     }
-    // The loop ends right after a fit (or after a round that changed nothing), so the used views
-    // and the plane view are exactly those the last fit saw, in its order.
-    let (intrinsics, rms_px, final_poses) =
-        result.ok_or_else(|| Error::input("calibration: no round of calibrateCamera ran"))?;
-    let final_dets = detections.iter().flatten().chain(plane_det.as_ref());
-    let mut residuals = Vec::new();
-    for (v, (pose, d)) in final_poses.iter().zip(final_dets).enumerate() {
-        for (du, dv) in point_offsets(&intrinsics, pose, board, d)? {
-            residuals.push(PointResidual { view: v, du, dv });
-        }
-    }
-    let plane = match (&plane_det, &plane_frame) {
-        (Some(d), Some(f)) => {
-            let (bp, rms) = board_pose(&intrinsics, board, d)?;
-            Some(PlaneResult {
-                image: f.name.clone(),
-                pose: plane_from_board(&bp, board),
-                rms_px: rms,
-                points: d.pixels.len(),
-            })
-        }
-        _ => None,
-    };
-    Ok(Calibration {
-        intrinsics,
-        rms_px,
-        views,
-        plane,
-        residuals,
-        detect_seconds_per_view,
-        calibrate_seconds: started.elapsed().as_secs_f64(),
-    })
 }
 
 /// Writes the calibration as OpenCV FileStorage YAML (atomically).
