@@ -121,6 +121,98 @@ fn draw_bubble(frame: &mut Mat, b: &Bubble, t: f64) -> Result<()> {
     Ok(())
 }
 
+/// Bubbles rise at about this speed (m/s).
+const BUBBLE_RISE_M_S: f64 = 0.22;
+
+/// The rising bubbles of a video: those in view, and how many new ones enter from below per frame.
+struct Bubbles {
+    list: Vec<Bubble>,
+    spawn: Option<Poisson<f64>>,
+    width: f64,
+    height: f64,
+    scale: f64,
+    rise_px_s: f64,
+}
+
+impl Bubbles {
+    /// The spec's bubbles in view at the start (drawn from `rng`), for frames of `width` x
+    /// `height` px at `fps` with `px_per_m` on the glide plane.
+    fn new(spec: &CampaignSpec, width: f64, height: f64, px_per_m: f64, rng: &mut ChaCha8Rng) -> Self {
+        let rise_px_s = BUBBLE_RISE_M_S * px_per_m;
+        let lifetime = height / rise_px_s;
+        let mut b = Bubbles {
+            list: Vec::new(),
+            spawn: Poisson::new((spec.noise.bubbles / lifetime / spec.camera.fps).max(1e-12)).ok(),
+            width,
+            height,
+            scale: width / 1280.0,
+            rise_px_s,
+        };
+        if spec.noise.bubbles > 0.0 {
+            let n0 = Poisson::new(spec.noise.bubbles)
+                .map(|p| p.sample(rng) as usize)
+                .unwrap_or(0);
+            for _ in 0..n0 {
+                let v = rng.gen_range(0.0..height);
+                let bubble = b.fresh(rng, v);
+                b.list.push(bubble);
+            }
+        }
+        b
+    }
+
+    /// A new bubble at height `v` (px).
+    fn fresh(&self, rng: &mut ChaCha8Rng, v: f64) -> Bubble {
+        Bubble {
+            u: rng.gen_range(0.0..self.width),
+            v,
+            r: rng.gen_range(1.5..6.5) * self.scale.max(0.5),
+            rise: self.rise_px_s * rng.gen_range(0.7..1.3),
+            phase: rng.gen_range(0.0..6.3),
+            front: rng.gen_bool(0.5),
+        }
+    }
+
+    /// One frame on (`dt` s): every bubble rises, those above the view leave, new ones enter below.
+    fn advance(&mut self, dt: f64, rng: &mut ChaCha8Rng) {
+        for b in self.list.iter_mut() {
+            b.v -= b.rise * dt;
+        }
+        self.list.retain(|b| b.v > -10.0);
+        if let Some(sp) = &self.spawn {
+            for _ in 0..sp.sample(rng) as usize {
+                let b = self.fresh(rng, self.height + 8.0);
+                self.list.push(b);
+            }
+        }
+    }
+
+    /// Draws the bubbles in front of the glider (`front`) or behind it.
+    fn draw(&self, frame: &mut Mat, t: f64, front: bool) -> Result<()> {
+        for b in self.list.iter().filter(|b| b.front == front) {
+            draw_bubble(frame, b, t)?;
+        }
+        Ok(())
+    }
+
+    /// How many bubbles in front of the glider overlap `roi`.
+    fn in_front_of(&self, roi: Rect) -> usize {
+        self.list
+            .iter()
+            .filter(|b| {
+                b.front
+                    && b.u + b.r >= roi.x as f64
+                    && b.u - b.r <= (roi.x + roi.width) as f64
+                    && b.v + b.r >= roi.y as f64
+                    && b.v - b.r <= (roi.y + roi.height) as f64
+            })
+            .count()
+    }
+}
+
+/// Motion blur: each frame averages the glider at these fractions of a frame's time around it.
+const EXPOSURE_FRACTIONS: [f64; 3] = [-0.25, 0.0, 0.25];
+
 /// Renders one trial's video and its per-frame truth.
 pub(super) fn render_video(
     ctx: &VideoContext,
@@ -144,46 +236,17 @@ pub(super) fn render_video(
         return Err(Error::file(&final_path, "cannot open the video writer"));
     }
     let mut rng = ChaCha8Rng::seed_from_u64(seed_for(spec.seed, 5000 + plan.index as u64));
-    let scale = w / 1280.0;
-    let length = ctx.sprite.outline.iter().map(|p| p.0.abs()).fold(0.0, f64::max) * 2.0;
     let px_per_m = spec.camera.fx_px / spec.plane.distance_m;
-    let rise_px_s = 0.22 * px_per_m;
-    let lifetime = h / rise_px_s;
-    let new_bubble = |rng: &mut ChaCha8Rng, v: f64| Bubble {
-        u: rng.gen_range(0.0..w),
-        v,
-        r: rng.gen_range(1.5..6.5) * scale.max(0.5),
-        rise: rise_px_s * rng.gen_range(0.7..1.3),
-        phase: rng.gen_range(0.0..6.3),
-        front: rng.gen_bool(0.5),
-    };
-    // Lateral drift: the path heads out of the glide plane, towards the camera for a positive angle,
-    // from the release's distance to it.
-    let eye = ctx.cam.pose.eye();
-    let psi = spec.disturbances.lateral_drift_deg.to_radians();
-    let (release_x, yaw_cos) = (spec.tank.release_x_m, psi.cos());
-    let y0 = spec.disturbances.release_offset_m;
-    let drift = |x: f64| y0 + (x - release_x) * psi.tan();
-    let mut bubbles: Vec<Bubble> = Vec::new();
-    if spec.noise.bubbles > 0.0 {
-        let n0 = Poisson::new(spec.noise.bubbles)
-            .map(|p| p.sample(&mut rng) as usize)
-            .unwrap_or(0);
-        for _ in 0..n0 {
-            let v = rng.gen_range(0.0..h);
-            bubbles.push(new_bubble(&mut rng, v));
-        }
-    }
-    let spawn = Poisson::new((spec.noise.bubbles / lifetime / fps).max(1e-12)).ok();
+    let mut bubbles = Bubbles::new(spec, w, h, px_per_m, &mut rng);
     let n_frames = (run.duration() * fps).floor() as usize + 1;
     let mut rows: Vec<FrameTruth> = Vec::with_capacity(n_frames);
-    let above: Vec<usize> = (0..ctx.pc1.x.len()).filter(|&i| ctx.pc1.z[i] < 0.0).collect();
-    let exposure = [-0.25 / fps, 0.0, 0.25 / fps];
     let noise = NoisePool::new(w as usize, h as usize, spec.noise.pixel_sigma, &mut rng);
     // The tank's disturbances draw from their own generator, so that a spec without them makes
     // the same videos as before they existed.
     let scene = Disturbances::new(spec, ctx.cam, plan.index, run.duration(), px_per_m);
     let background = scene.wall(ctx.background)?;
+    let glider = GliderView::new(ctx, spec);
+    let surface: Vec<usize> = (0..ctx.pc1.x.len()).filter(|&i| ctx.pc1.z[i] < 0.0).collect();
     // One frame buffer and one 8-bit buffer for the whole video (a fresh 1280 x 720 float frame
     // each time cost its page faults).
     let mut frame = Mat::default();
@@ -191,125 +254,15 @@ pub(super) fn render_video(
     for n in 0..n_frames {
         let t = n as f64 / fps;
         background.copy_to(&mut frame)?;
-        let dt = 1.0 / fps;
-        for b in bubbles.iter_mut() {
-            b.v -= b.rise * dt;
-        }
-        bubbles.retain(|b| b.v > -10.0);
-        if let Some(sp) = &spawn {
-            for _ in 0..sp.sample(&mut rng) as usize {
-                let b = new_bubble(&mut rng, h + 8.0);
-                bubbles.push(b);
-            }
-        }
-        for b in bubbles.iter().filter(|b| !b.front) {
-            draw_bubble(&mut frame, b, t)?;
-        }
+        bubbles.advance(1.0 / fps, &mut rng);
+        bubbles.draw(&mut frame, t, false)?;
         let st = run.state_at(t);
-        let offset = drift(st.x_m);
-        scene.draw_behind(&mut frame, t, &st, length, offset, y0)?;
-        let poses: Vec<Pose2> = exposure
-            .iter()
-            .map(|&d| {
-                let s = run.state_at((t + d).max(0.0));
-                Pose2 {
-                    x: s.x_m,
-                    z: s.z_m,
-                    theta: s.theta,
-                    offset_m: drift(s.x_m),
-                    yaw_cos,
-                }
-            })
-            .collect();
-        let mut truth = FrameTruth::new(n, t, &st);
+        let offset = glider.drift(st.x_m);
+        scene.draw_behind(&mut frame, t, &st, glider.length, offset, glider.release_offset)?;
+        let mut truth = glider.draw(&mut frame, run, n, t, &bubbles, scene.glider_grey)?;
         truth.pole_touches = scene.pole_touches(t, st.z_m);
-        truth.offset_m = offset;
-        // Where the camera sees a point of the glider (on the glide plane, unless it drifts off it).
-        let seen = |p: (f64, f64)| super::render::seen_at(eye, offset, p);
-        let (sx, sz) = seen((st.x_m, st.z_m));
-        let magnified = eye.2 / (eye.2 - offset);
-        let centre = ctx.cam.project(&[(sx, sz)])?[0];
-        truth.u_px = centre.x;
-        truth.v_px = centre.y;
-        // Which part of the outline is in the image.
-        let outline_tank: Vec<(f64, f64)> = ctx
-            .sprite
-            .outline
-            .iter()
-            .map(|&(bx, bz)| {
-                let (s, c) = st.theta.sin_cos();
-                seen((st.x_m + bx * yaw_cos * c + bz * s, st.z_m - bx * yaw_cos * s + bz * c))
-            })
-            .collect();
-        let outline_px = ctx.cam.project(&outline_tank)?;
-        let inside = outline_px
-            .iter()
-            .filter(|p| p.x >= 0.0 && p.y >= 0.0 && p.x <= w - 1.0 && p.y <= h - 1.0)
-            .count();
-        truth.visibility = if inside == outline_px.len() {
-            "full"
-        } else if inside > 0 {
-            "partial"
-        } else {
-            "out"
-        };
-        if let Some(roi) = glider_window(ctx.cam, sx, sz, 0.6 * length * magnified)? {
-            let cov = super::render::glider_coverage(ctx.pc2, roi, ctx.sprite, &poses, false, eye)?;
-            if let Some((u, v, a)) = super::render::coverage_centroid(&cov, roi)? {
-                truth.silhouette_u_px = Some(u);
-                truth.silhouette_v_px = Some(v);
-                truth.area_px = a;
-            }
-            composite(&mut frame, &cov, roi, scene.glider_grey, 1.0)?;
-            truth.front_bubbles = bubbles
-                .iter()
-                .filter(|b| {
-                    b.front
-                        && b.u + b.r >= roi.x as f64
-                        && b.u - b.r <= (roi.x + roi.width) as f64
-                        && b.v + b.r >= roi.y as f64
-                        && b.v - b.r <= (roi.y + roi.height) as f64
-                })
-                .count();
-        }
-        if st.z_m < 0.8 * length {
-            let (mx, mz) = seen((st.x_m, -st.z_m));
-            if let Some(roi) = glider_window(ctx.cam, mx, mz, 0.6 * length * magnified)? {
-                let cov = super::render::glider_coverage(ctx.pc2, roi, ctx.sprite, &poses, true, eye)?;
-                composite(&mut frame, &cov, roi, 120.0, 0.45)?;
-            }
-        }
-        for b in bubbles.iter().filter(|b| b.front) {
-            draw_bubble(&mut frame, b, t)?;
-        }
-        // Flicker of the lights, the moving glitter of the surface, sensor noise: one pass to 8 bits.
-        let gain = (1.0 + 0.02 * (std::f64::consts::TAU * 1.3 * t).sin() + 0.006 * rng.gen_range(-1.0..1.0)) as f32
-            * scene.exposure(t);
-        let (keep, veil) = scene.veil();
-        {
-            let data = frame.data_typed_mut::<f32>()?;
-            for &i in &above {
-                let x = ctx.pc1.x[i] as f64;
-                data[i] += (14.0 * (37.0 * x + 3.1 * t).sin() * (11.0 * x - 1.7 * t).sin()) as f32;
-            }
-        }
-        let noise_field = &noise.fields[rng.gen_range(0..noise.fields.len())];
-        let (ox, oy) = (rng.gen_range(0..noise.pad), rng.gen_range(0..noise.pad));
-        {
-            let src = frame.data_typed::<f32>()?;
-            let dst = grey.data_typed_mut::<u8>()?;
-            let (wu, nw) = (w as usize, noise.width);
-            for y in 0..h as usize {
-                let nrow = &noise_field[(y + oy) * nw + ox..(y + oy) * nw + ox + wu];
-                for ((d, s), z) in dst[y * wu..(y + 1) * wu]
-                    .iter_mut()
-                    .zip(&src[y * wu..(y + 1) * wu])
-                    .zip(nrow)
-                {
-                    *d = round_to_u8((s * keep + veil) * gain + z);
-                }
-            }
-        }
+        bubbles.draw(&mut frame, t, true)?;
+        to_8_bits(ctx, &scene, &noise, &surface, &mut frame, &mut grey, t, &mut rng)?;
         match scene.white_balance(t) {
             Some((b, g, r)) => {
                 let mut bgr = Mat::default();
@@ -327,6 +280,175 @@ pub(super) fn render_video(
     crate::files::rename(&tmp_path, &final_path)?;
     crate::files::create_dir_all(truth_dir)?;
     write_frame_truth(&rows, &truth_dir.join("frames.csv"))
+}
+
+/// How the camera sees the glider: its sprite's length, and where its path runs off the glide
+/// plane (lateral drift: the path heads out of the plane, towards the camera for a positive angle,
+/// from the release's distance to it).
+struct GliderView<'a> {
+    ctx: &'a VideoContext<'a>,
+    length: f64,
+    eye: (f64, f64, f64),
+    release_x: f64,
+    release_offset: f64,
+    yaw_cos: f64,
+    drift_tan: f64,
+    width: f64,
+    height: f64,
+    fps: f64,
+}
+
+impl<'a> GliderView<'a> {
+    fn new(ctx: &'a VideoContext<'a>, spec: &CampaignSpec) -> Self {
+        let psi = spec.disturbances.lateral_drift_deg.to_radians();
+        GliderView {
+            ctx,
+            length: ctx.sprite.outline.iter().map(|p| p.0.abs()).fold(0.0, f64::max) * 2.0,
+            eye: ctx.cam.pose.eye(),
+            release_x: spec.tank.release_x_m,
+            release_offset: spec.disturbances.release_offset_m,
+            yaw_cos: psi.cos(),
+            drift_tan: psi.tan(),
+            width: spec.camera.width_px as f64,
+            height: spec.camera.height_px as f64,
+            fps: spec.camera.fps,
+        }
+    }
+
+    /// How far off the glide plane the glider is at `x` (m, towards the camera positive).
+    fn drift(&self, x: f64) -> f64 {
+        self.release_offset + (x - self.release_x) * self.drift_tan
+    }
+
+    /// Frame `n` at `t`: the glider (motion-blurred over the exposure) and its mirror image in the
+    /// surface composited into `frame`; its truth (where the camera sees it, how much is in view,
+    /// its silhouette, the bubbles in front of it).
+    fn draw(
+        &self,
+        frame: &mut Mat,
+        run: &TrialRun,
+        n: usize,
+        t: f64,
+        bubbles: &Bubbles,
+        glider_grey: f32,
+    ) -> Result<FrameTruth> {
+        let ctx = self.ctx;
+        let st = run.state_at(t);
+        let offset = self.drift(st.x_m);
+        let poses: Vec<Pose2> = EXPOSURE_FRACTIONS
+            .iter()
+            .map(|&f| {
+                let s = run.state_at((t + f / self.fps).max(0.0));
+                Pose2 {
+                    x: s.x_m,
+                    z: s.z_m,
+                    theta: s.theta,
+                    offset_m: self.drift(s.x_m),
+                    yaw_cos: self.yaw_cos,
+                }
+            })
+            .collect();
+        let mut truth = FrameTruth::new(n, t, &st);
+        truth.offset_m = offset;
+        // Where the camera sees a point of the glider (on the glide plane, unless it drifts off it).
+        let eye = self.eye;
+        let seen = |p: (f64, f64)| super::render::seen_at(eye, offset, p);
+        let (sx, sz) = seen((st.x_m, st.z_m));
+        let magnified = eye.2 / (eye.2 - offset);
+        let centre = ctx.cam.project(&[(sx, sz)])?[0];
+        truth.u_px = centre.x;
+        truth.v_px = centre.y;
+        truth.visibility = self.visibility(&st, &seen)?;
+        let reach = 0.6 * self.length * magnified;
+        if let Some(roi) = glider_window(ctx.cam, sx, sz, reach)? {
+            let cov = super::render::glider_coverage(ctx.pc2, roi, ctx.sprite, &poses, false, eye)?;
+            if let Some((u, v, a)) = super::render::coverage_centroid(&cov, roi)? {
+                truth.silhouette_u_px = Some(u);
+                truth.silhouette_v_px = Some(v);
+                truth.area_px = a;
+            }
+            composite(frame, &cov, roi, glider_grey, 1.0)?;
+            truth.front_bubbles = bubbles.in_front_of(roi);
+        }
+        if st.z_m < 0.8 * self.length {
+            let (mx, mz) = seen((st.x_m, -st.z_m));
+            if let Some(roi) = glider_window(ctx.cam, mx, mz, reach)? {
+                let cov = super::render::glider_coverage(ctx.pc2, roi, ctx.sprite, &poses, true, eye)?;
+                composite(frame, &cov, roi, 120.0, 0.45)?;
+            }
+        }
+        Ok(truth)
+    }
+
+    /// Which part of the outline is in the image at state `st`.
+    fn visibility(&self, st: &crate::model::State, seen: &dyn Fn((f64, f64)) -> (f64, f64)) -> Result<&'static str> {
+        let (w, h) = (self.width, self.height);
+        let outline_tank: Vec<(f64, f64)> = self
+            .ctx
+            .sprite
+            .outline
+            .iter()
+            .map(|&(bx, bz)| {
+                let (s, c) = st.theta.sin_cos();
+                seen((st.x_m + bx * self.yaw_cos * c + bz * s, st.z_m - bx * self.yaw_cos * s + bz * c))
+            })
+            .collect();
+        let outline_px = self.ctx.cam.project(&outline_tank)?;
+        let inside = outline_px
+            .iter()
+            .filter(|p| p.x >= 0.0 && p.y >= 0.0 && p.x <= w - 1.0 && p.y <= h - 1.0)
+            .count();
+        Ok(if inside == outline_px.len() {
+            "full"
+        } else if inside > 0 {
+            "partial"
+        } else {
+            "out"
+        })
+    }
+}
+
+/// The frame in 8 bits: the lights' flicker and the camera's exposure, the moving glitter of the
+/// surface (the pixels `surface` that see above the water), the water's veil and sensor noise, in
+/// one pass.
+#[allow(clippy::too_many_arguments)]
+fn to_8_bits(
+    ctx: &VideoContext,
+    scene: &Disturbances,
+    noise: &NoisePool,
+    surface: &[usize],
+    frame: &mut Mat,
+    grey: &mut Mat,
+    t: f64,
+    rng: &mut ChaCha8Rng,
+) -> Result<()> {
+    let gain = (1.0 + 0.02 * (std::f64::consts::TAU * 1.3 * t).sin() + 0.006 * rng.gen_range(-1.0..1.0)) as f32
+        * scene.exposure(t);
+    let (keep, veil) = scene.veil();
+    {
+        let data = frame.data_typed_mut::<f32>()?;
+        for &i in surface {
+            let x = ctx.pc1.x[i] as f64;
+            data[i] += (14.0 * (37.0 * x + 3.1 * t).sin() * (11.0 * x - 1.7 * t).sin()) as f32;
+        }
+    }
+    let noise_field = &noise.fields[rng.gen_range(0..noise.fields.len())];
+    let (ox, oy) = (rng.gen_range(0..noise.pad), rng.gen_range(0..noise.pad));
+    let (w, h) = (frame.cols() as usize, frame.rows() as usize);
+    let src = frame.data_typed::<f32>()?;
+    let dst = grey.data_typed_mut::<u8>()?;
+    let nw = noise.width;
+    for y in 0..h {
+        let nrow = &noise_field[(y + oy) * nw + ox..(y + oy) * nw + ox + w];
+        for ((d, s), z) in dst[y * w..(y + 1) * w]
+            .iter_mut()
+            .zip(&src[y * w..(y + 1) * w])
+            .zip(nrow)
+        {
+            *d = round_to_u8((s * keep + veil) * gain + z);
+        }
+    }
+    Ok(())
 }
 
 /// `v.round().clamp(0.0, 255.0) as u8`, exactly, without the call to libm's roundf that
