@@ -238,8 +238,19 @@ pub fn load_campaign(path: &Path) -> Result<Campaign> {
     })
 }
 
+/// Every problem of the spec, each naming its key: the camera, the disturbances, the scene (name,
+/// plane, tank, board, calibration), the noise and the trials.
 fn check(spec: &CampaignSpec, glider: &GliderFile) -> Vec<String> {
     let mut p = Vec::new();
+    check_camera(spec, &mut p);
+    check_disturbances(spec, &mut p);
+    check_scene(spec, &mut p);
+    check_noise(spec, &mut p);
+    check_trials(spec, glider, &mut p);
+    p
+}
+
+fn check_camera(spec: &CampaignSpec, p: &mut Vec<String>) {
     let c = &spec.camera;
     if c.width_px < 64 || c.height_px < 64 {
         p.push("camera.width_px and camera.height_px must be at least 64".into());
@@ -262,6 +273,9 @@ fn check(spec: &CampaignSpec, glider: &GliderFile) -> Vec<String> {
             c.distortion.len()
         ));
     }
+}
+
+fn check_disturbances(spec: &CampaignSpec, p: &mut Vec<String>) {
     let d = &spec.disturbances;
     if !(d.release_offset_m.abs() <= 0.5) {
         p.push(format!(
@@ -286,6 +300,9 @@ fn check(spec: &CampaignSpec, glider: &GliderFile) -> Vec<String> {
             p.push(format!("disturbances.{name} = {v}: give a value from 0 to {hi}"));
         }
     }
+}
+
+fn check_scene(spec: &CampaignSpec, p: &mut Vec<String>) {
     if !spec
         .name
         .chars()
@@ -334,6 +351,9 @@ fn check(spec: &CampaignSpec, glider: &GliderFile) -> Vec<String> {
     if spec.calibration.views < 4 {
         p.push("calibration.views must be at least 4".into());
     }
+}
+
+fn check_noise(spec: &CampaignSpec, p: &mut Vec<String>) {
     let n = &spec.noise;
     for (k, v) in [
         ("noise.pixel_sigma", n.pixel_sigma),
@@ -349,6 +369,12 @@ fn check(spec: &CampaignSpec, glider: &GliderFile) -> Vec<String> {
     if !(n.log_rate_hz > 0.0) {
         p.push("noise.log_rate_hz must be positive".into());
     }
+}
+
+/// Each trial: a known wing set, repeats, a descent, a steady glide at its controls that turns
+/// before the far wall.
+fn check_trials(spec: &CampaignSpec, glider: &GliderFile, p: &mut Vec<String>) {
+    let t = &spec.tank;
     if spec.trials.is_empty() {
         p.push("no [[trials]]".into());
     }
@@ -404,7 +430,6 @@ fn check(spec: &CampaignSpec, glider: &GliderFile) -> Vec<String> {
             }
         }
     }
-    p
 }
 
 /// One trial of the campaign as expanded from the spec: one line of trials.csv.
