@@ -224,6 +224,13 @@ pub fn panels(stem: &Path, title: &str, panels: &[Panel], cols: usize, panel_siz
     )
 }
 
+/// The error of a drawing call, boxed for [`DrawResult`].
+fn boxed<E: std::error::Error + Send + Sync + 'static>(
+    x: plotters::drawing::DrawingAreaErrorKind<E>,
+) -> Box<dyn std::error::Error + Send + Sync> {
+    Box::new(x)
+}
+
 fn draw_panels<DB: DrawingBackend>(
     root: DrawingArea<DB, plotters::coord::Shift>,
     title: &str,
@@ -234,149 +241,176 @@ fn draw_panels<DB: DrawingBackend>(
 where
     DB::ErrorType: 'static,
 {
-    let e = |x: plotters::drawing::DrawingAreaErrorKind<DB::ErrorType>| -> Box<dyn std::error::Error + Send + Sync> {
-        Box::new(x)
-    };
-    root.fill(&WHITE).map_err(e)?;
+    root.fill(&WHITE).map_err(boxed)?;
     let area = if title.is_empty() {
         root.clone()
     } else {
-        root.titled(title, ("sans-serif", 26)).map_err(e)?
+        root.titled(title, ("sans-serif", 26)).map_err(boxed)?
     };
     let cells = area.split_evenly((rows, cols));
     for (p, cell) in panels.iter().zip(cells.iter()) {
-        let (x0, x1) = range(p.series.iter().flat_map(|s| s.points.iter().map(|q| q.0)));
-        let (y0, mut y1) = range(
-            p.series
-                .iter()
-                .flat_map(|s| s.points.iter().flat_map(|q| [q.1 - q.2, q.1 + q.2])),
-        );
-        let (mut y0, labelled) = (y0, p.series.iter().filter(|s| !s.label.is_empty()).count());
-        if p.legend_above {
-            // The legend's height (a row of 13 px text per series, and its border) out of the
-            // chart's (the cell less its caption, margins and axis labels), added above the data.
-            let legend_px = 17.0 * labelled as f64 + 14.0;
-            let chart_px = (f64::from(cell.dim_in_pixel().1) - 100.0).max(2.0 * legend_px);
-            let band = (y1 - y0) * legend_px / (chart_px - legend_px);
-            if p.y_down {
-                y0 -= band;
-            } else {
-                y1 += band;
-            }
-        }
-        let yr = if p.y_down { y1..y0 } else { y0..y1 };
-        let mut chart = ChartBuilder::on(cell)
-            .caption(&p.title, ("sans-serif", 19))
-            .margin(10)
-            .x_label_area_size(44)
-            .y_label_area_size(66)
-            .build_cartesian_2d(x0..x1, yr)
-            .map_err(e)?;
-        chart
-            .configure_mesh()
-            .x_desc(p.x_label.as_str())
-            .y_desc(p.y_label.as_str())
-            .label_style(("sans-serif", 14))
-            .axis_desc_style(("sans-serif", 16))
-            .light_line_style(RGBColor(235, 235, 235))
-            .draw()
-            .map_err(e)?;
-        for s in &p.series {
-            let c = s.colour;
-            let pts: Vec<(f64, f64)> = s.points.iter().map(|q| (q.0, q.1)).collect();
-            match s.style {
-                Style::Line | Style::Thick => {
-                    let w = if s.style == Style::Thick { 5 } else { 2 };
-                    chart
-                        .draw_series(LineSeries::new(pts, c.stroke_width(w)))
-                        .map_err(e)?
-                        .label(s.label.as_str())
-                        .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 22, y)], c.stroke_width(w)));
-                }
-                Style::Dashed => {
-                    // Short segments every other step along the curve.
-                    let segs: Vec<Vec<(f64, f64)>> = pts.windows(2).step_by(2).map(|w| w.to_vec()).collect();
-                    chart
-                        .draw_series(segs.into_iter().map(|seg| PathElement::new(seg, c.stroke_width(2))))
-                        .map_err(e)?
-                        .label(s.label.as_str())
-                        .legend(move |(x, y)| {
-                            // Two dashes with a gap, as the curve is drawn.
-                            EmptyElement::at((x, y))
-                                + PathElement::new(vec![(0, 0), (8, 0)], c.stroke_width(2))
-                                + PathElement::new(vec![(14, 0), (22, 0)], c.stroke_width(2))
-                        });
-                }
-                Style::Markers => {
-                    chart
-                        .draw_series(pts.iter().map(|&p| Circle::new(p, 4, c.filled())))
-                        .map_err(e)?
-                        .label(s.label.as_str())
-                        .legend(move |(x, y)| Circle::new((x + 11, y), 4, c.filled()));
-                }
-                Style::Rings => {
-                    chart
-                        .draw_series(pts.iter().map(|&p| Circle::new(p, 9, c.stroke_width(3))))
-                        .map_err(e)?
-                        .label(s.label.as_str())
-                        .legend(move |(x, y)| Circle::new((x + 11, y), 7, c.stroke_width(3)));
-                }
-                Style::Points => {
-                    chart
-                        .draw_series(
-                            s.points
-                                .iter()
-                                .map(|&(x, y, h)| ErrorBar::new_vertical(x, y - h, y, y + h, c.stroke_width(2), 8)),
-                        )
-                        .map_err(e)?;
-                    chart
-                        .draw_series(s.points.iter().map(|&(x, y, _)| Circle::new((x, y), 4, c.filled())))
-                        .map_err(e)?
-                        .label(s.label.as_str())
-                        .legend(move |(x, y)| Circle::new((x + 11, y), 4, c.filled()));
-                }
-            }
-        }
-        if p.series.iter().any(|s| !s.label.is_empty()) {
-            // The legend goes into the corner with the fewest data.
-            let corner = |right: bool, top: bool| {
-                p.series
-                    .iter()
-                    .flat_map(|s| s.points.iter())
-                    .filter(|q| {
-                        let sx = (q.0 - x0) / (x1 - x0);
-                        let sy = if p.y_down {
-                            (q.1 - y0) / (y1 - y0)
-                        } else {
-                            (y1 - q.1) / (y1 - y0)
-                        };
-                        (if right { sx > 0.5 } else { sx < 0.5 }) && (if top { sy < 0.4 } else { sy > 0.6 })
-                    })
-                    .count()
-            };
-            let pos = if p.legend_above {
-                SeriesLabelPosition::UpperRight
-            } else {
-                [
-                    (corner(true, true), SeriesLabelPosition::UpperRight),
-                    (corner(false, true), SeriesLabelPosition::UpperLeft),
-                    (corner(true, false), SeriesLabelPosition::LowerRight),
-                    (corner(false, false), SeriesLabelPosition::LowerLeft),
-                ]
-                .into_iter()
-                .min_by_key(|c| c.0)
-                .map(|c| c.1)
-                .unwrap_or(SeriesLabelPosition::UpperRight)
-            };
-            chart
-                .configure_series_labels()
-                .label_font(("sans-serif", 13))
-                .background_style(WHITE.mix(0.85))
-                .border_style(RGBColor(160, 160, 160))
-                .position(pos)
-                .draw()
-                .map_err(e)?;
+        draw_panel(cell, p)?;
+    }
+    root.present().map_err(boxed)
+}
+
+/// The chart's ranges of a panel: x, and y widened above the data for a legend there.
+fn panel_ranges(p: &Panel, cell_height_px: u32) -> ((f64, f64), (f64, f64)) {
+    let (x0, x1) = range(p.series.iter().flat_map(|s| s.points.iter().map(|q| q.0)));
+    let (y0, mut y1) = range(
+        p.series
+            .iter()
+            .flat_map(|s| s.points.iter().flat_map(|q| [q.1 - q.2, q.1 + q.2])),
+    );
+    let (mut y0, labelled) = (y0, p.series.iter().filter(|s| !s.label.is_empty()).count());
+    if p.legend_above {
+        // The legend's height (a row of 13 px text per series, and its border) out of the
+        // chart's (the cell less its caption, margins and axis labels), added above the data.
+        let legend_px = 17.0 * labelled as f64 + 14.0;
+        let chart_px = (f64::from(cell_height_px) - 100.0).max(2.0 * legend_px);
+        let band = (y1 - y0) * legend_px / (chart_px - legend_px);
+        if p.y_down {
+            y0 -= band;
+        } else {
+            y1 += band;
         }
     }
-    root.present().map_err(e)
+    ((x0, x1), (y0, y1))
+}
+
+type Chart<'a, DB> =
+    ChartContext<'a, DB, Cartesian2d<plotters::coord::types::RangedCoordf64, plotters::coord::types::RangedCoordf64>>;
+
+/// One panel in its cell: the axes, every series and the legend.
+fn draw_panel<DB: DrawingBackend>(cell: &DrawingArea<DB, plotters::coord::Shift>, p: &Panel) -> DrawResult
+where
+    DB::ErrorType: 'static,
+{
+    let ((x0, x1), (y0, y1)) = panel_ranges(p, cell.dim_in_pixel().1);
+    let yr = if p.y_down { y1..y0 } else { y0..y1 };
+    let mut chart = ChartBuilder::on(cell)
+        .caption(&p.title, ("sans-serif", 19))
+        .margin(10)
+        .x_label_area_size(44)
+        .y_label_area_size(66)
+        .build_cartesian_2d(x0..x1, yr)
+        .map_err(boxed)?;
+    chart
+        .configure_mesh()
+        .x_desc(p.x_label.as_str())
+        .y_desc(p.y_label.as_str())
+        .label_style(("sans-serif", 14))
+        .axis_desc_style(("sans-serif", 16))
+        .light_line_style(RGBColor(235, 235, 235))
+        .draw()
+        .map_err(boxed)?;
+    for s in &p.series {
+        draw_series(&mut chart, s)?;
+    }
+    if p.series.iter().any(|s| !s.label.is_empty()) {
+        chart
+            .configure_series_labels()
+            .label_font(("sans-serif", 13))
+            .background_style(WHITE.mix(0.85))
+            .border_style(RGBColor(160, 160, 160))
+            .position(legend_position(p, (x0, x1), (y0, y1)))
+            .draw()
+            .map_err(boxed)?;
+    }
+    Ok(())
+}
+
+/// One series in its style, with its legend entry.
+fn draw_series<'a, DB: DrawingBackend + 'a>(chart: &mut Chart<'a, DB>, s: &Series) -> DrawResult
+where
+    DB::ErrorType: 'static,
+{
+    let c = s.colour;
+    let pts: Vec<(f64, f64)> = s.points.iter().map(|q| (q.0, q.1)).collect();
+    match s.style {
+        Style::Line | Style::Thick => {
+            let w = if s.style == Style::Thick { 5 } else { 2 };
+            chart
+                .draw_series(LineSeries::new(pts, c.stroke_width(w)))
+                .map_err(boxed)?
+                .label(s.label.as_str())
+                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 22, y)], c.stroke_width(w)));
+        }
+        Style::Dashed => {
+            // Short segments every other step along the curve.
+            let segs: Vec<Vec<(f64, f64)>> = pts.windows(2).step_by(2).map(|w| w.to_vec()).collect();
+            chart
+                .draw_series(segs.into_iter().map(|seg| PathElement::new(seg, c.stroke_width(2))))
+                .map_err(boxed)?
+                .label(s.label.as_str())
+                .legend(move |(x, y)| {
+                    // Two dashes with a gap, as the curve is drawn.
+                    EmptyElement::at((x, y))
+                        + PathElement::new(vec![(0, 0), (8, 0)], c.stroke_width(2))
+                        + PathElement::new(vec![(14, 0), (22, 0)], c.stroke_width(2))
+                });
+        }
+        Style::Markers => {
+            chart
+                .draw_series(pts.iter().map(|&p| Circle::new(p, 4, c.filled())))
+                .map_err(boxed)?
+                .label(s.label.as_str())
+                .legend(move |(x, y)| Circle::new((x + 11, y), 4, c.filled()));
+        }
+        Style::Rings => {
+            chart
+                .draw_series(pts.iter().map(|&p| Circle::new(p, 9, c.stroke_width(3))))
+                .map_err(boxed)?
+                .label(s.label.as_str())
+                .legend(move |(x, y)| Circle::new((x + 11, y), 7, c.stroke_width(3)));
+        }
+        Style::Points => {
+            chart
+                .draw_series(
+                    s.points
+                        .iter()
+                        .map(|&(x, y, h)| ErrorBar::new_vertical(x, y - h, y, y + h, c.stroke_width(2), 8)),
+                )
+                .map_err(boxed)?;
+            chart
+                .draw_series(s.points.iter().map(|&(x, y, _)| Circle::new((x, y), 4, c.filled())))
+                .map_err(boxed)?
+                .label(s.label.as_str())
+                .legend(move |(x, y)| Circle::new((x + 11, y), 4, c.filled()));
+        }
+    }
+    Ok(())
+}
+
+/// The legend goes above the data where the panel asks for it, else into the corner with the
+/// fewest data (the chart's ranges `x` and `y`).
+fn legend_position(p: &Panel, (x0, x1): (f64, f64), (y0, y1): (f64, f64)) -> SeriesLabelPosition {
+    if p.legend_above {
+        return SeriesLabelPosition::UpperRight;
+    }
+    let corner = |right: bool, top: bool| {
+        p.series
+            .iter()
+            .flat_map(|s| s.points.iter())
+            .filter(|q| {
+                let sx = (q.0 - x0) / (x1 - x0);
+                let sy = if p.y_down {
+                    (q.1 - y0) / (y1 - y0)
+                } else {
+                    (y1 - q.1) / (y1 - y0)
+                };
+                (if right { sx > 0.5 } else { sx < 0.5 }) && (if top { sy < 0.4 } else { sy > 0.6 })
+            })
+            .count()
+    };
+    [
+        (corner(true, true), SeriesLabelPosition::UpperRight),
+        (corner(false, true), SeriesLabelPosition::UpperLeft),
+        (corner(true, false), SeriesLabelPosition::LowerRight),
+        (corner(false, false), SeriesLabelPosition::LowerLeft),
+    ]
+    .into_iter()
+    .min_by_key(|c| c.0)
+    .map(|c| c.1)
+    .unwrap_or(SeriesLabelPosition::UpperRight)
 }

@@ -423,7 +423,11 @@ fn common_size(all: &[&Frame]) -> Result<Size> {
 
 /// The glide-plane view's detection: it must show the whole board, whose intersections then have
 /// absolute indices that fix the tank origin.
-fn plane_detection(frame: Option<&Frame>, found: Option<Result<Detection>>, board: &BoardSpec) -> Result<Option<Detection>> {
+fn plane_detection(
+    frame: Option<&Frame>,
+    found: Option<Result<Detection>>,
+    board: &BoardSpec,
+) -> Result<Option<Detection>> {
     match (frame, found) {
         (Some(_), Some(Ok(d))) if d.complete => Ok(Some(d)),
         (Some(f), Some(Ok(d))) => Err(Error::input(format!(
@@ -482,7 +486,11 @@ impl Rounds {
             });
             detections.push(d.ok());
         }
-        Ok(Rounds { views, detections, plane: None })
+        Ok(Rounds {
+            views,
+            detections,
+            plane: None,
+        })
     }
 
     /// Calibrates; drops views that do not fit, then single points that do not; calibrates again.
@@ -497,9 +505,13 @@ impl Rounds {
                 return Err(self.too_few(dets.len()));
             }
             let (intr, rms, poses) = run_calibration(board, &dets, size, opts.rational)?;
-            let used: Vec<usize> = (0..self.detections.len()).filter(|&i| self.detections[i].is_some()).collect();
+            let used: Vec<usize> = (0..self.detections.len())
+                .filter(|&i| self.detections[i].is_some())
+                .collect();
             for (j, &i) in used.iter().enumerate() {
-                let d = self.detections[i].as_ref().ok_or_else(|| Error::input("calibration: a used view lost its detection"))?;
+                let d = self.detections[i]
+                    .as_ref()
+                    .ok_or_else(|| Error::input("calibration: a used view lost its detection"))?;
                 self.views[i].error_px = Some(view_rms(&intr, &poses[j], board, d)?);
             }
             result = Some((intr, rms, poses));
@@ -561,7 +573,13 @@ impl Rounds {
 
     /// Drops the points of the used views (`used`, fitted with `poses` in order, the plane view's
     /// last) whose residual is an outlier (see [`POINT_OUTLIER_FACTOR`]); how many were dropped.
-    fn drop_points(&mut self, intr: &Intrinsics, poses: &[PlanePose], used: &[usize], board: &BoardSpec) -> Result<usize> {
+    fn drop_points(
+        &mut self,
+        intr: &Intrinsics,
+        poses: &[PlanePose],
+        used: &[usize],
+        board: &BoardSpec,
+    ) -> Result<usize> {
         let mut all: Vec<(Option<usize>, Vec<f64>)> = Vec::new();
         for (j, &i) in used.iter().enumerate() {
             if let Some(d) = &self.detections[i] {

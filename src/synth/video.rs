@@ -390,7 +390,10 @@ impl<'a> GliderView<'a> {
             .iter()
             .map(|&(bx, bz)| {
                 let (s, c) = st.theta.sin_cos();
-                seen((st.x_m + bx * self.yaw_cos * c + bz * s, st.z_m - bx * self.yaw_cos * s + bz * c))
+                seen((
+                    st.x_m + bx * self.yaw_cos * c + bz * s,
+                    st.z_m - bx * self.yaw_cos * s + bz * c,
+                ))
             })
             .collect();
         let outline_px = self.ctx.cam.project(&outline_tank)?;
