@@ -181,6 +181,18 @@ pub struct Series {
     pub points: Vec<Point>,
 }
 
+impl Series {
+    /// A series of `points` drawn in `style` and `colour`, labelled `label` in the legend.
+    pub fn new(label: impl Into<String>, colour: RGBColor, style: Style, points: Vec<Point>) -> Self {
+        Series {
+            label: label.into(),
+            colour,
+            style,
+            points,
+        }
+    }
+}
+
 /// One chart of a figure.
 #[derive(Debug, Clone, Default)]
 pub struct Panel {

@@ -3,10 +3,11 @@
 //! trial's path and depths. [`write_figures`] returns the [`Figures`] written, by section.
 
 use super::{ReportData, TrialData};
-use crate::artifact::{Phase, Quality, SummaryRow};
+use crate::artifact::{Phase, Quality, SegmentResult, SummaryRow, TrackRow};
 use crate::campaign::TrialEntry;
 use crate::error::Result;
 use crate::model::{scaling_table, solve_steady, Controls, Glider};
+use crate::onboard::OnboardLog;
 use crate::plot::{palette, panels, Panel, Point, Series, Style};
 
 #[derive(Debug, Default)]
@@ -387,7 +388,6 @@ fn scaling_figure(d: &ReportData, m0_fix: f64, figs: &mut Figures) -> Result<()>
 /// (with the trajectory method's fit) pitch and speed against its simulation. None for a trial
 /// without a track or segments.
 fn trial_figure(d: &ReportData, t: &TrialEntry, data: &TrialData) -> Result<Option<(String, String, Option<String>)>> {
-    let (out, wings) = (d.out.path(), &d.wings);
     let (Some(rows), Some(seg)) = (&data.track, &data.segment) else {
         return Ok(None);
     };
@@ -396,6 +396,35 @@ fn trial_figure(d: &ReportData, t: &TrialEntry, data: &TrialData) -> Result<Opti
         .filter(|r| r.quality == Quality::Ok)
         .filter_map(|r| Some((r.t_s, r.x_m?, r.z_m?)))
         .collect();
+    let mut ps = path_and_depth(&good, seg, data.log.as_ref());
+    let fit = d
+        .wings
+        .iter()
+        .filter_map(|w| w.trajectory.as_ref()?.trajectory.as_ref())
+        .flat_map(|tr| tr.trials.iter())
+        .find(|f| f.trial_id == t.trial_id);
+    if let Some(f) = fit {
+        with_simulation(&mut ps, &f.simulated, rows, &good);
+    }
+    let name = format!("figures/trials/{}", t.trial_id);
+    panels(
+        &d.out.path().join(&name),
+        &format!("Trial {}", t.trial_id),
+        &ps,
+        2,
+        (560, 380),
+    )?;
+    let snap = d.out.snapshots(&t.trial_id);
+    Ok(Some((
+        t.trial_id.clone(),
+        format!("{name}.png"),
+        snap.is_file().then(|| format!("trials/{}/snapshots.png", t.trial_id)),
+    )))
+}
+
+/// The path in the glide plane with its steady segments, and the depth against time from the
+/// video (`good`: the ok frames' (t, x, z)) and from the aligned log.
+fn path_and_depth(good: &[(f64, f64, f64)], seg: &SegmentResult, log: Option<&OnboardLog>) -> Vec<Panel> {
     let mut traj = Panel {
         title: "path in the glide plane".into(),
         x_label: "X (m)".into(),
@@ -403,12 +432,9 @@ fn trial_figure(d: &ReportData, t: &TrialEntry, data: &TrialData) -> Result<Opti
         y_down: true,
         ..Default::default()
     };
-    traj.series.push(Series {
-        label: "tracked".into(),
-        colour: palette(0),
-        style: Style::Line,
-        points: good.iter().map(|p| (p.1, p.2, 0.0)).collect(),
-    });
+    let tracked = good.iter().map(|p| (p.1, p.2, 0.0)).collect();
+    traj.series
+        .push(Series::new("tracked", palette(0), Style::Line, tracked));
     let mut depth = Panel {
         title: "depth against video time".into(),
         x_label: "t (s)".into(),
@@ -416,12 +442,8 @@ fn trial_figure(d: &ReportData, t: &TrialEntry, data: &TrialData) -> Result<Opti
         y_down: true,
         ..Default::default()
     };
-    depth.series.push(Series {
-        label: "video".into(),
-        colour: palette(0),
-        style: Style::Line,
-        points: good.iter().map(|p| (p.0, p.2, 0.0)).collect(),
-    });
+    let video = good.iter().map(|p| (p.0, p.2, 0.0)).collect();
+    depth.series.push(Series::new("video", palette(0), Style::Line, video));
     for (k, ph) in [&seg.descent, &seg.ascent].iter().enumerate() {
         if let Some(s) = &ph.steady {
             let pts: Vec<Point> = good
@@ -429,107 +451,85 @@ fn trial_figure(d: &ReportData, t: &TrialEntry, data: &TrialData) -> Result<Opti
                 .filter(|p| p.0 >= s.t_from_s && p.0 <= s.t_to_s)
                 .map(|p| (p.1, p.2, 0.0))
                 .collect();
-            traj.series.push(Series {
-                label: format!("steady {}", ph.phase),
-                colour: palette(3 + k),
-                style: Style::Thick,
-                points: pts,
-            });
+            traj.series.push(Series::new(
+                format!("steady {}", ph.phase),
+                palette(3 + k),
+                Style::Thick,
+                pts,
+            ));
         }
     }
-    if let (Some(al), Some(log)) = (seg.alignment, &data.log) {
+    if let (Some(al), Some(log)) = (seg.alignment, log) {
         let pts: Vec<Point> = log
             .samples
             .iter()
             .filter_map(|s| Some((al.to_video(s.t_s), s.depth_m? - al.depth_bias_m, 0.0)))
             .collect();
-        depth.series.push(Series {
-            label: format!("log, aligned (offset {:.3} s)", al.offset_s),
-            colour: palette(1),
-            style: Style::Dashed,
-            points: pts,
-        });
+        let label = format!("log, aligned (offset {:.3} s)", al.offset_s);
+        depth.series.push(Series::new(label, palette(1), Style::Dashed, pts));
     }
-    let mut ps = vec![traj, depth];
-    let fit = wings
+    vec![traj, depth]
+}
+
+/// The trajectory method's simulation `sim` (t, x, z, pitch deg) on the path and depth panels
+/// `ps`, and two panels more: pitch and speed against time, from the video (`rows`, and `good`
+/// its ok frames' (t, x, z)) and simulated.
+fn with_simulation(ps: &mut Vec<Panel>, sim: &[[f64; 4]], rows: &[TrackRow], good: &[(f64, f64, f64)]) {
+    let colour = palette(2);
+    let path = sim.iter().map(|p| (p[1], p[2], 0.0)).collect();
+    ps[0].series.push(Series::new(
+        "simulated, identified (trajectory method)",
+        colour,
+        Style::Dashed,
+        path,
+    ));
+    let depth = sim.iter().map(|p| (p[0], p[2], 0.0)).collect();
+    ps[1]
+        .series
+        .push(Series::new("simulated", colour, Style::Dashed, depth));
+    let mut pitch = Panel {
+        title: "pitch against video time".into(),
+        x_label: "t (s)".into(),
+        y_label: "pitch θ (deg)".into(),
+        ..Default::default()
+    };
+    let video_pitch: Vec<Point> = rows
         .iter()
-        .filter_map(|w| w.trajectory.as_ref()?.trajectory.as_ref())
-        .flat_map(|tr| tr.trials.iter())
-        .find(|f| f.trial_id == t.trial_id);
-    if let Some(f) = fit {
-        let sim = &f.simulated;
-        let colour = palette(2);
-        ps[0].series.push(Series {
-            label: "simulated, identified (trajectory method)".into(),
-            colour,
-            style: Style::Dashed,
-            points: sim.iter().map(|p| (p[1], p[2], 0.0)).collect(),
-        });
-        ps[1].series.push(Series {
-            label: "simulated".into(),
-            colour,
-            style: Style::Dashed,
-            points: sim.iter().map(|p| (p[0], p[2], 0.0)).collect(),
-        });
-        let mut pitch = Panel {
-            title: "pitch against video time".into(),
-            x_label: "t (s)".into(),
-            y_label: "pitch θ (deg)".into(),
-            ..Default::default()
-        };
-        let video_pitch: Vec<Point> = rows
-            .iter()
-            .filter(|r| r.quality == Quality::Ok)
-            .filter_map(|r| Some((r.t_s, r.pitch_deg?, 0.0)))
-            .collect();
-        pitch.series.push(Series {
-            label: "video".into(),
-            colour: palette(0),
-            style: Style::Line,
-            points: video_pitch,
-        });
-        pitch.series.push(Series {
-            label: "simulated".into(),
-            colour,
-            style: Style::Dashed,
-            points: sim.iter().map(|p| (p[0], p[3], 0.0)).collect(),
-        });
-        let mut speed = Panel {
-            title: "speed over ground against video time".into(),
-            x_label: "t (s)".into(),
-            y_label: "speed (m/s)".into(),
-            ..Default::default()
-        };
-        // Differences 5 frames either side: 10 frame intervals, whatever the frame rate.
-        let span_s = if good.len() > 1 {
-            10.0 * (good[good.len() - 1].0 - good[0].0) / (good.len() - 1) as f64
-        } else {
-            0.0
-        };
-        speed.series.push(Series {
-            label: format!("video (differences over {span_s:.2} s)"),
-            colour: palette(0),
-            style: Style::Line,
-            points: differenced(&good, 5),
-        });
-        let sim_pts: Vec<(f64, f64, f64)> = sim.iter().map(|p| (p[0], p[1], p[2])).collect();
-        speed.series.push(Series {
-            label: "simulated".into(),
-            colour,
-            style: Style::Dashed,
-            points: differenced(&sim_pts, 1),
-        });
-        ps.push(pitch);
-        ps.push(speed);
-    }
-    let name = format!("figures/trials/{}", t.trial_id);
-    panels(&out.join(&name), &format!("Trial {}", t.trial_id), &ps, 2, (560, 380))?;
-    let snap = d.out.snapshots(&t.trial_id);
-    Ok(Some((
-        t.trial_id.clone(),
-        format!("{name}.png"),
-        snap.is_file().then(|| format!("trials/{}/snapshots.png", t.trial_id)),
-    )))
+        .filter(|r| r.quality == Quality::Ok)
+        .filter_map(|r| Some((r.t_s, r.pitch_deg?, 0.0)))
+        .collect();
+    pitch
+        .series
+        .push(Series::new("video", palette(0), Style::Line, video_pitch));
+    let sim_pitch = sim.iter().map(|p| (p[0], p[3], 0.0)).collect();
+    pitch
+        .series
+        .push(Series::new("simulated", colour, Style::Dashed, sim_pitch));
+    let mut speed = Panel {
+        title: "speed over ground against video time".into(),
+        x_label: "t (s)".into(),
+        y_label: "speed (m/s)".into(),
+        ..Default::default()
+    };
+    // Differences 5 frames either side: 10 frame intervals, whatever the frame rate.
+    let span_s = if good.len() > 1 {
+        10.0 * (good[good.len() - 1].0 - good[0].0) / (good.len() - 1) as f64
+    } else {
+        0.0
+    };
+    let label = format!("video (differences over {span_s:.2} s)");
+    speed
+        .series
+        .push(Series::new(label, palette(0), Style::Line, differenced(good, 5)));
+    let sim_pts: Vec<(f64, f64, f64)> = sim.iter().map(|p| (p[0], p[1], p[2])).collect();
+    speed.series.push(Series::new(
+        "simulated",
+        colour,
+        Style::Dashed,
+        differenced(&sim_pts, 1),
+    ));
+    ps.push(pitch);
+    ps.push(speed);
 }
 
 /// The calibration's figures, where the batch wrote them.
