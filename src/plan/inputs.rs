@@ -11,7 +11,7 @@ use crate::camera::PlaneCamera;
 use crate::campaign::Campaign;
 use crate::error::{Error, Result};
 use crate::identify::{measurements_from_segments, PitchSource};
-use crate::model::{Controls, GliderFile, COEFFICIENT_NAMES};
+use crate::model::{Controls, Glider, GliderFile, COEFFICIENT_NAMES};
 use crate::onboard::OnboardLog;
 use crate::synth::spec::{load_campaign, Campaign as SynthCampaign, TankSpec};
 use crate::units::{self, parse_range, Dim};
@@ -92,8 +92,21 @@ pub struct PlanFiles {
     pub max_alpha_rad: f64,
 }
 
+/// The coefficients a plan is made at and what the identification they come from says of its
+/// errors (see [`PlanRequest`]).
+struct PlannedAt {
+    glider: Glider,
+    model: String,
+    crb_ratio: Option<Vec<f64>>,
+    scatter: Option<[f64; 3]>,
+    se_identified: Vec<Option<f64>>,
+    /// The identification's covariance, for the candidates' draws.
+    spread: Option<[[f64; 6]; 6]>,
+}
+
 impl PlanFiles {
-    /// The request, and the synth spec it was read from (for `--spec-out`).
+    /// The request, and the synth spec it was read from (for `--spec-out`): each piece from the
+    /// command line, else the spec, else the campaign and its batch output, else its default.
     pub fn request(&self) -> Result<(PlanRequest, Option<SynthCampaign>)> {
         let m0s = parse_range(&self.m0, Dim::Mass).map_err(|e| e.context("--m0"))?;
         let rp1s = parse_range(&self.rp1, Dim::Length).map_err(|e| e.context("--rp1"))?;
@@ -106,10 +119,51 @@ impl PlanFiles {
             c.check_wing(&self.wing)?;
         }
         let out = self.tracks.as_ref().map(OutputDir::new);
+        let tank = self.tank(spec.as_ref(), campaign.as_ref())?;
+        let view = self.view(&base, spec.as_ref(), out.as_ref())?;
+        // What was run already: segments.csv's rows of this wing set.
+        let segments = self
+            .existing
+            .clone()
+            .or(out.as_ref().map(OutputDir::segments).filter(|p| p.exists()));
+        let existing = match &segments {
+            Some(path) => existing_of(path, &crate::table::read_rows(path)?, &self.wing)?,
+            None => Existing::default(),
+        };
+        let at = self.planned_at(base, out.as_ref(), &fit)?;
+        let mut simulation = default_simulation(
+            spec.as_ref().map_or(30.0, |s| s.spec.camera.fps),
+            spec.as_ref().map_or(DEFAULT_FLOW_M_S, |s| s.spec.noise.flow_sigma_m_s),
+        );
+        simulation.max_alpha_rad = self.max_alpha_rad;
+        if let Some(spread) = at.spread {
+            simulation.spread = spread;
+        }
+        let req = PlanRequest {
+            glider: at.glider,
+            model: at.model,
+            wing: self.wing.clone(),
+            fit,
+            tank,
+            view,
+            m0s,
+            rp1s,
+            trials: self.trials,
+            criterion: self.criterion,
+            method: self.method,
+            existing,
+            simulation,
+            scatter: at.scatter,
+            crb_ratio: at.crb_ratio,
+            se_identified: at.se_identified,
+        };
+        Ok((req, spec))
+    }
 
-        // The tank: the command line, else the spec's, else the campaign's [tank].
-        let spec_tank = spec.as_ref().map(|s| s.spec.tank);
-        let campaign_tank = campaign.as_ref().and_then(|c| c.file.tank);
+    /// The tank: the command line, else the spec's, else the campaign's [tank].
+    fn tank(&self, spec: Option<&SynthCampaign>, campaign: Option<&Campaign>) -> Result<TankSpec> {
+        let spec_tank = spec.map(|s| s.spec.tank);
+        let campaign_tank = campaign.and_then(|c| c.file.tank);
         let length = self
             .tank_length_m
             .or(spec_tank.map(|t| t.length_m))
@@ -119,9 +173,12 @@ impl PlanFiles {
             .or(spec_tank.map(|t| t.depth_m))
             .or(campaign_tank.map(|t| t.depth_m));
         let (Some(length_m), Some(depth_m)) = (length, depth) else {
-            return Err(Error::input("the tank is unknown: give --tank-length and --tank-depth, a synth spec (--spec), or a campaign whose campaign.toml has a [tank] section"));
+            return Err(Error::input(
+                "the tank is unknown: give --tank-length and --tank-depth, a synth spec (--spec), \
+                 or a campaign whose campaign.toml has a [tank] section",
+            ));
         };
-        let tank = TankSpec {
+        Ok(TankSpec {
             length_m,
             depth_m,
             release_x_m: self
@@ -132,15 +189,17 @@ impl PlanFiles {
                 .turn_depth_m
                 .or(spec_tank.map(|t| t.programmed_depth_m))
                 .unwrap_or(depth_m - DEFAULT_TURN_CLEARANCE_M),
-        };
+        })
+    }
 
-        // The view: given, else from a camera file, the spec's camera, or the batch output's camera.yaml.
+    /// The view: given, else from a camera file, the spec's camera, or the batch output's camera.yaml.
+    fn view(&self, base: &Glider, spec: Option<&SynthCampaign>, out: Option<&OutputDir>) -> Result<Option<View>> {
         let margin = 0.5 * base.body.length_m;
         let camera_file = self
             .camera
             .clone()
-            .or(out.as_ref().map(OutputDir::camera).filter(|p| p.exists()));
-        let view = match (&self.camera_view, &camera_file, &spec) {
+            .or(out.map(OutputDir::camera).filter(|p| p.exists()));
+        Ok(match (&self.camera_view, &camera_file, spec) {
             (Some(text), _, _) => Some(View::parse(text)?),
             (None, Some(path), _) => {
                 Some(View::from_camera(&PlaneCamera::read(path)?, margin).map_err(|e| e.in_file(path))?)
@@ -156,25 +215,14 @@ impl PlanFiles {
                 .map_err(|e| e.in_file(&s.spec_path))?,
             ),
             _ => None,
-        };
+        })
+    }
 
-        // What was run already: segments.csv's rows of this wing set.
-        let segments = self
-            .existing
-            .clone()
-            .or(out.as_ref().map(OutputDir::segments).filter(|p| p.exists()));
-        let existing = match &segments {
-            Some(path) => existing_of(path, &crate::table::read_rows(path)?, &self.wing)?,
-            None => Existing::default(),
-        };
-
-        // The coefficients to plan at, and the trajectory method's interval widening.
-        let steady_report = out
-            .as_ref()
-            .map(|o| o.identification(&self.wing))
-            .filter(|p| p.exists());
+    /// The coefficients to plan at (the identification given, else the batch output's of the
+    /// plan's method, else the glider file's) and the trajectory method's interval widening.
+    fn planned_at(&self, base: Glider, out: Option<&OutputDir>, fit: &[usize]) -> Result<PlannedAt> {
+        let steady_report = out.map(|o| o.identification(&self.wing)).filter(|p| p.exists());
         let trajectory_report = out
-            .as_ref()
             .map(|o| o.trajectory_identification(&self.wing))
             .filter(|p| p.exists());
         let chosen = match (self.prior, &self.identified, self.method) {
@@ -183,16 +231,14 @@ impl PlanFiles {
             (false, None, PlanMethod::Steady) => steady_report.clone(),
             (false, None, PlanMethod::Trajectory) => trajectory_report.clone().or(steady_report.clone()),
         };
-        let mut glider = base;
-        let mut model = format!("of the glider file ({})", self.glider.display());
-        let mut crb_ratio = None;
-        let mut scatter = None;
-        let mut se_identified = Vec::new();
-        let mut simulation = default_simulation(
-            spec.as_ref().map_or(30.0, |s| s.spec.camera.fps),
-            spec.as_ref().map_or(DEFAULT_FLOW_M_S, |s| s.spec.noise.flow_sigma_m_s),
-        );
-        simulation.max_alpha_rad = self.max_alpha_rad;
+        let mut at = PlannedAt {
+            glider: base,
+            model: format!("of the glider file ({})", self.glider.display()),
+            crb_ratio: None,
+            scatter: None,
+            se_identified: Vec::new(),
+            spread: None,
+        };
         if let Some(path) = &chosen {
             let id: Identification = crate::files::read_json(path)?;
             if id.wing != self.wing {
@@ -201,37 +247,19 @@ impl PlanFiles {
                     format!("this identification is of wing set '{}', not '{}'", id.wing, self.wing),
                 ));
             }
-            scatter = id.extra_scatter;
-            simulation.spread = spread_of(&id);
-            glider.wing = id.wing_set();
-            model = format!("identified ({})", path.display());
-            crb_ratio = crb_ratios(&id, &fit);
-            se_identified = reported_se(&id, &fit);
+            at.scatter = id.extra_scatter;
+            at.spread = Some(spread_of(&id));
+            at.glider.wing = id.wing_set();
+            at.model = format!("identified ({})", path.display());
+            at.crb_ratio = crb_ratios(&id, fit);
+            at.se_identified = reported_se(&id, fit);
         }
-        if self.method == PlanMethod::Trajectory && crb_ratio.is_none() {
+        if self.method == PlanMethod::Trajectory && at.crb_ratio.is_none() {
             if let Some(path) = &trajectory_report {
-                crb_ratio = crb_ratios(&crate::files::read_json(path)?, &fit);
+                at.crb_ratio = crb_ratios(&crate::files::read_json(path)?, fit);
             }
         }
-        let req = PlanRequest {
-            glider,
-            model,
-            wing: self.wing.clone(),
-            fit,
-            tank,
-            view,
-            m0s,
-            rp1s,
-            trials: self.trials,
-            criterion: self.criterion,
-            method: self.method,
-            existing,
-            simulation,
-            scatter,
-            crb_ratio,
-            se_identified,
-        };
-        Ok((req, spec))
+        Ok(at)
     }
 }
 
