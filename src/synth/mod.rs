@@ -104,7 +104,9 @@ fn check_codec(spec: &CampaignSpec, dir: &Path) -> Result<i32> {
     Ok(code)
 }
 
-/// Makes the campaign of `campaign` in `out` (replaced atomically when everything is written).
+/// Makes the campaign of `campaign` in `out` (replaced atomically when everything is written):
+/// the calibration images, every trial simulated, then rendered with its log, the campaign's
+/// files and the truth, in a working folder swapped into place at the end.
 pub fn synthesize(campaign: &Campaign, out: &Path, quiet: bool) -> Result<SynthSummary> {
     let started = std::time::Instant::now();
     let spec = &campaign.spec;
@@ -124,27 +126,43 @@ pub fn synthesize(campaign: &Campaign, out: &Path, quiet: bool) -> Result<SynthS
     }
     let intr = spec.intrinsics();
     let plane = spec.plane_pose();
-    let cam = PlaneCamera {
-        intrinsics: intr,
-        pose: plane,
-    };
-
     render_calibration(spec, &intr, &plane, dir)?;
-
-    // The glide-plane geometry shared by every trial.
-    let pc1 = RayGrid::new(&intr, 1)?.plane_coords(&plane);
-    let pc2 = RayGrid::new(&intr, VIDEO_SUPERSAMPLING)?.plane_coords(&plane);
-    let background = wall_background(&pc2)?;
-    // Sprite texels about the size of a subpixel (see render_calibration).
-    let px_per_m = intr.fx_px / spec.plane.distance_m;
-    let sprite = Sprite::new(
-        campaign.glider.body.length_m,
-        (1.0 / px_per_m / VIDEO_SUPERSAMPLING as f64).max(1e-4),
-    )?;
-
     let plans = spec.plan();
+    let sims = simulate_trials(campaign, &plans)?;
+    let total_frames: u64 = sims.iter().map(|s| s.1).sum();
+    let (truths, principal_axis_deg) = render_trials(campaign, &plans, &sims, fourcc, dir, total_frames, quiet)?;
+    write_campaign_files(campaign, &plans, &truths, &sims, principal_axis_deg, dir)?;
+    write_camera_yaml(
+        &dir.join("truth/camera.yaml"),
+        &intr,
+        Some(&plane),
+        &YamlExtras::default(),
+    )?;
+    let plane_toml = toml::to_string(&serde_json::json!({ "pose": plane, "view": spec.plane }))
+        .map_err(|e| Error::input(e.to_string()))?;
+    write_atomic(&dir.join("truth/plane.toml"), plane_toml.as_bytes())?;
+    swap_into_place(work, parent, out, &spec.name)?;
+    let seconds = started.elapsed().as_secs_f64();
+    Ok(SynthSummary {
+        campaign: spec.name.clone(),
+        output: out.to_path_buf(),
+        trials: plans.len(),
+        frames: total_frames,
+        calibration_views: spec.calibration.views as usize,
+        seconds,
+        frames_per_second: total_frames as f64 / seconds,
+        reached_steady: truths
+            .iter()
+            .filter(|t| t.first().map(|d| d.reached).unwrap_or(false))
+            .count(),
+    })
+}
+
+/// Every trial of `plans` simulated (in parallel, each from its own seed), with its frame count.
+fn simulate_trials(campaign: &Campaign, plans: &[TrialPlan]) -> Result<Vec<(TrialRun, u64)>> {
+    let spec = &campaign.spec;
     let fps = spec.camera.fps;
-    let sims: Vec<(TrialRun, u64)> = plans
+    plans
         .par_iter()
         .map(|p| -> Result<(TrialRun, u64)> {
             let g = campaign.glider.glider(&p.wing)?;
@@ -162,8 +180,38 @@ pub fn synthesize(campaign: &Campaign, out: &Path, quiet: bool) -> Result<SynthS
             let frames = (run.duration() * fps).floor() as u64 + 1;
             Ok((run, frames))
         })
-        .collect::<Result<_>>()?;
-    let total_frames: u64 = sims.iter().map(|s| s.1).sum();
+        .collect()
+}
+
+/// Every trial's video (with its per-frame truth) and log rendered into `dir` (in parallel), with
+/// a progress bar over `total_frames`; returns each trial's steady truth and the sprite's
+/// principal axis (deg).
+fn render_trials(
+    campaign: &Campaign,
+    plans: &[TrialPlan],
+    sims: &[(TrialRun, u64)],
+    fourcc: i32,
+    dir: &Path,
+    total_frames: u64,
+    quiet: bool,
+) -> Result<(Vec<Vec<SteadyTruth>>, f64)> {
+    let spec = &campaign.spec;
+    let intr = spec.intrinsics();
+    let plane = spec.plane_pose();
+    let cam = PlaneCamera {
+        intrinsics: intr,
+        pose: plane,
+    };
+    // The glide-plane geometry shared by every trial.
+    let pc1 = RayGrid::new(&intr, 1)?.plane_coords(&plane);
+    let pc2 = RayGrid::new(&intr, VIDEO_SUPERSAMPLING)?.plane_coords(&plane);
+    let background = wall_background(&pc2)?;
+    // Sprite texels about the size of a subpixel (see render_calibration).
+    let px_per_m = intr.fx_px / spec.plane.distance_m;
+    let sprite = Sprite::new(
+        campaign.glider.body.length_m,
+        (1.0 / px_per_m / VIDEO_SUPERSAMPLING as f64).max(1e-4),
+    )?;
     let bar = if quiet {
         ProgressBar::hidden()
     } else {
@@ -200,44 +248,24 @@ pub fn synthesize(campaign: &Campaign, out: &Path, quiet: bool) -> Result<SynthS
         })
         .collect();
     bar.finish_and_clear();
-    let truths: Vec<Vec<SteadyTruth>> = truths.into_iter().collect::<Result<_>>()?;
+    let truths = truths.into_iter().collect::<Result<_>>()?;
+    Ok((truths, sprite.principal_axis_deg()?))
+}
 
-    write_campaign_files(campaign, &plans, &truths, &sims, sprite.principal_axis_deg()?, dir)?;
-    write_camera_yaml(
-        &dir.join("truth/camera.yaml"),
-        &intr,
-        Some(&plane),
-        &YamlExtras::default(),
-    )?;
-    let plane_toml = toml::to_string(&serde_json::json!({ "pose": plane, "view": spec.plane }))
-        .map_err(|e| Error::input(e.to_string()))?;
-    write_atomic(&dir.join("truth/plane.toml"), plane_toml.as_bytes())?;
-
-    // Swap the finished folder into place.
+/// The finished working folder `work` swapped into place at `out` (an older campaign there
+/// moved aside first and removed after).
+fn swap_into_place(work: tempfile::TempDir, parent: &Path, out: &Path, name: &str) -> Result<()> {
     let done = work.keep();
     crate::files::set_readable(&done, 0o755);
     if out.exists() {
-        let old = parent.join(format!(".{}-old-{}", spec.name, std::process::id()));
+        let old = parent.join(format!(".{name}-old-{}", std::process::id()));
         crate::files::rename(out, &old)?;
         crate::files::rename(&done, out)?;
         let _ = std::fs::remove_dir_all(&old);
     } else {
         crate::files::rename(&done, out)?;
     }
-    let seconds = started.elapsed().as_secs_f64();
-    Ok(SynthSummary {
-        campaign: spec.name.clone(),
-        output: out.to_path_buf(),
-        trials: plans.len(),
-        frames: total_frames,
-        calibration_views: spec.calibration.views as usize,
-        seconds,
-        frames_per_second: total_frames as f64 / seconds,
-        reached_steady: truths
-            .iter()
-            .filter(|t| t.first().map(|d| d.reached).unwrap_or(false))
-            .count(),
-    })
+    Ok(())
 }
 
 fn encode_png(img: &Mat, path: &Path) -> Result<()> {
@@ -539,8 +567,6 @@ fn write_campaign_files(
     axis_deg: f64,
     dir: &Path,
 ) -> Result<()> {
-    let spec = &campaign.spec;
-    let ext = spec::video_extension(&spec.camera.codec);
     // The lab's glider file holds a prior guess of the coefficients (as from a design study), not
     // the truth, which goes to truth/glider.toml: identification must get there from the data.
     write_atomic(
@@ -551,6 +577,14 @@ fn write_campaign_files(
         &dir.join("truth").join("glider.toml"),
         campaign.glider.to_toml().as_bytes(),
     )?;
+    write_atomic(&dir.join("campaign.toml"), campaign_toml(&campaign.spec, plans, axis_deg).as_bytes())?;
+    write_trials_csv(&campaign.spec, plans, dir)?;
+    write_steady_truth(&campaign.spec, plans, truths, sims, dir)
+}
+
+/// campaign.toml: what `glidelab run` reads, with the sprite's principal axis `axis_deg` as the
+/// tracker's pitch offset.
+fn campaign_toml(spec: &CampaignSpec, plans: &[TrialPlan], axis_deg: f64) -> String {
     let wings: Vec<String> = {
         let mut w: Vec<String> = plans.iter().map(|p| p.wing.clone()).collect();
         w.dedup();
@@ -558,7 +592,7 @@ fn write_campaign_files(
         w.dedup();
         w
     };
-    let text = format!(
+    format!(
         "# A glide campaign: what `glidelab run` reads. Paths are relative to this file.\n\
          name = \"{name}\"\n\
          glider = \"glider.toml\"\n\
@@ -594,8 +628,12 @@ fn write_campaign_files(
         axis = axis_deg,
         tank_l = spec.tank.length_m,
         tank_d = spec.tank.depth_m,
-    );
-    write_atomic(&dir.join("campaign.toml"), text.as_bytes())?;
+    )
+}
+
+/// trials.csv: one row per trial, with its video and log.
+fn write_trials_csv(spec: &CampaignSpec, plans: &[TrialPlan], dir: &Path) -> Result<()> {
+    let ext = spec::video_extension(&spec.camera.codec);
     let trials: Vec<TrialsRow> = plans
         .iter()
         .map(|p| TrialsRow {
@@ -609,6 +647,18 @@ fn write_campaign_files(
         })
         .collect();
     crate::table::write_rows(&trials, &dir.join("trials.csv"))?;
+    Ok(())
+}
+
+/// truth/steady.csv: per trial and phase, the model's steady solution and whether (and where) the
+/// glide reached it.
+fn write_steady_truth(
+    spec: &CampaignSpec,
+    plans: &[TrialPlan],
+    truths: &[Vec<SteadyTruth>],
+    sims: &[(TrialRun, u64)],
+    dir: &Path,
+) -> Result<()> {
     let mut rows: Vec<(&TrialPlan, &SteadyTruth, &TrialRun)> = Vec::new();
     for ((p, ts), (run, _)) in plans.iter().zip(truths).zip(sims) {
         for t in ts {
