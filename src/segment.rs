@@ -259,6 +259,9 @@ fn longest_constant(w: &[(usize, WinVel)], tol_v: f64, tol_a: f64, max_gap: f64)
     best
 }
 
+/// The steady segment of one phase (the frames `idx` of the good ones `g`): the longest stretch of
+/// constant velocity, its trend trimmed, at least the minimum duration, measured by line fits;
+/// else the reason there is none.
 fn find_steady(
     g: &Good,
     idx: &[usize],
@@ -289,7 +292,6 @@ fn find_steady(
     let Some((a, b)) = longest_constant(&w, tol_v, tol_a, 0.5) else {
         return none(format!("the {phase}'s velocity never stays constant"));
     };
-    let mut a = a;
     let (t0, t1) = (w[a].1.t, w[b].1.t);
     if t1 - t0 < opts.min_duration_s {
         return none(format!(
@@ -298,34 +300,19 @@ fn find_steady(
             opts.min_duration_s
         ));
     }
-    // No trend across the stretch: while the speed or angle still drifts by more than three quarters
-    // of the tolerance from one end to the other (a glider still closing in on its steady glide; a
-    // stricter test than the tolerance itself, so that a nearly steady glide is not reported as
-    // steady with a biased speed), the earliest part (the approach from the release or
-    // the turn) is trimmed.
-    loop {
-        let (t0, t1) = (w[a].1.t, w[b].1.t);
-        let wt: Vec<f64> = w[a..=b].iter().map(|v| v.1.t).collect();
-        let ws: Vec<f64> = w[a..=b].iter().map(|v| v.1.speed).collect();
-        let wa: Vec<f64> = w[a..=b].iter().map(|v| v.1.angle).collect();
-        let (Some((_, sv, _, _)), Some((_, sa, _, _))) = (line_fit(&wt, &ws), line_fit(&wt, &wa)) else {
-            break;
-        };
-        let (dv, da) = (sv * (t1 - t0), sa * (t1 - t0));
-        if dv.abs() <= 0.75 * tol_v && da.abs() <= 0.75 * tol_a {
-            break;
-        }
-        if t1 - t0 < opts.min_duration_s {
+    let a = match trim_trend(&w, a, b, (tol_v, tol_a), opts.min_duration_s) {
+        Trimmed::From(a) => a,
+        Trimmed::Drifting {
+            speed_pct,
+            angle_deg,
+            over_s,
+        } => {
             return none(format!(
                 "never steady: the {phase}'s speed and angle still drift across its most constant stretch \
-                 (by {:.1} % and {:.2} deg over the last {:.1} s)",
-                100.0 * dv / median(&ws),
-                da,
-                t1 - t0
-            ));
+                 (by {speed_pct:.1} % and {angle_deg:.2} deg over the last {over_s:.1} s)"
+            ))
         }
-        a += ((b - a) / 20).max(1);
-    }
+    };
     let (t0, t1) = (w[a].1.t, w[b].1.t);
     if t1 - t0 < opts.min_duration_s {
         return none(format!(
@@ -333,12 +320,70 @@ fn find_steady(
             t1 - t0
         ));
     }
-    let sel: Vec<usize> = idx[w[a].0..=w[b].0].to_vec();
+    match measure_stretch(g, &idx[w[a].0..=w[b].0], log) {
+        Some(steady) => PhaseSegment {
+            phase,
+            steady: Some(steady),
+            reason: None,
+        },
+        None => none(format!("the {phase}'s steady stretch cannot be fitted")),
+    }
+}
+
+/// Where a stretch of constant velocity begins once its trend is trimmed, or how it still drifts.
+enum Trimmed {
+    From(usize),
+    Drifting {
+        speed_pct: f64,
+        angle_deg: f64,
+        over_s: f64,
+    },
+}
+
+/// A trend across the stretch `a..=b` of the windowed velocities `w` trimmed away: while the speed
+/// or angle still drifts by more than three quarters of the tolerances `tol` (speed, angle) from
+/// one end to the other (a glider still closing in on its steady glide; a stricter test than the
+/// tolerance itself, so that a nearly steady glide is not reported as steady with a biased
+/// speed), the earliest part (the approach from the release or the turn) is trimmed, until the
+/// stretch would be shorter than `min_duration_s`.
+fn trim_trend(w: &[(usize, WinVel)], mut a: usize, b: usize, tol: (f64, f64), min_duration_s: f64) -> Trimmed {
+    loop {
+        let (t0, t1) = (w[a].1.t, w[b].1.t);
+        let wt: Vec<f64> = w[a..=b].iter().map(|v| v.1.t).collect();
+        let ws: Vec<f64> = w[a..=b].iter().map(|v| v.1.speed).collect();
+        let wa: Vec<f64> = w[a..=b].iter().map(|v| v.1.angle).collect();
+        let (Some((_, sv, _, _)), Some((_, sa, _, _))) = (line_fit(&wt, &ws), line_fit(&wt, &wa)) else {
+            return Trimmed::From(a);
+        };
+        let (dv, da) = (sv * (t1 - t0), sa * (t1 - t0));
+        if dv.abs() <= TREND_FRACTION * tol.0 && da.abs() <= TREND_FRACTION * tol.1 {
+            return Trimmed::From(a);
+        }
+        if t1 - t0 < min_duration_s {
+            return Trimmed::Drifting {
+                speed_pct: 100.0 * dv / median(&ws),
+                angle_deg: da,
+                over_s: t1 - t0,
+            };
+        }
+        a += ((b - a) / TRIM_PARTS).max(1);
+    }
+}
+
+/// A stretch drifting by more than this fraction of the tolerance end to end is trimmed ...
+const TREND_FRACTION: f64 = 0.75;
+/// ... by this fraction of it (one part in twenty) at a time.
+const TRIM_PARTS: usize = 20;
+
+/// The steady glide over the good frames `sel` of `g`: speed and glide angle from straight-line
+/// fits of x and z against time, pitch from the video and the aligned log, and the angle of
+/// attack; None where the fits fail.
+fn measure_stretch(g: &Good, sel: &[usize], log: Option<(&OnboardLog, &Alignment)>) -> Option<Steady> {
     let ts: Vec<f64> = sel.iter().map(|&i| g.t[i]).collect();
     let xs: Vec<f64> = sel.iter().map(|&i| g.x[i]).collect();
     let zs: Vec<f64> = sel.iter().map(|&i| g.z[i]).collect();
     let (Some((_, vx, sx, _)), Some((_, vz, sz, _))) = (line_fit(&ts, &xs), line_fit(&ts, &zs)) else {
-        return none(format!("the {phase}'s steady stretch cannot be fitted"));
+        return None;
     };
     let (sx, sz) = (slope_se(&ts, &xs, sx), slope_se(&ts, &zs, sz));
     let speed = vx.hypot(vz);
@@ -385,11 +430,7 @@ fn find_steady(
         distance_m: xs[xs.len() - 1] - xs[0],
         duration_s: ts[ts.len() - 1] - ts[0],
     };
-    PhaseSegment {
-        phase,
-        steady: Some(steady),
-        reason: None,
-    }
+    Some(steady)
 }
 
 /// Finds the steady descent and ascent of one trial's track (and uses the aligned log's pitch and

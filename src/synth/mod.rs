@@ -577,7 +577,10 @@ fn write_campaign_files(
         &dir.join("truth").join("glider.toml"),
         campaign.glider.to_toml().as_bytes(),
     )?;
-    write_atomic(&dir.join("campaign.toml"), campaign_toml(&campaign.spec, plans, axis_deg).as_bytes())?;
+    write_atomic(
+        &dir.join("campaign.toml"),
+        campaign_toml(&campaign.spec, plans, axis_deg).as_bytes(),
+    )?;
     write_trials_csv(&campaign.spec, plans, dir)?;
     write_steady_truth(&campaign.spec, plans, truths, sims, dir)
 }
