@@ -216,7 +216,7 @@ impl PlaneCamera {
     pub fn read(path: &Path) -> Result<Self> {
         let (intrinsics, pose) = read_camera_yaml(path)?;
         let pose =
-            pose.ok_or_else(|| Error::file(path, "no glide plane in this camera file (calibrate with --plane)"))?;
+            pose.ok_or_else(|| Error::file(path, "no glide plane in this camera file: calibrate it with an image of the board standing in the glide plane"))?;
         Ok(PlaneCamera { intrinsics, pose })
     }
 }

@@ -87,7 +87,17 @@ pub enum Error {
         #[source]
         source: Box<Error>,
     },
-    /// Bad input that is not tied to one file (command-line values, impossible requests).
+    /// A value of a named parameter that cannot be used: a field of an options or request type
+    /// (`fps`, `trials`, `camera_view`), or a key of a file. The message may name other
+    /// parameters in backticks; a front end can show them under its own names (the command line
+    /// shows its flags, see [`Error::chain_naming`]).
+    #[error("`{name}`: {msg}")]
+    Parameter { name: String, msg: String },
+    /// A numerical failure: a singular matrix, a fit that does not converge, a decomposition
+    /// that fails.
+    #[error("{0}")]
+    Numerical(String),
+    /// Bad input that is not tied to one file or parameter (impossible requests).
     #[error("{0}")]
     Input(String),
 }
@@ -141,6 +151,17 @@ impl Error {
     pub fn input(msg: impl Into<String>) -> Self {
         Error::Input(msg.into())
     }
+    /// A bad value of the parameter `name` (see [`Error::Parameter`]).
+    pub fn parameter(name: &str, msg: impl Into<String>) -> Self {
+        Error::Parameter {
+            name: name.to_string(),
+            msg: msg.into(),
+        }
+    }
+    /// A numerical failure (see [`Error::Numerical`]).
+    pub fn numerical(msg: impl Into<String>) -> Self {
+        Error::Numerical(msg.into())
+    }
     /// This error as the cause of something that went wrong in trial `trial`.
     pub fn in_trial(self, trial: &str) -> Self {
         Error::Trial {
@@ -177,6 +198,26 @@ impl Error {
             | Error::Csv { .. }) => e,
             other => other.context(path.display().to_string()),
         }
+    }
+
+    /// [`Error::chain`] with every parameter named in backticks (`` `fps` ``) shown as `rename`
+    /// gives it (a command line shows its flag, `--fps`); names it returns None for stay as they are.
+    pub fn chain_naming(&self, rename: impl Fn(&str) -> Option<String>) -> String {
+        let text = self.chain();
+        let mut out = String::with_capacity(text.len());
+        let mut rest = text.as_str();
+        while let Some(open) = rest.find('`') {
+            let Some(len) = rest[open + 1..].find('`') else { break };
+            let name = &rest[open + 1..open + 1 + len];
+            out.push_str(&rest[..open]);
+            match rename(name) {
+                Some(shown) => out.push_str(&shown),
+                None => out.push_str(&rest[open..open + len + 2]),
+            }
+            rest = &rest[open + len + 2..];
+        }
+        out.push_str(rest);
+        out
     }
 
     /// The error and its causes in one line, "what: why: why", for errors kept as text.
@@ -225,6 +266,22 @@ mod tests {
             "trial t01: log of the descent: logs/t01.csv: cannot read: No such file or directory"
         );
         assert!(std::error::Error::source(&e).is_some());
+    }
+
+    #[test]
+    fn a_front_end_shows_parameters_under_its_own_names() {
+        let e = Error::parameter("fps", "-3: the frame rate must be positive").in_trial("t01");
+        assert_eq!(e.chain(), "trial t01: `fps`: -3: the frame rate must be positive");
+        let flags = |n: &str| (n == "fps").then(|| "--fps".to_string());
+        assert_eq!(
+            e.chain_naming(flags),
+            "trial t01: --fps: -3: the frame rate must be positive"
+        );
+        let other = Error::input("`glidelab batch` writes the tracks; give `tank_depth_m`");
+        assert_eq!(
+            other.chain_naming(flags),
+            "`glidelab batch` writes the tracks; give `tank_depth_m`"
+        );
     }
 
     #[cfg(unix)]

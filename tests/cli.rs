@@ -465,7 +465,13 @@ fn plan_writes_its_files_and_names_bad_input() {
         "--trials",
         "6",
     ]);
-    assert!(!ok && err.contains("the tank is unknown"), "{err}");
+    // The library names its parameters; the command line shows them as its flags.
+    assert!(
+        !ok && err.contains("the tank is unknown")
+            && err.contains("(--tank-length, --tank-depth)")
+            && err.contains("a synth spec (--spec)"),
+        "{err}"
+    );
     // An -o no table can be written at is refused before anything is written.
     let txt = dir.join("txt").join("plan.txt");
     let mut args = base.to_vec();

@@ -545,7 +545,8 @@ fn the_fps_flag_overrides_the_container() {
     )
     .unwrap_err()
     .to_string();
-    assert!(e.contains("--fps"), "{e}");
+    // The library names the parameter; the command line shows it as its flag (tests/cli.rs).
+    assert!(e.contains("`fps`") && e.contains("must be positive"), "{e}");
 }
 
 /// Dropped and repeated frames (tests/data/dropped-frames/README.md): every row's time is its

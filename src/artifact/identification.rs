@@ -83,6 +83,9 @@ pub struct Identification {
     pub singular_values: Vec<f64>,
     /// Plain-words statements of what the data cannot determine.
     pub undetermined: Vec<String>,
+    /// Other notes on the fit: how its intervals had to be found, what was corrected.
+    #[serde(default)]
+    pub notes: Vec<String>,
     pub residuals: Vec<TrialResidual>,
     pub leave_one_out: Vec<LeaveOneOut>,
     pub loo_rms_speed_pct: Option<f64>,

@@ -69,14 +69,17 @@ impl IdentifyFiles {
                             segments.display().to_string(),
                         ))
                     }
-                    (None, None) => Err(Error::input("--method steady needs --segments FILE or --campaign DIR")),
+                    (None, None) => Err(Error::parameter(
+                        "segments",
+                        "the steady method needs segments.csv (`segments`) or a campaign folder (`campaign`)",
+                    )),
                 }
             }
             Method::Trajectory => {
                 let dir = self
                     .campaign
                     .as_ref()
-                    .ok_or_else(|| Error::input("--campaign is needed with --method trajectory"))?;
+                    .ok_or_else(|| Error::parameter("campaign", "the trajectory method needs the campaign folder"))?;
                 let (c, out) = campaign(dir)?;
                 Ok((
                     identify_campaign(&c, &out, prior, wing, &self.fit)?,

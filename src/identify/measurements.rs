@@ -196,7 +196,7 @@ pub fn parse_fit(list: &str) -> Result<Vec<usize>> {
     parse_names(list, &COEFFICIENT_NAMES, "the coefficients are")
 }
 
-/// Parses a --fit list into indices of `names` (sorted, without repeats); `listing` introduces
+/// Parses a list of parameters to fit (the `fit` parameter) into indices of `names` (sorted, without repeats); `listing` introduces
 /// the names in the error for an unknown one.
 pub fn parse_names(list: &str, names: &[&str], listing: &str) -> Result<Vec<usize>> {
     let mut idx = Vec::new();
@@ -204,13 +204,13 @@ pub fn parse_names(list: &str, names: &[&str], listing: &str) -> Result<Vec<usiz
         let i = names
             .iter()
             .position(|n| *n == name)
-            .ok_or_else(|| Error::input(format!("--fit: unknown name {name:?}; {listing} {}", names.join(", "))))?;
+            .ok_or_else(|| Error::parameter("fit", format!("unknown name {name:?}; {listing} {}", names.join(", "))))?;
         if !idx.contains(&i) {
             idx.push(i);
         }
     }
     if idx.is_empty() {
-        return Err(Error::input("--fit: name at least one"));
+        return Err(Error::parameter("fit", "name at least one"));
     }
     idx.sort();
     Ok(idx)

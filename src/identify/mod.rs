@@ -134,9 +134,9 @@ pub fn identify_corrected(
 ) -> Result<Identification> {
     if windows.is_empty() {
         let mut id = identify(file, wing, raw, opts)?;
-        id.undetermined.push(
+        id.notes.push(
             "the steady segments are not corrected for the approach to the steady glide they may still carry (the tracks and logs were not given: \
-             `glidelab identify --method steady --campaign DIR` corrects them)"
+             the steady method of `glidelab identify` on the campaign folder corrects them)"
                 .into(),
         );
         return Ok(id);
@@ -159,7 +159,7 @@ pub fn identify_corrected(
         id = identify(file, wing, &c.measurements, if round == 1 { opts } else { &quick })?;
         corrected = c;
     }
-    id.undetermined.push(format!(
+    id.notes.push(format!(
         "{} of {} steady segments are corrected for the approach to the steady glide the dynamics predict they still carry (at most {:.2} % in speed and {:.3} deg in glide angle)",
         corrected.count,
         raw.len(),

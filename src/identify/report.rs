@@ -113,7 +113,7 @@ pub fn describe(id: &Identification) -> String {
             s.push('\n');
         }
     }
-    for u in &id.undetermined {
+    for u in id.undetermined.iter().chain(&id.notes) {
         s.push_str(&format!("  note: {u}\n"));
     }
     if let Some(t) = &id.trajectory {

@@ -260,13 +260,13 @@ fn fit_once(base: &Glider, fit: &[usize], data: &[Measurement], start: &[f64]) -
     let res = Executor::new(problem, solver)
         .configure(|s| s.param(DVector::from_column_slice(start)).max_iters(60))
         .run()
-        .map_err(|e| Error::input(format!("the least-squares fit failed: {e}")))?;
+        .map_err(|e| Error::numerical(format!("the least-squares fit failed: {e}")))?;
     let state = res.state();
     let p = state
         .get_best_param()
         .or(state.get_param())
         .cloned()
-        .ok_or_else(|| Error::input("the fit returned no parameters"))?;
+        .ok_or_else(|| Error::numerical("the fit returned no parameters"))?;
     Ok(Fit {
         p: p.as_slice().to_vec(),
         iterations: state.get_iter(),
@@ -340,7 +340,7 @@ pub fn identify(file: &GliderFile, wing: &str, data: &[Measurement], opts: &Iden
     let jtj = j.transpose() * &j;
     let cov0 = jtj
         .try_inverse()
-        .ok_or_else(|| Error::input(format!("wing {wing}: the normal matrix is singular")))?;
+        .ok_or_else(|| Error::numerical(format!("wing {wing}: the normal matrix is singular")))?;
     let scaled = chi2_dof > 1.0;
     let cov = if scaled { cov0 * chi2_dof } else { cov0 };
     // Where a channel's scatter was estimated from the residuals, the quantile carries its
@@ -411,6 +411,7 @@ pub fn identify(file: &GliderFile, wing: &str, data: &[Measurement], opts: &Iden
         iterations: f.iterations,
         singular_values: sv,
         undetermined,
+        notes: Vec::new(),
         loo_rms_speed_pct: rms(loo.iter().map(|l| l.speed_error_pct).collect()),
         loo_rms_glide_angle_deg: rms(loo.iter().map(|l| l.glide_angle_error_deg).collect()),
         leave_one_out: loo,
@@ -528,7 +529,7 @@ fn identifiability(j: &DMatrix<f64>, fit: &[usize], names: &[&str], wing: &str) 
     let vt = svd
         .v_t
         .as_ref()
-        .ok_or_else(|| Error::input(format!("wing {wing}: the singular value decomposition gave no V^T")))?;
+        .ok_or_else(|| Error::numerical(format!("wing {wing}: the singular value decomposition gave no V^T")))?;
     let ident = Identifiability::from_svd(names, svd.singular_values.as_slice(), vt);
     if ident.singular {
         return Err(Error::input(format!(

@@ -43,9 +43,10 @@ impl View {
     /// Parses `X0:X1,Z0:Z1` (metres, or with units: `0.5m:5.5m,0:3m`).
     pub fn parse(text: &str) -> Result<View> {
         let bad = || {
-            Error::input(format!(
-                "--camera-view '{text}': give X0:X1,Z0:Z1 in metres, for example 0.6:5.2,0.1:2.9"
-            ))
+            Error::parameter(
+                "camera_view",
+                format!("'{text}': give X0:X1,Z0:Z1 in metres, for example 0.6:5.2,0.1:2.9"),
+            )
         };
         let (x, z) = text.split_once(',').ok_or_else(bad)?;
         let pair = |s: &str| -> Result<(f64, f64)> {
@@ -57,9 +58,10 @@ impl View {
         };
         let ((x0, x1), (z0, z1)) = (pair(x)?, pair(z)?);
         if !(x0 < x1 && z0 < z1) {
-            return Err(Error::input(format!(
-                "--camera-view '{text}': each range must run from the smaller value to the larger"
-            )));
+            return Err(Error::parameter(
+                "camera_view",
+                format!("'{text}': each range must run from the smaller value to the larger"),
+            ));
         }
         Ok(View { x0, x1, z0, z1 })
     }
@@ -74,7 +76,10 @@ impl View {
                 .into_iter()
                 .collect::<Option<Vec<_>>>()
                 .ok_or_else(|| {
-                    Error::input("the camera's image border does not all meet the glide plane: give --camera-view")
+                    Error::parameter(
+                        "camera_view",
+                        "the camera's image border does not all meet the glide plane: give the view outright",
+                    )
                 })
         };
         let left = edge(&|s| (0.5, s * (h - 1.0)))?;

@@ -108,8 +108,8 @@ impl PlanFiles {
     /// The request, and the synth spec it was read from (for `--spec-out`): each piece from the
     /// command line, else the spec, else the campaign and its batch output, else its default.
     pub fn request(&self) -> Result<(PlanRequest, Option<SynthCampaign>)> {
-        let m0s = parse_range(&self.m0, Dim::Mass).map_err(|e| e.context("--m0"))?;
-        let rp1s = parse_range(&self.rp1, Dim::Length).map_err(|e| e.context("--rp1"))?;
+        let m0s = parse_range(&self.m0, Dim::Mass).map_err(|e| Error::parameter("m0", e.chain()))?;
+        let rp1s = parse_range(&self.rp1, Dim::Length).map_err(|e| Error::parameter("rp1", e.chain()))?;
         let fit = crate::identify::parse_fit(&self.fit)?;
         let file = GliderFile::load(&self.glider)?;
         let base = file.glider(&self.wing)?;
@@ -174,8 +174,8 @@ impl PlanFiles {
             .or(campaign_tank.map(|t| t.depth_m));
         let (Some(length_m), Some(depth_m)) = (length, depth) else {
             return Err(Error::input(
-                "the tank is unknown: give --tank-length and --tank-depth, a synth spec (--spec), \
-                 or a campaign whose campaign.toml has a [tank] section",
+                "the tank is unknown: give its length and depth (`tank_length_m`, `tank_depth_m`), \
+                 a synth spec (`spec`), or a campaign whose campaign.toml has a [tank] section",
             ));
         };
         Ok(TankSpec {

@@ -209,18 +209,19 @@ fn check(req: &PlanRequest) -> Result<()> {
         )));
     }
     if req.trials == 0 || req.trials > MAX_TRIALS {
-        return Err(Error::input(format!(
-            "--trials {}: plan between 1 and {MAX_TRIALS} trials",
-            req.trials
-        )));
+        return Err(Error::parameter(
+            "trials",
+            format!("{}: plan between 1 and {MAX_TRIALS} trials", req.trials),
+        ));
     }
     if req.m0s.iter().any(|m| *m <= 0.0) {
-        return Err(Error::input(
-            "--m0: a descent needs positive net buoyancy (m0 > 0); the ascent reverses it",
+        return Err(Error::parameter(
+            "m0",
+            "a descent needs positive net buoyancy (m0 > 0); the ascent reverses it",
         ));
     }
     if req.fit.is_empty() {
-        return Err(Error::input("--fit: name at least one coefficient"));
+        return Err(Error::parameter("fit", "name at least one coefficient"));
     }
     Ok(())
 }
@@ -596,7 +597,12 @@ pub fn plan(req: &PlanRequest) -> Result<Plan> {
 
     let cov_before = covariance(&base, &scales, &widen);
     let cov_after = covariance(&with_trials(&base, &infos, &chosen), &scales, &widen).ok_or_else(|| {
-        Error::input(format!("wing {}: even with the planned trials (grid {}) the coefficients cannot all be determined: fit fewer (--fit)", req.wing, grid_ranges(req)))
+        Error::numerical(format!(
+            "wing {}: even with the planned trials (grid {}) the coefficients cannot all be determined: \
+             fit fewer (`fit`)",
+            req.wing,
+            grid_ranges(req)
+        ))
     })?;
     let prediction = match req.method {
         PlanMethod::Steady => {

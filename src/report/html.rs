@@ -210,7 +210,7 @@ fn coefficients(d: &ReportData, wing: &str, id: &Identification, stem: &str) -> 
                 } (NL)
             }
         } (NL)
-        @for u in &id.undetermined {
+        @for u in id.undetermined.iter().chain(&id.notes) {
             p.note { (u) } (NL)
         }
         @if let Some(t) = &id.trajectory {

@@ -64,13 +64,13 @@ pub fn track_video(path: &Path, cam: &PlaneCamera, opts: &TrackOptions) -> Resul
 fn frame_rate(cap: &videoio::VideoCapture, opts: &TrackOptions, path: &Path) -> Result<f64> {
     match opts.fps {
         Some(f) if f.is_finite() && f > 0.0 => Ok(f),
-        Some(f) => Err(Error::input(format!("--fps {f}: the frame rate must be positive"))),
+        Some(f) => Err(Error::parameter("fps", format!("{f}: the frame rate must be positive"))),
         None => {
             let f = cap.get(videoio::CAP_PROP_FPS)?;
             if !f.is_finite() || f <= 0.0 || f > MAX_CONTAINER_FPS {
                 return Err(Error::file(
                     path,
-                    format!("the container's frame rate ({f}) is not usable; give the real one with --fps"),
+                    format!("the container's frame rate ({f}) is not usable; give the real one (`fps`)"),
                 ));
             }
             Ok(f)

@@ -4,7 +4,7 @@
 use std::path::Path;
 use std::process::ExitCode;
 
-use clap::Parser;
+use clap::{CommandFactory, FromArgMatches};
 use serde::Serialize;
 use serde_json::json;
 
@@ -23,14 +23,27 @@ mod print;
 use args::*;
 
 fn main() -> ExitCode {
-    let cli = Cli::parse();
+    let matches = Cli::command().get_matches();
+    let cli = Cli::from_arg_matches(&matches).unwrap_or_else(|e| e.exit());
+    let command = matches.subcommand_name().unwrap_or_default();
     match run(&cli) {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
-            eprintln!("glidelab: error: {}", e.chain());
+            eprintln!("glidelab: error: {}", e.chain_naming(|name| flag(command, name)));
             ExitCode::FAILURE
         }
     }
+}
+
+/// The flag of subcommand `command` that sets the library's parameter `name` (clap's argument
+/// ids are the fields' names), for errors that name their parameters.
+fn flag(command: &str, name: &str) -> Option<String> {
+    let cli = Cli::command();
+    let arg = cli
+        .find_subcommand(command)?
+        .get_arguments()
+        .find(|a| a.get_id() == name)?;
+    arg.get_long().map(|long| format!("--{long}"))
 }
 
 /// Runs the command `cli` names.

@@ -44,13 +44,13 @@ pub(super) fn run_lm(problem: Problem, start: Vec<f64>, max_iters: u64) -> Resul
     let res = Executor::new(problem, LevenbergMarquardt::new(LM_TOLERANCE))
         .configure(|s| s.param(start).max_iters(max_iters))
         .run()
-        .map_err(|e| Error::input(format!("the trajectory fit failed: {e}")))?;
+        .map_err(|e| Error::numerical(format!("the trajectory fit failed: {e}")))?;
     let st = res.state();
     let p = st
         .get_best_param()
         .or(st.get_param())
         .cloned()
-        .ok_or_else(|| Error::input("the trajectory fit returned no parameters"))?;
+        .ok_or_else(|| Error::numerical("the trajectory fit returned no parameters"))?;
     Ok(Solution {
         p,
         iterations: st.get_iter(),

@@ -173,11 +173,11 @@ pub(super) fn identification(found: Found) -> Result<Identification> {
         .map(|c| (c.ci_low, c.ci_high))
         .collect();
     let mut undetermined = st.identifiability.notes.clone();
-    undetermined.extend(iv.note.clone());
     undetermined.extend(estimate_notes(&names, &correlation, &intervals));
+    let mut notes: Vec<String> = iv.note.iter().cloned().collect();
     let g_hat = glider_with(base, fit, f.shared());
     let trials = trial_fits(&g_hat, f, st, loo)?;
-    undetermined.extend(current_note(&trials));
+    notes.extend(current_note(&trials));
     let settings: BTreeSet<String> = f
         .trials
         .iter()
@@ -199,6 +199,7 @@ pub(super) fn identification(found: Found) -> Result<Identification> {
         iterations: f.iterations,
         singular_values: st.identifiability.singular_values.clone(),
         undetermined,
+        notes,
         residuals: vec![],
         leave_one_out: vec![],
         loo_rms_speed_pct: None,

@@ -84,7 +84,7 @@ pub(super) fn statistics(base: Glider, fit: &[usize], f: &Fitted, wing: &str) ->
     let chi2 = lin.cost;
     let chi2_dof = chi2 / dof as f64;
     let full_inv = held_fixed(lin.jtj.clone()).try_inverse().ok_or_else(|| {
-        Error::input(format!(
+        Error::numerical(format!(
             "wing {wing}: the normal matrix is singular: the data cannot determine every parameter"
         ))
     })?;
@@ -94,7 +94,8 @@ pub(super) fn statistics(base: Glider, fit: &[usize], f: &Fitted, wing: &str) ->
         .zip(&f.trials)
         .map(|(b, t)| {
             schur(b).ok_or_else(|| {
-                Error::input("its release and current cannot be determined (singular nuisance block)").in_trial(&t.id)
+                Error::numerical("its release and current cannot be determined (singular nuisance block)")
+                    .in_trial(&t.id)
             })
         })
         .collect::<Result<_>>()?;
@@ -110,7 +111,7 @@ pub(super) fn statistics(base: Glider, fit: &[usize], f: &Fitted, wing: &str) ->
     let crb = s_total
         .clone()
         .try_inverse()
-        .ok_or_else(|| Error::input(format!("wing {wing}: the shared normal matrix is singular")))?
+        .ok_or_else(|| Error::numerical(format!("wing {wing}: the shared normal matrix is singular")))?
         * chi2_dof.max(1.0);
     Ok(Statistics {
         used,
