@@ -19,11 +19,17 @@ use crate::error::{Error, Result};
 /// Intrinsics and lens distortion, in OpenCV's meaning.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct Intrinsics {
+    /// Image width (px).
     pub width_px: u32,
+    /// Image height (px).
     pub height_px: u32,
+    /// Focal length along x (px).
     pub fx_px: f64,
+    /// Focal length along y (px).
     pub fy_px: f64,
+    /// Principal point's x (px).
     pub cx_px: f64,
+    /// Principal point's y (px).
     pub cy_px: f64,
     /// k1, k2, p1, p2, k3.
     pub distortion: [f64; 5],
@@ -56,7 +62,7 @@ pub struct PlanePose {
 
 impl Intrinsics {
     /// From OpenCV's camera matrix (3 x 3, row by row) and distortion coefficients (5 or 8).
-    pub fn from_opencv(width_px: u32, height_px: u32, k: &[f64], d: &[f64]) -> Self {
+    pub(crate) fn from_opencv(width_px: u32, height_px: u32, k: &[f64], d: &[f64]) -> Self {
         let mut intr = Intrinsics {
             width_px,
             height_px,
@@ -70,7 +76,7 @@ impl Intrinsics {
         intr.set_coefficients(d);
         intr
     }
-    pub fn camera_matrix(&self) -> Mat {
+    pub(crate) fn camera_matrix(&self) -> Mat {
         Mat::from_slice_2d(&[
             [self.fx_px, 0.0, self.cx_px],
             [0.0, self.fy_px, self.cy_px],
@@ -97,12 +103,12 @@ impl Intrinsics {
     }
     /// Takes distortion coefficients in OpenCV's order (up to eight: k1 k2 p1 p2 k3 k4 k5 k6);
     /// missing ones are zero.
-    pub fn set_coefficients(&mut self, d: &[f64]) {
+    pub(crate) fn set_coefficients(&mut self, d: &[f64]) {
         let at = |i: usize| d.get(i).copied().unwrap_or(0.0);
         self.distortion = [at(0), at(1), at(2), at(3), at(4)];
         self.rational = [at(5), at(6), at(7)];
     }
-    pub fn dist_coeffs(&self) -> Mat {
+    pub(crate) fn dist_coeffs(&self) -> Mat {
         Mat::from_slice(&self.coefficients())
             .expect("distortion coefficients")
             .try_clone()
@@ -135,7 +141,7 @@ impl PlanePose {
     /// tank point (center_x, center_z) at `distance`; with zero angles the image x runs along +X and
     /// image y along +Z. Yaw turns about the image's vertical axis, pitch about its horizontal axis,
     /// roll about the optical axis (radians).
-    pub fn from_view(distance: f64, yaw: f64, pitch: f64, roll: f64, center_x: f64, center_z: f64) -> Self {
+    pub(crate) fn from_view(distance: f64, yaw: f64, pitch: f64, roll: f64, center_x: f64, center_z: f64) -> Self {
         let r = Rotation3::from_axis_angle(&Vector3::z_axis(), roll)
             * Rotation3::from_axis_angle(&Vector3::x_axis(), pitch)
             * Rotation3::from_axis_angle(&Vector3::y_axis(), yaw);
@@ -147,9 +153,11 @@ impl PlanePose {
         }
     }
 
+    /// The rotation from tank-plane to camera coordinates.
     pub fn rotation(&self) -> Matrix3<f64> {
         Rotation3::new(Vector3::new(self.rvec[0], self.rvec[1], self.rvec[2])).into_inner()
     }
+    /// The tank-plane origin in camera coordinates (m).
     pub fn translation(&self) -> Vector3<f64> {
         Vector3::new(self.tvec[0], self.tvec[1], self.tvec[2])
     }
@@ -165,7 +173,7 @@ impl PlanePose {
 
     /// Plane points (X, Z) hit by rays with normalised image coordinates; None where a ray misses
     /// the plane (parallel, or the plane behind the camera).
-    pub fn intersect_normalized(&self, rays: &[Point2d]) -> Vec<Option<(f64, f64)>> {
+    pub(crate) fn intersect_normalized(&self, rays: &[Point2d]) -> Vec<Option<(f64, f64)>> {
         let r = self.rotation();
         let t = self.translation();
         let n = r.column(2).into_owned();
@@ -189,7 +197,9 @@ impl PlanePose {
 /// A calibrated view of the glide plane: intrinsics plus the plane's pose.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct PlaneCamera {
+    /// The lens: pinhole and distortion.
     pub intrinsics: Intrinsics,
+    /// The glide plane's pose in the camera frame.
     pub pose: PlanePose,
 }
 
@@ -222,7 +232,7 @@ impl PlaneCamera {
 }
 
 /// `cv::projectPoints` of object points for a pose.
-pub fn project_points(k: &Intrinsics, pose: &PlanePose, points: &[Point3d]) -> Result<Vec<Point2d>> {
+pub(crate) fn project_points(k: &Intrinsics, pose: &PlanePose, points: &[Point3d]) -> Result<Vec<Point2d>> {
     if points.is_empty() {
         return Ok(vec![]);
     }
@@ -236,7 +246,7 @@ pub fn project_points(k: &Intrinsics, pose: &PlanePose, points: &[Point3d]) -> R
 
 /// Extra scalar and matrix entries written beside the camera in a FileStorage YAML file.
 #[derive(Default)]
-pub struct YamlExtras {
+pub(crate) struct YamlExtras {
     pub reals: Vec<(String, f64)>,
     pub mats: Vec<(String, Mat)>,
     pub strings: Vec<(String, String)>,
@@ -244,7 +254,12 @@ pub struct YamlExtras {
 
 /// Writes a camera (and optionally the glide-plane pose) in OpenCV's FileStorage YAML layout,
 /// atomically; cv2.FileStorage reads it.
-pub fn write_camera_yaml(path: &Path, k: &Intrinsics, pose: Option<&PlanePose>, extras: &YamlExtras) -> Result<()> {
+pub(crate) fn write_camera_yaml(
+    path: &Path,
+    k: &Intrinsics,
+    pose: Option<&PlanePose>,
+    extras: &YamlExtras,
+) -> Result<()> {
     let text = (|| -> opencv::Result<String> {
         let mut fs = cvcore::FileStorage::new(".yaml", cvcore::FileStorage_WRITE | cvcore::FileStorage_MEMORY, "")?;
         fs.write_i32("image_width", k.width_px as i32)?;

@@ -11,6 +11,7 @@ use crate::error::{Error, Result};
 use crate::onboard::LogMapping;
 use crate::table;
 
+/// The calibration's inputs (`[calibration]` of campaign.toml).
 #[derive(Debug, Clone, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct CalibrationInputs {
@@ -25,6 +26,7 @@ pub struct CalibrationInputs {
     pub rational: bool,
 }
 
+/// How the glider is tracked (`[track]` of campaign.toml).
 #[derive(Debug, Clone, Default, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct TrackSection {
@@ -42,7 +44,9 @@ pub struct TrackSection {
 #[derive(Debug, Clone, Copy, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct TankSection {
+    /// Length (m).
     pub length_m: f64,
+    /// Depth (m).
     pub depth_m: f64,
     /// Distance from walls, floor and surface within which no glide counts as steady (m).
     #[serde(default = "margin")]
@@ -53,32 +57,48 @@ fn margin() -> f64 {
     0.25
 }
 
+/// campaign.toml: what `glidelab batch` and `run` read of a campaign folder.
 #[derive(Debug, Clone, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct CampaignFile {
+    /// The campaign's name (the output folder is `reports/<name>` by default).
     pub name: String,
+    /// The glider file (relative to the folder).
     pub glider: PathBuf,
+    /// The wing sets the trials use.
     pub wings: Vec<String>,
+    /// trials.csv (relative to the folder).
     pub trials: PathBuf,
     /// Frame rate of the videos, when their containers are not to be trusted.
     pub fps: Option<f64>,
+    /// The calibration images.
     pub calibration: CalibrationInputs,
+    /// The tracker's settings.
     #[serde(default)]
     pub track: TrackSection,
+    /// The tank, where steady segments must keep off its walls, floor and surface.
     pub tank: Option<TankSection>,
+    /// The onboard logs' columns and units.
     pub log: Option<LogMapping>,
 }
 
 /// One row of trials.csv as a file holds it (paths relative to the campaign folder).
 #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
 pub struct TrialsRow {
+    /// The trial's identifier.
     pub trial_id: String,
+    /// Its wing set.
     pub wing: String,
+    /// Its descent's net buoyancy m0 (kg).
     pub m0_kg: f64,
+    /// Its descent's movable-mass position r_p1 (m).
     pub rp1_m: f64,
+    /// Which repeat of the setting (1 where not given).
     #[serde(default = "first")]
     pub repeat: i64,
+    /// Its video (relative to the folder).
     pub video: String,
+    /// Its onboard log (relative to the folder), if any.
     #[serde(default)]
     pub log: Option<String>,
 }
@@ -90,12 +110,19 @@ fn first() -> i64 {
 /// One trial of a loaded campaign, with its files' paths.
 #[derive(Debug, Clone, Serialize)]
 pub struct TrialEntry {
+    /// The trial's identifier.
     pub trial_id: String,
+    /// Its wing set.
     pub wing: String,
+    /// Its descent's net buoyancy m0 (kg).
     pub m0_kg: f64,
+    /// Its descent's movable-mass position r_p1 (m).
     pub rp1_m: f64,
+    /// Which repeat of the setting.
     pub repeat: i64,
+    /// Its video.
     pub video: PathBuf,
+    /// Its onboard log, if any.
     pub log: Option<PathBuf>,
 }
 
@@ -103,8 +130,11 @@ pub struct TrialEntry {
 /// stages that use it are in [`crate::pipeline`].
 #[derive(Debug, Clone)]
 pub struct Campaign {
+    /// The campaign folder.
     pub dir: PathBuf,
+    /// Its campaign.toml.
     pub file: CampaignFile,
+    /// Its trials, with their paths resolved.
     pub trials: Vec<TrialEntry>,
 }
 
@@ -117,7 +147,7 @@ impl Campaign {
     }
 
     /// Fails, naming the campaign's wing sets, unless `wing` is one of them.
-    pub fn check_wing(&self, wing: &str) -> Result<()> {
+    pub(crate) fn check_wing(&self, wing: &str) -> Result<()> {
         if self.file.wings.iter().any(|w| w == wing) {
             Ok(())
         } else {
@@ -191,26 +221,28 @@ impl Campaign {
         Ok(Campaign { dir, file, trials })
     }
 
+    /// A path of campaign.toml, relative to the folder.
     pub fn path(&self, p: &Path) -> PathBuf {
         self.dir.join(p)
     }
+    /// The glider file's path.
     pub fn glider_path(&self) -> PathBuf {
         self.path(&self.file.glider)
     }
     /// The board file's path.
-    pub fn board_path(&self) -> PathBuf {
+    pub(crate) fn board_path(&self) -> PathBuf {
         self.path(&self.file.calibration.board)
     }
     /// The image of the board standing in the glide plane.
-    pub fn plane_image(&self) -> PathBuf {
+    pub(crate) fn plane_image(&self) -> PathBuf {
         self.path(&self.file.calibration.plane_image)
     }
     /// The calibration images (a folder, an image or a video).
-    pub fn calibration_images(&self) -> PathBuf {
+    pub(crate) fn calibration_images(&self) -> PathBuf {
         self.path(&self.file.calibration.images)
     }
     /// The truth beside a synthetic campaign (truth/glider.toml), where there is one.
-    pub fn truth_glider(&self) -> Option<PathBuf> {
+    pub(crate) fn truth_glider(&self) -> Option<PathBuf> {
         Some(self.dir.join("truth/glider.toml")).filter(|p| p.is_file())
     }
 

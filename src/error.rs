@@ -15,50 +15,75 @@ use std::path::{Path, PathBuf};
 pub enum Error {
     /// Something wrong with a file's content: a bad value, a missing key, too few rows.
     #[error("{}: {msg}", path.display())]
-    File { path: PathBuf, msg: String },
+    File {
+        /// The file.
+        path: PathBuf,
+        /// What is wrong with it.
+        msg: String,
+    },
     /// A problem on one line (or row) of a file.
     #[error("{}: line {line}: {msg}", path.display())]
-    Line { path: PathBuf, line: usize, msg: String },
+    Line {
+        /// The file.
+        path: PathBuf,
+        /// The line (1-based).
+        line: usize,
+        /// What is wrong there.
+        msg: String,
+    },
     /// The file system refused: a file that cannot be read, created, written or moved into place.
     #[error("{}: {what}: {source}", path.display())]
     Io {
+        /// The file or folder.
         path: PathBuf,
+        /// What could not be done ("cannot read", "cannot create").
         what: &'static str,
+        /// The file system's error.
         #[source]
         source: std::io::Error,
     },
     /// A TOML file that does not parse or does not fit its schema.
     #[error("{}: {}", path.display(), source.to_string().trim_end())]
     Toml {
+        /// The file.
         path: PathBuf,
+        /// The parser's error (it names the key and line).
         #[source]
         source: toml::de::Error,
     },
     /// A JSON document that does not parse or does not fit its type.
     #[error("{}: {source}", path.display())]
     Json {
+        /// The file.
         path: PathBuf,
+        /// The parser's error.
         #[source]
         source: serde_json::Error,
     },
     /// A CSV file that cannot be read or does not fit its row type.
     #[error("{}: {source}", path.display())]
     Csv {
+        /// The file.
         path: PathBuf,
+        /// The reader's error (it names the line).
         #[source]
         source: csv::Error,
     },
     /// A table operation of polars (reading, writing, grouping) with what it was doing.
     #[error("{context}: {source}")]
     Polars {
+        /// What was being done, with the file.
         context: String,
+        /// Polars' error.
         #[source]
         source: polars::prelude::PolarsError,
     },
     /// A figure that plotters could not draw.
     #[error("{}: cannot draw the figure: {source}", path.display())]
     Plot {
+        /// The figure's file.
         path: PathBuf,
+        /// The drawing backend's error.
         #[source]
         source: Box<dyn std::error::Error + Send + Sync>,
     },
@@ -68,22 +93,18 @@ pub enum Error {
     /// Something that went wrong in one trial of a campaign.
     #[error("trial {trial}")]
     Trial {
+        /// The trial's identifier.
         trial: String,
-        #[source]
-        source: Box<Error>,
-    },
-    /// Something that went wrong at one frame of a video.
-    #[error("{}: frame {frame}", path.display())]
-    Frame {
-        path: PathBuf,
-        frame: usize,
+        /// What went wrong in it.
         #[source]
         source: Box<Error>,
     },
     /// An error with more context in front of it ("log data/t01.csv", "the least-squares fit").
     #[error("{context}")]
     Context {
+        /// What was being done.
         context: String,
+        /// What went wrong.
         #[source]
         source: Box<Error>,
     },
@@ -92,7 +113,12 @@ pub enum Error {
     /// parameters in backticks; a front end can show them under its own names (the command line
     /// shows its flags, see [`Error::chain_naming`]).
     #[error("`{name}`: {msg}")]
-    Parameter { name: String, msg: String },
+    Parameter {
+        /// The parameter's name (the field's or the key's).
+        name: String,
+        /// What is wrong with its value.
+        msg: String,
+    },
     /// A numerical failure: a singular matrix, a fit that does not converge, a decomposition
     /// that fails.
     #[error("{0}")]
@@ -103,12 +129,14 @@ pub enum Error {
 }
 
 impl Error {
+    /// Something wrong with the content of the file `path`.
     pub fn file(path: &Path, msg: impl Into<String>) -> Self {
         Error::File {
             path: path.to_path_buf(),
             msg: msg.into(),
         }
     }
+    /// Something wrong on line `line` of the file `path`.
     pub fn line(path: &Path, line: usize, msg: impl Into<String>) -> Self {
         Error::Line {
             path: path.to_path_buf(),
@@ -124,30 +152,35 @@ impl Error {
             source,
         }
     }
+    /// The TOML file `path` does not parse or fit its schema.
     pub fn toml(path: &Path, source: toml::de::Error) -> Self {
         Error::Toml {
             path: path.to_path_buf(),
             source,
         }
     }
+    /// The JSON file `path` does not parse or fit its type.
     pub fn json(path: &Path, source: serde_json::Error) -> Self {
         Error::Json {
             path: path.to_path_buf(),
             source,
         }
     }
+    /// The CSV file `path` cannot be read or does not fit its row type.
     pub fn csv(path: &Path, source: csv::Error) -> Self {
         Error::Csv {
             path: path.to_path_buf(),
             source,
         }
     }
+    /// A polars operation failed while doing `context`.
     pub fn polars(context: impl Into<String>, source: polars::prelude::PolarsError) -> Self {
         Error::Polars {
             context: context.into(),
             source,
         }
     }
+    /// Bad input not tied to one file or parameter.
     pub fn input(msg: impl Into<String>) -> Self {
         Error::Input(msg.into())
     }
@@ -163,17 +196,9 @@ impl Error {
         Error::Numerical(msg.into())
     }
     /// This error as the cause of something that went wrong in trial `trial`.
-    pub fn in_trial(self, trial: &str) -> Self {
+    pub(crate) fn in_trial(self, trial: &str) -> Self {
         Error::Trial {
             trial: trial.to_string(),
-            source: Box::new(self),
-        }
-    }
-    /// This error at frame `frame` of the video `path`.
-    pub fn at_frame(self, path: &Path, frame: usize) -> Self {
-        Error::Frame {
-            path: path.to_path_buf(),
-            frame,
             source: Box::new(self),
         }
     }
@@ -187,7 +212,7 @@ impl Error {
 
     /// This error as one about the file `path`: a bare message gets the path in front; an error
     /// that names its file already is kept; anything else gets the path as context.
-    pub fn in_file(self, path: &Path) -> Self {
+    pub(crate) fn in_file(self, path: &Path) -> Self {
         match self {
             Error::Input(msg) => Error::file(path, msg),
             e @ (Error::File { .. }
@@ -240,7 +265,7 @@ impl Error {
 
 /// A path as OpenCV takes it (UTF-8 text); a path that is not UTF-8 is an error naming it,
 /// never an empty string.
-pub fn utf8(path: &Path) -> Result<&str> {
+pub(crate) fn utf8(path: &Path) -> Result<&str> {
     path.to_str().ok_or_else(|| {
         Error::file(
             path,
@@ -249,6 +274,7 @@ pub fn utf8(path: &Path) -> Result<&str> {
     })
 }
 
+/// glidelab's result: a value, or an [`Error`] that names what it is about.
 pub type Result<T> = std::result::Result<T, Error>;
 
 #[cfg(test)]

@@ -44,7 +44,7 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
 }
 
 /// Creates `path` atomically with a writer callback; on any error nothing is left at `path`.
-pub fn write_atomic_with(path: &Path, write: impl FnOnce(&mut std::fs::File) -> Result<()>) -> Result<()> {
+pub(crate) fn write_atomic_with(path: &Path, write: impl FnOnce(&mut std::fs::File) -> Result<()>) -> Result<()> {
     let dir = match path.parent() {
         Some(d) if !d.as_os_str().is_empty() => d,
         _ => Path::new("."),
@@ -71,7 +71,7 @@ pub const TEMP_PREFIX: &str = ".glidelab-";
 /// Removes the temporary files that writers killed mid-write left under `dir` (what a crash can
 /// leave: never a file at its final name, only these). Call it only while holding the folder's
 /// [`DirLock`], when no other writer is at work. Returns how many were removed.
-pub fn remove_stale_temporaries(dir: &Path) -> usize {
+pub(crate) fn remove_stale_temporaries(dir: &Path) -> usize {
     let mut n = 0;
     let Ok(rd) = std::fs::read_dir(dir) else { return 0 };
     for e in rd.flatten() {
@@ -91,6 +91,7 @@ pub fn remove_stale_temporaries(dir: &Path) -> usize {
 #[derive(Debug)]
 pub struct DirLock {
     _file: std::fs::File,
+    /// The lock file.
     pub path: PathBuf,
 }
 
@@ -133,7 +134,7 @@ pub fn lock_dir(dir: &Path) -> Result<DirLock> {
 }
 
 /// Gives a file or folder made by tempfile (private by default) the usual permissions.
-pub fn set_readable(path: &Path, mode: u32) {
+pub(crate) fn set_readable(path: &Path, mode: u32) {
     #[cfg(unix)]
     {
         use std::os::unix::fs::PermissionsExt;

@@ -33,7 +33,7 @@
 //! reads (and [`OutputDir`](artifact::OutputDir), the output folder's layout); [`table`] writes
 //! typed rows as CSV or Parquet and reads them back; [`files`] reads and writes atomically;
 //! [`plot`] draws figures; [`units`] parses quantities with unit suffixes at the command line;
-//! [`stats`] has the small in-place statistics of the hot paths. Every error is an
+//! `stats` has the small in-place statistics of the hot paths. Every error is an
 //! [`error::Error`], which names the file, line, trial or frame it concerns and keeps its cause.
 //!
 //! ```no_run
@@ -46,6 +46,7 @@
 //! ```
 // `!(x > 0.0)` is how input checks here reject NaN with the bad values: `x <= 0.0` would let it through.
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
+#![warn(missing_docs)]
 
 pub mod artifact;
 pub mod calib;
@@ -61,7 +62,7 @@ pub mod plan;
 pub mod plot;
 pub mod report;
 pub mod segment;
-pub mod stats;
+pub(crate) mod stats;
 pub mod synth;
 pub mod table;
 pub mod track;

@@ -16,6 +16,7 @@ use crate::error::{Error, Result};
 #[derive(Debug, Clone, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct LogMapping {
+    /// The time column.
     pub time: String,
     /// s or ms.
     #[serde(default = "unit_s")]
@@ -33,11 +34,14 @@ pub struct LogMapping {
     /// m, cm or mm.
     #[serde(default = "unit_m")]
     pub depth_unit: String,
+    /// The movable-mass actuator's column, if logged.
     pub actuator: Option<String>,
     /// mm, cm or m.
     #[serde(default = "unit_mm")]
     pub actuator_unit: String,
+    /// The pump's column, if logged: non-zero while the pump runs.
     pub pump: Option<String>,
+    /// The pitch column, if logged.
     pub pitch: Option<String>,
     /// deg or rad.
     #[serde(default = "unit_deg")]
@@ -64,22 +68,29 @@ fn yes() -> bool {
 }
 
 /// One standard atmosphere (Pa), taken off absolute pressures.
-pub const ATMOSPHERE_PA: f64 = 101_325.0;
+pub(crate) const ATMOSPHERE_PA: f64 = 101_325.0;
 
 /// One log sample, in SI units and the log's own clock.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct LogSample {
     /// CSV line the sample came from.
     pub line: usize,
+    /// Time (s, the log's clock).
     pub t_s: f64,
+    /// Depth (m), from pressure or a depth column.
     pub depth_m: Option<f64>,
+    /// Movable-mass position (m).
     pub actuator_m: Option<f64>,
+    /// The pump's state (non-zero while it runs).
     pub pump: Option<f64>,
+    /// Pitch (deg).
     pub pitch_deg: Option<f64>,
 }
 
+/// An onboard log read through a [`LogMapping`]: its samples, with the lines they came from.
 #[derive(Debug, Clone, Serialize)]
 pub struct OnboardLog {
+    /// The samples, in time order.
     pub samples: Vec<LogSample>,
     /// Problems that did not stop the reading (rows dropped, gaps), each naming its line.
     pub warnings: Vec<String>,
@@ -248,7 +259,7 @@ pub fn read_log(path: &Path, map: &LogMapping, rho_g: f64) -> Result<OnboardLog>
 }
 
 /// Video depth as a function of time, from the frames with a good position; None in gaps.
-pub struct DepthTrack {
+pub(crate) struct DepthTrack {
     t: Vec<f64>,
     z: Vec<f64>,
     max_gap: f64,

@@ -12,7 +12,7 @@ use crate::error::{Error, Result};
 static FONT: Once = Once::new();
 
 /// Registers the embedded DejaVu Sans as "sans-serif" (once).
-pub fn init_fonts() {
+pub(crate) fn init_fonts() {
     FONT.call_once(|| {
         plotters::style::register_font(
             "sans-serif",
@@ -25,7 +25,7 @@ pub fn init_fonts() {
 }
 
 /// Distinct colours for series.
-pub fn palette(i: usize) -> RGBColor {
+pub(crate) fn palette(i: usize) -> RGBColor {
     const C: [RGBColor; 10] = [
         RGBColor(31, 119, 180),
         RGBColor(255, 127, 14),
@@ -157,7 +157,9 @@ where
 /// How a series is drawn.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Style {
+    /// A solid line.
     Line,
+    /// A dashed line.
     Dashed,
     /// Markers with vertical error bars (the third value of each point is the half-height).
     Points,
@@ -175,9 +177,13 @@ pub type Point = (f64, f64, f64);
 /// One series of a panel: (x, y, error) points.
 #[derive(Debug, Clone)]
 pub struct Series {
+    /// The legend's label (empty: none).
     pub label: String,
+    /// Its colour.
     pub colour: RGBColor,
+    /// How it is drawn.
     pub style: Style,
+    /// Its points (x, y, the error bar's half height).
     pub points: Vec<Point>,
 }
 
@@ -196,9 +202,13 @@ impl Series {
 /// One chart of a figure.
 #[derive(Debug, Clone, Default)]
 pub struct Panel {
+    /// The panel's title.
     pub title: String,
+    /// The x axis's label.
     pub x_label: String,
+    /// The y axis's label.
     pub y_label: String,
+    /// The series.
     pub series: Vec<Series>,
     /// Draw the y axis downwards (depth).
     pub y_down: bool,

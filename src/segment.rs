@@ -20,15 +20,21 @@ use crate::artifact::{Alignment, Est, Phase, PhaseSegment, Quality, SegmentResul
 use crate::onboard::OnboardLog;
 use crate::stats::median;
 
+/// Options of the segment stage: the tank's margins, the velocity window, the steadiness tolerances and the
+/// shortest steady segment.
 #[derive(Debug, Clone, Copy)]
 pub struct SegmentOptions {
     /// Tank length and depth (m), for the wall, floor and surface margins.
     pub tank: Option<(f64, f64)>,
+    /// How far a steady segment keeps off the walls, floor and surface (m).
     pub wall_margin_m: f64,
+    /// Length of the sliding velocity window (s).
     pub window_s: f64,
+    /// The shortest steady segment (s).
     pub min_duration_s: f64,
     /// Floors of the steadiness tolerance: relative speed, and glide angle (deg).
     pub speed_tolerance: f64,
+    /// The glide angle's steadiness tolerance floor (deg).
     pub angle_tolerance_deg: f64,
 }
 

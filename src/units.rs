@@ -12,11 +12,17 @@ use crate::error::{Error, Result};
 /// The physical kind of a command-line quantity; it decides which suffixes are accepted.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Dim {
+    /// kg (g, mg).
     Mass,
+    /// m (cm, mm, km).
     Length,
+    /// rad (deg; plain numbers are degrees).
     Angle,
+    /// m/s (cm/s, mm/s).
     Speed,
+    /// s (ms, min).
     Time,
+    /// A plain number.
     Dimensionless,
 }
 
@@ -106,7 +112,7 @@ pub fn parse_quantity(text: &str, dim: Dim) -> Result<f64> {
 
 /// The most values a range may hold (a scan over a million values of one control is already more
 /// than anyone waits for; the limit keeps a typo from asking for terabytes).
-pub const MAX_RANGE_COUNT: usize = 1_000_000;
+pub(crate) const MAX_RANGE_COUNT: usize = 1_000_000;
 
 /// A closed range `A:B:N` of N evenly spaced values (N = 1 gives A alone).
 pub fn parse_range(text: &str, dim: Dim) -> Result<Vec<f64>> {

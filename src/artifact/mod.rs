@@ -25,8 +25,9 @@ mod track;
 
 use std::path::{Path, PathBuf};
 
+pub use identification::ChannelRms;
 pub use identification::{
-    ChannelRms, Coefficient, Identification, LeaveOneOut, SkippedTrial, TrajectoryReport, TrialFit, TrialResidual,
+    Coefficient, Identification, LeaveOneOut, SkippedTrial, TrajectoryReport, TrialFit, TrialResidual,
 };
 pub use plan::{CandidateRow, Feasibility, Plan, PlannedTrial, SePrediction};
 pub use segment::{Alignment, Est, PhaseSegment, SegmentResult, Steady};
@@ -37,52 +38,64 @@ pub use track::{read_track, write_track, Quality, TrackRow};
 /// The output folder of `glidelab batch` and `glidelab run`, and the name of everything in it.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct OutputDir {
+    /// The folder's path.
     pub root: PathBuf,
 }
 
 impl OutputDir {
+    /// The output folder at `root`.
     pub fn new(root: impl Into<PathBuf>) -> Self {
         OutputDir { root: root.into() }
     }
+    /// The folder's path.
     pub fn path(&self) -> &Path {
         &self.root
     }
+    /// camera.yaml: the calibrated camera with the glide plane.
     pub fn camera(&self) -> PathBuf {
         self.root.join("camera.yaml")
     }
-    pub fn calibration_report(&self) -> PathBuf {
+    pub(crate) fn calibration_report(&self) -> PathBuf {
         self.root.join("calibration.json")
     }
     /// Folder of the calibration's diagnostic figures.
-    pub fn calibration_figures(&self) -> PathBuf {
+    pub(crate) fn calibration_figures(&self) -> PathBuf {
         self.root.join("calibration")
     }
+    /// The trial's folder, `trials/<id>/`.
     pub fn trial(&self, trial_id: &str) -> PathBuf {
         self.root.join("trials").join(trial_id)
     }
+    /// `trials/<id>/track.csv`.
     pub fn track(&self, trial_id: &str) -> PathBuf {
         self.trial(trial_id).join("track.csv")
     }
+    /// `trials/<id>/snapshots.png`.
     pub fn snapshots(&self, trial_id: &str) -> PathBuf {
         self.trial(trial_id).join("snapshots.png")
     }
+    /// `trials/<id>/segment.json`.
     pub fn segment(&self, trial_id: &str) -> PathBuf {
         self.trial(trial_id).join("segment.json")
     }
+    /// segments.csv: every trial's segments.
     pub fn segments(&self) -> PathBuf {
         self.root.join("segments.csv")
     }
+    /// summary.csv: the means over repeats.
     pub fn summary(&self) -> PathBuf {
         self.root.join("summary.csv")
     }
+    /// status.json: every trial's status.
     pub fn status(&self) -> PathBuf {
         self.root.join("status.json")
     }
+    /// identified/: the identifications.
     pub fn identified(&self) -> PathBuf {
         self.root.join("identified")
     }
     /// The glider file with wing set `wing` identified.
-    pub fn identified_glider(&self, wing: &str) -> PathBuf {
+    pub(crate) fn identified_glider(&self, wing: &str) -> PathBuf {
         self.identified().join(format!("{wing}.toml"))
     }
     /// The identification report of wing set `wing`.
@@ -90,24 +103,26 @@ impl OutputDir {
         self.identified().join(format!("{wing}.json"))
     }
     /// The glider file with wing set `wing` identified by the trajectory method.
-    pub fn identified_trajectory_glider(&self, wing: &str) -> PathBuf {
+    pub(crate) fn identified_trajectory_glider(&self, wing: &str) -> PathBuf {
         self.identified().join(format!("{wing}-trajectory.toml"))
     }
     /// The trajectory method's identification report of wing set `wing`.
-    pub fn trajectory_identification(&self, wing: &str) -> PathBuf {
+    pub(crate) fn trajectory_identification(&self, wing: &str) -> PathBuf {
         self.identified().join(format!("{wing}-trajectory.json"))
     }
     /// The glider file with every identified wing set.
-    pub fn identified_all(&self) -> PathBuf {
+    pub(crate) fn identified_all(&self) -> PathBuf {
         self.identified().join("glider.toml")
     }
     /// The plan for the next trials of wing set `wing` (JSON; its trials also as CSV beside it).
     pub fn plan(&self, wing: &str) -> PathBuf {
         self.root.join("plan").join(format!("{wing}.json"))
     }
+    /// figures/: the report's figures.
     pub fn figures(&self) -> PathBuf {
         self.root.join("figures")
     }
+    /// index.html: the report.
     pub fn report(&self) -> PathBuf {
         self.root.join("index.html")
     }

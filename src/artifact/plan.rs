@@ -27,7 +27,7 @@ pub enum Feasibility {
 }
 
 impl Feasibility {
-    pub const ALL: [Feasibility; 6] = [
+    pub(crate) const ALL: [Feasibility; 6] = [
         Feasibility::Usable,
         Feasibility::RunsOutOfDepth,
         Feasibility::LeavesTank,
@@ -80,8 +80,11 @@ impl Feasibility {
 /// One candidate setting and what a trial there would give.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct CandidateRow {
+    /// The candidate's net buoyancy m0 (kg).
     pub m0_kg: f64,
+    /// Its movable-mass position r_p1 (m).
     pub rp1_m: f64,
+    /// Whether a trial there is usable, or why not.
     pub feasibility: Feasibility,
     /// The fraction of the simulated trials there (draws of currents and noise) that settled in view.
     pub settle_fraction: f64,
@@ -93,14 +96,21 @@ pub struct CandidateRow {
 pub struct PlannedTrial {
     /// 1, 2, ...: the order to run them in (the first gains most).
     pub trial: usize,
+    /// The wing set.
     pub wing: String,
+    /// Net buoyancy m0 (kg).
     pub m0_kg: f64,
+    /// Movable-mass position r_p1 (m).
     pub rp1_m: f64,
+    /// The model's steady speed there (m/s).
     pub speed_m_s: f64,
+    /// The model's steady glide angle (deg).
     pub glide_angle_deg: f64,
+    /// The model's steady pitch (deg).
     pub pitch_deg: f64,
     /// Depth range of the descent's steady segment in the simulated trial (m).
     pub steady_from_m: Option<f64>,
+    /// Depth where the simulated trial's steady segment ends (m).
     pub steady_to_m: Option<f64>,
     /// The predicted standard errors once this trial and those before it are run, over those
     /// after the whole plan (geometric mean over the coefficients); None while some coefficient
@@ -112,6 +122,7 @@ pub struct PlannedTrial {
 /// plan of the same size.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct SePrediction {
+    /// The coefficient's name.
     pub name: String,
     /// The value the plan was computed at (identified, or the glider file's).
     pub value: f64,
@@ -122,11 +133,13 @@ pub struct SePrediction {
     /// Predicted from the existing trials alone, as `se_after` is with the plan (beside
     /// `se_identified`, a check of the prediction); None where they cannot determine it.
     pub se_before: Option<f64>,
+    /// The predicted standard error after the planned trials (the median over simulated campaigns).
     pub se_after: f64,
     /// Steady method: the range one campaign's reported error falls in, 80 % of simulated
     /// campaigns (the jackknife's own scatter); None for the trajectory method.
     #[serde(default)]
     pub se_after_low: Option<f64>,
+    /// The upper end of the range 80 % of campaigns report within.
     #[serde(default)]
     pub se_after_high: Option<f64>,
     /// Steady method: the fraction of simulated campaigns whose reported error lies within a
@@ -142,8 +155,11 @@ pub struct SePrediction {
     pub se_after_as_random: Option<f64>,
 }
 
+/// The plan of the next trials (`plan/<wing>.json`): the settings in the order to run them, the standard errors
+/// before and after, what they separate, and every candidate's feasibility.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Plan {
+    /// The wing set planned for.
     pub wing: String,
     /// "steady" or "trajectory".
     pub method: String,
@@ -151,9 +167,13 @@ pub struct Plan {
     pub criterion: String,
     /// Where the coefficients came from: "identified (FILE)" or "glider file".
     pub model: String,
+    /// The tank's length (m).
     pub tank_length_m: f64,
+    /// The tank's depth (m).
     pub tank_depth_m: f64,
+    /// Where the glider is released (m from the near wall).
     pub release_x_m: f64,
+    /// The depth at which it turns (m).
     pub programmed_depth_m: f64,
     /// The glide plane's rectangle the camera sees (x0, x1, z0, z1; m), where known.
     pub view: Option<[f64; 4]>,
@@ -167,7 +187,9 @@ pub struct Plan {
     /// angle deg, pitch deg); zeros for the trajectory method.
     #[serde(default)]
     pub scatter: [f64; 3],
+    /// The planned trials, in the order to run them.
     pub trials: Vec<PlannedTrial>,
+    /// Every planned coefficient's standard errors now and after.
     pub coefficients: Vec<SePrediction>,
     /// Steady method: element n is the fraction of simulated campaigns in which exactly n of the
     /// coefficients' reported errors lie within a factor 1.5 of their `se_after` (the last: all of
@@ -178,6 +200,7 @@ pub struct Plan {
     pub correlation_after: Vec<Vec<f64>>,
     /// What the plan fixes, in plain words.
     pub notes: Vec<String>,
+    /// Every candidate setting and whether it is usable.
     pub candidates: Vec<CandidateRow>,
 }
 

@@ -15,60 +15,90 @@ use super::segment::{Alignment, Est, PhaseSegment};
 /// (empty where it never became steady; `reason` says why).
 #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
 pub struct SegmentRow {
+    /// The trial's identifier.
     pub trial_id: String,
+    /// Its wing set.
     pub wing: String,
+    /// Descent or ascent.
     pub phase: Phase,
     /// The phase's controls: the ascent's are the trial's with the signs turned.
     pub m0_kg: f64,
+    /// The phase's movable-mass position r_p1 (m; the ascent's is -r_p1).
     pub rp1_m: f64,
+    /// Which repeat of the setting (1, 2, ...).
     pub repeat: i64,
+    /// Whether the phase has a steady segment (the values below are empty where not).
     pub steady: bool,
+    /// Steady speed (m/s).
     #[serde(default)]
     pub speed_m_s: Option<f64>,
+    /// Its standard error (m/s).
     #[serde(default)]
     pub speed_se_m_s: Option<f64>,
+    /// Steady glide angle (deg; negative descending).
     #[serde(default)]
     pub glide_angle_deg: Option<f64>,
+    /// Its standard error (deg).
     #[serde(default)]
     pub glide_angle_se_deg: Option<f64>,
+    /// Horizontal speed (m/s).
     #[serde(default)]
     pub horizontal_speed_m_s: Option<f64>,
+    /// Its standard error (m/s).
     #[serde(default)]
     pub horizontal_speed_se_m_s: Option<f64>,
+    /// Vertical speed (m/s, down positive).
     #[serde(default)]
     pub vertical_speed_m_s: Option<f64>,
+    /// Its standard error (m/s).
     #[serde(default)]
     pub vertical_speed_se_m_s: Option<f64>,
+    /// Pitch from the video (deg).
     #[serde(default)]
     pub pitch_deg: Option<f64>,
+    /// Its standard error (deg).
     #[serde(default)]
     pub pitch_se_deg: Option<f64>,
+    /// Pitch from the onboard log (deg).
     #[serde(default)]
     pub log_pitch_deg: Option<f64>,
+    /// Its standard error (deg).
     #[serde(default)]
     pub log_pitch_se_deg: Option<f64>,
+    /// Angle of attack, pitch minus glide angle (deg).
     #[serde(default)]
     pub alpha_deg: Option<f64>,
+    /// Its standard error (deg).
     #[serde(default)]
     pub alpha_se_deg: Option<f64>,
+    /// Depth where the steady segment starts (m).
     #[serde(default)]
     pub depth_from_m: Option<f64>,
+    /// Depth where it ends (m).
     #[serde(default)]
     pub depth_to_m: Option<f64>,
+    /// Horizontal distance it covers (m).
     #[serde(default)]
     pub distance_m: Option<f64>,
+    /// Its duration (s).
     #[serde(default)]
     pub duration_s: Option<f64>,
+    /// Its start (s, video clock).
     #[serde(default)]
     pub t_from_s: Option<f64>,
+    /// Its end (s, video clock).
     #[serde(default)]
     pub t_to_s: Option<f64>,
+    /// The log clock's offset from the video's (s).
     #[serde(default)]
     pub log_offset_s: Option<f64>,
+    /// The log clock's drift (ppm).
     #[serde(default)]
     pub log_drift_ppm: Option<f64>,
+    /// RMS of the aligned log depths against the video's (m).
     #[serde(default)]
     pub log_depth_rms_m: Option<f64>,
+    /// Why the phase has no steady segment.
     #[serde(default)]
     pub reason: Option<String>,
 }
@@ -132,22 +162,35 @@ impl SegmentRow {
 /// One row of summary.csv: the steady repeats of one wing set, phase and control setting.
 #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
 pub struct SummaryRow {
+    /// The wing set.
     pub wing: String,
+    /// Descent or ascent.
     pub phase: Phase,
+    /// The setting's net buoyancy m0 (kg).
     pub m0_kg: f64,
+    /// The setting's movable-mass position r_p1 (m).
     pub rp1_m: f64,
     /// Steady repeats at this setting.
     pub n: usize,
+    /// Mean speed over the steady repeats (m/s).
     pub speed_m_s_mean: Option<f64>,
     /// Standard deviation over the repeats (empty for a single repeat).
     pub speed_m_s_sd: Option<f64>,
+    /// Mean glide angle (deg).
     pub glide_angle_deg_mean: Option<f64>,
+    /// Standard deviation of the glide angle over the repeats (deg).
     pub glide_angle_deg_sd: Option<f64>,
+    /// Mean pitch from the video (deg).
     pub pitch_deg_mean: Option<f64>,
+    /// Its standard deviation (deg).
     pub pitch_deg_sd: Option<f64>,
+    /// Mean pitch from the log (deg).
     pub log_pitch_deg_mean: Option<f64>,
+    /// Its standard deviation (deg).
     pub log_pitch_deg_sd: Option<f64>,
+    /// Mean angle of attack (deg).
     pub alpha_deg_mean: Option<f64>,
+    /// Its standard deviation (deg).
     pub alpha_deg_sd: Option<f64>,
 }
 
@@ -155,7 +198,7 @@ impl SummaryRow {
     /// summary.csv from segments.csv: the steady rows grouped by wing set, phase and controls, with
     /// the count, mean and sample standard deviation (polars' group-by), sorted by wing set, phase
     /// name, m0 and r_p1.
-    pub fn summarise(segments: &[SegmentRow]) -> Result<Vec<SummaryRow>> {
+    pub(crate) fn summarise(segments: &[SegmentRow]) -> Result<Vec<SummaryRow>> {
         if !segments.iter().any(|r| r.steady) {
             return Ok(Vec::new());
         }

@@ -12,12 +12,16 @@ use crate::table::{self, read_rows, write_rows};
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum Quality {
+    /// Measured whole and alone.
     Ok,
+    /// Measured, but touching the image border: the position is biased.
     Partial,
+    /// Measured, but a bubble covers part of it or its area is off: the position may be biased.
     Occluded,
     /// Expected in view but not found (also a row's value before it is measured).
     #[default]
     Lost,
+    /// Not in the image.
     OutOfView,
 }
 
@@ -41,13 +45,21 @@ impl Quality {
 /// One frame of a track.
 #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
 pub struct TrackRow {
+    /// The frame's index in the video.
     pub frame: usize,
+    /// Its time (s, video clock: the frame rate, or the container's timestamps).
     pub t_s: f64,
+    /// The silhouette's centroid, image x (px).
     pub u_px: Option<f64>,
+    /// Its image y (px).
     pub v_px: Option<f64>,
+    /// Its position along the tank (m).
     pub x_m: Option<f64>,
+    /// Its depth (m).
     pub z_m: Option<f64>,
+    /// The body's pitch from the silhouette's axis (deg, nose up positive).
     pub pitch_deg: Option<f64>,
+    /// The silhouette's area (px, each pixel counted by its coverage).
     pub area_px: Option<f64>,
     /// The silhouette's area on the glide plane (m^2; older tracks have none).
     #[serde(default)]
@@ -56,6 +68,7 @@ pub struct TrackRow {
     /// none).
     #[serde(default)]
     pub length_m: Option<f64>,
+    /// How well the frame measures the glider.
     pub quality: Quality,
     /// How far the glider was estimated to have left the calibrated plane towards the camera (m),
     /// from its apparent size (and its release's distance from its apparent length); x_m and z_m are corrected for it where the track's drift exceeds

@@ -12,11 +12,13 @@ use crate::error::{Error, Result};
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct BoardSpec {
+    /// The kind of board.
     pub kind: BoardKind,
     /// Cells across (a chessboard of 10 x 7 squares has 9 x 6 inner corners).
     pub cols: u32,
     /// Cells down.
     pub rows: u32,
+    /// Side of a cell (m).
     pub cell_m: f64,
     /// Width of the dark lines of a line grid.
     #[serde(default, skip_serializing_if = "is_zero")]
@@ -31,14 +33,18 @@ pub struct BoardSpec {
     /// Tank position of the top-left intersection when the board stands in the glide plane.
     #[serde(default)]
     pub origin_x_m: f64,
+    /// Tank depth of the top-left intersection when the board stands in the glide plane (m).
     #[serde(default)]
     pub origin_z_m: f64,
 }
 
+/// The kinds of calibration board.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum BoardKind {
+    /// A plain grid of dark lines on a light board (the paper's kind), detected by glidelab.
     LineGrid,
+    /// A chessboard, detected by OpenCV.
     Chessboard,
     /// A chessboard with ArUco markers in its white squares: every corner is identified, so a board
     /// only partly in view still gives corners with their absolute indices.
@@ -48,44 +54,60 @@ pub enum BoardKind {
 /// OpenCV's predefined ArUco dictionaries (bits x bits, number of markers).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
 pub enum ArucoDictionary {
+    /// OpenCV's 4x4_50 dictionary.
     #[serde(rename = "4x4_50")]
     D4x4_50,
+    /// OpenCV's 4x4_100 dictionary.
     #[serde(rename = "4x4_100")]
     D4x4_100,
+    /// OpenCV's 4x4_250 dictionary.
     #[serde(rename = "4x4_250")]
     D4x4_250,
+    /// OpenCV's 4x4_1000 dictionary.
     #[serde(rename = "4x4_1000")]
     D4x4_1000,
+    /// OpenCV's 5x5_50 dictionary.
     #[serde(rename = "5x5_50")]
     D5x5_50,
+    /// OpenCV's 5x5_100 dictionary.
     #[serde(rename = "5x5_100")]
     D5x5_100,
+    /// OpenCV's 5x5_250 dictionary.
     #[serde(rename = "5x5_250")]
     D5x5_250,
+    /// OpenCV's 5x5_1000 dictionary.
     #[serde(rename = "5x5_1000")]
     D5x5_1000,
+    /// OpenCV's 6x6_50 dictionary.
     #[serde(rename = "6x6_50")]
     D6x6_50,
+    /// OpenCV's 6x6_100 dictionary.
     #[serde(rename = "6x6_100")]
     D6x6_100,
+    /// OpenCV's 6x6_250 dictionary (the default).
     #[default]
     #[serde(rename = "6x6_250")]
     D6x6_250,
+    /// OpenCV's 6x6_1000 dictionary.
     #[serde(rename = "6x6_1000")]
     D6x6_1000,
+    /// OpenCV's 7x7_50 dictionary.
     #[serde(rename = "7x7_50")]
     D7x7_50,
+    /// OpenCV's 7x7_100 dictionary.
     #[serde(rename = "7x7_100")]
     D7x7_100,
+    /// OpenCV's 7x7_250 dictionary.
     #[serde(rename = "7x7_250")]
     D7x7_250,
+    /// OpenCV's 7x7_1000 dictionary.
     #[serde(rename = "7x7_1000")]
     D7x7_1000,
 }
 
 impl ArucoDictionary {
     /// OpenCV's PREDEFINED_DICTIONARY_NAME value (DICT_4X4_50 = 0 ... DICT_7X7_1000 = 15).
-    pub fn opencv_code(self) -> i32 {
+    pub(crate) fn opencv_code(self) -> i32 {
         self as i32
     }
     /// How many markers the dictionary holds.
@@ -109,10 +131,10 @@ impl BoardSpec {
             .flat_map(|j| (0..nx).map(move |i| (i as f64 * self.cell_m, j as f64 * self.cell_m)))
             .collect()
     }
-    pub fn aruco_dictionary(&self) -> ArucoDictionary {
+    pub(crate) fn aruco_dictionary(&self) -> ArucoDictionary {
         self.dictionary.unwrap_or_default()
     }
-    pub fn validate(&self) -> Result<()> {
+    pub(crate) fn validate(&self) -> Result<()> {
         let min = match self.kind {
             BoardKind::LineGrid => 2,
             BoardKind::Chessboard | BoardKind::Charuco => 3,

@@ -27,7 +27,9 @@ use crate::error::{Error, Result};
 /// (0, 0) is the board's top-left intersection.
 #[derive(Debug, Clone)]
 pub struct Detection {
+    /// The detected points (px).
     pub pixels: Vec<Point2f>,
+    /// Each point's grid indices (column, row), absolute where `complete`.
     pub ids: Vec<(i32, i32)>,
     /// Whether the indices are absolute: always for a chessboard (found whole) and a ChArUco board
     /// (its markers name its corners); for a line grid, when the intersections found span the
@@ -37,7 +39,7 @@ pub struct Detection {
 
 impl Detection {
     /// Board coordinates (m) of the detected intersections.
-    pub fn object_points(&self, board: &BoardSpec) -> Vec<(f64, f64)> {
+    pub(crate) fn object_points(&self, board: &BoardSpec) -> Vec<(f64, f64)> {
         self.ids
             .iter()
             .map(|&(i, j)| (i as f64 * board.cell_m, j as f64 * board.cell_m))
@@ -69,7 +71,7 @@ fn aruco_dictionary(board: &BoardSpec) -> Result<cvcore::Ptr<opencv::aruco::Dict
 }
 
 /// OpenCV's ChArUco board for a board file.
-pub fn charuco_board(board: &BoardSpec) -> Result<cvcore::Ptr<opencv::aruco::CharucoBoard>> {
+pub(crate) fn charuco_board(board: &BoardSpec) -> Result<cvcore::Ptr<opencv::aruco::CharucoBoard>> {
     opencv::aruco::CharucoBoard::create(
         board.cols as i32,
         board.rows as i32,
@@ -334,7 +336,7 @@ fn winding(c: &[Point2f; 4]) -> f32 {
 }
 
 /// Detects a line grid; see the module documentation.
-pub fn detect_line_grid(gray: &Mat, board: &BoardSpec) -> Result<Detection> {
+pub(crate) fn detect_line_grid(gray: &Mat, board: &BoardSpec) -> Result<Detection> {
     let mut best: Option<Detection> = None;
     let mut last_err = String::from("no grid cells found");
     let base = (gray.cols().max(gray.rows()) / 200).max(2);

@@ -31,12 +31,15 @@ pub use detect::{detect, ChessMethod, Detection};
 /// One input view and what became of it.
 #[derive(Debug, Clone, Serialize)]
 pub struct ViewResult {
+    /// The image (or video frame) the view is.
     pub image: String,
+    /// Whether the calibration used it.
     pub used: bool,
     /// Why the view was not used.
     pub reason: Option<String>,
     /// RMS reprojection error of the view (px).
     pub error_px: Option<f64>,
+    /// Points detected (less those dropped).
     pub points: usize,
     /// Points left out for not fitting the camera (more than 4 times the median residual).
     pub points_dropped: usize,
@@ -45,9 +48,13 @@ pub struct ViewResult {
 /// The glide plane as found from the board standing in it.
 #[derive(Debug, Clone, Serialize)]
 pub struct PlaneResult {
+    /// The image of the board standing in the glide plane.
     pub image: String,
+    /// The glide plane's pose in the camera frame.
     pub pose: PlanePose,
+    /// RMS reprojection error of its points (px).
     pub rms_px: f64,
+    /// Points detected in it.
     pub points: usize,
 }
 
@@ -56,27 +63,38 @@ pub struct PlaneResult {
 pub struct PointResidual {
     /// Index among the views of the final fit (the used views in order, then the plane view).
     pub view: usize,
+    /// Residual along image x (px).
     pub du: f64,
+    /// Residual along image y (px).
     pub dv: f64,
 }
 
 /// The outcome of a calibration.
 #[derive(Debug, Clone, Serialize)]
 pub struct Calibration {
+    /// The camera's intrinsics and distortion.
     pub intrinsics: Intrinsics,
+    /// RMS reprojection error over the views used (px).
     pub rms_px: f64,
+    /// Every view, used or rejected (with why).
     pub views: Vec<ViewResult>,
+    /// The glide plane, where its image was given.
     pub plane: Option<PlaneResult>,
+    /// Every point's residual (for the diagnostics' figure).
     #[serde(skip)]
     pub residuals: Vec<PointResidual>,
+    /// Detection time per view (s).
     pub detect_seconds_per_view: f64,
+    /// Calibration time (s).
     pub calibrate_seconds: f64,
 }
 
 impl Calibration {
+    /// How many views were used.
     pub fn views_used(&self) -> usize {
         self.views.iter().filter(|v| v.used).count()
     }
+    /// The camera with its glide plane, where the plane was calibrated.
     pub fn plane_camera(&self) -> Option<PlaneCamera> {
         self.plane.as_ref().map(|p| PlaneCamera {
             intrinsics: self.intrinsics,
@@ -88,6 +106,7 @@ impl Calibration {
 /// Options of [`calibrate`].
 #[derive(Debug, Clone, Copy)]
 pub struct CalibOptions {
+    /// The chessboard detector.
     pub chess: ChessMethod,
     /// A view whose RMS error exceeds this many times the median (and 0.5 px) is rejected.
     pub outlier_factor: f64,
@@ -287,7 +306,7 @@ fn run_calibration(
 }
 
 /// The pose of the board in one image with known intrinsics (`solvePnP`), and its RMS error.
-pub fn board_pose(k: &Intrinsics, board: &BoardSpec, d: &Detection) -> Result<(PlanePose, f64)> {
+pub(crate) fn board_pose(k: &Intrinsics, board: &BoardSpec, d: &Detection) -> Result<(PlanePose, f64)> {
     let obj = object_points(board, d);
     let img: Vector<Point2f> = d.pixels.iter().copied().collect();
     let mut rvec = Mat::default();
@@ -311,7 +330,7 @@ pub fn board_pose(k: &Intrinsics, board: &BoardSpec, d: &Detection) -> Result<(P
 }
 
 /// The tank-plane pose from the pose of a board whose top-left intersection is at the board's origin.
-pub fn plane_from_board(board_pose: &PlanePose, board: &BoardSpec) -> PlanePose {
+pub(crate) fn plane_from_board(board_pose: &PlanePose, board: &BoardSpec) -> PlanePose {
     let t = board_pose.translation()
         - board_pose.rotation() * nalgebra::Vector3::new(board.origin_x_m, board.origin_z_m, 0.0);
     PlanePose {
@@ -681,7 +700,7 @@ pub fn write_diagnostics(dir: &Path, c: &Calibration, board: &BoardSpec, plane: 
     Ok(())
 }
 
-pub fn plane_diagnostic(plane_image: &Path, c: &Calibration, board: &BoardSpec, out: &Path) -> Result<()> {
+pub(crate) fn plane_diagnostic(plane_image: &Path, c: &Calibration, board: &BoardSpec, out: &Path) -> Result<()> {
     let gray = read_gray(plane_image)?;
     let k = &c.intrinsics;
     let mut und = Mat::default();

@@ -17,13 +17,16 @@ use crate::model::{solve_steady, Controls, Glider};
 /// What the dynamics say is left of the approach in one segment: segment mean minus steady glide.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Approach {
+    /// Speed left of the approach (m/s).
     pub speed_m_s: f64,
+    /// Glide angle left of it (deg).
     pub glide_angle_deg: f64,
+    /// Pitch left of it (deg).
     pub pitch_deg: f64,
 }
 
 /// Samples per second of the simulated window (also the plan's still-water averages).
-pub const RATE_HZ: f64 = 20.0;
+pub(crate) const RATE_HZ: f64 = 20.0;
 
 /// The trial's release and pump end fitted to its record, in still water: the current moves the
 /// glider over ground, not its approach to the steady glide.
@@ -74,21 +77,28 @@ pub fn remaining_approach(
 
 /// One steady measurement's window: (measurement id, trial record, the phase's controls, from, to).
 pub struct Window<'a> {
+    /// The measurement's identifier.
     pub id: String,
+    /// The trial's record.
     pub record: &'a TrialRecord,
+    /// The phase's controls.
     pub controls: Controls,
+    /// Where the segment starts (s, video clock).
     pub t_from_s: f64,
+    /// Where it ends (s, video clock).
     pub t_to_s: f64,
 }
 
 /// What [`correct_for_approach`] made of the measurements.
 #[derive(Debug, Clone, Default)]
 pub struct Corrected {
+    /// The measurements, corrected where they could be.
     pub measurements: Vec<Measurement>,
     /// How many were corrected (the others had no window, or their fit or simulation failed).
     pub count: usize,
     /// The largest correction in speed (relative) and in glide angle (deg).
     pub worst_speed: f64,
+    /// The largest correction in glide angle (deg).
     pub worst_glide_angle_deg: f64,
 }
 

@@ -26,6 +26,7 @@ pub enum Method {
 /// What `glidelab identify` identifies from.
 #[derive(Debug, Clone, Default)]
 pub struct IdentifyFiles {
+    /// Steady or trajectory.
     pub method: Method,
     /// segments.csv or summary.csv (the steady method without a campaign: fitted as they are).
     pub segments: Option<PathBuf>,

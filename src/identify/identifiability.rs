@@ -16,7 +16,7 @@ pub struct Identifiability {
 impl Identifiability {
     /// From the singular values and V^T of the Jacobian whose columns were scaled to unit length;
     /// `names` names the columns.
-    pub fn from_svd(names: &[&str], values: &[f64], vt: &DMatrix<f64>) -> Self {
+    pub(crate) fn from_svd(names: &[&str], values: &[f64], vt: &DMatrix<f64>) -> Self {
         let mut order: Vec<usize> = (0..values.len()).collect();
         order.sort_by(|&a, &b| values[b].total_cmp(&values[a]));
         let sv: Vec<f64> = order.iter().map(|&k| values[k]).collect();
@@ -50,7 +50,7 @@ impl Identifiability {
     /// From a normal matrix J^T J (or a Schur complement of one): the singular values of the
     /// equilibrated Jacobian are the roots of the eigenvalues of the matrix scaled to a unit
     /// diagonal.
-    pub fn from_normal_matrix(names: &[&str], a: &DMatrix<f64>) -> Self {
+    pub(crate) fn from_normal_matrix(names: &[&str], a: &DMatrix<f64>) -> Self {
         let n = a.nrows();
         let d: Vec<f64> = (0..n).map(|i| a[(i, i)].max(1e-300).sqrt()).collect();
         let scaled = DMatrix::from_fn(n, n, |r, c| a[(r, c)] / (d[r] * d[c]));

@@ -14,11 +14,17 @@ use crate::table::{self, read_rows};
 /// One steady glide as measured.
 #[derive(Debug, Clone, Serialize)]
 pub struct Measurement {
+    /// Its identifier (trial and phase).
     pub id: String,
+    /// The phase's controls.
     pub controls: Controls,
+    /// Speed (m/s).
     pub speed_m_s: f64,
+    /// Its standard error (m/s).
     pub speed_se_m_s: f64,
+    /// Glide angle (deg).
     pub glide_angle_deg: f64,
+    /// Its standard error (deg).
     pub glide_angle_se_deg: f64,
     /// Pitch and its standard error (deg), where measured.
     pub pitch: Option<(f64, f64)>,
@@ -198,7 +204,7 @@ pub fn parse_fit(list: &str) -> Result<Vec<usize>> {
 
 /// Parses a list of parameters to fit (the `fit` parameter) into indices of `names` (sorted, without repeats); `listing` introduces
 /// the names in the error for an unknown one.
-pub fn parse_names(list: &str, names: &[&str], listing: &str) -> Result<Vec<usize>> {
+pub(crate) fn parse_names(list: &str, names: &[&str], listing: &str) -> Result<Vec<usize>> {
     let mut idx = Vec::new();
     for name in list.split(',').map(str::trim).filter(|s| !s.is_empty()) {
         let i = names

@@ -41,9 +41,12 @@ pub use measurements::{
     load_measurements, measurements_from_segments, parse_fit, segment_id, Measurement, PitchSource,
 };
 pub use report::{describe, identified_glider_toml, write_identification};
-pub use scatter::{paule_mandel, with_scatter};
-pub use steady::{equation_error, identify, residual_scatter, t975, whitened_jacobian, IdentifyOptions};
-pub use trajectory::{identify_campaign, identify_trajectory, load_trials, parse_trajectory_fit, TrajectoryOptions};
+pub(crate) use scatter::paule_mandel;
+pub use scatter::with_scatter;
+pub use steady::{equation_error, identify, residual_scatter, IdentifyOptions};
+pub(crate) use steady::{t975, whitened_jacobian};
+pub(crate) use trajectory::identify_campaign;
+pub use trajectory::{identify_trajectory, load_trials, TrajectoryOptions};
 
 use std::path::Path;
 
@@ -59,9 +62,13 @@ use trajectory::TrialRecord;
 /// tracks and logs) for the approach correction; without records the segments are fitted as
 /// they are, and the report says so.
 pub struct SteadyInput<'a> {
+    /// segments.csv, for errors naming its lines.
     pub path: &'a Path,
+    /// Its rows.
     pub rows: &'a [SegmentRow],
+    /// Which pitch measurements to use.
     pub pitch: PitchSource,
+    /// The trials' records, for the approach correction (empty: none).
     pub records: &'a [TrialRecord],
 }
 
@@ -97,7 +104,7 @@ pub fn identify_from_segments(
 
 /// `glidelab identify --method steady --campaign DIR`: segments.csv and the tracks of the batch
 /// output folder `out`, the campaign's logs, corrected for the remaining approach.
-pub fn identify_steady_campaign(
+pub(crate) fn identify_steady_campaign(
     c: &Campaign,
     out: &OutputDir,
     prior: &GliderFile,

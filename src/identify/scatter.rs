@@ -56,7 +56,7 @@ pub(super) fn channel_scatter(data: &[Measurement], z: &DVector<f64>, fitted: us
 /// The Paule-Mandel scatter of values whose residuals and standard errors are `v` (r, se): the
 /// sigma with sum r^2 / (se^2 + sigma^2) equal to `dof`, 0 where the standard errors alone
 /// explain the residuals.
-pub fn paule_mandel(v: &[(f64, f64)], dof: f64) -> f64 {
+pub(crate) fn paule_mandel(v: &[(f64, f64)], dof: f64) -> f64 {
     let q = |s2: f64| v.iter().map(|(r, se)| r * r / (se * se + s2)).sum::<f64>();
     if v.is_empty() || q(0.0) <= dof {
         return 0.0;

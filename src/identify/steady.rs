@@ -21,9 +21,12 @@ use crate::artifact::{Coefficient, Identification, LeaveOneOut, TrialResidual};
 use crate::error::{Error, Result};
 use crate::model::{solve_steady, Controls, Glider, GliderFile, Wing, COEFFICIENT_NAMES};
 
+/// Options of the steady method's fit.
 #[derive(Debug, Clone)]
 pub struct IdentifyOptions {
+    /// Indices into [`crate::model::COEFFICIENT_NAMES`] of the coefficients to fit.
     pub fit: Vec<usize>,
+    /// Predict each setting from a fit without it.
     pub leave_one_out: bool,
     /// Bound the standard errors from below by a delete-one-trial jackknife.
     pub jackknife: bool,
@@ -133,7 +136,7 @@ impl Jacobian for Problem<'_> {
 /// the value's standard error, one column per coefficient of `fit`. Its J^T J is the Fisher
 /// information the fit would have from these measurements, which `glidelab plan` adds up over
 /// candidate trials. None where the steady solver finds no glide for some measurement.
-pub fn whitened_jacobian(g: &Glider, fit: &[usize], data: &[Measurement]) -> Option<DMatrix<f64>> {
+pub(crate) fn whitened_jacobian(g: &Glider, fit: &[usize], data: &[Measurement]) -> Option<DMatrix<f64>> {
     let (problem, p) = at_glider(g, fit, data)?;
     Some(problem.jacobian(&p))
 }
@@ -237,7 +240,7 @@ pub fn equation_error(base: &Glider, fit: &[usize], data: &[Measurement]) -> Opt
 
 /// The two-sided 95 % quantiles: Student's t for `dof` degrees of freedom (statrs), and the normal
 /// one for a covariance that is not scaled by the fit's scatter.
-pub fn t975(dof: usize) -> f64 {
+pub(crate) fn t975(dof: usize) -> f64 {
     StudentsT::new(0.0, 1.0, dof.max(1) as f64)
         .map(|t| t.inverse_cdf(0.975))
         .unwrap_or(f64::NAN)

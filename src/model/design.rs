@@ -11,8 +11,11 @@ use super::steady::{solve_steady, SteadyGlide};
 /// Controls for a desired glide, with the forward solution they produce.
 #[derive(Debug, Clone, Copy, Serialize)]
 pub struct Design {
+    /// The controls (m0, r_p1) that give the glide.
     pub controls: Controls,
+    /// Its angle of attack (rad).
     pub alpha_rad: f64,
+    /// Its pitch (rad).
     pub pitch_rad: f64,
     /// The forward steady solution at the designed controls that matches the request.
     pub check: SteadyGlide,

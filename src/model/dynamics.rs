@@ -23,6 +23,7 @@ pub struct State {
     pub theta: f64,
     /// Body-frame velocity relative to the water (m/s).
     pub v1: f64,
+    /// Body-frame velocity across the body axis (m/s).
     pub v3: f64,
     /// Pitch rate q (rad/s).
     pub q: f64,
@@ -40,9 +41,11 @@ impl State {
             q: 0.0,
         }
     }
+    /// Speed through the water (m/s).
     pub fn speed(&self) -> f64 {
         self.v1.hypot(self.v3)
     }
+    /// Angle of attack (rad; zero near rest).
     pub fn alpha(&self) -> f64 {
         angle_of_attack(self.v1, self.v3)
     }
@@ -63,7 +66,7 @@ impl State {
         )
     }
     /// The state a fraction `f` of the way from `self` to `other`.
-    pub fn lerp(&self, other: &State, f: f64) -> State {
+    pub(crate) fn lerp(&self, other: &State, f: f64) -> State {
         let d = State {
             x_m: other.x_m - self.x_m,
             z_m: other.z_m - self.z_m,
@@ -88,7 +91,7 @@ impl State {
 
 /// The masses (m1, m3) that resist acceleration along and across the body axis: the displaced
 /// water, the excess mass m0 and the added mass in that direction.
-pub fn body_masses(g: &Glider, c: Controls) -> (f64, f64) {
+pub(crate) fn body_masses(g: &Glider, c: Controls) -> (f64, f64) {
     let b = &g.body;
     (
         b.displaced_mass_kg + c.m0_kg + b.added_mass_axial_kg,
@@ -127,7 +130,7 @@ fn body_derivatives_at(g: &Glider, c: Controls, v1: f64, v3: f64, q: f64, st: f6
 }
 
 /// Time derivative of the whole state, with a tank current `flow` = (u_x, u_z).
-pub fn derivatives(g: &Glider, c: Controls, s: &State, flow: (f64, f64)) -> State {
+pub(crate) fn derivatives(g: &Glider, c: Controls, s: &State, flow: (f64, f64)) -> State {
     let (st, ct) = s.theta.sin_cos();
     let [dv1, dv3, dq] = body_derivatives_at(g, c, s.v1, s.v3, s.q, st, ct);
     let (dx, dz) = s.tank_velocity_at(st, ct);
@@ -209,7 +212,9 @@ impl Default for SimOptions {
 /// One output sample of a simulation.
 #[derive(Debug, Clone, Copy, Serialize)]
 pub struct Sample {
+    /// Time from the start (s).
     pub t_s: f64,
+    /// The state then.
     pub state: State,
 }
 
@@ -217,8 +222,11 @@ pub struct Sample {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
 #[serde(rename_all = "snake_case")]
 pub enum StopReason {
+    /// The simulated time ran out.
     Duration,
+    /// The glider reached the floor (the given depth).
     MaxDepth,
+    /// The glider came back to the surface.
     Surface,
 }
 

@@ -13,13 +13,15 @@ use crate::error::{Error, Result};
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Environment {
+    /// Water density rho (kg/m^3).
     pub water_density_kg_m3: f64,
+    /// Gravity g (m/s^2).
     pub gravity_m_s2: f64,
 }
 
 impl Environment {
     /// Fresh water at standard gravity: what a log's pressure means when no glider file says.
-    pub const FRESH_WATER: Environment = Environment {
+    pub(crate) const FRESH_WATER: Environment = Environment {
         water_density_kg_m3: 1000.0,
         gravity_m_s2: 9.81,
     };
@@ -34,6 +36,7 @@ impl Environment {
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Body {
+    /// The hull's length (m).
     pub length_m: f64,
     /// m: mass of the displaced water.
     pub displaced_mass_kg: f64,
@@ -61,7 +64,7 @@ pub struct Body {
 
 impl Body {
     /// m_s = m - m_bar, the stationary mass.
-    pub fn stationary_mass_kg(&self) -> f64 {
+    pub(crate) fn stationary_mass_kg(&self) -> f64 {
         self.displaced_mass_kg - self.movable_mass_kg
     }
 }
@@ -70,11 +73,17 @@ impl Body {
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Wing {
+    /// C_D0: drag at zero angle of attack.
     pub cd0: f64,
+    /// C_D^alpha: drag growth with the square of the angle of attack (1/rad^2).
     pub cd_alpha2: f64,
+    /// C_L0: lift at zero angle of attack.
     pub cl0: f64,
+    /// C_L^alpha: lift slope (1/rad).
     pub cl_alpha: f64,
+    /// C_M0: pitch moment at zero angle of attack (m).
     pub cm0: f64,
+    /// C_M^alpha: pitch-moment slope (m/rad).
     pub cm_alpha: f64,
 }
 
@@ -82,15 +91,19 @@ pub struct Wing {
 pub const COEFFICIENT_NAMES: [&str; 6] = ["cd0", "cd_alpha2", "cl0", "cl_alpha", "cm0", "cm_alpha"];
 
 impl Wing {
+    /// C_D at angle of attack `alpha` (rad).
     pub fn cd(&self, alpha: f64) -> f64 {
         self.cd0 + self.cd_alpha2 * alpha * alpha
     }
+    /// C_L at angle of attack `alpha` (rad).
     pub fn cl(&self, alpha: f64) -> f64 {
         self.cl0 + self.cl_alpha * alpha
     }
+    /// C_M at angle of attack `alpha` (rad).
     pub fn cm(&self, alpha: f64) -> f64 {
         self.cm0 + self.cm_alpha * alpha
     }
+    /// The coefficients in the order of [`COEFFICIENT_NAMES`].
     pub fn to_array(&self) -> [f64; 6] {
         [
             self.cd0,
@@ -101,6 +114,7 @@ impl Wing {
             self.cm_alpha,
         ]
     }
+    /// The coefficients from an array in the order of [`COEFFICIENT_NAMES`].
     pub fn from_array(a: [f64; 6]) -> Self {
         Wing {
             cd0: a[0],
@@ -117,16 +131,22 @@ impl Wing {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct GliderFile {
+    /// Water and gravity.
     pub environment: Environment,
+    /// The hull.
     pub body: Body,
+    /// The wing sets by name.
     pub wings: BTreeMap<String, Wing>,
 }
 
 /// Everything the model needs for one wing set: the physics of one configuration.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Glider {
+    /// Water and gravity.
     pub env: Environment,
+    /// The hull.
     pub body: Body,
+    /// The wing set's coefficients.
     pub wing: Wing,
 }
 
@@ -147,7 +167,7 @@ impl GliderFile {
     }
 
     /// Checks that every value is physical; the message names the offending key.
-    pub fn validate(&self) -> Result<()> {
+    pub(crate) fn validate(&self) -> Result<()> {
         let e = &self.environment;
         let b = &self.body;
         let problems = std::cell::RefCell::new(Vec::new());

@@ -23,18 +23,17 @@
 
 pub mod design;
 pub mod dynamics;
-pub mod glider;
-pub mod physics;
-pub mod scaling;
+pub(crate) mod glider;
+pub(crate) mod physics;
+pub(crate) mod scaling;
 pub mod steady;
-pub mod tables;
+pub(crate) mod tables;
 
 pub use design::{design, Design};
 pub use dynamics::{simulate, SimOptions, State, StopReason};
 pub use glider::{load_glider, Body, Environment, Glider, GliderFile, Wing, COEFFICIENT_NAMES};
 pub use physics::Controls;
 pub use scaling::{scale_controls, scale_glider, scaling_table, ScaleRow};
-pub use steady::{
-    solve_full_newton, solve_steady, solve_steady_sampled, GlideRecord, MomentSamples, SteadyGlide, SteadySolution,
-};
+pub use steady::SteadyGlide;
+pub use steady::{solve_full_newton, solve_steady, solve_steady_sampled, GlideRecord, MomentSamples, SteadySolution};
 pub use tables::{scan, Scan, ScanRow, SimRow};

@@ -17,10 +17,10 @@ pub struct Controls {
 }
 
 /// Below this speed the angle of attack is taken as zero (it is undefined at rest).
-pub const ALPHA_SPEED_FLOOR_M_S: f64 = 1e-9;
+pub(crate) const ALPHA_SPEED_FLOOR_M_S: f64 = 1e-9;
 
 /// Angle of attack of body velocity (v1, v3); zero near rest.
-pub fn angle_of_attack(v1: f64, v3: f64) -> f64 {
+pub(crate) fn angle_of_attack(v1: f64, v3: f64) -> f64 {
     if v1.hypot(v3) < ALPHA_SPEED_FLOOR_M_S {
         0.0
     } else {
@@ -38,11 +38,11 @@ pub struct Hydro {
 
 impl Glider {
     /// Q / V^2 = 0.5 rho S.
-    pub fn half_rho_s(&self) -> f64 {
+    pub(crate) fn half_rho_s(&self) -> f64 {
         0.5 * self.env.water_density_kg_m3 * self.body.reference_area_m2
     }
 
-    pub fn hydro(&self, speed: f64, alpha: f64) -> Hydro {
+    pub(crate) fn hydro(&self, speed: f64, alpha: f64) -> Hydro {
         let q = self.half_rho_s() * speed * speed;
         Hydro {
             drag: q * self.wing.cd(alpha),
@@ -53,7 +53,7 @@ impl Glider {
 
     /// The gravity-moment bracket of model.md, without the factor -g, as A sin(theta) + B cos(theta):
     /// A = m_s r_cg + m_bar r_p3 + m0 k3 and B = m_bar r_p1 + k1 m0^2. Returns (A, B).
-    pub fn gravity_moment_coefficients(&self, c: Controls) -> (f64, f64) {
+    pub(crate) fn gravity_moment_coefficients(&self, c: Controls) -> (f64, f64) {
         let b = &self.body;
         (
             b.stationary_mass_kg() * b.cg_offset_m
@@ -71,7 +71,7 @@ impl Glider {
     }
 
     /// [`Glider::gravity_moment_arm`] from sin(theta) and cos(theta), where the caller has them.
-    pub fn gravity_moment_arm_at(&self, sin_theta: f64, cos_theta: f64, c: Controls) -> f64 {
+    pub(crate) fn gravity_moment_arm_at(&self, sin_theta: f64, cos_theta: f64, c: Controls) -> f64 {
         let (a, b) = self.gravity_moment_coefficients(c);
         a * sin_theta + b * cos_theta
     }
@@ -103,7 +103,7 @@ impl Glider {
     }
 
     /// Munk moment (m_f3 - m_f1) v1 v3.
-    pub fn munk_moment(&self, v1: f64, v3: f64) -> f64 {
+    pub(crate) fn munk_moment(&self, v1: f64, v3: f64) -> f64 {
         (self.body.added_mass_normal_kg - self.body.added_mass_axial_kg) * v1 * v3
     }
 

@@ -46,19 +46,28 @@ pub fn scale_controls(c: Controls, lambda: f64) -> Controls {
 }
 
 /// Depth equivalent of atmospheric pressure, h0 in E_d = m0 g (h0 + h).
-pub const ATMOSPHERE_WATER_DEPTH_M: f64 = 10.3;
+pub(crate) const ATMOSPHERE_WATER_DEPTH_M: f64 = 10.3;
 
 /// One row of the scaling table (the paper's Table II).
 #[derive(Debug, Clone, Copy, Serialize)]
 pub struct ScaleRow {
+    /// The length scale factor lambda.
     pub scale: f64,
+    /// The hull's length at this scale (m).
     pub length_m: f64,
+    /// The displaced mass at this scale (kg).
     pub mass_kg: f64,
+    /// Net buoyancy m0 at this scale (kg).
     pub m0_kg: f64,
+    /// Movable-mass position r_p1 at this scale (m).
     pub rp1_m: f64,
+    /// Speed (m/s).
     pub speed_m_s: f64,
+    /// Glide angle (deg).
     pub glide_angle_deg: f64,
+    /// Horizontal speed (m/s).
     pub horizontal_speed_m_s: f64,
+    /// Vertical speed (m/s, down positive).
     pub vertical_speed_m_s: f64,
     /// tau = V_h / (V_v m0).
     pub cost_index_per_kg: f64,

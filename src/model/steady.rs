@@ -43,6 +43,7 @@ pub struct SteadyGlide {
 }
 
 impl SteadyGlide {
+    /// The horizontal speed V cos(theta_g) (m/s).
     pub fn horizontal_speed_m_s(&self) -> f64 {
         self.speed_m_s * self.glide_angle_rad.cos()
     }
@@ -60,7 +61,9 @@ impl SteadyGlide {
 /// All steady glides for one pair of controls, or the reason there is none.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct SteadySolution {
+    /// Every steady glide found, stable ones first.
     pub glides: Vec<SteadyGlide>,
+    /// Why there is none, where there is none.
     pub reason: Option<String>,
 }
 
@@ -172,7 +175,7 @@ fn polish_root(g: &Glider, c: Controls, lo: f64, hi: f64) -> Option<f64> {
 }
 
 /// Builds the glide at a root alpha of the moment equation, with residuals and stability.
-pub fn glide_at(g: &Glider, c: Controls, alpha: f64) -> Option<SteadyGlide> {
+pub(crate) fn glide_at(g: &Glider, c: Controls, alpha: f64) -> Option<SteadyGlide> {
     let (glide_angle, speed) = force_balance(g, c.m0_kg, alpha)?;
     let pitch = glide_angle + alpha;
     let (v1, v3) = (speed * alpha.cos(), speed * alpha.sin());
@@ -322,7 +325,7 @@ pub fn is_stable(g: &Glider, c: Controls, v1: f64, v3: f64, theta: f64) -> bool 
 /// Whether every eigenvalue of `a` has a negative real part, by the Routh-Hurwitz conditions on its
 /// characteristic polynomial s^4 + c3 s^3 + c2 s^2 + c1 s + c0 (coefficients from the traces of the
 /// powers of `a`, Newton's identities); cheaper than an eigen-decomposition in the solver's loop.
-pub fn hurwitz_stable(a: &Matrix4<f64>) -> bool {
+pub(crate) fn hurwitz_stable(a: &Matrix4<f64>) -> bool {
     let a2 = a * a;
     let a3 = a2 * a;
     let (t1, t2, t3) = (a.trace(), a2.trace(), a3.trace());
@@ -392,13 +395,21 @@ pub fn solve_full_newton(g: &Glider, c: Controls, guess: (f64, f64, f64)) -> Opt
 /// A steady glide as users see it (degrees), the record of `solve --json` and of `scan` tables.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct GlideRecord {
+    /// Speed (m/s).
     pub speed_m_s: f64,
+    /// Angle of attack (deg).
     pub alpha_deg: f64,
+    /// Pitch (deg).
     pub pitch_deg: f64,
+    /// Glide angle (deg; negative descending).
     pub glide_angle_deg: f64,
+    /// Horizontal speed (m/s).
     pub horizontal_speed_m_s: f64,
+    /// Vertical speed (m/s, down positive).
     pub vertical_speed_m_s: f64,
+    /// The largest residual of the three steady equations (N, N m).
     pub residual: f64,
+    /// Whether small disturbances die out.
     pub stable: bool,
 }
 

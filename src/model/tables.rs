@@ -13,18 +13,29 @@ use super::steady::{solve_steady_sampled, GlideRecord, MomentSamples};
 /// One row of a scan: a control pair and one of its steady glides, or the reason it has none.
 #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
 pub struct ScanRow {
+    /// Net buoyancy m0 (kg).
     pub m0_kg: f64,
+    /// Movable-mass position r_p1 (m).
     pub rp1_m: f64,
     /// Which of the pair's glides (1, 2, ...); empty where there is none.
     pub solution: Option<usize>,
+    /// Speed (m/s).
     pub speed_m_s: Option<f64>,
+    /// Angle of attack (deg).
     pub alpha_deg: Option<f64>,
+    /// Pitch (deg).
     pub pitch_deg: Option<f64>,
+    /// Glide angle (deg; negative descending).
     pub glide_angle_deg: Option<f64>,
+    /// Horizontal speed (m/s).
     pub horizontal_speed_m_s: Option<f64>,
+    /// Vertical speed (m/s, down positive).
     pub vertical_speed_m_s: Option<f64>,
+    /// The largest residual of the three steady equations (N, N m).
     pub residual: Option<f64>,
+    /// Whether small disturbances die out.
     pub stable: Option<bool>,
+    /// Why there is no glide at this pair.
     pub reason: Option<String>,
 }
 
@@ -46,8 +57,11 @@ impl ScanRow {
 
 /// A scan's rows, and how many control pairs it covered and how many of them glide.
 pub struct Scan {
+    /// One row per control pair and solution (a pair without a glide is one row with its reason).
     pub rows: Vec<ScanRow>,
+    /// Control pairs solved.
     pub controls: usize,
+    /// Pairs with at least one steady glide.
     pub with_glide: usize,
 }
 
@@ -107,11 +121,17 @@ pub fn scan(g: &Glider, m0s: &[f64], rp1s: &[f64]) -> Scan {
 /// One output sample of a simulated trajectory.
 #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
 pub struct SimRow {
+    /// Time from release (s).
     pub t_s: f64,
+    /// Position along the tank (m).
     pub x_m: f64,
+    /// Depth (m).
     pub z_m: f64,
+    /// Pitch (deg).
     pub pitch_deg: f64,
+    /// Angle of attack (deg).
     pub alpha_deg: f64,
+    /// Speed through the water (m/s).
     pub speed_m_s: f64,
     /// Empty while the glider is at rest.
     pub glide_angle_deg: Option<f64>,

@@ -21,11 +21,15 @@ use crate::files::{self, DirLock};
 use crate::model::GliderFile;
 use crate::table::write_rows;
 
+/// Options of a batch: where the results go, how many trials at once, progress, and whether to redo what is up to
+/// date.
 #[derive(Debug, Clone)]
 pub struct BatchOptions {
+    /// The output folder.
     pub out: std::path::PathBuf,
     /// Worker threads (trials in parallel); None for one per core.
     pub threads: Option<usize>,
+    /// Show a progress bar.
     pub progress: bool,
     /// Redo every step even when its outputs are newer than its inputs.
     pub force: bool,
@@ -34,26 +38,40 @@ pub struct BatchOptions {
 /// What a batch did, in brief (what `glidelab batch --json` prints).
 #[derive(Debug, Clone, Serialize)]
 pub struct BatchSummary {
+    /// The campaign's name.
     pub campaign: String,
+    /// The output folder.
     pub out: std::path::PathBuf,
+    /// Trials in the campaign.
     pub trials: usize,
+    /// Trials that succeeded.
     pub ok: usize,
+    /// Trials that failed, with why.
     pub failed: Vec<(String, String)>,
+    /// Tracks reused from an earlier batch.
     pub tracks_reused: usize,
+    /// Steady descents found.
     pub steady_descents: usize,
+    /// Steady ascents found.
     pub steady_ascents: usize,
+    /// Threads used.
     pub threads: usize,
+    /// Seconds taken.
     pub seconds: f64,
+    /// The calibration's quality.
     pub calibration: CalibrationReport,
 }
 
 /// Everything a batch produced, in memory: what the report draws from.
 #[derive(Debug, Clone)]
 pub struct BatchResult {
+    /// What the batch did.
     pub summary: BatchSummary,
     /// One per trial, in the campaign's order.
     pub trials: Vec<TrialOutput>,
+    /// Every trial's segments (segments.csv).
     pub segments: Vec<SegmentRow>,
+    /// The means over repeats (summary.csv).
     pub summary_rows: Vec<SummaryRow>,
 }
 
@@ -96,7 +114,7 @@ fn calibrate_once(c: &Campaign, out: &OutputDir, force: bool) -> Result<(PlaneCa
 }
 
 /// segments.csv's rows: both phases of every trial that went through.
-pub fn segment_rows(c: &Campaign, trials: &[TrialOutput]) -> Vec<SegmentRow> {
+pub(crate) fn segment_rows(c: &Campaign, trials: &[TrialOutput]) -> Vec<SegmentRow> {
     let mut rows = Vec::new();
     for (t, o) in c.trials.iter().zip(trials) {
         if let Some(s) = &o.segment {

@@ -12,7 +12,8 @@ mod reuse;
 mod run;
 mod trial;
 
-pub use batch::{batch, read_status, run_batch, segment_rows, BatchOptions, BatchResult, BatchSummary};
+pub use batch::{batch, read_status, run_batch, BatchOptions, BatchResult, BatchSummary};
 pub use config::{board, calibrate, segment_options, track_options};
-pub use run::{identify_wings, run, RunSummary};
-pub use trial::{read_aligned_log, run_trial, segment_track, TrialContext, TrialOutput};
+pub use run::{run, RunSummary};
+pub use trial::TrialContext;
+pub use trial::{run_trial, segment_track, TrialOutput};

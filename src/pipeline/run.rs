@@ -20,10 +20,14 @@ use crate::identify::{
 use crate::model::GliderFile;
 use crate::report::{self, ReportData, TrialData, WingResult};
 
+/// What `glidelab run` did: the batch, each wing set's identifications and plan, and the report's path.
 #[derive(Debug, Clone, Serialize)]
 pub struct RunSummary {
+    /// The batch.
     pub batch: BatchSummary,
+    /// Each wing set's results.
     pub wings: Vec<WingResult>,
+    /// The report (index.html).
     pub report: PathBuf,
     /// True coefficients, when the campaign carries them (synthetic campaigns: truth/glider.toml).
     pub truth: Option<GliderFile>,
@@ -34,7 +38,7 @@ pub struct RunSummary {
 /// and from the whole trajectories the batch tracked (`trials`, in the campaign's order: the
 /// trajectory method, `identified/<wing>-trajectory.toml` and `.json`). A wing set that a method
 /// cannot identify is reported with the reason; the rest go on.
-pub fn identify_wings(
+pub(crate) fn identify_wings(
     c: &Campaign,
     out: &OutputDir,
     prior: &GliderFile,
@@ -90,7 +94,7 @@ pub fn identify_wings(
 /// Plans the next trials of every wing set ([`crate::plan::inputs::campaign_request`]) and writes
 /// plan/<wing>.json and .csv; a wing set that cannot be planned is reported with the reason (and
 /// an earlier plan of it removed), and the rest go on.
-pub fn plan_wings(
+pub(crate) fn plan_wings(
     c: &Campaign,
     out: &OutputDir,
     segments: &[SegmentRow],

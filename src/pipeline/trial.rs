@@ -18,13 +18,19 @@ use crate::track::{track_video, TrackOptions};
 
 /// What every trial of a batch shares.
 pub struct TrialContext<'a> {
+    /// The campaign.
     pub campaign: &'a Campaign,
+    /// The calibrated camera.
     pub camera: &'a PlaneCamera,
+    /// The output folder.
     pub out: &'a OutputDir,
     /// Water density times gravity, for the logs' pressure.
     pub rho_g: f64,
+    /// The logs' columns and units.
     pub mapping: LogMapping,
+    /// How to track.
     pub track: TrackOptions,
+    /// How to find the steady segments.
     pub segment: SegmentOptions,
     /// Redo every step, even those whose outputs are newer than their inputs.
     pub force: bool,
@@ -33,14 +39,18 @@ pub struct TrialContext<'a> {
 /// Everything one trial produced, handed on in memory (and written on the way).
 #[derive(Debug, Clone)]
 pub struct TrialOutput {
+    /// What happened.
     pub status: TrialStatus,
+    /// The track, where there is one.
     pub track: Option<Vec<TrackRow>>,
+    /// The aligned log, where there is one.
     pub log: Option<OnboardLog>,
+    /// The segments, where there are.
     pub segment: Option<SegmentResult>,
 }
 
 /// Reads a log and aligns its clock with the track's.
-pub fn read_aligned_log(
+pub(crate) fn read_aligned_log(
     path: &Path,
     mapping: &LogMapping,
     rho_g: f64,

@@ -27,16 +27,22 @@ use rand_distr::{Distribution, StandardNormal};
 /// The rectangle of the glide plane the camera sees (tank coordinates, m; z down).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct View {
+    /// Left end of the view (m).
     pub x0: f64,
+    /// Right end (m).
     pub x1: f64,
+    /// Top (m, depth).
     pub z0: f64,
+    /// Bottom (m, depth).
     pub z1: f64,
 }
 
 impl View {
+    /// Whether the tank point (x, z) is in view.
     pub fn contains(&self, x: f64, z: f64) -> bool {
         (self.x0..=self.x1).contains(&x) && (self.z0..=self.z1).contains(&z)
     }
+    /// [x0, x1, z0, z1].
     pub fn to_array(self) -> [f64; 4] {
         [self.x0, self.x1, self.z0, self.z1]
     }
@@ -67,7 +73,7 @@ impl View {
     }
     /// The largest axis-aligned rectangle of the glide plane inside the image of `cam`, shrunk by
     /// `margin_m` (half a glider, so that the whole glider is in view).
-    pub fn from_camera(cam: &PlaneCamera, margin_m: f64) -> Result<View> {
+    pub(crate) fn from_camera(cam: &PlaneCamera, margin_m: f64) -> Result<View> {
         let (w, h) = (cam.intrinsics.width_px as f64, cam.intrinsics.height_px as f64);
         let n = 40;
         let edge = |f: &dyn Fn(f64) -> (f64, f64)| -> Result<Vec<(f64, f64)>> {
@@ -119,7 +125,9 @@ impl View {
 /// A candidate setting as a trial there would turn out.
 #[derive(Debug, Clone)]
 pub struct Assessed {
+    /// The setting.
     pub controls: Controls,
+    /// Whether a trial there is usable, or why not.
     pub feasibility: Feasibility,
     /// Per simulated draw (currents and tracker noise; the first at the coefficients planned at,
     /// the others at coefficients drawn from their uncertainty), the steady glides it gives
@@ -179,9 +187,13 @@ pub const MIN_TRAJECTORY_S: f64 = 5.0;
 /// zeros where they are known or held).
 #[derive(Debug, Clone, Copy)]
 pub struct Simulation {
+    /// The tracker's and log's noise.
     pub noise: RecordNoise,
+    /// The tank's currents (m/s, standard deviation per axis).
     pub flow_sigma_m_s: f64,
+    /// Draws of currents and noise.
     pub draws: usize,
+    /// A square root of the coefficients' covariance (zeros where known or held).
     pub spread: [[f64; 6]; 6],
     /// Largest steady angle of attack (rad) a candidate may glide at: the quadratic drag and
     /// linear lift and moment polars are not to be extrapolated towards the stall.
@@ -286,6 +298,7 @@ struct Observed {
 }
 
 impl<'a> StillTrial<'a> {
+    /// The trial at controls `c` of wing set `wing` in still water, simulated at the plan's step.
     pub fn new(
         g: &'a Glider,
         wing: &'a str,
@@ -348,6 +361,7 @@ impl<'a> StillTrial<'a> {
         trial
     }
 
+    /// The trial's controls.
     pub fn controls(&self) -> Controls {
         self.c
     }
@@ -514,7 +528,7 @@ fn left_tank_descending(run: &TrialRun) -> bool {
 /// The trajectory method's feasibility of an assessed candidate: a stable glide within the
 /// model's range of angle of attack that turns inside the tank, seen for at least
 /// [`MIN_TRAJECTORY_S`] after release, whether or not it settles.
-pub fn trajectory_feasibility(a: &Assessed, fps: f64) -> Feasibility {
+pub(crate) fn trajectory_feasibility(a: &Assessed, fps: f64) -> Feasibility {
     match a.feasibility {
         f @ (Feasibility::NoGlide | Feasibility::BeyondAlpha | Feasibility::LeavesTank) => f,
         _ if a.seen_times.len() as f64 >= MIN_TRAJECTORY_S * fps => Feasibility::Usable,

@@ -17,9 +17,9 @@ use crate::synth::spec::{load_campaign, Campaign as SynthCampaign, TankSpec};
 use crate::units::{self, parse_range, Dim};
 
 /// Release point's distance from the near wall when neither the spec nor the command line gives it (m).
-pub const DEFAULT_RELEASE_X_M: f64 = 0.4;
+pub(crate) const DEFAULT_RELEASE_X_M: f64 = 0.4;
 /// How far above the floor the glider turns when neither the spec nor the command line says (m).
-pub const DEFAULT_TURN_CLEARANCE_M: f64 = 0.5;
+pub(crate) const DEFAULT_TURN_CLEARANCE_M: f64 = 0.5;
 
 /// The inputs of `glidelab plan` as the command line gives them (clap derives the options from
 /// these fields and their docs); [`PlanFiles::request`] reads the files and checks the values.
@@ -31,7 +31,7 @@ pub struct PlanFiles {
     /// Wing set (a [wings.NAME] table of the glider file).
     #[arg(long)]
     pub wing: String,
-    /// Identification report (identified/<wing>.json or -trajectory.json) whose coefficients to
+    /// Identification report (`identified/<wing>.json` or `-trajectory.json`) whose coefficients to
     /// plan at; default the batch output's (--tracks), else the glider file's.
     #[arg(long, conflicts_with = "prior")]
     pub identified: Option<PathBuf>,
@@ -41,7 +41,7 @@ pub struct PlanFiles {
     /// A synth spec: its tank and camera (the view), and with --spec-out the campaign to append the plan to.
     #[arg(long)]
     pub spec: Option<PathBuf>,
-    /// Campaign folder: its [tank]; with --tracks its batch output's camera, segments and identification.
+    /// Campaign folder: its `[tank]`; with --tracks its batch output's camera, segments and identification.
     #[arg(long)]
     pub campaign: Option<PathBuf>,
     /// The batch output folder (camera.yaml, segments.csv, identified/) of the trials already run.
@@ -266,10 +266,10 @@ impl PlanFiles {
 /// Trials `glidelab run` plans for each wing set.
 pub const RUN_PLAN_TRIALS: usize = 10;
 /// Candidates per control in the plan of `glidelab run` (20 x 20 settings).
-pub const RUN_PLAN_GRID: usize = 20;
+pub(crate) const RUN_PLAN_GRID: usize = 20;
 
 /// One trial as the run's plan reads it: its track, and its log with the log's alignment.
-pub type TrialView<'t> = (&'t [TrackRow], Option<(&'t OnboardLog, &'t Alignment)>);
+pub(crate) type TrialView<'t> = (&'t [TrackRow], Option<(&'t OnboardLog, &'t Alignment)>);
 
 /// The plan `glidelab run` makes for wing set `wing` of campaign `c`: the tank of campaign.toml's
 /// `[tank]`, the release point and the turn depth the trials show (medians over the trials: the

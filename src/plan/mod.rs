@@ -10,7 +10,7 @@
 //!    steady method a candidate is usable when the first settles into a steady segment in view
 //!    and most of the others do too, and it counts with the fraction that does; for the
 //!    trajectory method when the glider is seen for at least 5 s (settled or not).
-//! 2. **Information** ([`information`]): the Fisher information of the fitted coefficients each
+//! 2. **Information** (`information`): the Fisher information of the fitted coefficients each
 //!    trial adds, at the current coefficients (identified, or the glider file's): for the steady
 //!    method from the steady solver's Jacobian, the standard errors those of the simulated segment
 //!    widened by a scatter, the larger of what the steady method estimates from the existing
@@ -38,7 +38,7 @@
 //!    most of it the jackknife's, which rests on the few trials that carry a slope).
 //! 5. **Report**: the settings in the order to run them, the standard error of every coefficient
 //!    before and after (and after a random plan of the same size, the median of 20), the predicted
-//!    correlations, and in words what the plan fixes ([`words`]; the files by [`output`]).
+//!    correlations, and in words what the plan fixes (`words`; the files by `output`).
 //!
 //! Principal types: [`PlanFiles`] (the command line's inputs) make a [`PlanRequest`] (with [`View`], [`Existing`], [`Criterion`],
 //! [`PlanMethod`]); the artifact [`Plan`] out, by [`plan`], one function per step; [`write_plan`] writes it and its
@@ -47,14 +47,14 @@
 
 pub mod candidates;
 pub mod figure;
-pub mod information;
+pub(crate) mod information;
 pub mod inputs;
 pub mod optimal;
-pub mod output;
+pub(crate) mod output;
 pub mod predict;
 pub mod reported;
 pub mod scatter;
-pub mod words;
+pub(crate) mod words;
 
 use nalgebra::DMatrix;
 use rayon::prelude::*;
@@ -92,11 +92,11 @@ pub enum PlanMethod {
 
 /// Interval width over the Cramer-Rao bound assumed for the trajectory method without a
 /// trajectory identification to take it from (8 to 23 on the demo, see the README).
-pub const DEFAULT_CRB_RATIO: f64 = 15.0;
+pub(crate) const DEFAULT_CRB_RATIO: f64 = 15.0;
 
 /// Largest steady angle of attack a candidate may glide at by default (deg): small gliders'
 /// wings are identified at a few degrees, and the polars do not hold towards the stall.
-pub const DEFAULT_MAX_ALPHA_DEG: f64 = 10.0;
+pub(crate) const DEFAULT_MAX_ALPHA_DEG: f64 = 10.0;
 
 /// Draws of currents and tracker noise each candidate is simulated with.
 pub const DRAWS: usize = 3;
@@ -119,7 +119,7 @@ pub const PREDICT_DRAWS: usize = 48;
 /// Mixed into a setting's seed for the prediction's draws.
 const PREDICT_SEED: u64 = 0x2545_F491_4F6C_DD1D;
 /// The tank's currents where the spec does not give them (m/s per axis): the demo's.
-pub const DEFAULT_FLOW_M_S: f64 = 0.0005;
+pub(crate) const DEFAULT_FLOW_M_S: f64 = 0.0005;
 
 /// How candidates are simulated by default: the tracker's noise on the demo (1 mm in position,
 /// 0.05 deg in pitch, at `fps`), the synthetic logs', currents of `flow_sigma_m_s`, [`DRAWS`]
@@ -161,15 +161,25 @@ pub struct PlanRequest {
     pub glider: Glider,
     /// Where those coefficients came from, in words.
     pub model: String,
+    /// The wing set.
     pub wing: String,
+    /// Indices into [`crate::model::COEFFICIENT_NAMES`] of the coefficients planned for.
     pub fit: Vec<usize>,
+    /// The tank.
     pub tank: TankSpec,
+    /// The camera's view of the glide plane (None: the whole tank).
     pub view: Option<View>,
+    /// Candidate net buoyancies (kg).
     pub m0s: Vec<f64>,
+    /// Candidate movable-mass positions (m).
     pub rp1s: Vec<f64>,
+    /// Trials to plan.
     pub trials: usize,
+    /// The design criterion.
     pub criterion: Criterion,
+    /// The identification the trials serve.
     pub method: PlanMethod,
+    /// The trials already run.
     pub existing: Existing,
     /// How candidates are simulated.
     pub simulation: Simulation,
@@ -184,7 +194,7 @@ pub struct PlanRequest {
 }
 
 /// The most trials one plan may hold.
-pub const MAX_TRIALS: usize = 1000;
+pub(crate) const MAX_TRIALS: usize = 1000;
 /// Random plans the plan is compared with.
 pub const RANDOM_PLANS: u64 = 20;
 

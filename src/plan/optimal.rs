@@ -24,6 +24,7 @@ pub enum Criterion {
 }
 
 impl Criterion {
+    /// The criterion's letter ("A", "D", "E").
     pub fn name(self) -> &'static str {
         match self {
             Criterion::D => "d",
@@ -49,8 +50,11 @@ pub fn coefficient_scales(fit: &[usize], values: &[f64; 6]) -> Vec<f64> {
 
 /// The design problem: information in hand and per candidate, already in scaled units.
 pub struct Design {
+    /// The criterion.
     pub criterion: Criterion,
+    /// The information in hand.
     pub base: DMatrix<f64>,
+    /// Each candidate's information.
     pub candidates: Vec<DMatrix<f64>>,
     /// A ridge that keeps a singular sum comparable (1e-9 of the pool's mean information).
     ridge: f64,

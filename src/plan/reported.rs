@@ -58,7 +58,7 @@ pub struct TrialInfo {
 impl TrialInfo {
     /// The trial whose steady glides are `glides` (none: a trial that did not settle), at the
     /// coefficients of `g`; None where `g` predicts no glide at one of them.
-    pub fn from_glides(g: &Glider, fit: &[usize], glides: &[Measurement], scales: &[f64]) -> Option<TrialInfo> {
+    pub(crate) fn from_glides(g: &Glider, fit: &[usize], glides: &[Measurement], scales: &[f64]) -> Option<TrialInfo> {
         if glides.is_empty() {
             return Some(TrialInfo::default());
         }
@@ -116,6 +116,7 @@ pub struct Reported {
     pub median: Vec<f64>,
     /// The 10th and 90th percentiles: the range 80 % of campaigns report within.
     pub low: Vec<f64>,
+    /// The 90th percentiles.
     pub high: Vec<f64>,
     /// The fraction of campaigns whose reported error lies within a factor [`AGREEMENT`] of the
     /// median.
@@ -224,7 +225,9 @@ fn one_campaign(
 /// that did not settle has no rows), all at one set of coefficients the data still allow.
 #[derive(Debug, Clone, Default)]
 pub struct Outcome {
+    /// The existing trials' information.
     pub existing: Vec<TrialInfo>,
+    /// The planned trials' information.
     pub planned: Vec<TrialInfo>,
 }
 

@@ -10,12 +10,18 @@ use crate::model::{scaling_table, solve_steady, Controls, Glider};
 use crate::onboard::OnboardLog;
 use crate::plot::{palette, panels, Panel, Point, Series, Style};
 
+/// The report's figures (paths relative to the output folder).
 #[derive(Debug, Default)]
 pub struct Figures {
+    /// Per wing set, its model-against-experiment figure.
     pub model: Vec<(String, String)>,
+    /// Both wing sets at the same controls.
     pub comparison: Option<String>,
+    /// The scaling analysis.
     pub scaling: Option<String>,
+    /// Per trial, its figure and its snapshots.
     pub trials: Vec<(String, String, Option<String>)>,
+    /// The calibration's figures, with their titles.
     pub calibration: Vec<(String, String)>,
     /// Per wing set with a plan, its figure.
     pub plans: Vec<(String, String)>,

@@ -28,37 +28,51 @@ use crate::table::read_rows;
 /// A wing set's identifications by both methods, or why there is none.
 #[derive(Debug, Clone, Serialize)]
 pub struct WingResult {
+    /// The wing set.
     pub wing: String,
     /// The steady method's.
     pub identification: Option<Identification>,
+    /// Why the steady method could not identify it.
     pub error: Option<String>,
     /// The trajectory method's.
     pub trajectory: Option<Identification>,
+    /// Why the trajectory method could not.
     pub trajectory_error: Option<String>,
     /// The plan for its next trials (`glidelab run` makes one per wing set), or why there is none.
     pub plan: Option<Plan>,
+    /// Why no next trials could be planned.
     pub plan_error: Option<String>,
 }
 
 /// One trial's results, as the figures draw them (None for a trial that failed).
 #[derive(Debug, Clone, Default)]
 pub struct TrialData {
+    /// The trial's track, where it has one.
     pub track: Option<Vec<TrackRow>>,
+    /// Its segments, where it has them.
     pub segment: Option<SegmentResult>,
+    /// Its aligned log, where it has one.
     pub log: Option<OnboardLog>,
 }
 
 /// Everything the report shows.
 #[derive(Debug, Clone)]
 pub struct ReportData<'a> {
+    /// The campaign.
     pub campaign: &'a Campaign,
+    /// Its output folder.
     pub out: OutputDir,
+    /// The calibration's quality.
     pub calibration: CalibrationReport,
+    /// Every trial's status.
     pub statuses: Vec<TrialStatus>,
+    /// Every trial's segments.
     pub segments: Vec<SegmentRow>,
+    /// The means over repeats.
     pub summary: Vec<SummaryRow>,
     /// One per trial of the campaign, in its order.
     pub trials: Vec<TrialData>,
+    /// Each wing set's identifications and plan.
     pub wings: Vec<WingResult>,
     /// The glider file's coefficients (the prior).
     pub prior: GliderFile,
@@ -68,13 +82,18 @@ pub struct ReportData<'a> {
 
 /// How the trials went.
 pub struct Counts {
+    /// Trials that succeeded.
     pub ok: usize,
+    /// Trials that failed.
     pub failed: usize,
+    /// Steady descents found.
     pub steady_descents: usize,
+    /// Steady ascents found.
     pub steady_ascents: usize,
 }
 
 impl ReportData<'_> {
+    /// How many trials succeeded and failed, and the steady phases found.
     pub fn counts(&self) -> Counts {
         let s = &self.statuses;
         Counts {

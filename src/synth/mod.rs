@@ -1,7 +1,7 @@
 //! Simulated tank campaigns with known truth (`glidelab synth`).
 //!
 //! A [`spec::CampaignSpec`] says what camera, tank, board, noise and trials to make. [`synthesize`]
-//! checks it all, then renders the calibration images ([`render`]), simulates every trial with the
+//! checks it all, then renders the calibration images (`render`), simulates every trial with the
 //! model's dynamics and random currents ([`trial`]), renders each trial's video through the exact
 //! camera model with bubbles, flicker, surface reflections, motion blur and sensor noise, writes the
 //! glider's onboard log in its own clock, and puts the truth beside it all. The folder it writes
@@ -17,7 +17,7 @@
 //! ```
 
 pub mod records;
-pub mod render;
+pub(crate) mod render;
 mod scene;
 pub mod spec;
 pub mod trial;
@@ -51,13 +51,21 @@ use video::{render_video, wall_background, VideoContext};
 /// What `synth` made.
 #[derive(Debug, Clone, Serialize)]
 pub struct SynthSummary {
+    /// The campaign's name.
     pub campaign: String,
+    /// Its folder.
     pub output: PathBuf,
+    /// Trials.
     pub trials: usize,
+    /// Frames rendered.
     pub frames: u64,
+    /// Calibration views rendered.
     pub calibration_views: usize,
+    /// Seconds taken.
     pub seconds: f64,
+    /// Frames rendered per second.
     pub frames_per_second: f64,
+    /// Trials whose descent reached the steady glide.
     pub reached_steady: usize,
 }
 
@@ -275,7 +283,7 @@ fn encode_png(img: &Mat, path: &Path) -> Result<()> {
 }
 
 /// The pose of a board whose top-left intersection is at tank point (ox, oz) of the glide plane.
-pub fn board_in_plane(plane: &PlanePose, board: &BoardSpec) -> PlanePose {
+pub(crate) fn board_in_plane(plane: &PlanePose, board: &BoardSpec) -> PlanePose {
     let t = plane.translation() + plane.rotation() * Vector3::new(board.origin_x_m, board.origin_z_m, 0.0);
     PlanePose {
         rvec: plane.rvec,
@@ -545,7 +553,7 @@ fn write_log(
 
 /// The glider with every wing set's coefficients moved off the truth by fixed amounts (drag +25 %
 /// and -20 %, lift slope +15 %, moment slope -15 %, small offsets for cl0 and cm0).
-pub fn prior_guess(g: &crate::model::GliderFile) -> crate::model::GliderFile {
+pub(crate) fn prior_guess(g: &crate::model::GliderFile) -> crate::model::GliderFile {
     let mut p = g.clone();
     for w in p.wings.values_mut() {
         w.cd0 *= 1.25;

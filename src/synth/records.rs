@@ -16,12 +16,17 @@ use crate::onboard::{LogSample, OnboardLog};
 /// Sampling and noise of the simulated measurements.
 #[derive(Debug, Clone, Copy)]
 pub struct RecordNoise {
+    /// Frame rate of the simulated track (Hz).
     pub fps: f64,
+    /// Tracker noise in position (m).
     pub position_sigma_m: f64,
+    /// Tracker noise in pitch (deg).
     pub pitch_sigma_deg: f64,
     /// Onboard log rate (Hz); 0 for no log.
     pub log_rate_hz: f64,
+    /// Noise of the log's depth (m).
     pub log_depth_sigma_m: f64,
+    /// Noise of the log's pitch (deg).
     pub log_pitch_sigma_deg: f64,
     /// Give the fit the simulation's exact controls instead of those read from the log's pump
     /// and actuator columns.
@@ -45,7 +50,7 @@ impl RecordNoise {
 
 /// The controls of a run as knots of a piecewise-linear schedule: the control of each step sits
 /// at the step's midpoint, where the fit's integrator reads it.
-pub fn exact_schedule(run: &TrialRun) -> Schedule {
+pub(crate) fn exact_schedule(run: &TrialRun) -> Schedule {
     let c = &run.controls;
     let mut knots = vec![(run.t[0], c[0])];
     for i in 1..c.len() {

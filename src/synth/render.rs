@@ -20,7 +20,6 @@ use super::spec::{BoardKind, BoardSpec};
 
 /// Normalised rays of every subpixel of a camera, supersampled `k` times per axis.
 pub struct RayGrid {
-    pub intr: Intrinsics,
     pub k: usize,
     pub w: usize,
     pub h: usize,
@@ -39,17 +38,11 @@ impl RayGrid {
         for chunk in pixels.chunks(1 << 18) {
             rays.extend(intr.undistort_normalized(chunk)?);
         }
-        Ok(RayGrid {
-            intr: *intr,
-            k,
-            w,
-            h,
-            rays,
-        })
+        Ok(RayGrid { k, w, h, rays })
     }
 
     /// Plane coordinates (X, Z) of every subpixel for a plane pose; NaN where the ray misses it.
-    pub fn plane_coords(&self, pose: &PlanePose) -> PlaneCoords {
+    pub(crate) fn plane_coords(&self, pose: &PlanePose) -> PlaneCoords {
         let hits = pose.intersect_normalized(&self.rays);
         let mut x = Vec::with_capacity(hits.len());
         let mut z = Vec::with_capacity(hits.len());
@@ -127,7 +120,7 @@ fn remap_window(
 }
 
 /// Averages a supersampled image down by `k` (pixel areas).
-pub fn downsample(src: &Mat, k: usize) -> Result<Mat> {
+pub(crate) fn downsample(src: &Mat, k: usize) -> Result<Mat> {
     if k == 1 {
         return src.try_clone().map_err(Error::from);
     }
@@ -139,7 +132,7 @@ pub fn downsample(src: &Mat, k: usize) -> Result<Mat> {
 
 /// Renders a texture lying in a plane with pose `pose` (object points = texture plane coordinates);
 /// pixels that see no texture get `background`. Returns a final-resolution f32 image.
-pub fn render_plane(rays: &RayGrid, pose: &PlanePose, tex: &Texture, background: f32) -> Result<Mat> {
+pub(crate) fn render_plane(rays: &RayGrid, pose: &PlanePose, tex: &Texture, background: f32) -> Result<Mat> {
     let pc = rays.plane_coords(pose);
     let full = Rect::new(0, 0, pc.w as i32, pc.h as i32);
     let mut img = remap_window(&pc, full, tex, &|x, z| Some((x as f64, z as f64)))?;
@@ -160,7 +153,7 @@ pub fn render_plane(rays: &RayGrid, pose: &PlanePose, tex: &Texture, background:
 }
 
 /// Standard deviation (px) of the lens's point spread in calibration stills.
-pub const STILL_PSF_PX: f64 = 0.35;
+pub(crate) const STILL_PSF_PX: f64 = 0.35;
 
 fn fill_nan(img: &mut Mat, value: f32) -> Result<()> {
     for v in img.data_typed_mut::<f32>()? {
@@ -172,8 +165,8 @@ fn fill_nan(img: &mut Mat, value: f32) -> Result<()> {
 }
 
 /// Grey levels of the board: white plate and dark ink.
-pub const BOARD_WHITE: f32 = 215.0;
-pub const BOARD_DARK: f32 = 35.0;
+pub(crate) const BOARD_WHITE: f32 = 215.0;
+pub(crate) const BOARD_DARK: f32 = 35.0;
 
 /// Fraction of [a, b] covered by stripes [i p - w/2, i p + w/2] for i in 0..=n.
 fn stripe_cover(a: f64, b: f64, p: f64, w: f64, n: u32) -> f64 {
@@ -209,7 +202,7 @@ fn inside(a: f64, b: f64, lo: f64, hi: f64) -> f64 {
 
 /// The board as a texture in board coordinates (origin at the top-left intersection), exactly
 /// box-filtered at resolution `res` (m per texel), with a white margin of one cell.
-pub fn board_texture(b: &BoardSpec, res: f64) -> Result<Texture> {
+pub(crate) fn board_texture(b: &BoardSpec, res: f64) -> Result<Texture> {
     if b.kind == BoardKind::Charuco {
         return charuco_texture(b, res);
     }
@@ -301,7 +294,7 @@ fn charuco_texture(b: &BoardSpec, res: f64) -> Result<Texture> {
 }
 
 /// Multiplies an image by a smooth illumination field: brighter centre, a slope across, vignetting.
-pub fn apply_illumination(img: &mut Mat, strength: f32) -> Result<()> {
+pub(crate) fn apply_illumination(img: &mut Mat, strength: f32) -> Result<()> {
     let (w, h) = (img.cols() as usize, img.rows() as usize);
     let data = img.data_typed_mut::<f32>()?;
     for j in 0..h {
@@ -316,7 +309,7 @@ pub fn apply_illumination(img: &mut Mat, strength: f32) -> Result<()> {
 }
 
 /// Adds Gaussian sensor noise with a seeded OpenCV generator and converts to 8-bit grey.
-pub fn finish_u8(img: &Mat, sigma: f64, seed: u64) -> Result<Mat> {
+pub(crate) fn finish_u8(img: &Mat, sigma: f64, seed: u64) -> Result<Mat> {
     let mut noisy = img.try_clone()?;
     if sigma > 0.0 {
         let mut noise = Mat::new_rows_cols_with_default(img.rows(), img.cols(), CV_32F, Scalar::all(0.0))?;
@@ -343,7 +336,6 @@ pub struct Sprite {
     pub tex: Texture,
     /// Outline points (body coordinates) for visibility tests.
     pub outline: Vec<(f64, f64)>,
-    pub area_m2: f64,
 }
 
 fn hull_outline(length: f64) -> Vec<Vec<(f64, f64)>> {
@@ -420,14 +412,13 @@ impl Sprite {
                 res,
             },
             outline,
-            area_m2: m.m00 * res * res,
         })
     }
 
     /// Angle of the silhouette's principal axis from the body's x axis (deg, positive towards +z,
     /// that is nose-down): a tracker measuring pitch from second moments sees the body pitch minus
     /// this angle.
-    pub fn principal_axis_deg(&self) -> Result<f64> {
+    pub(crate) fn principal_axis_deg(&self) -> Result<f64> {
         let m = imgproc::moments(&self.tex.mat, false)?;
         Ok(0.5 * (2.0 * m.mu11).atan2(m.mu20 - m.mu02).to_degrees())
     }
@@ -445,22 +436,9 @@ pub struct Pose2 {
     pub yaw_cos: f64,
 }
 
-impl Pose2 {
-    /// A pose in the glide plane.
-    pub fn in_plane(x: f64, z: f64, theta: f64) -> Pose2 {
-        Pose2 {
-            x,
-            z,
-            theta,
-            offset_m: 0.0,
-            yaw_cos: 1.0,
-        }
-    }
-}
-
 /// Where a point of the plane `offset_m` closer to the camera than the glide plane, at its
 /// own plane coordinates `p`, is seen on the glide plane, for the camera's [`PlanePose::eye`].
-pub fn seen_at(eye: (f64, f64, f64), offset_m: f64, p: (f64, f64)) -> (f64, f64) {
+pub(crate) fn seen_at(eye: (f64, f64, f64), offset_m: f64, p: (f64, f64)) -> (f64, f64) {
     if offset_m == 0.0 {
         return p;
     }
@@ -471,7 +449,7 @@ pub fn seen_at(eye: (f64, f64, f64), offset_m: f64, p: (f64, f64)) -> (f64, f64)
 /// Coverage (0..1) of the glider over a final-resolution window `roi`, averaged over the
 /// sub-exposures `poses` (motion blur). `mirror` renders the reflection seen in the underside of
 /// the surface instead (only where the plane point lies above the water).
-pub fn glider_coverage(
+pub(crate) fn glider_coverage(
     pc: &PlaneCoords,
     roi: Rect,
     sprite: &Sprite,
@@ -513,7 +491,7 @@ pub fn glider_coverage(
 }
 
 /// Centroid (u, v) and area (px) of a coverage window placed at `roi` in the image.
-pub fn coverage_centroid(cov: &Mat, roi: Rect) -> Result<Option<(f64, f64, f64)>> {
+pub(crate) fn coverage_centroid(cov: &Mat, roi: Rect) -> Result<Option<(f64, f64, f64)>> {
     let m = imgproc::moments(cov, false)?;
     if m.m00 <= 1e-9 {
         return Ok(None);

@@ -15,15 +15,23 @@ use crate::error::{Error, Result};
 use crate::model::{Controls, GliderFile};
 use crate::units::trimmed;
 
+/// The simulated camera (`[camera]`): its image size, frame rate, pinhole and distortion, and the video codec.
 #[derive(Debug, Clone, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct CameraSpec {
+    /// Image width (px).
     pub width_px: u32,
+    /// Image height (px).
     pub height_px: u32,
+    /// Frames per second.
     pub fps: f64,
+    /// Focal length along x (px).
     pub fx_px: f64,
+    /// Focal length along y (px).
     pub fy_px: f64,
+    /// Principal point's x (px).
     pub cx_px: f64,
+    /// Principal point's y (px).
     pub cy_px: f64,
     /// k1, k2, p1, p2, k3 in OpenCV's order and meaning, or eight values: then k4, k5, k6 of
     /// OpenCV's rational model follow.
@@ -32,37 +40,51 @@ pub struct CameraSpec {
     pub codec: String,
 }
 
+/// Where the glide plane is seen from (`[plane]`): the camera's distance along its optical axis and its
+/// misalignment.
 #[derive(Debug, Clone, Copy, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct PlaneSpec {
+    /// Distance from the camera to the glide plane along the optical axis (m).
     pub distance_m: f64,
+    /// The camera's yaw against the plane's normal (deg).
     pub yaw_deg: f64,
+    /// Its pitch (deg).
     pub pitch_deg: f64,
+    /// Its roll about the optical axis (deg).
     pub roll_deg: f64,
+    /// The tank point on the optical axis: its X (m).
     pub center_x_m: f64,
+    /// Its depth (m).
     pub center_z_m: f64,
 }
 
+/// The tank (`[tank]`): its size, the release point and the programmed turn depth.
 #[derive(Debug, Clone, Copy, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct TankSpec {
+    /// Length (m).
     pub length_m: f64,
+    /// Depth (m).
     pub depth_m: f64,
+    /// Where the glider is released (m from the near wall).
     pub release_x_m: f64,
+    /// The depth at which the glider turns (m).
     pub programmed_depth_m: f64,
 }
 
 impl TankSpec {
     /// How far the steady glide `s` runs from release to the programmed depth (m).
-    pub fn descent_run_m(&self, s: &crate::model::SteadyGlide) -> f64 {
+    pub(crate) fn descent_run_m(&self, s: &crate::model::SteadyGlide) -> f64 {
         self.programmed_depth_m * s.horizontal_speed_m_s() / s.vertical_speed_m_s().max(1e-9)
     }
     /// Whether a descent at `s` turns before it reaches the far wall (estimated from the steady glide).
-    pub fn turns_inside(&self, s: &crate::model::SteadyGlide) -> bool {
+    pub(crate) fn turns_inside(&self, s: &crate::model::SteadyGlide) -> bool {
         self.release_x_m + self.descent_run_m(s) <= self.length_m
     }
 }
 
+/// The calibration views to render (`[calibration]`).
 #[derive(Debug, Clone, Copy, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct CalibrationSpec {
@@ -70,6 +92,7 @@ pub struct CalibrationSpec {
     pub views: u32,
 }
 
+/// The noise of the camera, the water and the onboard log (`[noise]`).
 #[derive(Debug, Clone, Copy, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct NoiseSpec {
@@ -79,10 +102,15 @@ pub struct NoiseSpec {
     pub bubbles: f64,
     /// Random tank currents (m/s, standard deviation per axis).
     pub flow_sigma_m_s: f64,
+    /// Noise of the log's depth (m).
     pub log_depth_sigma_m: f64,
+    /// Noise of the log's pitch (deg).
     pub log_pitch_sigma_deg: f64,
+    /// The log's sample rate (Hz).
     pub log_rate_hz: f64,
+    /// The log clock's offset from the video's (s).
     pub log_clock_offset_s: f64,
+    /// The log clock's drift (ppm).
     pub log_clock_drift_ppm: f64,
 }
 
@@ -122,17 +150,23 @@ pub struct DisturbanceSpec {
 }
 
 impl DisturbanceSpec {
+    /// Whether no disturbance is on.
     pub fn is_none(&self) -> bool {
         *self == DisturbanceSpec::default()
     }
 }
 
+/// One setting of the campaign (`[[trials]]`), run `repeats` times.
 #[derive(Debug, Clone, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct TrialSpec {
+    /// The wing set.
     pub wing: String,
+    /// Net buoyancy m0 of the descent (kg).
     pub m0_kg: f64,
+    /// Movable-mass position r_p1 of the descent (m).
     pub rp1_m: f64,
+    /// How many trials at this setting.
     pub repeats: u32,
 }
 
@@ -140,30 +174,44 @@ pub struct TrialSpec {
 #[derive(Debug, Clone, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct CampaignSpec {
+    /// The campaign's name (it names its folder).
     pub name: String,
+    /// Seed of every random draw (same spec and seed, same files).
     pub seed: u64,
     /// Path of the glider TOML, relative to the spec.
     pub glider: PathBuf,
+    /// The camera.
     pub camera: CameraSpec,
+    /// The glide plane's pose.
     pub plane: PlaneSpec,
+    /// The tank.
     pub tank: TankSpec,
+    /// The calibration board.
     pub board: BoardSpec,
+    /// The calibration views.
     pub calibration: CalibrationSpec,
+    /// The noise.
     pub noise: NoiseSpec,
+    /// What a real tank brings (off unless given).
     #[serde(default, skip_serializing_if = "DisturbanceSpec::is_none")]
     pub disturbances: DisturbanceSpec,
+    /// The trials.
     pub trials: Vec<TrialSpec>,
 }
 
 /// The most trials one spec may make (repeats included): a night of tank time is tens.
-pub const MAX_TRIALS: u64 = 10_000;
+pub(crate) const MAX_TRIALS: u64 = 10_000;
 
 /// A spec that passed every check, with its glider loaded.
 #[derive(Debug, Clone)]
 pub struct Campaign {
+    /// The spec.
     pub spec: CampaignSpec,
+    /// Where it was read from.
     pub spec_path: PathBuf,
+    /// The glider file it names.
     pub glider_path: PathBuf,
+    /// The glider file (the truth of the campaign).
     pub glider: GliderFile,
 }
 
@@ -181,7 +229,7 @@ pub fn fourcc(codec: &str) -> Result<[char; 4]> {
 }
 
 /// The container extension that suits a codec.
-pub fn video_extension(codec: &str) -> &'static str {
+pub(crate) fn video_extension(codec: &str) -> &'static str {
     match codec {
         "avc1" | "mp4v" => "mp4",
         "FFV1" => "mkv",
@@ -190,7 +238,7 @@ pub fn video_extension(codec: &str) -> &'static str {
 }
 
 impl CampaignSpec {
-    pub fn plane_pose(&self) -> PlanePose {
+    pub(crate) fn plane_pose(&self) -> PlanePose {
         let p = &self.plane;
         PlanePose::from_view(
             p.distance_m,
@@ -201,6 +249,7 @@ impl CampaignSpec {
             p.center_z_m,
         )
     }
+    /// The camera's intrinsics.
     pub fn intrinsics(&self) -> Intrinsics {
         let c = &self.camera;
         let mut k = Intrinsics {
@@ -435,10 +484,15 @@ fn check_trials(spec: &CampaignSpec, glider: &GliderFile, p: &mut Vec<String>) {
 /// One trial of the campaign as expanded from the spec: one line of trials.csv.
 #[derive(Debug, Clone, Serialize)]
 pub struct TrialPlan {
+    /// The trial's identifier (wing, m0, r_p1 and repeat).
     pub trial_id: String,
+    /// The wing set.
     pub wing: String,
+    /// Net buoyancy m0 (kg).
     pub m0_kg: f64,
+    /// Movable-mass position r_p1 (m).
     pub rp1_m: f64,
+    /// Which repeat of the setting.
     pub repeat: u32,
     /// Index in the campaign, for seeding.
     pub index: usize,

@@ -17,24 +17,28 @@ use super::spec::TankSpec;
 /// Integration step of the trial simulation (s).
 pub const STEP_S: f64 = 0.002;
 /// Depth of the centre of buoyancy at release: the hull just under the surface (m).
-pub const RELEASE_DEPTH_M: f64 = 0.04;
+pub(crate) const RELEASE_DEPTH_M: f64 = 0.04;
 /// Time the glider is held still at the release point before it is let go (s).
-pub const PRE_ROLL_S: f64 = 1.0;
+pub(crate) const PRE_ROLL_S: f64 = 1.0;
 /// Pump rate of the buoyancy engine (kg/s) and speed of the mass actuator (m/s).
-pub const PUMP_RATE_KG_S: f64 = 0.025;
-pub const ACTUATOR_RATE_M_S: f64 = 0.008;
+pub(crate) const PUMP_RATE_KG_S: f64 = 0.025;
+pub(crate) const ACTUATOR_RATE_M_S: f64 = 0.008;
 /// Correlation time of the random currents (s).
-pub const FLOW_TIME_S: f64 = 4.0;
+pub(crate) const FLOW_TIME_S: f64 = 4.0;
 /// Longest trial simulated (s).
-pub const MAX_TRIAL_S: f64 = 120.0;
+pub(crate) const MAX_TRIAL_S: f64 = 120.0;
 
 /// Phase of a trial.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
 #[serde(rename_all = "snake_case")]
 pub enum Phase {
+    /// Held still before the release.
     Held,
+    /// Gliding down.
     Descent,
+    /// Turning: the pump reverses m0 and the actuator moves the mass.
     Turn,
+    /// Gliding up.
     Ascent,
 }
 
@@ -43,15 +47,22 @@ pub enum Phase {
 pub struct TrialRun {
     /// Integration step (s): the spacing of the samples.
     pub step_s: f64,
+    /// Times of the states (s, from the start of the trial).
     pub t: Vec<f64>,
+    /// The glider's state at each time.
     pub states: Vec<State>,
+    /// The controls at each time.
     pub controls: Vec<Controls>,
+    /// The trial's phase at each time.
     pub phase: Vec<Phase>,
+    /// The tank current at each time (m/s, along and down).
     pub flow: Vec<(f64, f64)>,
+    /// Why the trial ended (the surface, the floor, a wall).
     pub end_reason: &'static str,
 }
 
 impl TrialRun {
+    /// How long the trial lasts (s).
     pub fn duration(&self) -> f64 {
         *self.t.last().unwrap()
     }
@@ -68,10 +79,10 @@ impl TrialRun {
         let f = ((t - self.t[i]) / self.step_s).clamp(0.0, 1.0);
         self.states[i].lerp(&self.states[i + 1], f)
     }
-    pub fn controls_at(&self, t: f64) -> Controls {
+    pub(crate) fn controls_at(&self, t: f64) -> Controls {
         self.controls[self.index(t)]
     }
-    pub fn phase_at(&self, t: f64) -> Phase {
+    pub(crate) fn phase_at(&self, t: f64) -> Phase {
         self.phase[self.index(t)]
     }
 }
@@ -197,12 +208,19 @@ pub fn simulate_trial_with_step<R: Rng>(
 /// What the truth says about one phase (descent or ascent) of a trial.
 #[derive(Debug, Clone, Serialize)]
 pub struct SteadyTruth {
+    /// "descent" or "ascent".
     pub phase: &'static str,
+    /// The phase's net buoyancy m0 (kg).
     pub m0_kg: f64,
+    /// The phase's movable-mass position r_p1 (m).
     pub rp1_m: f64,
+    /// The model's steady speed (m/s).
     pub speed_m_s: f64,
+    /// The model's steady glide angle (deg).
     pub glide_angle_deg: f64,
+    /// The model's steady pitch (deg).
     pub pitch_deg: f64,
+    /// The model's steady angle of attack (deg).
     pub alpha_deg: f64,
     /// Time (video clock) from which the glide stays within 1 % of V and 0.3 deg of theta_g until
     /// the phase ends; empty if it never does.
@@ -213,6 +231,7 @@ pub struct SteadyTruth {
     pub reached: bool,
     /// Depth range of the steady part (m).
     pub steady_depth_from_m: Option<f64>,
+    /// Where the steady part ends (m).
     pub steady_depth_to_m: Option<f64>,
 }
 

@@ -11,7 +11,8 @@ use crate::error::{Error, Result};
 use crate::files::write_atomic_with;
 
 mod rows;
-pub use rows::{column_names, frame_rows, has_columns, read_rows, to_table, write_rows};
+pub use rows::{column_names, read_rows, to_table, write_rows};
+pub(crate) use rows::{frame_rows, has_columns};
 
 /// A table under construction: named columns of equal length.
 #[derive(Debug, Default, Clone)]
@@ -20,6 +21,7 @@ pub struct Table {
 }
 
 impl Table {
+    /// An empty table.
     pub fn new() -> Self {
         Self::default()
     }
@@ -44,7 +46,7 @@ impl Table {
         self
     }
 
-    pub fn into_frame(self) -> Result<DataFrame> {
+    pub(crate) fn into_frame(self) -> Result<DataFrame> {
         DataFrame::new_infer_height(self.columns).map_err(|e| Error::polars("inconsistent table", e))
     }
 
@@ -58,11 +60,14 @@ impl Table {
 /// The table formats glidelab writes.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Format {
+    /// Comma-separated values.
     Csv,
+    /// Apache Parquet.
     Parquet,
 }
 
 impl Format {
+    /// The format of `path` by its extension; an error naming the file for another.
     pub fn of(path: &Path) -> Result<Format> {
         match path
             .extension()
@@ -81,7 +86,7 @@ impl Format {
 }
 
 /// Writes a polars frame atomically, in the format of the path's extension.
-pub fn write_frame(df: &mut DataFrame, path: &Path) -> Result<()> {
+pub(crate) fn write_frame(df: &mut DataFrame, path: &Path) -> Result<()> {
     let format = Format::of(path)?;
     write_atomic_with(path, |f| match format {
         Format::Csv => CsvWriter::new(f)

@@ -292,7 +292,7 @@ pub fn column_names<T: Serialize + Default>() -> Vec<&'static str> {
 }
 
 /// Whether the table at `path` has every column of row type `T` (its header is read, not the rows).
-pub fn has_columns<T: Serialize + Default>(path: &Path) -> Result<bool> {
+pub(crate) fn has_columns<T: Serialize + Default>(path: &Path) -> Result<bool> {
     let header: Vec<String> = match Format::of(path)? {
         Format::Csv => {
             let mut rdr = csv::ReaderBuilder::new()
@@ -368,7 +368,7 @@ fn csv_message(e: &csv::Error) -> String {
 
 /// The rows of a frame (each cell goes through JSON's data model, so the frame's types carry over);
 /// an error gives the row's index.
-pub fn frame_rows<T: DeserializeOwned>(df: &DataFrame) -> std::result::Result<Vec<T>, (usize, String)> {
+pub(crate) fn frame_rows<T: DeserializeOwned>(df: &DataFrame) -> std::result::Result<Vec<T>, (usize, String)> {
     let cols = df.columns();
     (0..df.height())
         .map(|i| {

@@ -70,6 +70,7 @@ pub struct Drift {
     /// whether it is in the drift above (beyond [`RELEASE_TOLERANCE`]).
     #[serde(default)]
     pub release_offset_m: Option<f64>,
+    /// Whether the release's distance from the plane was taken into the correction.
     #[serde(default)]
     pub release_offset_applied: bool,
 }
@@ -222,7 +223,7 @@ pub fn correct(rows: &mut [TrackRow], cam: &PlaneCamera, per: &[Option<f64>], mo
 
 /// [`estimate`] then [`correct`]: the track in the glider's own plane where it drifts beyond
 /// [`TOLERANCE`], and what was found.
-pub fn correct_track(rows: &mut [TrackRow], cam: &PlaneCamera, glider_length_m: Option<f64>) -> Option<Drift> {
+pub(crate) fn correct_track(rows: &mut [TrackRow], cam: &PlaneCamera, glider_length_m: Option<f64>) -> Option<Drift> {
     let (per, drift) = estimate(rows, cam, glider_length_m)?;
     correct(rows, cam, &per, drift.corrected);
     Some(drift)

@@ -42,8 +42,8 @@
 mod annotate;
 mod background;
 pub mod drift;
-pub mod planemap;
-pub mod polarity;
+pub(crate) mod planemap;
+pub(crate) mod polarity;
 mod run;
 mod tracker;
 mod video;
@@ -58,6 +58,7 @@ pub use polarity::Polarity;
 pub use run::track_video;
 pub use video::{decode_only, open_video, peak_rss_mb};
 
+/// Options of the tracker.
 #[derive(Debug, Clone)]
 pub struct TrackOptions {
     /// Frame rate to use instead of the container's (and instead of its timestamps).
@@ -70,6 +71,7 @@ pub struct TrackOptions {
     pub snapshots: Option<PathBuf>,
     /// Seconds between snapshots.
     pub snapshot_interval_s: f64,
+    /// Show a progress bar.
     pub progress: bool,
     /// Darker or lighter than the scene, or chosen from the data.
     pub polarity: Polarity,
@@ -103,28 +105,43 @@ impl Default for TrackOptions {
 /// What a tracking run did.
 #[derive(Debug, Clone, Serialize)]
 pub struct TrackSummary {
+    /// The video.
     pub video: PathBuf,
+    /// Its width (px).
     pub width_px: u32,
+    /// Its height (px).
     pub height_px: u32,
+    /// The frame rate used.
     pub fps: f64,
+    /// Frames the container announces.
     pub frames_in_container: Option<usize>,
+    /// Frames decoded.
     pub frames_read: usize,
+    /// Frames measured ok.
     pub ok: usize,
+    /// Frames touching the image border.
     pub partial: usize,
+    /// Frames occluded.
     pub occluded: usize,
+    /// Frames where the glider was expected but not found.
     pub lost: usize,
+    /// Frames where it is not in view.
     pub out_of_view: usize,
     /// Set when the video ended before the container said it would, or a frame failed to decode.
     pub truncated: Option<String>,
     /// Set when the frames' timestamps do not fall on the nominal rate (variable frame rate,
     /// dropped or repeated frames) and the rows' times were taken from the timestamps.
     pub timing: Option<String>,
+    /// How the background was made.
     pub background: String,
     /// Whether the object was tracked as darker or lighter than the background, and why.
     pub polarity: String,
     /// The out-of-plane drift found and corrected for (None: not estimated, or too few frames).
     pub drift: Option<drift::Drift>,
+    /// Seconds taken.
     pub seconds: f64,
+    /// Frames tracked per second.
     pub frames_per_second: f64,
+    /// Peak resident memory (MB), where the system tells.
     pub peak_rss_mb: Option<f64>,
 }

@@ -13,6 +13,7 @@ use crate::error::{Error, Result};
 /// Grid spacing of the samples, in pixels.
 pub const STEP: usize = 4;
 
+/// Pixels to the glide plane: each pixel's tank point and its area there, interpolated on a grid.
 pub struct PlaneMap {
     nu: usize,
     nv: usize,
@@ -23,6 +24,7 @@ pub struct PlaneMap {
 }
 
 impl PlaneMap {
+    /// The map of camera `cam`.
     pub fn new(cam: &PlaneCamera) -> Result<Self> {
         let (w, h) = (cam.intrinsics.width_px as usize, cam.intrinsics.height_px as usize);
         let nu = w / STEP + 2;
@@ -70,7 +72,7 @@ impl PlaneMap {
     }
 
     /// Tank point and pixel area at once (one set of interpolation weights).
-    pub fn at_with_area(&self, u: f64, v: f64) -> (f64, f64, f64) {
+    pub(crate) fn at_with_area(&self, u: f64, v: f64) -> (f64, f64, f64) {
         let (k, a, b) = self.weights(u, v);
         (
             self.lerp(&self.x, k, a, b),
@@ -86,7 +88,7 @@ impl PlaneMap {
     }
 
     /// Tank area (m^2) of the pixel at (u, v): the Jacobian determinant of the mapping.
-    pub fn pixel_area(&self, u: f64, v: f64) -> f64 {
+    pub(crate) fn pixel_area(&self, u: f64, v: f64) -> f64 {
         let (x0, z0) = self.at(u - 0.5, v);
         let (x1, z1) = self.at(u + 0.5, v);
         let (x2, z2) = self.at(u, v - 0.5);

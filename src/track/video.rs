@@ -136,7 +136,7 @@ pub(super) fn grey_into(frame: &Mat, grey: &mut Mat) -> Result<()> {
 /// repeated frames. None when every frame is where the nominal rate puts it (the times are then
 /// frame / fps), or when the timestamps cannot be trusted (missing, all zero, or going backwards).
 /// The note says what was found.
-pub fn timestamp_times(fps: f64, stamps_ms: &[Option<f64>]) -> Option<(Vec<f64>, String)> {
+pub(crate) fn timestamp_times(fps: f64, stamps_ms: &[Option<f64>]) -> Option<(Vec<f64>, String)> {
     let s: Vec<f64> = stamps_ms.iter().copied().collect::<Option<Vec<f64>>>()?;
     if s.len() < 2 {
         return None;

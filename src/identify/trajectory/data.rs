@@ -32,28 +32,30 @@ pub enum Channel {
 }
 
 impl Channel {
-    pub const ALL: [Channel; 5] = [
+    pub(crate) const ALL: [Channel; 5] = [
         Channel::X,
         Channel::Z,
         Channel::Pitch,
         Channel::LogDepth,
         Channel::LogPitch,
     ];
+    /// The channel's index among the channels (their order in reports).
     pub fn index(self) -> usize {
         self as usize
     }
+    /// The channel's name in reports (`x`, `z`, `pitch`, `log_depth`, `log_pitch`).
     pub fn name(self) -> &'static str {
         ["x", "z", "pitch", "log depth", "log pitch"][self.index()]
     }
     /// Unit of the channel as people read it, and the factor from SI to it.
-    pub fn display_unit(self) -> (&'static str, f64) {
+    pub(crate) fn display_unit(self) -> (&'static str, f64) {
         match self {
             Channel::Pitch | Channel::LogPitch => ("deg", 180.0 / std::f64::consts::PI),
             _ => ("mm", 1e3),
         }
     }
     /// A first guess of the measurement noise (SI), replaced by the residuals' own scatter.
-    pub fn sigma_guess(self) -> f64 {
+    pub(crate) fn sigma_guess(self) -> f64 {
         match self {
             Channel::Pitch | Channel::LogPitch => 0.5f64.to_radians(),
             _ => 0.005,
@@ -66,7 +68,9 @@ impl Channel {
 pub struct Obs {
     /// Video time (s).
     pub t_s: f64,
+    /// What the measurement is of.
     pub channel: Channel,
+    /// The measured value (SI: m or rad).
     pub value: f64,
 }
 
@@ -80,14 +84,23 @@ pub enum Schedule {
     /// which the fit estimates (the log brackets it between two samples) starting from
     /// `pump_end_s`.
     Logged {
+        /// The movable-mass position through time: (time s, r_p1 m) corners.
         rp1: Vec<(f64, f64)>,
+        /// The descent's net buoyancy (kg).
         m0_kg: f64,
+        /// When the pump starts (s, video clock).
         pump_start_s: f64,
+        /// When the log says the pump ends (s), the fit's start for it.
         pump_end_s: f64,
     },
     /// The descent's controls, then the ascent's from a turn time that the fit estimates (a log
     /// without pump or actuator columns).
-    Step { descent: Controls, ascent: Controls },
+    Step {
+        /// The descent's controls.
+        descent: Controls,
+        /// The ascent's controls.
+        ascent: Controls,
+    },
 }
 
 /// Linear interpolation in (t, y) knots, constant outside them.
@@ -140,13 +153,14 @@ impl Schedule {
         }
     }
     /// The first guess of the fitted time (turn or pump end), if the schedule has one.
-    pub fn extra_guess(&self, turn_guess_s: f64) -> Option<f64> {
+    pub(crate) fn extra_guess(&self, turn_guess_s: f64) -> Option<f64> {
         match self {
             Schedule::Step { .. } => Some(turn_guess_s),
             Schedule::Logged { pump_end_s, .. } => Some(*pump_end_s),
             Schedule::Knots(_) => None,
         }
     }
+    /// Whether the controls are a step at a fitted turn time.
     pub fn is_step(&self) -> bool {
         matches!(self, Schedule::Step { .. })
     }
@@ -154,7 +168,7 @@ impl Schedule {
     /// The controls from the log's pump and actuator columns (log times mapped to video time by
     /// `to_video`): see [`Schedule::Logged`]. None when the log lacks either column or the pump
     /// never runs.
-    pub fn from_log(log: &OnboardLog, m0_kg: f64, to_video: impl Fn(f64) -> f64) -> Option<Schedule> {
+    pub(crate) fn from_log(log: &OnboardLog, m0_kg: f64, to_video: impl Fn(f64) -> f64) -> Option<Schedule> {
         let act: Vec<(f64, f64)> = log
             .samples
             .iter()
@@ -234,9 +248,11 @@ fn ramp_corners(act: &[(f64, f64)]) -> Vec<(f64, f64)> {
 /// Everything the fit needs of one trial.
 #[derive(Debug, Clone, Serialize)]
 pub struct TrialRecord {
+    /// The trial's identifier.
     pub id: String,
     /// The descent's controls (trials.csv).
     pub controls: Controls,
+    /// The controls through time.
     pub schedule: Schedule,
     /// Measurements in time order.
     pub obs: Vec<Obs>,
@@ -437,7 +453,7 @@ pub fn record_of(
 }
 
 /// Why a trial that failed in the batch has no record.
-pub fn failed_in_batch(s: &TrialStatus) -> SkippedTrial {
+pub(crate) fn failed_in_batch(s: &TrialStatus) -> SkippedTrial {
     SkippedTrial {
         trial_id: s.trial_id.clone(),
         reason: format!("failed in the batch: {}", s.error.clone().unwrap_or_default()),

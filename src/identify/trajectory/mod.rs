@@ -10,7 +10,7 @@
 //!    turn time where the log gives no controls.
 //! 3. **Fit** (`fit`): coefficients started by equation error on the trajectories (`start`),
 //!    each trial's nuisance parameters first with them (a trial that cannot be fitted is reported
-//!    and left out), then everything jointly by Levenberg-Marquardt in argmin ([`lm`]), the
+//!    and left out), then everything jointly by Levenberg-Marquardt in argmin (`lm`), the
 //!    Jacobian by forward differences trial by trial in parallel ([`Problem`]). The measurement
 //!    noise of each channel is re-estimated from the residuals, pooled over the trials, between
 //!    rounds, and values beyond 5 sigma are dropped.
@@ -29,17 +29,19 @@
 
 mod data;
 mod fit;
-pub mod lm;
+pub(crate) mod lm;
 mod predict;
 mod problem;
 mod report;
 mod start;
 mod uncertainty;
 
-pub use data::{failed_in_batch, load_trials, record_of, Channel, Obs, Schedule, TrialRecord};
+pub(crate) use data::failed_in_batch;
+pub use data::{load_trials, record_of, Channel, Obs, Schedule, TrialRecord};
+pub(crate) use predict::COEFFICIENT_PARAMETERS;
 pub use predict::{
-    glider_with, integrate, nuisance, nuisance_count, nuisance_guess, parameters_of, predict, simulated, Nuisance,
-    BODY_PARAMETERS, COEFFICIENT_PARAMETERS, NUISANCE_NAMES, PARAMETER_NAMES, STEP_S,
+    glider_with, integrate, nuisance, nuisance_guess, parameters_of, predict, simulated, Nuisance, NUISANCE_NAMES,
+    PARAMETER_NAMES, STEP_S,
 };
 pub use problem::{Layout, Problem};
 
@@ -74,14 +76,14 @@ impl Default for TrajectoryOptions {
 }
 
 /// Parses a --fit list for the trajectory method (the coefficients and the body parameters).
-pub fn parse_trajectory_fit(list: &str) -> Result<Vec<usize>> {
+pub(crate) fn parse_trajectory_fit(list: &str) -> Result<Vec<usize>> {
     super::measurements::parse_names(list, &PARAMETER_NAMES, "the trajectory method fits")
 }
 
 /// A trial's nuisance parameters (release, current, pump end) fitted to its measurements with
 /// glider `g` as it is: where the trial's glide starts and how it runs, for the steady method's
 /// approach correction.
-pub fn fit_release(g: &crate::model::Glider, rec: &TrialRecord) -> Result<Vec<f64>> {
+pub(crate) fn fit_release(g: &crate::model::Glider, rec: &TrialRecord) -> Result<Vec<f64>> {
     let w = fit::guessed_weights(std::slice::from_ref(rec));
     fit::fit_nuisance(g, &[], &[], rec, &w[0], nuisance_guess(rec), &[])
 }
@@ -122,7 +124,7 @@ pub fn identify_trajectory(
 /// `glidelab identify --method trajectory`: every tracked trial of wing set `wing` in the batch
 /// output folder `out` of campaign `c`, fitted with the parameters named in `fit_list`. Trials that
 /// failed in the batch or cannot be read or fitted are reported in the result; the others are fitted.
-pub fn identify_campaign(
+pub(crate) fn identify_campaign(
     c: &crate::campaign::Campaign,
     out: &crate::artifact::OutputDir,
     prior: &GliderFile,

@@ -24,7 +24,7 @@ pub const PARAMETER_NAMES: [&str; 9] = [
 ];
 
 /// A typical size of each parameter, for finite-difference steps and scaling.
-pub const PARAMETER_SCALES: [f64; 9] = [0.1, 1.0, 0.01, 1.0, 1e-3, 0.1, 0.1, 0.1, 0.01];
+pub(crate) const PARAMETER_SCALES: [f64; 9] = [0.1, 1.0, 0.01, 1.0, 1e-3, 0.1, 0.1, 0.1, 0.01];
 
 /// Per-trial nuisance parameters: the release (time, position, pitch), the current, and the turn
 /// time where the controls are a step, or the pump's end where they come from a log.
@@ -38,37 +38,41 @@ pub const NUISANCE_NAMES: [&str; 7] = [
     "turn_or_pump_end_s",
 ];
 /// A typical size of each nuisance parameter, for finite-difference steps and scaling.
-pub const NUISANCE_SCALES: [f64; 7] = [1.0, 1.0, 1.0, 1.0, 0.01, 0.01, 1.0];
+pub(crate) const NUISANCE_SCALES: [f64; 7] = [1.0, 1.0, 1.0, 1.0, 0.01, 0.01, 1.0];
 
 /// Where each nuisance parameter sits in a trial's slice of the parameter vector (the order of
 /// [`NUISANCE_NAMES`]).
 pub mod nuisance {
     /// The release time (s).
-    pub const RELEASE_S: usize = 0;
+    pub(crate) const RELEASE_S: usize = 0;
     /// The release point (m) and pitch (rad).
-    pub const RELEASE_X: usize = 1;
-    pub const RELEASE_Z: usize = 2;
-    pub const RELEASE_PITCH: usize = 3;
+    pub(crate) const RELEASE_X: usize = 1;
+    pub(crate) const RELEASE_Z: usize = 2;
+    pub(crate) const RELEASE_PITCH: usize = 3;
     /// The constant current (m/s), horizontal and vertical.
-    pub const CURRENT_U: usize = 4;
-    pub const CURRENT_W: usize = 5;
-    pub const CURRENT: [usize; 2] = [CURRENT_U, CURRENT_W];
+    pub(crate) const CURRENT_U: usize = 4;
+    pub(crate) const CURRENT_W: usize = 5;
+    pub(crate) const CURRENT: [usize; 2] = [CURRENT_U, CURRENT_W];
     /// The turn time of step controls, or the pump's end of logged ones (s); only where the
     /// trial's schedule has one.
-    pub const SCHEDULE: usize = 6;
+    pub(crate) const SCHEDULE: usize = 6;
 }
 
 /// The range of [`PARAMETER_NAMES`] that are hydrodynamic coefficients (a wing set's), and the
 /// range that are body parameters (added masses and pitch damping).
-pub const COEFFICIENT_PARAMETERS: std::ops::Range<usize> = 0..6;
-pub const BODY_PARAMETERS: std::ops::Range<usize> = 6..9;
+pub(crate) const COEFFICIENT_PARAMETERS: std::ops::Range<usize> = 0..6;
+pub(crate) const BODY_PARAMETERS: std::ops::Range<usize> = 6..9;
 
 /// A trial's nuisance parameters by name: a view of its slice of the parameter vector.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Nuisance {
+    /// The release time (s, video clock).
     pub release_s: f64,
+    /// The release point's X (m).
     pub release_x_m: f64,
+    /// The release point's depth (m).
     pub release_z_m: f64,
+    /// The pitch at release (rad).
     pub release_pitch_rad: f64,
     /// The constant current (u, w) in the tank frame (m/s).
     pub current_m_s: (f64, f64),
@@ -128,7 +132,7 @@ pub fn glider_with(base: &Glider, fit: &[usize], p: &[f64]) -> Glider {
 }
 
 /// How many nuisance parameters a trial has.
-pub fn nuisance_count(rec: &TrialRecord) -> usize {
+pub(crate) fn nuisance_count(rec: &TrialRecord) -> usize {
     nuisance::SCHEDULE + usize::from(rec.schedule.extra_guess(0.0).is_some())
 }
 
@@ -157,7 +161,7 @@ pub fn integrate(g: &Glider, rec: &TrialRecord, local: &[f64], visit: impl FnMut
 }
 
 /// [`integrate`] through the first `count` measurements only.
-pub fn integrate_until(
+pub(crate) fn integrate_until(
     g: &Glider,
     rec: &TrialRecord,
     local: &[f64],
@@ -202,7 +206,7 @@ pub fn predict(g: &Glider, rec: &TrialRecord, local: &[f64]) -> Result<Vec<f64>>
 }
 
 /// [`predict`] for the first `count` measurements (the others are left at zero).
-pub fn predict_until(g: &Glider, rec: &TrialRecord, local: &[f64], count: usize) -> Result<Vec<f64>> {
+pub(crate) fn predict_until(g: &Glider, rec: &TrialRecord, local: &[f64], count: usize) -> Result<Vec<f64>> {
     let mut out = vec![0.0; rec.obs.len()];
     integrate_until(g, rec, local, count, |k, s| out[k] = observe(s, rec.obs[k].channel))?;
     Ok(out)

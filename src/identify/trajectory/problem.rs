@@ -21,10 +21,12 @@ pub struct Layout {
     pub shared: usize,
     /// Start of each trial's nuisance parameters.
     pub offsets: Vec<usize>,
+    /// How many nuisance parameters each trial has.
     pub counts: Vec<usize>,
 }
 
 impl Layout {
+    /// The layout of `shared` parameters followed by each of `trials`' nuisance parameters.
     pub fn new(shared: usize, trials: &[TrialRecord]) -> Self {
         let mut offsets = Vec::with_capacity(trials.len());
         let mut at = shared;
@@ -39,15 +41,18 @@ impl Layout {
             counts,
         }
     }
+    /// The length of the whole parameter vector.
     pub fn len(&self) -> usize {
         self.offsets
             .last()
             .map(|o| o + self.counts[self.counts.len() - 1])
             .unwrap_or(self.shared)
     }
+    /// Whether the vector is empty.
     pub fn is_empty(&self) -> bool {
         self.len() == 0
     }
+    /// Trial `trial`'s nuisance parameters in `p`.
     pub fn local<'p>(&self, p: &'p [f64], trial: usize) -> &'p [f64] {
         &p[self.offsets[trial]..self.offsets[trial] + self.counts[trial]]
     }
@@ -55,12 +60,15 @@ impl Layout {
 
 /// The fit of one wing set's trials.
 pub struct Problem<'a> {
+    /// The glider whose parameters are not fitted.
     pub base: Glider,
     /// Indices (into PARAMETER_NAMES) of the shared parameters.
     pub fit: &'a [usize],
+    /// The trials.
     pub trials: &'a [TrialRecord],
     /// 1/sigma of every measurement of every trial (0: left out as an outlier).
     pub weights: &'a [Vec<f64>],
+    /// Where each trial's nuisance parameters are.
     pub layout: Layout,
     /// Nuisance parameters (indices into NUISANCE_NAMES) held where they are: their Jacobian
     /// columns are zero, so the solver leaves them alone.
@@ -174,7 +182,7 @@ impl Problem<'_> {
     }
 
     /// The full normal equations from the blocks.
-    pub fn assemble(&self, blocks: &[TrialBlock]) -> Linearised {
+    pub(crate) fn assemble(&self, blocks: &[TrialBlock]) -> Linearised {
         let n = self.layout.len();
         let ns = self.layout.shared;
         let mut jtj = DMatrix::zeros(n, n);
