@@ -44,8 +44,13 @@ report-check:
 	  --screenshot=reports/demo/screenshot.png file://$(CURDIR)/reports/demo/index.html
 	@echo "screenshot: reports/demo/screenshot.png"
 
+# The tests, and the checks that keep the code even: formatting (rustfmt.toml), clippy's lints
+# as errors, and documentation that builds without a warning (every public item documented).
 test: deps
+	$(CARGO) fmt --check
 	$(CARGO) test
+	$(CARGO) clippy --all-targets -- -D warnings
+	RUSTDOCFLAGS="-D warnings" $(CARGO) doc --no-deps
 
 bench: deps
 	$(CARGO) bench

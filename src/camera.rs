@@ -225,8 +225,13 @@ impl PlaneCamera {
     /// Reads a camera file that holds the glide plane (from `calibrate --plane`).
     pub fn read(path: &Path) -> Result<Self> {
         let (intrinsics, pose) = read_camera_yaml(path)?;
-        let pose =
-            pose.ok_or_else(|| Error::file(path, "no glide plane in this camera file: calibrate it with an image of the board standing in the glide plane"))?;
+        let pose = pose.ok_or_else(|| {
+            Error::file(
+                path,
+                "no glide plane in this camera file: calibrate it with an image of \
+                the board standing in the glide plane",
+            )
+        })?;
         Ok(PlaneCamera { intrinsics, pose })
     }
 }

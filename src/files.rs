@@ -126,7 +126,11 @@ pub fn lock_dir(dir: &Path) -> Result<DirLock> {
             };
             Err(Error::file(
                 &path,
-                format!("{who} is writing to {}; wait until it has finished (glidelab runs one batch per output folder at a time)", dir.display()),
+                format!(
+                    "{who} is writing to {}; wait until it has finished (glidelab runs one batch per output folder \
+                    at a time)",
+                    dir.display()
+                ),
             ))
         }
         Err(std::fs::TryLockError::Error(e)) => Err(Error::io(&path, "cannot lock", e)),

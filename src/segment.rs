@@ -5,7 +5,8 @@
 //! one-second window; the steady segment is the longest stretch where speed and glide angle stay
 //! within a tolerance of a common value (four times the window estimate's noise, and at least 1 %
 //! in speed and 0.3 deg in angle, the definition of "steady" of the synthetic truth), with no
-//! trend larger than three quarters of that tolerance from one end to the other, away from the walls, the floor and the surface, and
+//! trend larger than three quarters of that tolerance from one end to the other, away from the walls, the
+//! floor and the surface, and
 //! lasting at least `min_duration_s`. A trial without such a stretch is reported as never steady,
 //! with the reason, instead of with a biased number.
 //!

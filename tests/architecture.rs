@@ -1,6 +1,6 @@
 //! The code's shape, held by tests: the library's top-level modules import each other without a
-//! cycle, files stay small, the command line does not grow back into a second library, and the
-//! files users' scripts read keep their documented columns.
+//! cycle, files stay small, functions short and lines narrow, the command line does not grow back
+//! into a second library, and the files users' scripts read keep their documented columns.
 
 use std::collections::{BTreeMap, BTreeSet};
 use std::path::{Path, PathBuf};
@@ -116,6 +116,77 @@ fn files_are_small_and_the_command_line_is_thin() {
         .lines()
         .count();
     assert!(main < 450, "main.rs has {main} lines");
+}
+
+/// The longest function body allowed in src/ (lines from `fn` to its closing brace): longer ones
+/// are split into named steps, as `plan::plan` is.
+const MAX_FUNCTION_LINES: usize = 120;
+/// The widest line allowed in the code (rustfmt.toml's max_width; comments and strings too).
+const MAX_LINE_COLUMNS: usize = 120;
+
+/// Every function and method of a file, with its first line and its length in lines.
+fn functions(text: &str) -> Vec<(String, usize, usize)> {
+    use syn::visit::Visit;
+    struct Lengths(Vec<(String, usize, usize)>);
+    impl Lengths {
+        fn add(&mut self, name: &syn::Ident, sig: &syn::Signature, block: &syn::Block) {
+            let first = sig.fn_token.span.start().line;
+            let last = block.brace_token.span.close().end().line;
+            self.0.push((name.to_string(), first, last + 1 - first));
+        }
+    }
+    impl<'a> Visit<'a> for Lengths {
+        fn visit_item_fn(&mut self, f: &'a syn::ItemFn) {
+            self.add(&f.sig.ident, &f.sig, &f.block);
+            syn::visit::visit_item_fn(self, f);
+        }
+        fn visit_impl_item_fn(&mut self, f: &'a syn::ImplItemFn) {
+            self.add(&f.sig.ident, &f.sig, &f.block);
+            syn::visit::visit_impl_item_fn(self, f);
+        }
+    }
+    let file = syn::parse_file(text).unwrap();
+    let mut v = Lengths(Vec::new());
+    v.visit_file(&file);
+    v.0
+}
+
+#[test]
+fn functions_are_short_and_lines_narrow() {
+    let mut files = Vec::new();
+    rust_files(Path::new("src"), &mut files);
+    let mut measured = 0;
+    for f in &files {
+        let text = std::fs::read_to_string(f).unwrap();
+        for (name, line, n) in functions(&text) {
+            assert!(
+                n <= MAX_FUNCTION_LINES,
+                "{}:{line}: fn {name} has {n} lines",
+                f.display()
+            );
+            measured += 1;
+        }
+    }
+    assert!(
+        measured > 500,
+        "only {measured} functions found: the parser missed most of them"
+    );
+    for dir in ["src", "tests", "benches", "examples"] {
+        rust_files(Path::new(dir), &mut files);
+    }
+    for f in &files {
+        for (i, l) in std::fs::read_to_string(f).unwrap().lines().enumerate() {
+            let w = l.chars().count();
+            assert!(w <= MAX_LINE_COLUMNS, "{}:{}: {w} columns", f.display(), i + 1);
+        }
+    }
+}
+
+/// The measure itself: a function of known length, methods included.
+#[test]
+fn the_function_measure_counts_lines_from_fn_to_the_closing_brace() {
+    let text = "fn a() {\n    let x = 1;\n}\n\nimpl S {\n    fn b(&self) -> u8 {\n        0\n    }\n}\n";
+    assert_eq!(functions(text), [("a".to_string(), 1, 3), ("b".to_string(), 6, 3)]);
 }
 
 #[test]

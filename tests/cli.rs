@@ -119,7 +119,14 @@ fn controls_outside_the_body_are_noted() {
             trimmed(rp1)
         )
     );
-    assert_eq!(n[1], format!("m0 = {} kg would leave the glider lighter than its movable mass alone: m0 must stay above -2.5 kg (its stationary mass)", trimmed(m0)));
+    assert_eq!(
+        n[1],
+        format!(
+            "m0 = {} kg would leave the glider lighter than its movable mass alone: m0 must stay \
+        above -2.5 kg (its stationary mass)",
+            trimmed(m0)
+        )
+    );
     let (ok, text, _) = glidelab(&[
         "design",
         "--glider",

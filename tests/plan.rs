@@ -260,7 +260,8 @@ fn check_plan_ratios(kind: &Kind, seed: u64, random: bool, grid: usize) -> (Vec<
             within_predicted: pred.within_1_5.unwrap(),
         });
         eprintln!(
-            "{}: {:.5} [{:.5}, {:.5}] truth {} ({err:+.2} %), se {:.3e} (before {:.3e}, predicted {:.3e}), predicted {:.3e} (ratio {ratio:.2}; 80 % range {low:.3e} to {high:.3e}; within 1.5 in {:.0} % of campaigns)",
+            "{}: {:.5} [{:.5}, {:.5}] truth {} ({err:+.2} %), se {:.3e} (before {:.3e}, predicted {:.3e}), predicted \
+                {:.3e} (ratio {ratio:.2}; 80 % range {low:.3e} to {high:.3e}; within 1.5 in {:.0} % of campaigns)",
             c.name,
             c.value,
             c.ci_low,
@@ -301,7 +302,11 @@ fn check_plan_ratios(kind: &Kind, seed: u64, random: bool, grid: usize) -> (Vec<
         random.sort_by(f64::total_cmp);
         let median = 0.5 * (random[9] + random[10]);
         let ours = relative_se(&after, &truth);
-        eprintln!("relative se of {NAMED:?} (geometric mean): planned {ours:.4}, random plans' median {median:.4} (range {:.4} to {:.4})", random[0], random[19]);
+        eprintln!(
+            "relative se of {NAMED:?} (geometric mean): planned {ours:.4}, random plans' median {median:.4} \
+            (range {:.4} to {:.4})",
+            random[0], random[19]
+        );
         if ours >= median {
             problems.push(format!(
                 "the planned trials ({ours:.4}) do no better than the median random plan ({median:.4})"
@@ -342,7 +347,8 @@ fn planned_trials_shrink_the_intervals_as_predicted_and_beat_random_ones() {
 /// synth's 2 ms step: medians 1.02, 1.00, 1.16, 1.10, 1.16, 1.09, 49 inside; with the currents' scatter
 /// pooled over the candidates, not each planned setting's own: medians 1.03, 0.99, 1.23, 1.14,
 /// 1.23, 1.13, 55 inside; before that scatter was taken over the same windows as in still water:
-/// medians 1.01, 0.81, 1.11, 0.91, 1.11, 0.92, 48 inside). Before the chosen settings were checked with fresh draws the medians were
+/// medians 1.01, 0.81, 1.11, 0.91, 1.11, 0.92, 48 inside). Before the chosen settings were checked with
+/// fresh draws the medians were
 /// 1.1 to 2.2 (the optimiser's curse); with a range from the information alone (the jackknife's
 /// chi with all trials' degrees of freedom) 21 of 60 fell inside.
 /// About 2 minutes; `cargo test --test plan prediction -- --nocapture` prints every campaign.
@@ -418,7 +424,8 @@ fn predicted_errors_match_the_planned_trials_run_again() {
         let median = 0.5 * (ratios[ratios.len() / 2 - 1] + ratios[ratios.len() / 2]);
         let within = ratios.iter().filter(|x| agrees(**x)).count();
         eprintln!(
-            "{}: reported over predicted se over {RUNS} runs, median {median:.2}, range {:.2} to {:.2}; one run within a factor 1.5 in {within} ({:.1} predicted), inside the predicted 80 % range in {inside}",
+            "{}: reported over predicted se over {RUNS} runs, median {median:.2}, range {:.2} to {:.2}; one run within \
+                a factor 1.5 in {within} ({:.1} predicted), inside the predicted 80 % range in {inside}",
             c.name,
             ratios[0],
             ratios[ratios.len() - 1],
@@ -475,7 +482,8 @@ fn over_campaigns(kind: &Kind, seed: u64) -> Vec<String> {
         let predicted: f64 = all.iter().map(|r| r[k].within_predicted).sum();
         let inside = all.iter().filter(|r| r[k].inside).count();
         eprintln!(
-            "{}: reported over predicted se, median {median:.2}, range {:.2} to {:.2}, within a factor 1.5 in {within} of {campaigns} ({predicted:.1} predicted), inside the predicted 80 % range in {inside}",
+            "{}: reported over predicted se, median {median:.2}, range {:.2} to {:.2}, within a factor 1.5 in {within} \
+                of {campaigns} ({predicted:.1} predicted), inside the predicted 80 % range in {inside}",
             first.name,
             v[0],
             v[v.len() - 1]
@@ -502,11 +510,17 @@ fn over_campaigns(kind: &Kind, seed: u64) -> Vec<String> {
     let all_agree = all.iter().filter(|r| r.iter().all(Agreement::within)).count();
     let all_predicted: f64 = agreeing.iter().map(|a| a[a.len() - 1]).sum();
     eprintln!(
-        "reported within a factor 1.5 of the predicted: {within} of {}, {expected:.1} predicted (P(at most) {below:.3}, P(at least) {above:.3}); all six at once in {all_agree} of {campaigns} campaigns, {all_predicted:.1} predicted",
+        "reported within a factor 1.5 of the predicted: {within} of {}, {expected:.1} predicted (P(at most) \
+         {below:.3}, P(at least) {above:.3}); all six at once in {all_agree} of {campaigns} campaigns, \
+         {all_predicted:.1} predicted",
         pairs.len()
     );
     if below < 0.025 || above < 0.025 {
-        problems.push(format!("{within} of {} reported errors within a factor 1.5 of the predicted, where the plan predicted {expected:.1}", pairs.len()));
+        problems.push(format!(
+            "{within} of {} reported errors within a factor 1.5 of the predicted, where the plan \
+            predicted {expected:.1}",
+            pairs.len()
+        ));
     }
     let inside = pairs.iter().filter(|a| a.inside).count();
     eprintln!(
@@ -604,7 +618,15 @@ fn simulated_scatter_is_what_the_approach_correction_leaves() {
     };
     let (still, n) = scatter(0.0);
     let (flowing, _) = scatter(FLOW);
-    eprintln!("{n} usable settings; tracker noise alone: {:.3} mm/s, {:.4} deg; with currents of {} mm/s: {:.3} mm/s, {:.4} deg", 1e3 * still[0], still[1], 1e3 * FLOW, 1e3 * flowing[0], flowing[1]);
+    eprintln!(
+        "{n} usable settings; tracker noise alone: {:.3} mm/s, {:.4} deg; with currents of {} mm/s: {:.3} mm/s, \
+        {:.4} deg",
+        1e3 * still[0],
+        still[1],
+        1e3 * FLOW,
+        1e3 * flowing[0],
+        flowing[1]
+    );
     assert!(n >= 10, "{n} usable settings");
     assert!(
         still[0] < 0.05e-3 && still[1] < 0.01,
@@ -697,7 +719,9 @@ fn the_plans_step_flies_the_campaign_simulators_trials() {
         }
     }
     eprintln!(
-        "{PLAN_STEP_S} s against {STEP_S} s, 72 trials: descent's track {:.5} mm and {:.6} deg; turns {:.1} ms apart at most, the track after it {:.3} mm and {:.4} deg; {settled} steady phases: mean speed {:.1e} mm/s, glide angle {:.1e} deg",
+        "{PLAN_STEP_S} s against {STEP_S} s, 72 trials: descent's track {:.5} mm and {:.6} deg; turns {:.1} ms apart \
+         at most, the track after it {:.3} mm and {:.4} deg; {settled} steady phases: mean speed {:.1e} mm/s, \
+         glide angle {:.1e} deg",
         1e3 * descent[0],
         descent[1],
         1e3 * turn,
@@ -916,14 +940,23 @@ fn diagnose_the_prediction() {
             inside[j] += usize::from((c.se_after_low.unwrap()..=c.se_after_high.unwrap()).contains(&reported[j]));
         }
         eprintln!(
-            "campaign {s}: {settled} of {TRIALS} settled ({:.1} predicted); scatter {:.2} mm/s {:.3} deg planned, {:.2} mm/s {:.3} deg found\n  reported/predicted {} | range {}\n  model alone: real/predicted {}",
+            "campaign {s}: {settled} of {TRIALS} settled ({:.1} predicted); scatter {:.2} mm/s {:.3} deg planned, \
+                {:.2} mm/s {:.3} deg found\n  reported/predicted {} | range {}\n  model alone: real/predicted {}",
             ev.settled,
             1e3 * p.scatter[0],
             p.scatter[1],
             1e3 * scatter[0],
             scatter[1],
             f(&ratio(&reported, &predicted)),
-            p.coefficients.iter().map(|c| format!("{:.2}-{:.2}", c.se_after_low.unwrap() / c.se_after, c.se_after_high.unwrap() / c.se_after)).collect::<Vec<_>>().join(" "),
+            p.coefficients
+                .iter()
+                .map(|c| format!(
+                    "{:.2}-{:.2}",
+                    c.se_after_low.unwrap() / c.se_after,
+                    c.se_after_high.unwrap() / c.se_after
+                ))
+                .collect::<Vec<_>>()
+                .join(" "),
             f(&ratio(&model, &ev.model))
         );
         over_plan.push(ratio(&reported, &predicted));
@@ -1061,7 +1094,8 @@ fn plan_in_two_rounds() {
         let single = with_extra(&kind, &existing, &one.controls(), seed + 100).unwrap();
         relative.push((relative_se(&after, &truth), relative_se(&single, &truth)));
         eprintln!(
-            "campaign {s}: reported over the second round's prediction {}; relative se {:.4} (one plan of {TRIALS}: {:.4})",
+            "campaign {s}: reported over the second round's prediction {}; relative se {:.4} (one plan of {TRIALS}: \
+                {:.4})",
             r.iter().map(|x| format!("{x:.2}")).collect::<Vec<_>>().join(" "),
             relative_se(&after, &truth),
             relative_se(&single, &truth)
@@ -1084,7 +1118,8 @@ fn plan_in_two_rounds() {
         0.5 * (v[4] + v[5])
     };
     eprintln!(
-        "inside the second round's 80 % ranges: {inside} of 60; relative se of the named coefficients, median {:.4} (one plan of {TRIALS}: {:.4})",
+        "inside the second round's 80 % ranges: {inside} of 60; relative se of the named coefficients, median {:.4} \
+            (one plan of {TRIALS}: {:.4})",
         median(relative.iter().map(|r| r.0).collect()),
         median(relative.iter().map(|r| r.1).collect())
     );

@@ -11,7 +11,10 @@ use glidelab::pipeline::{run, BatchOptions};
 #[test]
 fn a_shallow_tank_gives_the_coefficients_from_the_trajectories() {
     let spec = common::variant("shallow", |t| {
-        let trials = "\n[[trials]]\nwing = \"large\"\nm0_kg = 0.020\nrp1_m = 0.005\nrepeats = 1\n\n[[trials]]\nwing = \"large\"\nm0_kg = 0.020\nrp1_m = 0.007\nrepeats = 1\n\n[[trials]]\nwing = \"large\"\nm0_kg = 0.020\nrp1_m = 0.009\nrepeats = 1\n\n[[trials]]\nwing = \"large\"\nm0_kg = 0.015\nrp1_m = 0.007\nrepeats = 1\n\n[[trials]]\nwing = \"large\"\nm0_kg = 0.030\nrp1_m = 0.007\nrepeats = 1\n";
+        let trials = "\n[[trials]]\nwing = \"large\"\nm0_kg = 0.020\nrp1_m = 0.005\nrepeats = 1\n\n[[trials]]\nwing = \
+            \"large\"\nm0_kg = 0.020\nrp1_m = 0.007\nrepeats = 1\n\n[[trials]]\nwing = \"large\"\nm0_kg = 0.020\nrp1_m \
+                = 0.009\nrepeats = 1\n\n[[trials]]\nwing = \"large\"\nm0_kg = 0.015\nrp1_m = 0.007\nrepeats = \
+                    1\n\n[[trials]]\nwing = \"large\"\nm0_kg = 0.030\nrp1_m = 0.007\nrepeats = 1\n";
         let head = &t[..t.find("[[trials]]").unwrap()];
         head.replace("depth_m = 2.6", "depth_m = 1.5")
             .replace("programmed_depth_m = 2.0", "programmed_depth_m = 1.2")

@@ -77,7 +77,8 @@ static LIGHT: OnceLock<(PathBuf, PlaneCamera)> = OnceLock::new();
 /// that takes 43 % of the glider's contrast, six people a minute passing beyond the window, a
 /// tether cable, and a pole that holds the glider from above the view until release and then
 /// withdraws in 1.5 s.
-const DISTURBANCES: &str = "[disturbances]\nexposure_drift = 0.15\nwhite_balance_drift = 0.1\nturbidity = 0.4\npassers_by_per_min = 6.0\ntether = true\npole_withdraw_s = 1.5\n";
+const DISTURBANCES: &str = "[disturbances]\nexposure_drift = 0.15\nwhite_balance_drift = 0.1\nturbidity = \
+    0.4\npassers_by_per_min = 6.0\ntether = true\npole_withdraw_s = 1.5\n";
 
 /// All of them at once, with the glider drifting out of the plane as in [`drifting`].
 fn disturbed() -> &'static (PathBuf, PlaneCamera) {
@@ -197,7 +198,8 @@ impl Score {
         let rms = |s: f64| (s / self.n as f64).sqrt();
         let ok = self.ok_in_view as f64 / self.in_view as f64;
         eprintln!(
-            "{what}: centroid {:.3} px, tank {:.2} mm, pitch {:.2} deg RMS over {} frames; {:.2} % of in-view frames ok",
+            "{what}: centroid {:.3} px, tank {:.2} mm, pitch {:.2} deg RMS over {} frames; {:.2} % of in-view frames \
+                ok",
             rms(self.sq_px),
             1e3 * rms(self.sq_m),
             rms(self.sq_deg),
@@ -340,13 +342,19 @@ fn check_off_plane_corrected(dir: &Path, cam: &PlaneCamera) -> Vec<glidelab::tra
             .collect();
         let rms = (err.iter().map(|e| e * e).sum::<f64>() / err.len() as f64).sqrt();
         eprintln!(
-            "{}: off the plane by up to {:.1} cm (truth {:.1} cm), estimate off by {:.1} mm RMS; descent speed {e_raw:+.2} % from the truth uncorrected, {e_corr:+.2} % corrected",
+            "{}: off the plane by up to {:.1} cm (truth {:.1} cm), estimate off by {:.1} mm RMS; descent speed \
+                {e_raw:+.2} % from the truth uncorrected, {e_corr:+.2} % corrected",
             t.trial_id,
             100.0 * drift.max_offset_m,
             100.0 * truth.offset.iter().cloned().fold(0.0, f64::max),
             1e3 * rms
         );
-        assert!(e_raw.abs() > 1.0, "{}: being off the plane should put the uncorrected speed beyond the 1 % the analysis promises, it is {e_raw:+.2} %", t.trial_id);
+        assert!(
+            e_raw.abs() > 1.0,
+            "{}: being off the plane should put the uncorrected speed beyond the 1 % the \
+            analysis promises, it is {e_raw:+.2} %",
+            t.trial_id
+        );
         assert!(
             e_corr.abs() < 1.0,
             "{}: the corrected speed is {e_corr:+.2} % from the truth",
@@ -637,7 +645,10 @@ fn a_dark_ball_keeps_its_track_across_dark_graduation_lines() {
         ok += (r.quality == Quality::Ok) as usize;
     }
     let rms = (sq / (whole - missing) as f64).sqrt();
-    eprintln!("ball wholly in view in {whole} frames: {missing} without a position, {ok} ok, centre {rms:.3} px RMS, {worst:.2} px at worst");
+    eprintln!(
+        "ball wholly in view in {whole} frames: {missing} without a position, {ok} ok, centre {rms:.3} px RMS, \
+        {worst:.2} px at worst"
+    );
     assert_eq!(missing, 0, "frames without a position while the ball is in plain view");
     assert!(worst < 0.5, "centre off by up to {worst:.2} px");
     assert!(ok as f64 >= 0.95 * whole as f64, "only {ok} of {whole} frames ok");

@@ -3,14 +3,17 @@
 //!
 //! | file (under a batch's output folder) | type | written by | read by |
 //! |---|---|---|---|
-//! | `trials/<id>/track.csv`, `.parquet` | [`TrackRow`] (with [`Quality`]) | [`crate::track`] | segment, onboard alignment, report |
-//! | `trials/<id>/segment.json` | [`SegmentResult`] ([`PhaseSegment`], [`Steady`], [`Est`], [`Alignment`]) | [`crate::segment`] | report |
+//! | `trials/<id>/track.csv`, `.parquet` | [`TrackRow`] (with [`Quality`]) | [`crate::track`] | segment, log, report |
+//! | `trials/<id>/segment.json` | [`SegmentResult`] ([`PhaseSegment`], [`Steady`]) | [`crate::segment`] | report |
 //! | `segments.csv` | [`SegmentRow`] (with [`Phase`]) | [`crate::pipeline`] | identify, report |
 //! | `summary.csv` | [`SummaryRow`] | [`crate::pipeline`] | identify, report |
 //! | `status.json` | `Vec<`[`TrialStatus`]`>` (with [`Status`]) | [`crate::pipeline`] | report |
 //! | `calibration.json` | [`CalibrationReport`] | [`crate::pipeline`] | a rerun (reuse), report |
-//! | `identified/<wing>.json` | [`Identification`] | [`crate::pipeline`], `glidelab identify` | report, `glidelab plan` |
-//! | `plan/<wing>.json`, `plan/<wing>.csv` | [`Plan`] ([`PlannedTrial`], [`SePrediction`], [`CandidateRow`] with [`Feasibility`]) | [`crate::plan`] (`glidelab plan`, `run`) | report |
+//! | `identified/<wing>.json` | [`Identification`] | [`crate::pipeline`], `identify` | report, `plan` |
+//! | `plan/<wing>.json`, `.csv` | [`Plan`] ([`PlannedTrial`], [`SePrediction`]) | [`crate::plan`] | report |
+//!
+//! A segment's estimates are [`Est`]s, a trial's log alignment an [`Alignment`]; a plan's
+//! candidates are [`CandidateRow`]s, each with its [`Feasibility`].
 //!
 //! [`OutputDir`] names every one of these paths, so the layout is written down once. The camera
 //! file (`camera.yaml`, OpenCV FileStorage) is [`crate::camera`]'s, and glider files (`.toml`) are

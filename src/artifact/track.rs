@@ -71,7 +71,8 @@ pub struct TrackRow {
     /// How well the frame measures the glider.
     pub quality: Quality,
     /// How far the glider was estimated to have left the calibrated plane towards the camera (m),
-    /// from its apparent size (and its release's distance from its apparent length); x_m and z_m are corrected for it where the track's drift exceeds
+    /// from its apparent size (and its release's distance from its apparent length); x_m and z_m are
+    /// corrected for it where the track's drift exceeds
     /// `track::drift::TOLERANCE` of the camera's distance.
     #[serde(default)]
     pub offset_m: Option<f64>,

@@ -12,6 +12,7 @@
 
 pub mod board;
 pub mod detect;
+mod line_grid;
 
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -666,7 +667,8 @@ pub fn ros_camera_info(k: &Intrinsics, name: &str) -> String {
         "plumb_bob"
     };
     format!(
-        "image_width: {w}\nimage_height: {h}\ncamera_name: {name}\ncamera_matrix:\n  rows: 3\n  cols: 3\n  data: [{fx}, 0, {cx}, 0, {fy}, {cy}, 0, 0, 1]\n\
+        "image_width: {w}\nimage_height: {h}\ncamera_name: {name}\ncamera_matrix:\n  rows: 3\n  cols: 3\n  data: \
+            [{fx}, 0, {cx}, 0, {fy}, {cy}, 0, 0, 1]\n\
          distortion_model: {model}\ndistortion_coefficients:\n  rows: 1\n  cols: {n}\n  data: [{d}]\n\
          rectification_matrix:\n  rows: 3\n  cols: 3\n  data: [1, 0, 0, 0, 1, 0, 0, 0, 1]\n\
          projection_matrix:\n  rows: 3\n  cols: 4\n  data: [{fx}, 0, {cx}, 0, 0, {fy}, {cy}, 0, 0, 0, 1, 0]\n",

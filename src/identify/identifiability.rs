@@ -33,7 +33,8 @@ impl Identifiability {
             parts.sort_by(|a, b| b.0.abs().total_cmp(&a.0.abs()));
             let combo: Vec<String> = parts.iter().map(|(w, c)| format!("{w:+.2} {}", names[*c])).collect();
             notes.push(format!(
-                "the campaign cannot separate {}: the combination {} (each scaled by its sensitivity) is {:.0} times less determined than the best",
+                "the campaign cannot separate {}: the combination {} (each scaled by its sensitivity) is {:.0} times \
+                    less determined than the best",
                 parts.iter().map(|(_, c)| names[*c]).collect::<Vec<_>>().join(" and "),
                 combo.join(" "),
                 1.0 / ratio
@@ -74,7 +75,8 @@ pub fn estimate_notes(names: &[&str], correlation: &[Vec<f64>], intervals: &[(f6
     }
     if !pairs.is_empty() {
         notes.push(format!(
-            "strongly correlated (|r| > 0.99), so the campaign determines combinations of them much better than each: {}",
+            "strongly correlated (|r| > 0.99), so the campaign determines combinations of them much better than each: \
+                {}",
             pairs.join(", ")
         ));
     }

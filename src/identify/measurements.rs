@@ -202,7 +202,8 @@ pub fn parse_fit(list: &str) -> Result<Vec<usize>> {
     parse_names(list, &COEFFICIENT_NAMES, "the coefficients are")
 }
 
-/// Parses a list of parameters to fit (the `fit` parameter) into indices of `names` (sorted, without repeats); `listing` introduces
+/// Parses a list of parameters to fit (the `fit` parameter) into indices of `names` (sorted, without
+/// repeats); `listing` introduces
 /// the names in the error for an unknown one.
 pub(crate) fn parse_names(list: &str, names: &[&str], listing: &str) -> Result<Vec<usize>> {
     let mut idx = Vec::new();

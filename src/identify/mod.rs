@@ -142,7 +142,8 @@ pub fn identify_corrected(
     if windows.is_empty() {
         let mut id = identify(file, wing, raw, opts)?;
         id.notes.push(
-            "the steady segments are not corrected for the approach to the steady glide they may still carry (the tracks and logs were not given: \
+            "the steady segments are not corrected for the approach to the steady glide they may still carry (the \
+                tracks and logs were not given: \
              the steady method of `glidelab identify` on the campaign folder corrects them)"
                 .into(),
         );
@@ -167,7 +168,8 @@ pub fn identify_corrected(
         corrected = c;
     }
     id.notes.push(format!(
-        "{} of {} steady segments are corrected for the approach to the steady glide the dynamics predict they still carry (at most {:.2} % in speed and {:.3} deg in glide angle)",
+        "{} of {} steady segments are corrected for the approach to the steady glide the dynamics predict they still \
+            carry (at most {:.2} % in speed and {:.3} deg in glide angle)",
         corrected.count,
         raw.len(),
         100.0 * corrected.worst_speed,

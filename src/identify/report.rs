@@ -59,7 +59,8 @@ pub fn describe(id: &Identification) -> String {
         None => format!("{} steady glides", id.measurements),
     };
     let mut s = format!(
-        "wing {} ({} method): {what} at {} settings, {} values, {} parameters fitted (start: {}, {} iterations, {:.3} s)\n",
+        "wing {} ({} method): {what} at {} settings, {} values, {} parameters fitted (start: {}, {} iterations, {:.3} \
+            s)\n",
         id.wing,
         id.method,
         id.settings,
@@ -163,7 +164,8 @@ pub fn describe(id: &Identification) -> String {
     }
     if let (Some(v), Some(g)) = (id.loo_rms_speed_pct, id.loo_rms_glide_angle_deg) {
         s.push_str(&format!(
-            "  leave one setting out: predicted speed within {v:.2} % and glide angle within {g:.3} deg RMS ({} settings)\n",
+            "  leave one setting out: predicted speed within {v:.2} % and glide angle within {g:.3} deg RMS ({} \
+                settings)\n",
             id.leave_one_out.len()
         ));
     }

@@ -453,7 +453,8 @@ fn check_data(wing: &str, data: &[Measurement], fit: &[usize]) -> Result<(BTreeM
     let forces = fit.iter().any(|&i| i < 4);
     if single_m0 && forces {
         return Err(Error::input(format!(
-            "wing {wing}: every glide has the same net buoyancy m0 = {:.1} g; with one m0 the drag and lift polars cannot be \
+            "wing {wing}: every glide has the same net buoyancy m0 = {:.1} g; with one m0 the drag and lift polars \
+                cannot be \
              told apart from the moment, so the campaign needs a second m0 (or fit only cm0 and cm_alpha)",
             m0s[0] * 1e3
         )));

@@ -43,7 +43,8 @@ fn forbidden_tan_range(g: &Glider) -> (f64, f64) {
 ///
 /// ```
 /// use glidelab::model::{GliderFile, design};
-/// let g = GliderFile::load("datasets/gliders/slocum-leonard-graver.toml".as_ref()).unwrap().glider("default").unwrap();
+/// let file = GliderFile::load("datasets/gliders/slocum-leonard-graver.toml".as_ref()).unwrap();
+/// let g = file.glider("default").unwrap();
 /// let d = design(&g, (-25f64).to_radians(), 0.3).unwrap();
 /// assert!((d.controls.m0_kg - 0.047320).abs() < 1e-5);
 /// assert!(design(&g, (-5f64).to_radians(), 0.3).is_err()); // too shallow for these wings
@@ -52,7 +53,8 @@ pub fn design(g: &Glider, glide_angle: f64, speed: f64) -> Result<Design> {
     let half_pi = std::f64::consts::FRAC_PI_2;
     if !(glide_angle.is_finite() && glide_angle.abs() < half_pi && glide_angle != 0.0) {
         return Err(Error::input(format!(
-            "glide angle {:.3} deg: it must lie strictly between -90 and 90 deg and not be 0 (a level glide needs thrust)",
+            "glide angle {:.3} deg: it must lie strictly between -90 and 90 deg and not be 0 (a level glide needs \
+                thrust)",
             glide_angle.to_degrees()
         )));
     }
@@ -110,7 +112,8 @@ pub fn design(g: &Glider, glide_angle: f64, speed: f64) -> Result<Design> {
         .copied()
         .ok_or_else(|| {
             Error::input(format!(
-                "internal check failed: solving forward from m0 = {m0} kg, r_p1 = {rp1} m did not return the design glide ({})",
+                "internal check failed: solving forward from m0 = {m0} kg, r_p1 = {rp1} m did not return the design \
+                    glide ({})",
                 forward.reason.unwrap_or_default()
             ))
         })?;

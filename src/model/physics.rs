@@ -94,7 +94,8 @@ impl Glider {
         let stationary = b.stationary_mass_kg();
         if c.m0_kg <= -stationary {
             notes.push(format!(
-                "m0 = {} kg would leave the glider lighter than its movable mass alone: m0 must stay above -{} kg (its stationary mass)",
+                "m0 = {} kg would leave the glider lighter than its movable mass alone: m0 must stay above -{} kg (its \
+                    stationary mass)",
                 trimmed(c.m0_kg),
                 trimmed(stationary)
             ));

@@ -1,5 +1,6 @@
 //! The whole pipeline in one call (`glidelab run`): the batch, the identification of every wing
-//! set by both methods (steady glides, whole trajectories), and the report, each handing its results on in memory and writing
+//! set by both methods (steady glides, whole trajectories), and the report, each handing its results on in
+//! memory and writing
 //! its artifacts on the way.
 
 use std::path::PathBuf;

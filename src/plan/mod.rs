@@ -40,7 +40,8 @@
 //!    before and after (and after a random plan of the same size, the median of 20), the predicted
 //!    correlations, and in words what the plan fixes (`words`; the files by `output`).
 //!
-//! Principal types: [`PlanFiles`] (the command line's inputs) make a [`PlanRequest`] (with [`View`], [`Existing`], [`Criterion`],
+//! Principal types: [`PlanFiles`] (the command line's inputs) make a [`PlanRequest`] (with [`View`],
+//! [`Existing`], [`Criterion`],
 //! [`PlanMethod`]); the artifact [`Plan`] out, by [`plan`], one function per step; [`write_plan`] writes it and its
 //! trials, [`spec_with_plan`] appends them to a synth spec, [`figure::plan_figure`] draws the
 //! feasible region.
@@ -319,7 +320,8 @@ fn screen(req: &PlanRequest) -> Result<Screened> {
     let count = |f: Feasibility| assessed.iter().filter(|a| a.feasibility == f).count();
     if count(Feasibility::NoGlide) == assessed.len() {
         return Err(Error::input(format!(
-            "wing {}: no setting of the grid ({}) has a stable steady glide in the model: widen or move the ranges (`glidelab scan` shows where glides exist)",
+            "wing {}: no setting of the grid ({}) has a stable steady glide in the model: widen or move the ranges \
+                (`glidelab scan` shows where glides exist)",
             req.wing,
             grid_ranges(req)
         )));
@@ -330,10 +332,15 @@ fn screen(req: &PlanRequest) -> Result<Screened> {
     if usable.is_empty() {
         let why = Feasibility::not_usable(assessed.iter().map(|a| a.feasibility));
         return Err(Error::input(format!(
-            "wing {}: no setting of the grid ({}) gives a usable {} trial in this tank ({} m long, {} m deep, turn at {} m): of {} settings, {}",
+            "wing {}: no setting of the grid ({}) gives a usable {} trial in this tank ({} m long, {} m deep, turn at \
+                {} m): of {} settings, {}",
             req.wing,
             grid_ranges(req),
-            if req.method == PlanMethod::Steady { "steady" } else { "trajectory" },
+            if req.method == PlanMethod::Steady {
+                "steady"
+            } else {
+                "trajectory"
+            },
             trimmed(req.tank.length_m),
             trimmed(req.tank.depth_m),
             trimmed(req.tank.programmed_depth_m),
@@ -349,7 +356,10 @@ fn screen(req: &PlanRequest) -> Result<Screened> {
 fn noise_description(req: &PlanRequest, scatter: &[f64; 3], scatter_note: &str) -> String {
     match req.method {
         PlanMethod::Steady => format!(
-            "each new steady glide: the standard errors of its segment in {} simulated trials ({CHECK_DRAWS} more for each chosen setting; currents {:.1} mm/s, tracker noise {:.1} mm and {:.2} deg at {} frames/s; a setting is usable when most settle, and counts with the fraction that does) widened by a scatter of {:.2} mm/s in speed, {:.3} deg in glide angle and {:.3} deg in pitch, {scatter_note}",
+            "each new steady glide: the standard errors of its segment in {} simulated trials ({CHECK_DRAWS} more for \
+             each chosen setting; currents {:.1} mm/s, tracker noise {:.1} mm and {:.2} deg at {} frames/s; \
+             a setting is usable when most settle, and counts with the fraction that does) widened by a scatter \
+             of {:.2} mm/s in speed, {:.3} deg in glide angle and {:.3} deg in pitch, {scatter_note}",
             req.simulation.draws,
             1e3 * req.simulation.flow_sigma_m_s,
             1e3 * req.simulation.noise.position_sigma_m,
@@ -360,12 +370,16 @@ fn noise_description(req: &PlanRequest, scatter: &[f64; 3], scatter_note: &str) 
             scatter[2]
         ),
         PlanMethod::Trajectory => format!(
-            "white noise of {:.1} mm in position and {:.2} deg in pitch every {} s of the glide in view, the standard errors widened by the identified intervals' ratio to the Cramer-Rao bound ({})",
+            "white noise of {:.1} mm in position and {:.2} deg in pitch every {} s of the glide in view, the standard \
+                errors widened by the identified intervals' ratio to the Cramer-Rao bound ({})",
             1e3 * req.simulation.noise.position_sigma_m,
             req.simulation.noise.pitch_sigma_deg,
             information::TRAJECTORY_SAMPLE_S,
             match &req.crb_ratio {
-                Some(r) => format!("{} from the trajectory identification", r.iter().map(|x| format!("{x:.1}")).collect::<Vec<_>>().join(", ")),
+                Some(r) => {
+                    let ratios: Vec<String> = r.iter().map(|x| format!("{x:.1}")).collect();
+                    format!("{} from the trajectory identification", ratios.join(", "))
+                }
                 None => format!("{DEFAULT_CRB_RATIO}, the default"),
             }
         ),

@@ -60,7 +60,8 @@ pub(super) fn glide_scatter<'a>(
     };
     let scatter: [f64; 3] = std::array::from_fn(|c| found[c].max(simulated[c]));
     let note = format!(
-        "the larger per channel of {found_note} ({:.2} mm/s, {:.3} deg, {:.3} deg) and of what the simulated currents add ({:.2} mm/s, {:.3} deg, {:.3} deg)",
+        "the larger per channel of {found_note} ({:.2} mm/s, {:.3} deg, {:.3} deg) and of what the simulated currents \
+            add ({:.2} mm/s, {:.3} deg, {:.3} deg)",
         1e3 * found[0],
         found[1],
         found[2],

@@ -49,7 +49,8 @@ pub fn plain_words(
     }
     if !entangled.is_empty() {
         notes.push(format!(
-            "still strongly correlated after these trials (beyond {INSEPARABLE}): {}; the data will determine each pair's combination better than either",
+            "still strongly correlated after these trials (beyond {INSEPARABLE}): {}; the data will determine each \
+                pair's combination better than either",
             entangled.join(", ")
         ));
     }
@@ -72,7 +73,8 @@ pub fn plain_words(
         })
         .collect();
     notes.push(format!(
-        "against a random plan of as many usable trials (median of {RANDOM_PLANS}, both at the coefficients planned with), smaller by: {}",
+        "against a random plan of as many usable trials (median of {RANDOM_PLANS}, both at the coefficients planned \
+            with), smaller by: {}",
         random.join(", ")
     ));
     notes

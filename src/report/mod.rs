@@ -168,7 +168,14 @@ impl<'a> ReportData<'a> {
             let (trajectory, trajectory_error) = if tp.is_file() {
                 (Some(files::read_json(&tp)?), None)
             } else {
-                (None, Some(format!("no trajectory identification report {} (`glidelab run`, or the trajectory method of `glidelab identify`, writes it)", tp.display())))
+                (
+                    None,
+                    Some(format!(
+                        "no trajectory identification report {} (`glidelab run`, or the trajectory method \
+                    of `glidelab identify`, writes it)",
+                        tp.display()
+                    )),
+                )
             };
             let pp = out.plan(w);
             let (plan, plan_error) = if pp.is_file() {

@@ -318,7 +318,8 @@ fn check_camera(spec: &CampaignSpec, p: &mut Vec<String>) {
     }
     if c.distortion.len() != 5 && c.distortion.len() != 8 {
         p.push(format!(
-            "camera.distortion has {} values: give 5 (k1 k2 p1 p2 k3) or 8 (k1 k2 p1 p2 k3 k4 k5 k6, the rational model)",
+            "camera.distortion has {} values: give 5 (k1 k2 p1 p2 k3) or 8 (k1 k2 p1 p2 k3 k4 k5 k6, the rational \
+                model)",
             c.distortion.len()
         ));
     }
@@ -471,7 +472,8 @@ fn check_trials(spec: &CampaignSpec, glider: &GliderFile, p: &mut Vec<String>) {
                 let run = t.descent_run_m(s);
                 if !t.turns_inside(s) {
                     p.push(format!(
-                        "{at}: the glide down would reach the far wall (about {:.2} m from release to the programmed depth, {:.2} m left)",
+                        "{at}: the glide down would reach the far wall (about {:.2} m from release to the programmed \
+                            depth, {:.2} m left)",
                         run,
                         t.length_m - t.release_x_m
                     ));

@@ -95,12 +95,18 @@ impl Drift {
             None => "released in it (no glider length to tell otherwise)".to_string(),
         };
         format!(
-            "the glider was up to {:+.1} cm off the calibrated plane (towards the camera positive; {:+.2} % of the camera's distance, {} the {:.0} % tolerance): {release}, drifting along its path by its apparent size; {}",
+            "the glider was up to {:+.1} cm off the calibrated plane (towards the camera positive; {:+.2} % of the \
+             camera's distance, {} the {:.0} % tolerance): {release}, drifting along its path by its apparent \
+             size; {}",
             100.0 * self.max_offset_m,
             100.0 * self.max_offset_m / self.camera_distance_m,
             if self.beyond_tolerance() { "beyond" } else { "within" },
             100.0 * TOLERANCE,
-            if self.corrected { "its positions are corrected for it" } else { "too little to correct for" }
+            if self.corrected {
+                "its positions are corrected for it"
+            } else {
+                "too little to correct for"
+            }
         )
     }
 }

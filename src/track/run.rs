@@ -353,7 +353,8 @@ impl<'a> Pass<'a> {
             return Err(Error::file(
                 self.path,
                 format!(
-                    "no glider found in any of its {n} frames (nothing {} by the detection threshold and at least {} px)",
+                    "no glider found in any of its {n} frames (nothing {} by the detection threshold and at least {} \
+                        px)",
                     polarity_words(self.polarity),
                     self.opts.min_area_px
                 ),

@@ -156,8 +156,9 @@ pub(crate) fn timestamp_times(fps: f64, stamps_ms: &[Option<f64>]) -> Option<(Ve
     let repeated = t.windows(2).filter(|w| w[1] - w[0] < 0.5 / fps).count();
     let gaps = t.windows(2).filter(|w| w[1] - w[0] > 1.5 / fps).count();
     let note = format!(
-        "the frames' timestamps are not evenly spaced at {fps} fps ({gaps} gaps longer than a frame and {repeated} repeated or crowded frames, \
-         up to {:.1} ms off the nominal rate: a variable frame rate, or dropped or repeated frames); each row's time is its timestamp",
+        "the frames' timestamps are not evenly spaced at {fps} fps ({gaps} gaps longer than a frame and {repeated} \
+         repeated or crowded frames, up to {:.1} ms off the nominal rate: a variable frame rate, or dropped or \
+         repeated frames); each row's time is its timestamp",
         worst * 1e3
     );
     Some((t, note))

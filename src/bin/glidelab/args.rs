@@ -170,7 +170,8 @@ pub struct ScaleArgs {
 /// The arguments of `glidelab calibrate`.
 #[derive(Args)]
 pub struct CalibrateArgs {
-    /// Board file (TOML: kind line-grid/chessboard/charuco, cols, rows, cell_m, line_width_m, marker_m, dictionary, origin_x_m, origin_z_m).
+    /// Board file (TOML: kind line-grid/chessboard/charuco, cols, rows, cell_m, line_width_m, marker_m,
+    /// dictionary, origin_x_m, origin_z_m).
     #[arg(long)]
     pub board: PathBuf,
     /// Image of the board standing in the glide plane (fixes the tank coordinates).

@@ -103,7 +103,10 @@ fn solve(cli: &Cli, a: &SolveArgs) -> Result<()> {
     let records: Vec<GlideRecord> = sol.glides.iter().map(GlideRecord::from).collect();
     let notes = g.outside_body(c);
     let ga = &a.glider;
-    let doc = json!({"glider": ga.glider, "wing": ga.wing, "m0_kg": c.m0_kg, "rp1_m": c.rp1_m, "solutions": records, "reason": sol.reason, "notes": notes});
+    let doc = json!({
+        "glider": ga.glider, "wing": ga.wing, "m0_kg": c.m0_kg, "rp1_m": c.rp1_m,
+        "solutions": records, "reason": sol.reason, "notes": notes,
+    });
     emit(cli, &doc, || {
         print::solutions(&configuration(ga), c, &records, sol.reason.as_deref(), &notes)
     })
@@ -114,8 +117,11 @@ fn design(cli: &Cli, a: &DesignArgs) -> Result<()> {
     let d = model::design(&g, a.glide_angle, a.speed).map_err(|e| e.context(configuration(&a.glider)))?;
     let check = GlideRecord::from(&d.check);
     let notes = g.outside_body(d.controls);
-    let doc = json!({"glide_angle_deg": a.glide_angle.to_degrees(), "speed_m_s": a.speed, "m0_kg": d.controls.m0_kg, "rp1_m": d.controls.rp1_m,
-        "alpha_deg": d.alpha_rad.to_degrees(), "pitch_deg": d.pitch_rad.to_degrees(), "check": check, "notes": notes});
+    let doc = json!({
+        "glide_angle_deg": a.glide_angle.to_degrees(), "speed_m_s": a.speed,
+        "m0_kg": d.controls.m0_kg, "rp1_m": d.controls.rp1_m,
+        "alpha_deg": d.alpha_rad.to_degrees(), "pitch_deg": d.pitch_rad.to_degrees(), "check": check, "notes": notes,
+    });
     emit(cli, &doc, || print::design(a.glide_angle, a.speed, &d, &check, &notes))
 }
 
@@ -158,8 +164,13 @@ fn simulate(cli: &Cli, a: &SimulateArgs) -> Result<()> {
     let last = rows
         .last()
         .ok_or_else(|| Error::input("the simulation returned no sample"))?;
-    let doc = json!({"output": a.output, "samples": rows.len(), "stop_reason": stop, "final": {"t_s": last.t_s, "x_m": last.x_m, "z_m": last.z_m,
-        "speed_m_s": last.speed_m_s, "pitch_deg": last.pitch_deg, "glide_angle_deg": last.glide_angle_deg.unwrap_or(0.0)}});
+    let doc = json!({
+        "output": a.output, "samples": rows.len(), "stop_reason": stop,
+        "final": {
+            "t_s": last.t_s, "x_m": last.x_m, "z_m": last.z_m, "speed_m_s": last.speed_m_s,
+            "pitch_deg": last.pitch_deg, "glide_angle_deg": last.glide_angle_deg.unwrap_or(0.0),
+        },
+    });
     emit(cli, &doc, || print::simulation(rows.len(), &a.output, stop, last))
 }
 
@@ -241,9 +252,12 @@ fn calibrate(cli: &Cli, a: &CalibrateArgs) -> Result<()> {
         .filter(|v| !v.used)
         .map(|v| json!({"image": v.image, "reason": v.reason}))
         .collect();
-    let doc = json!({"output": a.output, "rms_px": c.rms_px, "fx_px": k.fx_px, "fy_px": k.fy_px, "cx_px": k.cx_px, "cy_px": k.cy_px,
-        "distortion": k.coefficients(), "views_used": c.views_used(), "views_rejected": rejected, "per_view": c.views, "plane": c.plane,
-        "detect_seconds_per_view": c.detect_seconds_per_view, "calibrate_seconds": c.calibrate_seconds});
+    let doc = json!({
+        "output": a.output, "rms_px": c.rms_px,
+        "fx_px": k.fx_px, "fy_px": k.fy_px, "cx_px": k.cx_px, "cy_px": k.cy_px, "distortion": k.coefficients(),
+        "views_used": c.views_used(), "views_rejected": rejected, "per_view": c.views, "plane": c.plane,
+        "detect_seconds_per_view": c.detect_seconds_per_view, "calibrate_seconds": c.calibrate_seconds,
+    });
     emit(cli, &doc, || print::calibration(&a.output, &c))
 }
 

@@ -133,8 +133,15 @@ pub fn simulation(rows: usize, output: &Path, stop: StopReason, last: &SimRow) {
 /// `synth`: what the campaign holds.
 pub fn synthesis(s: &SynthSummary) {
     println!(
-        "{}: {} trials ({} reached steady glide on the way down), {} frames, {} calibration views in {:.1} s ({:.1} frames/s)",
-        s.output.display(), s.trials, s.reached_steady, s.frames, s.calibration_views, s.seconds, s.frames_per_second
+        "{}: {} trials ({} reached steady glide on the way down), {} frames, {} calibration views in {:.1} s ({:.1} \
+            frames/s)",
+        s.output.display(),
+        s.trials,
+        s.reached_steady,
+        s.frames,
+        s.calibration_views,
+        s.seconds,
+        s.frames_per_second
     );
 }
 
@@ -203,8 +210,17 @@ pub fn track(video: &Path, s: &TrackSummary, output: &Path) {
 /// `batch`: the trials, the calibration and where the results are.
 pub fn batch(s: &BatchSummary) {
     println!(
-        "{}: {} trials in {:.1} s on {} threads ({} ok, {} failed, {} tracks reused); {} steady descents, {} steady ascents",
-        s.campaign, s.trials, s.seconds, s.threads, s.ok, s.failed.len(), s.tracks_reused, s.steady_descents, s.steady_ascents
+        "{}: {} trials in {:.1} s on {} threads ({} ok, {} failed, {} tracks reused); {} steady descents, {} steady \
+            ascents",
+        s.campaign,
+        s.trials,
+        s.seconds,
+        s.threads,
+        s.ok,
+        s.failed.len(),
+        s.tracks_reused,
+        s.steady_descents,
+        s.steady_ascents
     );
     println!(
         "calibration: RMS {:.3} px over {} views{}",
@@ -225,7 +241,8 @@ fn fmt_est(e: &Est, digits: usize) -> String {
 pub fn segments(seg: &SegmentResult) {
     if let Some(a) = &seg.alignment {
         println!(
-            "log clock: offset {:.4} s, drift {:.0} ppm, depth bias {:.4} m; log and video depths agree to {:.4} m RMS over {} samples",
+            "log clock: offset {:.4} s, drift {:.0} ppm, depth bias {:.4} m; log and video depths agree to {:.4} m RMS \
+                over {} samples",
             a.offset_s, a.drift_ppm, a.depth_bias_m, a.rms_m, a.samples
         );
     }
@@ -370,6 +387,7 @@ pub fn run(s: &RunSummary) {
     println!("report: {}", s.report.display());
 }
 
+/// `plan`: the plan's inputs, trials, standard errors, correlations and notes.
 pub fn plan(p: &Plan, seconds: f64) {
     let usable = p
         .candidates
@@ -410,6 +428,20 @@ pub fn plan(p: &Plan, seconds: f64) {
         others.join(", ")
     );
     println!("  noise: {}", p.noise);
+    plan_trials(p);
+    plan_errors(p);
+    let names: Vec<&str> = p.coefficients.iter().map(|c| c.name.as_str()).collect();
+    println!(
+        "  correlations after: {}",
+        correlation_pairs(&names, &p.correlation_after)
+    );
+    for n in &p.notes {
+        println!("  note: {n}");
+    }
+}
+
+/// The plan's trials, in the order to run them.
+fn plan_trials(p: &Plan) {
     println!("  trial   m0 g  r_p1 mm  speed m/s  glide deg  pitch deg  steady depth m  se / final");
     for t in &p.trials {
         let depth = match (t.steady_from_m, t.steady_to_m) {
@@ -429,6 +461,10 @@ pub fn plan(p: &Plan, seconds: f64) {
                 .map_or("undetermined".to_string(), |r| format!("{r:.3}"))
         );
     }
+}
+
+/// The standard errors before and after the plan, and what the columns mean.
+fn plan_errors(p: &Plan) {
     let identified = p.coefficients.iter().any(|c| c.se_identified.is_some());
     // The steady method's prediction simulates campaigns: the range they report and how often
     // they agree with it; the trajectory method's is the information's own.
@@ -468,21 +504,24 @@ pub fn plan(p: &Plan, seconds: f64) {
         );
     }
     if identified {
-        println!("  (se identified: what the identification planned at reports; se before: what the prediction gives for the same trials)");
+        println!(
+            "  (se identified: what the identification planned at reports; se before: what the prediction gives \
+            for the same trials)"
+        );
     }
     if simulated {
-        println!("  (se after: the median of what the steady method reports over simulated campaigns; one campaign's reported error falls in the range 80 % of the time, and within a factor {AGREEMENT} of se after as often as \"within {AGREEMENT}\" says)");
+        println!(
+            "  (se after: the median of what the steady method reports over simulated campaigns; one campaign's \
+             reported error falls in the range 80 % of the time, and within a factor {AGREEMENT} of se after \
+             as often as \"within {AGREEMENT}\" says)"
+        );
     }
     if let Some(all) = p.all_within_1_5() {
-        println!("  (every coefficient's reported error within a factor {AGREEMENT} of its se after at once: {:.0} % of campaigns)", 100.0 * all);
-    }
-    let names: Vec<&str> = p.coefficients.iter().map(|c| c.name.as_str()).collect();
-    println!(
-        "  correlations after: {}",
-        correlation_pairs(&names, &p.correlation_after)
-    );
-    for n in &p.notes {
-        println!("  note: {n}");
+        println!(
+            "  (every coefficient's reported error within a factor {AGREEMENT} of its se after at once: {:.0} % \
+            of campaigns)",
+            100.0 * all
+        );
     }
 }
 

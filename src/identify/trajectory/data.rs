@@ -289,6 +289,87 @@ fn end_of_glide(rows: &[&TrackRow], z_start: f64, tank: Option<(f64, f64)>, half
     rows.len()
 }
 
+/// Fewer frames of quality ok than this (or than half the frames) are too few to fit a trajectory.
+const MIN_OK_FRAMES: usize = 30;
+/// The release is guessed this long (s) before the glider is first seen to move.
+const RELEASE_LEAD_S: f64 = 0.25;
+/// Fewer held frames than this: the video starts after the release, which is then extrapolated.
+const MIN_HELD_FRAMES: usize = 3;
+/// The turn is guessed this long (s) before the deepest tracked point.
+const TURN_LEAD_S: f64 = 1.0;
+
+/// The held glider at the start of a track's ok frames `ok`: its median position and pitch
+/// (x m, z m, pitch rad) over the frames before it first moves [`RELEASE_MOVE_M`], and the index of
+/// the first frame that has moved.
+fn held_release(ok: &[&TrackRow]) -> ([f64; 3], usize) {
+    let first = ok[0];
+    let (x_first, z_first) = (first.x_m.unwrap_or(0.0), first.z_m.unwrap_or(0.0));
+    let moved = ok
+        .iter()
+        .position(|r| (r.x_m.unwrap_or(0.0) - x_first).hypot(r.z_m.unwrap_or(0.0) - z_first) > RELEASE_MOVE_M)
+        .unwrap_or(0);
+    let held = &ok[..moved.max(1)];
+    let med = |f: &dyn Fn(&TrackRow) -> Option<f64>| {
+        let mut v: Vec<f64> = held.iter().filter_map(|r| f(r)).filter(|x| x.is_finite()).collect();
+        crate::stats::upper_median(&mut v, f64::total_cmp)
+    };
+    let x0 = med(&|r| r.x_m).unwrap_or(x_first);
+    let z0 = med(&|r| r.z_m).unwrap_or(z_first);
+    let theta0 = med(&|r| r.pitch_deg).map(f64::to_radians).unwrap_or(0.0);
+    ([x0, z0, theta0], moved)
+}
+
+/// The video's measurements of the frames `ok`: x, z and, where tracked, pitch.
+fn video_obs(ok: &[&TrackRow]) -> Vec<Obs> {
+    let mut obs = Vec::with_capacity(3 * ok.len());
+    for r in ok {
+        obs.push(Obs {
+            t_s: r.t_s,
+            channel: Channel::X,
+            value: r.x_m.unwrap_or(0.0),
+        });
+        obs.push(Obs {
+            t_s: r.t_s,
+            channel: Channel::Z,
+            value: r.z_m.unwrap_or(0.0),
+        });
+        if let Some(p) = r.pitch_deg.filter(|p| p.is_finite()) {
+            obs.push(Obs {
+                t_s: r.t_s,
+                channel: Channel::Pitch,
+                value: p.to_radians(),
+            });
+        }
+    }
+    obs
+}
+
+/// The log's depth and pitch between `t_first` and `t_last` (video clock, through `to_video`).
+fn log_obs(log: &OnboardLog, to_video: &dyn Fn(f64) -> f64, t_first: f64, t_last: f64) -> Vec<Obs> {
+    let mut obs = Vec::new();
+    for s in &log.samples {
+        let t = to_video(s.t_s);
+        if t < t_first || t > t_last {
+            continue;
+        }
+        if let Some(d) = s.depth_m.filter(|d| d.is_finite()) {
+            obs.push(Obs {
+                t_s: t,
+                channel: Channel::LogDepth,
+                value: d,
+            });
+        }
+        if let Some(p) = s.pitch_deg.filter(|p| p.is_finite()) {
+            obs.push(Obs {
+                t_s: t,
+                channel: Channel::LogPitch,
+                value: p.to_radians(),
+            });
+        }
+    }
+    obs
+}
+
 impl TrialRecord {
     /// A trial from its track, its descent controls, and (optionally) its log with the log-to-video
     /// clock map. Only frames of quality ok count, from the first to where the glide ends.
@@ -304,7 +385,7 @@ impl TrialRecord {
             .iter()
             .filter(|r| r.quality == Quality::Ok && r.x_m.is_some() && r.z_m.is_some())
             .collect();
-        if ok.len() < 30 || ok.len() * 2 < rows.len() {
+        if ok.len() < MIN_OK_FRAMES || ok.len() * 2 < rows.len() {
             return Err(Error::input(format!(
                 "{} of {} frames are tracked with quality ok: too few to fit a trajectory",
                 ok.len(),
@@ -313,48 +394,18 @@ impl TrialRecord {
             .in_trial(id));
         }
         let mut warnings = Vec::new();
-        let first = ok[0];
-        let (x_first, z_first) = (first.x_m.unwrap_or(0.0), first.z_m.unwrap_or(0.0));
-        // The held part: frames before the glider first moves RELEASE_MOVE_M from the first frame.
-        let moved = ok
-            .iter()
-            .position(|r| (r.x_m.unwrap_or(0.0) - x_first).hypot(r.z_m.unwrap_or(0.0) - z_first) > RELEASE_MOVE_M)
-            .unwrap_or(0);
-        let held = &ok[..moved.max(1)];
-        let med = |f: &dyn Fn(&TrackRow) -> Option<f64>| {
-            let mut v: Vec<f64> = held.iter().filter_map(|r| f(r)).filter(|x| x.is_finite()).collect();
-            crate::stats::upper_median(&mut v, f64::total_cmp)
-        };
-        let x0 = med(&|r| r.x_m).unwrap_or(x_first);
-        let z0 = med(&|r| r.z_m).unwrap_or(z_first);
-        let theta0 = med(&|r| r.pitch_deg).map(f64::to_radians).unwrap_or(0.0);
-        let t_move = ok[moved].t_s;
-        if moved < 3 {
-            warnings.push("the video starts after the release (fewer than 3 frames of the glider held still): the release is extrapolated".into());
+        let ([x0, z0, theta0], moved) = held_release(&ok);
+        if moved < MIN_HELD_FRAMES {
+            warnings.push(
+                "the video starts after the release (fewer than 3 frames of the glider held still): the \
+                 release is extrapolated"
+                    .into(),
+            );
         }
-        let t0 = t_move - 0.25;
+        let t0 = ok[moved].t_s - RELEASE_LEAD_S;
         let end = end_of_glide(&ok, z0, tank, half_length_m);
         let ok = &ok[..end];
-        let mut obs = Vec::with_capacity(3 * ok.len());
-        for r in ok {
-            obs.push(Obs {
-                t_s: r.t_s,
-                channel: Channel::X,
-                value: r.x_m.unwrap_or(0.0),
-            });
-            obs.push(Obs {
-                t_s: r.t_s,
-                channel: Channel::Z,
-                value: r.z_m.unwrap_or(0.0),
-            });
-            if let Some(p) = r.pitch_deg.filter(|p| p.is_finite()) {
-                obs.push(Obs {
-                    t_s: r.t_s,
-                    channel: Channel::Pitch,
-                    value: p.to_radians(),
-                });
-            }
-        }
+        let mut obs = video_obs(ok);
         let (t_first, t_last) = (ok[0].t_s, ok[ok.len() - 1].t_s);
         let deepest = ok
             .iter()
@@ -371,29 +422,14 @@ impl TrialRecord {
         };
         match log {
             Some((log, to_video)) => {
-                for s in &log.samples {
-                    let t = to_video(s.t_s);
-                    if t < t_first || t > t_last {
-                        continue;
-                    }
-                    if let Some(d) = s.depth_m.filter(|d| d.is_finite()) {
-                        obs.push(Obs {
-                            t_s: t,
-                            channel: Channel::LogDepth,
-                            value: d,
-                        });
-                    }
-                    if let Some(p) = s.pitch_deg.filter(|p| p.is_finite()) {
-                        obs.push(Obs {
-                            t_s: t,
-                            channel: Channel::LogPitch,
-                            value: p.to_radians(),
-                        });
-                    }
-                }
+                obs.extend(log_obs(log, to_video, t_first, t_last));
                 match Schedule::from_log(log, controls.m0_kg, to_video) {
                     Some(s) => schedule = s,
-                    None => warnings.push("the log has no pump and actuator columns (or the pump never runs): the controls change as a step at a fitted turn time".into()),
+                    None => warnings.push(
+                        "the log has no pump and actuator columns (or the pump never runs): the \
+                         controls change as a step at a fitted turn time"
+                            .into(),
+                    ),
                 }
             }
             None => warnings.push("no onboard log: the controls change as a step at a fitted turn time".into()),
@@ -405,7 +441,7 @@ impl TrialRecord {
             schedule,
             obs,
             release_guess: [t0, x0, z0, theta0],
-            turn_guess_s: deepest - 1.0,
+            turn_guess_s: deepest - TURN_LEAD_S,
             warnings,
         })
     }

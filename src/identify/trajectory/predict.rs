@@ -190,7 +190,8 @@ pub(crate) fn integrate_until(
             let v = s.speed();
             if !(v.is_finite() && v < 5.0 && s.theta.abs() < 3.0 * std::f64::consts::PI) {
                 return Err(Error::input(format!(
-                    "the simulated glide leaves the model's valid range at t = {t:.2} s (speed {v:.2} m/s, pitch {:.0} deg)",
+                    "the simulated glide leaves the model's valid range at t = {t:.2} s (speed {v:.2} m/s, pitch {:.0} \
+                        deg)",
                     s.theta.to_degrees()
                 )));
             }
