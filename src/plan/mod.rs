@@ -92,7 +92,8 @@ pub enum PlanMethod {
 }
 
 /// Interval width over the Cramer-Rao bound assumed for the trajectory method without a
-/// trajectory identification to take it from (8 to 23 on the demo, see the README).
+/// trajectory identification to take it from (the demo's two wing sets give 7.8 to 23.0 over the
+/// six coefficients: docs/validation.md).
 pub(crate) const DEFAULT_CRB_RATIO: f64 = 15.0;
 
 /// Largest steady angle of attack a candidate may glide at by default (deg): small gliders'

@@ -12,8 +12,10 @@
 //! 2. **Light**: each frame's overall gain against the background (the lamps flicker) is the median
 //!    ratio over a sparse grid of pixels.
 //! 3. **Detection**: the glider is darker than the tank, bubbles are brighter, and the reflection in
-//!    the surface is a faint copy; pixels darker than the background by a threshold (40 % of the
-//!    glider's contrast once it is known) form connected components.
+//!    the surface is a faint copy; pixels darker than the background by more than a threshold form
+//!    connected components. Before the glider's grey is known the threshold is 30 grey levels; then
+//!    a pixel must cover more than half the glider's contrast there, and at least a quarter of it
+//!    (12 to 120 grey levels) above the noise.
 //! 4. **Gating**: an OpenCV Kalman filter (constant velocity, pixels) predicts where the glider is;
 //!    only components near the prediction and of a plausible size are taken, inside a window
 //!    around it. With no track, the largest dark component wholly inside the frame starts one.
