@@ -61,7 +61,7 @@ impl SteadyGlide {
 /// All steady glides for one pair of controls, or the reason there is none.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct SteadySolution {
-    /// Every steady glide found, stable ones first.
+    /// Every steady glide found, in order of angle of attack.
     pub glides: Vec<SteadyGlide>,
     /// Why there is none, where there is none.
     pub reason: Option<String>,
