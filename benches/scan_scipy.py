@@ -4,7 +4,7 @@
 usage: scan_scipy.py GLIDER.toml WING M0_START:M0_STOP:N RP1_START:RP1_STOP:N OUT.csv [--cold]
 
 For every control pair of the grid (both ends included, SI units), scipy.optimize.fsolve solves the
-three steady-glide residuals of model.md (x force, z force, pitch moment) in the body velocity
+three steady-glide residuals of docs/model.md (x force, z force, pitch moment) in the body velocity
 (v1, v3) and the pitch theta, and one CSV row is written per pair. Each solve starts from the
 previous pair's solution along the row (a warm start, which helps SciPy), the row's first from a
 glide at alpha = 0; with --cold every pair starts from that glide at alpha = 0 (what a script that

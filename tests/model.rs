@@ -1,4 +1,4 @@
-//! The model against the reference vectors of the shared docs (model.md) and independent checks.
+//! The model against the reference vectors of docs/model.md and independent checks.
 
 use glidelab::model::dynamics::{dissipation_power, energy, rk4_step};
 use glidelab::model::{
@@ -315,7 +315,7 @@ fn long_simulation_ends_at_the_steady_glide() {
 
 #[test]
 fn release_transient_matches_the_reference() {
-    // model.md: "settles within 2 % of V and 0.5 deg of theta_g after about 16 s and 1.2 m of depth".
+    // docs/model.md: "settles within 2 % of V and 0.5 deg of theta_g after about 16 s and 1.2 m of depth".
     let g = glider("reference-miniature", "large");
     let c = Controls {
         m0_kg: 0.02,

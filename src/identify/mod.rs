@@ -1,6 +1,6 @@
 //! Identifying the hydrodynamic coefficients of a wing set from steady glides: `glidelab identify`.
 //!
-//! 1. **Start** (model.md, equation error): where pitch was measured, alpha = theta - theta_g gives
+//! 1. **Start** (docs/model.md, equation error): where pitch was measured, alpha = theta - theta_g gives
 //!    per trial C_D = -m0 g sin(theta_g) / Q, C_L = m0 g cos(theta_g) / Q and, from the moment
 //!    balance, C_M; the polars follow by linear least squares. Without pitch the file's values start.
 //! 2. **Output error**: Gauss-Newton with a backtracking line search (argmin) on the residuals

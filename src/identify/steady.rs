@@ -167,7 +167,7 @@ struct PolarPoint {
     cm: f64,
 }
 
-/// Equation-error estimate of the fitted coefficients (model.md), from the measurements with pitch.
+/// Equation-error estimate of the fitted coefficients (docs/model.md), from the measurements with pitch.
 /// Returns None when too few measurements have pitch or a design is singular.
 pub fn equation_error(base: &Glider, fit: &[usize], data: &[Measurement]) -> Option<[f64; 6]> {
     let with: Vec<&Measurement> = data.iter().filter(|m| m.pitch.is_some()).collect();

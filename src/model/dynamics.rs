@@ -1,4 +1,4 @@
-//! Sagittal-plane dynamics of a glide (model.md, "Sagittal-plane dynamics"), integrated with a
+//! Sagittal-plane dynamics of a glide (docs/model.md, "Sagittal-plane dynamics"), integrated with a
 //! fixed-step classical Runge-Kutta scheme.
 //!
 //! The body velocity (v1, v3) is the velocity relative to the water; a slowly varying tank current

@@ -32,7 +32,7 @@ impl Environment {
     }
 }
 
-/// Masses, geometry and inertia of the hull (model.md, "Masses and geometry").
+/// Masses, geometry and inertia of the hull (docs/model.md, "Masses and geometry").
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Body {

@@ -1,4 +1,4 @@
-//! The glider model: steady glides, the design inverse, dynamics and scaling (shared docs model.md).
+//! The glider model: steady glides, the design inverse, dynamics and scaling (docs/model.md).
 //!
 //! A [`GliderFile`] (TOML) holds an environment, a body and named wing sets; picking one wing set
 //! gives a [`Glider`], the physics of one configuration. With [`Controls`] (net buoyancy m0 and

@@ -1,5 +1,5 @@
 //! The force and moment terms of the sagittal-plane model, shared by the steady solver, the design
-//! inverse and the dynamics (model.md, "Hydrodynamics" and "Steady glide").
+//! inverse and the dynamics (docs/model.md, "Hydrodynamics" and "Steady glide").
 //!
 //! Principal types: the [`Controls`] (net buoyancy and movable-mass position) and the [`Hydro`]
 //! forces and moment at a speed and angle of attack.
@@ -51,7 +51,7 @@ impl Glider {
         }
     }
 
-    /// The gravity-moment bracket of model.md, without the factor -g, as A sin(theta) + B cos(theta):
+    /// The gravity-moment bracket of docs/model.md, without the factor -g, as A sin(theta) + B cos(theta):
     /// A = m_s r_cg + m_bar r_p3 + m0 k3 and B = m_bar r_p1 + k1 m0^2. Returns (A, B).
     pub(crate) fn gravity_moment_coefficients(&self, c: Controls) -> (f64, f64) {
         let b = &self.body;
@@ -63,7 +63,7 @@ impl Glider {
         )
     }
 
-    /// The gravity-moment bracket of model.md, without the factor -g:
+    /// The gravity-moment bracket of docs/model.md, without the factor -g:
     /// m_s r_cg sin(theta) + m_bar (r_p1 cos(theta) + r_p3 sin(theta)) + m0 (k1 m0 cos(theta) + k3 sin(theta)).
     pub fn gravity_moment_arm(&self, theta: f64, c: Controls) -> f64 {
         let (s, co) = theta.sin_cos();

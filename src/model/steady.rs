@@ -1,7 +1,7 @@
 //! Steady glides: every solution of the three steady equations for given controls.
 //!
 //! The two force equations say that the hydrodynamic force balances the net weight, which fixes
-//! glide angle and speed as functions of the angle of attack alone (model.md). What remains is one
+//! glide angle and speed as functions of the angle of attack alone (docs/model.md). What remains is one
 //! scalar equation, the pitch-moment balance f(alpha) = 0. [`solve_steady`] samples f over the
 //! admissible angles, brackets every sign change and polishes each root with argmin's Brent solver.
 //! Only two coefficients of f depend on the controls beyond the sign of m0, so the samples' other
