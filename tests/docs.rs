@@ -112,7 +112,6 @@ fn every_link_resolves() {
 /// One command as a document shows it: the words of its line (with `\` continuations joined) and
 /// the output lines shown after it (in a fenced block, lines up to the next `$` line).
 struct Shown {
-    doc: PathBuf,
     words: Vec<String>,
     output: Vec<String>,
 }
@@ -128,7 +127,7 @@ fn words(line: &str) -> Vec<String> {
 
 /// Every command shown in a fenced block of a document: `$ command` lines (with the output after
 /// them), and in ```sh blocks every line.
-fn commands(doc: &Path, text: &str) -> Vec<Shown> {
+fn commands(text: &str) -> Vec<Shown> {
     let mut out: Vec<Shown> = Vec::new();
     let (mut in_code, mut sh, mut pending) = (false, false, String::new());
     // The `$` command of this block whose output the following lines show.
@@ -163,7 +162,6 @@ fn commands(doc: &Path, text: &str) -> Vec<Shown> {
         }
         pending.push_str(&line);
         out.push(Shown {
-            doc: doc.to_path_buf(),
             words: words(&pending),
             output: Vec::new(),
         });
@@ -258,7 +256,7 @@ fn check_tool_command(doc: &Path, w: &[String]) {
 fn every_command_shown_names_what_exists() {
     let mut glidelab_lines = 0;
     for (doc, text) in documents() {
-        for shown in commands(&doc, &text) {
+        for shown in commands(&text) {
             let w = &shown.words;
             let tool = w.first().map(String::as_str).unwrap_or("");
             if tool == "glidelab" {
@@ -345,7 +343,7 @@ fn shown_outputs_are_what_glidelab_prints() {
     let files = shipped();
     let mut compared = 0;
     for (doc, text) in documents() {
-        for shown in commands(&doc, &text) {
+        for shown in commands(&text) {
             let w = &shown.words;
             if w.first().map(String::as_str) != Some("glidelab") || shown.output.is_empty() {
                 continue;
@@ -375,7 +373,7 @@ fn shown_outputs_are_what_glidelab_prints() {
                     runnable &= !found.is_empty() && ships(dir, &files);
                     args.extend(found.into_iter().map(|f| format!("{dir}/{f}")));
                 } else {
-                    runnable &= !(a.contains('/') && !a.starts_with('-')) || ships(a, &files);
+                    runnable &= !a.contains('/') || a.starts_with('-') || ships(a, &files);
                     args.push(a.clone());
                 }
             }
@@ -410,10 +408,7 @@ fn the_checks_find_what_they_look_for() {
         "track-the-glider-in-every-frame"
     );
     assert_eq!(links("see [a](b.md#c) and [d](e)"), ["b.md#c", "e"]);
-    let shown = commands(
-        Path::new("x"),
-        "```\n$ glidelab solve \\\n  --m0 20g\nout 1\n```\n```toml\nk = 1\n```\n",
-    );
+    let shown = commands("```\n$ glidelab solve \\\n  --m0 20g\nout 1\n```\n```toml\nk = 1\n```\n");
     assert_eq!(shown[0].words, ["glidelab", "solve", "--m0", "20g"]);
     assert_eq!(shown[0].output, ["out 1"], "the output ends with its block");
     assert_eq!(
