@@ -1,8 +1,8 @@
 //! The one error type of the library, [`Error`]: every error says where (file, line, trial or frame)
 //! and what, and keeps the error it came from as its [`source`](std::error::Error::source), so
-//! that io, OpenCV, polars, csv, TOML and JSON causes are never flattened into text too early.
+//! that io, OpenCV, polars, csv, netCDF, TOML and JSON causes are never flattened into text too early.
 //!
-//! The variants that wrap another library's error (io, TOML, JSON, CSV, polars, OpenCV) say it in
+//! The variants that wrap another library's error (io, TOML, JSON, CSV, polars, netCDF, OpenCV) say it in
 //! their message and keep it as their source; the variants that add context to one of glidelab's
 //! own errors (trial, frame, context) say only the context. [`Error::chain`] gives the whole
 //! story in one line, for places that keep an error as text (status.json, the report), and
@@ -50,6 +50,17 @@ pub enum Error {
         /// The parser's error (it names the key and line).
         #[source]
         source: toml::de::Error,
+    },
+    /// A netCDF file the netCDF library could not read (or a variable it could not read in it).
+    #[error("{}: {what}: {source}", path.display())]
+    NetCdf {
+        /// The file.
+        path: PathBuf,
+        /// What could not be read ("cannot open", "variable \"ctd_pressure\"").
+        what: String,
+        /// The library's error.
+        #[source]
+        source: netcdf::Error,
     },
     /// A JSON document that does not parse or does not fit its type.
     #[error("{}: {source}", path.display())]
@@ -152,6 +163,14 @@ impl Error {
             source,
         }
     }
+    /// The netCDF library could not do `what` with the file `path`.
+    pub fn netcdf(path: &Path, what: impl Into<String>, source: netcdf::Error) -> Self {
+        Error::NetCdf {
+            path: path.to_path_buf(),
+            what: what.into(),
+            source,
+        }
+    }
     /// The TOML file `path` does not parse or fit its schema.
     pub fn toml(path: &Path, source: toml::de::Error) -> Self {
         Error::Toml {
@@ -218,6 +237,7 @@ impl Error {
             e @ (Error::File { .. }
             | Error::Line { .. }
             | Error::Io { .. }
+            | Error::NetCdf { .. }
             | Error::Toml { .. }
             | Error::Json { .. }
             | Error::Csv { .. }) => e,

@@ -10,8 +10,10 @@
 //! (`glidelab batch`, `glidelab run`), hands each stage's results to the next in memory and
 //! writes every result as an [`artifact`] on the way, so that any stage can also be run alone on
 //! the files (`glidelab track`, `segment`, `identify`, `report`). [`plan`] chooses the settings of
-//! the next trials that shrink the coefficients' uncertainty most in the given tank. [`synth`]
-//! makes whole campaigns with known truth, for the tests.
+//! the next trials that shrink the coefficients' uncertainty most in the given tank. [`flight`]
+//! fits flight models to a glider's own logs alone (a tank campaign's, or a Slocum's or a
+//! Seaglider's at sea), with intervals from the dives. [`synth`] makes whole campaigns with known
+//! truth, for the tests.
 //!
 //! | stage | module | principal types | reads | writes |
 //! |---|---|---|---|---|
@@ -28,6 +30,7 @@
 //! | plan | [`plan`] | [`PlanFiles`], [`PlanRequest`], [`Plan`] | glider, tank, segments | plan/ |
 //! | report | [`report`] | [`ReportData`], [`Figures`] | all of the above | figures/, index.html |
 //! | run | [`pipeline`] | [`RunSummary`] | campaign folder | everything, reports/&lt;campaign&gt;/ |
+//! | flight | [`flight`] | [`FlightRequest`], [`FlightLog`], [`FlightReport`] | glider logs | flight.json, samples |
 //!
 //! The files in full: [`artifact`]'s table (every file one stage writes and another reads, with
 //! its one type) and the README's file formats. The steady method also reads the tracks and logs
@@ -76,6 +79,9 @@
 //! [`ReportData`]: report::ReportData
 //! [`Figures`]: report::Figures
 //! [`RunSummary`]: pipeline::RunSummary
+//! [`FlightRequest`]: flight::FlightRequest
+//! [`FlightLog`]: flight::log::FlightLog
+//! [`FlightReport`]: artifact::FlightReport
 //! [`SegmentRow`]: artifact::SegmentRow
 //! [`SummaryRow`]: artifact::SummaryRow
 //! [`TrialStatus`]: artifact::TrialStatus
@@ -100,7 +106,9 @@ pub mod camera;
 pub mod campaign;
 pub mod error;
 pub mod files;
+pub mod flight;
 pub mod identify;
+pub(crate) mod lm;
 pub mod model;
 pub mod onboard;
 pub mod pipeline;

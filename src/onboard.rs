@@ -11,6 +11,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::artifact::{Alignment, Quality, TrackRow};
 use crate::error::{Error, Result};
+use crate::units::{self, Dim};
 
 /// Which column of an onboard log holds what, and in which unit.
 #[derive(Debug, Clone, Serialize, Deserialize)]
@@ -116,22 +117,13 @@ impl LogMapping {
     }
 }
 
-fn unit_factor(kind: &str, unit: &str) -> Option<f64> {
-    Some(match (kind, unit) {
-        ("time", "s") => 1.0,
-        ("time", "ms") => 1e-3,
-        ("pressure", "Pa") => 1.0,
-        ("pressure", "kPa") => 1e3,
-        ("pressure", "mbar") => 100.0,
-        ("pressure", "bar") => 1e5,
-        ("pressure", "dbar") => 1e4,
-        ("length", "m") => 1.0,
-        ("length", "cm") => 1e-2,
-        ("length", "mm") => 1e-3,
-        ("angle", "deg") => 1.0,
-        ("angle", "rad") => 180.0 / std::f64::consts::PI,
-        _ => return None,
-    })
+/// The factor of `unit` for a quantity of kind `dim`, from the one unit table ([`units::factor`]);
+/// pitch stays in degrees here.
+fn unit_factor(dim: Dim, unit: &str) -> Option<f64> {
+    match dim {
+        Dim::Angle => Some(units::factor(dim, unit)? / units::factor(dim, "deg")?),
+        _ => units::factor(dim, unit),
+    }
 }
 
 /// Reads an onboard log. `rho_g` is water density times gravity (from the glider file), for pressure
@@ -140,11 +132,11 @@ fn unit_factor(kind: &str, unit: &str) -> Option<f64> {
 /// about and left as gaps (nothing is interpolated across them).
 pub fn read_log(path: &Path, map: &LogMapping, rho_g: f64) -> Result<OnboardLog> {
     let bad_unit = |what: &str, u: &str| Error::file(path, format!("campaign.toml [log]: unknown {what} unit {u:?}"));
-    let ft = unit_factor("time", &map.time_unit).ok_or_else(|| bad_unit("time", &map.time_unit))?;
-    let fp = unit_factor("pressure", &map.pressure_unit).ok_or_else(|| bad_unit("pressure", &map.pressure_unit))?;
-    let fd = unit_factor("length", &map.depth_unit).ok_or_else(|| bad_unit("depth", &map.depth_unit))?;
-    let fa = unit_factor("length", &map.actuator_unit).ok_or_else(|| bad_unit("actuator", &map.actuator_unit))?;
-    let fpitch = unit_factor("angle", &map.pitch_unit).ok_or_else(|| bad_unit("pitch", &map.pitch_unit))?;
+    let ft = unit_factor(Dim::Time, &map.time_unit).ok_or_else(|| bad_unit("time", &map.time_unit))?;
+    let fp = unit_factor(Dim::Pressure, &map.pressure_unit).ok_or_else(|| bad_unit("pressure", &map.pressure_unit))?;
+    let fd = unit_factor(Dim::Length, &map.depth_unit).ok_or_else(|| bad_unit("depth", &map.depth_unit))?;
+    let fa = unit_factor(Dim::Length, &map.actuator_unit).ok_or_else(|| bad_unit("actuator", &map.actuator_unit))?;
+    let fpitch = unit_factor(Dim::Angle, &map.pitch_unit).ok_or_else(|| bad_unit("pitch", &map.pitch_unit))?;
     let mut rdr = csv::ReaderBuilder::new()
         .trim(csv::Trim::All)
         .comment(Some(b'#'))

@@ -1,10 +1,13 @@
 //! Small statistics shared by the stages, one function each: the upper median of a buffer in
 //! place (for the hot paths, [`upper_median`]), the median of a sample ([`median`], statrs's), and
-//! the standard errors and correlations of a covariance ([`standard_errors`], [`correlations`]).
+//! the standard errors and correlations of a covariance ([`standard_errors`], [`correlations`]),
+//! linear interpolation in a table ([`interpolate`]), and the two-sided 95 % quantiles of Student's
+//! t and of the normal distribution ([`t975`], [`Z975`]).
 
 use std::cmp::Ordering;
 
 use nalgebra::DMatrix;
+use statrs::distribution::{ContinuousCDF, StudentsT};
 use statrs::statistics::{Data, Median};
 
 /// The upper median (the element at `len / 2` in sorted order) of `v`, found in place by
@@ -41,9 +44,54 @@ pub fn rows(m: &DMatrix<f64>) -> Vec<Vec<f64>> {
         .collect()
 }
 
+/// The two-sided 95 % quantile of Student's t for `dof` degrees of freedom (statrs).
+pub fn t975(dof: usize) -> f64 {
+    StudentsT::new(0.0, 1.0, dof.max(1) as f64)
+        .map(|t| t.inverse_cdf(0.975))
+        .unwrap_or(f64::NAN)
+}
+/// The two-sided 95 % quantile of the normal distribution, for a covariance that is not scaled by
+/// a fit's scatter.
+pub const Z975: f64 = 1.959_963_984_540_054;
+
+/// Linear interpolation of the table (xs, ys) at `x` (xs increasing), held at the end values
+/// outside it, as numpy's interp; NaN for an empty table.
+pub fn interpolate(xs: &[f64], ys: &[f64], x: f64) -> f64 {
+    let n = xs.len().min(ys.len());
+    if n == 0 {
+        return f64::NAN;
+    }
+    let i = xs[..n].partition_point(|&v| v <= x);
+    if i == 0 {
+        return ys[0];
+    }
+    if i >= n {
+        return ys[n - 1];
+    }
+    let (x0, x1) = (xs[i - 1], xs[i]);
+    let a = if x1 > x0 { (x - x0) / (x1 - x0) } else { 0.0 };
+    ys[i - 1] * (1.0 - a) + ys[i] * a
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Student's t quantiles at 0.975 from the standard tables (Abramowitz & Stegun, table 26.10).
+    #[test]
+    fn t_quantiles_match_the_tables() {
+        for (dof, t) in [
+            (1, 12.706),
+            (2, 4.303),
+            (5, 2.571),
+            (12, 2.179),
+            (30, 2.042),
+            (120, 1.980),
+        ] {
+            assert!((t975(dof) - t).abs() < 6e-4, "dof {dof}: {} against {t}", t975(dof));
+        }
+        assert!((Z975 - 1.959964).abs() < 1e-6);
+    }
 
     #[test]
     fn the_upper_median_is_the_middle_of_the_sorted_values() {

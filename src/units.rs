@@ -22,6 +22,10 @@ pub enum Dim {
     Speed,
     /// s (ms, min).
     Time,
+    /// Pa (kPa, mbar, dbar, bar).
+    Pressure,
+    /// m^3 (l, cc, cm3, ml).
+    Volume,
     /// A plain number.
     Dimensionless,
 }
@@ -34,6 +38,8 @@ impl fmt::Display for Dim {
             Dim::Angle => "angle (deg, rad; plain numbers are degrees)",
             Dim::Speed => "speed (m/s, cm/s, mm/s)",
             Dim::Time => "time (s, ms, min)",
+            Dim::Pressure => "pressure (Pa, kPa, mbar, dbar, bar)",
+            Dim::Volume => "volume (m^3, l, cc, cm3, ml)",
             Dim::Dimensionless => "plain number",
         };
         f.write_str(s)
@@ -48,8 +54,28 @@ fn suffixes(dim: Dim) -> &'static [(&'static str, f64)] {
         Dim::Angle => &[("deg", DEG), ("°", DEG), ("rad", 1.0), ("", DEG)],
         Dim::Speed => &[("mm/s", 1e-3), ("cm/s", 1e-2), ("m/s", 1.0)],
         Dim::Time => &[("ms", 1e-3), ("min", 60.0), ("s", 1.0)],
+        Dim::Pressure => &[("Pa", 1.0), ("kPa", 1e3), ("mbar", 100.0), ("dbar", 1e4), ("bar", 1e5)],
+        Dim::Volume => &[
+            ("m^3", 1.0),
+            ("m3", 1.0),
+            ("l", 1e-3),
+            ("L", 1e-3),
+            ("cc", 1e-6),
+            ("cm3", 1e-6),
+            ("ml", 1e-6),
+        ],
         Dim::Dimensionless => &[],
     }
+}
+
+/// The factor that takes a value in `unit` to SI units for a quantity of kind `dim` (radians for
+/// angles), or None for a unit glidelab does not know: the one table behind the command line's
+/// suffixes and the unit keys of log mappings (campaign.toml's `[log]`, a flight log's columns).
+pub fn factor(dim: Dim, unit: &str) -> Option<f64> {
+    suffixes(dim)
+        .iter()
+        .find(|(s, _)| !s.is_empty() && *s == unit)
+        .map(|(_, k)| *k)
 }
 
 /// A mass from the command line (kg, or with a unit: `20g`); for clap's value parsers.

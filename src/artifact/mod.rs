@@ -11,6 +11,7 @@
 //! | `calibration.json` | [`CalibrationReport`] | [`crate::pipeline`] | a rerun (reuse), report |
 //! | `identified/<wing>.json` | [`Identification`] | [`crate::pipeline`], `identify` | report, `plan` |
 //! | `plan/<wing>.json`, `.csv` | [`Plan`] ([`PlannedTrial`], [`SePrediction`]) | [`crate::plan`] | report |
+//! | `flight.json`, `samples.csv` (`flight`) | [`FlightReport`], [`FlightRow`] | [`crate::flight`] | its page |
 //!
 //! A segment's estimates are [`Est`]s, a trial's log alignment an [`Alignment`]; a plan's
 //! candidates are [`CandidateRow`]s, each with its [`Feasibility`].
@@ -19,6 +20,7 @@
 //! file (`camera.yaml`, OpenCV FileStorage) is [`crate::camera`]'s, and glider files (`.toml`) are
 //! [`crate::model::GliderFile`].
 
+mod flight;
 mod identification;
 mod plan;
 mod segment;
@@ -28,6 +30,10 @@ mod track;
 
 use std::path::{Path, PathBuf};
 
+pub use flight::{
+    BuoyancySource, DepthLimit, DiveBias, DiveSummary, FlightEstimate, FlightReport, FlightRow, FlightStatistics,
+    LeftOut, MaskOptions, ModelKind, Weighting,
+};
 pub use identification::ChannelRms;
 pub use identification::{
     Coefficient, Identification, LeaveOneOut, SkippedTrial, TrajectoryReport, TrialFit, TrialResidual,

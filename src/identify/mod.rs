@@ -43,8 +43,8 @@ pub use measurements::{
 pub use report::{describe, identified_glider_toml, write_identification};
 pub(crate) use scatter::paule_mandel;
 pub use scatter::with_scatter;
+pub(crate) use steady::whitened_jacobian;
 pub use steady::{equation_error, identify, residual_scatter, IdentifyOptions};
-pub(crate) use steady::{t975, whitened_jacobian};
 pub(crate) use trajectory::identify_campaign;
 pub use trajectory::{identify_trajectory, load_trials, TrajectoryOptions};
 

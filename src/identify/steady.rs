@@ -12,7 +12,6 @@ use argmin::core::{Executor, Jacobian, Operator, State};
 use argmin::solver::gaussnewton::GaussNewtonLS;
 use argmin::solver::linesearch::{condition::ArmijoCondition, BacktrackingLineSearch};
 use nalgebra::{DMatrix, DVector};
-use statrs::distribution::{ContinuousCDF, StudentsT};
 
 use super::identifiability::{estimate_notes, Identifiability};
 use super::scatter::{channel_dof, channel_scatter, with_scatter};
@@ -20,6 +19,7 @@ use super::Measurement;
 use crate::artifact::{Coefficient, Identification, LeaveOneOut, TrialResidual};
 use crate::error::{Error, Result};
 use crate::model::{solve_steady, Controls, Glider, GliderFile, Wing, COEFFICIENT_NAMES};
+use crate::stats::{t975, Z975};
 
 /// Options of the steady method's fit.
 #[derive(Debug, Clone)]
@@ -238,14 +238,6 @@ pub fn equation_error(base: &Glider, fit: &[usize], data: &[Measurement]) -> Opt
     Some(coef)
 }
 
-/// The two-sided 95 % quantiles: Student's t for `dof` degrees of freedom (statrs), and the normal
-/// one for a covariance that is not scaled by the fit's scatter.
-pub(crate) fn t975(dof: usize) -> f64 {
-    StudentsT::new(0.0, 1.0, dof.max(1) as f64)
-        .map(|t| t.inverse_cdf(0.975))
-        .unwrap_or(f64::NAN)
-}
-const Z975: f64 = 1.959_963_984_540_054;
 /// Rounds of re-estimating each channel's extra scatter and refitting (it settles in two or three).
 const SCATTER_ROUNDS: usize = 6;
 
@@ -706,26 +698,5 @@ impl Intervals {
             (None, true) => format!("(J^T J)^-1 scaled by chi^2/dof = {chi2_dof:.2}, Student's t with {dof} dof"),
             (None, false) => "(J^T J)^-1 from the segments' standard errors, normal quantile".into(),
         }
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    /// Student's t quantiles at 0.975 from the standard tables (Abramowitz & Stegun, table 26.10).
-    #[test]
-    fn t_quantiles_match_the_tables() {
-        for (dof, t) in [
-            (1, 12.706),
-            (2, 4.303),
-            (5, 2.571),
-            (12, 2.179),
-            (30, 2.042),
-            (120, 1.980),
-        ] {
-            assert!((t975(dof) - t).abs() < 6e-4, "dof {dof}: {} against {t}", t975(dof));
-        }
-        assert!((Z975 - 1.959964).abs() < 1e-6);
     }
 }

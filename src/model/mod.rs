@@ -8,6 +8,9 @@
 //! - [`design()`] goes the other way, from a desired glide angle and speed to the controls;
 //! - [`simulate`] integrates the sagittal-plane dynamics from release;
 //! - [`scaling_table`] answers what the same design does at another size;
+//! - [`flight`] flies a glider through its own log: the steady glide at the measured pitch and the
+//!   dynamics with the pitch as an input, for the hull and drag forms sea gliders need
+//!   ([`FlightGlider`]);
 //! - [`scan`] solves over a grid of controls ([`ScanRow`]), sharing the moment equation's
 //!   control-free samples ([`MomentSamples`], one per sign of m0) between all its pairs, and
 //!   [`SimRow`] is a simulated sample as a table row.
@@ -23,6 +26,7 @@
 
 pub mod design;
 pub mod dynamics;
+pub mod flight;
 pub(crate) mod glider;
 pub(crate) mod physics;
 pub(crate) mod scaling;
@@ -31,6 +35,7 @@ pub(crate) mod tables;
 
 pub use design::{design, Design};
 pub use dynamics::{simulate, SimOptions, State, StopReason};
+pub use flight::{Conditions, Flight, FlightGlider};
 pub use glider::{load_glider, Body, Environment, Glider, GliderFile, Wing, COEFFICIENT_NAMES};
 pub use physics::Controls;
 pub use scaling::{scale_controls, scale_glider, scaling_table, ScaleRow};

@@ -11,7 +11,7 @@ use crate::model::COEFFICIENT_NAMES;
 use crate::plan::reported::AGREEMENT;
 use crate::units::trimmed;
 
-const STYLE: &str = concat!(
+pub(crate) const STYLE: &str = concat!(
     "body{font-family:sans-serif;max-width:1250px;margin:2em auto;color:#222;line-height:1.4}",
     "table{border-collapse:collapse;margin:0.6em 0;font-size:0.9em}",
     "td,th{border:1px solid #ccc;padding:3px 7px;text-align:right}",
@@ -21,7 +21,7 @@ const STYLE: &str = concat!(
 );
 
 /// A line break in the page's source.
-const NL: PreEscaped<&str> = PreEscaped("\n");
+pub(crate) const NL: PreEscaped<&str> = PreEscaped("\n");
 
 /// The RMS residual of channel `ch` among `v` (2 decimals), or a dash where there is none.
 fn channel_rms(v: &[crate::artifact::ChannelRms], ch: &str) -> String {
@@ -32,7 +32,7 @@ fn channel_rms(v: &[crate::artifact::ChannelRms], ch: &str) -> String {
 }
 
 /// A number with `d` decimals, or a dash where there is none.
-fn num(v: Option<f64>, d: usize) -> String {
+pub(crate) fn num(v: Option<f64>, d: usize) -> String {
     v.filter(|x| x.is_finite())
         .map(|x| format!("{x:.d$}"))
         .unwrap_or_else(|| "–".into())

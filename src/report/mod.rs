@@ -6,7 +6,7 @@
 //! changed rewrites identical files.
 
 mod figures;
-mod html;
+pub(crate) mod html;
 
 use std::path::PathBuf;
 

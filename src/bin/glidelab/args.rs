@@ -6,6 +6,8 @@ use std::path::PathBuf;
 use clap::{Args, Parser, Subcommand};
 
 use glidelab::calib::ChessMethod;
+use glidelab::flight::fit::Weighting;
+use glidelab::flight::fly::BuoyancySource;
 use glidelab::identify::{Method, PitchSource};
 use glidelab::model::Controls;
 use glidelab::model::COEFFICIENT_NAMES;
@@ -112,6 +114,82 @@ pub enum Command {
     Synth(SynthArgs),
     /// Sagittal-plane dynamics from release at rest at the surface.
     Simulate(SimulateArgs),
+    /// Fit a flight model to a glider's own logs (gliderflight .npy, Seaglider netCDF, CSV, or a
+    /// tank campaign's logs): speed through the water and vertical water velocity, with intervals.
+    Flight(FlightArgs),
+}
+
+/// The arguments of `glidelab flight`.
+#[derive(Args)]
+pub struct FlightArgs {
+    /// The logs: gliderflight .npy files, Seaglider .nc files (or a folder of them), CSV logs (with
+    /// --columns), or a tank campaign folder.
+    #[arg(required = true)]
+    pub logs: Vec<PathBuf>,
+    /// Output folder: flight.json, glider.toml (the fitted model), samples.csv, figures, index.html.
+    #[arg(short, long)]
+    pub output: PathBuf,
+    /// The flight model to start from (TOML; datasets/flight/ has examples). Default: the one the
+    /// logs describe (a Seaglider file's constants, a tank campaign's glider file).
+    #[arg(long)]
+    pub glider: Option<PathBuf>,
+    /// The column mapping of CSV logs (TOML).
+    #[arg(long)]
+    pub columns: Option<PathBuf>,
+    /// A tank campaign's wing set.
+    #[arg(long)]
+    pub wing: Option<String>,
+    /// Parameters to fit (cd0, cd_alpha2, cl_alpha, mass, volume, compressibility,
+    /// thermal_expansion, volume_bias), or none to fly the model as it is.
+    #[arg(long, default_value = "cd0,mass")]
+    pub fit: String,
+    /// steady (the steady glide at the measured pitch) or dynamic (added masses, the pitch as input).
+    #[arg(long, default_value = "steady")]
+    pub model: String,
+    /// The dynamics' integration step.
+    #[arg(long, default_value = "1s", value_parser = time)]
+    pub step: f64,
+    /// noise: each measurement over its own noise; equal: gliderflight's equal weights.
+    #[arg(long, value_enum, default_value_t = Weighting::Noise)]
+    pub weights: Weighting,
+    /// Fit a measured speed through the water (an ADCP column) too: auto fits it when cl_alpha is
+    /// fitted (the depth rate alone cannot separate lift from drag) and only compares otherwise.
+    #[arg(long, value_enum, default_value_t = SpeedUse::Auto)]
+    pub speed: SpeedUse,
+    /// Where the buoyancy comes from (default: the hull's volume where hull parameters are fitted
+    /// or the log gives none, else the log's own).
+    #[arg(long, value_enum)]
+    pub buoyancy: Option<BuoyancySource>,
+    /// The reference density rho0 (kg/m^3), overriding the glider file's.
+    #[arg(long)]
+    pub rho0: Option<f64>,
+    /// Leave out samples shallower than this: a depth (10, 10m), a pressure (10dbar) or a share of
+    /// each dive's depth (10%).
+    #[arg(long, default_value = "10%")]
+    pub min_depth: String,
+    /// Leave out samples deeper than this (a depth, a pressure or a share of each dive's depth).
+    #[arg(long)]
+    pub max_depth: Option<String>,
+    /// Leave out samples this close to their dive's deepest point (a depth, a pressure or a share).
+    #[arg(long, default_value = "10%")]
+    pub above_bottom: String,
+    /// Leave out samples pitched less than this (stalls); 0 keeps them.
+    #[arg(long, default_value = "5deg", value_parser = angle)]
+    pub min_pitch: f64,
+    /// Keep turns (the buoyancy engine moving, the pitch against the buoyancy).
+    #[arg(long)]
+    pub keep_turns: bool,
+}
+
+/// Whether `glidelab flight` fits a measured speed.
+#[derive(Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum SpeedUse {
+    /// Fit it when cl_alpha is fitted; compare only otherwise.
+    Auto,
+    /// Fit it.
+    Yes,
+    /// Compare only.
+    No,
 }
 
 /// The arguments of `glidelab solve`.

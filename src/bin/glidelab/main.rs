@@ -64,6 +64,7 @@ fn run(cli: &Cli) -> Result<()> {
         Command::Identify(a) => identify(cli, a),
         Command::Run(a) => run_campaign(cli, a),
         Command::Report(a) => report(cli, a),
+        Command::Flight(a) => flight(cli, a),
     }
 }
 
@@ -313,6 +314,43 @@ fn batch(cli: &Cli, a: &JobArgs) -> Result<()> {
     let (c, opts) = campaign_job(cli, a)?;
     let s = pipeline::run_batch(&c, &opts)?;
     emit(cli, &s, || print::batch(&s))
+}
+
+fn flight(cli: &Cli, a: &FlightArgs) -> Result<()> {
+    use glidelab::flight::fit::{FitOptions, Parameter};
+    use glidelab::flight::mask::{DepthLimit, MaskOptions};
+    use glidelab::flight::{self as fl, FlightRequest};
+    let parameters = fl::parse_parameters(&a.fit)?;
+    let use_speed = match a.speed {
+        SpeedUse::Yes => true,
+        SpeedUse::No => false,
+        SpeedUse::Auto => parameters.contains(&Parameter::ClAlpha),
+    };
+    let limit = |text: &str, name: &str| DepthLimit::parse(text).map_err(|e| Error::parameter(name, e.to_string()));
+    let req = FlightRequest {
+        inputs: a.logs.clone(),
+        glider: a.glider.clone(),
+        columns: a.columns.clone(),
+        wing: a.wing.clone(),
+        reference_density: a.rho0,
+        buoyancy: a.buoyancy,
+        fit: FitOptions {
+            parameters,
+            kind: fl::model_kind(&a.model, a.step)?,
+            weighting: a.weights,
+            use_speed,
+        },
+        masks: MaskOptions {
+            min_depth: limit(&a.min_depth, "min_depth")?,
+            max_depth: a.max_depth.as_deref().map(|m| limit(m, "max_depth")).transpose()?,
+            above_bottom: limit(&a.above_bottom, "above_bottom")?,
+            min_pitch_rad: a.min_pitch,
+            turns: !a.keep_turns,
+        },
+    };
+    let outcome = fl::flight(&req)?;
+    let files = fl::write(&outcome, &a.output)?;
+    emit(cli, &outcome.report, || print::flight(&outcome.report, &files))
 }
 
 fn identify(cli: &Cli, a: &IdentifyArgs) -> Result<()> {

@@ -1,9 +1,9 @@
 //! What the commands print as text: glide tables, steady segments, the run's coefficients, one
 //! function per command's output.
 
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
-use glidelab::artifact::{Est, Feasibility, Plan, SegmentResult};
+use glidelab::artifact::{Est, Feasibility, FlightReport, Plan, SegmentResult};
 use glidelab::calib::Calibration;
 use glidelab::model::{Controls, Design, GlideRecord, ScaleRow, Scan, SimRow, StopReason};
 use glidelab::pipeline::{BatchSummary, RunSummary};
@@ -533,4 +533,86 @@ fn correlation_pairs(names: &[&str], r: &[Vec<f64>]) -> String {
         }
     }
     out.join(", ")
+}
+
+/// A flight fit: its parameters with their intervals, how well it fits, and the files written.
+pub fn flight(r: &FlightReport, files: &[PathBuf]) {
+    let f = &r.fit;
+    println!(
+        "{}: {} dives, {} samples used ({} left out by the masks)",
+        r.format,
+        r.dives.len(),
+        f.samples_used,
+        r.masked
+            .iter()
+            .filter(|(k, _)| *k != "used")
+            .map(|(_, n)| n)
+            .sum::<usize>()
+    );
+    println!(
+        "  {:<16} {:>13} {:>29} {:>10} {:>10}",
+        "parameter", "value", "95 % interval", "se", "se (LS)"
+    );
+    for e in r.parameters.iter().filter(|e| e.fitted) {
+        println!(
+            "  {:<16} {:>13} [{:>13}, {:>13}] {:>10.2e} {:>10.2e} {}",
+            e.name,
+            significant(e.value),
+            significant(e.ci_low),
+            significant(e.ci_high),
+            e.se,
+            e.se_white,
+            e.unit
+        );
+    }
+    if !r.volume_biases.is_empty() {
+        let v: Vec<f64> = r.volume_biases.iter().map(|b| b.value_m3 * 1e6).collect();
+        let (lo, hi) = v
+            .iter()
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &x| (a.min(x), b.max(x)));
+        println!("  volume bias per dive: {lo:.1} to {hi:.1} cm^3 (flight.json has each with its interval)");
+    }
+    println!(
+        "  vertical speed: RMS {:.4} m/s, bias {:+.4} m/s",
+        f.vertical_rms_m_s, f.vertical_bias_m_s
+    );
+    if let (Some(rms), Some(bias)) = (f.speed_rms_m_s, f.speed_bias_m_s) {
+        println!(
+            "  speed against the measured: RMS {rms:.4} m/s, bias {bias:+.4} m/s ({} samples{})",
+            f.speed_samples,
+            if r.speed_fitted { ", fitted" } else { ", not fitted" }
+        );
+    }
+    if let Some(m) = f.peer_speed_median_abs_m_s {
+        println!(
+            "  speed against the file's own model: median |difference| {:.3} cm/s",
+            m * 100.0
+        );
+    }
+    for u in &r.undetermined {
+        println!("  undetermined: {u}");
+    }
+    for n in &r.notes {
+        println!("  note: {n}");
+    }
+    for l in &r.left_out {
+        println!("  left out: {}: {}", l.dive, l.reason);
+    }
+    println!(
+        "  fitted in {:.2} s ({} iterations, jackknife over {} dives)",
+        f.seconds, f.iterations, f.jackknife_dives
+    );
+    for p in files {
+        println!("  wrote {}", p.display());
+    }
+}
+
+/// `v` with seven significant digits: fixed where that reads well, else in exponent form.
+fn significant(v: f64) -> String {
+    if v == 0.0 || (1e-3..1e5).contains(&v.abs()) {
+        let digits = (6 - v.abs().log10().floor() as i32).clamp(0, 9) as usize;
+        format!("{v:.digits$}")
+    } else {
+        format!("{v:.6e}")
+    }
 }

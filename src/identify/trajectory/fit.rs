@@ -8,12 +8,12 @@
 use argmin::core::{Executor, State};
 use rayon::prelude::*;
 
-use super::lm::LevenbergMarquardt;
 use super::predict::{glider_with, nuisance, nuisance_guess, parameters_of, predict, COEFFICIENT_PARAMETERS};
 use super::problem::{Layout, Problem};
 use super::{start, Channel, TrajectoryOptions, TrialRecord};
 use crate::artifact::SkippedTrial;
 use crate::error::{Error, Result};
+use crate::lm::LevenbergMarquardt;
 use crate::model::Glider;
 
 /// Noise floor of every channel (SI units: m or rad): a noise-free record is weighted as if

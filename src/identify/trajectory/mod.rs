@@ -29,7 +29,6 @@
 
 mod data;
 mod fit;
-pub(crate) mod lm;
 mod predict;
 mod problem;
 mod report;

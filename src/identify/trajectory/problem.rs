@@ -9,9 +9,9 @@ use nalgebra::{DMatrix, DVector};
 use rayon::prelude::*;
 
 use super::data::TrialRecord;
-use super::lm::{Linearised, NormalEquations};
 use super::predict::{glider_with, nuisance_count, predict_until, NUISANCE_SCALES, PARAMETER_SCALES};
 use crate::error::Result;
+use crate::lm::{Linearised, NormalEquations};
 use crate::model::Glider;
 
 /// Where each trial's nuisance parameters sit in the parameter vector.

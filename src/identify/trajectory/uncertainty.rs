@@ -15,8 +15,8 @@ use super::{TrajectoryOptions, TrialRecord};
 use crate::artifact::ChannelRms;
 use crate::error::{Error, Result};
 use crate::identify::identifiability::Identifiability;
-use crate::identify::t975;
 use crate::model::Glider;
+use crate::stats::t975;
 
 /// Fewer trials than this leave no jackknife: the intervals are then the Cramer-Rao bound's.
 const JACKKNIFE_MIN_TRIALS: usize = 3;

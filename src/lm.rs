@@ -1,12 +1,14 @@
 //! Levenberg-Marquardt as an argmin solver ([`LevenbergMarquardt`]) for problems that hand over
 //! their normal equations ([`NormalEquations`], [`Linearised`]) rather than a dense Jacobian: a
 //! trajectory fit has tens of thousands of residuals but a block-sparse Jacobian, whose products
-//! the problem forms trial by trial (argmin's own Gauss-Newton multiplies the dense Jacobian).
+//! the problem forms trial by trial, and a flight fit's per-dive parameters touch one dive each
+//! (argmin's own Gauss-Newton multiplies the dense Jacobian). Shared by
+//! [`crate::identify::trajectory`] and [`crate::flight`].
 
 use argmin::core::{Error as ArgminError, IterState, Problem, Solver, State, TerminationReason, TerminationStatus, KV};
 use nalgebra::{DMatrix, DVector};
 
-/// A weighted least-squares problem, cost = sum of squared residuals.
+/// A weighted least-squares problem, cost = the sum of the squared residuals.
 pub trait NormalEquations {
     /// The cost at `p`, or None where the model cannot be evaluated there.
     fn cost(&self, p: &[f64]) -> Option<f64>;
