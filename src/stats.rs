@@ -54,6 +54,17 @@ pub fn t975(dof: usize) -> f64 {
 /// a fit's scatter.
 pub const Z975: f64 = 1.959_963_984_540_054;
 
+/// The two-sided 95 % quantile of a t statistic whose variance is a Bartlett-kernel long-run
+/// variance with bandwidth `b` as a share of the series (the weights 1 - j / (b n)), by the
+/// fixed-b asymptotics of Kiefer and Vogelsang (2005, Econometric Theory 21, Table 1, the cubic
+/// fit at 97.5 %). A bandwidth that is a sizable share of the series leaves the variance with
+/// few degrees of freedom and biased low; the normal quantile (b = 0) then gives intervals that
+/// miss, and this one widens them as the theory says.
+pub fn fixed_b_bartlett_975(b: f64) -> f64 {
+    let b = b.clamp(0.0, 1.0);
+    Z975 + b * (2.9694 + b * (0.4160 - 0.5324 * b))
+}
+
 /// Linear interpolation of the table (xs, ys) at `x` (xs increasing), held at the end values
 /// outside it, as numpy's interp; NaN for an empty table.
 pub fn interpolate(xs: &[f64], ys: &[f64], x: f64) -> f64 {
@@ -76,6 +87,39 @@ pub fn interpolate(xs: &[f64], ys: &[f64], x: f64) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The fixed-b quantile against a simulation it did not come from: intervals for the mean of
+    /// white noise whose variance is a Bartlett long-run variance with bandwidth b n hold the
+    /// truth 95 % of the time, where the normal quantile's do not.
+    #[test]
+    fn fixed_b_intervals_hold_their_level() {
+        use rand::SeedableRng;
+        use rand_distr::{Distribution, StandardNormal};
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(11);
+        let (n, runs) = (200, 4000);
+        for b in [0.1, 0.3, 0.6] {
+            let m = b * n as f64;
+            let (mut fixed, mut normal) = (0, 0);
+            for _ in 0..runs {
+                let x: Vec<f64> = (0..n).map(|_| StandardNormal.sample(&mut rng)).collect();
+                let mean = x.iter().sum::<f64>() / n as f64;
+                let e: Vec<f64> = x.iter().map(|v| v - mean).collect();
+                let gamma = |j: usize| (0..n - j).map(|i| e[i] * e[i + j]).sum::<f64>() / n as f64;
+                let lags = (1..n).take_while(|&j| (j as f64) < m);
+                let lrv = gamma(0) + lags.map(|j| 2.0 * (1.0 - j as f64 / m) * gamma(j)).sum::<f64>();
+                let t = mean.abs() / (lrv / n as f64).sqrt();
+                fixed += (t <= fixed_b_bartlett_975(b)) as usize;
+                normal += (t <= Z975) as usize;
+            }
+            let share = fixed as f64 / runs as f64;
+            assert!((0.94..=0.96).contains(&share), "b {b}: {share}");
+            assert!(
+                (normal as f64 / runs as f64) < 0.92,
+                "b {b}: the normal quantile held {normal}"
+            );
+        }
+        assert_eq!(fixed_b_bartlett_975(0.0), Z975);
+    }
 
     /// Student's t quantiles at 0.975 from the standard tables (Abramowitz & Stegun, table 26.10).
     #[test]

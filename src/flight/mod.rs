@@ -22,6 +22,7 @@ pub mod mask;
 pub mod output;
 pub mod problem;
 pub mod read;
+pub mod simulate;
 pub mod uncertainty;
 
 use std::path::{Path, PathBuf};
@@ -70,9 +71,15 @@ pub struct FlightOutcome {
 
 /// Reads the logs, fits the model with its intervals and tabulates every sample.
 pub fn flight(req: &FlightRequest) -> Result<FlightOutcome> {
-    let t0 = Instant::now();
     let raw = read::read(&req.inputs, &read_options(req)?)?;
     let start = starting_glider(req, &raw)?;
+    fly_log(req, raw, start)
+}
+
+/// [`flight`] on a log already read (`req.inputs` only names it in the report), from the glider
+/// `start`.
+pub fn fly_log(req: &FlightRequest, raw: RawLog, start: FlightGlider) -> Result<FlightOutcome> {
+    let t0 = Instant::now();
     let log = log::finish(raw, &start)?;
     let source = buoyancy_source(req, &log)?;
     let mut problem = problem_for(req, &log, &start, source, &[])?;

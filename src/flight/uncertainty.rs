@@ -5,9 +5,12 @@
 //! is far too narrow. The global parameters' standard errors come from the dives instead: the
 //! delete-one-dive jackknife refits without each dive in turn, and its spread (times (n - 1) / n)
 //! is the variance; the interval takes Student's t with n - 1 degrees of freedom. A dive's own
-//! volume bias cannot be jackknifed over dives; its variance is the dive's residuals' long-run
-//! variance (the Bartlett kernel, its bandwidth where the residuals' autocorrelation has died
-//! out), plus what the global parameters' jackknife variance carries into it.
+//! volume bias cannot be jackknifed over dives; its variance is the long-run variance of the
+//! dive's scores (the Bartlett kernel with a bandwidth of half the dive), plus what the global
+//! parameters' jackknife variance carries into it, and its interval takes the fixed-b quantile of
+//! that bandwidth (Kiefer and Vogelsang 2005), which holds its level whatever the bandwidth's share
+//! of the series, where the normal quantile needs the bandwidth to be long against the water's
+//! correlation and short against the dive.
 
 use nalgebra::DMatrix;
 use rayon::prelude::*;
@@ -16,7 +19,7 @@ use crate::error::Result;
 use crate::flight::fit::{fit, Fitted, Weighting};
 use crate::flight::mask::Mask;
 use crate::flight::problem::FlightProblem;
-use crate::stats::{t975, Z975};
+use crate::stats::{fixed_b_bartlett_975, t975, Z975};
 
 /// The intervals of a fit: per parameter (in the fit's vector order) its standard error, the
 /// least-squares one for comparison, and the 95 % quantile its interval takes.
@@ -38,8 +41,12 @@ pub struct Intervals {
 
 /// Fewer dives than this give no jackknife: the spread of two refits says little.
 pub const MIN_JACKKNIFE_DIVES: usize = 3;
-/// The residuals' autocorrelation has died out below this.
-const ACF_FLOOR: f64 = 0.05;
+/// The Bartlett bandwidth of a dive's long-run variance, as a share of its samples. Fixed-b
+/// intervals hold their level at any share; a large one keeps them honest when the water's
+/// correlation time is a good part of the dive (tests/flight_coverage.rs: with the bandwidth where
+/// the residuals' autocorrelation died out, 94 % of the intervals held with two-minute waves but
+/// 86 % with seven-minute ones on half-hour dives; at one half, 98 and 91 %).
+const BIAS_BANDWIDTH_SHARE: f64 = 0.5;
 
 /// The intervals of `fitted`, the solution of `problem`.
 pub fn intervals(problem: &FlightProblem, fitted: &Fitted) -> Result<Intervals> {
@@ -70,7 +77,7 @@ pub fn intervals(problem: &FlightProblem, fitted: &Fitted) -> Result<Intervals> 
     }
     for (b, &d) in problem.biased.iter().enumerate() {
         let idx = ng + b;
-        se[idx] = bias_error(problem, fitted, d, idx, &cov);
+        (se[idx], quantile[idx]) = bias_error(problem, fitted, d, idx, &cov);
     }
     let correlations = DMatrix::from_fn(ng, ng, |a, b| cov[(a, b)] / (cov[(a, a)] * cov[(b, b)]).sqrt());
     Ok(Intervals {
@@ -140,8 +147,9 @@ fn jackknife_covariance(replicates: &[(usize, Vec<f64>)], ng: usize) -> (DMatrix
 }
 
 /// A dive's volume-bias standard error: the long-run variance of its scores (Bartlett kernel),
-/// plus the global parameters' jackknife variance carried through the normal equations.
-fn bias_error(problem: &FlightProblem, fitted: &Fitted, d: usize, idx: usize, global_cov: &DMatrix<f64>) -> f64 {
+/// plus the global parameters' jackknife variance carried through the normal equations; and the
+/// 95 % quantile of its interval, by the kernel's bandwidth.
+fn bias_error(problem: &FlightProblem, fitted: &Fitted, d: usize, idx: usize, global_cov: &DMatrix<f64>) -> (f64, f64) {
     // The bias's column of the Jacobian over its dive's residuals, by a forward difference.
     let mut sub = problem.clone();
     sub.include = (0..problem.include.len()).map(|k| k == d).collect();
@@ -153,7 +161,8 @@ fn bias_error(problem: &FlightProblem, fitted: &Fitted, d: usize, idx: usize, gl
     let j: Vec<f64> = r1.iter().zip(&r0).map(|(a, b)| (a - b) / h).collect();
     let scores: Vec<f64> = j.iter().zip(&r0).map(|(a, b)| a * b).collect();
     let jj: f64 = j.iter().map(|a| a * a).sum();
-    let own = long_run_variance(&scores, &r0) / (jj * jj);
+    let bandwidth = (BIAS_BANDWIDTH_SHARE * scores.len() as f64).round() as usize;
+    let own = long_run_variance(&scores, bandwidth) / (jj * jj);
     // How the bias moves with the globals: d b / d theta = -(J_b^T J_theta) / (J_b^T J_b).
     let ng = problem.globals.len();
     let g: Vec<f64> = (0..ng)
@@ -164,25 +173,14 @@ fn bias_error(problem: &FlightProblem, fitted: &Fitted, d: usize, idx: usize, gl
         .map(|(a, b)| g[a] * g[b] * global_cov[(a, b)])
         .filter(|v| v.is_finite())
         .sum();
-    (own + carried).sqrt()
+    let quantile = fixed_b_bartlett_975((bandwidth + 1) as f64 / scores.len().max(1) as f64);
+    ((own + carried).sqrt(), quantile)
 }
 
-/// Sum over lags of the scores' autocovariance, Bartlett-weighted, out to the lag where the
-/// residuals' autocorrelation falls below [`ACF_FLOOR`] (at most a quarter of the series).
-fn long_run_variance(scores: &[f64], residuals: &[f64]) -> f64 {
+/// Sum over lags of the scores' autocovariance, Bartlett-weighted (1 - lag / (bandwidth + 1)) out
+/// to `bandwidth`, and never below the lag-zero term.
+fn long_run_variance(scores: &[f64], bandwidth: usize) -> f64 {
     let n = scores.len();
-    let acf = |x: &[f64], lag: usize| -> f64 {
-        let m = x.iter().sum::<f64>() / n as f64;
-        let c0: f64 = x.iter().map(|v| (v - m) * (v - m)).sum();
-        let c: f64 = (0..n - lag).map(|i| (x[i] - m) * (x[i + lag] - m)).sum();
-        c / c0
-    };
-    let max_lag = n / 4;
-    let bandwidth = (1..max_lag)
-        .find(|&l| acf(residuals, l) < ACF_FLOOR)
-        .unwrap_or(max_lag)
-        .max(1)
-        * 2;
     let bandwidth = bandwidth.min(n.saturating_sub(1));
     let gamma = |lag: usize| -> f64 { (0..n - lag).map(|i| scores[i] * scores[i + lag]).sum() };
     let mut v = gamma(0);
