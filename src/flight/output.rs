@@ -273,8 +273,13 @@ fn words(problem: &FlightProblem, iv: &Intervals, est: &[FlightEstimate]) -> (Ve
             "the depth rate's differencing noise cancels between neighbouring samples while the water's motion \
              is correlated over minutes; only the dives tell how the two add up"
         };
+        let times = if format!("{lo:.1}") == format!("{hi:.1}") {
+            format!("{lo:.1}")
+        } else {
+            format!("{lo:.1} to {hi:.1}")
+        };
         notes.push(format!(
-            "the dives' jackknife gives standard errors {lo:.1} to {hi:.1} times the least-squares ones: {why}"
+            "the dives' jackknife gives standard errors {times} times the least-squares ones: {why}"
         ));
     }
     (undetermined, notes)
