@@ -169,10 +169,22 @@ fn seaglider_constants_reproduce_the_basestations_speed() {
     let f = &out.report.fit;
     println!("{f:?}");
     // The peer's own model of the file's `speed`: median |difference| 0.043 cm/s.
-    assert!(f.peer_speed_median_abs_m_s.unwrap() <= 0.001, "{:?}", f.peer_speed_median_abs_m_s);
+    assert!(
+        f.peer_speed_median_abs_m_s.unwrap() <= 0.001,
+        "{:?}",
+        f.peer_speed_median_abs_m_s
+    );
     // The onboard constants' RMS on REFERENCE.md's samples: 0.0336 m/s, bias +0.0219.
-    assert!((f.vertical_rms_m_s - 0.0336).abs() < 0.0005, "rms {}", f.vertical_rms_m_s);
-    assert!((f.vertical_bias_m_s - 0.0219).abs() < 0.0005, "bias {}", f.vertical_bias_m_s);
+    assert!(
+        (f.vertical_rms_m_s - 0.0336).abs() < 0.0005,
+        "rms {}",
+        f.vertical_rms_m_s
+    );
+    assert!(
+        (f.vertical_bias_m_s - 0.0219).abs() < 0.0005,
+        "bias {}",
+        f.vertical_bias_m_s
+    );
     assert_eq!(out.report.dives.len(), 14);
 }
 
@@ -190,7 +202,11 @@ fn seaglider_fitted_halves_the_vertical_error_with_intervals() {
     for b in &out.report.volume_biases {
         assert!(b.ci_low_m3 < b.value_m3 && b.value_m3 < b.ci_high_m3, "{b:?}");
     }
-    let hd = out.report.seaglider.as_ref().expect("the fitted wing as Seaglider constants");
+    let hd = out
+        .report
+        .seaglider
+        .as_ref()
+        .expect("the fitted wing as Seaglider constants");
     println!("{hd:?}");
     // Without a measured speed, lift is said to be undetermined.
     assert!(
@@ -359,7 +375,10 @@ fn csv_pressure_in_pa_read_as_bar_is_named() {
     // 1 dbar is 10 000 Pa: a 30 m dive logged in Pa and mapped as bar reads as 3,000 km deep.
     let (log, columns) = csv_log("pascal", "bar", yo().map(|(t, z, pitch)| (t, z * 1e4, pitch)));
     let e = error_of(&csv_request(&log, &columns));
-    assert!(e.contains("pascal.csv") && e.contains("pressure") && e.contains("read as bar"), "{e}");
+    assert!(
+        e.contains("pascal.csv") && e.contains("pressure") && e.contains("read as bar"),
+        "{e}"
+    );
 }
 
 /// A folder of Seaglider dives where one file is broken: that dive is named and left out, and the
@@ -401,7 +420,16 @@ fn the_command_writes_the_report_the_glider_and_every_sample() {
     let out = common::tmp().join("flight-cli");
     let _ = std::fs::remove_dir_all(&out);
     let status = std::process::Command::new(env!("CARGO_BIN_EXE_glidelab"))
-        .args(["flight", SLOCUM, "--glider", SLOCUM_GLIDER, "--min-depth", "10dbar", "--max-depth", "35dbar"])
+        .args([
+            "flight",
+            SLOCUM,
+            "--glider",
+            SLOCUM_GLIDER,
+            "--min-depth",
+            "10dbar",
+            "--max-depth",
+            "35dbar",
+        ])
         .args(["--above-bottom", "0", "-q", "-o"])
         .arg(&out)
         .output()
@@ -416,11 +444,55 @@ fn the_command_writes_the_report_the_glider_and_every_sample() {
     assert_eq!(glider, report.glider);
     let rows = std::fs::read_to_string(out.join("samples.csv")).unwrap();
     let header = rows.lines().next().unwrap();
-    for column in ["t_s", "depth_m", "pitch_deg", "buoyancy_n", "alpha_deg", "speed_m_s", "water_vertical_m_s"] {
+    for column in [
+        "t_s",
+        "depth_m",
+        "pitch_deg",
+        "buoyancy_n",
+        "alpha_deg",
+        "speed_m_s",
+        "water_vertical_m_s",
+    ] {
         assert!(header.contains(column), "{header}");
     }
     assert_eq!(rows.lines().count(), 1 + 13_140);
     for f in ["index.html", "vertical_speed.png", "speed.png", "water_velocity.png"] {
         assert!(out.join(f).exists(), "{f}");
     }
+}
+
+// ----- A tank campaign's own logs ---------------------------------------------------------------
+
+/// A simulated tank campaign's logs (eight trials of the large wing), fitted from the campaign's
+/// glider file, against the simulator's truth (Cd0 0.15, Cd_alpha2 4.0): the dynamics with the
+/// pitch as input come close (on this seed Cd0 -0.3 %, Cd_alpha2 +1.9 %; on seed 777 -1.1 % and
+/// +10.7 %), the steady model cannot (the glides are mostly transient: Cd0 +24 %), and the
+/// report says so.
+#[test]
+fn tank_logs_fit_near_the_truth_with_the_dynamics() {
+    let dir = common::tmp().join("flight-tank-logs");
+    if !dir.join("trials.csv").exists() {
+        common::make(Path::new("tests/specs/tank-logs.toml"), &dir);
+    }
+    let mut r = request(&[dir.to_str().unwrap()], None, "cd0,cd_alpha2");
+    let steady = flight(&r).unwrap();
+    r.fit.kind = ModelKind::Dynamic { step_s: 1.0 };
+    let e = flight(&r).unwrap_err().to_string();
+    assert!(e.contains("--step 0.100s"), "{e}");
+    r.fit.kind = ModelKind::Dynamic { step_s: 0.1 };
+    let dynamic = flight(&r).unwrap();
+    let (cd0, cd2) = (value(&dynamic, "cd0"), value(&dynamic, "cd_alpha2"));
+    println!(
+        "steady cd0 {}, dynamic cd0 {cd0} cd_alpha2 {cd2}",
+        value(&steady, "cd0")
+    );
+    assert!(relative(cd0, 0.15) < 0.015, "cd0 {cd0}");
+    assert!(relative(cd2, 4.0) < 0.12, "cd_alpha2 {cd2}");
+    assert!(value(&steady, "cd0") > 0.165, "the steady model on transients");
+    assert!(
+        dynamic.report.notes.iter().any(|n| n.contains("tank")),
+        "{:?}",
+        dynamic.report.notes
+    );
+    assert_eq!(dynamic.report.dives.len(), 8);
 }

@@ -89,6 +89,7 @@ pub fn fly_log(req: &FlightRequest, raw: RawLog, start: FlightGlider) -> Result<
     problem.masks = &masks;
     problem.weights = fit::start_weights(&req.fit, &log, &masks);
     let p0 = starting_vector(&problem);
+    check_dynamics_start(&problem, &p0, &log)?;
     let fitted = if problem.parameters() == 0 {
         forward(&problem, p0)
     } else {
@@ -115,6 +116,32 @@ pub fn fly_log(req: &FlightRequest, raw: RawLog, start: FlightGlider) -> Result<
         seconds,
     });
     Ok(FlightOutcome { report, rows })
+}
+
+/// The dynamics must be finite at the starting glider: an integration step long against the
+/// glider's time constant (a tank glider logged at 10 Hz, integrated at gliderflight's 1 s)
+/// diverges, and the error says which step to try.
+fn check_dynamics_start(problem: &FlightProblem, p0: &[f64], log: &FlightLog) -> Result<()> {
+    let ModelKind::Dynamic { step_s } = problem.kind else {
+        return Ok(());
+    };
+    if problem.residuals(p0).iter().all(|r| r.is_finite()) {
+        return Ok(());
+    }
+    let intervals: Vec<f64> = log
+        .records
+        .iter()
+        .flat_map(|r| r.samples.windows(2).map(|w| w[1].t_s - w[0].t_s))
+        .filter(|dt| *dt > 0.0)
+        .collect();
+    let sampled = crate::stats::median(&intervals);
+    Err(Error::parameter(
+        "step",
+        format!(
+            "the dynamics diverge at the starting glider with a {step_s} s step; the log is sampled every \
+             {sampled:.3} s: try --step {sampled:.3}s or shorter"
+        ),
+    ))
 }
 
 fn read_options(req: &FlightRequest) -> Result<read::ReadOptions> {

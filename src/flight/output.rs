@@ -221,6 +221,13 @@ fn dive_summaries(log: &FlightLog, rows: &[FlightRow]) -> Vec<DiveSummary> {
 /// of them, not each.
 const STRONG_CORRELATION: f64 = 0.95;
 
+/// What a fit to a tank's logs should be read with (docs/validation.md, "Flight from logs").
+const TANK_NOTE: &str = "a tank's glides are short and mostly transient: the steady model biases the drag \
+    high there (Cd0 +24 % on a simulated campaign); the dynamics come close (Cd0 -0.3 and -1.1 %, Cd_alpha2 +2 \
+    and +11 % on two), but integrate the second the glider is held before its release as flight, and their \
+    intervals are not proven on tanks: glidelab identify, on the video, is the method for tank trials, and \
+    this fit a check of it where a video is missing";
+
 /// What the data cannot determine, and notes on the fit, in words.
 fn words(problem: &FlightProblem, iv: &Intervals, est: &[FlightEstimate]) -> (Vec<String>, Vec<String>) {
     let mut undetermined = Vec::new();
@@ -248,11 +255,21 @@ fn words(problem: &FlightProblem, iv: &Intervals, est: &[FlightEstimate]) -> (Ve
         }
     }
     if !globals.is_empty() && iv.dives < crate::flight::uncertainty::MIN_JACKKNIFE_DIVES {
+        let usable = (0..problem.log.dives.len())
+            .filter(|&d| problem.include[d] && problem.masks[d].contains(&crate::flight::mask::Mask::Used))
+            .count();
         undetermined.push(format!(
-            "no interval: the jackknife needs at least {} dives with samples to use, and there are {}",
+            "no interval: the jackknife needs at least {} dives with samples to use, and there {}",
             crate::flight::uncertainty::MIN_JACKKNIFE_DIVES,
-            iv.dives
+            if usable == 1 {
+                "is 1".to_string()
+            } else {
+                format!("are {usable}")
+            }
         ));
+    }
+    if problem.log.format == crate::flight::read::TANK_FORMAT {
+        notes.push(TANK_NOTE.to_string());
     }
     let ratios: Vec<f64> = est
         .iter()

@@ -18,6 +18,9 @@ use crate::flight::log::{LeftOut, RawLog, Record};
 
 pub use self::csv::FlightColumns;
 
+/// The format name of a tank campaign's logs (the reports read it to add their note on tanks).
+pub const TANK_FORMAT: &str = "tank campaign logs";
+
 /// The formats [`read`] knows, by file name.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Format {

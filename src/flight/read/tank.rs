@@ -10,6 +10,7 @@ use std::path::PathBuf;
 use crate::campaign::Campaign;
 use crate::error::{Error, Result};
 use crate::flight::log::{DiveCut, LeftOut, RawLog, Record, Sample};
+use crate::flight::read::TANK_FORMAT;
 use crate::model::flight::{AddedMass, DynamicPressure, FlightEnvironment, FlightGlider, FlightWing, Hull};
 use crate::model::Glider;
 use crate::onboard::{read_log, LogSample, OnboardLog};
@@ -80,7 +81,7 @@ pub fn read(paths: &[PathBuf], opts: &ReadOptions) -> Result<RawLog> {
         ));
     }
     let mut log = RawLog {
-        format: "tank campaign logs".into(),
+        format: TANK_FORMAT.into(),
         glider: Some(from_tank_glider(&glider)),
         ..RawLog::default()
     };
