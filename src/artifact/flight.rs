@@ -166,7 +166,9 @@ pub struct FlightStatistics {
     pub jackknife_dives: usize,
     /// Levenberg-Marquardt iterations of the main fit.
     pub iterations: u64,
-    /// Wall time of the fit and its intervals (s).
+    /// Wall time of the main fit alone (s).
+    pub fit_seconds: f64,
+    /// Wall time of reading's last steps, the fit and its intervals (s).
     pub seconds: f64,
 }
 

@@ -90,11 +90,13 @@ pub fn fly_log(req: &FlightRequest, raw: RawLog, start: FlightGlider) -> Result<
     problem.weights = fit::start_weights(&req.fit, &log, &masks);
     let p0 = starting_vector(&problem);
     check_dynamics_start(&problem, &p0, &log)?;
+    let t_fit = Instant::now();
     let fitted = if problem.parameters() == 0 {
         forward(&problem, p0)
     } else {
         fit::fit(problem.clone(), p0, req.fit.weighting)?
     };
+    let fit_seconds = t_fit.elapsed().as_secs_f64();
     let intervals = uncertainty::intervals(&problem, &fitted)?;
     let left: Vec<LeftOut> = unusable
         .iter()
@@ -112,8 +114,9 @@ pub fn fly_log(req: &FlightRequest, raw: RawLog, start: FlightGlider) -> Result<
         start: &start,
         fitted: &fitted,
         intervals: &intervals,
+        rows: &rows,
         left_out: left,
-        seconds,
+        seconds: (fit_seconds, seconds),
     });
     Ok(FlightOutcome { report, rows })
 }

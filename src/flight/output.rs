@@ -61,10 +61,12 @@ pub struct Parts<'a> {
     pub fitted: &'a Fitted,
     /// Its intervals.
     pub intervals: &'a Intervals,
+    /// Every sample with the fitted model's glide ([`rows`]).
+    pub rows: &'a [FlightRow],
     /// Dives left out of the fit.
     pub left_out: Vec<LeftOut>,
-    /// Wall time so far (s).
-    pub seconds: f64,
+    /// Wall time of the main fit alone, and of everything so far (s).
+    pub seconds: (f64, f64),
 }
 
 /// The report of a fit.
@@ -76,10 +78,10 @@ pub fn report(parts: Parts) -> FlightReport {
         start,
         fitted,
         intervals,
+        rows,
         seconds,
         ..
     } = parts;
-    let rows = rows(problem, fitted);
     let parameters = estimates(problem, start, fitted, intervals);
     let volume_biases = problem
         .biased
@@ -98,7 +100,7 @@ pub fn report(parts: Parts) -> FlightReport {
         })
         .collect();
     let mut masked: BTreeMap<String, usize> = BTreeMap::new();
-    for r in &rows {
+    for r in rows {
         *masked.entry(r.mask.clone()).or_default() += 1;
     }
     let mut left_out = log.left_out.clone();
@@ -119,8 +121,8 @@ pub fn report(parts: Parts) -> FlightReport {
         correlations: crate::stats::rows(&intervals.correlations),
         parameters,
         volume_biases,
-        fit: statistics(fitted, intervals, &rows, seconds),
-        dives: dive_summaries(log, &rows),
+        fit: statistics(fitted, intervals, rows, seconds),
+        dives: dive_summaries(log, rows),
         left_out,
         undetermined,
         notes,
@@ -164,7 +166,7 @@ fn rms_mean(v: &[f64]) -> (f64, f64) {
     )
 }
 
-fn statistics(fitted: &Fitted, iv: &Intervals, rows: &[FlightRow], seconds: f64) -> FlightStatistics {
+fn statistics(fitted: &Fitted, iv: &Intervals, rows: &[FlightRow], seconds: (f64, f64)) -> FlightStatistics {
     let used: Vec<&FlightRow> = rows.iter().filter(|r| r.mask == Mask::Used.word()).collect();
     let rw: Vec<f64> = used.iter().map(|r| -r.water_vertical_m_s).collect();
     let ru: Vec<f64> = used
@@ -188,7 +190,8 @@ fn statistics(fitted: &Fitted, iv: &Intervals, rows: &[FlightRow], seconds: f64)
         peer_speed_median_abs_m_s: (!peer.is_empty()).then(|| crate::stats::median(&peer)),
         jackknife_dives: iv.dives,
         iterations: fitted.iterations,
-        seconds,
+        fit_seconds: seconds.0,
+        seconds: seconds.1,
     }
 }
 

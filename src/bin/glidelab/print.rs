@@ -554,7 +554,7 @@ pub fn flight(r: &FlightReport, files: &[PathBuf]) {
         "parameter", "value", "95 % interval", "se", "se (LS)"
     );
     for e in r.parameters.iter().filter(|e| e.fitted) {
-        println!(
+        let line = format!(
             "  {:<16} {:>13} [{:>13}, {:>13}] {:>10.2e} {:>10.2e} {}",
             e.name,
             significant(e.value),
@@ -564,6 +564,7 @@ pub fn flight(r: &FlightReport, files: &[PathBuf]) {
             e.se_white,
             e.unit
         );
+        println!("{}", line.trim_end());
     }
     if !r.volume_biases.is_empty() {
         let v: Vec<f64> = r.volume_biases.iter().map(|b| b.value_m3 * 1e6).collect();
@@ -599,8 +600,8 @@ pub fn flight(r: &FlightReport, files: &[PathBuf]) {
         println!("  left out: {}: {}", l.dive, l.reason);
     }
     println!(
-        "  fitted in {:.2} s ({} iterations, jackknife over {} dives)",
-        f.seconds, f.iterations, f.jackknife_dives
+        "  fitted in {:.3} s ({} iterations), with the jackknife over {} dives in {:.2} s",
+        f.fit_seconds, f.iterations, f.jackknife_dives, f.seconds
     );
     for p in files {
         println!("  wrote {}", p.display());

@@ -18,6 +18,8 @@ const DIVE_COLUMNS: usize = 4;
 const PROFILE_BINS: usize = 40;
 /// Every n-th sample drawn as a point where there are more than this many (the figures stay light).
 const MAX_POINTS: usize = 6000;
+/// Markers of the samples used per dive panel: more hide the measured line beneath them.
+const MAX_DIVE_MARKERS: usize = 120;
 
 /// Draws the figures into `dir`; returns the PNGs written.
 pub fn draw(outcome: &FlightOutcome, dir: &Path) -> Result<Vec<PathBuf>> {
@@ -38,11 +40,12 @@ pub fn draw(outcome: &FlightOutcome, dir: &Path) -> Result<Vec<PathBuf>> {
         out.push(stem.with_extension("png"));
     }
     let stem = dir.join("water_velocity");
+    let profiles = profile_panels(rows);
     panels(
         &stem,
         "Vertical water velocity (measured minus modelled) with depth",
-        &profile_panels(rows),
-        2,
+        &profiles,
+        profiles.len(),
         (520, 560),
     )?;
     out.push(stem.with_extension("png"));
@@ -92,7 +95,12 @@ fn dive_panels(rows: &[FlightRow]) -> Vec<Panel> {
                 series: vec![
                     Series::new("measured", palette(7), Style::Line, measured),
                     Series::new("model", palette(0), Style::Dashed, model),
-                    Series::new("model, samples used", palette(0), Style::Markers, thin(model_used)),
+                    Series::new(
+                        "model, samples used",
+                        palette(0),
+                        Style::Markers,
+                        thin(model_used, MAX_DIVE_MARKERS),
+                    ),
                 ],
                 ..Panel::default()
             }
@@ -100,9 +108,9 @@ fn dive_panels(rows: &[FlightRow]) -> Vec<Panel> {
         .collect()
 }
 
-/// Every n-th point, so that at most [`MAX_POINTS`] are drawn.
-fn thin(points: Vec<Point>) -> Vec<Point> {
-    let step = points.len().div_ceil(MAX_POINTS).max(1);
+/// Every n-th point, so that at most `most` are drawn.
+fn thin(points: Vec<Point>, most: usize) -> Vec<Point> {
+    let step = points.len().div_ceil(most).max(1);
     points.into_iter().step_by(step).collect()
 }
 
@@ -135,7 +143,7 @@ fn speed_panels(rows: &[FlightRow]) -> Option<Vec<Panel>> {
             x_label: label.into(),
             y_label: "modelled, m/s".into(),
             series: vec![
-                Series::new("samples used", palette(0), Style::Markers, thin(pts)),
+                Series::new("samples used", palette(0), Style::Markers, thin(pts, MAX_POINTS)),
                 Series::new("equal", palette(7), Style::Dashed, vec![(0.0, 0.0, 0.0), (hi, hi, 0.0)]),
             ],
             ..Panel::default()
@@ -157,7 +165,12 @@ fn profile_panels(rows: &[FlightRow]) -> Vec<Panel> {
         x_label: "cm/s (up positive)".into(),
         y_label: "depth, m".into(),
         series: vec![
-            Series::new("samples used", palette(7), Style::Markers, thin(pts.clone())),
+            Series::new(
+                "samples used",
+                palette(7),
+                Style::Markers,
+                thin(pts.clone(), MAX_POINTS),
+            ),
             Series::new("mean in depth bins", palette(3), Style::Line, binned(&pts)),
         ],
         y_down: true,
@@ -174,7 +187,12 @@ fn profile_panels(rows: &[FlightRow]) -> Vec<Panel> {
             x_label: "cm/s".into(),
             y_label: "depth, m".into(),
             series: vec![
-                Series::new("samples used", palette(7), Style::Markers, thin(speed.clone())),
+                Series::new(
+                    "samples used",
+                    palette(7),
+                    Style::Markers,
+                    thin(speed.clone(), MAX_POINTS),
+                ),
                 Series::new("mean in depth bins", palette(3), Style::Line, binned(&speed)),
             ],
             y_down: true,
