@@ -18,7 +18,7 @@ const SLOCUM_GLIDER: &str = "datasets/flight/slocum-comet.toml";
 const SEAGLIDER: &str = "tests/data/seaglider-sg542";
 /// gliderflight's lift slope from the wing's planform (aspect ratio 7, sweep 43 deg), to which its
 /// fitted hull lift `ah` adds (REFERENCE.md).
-const AW: f64 = 3.734269837284730;
+const AW: f64 = 3.73426983728473;
 
 fn request(inputs: &[&str], glider: Option<&str>, fit: &str) -> FlightRequest {
     let parameters = parse_parameters(fit).unwrap();
