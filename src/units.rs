@@ -183,9 +183,31 @@ pub fn trimmed(v: f64) -> String {
     }
 }
 
+/// `v` with seven significant digits: fixed where that reads well (1e-3 to 1e5), else in
+/// exponent form.
+pub fn significant(v: f64) -> String {
+    if v == 0.0 {
+        "0".to_string()
+    } else if (1e-3..1e5).contains(&v.abs()) {
+        let digits = (6 - v.abs().log10().floor() as i32).clamp(0, 9) as usize;
+        format!("{v:.digits$}")
+    } else {
+        format!("{v:.6e}")
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn significant_digits_read_as_printed() {
+        assert_eq!(significant(70.1039374), "70.10394");
+        assert_eq!(significant(0.15097719), "0.1509772");
+        assert_eq!(significant(-6.438324497), "-6.438324");
+        assert_eq!(significant(4.04593e-10), "4.045930e-10");
+        assert_eq!(significant(0.0), "0");
+    }
 
     #[test]
     fn trimmed_prints_to_three_decimals_without_trailing_zeros() {

@@ -10,7 +10,7 @@ use glidelab::pipeline::{BatchSummary, RunSummary};
 use glidelab::plan::reported::AGREEMENT;
 use glidelab::synth::SynthSummary;
 use glidelab::track::TrackSummary;
-use glidelab::units::trimmed;
+use glidelab::units::{significant, trimmed};
 
 pub const GLIDE_HEADER: &str = "speed m/s  alpha deg  pitch deg  glide deg  V_h m/s  V_v m/s  stable  residual";
 
@@ -605,15 +605,5 @@ pub fn flight(r: &FlightReport, files: &[PathBuf]) {
     );
     for p in files {
         println!("  wrote {}", p.display());
-    }
-}
-
-/// `v` with seven significant digits: fixed where that reads well, else in exponent form.
-fn significant(v: f64) -> String {
-    if v == 0.0 || (1e-3..1e5).contains(&v.abs()) {
-        let digits = (6 - v.abs().log10().floor() as i32).clamp(0, 9) as usize;
-        format!("{v:.digits$}")
-    } else {
-        format!("{v:.6e}")
     }
 }

@@ -10,6 +10,7 @@ use crate::artifact::FlightReport;
 use crate::error::Result;
 use crate::flight::FlightOutcome;
 use crate::report::html::{num, NL, STYLE};
+use crate::units::significant;
 
 /// Writes `index.html` into `dir`.
 pub fn write(outcome: &FlightOutcome, dir: &Path) -> Result<PathBuf> {
@@ -110,10 +111,10 @@ fn parameters(r: &FlightReport) -> Markup {
             } (NL)
             @for e in r.parameters.iter().filter(|e| e.fitted) {
                 tr {
-                    td.l { (e.name) } td { (format!("{:.6e}", e.value)) }
-                    td { (format!("{:.6e} to {:.6e}", e.ci_low, e.ci_high)) }
+                    td.l { (e.name) } td { (significant(e.value)) }
+                    td { (format!("{} to {}", significant(e.ci_low), significant(e.ci_high))) }
                     td { (format!("{:.2e}", e.se)) } td { (format!("{:.2e}", e.se_white)) }
-                    td { (format!("{:.6e}", e.start)) } td.l { (e.unit) }
+                    td { (significant(e.start)) } td.l { (e.unit) }
                 } (NL)
             }
         } (NL)
