@@ -225,6 +225,17 @@ fn scratch(name: &str) -> PathBuf {
     d
 }
 
+/// The Seaglider's dive files, in name order.
+fn seaglider_files() -> Vec<PathBuf> {
+    let mut files: Vec<PathBuf> = std::fs::read_dir(SEAGLIDER)
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.extension().is_some_and(|x| x == "nc"))
+        .collect();
+    files.sort();
+    files
+}
+
 fn error_of(r: &FlightRequest) -> String {
     match flight(r) {
         Ok(_) => panic!("{:?} was read without an error", r.inputs),
@@ -263,12 +274,7 @@ fn npy_of_another_layout_is_named() {
 #[test]
 fn netcdf_without_a_variable_is_named() {
     let d = scratch("netcdf");
-    let source = std::fs::read_dir(SEAGLIDER)
-        .unwrap()
-        .map(|e| e.unwrap().path())
-        .filter(|p| p.extension().is_some_and(|x| x == "nc"))
-        .min()
-        .unwrap();
+    let source = seaglider_files()[0].clone();
     let bad = d.join("no_pitch.nc");
     copy_without(&source, &bad, "eng_pitchAng");
     let e = error_of(&request(&[bad.to_str().unwrap()], None, "cd0"));
@@ -279,12 +285,7 @@ fn netcdf_without_a_variable_is_named() {
 #[test]
 fn netcdf_4_reads_as_netcdf_3() {
     let d = scratch("netcdf4");
-    let source = std::fs::read_dir(SEAGLIDER)
-        .unwrap()
-        .map(|e| e.unwrap().path())
-        .filter(|p| p.extension().is_some_and(|x| x == "nc"))
-        .min()
-        .unwrap();
+    let source = seaglider_files()[0].clone();
     let copy = d.join("dive.nc");
     copy_without(&source, &copy, "");
     let fly = |p: &Path| {
@@ -386,12 +387,7 @@ fn csv_pressure_in_pa_read_as_bar_is_named() {
 #[test]
 fn a_broken_dive_is_left_out_and_the_rest_fitted() {
     let d = scratch("folder");
-    let mut files: Vec<PathBuf> = std::fs::read_dir(SEAGLIDER)
-        .unwrap()
-        .map(|e| e.unwrap().path())
-        .filter(|p| p.extension().is_some_and(|x| x == "nc"))
-        .collect();
-    files.sort();
+    let files = seaglider_files();
     for f in &files {
         std::fs::copy(f, d.join(f.file_name().unwrap())).unwrap();
     }

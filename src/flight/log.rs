@@ -86,6 +86,23 @@ pub struct Record {
     pub surface_hold: bool,
 }
 
+impl Record {
+    /// A record read from the file `path`, named by its file name, held at the surface as a sea
+    /// glider's.
+    pub fn from_file(path: &std::path::Path, samples: Vec<Sample>, cut: DiveCut) -> Self {
+        let name = path
+            .file_name()
+            .map(|f| f.to_string_lossy().into_owned())
+            .unwrap_or_else(|| path.display().to_string());
+        Record {
+            name,
+            samples,
+            cut,
+            surface_hold: true,
+        }
+    }
+}
+
 /// How a record is cut into dives.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub enum DiveCut {

@@ -155,51 +155,41 @@ fn speed_panels(rows: &[FlightRow]) -> Option<Vec<Panel>> {
 /// The vertical water velocity against depth (samples used, with the mean in depth bins), and
 /// the speed residual against depth where a speed was measured.
 fn profile_panels(rows: &[FlightRow]) -> Vec<Panel> {
-    let pts: Vec<Point> = rows
+    let water: Vec<Point> = rows
         .iter()
         .filter(|r| used(r) && r.water_vertical_m_s.is_finite())
         .map(|r| (100.0 * r.water_vertical_m_s, r.depth_m, 0.0))
         .collect();
-    let mut out = vec![Panel {
-        title: "Vertical water velocity".into(),
-        x_label: "cm/s (up positive)".into(),
-        y_label: "depth, m".into(),
-        series: vec![
-            Series::new(
-                "samples used",
-                palette(7),
-                Style::Markers,
-                thin(pts.clone(), MAX_POINTS),
-            ),
-            Series::new("mean in depth bins", palette(3), Style::Line, binned(&pts)),
-        ],
-        y_down: true,
-        ..Panel::default()
-    }];
+    let mut out = vec![profile("Vertical water velocity", "cm/s (up positive)", &water)];
     let speed: Vec<Point> = rows
         .iter()
         .filter(|r| used(r))
         .filter_map(|r| Some((100.0 * (r.speed_m_s - r.speed_measured_m_s?), r.depth_m, 0.0)))
         .collect();
     if !speed.is_empty() {
-        out.push(Panel {
-            title: "Speed: modelled minus measured".into(),
-            x_label: "cm/s".into(),
-            y_label: "depth, m".into(),
-            series: vec![
-                Series::new(
-                    "samples used",
-                    palette(7),
-                    Style::Markers,
-                    thin(speed.clone(), MAX_POINTS),
-                ),
-                Series::new("mean in depth bins", palette(3), Style::Line, binned(&speed)),
-            ],
-            y_down: true,
-            ..Panel::default()
-        });
+        out.push(profile("Speed: modelled minus measured", "cm/s", &speed));
     }
     out
+}
+
+/// One profile panel: the points (value, depth) and their mean in depth bins, depth downwards.
+fn profile(title: &str, x_label: &str, pts: &[Point]) -> Panel {
+    Panel {
+        title: title.into(),
+        x_label: x_label.into(),
+        y_label: "depth, m".into(),
+        series: vec![
+            Series::new(
+                "samples used",
+                palette(7),
+                Style::Markers,
+                thin(pts.to_vec(), MAX_POINTS),
+            ),
+            Series::new("mean in depth bins", palette(3), Style::Line, binned(pts)),
+        ],
+        y_down: true,
+        ..Panel::default()
+    }
 }
 
 /// The mean of x in [`PROFILE_BINS`] bins of y (points (x, y)), as (mean, bin centre).

@@ -234,19 +234,7 @@ pub fn read(path: &Path, columns: &FlightColumns, gravity: f64) -> Result<(Recor
     } else {
         DiveCut::AtTurns
     };
-    let name = path
-        .file_name()
-        .map(|f| f.to_string_lossy().into_owned())
-        .unwrap_or_else(|| path.display().to_string());
-    Ok((
-        Record {
-            name,
-            samples,
-            cut,
-            surface_hold: true,
-        },
-        dropped,
-    ))
+    Ok((Record::from_file(path, samples, cut), dropped))
 }
 
 /// The column indices a mapping names.

@@ -87,17 +87,5 @@ pub fn read(path: &Path) -> Result<(Record, usize)> {
     if samples.len() < 3 {
         return Err(Error::file(path, "fewer than 3 samples have a time and a pressure"));
     }
-    let name = path
-        .file_name()
-        .map(|f| f.to_string_lossy().into_owned())
-        .unwrap_or_else(|| path.display().to_string());
-    Ok((
-        Record {
-            name,
-            samples,
-            cut: DiveCut::AtTurns,
-            surface_hold: true,
-        },
-        dropped,
-    ))
+    Ok((Record::from_file(path, samples, DiveCut::AtTurns), dropped))
 }

@@ -175,19 +175,7 @@ pub fn read(path: &Path) -> Result<(Record, usize)> {
         }
         samples.push(s);
     }
-    let name = path
-        .file_name()
-        .map(|f| f.to_string_lossy().into_owned())
-        .unwrap_or_else(|| path.display().to_string());
-    Ok((
-        Record {
-            name,
-            samples,
-            cut: DiveCut::Whole,
-            surface_hold: true,
-        },
-        dropped,
-    ))
+    Ok((Record::from_file(path, samples, DiveCut::Whole), dropped))
 }
 
 /// The glider a dive file describes: its onboard flight model and hull constants, with the
