@@ -1,5 +1,5 @@
 //! `glidelab flight`: flight models fitted to a glider's own logs, in the tank, in a lake or at
-//! sea (docs/methods.md, "flight").
+//! sea (docs/methods.md and docs/model.md, "Flight from logs").
 //!
 //! | step | module | principal types |
 //! |---|---|---|
