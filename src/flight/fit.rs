@@ -224,8 +224,14 @@ pub fn fit(mut problem: FlightProblem, start: Vec<f64>, weighting: Weighting) ->
             break;
         }
     }
+    Ok(fitted_at(&problem, p, iterations))
+}
+
+/// The fit's result at the parameter vector `p`, reached in `iterations` (none: the model as it
+/// is): the glider and biases it stands for, and its normal equations for the intervals.
+pub fn fitted_at(problem: &FlightProblem, p: Vec<f64>, iterations: u64) -> Fitted {
     let lin = problem.normal_equations(&p);
-    Ok(Fitted {
+    Fitted {
         glider: problem.glider(&p),
         biases: problem.biases(&p),
         residuals: problem.residuals(&p).len(),
@@ -234,7 +240,7 @@ pub fn fit(mut problem: FlightProblem, start: Vec<f64>, weighting: Weighting) ->
         jtj: lin.jtj,
         cost: lin.cost,
         iterations,
-    })
+    }
 }
 
 /// The RMS of the vertical-speed and the speed residuals over the dives in the cost (m/s).

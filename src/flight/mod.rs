@@ -32,7 +32,7 @@ use crate::artifact::{FlightReport, FlightRow};
 use crate::error::{Error, Result};
 use crate::model::flight::FlightGlider;
 
-use fit::{FitOptions, Fitted, Parameter};
+use fit::{FitOptions, Parameter};
 use fly::{BuoyancySource, ModelKind};
 use log::{FlightLog, LeftOut, RawLog};
 use mask::{Mask, MaskOptions};
@@ -92,7 +92,7 @@ pub fn fly_log(req: &FlightRequest, raw: RawLog, start: FlightGlider) -> Result<
     check_dynamics_start(&problem, &p0, &log)?;
     let t_fit = Instant::now();
     let fitted = if problem.parameters() == 0 {
-        forward(&problem, p0)
+        fit::fitted_at(&problem, p0, 0)
     } else {
         fit::fit(problem.clone(), p0, req.fit.weighting)?
     };
@@ -321,21 +321,6 @@ fn starting_vector(problem: &FlightProblem) -> Vec<f64> {
     let mut p: Vec<f64> = problem.globals.iter().map(|g| g.get(&problem.base)).collect();
     p.extend(problem.biased.iter().map(|&d| problem.held_bias[d]));
     p
-}
-
-/// The model as it is, nothing fitted.
-fn forward(problem: &FlightProblem, p: Vec<f64>) -> Fitted {
-    let lin = problem.normal_equations(&p);
-    Fitted {
-        glider: problem.glider(&p),
-        biases: problem.biases(&p),
-        residuals: problem.residuals(&p).len(),
-        p,
-        weights: problem.weights,
-        jtj: lin.jtj,
-        cost: lin.cost,
-        iterations: 0,
-    }
 }
 
 /// Writes the outcome into `dir`: flight.json, glider.toml, samples.csv, the figures and
