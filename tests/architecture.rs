@@ -283,7 +283,8 @@ fn the_tables_keep_their_documented_columns() {
             "area_m2",
             "length_m",
             "quality",
-            "offset_m"
+            "offset_m",
+            "sigma_m"
         ]
     );
 }

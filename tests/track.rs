@@ -654,6 +654,239 @@ fn a_dark_ball_keeps_its_track_across_dark_graduation_lines() {
     assert!(ok as f64 >= 0.95 * whole as f64, "only {ok} of {whole} frames ok");
 }
 
+/// What a crossing test measured, over the frames where the object is wholly in view: how many
+/// have no position, the worst position error (px), the RMS error of the `ok` ones (px), how many
+/// are `predicted`, and of the frames where nothing covers it, how many are `ok`.
+#[derive(Debug)]
+struct Crossing {
+    whole: usize,
+    missing: usize,
+    worst_px: f64,
+    ok: usize,
+    ok_rms_px: f64,
+    predicted: usize,
+    plain: usize,
+    plain_ok: usize,
+}
+
+/// A crossing scene of the 640 x 360 test view: the scene's `features` drawn on the plain wall,
+/// and the object of frame i drawn by `object(i, m, grey)` at its true centre `centre(i)`.
+struct CrossingScene<F, O, C> {
+    features: F,
+    object: O,
+    centre: C,
+    frames: usize,
+}
+
+impl<F: Fn(&mut Mat), O: Fn(usize, &mut Mat, f64), C: Fn(usize) -> (f64, f64)> CrossingScene<F, O, C> {
+    /// Writes the scene's video (the object of grey 35, the wall 150, 15 frames/s).
+    fn write(&self, path: &Path) {
+        write_video(path, 15.0, self.frames, |i, m| {
+            (self.features)(m);
+            (self.object)(i, m, 35.0);
+        });
+    }
+
+    /// Whether nothing dark of the scene lies under the object in frame i, or within 2 px of it
+    /// (its anti-aliased edge, and the pixels the tracker's silhouette reaches).
+    fn plain(&self, i: usize) -> bool {
+        let blank = || Mat::new_rows_cols_with_default(360, 640, opencv::core::CV_8UC1, Scalar::all(150.0)).unwrap();
+        let mut scene = blank();
+        (self.features)(&mut scene);
+        let mut dark = Mat::default();
+        imgproc::threshold(&scene, &mut dark, 100.0, 255.0, imgproc::THRESH_BINARY_INV).unwrap();
+        let mut body = Mat::new_rows_cols_with_default(360, 640, opencv::core::CV_8UC1, Scalar::all(0.0)).unwrap();
+        (self.object)(i, &mut body, 255.0);
+        let mut grown = Mat::default();
+        let k = imgproc::get_structuring_element_def(imgproc::MORPH_RECT, Size::new(5, 5)).unwrap();
+        imgproc::dilate_def(&body, &mut grown, &k).unwrap();
+        let mut both = Mat::default();
+        opencv::core::bitwise_and_def(&grown, &dark, &mut both).unwrap();
+        opencv::core::count_non_zero(&both).unwrap() == 0
+    }
+
+    /// Scores `rows` over the frames `whole(i)`.
+    fn score(&self, rows: &[TrackRow], whole: impl Fn(usize) -> bool) -> Crossing {
+        let mut c = Crossing {
+            whole: 0,
+            missing: 0,
+            worst_px: 0.0,
+            ok: 0,
+            ok_rms_px: 0.0,
+            predicted: 0,
+            plain: 0,
+            plain_ok: 0,
+        };
+        let mut sq = 0.0;
+        for (r, i) in rows.iter().zip(0..) {
+            if !whole(i) {
+                continue;
+            }
+            c.whole += 1;
+            if self.plain(i) {
+                c.plain += 1;
+                c.plain_ok += (r.quality == Quality::Ok) as usize;
+            }
+            let (Some(mu), Some(mv)) = (r.u_px, r.v_px) else {
+                c.missing += 1;
+                continue;
+            };
+            let (u, v) = (self.centre)(i);
+            let e = (mu - u).hypot(mv - v);
+            c.worst_px = c.worst_px.max(e);
+            c.predicted += (r.quality == Quality::Predicted) as usize;
+            if r.quality == Quality::Ok {
+                c.ok += 1;
+                sq += e * e;
+            }
+        }
+        c.ok_rms_px = (sq / c.ok.max(1) as f64).sqrt();
+        c
+    }
+}
+
+/// Issue 35's bars for a crossing: at most 2 % of the frames in view without a position, none more
+/// than 2 px off, the `ok` ones within 0.3 px RMS; and nine in ten of the frames where nothing
+/// covers the object `ok` (the crossings do not spoil the frames around them).
+fn check_crossing(what: &str, c: &Crossing) {
+    eprintln!("{what}: {c:?}");
+    assert!(
+        c.missing as f64 <= 0.02 * c.whole as f64,
+        "{what}: {} of {} frames without a position",
+        c.missing,
+        c.whole
+    );
+    assert!(c.worst_px <= 2.0, "{what}: a position {:.2} px off", c.worst_px);
+    assert!(c.ok_rms_px <= 0.3, "{what}: ok frames {:.3} px RMS", c.ok_rms_px);
+    assert!(
+        c.plain_ok as f64 >= 0.9 * c.plain as f64,
+        "{what}: only {} of the {} frames in plain view ok",
+        c.plain_ok,
+        c.plain
+    );
+}
+
+/// Fills the rectangle `(x, y, w, h)` of `m` with grey `g`.
+fn fill(m: &mut Mat, x: i32, y: i32, w: i32, h: i32, g: f64) {
+    imgproc::rectangle(
+        m,
+        opencv::core::Rect::new(x, y, w, h),
+        Scalar::all(g),
+        -1,
+        imgproc::LINE_8,
+        0,
+    )
+    .unwrap();
+}
+
+/// Draws a filled ellipse of grey `g` centred on sub-pixel `(u, v)` (1/16 px fixed point).
+fn ellipse(m: &mut Mat, (u, v): (f64, f64), (a, b): (f64, f64), angle_deg: f64, g: f64) {
+    let c = Point::new((u * 16.0).round() as i32, (v * 16.0).round() as i32);
+    let axes = Size::new((a * 16.0).round() as i32, (b * 16.0).round() as i32);
+    imgproc::ellipse(
+        m,
+        c,
+        axes,
+        angle_deg,
+        0.0,
+        360.0,
+        Scalar::all(g),
+        -1,
+        imgproc::LINE_AA,
+        4,
+    )
+    .unwrap();
+}
+
+/// Tracks a crossing scene's video and prints its tally.
+fn track_crossing<F, O, C>(scene: &CrossingScene<F, O, C>, name: &str) -> Vec<TrackRow>
+where
+    F: Fn(&mut Mat),
+    O: Fn(usize, &mut Mat, f64),
+    C: Fn(usize) -> (f64, f64),
+{
+    let (_, cam) = tiny();
+    let p = common::tmp().join(format!("{name}.avi"));
+    scene.write(&p);
+    let (rows, s) = track_video(&p, cam, &TrackOptions::default()).unwrap();
+    eprintln!(
+        "{name}: ok {}, partial {}, occluded {}, predicted {}, lost {}, out of view {}",
+        s.ok, s.partial, s.occluded, s.predicted, s.lost, s.out_of_view
+    );
+    rows
+}
+
+/// Crossings made hard on purpose (issue 35): a small glider (24 x 8 px, nose down 20 deg) glides
+/// down across a tank wall with lines 10 px wide (more than a third of its length) exactly as dark
+/// as itself, vertical and one horizontal (which it follows for a while: it is hidden whole),
+/// then over a calibration board left in view (squares of 20 px, the dark ones as dark as the
+/// glider), with its own shadow on the floor below it. No threshold can tell the glider from a
+/// line where it crosses one: it falls into pieces, smaller than the smallest silhouette.
+#[test]
+fn a_small_glider_keeps_its_track_across_lines_a_board_and_its_shadow() {
+    let centre = |i: usize| {
+        (
+            40.0 + 2.7 * i as f64,
+            30.0 + 1.25 * i as f64 + 4.0 * (i as f64 * 0.03).sin(),
+        )
+    };
+    let scene = CrossingScene {
+        features: |m: &mut Mat| {
+            for k in 0..5 {
+                fill(m, 95 + 70 * k, 0, 10, 360, 35.0);
+            }
+            fill(m, 0, 118, 640, 10, 35.0);
+            for a in 0..6 {
+                for b in 0..4 {
+                    let g = if (a + b) % 2 == 0 { 35.0 } else { 220.0 };
+                    fill(m, 450 + 20 * a, 200 + 20 * b, 20, 20, g);
+                }
+            }
+        },
+        object: |i: usize, m: &mut Mat, g: f64| {
+            let (u, v) = centre(i);
+            // The shadow: a soft patch on the floor under the glider (drawn with the glider alone
+            // in the video, not as part of it).
+            if g < 100.0 {
+                ellipse(m, (u, 335.0), (14.0, 3.0), 0.0, 95.0);
+            }
+            ellipse(m, (u, v), (12.0, 4.0), 20.0, g);
+        },
+        centre,
+        frames: 200,
+    };
+    let rows = track_crossing(&scene, "crossings");
+    let whole = |i: usize| {
+        let (u, v) = centre(i);
+        u > 16.0 && u < 624.0 && v > 8.0 && v < 352.0
+    };
+    check_crossing("small glider", &scene.score(&rows, whole));
+}
+
+/// The issue's real recording redrawn at its own scale: a dark sphere of 8 px falls down a column
+/// past graduation lines 4 px wide (half its size) exactly as dark as itself, one every 13
+/// frames; each time the sphere sits on a line, no threshold sees more than crumbs of it.
+#[test]
+fn a_small_sphere_keeps_its_track_on_graduation_lines_as_dark_as_itself() {
+    let centre = |i: usize| (300.0 + 0.4 * i as f64, 12.0 + 2.1 * i as f64);
+    let scene = CrossingScene {
+        features: |m: &mut Mat| {
+            for k in 0..12 {
+                fill(m, 0, (40.0 + 27.3 * k as f64).round() as i32, 640, 4, 35.0);
+            }
+        },
+        object: |i: usize, m: &mut Mat, g: f64| ellipse(m, centre(i), (4.0, 4.0), 0.0, g),
+        centre,
+        frames: 160,
+    };
+    let rows = track_crossing(&scene, "sphere-graduations");
+    let whole = |i: usize| {
+        let v = centre(i).1;
+        v > 6.0 && v < 354.0
+    };
+    check_crossing("small sphere", &scene.score(&rows, whole));
+}
+
 /// A static difference is not the object: a large dark cloth lies in view for the first 40 % of
 /// the video (so it is not in the median background) while a smaller dark ball moves across. The
 /// track is on the ball from the first frame, never on the cloth.

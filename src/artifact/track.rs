@@ -16,8 +16,14 @@ pub enum Quality {
     Ok,
     /// Measured, but touching the image border: the position is biased.
     Partial,
-    /// Measured, but a bubble covers part of it or its area is off: the position may be biased.
+    /// Measured, but a bubble covers part of it, its area is off, or a dark feature of the scene
+    /// (a wall's line, a board, a seam) hides part of it and the position comes from matching the
+    /// glider's own template to what is left: the position may be biased.
     Occluded,
+    /// Not measured (hidden whole, or too little of it left to match), but where the motion model
+    /// predicts it confidently: the position is the prediction, `sigma_m` its uncertainty. Never a
+    /// measurement: no later stage uses it.
+    Predicted,
     /// Expected in view but not found (also a row's value before it is measured).
     #[default]
     Lost,
@@ -32,6 +38,7 @@ impl Quality {
             Quality::Ok => "ok",
             Quality::Partial => "partial",
             Quality::Occluded => "occluded",
+            Quality::Predicted => "predicted",
             Quality::Lost => "lost",
             Quality::OutOfView => "out_of_view",
         }
@@ -39,6 +46,10 @@ impl Quality {
     /// A position was measured (possibly biased, for partial and occluded frames).
     pub fn measured(self) -> bool {
         matches!(self, Quality::Ok | Quality::Partial | Quality::Occluded)
+    }
+    /// The row has a position: measured, or predicted.
+    pub fn positioned(self) -> bool {
+        self.measured() || self == Quality::Predicted
     }
 }
 
@@ -76,6 +87,10 @@ pub struct TrackRow {
     /// `track::drift::TOLERANCE` of the camera's distance.
     #[serde(default)]
     pub offset_m: Option<f64>,
+    /// The standard deviation of a predicted position along each axis of the glide plane (m);
+    /// none for a measured one (older tracks have none).
+    #[serde(default)]
+    pub sigma_m: Option<f64>,
 }
 
 /// Writes a track as CSV (or Parquet, by extension), and the other format beside it. The other

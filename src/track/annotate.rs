@@ -50,6 +50,7 @@ fn colour(q: Quality) -> Scalar {
         Quality::Ok => Scalar::new(60.0, 200.0, 60.0, 0.0),
         Quality::Partial => Scalar::new(0.0, 210.0, 230.0, 0.0),
         Quality::Occluded => Scalar::new(0.0, 140.0, 255.0, 0.0),
+        Quality::Predicted => Scalar::new(200.0, 120.0, 40.0, 0.0),
         Quality::Lost => Scalar::new(40.0, 40.0, 230.0, 0.0),
         Quality::OutOfView => Scalar::new(160.0, 160.0, 160.0, 0.0),
     }

@@ -222,6 +222,7 @@ pub fn correct(rows: &mut [TrackRow], cam: &PlaneCamera, per: &[Option<f64>], mo
         if let (true, Some(x), Some(z)) = (move_positions, r.x_m, r.z_m) {
             r.x_m = Some(fx + (x - fx) * s);
             r.z_m = Some(fz + (z - fz) * s);
+            r.sigma_m = r.sigma_m.map(|v| v * s);
         }
         r.offset_m = Some(y);
     }

@@ -27,8 +27,14 @@
 //!    second moments, the nose told from the tail by the direction of motion, plus the offset
 //!    between the silhouette's axis and the body axis (`pitch_offset_deg`).
 //!
+//! 6. **Crossings**: where a feature of the scene as dark as the glider (a wall's line, a board, a
+//!    seam) hides part of it, the glider's own coverage template from its last ok frame is matched
+//!    to what is left through the per-pixel contrast model; hidden whole, the frame gets the
+//!    filter's prediction with its uncertainty while that is confident (`tracker::template`).
+//!
 //! Every frame gets a quality: `ok`, `partial` (touching the image border), `occluded` (a bubble
-//! covers a noticeable part), `lost` (expected in view but not found) or `out_of_view`.
+//! covers a noticeable part, or the template placed it), `predicted` (the motion model's position,
+//! with `sigma_m`), `lost` (expected in view but not found) or `out_of_view`.
 //!
 //! Polarity: the glider may be darker or lighter than the scene ([`Polarity`], `polarity`); a
 //! light one is tracked on the inverted frames. A new track starts on the largest candidate wholly
@@ -125,6 +131,8 @@ pub struct TrackSummary {
     pub partial: usize,
     /// Frames occluded.
     pub occluded: usize,
+    /// Frames given the motion model's prediction.
+    pub predicted: usize,
     /// Frames where the glider was expected but not found.
     pub lost: usize,
     /// Frames where it is not in view.

@@ -16,7 +16,7 @@ use opencv::{imgcodecs, videoio};
 use super::annotate::{Annotator, Overlay};
 use super::background::{frame_gain, median_background, Background};
 use super::polarity::{invert, polarity_of, Polarity};
-use super::tracker::{Measurement, Tracker};
+use super::tracker::{Step, Tracker};
 use super::video::{grey_into, open_video, peak_rss_mb, timestamp_times, to_grey, Decoded, Decoder};
 use super::{PlaneMap, TrackOptions, TrackSummary};
 use crate::artifact::{Quality, TrackRow};
@@ -306,14 +306,14 @@ impl<'a> Pass<'a> {
             (g, &self.scene.bytes[..], self.scene.level)
         };
         let gain = frame_gain(g, b, w as usize, &mut self.gains);
-        let (m, quality, pitch) = self.tracker.step(g, b, gain, level)?;
+        let step = self.tracker.step(g, b, gain, level)?;
         if let (Some(a), Some(frame)) = (self.annotator.as_mut(), colour) {
-            a.frame(frame, n, quality, overlay(m.as_ref(), pitch), self.cam)?;
+            a.frame(frame, n, step.quality, overlay(&step), self.cam)?;
         }
-        if m.is_some() {
+        if step.quality.measured() {
             self.snapshot(n)?;
         }
-        self.rows.push(row(n, self.fps, m.as_ref(), quality, pitch));
+        self.rows.push(row(n, self.fps, &step));
         Ok(true)
     }
 
@@ -428,6 +428,7 @@ impl<'a> Pass<'a> {
             ok: tally(Quality::Ok),
             partial: tally(Quality::Partial),
             occluded: tally(Quality::Occluded),
+            predicted: tally(Quality::Predicted),
             lost: tally(Quality::Lost),
             out_of_view: tally(Quality::OutOfView),
             truncated: self.truncated.take(),
@@ -461,33 +462,37 @@ fn progress_bar(path: &Path, opts: &TrackOptions, count: Option<usize>) -> Progr
     bar
 }
 
-/// What the annotated video draws of a measurement: its outline, centroid and heading.
-fn overlay(m: Option<&Measurement>, pitch: Option<f64>) -> Option<Overlay<'_>> {
-    let m = m?;
+/// What the annotated video draws of a frame: the silhouette's outline, the position and the
+/// heading.
+fn overlay(step: &Step) -> Option<Overlay<'_>> {
+    let (m, p) = (step.m.as_ref()?, step.position?);
     Some(Overlay {
         outline: m.outline.as_ref()?,
-        centroid_px: (m.u, m.v),
-        centroid_m: (m.x, m.z),
-        pitch_deg: pitch,
+        centroid_px: (p.u, p.v),
+        centroid_m: (p.x, p.z),
+        pitch_deg: step.pitch,
         half_size_px: 0.5 * m.bbox.width.max(m.bbox.height) as f64,
     })
 }
 
-/// Frame `n`'s row of the track.
-fn row(n: usize, fps: f64, m: Option<&Measurement>, quality: Quality, pitch: Option<f64>) -> TrackRow {
+/// Frame `n`'s row of the track: the step's position, the silhouette's size where one was
+/// measured.
+fn row(n: usize, fps: f64, step: &Step) -> TrackRow {
+    let (m, p) = (step.m.as_ref(), step.position);
     TrackRow {
         frame: n,
         t_s: n as f64 / fps,
-        u_px: m.map(|m| m.u),
-        v_px: m.map(|m| m.v),
-        x_m: m.map(|m| m.x),
-        z_m: m.map(|m| m.z),
-        pitch_deg: pitch,
+        u_px: p.map(|p| p.u),
+        v_px: p.map(|p| p.v),
+        x_m: p.map(|p| p.x),
+        z_m: p.map(|p| p.z),
+        pitch_deg: step.pitch,
         area_px: m.map(|m| m.area_px),
         area_m2: m.map(|m| m.area_m2),
         length_m: m.and_then(|m| m.length_m),
-        quality,
+        quality: step.quality,
         offset_m: None,
+        sigma_m: p.and_then(|p| p.sigma_m),
     }
 }
 

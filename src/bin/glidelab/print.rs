@@ -195,8 +195,8 @@ pub fn track(video: &Path, s: &TrackSummary, output: &Path) {
         s.frames_per_second
     );
     println!(
-        "  ok {}, partial {}, occluded {}, lost {}, out of view {}; the object {}",
-        s.ok, s.partial, s.occluded, s.lost, s.out_of_view, s.polarity
+        "  ok {}, partial {}, occluded {}, predicted {}, lost {}, out of view {}; the object {}",
+        s.ok, s.partial, s.occluded, s.predicted, s.lost, s.out_of_view, s.polarity
     );
     if let Some(d) = &s.drift {
         println!("  {}", d.describe());

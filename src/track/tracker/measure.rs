@@ -1,7 +1,8 @@
 //! The sub-pixel measurement of one frame's silhouette ([`Measurement`]): the components chosen
 //! as the glider, closed over small gaps and with its holes filled, every pixel given a coverage
 //! from its darkness, and the coverage- and area-weighted moments of the pixels' tank points
-//! (centroid, principal axis, area, length).
+//! (centroid, principal axis, area, length), and the coverage itself, from which an ok frame makes
+//! the glider's [`Template`](super::template::Template).
 
 use opencv::core::{self as cvcore, Mat, Point, Rect, Scalar, Size, Vector};
 use opencv::imgproc;
@@ -32,6 +33,12 @@ pub(in crate::track) struct Measurement {
     pub(in crate::track) touches_border: bool,
     /// The silhouette's outline in pixels, kept only for the annotated video.
     pub(in crate::track) outline: Option<Vector<Point>>,
+    /// Every pixel's coverage and contrast (its background's grey minus the glider's, at the
+    /// background's exposure) over the work window `work` (row-major): an ok frame's become the
+    /// glider's [`Template`].
+    pub(in crate::track) coverage: Vec<f32>,
+    pub(in crate::track) contrast: Vec<f32>,
+    pub(in crate::track) work: Rect,
 }
 
 /// Pixels the work window reaches beyond the chosen components' box.
@@ -87,6 +94,9 @@ struct Moments {
     touches_border: bool,
     /// The points of the plane that the pixels covered more than half see, for the length.
     half_covered: Vec<(f64, f64)>,
+    /// Every pixel's coverage and contrast over the work window.
+    coverage: Vec<f32>,
+    contrast: Vec<f32>,
 }
 
 impl Tracker<'_> {
@@ -142,6 +152,9 @@ impl Tracker<'_> {
             },
             touches_border: m.touches_border,
             outline: masks.outline,
+            coverage: m.coverage,
+            contrast: m.contrast,
+            work,
         })
     }
 
@@ -253,7 +266,11 @@ impl Tracker<'_> {
         let bright = -(BRIGHT_FRACTION * thresh as f64).max(BRIGHT_MIN);
         // Clearly brighter than the tank (a bubble's rim), not the glitter of the surface.
         let bright_edge = -(BRIGHT_EDGE_FRACTION * (bg_level_of(bg, gain) - grey_level)).max(BRIGHT_EDGE_MIN);
-        let mut m = Moments::default();
+        let mut m = Moments {
+            coverage: vec![0.0; ww * work.height as usize],
+            contrast: vec![0.0; ww * work.height as usize],
+            ..Default::default()
+        };
         for j in 0..work.height as usize {
             for i in 0..ww {
                 let k = j * ww + i;
@@ -278,6 +295,9 @@ impl Tracker<'_> {
                 if cov <= 0.0 {
                     continue;
                 }
+                m.coverage[k] = cov as f32;
+                // At the background's exposure, as the running glider grey is kept.
+                m.contrast[k] = ((b - grey_level) / gain as f64) as f32;
                 if mm[k] != 0 && d >= DEEP_FRACTION * (b - grey_level) {
                     m.deep_sum += grey[p] as f64;
                     m.deep_n += 1.0;

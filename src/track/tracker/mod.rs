@@ -6,6 +6,7 @@
 
 mod candidates;
 mod measure;
+mod template;
 
 use opencv::core::{Mat, Rect, CV_64F};
 use opencv::prelude::*;
@@ -17,6 +18,7 @@ use crate::camera::PlaneCamera;
 use crate::error::Result;
 use candidates::Candidate;
 pub(super) use measure::Measurement;
+use template::{Template, PLAIN_VIEW};
 
 /// What one frame's search looks at: the frame's grey levels and the background's (row-major, the
 /// tracker's width), the exposure gain between them, and the search window.
@@ -26,6 +28,38 @@ struct Frame<'a> {
     bg: &'a [u8],
     gain: f32,
     win: Rect,
+}
+
+/// One frame's result: the silhouette measured (if any), the glider's position (measured,
+/// matched or predicted), the frame's quality and the body pitch (deg, only where measured).
+pub(super) struct Step {
+    pub(super) m: Option<Measurement>,
+    pub(super) position: Option<Position>,
+    pub(super) quality: Quality,
+    pub(super) pitch: Option<f64>,
+}
+
+/// The glider's position in pixels and on the glide plane (m), with the standard deviation per
+/// axis of a predicted one (m).
+#[derive(Debug, Clone, Copy)]
+pub(super) struct Position {
+    pub(super) u: f64,
+    pub(super) v: f64,
+    pub(super) x: f64,
+    pub(super) z: f64,
+    pub(super) sigma_m: Option<f64>,
+}
+
+impl Position {
+    fn measured(m: &Measurement) -> Self {
+        Position {
+            u: m.u,
+            v: m.v,
+            x: m.x,
+            z: m.z,
+            sigma_m: None,
+        }
+    }
 }
 
 /// The Kalman filter's prediction of where the glider is: the pixel, the position's standard
@@ -98,6 +132,10 @@ const PLAUSIBLE_AREA: (f64, f64) = (0.25, 4.0);
 /// After this many frames in a row without the glider the track ends, and a new one must start.
 const MAX_MISSES: usize = 15;
 
+/// A frame without a measurement gets the Kalman filter's prediction while its standard deviation
+/// (px, radial) is below this: a confident prediction, a few frames after the last measurement.
+const PREDICT_MAX_SIGMA_PX: f64 = 4.0;
+
 /// A frame is occluded when bright pixels (a bubble in front) cover more than this fraction of the
 /// silhouette, or bright pixels at its edge more than NOTCH_FRACTION.
 const OCCLUDED_FRACTION: f64 = 0.1;
@@ -131,6 +169,8 @@ pub(super) struct Tracker<'a> {
     last_bbox: Rect,
     last_pitch: Option<f64>,
     last_touched_border: bool,
+    /// The glider's coverage in its last ok frame, matched where a dark feature cuts it.
+    template: Option<Template>,
     opts: &'a TrackOptions,
     /// The background model's [`super::background::Background::stays`].
     stays: &'a [bool],
@@ -179,6 +219,7 @@ impl<'a> Tracker<'a> {
             last_bbox: Rect::default(),
             last_pitch: None,
             last_touched_border: false,
+            template: None,
             opts,
             stays,
         })
@@ -312,32 +353,29 @@ impl<'a> Tracker<'a> {
         }
     }
 
-    /// One frame: the search window from the prediction, the parts that make the glider, their
-    /// measurement (again with the glider's own contrast at first sight, and again where it comes
-    /// out cut), the filter's update and the pitch, the frame's quality, and what the tracker
-    /// learns from it. Returns the measurement, the quality and the pitch (deg).
-    pub(super) fn step(
-        &mut self,
-        grey: &[u8],
-        bg: &[u8],
-        gain: f32,
-        bg_level: f64,
-    ) -> Result<(Option<Measurement>, Quality, Option<f64>)> {
+    /// One frame: the search window from the prediction, the glider's silhouette there
+    /// ([`Self::silhouette`]); where a dark feature of the scene hides part of it, its position
+    /// from its template ([`Self::assemble`]); else the silhouette's measurement, the filter's
+    /// update and the pitch, the frame's quality, and what the tracker learns from it; with no
+    /// silhouette, the prediction where it is confident ([`Self::miss_or_predict`]).
+    pub(super) fn step(&mut self, grey: &[u8], bg: &[u8], gain: f32, bg_level: f64) -> Result<Step> {
         let thresh = self.threshold(bg_level);
         // (Learnt from earlier frames: it changes only at the end of this one.)
         let ref_area = self.ref_area();
         let (win, predicted) = self.search_window()?;
         let frame = Frame { grey, bg, gain, win };
-        let Some((parts, labels)) = self.detect(frame, thresh, predicted, ref_area)? else {
-            return Ok((None, self.miss(predicted), None));
+        let m = self.silhouette(frame, thresh, predicted, ref_area, bg_level)?;
+        if let Some(position) = self.assemble(frame, m.as_ref(), predicted)? {
+            return Ok(Step {
+                m,
+                position: Some(position),
+                quality: Quality::Occluded,
+                pitch: None,
+            });
+        }
+        let Some(m) = m else {
+            return Ok(self.miss_or_predict(predicted));
         };
-        let mut m = self.measure(frame, &labels, &parts, thresh)?;
-        if self.glider_grey.is_none() {
-            m = self.first_sight(frame, m, bg_level)?;
-        }
-        if let Some(r) = self.resegment_if_cut(frame, &m, thresh, predicted, ref_area)? {
-            m = r;
-        }
         let pitch = self.follow(&m)?;
         let covered = m.occluded_px > OCCLUDED_FRACTION * m.area_px || m.notch_px > NOTCH_FRACTION * m.area_px;
         let off_area = ref_area.is_some_and(|a| m.area_px < OFF_AREA.0 * a || m.area_px > OFF_AREA.1 * a);
@@ -349,7 +387,100 @@ impl<'a> Tracker<'a> {
             Quality::Ok
         };
         self.learn(&m, quality, !m.touches_border && !covered && off_area, gain);
-        Ok((Some(m), quality, Some(pitch)))
+        Ok(Step {
+            position: Some(Position::measured(&m)),
+            m: Some(m),
+            quality,
+            pitch: Some(pitch),
+        })
+    }
+
+    /// The silhouette in the frame's window: the parts that make the glider, measured (again with
+    /// the glider's own contrast at first sight, and again where it comes out cut); None where
+    /// there are none.
+    fn silhouette(
+        &mut self,
+        frame: Frame,
+        thresh: f32,
+        predicted: Option<Predicted>,
+        ref_area: Option<f64>,
+        bg_level: f64,
+    ) -> Result<Option<Measurement>> {
+        let Some((parts, labels)) = self.detect(frame, thresh, predicted, ref_area)? else {
+            return Ok(None);
+        };
+        let mut m = self.measure(frame, &labels, &parts, thresh)?;
+        if self.glider_grey.is_none() {
+            m = self.first_sight(frame, m, bg_level)?;
+        }
+        if let Some(r) = self.resegment_if_cut(frame, &m, thresh, predicted, ref_area)? {
+            m = r;
+        }
+        Ok(Some(m))
+    }
+
+    /// Where a dark feature of the scene (as dark as the glider, so that no threshold sees the
+    /// glider there) hides a noticeable part of the glider at its prediction: the glider's template
+    /// matched to what is left places it ([`template`]; the frame is `occluded`, its pitch not
+    /// measured), and corrects the filter. None where the glider is in plain view, touches the
+    /// border, or the match fails.
+    fn assemble(
+        &mut self,
+        frame: Frame,
+        m: Option<&Measurement>,
+        predicted: Option<Predicted>,
+    ) -> Result<Option<Position>> {
+        let (Some(p), Some(t)) = (predicted, self.template.as_ref()) else {
+            return Ok(None);
+        };
+        if m.is_some_and(|m| m.touches_border) || self.observable_at(frame, t, p).is_none_or(|o| o >= PLAIN_VIEW) {
+            return Ok(None);
+        }
+        let Some(hit) = self.match_template(frame, t, p)? else {
+            return Ok(None);
+        };
+        self.correct(hit.u, hit.v)?;
+        self.last_touched_border = false;
+        self.off_areas.clear();
+        let (x, z) = self.map.at(hit.u, hit.v);
+        Ok(Some(Position {
+            u: hit.u,
+            v: hit.v,
+            x,
+            z,
+            sigma_m: None,
+        }))
+    }
+
+    /// No silhouette: [`Self::miss`]'s quality, or `predicted` at the filter's prediction where
+    /// the glider is expected in view and the prediction's standard deviation is below
+    /// [`PREDICT_MAX_SIGMA_PX`].
+    fn miss_or_predict(&mut self, predicted: Option<Predicted>) -> Step {
+        let quality = self.miss(predicted);
+        let position = match predicted {
+            Some(p) if quality == Quality::Lost && self.tracking && p.sigma < PREDICT_MAX_SIGMA_PX => {
+                let (x, z, area) = self.map.at_with_area(p.u, p.v);
+                // The radial standard deviation over the square root of two, per axis.
+                Some(Position {
+                    u: p.u,
+                    v: p.v,
+                    x,
+                    z,
+                    sigma_m: Some(p.sigma / std::f64::consts::SQRT_2 * area.sqrt()),
+                })
+            }
+            _ => None,
+        };
+        Step {
+            m: None,
+            quality: if position.is_some() {
+                Quality::Predicted
+            } else {
+                quality
+            },
+            position,
+            pitch: None,
+        }
     }
 
     /// Where to search: a window around the Kalman filter's prediction while tracking (and the
@@ -464,9 +595,7 @@ impl<'a> Tracker<'a> {
         if !self.tracking {
             self.start(m.u, m.v)?;
         } else {
-            let z = Mat::from_slice(&[m.u, m.v])?.t()?.to_mat()?;
-            self.kf.correct(&z)?;
-            self.misses = 0;
+            self.correct(m.u, m.v)?;
         }
         self.last_bbox = m.bbox;
         let st = self.kf.state_post();
@@ -476,10 +605,18 @@ impl<'a> Tracker<'a> {
         Ok(self.pitch(m.axis_deg, (xb - xa, zb - za), du.hypot(dv) > MOVING_PX_PER_FRAME))
     }
 
-    /// What the frame teaches: its area and grey where it is ok. A reference area learnt from a
-    /// wrong silhouette (the pole that held the glider merged with it) would flag every later
-    /// frame: a long, steady run of frames off it for their area alone (`off_area_only`)
-    /// replaces it.
+    /// The Kalman filter corrected by a measured position (px).
+    fn correct(&mut self, u: f64, v: f64) -> Result<()> {
+        let z = Mat::from_slice(&[u, v])?.t()?.to_mat()?;
+        self.kf.correct(&z)?;
+        self.misses = 0;
+        Ok(())
+    }
+
+    /// What the frame teaches: its area, grey and coverage (the template) where it is ok. A
+    /// reference area learnt from a wrong silhouette (the pole that held the glider merged with it)
+    /// would flag every later frame: a long, steady run of frames off it for their area alone
+    /// (`off_area_only`) replaces it.
     fn learn(&mut self, m: &Measurement, quality: Quality, off_area_only: bool, gain: f32) {
         if off_area_only {
             self.off_areas.push(m.area_px);
@@ -496,6 +633,9 @@ impl<'a> Tracker<'a> {
             self.off_areas.clear();
         }
         if quality == Quality::Ok {
+            if let Some(t) = Template::new(m.coverage.clone(), m.contrast.clone(), m.work, (m.u, m.v)) {
+                self.template = Some(t);
+            }
             self.areas.push(m.area_px);
             if self.areas.len() > REF_AREA_FRAMES {
                 self.areas.remove(0);
