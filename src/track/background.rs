@@ -121,17 +121,23 @@ pub(super) fn median_background(
     })
 }
 
-/// The frame's brightness relative to the background (lamp flicker): median ratio over a grid.
+/// The frame's brightness relative to the background (lamp flicker): median ratio over a grid
+/// ([`gain_points`]).
 pub(super) fn frame_gain(grey: &[u8], bg: &[u8], width: usize, buf: &mut Vec<f32>) -> f32 {
+    gain_of(gain_points(width, grey.len()).map(|p| (grey[p], bg[p])), buf)
+}
+
+/// The pixels (row-major indices into a frame `width` wide of `len` pixels) whose ratio to the
+/// background gives the frame's gain: a sparse grid, one pixel in 482 or so.
+pub(super) fn gain_points(width: usize, len: usize) -> impl Iterator<Item = usize> {
+    const STEP: usize = 13;
+    (width / 2 % STEP..len).step_by(STEP * 37 + 1)
+}
+
+/// The median ratio of the pairs (frame's grey, background's grey) where the background is lit.
+pub(super) fn gain_of(pairs: impl Iterator<Item = (u8, u8)>, buf: &mut Vec<f32>) -> f32 {
     buf.clear();
-    let step = 13usize;
-    let mut p = width / 2 % step;
-    while p < grey.len() {
-        if bg[p] > 20 {
-            buf.push(grey[p] as f32 / bg[p] as f32);
-        }
-        p += step * 37 + 1;
-    }
+    buf.extend(pairs.filter(|&(_, b)| b > 20).map(|(g, b)| g as f32 / b as f32));
     if buf.is_empty() {
         return 1.0;
     }

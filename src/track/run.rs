@@ -9,15 +9,17 @@ use std::thread::JoinHandle;
 use std::time::Instant;
 
 use indicatif::{ProgressBar, ProgressStyle};
-use opencv::core::{self as cvcore, Mat, Vector};
+use opencv::core::{self as cvcore, Mat, Rect, Vector};
 use opencv::prelude::*;
 use opencv::{imgcodecs, videoio};
 
 use super::annotate::{Annotator, Overlay};
-use super::background::{frame_gain, median_background, Background};
+use super::background::{frame_gain, gain_of, gain_points, median_background, Background};
 use super::polarity::{invert, polarity_of, Polarity};
 use super::tracker::{Step, Tracker};
-use super::video::{grey_into, open_video, peak_rss_mb, timestamp_times, to_grey, Decoded, Decoder};
+use super::video::{
+    grey_at, grey_into, grey_region_into, open_video, peak_rss_mb, timestamp_times, to_grey, Decoded, Decoder,
+};
 use super::{PlaneMap, TrackOptions, TrackSummary};
 use crate::artifact::{Quality, TrackRow};
 use crate::camera::PlaneCamera;
@@ -26,8 +28,12 @@ use crate::error::{Error, Result};
 /// How many colour frames decoding may run ahead of the tracking.
 const DECODE_AHEAD: usize = 4;
 /// At most this many bytes of grey frames are held while the background is built (about 120
-/// frames at 720p, where building it takes as long as decoding some 120 frames).
+/// frames at 720p, where building it takes as long as decoding some 120 frames) ...
 const HOLD_BYTES: usize = 112 << 20;
+/// ... and only for frames of at most this many pixels (720p). Larger frames are held not at all:
+/// two decoders of the same file run meanwhile, whose buffers alone take some 240 MB at 1080p
+/// H.264, and there, with the decoder on both cores, holding gained nothing (docs/performance.md).
+const HOLD_MAX_PIXELS: usize = 1280 * 720;
 /// A container frame rate above this is not a camera's: it is a broken header.
 const MAX_CONTAINER_FPS: f64 = 1000.0;
 /// Every this many pixels of the background is sampled for its typical grey level.
@@ -48,7 +54,8 @@ pub fn track_video(path: &Path, cam: &PlaneCamera, opts: &TrackOptions) -> Resul
         let path = path.to_path_buf();
         std::thread::spawn(move || median_background(&mut open_video(&path)?, count, &path))
     };
-    let held = hold_while_building(&decoder, &background, opts)?;
+    let pixels = (cam.intrinsics.width_px * cam.intrinsics.height_px) as usize;
+    let held = hold_while_building(&decoder, &background, opts, pixels)?;
     let background = background
         .join()
         .map_err(|_| Error::file(path, "the background could not be built (its thread failed)"))??;
@@ -83,14 +90,15 @@ fn frame_rate(cap: &videoio::VideoCapture, opts: &TrackOptions, path: &Path) -> 
 /// decodes some 17 frames) would otherwise all come before the first frame, a tenth of a short
 /// trial's time. The frames decoded meanwhile are kept in grey, a third of their colour size and
 /// [`HOLD_BYTES`] at most, so that decoding does not wait (with an annotated video, whose frames
-/// are drawn in colour, it does).
+/// are drawn in colour, it does; and for frames larger than [`HOLD_MAX_PIXELS`], to bound memory).
 fn hold_while_building(
     decoder: &Decoder,
     background: &JoinHandle<Result<Background>>,
     opts: &TrackOptions,
+    pixels: usize,
 ) -> Result<VecDeque<Option<Decoded>>> {
     let mut held = VecDeque::new();
-    if opts.annotate.is_some() {
+    if opts.annotate.is_some() || pixels > HOLD_MAX_PIXELS {
         return Ok(held);
     }
     let mut bytes = 0usize;
@@ -186,7 +194,13 @@ struct Pass<'a> {
     gains: Vec<f32>,
     truncated: Option<String>,
     stamps: Vec<Option<f64>>,
+    /// The frame in grey: wholly, or where the tracker reads it ([`Pass::turn_grey`]).
     grey: Mat,
+    /// The pixels whose ratio to the background gives a frame's gain, their grey levels in the
+    /// frame at hand where it was not wholly turned grey, and the colour pixels gathered for them.
+    gain_points: Vec<usize>,
+    gain_grey: Vec<u8>,
+    gain_scratch: Vec<u8>,
 }
 
 impl<'a> Pass<'a> {
@@ -230,6 +244,9 @@ impl<'a> Pass<'a> {
             truncated: None,
             stamps: Vec::with_capacity(reserve),
             grey: Mat::default(),
+            gain_points: gain_points(scene.width as usize, scene.bytes.len()).collect(),
+            gain_grey: Vec::new(),
+            gain_scratch: Vec::new(),
         })
     }
 
@@ -256,17 +273,14 @@ impl<'a> Pass<'a> {
                 }
             };
             self.stamps.push(ms);
-            let colour = if held_grey {
+            let tracked = if held_grey {
                 self.grey = frame;
-                None
+                self.frame(None)
             } else {
-                grey_into(&frame, &mut self.grey)?;
-                Some(frame)
+                let tracked = self.frame(Some(&frame));
+                decoder.recycle(frame);
+                tracked
             };
-            let tracked = self.frame(colour.as_ref());
-            if let Some(f) = colour {
-                decoder.recycle(f);
-            }
             if !tracked? {
                 return Ok(());
             }
@@ -274,20 +288,27 @@ impl<'a> Pass<'a> {
         }
     }
 
-    /// Tracks the frame in `self.grey` (its colour original `colour` where the decoder gave one):
-    /// the polarity where it is not decided yet, the tracker's step, the annotated frame, the
-    /// snapshot and the row. False where the frame has another size, which ends the pass.
+    /// Tracks a frame: the colour one the decoder gave (`colour`), else the grey one held in
+    /// `self.grey`. Where the tracker will look ([`Tracker::search`]), the frame in grey there
+    /// ([`Self::turn_grey`]), the polarity where it is not decided yet, the frame's gain, the
+    /// tracker's step, the annotated frame, the snapshot and the row. False where the frame has
+    /// another size, which ends the pass.
     fn frame(&mut self, colour: Option<&Mat>) -> Result<bool> {
         let n = self.rows.len();
         let (w, h) = (self.scene.width, self.scene.height);
-        if self.grey.cols() != w || self.grey.rows() != h {
+        let size = colour.unwrap_or(&self.grey).size()?;
+        if size.width != w || size.height != h {
             self.truncated = Some(format!(
                 "frame {n} has a different size ({}x{}); stopped there",
-                self.grey.cols(),
-                self.grey.rows()
+                size.width, size.height
             ));
             return Ok(false);
         }
+        let search = self.tracker.search()?;
+        let whole = match colour {
+            Some(c) => self.turn_grey(c, search.reads, n)?,
+            None => true,
+        };
         if self.polarity == Polarity::Auto {
             if let Some(p) = polarity_of(&self.grey, &self.scene.bg, self.opts.min_area_px)? {
                 self.polarity = p;
@@ -305,8 +326,14 @@ impl<'a> Pass<'a> {
         } else {
             (g, &self.scene.bytes[..], self.scene.level)
         };
-        let gain = frame_gain(g, b, w as usize, &mut self.gains);
-        let step = self.tracker.step(g, b, gain, level)?;
+        let gain = if whole {
+            frame_gain(g, b, w as usize, &mut self.gains)
+        } else {
+            let light = self.polarity == Polarity::Light;
+            let samples = self.gain_grey.iter().map(|&v| if light { 255 - v } else { v });
+            gain_of(samples.zip(self.gain_points.iter().map(|&p| b[p])), &mut self.gains)
+        };
+        let step = self.tracker.step(search, g, b, gain, level)?;
         if let (Some(a), Some(frame)) = (self.annotator.as_mut(), colour) {
             a.frame(frame, n, step.quality, overlay(&step), self.cam)?;
         }
@@ -315,6 +342,23 @@ impl<'a> Pass<'a> {
         }
         self.rows.push(row(n, self.fps, &step));
         Ok(true)
+    }
+
+    /// The colour frame `n` in grey, into `self.grey`: wholly where anything but the tracker's
+    /// step reads it (the polarity is still to be decided, a snapshot is due) or the step reads
+    /// it all; else only the region `reads` and the pixels of the frame's gain (into
+    /// `self.gain_grey`), which is most of the per-frame work saved on a large frame. True where
+    /// the whole frame was turned grey.
+    fn turn_grey(&mut self, colour: &Mat, reads: Rect, n: usize) -> Result<bool> {
+        let full = Rect::new(0, 0, self.scene.width, self.scene.height);
+        let snapshot_due = self.snap.is_some() && n.is_multiple_of(self.snap_every);
+        if self.polarity == Polarity::Auto || snapshot_due || reads == full {
+            grey_into(colour, &mut self.grey)?;
+            return Ok(true);
+        }
+        grey_region_into(colour, reads, &mut self.grey)?;
+        grey_at(colour, &self.gain_points, &mut self.gain_grey, &mut self.gain_scratch)?;
+        Ok(false)
     }
 
     /// Frame `n` into the superimposed snapshots, every `snap_every` frames. Every measured frame

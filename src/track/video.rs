@@ -1,11 +1,12 @@
 //! Reading tank video through OpenCV's FFmpeg backend: opening ([`open_video`]), decoding on a
 //! thread of its own ahead of the consumer ([`Decoder`]), decoding alone (the speed limit of
-//! tracking, [`decode_only`]) and grey conversion.
+//! tracking, [`decode_only`]) and grey conversion, of a whole frame or of the region a frame's
+//! search reads.
 
 use std::path::Path;
 use std::sync::mpsc;
 
-use opencv::core::Mat;
+use opencv::core::{Mat, Rect, Scalar, CV_8UC1};
 use opencv::prelude::*;
 use opencv::{imgproc, videoio};
 
@@ -131,6 +132,45 @@ pub(super) fn grey_into(frame: &Mat, grey: &mut Mat) -> Result<()> {
     Ok(())
 }
 
+/// Only the region `r` of the frame in grey, into `grey` (allocated at the frame's size where it
+/// is not; its pixels outside `r` keep whatever they held): the same grey levels as
+/// [`grey_into`] gives there, for a fraction of the work when the region is small.
+pub(super) fn grey_region_into(frame: &Mat, r: Rect, grey: &mut Mat) -> Result<()> {
+    if grey.size()? != frame.size()? || grey.typ() != CV_8UC1 {
+        *grey = Mat::new_size_with_default(frame.size()?, CV_8UC1, Scalar::all(0.0))?;
+    }
+    let src = Mat::roi(frame, r)?;
+    let mut dst = Mat::roi_mut(grey, r)?;
+    if frame.channels() == 1 {
+        src.copy_to(&mut dst)?;
+    } else {
+        imgproc::cvt_color_def(&src, &mut dst, imgproc::COLOR_BGR2GRAY)?;
+    }
+    Ok(())
+}
+
+/// The grey levels of the frame's pixels `points` (row-major indices), into `out`: what
+/// [`grey_into`] gives there, without turning the rest of the frame grey. `scratch` holds the
+/// gathered colour pixels between calls.
+pub(super) fn grey_at(frame: &Mat, points: &[usize], out: &mut Vec<u8>, scratch: &mut Vec<u8>) -> Result<()> {
+    let data = frame.data_bytes()?;
+    let cn = frame.channels() as usize;
+    out.clear();
+    if cn == 1 {
+        out.extend(points.iter().map(|&p| data[p]));
+        return Ok(());
+    }
+    scratch.clear();
+    for &p in points {
+        scratch.extend_from_slice(&data[p * cn..p * cn + 3]);
+    }
+    let colour = Mat::from_slice(scratch)?.reshape(3, 1)?.try_clone()?;
+    let mut g = Mat::default();
+    grey_into(&colour, &mut g)?;
+    out.extend_from_slice(g.data_bytes()?);
+    Ok(())
+}
+
 /// The frames' times (s from the first frame) from the container's timestamps (ms), when they do
 /// not fall on the nominal rate `fps` within a quarter of a frame: a variable frame rate, dropped or
 /// repeated frames. None when every frame is where the nominal rate puts it (the times are then
@@ -167,6 +207,39 @@ pub(crate) fn timestamp_times(fps: f64, stamps_ms: &[Option<f64>]) -> Option<(Ve
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_region_and_single_pixels_turn_grey_as_the_whole_frame_does() {
+        // A colour frame of every kind of pixel (a pseudo-random sequence, odd size).
+        let (w, h) = (157, 93);
+        let bytes: Vec<u8> = (0..w * h * 3)
+            .map(|i| ((i * 7919 + i / 3 * 104729) % 251) as u8)
+            .collect();
+        let frame = Mat::from_slice(&bytes)
+            .unwrap()
+            .reshape(3, h as i32)
+            .unwrap()
+            .try_clone()
+            .unwrap();
+        let mut whole = Mat::default();
+        grey_into(&frame, &mut whole).unwrap();
+        let whole = whole.data_bytes().unwrap().to_vec();
+        let r = Rect::new(31, 17, 64, 41);
+        let mut part = Mat::default();
+        grey_region_into(&frame, r, &mut part).unwrap();
+        let part = part.data_bytes().unwrap();
+        for y in 0..h {
+            for x in 0..w {
+                let p = y * w + x;
+                let inside = r.contains(opencv::core::Point::new(x as i32, y as i32));
+                assert_eq!(part[p], if inside { whole[p] } else { 0 }, "pixel ({x}, {y})");
+            }
+        }
+        let points: Vec<usize> = (0..w * h).step_by(37).collect();
+        let (mut grey, mut scratch) = (Vec::new(), Vec::new());
+        grey_at(&frame, &points, &mut grey, &mut scratch).unwrap();
+        assert_eq!(grey, points.iter().map(|&p| whole[p]).collect::<Vec<u8>>());
+    }
 
     #[test]
     fn timestamps_are_used_only_off_the_nominal_rate() {

@@ -187,12 +187,15 @@ pub fn calibration(output: &Path, c: &Calibration) {
 /// `track`: the frames tracked and their qualities.
 pub fn track(video: &Path, s: &TrackSummary, output: &Path) {
     println!(
-        "{}: {} frames at {} fps tracked in {:.1} s ({:.0} frames/s)",
+        "{}: {} frames at {} fps tracked in {:.1} s ({:.0} frames/s){}",
         video.display(),
         s.frames_read,
         s.fps,
         s.seconds,
-        s.frames_per_second
+        s.frames_per_second,
+        s.peak_rss_mb
+            .map(|mb| format!(", peak memory {mb:.0} MB"))
+            .unwrap_or_default()
     );
     println!(
         "  ok {}, partial {}, occluded {}, predicted {}, lost {}, out of view {}; the object {}",

@@ -1,8 +1,9 @@
 //! One frame's detection, gating and measurement: the [`Tracker`] keeps an OpenCV Kalman filter
 //! (constant velocity, pixels), finds the dark candidates near its prediction
 //! ([`Candidate`](candidates::Candidate), in `candidates`), and measures the silhouette's
-//! centroid and axis in tank coordinates ([`Measurement`], in `measure`). [`Tracker::step`] runs
-//! one frame's steps, one function each.
+//! centroid and axis in tank coordinates ([`Measurement`], in `measure`). [`Tracker::search`] says where
+//! the next frame is searched ([`Search`]) and [`Tracker::step`] runs one frame's steps, one
+//! function each.
 
 mod candidates;
 mod measure;
@@ -60,6 +61,16 @@ impl Position {
             sigma_m: None,
         }
     }
+}
+
+/// Where a frame's step looks, decided before the frame is read ([`Tracker::search`]): the search
+/// window, the filter's prediction, and every pixel the step may read (the window and the shifts
+/// the template may be matched over), so that only that region of a colour frame need be grey.
+#[derive(Clone, Copy)]
+pub(super) struct Search {
+    win: Rect,
+    predicted: Option<Predicted>,
+    pub(super) reads: Rect,
 }
 
 /// The Kalman filter's prediction of where the glider is: the pixel, the position's standard
@@ -358,11 +369,11 @@ impl<'a> Tracker<'a> {
     /// from its template ([`Self::assemble`]); else the silhouette's measurement, the filter's
     /// update and the pitch, the frame's quality, and what the tracker learns from it; with no
     /// silhouette, the prediction where it is confident ([`Self::miss_or_predict`]).
-    pub(super) fn step(&mut self, grey: &[u8], bg: &[u8], gain: f32, bg_level: f64) -> Result<Step> {
+    pub(super) fn step(&mut self, search: Search, grey: &[u8], bg: &[u8], gain: f32, bg_level: f64) -> Result<Step> {
         let thresh = self.threshold(bg_level);
         // (Learnt from earlier frames: it changes only at the end of this one.)
         let ref_area = self.ref_area();
-        let (win, predicted) = self.search_window()?;
+        let Search { win, predicted, .. } = search;
         let frame = Frame { grey, bg, gain, win };
         let m = self.silhouette(frame, thresh, predicted, ref_area, bg_level)?;
         if let Some(position) = self.assemble(frame, m.as_ref(), predicted)? {
@@ -481,6 +492,17 @@ impl<'a> Tracker<'a> {
             position,
             pitch: None,
         }
+    }
+
+    /// The next frame's [`Search`]: the window, the prediction, and what the step reads (the
+    /// window, and where the template is matched, the region it is matched over).
+    pub(super) fn search(&mut self) -> Result<Search> {
+        let (win, predicted) = self.search_window()?;
+        let reads = match (predicted, self.template.as_ref()) {
+            (Some(p), Some(t)) => (win | t.search_region(p)) & Rect::new(0, 0, self.width, self.height),
+            _ => win,
+        };
+        Ok(Search { win, predicted, reads })
     }
 
     /// Where to search: a window around the Kalman filter's prediction while tracking (and the

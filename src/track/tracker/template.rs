@@ -73,6 +73,17 @@ impl Template {
     }
 }
 
+impl Template {
+    /// The region of the frame the template is matched over near the prediction `p`: its
+    /// rectangle placed there, reaching [`SEARCH_SIGMAS`] standard deviations and
+    /// [`SEARCH_PAD_PX`] beyond.
+    pub(super) fn search_region(&self, p: Predicted) -> Rect {
+        let reach = (SEARCH_SIGMAS * p.sigma + SEARCH_PAD_PX).ceil() as i32;
+        let at = shifted(self.rect, (p.u - self.u).round() as i32, (p.v - self.v).round() as i32);
+        Rect::new(at.x - reach, at.y - reach, at.width + 2 * reach, at.height + 2 * reach)
+    }
+}
+
 /// Where the template fits a frame: the glider's centroid in pixels.
 #[derive(Debug, Clone, Copy)]
 pub(super) struct Matched {
@@ -123,10 +134,7 @@ impl Tracker<'_> {
     pub(super) fn match_template(&self, frame: Frame, t: &Template, p: Predicted) -> Result<Option<Matched>> {
         let Some(g) = self.glider_grey else { return Ok(None) };
         let gl = g * frame.gain as f64;
-        let reach = (SEARCH_SIGMAS * p.sigma + SEARCH_PAD_PX).ceil() as i32;
-        let (du, dv) = ((p.u - t.u).round() as i32, (p.v - t.v).round() as i32);
-        let at = shifted(t.rect, du, dv);
-        let region = Rect::new(at.x - reach, at.y - reach, at.width + 2 * reach, at.height + 2 * reach);
+        let region = t.search_region(p);
         if !self.in_view(region) {
             return Ok(None);
         }
