@@ -9,7 +9,7 @@ use std::path::Path;
 use glidelab::artifact::Quality;
 use glidelab::camera::PlaneCamera;
 use glidelab::track::{track_video, TrackOptions};
-use opencv::core::Vector;
+use opencv::core::{Mat, Vector};
 use opencv::imgcodecs;
 use opencv::prelude::*;
 
@@ -128,9 +128,8 @@ fn real_video_tracks_like_two_established_trackers() {
     );
 }
 
-/// Writes frames `0..n` of the mouse video to an MJPG file, inverted (a light object on a dark
-/// scene) or as they are.
-fn rewrite(n: usize, invert: bool, out: &Path) {
+/// Writes frames `0..n` of the mouse video to an MJPG file, each as `edit` makes it.
+fn rewrite(n: usize, out: &Path, edit: impl Fn(&mut Mat)) {
     use opencv::videoio::{VideoCapture, VideoWriter, CAP_ANY};
     let mut cap = VideoCapture::from_file(Path::new(DIR).join("mouse_video.mp4").to_str().unwrap(), CAP_ANY).unwrap();
     let fourcc = VideoWriter::fourcc('M', 'J', 'P', 'G').unwrap();
@@ -142,17 +141,18 @@ fn rewrite(n: usize, invert: bool, out: &Path) {
         true,
     )
     .unwrap();
-    let mut f = opencv::core::Mat::default();
+    let mut f = Mat::default();
     for _ in 0..n {
         assert!(cap.read(&mut f).unwrap());
-        if invert {
-            let mut g = opencv::core::Mat::default();
-            opencv::core::bitwise_not_def(&f, &mut g).unwrap();
-            w.write(&g).unwrap();
-        } else {
-            w.write(&f).unwrap();
-        }
+        edit(&mut f);
+        w.write(&f).unwrap();
     }
+}
+
+fn inverted(f: &mut Mat) {
+    let mut g = Mat::default();
+    opencv::core::bitwise_not_def(&*f, &mut g).unwrap();
+    *f = g;
 }
 
 /// The polarity comes from the data: the same footage with every pixel inverted (a light mouse on
@@ -162,8 +162,8 @@ fn a_light_object_on_a_dark_scene_is_tracked_the_same() {
     let cam = PlaneCamera::read(&Path::new(DIR).join("camera.yaml")).unwrap();
     let tmp = Path::new(env!("CARGO_TARGET_TMPDIR"));
     let (plain, light) = (tmp.join("mouse-plain.avi"), tmp.join("mouse-inverted.avi"));
-    rewrite(450, false, &plain);
-    rewrite(450, true, &light);
+    rewrite(450, &plain, |_| {});
+    rewrite(450, &light, inverted);
     let (a, sa) = track_video(&plain, &cam, &TrackOptions::default()).unwrap();
     let (b, sb) = track_video(&light, &cam, &TrackOptions::default()).unwrap();
     assert!(
@@ -223,7 +223,7 @@ fn the_annotated_video_shows_the_track() {
     let tmp = Path::new(env!("CARGO_TARGET_TMPDIR")).join("annotate");
     std::fs::create_dir_all(&tmp).unwrap();
     let video = tmp.join("mouse-150.avi");
-    rewrite(150, false, &video);
+    rewrite(150, &video, |_| {});
     let out = tmp.join("annotated.avi");
     let opts = TrackOptions {
         annotate: Some(out.clone()),
@@ -266,3 +266,126 @@ fn the_annotated_video_shows_the_track() {
     let e = track_video(&video, &cam, &bad).unwrap_err().to_string();
     assert!(e.contains("annotated.gif") && e.contains(".mp4"), "{e}");
 }
+
+/// Lines of a wall grid painted on the real footage (4 + 4 lines 8 px wide, grey 60: as dark as
+/// the mouse, which is below 90 on an arena above 120, and wider than a third of its width, soft
+/// at the edges as a camera sees them): where the mouse crosses them the tracker must still place
+/// it. The reference, Tracktor's track of the footage without the lines, stays the truth.
+#[test]
+fn real_footage_across_lines_as_dark_as_the_mouse() {
+    let cam = PlaneCamera::read(&Path::new(DIR).join("camera.yaml")).unwrap();
+    let video = Path::new(env!("CARGO_TARGET_TMPDIR")).join("mouse-grid.avi");
+    let alpha = grid_alpha();
+    rewrite(FRAMES_ON_GRID, &video, |f| {
+        for (px, a) in f.data_bytes_mut().unwrap().chunks_mut(3).zip(&alpha) {
+            for c in px {
+                *c = (*c as f32 * (1.0 - a) + GRID_GREY * a).round() as u8;
+            }
+        }
+    });
+    // Dark as given: the first frame's light differences (the cloth at the edge moved since the
+    // background's samples), cut by the lines into pieces inside the view, outweigh the mouse cut
+    // by a line there, and `auto` would take the scene for a light one.
+    let dark = TrackOptions {
+        polarity: glidelab::track::Polarity::Dark,
+        ..Default::default()
+    };
+    let (rows, summary) = track_video(&video, &cam, &dark).unwrap();
+    let reference = tracktor();
+    let on_line = |(x, y): (f64, f64)| {
+        (0..GRID_LINES).any(|k| {
+            let at = (GRID_FIRST_PX + k as i32 * GRID_SPACING_PX) as f64;
+            let near = |c: f64, a: f64| c > a - MOUSE_REACH_PX && c < a + GRID_WIDTH_PX as f64 + MOUSE_REACH_PX;
+            near(x, at) || near(y, at - 80.0)
+        })
+    };
+    let (mut crossing, mut clear) = (Vec::new(), Vec::new());
+    let mut missing = 0;
+    for r in &rows {
+        let t = reference[&r.frame];
+        match (r.u_px, r.v_px) {
+            (Some(u), Some(v)) => {
+                let d = (u - t.0).hypot(v - t.1);
+                if on_line(t) {
+                    crossing.push(d)
+                } else {
+                    clear.push(d)
+                }
+            }
+            _ => missing += 1,
+        }
+    }
+    let q = |d: &mut Vec<f64>, p: f64| {
+        if d.is_empty() {
+            return f64::NAN;
+        }
+        d.sort_by(f64::total_cmp);
+        d[((d.len() - 1) as f64 * p).round() as usize]
+    };
+    eprintln!(
+        "grid: {} frames, {missing} without a position; ok {}, occluded {}, predicted {}, lost {}; \
+         on a line {} frames: median {:.2} px, 95th percentile {:.2} px; clear {}: median {:.2}, 95th {:.2}",
+        rows.len(),
+        summary.ok,
+        summary.occluded,
+        summary.predicted,
+        summary.lost,
+        crossing.len(),
+        q(&mut crossing, 0.5),
+        q(&mut crossing, 0.95),
+        clear.len(),
+        q(&mut clear, 0.5),
+        q(&mut clear, 0.95)
+    );
+    // Issue 35's bar: at most 2 % of the frames without a position; and where the mouse crosses
+    // a line, as close to Tracktor's track as the plain video must be (issue 15's bar, the scale
+    // of two established trackers' disagreement, median 2.88 px, 95th percentile 6.02 px).
+    // Measured: none missing (734 ok, 766 occluded); on a line median 2.07 px, 95th percentile
+    // 4.51 px; clear of them 0.87 and 3.27 px. (Before the glider's template was matched where a
+    // line hides part of it: 1.77 and 3.79 px, clear 0.69 and 2.73: the mouse is not rigid, and
+    // its last ok frame's shape is a worse guess than its cut silhouette; docs/validation.md.)
+    assert!(
+        missing * 50 <= rows.len(),
+        "{missing} of {} frames without a position",
+        rows.len()
+    );
+    for (what, d) in [("on a line", &mut crossing), ("clear of the lines", &mut clear)] {
+        assert!(d.len() >= 100, "only {} frames {what}", d.len());
+        let (median, p95) = (q(d, 0.5), q(d, 0.95));
+        assert!(
+            median <= 3.0 && p95 <= 8.0,
+            "{what}: median {median:.2} px, 95th percentile {p95:.2} px"
+        );
+    }
+}
+
+/// How much of each pixel the grid's lines cover (0 to 1, row-major over 640 x 480): sharp lines
+/// blurred by a Gaussian of GRID_BLUR_PX, as a camera sees a painted line.
+fn grid_alpha() -> Vec<f32> {
+    let mut m =
+        Mat::new_rows_cols_with_default(480, 640, opencv::core::CV_32F, opencv::core::Scalar::all(0.0)).unwrap();
+    for k in 0..GRID_LINES {
+        let at = GRID_FIRST_PX + k as i32 * GRID_SPACING_PX;
+        let one = opencv::core::Scalar::all(1.0);
+        for r in [
+            opencv::core::Rect::new(at, 0, GRID_WIDTH_PX, 480),
+            opencv::core::Rect::new(0, at - 80, 640, GRID_WIDTH_PX),
+        ] {
+            opencv::imgproc::rectangle(&mut m, r, one, -1, opencv::imgproc::LINE_8, 0).unwrap();
+        }
+    }
+    let mut b = Mat::default();
+    opencv::imgproc::gaussian_blur_def(&m, &mut b, opencv::core::Size::new(0, 0), GRID_BLUR_PX).unwrap();
+    b.data_typed::<f32>().unwrap().to_vec()
+}
+
+const FRAMES_ON_GRID: usize = 1500;
+const GRID_BLUR_PX: f64 = 1.0;
+const GRID_LINES: usize = 4;
+const GRID_FIRST_PX: i32 = 150;
+const GRID_SPACING_PX: i32 = 110;
+const GRID_WIDTH_PX: i32 = 8;
+const GRID_GREY: f32 = 35.0;
+/// A frame is on a line where Tracktor's centroid is within this of one (about half the mouse's
+/// length).
+const MOUSE_REACH_PX: f64 = 15.0;
