@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # Real footage at 1080p H.264 for benches/track_vs_decode.sh: Tracktor's mouse video (a real
-# camera's 640 x 480 H.264, ../shared/data/tracktor-mouse, MIT licence), its first 3000 frames
+# camera's 640 x 480 H.264, tests/data/tracktor-mouse, MIT licence), its first 3000 frames
 # scaled to 1920 x 1080 and encoded with libx264 (preset veryfast, CRF 18, a keyframe every 250
 # frames: FFmpeg's defaults), and a camera file of that size; then both videos benchmarked.
 #   benches/real_1080p.sh [OUT_DIR] [GLIDELAB]
@@ -9,7 +9,7 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 dir=${1:-target/real-1080p}
 bin=${2:-target/debug/glidelab}
-mouse=${MOUSE:-../shared/data/tracktor-mouse/mouse_video.mp4}
+mouse=${MOUSE:-tests/data/tracktor-mouse/mouse_video.mp4}
 mkdir -p "$dir"
 if ! command -v ffmpeg >/dev/null; then
   sudo=""; [ "$(id -u)" = 0 ] || sudo=sudo
