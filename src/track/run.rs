@@ -351,8 +351,7 @@ impl<'a> Pass<'a> {
     /// the whole frame was turned grey.
     fn turn_grey(&mut self, colour: &Mat, reads: Rect, n: usize) -> Result<bool> {
         let full = Rect::new(0, 0, self.scene.width, self.scene.height);
-        let snapshot_due = self.snap.is_some() && n.is_multiple_of(self.snap_every);
-        if self.polarity == Polarity::Auto || snapshot_due || reads == full {
+        if self.polarity == Polarity::Auto || self.snapshot_due(n) || reads == full {
             grey_into(colour, &mut self.grey)?;
             return Ok(true);
         }
@@ -361,11 +360,20 @@ impl<'a> Pass<'a> {
         Ok(false)
     }
 
+    /// Whether frame `n` goes into the superimposed snapshots (if it is measured): every
+    /// `snap_every` frames, where snapshots are asked for. [`Self::turn_grey`] turns such a frame
+    /// grey whole.
+    fn snapshot_due(&self, n: usize) -> bool {
+        self.snap.is_some() && n.is_multiple_of(self.snap_every)
+    }
+
     /// Frame `n` into the superimposed snapshots, every `snap_every` frames. Every measured frame
     /// counts (not only ok ones): the image shows the object wherever the track has a position.
     fn snapshot(&mut self, n: usize) -> Result<()> {
-        let Some(s) = self.snap.as_mut() else { return Ok(()) };
-        if n.is_multiple_of(self.snap_every) {
+        if !self.snapshot_due(n) {
+            return Ok(());
+        }
+        if let Some(s) = self.snap.as_mut() {
             let mut out = Mat::default();
             if self.polarity == Polarity::Light {
                 cvcore::max(&*s, &self.grey, &mut out)?;
