@@ -17,6 +17,7 @@ use glidelab::plan::candidates::{spread_of, Simulation};
 use glidelab::plan::reported::AGREEMENT;
 use glidelab::plan::{default_simulation, plan, Criterion, Existing, PlanMethod, PlanRequest};
 use glidelab::synth::spec::TankSpec;
+use glidelab::synth::trial::Flow;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
@@ -89,7 +90,7 @@ fn request(kind: &Kind, at: &Identification, rows: &[SegmentRow], trials: usize)
         existing: Existing { glides, settings },
         simulation: Simulation {
             spread: spread_of(at),
-            ..default_simulation(30.0, FLOW)
+            ..default_simulation(30.0, Flow::wandering(FLOW))
         },
         scatter: at.extra_scatter,
         crb_ratio: None,
@@ -606,7 +607,7 @@ fn simulated_scatter_is_what_the_approach_correction_leaves() {
     let scatter = |flow: f64| {
         let sim = Simulation {
             draws: 1,
-            ..default_simulation(30.0, flow)
+            ..default_simulation(30.0, Flow::wandering(flow))
         };
         let assessed: Vec<_> = grid
             .iter()
@@ -678,7 +679,14 @@ fn the_plans_step_flies_the_campaign_simulators_trials() {
                     rp1_m: 0.003 + 0.0015 * j as f64,
                 };
                 let run = |step: f64| {
-                    simulate_trial_with_step(&g, c, &demo_tank(), 0.0, step, &mut ChaCha8Rng::seed_from_u64(0))
+                    simulate_trial_with_step(
+                        &g,
+                        c,
+                        &demo_tank(),
+                        &Flow::still(),
+                        step,
+                        &mut ChaCha8Rng::seed_from_u64(0),
+                    )
                 };
                 let (fine, coarse) = (run(STEP_S), run(PLAN_STEP_S));
                 let turns = turn_at(&fine).zip(turn_at(&coarse));
@@ -761,7 +769,7 @@ fn tiny_request(tank: TankSpec, m0s: Vec<f64>, rp1s: Vec<f64>) -> PlanRequest {
         criterion: Criterion::A,
         method: PlanMethod::Steady,
         existing: Existing::default(),
-        simulation: default_simulation(30.0, FLOW),
+        simulation: default_simulation(30.0, Flow::wandering(FLOW)),
         scatter: None,
         crb_ratio: None,
         se_identified: vec![],

@@ -12,7 +12,7 @@ use glidelab::model::{Controls, COEFFICIENT_NAMES};
 use glidelab::synth::spec::TankSpec;
 
 mod common;
-use common::simulated::{prior, steady_campaign, sweep, tally, truth_file, Kind};
+use common::simulated::{env_count, prior, steady_campaign, sweep, tally, truth_file, Kind};
 
 /// Campaigns where some glides settle and some do not: both wing sets in the demo's 3.2 m tank,
 /// the large set in a 2.6 m tank, and the reference glider scaled up by a quarter in a 3 m tank.
@@ -169,10 +169,7 @@ fn steady_intervals_cover_the_truth_on_campaigns_that_settle_partly() {
 #[test]
 #[ignore]
 fn steady_coverage_study() {
-    let n: u64 = std::env::var("COVERAGE_CAMPAIGNS")
-        .ok()
-        .and_then(|s| s.parse().ok())
-        .unwrap_or(20);
+    let n = env_count("COVERAGE_CAMPAIGNS", 20);
     let corrected = !std::env::var("PLAIN").is_ok_and(|v| !v.is_empty());
     for (i, kind) in kinds().iter().enumerate() {
         let per = coverage(kind, 2000 + 100 * i as u64..2000 + 100 * i as u64 + n, corrected);

@@ -357,7 +357,22 @@ fn same_seed_same_files_other_seed_other_noise() {
 fn bad_specs_fail_before_rendering() {
     // Each case: its name, the edit that breaks the spec and what the error must say.
     type Edit = fn(String) -> String;
-    let cases: [(&str, Edit, &str); 5] = [
+    let cases: [(&str, Edit, &str); 7] = [
+        (
+            "bad-flow-time",
+            |t: String| t.replace("flow_sigma_m_s = 0.0005", "flow_sigma_m_s = 0.0005\nflow_time_s = -2.0"),
+            "noise.flow_time_s = -2: must be positive",
+        ),
+        (
+            "bad-flow-mean",
+            |t: String| {
+                t.replace(
+                    "flow_sigma_m_s = 0.0005",
+                    "flow_sigma_m_s = 0.0005\nflow_mean_m_s = [0.2, 0.0]",
+                )
+            },
+            "noise.flow_mean_m_s = [0.2, 0.0]",
+        ),
         (
             "bad-wing",
             |t: String| t.replacen("wing = \"small\"", "wing = \"medium\"", 1),
@@ -392,4 +407,51 @@ fn bad_specs_fail_before_rendering() {
             "{name}: {err}"
         );
     }
+}
+
+/// The spec's water: a mean current of 2 mm/s along the tank carries the gliding glider 2 mm
+/// further every second than still water does (the forces depend on its speed through the
+/// water); another correlation time draws other currents; a spec without the new keys has the
+/// water it had before they existed (the demo's campaigns stay the same).
+#[test]
+fn the_water_moves_as_the_spec_says() {
+    use glidelab::synth::trial::{simulate_trial, Flow, FLOW_TIME_S};
+    use rand::SeedableRng;
+    let spec = load_campaign(Path::new(TINY)).unwrap().spec;
+    assert_eq!(spec.noise.flow_time_s, FLOW_TIME_S);
+    assert_eq!(spec.noise.flow(), Flow::wandering(spec.noise.flow_sigma_m_s));
+    let g = GliderFile::load(Path::new("datasets/gliders/reference-miniature.toml"))
+        .unwrap()
+        .glider("large")
+        .unwrap();
+    let c = Controls {
+        m0_kg: 0.02,
+        rp1_m: 0.007,
+    };
+    let tank = glidelab::synth::spec::TankSpec {
+        length_m: 6.0,
+        depth_m: 3.2,
+        release_x_m: 0.4,
+        programmed_depth_m: 2.7,
+    };
+    let run = |flow: Flow| simulate_trial(&g, c, &tank, &flow, &mut rand_chacha::ChaCha8Rng::seed_from_u64(5));
+    let still = run(Flow::still());
+    let moving = run(Flow {
+        mean_m_s: [0.002, 0.0],
+        ..Flow::still()
+    });
+    // Between 15 and 25 s after the release, the start's lag behind the water (held still, then
+    // let go into it) has decayed; the descent turns after about 28 s.
+    let dx = |t: f64| moving.state_at(1.0 + t).x_m - still.state_at(1.0 + t).x_m;
+    let rate = (dx(25.0) - dx(15.0)) / 10.0;
+    assert!(
+        (rate / 0.002 - 1.0).abs() < 0.05,
+        "the current carried the glider at {rate:.5} m/s"
+    );
+    let slow = run(Flow {
+        time_s: 20.0,
+        ..Flow::wandering(0.001)
+    });
+    let fast = run(Flow::wandering(0.001));
+    assert_ne!(slow.flow[1000], fast.flow[1000]);
 }

@@ -8,12 +8,12 @@ use glidelab::identify::{identify_trajectory, TrajectoryOptions};
 use glidelab::model::{Controls, Glider};
 use glidelab::synth::records::{trial_record, RecordNoise};
 use glidelab::synth::spec::TankSpec;
-use glidelab::synth::trial::simulate_trial;
+use glidelab::synth::trial::{simulate_trial, Flow};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 
 mod common;
-use common::simulated::{prior, sweep, tally, tracker_noise, truth_file, Kind};
+use common::simulated::{env_count, prior, sweep, tally, tracker_noise, truth_file, Kind};
 
 /// A 1.5 m deep tank like the paper's, where no glide settles.
 fn shallow_tank() -> TankSpec {
@@ -49,7 +49,7 @@ fn records(
         .iter()
         .enumerate()
         .map(|(i, c)| {
-            let run = simulate_trial(g, *c, tank, flow_sigma, &mut rng);
+            let run = simulate_trial(g, *c, tank, &Flow::wandering(flow_sigma), &mut rng);
             trial_record(
                 g,
                 &format!("t{i}"),
@@ -362,10 +362,7 @@ fn trajectory_intervals_cover_the_truth_on_campaigns_that_do_not_settle() {
 #[test]
 #[ignore]
 fn coverage_study() {
-    let n: u64 = std::env::var("COVERAGE_CAMPAIGNS")
-        .ok()
-        .and_then(|s| s.parse().ok())
-        .unwrap_or(10);
+    let n = env_count("COVERAGE_CAMPAIGNS", 10);
     // BODY=1 fits the added masses and the pitch damping too.
     let body = std::env::var("BODY").is_ok_and(|v| !v.is_empty());
     for (i, kind) in kinds().iter().enumerate() {
@@ -449,4 +446,198 @@ fn a_lost_track_is_refused_and_a_missing_log_gives_step_controls() {
             tr.trial_id
         );
     }
+}
+
+/// One configuration of [`bias_study`]: the water, whether the fit gets the exact controls, and
+/// the measurement noise.
+struct BiasCase {
+    name: &'static str,
+    flow: Flow,
+    exact_controls: bool,
+    noisy: bool,
+}
+
+/// Where the trajectory method's errors come from: the demo's tank and sweep (large wing set,
+/// 15 trials) simulated without video, one cause at a time (the water, the controls read from
+/// the log, the measurement noise), `BIAS_SEEDS` campaigns each (default 3). Prints, per case and
+/// coefficient, the mean error (relative for the four slopes and cd0, absolute for cl0 and cm0),
+/// the mean error in standard errors, how many intervals held the truth, and the values dropped
+/// as outliers.
+#[test]
+#[ignore]
+fn bias_study() {
+    let seeds = env_count("BIAS_SEEDS", 3);
+    let only = std::env::var("BIAS_CASES").unwrap_or_default();
+    let truth = truth_file();
+    let wing = std::env::var("BIAS_WING").unwrap_or("large".into());
+    let wing: &'static str = if wing == "small" { "small" } else { "large" };
+    let g = truth.glider(wing).unwrap();
+    let want = truth.wings[wing].to_array();
+    let tank = TankSpec {
+        length_m: 6.0,
+        depth_m: 3.2,
+        release_x_m: 0.4,
+        programmed_depth_m: 2.7,
+    };
+    let constant = Flow {
+        mean_m_s: [0.002, -0.001],
+        ..Flow::still()
+    };
+    let cases = [
+        ("still", Flow::still()),
+        ("constant", constant),
+        ("wander4", Flow::wandering(0.0005)),
+        (
+            "wander20",
+            Flow {
+                time_s: 20.0,
+                ..Flow::wandering(0.0005)
+            },
+        ),
+        (
+            "slowmean",
+            Flow {
+                mean_period_s: 60.0,
+                ..constant
+            },
+        ),
+    ];
+    let mut all = Vec::new();
+    for (name, flow) in cases {
+        for exact_controls in [true, false] {
+            for noisy in [false, true] {
+                all.push(BiasCase {
+                    name,
+                    flow,
+                    exact_controls,
+                    noisy,
+                });
+            }
+        }
+    }
+    for case in all
+        .iter()
+        .filter(|c| only.is_empty() || only.split(',').any(|o| o == c.name))
+    {
+        let noise = if case.noisy {
+            RecordNoise {
+                exact_controls: case.exact_controls,
+                ..tracker_noise()
+            }
+        } else {
+            RecordNoise {
+                exact_controls: case.exact_controls,
+                ..RecordNoise::none(30.0)
+            }
+        };
+        let mut err = [0.0f64; 6];
+        let mut z = [0.0f64; 6];
+        let mut held = [0usize; 6];
+        let mut outliers = 0;
+        for seed in 0..seeds {
+            let mut rng = ChaCha8Rng::seed_from_u64(7000 + seed);
+            let data: Vec<TrialRecord> = sweep(3)
+                .iter()
+                .enumerate()
+                .map(|(i, c)| {
+                    let run = simulate_trial(&g, *c, &tank, &case.flow, &mut rng);
+                    trial_record(
+                        &g,
+                        &format!("t{i}"),
+                        *c,
+                        &run,
+                        &noise,
+                        (tank.length_m, tank.depth_m),
+                        &mut rng,
+                    )
+                    .unwrap()
+                })
+                .collect();
+            let opts = TrajectoryOptions {
+                leave_one_out: false,
+                ..Default::default()
+            };
+            let id = identify_trajectory(&prior(&truth, wing, false), wing, &data, vec![], &opts).unwrap();
+            outliers += id.trajectory.as_ref().unwrap().outliers;
+            for (k, c) in id.coefficients.iter().enumerate() {
+                let e = c.value - want[k];
+                err[k] += if want[k] == 0.0 { e } else { e / want[k] };
+                z[k] += e / c.se;
+                held[k] += usize::from(c.ci_low <= want[k] && want[k] <= c.ci_high);
+            }
+        }
+        let n = seeds as f64;
+        let cells: Vec<String> = (0..6)
+            .map(|k| {
+                let e = err[k] / n;
+                let shown = if want[k] == 0.0 {
+                    format!("{e:+.5}")
+                } else {
+                    format!("{:+.2}%", 100.0 * e)
+                };
+                format!(
+                    "{} {shown} z{:+.1} {}/{seeds}",
+                    glidelab::model::COEFFICIENT_NAMES[k],
+                    z[k] / n,
+                    held[k]
+                )
+            })
+            .collect();
+        eprintln!(
+            "{:<9} {:<5} {:<5} | {} | outliers {:.0}",
+            case.name,
+            if case.exact_controls { "exact" } else { "log" },
+            if case.noisy { "noisy" } else { "clean" },
+            cells.join(" | "),
+            outliers as f64 / n
+        );
+    }
+}
+
+/// Frames nearer the surface than a quarter of the body length are no measurement (the glider's
+/// reflection touches its silhouette there): no video value of a record comes from them, the
+/// log's depth and pitch from the held glider on are kept, and a track that never leaves the
+/// surface is refused with the trial named.
+#[test]
+fn frames_near_the_surface_are_left_out_and_the_log_kept() {
+    use glidelab::identify::trajectory::Channel;
+    let truth = truth_file();
+    let g = truth.glider("large").unwrap();
+    let quarter = 0.25 * g.body.length_m;
+    let data = records(&g, &shallow_tank(), &settings()[..1], 0.0, &tracker_noise(), 3);
+    let rec = &data[0];
+    let video = |o: &&glidelab::identify::trajectory::Obs| matches!(o.channel, Channel::X | Channel::Z);
+    let shallowest = rec
+        .obs
+        .iter()
+        .filter(|o| o.channel == Channel::Z)
+        .map(|o| o.value)
+        .fold(f64::INFINITY, f64::min);
+    assert!(shallowest >= quarter, "a video depth of {shallowest} m is kept");
+    let first_video = rec.obs.iter().find(video).unwrap().t_s;
+    let first_log = rec.obs.iter().find(|o| o.channel == Channel::LogDepth).unwrap().t_s;
+    assert!(
+        first_log < 1.0 && first_video > first_log + 1.0,
+        "log from {first_log} s, video from {first_video} s"
+    );
+
+    use glidelab::artifact::{Quality, TrackRow};
+    let rows: Vec<TrackRow> = (0..300)
+        .map(|k| TrackRow {
+            frame: k,
+            t_s: k as f64 / 30.0,
+            x_m: Some(0.4 + 0.001 * k as f64),
+            z_m: Some(0.04 + 0.0002 * k as f64),
+            pitch_deg: Some(-15.0),
+            quality: Quality::Ok,
+            ..Default::default()
+        })
+        .collect();
+    let c = Controls {
+        m0_kg: 0.02,
+        rp1_m: 0.005,
+    };
+    let err = TrialRecord::from_track("skimmer", c, &rows, None, None, 0.5 * g.body.length_m).unwrap_err();
+    let text = err.chain();
+    assert!(text.contains("skimmer") && text.contains("deeper than"), "{text}");
 }

@@ -20,7 +20,7 @@ use crate::onboard::OnboardLog;
 use crate::segment::{segment, SegmentOptions};
 use crate::synth::records::{sampled, RecordNoise};
 use crate::synth::spec::TankSpec;
-use crate::synth::trial::{simulate_trial_with_step, Phase, TrialRun};
+use crate::synth::trial::{simulate_trial_with_step, Flow, Phase, TrialRun};
 use crate::units::{parse_quantity, Dim};
 use rand_distr::{Distribution, StandardNormal};
 
@@ -189,8 +189,8 @@ pub const MIN_TRAJECTORY_S: f64 = 5.0;
 pub struct Simulation {
     /// The tracker's and log's noise.
     pub noise: RecordNoise,
-    /// The tank's currents (m/s, standard deviation per axis).
-    pub flow_sigma_m_s: f64,
+    /// The tank's water (its random currents as in a synth spec).
+    pub flow: Flow,
     /// Draws of currents and noise.
     pub draws: usize,
     /// A square root of the coefficients' covariance (zeros where known or held).
@@ -331,7 +331,7 @@ impl<'a> StillTrial<'a> {
         }
         // Without currents or noise the seed draws nothing that matters.
         let mut rng = ChaCha8Rng::seed_from_u64(0);
-        let run = simulate_trial_with_step(g, c, tank, 0.0, STEP_S, &mut rng);
+        let run = simulate_trial_with_step(g, c, tank, &Flow::still(), STEP_S, &mut rng);
         let quiet = RecordNoise {
             fps: sim.noise.fps,
             log_rate_hz: sim.noise.log_rate_hz,
@@ -387,7 +387,7 @@ impl<'a> StillTrial<'a> {
                 out.glides.push(Vec::new());
                 continue;
             }
-            let run = simulate_trial_with_step(&gd, c, tank, sim.flow_sigma_m_s, STEP_S, &mut rng);
+            let run = simulate_trial_with_step(&gd, c, tank, &sim.flow, STEP_S, &mut rng);
             let (_, obs) = self.observe(&run, &sim.noise, &mut rng);
             if draw == 1 {
                 // The first draw has the coefficients of the still trial.

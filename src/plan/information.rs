@@ -13,7 +13,7 @@ use crate::identify::{whitened_jacobian, with_scatter, Measurement};
 use crate::model::{Controls, Glider, Wing};
 use crate::synth::records::RecordNoise;
 use crate::synth::spec::TankSpec;
-use crate::synth::trial::{simulate_trial, PRE_ROLL_S};
+use crate::synth::trial::{simulate_trial, Flow, PRE_ROLL_S};
 
 /// The steady method's information from the glides `glides` of one trial, each standard error
 /// widened by the per-channel `scatter` (speed m/s, glide angle deg, pitch deg).
@@ -56,7 +56,15 @@ pub fn trajectory_information(
     noise: &RecordNoise,
 ) -> DMatrix<f64> {
     let k = fit.len();
-    let run_of = |wing: Wing| simulate_trial(&Glider { wing, ..*g }, c, tank, 0.0, &mut ChaCha8Rng::seed_from_u64(0));
+    let run_of = |wing: Wing| {
+        simulate_trial(
+            &Glider { wing, ..*g },
+            c,
+            tank,
+            &Flow::still(),
+            &mut ChaCha8Rng::seed_from_u64(0),
+        )
+    };
     let base = g.wing.to_array();
     let nominal = run_of(g.wing);
     let mut pairs = Vec::with_capacity(k);

@@ -14,6 +14,7 @@ use crate::identify::{measurements_from_segments, PitchSource};
 use crate::model::{Controls, Glider, GliderFile, COEFFICIENT_NAMES};
 use crate::onboard::OnboardLog;
 use crate::synth::spec::{load_campaign, Campaign as SynthCampaign, TankSpec};
+use crate::synth::trial::Flow;
 use crate::units::{self, parse_range, Dim};
 
 /// Release point's distance from the near wall when neither the spec nor the command line gives it (m).
@@ -133,7 +134,8 @@ impl PlanFiles {
         let at = self.planned_at(base, out.as_ref(), &fit)?;
         let mut simulation = default_simulation(
             spec.as_ref().map_or(30.0, |s| s.spec.camera.fps),
-            spec.as_ref().map_or(DEFAULT_FLOW_M_S, |s| s.spec.noise.flow_sigma_m_s),
+            spec.as_ref()
+                .map_or(Flow::wandering(DEFAULT_FLOW_M_S), |s| s.spec.noise.flow()),
         );
         simulation.max_alpha_rad = self.max_alpha_rad;
         if let Some(spread) = at.spread {
@@ -358,7 +360,7 @@ pub fn campaign_request<'t>(
         existing,
         simulation: Simulation {
             spread: id.map_or([[0.0; 6]; 6], spread_of),
-            ..default_simulation(c.file.fps.unwrap_or(30.0), DEFAULT_FLOW_M_S)
+            ..default_simulation(c.file.fps.unwrap_or(30.0), Flow::wandering(DEFAULT_FLOW_M_S))
         },
         scatter: id.and_then(|i| i.extra_scatter),
         crb_ratio: None,

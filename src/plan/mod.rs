@@ -124,10 +124,10 @@ const PREDICT_SEED: u64 = 0x2545_F491_4F6C_DD1D;
 pub(crate) const DEFAULT_FLOW_M_S: f64 = 0.0005;
 
 /// How candidates are simulated by default: the tracker's noise on the demo (1 mm in position,
-/// 0.05 deg in pitch, at `fps`), the synthetic logs', currents of `flow_sigma_m_s`, [`DRAWS`]
+/// 0.05 deg in pitch, at `fps`), the synthetic logs', the water `flow`, [`DRAWS`]
 /// draws, the coefficients taken as known (set `spread` from an identification with
 /// [`candidates::spread_of`]).
-pub fn default_simulation(fps: f64, flow_sigma_m_s: f64) -> Simulation {
+pub fn default_simulation(fps: f64, flow: crate::synth::trial::Flow) -> Simulation {
     let noise = RecordNoise {
         fps,
         position_sigma_m: 0.001,
@@ -139,7 +139,7 @@ pub fn default_simulation(fps: f64, flow_sigma_m_s: f64) -> Simulation {
     };
     Simulation {
         noise,
-        flow_sigma_m_s,
+        flow,
         draws: DRAWS,
         spread: [[0.0; 6]; 6],
         max_alpha_rad: DEFAULT_MAX_ALPHA_DEG.to_radians(),
@@ -362,7 +362,7 @@ fn noise_description(req: &PlanRequest, scatter: &[f64; 3], scatter_note: &str) 
              a setting is usable when most settle, and counts with the fraction that does) widened by a scatter \
              of {:.2} mm/s in speed, {:.3} deg in glide angle and {:.3} deg in pitch, {scatter_note}",
             req.simulation.draws,
-            1e3 * req.simulation.flow_sigma_m_s,
+            1e3 * req.simulation.flow.sigma_m_s,
             1e3 * req.simulation.noise.position_sigma_m,
             req.simulation.noise.pitch_sigma_deg,
             req.simulation.noise.fps,

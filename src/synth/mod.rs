@@ -182,7 +182,7 @@ fn simulate_trials(campaign: &Campaign, plans: &[TrialPlan]) -> Result<Vec<(Tria
                     rp1_m: p.rp1_m,
                 },
                 &spec.tank,
-                spec.noise.flow_sigma_m_s,
+                &spec.noise.flow(),
                 &mut rng,
             );
             let frames = (run.duration() * fps).floor() as u64 + 1;

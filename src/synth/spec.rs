@@ -102,6 +102,16 @@ pub struct NoiseSpec {
     pub bubbles: f64,
     /// Random tank currents (m/s, standard deviation per axis).
     pub flow_sigma_m_s: f64,
+    /// Their correlation time (s); 4 s where not given.
+    #[serde(default = "default_flow_time_s")]
+    pub flow_time_s: f64,
+    /// A mean current (m/s, along the tank and down); none where not given.
+    #[serde(default)]
+    pub flow_mean_m_s: [f64; 2],
+    /// The mean current's period (s): it swings as cos(2 pi t / period) from a phase drawn per
+    /// trial; 0 (where not given) keeps it constant.
+    #[serde(default)]
+    pub flow_mean_period_s: f64,
     /// Noise of the log's depth (m).
     pub log_depth_sigma_m: f64,
     /// Noise of the log's pitch (deg).
@@ -112,6 +122,22 @@ pub struct NoiseSpec {
     pub log_clock_offset_s: f64,
     /// The log clock's drift (ppm).
     pub log_clock_drift_ppm: f64,
+}
+
+fn default_flow_time_s() -> f64 {
+    crate::synth::trial::FLOW_TIME_S
+}
+
+impl NoiseSpec {
+    /// The tank's water as the simulator moves it.
+    pub fn flow(&self) -> crate::synth::trial::Flow {
+        crate::synth::trial::Flow {
+            sigma_m_s: self.flow_sigma_m_s,
+            time_s: self.flow_time_s,
+            mean_m_s: self.flow_mean_m_s,
+            mean_period_s: self.flow_mean_period_s,
+        }
+    }
 }
 
 /// What real tanks bring beyond the noise, each off unless the spec's `[disturbances]` turns it on.
@@ -403,12 +429,16 @@ fn check_scene(spec: &CampaignSpec, p: &mut Vec<String>) {
     }
 }
 
+/// A mean current at least this fast (m/s) is a typo: a glider in a tank moves at 0.1 m/s.
+const MAX_MEAN_FLOW_M_S: f64 = 0.05;
+
 fn check_noise(spec: &CampaignSpec, p: &mut Vec<String>) {
     let n = &spec.noise;
     for (k, v) in [
         ("noise.pixel_sigma", n.pixel_sigma),
         ("noise.bubbles", n.bubbles),
         ("noise.flow_sigma_m_s", n.flow_sigma_m_s),
+        ("noise.flow_mean_period_s", n.flow_mean_period_s),
         ("noise.log_depth_sigma_m", n.log_depth_sigma_m),
         ("noise.log_pitch_sigma_deg", n.log_pitch_sigma_deg),
     ] {
@@ -418,6 +448,20 @@ fn check_noise(spec: &CampaignSpec, p: &mut Vec<String>) {
     }
     if !(n.log_rate_hz > 0.0) {
         p.push("noise.log_rate_hz must be positive".into());
+    }
+    if !(n.flow_time_s > 0.0 && n.flow_time_s.is_finite()) {
+        p.push(format!("noise.flow_time_s = {}: must be positive", n.flow_time_s));
+    }
+    if !n
+        .flow_mean_m_s
+        .iter()
+        .all(|v| v.is_finite() && v.abs() < MAX_MEAN_FLOW_M_S)
+    {
+        p.push(format!(
+            "noise.flow_mean_m_s = {:?}: each must be below {MAX_MEAN_FLOW_M_S} m/s in size (a tank's \
+             currents are mm/s)",
+            n.flow_mean_m_s
+        ));
     }
 }
 

@@ -2,8 +2,8 @@
 //! programmed depth (the pump reverses m0 and the actuator moves the mass at finite rates), the glide
 //! up, until the glider meets the surface, the floor or a wall. Random tank currents perturb it.
 //!
-//! Principal types: the dense [`TrialRun`] of [`simulate_trial`], its [`Phase`]s, and the
-//! [`SteadyTruth`] of each phase.
+//! Principal types: the dense [`TrialRun`] of [`simulate_trial`], its [`Phase`]s, the [`Flow`]
+//! of the tank's water, and the [`SteadyTruth`] of each phase.
 
 use rand::Rng;
 use rand_distr::{Distribution, StandardNormal};
@@ -23,8 +23,8 @@ pub(crate) const PRE_ROLL_S: f64 = 1.0;
 /// Pump rate of the buoyancy engine (kg/s) and speed of the mass actuator (m/s).
 pub(crate) const PUMP_RATE_KG_S: f64 = 0.025;
 pub(crate) const ACTUATOR_RATE_M_S: f64 = 0.008;
-/// Correlation time of the random currents (s).
-pub(crate) const FLOW_TIME_S: f64 = 4.0;
+/// Correlation time of the random currents (s) where a spec does not give one.
+pub const FLOW_TIME_S: f64 = 4.0;
 /// Longest trial simulated (s).
 pub(crate) const MAX_TRIAL_S: f64 = 120.0;
 
@@ -87,27 +87,93 @@ impl TrialRun {
     }
 }
 
-/// Ornstein-Uhlenbeck current with standard deviation `sigma` per axis, advanced by steps of `dt`
-/// (exactly discretised: `a` = exp(-dt / T) and `b` = sigma sqrt(1 - a^2) are the same every step).
+/// The water of the tank: a mean current, constant or varying slowly as a sinusoid, plus a random
+/// one (an Ornstein-Uhlenbeck process per axis, along and down).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Flow {
+    /// Standard deviation of the random current per axis (m/s).
+    pub sigma_m_s: f64,
+    /// Its correlation time (s).
+    pub time_s: f64,
+    /// The mean current's amplitude (m/s, along the tank and down).
+    pub mean_m_s: [f64; 2],
+    /// The mean current's period (s): it is `mean_m_s` times cos(2 pi t / period + phase), the
+    /// phase drawn per trial; 0 keeps it constant.
+    pub mean_period_s: f64,
+}
+
+impl Flow {
+    /// Still water.
+    pub fn still() -> Flow {
+        Flow::wandering(0.0)
+    }
+    /// No mean current, a random one of `sigma_m_s` per axis with the default correlation time.
+    pub fn wandering(sigma_m_s: f64) -> Flow {
+        Flow {
+            sigma_m_s,
+            time_s: FLOW_TIME_S,
+            mean_m_s: [0.0, 0.0],
+            mean_period_s: 0.0,
+        }
+    }
+}
+
+/// The current of a [`Flow`] through one trial, advanced by steps of `dt`: the random part exactly
+/// discretised (`a` = exp(-dt / T) and `b` = sigma sqrt(1 - a^2) are the same every step).
 struct Current {
-    u: (f64, f64),
+    random: (f64, f64),
     a: f64,
     b: f64,
+    mean: [f64; 2],
+    /// Angular frequency (rad/s) and phase (rad) of the mean; a frequency of 0 keeps it constant.
+    omega: f64,
+    phase: f64,
 }
 
 impl Current {
-    fn new(sigma: f64, dt: f64) -> Current {
-        let a = (-dt / FLOW_TIME_S).exp();
+    /// The current of `flow` at t = 0; draws the mean's phase only when it varies, so that a
+    /// flow without one draws the same random currents as before the mean existed.
+    fn new<R: Rng>(flow: &Flow, dt: f64, rng: &mut R) -> Current {
+        let a = if flow.time_s > 0.0 {
+            (-dt / flow.time_s).exp()
+        } else {
+            0.0
+        };
+        let omega = if flow.mean_period_s > 0.0 {
+            std::f64::consts::TAU / flow.mean_period_s
+        } else {
+            0.0
+        };
+        let phase = if omega > 0.0 {
+            rng.gen_range(0.0..std::f64::consts::TAU)
+        } else {
+            0.0
+        };
         Current {
-            u: (0.0, 0.0),
+            random: (0.0, 0.0),
             a,
-            b: sigma * (1.0 - a * a).sqrt(),
+            b: flow.sigma_m_s * (1.0 - a * a).sqrt(),
+            mean: flow.mean_m_s,
+            omega,
+            phase,
         }
     }
     fn step<R: Rng>(&mut self, rng: &mut R) {
         let n1: f64 = StandardNormal.sample(rng);
         let n2: f64 = StandardNormal.sample(rng);
-        self.u = (self.a * self.u.0 + self.b * n1, self.a * self.u.1 + self.b * n2);
+        self.random = (
+            self.a * self.random.0 + self.b * n1,
+            self.a * self.random.1 + self.b * n2,
+        );
+    }
+    /// The current at time `t` (m/s, along and down).
+    fn at(&self, t: f64) -> (f64, f64) {
+        let f = if self.omega > 0.0 {
+            (self.omega * t + self.phase).cos()
+        } else {
+            1.0
+        };
+        (self.random.0 + f * self.mean[0], self.random.1 + f * self.mean[1])
     }
 }
 
@@ -119,10 +185,10 @@ fn approach(value: f64, target: f64, max_step: f64) -> f64 {
     }
 }
 
-/// Simulates one trial of a glider with controls `c` (descent) in `tank`, released at `release_x`,
-/// at the campaign simulator's step [`STEP_S`].
-pub fn simulate_trial<R: Rng>(g: &Glider, c: Controls, tank: &TankSpec, flow_sigma: f64, rng: &mut R) -> TrialRun {
-    simulate_trial_with_step(g, c, tank, flow_sigma, STEP_S, rng)
+/// Simulates one trial of a glider with controls `c` (descent) in `tank`'s water `flow`, at the
+/// campaign simulator's step [`STEP_S`].
+pub fn simulate_trial<R: Rng>(g: &Glider, c: Controls, tank: &TankSpec, flow: &Flow, rng: &mut R) -> TrialRun {
+    simulate_trial_with_step(g, c, tank, flow, STEP_S, rng)
 }
 
 /// [`simulate_trial`] with an integration step of `step` s (the currents are drawn once per
@@ -131,7 +197,7 @@ pub fn simulate_trial_with_step<R: Rng>(
     g: &Glider,
     c: Controls,
     tank: &TankSpec,
-    flow_sigma: f64,
+    flow: &Flow,
     step: f64,
     rng: &mut R,
 ) -> TrialRun {
@@ -142,7 +208,7 @@ pub fn simulate_trial_with_step<R: Rng>(
     let mut s = State::at_rest(tank.release_x_m, RELEASE_DEPTH_M, g.rest_pitch(c));
     let mut ctl = c;
     let mut phase = Phase::Held;
-    let mut current = Current::new(flow_sigma, step);
+    let mut current = Current::new(flow, step, rng);
     let half_length = 0.5 * g.body.length_m;
     let steps = ((PRE_ROLL_S + MAX_TRIAL_S) / step) as usize;
     // A trial rarely runs to the time limit; a minute's samples are reserved.
@@ -162,7 +228,7 @@ pub fn simulate_trial_with_step<R: Rng>(
         run.states.push(s);
         run.controls.push(ctl);
         run.phase.push(phase);
-        run.flow.push(current.u);
+        run.flow.push(current.at(t));
         if phase != Phase::Held {
             if s.z_m <= RELEASE_DEPTH_M * 0.5 && phase == Phase::Ascent {
                 run.end_reason = "surface";
@@ -199,7 +265,7 @@ pub fn simulate_trial_with_step<R: Rng>(
         }
         if phase != Phase::Held {
             current.step(rng);
-            s = rk4_step(g, ctl, &s, current.u, step);
+            s = rk4_step(g, ctl, &s, current.at(t), step);
         }
     }
     run

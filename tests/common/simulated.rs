@@ -8,7 +8,7 @@ use glidelab::model::{Controls, GliderFile, Wing};
 use glidelab::segment::{segment, SegmentOptions};
 use glidelab::synth::records::{sampled, RecordNoise};
 use glidelab::synth::spec::TankSpec;
-use glidelab::synth::trial::simulate_trial;
+use glidelab::synth::trial::{simulate_trial, Flow};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 
@@ -114,7 +114,7 @@ pub fn steady_campaign(
     let (mut rows, mut records) = (Vec::new(), Vec::new());
     for (i, c) in controls.iter().enumerate() {
         let id = format!("{prefix}{i}");
-        let run = simulate_trial(&g, *c, &kind.tank, flow, &mut rng);
+        let run = simulate_trial(&g, *c, &kind.tank, &Flow::wandering(flow), &mut rng);
         let (track, log) = sampled(*c, &run, &noise, &mut rng);
         let s = segment(&track, Some((&log, &same)), &opts);
         for p in [&s.descent, &s.ascent] {
@@ -142,4 +142,10 @@ pub fn steady_campaign(
         );
     }
     (rows, records)
+}
+
+/// A study's count from the environment variable `name` (campaigns, seeds), `default` where it is
+/// unset or not a number.
+pub fn env_count(name: &str, default: u64) -> u64 {
+    std::env::var(name).ok().and_then(|s| s.parse().ok()).unwrap_or(default)
 }

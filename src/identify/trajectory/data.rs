@@ -297,6 +297,15 @@ const RELEASE_LEAD_S: f64 = 0.25;
 const MIN_HELD_FRAMES: usize = 3;
 /// The turn is guessed this long (s) before the deepest tracked point.
 const TURN_LEAD_S: f64 = 1.0;
+/// Frames whose centre is nearer the surface than this fraction of the body length are no
+/// measurement: the hull can reach the surface there (half the length times sin 30 deg, the
+/// steepest pitch a glide holds), and the glider's mirror image in the underside of the surface
+/// then touches its silhouette and pulls the tracked position and pitch. Measured on a held-out
+/// campaign against the truth (docs/validation.md): 2.5 mm and 0.17 deg while held at 0.04 m, 0.9
+/// mm at 0.09 m, under 0.15 mm from 0.17 m down; kept, those frames moved cl0 by 0.0019 (7
+/// standard errors), because every trial starts there. The log's pressure and pitch do not see
+/// the reflection and are kept.
+const NEAR_SURFACE_LENGTHS: f64 = 0.25;
 
 /// The held glider at the start of a track's ok frames `ok`: its median position and pitch
 /// (x m, z m, pitch rad) over the frames before it first moves [`RELEASE_MOVE_M`], and the index of
@@ -405,7 +414,21 @@ impl TrialRecord {
         let t0 = ok[moved].t_s - RELEASE_LEAD_S;
         let end = end_of_glide(&ok, z0, tank, half_length_m);
         let ok = &ok[..end];
-        let mut obs = video_obs(ok);
+        let below = 2.0 * NEAR_SURFACE_LENGTHS * half_length_m;
+        let measured: Vec<&TrackRow> = ok
+            .iter()
+            .copied()
+            .filter(|r| r.z_m.is_some_and(|z| z >= below))
+            .collect();
+        if measured.len() < MIN_OK_FRAMES {
+            return Err(Error::input(format!(
+                "{} frames of quality ok are deeper than {below:.3} m (a quarter of the body length; nearer the \
+                 surface the glider's reflection pulls the track): too few to fit a trajectory",
+                measured.len()
+            ))
+            .in_trial(id));
+        }
+        let mut obs = video_obs(&measured);
         let (t_first, t_last) = (ok[0].t_s, ok[ok.len() - 1].t_s);
         let deepest = ok
             .iter()

@@ -2,9 +2,10 @@
 //! turn and all, by output error (the flight-test method: integrate the model with the measured
 //! controls, minimise the weighted residuals of every tracked frame and log sample).
 //!
-//! 1. **Data** ([`TrialRecord`], [`load_trials`]): every frame of quality ok (x, z, pitch), from the
-//!    held glider before release until it meets the surface, floor or a wall, and the aligned
-//!    log's depth and pitch; the controls through time from the log's pump and actuator columns.
+//! 1. **Data** ([`TrialRecord`], [`load_trials`]): every frame of quality ok (x, z, pitch) deeper
+//!    than a quarter of the body length (nearer the surface the glider's reflection pulls the
+//!    track), until it meets the surface, floor or a wall, and the aligned log's depth and pitch
+//!    from the held glider on; the controls through time from the log's pump and actuator columns.
 //! 2. **Model** ([`predict`]): the project's dynamics from release at rest, with per-trial
 //!    nuisance parameters: release time, position and pitch, a constant current (u, w), and the
 //!    turn time where the log gives no controls.
