@@ -22,22 +22,13 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
 mod common;
-use common::simulated::{prior, steady_campaign, sweep, truth_file, Kind};
+use common::simulated::{demo_tank, prior, steady_campaign, sweep, truth_file, Kind};
 
 const FLOW: f64 = 0.0005;
 const TRIALS: usize = 10;
 /// The coefficients the done-when names: the two the steady method cannot separate from them
 /// (cl0 from cm0) are fitted too and must hold the truth, but are not asked to be within 3 %.
 const NAMED: [&str; 4] = ["cd0", "cd_alpha2", "cl_alpha", "cm_alpha"];
-
-fn demo_tank() -> TankSpec {
-    TankSpec {
-        length_m: 6.0,
-        depth_m: 3.2,
-        release_x_m: 0.4,
-        programmed_depth_m: 2.7,
-    }
-}
 
 fn small() -> Kind {
     Kind {

@@ -428,12 +428,7 @@ fn the_water_moves_as_the_spec_says() {
         m0_kg: 0.02,
         rp1_m: 0.007,
     };
-    let tank = glidelab::synth::spec::TankSpec {
-        length_m: 6.0,
-        depth_m: 3.2,
-        release_x_m: 0.4,
-        programmed_depth_m: 2.7,
-    };
+    let tank = common::simulated::demo_tank();
     let run = |flow: Flow| simulate_trial(&g, c, &tank, &flow, &mut rand_chacha::ChaCha8Rng::seed_from_u64(5));
     let still = run(Flow::still());
     let moving = run(Flow {

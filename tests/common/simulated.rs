@@ -149,3 +149,13 @@ pub fn steady_campaign(
 pub fn env_count(name: &str, default: u64) -> u64 {
     std::env::var(name).ok().and_then(|s| s.parse().ok()).unwrap_or(default)
 }
+
+/// The demo's tank (datasets/demo.toml): 6 m long, 3.2 m deep, turning at 2.7 m.
+pub fn demo_tank() -> TankSpec {
+    TankSpec {
+        length_m: 6.0,
+        depth_m: 3.2,
+        release_x_m: 0.4,
+        programmed_depth_m: 2.7,
+    }
+}
