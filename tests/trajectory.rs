@@ -13,7 +13,7 @@ use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 
 mod common;
-use common::simulated::{env_count, prior, sweep, tally, tracker_noise, truth_file, Kind};
+use common::simulated::{demo_tank, env_count, prior, sweep, tally, tracker_noise, truth_file, Kind};
 
 /// A 1.5 m deep tank like the paper's, where no glide settles.
 fn shallow_tank() -> TankSpec {
@@ -258,6 +258,8 @@ fn coverage(
         let opts = TrajectoryOptions {
             leave_one_out: false,
             fit: (0..count).collect(),
+            // FILTER=1: the filter-error method (for coverage_study).
+            filter: std::env::var("FILTER").is_ok_and(|v| !v.is_empty()),
             ..Default::default()
         };
         let id = identify_trajectory(&prior(&kind.truth, kind.wing, body), kind.wing, &data, vec![], &opts).unwrap();
@@ -473,12 +475,7 @@ fn bias_study() {
     let wing: &'static str = if wing == "small" { "small" } else { "large" };
     let g = truth.glider(wing).unwrap();
     let want = truth.wings[wing].to_array();
-    let tank = TankSpec {
-        length_m: 6.0,
-        depth_m: 3.2,
-        release_x_m: 0.4,
-        programmed_depth_m: 2.7,
-    };
+    let tank = demo_tank();
     let constant = Flow {
         mean_m_s: [0.002, -0.001],
         ..Flow::still()
@@ -533,6 +530,7 @@ fn bias_study() {
         let mut err = [0.0f64; 6];
         let mut z = [0.0f64; 6];
         let mut held = [0usize; 6];
+        let mut zc = [0.0f64; 6];
         let mut outliers = 0;
         for seed in 0..seeds {
             let mut rng = ChaCha8Rng::seed_from_u64(7000 + seed);
@@ -555,14 +553,17 @@ fn bias_study() {
                 .collect();
             let opts = TrajectoryOptions {
                 leave_one_out: false,
+                filter: std::env::var("BIAS_FILTER").is_ok(),
                 ..Default::default()
             };
             let id = identify_trajectory(&prior(&truth, wing, false), wing, &data, vec![], &opts).unwrap();
-            outliers += id.trajectory.as_ref().unwrap().outliers;
+            let report = id.trajectory.as_ref().unwrap();
+            outliers += report.outliers;
             for (k, c) in id.coefficients.iter().enumerate() {
                 let e = c.value - want[k];
                 err[k] += if want[k] == 0.0 { e } else { e / want[k] };
                 z[k] += e / c.se;
+                zc[k] += (e / report.crb_se[k]).powi(2);
                 held[k] += usize::from(c.ci_low <= want[k] && want[k] <= c.ci_high);
             }
         }
@@ -576,9 +577,10 @@ fn bias_study() {
                     format!("{:+.2}%", 100.0 * e)
                 };
                 format!(
-                    "{} {shown} z{:+.1} {}/{seeds}",
+                    "{} {shown} z{:+.1} crb-rms-z {:.1} {}/{seeds}",
                     glidelab::model::COEFFICIENT_NAMES[k],
                     z[k] / n,
+                    (zc[k] / n).sqrt(),
                     held[k]
                 )
             })
@@ -640,4 +642,53 @@ fn frames_near_the_surface_are_left_out_and_the_log_kept() {
     let err = TrialRecord::from_track("skimmer", c, &rows, None, None, 0.5 * g.body.length_m).unwrap_err();
     let text = err.chain();
     assert!(text.contains("skimmer") && text.contains("deeper than"), "{text}");
+}
+
+/// The filter-error method (`filter`) on trials carried by a wandering current (0.5 mm/s, 4 s,
+/// the demo's) with the log's controls and no measurement noise: the current is a random
+/// process, the constant current per trial of output error only its mean, so output error is off
+/// (the slopes by 0.2 to 0.4 %, cl0 by 0.0004) where the filter comes back to the truth within
+/// 0.05 % (cl0 within 0.0001), its process's intensity and correlation time estimated.
+#[test]
+fn the_filter_follows_a_wandering_current() {
+    let truth = truth_file();
+    let g = truth.glider("large").unwrap();
+    let tank = demo_tank();
+    let noise = RecordNoise {
+        exact_controls: false,
+        ..RecordNoise::none(30.0)
+    };
+    let data = records(&g, &tank, &sweep(2), 0.0005, &noise, 7000);
+    let want = truth.wings["large"].to_array();
+    let fit = |filter: bool| {
+        let opts = TrajectoryOptions {
+            leave_one_out: false,
+            filter,
+            ..Default::default()
+        };
+        identify_trajectory(&prior(&truth, "large", false), "large", &data, vec![], &opts).unwrap()
+    };
+    let error = |id: &Identification, k: usize| {
+        let e = id.coefficients[k].value - want[k];
+        if want[k] == 0.0 {
+            e
+        } else {
+            e / want[k]
+        }
+    };
+    let (filtered, output) = (fit(true), fit(false));
+    for k in 0..6 {
+        let bound = match k {
+            2 => 1e-4,
+            4 => 2e-5,
+            _ => 5e-4,
+        };
+        let (ef, eo) = (error(&filtered, k), error(&output, k));
+        eprintln!(
+            "{}: filter {ef:+.2e}, output error {eo:+.2e}",
+            filtered.coefficients[k].name
+        );
+        assert!(ef.abs() < bound, "{}: {ef:+.2e}", filtered.coefficients[k].name);
+    }
+    assert!(error(&output, 2).abs() > 3.0 * error(&filtered, 2).abs());
 }

@@ -176,6 +176,21 @@ pub struct TrajectoryReport {
     pub crb_names: Vec<String>,
     /// Longest integration step of the simulation (s).
     pub integration_step_s: f64,
+    /// The random current the filter-error method estimated (absent for output error).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub random_current: Option<RandomCurrent>,
+}
+
+/// The filter-error method's estimate of the tank's random current and of the noise of the
+/// channels it moves.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct RandomCurrent {
+    /// Standard deviation per axis (mm/s).
+    pub sigma_mm_s: f64,
+    /// Correlation time (s).
+    pub time_s: f64,
+    /// Measurement noise of the video's X, the video's depth and the log's depth (mm).
+    pub noise_mm: [f64; 3],
 }
 
 /// A trial left out of a fit, and why.

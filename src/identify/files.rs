@@ -23,6 +23,17 @@ pub enum Method {
     Trajectory,
 }
 
+/// The tank's current in the trajectory method.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, clap::ValueEnum)]
+pub enum CurrentModel {
+    /// A constant current per trial (output error).
+    #[default]
+    Constant,
+    /// A random current (a Gauss-Markov process per axis, its intensity and correlation time
+    /// estimated) on top of the constant one: the filter-error method.
+    Random,
+}
+
 /// What `glidelab identify` identifies from.
 #[derive(Debug, Clone, Default)]
 pub struct IdentifyFiles {
@@ -38,6 +49,8 @@ pub struct IdentifyFiles {
     pub fit: String,
     /// The pitch measurements the steady method uses.
     pub pitch: PitchSource,
+    /// The current the trajectory method models.
+    pub current: CurrentModel,
 }
 
 impl IdentifyFiles {
@@ -83,7 +96,7 @@ impl IdentifyFiles {
                     .ok_or_else(|| Error::parameter("campaign", "the trajectory method needs the campaign folder"))?;
                 let (c, out) = campaign(dir)?;
                 Ok((
-                    identify_campaign(&c, &out, prior, wing, &self.fit)?,
+                    identify_campaign(&c, &out, prior, wing, &self.fit, self.current == CurrentModel::Random)?,
                     format!("the trajectories in {}", out.path().display()),
                 ))
             }

@@ -118,49 +118,7 @@ pub fn describe(id: &Identification) -> String {
         s.push_str(&format!("  note: {u}\n"));
     }
     if let Some(t) = &id.trajectory {
-        if !t.crb_se.is_empty() {
-            let ratios: Vec<String> = t
-                .crb_names
-                .iter()
-                .zip(&t.crb_se)
-                .filter_map(|(n, crb)| {
-                    let c = id.coefficients.iter().chain(&t.body).find(|c| &c.name == n)?;
-                    Some(format!("{n} {:.1}", c.se / crb))
-                })
-                .collect();
-            s.push_str(&format!(
-                "  standard error over the Cramer-Rao bound (white residuals): {}\n",
-                ratios.join(", ")
-            ));
-        }
-        for k in &t.skipped {
-            s.push_str(&format!("  left out: {}: {}\n", k.trial_id, k.reason));
-        }
-        for tr in t.trials.iter().filter(|tr| !tr.warnings.is_empty()) {
-            s.push_str(&format!("  warning: {}: {}\n", tr.trial_id, tr.warnings.join("; ")));
-        }
-        let loo: Vec<f64> = t
-            .trials
-            .iter()
-            .flat_map(|tr| tr.loo_rms.iter().filter(|c| c.channel == "z").map(|c| c.rms))
-            .collect();
-        let fit: Vec<f64> = t
-            .trials
-            .iter()
-            .flat_map(|tr| tr.rms.iter().filter(|c| c.channel == "z").map(|c| c.rms))
-            .collect();
-        if !loo.is_empty() {
-            let mean = |v: &[f64]| v.iter().sum::<f64>() / v.len() as f64;
-            s.push_str(&format!(
-                "  leave one trial out: depth predicted within {:.2} mm RMS (fitted: {:.2} mm), over {} trials\n",
-                mean(&loo),
-                mean(&fit),
-                loo.len()
-            ));
-        }
-        if t.outliers > 0 {
-            s.push_str(&format!("  {} measurements beyond 5 sigma were left out\n", t.outliers));
-        }
+        describe_trajectory(&mut s, id, t);
     }
     if let (Some(v), Some(g)) = (id.loo_rms_speed_pct, id.loo_rms_glide_angle_deg) {
         s.push_str(&format!(
@@ -188,4 +146,59 @@ pub fn write_identification(
         o.remove("seconds");
     }
     crate::files::write_json(&json_path, &j)
+}
+
+/// The trajectory method's part of [`describe`]: the bound's ratios, the random current, the
+/// trials left out or warned about, the leave-one-out prediction and the outliers.
+fn describe_trajectory(s: &mut String, id: &Identification, t: &crate::artifact::TrajectoryReport) {
+    if !t.crb_se.is_empty() {
+        let ratios: Vec<String> = t
+            .crb_names
+            .iter()
+            .zip(&t.crb_se)
+            .filter_map(|(n, crb)| {
+                let c = id.coefficients.iter().chain(&t.body).find(|c| &c.name == n)?;
+                Some(format!("{n} {:.1}", c.se / crb))
+            })
+            .collect();
+        s.push_str(&format!(
+            "  standard error over the Cramer-Rao bound (white residuals): {}\n",
+            ratios.join(", ")
+        ));
+    }
+    if let Some(w) = &t.random_current {
+        s.push_str(&format!(
+            "  random current (filter-error method): {:.3} mm/s per axis, correlation time {:.1} s; noise of the \
+             video's X {:.2} mm, depth {:.2} mm, the log's depth {:.2} mm\n",
+            w.sigma_mm_s, w.time_s, w.noise_mm[0], w.noise_mm[1], w.noise_mm[2]
+        ));
+    }
+    for k in &t.skipped {
+        s.push_str(&format!("  left out: {}: {}\n", k.trial_id, k.reason));
+    }
+    for tr in t.trials.iter().filter(|tr| !tr.warnings.is_empty()) {
+        s.push_str(&format!("  warning: {}: {}\n", tr.trial_id, tr.warnings.join("; ")));
+    }
+    let loo: Vec<f64> = t
+        .trials
+        .iter()
+        .flat_map(|tr| tr.loo_rms.iter().filter(|c| c.channel == "z").map(|c| c.rms))
+        .collect();
+    let fit: Vec<f64> = t
+        .trials
+        .iter()
+        .flat_map(|tr| tr.rms.iter().filter(|c| c.channel == "z").map(|c| c.rms))
+        .collect();
+    if !loo.is_empty() {
+        let mean = |v: &[f64]| v.iter().sum::<f64>() / v.len() as f64;
+        s.push_str(&format!(
+            "  leave one trial out: depth predicted within {:.2} mm RMS (fitted: {:.2} mm), over {} trials\n",
+            mean(&loo),
+            mean(&fit),
+            loo.len()
+        ));
+    }
+    if t.outliers > 0 {
+        s.push_str(&format!("  {} measurements beyond 5 sigma were left out\n", t.outliers));
+    }
 }

@@ -8,7 +8,7 @@ use clap::{Args, Parser, Subcommand};
 use glidelab::calib::ChessMethod;
 use glidelab::flight::fit::Weighting;
 use glidelab::flight::fly::BuoyancySource;
-use glidelab::identify::{Method, PitchSource};
+use glidelab::identify::{CurrentModel, Method, PitchSource};
 use glidelab::model::Controls;
 use glidelab::model::COEFFICIENT_NAMES;
 use glidelab::plan::PlanFiles;
@@ -369,6 +369,11 @@ pub struct IdentifyArgs {
     /// Pitch measurements to use (steady method).
     #[arg(long, value_enum, default_value_t = PitchSource::Any)]
     pub pitch: PitchSource,
+    /// The tank's current (trajectory method): constant per trial, or random on top of that (the
+    /// filter-error method: a Kalman filter in the fit, the current's intensity and correlation
+    /// time estimated).
+    #[arg(long, value_enum, default_value_t = CurrentModel::Constant)]
+    pub current: CurrentModel,
     /// Output glider file with the identified wing set (TOML); a JSON report is written beside it.
     #[arg(short, long)]
     pub output: PathBuf,

@@ -363,6 +363,7 @@ fn identify(cli: &Cli, a: &IdentifyArgs) -> Result<()> {
         tracks: a.tracks.clone(),
         fit: a.fit.clone(),
         pitch: a.pitch,
+        current: a.current,
     };
     let (id, source) = files.identify(&file, &a.glider.wing)?;
     write_identification(&a.output, &file, &id, &source)?;

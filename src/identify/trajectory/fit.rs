@@ -8,7 +8,8 @@
 use argmin::core::{Executor, State};
 use rayon::prelude::*;
 
-use super::predict::{glider_with, nuisance, nuisance_guess, parameters_of, predict, COEFFICIENT_PARAMETERS};
+use super::filter::{estimate_water, TrialMisfit, Water};
+use super::predict::{glider_with, nuisance, nuisance_guess, parameters_of, predict, Nuisance, COEFFICIENT_PARAMETERS};
 use super::problem::{Layout, Problem};
 use super::{start, Channel, TrajectoryOptions, TrialRecord};
 use crate::artifact::SkippedTrial;
@@ -175,6 +176,7 @@ pub(super) fn fit_nuisance(
         weights: &w,
         layout: Layout::new(0, trials),
         frozen,
+        water: None,
     };
     Ok(run_lm(problem, start, NUISANCE_ITERATIONS)?.p)
 }
@@ -188,6 +190,8 @@ pub(super) struct Fitted {
     pub(super) layout: Layout,
     pub(super) weights: Vec<Vec<f64>>,
     pub(super) iterations: u64,
+    /// The random current of the filter-error method, once estimated.
+    pub(super) water: Option<Water>,
 }
 
 impl Fitted {
@@ -198,6 +202,7 @@ impl Fitted {
             trials,
             p,
             iterations: 0,
+            water: None,
         }
     }
     /// The problem of fitting everything at once.
@@ -209,6 +214,7 @@ impl Fitted {
             weights: &self.weights,
             layout: self.layout.clone(),
             frozen: &[],
+            water: self.water,
         }
     }
     /// The fitted physical parameters.
@@ -335,9 +341,48 @@ pub(super) fn fit_in_rounds(
             }
         }
         f.weights = reweight(&f.trials, &resid, &f.weights);
+        if opts.filter {
+            f.water = Some(water_of_fit(&f, resid));
+        }
         round += 1;
     }
 }
+
+/// The water most likely for the fit `f` with its misfits `resid` (simulated minus measured), from
+/// the last estimate or, the first time, a current of a fifth of the position residuals' scatter
+/// per second over 4 s and the channels' noise as the weights say.
+fn water_of_fit(f: &Fitted, resid: Vec<Vec<f64>>) -> Water {
+    let trials: Vec<TrialMisfit> = resid
+        .into_iter()
+        .enumerate()
+        .map(|(i, misfit)| TrialMisfit {
+            rec: &f.trials[i],
+            misfit,
+            weights: &f.weights[i],
+            release_s: Nuisance::of(f.local(i)).release_s,
+        })
+        .collect();
+    let start = f.water.unwrap_or_else(|| {
+        let sigma = |c: Channel| {
+            f.trials
+                .iter()
+                .zip(&f.weights)
+                .flat_map(|(t, w)| t.obs.iter().zip(w))
+                .find(|(o, w)| o.channel == c && **w > 0.0)
+                .map_or(0.003, |(_, w)| 1.0 / w)
+        };
+        let (x, z, d) = (sigma(Channel::X), sigma(Channel::Z), sigma(Channel::LogDepth));
+        Water {
+            sigma_m_s: 0.2 * x.max(z) / WATER_START_TIME_S,
+            time_s: WATER_START_TIME_S,
+            noise_m: [0.5 * x, 0.5 * z, d],
+        }
+    });
+    estimate_water(&trials, start)
+}
+
+/// Where the search for the current's correlation time starts (s).
+const WATER_START_TIME_S: f64 = 4.0;
 
 /// After the first joint fit: the fit without the trials the model cannot follow at all (a
 /// position residual ten times the others'), each named in `skipped` with its residual; None when

@@ -14,7 +14,9 @@
 //!    and left out), then everything jointly by Levenberg-Marquardt in argmin (`lm`), the
 //!    Jacobian by forward differences trial by trial in parallel ([`Problem`]). The measurement
 //!    noise of each channel is re-estimated from the residuals, pooled over the trials, between
-//!    rounds, and values beyond 5 sigma are dropped.
+//!    rounds, and values beyond 5 sigma are dropped. With [`TrajectoryOptions::filter`] (the
+//!    filter-error method, `filter`) the current is also a random process ([`Water`]), estimated
+//!    between the rounds, and the position residuals are the Kalman filter's innovations.
 //! 4. **Uncertainty** (`uncertainty`): the residuals are not white (the tank's currents wander,
 //!    the tracker's errors persist), so the Cramer-Rao bound is too optimistic (by about ten
 //!    times on the demo). The intervals come from the delete-one-trial jackknife, each deletion
@@ -29,6 +31,7 @@
 //! by name are a [`Nuisance`]. [`identify_trajectory`] runs the steps, one function each.
 
 mod data;
+mod filter;
 mod fit;
 mod predict;
 mod problem;
@@ -38,6 +41,7 @@ mod uncertainty;
 
 pub(crate) use data::failed_in_batch;
 pub use data::{load_trials, record_of, Channel, Obs, Schedule, TrialRecord};
+pub use filter::Water;
 pub(crate) use predict::COEFFICIENT_PARAMETERS;
 pub use predict::{
     glider_with, integrate, nuisance, nuisance_guess, parameters_of, predict, simulated, Nuisance, NUISANCE_NAMES,
@@ -62,6 +66,10 @@ pub struct TrajectoryOptions {
     pub reweight_rounds: usize,
     /// Predict each trial from a fit without it.
     pub leave_one_out: bool,
+    /// The filter-error method: the current a random process on top of each trial's constant
+    /// one, its intensity and correlation time estimated with the coefficients (`filter`);
+    /// false: output error with the constant current alone.
+    pub filter: bool,
 }
 
 impl Default for TrajectoryOptions {
@@ -71,6 +79,7 @@ impl Default for TrajectoryOptions {
             max_iterations: 60,
             reweight_rounds: 2,
             leave_one_out: true,
+            filter: false,
         }
     }
 }
@@ -130,6 +139,7 @@ pub(crate) fn identify_campaign(
     prior: &GliderFile,
     wing: &str,
     fit_list: &str,
+    filter: bool,
 ) -> Result<Identification> {
     let fit = parse_trajectory_fit(fit_list)?;
     c.check_wing(wing)?;
@@ -147,6 +157,7 @@ pub(crate) fn identify_campaign(
         skipped,
         &TrajectoryOptions {
             fit,
+            filter,
             ..Default::default()
         },
     )

@@ -9,7 +9,8 @@ use nalgebra::{DMatrix, DVector};
 use rayon::prelude::*;
 
 use super::data::TrialRecord;
-use super::predict::{glider_with, nuisance_count, predict_until, NUISANCE_SCALES, PARAMETER_SCALES};
+use super::filter::{whiten, Water};
+use super::predict::{glider_with, nuisance_count, predict_until, Nuisance, NUISANCE_SCALES, PARAMETER_SCALES};
 use crate::error::Result;
 use crate::lm::{Linearised, NormalEquations};
 use crate::model::Glider;
@@ -73,6 +74,10 @@ pub struct Problem<'a> {
     /// Nuisance parameters (indices into NUISANCE_NAMES) held where they are: their Jacobian
     /// columns are zero, so the solver leaves them alone.
     pub frozen: &'a [usize],
+    /// The random current of the filter-error method: the residuals of the channels it moves are
+    /// then the trials' innovations (the `filter` module); None for output error (the constant
+    /// current per trial alone).
+    pub water: Option<Water>,
 }
 
 /// One trial's share of the normal equations and of the cost.
@@ -98,13 +103,16 @@ impl Problem<'_> {
         let rec = &self.trials[i];
         // Measurements left out at the end need no simulation.
         let count = self.weights[i].iter().rposition(|w| *w > 0.0).map_or(0, |k| k + 1);
-        let pred = predict_until(g, rec, self.layout.local(p, i), count)?;
-        Ok(pred
-            .iter()
-            .zip(&rec.obs)
-            .zip(&self.weights[i])
-            .map(|((y, o), w)| (y - o.value) * w)
-            .collect())
+        let local = self.layout.local(p, i);
+        let pred = predict_until(g, rec, local, count)?;
+        let misfit = pred.iter().zip(&rec.obs).map(|(y, o)| y - o.value);
+        Ok(match &self.water {
+            None => misfit.zip(&self.weights[i]).map(|(r, w)| r * w).collect(),
+            Some(water) => {
+                let misfit: Vec<f64> = misfit.collect();
+                whiten(rec, &misfit, &self.weights[i], Nuisance::of(local).release_s, water).0
+            }
+        })
     }
 
     /// Trial `i`'s block at `p`: the Jacobian by forward differences of its simulation.

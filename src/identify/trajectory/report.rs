@@ -10,7 +10,9 @@ use super::predict::{
 };
 use super::uncertainty::{Intervals, Statistics};
 use super::{nuisance, Channel, Obs, Schedule, TrialRecord};
-use crate::artifact::{ChannelRms, Coefficient, Identification, SkippedTrial, TrajectoryReport, TrialFit};
+use crate::artifact::{
+    ChannelRms, Coefficient, Identification, RandomCurrent, SkippedTrial, TrajectoryReport, TrialFit,
+};
 use crate::error::Result;
 use crate::identify::identifiability::estimate_notes;
 use crate::model::Glider;
@@ -216,6 +218,11 @@ pub(super) fn identification(found: Found) -> Result<Identification> {
             crb_se: crate::stats::standard_errors(&st.crb),
             crb_names: names.iter().map(|s| s.to_string()).collect(),
             integration_step_s: STEP_S,
+            random_current: f.water.map(|w| RandomCurrent {
+                sigma_mm_s: 1e3 * w.sigma_m_s,
+                time_s: w.time_s,
+                noise_mm: w.noise_m.map(|n| 1e3 * n),
+            }),
         }),
     })
 }

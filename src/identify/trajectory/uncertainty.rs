@@ -159,6 +159,7 @@ pub(super) fn deletions(
                 weights: &w,
                 layout: Layout::new(ns, &rest),
                 frozen: &[],
+                water: f.water,
             };
             match run_lm(problem, start, opts.max_iterations) {
                 Ok(s) => Some(DVector::from_iterator(ns, (0..ns).map(|k| s.p[k] - f.p[k]))),
