@@ -350,7 +350,8 @@ pub(super) fn fit_in_rounds(
 
 /// The water most likely for the fit `f` with its misfits `resid` (simulated minus measured), from
 /// the last estimate or, the first time, a current of a fifth of the position residuals' scatter
-/// per second over 4 s and the channels' noise as the weights say.
+/// per second over 4 s and the channels' noise as the weights say (the guess where a channel has
+/// no measurement).
 fn water_of_fit(f: &Fitted, resid: Vec<Vec<f64>>) -> Water {
     let trials: Vec<TrialMisfit> = resid
         .into_iter()
@@ -369,7 +370,7 @@ fn water_of_fit(f: &Fitted, resid: Vec<Vec<f64>>) -> Water {
                 .zip(&f.weights)
                 .flat_map(|(t, w)| t.obs.iter().zip(w))
                 .find(|(o, w)| o.channel == c && **w > 0.0)
-                .map_or(0.003, |(_, w)| 1.0 / w)
+                .map_or(c.sigma_guess(), |(_, w)| 1.0 / w)
         };
         let (x, z, d) = (sigma(Channel::X), sigma(Channel::Z), sigma(Channel::LogDepth));
         Water {
