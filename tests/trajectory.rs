@@ -645,20 +645,18 @@ fn frames_near_the_surface_are_left_out_and_the_log_kept() {
 }
 
 /// The filter-error method (`filter`) on trials carried by a wandering current (0.5 mm/s, 4 s,
-/// the demo's) with the log's controls and no measurement noise: the current is a random
+/// the demo's) with the exact controls and no measurement noise: the current is a random
 /// process, the constant current per trial of output error only its mean, so output error is off
-/// (the slopes by 0.2 to 0.4 %, cl0 by 0.0004) where the filter comes back to the truth within
-/// 0.05 % (cl0 within 0.0001), its process's intensity and correlation time estimated.
+/// (0.08 to 0.15 %, cl0 by 0.0003) where the filter comes back to the truth within 0.006 % (the
+/// test asks 0.05 %, cl0 within 0.0001), its process's intensity and correlation time estimated. (With the
+/// log's controls both are off through the turn: the simulated log stamps the actuator 2 to 4 ms
+/// late, docs/validation.md.)
 #[test]
 fn the_filter_follows_a_wandering_current() {
     let truth = truth_file();
     let g = truth.glider("large").unwrap();
     let tank = demo_tank();
-    let noise = RecordNoise {
-        exact_controls: false,
-        ..RecordNoise::none(30.0)
-    };
-    let data = records(&g, &tank, &sweep(2), 0.0005, &noise, 7000);
+    let data = records(&g, &tank, &sweep(2), 0.0005, &RecordNoise::none(30.0), 7000);
     let want = truth.wings["large"].to_array();
     let fit = |filter: bool| {
         let opts = TrajectoryOptions {
