@@ -35,12 +35,12 @@ fn settings() -> Vec<Controls> {
     c
 }
 
-/// Simulated records of `settings` in `tank` with currents of `flow_sigma` and the given noise.
+/// Simulated records of `settings` in `tank`'s water `flow` with the given noise.
 fn records(
     g: &Glider,
     tank: &TankSpec,
     controls: &[Controls],
-    flow_sigma: f64,
+    flow: &Flow,
     noise: &RecordNoise,
     seed: u64,
 ) -> Vec<TrialRecord> {
@@ -49,7 +49,7 @@ fn records(
         .iter()
         .enumerate()
         .map(|(i, c)| {
-            let run = simulate_trial(g, *c, tank, &Flow::wandering(flow_sigma), &mut rng);
+            let run = simulate_trial(g, *c, tank, flow, &mut rng);
             trial_record(
                 g,
                 &format!("t{i}"),
@@ -79,7 +79,14 @@ fn value(id: &Identification, name: &str) -> f64 {
 fn noise_free_trajectories_give_back_every_parameter() {
     let truth = truth_file();
     let g = truth.glider("large").unwrap();
-    let like = records(&g, &shallow_tank(), &settings(), 0.0, &RecordNoise::none(30.0), 1);
+    let like = records(
+        &g,
+        &shallow_tank(),
+        &settings(),
+        &Flow::still(),
+        &RecordNoise::none(30.0),
+        1,
+    );
     // Measurements from the fit's own forward model, with release and a current the fit must find.
     let data: Vec<TrialRecord> = like
         .iter()
@@ -117,7 +124,7 @@ fn simulator_trajectories_give_back_the_coefficients() {
         exact_controls: false,
         ..RecordNoise::none(30.0)
     };
-    let data = records(&g, &shallow_tank(), &settings(), 0.0, &noise, 2);
+    let data = records(&g, &shallow_tank(), &settings(), &Flow::still(), &noise, 2);
     let id = identify_trajectory(
         &prior(&truth, "large", false),
         "large",
@@ -153,7 +160,7 @@ fn integration_step_is_fine_enough() {
             m0_kg: 0.03,
             rp1_m: 0.004,
         }],
-        0.0,
+        &Flow::still(),
         &RecordNoise::none(30.0),
         3,
     )[0];
@@ -199,7 +206,7 @@ fn a_trial_that_cannot_be_fitted_is_named_and_the_rest_fitted() {
         &g,
         &shallow_tank(),
         &settings(),
-        0.0,
+        &Flow::still(),
         &RecordNoise {
             exact_controls: false,
             position_sigma_m: 0.002,
@@ -254,7 +261,7 @@ fn coverage(
     }
     let mut hits = vec![(0usize, 0usize, 0.0f64); count];
     for seed in seeds {
-        let data = records(&g, &kind.tank, &kind.controls, 0.0005, noise, seed);
+        let data = records(&g, &kind.tank, &kind.controls, &Flow::wandering(0.0005), noise, seed);
         let opts = TrajectoryOptions {
             leave_one_out: false,
             fit: (0..count).collect(),
@@ -422,7 +429,7 @@ fn a_lost_track_is_refused_and_a_missing_log_gives_step_controls() {
         pitch_sigma_deg: 0.05,
         ..RecordNoise::none(30.0)
     };
-    let data = records(&g, &shallow_tank(), &settings(), 0.0, &no_log, 7);
+    let data = records(&g, &shallow_tank(), &settings(), &Flow::still(), &no_log, 7);
     assert!(data
         .iter()
         .all(|r| r.schedule.is_step() && r.warnings.iter().any(|w| w.contains("step"))));
@@ -533,24 +540,7 @@ fn bias_study() {
         let mut zc = [0.0f64; 6];
         let mut outliers = 0;
         for seed in 0..seeds {
-            let mut rng = ChaCha8Rng::seed_from_u64(7000 + seed);
-            let data: Vec<TrialRecord> = sweep(3)
-                .iter()
-                .enumerate()
-                .map(|(i, c)| {
-                    let run = simulate_trial(&g, *c, &tank, &case.flow, &mut rng);
-                    trial_record(
-                        &g,
-                        &format!("t{i}"),
-                        *c,
-                        &run,
-                        &noise,
-                        (tank.length_m, tank.depth_m),
-                        &mut rng,
-                    )
-                    .unwrap()
-                })
-                .collect();
+            let data = records(&g, &tank, &sweep(3), &case.flow, &noise, 7000 + seed);
             let opts = TrajectoryOptions {
                 leave_one_out: false,
                 filter: std::env::var("BIAS_FILTER").is_ok(),
@@ -606,7 +596,14 @@ fn frames_near_the_surface_are_left_out_and_the_log_kept() {
     let truth = truth_file();
     let g = truth.glider("large").unwrap();
     let quarter = 0.25 * g.body.length_m;
-    let data = records(&g, &shallow_tank(), &settings()[..1], 0.0, &tracker_noise(), 3);
+    let data = records(
+        &g,
+        &shallow_tank(),
+        &settings()[..1],
+        &Flow::still(),
+        &tracker_noise(),
+        3,
+    );
     let rec = &data[0];
     let video = |o: &&glidelab::identify::trajectory::Obs| matches!(o.channel, Channel::X | Channel::Z);
     let shallowest = rec
@@ -656,7 +653,14 @@ fn the_filter_follows_a_wandering_current() {
     let truth = truth_file();
     let g = truth.glider("large").unwrap();
     let tank = demo_tank();
-    let data = records(&g, &tank, &sweep(2), 0.0005, &RecordNoise::none(30.0), 7000);
+    let data = records(
+        &g,
+        &tank,
+        &sweep(2),
+        &Flow::wandering(0.0005),
+        &RecordNoise::none(30.0),
+        7000,
+    );
     let want = truth.wings["large"].to_array();
     let fit = |filter: bool| {
         let opts = TrajectoryOptions {
