@@ -29,7 +29,7 @@
 //! | identify (trajectory) | [`identify::trajectory`] | [`TrialRecord`], [`TrajectoryOptions`] | tracks | identified/ |
 //! | plan | [`plan`] | [`PlanFiles`], [`PlanRequest`], [`Plan`] | glider, tank, segments | plan/ |
 //! | report | [`report`] | [`ReportData`], [`Figures`] | all of the above | figures/, index.html |
-//! | run | [`pipeline`] | [`RunSummary`] | campaign folder | everything, reports/&lt;campaign&gt;/ |
+//! | run | [`pipeline`] | [`RunSummary`], [`Recommendation`] | campaign folder | all of the above, reports/ |
 //! | flight | [`flight`] | [`FlightRequest`], [`FlightLog`], [`FlightReport`] | glider logs | flight.json, samples |
 //!
 //! The files in full: [`artifact`]'s table (every file one stage writes and another reads, with
@@ -71,6 +71,7 @@
 //! [`IdentifyFiles`]: identify::IdentifyFiles
 //! [`Measurement`]: identify::Measurement
 //! [`Identification`]: artifact::Identification
+//! [`Recommendation`]: identify::Recommendation
 //! [`TrialRecord`]: identify::trajectory::TrialRecord
 //! [`TrajectoryOptions`]: identify::TrajectoryOptions
 //! [`PlanFiles`]: plan::PlanFiles

@@ -90,7 +90,7 @@ pub struct LeaveOneOut {
 /// What an identification found (`identified/<wing>.json`): the coefficients with their intervals and correlations,
 /// the fit's statistics, what the data cannot determine, per-glide residuals (steady method) or per-trial fits
 /// (trajectory method).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
 pub struct Identification {
     /// The wing set identified.
     pub wing: String,

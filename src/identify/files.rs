@@ -14,13 +14,24 @@ use crate::error::{Error, Result};
 use crate::model::GliderFile;
 
 /// Identification method.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, clap::ValueEnum)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, clap::ValueEnum, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "lowercase")]
 pub enum Method {
     /// From the steady segments (speed, glide angle, pitch per steady glide).
     #[default]
     Steady,
     /// From whole trajectories: the dynamics fitted to every frame, release transient included.
     Trajectory,
+}
+
+impl Method {
+    /// Its name as the reports write it: `steady` or `trajectory`.
+    pub fn name(self) -> &'static str {
+        match self {
+            Method::Steady => "steady",
+            Method::Trajectory => "trajectory",
+        }
+    }
 }
 
 /// The tank's current in the trajectory method.

@@ -25,12 +25,14 @@
 //! summary.csv by [`load_measurements`]), [`SteadyInput`] (segments.csv's rows with the trials'
 //! records, for [`identify_from_segments`]), [`IdentifyOptions`], and the report
 //! [`Identification`] that every method returns; [`IdentifyFiles`] is `glidelab identify`'s job
-//! (the [`Method`] and where its data are).
+//! (the [`Method`] and where its data are); [`Recommendation`] is which of a wing set's two
+//! results `glidelab run` recommends ([`recommend`], the rule stated in its module).
 
 pub mod approach;
 mod files;
 mod identifiability;
 mod measurements;
+mod recommend;
 mod report;
 mod scatter;
 mod steady;
@@ -40,6 +42,7 @@ pub use files::{CurrentModel, IdentifyFiles, Method};
 pub use measurements::{
     load_measurements, measurements_from_segments, parse_fit, segment_id, Measurement, PitchSource,
 };
+pub use recommend::{recommend, Recommendation};
 pub use report::{describe, identified_glider_toml, write_identification};
 pub(crate) use scatter::paule_mandel;
 pub use scatter::with_scatter;

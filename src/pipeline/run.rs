@@ -15,7 +15,7 @@ use crate::error::Result;
 use crate::files;
 use crate::identify::trajectory::{failed_in_batch, record_of, TrialRecord};
 use crate::identify::{
-    identify_from_segments, identify_trajectory, write_identification, IdentifyOptions, PitchSource, SteadyInput,
+    identify_from_segments, identify_trajectory, recommend, write_identification, IdentifyOptions, PitchSource, SteadyInput,
     TrajectoryOptions,
 };
 use crate::model::GliderFile;
@@ -35,10 +35,11 @@ pub struct RunSummary {
 }
 
 /// Identifies every wing set of the campaign by both methods: from segments.csv's rows (the
-/// steady method, `identified/<wing>.toml` and `.json`, and identified/glider.toml with all of them)
-/// and from the whole trajectories the batch tracked (`trials`, in the campaign's order: the
-/// trajectory method, `identified/<wing>-trajectory.toml` and `.json`). A wing set that a method
-/// cannot identify is reported with the reason; the rest go on.
+/// steady method, `identified/<wing>.toml` and `.json`) and from the whole trajectories the batch
+/// tracked (`trials`, in the campaign's order: the trajectory method,
+/// `identified/<wing>-trajectory.toml` and `.json`), and recommends one of them
+/// ([`crate::identify::recommend`]); identified/glider.toml has every wing set's recommended
+/// result. A wing set that a method cannot identify is reported with the reason; the rest go on.
 pub(crate) fn identify_wings(
     c: &Campaign,
     out: &OutputDir,
@@ -56,6 +57,7 @@ pub(crate) fn identify_wings(
             error: None,
             trajectory: None,
             trajectory_error: None,
+            recommended: None,
             plan: None,
             plan_error: None,
         };
@@ -69,7 +71,6 @@ pub(crate) fn identify_wings(
         match identify_from_segments(&input, prior, w, &IdentifyOptions::default()) {
             Ok(id) => {
                 write_identification(&out.identified_glider(w), prior, &id, "segments.csv")?;
-                all.wings.insert(w.clone(), id.wing_set());
                 r.identification = Some(id);
             }
             Err(e) => r.error = Some(e.chain()),
@@ -85,6 +86,10 @@ pub(crate) fn identify_wings(
                 r.trajectory = Some(id);
             }
             Err(e) => r.trajectory_error = Some(e.chain()),
+        }
+        r.recommended = recommend(r.identification.as_ref(), r.trajectory.as_ref());
+        if let Some(id) = r.recommended_identification() {
+            all.wings.insert(w.clone(), id.wing_set());
         }
         wings.push(r);
     }

@@ -7,6 +7,7 @@ use maud::{html, Markup, PreEscaped, DOCTYPE};
 use super::figures::Figures;
 use super::{ReportData, WingResult};
 use crate::artifact::{Feasibility, Identification, Phase, Plan, SegmentRow, TrialStatus};
+use crate::identify::Method;
 use crate::model::COEFFICIENT_NAMES;
 use crate::plan::reported::AGREEMENT;
 use crate::units::trimmed;
@@ -63,7 +64,12 @@ pub fn page(d: &ReportData, figs: &Figures) -> String {
                     "jackknife as a floor of the errors. Trajectory: the dynamics integrated from each release "
                     "with the logged controls and fitted to every tracked frame and log sample, the release "
                     "transient included, with each trial's release and a constant current fitted beside the "
-                    "coefficients; its intervals come from the delete-one-trial jackknife."
+                    "coefficients; its intervals come from the delete-one-trial jackknife. Recommended: the "
+                    "trajectory method unless the steady glides contradict it (a coefficient fitted by both "
+                    "differing by more than the Bonferroni limit for the compared coefficients at 5 %, in "
+                    "standard errors of the difference, 2.64 for six); then the steady method, whose "
+                    "intervals do not rest on the whole trajectory's model. Either alone where the other did "
+                    "not identify the wing set."
                 } (NL)
                 @for w in &d.wings {
                     h3 { "Wing set " (w.wing) } (NL)
@@ -205,10 +211,19 @@ fn side_by_side(d: &ReportData, w: &WingResult) -> Markup {
             None => html! { td { "–" } },
         }
     };
+    let mark = |m: Method| match &w.recommended {
+        Some(r) if r.method == m => " (recommended)",
+        _ => "",
+    };
     html! {
+        @if let Some(r) = &w.recommended {
+            p { strong { "Recommended: the " (r.method.name()) " method" } ": " (r.reason) "." } (NL)
+        }
         table {
             tr {
-                th.l { "coefficient" } th { "steady method [95 % interval]" } th { "trajectory method [95 % interval]" }
+                th.l { "coefficient" }
+                th { "steady method" (mark(Method::Steady)) " [95 % interval]" }
+                th { "trajectory method" (mark(Method::Trajectory)) " [95 % interval]" }
                 @if truth.is_some() { th { "truth" } }
             } (NL)
             @for (i, name) in COEFFICIENT_NAMES.iter().enumerate() {

@@ -20,7 +20,9 @@ use crate::artifact::{
 use crate::campaign::Campaign;
 use crate::error::{Error, Result};
 use crate::files;
-use crate::identify::{identify_from_segments, IdentifyOptions, PitchSource, SteadyInput};
+use crate::identify::{
+    identify_from_segments, recommend, IdentifyOptions, Method, PitchSource, Recommendation, SteadyInput,
+};
 use crate::model::GliderFile;
 use crate::onboard::{read_log, OnboardLog};
 use crate::table::read_rows;
@@ -38,10 +40,22 @@ pub struct WingResult {
     pub trajectory: Option<Identification>,
     /// Why the trajectory method could not.
     pub trajectory_error: Option<String>,
+    /// Which of the two results is recommended, and why (None where neither identified it).
+    pub recommended: Option<Recommendation>,
     /// The plan for its next trials (`glidelab run` makes one per wing set), or why there is none.
     pub plan: Option<Plan>,
     /// Why no next trials could be planned.
     pub plan_error: Option<String>,
+}
+
+impl WingResult {
+    /// The recommended method's identification.
+    pub fn recommended_identification(&self) -> Option<&Identification> {
+        match self.recommended.as_ref()?.method {
+            Method::Steady => self.identification.as_ref(),
+            Method::Trajectory => self.trajectory.as_ref(),
+        }
+    }
 }
 
 /// One trial's results, as the figures draw them (None for a trial that failed).
@@ -185,6 +199,7 @@ impl<'a> ReportData<'a> {
             };
             wings.push(WingResult {
                 wing: w.clone(),
+                recommended: recommend(identification.as_ref(), trajectory.as_ref()),
                 identification,
                 error,
                 trajectory,
