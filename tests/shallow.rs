@@ -65,8 +65,10 @@ fn a_shallow_tank_gives_the_coefficients_from_the_trajectories() {
             co.ci_high
         );
     }
-    // The report shows both methods and each trial against its simulation.
+    // The report shows both methods, the trajectory method's recommended (the only result here),
+    // and each trial against its simulation.
     let page = std::fs::read_to_string(dir.join("report/index.html")).unwrap();
-    assert!(page.contains("Trajectory method") && page.contains("trajectory method [95 % interval]"));
+    assert!(page.contains("Trajectory method") && page.contains("trajectory method (recommended) [95 % interval]"));
+    assert!(page.contains("Recommended: the trajectory method</strong>: the only result"));
     assert!(dir.join("report/identified/large-trajectory.toml").is_file());
 }
