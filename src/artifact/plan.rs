@@ -196,6 +196,11 @@ pub struct Plan {
     /// them, [`Plan::all_within_1_5`]); None for the trajectory method.
     #[serde(default)]
     pub agreeing_1_5: Option<Vec<f64>>,
+    /// Steady method: element n is the fraction of simulated campaigns in which exactly n of the
+    /// coefficients' reported errors lie inside their predicted 80 % ranges (`se_after_low` to
+    /// `se_after_high`); None for the trajectory method.
+    #[serde(default)]
+    pub inside_80: Option<Vec<f64>>,
     /// Predicted correlations between the coefficients after the plan (order of `coefficients`).
     pub correlation_after: Vec<Vec<f64>>,
     /// What the plan fixes, in plain words.

@@ -704,6 +704,7 @@ pub fn plan(req: &PlanRequest) -> Result<Plan> {
         },
         trials,
         agreeing_1_5: prediction.after.as_ref().map(|r| r.agreeing.clone()),
+        inside_80: prediction.after.as_ref().map(|r| r.inside.clone()),
         coefficients,
         correlation_after: crate::stats::rows(&corr_after),
         notes,

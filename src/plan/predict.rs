@@ -249,6 +249,7 @@ fn unscaled(r: Reported, scales: &[f64]) -> Reported {
         high: back(r.high),
         within: r.within,
         agreeing: r.agreeing,
+        inside: r.inside,
         model: back(r.model),
         settled: r.settled,
     }

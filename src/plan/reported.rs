@@ -126,6 +126,10 @@ pub struct Reported {
     /// what the `within` fractions would give for independent errors, as the coefficients'
     /// errors move together.
     pub agreeing: Vec<f64>,
+    /// Element n: the fraction of campaigns in which exactly n of the coefficients' reported
+    /// errors lie inside their 80 % ranges (`low` to `high`); as for `agreeing`, the coefficients
+    /// move together, so the count over coefficients is not binomial.
+    pub inside: Vec<f64>,
     /// The median of the model's errors alone, (J^T J)^-1, without the jackknife.
     pub model: Vec<f64>,
     /// The mean number of planned trials that settle.
@@ -270,12 +274,19 @@ pub fn expected_reported(
     for r in &runs {
         agreeing[(0..k).filter(|&j| agrees(r, j)).count()] += 1.0 / runs.len() as f64;
     }
+    let low: Vec<f64> = (0..k).map(|j| quantile(&runs, j, 0.1)).collect();
+    let high: Vec<f64> = (0..k).map(|j| quantile(&runs, j, 0.9)).collect();
+    let mut inside = vec![0.0; k + 1];
+    for r in &runs {
+        inside[(0..k).filter(|&j| (low[j]..=high[j]).contains(&r[j])).count()] += 1.0 / runs.len() as f64;
+    }
     Some(Reported {
         within,
         agreeing,
+        inside,
         median,
-        low: (0..k).map(|j| quantile(&runs, j, 0.1)).collect(),
-        high: (0..k).map(|j| quantile(&runs, j, 0.9)).collect(),
+        low,
+        high,
         model: (0..k).map(|j| quantile(&models, j, 0.5)).collect(),
         settled: settled as f64 / campaigns as f64,
     })

@@ -542,7 +542,7 @@ fn write_log(
             continue;
         }
         let s = run.state_at(tv);
-        let c = run.controls_at(tv);
+        let c = run.logged_controls_at(tv);
         let pump = u8::from(run.phase_at(tv) == Phase::Turn && c.m0_kg != -plan.m0_kg);
         let p = rho_g * s.z_m + rho_g * n.log_depth_sigma_m * normal.sample(&mut rng);
         let pitch = s.theta.to_degrees() + n.log_pitch_sigma_deg * normal.sample(&mut rng);

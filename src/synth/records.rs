@@ -114,7 +114,7 @@ pub fn sampled<R: Rng>(
         for k in 0..=count {
             let t = k as f64 / noise.log_rate_hz;
             let s = run.state_at(t);
-            let c = run.controls_at(t);
+            let c = run.logged_controls_at(t);
             let pump = run.phase_at(t) == Phase::Turn && c.m0_kg != -controls.m0_kg;
             samples.push(LogSample {
                 line: k + 2,

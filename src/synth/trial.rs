@@ -79,8 +79,21 @@ impl TrialRun {
         let f = ((t - self.t[i]) / self.step_s).clamp(0.0, 1.0);
         self.states[i].lerp(&self.states[i + 1], f)
     }
-    pub(crate) fn controls_at(&self, t: f64) -> Controls {
-        self.controls[self.index(t)]
+    /// The controls at time `t` as a logger would read them: the integrator applies `controls[i]`
+    /// over the step that ends at `t[i]`, so they are linear between those steps' midpoints. (The
+    /// value of the sample at or before `t` lags by one or two steps, 2 to 4 ms: on the mass's
+    /// ramps 16 to 32 um, which moved the trajectory method's slopes by half a percent through
+    /// the turn.)
+    pub fn logged_controls_at(&self, t: f64) -> Controls {
+        let u = (t / self.step_s + 0.5).max(0.0);
+        let i = (u.floor() as usize).min(self.controls.len() - 1);
+        let j = (i + 1).min(self.controls.len() - 1);
+        let f = (u - i as f64).clamp(0.0, 1.0);
+        let (a, b) = (self.controls[i], self.controls[j]);
+        Controls {
+            m0_kg: a.m0_kg + f * (b.m0_kg - a.m0_kg),
+            rp1_m: a.rp1_m + f * (b.rp1_m - a.rp1_m),
+        }
     }
     pub(crate) fn phase_at(&self, t: f64) -> Phase {
         self.phase[self.index(t)]
