@@ -586,6 +586,214 @@ fn bias_study() {
     }
 }
 
+/// One campaign of [`coverage_grid`]: a glider and wing set, a tank, the water and the log's rate,
+/// drawn from the ranges.
+struct GridCampaign {
+    kind: Kind,
+    flow: Flow,
+    noise: RecordNoise,
+    label: String,
+}
+
+/// The campaign of `seed`, drawn across the ranges the method was not tuned on: one of four
+/// gliders (the reference's large and small wing sets, the held-out glider, the reference scaled
+/// by 1.25 with its masses by the cube), a tank 1.5 to 3.2 m deep (6 to 8 m long), a random
+/// current of 0.2 to 2 mm/s per axis with a correlation time of 1 to 20 s (both log-uniform) on a
+/// constant one of up to 2 mm/s along and 1 mm/s down, a log at 5, 10 or 20 Hz; the demo's sweep,
+/// twice (scaled with the glider).
+fn grid_campaign(seed: u64) -> GridCampaign {
+    use rand::Rng;
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    let reference = truth_file();
+    let (truth, wing, scale, name): (_, _, f64, _) = match rng.gen_range(0..4) {
+        0 => (reference, "large", 1.0, "reference large"),
+        1 => (reference, "small", 1.0, "reference small"),
+        2 => (
+            glidelab::model::GliderFile::load(std::path::Path::new("datasets/gliders/heldout-large.toml")).unwrap(),
+            "large",
+            1.0,
+            "held-out large",
+        ),
+        _ => {
+            let mut scaled = reference.clone();
+            scaled.body = glidelab::model::scale_glider(&reference.glider("large").unwrap(), 1.25).body;
+            (scaled, "large", 1.25, "scaled 1.25 large")
+        }
+    };
+    let depth = rng.gen_range(1.5..=3.2);
+    let tank = TankSpec {
+        length_m: rng.gen_range(6.0..=8.0),
+        depth_m: depth,
+        release_x_m: 0.4,
+        programmed_depth_m: depth - 0.3,
+    };
+    let log_uniform = |rng: &mut ChaCha8Rng, a: f64, b: f64| (rng.gen_range(a.ln()..=b.ln())).exp();
+    let flow = Flow {
+        sigma_m_s: log_uniform(&mut rng, 0.0002, 0.002),
+        time_s: log_uniform(&mut rng, 1.0, 20.0),
+        mean_m_s: [rng.gen_range(-0.002..=0.002), rng.gen_range(-0.001..=0.001)],
+        mean_period_s: 0.0,
+    };
+    let log_rate_hz = [5.0, 10.0, 20.0][rng.gen_range(0..3)];
+    let controls = sweep(2)
+        .iter()
+        .map(|c| Controls {
+            m0_kg: c.m0_kg * scale.powi(3),
+            rp1_m: c.rp1_m * scale,
+        })
+        .collect();
+    let label = format!(
+        "{name}, {depth:.2} m tank, current {:.2} mm/s over {:.1} s on ({:+.1}, {:+.1}) mm/s, log {log_rate_hz} Hz",
+        1e3 * flow.sigma_m_s,
+        flow.time_s,
+        1e3 * flow.mean_m_s[0],
+        1e3 * flow.mean_m_s[1]
+    );
+    GridCampaign {
+        kind: Kind {
+            truth,
+            wing,
+            tank,
+            controls,
+        },
+        flow,
+        noise: RecordNoise {
+            log_rate_hz,
+            ..tracker_noise()
+        },
+        label,
+    }
+}
+
+/// Per class of the random current's strength (below 0.6 mm/s, 0.6 to 1.2, above) and
+/// coefficient: intervals holding the truth, intervals, sum of squared errors in standard errors.
+type GridTally = Vec<[(usize, usize, f64); 6]>;
+
+/// The trajectory method (with `filter`, the filter-error method) on campaigns `seeds` of the
+/// grid ([`grid_campaign`]), without video: tracker-like noise on the simulator's trajectories,
+/// the log's controls. Prints each campaign's errors in standard errors; a campaign that cannot be
+/// identified is printed and counted in the second value.
+fn grid_coverage(seeds: std::ops::Range<u64>, filter: bool) -> (GridTally, usize) {
+    let mut per = vec![[(0usize, 0usize, 0.0f64); 6]; 3];
+    let mut failed = 0;
+    for seed in seeds {
+        let c = grid_campaign(seed);
+        let g = c.kind.truth.glider(c.kind.wing).unwrap();
+        let want = c.kind.truth.wings[c.kind.wing].to_array();
+        let data = records(&g, &c.kind.tank, &c.kind.controls, &c.flow, &c.noise, seed);
+        let opts = TrajectoryOptions {
+            leave_one_out: false,
+            filter,
+            ..Default::default()
+        };
+        let prior = prior(&c.kind.truth, c.kind.wing, false);
+        let id = match identify_trajectory(&prior, c.kind.wing, &data, vec![], &opts) {
+            Ok(id) => id,
+            Err(e) => {
+                eprintln!("campaign {seed} ({}): not identified: {}", c.label, e.chain());
+                failed += 1;
+                continue;
+            }
+        };
+        let class = match c.flow.sigma_m_s {
+            s if s < 0.0006 => 0,
+            s if s <= 0.0012 => 1,
+            _ => 2,
+        };
+        tally(&mut per[class], id.coefficients.iter(), &want);
+        let z: Vec<String> = id
+            .coefficients
+            .iter()
+            .zip(want)
+            .map(|(co, w)| format!("{} {:+.1}", co.name, (co.value - w) / co.se))
+            .collect();
+        eprintln!("campaign {seed} ({}): z {}", c.label, z.join(", "));
+    }
+    (per, failed)
+}
+
+/// Per coefficient over the current classes `rows`: intervals holding the truth, intervals, RMS
+/// error in standard errors.
+fn grid_totals(rows: &[[(usize, usize, f64); 6]]) -> Vec<(usize, usize, f64)> {
+    (0..6)
+        .map(|k| {
+            let (hits, total, z2) = rows
+                .iter()
+                .fold((0, 0, 0.0), |a, r| (a.0 + r[k].0, a.1 + r[k].1, a.2 + r[k].2));
+            (hits, total, (z2 / total.max(1) as f64).sqrt())
+        })
+        .collect()
+}
+
+/// Prints [`grid_totals`] of `rows` as `what`.
+fn show_grid(what: &str, rows: &[[(usize, usize, f64); 6]]) {
+    let cells: Vec<String> = grid_totals(rows)
+        .iter()
+        .zip(glidelab::model::COEFFICIENT_NAMES)
+        .map(|((hits, total, rms), name)| format!("{name} {hits}/{total} RMS z {rms:.2}"))
+        .collect();
+    eprintln!("{what}: {}", cells.join(", "));
+}
+
+/// The study behind [`the_filter_error_method_covers_the_grid`]: GRID_CAMPAIGNS (default 24)
+/// campaigns of the grid from seed GRID_SEED (default 3000), output error or, with FILTER=1, the
+/// filter-error method; pooled and split by the current's strength. Clock offsets are not drawn:
+/// the records are on the video's clock already (the alignment is tested with the video, in
+/// tests/batch.rs and on the held-out campaign).
+#[test]
+#[ignore]
+fn coverage_grid() {
+    let n = env_count("GRID_CAMPAIGNS", 24);
+    let first = env_count("GRID_SEED", 3000);
+    let filter = std::env::var("FILTER").is_ok_and(|v| !v.is_empty());
+    let (per, failed) = grid_coverage(first..first + n, filter);
+    show_grid(&format!("all campaigns ({failed} not identified)"), &per);
+    for (k, name) in [
+        "current below 0.6 mm/s",
+        "current 0.6 to 1.2 mm/s",
+        "current above 1.2 mm/s",
+    ]
+    .iter()
+    .enumerate()
+    {
+        show_grid(name, &per[k..=k]);
+    }
+}
+
+/// The coverage over campaigns the method was not tuned on, without video: 48 campaigns
+/// of the grid ([`grid_campaign`]: four gliders, tanks 1.5 to 3.2 m, random currents 0.2 to 2 mm/s
+/// with correlation times 1 to 20 s on constant ones, logs at 5 to 20 Hz), fitted by the
+/// filter-error method. Every campaign is identified; pooled, 266 to 286 of the 288 intervals
+/// hold the truth (fewer has a chance of 1.9 % under 95 % coverage, binomially; more, 5e-5); every
+/// coefficient at least 42 of 48 (fewer: 0.9 %), with an RMS error below 1.3 standard errors (a
+/// 10-trial jackknife's t with 9 dof alone gives 1.13). Measured: 277 of 288; per coefficient 45
+/// to 48 of 48, RMS 1.00 to 1.21 (seeds 3000 on: 141 of 144, RMS 0.89 to 1.03; 4000 on: 136 of
+/// 144, RMS 0.97 to 1.44, so 24 campaigns are too few for the RMS). Output error on the first 24
+/// holds 128 of 144, cl0 19 of 24, with RMS errors up to 1.60 (`coverage_grid`). About 7 minutes.
+#[test]
+fn the_filter_error_method_covers_the_grid() {
+    let (mut per, mut failed) = grid_coverage(3000..3024, true);
+    let (more, more_failed) = grid_coverage(4000..4024, true);
+    failed += more_failed;
+    for (a, b) in per.iter_mut().zip(more) {
+        for (x, y) in a.iter_mut().zip(b) {
+            *x = (x.0 + y.0, x.1 + y.1, x.2 + y.2);
+        }
+    }
+    show_grid("filter-error method, 48 campaigns", &per);
+    assert_eq!(failed, 0, "every campaign is identified");
+    let totals = grid_totals(&per);
+    let (covered, total) = totals.iter().fold((0, 0), |a, t| (a.0 + t.0, a.1 + t.1));
+    for ((hits, n, rms), name) in totals.iter().zip(glidelab::model::COEFFICIENT_NAMES) {
+        assert!(*hits >= 42, "{name}: {hits} of {n} intervals hold the truth");
+        assert!(*rms < 1.3, "{name}: errors of RMS {rms:.2} standard errors");
+    }
+    assert!(
+        (266..=286).contains(&covered),
+        "{covered} of {total} intervals hold the truth"
+    );
+}
+
 /// Frames nearer the surface than a quarter of the body length are no measurement (the glider's
 /// reflection touches its silhouette there): no video value of a record comes from them, the
 /// log's depth and pitch from the held glider on are kept, and a track that never leaves the

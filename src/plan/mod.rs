@@ -128,17 +128,8 @@ pub(crate) const DEFAULT_FLOW_M_S: f64 = 0.0005;
 /// draws, the coefficients taken as known (set `spread` from an identification with
 /// [`candidates::spread_of`]).
 pub fn default_simulation(fps: f64, flow: crate::synth::trial::Flow) -> Simulation {
-    let noise = RecordNoise {
-        fps,
-        position_sigma_m: 0.001,
-        pitch_sigma_deg: 0.05,
-        log_rate_hz: 10.0,
-        log_depth_sigma_m: 0.003,
-        log_pitch_sigma_deg: 0.3,
-        exact_controls: false,
-    };
     Simulation {
-        noise,
+        noise: RecordNoise::tracker_like(fps),
         flow,
         draws: DRAWS,
         spread: [[0.0; 6]; 6],

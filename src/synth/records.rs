@@ -46,6 +46,19 @@ impl RecordNoise {
             exact_controls: true,
         }
     }
+    /// The demo's tracker and log at `fps`: 1 mm in position and 0.05 deg in pitch per frame, a
+    /// 10 Hz log with 3 mm in depth and 0.3 deg in pitch, the controls rebuilt from the log.
+    pub fn tracker_like(fps: f64) -> Self {
+        RecordNoise {
+            fps,
+            position_sigma_m: 0.001,
+            pitch_sigma_deg: 0.05,
+            log_rate_hz: 10.0,
+            log_depth_sigma_m: 0.003,
+            log_pitch_sigma_deg: 0.3,
+            exact_controls: false,
+        }
+    }
 }
 
 /// The controls of a run as knots of a piecewise-linear schedule: the control of each step sits

@@ -55,15 +55,7 @@ pub fn sweep(repeats: usize) -> Vec<Controls> {
 
 /// Noise like the tracker's and the synthetic logs'.
 pub fn tracker_noise() -> RecordNoise {
-    RecordNoise {
-        fps: 30.0,
-        position_sigma_m: 0.001,
-        pitch_sigma_deg: 0.05,
-        log_rate_hz: 10.0,
-        log_depth_sigma_m: 0.003,
-        log_pitch_sigma_deg: 0.3,
-        exact_controls: false,
-    }
+    RecordNoise::tracker_like(30.0)
 }
 
 /// Adds one campaign's intervals to a coverage tally: per parameter (intervals holding the truth
