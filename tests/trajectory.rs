@@ -197,7 +197,8 @@ fn integration_step_is_fine_enough() {
     let _ = glider_with;
 }
 
-/// A trial whose simulation cannot follow its data is reported by name; the others are fitted.
+/// A trial whose simulation cannot follow its data is reported by name; the others are fitted,
+/// by output error and by the filter-error method.
 #[test]
 fn a_trial_that_cannot_be_fitted_is_named_and_the_rest_fitted() {
     let truth = truth_file();
@@ -223,25 +224,31 @@ fn a_trial_that_cannot_be_fitted_is_named_and_the_rest_fitted() {
     };
     bad.schedule = glidelab::identify::trajectory::Schedule::Knots(vec![(0.0, bad.controls)]);
     data.push(bad);
-    let id = identify_trajectory(
-        &prior(&truth, "large", false),
-        "large",
-        &data,
-        vec![SkippedTrial {
-            trial_id: "lost".into(),
-            reason: "no track".into(),
-        }],
-        &TrajectoryOptions {
-            leave_one_out: false,
-            ..Default::default()
-        },
-    )
-    .unwrap();
-    let t = id.trajectory.as_ref().unwrap();
-    assert_eq!(t.trials.len(), 4);
-    let names: Vec<&str> = t.skipped.iter().map(|s| s.trial_id.as_str()).collect();
-    assert_eq!(names, ["lost", "broken"], "{:?}", t.skipped);
-    assert!((id.coefficients[0].value / truth.wings["large"].cd0 - 1.0).abs() < 0.01);
+    // Output error, and the filter-error method, whose filter cannot follow it either.
+    for filter in [false, true] {
+        let id = identify_trajectory(
+            &prior(&truth, "large", false),
+            "large",
+            &data,
+            vec![SkippedTrial {
+                trial_id: "lost".into(),
+                reason: "no track".into(),
+            }],
+            &TrajectoryOptions {
+                leave_one_out: false,
+                filter,
+                ..Default::default()
+            },
+        )
+        .unwrap();
+        let t = id.trajectory.as_ref().unwrap();
+        assert_eq!(t.trials.len(), 4, "filter {filter}");
+        let names: Vec<&str> = t.skipped.iter().map(|s| s.trial_id.as_str()).collect();
+        assert_eq!(names, ["lost", "broken"], "filter {filter}: {:?}", t.skipped);
+        assert!(t.skipped[1].reason.contains("cannot follow"), "{}", t.skipped[1].reason);
+        assert!((id.coefficients[0].value / truth.wings["large"].cd0 - 1.0).abs() < 0.01);
+        assert_eq!(t.random_current.is_some(), filter);
+    }
 }
 
 /// Per coefficient: (name, intervals holding the truth, campaigns, RMS of (estimate - truth) / se),
