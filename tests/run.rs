@@ -109,20 +109,38 @@ fn a_whole_campaign_from_videos_to_coefficients_and_report() {
 
     // One recommended result per wing set: the small's is the trajectory method's alone, said so;
     // the large's comes from comparing the two; identified/glider.toml holds both recommended.
-    let pick = small.recommended.as_ref().expect("a recommendation for the small wing set");
+    let pick = small
+        .recommended
+        .as_ref()
+        .expect("a recommendation for the small wing set");
     assert_eq!(pick.method, Method::Trajectory);
-    assert!(pick.reason.contains("steady method did not identify"), "{}", pick.reason);
-    let pick = large.recommended.as_ref().expect("a recommendation for the large wing set");
+    assert!(
+        pick.reason.contains("steady method did not identify"),
+        "{}",
+        pick.reason
+    );
+    let pick = large
+        .recommended
+        .as_ref()
+        .expect("a recommendation for the large wing set");
     let (name, z) = pick.largest_difference.clone().expect("both methods compared");
     let limit = pick.limit.unwrap();
-    eprintln!("large: recommended {:?}, largest difference {name} {z:.2} (limit {limit:.2})", pick.method);
+    eprintln!(
+        "large: recommended {:?}, largest difference {name} {z:.2} (limit {limit:.2})",
+        pick.method
+    );
     assert_eq!(pick.method == Method::Trajectory, z <= limit);
     let all = GliderFile::load(&out.join("identified/glider.toml")).unwrap();
     for w in [large, small] {
         let recommended = w.recommended_identification().unwrap();
         let written = all.wings[&w.wing].to_array();
         for (k, co) in recommended.coefficients.iter().enumerate() {
-            assert!((written[k] - co.value).abs() <= 1e-9 * co.value.abs().max(1e-6), "{} {}", w.wing, co.name);
+            assert!(
+                (written[k] - co.value).abs() <= 1e-9 * co.value.abs().max(1e-6),
+                "{} {}",
+                w.wing,
+                co.name
+            );
         }
     }
 

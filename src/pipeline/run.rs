@@ -15,8 +15,8 @@ use crate::error::Result;
 use crate::files;
 use crate::identify::trajectory::{failed_in_batch, record_of, TrialRecord};
 use crate::identify::{
-    identify_from_segments, identify_trajectory, recommend, write_identification, IdentifyOptions, PitchSource, SteadyInput,
-    TrajectoryOptions,
+    identify_from_segments, identify_trajectory, recommend, write_identification, IdentifyOptions, PitchSource,
+    SteadyInput, TrajectoryOptions,
 };
 use crate::model::GliderFile;
 use crate::report::{self, ReportData, TrialData, WingResult};

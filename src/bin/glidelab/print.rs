@@ -355,7 +355,12 @@ pub fn run(s: &RunSummary) {
             (None, e) => println!("wing {}, next trials: no plan: {}", w.wing, e.as_deref().unwrap_or("")),
         }
         if let Some(r) = &w.recommended {
-            println!("wing {}, recommended: the {} method: {}", w.wing, r.method.name(), r.reason);
+            println!(
+                "wing {}, recommended: the {} method: {}",
+                w.wing,
+                r.method.name(),
+                r.reason
+            );
         }
         if w.identification.is_none() && w.trajectory.is_none() {
             continue;
