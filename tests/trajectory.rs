@@ -680,7 +680,7 @@ type GridTally = Vec<[(usize, usize, f64); 6]>;
 /// grid ([`grid_campaign`]), without video: tracker-like noise on the simulator's trajectories,
 /// the log's controls. Prints each campaign's errors in standard errors; a campaign that cannot be
 /// identified is printed and counted in the second value.
-fn grid_coverage(seeds: std::ops::Range<u64>, filter: bool) -> (GridTally, usize) {
+fn grid_coverage(seeds: impl IntoIterator<Item = u64>, filter: bool) -> (GridTally, usize) {
     let mut per = vec![[(0usize, 0usize, 0.0f64); 6]; 3];
     let mut failed = 0;
     for seed in seeds {
@@ -779,14 +779,7 @@ fn coverage_grid() {
 /// holds 128 of 144, cl0 19 of 24, with RMS errors up to 1.60 (`coverage_grid`). About 7 minutes.
 #[test]
 fn the_filter_error_method_covers_the_grid() {
-    let (mut per, mut failed) = grid_coverage(3000..3024, true);
-    let (more, more_failed) = grid_coverage(4000..4024, true);
-    failed += more_failed;
-    for (a, b) in per.iter_mut().zip(more) {
-        for (x, y) in a.iter_mut().zip(b) {
-            *x = (x.0 + y.0, x.1 + y.1, x.2 + y.2);
-        }
-    }
+    let (per, failed) = grid_coverage((3000..3024).chain(4000..4024), true);
     show_grid("filter-error method, 48 campaigns", &per);
     assert_eq!(failed, 0, "every campaign is identified");
     let totals = grid_totals(&per);
