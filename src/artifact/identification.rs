@@ -191,6 +191,12 @@ pub struct RandomCurrent {
     pub time_s: f64,
     /// Measurement noise of the video's X, the video's depth and the log's depth (mm).
     pub noise_mm: [f64; 3],
+    /// The tracker's persistent error in the video's X and depth (mm, standard deviation).
+    #[serde(default)]
+    pub tracker_mm: [f64; 2],
+    /// Its correlation time (s).
+    #[serde(default)]
+    pub tracker_time_s: f64,
 }
 
 /// A trial left out of a fit, and why.

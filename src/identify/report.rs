@@ -169,8 +169,16 @@ fn describe_trajectory(s: &mut String, id: &Identification, t: &crate::artifact:
     if let Some(w) = &t.random_current {
         s.push_str(&format!(
             "  random current (filter-error method): {:.3} mm/s per axis, correlation time {:.1} s; noise of the \
-             video's X {:.2} mm, depth {:.2} mm, the log's depth {:.2} mm\n",
-            w.sigma_mm_s, w.time_s, w.noise_mm[0], w.noise_mm[1], w.noise_mm[2]
+             video's X {:.2} mm, depth {:.2} mm, the log's depth {:.2} mm; the tracker's persistent error \
+             {:.2} mm in X, {:.2} mm in depth over {:.2} s\n",
+            w.sigma_mm_s,
+            w.time_s,
+            w.noise_mm[0],
+            w.noise_mm[1],
+            w.noise_mm[2],
+            w.tracker_mm[0],
+            w.tracker_mm[1],
+            w.tracker_time_s
         ));
     }
     for k in &t.skipped {

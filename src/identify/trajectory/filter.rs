@@ -8,16 +8,22 @@
 //! linearisation of the dynamics: per axis it is the exact linear filter of the state (D, u) with
 //! the integrated Ornstein-Uhlenbeck process's exact discretisation, measuring D through the
 //! residuals of the video's X (the X axis) and of the video's and the log's depth (the Z axis).
-//! Pitch is not moved by a current and keeps its weighted residuals. The innovations divided by
+//! The video's positions carry a third state per axis, the tracker's error that persists from
+//! frame to frame (another first-order Gauss-Markov process, which the log's depth does not see):
+//! without it the likelihood takes that error, 0.1 to 0.4 mm over a few frames, for a current
+//! of several mm/s changing within 0.2 s. Pitch is not moved by a current and keeps its weighted
+//! residuals. The innovations divided by
 //! their standard deviations are white when the model is right, so least squares on them is the
 //! maximum-likelihood fit (Maine & Iliff's filter-error method, Jategaonkar ch. 5) and their
 //! information matrix gives honest bounds; the constant current alone is the special case of a
-//! current with no variance. The process's variance and correlation time and the channels'
-//! noise are estimated by maximising the innovations' likelihood with the trajectory held
-//! ([`estimate_water`], Nelder-Mead in argmin), alternating with the coefficients' fit.
+//! current with no variance. The process's variance and correlation time, the tracker's error's
+//! and the channels' noise are estimated by maximising the innovations' likelihood with the
+//! trajectory held ([`estimate_water`], Nelder-Mead in argmin), alternating with the
+//! coefficients' fit.
 
 use argmin::core::{CostFunction, Error as ArgminError, Executor, State};
 use argmin::solver::neldermead::NelderMead;
+use nalgebra::{Matrix3, Vector3};
 
 use super::data::{Channel, TrialRecord};
 
@@ -30,15 +36,20 @@ pub struct Water {
     pub time_s: f64,
     /// Measurement noise (m) of the video's X, the video's depth and the log's depth.
     pub noise_m: [f64; 3],
+    /// Standard deviation (m) of the tracker's persistent error in the video's X and depth: a
+    /// first-order Gauss-Markov process per axis that the log's depth does not see.
+    pub tracker_m: [f64; 2],
+    /// Its correlation time (s).
+    pub tracker_time_s: f64,
 }
 
-/// The channel's slot in [`Water::noise_m`] and the axis it measures (0: X, 1: depth), for the
-/// channels a current moves.
-fn slot(c: Channel) -> Option<(usize, usize)> {
+/// The channel's slot in [`Water::noise_m`], the axis it measures (0: X, 1: depth) and whether
+/// the tracker's error is in it (the video's channels), for the channels a current moves.
+fn slot(c: Channel) -> Option<(usize, usize, bool)> {
     match c {
-        Channel::X => Some((0, 0)),
-        Channel::Z => Some((1, 1)),
-        Channel::LogDepth => Some((2, 1)),
+        Channel::X => Some((0, 0, true)),
+        Channel::Z => Some((1, 1, true)),
+        Channel::LogDepth => Some((2, 1, false)),
         Channel::Pitch | Channel::LogPitch => None,
     }
 }
@@ -71,50 +82,49 @@ fn transition(sigma: f64, tau: f64, dt: f64) -> (f64, f64, [f64; 3]) {
     )
 }
 
-/// The Kalman filter of one axis: the mean and covariance of (D, u) at time `t`.
+/// The Kalman filter of one axis: the mean and covariance of (D, u, e) at time `t`, where D is
+/// how far the current has carried the glider, u the current's deviation and e the tracker's
+/// persistent error in the video's position on this axis.
 struct AxisFilter {
     t: f64,
-    d: f64,
-    u: f64,
-    /// [DD, Du, uu].
-    p: [f64; 3],
+    x: Vector3<f64>,
+    p: Matrix3<f64>,
 }
 
 impl AxisFilter {
-    /// At the release `t0`: nothing carried yet, the current's deviation from its trial mean
-    /// drawn from the stationary process.
-    fn at_release(t0: f64, w: &Water) -> Self {
+    /// At the release `t0`: nothing carried yet, the current's deviation from its trial mean and
+    /// the tracker's error drawn from their stationary processes.
+    fn at_release(t0: f64, w: &Water, axis: usize) -> Self {
         AxisFilter {
             t: t0,
-            d: 0.0,
-            u: 0.0,
-            p: [0.0, 0.0, w.sigma_m_s * w.sigma_m_s],
+            x: Vector3::zeros(),
+            p: Matrix3::from_diagonal(&Vector3::new(0.0, w.sigma_m_s.powi(2), w.tracker_m[axis].powi(2))),
         }
     }
-    fn advance(&mut self, t: f64, w: &Water) {
+    fn advance(&mut self, t: f64, w: &Water, axis: usize) {
         if t <= self.t {
             return;
         }
-        let (a, g, q) = transition(w.sigma_m_s, w.time_s, t - self.t);
-        let [pdd, pdu, puu] = self.p;
-        self.d += g * self.u;
-        self.u *= a;
-        self.p = [
-            pdd + 2.0 * g * pdu + g * g * puu + q[0],
-            a * (pdu + g * puu) + q[1],
-            a * a * puu + q[2],
-        ];
+        let dt = t - self.t;
+        let (a, g, q) = transition(w.sigma_m_s, w.time_s, dt);
+        let b = (-dt / w.tracker_time_s).exp();
+        let f = Matrix3::new(1.0, g, 0.0, 0.0, a, 0.0, 0.0, 0.0, b);
+        let qe = w.tracker_m[axis].powi(2) * (1.0 - b * b);
+        let q = Matrix3::new(q[0], q[1], 0.0, q[1], q[2], 0.0, 0.0, 0.0, qe);
+        self.x = f * self.x;
+        self.p = f * self.p * f.transpose() + q;
         self.t = t;
     }
-    /// Measures D + noise of variance `r` as `s`: the innovation and its variance.
-    fn update(&mut self, s: f64, r: f64) -> (f64, f64) {
-        let [pdd, pdu, puu] = self.p;
-        let var = pdd + r;
-        let nu = s - self.d;
-        let (kd, ku) = (pdd / var, pdu / var);
-        self.d += kd * nu;
-        self.u += ku * nu;
-        self.p = [pdd - kd * pdd, pdu - kd * pdu, puu - ku * pdu];
+    /// Measures D (+ e where `tracked`) + noise of variance `r` as `s`: the innovation and its
+    /// variance.
+    fn update(&mut self, s: f64, r: f64, tracked: bool) -> (f64, f64) {
+        let h = Vector3::new(1.0, 0.0, if tracked { 1.0 } else { 0.0 });
+        let ph = self.p * h;
+        let var = h.dot(&ph) + r;
+        let nu = s - h.dot(&self.x);
+        let k = ph / var;
+        self.x += k * nu;
+        self.p -= k * ph.transpose();
         (nu, var)
     }
 }
@@ -126,8 +136,8 @@ impl AxisFilter {
 /// log-likelihood (without the constant), over the channels a current moves.
 pub(super) fn whiten(rec: &TrialRecord, misfit: &[f64], weights: &[f64], release_s: f64, w: &Water) -> (Vec<f64>, f64) {
     let mut axes = [
-        AxisFilter::at_release(release_s, w),
-        AxisFilter::at_release(release_s, w),
+        AxisFilter::at_release(release_s, w, 0),
+        AxisFilter::at_release(release_s, w, 1),
     ];
     let mut out = Vec::with_capacity(misfit.len());
     let mut nll = 0.0;
@@ -138,11 +148,11 @@ pub(super) fn whiten(rec: &TrialRecord, misfit: &[f64], weights: &[f64], release
         }
         match slot(o.channel) {
             None => out.push(r * wt),
-            Some((k, axis)) => {
+            Some((k, axis, tracked)) => {
                 let f = &mut axes[axis];
-                f.advance(o.t_s, w);
+                f.advance(o.t_s, w, axis);
                 let noise = w.noise_m[k];
-                let (nu, var) = f.update(-r, noise * noise);
+                let (nu, var) = f.update(-r, noise * noise, tracked);
                 out.push(nu / var.sqrt());
                 nll += 0.5 * (nu * nu / var + var.ln());
             }
@@ -165,6 +175,8 @@ fn water_of(p: &[f64]) -> Water {
         sigma_m_s: p[0].exp(),
         time_s: p[1].exp(),
         noise_m: [p[2].exp(), p[3].exp(), p[4].exp()],
+        tracker_m: [p[5].exp(), p[6].exp()],
+        tracker_time_s: p[7].exp(),
     }
 }
 
@@ -190,8 +202,12 @@ impl CostFunction for WaterLikelihood<'_> {
 /// the trial already fits, and one faster than a frame is noise.
 const TIME_RANGE_S: (f64, f64) = (0.2, 300.0);
 
+/// Correlation times (s) of the tracker's persistent error the search keeps to: from a hundredth
+/// of a second (no persistence at video rates) to 30 s (a bias as long as a glide).
+const TRACKER_TIME_RANGE_S: (f64, f64) = (0.01, 30.0);
+
 /// The water that makes the trials' innovations most likely, the trajectories held: starting
-/// from `start`, Nelder-Mead on the logarithms of its five parameters.
+/// from `start`, Nelder-Mead on the logarithms of its eight parameters.
 pub(super) fn estimate_water(trials: &[TrialMisfit], start: Water) -> Water {
     let p0 = vec![
         start.sigma_m_s.ln(),
@@ -199,6 +215,9 @@ pub(super) fn estimate_water(trials: &[TrialMisfit], start: Water) -> Water {
         start.noise_m[0].ln(),
         start.noise_m[1].ln(),
         start.noise_m[2].ln(),
+        start.tracker_m[0].ln(),
+        start.tracker_m[1].ln(),
+        start.tracker_time_s.ln(),
     ];
     let mut simplex = vec![p0.clone()];
     for k in 0..p0.len() {
@@ -218,6 +237,7 @@ pub(super) fn estimate_water(trials: &[TrialMisfit], start: Water) -> Water {
         Some(p) => {
             let mut w = water_of(&p);
             w.time_s = w.time_s.clamp(TIME_RANGE_S.0, TIME_RANGE_S.1);
+            w.tracker_time_s = w.tracker_time_s.clamp(TRACKER_TIME_RANGE_S.0, TRACKER_TIME_RANGE_S.1);
             w
         }
         None => start,
@@ -232,21 +252,16 @@ mod tests {
     use rand::SeedableRng;
     use rand_distr::{Distribution, StandardNormal};
 
-    /// Positions carried by an Ornstein-Uhlenbeck current simulated finely (a 1 ms Euler step,
-    /// not the filter's exact discretisation), measured at 30 Hz with 1 mm of noise: the
-    /// innovations over their standard deviations have mean 0, variance 1 and no correlation
-    /// from one to the next, as a right model's must.
-    #[test]
-    fn innovations_of_a_carried_glider_are_white() {
-        let w = Water {
-            sigma_m_s: 0.001,
-            time_s: 4.0,
-            noise_m: [0.001, 0.001, 0.003],
-        };
-        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(3);
+    /// A glider carried for 120 s by an Ornstein-Uhlenbeck current simulated finely (a 1 ms Euler
+    /// step, not the filter's exact discretisation), its X measured at 30 Hz with `w`'s noise
+    /// and, where `w.tracker_m[0]` is not zero, a tracker's error that persists from frame to
+    /// frame (another such process, simulated the same way): the record and its misfits.
+    fn carried(w: &Water, seed: u64) -> (TrialRecord, Vec<f64>) {
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
         let mut n = || -> f64 { StandardNormal.sample(&mut rng) };
         let (dt, frame) = (0.001, 1.0 / 30.0);
         let mut u = w.sigma_m_s * n();
+        let mut e = w.tracker_m[0] * n();
         let (mut d, mut t, mut next) = (0.0, 0.0, 0.0);
         let mut obs = Vec::new();
         let mut misfit = Vec::new();
@@ -258,11 +273,12 @@ mod tests {
                     value: 0.0,
                 });
                 // Simulated (no current) minus measured.
-                misfit.push(-(d + w.noise_m[0] * n()));
+                misfit.push(-(d + e + w.noise_m[0] * n()));
                 next += frame;
             }
             d += u * dt;
             u += -u / w.time_s * dt + w.sigma_m_s * (2.0 * dt / w.time_s).sqrt() * n();
+            e += -e / w.tracker_time_s * dt + w.tracker_m[0] * (2.0 * dt / w.tracker_time_s).sqrt() * n();
             t += dt;
         }
         let rec = TrialRecord {
@@ -274,12 +290,33 @@ mod tests {
             turn_guess_s: 0.0,
             warnings: vec![],
         };
-        let weights = vec![1.0; misfit.len()];
-        let (nu, _) = whiten(&rec, &misfit, &weights, 0.0, &w);
+        (rec, misfit)
+    }
+
+    /// Mean, variance and lag-one correlation of `nu`.
+    fn moments(nu: &[f64]) -> (f64, f64, f64) {
         let m = nu.len() as f64;
         let mean = nu.iter().sum::<f64>() / m;
         let var = nu.iter().map(|v| (v - mean) * (v - mean)).sum::<f64>() / m;
         let lag1 = nu.windows(2).map(|p| (p[0] - mean) * (p[1] - mean)).sum::<f64>() / (m * var);
+        (mean, var, lag1)
+    }
+
+    /// Positions carried by a current and measured with 1 mm of noise: the innovations over their
+    /// standard deviations have mean 0, variance 1 and no correlation from one to the next, as a
+    /// right model's must.
+    #[test]
+    fn innovations_of_a_carried_glider_are_white() {
+        let w = Water {
+            sigma_m_s: 0.001,
+            time_s: 4.0,
+            noise_m: [0.001, 0.001, 0.003],
+            tracker_m: [0.0, 0.0],
+            tracker_time_s: 0.1,
+        };
+        let (rec, misfit) = carried(&w, 3);
+        let weights = vec![1.0; misfit.len()];
+        let (mean, var, lag1) = moments(&whiten(&rec, &misfit, &weights, 0.0, &w).0);
         // 3600 values: the sample mean's standard error is 0.017, the variance's 0.024, the
         // correlation's 0.017; bounds at about four of them.
         assert!(mean.abs() < 0.07, "mean {mean}");
@@ -289,8 +326,39 @@ mod tests {
         // white: the carried distance dominates them.
         let still = Water { sigma_m_s: 1e-9, ..w };
         let (raw, _) = whiten(&rec, &misfit, &weights, 0.0, &still);
-        let raw_var = raw.iter().map(|v| v * v).sum::<f64>() / m;
+        let raw_var = raw.iter().map(|v| v * v).sum::<f64>() / raw.len() as f64;
         assert!(raw_var > 10.0, "variance without the current {raw_var}");
+    }
+
+    /// The same with a tracker's error of 0.3 mm that persists over 0.3 s (what the filter finds
+    /// on the demo's tracks) on 0.1 mm of noise: with the tracker's state the innovations are
+    /// white; without it (the error taken as white noise of the same total variance) they are
+    /// correlated from frame to frame, which the likelihood can only explain by a faster current.
+    #[test]
+    fn the_tracker_state_whitens_a_persistent_error() {
+        let w = Water {
+            sigma_m_s: 0.0005,
+            time_s: 4.0,
+            noise_m: [0.0001, 0.0001, 0.003],
+            tracker_m: [0.0003, 0.0003],
+            tracker_time_s: 0.3,
+        };
+        let (rec, misfit) = carried(&w, 5);
+        let weights = vec![1.0; misfit.len()];
+        let (mean, var, lag1) = moments(&whiten(&rec, &misfit, &weights, 0.0, &w).0);
+        assert!(mean.abs() < 0.07, "mean {mean}");
+        assert!((var - 1.0).abs() < 0.1, "variance {var}");
+        assert!(lag1.abs() < 0.07, "lag-one correlation {lag1}");
+        let white = Water {
+            noise_m: [(1e-8f64 + 9e-8).sqrt(), 0.0001, 0.003],
+            tracker_m: [0.0, 0.0],
+            ..w
+        };
+        let (_, _, lag1_white) = moments(&whiten(&rec, &misfit, &weights, 0.0, &white).0);
+        assert!(
+            lag1_white > 0.3,
+            "lag-one correlation without the tracker's state {lag1_white}"
+        );
     }
 
     /// The closed form and the series of the integrated process's variance agree where both

@@ -377,6 +377,8 @@ fn water_of_fit(f: &Fitted, resid: Vec<Vec<f64>>) -> Water {
             sigma_m_s: 0.2 * x.max(z) / WATER_START_TIME_S,
             time_s: WATER_START_TIME_S,
             noise_m: [0.5 * x, 0.5 * z, d],
+            tracker_m: [0.5 * x, 0.5 * z],
+            tracker_time_s: TRACKER_START_TIME_S,
         }
     });
     estimate_water(&trials, start)
@@ -384,6 +386,9 @@ fn water_of_fit(f: &Fitted, resid: Vec<Vec<f64>>) -> Water {
 
 /// Where the search for the current's correlation time starts (s).
 const WATER_START_TIME_S: f64 = 4.0;
+
+/// Where the search for the tracker's error's correlation time starts (s): a few frames.
+const TRACKER_START_TIME_S: f64 = 0.1;
 
 /// After the first joint fit: the fit without the trials the model cannot follow at all (a
 /// position residual ten times the others'), each named in `skipped` with its residual; None when

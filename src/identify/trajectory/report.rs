@@ -222,6 +222,8 @@ pub(super) fn identification(found: Found) -> Result<Identification> {
                 sigma_mm_s: 1e3 * w.sigma_m_s,
                 time_s: w.time_s,
                 noise_mm: w.noise_m.map(|n| 1e3 * n),
+                tracker_mm: w.tracker_m.map(|n| 1e3 * n),
+                tracker_time_s: w.tracker_time_s,
             }),
         }),
     })
