@@ -12,14 +12,13 @@
 //! frame to frame (another first-order Gauss-Markov process, which the log's depth does not see):
 //! without it the likelihood takes that error, 0.1 to 0.4 mm over a few frames, for a current
 //! of several mm/s changing within 0.2 s. Pitch is not moved by a current and keeps its weighted
-//! residuals. The innovations divided by
-//! their standard deviations are white when the model is right, so least squares on them is the
-//! maximum-likelihood fit (Maine & Iliff's filter-error method, Jategaonkar ch. 5) and their
-//! information matrix gives honest bounds; the constant current alone is the special case of a
-//! current with no variance. The process's variance and correlation time, the tracker's error's
-//! and the channels' noise are estimated by maximising the innovations' likelihood with the
-//! trajectory held ([`estimate_water`], Nelder-Mead in argmin), alternating with the
-//! coefficients' fit.
+//! residuals. The innovations divided by their standard deviations are white when the model is
+//! right, so least squares on them is the maximum-likelihood fit (Maine & Iliff's filter-error
+//! method, Jategaonkar ch. 5) and their information matrix gives honest bounds; the constant
+//! current alone is the special case of a current with no variance. The process's variance and
+//! correlation time, the tracker's error's and the channels' noise are estimated by maximising
+//! the innovations' likelihood with the trajectory held ([`estimate_water`], Nelder-Mead in
+//! argmin), alternating with the coefficients' fit.
 
 use argmin::core::{CostFunction, Error as ArgminError, Executor, State};
 use argmin::solver::neldermead::NelderMead;
@@ -302,6 +301,20 @@ mod tests {
         (mean, var, lag1)
     }
 
+    /// The glider [`carried`] by `w` (from `seed`), whitened by the filter of the same water:
+    /// asserts that the innovations have mean 0, variance 1 and no lag-one correlation, and
+    /// returns the record, its misfits and weights. 3600 values: the sample mean's standard error
+    /// is 0.017, the variance's 0.024, the correlation's 0.017; bounds at about four of them.
+    fn whitened_by_its_own_water(w: &Water, seed: u64) -> (TrialRecord, Vec<f64>, Vec<f64>) {
+        let (rec, misfit) = carried(w, seed);
+        let weights = vec![1.0; misfit.len()];
+        let (mean, var, lag1) = moments(&whiten(&rec, &misfit, &weights, 0.0, w).0);
+        assert!(mean.abs() < 0.07, "mean {mean}");
+        assert!((var - 1.0).abs() < 0.1, "variance {var}");
+        assert!(lag1.abs() < 0.07, "lag-one correlation {lag1}");
+        (rec, misfit, weights)
+    }
+
     /// Positions carried by a current and measured with 1 mm of noise: the innovations over their
     /// standard deviations have mean 0, variance 1 and no correlation from one to the next, as a
     /// right model's must.
@@ -314,14 +327,7 @@ mod tests {
             tracker_m: [0.0, 0.0],
             tracker_time_s: 0.1,
         };
-        let (rec, misfit) = carried(&w, 3);
-        let weights = vec![1.0; misfit.len()];
-        let (mean, var, lag1) = moments(&whiten(&rec, &misfit, &weights, 0.0, &w).0);
-        // 3600 values: the sample mean's standard error is 0.017, the variance's 0.024, the
-        // correlation's 0.017; bounds at about four of them.
-        assert!(mean.abs() < 0.07, "mean {mean}");
-        assert!((var - 1.0).abs() < 0.1, "variance {var}");
-        assert!(lag1.abs() < 0.07, "lag-one correlation {lag1}");
+        let (rec, misfit, weights) = whitened_by_its_own_water(&w, 3);
         // Without the filter's current (a process of no variance) the same misfits are far from
         // white: the carried distance dominates them.
         let still = Water { sigma_m_s: 1e-9, ..w };
@@ -343,12 +349,7 @@ mod tests {
             tracker_m: [0.0003, 0.0003],
             tracker_time_s: 0.3,
         };
-        let (rec, misfit) = carried(&w, 5);
-        let weights = vec![1.0; misfit.len()];
-        let (mean, var, lag1) = moments(&whiten(&rec, &misfit, &weights, 0.0, &w).0);
-        assert!(mean.abs() < 0.07, "mean {mean}");
-        assert!((var - 1.0).abs() < 0.1, "variance {var}");
-        assert!(lag1.abs() < 0.07, "lag-one correlation {lag1}");
+        let (rec, misfit, weights) = whitened_by_its_own_water(&w, 5);
         let white = Water {
             noise_m: [(1e-8f64 + 9e-8).sqrt(), 0.0001, 0.003],
             tracker_m: [0.0, 0.0],
