@@ -1,10 +1,11 @@
 # glidelab: `make demo` runs the demo, `make test` runs the tests. Both install the system packages
-# they need first (Debian: OpenCV with its headers, clang for the opencv crate's bindings, libnetcdf
-# for the Seaglider files).
+# they need first (Debian: OpenCV with its headers, clang for the opencv and ffmpeg-next crates'
+# bindings, FFmpeg's libraries for decoding video to grey, libnetcdf for the Seaglider files).
 
 SHELL := /bin/bash
 CARGO ?= cargo
-SYSTEM_PACKAGES := libopencv-dev clang libclang-dev pkg-config libnetcdf-dev
+SYSTEM_PACKAGES := libopencv-dev clang libclang-dev pkg-config libnetcdf-dev libavcodec-dev libavformat-dev \
+  libavutil-dev libswscale-dev
 RUN := $(CARGO) run --quiet --bin glidelab --
 
 .PHONY: all deps build demo report-check test bench fuzz clean

@@ -1,6 +1,8 @@
 #!/usr/bin/env bash
-# `glidelab track` against decoding the same video alone and against a plain Python MOG2 tracker,
-# whole process each, in one run, with each one's peak memory:
+# `glidelab track` against decoding the same video alone (through OpenCV's VideoCapture, to BGR, as
+# OpenCV-based trackers read video; and through glidelab's own reader, to grey, as `glidelab track`
+# reads it) and against a plain Python MOG2 tracker, whole process each, in one run, with each
+# one's peak memory:
 #   benches/track_vs_decode.sh VIDEO CAMERA.yaml [GLIDELAB]
 # The commands take turns, 5 rounds, and each one's shortest time counts (on a shared machine the
 # times move by 10 %). GLIDELAB defaults to target/debug/glidelab (what `make build` makes); the
@@ -33,6 +35,7 @@ def run(cmd):
 
 commands = {
     "decode only": ([decode, video], 5),
+    "decode grey only": ([decode, "--grey", video], 5),
     "glidelab track": ([glidelab, "-q", "track", video, "--calib", camera, "-o", f"{out}/track.csv"], 5),
 }
 if no_python != "1":
@@ -47,6 +50,6 @@ frames = int(subprocess.run([decode, video], capture_output=True, text=True).std
 d = best["decode only"][0]
 print(f"{video}: {frames} frames, whole process, shortest of 5 runs (3 for Python), peak memory")
 for name, (t, mb) in best.items():
-    ratio = "" if name == "decode only" else f"  ({d / t:.2f}x decode-only speed)"
+    ratio = "" if name == "decode only" else f"  ({d / t:.2f}x OpenCV's decode-only speed)"
     print(f"  {name:20s} {t:7.2f} s  {frames / t:7.1f} frames/s  {mb:5.0f} MB{ratio}")
 PY

@@ -389,3 +389,111 @@ const GRID_GREY: f32 = 35.0;
 /// A frame is on a line where Tracktor's centroid is within this of one (about half the mouse's
 /// length).
 const MOUSE_REACH_PX: f64 = 15.0;
+
+/// Frames `0..n` of `video` as OpenCV's `VideoCapture` gives them, turned grey by OpenCV.
+fn opencv_grey(video: &Path, n: usize) -> (Vec<Mat>, f64, f64) {
+    use opencv::videoio::{VideoCapture, VideoCaptureTraitConst, CAP_FFMPEG, CAP_PROP_FPS, CAP_PROP_FRAME_COUNT};
+    let mut cap = VideoCapture::from_file(video.to_str().unwrap(), CAP_FFMPEG).unwrap();
+    let (fps, count) = (cap.get(CAP_PROP_FPS).unwrap(), cap.get(CAP_PROP_FRAME_COUNT).unwrap());
+    let mut out = Vec::new();
+    let mut f = Mat::default();
+    while out.len() < n && cap.read(&mut f).unwrap() {
+        let mut g = Mat::default();
+        opencv::imgproc::cvt_color_def(&f, &mut g, opencv::imgproc::COLOR_BGR2GRAY).unwrap();
+        out.push(g);
+    }
+    (out, fps, count)
+}
+
+/// glidelab's own reader (FFmpeg's luma plane) gives the grey frames OpenCV's reader and grey
+/// conversion give, and the same rate and frame count: on real H.264 (limited range), on MJPG
+/// (full range) and on FFV1 from BGR frames (no luma plane: swscale, OpenCV's own path). On
+/// limited-range video OpenCV's grey is darker by a level and a half throughout (swscale's
+/// fixed-point BGR, 1.1641 Y - 20.09 against the standard 1.1644 Y - 18.63): the test allows that
+/// offset (at most 2 levels, the same for every pixel) and at most one level about it.
+#[test]
+fn the_grey_reader_gives_opencvs_grey_frames() {
+    use glidelab::track::{Output, VideoReader};
+    let tmp = Path::new(env!("CARGO_TARGET_TMPDIR"));
+    let (mjpg, ffv1) = (tmp.join("reader-mjpg.avi"), tmp.join("reader-ffv1.avi"));
+    rewrite(40, &mjpg, |_| {});
+    {
+        use opencv::videoio::{VideoCapture, VideoWriter, CAP_ANY};
+        let mut cap = VideoCapture::from_file(mjpg.to_str().unwrap(), CAP_ANY).unwrap();
+        let fourcc = VideoWriter::fourcc('F', 'F', 'V', '1').unwrap();
+        let size = opencv::core::Size::new(640, 480);
+        let mut w = VideoWriter::new(ffv1.to_str().unwrap(), fourcc, 30.0, size, true).unwrap();
+        let mut f = Mat::default();
+        while cap.read(&mut f).unwrap() {
+            w.write(&f).unwrap();
+        }
+    }
+    for video in [Path::new(DIR).join("mouse_video.mp4"), mjpg, ffv1] {
+        let (reference, fps, count) = opencv_grey(&video, 40);
+        let mut reader = VideoReader::open(&video, Output::Grey).unwrap();
+        let info = reader.info();
+        assert_eq!(info.fps, Some(fps), "{}", video.display());
+        assert_eq!(info.frames, Some(count as usize), "{}", video.display());
+        let mut diffs: Vec<i16> = Vec::new();
+        let mut g = Mat::default();
+        for r in &reference {
+            assert!(reader.read(&mut g).unwrap().is_some());
+            assert_eq!((g.rows(), g.cols(), g.channels()), (480, 640, 1));
+            let ours = g.data_bytes().unwrap();
+            diffs.extend(
+                ours.iter()
+                    .zip(r.data_bytes().unwrap())
+                    .map(|(a, b)| *b as i16 - *a as i16),
+            );
+        }
+        let offset = diffs.iter().map(|&d| d as f64).sum::<f64>() / diffs.len() as f64;
+        let about = diffs.iter().map(|&d| (d as f64 - offset).abs()).fold(0.0, f64::max);
+        eprintln!(
+            "{}: OpenCV's grey levels are ours {offset:+.3} on average, within {about:.2} of that",
+            video.display()
+        );
+        assert!(offset.abs() <= 2.0 && about <= 1.0, "{}", video.display());
+    }
+}
+
+/// Sampling by seeking ([`VideoReader::frame_near`], the background's samples): on the mouse video
+/// (a keyframe every 250 frames, ffprobe says) a sample far apart from the next takes the keyframe the seek lands
+/// on, within half the spacing before the frame asked for; samples close together are decoded to
+/// the frame itself. Either way the frame given is the one a plain read from the start gives there.
+#[test]
+fn sampled_frames_are_the_frames_a_plain_read_gives() {
+    use glidelab::track::{Output, VideoReader};
+    let video = Path::new(DIR).join("mouse_video.mp4");
+    let mut seq = VideoReader::open(&video, Output::Grey).unwrap();
+    let mut frames: Vec<Vec<u8>> = Vec::new();
+    let mut g = Mat::default();
+    while frames.len() < 1300 && seq.read(&mut g).unwrap().is_some() {
+        frames.push(g.data_bytes().unwrap().to_vec());
+    }
+    let mut reader = VideoReader::open(&video, Output::Grey).unwrap();
+    // Far apart: each lands on a keyframe no more than 50 frames before (spacing 100).
+    for (asked, spacing) in [(260, 100.0), (540, 100.0), (1290, 100.0), (700, 600.0)] {
+        let got = reader.frame_near(asked, 30.0, spacing, &mut g).unwrap().unwrap();
+        eprintln!("asked for frame {asked} (spacing {spacing}): got {got}");
+        assert!(
+            got <= asked && got as f64 >= asked as f64 - spacing / 2.0,
+            "{asked}: {got}"
+        );
+        assert!(
+            g.data_bytes().unwrap() == &frames[got][..],
+            "frame {got} is not the plain read's"
+        );
+        if spacing == 600.0 {
+            assert_eq!(
+                got, 500,
+                "the keyframe before frame 700 (ffprobe: timestamp 256000 of 1/15360 s)"
+            );
+        }
+    }
+    // Close together: the frame itself, whatever the keyframes.
+    for asked in [3, 248, 777] {
+        let got = reader.frame_near(asked, 30.0, 4.0, &mut g).unwrap().unwrap();
+        assert_eq!(got, asked);
+        assert!(g.data_bytes().unwrap() == &frames[asked][..], "frame {asked}");
+    }
+}

@@ -5,13 +5,13 @@ use std::path::Path;
 
 use opencv::core::{self as cvcore, Mat, Scalar};
 use opencv::prelude::*;
-use opencv::videoio;
 
-use super::video::to_grey;
+use super::reader::VideoReader;
 use crate::error::{Error, Result};
 
-/// Frames sampled for the median background. OpenCV's FFmpeg backend decodes about 17 frames per
-/// seek, so this is a compromise between a robust median and the cost of seeking in short videos.
+/// Frames sampled for the median background: a compromise between a robust median and the cost of
+/// seeking (a seek decodes from the keyframe before, up to a group of pictures, unless that
+/// keyframe itself is near enough to take: [`VideoReader::frame_near`]).
 pub const BACKGROUND_SAMPLES: usize = 7;
 
 /// Median grey level of the background, scaled by the frame's gain.
@@ -40,36 +40,37 @@ pub(super) struct Background {
     pub samples: usize,
 }
 
-/// Median of sampled frames, and where the samples differ from it.
+/// Median of sampled frames (a grey reader's), and where the samples differ from it.
 pub(super) fn median_background(
-    cap: &mut videoio::VideoCapture,
+    reader: &mut VideoReader,
+    fps: f64,
     count: Option<usize>,
     path: &Path,
 ) -> Result<Background> {
     let mut samples: Vec<Mat> = Vec::new();
-    let mut frame = Mat::default();
     if let Some(n) = count.filter(|&n| n >= 2) {
         let k = BACKGROUND_SAMPLES.min(n);
+        let spacing = n as f64 / k as f64;
         for s in 0..k {
-            let idx = ((s as f64 + 0.5) * n as f64 / k as f64) as usize;
-            if !cap.set(videoio::CAP_PROP_POS_FRAMES, idx as f64)? {
+            let idx = ((s as f64 + 0.5) * spacing) as usize;
+            let mut frame = Mat::default();
+            if !matches!(reader.frame_near(idx, fps, spacing, &mut frame), Ok(Some(_))) {
                 break;
             }
-            if cap.read(&mut frame).unwrap_or(false) && !frame.empty() {
-                samples.push(to_grey(&frame)?);
-            }
+            samples.push(frame);
         }
     }
     if samples.len() < 5 {
         // No usable frame count or seeking fails: one sequential pass, keeping every stride-th frame
         // and halving the kept set whenever it fills, so memory stays bounded.
         samples.clear();
-        cap.set(videoio::CAP_PROP_POS_FRAMES, 0.0)?;
+        reader.rewind()?;
         let mut stride = 1usize;
         let mut i = 0usize;
-        while cap.read(&mut frame).unwrap_or(false) && !frame.empty() {
+        let mut frame = Mat::default();
+        while let Ok(Some(_)) = reader.read(&mut frame) {
             if i.is_multiple_of(stride) {
-                samples.push(to_grey(&frame)?);
+                samples.push(frame.try_clone()?);
                 if samples.len() >= 2 * BACKGROUND_SAMPLES {
                     samples = samples.into_iter().step_by(2).collect();
                     stride *= 2;
@@ -78,7 +79,6 @@ pub(super) fn median_background(
             i += 1;
         }
     }
-    cap.set(videoio::CAP_PROP_POS_FRAMES, 0.0)?;
     if samples.is_empty() {
         return Err(Error::file(path, "no frame of this video can be decoded"));
     }

@@ -42,7 +42,8 @@
 //!
 //! Principal types: [`TrackOptions`] in; per frame a [`TrackRow`](crate::artifact::TrackRow)
 //! with its [`Quality`](crate::artifact::Quality) (the artifact `track.csv`), and a
-//! [`TrackSummary`], from [`track_video`]. The steps live in `video` (decoding), `background`
+//! [`TrackSummary`], from [`track_video`]. The steps live in `reader` (FFmpeg's decoding straight to
+//! grey, [`VideoReader`]), `video` (decoding ahead on a thread of its own), `background`
 //! (the median background and the frame's gain), `tracker` (detection, gating and measurement of
 //! one frame), `polarity`, `annotate` (the annotated video) and `run` (the pass over the video);
 //! [`PlaneMap`] maps pixels to the glide plane.
@@ -52,6 +53,7 @@ mod background;
 pub mod drift;
 pub(crate) mod planemap;
 pub(crate) mod polarity;
+mod reader;
 mod run;
 mod tracker;
 mod video;
@@ -63,8 +65,9 @@ use serde::Serialize;
 pub use background::BACKGROUND_SAMPLES;
 pub use planemap::PlaneMap;
 pub use polarity::Polarity;
+pub use reader::{Output, VideoInfo, VideoReader};
 pub use run::track_video;
-pub use video::{decode_only, open_video, peak_rss_mb};
+pub use video::{decode_grey_only, decode_only, open_video, peak_rss_mb};
 
 /// Options of the tracker.
 #[derive(Debug, Clone)]

@@ -10,12 +10,13 @@ use std::time::Instant;
 
 use indicatif::{ProgressBar, ProgressStyle};
 use opencv::core::{self as cvcore, Mat, Rect, Vector};
+use opencv::imgcodecs;
 use opencv::prelude::*;
-use opencv::{imgcodecs, videoio};
 
 use super::annotate::{Annotator, Overlay};
 use super::background::{frame_gain, gain_of, gain_points, median_background, Background};
 use super::polarity::{invert, polarity_of, Polarity};
+use super::reader::{Output, VideoInfo};
 use super::tracker::{Step, Tracker};
 use super::video::{
     grey_at, grey_into, grey_region_into, open_video, peak_rss_mb, timestamp_times, to_grey, Decoded, Decoder,
@@ -25,7 +26,7 @@ use crate::artifact::{Quality, TrackRow};
 use crate::camera::PlaneCamera;
 use crate::error::{Error, Result};
 
-/// How many colour frames decoding may run ahead of the tracking.
+/// How many frames decoding may run ahead of the tracking.
 const DECODE_AHEAD: usize = 4;
 /// At most this many bytes of grey frames are held while the background is built (about 120
 /// frames at 720p, where building it takes as long as decoding some 120 frames) ...
@@ -45,14 +46,17 @@ const ROWS_WITHOUT_COUNT: usize = 1024;
 /// cannot be read at all or holds no glider.
 pub fn track_video(path: &Path, cam: &PlaneCamera, opts: &TrackOptions) -> Result<(Vec<TrackRow>, TrackSummary)> {
     let started = Instant::now();
-    let cap = open_video(path)?;
-    let fps = frame_rate(&cap, opts, path)?;
-    let count = cap.get(videoio::CAP_PROP_FRAME_COUNT)?;
-    let count = (count.is_finite() && count >= 1.0).then_some(count as usize);
-    let decoder = Decoder::start(cap, DECODE_AHEAD);
+    let output = if opts.annotate.is_some() {
+        Output::Colour
+    } else {
+        Output::Grey
+    };
+    let (decoder, info) = Decoder::start(path, output, DECODE_AHEAD)?;
+    let fps = frame_rate(&info, opts, path)?;
+    let count = info.frames;
     let background = {
         let path = path.to_path_buf();
-        std::thread::spawn(move || median_background(&mut open_video(&path)?, count, &path))
+        std::thread::spawn(move || median_background(&mut open_video(&path, Output::Grey)?, fps, count, &path))
     };
     let pixels = (cam.intrinsics.width_px * cam.intrinsics.height_px) as usize;
     let held = hold_while_building(&decoder, &background, opts, pixels)?;
@@ -68,28 +72,27 @@ pub fn track_video(path: &Path, cam: &PlaneCamera, opts: &TrackOptions) -> Resul
 }
 
 /// The frame rate: the one given, else the container's where it is usable.
-fn frame_rate(cap: &videoio::VideoCapture, opts: &TrackOptions, path: &Path) -> Result<f64> {
+fn frame_rate(info: &VideoInfo, opts: &TrackOptions, path: &Path) -> Result<f64> {
     match opts.fps {
         Some(f) if f.is_finite() && f > 0.0 => Ok(f),
         Some(f) => Err(Error::parameter("fps", format!("{f}: the frame rate must be positive"))),
-        None => {
-            let f = cap.get(videoio::CAP_PROP_FPS)?;
-            if !f.is_finite() || f <= 0.0 || f > MAX_CONTAINER_FPS {
-                return Err(Error::file(
-                    path,
-                    format!("the container's frame rate ({f}) is not usable; give the real one (`fps`)"),
-                ));
-            }
-            Ok(f)
-        }
+        None => match info.fps {
+            Some(f) if f.is_finite() && f <= MAX_CONTAINER_FPS => Ok(f),
+            f => Err(Error::file(
+                path,
+                format!(
+                    "the container's frame rate ({}) is not usable; give the real one (`fps`)",
+                    f.unwrap_or(0.0)
+                ),
+            )),
+        },
     }
 }
 
 /// The frames decoded while the background is built. Decoding starts at once, while the
-/// background is built on another thread from a second reader of the same file: its seeks (each
-/// decodes some 17 frames) would otherwise all come before the first frame, a tenth of a short
-/// trial's time. The frames decoded meanwhile are kept in grey, a third of their colour size and
-/// [`HOLD_BYTES`] at most, so that decoding does not wait (with an annotated video, whose frames
+/// background is built on another thread from a second reader of the same file: its seeks and
+/// median would otherwise all come before the first frame. The frames decoded meanwhile are kept
+/// (grey), [`HOLD_BYTES`] at most, so that decoding does not wait (with an annotated video, whose frames
 /// are drawn in colour, it does; and for frames larger than [`HOLD_MAX_PIXELS`], to bound memory).
 fn hold_while_building(
     decoder: &Decoder,

@@ -1,7 +1,8 @@
-//! Reading tank video through OpenCV's FFmpeg backend: opening ([`open_video`]), decoding on a
-//! thread of its own ahead of the consumer ([`Decoder`]), decoding alone (the speed limit of
-//! tracking, [`decode_only`]) and grey conversion, of a whole frame or of the region a frame's
-//! search reads.
+//! Reading tank video: opening it ([`open_video`], FFmpeg's decoding through
+//! [`VideoReader`](super::reader::VideoReader)), decoding on a thread of its own ahead of the
+//! consumer ([`Decoder`]), decoding alone (the speed limits of tracking, [`decode_only`] through
+//! OpenCV and [`decode_grey_only`] through glidelab's reader) and grey conversion, of a whole
+//! frame or of the region a frame's search reads.
 
 use std::path::Path;
 use std::sync::mpsc;
@@ -10,6 +11,7 @@ use opencv::core::{Mat, Rect, Scalar, CV_8UC1};
 use opencv::prelude::*;
 use opencv::{imgproc, videoio};
 
+use super::reader::{Output, VideoInfo, VideoReader};
 use crate::error::{Error, Result};
 
 /// Peak resident memory of this process (Linux), MB.
@@ -20,23 +22,13 @@ pub fn peak_rss_mb() -> Option<f64> {
     Some(kb / 1024.0)
 }
 
-/// Opens a video with OpenCV's FFmpeg backend.
-pub fn open_video(path: &Path) -> Result<videoio::VideoCapture> {
-    if !path.is_file() {
-        return Err(Error::file(path, "no such video file"));
-    }
-    let cap = videoio::VideoCapture::from_file(crate::error::utf8(path)?, videoio::CAP_FFMPEG)?;
-    if !cap.is_opened()? {
-        return Err(Error::file(
-            path,
-            "OpenCV's FFmpeg backend cannot open this file as a video",
-        ));
-    }
-    Ok(cap)
+/// Opens a video for reading its frames as `output`.
+pub fn open_video(path: &Path, output: Output) -> Result<VideoReader> {
+    VideoReader::open(path, output)
 }
 
-/// A decoded frame with the container's timestamp (ms), where the backend has one.
-pub(super) type Decoded = std::result::Result<(Mat, Option<f64>), opencv::Error>;
+/// A decoded frame with the container's timestamp (ms), where the container has one.
+pub(super) type Decoded = Result<(Mat, Option<f64>)>;
 
 /// Frames decoded on a thread of their own, up to `depth` ahead of the consumer. Frames go round
 /// between the two threads through a fixed set of buffers ([`Decoder::recycle`]), allocated as
@@ -49,34 +41,46 @@ pub(super) struct Decoder {
 }
 
 impl Decoder {
-    pub(super) fn start(mut cap: videoio::VideoCapture, depth: usize) -> Decoder {
+    /// Opens the video on the decoding thread (FFmpeg's state stays on the thread that uses it)
+    /// and starts decoding; returns what the container says of the video.
+    pub(super) fn start(path: &Path, output: Output, depth: usize) -> Result<(Decoder, VideoInfo)> {
         let depth = depth.max(1);
         let (full_tx, full_rx) = mpsc::sync_channel::<Decoded>(depth);
         let (free_tx, free_rx) = mpsc::channel::<Mat>();
+        let (info_tx, info_rx) = mpsc::channel::<Result<VideoInfo>>();
         for _ in 0..depth + 2 {
             let _ = free_tx.send(Mat::default());
         }
+        let opened = path.to_path_buf();
         let thread = std::thread::spawn(move || {
+            let mut reader = match VideoReader::open(&opened, output) {
+                Ok(r) => r,
+                Err(e) => {
+                    let _ = info_tx.send(Err(e));
+                    return;
+                }
+            };
+            let _ = info_tx.send(Ok(reader.info()));
             while let Ok(mut m) = free_rx.recv() {
-                match cap.read(&mut m) {
-                    Ok(true) if !m.empty() => {
-                        let ms = cap.get(videoio::CAP_PROP_POS_MSEC).ok().filter(|v| v.is_finite());
-                        if full_tx.send(Ok((m, ms))).is_err() {
-                            break;
-                        }
-                    }
-                    Ok(_) => break,
-                    Err(e) => {
-                        let _ = full_tx.send(Err(e));
-                        break;
-                    }
+                let item = match reader.read(&mut m) {
+                    Ok(Some(ms)) => Ok((m, ms)),
+                    Ok(None) => break,
+                    Err(e) => Err(e),
+                };
+                let failed = item.is_err();
+                if full_tx.send(item).is_err() || failed {
+                    break;
                 }
             }
         });
-        Decoder {
+        let decoder = Decoder {
             frames: Some(full_rx),
             free: Some(free_tx),
             thread: Some(thread),
+        };
+        match info_rx.recv() {
+            Ok(info) => Ok((decoder, info?)),
+            Err(_) => Err(Error::file(path, "the decoding thread ended before opening the video")),
         }
     }
 
@@ -104,12 +108,34 @@ impl Drop for Decoder {
     }
 }
 
-/// Decodes every frame and does nothing else: the speed limit of tracking. Returns the frame count.
+/// Decodes every frame through OpenCV's `VideoCapture` (BGR, as OpenCV-based trackers read video)
+/// and does nothing else: the floor of the speed goal. Returns the frame count.
 pub fn decode_only(path: &Path) -> Result<usize> {
-    let mut cap = open_video(path)?;
+    if !path.is_file() {
+        return Err(Error::file(path, "no such video file"));
+    }
+    let mut cap = videoio::VideoCapture::from_file(crate::error::utf8(path)?, videoio::CAP_FFMPEG)?;
+    if !cap.is_opened()? {
+        return Err(Error::file(
+            path,
+            "OpenCV's FFmpeg backend cannot open this file as a video",
+        ));
+    }
     let mut frame = Mat::default();
     let mut n = 0;
     while cap.read(&mut frame).unwrap_or(false) && !frame.empty() {
+        n += 1;
+    }
+    Ok(n)
+}
+
+/// Decodes every frame to grey through glidelab's own reader, as `glidelab track` does, and does
+/// nothing else: the floor under tracking itself. Returns the frame count.
+pub fn decode_grey_only(path: &Path) -> Result<usize> {
+    let mut reader = open_video(path, Output::Grey)?;
+    let mut frame = Mat::default();
+    let mut n = 0;
+    while reader.read(&mut frame)?.is_some() {
         n += 1;
     }
     Ok(n)
