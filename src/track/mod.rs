@@ -65,7 +65,7 @@ use serde::Serialize;
 pub use background::BACKGROUND_SAMPLES;
 pub use planemap::PlaneMap;
 pub use polarity::Polarity;
-pub use reader::{Output, VideoInfo, VideoReader};
+pub use reader::{Levels, Output, VideoInfo, VideoReader};
 pub use run::track_video;
 pub use video::{decode_grey_only, decode_only, open_video, peak_rss_mb};
 

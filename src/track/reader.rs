@@ -28,11 +28,55 @@ use crate::error::{Error, Result};
 /// What a reader makes of each frame.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Output {
-    /// One channel, the frame's grey levels (what the tracker reads).
+    /// One channel, the frame's grey levels.
     Grey,
+    /// One channel, the luma plane as it is, limited-range or full ([`VideoReader::levels`]):
+    /// for a consumer that turns only part of each frame grey ([`Levels::grey_into`]).
+    Luma,
     /// Three channels, BGR as OpenCV gives (for the annotated video, drawn in colour).
     Colour,
 }
+
+/// What a one-channel frame's levels are.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Levels {
+    /// Grey levels, 0 to 255.
+    Full,
+    /// Limited-range luma, 16 to 235: grey after [`Levels::grey_into`].
+    Limited,
+}
+
+impl Levels {
+    /// `src` (one channel, of these levels) in grey levels into `dst`: copied where they are
+    /// full, stretched where limited ((Y - 16) * 255 / 219, rounded and clipped: OpenCV's
+    /// vectorised `convertTo`).
+    pub fn grey_into(self, src: &impl MatTraitConst, dst: &mut impl opencv::core::ToOutputArray) -> Result<()> {
+        match self {
+            Levels::Full => src.copy_to(dst)?,
+            Levels::Limited => src.convert_to(dst, CV_8U, STRETCH, -16.0 * STRETCH)?,
+        }
+        Ok(())
+    }
+
+    /// The grey level of one value of these levels (what [`Levels::grey_into`] makes of it).
+    pub fn grey(self, v: u8) -> u8 {
+        static TABLE: std::sync::OnceLock<Vec<u8>> = std::sync::OnceLock::new();
+        match self {
+            Levels::Full => v,
+            Levels::Limited => TABLE.get_or_init(|| {
+                let all: Vec<u8> = (0..=255).collect();
+                let mut out = Mat::default();
+                Mat::from_slice(&all)
+                    .and_then(|m| m.convert_to(&mut out, CV_8U, STRETCH, -16.0 * STRETCH))
+                    .and_then(|_| out.data_bytes().map(<[u8]>::to_vec))
+                    .unwrap_or_else(|_| all.clone())
+            })[v as usize],
+        }
+    }
+}
+
+/// Limited-range luma's scale to grey levels.
+const STRETCH: f64 = 255.0 / 219.0;
 
 /// What the container says of the video stream.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -76,6 +120,8 @@ pub struct VideoReader {
     packet: ffmpeg::Packet,
     /// The decoder has been told the stream ended.
     drained: bool,
+    /// The levels of the last frame given.
+    levels: Levels,
     /// For pixel formats without a luma plane, and for colour: swscale to BGR.
     to_bgr: Option<(Pixel, u32, u32, scaling::Context)>,
     bgr: Video,
@@ -123,6 +169,7 @@ impl VideoReader {
             frame: Video::empty(),
             packet: ffmpeg::Packet::empty(),
             drained: false,
+            levels: Levels::Full,
             to_bgr: None,
             bgr: Video::empty(),
         })
@@ -131,6 +178,12 @@ impl VideoReader {
     /// What the container says of the video.
     pub fn info(&self) -> VideoInfo {
         self.info
+    }
+
+    /// The levels of the last frame given: [`Levels::Full`] but for [`Output::Luma`]'s
+    /// limited-range frames.
+    pub fn levels(&self) -> Levels {
+        self.levels
     }
 
     /// The next frame into `out` (reallocated only where its size or type changes) and its
@@ -232,17 +285,31 @@ impl VideoReader {
 
     /// `self.frame` into `out` as the reader's [`Output`].
     fn convert(&mut self, out: &mut Mat) -> Result<()> {
-        let (w, h) = (self.frame.width(), self.frame.height());
-        match (self.output, luma_range(self.frame.format(), self.frame.color_range())) {
-            (Output::Grey, Some(limited)) => copy_luma(&self.frame, limited, out, w as usize, h as usize),
+        let (w, h) = (self.frame.width() as i32, self.frame.height() as i32);
+        let range = luma_range(self.frame.format(), self.frame.color_range());
+        self.levels = Levels::Full;
+        match (self.output, range) {
+            (Output::Grey | Output::Luma, Some(levels)) => {
+                let stride = self.frame.stride(0);
+                let data = &self.frame.data(0)[..h as usize * stride];
+                let plane = Mat::new_rows_cols_with_data(h, stride as i32, data)?;
+                let luma = Mat::roi(&plane, Rect::new(0, 0, w, h))?;
+                if self.output == Output::Luma {
+                    self.levels = levels;
+                    luma.copy_to(out)?;
+                } else {
+                    levels.grey_into(&luma, out)?;
+                }
+                Ok(())
+            }
             (output, _) => {
                 self.scale_to_bgr()?;
-                if output == Output::Grey {
+                if output == Output::Colour {
+                    bgr_into(&self.bgr, out)?;
+                } else {
                     let mut bgr = Mat::default();
                     bgr_into(&self.bgr, &mut bgr)?;
                     imgproc::cvt_color_def(&bgr, out, imgproc::COLOR_BGR2GRAY)?;
-                } else {
-                    bgr_into(&self.bgr, out)?;
                 }
                 Ok(())
             }
@@ -305,32 +372,21 @@ fn stream_info(
     }
 }
 
-/// Whether a pixel format's first plane is its 8-bit luma, and if so whether it is limited range
+/// Whether a pixel format's first plane is its 8-bit luma, and if so its levels: limited range
 /// (16 to 235, stretched as swscale does for BGR) or full (JPEG formats, or tagged so).
-fn luma_range(f: Pixel, r: Range) -> Option<bool> {
+fn luma_range(f: Pixel, r: Range) -> Option<Levels> {
     use Pixel as P;
     match f {
-        P::YUVJ420P | P::YUVJ422P | P::YUVJ444P | P::YUVJ440P | P::YUVJ411P | P::GRAY8 => Some(false),
+        P::YUVJ420P | P::YUVJ422P | P::YUVJ444P | P::YUVJ440P | P::YUVJ411P | P::GRAY8 => Some(Levels::Full),
         P::YUV420P | P::YUV422P | P::YUV444P | P::YUV440P | P::YUV411P | P::YUV410P | P::NV12 | P::NV21 => {
-            Some(r != Range::JPEG)
+            Some(if r == Range::JPEG {
+                Levels::Full
+            } else {
+                Levels::Limited
+            })
         }
         _ => None,
     }
-}
-
-/// The frame's luma plane into `out` (w x h), stretched where `limited` from 16..235 to 0..255
-/// ((Y - 16) * 255 / 219, rounded and clipped: OpenCV's vectorised `convertTo`).
-fn copy_luma(frame: &Video, limited: bool, out: &mut Mat, w: usize, h: usize) -> Result<()> {
-    let stride = frame.stride(0);
-    let plane = Mat::new_rows_cols_with_data(h as i32, stride as i32, &frame.data(0)[..h * stride])?;
-    let luma = Mat::roi(&plane, Rect::new(0, 0, w as i32, h as i32))?;
-    if limited {
-        let scale = 255.0 / 219.0;
-        luma.convert_to(out, CV_8U, scale, -16.0 * scale)?;
-    } else {
-        luma.copy_to(out)?;
-    }
-    Ok(())
 }
 
 /// `out` made `w` x `h` of type `typ` where it is not.

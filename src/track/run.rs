@@ -16,7 +16,7 @@ use opencv::prelude::*;
 use super::annotate::{Annotator, Overlay};
 use super::background::{frame_gain, gain_of, gain_points, median_background, Background};
 use super::polarity::{invert, polarity_of, Polarity};
-use super::reader::{Output, VideoInfo};
+use super::reader::{Levels, Output, VideoInfo};
 use super::tracker::{Step, Tracker};
 use super::video::{
     grey_at, grey_into, grey_region_into, open_video, peak_rss_mb, timestamp_times, to_grey, Decoded, Decoder,
@@ -107,11 +107,11 @@ fn hold_while_building(
     let mut bytes = 0usize;
     while !background.is_finished() && bytes < HOLD_BYTES {
         match decoder.next() {
-            Some(Ok((frame, ms))) => {
-                let g = to_grey(&frame)?;
+            Some(Ok((frame, ms, levels))) => {
+                let g = to_grey(&frame, levels)?;
                 decoder.recycle(frame);
                 bytes += g.total();
-                held.push_back(Some(Ok((g, ms))));
+                held.push_back(Some(Ok((g, ms, Levels::Full))));
             }
             end => {
                 held.push_back(end);
@@ -265,7 +265,7 @@ impl<'a> Pass<'a> {
             };
             let Some(item) = item else { return Ok(()) };
             let n = self.rows.len();
-            let (frame, ms) = match item {
+            let (frame, ms, levels) = match item {
                 Ok(f) => f,
                 Err(e) => {
                     self.truncated = Some(format!(
@@ -280,7 +280,7 @@ impl<'a> Pass<'a> {
                 self.grey = frame;
                 self.frame(None)
             } else {
-                let tracked = self.frame(Some(&frame));
+                let tracked = self.frame(Some((&frame, levels)));
                 decoder.recycle(frame);
                 tracked
             };
@@ -291,13 +291,14 @@ impl<'a> Pass<'a> {
         }
     }
 
-    /// Tracks a frame: the colour one the decoder gave (`colour`), else the grey one held in
-    /// `self.grey`. Where the tracker will look ([`Tracker::search`]), the frame in grey there
+    /// Tracks a frame: the one the decoder gave (`decoded`, in colour or luma of its levels), else
+    /// the grey one held in `self.grey`. Where the tracker will look ([`Tracker::search`]), the frame in grey there
     /// ([`Self::turn_grey`]), the polarity where it is not decided yet, the frame's gain, the
     /// tracker's step, the annotated frame, the snapshot and the row. False where the frame has
     /// another size, which ends the pass.
-    fn frame(&mut self, colour: Option<&Mat>) -> Result<bool> {
+    fn frame(&mut self, decoded: Option<(&Mat, Levels)>) -> Result<bool> {
         let n = self.rows.len();
+        let colour = decoded.map(|d| d.0);
         let (w, h) = (self.scene.width, self.scene.height);
         let size = colour.unwrap_or(&self.grey).size()?;
         if size.width != w || size.height != h {
@@ -308,8 +309,8 @@ impl<'a> Pass<'a> {
             return Ok(false);
         }
         let search = self.tracker.search()?;
-        let whole = match colour {
-            Some(c) => self.turn_grey(c, search.reads, n)?,
+        let whole = match decoded {
+            Some((c, levels)) => self.turn_grey(c, levels, search.reads, n)?,
             None => true,
         };
         if self.polarity == Polarity::Auto {
@@ -347,19 +348,25 @@ impl<'a> Pass<'a> {
         Ok(true)
     }
 
-    /// The colour frame `n` in grey, into `self.grey`: wholly where anything but the tracker's
+    /// The decoded frame `n` (colour, or luma of `levels`) in grey, into `self.grey`: wholly where anything but the tracker's
     /// step reads it (the polarity is still to be decided, a snapshot is due) or the step reads
     /// it all; else only the region `reads` and the pixels of the frame's gain (into
     /// `self.gain_grey`), which is most of the per-frame work saved on a large frame. True where
     /// the whole frame was turned grey.
-    fn turn_grey(&mut self, colour: &Mat, reads: Rect, n: usize) -> Result<bool> {
+    fn turn_grey(&mut self, colour: &Mat, levels: Levels, reads: Rect, n: usize) -> Result<bool> {
         let full = Rect::new(0, 0, self.scene.width, self.scene.height);
         if self.polarity == Polarity::Auto || self.snapshot_due(n) || reads == full {
-            grey_into(colour, &mut self.grey)?;
+            grey_into(colour, levels, &mut self.grey)?;
             return Ok(true);
         }
-        grey_region_into(colour, reads, &mut self.grey)?;
-        grey_at(colour, &self.gain_points, &mut self.gain_grey, &mut self.gain_scratch)?;
+        grey_region_into(colour, levels, reads, &mut self.grey)?;
+        grey_at(
+            colour,
+            levels,
+            &self.gain_points,
+            &mut self.gain_grey,
+            &mut self.gain_scratch,
+        )?;
         Ok(false)
     }
 

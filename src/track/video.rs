@@ -11,7 +11,7 @@ use opencv::core::{Mat, Rect, Scalar, CV_8UC1};
 use opencv::prelude::*;
 use opencv::{imgproc, videoio};
 
-use super::reader::{Output, VideoInfo, VideoReader};
+use super::reader::{Levels, Output, VideoInfo, VideoReader};
 use crate::error::{Error, Result};
 
 /// Peak resident memory of this process (Linux), MB.
@@ -27,8 +27,9 @@ pub fn open_video(path: &Path, output: Output) -> Result<VideoReader> {
     VideoReader::open(path, output)
 }
 
-/// A decoded frame with the container's timestamp (ms), where the container has one.
-pub(super) type Decoded = Result<(Mat, Option<f64>)>;
+/// A decoded frame with the container's timestamp (ms), where the container has one, and its
+/// levels (one-channel frames).
+pub(super) type Decoded = Result<(Mat, Option<f64>, Levels)>;
 
 /// Frames decoded on a thread of their own, up to `depth` ahead of the consumer. Frames go round
 /// between the two threads through a fixed set of buffers ([`Decoder::recycle`]), allocated as
@@ -63,7 +64,7 @@ impl Decoder {
             let _ = info_tx.send(Ok(reader.info()));
             while let Ok(mut m) = free_rx.recv() {
                 let item = match reader.read(&mut m) {
-                    Ok(Some(ms)) => Ok((m, ms)),
+                    Ok(Some(ms)) => Ok((m, ms, reader.levels())),
                     Ok(None) => break,
                     Err(e) => Err(e),
                 };
@@ -141,17 +142,18 @@ pub fn decode_grey_only(path: &Path) -> Result<usize> {
     Ok(n)
 }
 
-pub(super) fn to_grey(frame: &Mat) -> Result<Mat> {
+/// The frame, of `levels` where it has one channel, in grey.
+pub(super) fn to_grey(frame: &Mat, levels: Levels) -> Result<Mat> {
     let mut g = Mat::default();
-    grey_into(frame, &mut g)?;
+    grey_into(frame, levels, &mut g)?;
     Ok(g)
 }
 
-/// The frame in grey, into `grey` (whose buffer is reused when it has the frame's size: the
-/// per-frame path allocates nothing).
-pub(super) fn grey_into(frame: &Mat, grey: &mut Mat) -> Result<()> {
+/// The frame (of `levels` where it has one channel) in grey, into `grey` (whose buffer is reused
+/// when it has the frame's size: the per-frame path allocates nothing).
+pub(super) fn grey_into(frame: &Mat, levels: Levels, grey: &mut Mat) -> Result<()> {
     if frame.channels() == 1 {
-        frame.copy_to(grey)?;
+        levels.grey_into(frame, grey)?;
     } else {
         imgproc::cvt_color_def(frame, grey, imgproc::COLOR_BGR2GRAY)?;
     }
@@ -161,14 +163,14 @@ pub(super) fn grey_into(frame: &Mat, grey: &mut Mat) -> Result<()> {
 /// Only the region `r` of the frame in grey, into `grey` (allocated at the frame's size where it
 /// is not; its pixels outside `r` keep whatever they held): the same grey levels as
 /// [`grey_into`] gives there, for a fraction of the work when the region is small.
-pub(super) fn grey_region_into(frame: &Mat, r: Rect, grey: &mut Mat) -> Result<()> {
+pub(super) fn grey_region_into(frame: &Mat, levels: Levels, r: Rect, grey: &mut Mat) -> Result<()> {
     if grey.size()? != frame.size()? || grey.typ() != CV_8UC1 {
         *grey = Mat::new_size_with_default(frame.size()?, CV_8UC1, Scalar::all(0.0))?;
     }
     let src = Mat::roi(frame, r)?;
     let mut dst = Mat::roi_mut(grey, r)?;
     if frame.channels() == 1 {
-        src.copy_to(&mut dst)?;
+        levels.grey_into(&src, &mut dst)?;
     } else {
         imgproc::cvt_color_def(&src, &mut dst, imgproc::COLOR_BGR2GRAY)?;
     }
@@ -178,12 +180,18 @@ pub(super) fn grey_region_into(frame: &Mat, r: Rect, grey: &mut Mat) -> Result<(
 /// The grey levels of the frame's pixels `points` (row-major indices), into `out`: what
 /// [`grey_into`] gives there, without turning the rest of the frame grey. `scratch` holds the
 /// gathered colour pixels between calls.
-pub(super) fn grey_at(frame: &Mat, points: &[usize], out: &mut Vec<u8>, scratch: &mut Vec<u8>) -> Result<()> {
+pub(super) fn grey_at(
+    frame: &Mat,
+    levels: Levels,
+    points: &[usize],
+    out: &mut Vec<u8>,
+    scratch: &mut Vec<u8>,
+) -> Result<()> {
     let data = frame.data_bytes()?;
     let cn = frame.channels() as usize;
     out.clear();
     if cn == 1 {
-        out.extend(points.iter().map(|&p| data[p]));
+        out.extend(points.iter().map(|&p| levels.grey(data[p])));
         return Ok(());
     }
     scratch.clear();
@@ -192,7 +200,7 @@ pub(super) fn grey_at(frame: &Mat, points: &[usize], out: &mut Vec<u8>, scratch:
     }
     let colour = Mat::from_slice(scratch)?.reshape(3, 1)?.try_clone()?;
     let mut g = Mat::default();
-    grey_into(&colour, &mut g)?;
+    grey_into(&colour, Levels::Full, &mut g)?;
     out.extend_from_slice(g.data_bytes()?);
     Ok(())
 }
@@ -236,35 +244,57 @@ mod tests {
 
     #[test]
     fn a_region_and_single_pixels_turn_grey_as_the_whole_frame_does() {
-        // A colour frame of every kind of pixel (a pseudo-random sequence, odd size).
+        // Frames of every kind of pixel (a pseudo-random sequence, odd size): colour, and one
+        // channel of full and of limited levels.
         let (w, h) = (157, 93);
         let bytes: Vec<u8> = (0..w * h * 3)
             .map(|i| ((i * 7919 + i / 3 * 104729) % 251) as u8)
             .collect();
-        let frame = Mat::from_slice(&bytes)
-            .unwrap()
-            .reshape(3, h as i32)
-            .unwrap()
-            .try_clone()
-            .unwrap();
-        let mut whole = Mat::default();
-        grey_into(&frame, &mut whole).unwrap();
-        let whole = whole.data_bytes().unwrap().to_vec();
-        let r = Rect::new(31, 17, 64, 41);
-        let mut part = Mat::default();
-        grey_region_into(&frame, r, &mut part).unwrap();
-        let part = part.data_bytes().unwrap();
-        for y in 0..h {
-            for x in 0..w {
-                let p = y * w + x;
-                let inside = r.contains(opencv::core::Point::new(x as i32, y as i32));
-                assert_eq!(part[p], if inside { whole[p] } else { 0 }, "pixel ({x}, {y})");
+        let frame = |cn: i32| {
+            Mat::from_slice(&bytes[..w * h * cn as usize])
+                .unwrap()
+                .reshape(cn, h as i32)
+                .unwrap()
+                .try_clone()
+                .unwrap()
+        };
+        for (frame, levels) in [
+            (frame(3), Levels::Full),
+            (frame(1), Levels::Full),
+            (frame(1), Levels::Limited),
+        ] {
+            let mut whole = Mat::default();
+            grey_into(&frame, levels, &mut whole).unwrap();
+            let whole = whole.data_bytes().unwrap().to_vec();
+            if levels == Levels::Limited {
+                // The standard stretch, computed here.
+                let stretch = |y: u8| ((y as f64 - 16.0) * 255.0 / 219.0).round().clamp(0.0, 255.0) as u8;
+                assert_eq!(whole, bytes[..w * h].iter().map(|&y| stretch(y)).collect::<Vec<u8>>());
             }
+            let r = Rect::new(31, 17, 64, 41);
+            let mut part = Mat::default();
+            grey_region_into(&frame, levels, r, &mut part).unwrap();
+            let part = part.data_bytes().unwrap();
+            for y in 0..h {
+                for x in 0..w {
+                    let p = y * w + x;
+                    let inside = r.contains(opencv::core::Point::new(x as i32, y as i32));
+                    assert_eq!(
+                        part[p],
+                        if inside { whole[p] } else { 0 },
+                        "pixel ({x}, {y}), {levels:?}"
+                    );
+                }
+            }
+            let points: Vec<usize> = (0..w * h).step_by(37).collect();
+            let (mut grey, mut scratch) = (Vec::new(), Vec::new());
+            grey_at(&frame, levels, &points, &mut grey, &mut scratch).unwrap();
+            assert_eq!(
+                grey,
+                points.iter().map(|&p| whole[p]).collect::<Vec<u8>>(),
+                "{levels:?}"
+            );
         }
-        let points: Vec<usize> = (0..w * h).step_by(37).collect();
-        let (mut grey, mut scratch) = (Vec::new(), Vec::new());
-        grey_at(&frame, &points, &mut grey, &mut scratch).unwrap();
-        assert_eq!(grey, points.iter().map(|&p| whole[p]).collect::<Vec<u8>>());
     }
 
     #[test]
