@@ -4,8 +4,8 @@
 //!
 //! Why not OpenCV's `VideoCapture`: it converts every frame to BGR (swscale) and copies it, and
 //! the tracker then turns it grey again; a planar YUV frame already holds the grey image, its
-//! luma plane. Taking that plane decodes 1080p H.264 to grey 1.47 times as fast as OpenCV decodes
-//! it to BGR (docs/performance.md). Limited-range luma (16 to 235) is stretched to 0 to 255 as a
+//! luma plane. Taking that plane decodes 1080p H.264 to grey 1.5 to 1.6 times as fast as OpenCV
+//! decodes it to BGR (docs/performance.md). Limited-range luma (16 to 235) is stretched to 0 to 255 as a
 //! BGR frame's grey is; full-range luma (JPEG, MJPG) is taken as it is. OpenCV's grey levels come
 //! out 1 to 1.6 levels darker than these, the same for every pixel (its fixed-point BGR), which
 //! `tests/real_video.rs` measures. Pixel formats without a luma plane go through swscale to BGR
