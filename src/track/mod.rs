@@ -67,7 +67,7 @@ pub use planemap::PlaneMap;
 pub use polarity::Polarity;
 pub use reader::{Levels, Output, VideoInfo, VideoReader};
 pub use run::track_video;
-pub use video::{decode_grey_only, decode_only, open_video, peak_rss_mb};
+pub use video::{decode_grey_only, decode_only, peak_rss_mb};
 
 /// Options of the tracker.
 #[derive(Debug, Clone)]

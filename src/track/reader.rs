@@ -389,21 +389,15 @@ fn luma_range(f: Pixel, r: Range) -> Option<Levels> {
     }
 }
 
-/// `out` made `w` x `h` of type `typ` where it is not.
-fn ensure(out: &mut Mat, w: u32, h: u32, typ: i32) -> Result<()> {
-    if out.cols() != w as i32 || out.rows() != h as i32 || out.typ() != typ || !out.is_continuous() {
-        *out = Mat::new_rows_cols_with_default(h as i32, w as i32, typ, Scalar::all(0.0))?;
-    }
-    Ok(())
-}
-
-/// A BGR24 frame into `out` (rows packed).
+/// A BGR24 frame into `out` (rows packed; `out` reallocated only where its size or type differs).
 fn bgr_into(bgr: &Video, out: &mut Mat) -> Result<()> {
-    let (w, stride) = (bgr.width() as usize, bgr.stride(0));
-    ensure(out, bgr.width(), bgr.height(), CV_8UC3)?;
-    let src = bgr.data(0);
-    for (y, row) in out.data_bytes_mut()?.chunks_exact_mut(3 * w).enumerate() {
-        row.copy_from_slice(&src[y * stride..y * stride + 3 * w]);
+    let (w, h, stride) = (bgr.width() as i32, bgr.height() as i32, bgr.stride(0));
+    if out.cols() != w || out.rows() != h || out.typ() != CV_8UC3 || !out.is_continuous() {
+        *out = Mat::new_rows_cols_with_default(h, w, CV_8UC3, Scalar::all(0.0))?;
+    }
+    let (src, row) = (bgr.data(0), 3 * w as usize);
+    for (y, dst) in out.data_bytes_mut()?.chunks_exact_mut(row).enumerate() {
+        dst.copy_from_slice(&src[y * stride..y * stride + row]);
     }
     Ok(())
 }

@@ -16,11 +16,9 @@ use opencv::prelude::*;
 use super::annotate::{Annotator, Overlay};
 use super::background::{frame_gain, gain_of, gain_points, median_background, Background};
 use super::polarity::{invert, polarity_of, Polarity};
-use super::reader::{Levels, Output, VideoInfo};
+use super::reader::{Levels, Output, VideoInfo, VideoReader};
 use super::tracker::{Step, Tracker};
-use super::video::{
-    grey_at, grey_into, grey_region_into, open_video, peak_rss_mb, timestamp_times, to_grey, Decoded, Decoder,
-};
+use super::video::{grey_at, grey_into, grey_region_into, peak_rss_mb, timestamp_times, to_grey, Decoded, Decoder};
 use super::{PlaneMap, TrackOptions, TrackSummary};
 use crate::artifact::{Quality, TrackRow};
 use crate::camera::PlaneCamera;
@@ -56,7 +54,7 @@ pub fn track_video(path: &Path, cam: &PlaneCamera, opts: &TrackOptions) -> Resul
     let count = info.frames;
     let background = {
         let path = path.to_path_buf();
-        std::thread::spawn(move || median_background(&mut open_video(&path, Output::Grey)?, fps, count, &path))
+        std::thread::spawn(move || median_background(&mut VideoReader::open(&path, Output::Grey)?, fps, count, &path))
     };
     let pixels = (cam.intrinsics.width_px * cam.intrinsics.height_px) as usize;
     let held = hold_while_building(&decoder, &background, opts, pixels)?;
@@ -348,11 +346,11 @@ impl<'a> Pass<'a> {
         Ok(true)
     }
 
-    /// The decoded frame `n` (colour, or luma of `levels`) in grey, into `self.grey`: wholly where anything but the tracker's
-    /// step reads it (the polarity is still to be decided, a snapshot is due) or the step reads
-    /// it all; else only the region `reads` and the pixels of the frame's gain (into
-    /// `self.gain_grey`), which is most of the per-frame work saved on a large frame. True where
-    /// the whole frame was turned grey.
+    /// The decoded frame `n` (colour, or luma of `levels`) in grey, into `self.grey`: wholly where
+    /// anything but the tracker's step reads it (the polarity is still to be decided, a snapshot
+    /// is due) or the step reads it all; else only the region `reads` and the pixels of the
+    /// frame's gain (into `self.gain_grey`), which is most of the per-frame work saved on a large
+    /// frame. True where the whole frame was turned grey.
     fn turn_grey(&mut self, colour: &Mat, levels: Levels, reads: Rect, n: usize) -> Result<bool> {
         let full = Rect::new(0, 0, self.scene.width, self.scene.height);
         if self.polarity == Polarity::Auto || self.snapshot_due(n) || reads == full {

@@ -1,8 +1,8 @@
-//! Reading tank video: opening it ([`open_video`], FFmpeg's decoding through
-//! [`VideoReader`](super::reader::VideoReader)), decoding on a thread of its own ahead of the
-//! consumer ([`Decoder`]), decoding alone (the speed limits of tracking, [`decode_only`] through
-//! OpenCV and [`decode_grey_only`] through glidelab's reader) and grey conversion, of a whole
-//! frame or of the region a frame's search reads.
+//! Reading tank video (FFmpeg's decoding through [`VideoReader`](super::reader::VideoReader)):
+//! decoding on a thread of its own ahead of the consumer ([`Decoder`]), decoding alone (the
+//! speed limits of tracking, [`decode_only`] through OpenCV and [`decode_grey_only`] through
+//! glidelab's reader) and grey conversion, of a whole frame or of the region a frame's search
+//! reads.
 
 use std::path::Path;
 use std::sync::mpsc;
@@ -20,11 +20,6 @@ pub fn peak_rss_mb() -> Option<f64> {
     let line = s.lines().find(|l| l.starts_with("VmHWM:"))?;
     let kb: f64 = line.split_whitespace().nth(1)?.parse().ok()?;
     Some(kb / 1024.0)
-}
-
-/// Opens a video for reading its frames as `output`.
-pub fn open_video(path: &Path, output: Output) -> Result<VideoReader> {
-    VideoReader::open(path, output)
 }
 
 /// A decoded frame with the container's timestamp (ms), where the container has one, and its
@@ -133,7 +128,7 @@ pub fn decode_only(path: &Path) -> Result<usize> {
 /// Decodes every frame to grey through glidelab's own reader, as `glidelab track` does, and does
 /// nothing else: the floor under tracking itself. Returns the frame count.
 pub fn decode_grey_only(path: &Path) -> Result<usize> {
-    let mut reader = open_video(path, Output::Grey)?;
+    let mut reader = VideoReader::open(path, Output::Grey)?;
     let mut frame = Mat::default();
     let mut n = 0;
     while reader.read(&mut frame)?.is_some() {
