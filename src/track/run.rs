@@ -47,7 +47,7 @@ pub fn track_video(path: &Path, cam: &PlaneCamera, opts: &TrackOptions) -> Resul
     let output = if opts.annotate.is_some() {
         Output::Colour
     } else {
-        Output::Grey
+        Output::Luma
     };
     let (decoder, info) = Decoder::start(path, output, DECODE_AHEAD)?;
     let fps = frame_rate(&info, opts, path)?;
