@@ -189,91 +189,175 @@ impl ser::Serializer for CellSerializer {
     }
 }
 
+/// One column being filled, typed by its first non-empty cell: 16 bytes a cell or less (an
+/// `Option` of the value), where a [`Cell`] takes 32.
+#[derive(Debug, Clone)]
+enum Builder {
+    /// No value yet: this many empty cells.
+    Empty(usize),
+    F64(Vec<Option<f64>>),
+    I64(Vec<Option<i64>>),
+    Bool(Vec<Option<bool>>),
+    Str(Vec<Option<String>>),
+}
+
+impl Builder {
+    /// A column of no cells typed as `self` (the type a chunk's columns take from a whole scan).
+    fn emptied(&self, capacity: usize) -> Builder {
+        match self {
+            Builder::Empty(_) => Builder::Empty(0),
+            Builder::F64(_) => Builder::F64(Vec::with_capacity(capacity)),
+            Builder::I64(_) => Builder::I64(Vec::with_capacity(capacity)),
+            Builder::Bool(_) => Builder::Bool(Vec::with_capacity(capacity)),
+            Builder::Str(_) => Builder::Str(Vec::with_capacity(capacity)),
+        }
+    }
+
+    /// The column typed by `cell`, holding `n` empty cells (a column whose first values were empty).
+    fn typed(cell: &Cell, n: usize) -> Builder {
+        match cell {
+            Cell::I64(_) => Builder::I64(vec![None; n]),
+            Cell::Bool(_) => Builder::Bool(vec![None; n]),
+            Cell::Str(_) => Builder::Str(vec![None; n]),
+            _ => Builder::F64(vec![None; n]),
+        }
+    }
+
+    /// Appends a cell; `false` where its kind is not the column's (a whole number in a numeric
+    /// column is widened).
+    fn push(&mut self, cell: Cell) -> bool {
+        if let Builder::Empty(n) = *self {
+            if cell == Cell::Empty {
+                *self = Builder::Empty(n + 1);
+                return true;
+            }
+            *self = Builder::typed(&cell, n);
+        }
+        match (self, cell) {
+            (Builder::F64(v), Cell::F64(x)) => v.push(Some(x)),
+            (Builder::F64(v), Cell::I64(x)) => v.push(Some(x as f64)),
+            (Builder::F64(v), Cell::Empty) => v.push(None),
+            (Builder::I64(v), Cell::I64(x)) => v.push(Some(x)),
+            (Builder::I64(v), Cell::Empty) => v.push(None),
+            (Builder::Bool(v), Cell::Bool(x)) => v.push(Some(x)),
+            (Builder::Bool(v), Cell::Empty) => v.push(None),
+            (Builder::Str(v), Cell::Str(x)) => v.push(Some(x)),
+            (Builder::Str(v), Cell::Empty) => v.push(None),
+            _ => return false,
+        }
+        true
+    }
+
+    /// The column into the table; a column with no value at all is numeric.
+    fn into_table(self, t: Table, name: &str) -> Table {
+        match self {
+            Builder::Empty(n) => t.f64(name, vec![None; n]),
+            Builder::F64(v) => t.f64(name, v),
+            Builder::I64(v) => t.i64(name, v),
+            Builder::Bool(v) => t.bool(name, v),
+            Builder::Str(v) => t.str(name, v),
+        }
+    }
+}
+
+/// Rows going into typed columns, one [`Builder`] per field.
+struct Columns {
+    names: Vec<&'static str>,
+    builders: Vec<Builder>,
+}
+
+impl Columns {
+    /// Columns for row type `T`, typed as their first non-empty cell says.
+    fn of<T: Serialize + Default>() -> Columns {
+        let names = column_names::<T>();
+        let builders = vec![Builder::Empty(0); names.len()];
+        Columns { names, builders }
+    }
+
+    /// Drops the cells, keeping the types.
+    fn clear(&mut self) {
+        for b in &mut self.builders {
+            *b = b.emptied(0);
+        }
+    }
+
+    /// The same columns, typed the same, with no cells (for the next chunk of rows).
+    fn emptied(&self, capacity: usize) -> Columns {
+        Columns {
+            names: self.names.clone(),
+            builders: self.builders.iter().map(|b| b.emptied(capacity)).collect(),
+        }
+    }
+
+    /// Appends row `row`, the table's row number `i` (from 0, for the errors).
+    fn push<T: Serialize>(&mut self, i: usize, row: &T) -> Result<()> {
+        let cells = row_cells(row).map_err(|e| Error::input(format!("table row {}: {e}", i + 1)))?;
+        if cells.len() != self.names.len() {
+            return Err(Error::input(format!(
+                "table row {}: {} fields where the row type has {}",
+                i + 1,
+                cells.len(),
+                self.names.len()
+            )));
+        }
+        for ((name, cell), b) in cells.into_iter().zip(&mut self.builders) {
+            if !b.push(cell) {
+                return Err(Error::input(format!(
+                    "table column {name}: cells of more than one kind"
+                )));
+            }
+        }
+        Ok(())
+    }
+
+    fn into_table(self) -> Table {
+        let mut t = Table::new();
+        for (name, b) in self.names.into_iter().zip(self.builders) {
+            t = b.into_table(t, name);
+        }
+        t
+    }
+}
+
 /// Rows as a table: one column per field, in the struct's order, named as serde names the field.
 /// With no rows, the columns are still there (from `T::default()`), empty.
 pub fn to_table<T: Serialize + Default>(rows: &[T]) -> Result<Table> {
-    let mut names: Vec<&'static str> = if rows.is_empty() {
-        column_names::<T>()
-    } else {
-        Vec::new()
-    };
-    let mut columns: Vec<Vec<Cell>> = vec![Vec::new(); names.len()];
+    let mut columns = Columns::of::<T>();
     for (i, row) in rows.iter().enumerate() {
-        let cells = row_cells(row).map_err(|e| Error::input(format!("table row {}: {e}", i + 1)))?;
-        if i == 0 {
-            names = cells.iter().map(|c| c.0).collect();
-            columns = vec![Vec::with_capacity(rows.len()); names.len()];
-        }
-        if cells.len() != names.len() {
-            return Err(Error::input(format!(
-                "table row {}: {} fields where the first row has {}",
-                i + 1,
-                cells.len(),
-                names.len()
-            )));
-        }
-        for (k, (_, c)) in cells.into_iter().enumerate() {
-            columns[k].push(c);
-        }
+        columns.push(i, row)?;
     }
-    let mut t = Table::new();
-    for (name, cells) in names.into_iter().zip(columns) {
-        let kind = cells
-            .iter()
-            .find(|c| **c != Cell::Empty)
-            .cloned()
-            .unwrap_or(Cell::F64(0.0));
-        let mixed = || Error::input(format!("table column {name}: cells of more than one kind"));
-        t = match kind {
-            Cell::F64(_) | Cell::Empty => t.f64(
-                name,
-                cells
-                    .iter()
-                    .map(|c| match c {
-                        Cell::F64(v) => Ok(Some(*v)),
-                        Cell::I64(v) => Ok(Some(*v as f64)),
-                        Cell::Empty => Ok(None),
-                        _ => Err(mixed()),
-                    })
-                    .collect::<Result<_>>()?,
-            ),
-            Cell::I64(_) => t.i64(
-                name,
-                cells
-                    .iter()
-                    .map(|c| match c {
-                        Cell::I64(v) => Ok(Some(*v)),
-                        Cell::Empty => Ok(None),
-                        _ => Err(mixed()),
-                    })
-                    .collect::<Result<_>>()?,
-            ),
-            Cell::Bool(_) => t.bool(
-                name,
-                cells
-                    .iter()
-                    .map(|c| match c {
-                        Cell::Bool(v) => Ok(Some(*v)),
-                        Cell::Empty => Ok(None),
-                        _ => Err(mixed()),
-                    })
-                    .collect::<Result<_>>()?,
-            ),
-            Cell::Str(_) => t.str(
-                name,
-                cells
-                    .into_iter()
-                    .map(|c| match c {
-                        Cell::Str(v) => Ok(Some(v)),
-                        Cell::Empty => Ok(None),
-                        _ => Err(mixed()),
-                    })
-                    .collect::<Result<_>>()?,
-            ),
-            Cell::Row(_) => return Err(mixed()),
-        };
+    Ok(columns.into_table())
+}
+
+/// How many rows go into one of a Parquet file's row groups: the rows are turned into columns a
+/// group at a time, so that writing a long track holds some 4 MB of columns (its 14 fields of 16
+/// bytes or less), not a copy of the whole track.
+const PARQUET_GROUP_ROWS: usize = 16_384;
+
+/// Writes rows as Parquet into `f`, a row group of [`PARQUET_GROUP_ROWS`] at a time. The columns'
+/// types come from a first scan over every row (a column empty in the first group may hold text
+/// later), so that every group has the file's schema.
+fn write_parquet<T: Serialize + Default>(rows: &[T], f: &mut std::fs::File, path: &Path) -> Result<()> {
+    let cannot = |e| Error::polars(format!("{}: cannot write", path.display()), e);
+    let mut types = Columns::of::<T>();
+    for (i, row) in rows.iter().enumerate() {
+        types.push(i, row)?;
+        types.clear();
     }
-    Ok(t)
+    let schema = types.emptied(0).into_table().into_frame()?.schema().clone();
+    let mut writer = polars::prelude::ParquetWriter::new(f)
+        .batched(&schema)
+        .map_err(cannot)?;
+    for (k, chunk) in rows.chunks(PARQUET_GROUP_ROWS).enumerate() {
+        let mut columns = types.emptied(chunk.len());
+        for (j, row) in chunk.iter().enumerate() {
+            columns.push(k * PARQUET_GROUP_ROWS + j, row)?;
+        }
+        writer
+            .write_batch(&columns.into_table().into_frame()?)
+            .map_err(cannot)?;
+    }
+    writer.finish().map(|_| ()).map_err(cannot)
 }
 
 /// A row's fields as cells.
@@ -332,7 +416,7 @@ pub fn write_rows<T: Serialize + Default>(rows: &[T], path: &Path) -> Result<()>
             }
             w.flush().map_err(|e| Error::io(path, "cannot write", e))
         }),
-        Format::Parquet => to_table(rows)?.write(path),
+        Format::Parquet => crate::files::write_atomic_with(path, |f| write_parquet(rows, f, path)),
     }
 }
 
@@ -450,6 +534,9 @@ mod tests {
         }
         let text = std::fs::read_to_string(dir.path().join("r.csv")).unwrap();
         write_rows::<Row>(&[], &dir.path().join("empty.csv")).unwrap();
+        write_rows::<Row>(&[], &dir.path().join("empty.parquet")).unwrap();
+        let empty = read_frame(&dir.path().join("empty.parquet")).unwrap();
+        assert_eq!((empty.height(), empty.width()), (0, 6));
         assert_eq!(
             std::fs::read_to_string(dir.path().join("empty.csv")).unwrap(),
             "id,frame,x_m,kind,steady,reason\n"
@@ -457,6 +544,57 @@ mod tests {
         assert_eq!(text.lines().next(), Some("id,frame,x_m,kind,steady,reason"));
         assert!(text.contains("t1,0,0.00008310038495190529,descent,true,\n"), "{text}");
         assert!(text.contains("007,1,,out_of_view,false,\"no glide, really\""), "{text}");
+    }
+
+    #[test]
+    fn parquet_row_groups_share_the_types_of_the_whole_file() {
+        // Three row groups; `reason` and `x_m` are empty all through the first and hold text and
+        // numbers only in the last, so the types come from the whole scan, not the first group.
+        let n = 2 * PARQUET_GROUP_ROWS + 10;
+        let rows: Vec<Row> = (0..n)
+            .map(|i| Row {
+                id: format!("t{i}"),
+                frame: i,
+                x_m: (i > 2 * PARQUET_GROUP_ROWS).then_some(i as f64 * 0.5),
+                kind: if i % 2 == 0 { Kind::Descent } else { Kind::OutOfView },
+                steady: i % 3 == 0,
+                reason: (i + 1 == n).then(|| "last".to_string()),
+            })
+            .collect();
+        let dir = tempfile::tempdir().unwrap();
+        let p = dir.path().join("long.parquet");
+        write_rows(&rows, &p).unwrap();
+        let back: Vec<Row> = read_rows(&p).unwrap();
+        assert_eq!(back.len(), n);
+        assert!(back == rows, "the rows read back differ from those written");
+    }
+
+    #[test]
+    fn a_column_of_two_kinds_is_an_error() {
+        #[derive(Default, Serialize)]
+        struct Mixed {
+            v: Option<MixedCell>,
+        }
+        #[derive(Serialize)]
+        #[serde(untagged)]
+        enum MixedCell {
+            Number(f64),
+            Text(String),
+        }
+        let rows = [
+            Mixed {
+                v: Some(MixedCell::Number(1.0)),
+            },
+            Mixed {
+                v: Some(MixedCell::Text("a".into())),
+            },
+        ];
+        let dir = tempfile::tempdir().unwrap();
+        let e = write_rows(&rows, &dir.path().join("m.parquet"))
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("column v") && e.contains("more than one kind"), "{e}");
+        assert!(!dir.path().join("m.parquet").exists());
     }
 
     #[test]

@@ -117,7 +117,6 @@ pub struct VideoReader {
     info: VideoInfo,
     output: Output,
     frame: Video,
-    packet: ffmpeg::Packet,
     /// The decoder has been told the stream ended.
     drained: bool,
     /// The levels of the last frame given.
@@ -167,7 +166,6 @@ impl VideoReader {
             info,
             output,
             frame: Video::empty(),
-            packet: ffmpeg::Packet::empty(),
             drained: false,
             levels: Levels::Full,
             to_bgr: None,
@@ -257,9 +255,13 @@ impl VideoReader {
             if self.drained {
                 return Ok(false);
             }
-            match self.packet.read(&mut self.input) {
-                Ok(()) if self.packet.stream() != self.stream => {}
-                Ok(()) => match self.decoder.send_packet(&self.packet) {
+            // A packet of its own each time: `av_read_frame` does not release what the packet held,
+            // so reusing one leaked every frame's compressed data (2 KB a frame at 1080p); dropped,
+            // it is released.
+            let mut packet = ffmpeg::Packet::empty();
+            match packet.read(&mut self.input) {
+                Ok(()) if packet.stream() != self.stream => {}
+                Ok(()) => match self.decoder.send_packet(&packet) {
                     Ok(()) => refused = 0,
                     Err(ffmpeg::Error::InvalidData) if refused < MAX_BAD_PACKETS => refused += 1,
                     Err(e) => return Err(self.failed("decoding", e)),
