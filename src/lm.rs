@@ -30,6 +30,8 @@ pub struct LevenbergMarquardt {
     lambda: f64,
     /// Relative fall of the cost below which the fit has converged.
     tolerance: f64,
+    /// Fall of the cost below which the fit has converged, whatever the cost.
+    floor: f64,
     converged: bool,
 }
 
@@ -38,8 +40,16 @@ impl LevenbergMarquardt {
         LevenbergMarquardt {
             lambda: 1e-3,
             tolerance,
+            floor: 1e-24,
             converged: false,
         }
+    }
+
+    /// Converged also where the Gauss-Newton step would take less than `floor` off the cost (for
+    /// a cost in units of the noise, chi^2: a step that no parameter's uncertainty would notice).
+    pub fn with_floor(mut self, floor: f64) -> Self {
+        self.floor = floor;
+        self
     }
 }
 
@@ -78,7 +88,7 @@ impl<O: NormalEquations> Solver<O, St> for LevenbergMarquardt {
         if let Some(ch) = a0.cholesky() {
             let d = ch.solve(&lin.jtr);
             let decrement = 0.5 * d.dot(&lin.jtr);
-            if decrement <= self.tolerance * lin.cost || decrement < 1e-24 {
+            if decrement <= self.tolerance * lin.cost || decrement < self.floor {
                 self.converged = true;
                 return Ok((state.param(p).cost(lin.cost), None));
             }
@@ -98,6 +108,12 @@ impl<O: NormalEquations> Solver<O, St> for LevenbergMarquardt {
             match problem.problem("cost_count", |o| Ok(o.cost(&q)))? {
                 Some(c) if c <= lin.cost => {
                     self.lambda = (self.lambda / 3.0).max(1e-9);
+                    // A step that takes next to nothing off the cost ends the fit: where the
+                    // Gauss-Newton decrement stays above the tolerances only through the noise of
+                    // a Jacobian by finite differences, such steps would go on to the last
+                    // iteration without moving anything.
+                    let fall = lin.cost - c;
+                    self.converged = fall <= self.tolerance * lin.cost || fall < self.floor;
                     return Ok((state.param(q).cost(c), None));
                 }
                 _ => self.lambda *= 4.0,

@@ -65,9 +65,11 @@ fn records(
 }
 
 fn value(id: &Identification, name: &str) -> f64 {
+    let t = id.trajectory.as_ref().unwrap();
     id.coefficients
         .iter()
-        .chain(&id.trajectory.as_ref().unwrap().body)
+        .chain(&t.body)
+        .chain(&t.chain)
         .find(|c| c.name == name)
         .unwrap()
         .value
@@ -901,4 +903,93 @@ fn the_filter_follows_a_wandering_current() {
         assert!(ef.abs() < bound, "{}: {ef:+.2e}", filtered.coefficients[k].name);
     }
     assert!(error(&output, 2).abs() > 3.0 * error(&filtered, 2).abs());
+}
+
+/// `rec` as a camera whose calibrated plane is turned by `roll` (rad) and `scale` too large
+/// about the tank's origin, and a tracker whose pitch reads `offset` (rad) high, would record it;
+/// the log's depth then shifted to the video's on average, as the batch's clock alignment does.
+fn through_chain(rec: &TrialRecord, roll: f64, scale: f64, offset: f64) -> TrialRecord {
+    use glidelab::identify::trajectory::{Channel, Obs};
+    let mut out = rec.clone();
+    let (sin, cos) = roll.sin_cos();
+    let at = |t: f64, c: Channel| rec.obs.iter().find(|o| o.t_s == t && o.channel == c).map(|o| o.value);
+    for o in out.obs.iter_mut() {
+        let (x, z) = (at(o.t_s, Channel::X), at(o.t_s, Channel::Z));
+        o.value = match (o.channel, x, z) {
+            (Channel::X, Some(x), Some(z)) => (1.0 + scale) * (x * cos + z * sin),
+            (Channel::Z, Some(x), Some(z)) => (1.0 + scale) * (z * cos - x * sin),
+            (Channel::Pitch, ..) => o.value + roll + offset,
+            _ => o.value,
+        };
+    }
+    // The alignment's depth bias: the mean of the log's depth less the video's nearest frame's.
+    let video: Vec<&Obs> = out.obs.iter().filter(|o| o.channel == Channel::Z).collect();
+    let nearest = |t: f64| {
+        video
+            .iter()
+            .min_by(|a, b| (a.t_s - t).abs().total_cmp(&(b.t_s - t).abs()))
+            .map(|o| o.value)
+            .unwrap()
+    };
+    let diffs: Vec<f64> = out
+        .obs
+        .iter()
+        .filter(|o| o.channel == Channel::LogDepth)
+        .map(|o| o.value - nearest(o.t_s))
+        .collect();
+    let bias = diffs.iter().sum::<f64>() / diffs.len() as f64;
+    for o in out.obs.iter_mut().filter(|o| o.channel == Channel::LogDepth) {
+        o.value -= bias;
+    }
+    out
+}
+
+/// A camera turned by 0.2 deg with its plane 0.3 % too large and a tracker reading pitch 0.2 deg
+/// high, in still water with tracker-like noise: with the measurement chain fitted against the
+/// log (the default) its three errors come back within 3 standard errors and the coefficients
+/// stay within 3 of theirs; held at zero, the same records put a coefficient more than 5 off.
+#[test]
+fn the_measurement_chain_is_found_against_the_log() {
+    let truth = truth_file();
+    let g = truth.glider("large").unwrap();
+    let (roll, scale, offset) = (0.2f64.to_radians(), 0.003, 0.2f64.to_radians());
+    let data: Vec<TrialRecord> = records(&g, &demo_tank(), &sweep(2), &Flow::still(), &tracker_noise(), 8100)
+        .iter()
+        .map(|r| through_chain(r, roll, scale, offset))
+        .collect();
+    let fit = |chain: bool| {
+        let opts = TrajectoryOptions {
+            leave_one_out: false,
+            chain,
+            ..Default::default()
+        };
+        identify_trajectory(&prior(&truth, "large", false), "large", &data, vec![], &opts).unwrap()
+    };
+    let want = truth.wings["large"].to_array();
+    let worst = |id: &Identification| {
+        id.coefficients
+            .iter()
+            .zip(want)
+            .map(|(c, w)| ((c.value - w) / c.se).abs())
+            .fold(0.0, f64::max)
+    };
+    let with = fit(true);
+    let chain = &with.trajectory.as_ref().unwrap().chain;
+    for (c, w) in chain.iter().zip([scale, roll, offset]) {
+        eprintln!("{}: {:.3e} +- {:.1e} (made {w:.3e})", c.name, c.value, c.se);
+        assert!(
+            c.fitted && ((c.value - w) / c.se).abs() < 3.0,
+            "{}: {} against {w}",
+            c.name,
+            c.value
+        );
+    }
+    let without = fit(false);
+    eprintln!(
+        "worst coefficient error: {:.1} se with the chain, {:.1} se without",
+        worst(&with),
+        worst(&without)
+    );
+    assert!(worst(&with) < 3.0);
+    assert!(worst(&without) > 5.0);
 }

@@ -162,6 +162,11 @@ fn steady_method() -> String {
 pub struct TrajectoryReport {
     /// Added masses and pitch damping, fitted or held at the file's values.
     pub body: Vec<Coefficient>,
+    /// The measurement chain's systematic errors (the video plane's scale and roll, the tracked
+    /// pitch's offset), fitted where the log gives their reference, else held at zero (older
+    /// reports have none).
+    #[serde(default)]
+    pub chain: Vec<Coefficient>,
     /// Per trial: its release, current, residuals and simulated path.
     pub trials: Vec<TrialFit>,
     /// The trials left out, with why.

@@ -45,6 +45,17 @@ pub enum CurrentModel {
     Random,
 }
 
+/// The measurement chain's systematic errors in the trajectory method (`trajectory::chain`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, clap::ValueEnum)]
+pub enum ChainModel {
+    /// Fitted with the coefficients, those the log gives the reference for (its depth: the
+    /// plane's scale and roll; its pitch: the tracked pitch's offset).
+    #[default]
+    Fitted,
+    /// Held at zero: the calibration and the tracker taken as exact.
+    Held,
+}
+
 /// What `glidelab identify` identifies from.
 #[derive(Debug, Clone, Default)]
 pub struct IdentifyFiles {
@@ -62,6 +73,8 @@ pub struct IdentifyFiles {
     pub pitch: PitchSource,
     /// The current the trajectory method models.
     pub current: CurrentModel,
+    /// Whether the trajectory method fits the measurement chain's errors.
+    pub chain: ChainModel,
 }
 
 impl IdentifyFiles {
@@ -107,7 +120,15 @@ impl IdentifyFiles {
                     .ok_or_else(|| Error::parameter("campaign", "the trajectory method needs the campaign folder"))?;
                 let (c, out) = campaign(dir)?;
                 Ok((
-                    identify_campaign(&c, &out, prior, wing, &self.fit, self.current == CurrentModel::Random)?,
+                    identify_campaign(
+                        &c,
+                        &out,
+                        prior,
+                        wing,
+                        &self.fit,
+                        self.current == CurrentModel::Random,
+                        self.chain == ChainModel::Fitted,
+                    )?,
                     format!("the trajectories in {}", out.path().display()),
                 ))
             }

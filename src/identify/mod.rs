@@ -38,7 +38,7 @@ mod scatter;
 mod steady;
 pub mod trajectory;
 
-pub use files::{CurrentModel, IdentifyFiles, Method};
+pub use files::{ChainModel, CurrentModel, IdentifyFiles, Method};
 pub use measurements::{
     load_measurements, measurements_from_segments, parse_fit, segment_id, Measurement, PitchSource,
 };

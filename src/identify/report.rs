@@ -148,6 +148,34 @@ pub fn write_identification(
     crate::files::write_json(&json_path, &j)
 }
 
+/// The measurement chain's line of [`describe`], in the units people read (%, deg).
+fn chain_line(t: &crate::artifact::TrajectoryReport) -> String {
+    let fitted: Vec<String> = t
+        .chain
+        .iter()
+        .filter(|c| c.fitted)
+        .map(|c| match c.name.as_str() {
+            "plane_scale" => format!("plane scale {:+.3} +- {:.3} %", 100.0 * c.value, 100.0 * c.se),
+            "plane_roll_rad" => format!(
+                "plane roll {:+.4} +- {:.4} deg",
+                c.value.to_degrees(),
+                c.se.to_degrees()
+            ),
+            _ => format!(
+                "tracked pitch offset {:+.4} +- {:.4} deg",
+                c.value.to_degrees(),
+                c.se.to_degrees()
+            ),
+        })
+        .collect();
+    if fitted.is_empty() {
+        "  measurement chain: held at zero (`--chain held`, or the log's depth and pitch not in every trial)\n"
+            .to_string()
+    } else {
+        format!("  measurement chain (fitted against the log): {}\n", fitted.join(", "))
+    }
+}
+
 /// The trajectory method's part of [`describe`]: the bound's ratios, the random current, the
 /// trials left out or warned about, the leave-one-out prediction and the outliers.
 fn describe_trajectory(s: &mut String, id: &Identification, t: &crate::artifact::TrajectoryReport) {
@@ -166,6 +194,7 @@ fn describe_trajectory(s: &mut String, id: &Identification, t: &crate::artifact:
             ratios.join(", ")
         ));
     }
+    s.push_str(&chain_line(t));
     if let Some(w) = &t.random_current {
         s.push_str(&format!(
             "  random current (filter-error method): {:.3} mm/s per axis, correlation time {:.1} s; noise of the \

@@ -8,7 +8,7 @@ use clap::{Args, Parser, Subcommand};
 use glidelab::calib::ChessMethod;
 use glidelab::flight::fit::Weighting;
 use glidelab::flight::fly::BuoyancySource;
-use glidelab::identify::{CurrentModel, Method, PitchSource};
+use glidelab::identify::{ChainModel, CurrentModel, Method, PitchSource};
 use glidelab::model::Controls;
 use glidelab::model::COEFFICIENT_NAMES;
 use glidelab::plan::PlanFiles;
@@ -374,6 +374,11 @@ pub struct IdentifyArgs {
     /// time estimated).
     #[arg(long, value_enum, default_value_t = CurrentModel::Constant)]
     pub current: CurrentModel,
+    /// The measurement chain's systematic errors (trajectory method): fitted against the log
+    /// (its depth: the video plane's scale and roll; its pitch: the tracked pitch's offset), or
+    /// held at zero (the calibration and the tracker taken as exact).
+    #[arg(long, value_enum, default_value_t = ChainModel::Fitted)]
+    pub chain: ChainModel,
     /// Output glider file with the identified wing set (TOML); a JSON report is written beside it.
     #[arg(short, long)]
     pub output: PathBuf,

@@ -364,6 +364,7 @@ fn identify(cli: &Cli, a: &IdentifyArgs) -> Result<()> {
         fit: a.fit.clone(),
         pitch: a.pitch,
         current: a.current,
+        chain: a.chain,
     };
     let (id, source) = files.identify(&file, &a.glider.wing)?;
     write_identification(&a.output, &file, &id, &source)?;

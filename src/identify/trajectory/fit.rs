@@ -8,8 +8,11 @@
 use argmin::core::{Executor, State};
 use rayon::prelude::*;
 
+use super::chain::Chain;
 use super::filter::{estimate_water, TrialMisfit, Water};
-use super::predict::{glider_with, nuisance, nuisance_guess, parameters_of, predict, Nuisance, COEFFICIENT_PARAMETERS};
+use super::predict::{
+    glider_with, nuisance, nuisance_guess, parameters_of, predict_seen, Nuisance, COEFFICIENT_PARAMETERS,
+};
 use super::problem::{Layout, Problem};
 use super::{start, Channel, TrajectoryOptions, TrialRecord};
 use crate::artifact::SkippedTrial;
@@ -33,6 +36,12 @@ const UNFOLLOWABLE_MIN_TRIALS: usize = 3;
 const NUISANCE_ITERATIONS: u64 = 40;
 /// Levenberg-Marquardt's stopping tolerance on the relative cost decrease.
 const LM_TOLERANCE: f64 = 1e-12;
+/// ... and on the decrease itself (the cost is chi^2, in units of the noise): a Gauss-Newton step
+/// that would take less than this off it moves the parameters by under 0.0015 of their Cramer-Rao
+/// standard errors (its length in them is the root of twice the decrease), and the intervals
+/// given are wider still. Without it a fit whose Jacobian's forward differences leave a slope of
+/// that size ran to its 60 iterations (the demo's small wing set with the measurement chain).
+const LM_DECREMENT_FLOOR: f64 = 1e-6;
 
 /// What one Levenberg-Marquardt run gives: its parameters and how many iterations it took.
 pub(super) struct Solution {
@@ -42,10 +51,13 @@ pub(super) struct Solution {
 
 /// Runs Levenberg-Marquardt on `problem` from `start`.
 pub(super) fn run_lm(problem: Problem, start: Vec<f64>, max_iters: u64) -> Result<Solution> {
-    let res = Executor::new(problem, LevenbergMarquardt::new(LM_TOLERANCE))
-        .configure(|s| s.param(start).max_iters(max_iters))
-        .run()
-        .map_err(|e| Error::numerical(format!("the trajectory fit failed: {e}")))?;
+    let res = Executor::new(
+        problem,
+        LevenbergMarquardt::new(LM_TOLERANCE).with_floor(LM_DECREMENT_FLOOR),
+    )
+    .configure(|s| s.param(start).max_iters(max_iters))
+    .run()
+    .map_err(|e| Error::numerical(format!("the trajectory fit failed: {e}")))?;
     let st = res.state();
     let p = st
         .get_best_param()
@@ -131,9 +143,9 @@ fn unfollowable(rms: f64, median: f64, when: &str) -> String {
     )
 }
 
-/// Simulated minus measured, per measurement of `rec`, unweighted (SI).
-pub(super) fn misfit(g: &Glider, rec: &TrialRecord, local: &[f64]) -> Result<Vec<f64>> {
-    Ok(predict(g, rec, local)?
+/// Simulated (as `chain` measures it) minus measured, per measurement of `rec`, unweighted (SI).
+pub(super) fn misfit(g: &Glider, chain: Chain, rec: &TrialRecord, local: &[f64]) -> Result<Vec<f64>> {
+    Ok(predict_seen(g, chain, rec, local)?
         .iter()
         .zip(&rec.obs)
         .map(|(y, o)| y - o.value)
@@ -171,6 +183,7 @@ pub(super) fn fit_nuisance(
     let w = [weights.to_vec()];
     let problem = Problem {
         base: g,
+        chain: Chain::of(fit, shared),
         fit: &[],
         trials,
         weights: &w,
@@ -209,6 +222,7 @@ impl Fitted {
     pub(super) fn problem<'a>(&'a self, base: Glider, fit: &'a [usize]) -> Problem<'a> {
         Problem {
             base,
+            chain: Chain::default(),
             fit,
             trials: &self.trials,
             weights: &self.weights,
@@ -232,7 +246,7 @@ impl Fitted {
 
 /// Where the fit starts: the parameter values (all of them, fitted or not) and how they were found.
 pub(super) struct Start {
-    pub(super) values: [f64; 9],
+    pub(super) values: [f64; 12],
     pub(super) method: &'static str,
 }
 
@@ -265,7 +279,7 @@ pub(super) fn start(
         .zip(&all_weights)
         .map(|(t, w)| {
             let v = fit_nuisance(base, fit, &shared0, t, w, nuisance_guess(t), &nuisance::CURRENT)?;
-            let resid = misfit(&g0, t, &v)?;
+            let resid = misfit(&g0, Chain::default(), t, &v)?;
             Ok((v, position_rms(t, &resid)))
         })
         .collect();
@@ -330,9 +344,9 @@ pub(super) fn fit_in_rounds(
         if round == opts.reweight_rounds {
             return Ok(f);
         }
-        let g = glider_with(base, fit, f.shared());
+        let (g, chain) = (glider_with(base, fit, f.shared()), Chain::of(fit, f.shared()));
         let resid: Vec<Vec<f64>> = (0..f.trials.len())
-            .map(|i| misfit(&g, &f.trials[i], f.local(i)).map_err(|e| e.in_trial(&f.trials[i].id)))
+            .map(|i| misfit(&g, chain, &f.trials[i], f.local(i)).map_err(|e| e.in_trial(&f.trials[i].id)))
             .collect::<Result<_>>()?;
         if round == 0 {
             if let Some(rest) = without_unfollowable(&f, &resid, skipped) {

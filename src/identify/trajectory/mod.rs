@@ -8,7 +8,9 @@
 //!    from the held glider on; the controls through time from the log's pump and actuator columns.
 //! 2. **Model** ([`predict`]): the project's dynamics from release at rest, with per-trial
 //!    nuisance parameters: release time, position and pitch, a constant current (u, w), and the
-//!    turn time where the log gives no controls.
+//!    turn time where the log gives no controls. The video sees the glide through the measurement
+//!    chain ([`Chain`]: the plane's scale and roll, the tracked pitch's offset), fitted against
+//!    the log with the coefficients ([`TrajectoryOptions::chain`]).
 //! 3. **Fit** (`fit`): coefficients started by equation error on the trajectories (`start`),
 //!    each trial's nuisance parameters first with them (a trial that cannot be fitted is reported
 //!    and left out), then everything jointly by Levenberg-Marquardt in argmin (`lm`), the
@@ -30,6 +32,7 @@
 //! its [`TrajectoryReport`](crate::artifact::TrajectoryReport) out; a trial's nuisance parameters
 //! by name are a [`Nuisance`]. [`identify_trajectory`] runs the steps, one function each.
 
+mod chain;
 mod data;
 mod filter;
 mod fit;
@@ -39,6 +42,7 @@ mod report;
 mod start;
 mod uncertainty;
 
+pub use chain::{Chain, CHAIN_PARAMETERS};
 pub(crate) use data::failed_in_batch;
 pub use data::{load_trials, record_of, Channel, Obs, Schedule, TrialRecord};
 pub use filter::Water;
@@ -70,6 +74,9 @@ pub struct TrajectoryOptions {
     /// one, its intensity and correlation time estimated with the coefficients (`filter`);
     /// false: output error with the constant current alone.
     pub filter: bool,
+    /// Fit the measurement chain's systematic errors too (the `chain` module), those that every
+    /// trial has the log's reference for, beside the parameters of `fit`.
+    pub chain: bool,
 }
 
 impl Default for TrajectoryOptions {
@@ -80,6 +87,7 @@ impl Default for TrajectoryOptions {
             reweight_rounds: 2,
             leave_one_out: true,
             filter: false,
+            chain: true,
         }
     }
 }
@@ -109,6 +117,7 @@ pub fn identify_trajectory(
 ) -> Result<Identification> {
     let started = Instant::now();
     let base = file.glider(wing)?;
+    let opts = &with_chain(opts, trials);
     let (start, first) = fit::start(&base, &opts.fit, trials, &mut skipped, wing)?;
     let fitted = fit::fit_in_rounds(&base, opts, first, &mut skipped, wing)?;
     let statistics = uncertainty::statistics(base, &opts.fit, &fitted, wing)?;
@@ -130,6 +139,20 @@ pub fn identify_trajectory(
     })
 }
 
+/// `opts` with the measurement chain's parameters that the trials have the reference for added
+/// to those fitted, where [`TrajectoryOptions::chain`] asks for them.
+fn with_chain(opts: &TrajectoryOptions, trials: &[TrialRecord]) -> TrajectoryOptions {
+    let mut o = opts.clone();
+    if o.chain {
+        for i in chain::available(trials) {
+            if !o.fit.contains(&i) {
+                o.fit.push(i);
+            }
+        }
+    }
+    o
+}
+
 /// `glidelab identify --method trajectory`: every tracked trial of wing set `wing` in the batch
 /// output folder `out` of campaign `c`, fitted with the parameters named in `fit_list`. Trials that
 /// failed in the batch or cannot be read or fitted are reported in the result; the others are fitted.
@@ -140,6 +163,7 @@ pub(crate) fn identify_campaign(
     wing: &str,
     fit_list: &str,
     filter: bool,
+    chain: bool,
 ) -> Result<Identification> {
     let fit = parse_trajectory_fit(fit_list)?;
     c.check_wing(wing)?;
@@ -158,6 +182,7 @@ pub(crate) fn identify_campaign(
         &TrajectoryOptions {
             fit,
             filter,
+            chain,
             ..Default::default()
         },
     )

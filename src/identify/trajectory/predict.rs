@@ -4,14 +4,16 @@
 //! [`PARAMETER_NAMES`] a fit may estimate ([`glider_with`] puts them in a glider) and the per-trial
 //! nuisance parameters ([`NUISANCE_NAMES`]).
 
-use super::data::{Channel, Obs, TrialRecord};
+use super::chain::Chain;
+use super::data::{Obs, TrialRecord};
 use crate::error::{Error, Result};
 use crate::model::dynamics::{rk4_step, State};
 use crate::model::{Glider, Wing};
 
 /// What a trajectory fit may estimate: the six coefficients, then the added masses and the pitch
-/// damping, which only the transient shows.
-pub const PARAMETER_NAMES: [&str; 9] = [
+/// damping, which only the transient shows, then the measurement chain's systematic errors
+/// (the `chain` module).
+pub const PARAMETER_NAMES: [&str; 12] = [
     "cd0",
     "cd_alpha2",
     "cl0",
@@ -21,10 +23,13 @@ pub const PARAMETER_NAMES: [&str; 9] = [
     "added_mass_axial_kg",
     "added_mass_normal_kg",
     "pitch_damping_n_m_s",
+    "plane_scale",
+    "plane_roll_rad",
+    "video_pitch_offset_rad",
 ];
 
 /// A typical size of each parameter, for finite-difference steps and scaling.
-pub(crate) const PARAMETER_SCALES: [f64; 9] = [0.1, 1.0, 0.01, 1.0, 1e-3, 0.1, 0.1, 0.1, 0.01];
+pub(crate) const PARAMETER_SCALES: [f64; 12] = [0.1, 1.0, 0.01, 1.0, 1e-3, 0.1, 0.1, 0.1, 0.01, 1e-3, 1e-3, 1e-3];
 
 /// Per-trial nuisance parameters: the release (time, position, pitch), the current, and the turn
 /// time where the controls are a step, or the pump's end where they come from a log.
@@ -100,8 +105,9 @@ impl Nuisance {
 /// within 1e-5 m and rad, a hundred times below the tracking noise.
 pub const STEP_S: f64 = 0.02;
 
-/// The parameter values of a glider, in the order of [`PARAMETER_NAMES`].
-pub fn parameters_of(g: &Glider) -> [f64; 9] {
+/// The parameter values of a glider, in the order of [`PARAMETER_NAMES`] (the measurement
+/// chain's at zero: no systematic error).
+pub fn parameters_of(g: &Glider) -> [f64; 12] {
     let w = g.wing.to_array();
     let b = &g.body;
     [
@@ -114,10 +120,14 @@ pub fn parameters_of(g: &Glider) -> [f64; 9] {
         b.added_mass_axial_kg,
         b.added_mass_normal_kg,
         b.pitch_damping_n_m_s,
+        0.0,
+        0.0,
+        0.0,
     ]
 }
 
-/// `base` with the parameters `fit` (indices into [`PARAMETER_NAMES`]) set to `p`.
+/// `base` with the parameters `fit` (indices into [`PARAMETER_NAMES`]) set to `p` (the
+/// measurement chain's are not the glider's: [`Chain::of`] takes them).
 pub fn glider_with(base: &Glider, fit: &[usize], p: &[f64]) -> Glider {
     let mut a = parameters_of(base);
     for (k, &i) in fit.iter().enumerate() {
@@ -142,15 +152,6 @@ pub fn nuisance_guess(rec: &TrialRecord) -> Vec<f64> {
     let mut v = vec![t0, x0, z0, th0, 0.0, 0.0];
     v.extend(rec.schedule.extra_guess(rec.turn_guess_s));
     v
-}
-
-/// What a state shows on a channel.
-fn observe(s: &State, c: Channel) -> f64 {
-    match c {
-        Channel::X => s.x_m,
-        Channel::Z | Channel::LogDepth => s.z_m,
-        Channel::Pitch | Channel::LogPitch => s.theta,
-    }
 }
 
 /// The simulated state at every distinct measurement time of `rec` (held still before the
@@ -201,15 +202,30 @@ pub(crate) fn integrate_until(
     Ok(())
 }
 
-/// Predicted value of every measurement of `rec` for glider `g` and nuisance parameters `local`.
+/// Predicted value of every measurement of `rec` for glider `g` and nuisance parameters `local`,
+/// measured without systematic error.
 pub fn predict(g: &Glider, rec: &TrialRecord, local: &[f64]) -> Result<Vec<f64>> {
-    predict_until(g, rec, local, rec.obs.len())
+    predict_until(g, Chain::default(), rec, local, rec.obs.len())
 }
 
-/// [`predict`] for the first `count` measurements (the others are left at zero).
-pub(crate) fn predict_until(g: &Glider, rec: &TrialRecord, local: &[f64], count: usize) -> Result<Vec<f64>> {
+/// [`predict`] as measurement chain `chain` sees the glide.
+pub fn predict_seen(g: &Glider, chain: Chain, rec: &TrialRecord, local: &[f64]) -> Result<Vec<f64>> {
+    predict_until(g, chain, rec, local, rec.obs.len())
+}
+
+/// [`predict_seen`] for the first `count` measurements (the others are left at zero).
+pub(crate) fn predict_until(
+    g: &Glider,
+    chain: Chain,
+    rec: &TrialRecord,
+    local: &[f64],
+    count: usize,
+) -> Result<Vec<f64>> {
+    let seen = chain.for_trial(rec);
     let mut out = vec![0.0; rec.obs.len()];
-    integrate_until(g, rec, local, count, |k, s| out[k] = observe(s, rec.obs[k].channel))?;
+    integrate_until(g, rec, local, count, |k, s| {
+        out[k] = seen.observe(s, rec.obs[k].channel)
+    })?;
     Ok(out)
 }
 

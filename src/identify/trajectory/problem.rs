@@ -8,11 +8,13 @@
 use nalgebra::{DMatrix, DVector};
 use rayon::prelude::*;
 
+use super::chain::{Chain, CHAIN_PARAMETERS};
 use super::data::TrialRecord;
 use super::filter::{whiten, Water};
-use super::predict::{glider_with, nuisance_count, predict_until, Nuisance, NUISANCE_SCALES, PARAMETER_SCALES};
+use super::predict::{glider_with, integrate_until, nuisance_count, Nuisance, NUISANCE_SCALES, PARAMETER_SCALES};
 use crate::error::Result;
 use crate::lm::{Linearised, NormalEquations};
+use crate::model::dynamics::State;
 use crate::model::Glider;
 
 /// Where each trial's nuisance parameters sit in the parameter vector.
@@ -63,6 +65,8 @@ impl Layout {
 pub struct Problem<'a> {
     /// The glider whose parameters are not fitted.
     pub base: Glider,
+    /// The measurement chain's errors where they are not fitted.
+    pub chain: Chain,
     /// Indices (into PARAMETER_NAMES) of the shared parameters.
     pub fit: &'a [usize],
     /// The trials.
@@ -95,31 +99,57 @@ pub struct TrialBlock {
 impl Problem<'_> {
     /// Weighted residuals of trial `i` at `p`.
     pub fn residuals(&self, p: &[f64], i: usize) -> Result<Vec<f64>> {
-        let g = glider_with(&self.base, self.fit, &p[..self.layout.shared]);
-        self.residuals_with(&g, p, i)
+        let shared = &p[..self.layout.shared];
+        let g = glider_with(&self.base, self.fit, shared);
+        self.residuals_with(&g, self.chain.with(self.fit, shared), p, i)
     }
 
-    fn residuals_with(&self, g: &Glider, p: &[f64], i: usize) -> Result<Vec<f64>> {
-        let rec = &self.trials[i];
-        // Measurements left out at the end need no simulation.
+    fn residuals_with(&self, g: &Glider, chain: Chain, p: &[f64], i: usize) -> Result<Vec<f64>> {
+        let states = self.states(g, p, i)?;
+        Ok(self.residuals_of(&states, chain, p, i))
+    }
+
+    /// The simulated state at each of trial `i`'s measurements up to its last one that counts
+    /// (measurements left out at the end need no simulation).
+    fn states(&self, g: &Glider, p: &[f64], i: usize) -> Result<Vec<State>> {
         let count = self.weights[i].iter().rposition(|w| *w > 0.0).map_or(0, |k| k + 1);
-        let local = self.layout.local(p, i);
-        let pred = predict_until(g, rec, local, count)?;
-        let misfit = pred.iter().zip(&rec.obs).map(|(y, o)| y - o.value);
-        Ok(match &self.water {
+        let mut states = Vec::with_capacity(count);
+        integrate_until(g, &self.trials[i], self.layout.local(p, i), count, |_, s| {
+            states.push(*s)
+        })?;
+        Ok(states)
+    }
+
+    /// Trial `i`'s weighted residuals (or innovations) from its simulated `states`, as `chain`
+    /// measures them.
+    fn residuals_of(&self, states: &[State], chain: Chain, p: &[f64], i: usize) -> Vec<f64> {
+        let rec = &self.trials[i];
+        let seen = chain.for_trial(rec);
+        let misfit = rec
+            .obs
+            .iter()
+            .enumerate()
+            .map(|(k, o)| states.get(k).map_or(0.0, |s| seen.observe(s, o.channel)) - o.value);
+        match &self.water {
             None => misfit.zip(&self.weights[i]).map(|(r, w)| r * w).collect(),
             Some(water) => {
                 let misfit: Vec<f64> = misfit.collect();
-                whiten(rec, &misfit, &self.weights[i], Nuisance::of(local).release_s, water).0
+                let release_s = Nuisance::of(self.layout.local(p, i)).release_s;
+                whiten(rec, &misfit, &self.weights[i], release_s, water).0
             }
-        })
+        }
     }
 
     /// Trial `i`'s block at `p`: the Jacobian by forward differences of its simulation.
     pub fn block(&self, p: &[f64], i: usize) -> Result<TrialBlock> {
         let ns = self.layout.shared;
         let nl = self.layout.counts[i];
-        let r0 = self.residuals(p, i)?;
+        let (g, chain) = (
+            glider_with(&self.base, self.fit, &p[..ns]),
+            self.chain.with(self.fit, &p[..ns]),
+        );
+        let states = self.states(&g, p, i)?;
+        let r0 = self.residuals_of(&states, chain, p, i);
         let mut cols: Vec<Vec<f64>> = Vec::with_capacity(ns + nl);
         let mut q = p.to_vec();
         for k in 0..ns + nl {
@@ -135,7 +165,12 @@ impl Problem<'_> {
             };
             let h = 1e-6 * p[at].abs().max(scale);
             q[at] = p[at] + h;
-            let r = self.residuals(&q, i);
+            // The chain's parameters change what is seen, not the glide: its states serve.
+            let r = if k < ns && CHAIN_PARAMETERS.contains(&self.fit[k]) {
+                Ok(self.residuals_of(&states, self.chain.with(self.fit, &q[..ns]), &q, i))
+            } else {
+                self.residuals(&q, i)
+            };
             q[at] = p[at];
             // A step that leaves the model's range (the base point is inside it) says nothing
             // about the slope: the column is left out of this linearisation.
@@ -216,11 +251,15 @@ impl Problem<'_> {
 
 impl NormalEquations for Problem<'_> {
     fn cost(&self, p: &[f64]) -> Option<f64> {
-        let g = glider_with(&self.base, self.fit, &p[..self.layout.shared]);
+        let shared = &p[..self.layout.shared];
+        let (g, chain) = (
+            glider_with(&self.base, self.fit, shared),
+            self.chain.with(self.fit, shared),
+        );
         let costs: Option<Vec<f64>> = (0..self.trials.len())
             .into_par_iter()
             .map(|i| {
-                self.residuals_with(&g, p, i)
+                self.residuals_with(&g, chain, p, i)
                     .ok()
                     .map(|r| r.iter().map(|x| x * x).sum())
             })

@@ -4,9 +4,10 @@
 
 use std::collections::BTreeSet;
 
+use super::chain::{Chain, CHAIN_PARAMETERS};
 use super::fit::{Fitted, Start};
 use super::predict::{
-    glider_with, integrate, predict, Nuisance, BODY_PARAMETERS, COEFFICIENT_PARAMETERS, PARAMETER_NAMES, STEP_S,
+    glider_with, integrate, predict_seen, Nuisance, BODY_PARAMETERS, COEFFICIENT_PARAMETERS, PARAMETER_NAMES, STEP_S,
 };
 use super::uncertainty::{Intervals, Statistics};
 use super::{nuisance, Channel, Obs, Schedule, TrialRecord};
@@ -73,12 +74,18 @@ fn sampled(g: &Glider, rec: &TrialRecord, local: &[f64]) -> Vec<[f64; 4]> {
 
 /// Each trial's report: its nuisance parameters with the current's standard errors, residuals per
 /// channel (and left out, `loo`), the simulated path at the fitted glider `g`.
-fn trial_fits(g: &Glider, f: &Fitted, st: &Statistics, loo: &[Option<Vec<ChannelRms>>]) -> Result<Vec<TrialFit>> {
+fn trial_fits(
+    g: &Glider,
+    chain: Chain,
+    f: &Fitted,
+    st: &Statistics,
+    loo: &[Option<Vec<ChannelRms>>],
+) -> Result<Vec<TrialFit>> {
     let mut out = Vec::with_capacity(f.trials.len());
     for (i, t) in f.trials.iter().enumerate() {
         let l = f.local(i);
         let n = Nuisance::of(l);
-        let pred = predict(g, t, l).map_err(|e| e.in_trial(&t.id))?;
+        let pred = predict_seen(g, chain, t, l).map_err(|e| e.in_trial(&t.id))?;
         out.push(TrialFit {
             trial_id: t.id.clone(),
             m0_kg: t.controls.m0_kg,
@@ -123,7 +130,7 @@ pub(super) struct Found<'a> {
     pub(super) base: &'a Glider,
     pub(super) wing: &'a str,
     pub(super) fit: &'a [usize],
-    pub(super) prior: [f64; 9],
+    pub(super) prior: [f64; 12],
     pub(super) start: &'a Start,
     pub(super) fitted: &'a Fitted,
     pub(super) statistics: &'a Statistics,
@@ -163,13 +170,16 @@ pub(super) fn identification(found: Found) -> Result<Identification> {
     };
     let coefficients: Vec<Coefficient> = COEFFICIENT_PARAMETERS.map(coefficient).collect();
     let body: Vec<Coefficient> = BODY_PARAMETERS.map(coefficient).collect();
+    let chain: Vec<Coefficient> = CHAIN_PARAMETERS.map(coefficient).collect();
     let intervals: Vec<(f64, f64)> = fit
         .iter()
         .map(|&i| {
             if COEFFICIENT_PARAMETERS.contains(&i) {
                 &coefficients[i]
-            } else {
+            } else if BODY_PARAMETERS.contains(&i) {
                 &body[i - BODY_PARAMETERS.start]
+            } else {
+                &chain[i - CHAIN_PARAMETERS.start]
             }
         })
         .map(|c| (c.ci_low, c.ci_high))
@@ -178,7 +188,7 @@ pub(super) fn identification(found: Found) -> Result<Identification> {
     undetermined.extend(estimate_notes(&names, &correlation, &intervals));
     let mut notes: Vec<String> = iv.note.iter().cloned().collect();
     let g_hat = glider_with(base, fit, f.shared());
-    let trials = trial_fits(&g_hat, f, st, loo)?;
+    let trials = trial_fits(&g_hat, Chain::of(fit, f.shared()), f, st, loo)?;
     notes.extend(current_note(&trials));
     let settings: BTreeSet<String> = f
         .trials
@@ -212,6 +222,7 @@ pub(super) fn identification(found: Found) -> Result<Identification> {
         extra_scatter: None,
         trajectory: Some(TrajectoryReport {
             body,
+            chain,
             trials,
             skipped,
             outliers: st.outliers,

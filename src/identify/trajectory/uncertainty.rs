@@ -7,8 +7,9 @@
 use nalgebra::{DMatrix, DVector};
 use rayon::prelude::*;
 
+use super::chain::Chain;
 use super::fit::{fit_nuisance, run_lm, Fitted};
-use super::predict::{glider_with, predict, PARAMETER_NAMES};
+use super::predict::{glider_with, predict_seen, PARAMETER_NAMES};
 use super::problem::{Layout, Problem, TrialBlock};
 use super::report::channel_rms;
 use super::{TrajectoryOptions, TrialRecord};
@@ -154,6 +155,7 @@ pub(super) fn deletions(
             }
             let problem = Problem {
                 base,
+                chain: Chain::default(),
                 fit: &opts.fit,
                 trials: &rest,
                 weights: &w,
@@ -239,7 +241,7 @@ pub(super) fn leave_one_out(
             let shared: Vec<f64> = (0..fit.len()).map(|k| f.p[k] + d[k]).collect();
             let (rec, w) = (&f.trials[i], &f.weights[i]);
             let local = fit_nuisance(base, fit, &shared, rec, w, f.local(i).to_vec(), &[]).ok()?;
-            let pred = predict(&glider_with(base, fit, &shared), rec, &local).ok()?;
+            let pred = predict_seen(&glider_with(base, fit, &shared), Chain::of(fit, &shared), rec, &local).ok()?;
             Some(channel_rms(rec, &pred, w))
         })
         .collect()
