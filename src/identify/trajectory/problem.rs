@@ -99,9 +99,17 @@ pub struct TrialBlock {
 impl Problem<'_> {
     /// Weighted residuals of trial `i` at `p`.
     pub fn residuals(&self, p: &[f64], i: usize) -> Result<Vec<f64>> {
+        let (g, chain) = self.seen_with(p);
+        self.residuals_with(&g, chain, p, i)
+    }
+
+    /// The glider and the measurement chain at `p`: the base's, with the fitted parameters set.
+    fn seen_with(&self, p: &[f64]) -> (Glider, Chain) {
         let shared = &p[..self.layout.shared];
-        let g = glider_with(&self.base, self.fit, shared);
-        self.residuals_with(&g, self.chain.with(self.fit, shared), p, i)
+        (
+            glider_with(&self.base, self.fit, shared),
+            self.chain.with(self.fit, shared),
+        )
     }
 
     fn residuals_with(&self, g: &Glider, chain: Chain, p: &[f64], i: usize) -> Result<Vec<f64>> {
@@ -144,10 +152,7 @@ impl Problem<'_> {
     pub fn block(&self, p: &[f64], i: usize) -> Result<TrialBlock> {
         let ns = self.layout.shared;
         let nl = self.layout.counts[i];
-        let (g, chain) = (
-            glider_with(&self.base, self.fit, &p[..ns]),
-            self.chain.with(self.fit, &p[..ns]),
-        );
+        let (g, chain) = self.seen_with(p);
         let states = self.states(&g, p, i)?;
         let r0 = self.residuals_of(&states, chain, p, i);
         let mut cols: Vec<Vec<f64>> = Vec::with_capacity(ns + nl);
@@ -251,11 +256,7 @@ impl Problem<'_> {
 
 impl NormalEquations for Problem<'_> {
     fn cost(&self, p: &[f64]) -> Option<f64> {
-        let shared = &p[..self.layout.shared];
-        let (g, chain) = (
-            glider_with(&self.base, self.fit, shared),
-            self.chain.with(self.fit, shared),
-        );
+        let (g, chain) = self.seen_with(p);
         let costs: Option<Vec<f64>> = (0..self.trials.len())
             .into_par_iter()
             .map(|i| {
