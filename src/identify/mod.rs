@@ -43,6 +43,7 @@ pub use measurements::{
     load_measurements, measurements_from_segments, parse_fit, segment_id, Measurement, PitchSource,
 };
 pub use recommend::{recommend, Recommendation};
+pub(crate) use report::chain_words;
 pub use report::{describe, identified_glider_toml, write_identification};
 pub(crate) use scatter::paule_mandel;
 pub use scatter::with_scatter;

@@ -148,8 +148,9 @@ pub fn write_identification(
     crate::files::write_json(&json_path, &j)
 }
 
-/// The measurement chain's line of [`describe`], in the units people read (%, deg).
-fn chain_line(t: &crate::artifact::TrajectoryReport) -> String {
+/// What the trajectory method found of the measurement chain, in the units people read (%, deg),
+/// as the printout and the report say it.
+pub(crate) fn chain_words(t: &crate::artifact::TrajectoryReport) -> String {
     let fitted: Vec<String> = t
         .chain
         .iter()
@@ -169,10 +170,9 @@ fn chain_line(t: &crate::artifact::TrajectoryReport) -> String {
         })
         .collect();
     if fitted.is_empty() {
-        "  measurement chain: held at zero (`--chain held`, or the log's depth and pitch not in every trial)\n"
-            .to_string()
+        "measurement chain: held at zero (`--chain held`, or the log's depth and pitch not in every trial)".to_string()
     } else {
-        format!("  measurement chain (fitted against the log): {}\n", fitted.join(", "))
+        format!("measurement chain (fitted against the log): {}", fitted.join(", "))
     }
 }
 
@@ -194,7 +194,7 @@ fn describe_trajectory(s: &mut String, id: &Identification, t: &crate::artifact:
             ratios.join(", ")
         ));
     }
-    s.push_str(&chain_line(t));
+    s.push_str(&format!("  {}\n", chain_words(t)));
     if let Some(w) = &t.random_current {
         s.push_str(&format!(
             "  random current (filter-error method): {:.3} mm/s per axis, correlation time {:.1} s; noise of the \

@@ -289,6 +289,7 @@ fn coefficients(d: &ReportData, wing: &str, id: &Identification, stem: &str) -> 
             p.note { (u) } (NL)
         }
         @if let Some(t) = &id.trajectory {
+            p.note { (crate::identify::chain_words(t)) } (NL)
             @for k in &t.skipped {
                 p.bad { "Left out: " (k.trial_id) ": " (k.reason) } (NL)
             }
