@@ -1,7 +1,7 @@
 //! The measurement chain's systematic errors, fitted with the coefficients: the video's plane
 //! scale and roll (the calibrated plane's size and its "down" against gravity), and the tracked
-//! pitch's offset from the body axis. Principal type: [`Chain`], what the video shows of a state
-//! ([`Chain::video`]).
+//! pitch's offset from the body axis. Principal type: [`Chain`], and what the video shows of a
+//! state through it about a trial's centre ([`TrialChain::observe`]).
 //!
 //! Every trial shares them (one camera, one calibration, one tracker), so a delete-one-trial
 //! jackknife cannot see them when they are held: a roll of 0.05 deg moves the filter-error
@@ -12,10 +12,9 @@
 //! the reference they stay at zero and the report says so ([`available`]).
 
 use super::data::{Channel, TrialRecord};
-use super::predict::PARAMETER_NAMES;
 use crate::model::dynamics::State;
 
-/// The indices into [`PARAMETER_NAMES`] of the chain's parameters: the plane's scale error (a
+/// The indices into [`PARAMETER_NAMES`](super::PARAMETER_NAMES) of the chain's parameters: the plane's scale error (a
 /// fraction: the video's lengths are 1 + scale times the true ones), its roll (rad: the video's
 /// axes turned by it, so the video's pitch too) and the tracked pitch's offset (rad).
 pub const CHAIN_PARAMETERS: std::ops::Range<usize> = 9..12;
@@ -138,7 +137,6 @@ pub fn available(trials: &[TrialRecord]) -> Vec<usize> {
     if every(Channel::LogPitch) && every(Channel::Pitch) {
         out.push(PITCH_OFFSET);
     }
-    debug_assert!(out.iter().all(|&i| i < PARAMETER_NAMES.len()));
     out
 }
 

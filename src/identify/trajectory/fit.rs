@@ -36,11 +36,13 @@ const UNFOLLOWABLE_MIN_TRIALS: usize = 3;
 const NUISANCE_ITERATIONS: u64 = 40;
 /// Levenberg-Marquardt's stopping tolerance on the relative cost decrease.
 const LM_TOLERANCE: f64 = 1e-12;
-/// ... and on the decrease itself (the cost is chi^2, in units of the noise): a Gauss-Newton step
-/// that would take less than this off it moves the parameters by under 0.0015 of their Cramer-Rao
-/// standard errors (its length in them is the root of twice the decrease), and the intervals
-/// given are wider still. Without it a fit whose Jacobian's forward differences leave a slope of
-/// that size ran to its 60 iterations (the demo's small wing set with the measurement chain).
+/// ... and on the decrease itself (the cost is chi^2, in units of the noise), predicted by the
+/// Gauss-Newton step or taken by an accepted one: less than this moves the parameters by under
+/// 0.0015 of their Cramer-Rao standard errors (the step's length in them is the root of twice the
+/// decrease), and the intervals given are wider still. An accepted step that took nothing off the
+/// cost is what ended the demo's small wing set with the measurement chain, which had run to its
+/// 60 iterations on such steps while the predicted decrease stayed at 8e-3, the noise of the
+/// Jacobian's forward differences.
 const LM_DECREMENT_FLOOR: f64 = 1e-6;
 
 /// What one Levenberg-Marquardt run gives: its parameters and how many iterations it took.

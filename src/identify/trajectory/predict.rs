@@ -205,27 +205,14 @@ pub(crate) fn integrate_until(
 /// Predicted value of every measurement of `rec` for glider `g` and nuisance parameters `local`,
 /// measured without systematic error.
 pub fn predict(g: &Glider, rec: &TrialRecord, local: &[f64]) -> Result<Vec<f64>> {
-    predict_until(g, Chain::default(), rec, local, rec.obs.len())
+    predict_seen(g, Chain::default(), rec, local)
 }
 
 /// [`predict`] as measurement chain `chain` sees the glide.
 pub fn predict_seen(g: &Glider, chain: Chain, rec: &TrialRecord, local: &[f64]) -> Result<Vec<f64>> {
-    predict_until(g, chain, rec, local, rec.obs.len())
-}
-
-/// [`predict_seen`] for the first `count` measurements (the others are left at zero).
-pub(crate) fn predict_until(
-    g: &Glider,
-    chain: Chain,
-    rec: &TrialRecord,
-    local: &[f64],
-    count: usize,
-) -> Result<Vec<f64>> {
     let seen = chain.for_trial(rec);
     let mut out = vec![0.0; rec.obs.len()];
-    integrate_until(g, rec, local, count, |k, s| {
-        out[k] = seen.observe(s, rec.obs[k].channel)
-    })?;
+    integrate(g, rec, local, |k, s| out[k] = seen.observe(s, rec.obs[k].channel))?;
     Ok(out)
 }
 
