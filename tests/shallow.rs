@@ -65,9 +65,23 @@ fn a_shallow_tank_gives_the_coefficients_from_the_trajectories() {
             co.ci_high
         );
     }
+    // The result is the two current models' average, each model's own beside it.
+    let models = &id.trajectory.as_ref().unwrap().averaged_from;
+    let currents: Vec<&str> = models.iter().map(|m| m.current.as_str()).collect();
+    assert_eq!(currents, ["constant", "random"]);
+    for (k, co) in id.coefficients.iter().enumerate() {
+        let (a, b) = (&models[0].coefficients[k], &models[1].coefficients[k]);
+        assert!((co.value - 0.5 * (a.value + b.value)).abs() <= 1e-12 * co.value.abs().max(1.0));
+        assert!(
+            co.se >= 0.5 * (a.value - b.value).abs() && co.se >= a.se.min(b.se),
+            "{}",
+            co.name
+        );
+    }
     // The report shows both methods, the trajectory method's recommended (the only result here),
-    // and each trial against its simulation.
+    // the two current models beside their average, and each trial against its simulation.
     let page = std::fs::read_to_string(dir.join("report/index.html")).unwrap();
+    assert!(page.contains("averages the trajectory method's two models of the water"));
     assert!(page.contains("Trajectory method") && page.contains("trajectory method (recommended) [95 % interval]"));
     assert!(page.contains("Recommended: the trajectory method</strong>: the only result"));
     assert!(dir.join("report/identified/large-trajectory.toml").is_file());

@@ -3,8 +3,9 @@
 //! integration step, bad trials, and the coverage of its intervals over seeded campaigns.
 
 use glidelab::artifact::{Identification, SkippedTrial};
+use glidelab::identify::trajectory::identify_current;
 use glidelab::identify::trajectory::{glider_with, nuisance_guess, simulated, TrialRecord, STEP_S};
-use glidelab::identify::{identify_trajectory, TrajectoryOptions};
+use glidelab::identify::{identify_trajectory, CurrentModel, TrajectoryOptions};
 use glidelab::model::{Controls, Glider};
 use glidelab::synth::records::{trial_record, RecordNoise};
 use glidelab::synth::spec::TankSpec;
@@ -678,11 +679,11 @@ fn grid_campaign(seed: u64) -> GridCampaign {
 /// coefficient: intervals holding the truth, intervals, sum of squared errors in standard errors.
 type GridTally = Vec<[(usize, usize, f64); 6]>;
 
-/// The trajectory method (with `filter`, the filter-error method) on campaigns `seeds` of the
-/// grid ([`grid_campaign`]), without video: tracker-like noise on the simulator's trajectories,
-/// the log's controls. Prints each campaign's errors in standard errors; a campaign that cannot be
+/// The trajectory method with the current model `current` on campaigns `seeds` of the grid
+/// ([`grid_campaign`]), without video: tracker-like noise on the simulator's trajectories, the
+/// log's controls. Prints each campaign's errors in standard errors; a campaign that cannot be
 /// identified is printed and counted in the second value.
-fn grid_coverage(seeds: impl IntoIterator<Item = u64>, filter: bool) -> (GridTally, usize) {
+fn grid_coverage(seeds: impl IntoIterator<Item = u64>, current: CurrentModel) -> (GridTally, usize) {
     let mut per = vec![[(0usize, 0usize, 0.0f64); 6]; 3];
     let mut failed = 0;
     for seed in seeds {
@@ -692,11 +693,10 @@ fn grid_coverage(seeds: impl IntoIterator<Item = u64>, filter: bool) -> (GridTal
         let data = records(&g, &c.kind.tank, &c.kind.controls, &c.flow, &c.noise, seed);
         let opts = TrajectoryOptions {
             leave_one_out: false,
-            filter,
             ..Default::default()
         };
         let prior = prior(&c.kind.truth, c.kind.wing, false);
-        let id = match identify_trajectory(&prior, c.kind.wing, &data, vec![], &opts) {
+        let id = match identify_current(&prior, c.kind.wing, &data, vec![], &opts, current) {
             Ok(id) => id,
             Err(e) => {
                 eprintln!("campaign {seed} ({}): not identified: {}", c.label, e.chain());
@@ -745,8 +745,9 @@ fn show_grid(what: &str, rows: &[[(usize, usize, f64); 6]]) {
 }
 
 /// The study behind [`the_filter_error_method_covers_the_grid`]: GRID_CAMPAIGNS (default 24)
-/// campaigns of the grid from seed GRID_SEED (default 3000), output error or, with FILTER=1, the
-/// filter-error method; pooled and split by the current's strength. Clock offsets are not drawn:
+/// campaigns of the grid from seed GRID_SEED (default 3000), output error or, with
+/// CURRENT=random or averaged, the filter-error method or the two averaged; pooled and split by
+/// the current's strength. Clock offsets are not drawn:
 /// the records are on the video's clock already (the alignment is tested with the video, in
 /// tests/batch.rs and on the held-out campaign).
 #[test]
@@ -754,8 +755,12 @@ fn show_grid(what: &str, rows: &[[(usize, usize, f64); 6]]) {
 fn coverage_grid() {
     let n = env_count("GRID_CAMPAIGNS", 24);
     let first = env_count("GRID_SEED", 3000);
-    let filter = std::env::var("FILTER").is_ok_and(|v| !v.is_empty());
-    let (per, failed) = grid_coverage(first..first + n, filter);
+    let current = match std::env::var("CURRENT").as_deref() {
+        Ok("random") => CurrentModel::Random,
+        Ok("averaged") => CurrentModel::Averaged,
+        _ => CurrentModel::Constant,
+    };
+    let (per, failed) = grid_coverage(first..first + n, current);
     show_grid(&format!("all campaigns ({failed} not identified)"), &per);
     for (k, name) in [
         "current below 0.6 mm/s",
@@ -781,7 +786,7 @@ fn coverage_grid() {
 /// holds 128 of 144, cl0 19 of 24, with RMS errors up to 1.60 (`coverage_grid`). About 7 minutes.
 #[test]
 fn the_filter_error_method_covers_the_grid() {
-    let (per, failed) = grid_coverage((3000..3024).chain(4000..4024), true);
+    let (per, failed) = grid_coverage((3000..3024).chain(4000..4024), CurrentModel::Random);
     show_grid("filter-error method, 48 campaigns", &per);
     assert_eq!(failed, 0, "every campaign is identified");
     let totals = grid_totals(&per);
@@ -794,6 +799,29 @@ fn the_filter_error_method_covers_the_grid() {
         (266..=286).contains(&covered),
         "{covered} of {total} intervals hold the truth"
     );
+}
+
+/// The default result, the two current models averaged, over 12 campaigns of the grid that no
+/// part of the method was tuned or looked at on (seeds 5000 on): every campaign identified, at
+/// least 65 of the 72 intervals holding the truth (fewer has a chance of 2.7 % under 95 %
+/// coverage, binomially, as if the 72 were independent) and every coefficient's RMS error below
+/// 1.3 standard errors (the bar). Without video the average is conservative (seeds 3000
+/// on: 144 of 144, RMS 0.57 to 0.70, where the filter-error method alone holds 141 of 144), so
+/// only too narrow intervals fail it. Measured: 72 of 72, RMS 0.50 to 0.66. About 4 minutes.
+#[test]
+fn the_averaged_current_models_cover_the_grid() {
+    let (per, failed) = grid_coverage(5000..5012, CurrentModel::Averaged);
+    show_grid("the two current models averaged, 12 campaigns", &per);
+    assert_eq!(failed, 0, "every campaign is identified");
+    let totals = grid_totals(&per);
+    let covered: usize = totals.iter().map(|t| t.0).sum();
+    for ((hits, n, rms), name) in totals.iter().zip(glidelab::model::COEFFICIENT_NAMES) {
+        assert!(
+            *rms < 1.3,
+            "{name}: errors of RMS {rms:.2} standard errors ({hits} of {n} held)"
+        );
+    }
+    assert!(covered >= 65, "{covered} of 72 intervals hold the truth");
 }
 
 /// Frames nearer the surface than a quarter of the body length are no measurement (the glider's

@@ -184,6 +184,37 @@ pub struct TrajectoryReport {
     /// The random current the filter-error method estimated (absent for output error).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub random_current: Option<RandomCurrent>,
+    /// Where this result is the two current models' average (`--current averaged`): each
+    /// model's own result, output error's first (empty for a single model's result).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub averaged_from: Vec<ModelResult>,
+}
+
+/// One current model's own result, where the trajectory method reports their average.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ModelResult {
+    /// The current model: "constant" (output error) or "random" (the filter-error method).
+    pub current: String,
+    /// Its six coefficients.
+    pub coefficients: Vec<Coefficient>,
+    /// Its body parameters.
+    pub body: Vec<Coefficient>,
+    /// Its measurement chain.
+    pub chain: Vec<Coefficient>,
+    /// Its chi^2 per degree of freedom.
+    pub chi2_per_dof: f64,
+    /// How its intervals were made.
+    pub interval_method: String,
+}
+
+impl ModelResult {
+    /// The model in words, as the printout and the report name it.
+    pub fn model_words(&self) -> &'static str {
+        match self.current.as_str() {
+            "constant" => "output error (constant current)",
+            _ => "filter-error method (random current)",
+        }
+    }
 }
 
 /// The filter-error method's estimate of the tank's random current and of the noise of the

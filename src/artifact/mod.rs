@@ -36,7 +36,8 @@ pub use flight::{
 };
 pub use identification::ChannelRms;
 pub use identification::{
-    Coefficient, Identification, LeaveOneOut, RandomCurrent, SkippedTrial, TrajectoryReport, TrialFit, TrialResidual,
+    Coefficient, Identification, LeaveOneOut, ModelResult, RandomCurrent, SkippedTrial, TrajectoryReport, TrialFit,
+    TrialResidual,
 };
 pub use plan::{CandidateRow, Feasibility, Plan, PlannedTrial, SePrediction};
 pub use segment::{Alignment, Est, PhaseSegment, SegmentResult, Steady};

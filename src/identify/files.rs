@@ -4,6 +4,7 @@
 
 use std::path::PathBuf;
 
+use super::trajectory::CurrentModel;
 use super::{
     identify_campaign, identify_corrected, identify_steady_campaign, load_measurements, parse_fit, Identification,
     IdentifyOptions, PitchSource,
@@ -32,17 +33,6 @@ impl Method {
             Method::Trajectory => "trajectory",
         }
     }
-}
-
-/// The tank's current in the trajectory method.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, clap::ValueEnum)]
-pub enum CurrentModel {
-    /// A constant current per trial (output error).
-    #[default]
-    Constant,
-    /// A random current (a Gauss-Markov process per axis, its intensity and correlation time
-    /// estimated) on top of the constant one: the filter-error method.
-    Random,
 }
 
 /// The measurement chain's systematic errors in the trajectory method (`trajectory::chain`).
@@ -126,7 +116,7 @@ impl IdentifyFiles {
                         prior,
                         wing,
                         &self.fit,
-                        self.current == CurrentModel::Random,
+                        self.current,
                         self.chain == ChainModel::Fitted,
                     )?,
                     format!("the trajectories in {}", out.path().display()),

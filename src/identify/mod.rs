@@ -38,7 +38,7 @@ mod scatter;
 mod steady;
 pub mod trajectory;
 
-pub use files::{ChainModel, CurrentModel, IdentifyFiles, Method};
+pub use files::{ChainModel, IdentifyFiles, Method};
 pub use measurements::{
     load_measurements, measurements_from_segments, parse_fit, segment_id, Measurement, PitchSource,
 };
@@ -50,6 +50,7 @@ pub use scatter::with_scatter;
 pub(crate) use steady::whitened_jacobian;
 pub use steady::{equation_error, identify, residual_scatter, IdentifyOptions};
 pub(crate) use trajectory::identify_campaign;
+pub use trajectory::CurrentModel;
 pub use trajectory::{identify_trajectory, load_trials, TrajectoryOptions};
 
 use std::path::Path;

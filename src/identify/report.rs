@@ -176,6 +176,19 @@ pub(crate) fn chain_words(t: &crate::artifact::TrajectoryReport) -> String {
     }
 }
 
+/// One current model's coefficients, where the trajectory method reports their average, as the
+/// printout and the report say them.
+fn model_line(m: &crate::artifact::ModelResult) -> String {
+    let what = m.model_words();
+    let values: Vec<String> = m
+        .coefficients
+        .iter()
+        .filter(|c| c.fitted)
+        .map(|c| format!("{} {:.6} +- {:.6}", c.name, c.value, c.se))
+        .collect();
+    format!("{what}, averaged above: {}", values.join(", "))
+}
+
 /// The trajectory method's part of [`describe`]: the bound's ratios, the random current, the
 /// trials left out or warned about, the leave-one-out prediction and the outliers.
 fn describe_trajectory(s: &mut String, id: &Identification, t: &crate::artifact::TrajectoryReport) {
@@ -195,6 +208,9 @@ fn describe_trajectory(s: &mut String, id: &Identification, t: &crate::artifact:
         ));
     }
     s.push_str(&format!("  {}\n", chain_words(t)));
+    for m in &t.averaged_from {
+        s.push_str(&format!("  {}\n", model_line(m)));
+    }
     if let Some(w) = &t.random_current {
         s.push_str(&format!(
             "  random current (filter-error method): {:.3} mm/s per axis, correlation time {:.1} s; noise of the \

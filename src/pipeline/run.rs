@@ -13,10 +13,10 @@ use crate::artifact::{OutputDir, SegmentRow, SkippedTrial};
 use crate::campaign::Campaign;
 use crate::error::Result;
 use crate::files;
-use crate::identify::trajectory::{failed_in_batch, record_of, TrialRecord};
+use crate::identify::trajectory::{failed_in_batch, identify_current, record_of, TrialRecord};
 use crate::identify::{
-    identify_from_segments, identify_trajectory, recommend, write_identification, IdentifyOptions, PitchSource,
-    SteadyInput, TrajectoryOptions,
+    identify_from_segments, recommend, write_identification, CurrentModel, IdentifyOptions, PitchSource, SteadyInput,
+    TrajectoryOptions,
 };
 use crate::model::GliderFile;
 use crate::report::{self, ReportData, TrialData, WingResult};
@@ -75,7 +75,8 @@ pub(crate) fn identify_wings(
             }
             Err(e) => r.error = Some(e.chain()),
         }
-        match identify_trajectory(prior, w, &records, skipped, &TrajectoryOptions::default()) {
+        let opts = TrajectoryOptions::default();
+        match identify_current(prior, w, &records, skipped, &opts, CurrentModel::default()) {
             Ok(id) => {
                 write_identification(
                     &out.identified_trajectory_glider(w),

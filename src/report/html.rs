@@ -236,6 +236,32 @@ fn side_by_side(d: &ReportData, w: &WingResult) -> Markup {
     }
 }
 
+/// The two current models' own results beside their average (the trajectory method's `averaged`).
+fn current_models(id: &Identification, t: &crate::artifact::TrajectoryReport) -> Markup {
+    let cell = |c: &crate::artifact::Coefficient| {
+        if c.fitted {
+            format!("{:.5} [{:.5}, {:.5}]", c.value, c.ci_low, c.ci_high)
+        } else {
+            format!("{:.5} (held)", c.value)
+        }
+    };
+    html! {
+        p.note { "The result above averages the trajectory method's two models of the water, each here:" } (NL)
+        table {
+            tr {
+                th.l { "coefficient" } th { "average [95 % interval]" }
+                @for m in &t.averaged_from { th { (m.model_words()) } }
+            } (NL)
+            @for (i, co) in id.coefficients.iter().enumerate() {
+                tr {
+                    td.l { (co.name) } td { (cell(co)) }
+                    @for m in &t.averaged_from { td { (m.coefficients.get(i).map(cell).unwrap_or_default()) } }
+                } (NL)
+            }
+        } (NL)
+    }
+}
+
 /// One method's identification of a wing set, with the truth beside it where the campaign
 /// carries it; `stem` is the path of its files without extension.
 fn coefficients(d: &ReportData, wing: &str, id: &Identification, stem: &str) -> Markup {
@@ -290,6 +316,7 @@ fn coefficients(d: &ReportData, wing: &str, id: &Identification, stem: &str) -> 
         }
         @if let Some(t) = &id.trajectory {
             p.note { (crate::identify::chain_words(t)) } (NL)
+            @if !t.averaged_from.is_empty() { (current_models(id, t)) }
             @for k in &t.skipped {
                 p.bad { "Left out: " (k.trial_id) ": " (k.reason) } (NL)
             }

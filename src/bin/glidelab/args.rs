@@ -369,10 +369,10 @@ pub struct IdentifyArgs {
     /// Pitch measurements to use (steady method).
     #[arg(long, value_enum, default_value_t = PitchSource::Any)]
     pub pitch: PitchSource,
-    /// The tank's current (trajectory method): constant per trial, or random on top of that (the
-    /// filter-error method: a Kalman filter in the fit, the current's intensity and correlation
-    /// time estimated).
-    #[arg(long, value_enum, default_value_t = CurrentModel::Constant)]
+    /// The tank's current (trajectory method): constant per trial (output error), random on top
+    /// of that (the filter-error method: a Kalman filter in the fit, the current's intensity and
+    /// correlation time estimated), or both fitted and averaged, their difference in the intervals.
+    #[arg(long, value_enum, default_value_t = CurrentModel::Averaged)]
     pub current: CurrentModel,
     /// The measurement chain's systematic errors (trajectory method): fitted against the log
     /// (its depth: the video plane's scale and roll; its pitch: the tracked pitch's offset), or

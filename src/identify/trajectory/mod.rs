@@ -27,11 +27,16 @@
 //! 5. **Leave one trial out**: each trial predicted by the coefficients fitted without it, only its
 //!    release and current fitted.
 //! 6. **Report** (`report`): the identification with each trial's release, current and residuals.
+//! 7. **The two current models averaged** (`average`, [`CurrentModel::Averaged`], the default of
+//!    `identify` and `run`): output error and the filter-error method each run through 1 to 6,
+//!    and the result their equal-weight average, the spread between them in its intervals.
 //!
-//! Principal types: [`TrialRecord`] in, [`TrajectoryOptions`], and the [`Identification`] with
-//! its [`TrajectoryReport`](crate::artifact::TrajectoryReport) out; a trial's nuisance parameters
-//! by name are a [`Nuisance`]. [`identify_trajectory`] runs the steps, one function each.
+//! Principal types: [`TrialRecord`] in, [`TrajectoryOptions`] and [`CurrentModel`], and the
+//! [`Identification`] with its [`TrajectoryReport`](crate::artifact::TrajectoryReport) out; a
+//! trial's nuisance parameters by name are a [`Nuisance`]. [`identify_trajectory`] runs the steps
+//! of one model, one function each; [`identify_current`] runs one model or both.
 
+mod average;
 mod chain;
 mod data;
 mod filter;
@@ -42,6 +47,7 @@ mod report;
 mod start;
 mod uncertainty;
 
+pub use average::{average, identify_current, CurrentModel};
 pub use chain::{Chain, CHAIN_PARAMETERS};
 pub(crate) use data::failed_in_batch;
 pub use data::{load_trials, record_of, Channel, Obs, Schedule, TrialRecord};
@@ -162,7 +168,7 @@ pub(crate) fn identify_campaign(
     prior: &GliderFile,
     wing: &str,
     fit_list: &str,
-    filter: bool,
+    current: CurrentModel,
     chain: bool,
 ) -> Result<Identification> {
     let fit = parse_trajectory_fit(fit_list)?;
@@ -174,16 +180,10 @@ pub(crate) fn identify_campaign(
         ));
     }
     let (records, skipped) = load_trials(c, out, wing, 0.5 * prior.body.length_m)?;
-    identify_trajectory(
-        prior,
-        wing,
-        &records,
-        skipped,
-        &TrajectoryOptions {
-            fit,
-            filter,
-            chain,
-            ..Default::default()
-        },
-    )
+    let opts = TrajectoryOptions {
+        fit,
+        chain,
+        ..Default::default()
+    };
+    identify_current(prior, wing, &records, skipped, &opts, current)
 }

@@ -236,6 +236,7 @@ pub(super) fn identification(found: Found) -> Result<Identification> {
                 tracker_mm: w.tracker_m.map(|n| 1e3 * n),
                 tracker_time_s: w.tracker_time_s,
             }),
+            averaged_from: vec![],
         }),
     })
 }
