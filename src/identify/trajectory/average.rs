@@ -220,11 +220,11 @@ fn undetermined(constant: &Identification, averaged: &Identification) -> Vec<Str
 /// The trials that one model left out and the other fitted, named (the average then mixes the
 /// two sets of trials).
 fn skipped_by_one(constant: &Identification, random: &Identification) -> Vec<String> {
-    let skipped = |id: &Identification| -> Vec<crate::artifact::SkippedTrial> {
+    let skipped = |id: &Identification| -> Vec<SkippedTrial> {
         id.trajectory.iter().flat_map(|t| t.skipped.iter().cloned()).collect()
     };
     let (a, b) = (skipped(constant), skipped(random));
-    let only = |these: &[crate::artifact::SkippedTrial], those: &[crate::artifact::SkippedTrial], who: &str| {
+    let only = |these: &[SkippedTrial], those: &[SkippedTrial], who: &str| {
         these
             .iter()
             .filter(|s| !those.iter().any(|o| o.trial_id == s.trial_id))
