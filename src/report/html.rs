@@ -205,9 +205,9 @@ fn side_by_side(d: &ReportData, w: &WingResult) -> Markup {
                     Some(false) => "bad",
                     None => "",
                 };
-                html! { td class=(class) { (format!("{:.5} [{:.5}, {:.5}]", c.value, c.ci_low, c.ci_high)) } }
+                html! { td class=(class) { (interval_text(c)) } }
             }
-            Some(c) => html! { td { (format!("{:.5} (held)", c.value)) } },
+            Some(c) => html! { td { (interval_text(c)) } },
             None => html! { td { "–" } },
         }
     };
@@ -236,15 +236,17 @@ fn side_by_side(d: &ReportData, w: &WingResult) -> Markup {
     }
 }
 
+/// A coefficient as a table cell says it: its value and 95 % interval, or that it was held.
+fn interval_text(c: &crate::artifact::Coefficient) -> String {
+    if c.fitted {
+        format!("{:.5} [{:.5}, {:.5}]", c.value, c.ci_low, c.ci_high)
+    } else {
+        format!("{:.5} (held)", c.value)
+    }
+}
+
 /// The two current models' own results beside their average (the trajectory method's `averaged`).
 fn current_models(id: &Identification, t: &crate::artifact::TrajectoryReport) -> Markup {
-    let cell = |c: &crate::artifact::Coefficient| {
-        if c.fitted {
-            format!("{:.5} [{:.5}, {:.5}]", c.value, c.ci_low, c.ci_high)
-        } else {
-            format!("{:.5} (held)", c.value)
-        }
-    };
     html! {
         p.note { "The result above averages the trajectory method's two models of the water, each here:" } (NL)
         table {
@@ -254,8 +256,8 @@ fn current_models(id: &Identification, t: &crate::artifact::TrajectoryReport) ->
             } (NL)
             @for (i, co) in id.coefficients.iter().enumerate() {
                 tr {
-                    td.l { (co.name) } td { (cell(co)) }
-                    @for m in &t.averaged_from { td { (m.coefficients.get(i).map(cell).unwrap_or_default()) } }
+                    td.l { (co.name) } td { (interval_text(co)) }
+                    @for m in &t.averaged_from { td { (m.coefficients.get(i).map(interval_text).unwrap_or_default()) } }
                 } (NL)
             }
         } (NL)
