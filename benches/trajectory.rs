@@ -1,6 +1,7 @@
 //! The trajectory method's cost (`glidelab identify --method trajectory`, as `glidelab run` calls
-//! it: the fit, the delete-one-trial jackknife's refits and the leave-one-trial-out predictions),
-//! and how it grows with the trials of a wing set and the frames of a trial.
+//! it: both current models' fits averaged, each with the delete-one-trial jackknife's refits and
+//! the leave-one-trial-out predictions; and output error alone, `--current constant`), and how it
+//! grows with the trials of a wing set and the frames of a trial.
 //!
 //! The trials are the demo's (datasets/demo.toml: its tank, glider, sweep of settings and
 //! wandering 0.5 mm/s currents), simulated by the campaign simulator and sampled as the tracker
@@ -15,7 +16,8 @@
 use std::time::{Duration, Instant};
 
 use glidelab::identify::trajectory::{Channel, TrialRecord};
-use glidelab::identify::{identify_trajectory, TrajectoryOptions};
+use glidelab::identify::trajectory::{identify_current, CurrentModel};
+use glidelab::identify::TrajectoryOptions;
 use glidelab::model::{Controls, GliderFile, Wing};
 use glidelab::synth::records::{trial_record, RecordNoise};
 use glidelab::synth::spec::TankSpec;
@@ -83,9 +85,10 @@ fn prior(truth: &GliderFile) -> GliderFile {
 /// A wing set and its trials' records.
 type WingRecords = (&'static str, Vec<TrialRecord>);
 
-/// The shortest of [`ROUNDS`] fits of every (wing set, records) pair one after the other, and
-/// the Levenberg-Marquardt iterations of each pair's first fit (the same in every round).
-fn time(prior: &GliderFile, sets: &[WingRecords]) -> (Duration, Vec<u64>) {
+/// The shortest of [`ROUNDS`] fits with current model `current` of every (wing set, records)
+/// pair one after the other, and the Levenberg-Marquardt iterations of each pair's fit by output
+/// error (the same in every round).
+fn time(prior: &GliderFile, sets: &[WingRecords], current: CurrentModel) -> (Duration, Vec<u64>) {
     let mut iterations = Vec::new();
     let shortest = (0..ROUNDS)
         .map(|_| {
@@ -93,7 +96,7 @@ fn time(prior: &GliderFile, sets: &[WingRecords]) -> (Duration, Vec<u64>) {
             iterations = sets
                 .iter()
                 .map(|(wing, records)| {
-                    identify_trajectory(prior, wing, records, vec![], &TrajectoryOptions::default())
+                    identify_current(prior, wing, records, vec![], &TrajectoryOptions::default(), current)
                         .unwrap()
                         .iterations
                 })
@@ -110,8 +113,8 @@ fn main() {
     let prior = prior(&truth);
     println!("trajectory method (fit, jackknife, leave-one-out), shortest of {ROUNDS} runs:");
     println!(
-        "{:<28} {:>8} {:>8} {:>10} {:>14} {:>12}",
-        "case", "trials", "frames", "seconds", "ms per frame", "iterations"
+        "{:<28} {:>8} {:>8} {:>10} {:>14} {:>12} {:>12}",
+        "case", "trials", "frames", "averaged s", "ms per frame", "constant s", "iterations"
     );
     let one = |n: usize, fps: f64| vec![("large", records(&truth, "large", n, fps))];
     let rows: Vec<(&str, Vec<WingRecords>)> = vec![
@@ -135,11 +138,12 @@ fn main() {
             .flat_map(|s| &s.1)
             .map(|r| r.obs.iter().filter(|o| o.channel == Channel::Z).count())
             .sum();
-        let (t, iterations) = time(&prior, sets);
-        let t = t.as_secs_f64();
+        let (t, _) = time(&prior, sets, CurrentModel::Averaged);
+        let (t_constant, iterations) = time(&prior, sets, CurrentModel::Constant);
+        let (t, t_constant) = (t.as_secs_f64(), t_constant.as_secs_f64());
         let iterations: Vec<String> = iterations.iter().map(u64::to_string).collect();
         println!(
-            "{name:<28} {trials:>8} {frames:>8} {t:>10.2} {:>14.3} {:>12}",
+            "{name:<28} {trials:>8} {frames:>8} {t:>10.2} {:>14.3} {t_constant:>12.2} {:>12}",
             1e3 * t / frames as f64,
             iterations.join(" + ")
         );

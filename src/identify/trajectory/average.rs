@@ -17,7 +17,9 @@
 //! residuals, whichever is the nearer the truth. Where the two agree the average is as narrow as
 //! they are; where they differ by d, each standard error grows to cover about d / 2.
 
-use super::{identify_trajectory, TrajectoryOptions, TrialRecord};
+use std::time::Instant;
+
+use super::{first_round, identify_from, TrajectoryOptions, TrialRecord};
 use crate::artifact::{Coefficient, Identification, ModelResult, SkippedTrial};
 use crate::error::Result;
 use crate::identify::identifiability::estimate_notes;
@@ -48,8 +50,11 @@ impl CurrentModel {
     }
 }
 
-/// Identifies `wing` from `trials` (as [`identify_trajectory`]) with the current model
-/// `current`; `opts.filter` is set by it.
+/// Identifies `wing` from `trials` (as [`identify_trajectory`](super::identify_trajectory)) with the current model
+/// `current`; `opts.filter` is set by it. The two models of [`CurrentModel::Averaged`] share the
+/// start and the first joint fit (output error in both) and are then fitted side by side: each is
+/// parallel over its trials, but not throughout (the water's estimate, the normal equations'
+/// solution), and the other fills the gaps.
 pub fn identify_current(
     file: &GliderFile,
     wing: &str,
@@ -58,18 +63,24 @@ pub fn identify_current(
     opts: &TrajectoryOptions,
     current: CurrentModel,
 ) -> Result<Identification> {
-    let with = |filter: bool, skipped: Vec<SkippedTrial>| {
-        let o = TrajectoryOptions { filter, ..opts.clone() };
-        identify_trajectory(file, wing, trials, skipped, &o)
-    };
+    let started = Instant::now();
+    let first = first_round(file, wing, trials, skipped, opts)?;
     match current {
-        CurrentModel::Constant => with(false, skipped),
-        CurrentModel::Random => with(true, skipped),
-        CurrentModel::Averaged => match (with(false, skipped.clone()), with(true, skipped)) {
-            (Ok(constant), Ok(random)) => Ok(average(constant, random)),
-            (Ok(one), Err(e)) | (Err(e), Ok(one)) => Ok(alone(one, &e)),
-            (Err(e), Err(_)) => Err(e),
-        },
+        CurrentModel::Constant => identify_from(&first, false, started),
+        CurrentModel::Random => identify_from(&first, true, started),
+        CurrentModel::Averaged => {
+            let both = rayon::join(
+                || identify_from(&first, false, started),
+                || identify_from(&first, true, started),
+            );
+            let mut out = match both {
+                (Ok(constant), Ok(random)) => average(constant, random),
+                (Ok(one), Err(e)) | (Err(e), Ok(one)) => alone(one, &e),
+                (Err(e), Err(_)) => return Err(e),
+            };
+            out.seconds = started.elapsed().as_secs_f64();
+            Ok(out)
+        }
     }
 }
 
@@ -194,7 +205,6 @@ pub fn average(constant: Identification, random: Identification) -> Identificati
          mean of theirs plus the square of half their difference (Burnham and Anderson 2004); \
          Student's t as the wider of the two ({q:.3})"
     );
-    out.seconds = constant.seconds + random.seconds;
     out
 }
 

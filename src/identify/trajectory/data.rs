@@ -103,9 +103,18 @@ pub enum Schedule {
     },
 }
 
-/// Linear interpolation in (t, y) knots, constant outside them.
-fn interpolate<T: Copy>(k: &[(f64, T)], t: f64, lerp: impl Fn(T, T, f64) -> T) -> T {
-    let i = k.partition_point(|(tk, _)| *tk <= t);
+/// Linear interpolation in (t, y) knots, constant outside them. `hint` is where the last
+/// search ended: an integration stepping forward in time finds its knots there or one further on
+/// rather than by a binary search (which cost an eighth of a trajectory fit over a 10 Hz log's
+/// knots), the same knots either way.
+fn interpolate<T: Copy>(k: &[(f64, T)], t: f64, hint: &mut usize, lerp: impl Fn(T, T, f64) -> T) -> T {
+    // The partition point i: knots before it at or before t, those from it after t.
+    let is_partition = |i: usize| i <= k.len() && (i == 0 || k[i - 1].0 <= t) && (i == k.len() || k[i].0 > t);
+    let i = [*hint, *hint + 1]
+        .into_iter()
+        .find(|&i| is_partition(i))
+        .unwrap_or_else(|| k.partition_point(|(tk, _)| *tk <= t));
+    *hint = i;
     if i == 0 {
         return k[0].1;
     }
@@ -120,6 +129,11 @@ impl Schedule {
     /// The controls at time `t`; `extra` is the fitted turn time of a [`Schedule::Step`] or the
     /// fitted pump end of a [`Schedule::Logged`].
     pub fn at(&self, t: f64, extra: f64) -> Controls {
+        self.at_from(t, extra, &mut 0)
+    }
+    /// [`Schedule::at`] for a caller stepping forward in time: `hint` (0 at first) keeps where
+    /// the last call found its knots.
+    pub(crate) fn at_from(&self, t: f64, extra: f64, hint: &mut usize) -> Controls {
         match self {
             Schedule::Step { descent, ascent } => {
                 if t < extra {
@@ -128,7 +142,7 @@ impl Schedule {
                     *ascent
                 }
             }
-            Schedule::Knots(k) => interpolate(k, t, |a, b, f| Controls {
+            Schedule::Knots(k) => interpolate(k, t, hint, |a, b, f| Controls {
                 m0_kg: a.m0_kg + f * (b.m0_kg - a.m0_kg),
                 rp1_m: a.rp1_m + f * (b.rp1_m - a.rp1_m),
             }),
@@ -147,7 +161,7 @@ impl Schedule {
                 };
                 Controls {
                     m0_kg: m0,
-                    rp1_m: interpolate(rp1, t, |a, b, f| a + f * (b - a)),
+                    rp1_m: interpolate(rp1, t, hint, |a, b, f| a + f * (b - a)),
                 }
             }
         }
@@ -580,4 +594,37 @@ pub fn load_trials(
         }
     }
     Ok((records, skipped))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_hinted_search_finds_the_binary_searchs_knots() {
+        // Knots at uneven times, one repeated (a step), and times before, between, on and after
+        // them, forward in small and large steps and back again.
+        let knots: Vec<(f64, f64)> = [0.0, 0.1, 0.25, 0.25, 0.4, 1.0, 1.05, 2.0]
+            .iter()
+            .enumerate()
+            .map(|(k, t)| (*t, (k as f64).powi(2)))
+            .collect();
+        let lerp = |a: f64, b: f64, f: f64| a + f * (b - a);
+        let mut times: Vec<f64> = (-5..250).map(|k| 0.01 * k as f64).collect();
+        times.extend([0.25, 1.0, 0.05, 1.9, 0.0, 3.0, 0.3]);
+        let mut hint = 0;
+        for t in times {
+            let i = knots.partition_point(|(tk, _)| *tk <= t);
+            let expected = if i == 0 {
+                knots[0].1
+            } else if i == knots.len() {
+                knots[i - 1].1
+            } else {
+                let ((t0, a), (t1, b)) = (knots[i - 1], knots[i]);
+                lerp(a, b, (t - t0) / (t1 - t0))
+            };
+            assert_eq!(interpolate(&knots, t, &mut hint, lerp), expected, "t = {t}");
+            assert_eq!(hint, i, "t = {t}");
+        }
+    }
 }

@@ -23,6 +23,7 @@
 use argmin::core::{CostFunction, Error as ArgminError, Executor, State};
 use argmin::solver::neldermead::NelderMead;
 use nalgebra::{Matrix3, Vector3};
+use rayon::prelude::*;
 
 use super::data::{Channel, TrialRecord};
 
@@ -189,11 +190,13 @@ impl CostFunction for WaterLikelihood<'_> {
     type Output = f64;
     fn cost(&self, p: &Self::Param) -> Result<f64, ArgminError> {
         let w = water_of(p);
-        Ok(self
+        // In parallel over the trials, summed in their order (the same sum whatever the threads).
+        let each: Vec<f64> = self
             .trials
-            .iter()
+            .par_iter()
             .map(|t| whiten(t.rec, &t.misfit, t.weights, t.release_s, &w).1)
-            .sum())
+            .collect();
+        Ok(each.iter().sum())
     }
 }
 

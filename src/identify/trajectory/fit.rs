@@ -1,7 +1,9 @@
 //! The fit of the trajectory method, step by step: the starting point ([`start`]: equation error
-//! on the trajectories, then each trial's nuisance parameters alone), and the joint fit in rounds
-//! ([`fit_in_rounds`]: Levenberg-Marquardt over everything, the noise re-estimated from the
-//! residuals between rounds, a trial the model cannot follow left out). Principal type: the
+//! on the trajectories, then each trial's nuisance parameters alone), and the joint fit in rounds:
+//! the first ([`first_round`]: Levenberg-Marquardt over everything, a trial the model cannot
+//! follow left out), the same for both current models, and the later ones ([`later_rounds`]: the
+//! noise, and the random current where there is one, re-estimated from the residuals, then the
+//! joint fit again). Principal type: the
 //! [`Fitted`] state the rounds hand on (the trials kept, the parameter vector, its [`Layout`] and
 //! the weights).
 
@@ -17,7 +19,7 @@ use super::problem::{Layout, Problem};
 use super::{start, Channel, TrajectoryOptions, TrialRecord};
 use crate::artifact::SkippedTrial;
 use crate::error::{Error, Result};
-use crate::lm::LevenbergMarquardt;
+use crate::lm::{LevenbergMarquardt, COLD_DAMPING, WARM_DAMPING};
 use crate::model::Glider;
 
 /// Noise floor of every channel (SI units: m or rad): a noise-free record is weighted as if
@@ -51,15 +53,25 @@ pub(super) struct Solution {
     pub(super) iterations: u64,
 }
 
-/// Runs Levenberg-Marquardt on `problem` from `start`.
-pub(super) fn run_lm(problem: Problem, start: Vec<f64>, max_iters: u64) -> Result<Solution> {
-    let res = Executor::new(
-        problem,
-        LevenbergMarquardt::new(LM_TOLERANCE).with_floor(LM_DECREMENT_FLOOR),
-    )
-    .configure(|s| s.param(start).max_iters(max_iters))
-    .run()
-    .map_err(|e| Error::numerical(format!("the trajectory fit failed: {e}")))?;
+/// The trajectory fits' Levenberg-Marquardt: their tolerances, and the damping `damping` at
+/// first ([`COLD_DAMPING`] or, from a converged fit of a nearby problem, [`WARM_DAMPING`]).
+pub(super) fn solver(damping: f64) -> LevenbergMarquardt {
+    LevenbergMarquardt::new(LM_TOLERANCE)
+        .with_floor(LM_DECREMENT_FLOOR)
+        .with_damping(damping)
+}
+
+/// Runs `solver` on `problem` from `start`.
+pub(super) fn run_lm(
+    problem: Problem,
+    start: Vec<f64>,
+    max_iters: u64,
+    solver: LevenbergMarquardt,
+) -> Result<Solution> {
+    let res = Executor::new(problem, solver)
+        .configure(|s| s.param(start).max_iters(max_iters))
+        .run()
+        .map_err(|e| Error::numerical(format!("the trajectory fit failed: {e}")))?;
     let st = res.state();
     let p = st
         .get_best_param()
@@ -193,12 +205,13 @@ pub(super) fn fit_nuisance(
         frozen,
         water: None,
     };
-    Ok(run_lm(problem, start, NUISANCE_ITERATIONS)?.p)
+    Ok(run_lm(problem, start, NUISANCE_ITERATIONS, solver(COLD_DAMPING))?.p)
 }
 
 /// The state of the fit that the rounds hand on: the trials kept, the parameter vector (the
 /// shared parameters first, then each trial's nuisance parameters, as `layout` says), the weights
 /// (1/sigma of every measurement, 0 for an outlier) and the iterations so far.
+#[derive(Clone)]
 pub(super) struct Fitted {
     pub(super) trials: Vec<TrialRecord>,
     pub(super) p: Vec<f64>,
@@ -318,50 +331,72 @@ pub(super) fn start(
     Ok((Start { values, method }, Fitted::new(fit.len(), kept, p)))
 }
 
-/// The joint fit from `f`: Levenberg-Marquardt over everything, then `opts.reweight_rounds`
-/// times the channels' noise re-estimated from the residuals (outliers dropped) and the fit
-/// repeated. After the first fit a trial the model cannot follow is left out (it joins `skipped`)
-/// and the rest fitted again from the guessed weights.
-pub(super) fn fit_in_rounds(
+/// The first joint fit, from `f` and the guessed weights: Levenberg-Marquardt over everything,
+/// output error whichever the current model (the random current is estimated from its
+/// residuals). A trial the model cannot follow is then left out (it joins `skipped`) and the rest
+/// fitted again.
+pub(super) fn first_round(
     base: &Glider,
     opts: &TrajectoryOptions,
     mut f: Fitted,
     skipped: &mut Vec<SkippedTrial>,
     wing: &str,
 ) -> Result<Fitted> {
-    let fit = &opts.fit[..];
-    let mut round = 0;
     loop {
-        let n_obs = f.measurements();
-        if n_obs <= f.layout.len() {
-            return Err(Error::input(format!(
-                "wing {wing}: {n_obs} measurements for {} parameters",
-                f.layout.len()
-            )));
-        }
-        let s = run_lm(f.problem(*base, fit), f.p.clone(), opts.max_iterations)
-            .map_err(|e| e.context(format!("wing {wing}")))?;
-        f.iterations += s.iterations;
-        f.p = s.p;
-        if round == opts.reweight_rounds {
+        fit_round(base, opts, &mut f, COLD_DAMPING, wing)?;
+        if opts.reweight_rounds == 0 {
             return Ok(f);
         }
-        let (g, chain) = (glider_with(base, fit, f.shared()), Chain::of(fit, f.shared()));
-        let resid: Vec<Vec<f64>> = (0..f.trials.len())
-            .map(|i| misfit(&g, chain, &f.trials[i], f.local(i)).map_err(|e| e.in_trial(&f.trials[i].id)))
-            .collect::<Result<_>>()?;
-        if round == 0 {
-            if let Some(rest) = without_unfollowable(&f, &resid, skipped) {
-                f = rest;
-                continue;
-            }
+        let resid = misfits(base, &opts.fit, &f)?;
+        match without_unfollowable(&f, &resid, skipped) {
+            Some(rest) => f = rest,
+            None => return Ok(f),
         }
+    }
+}
+
+/// The rounds after the first, `opts.reweight_rounds` of them: the channels' noise re-estimated
+/// from the residuals (outliers dropped), with [`TrajectoryOptions::filter`] the random current
+/// too, and the joint fit repeated from the last round's minimum.
+pub(super) fn later_rounds(base: &Glider, opts: &TrajectoryOptions, mut f: Fitted, wing: &str) -> Result<Fitted> {
+    for _ in 0..opts.reweight_rounds {
+        let resid = misfits(base, &opts.fit, &f)?;
         f.weights = reweight(&f.trials, &resid, &f.weights);
         if opts.filter {
             f.water = Some(water_of_fit(&f, resid));
         }
-        round += 1;
+        fit_round(base, opts, &mut f, WARM_DAMPING, wing)?;
     }
+    Ok(f)
+}
+
+/// One joint fit of `f` in place, Levenberg-Marquardt starting with the damping `damping`.
+fn fit_round(base: &Glider, opts: &TrajectoryOptions, f: &mut Fitted, damping: f64, wing: &str) -> Result<()> {
+    let n_obs = f.measurements();
+    if n_obs <= f.layout.len() {
+        return Err(Error::input(format!(
+            "wing {wing}: {n_obs} measurements for {} parameters",
+            f.layout.len()
+        )));
+    }
+    let s = run_lm(
+        f.problem(*base, &opts.fit),
+        f.p.clone(),
+        opts.max_iterations,
+        solver(damping),
+    )
+    .map_err(|e| e.context(format!("wing {wing}")))?;
+    f.iterations += s.iterations;
+    f.p = s.p;
+    Ok(())
+}
+
+/// Every trial's misfit (simulated minus measured, unweighted) at the fit `f`.
+fn misfits(base: &Glider, fit: &[usize], f: &Fitted) -> Result<Vec<Vec<f64>>> {
+    let (g, chain) = (glider_with(base, fit, f.shared()), Chain::of(fit, f.shared()));
+    (0..f.trials.len())
+        .map(|i| misfit(&g, chain, &f.trials[i], f.local(i)).map_err(|e| e.in_trial(&f.trials[i].id)))
+        .collect()
 }
 
 /// The water most likely for the fit `f` with its misfits `resid` (simulated minus measured), from

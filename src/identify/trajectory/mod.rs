@@ -118,14 +118,57 @@ pub fn identify_trajectory(
     file: &GliderFile,
     wing: &str,
     trials: &[TrialRecord],
-    mut skipped: Vec<SkippedTrial>,
+    skipped: Vec<SkippedTrial>,
     opts: &TrajectoryOptions,
 ) -> Result<Identification> {
     let started = Instant::now();
+    let first = first_round(file, wing, trials, skipped, opts)?;
+    identify_from(&first, opts.filter, started)
+}
+
+/// What both current models start from: the glider, the options (with the measurement chain's
+/// parameters), the starting point, the first joint fit (output error, from the guessed weights)
+/// and the trials left out so far.
+struct FirstRound<'w> {
+    base: crate::model::Glider,
+    wing: &'w str,
+    opts: TrajectoryOptions,
+    start: fit::Start,
+    fitted: fit::Fitted,
+    skipped: Vec<SkippedTrial>,
+}
+
+/// Steps 1 to 3 as far as the first joint fit, which does not depend on the current model.
+fn first_round<'w>(
+    file: &GliderFile,
+    wing: &'w str,
+    trials: &[TrialRecord],
+    mut skipped: Vec<SkippedTrial>,
+    opts: &TrajectoryOptions,
+) -> Result<FirstRound<'w>> {
     let base = file.glider(wing)?;
-    let opts = &with_chain(opts, trials);
+    let opts = with_chain(opts, trials);
     let (start, first) = fit::start(&base, &opts.fit, trials, &mut skipped, wing)?;
-    let fitted = fit::fit_in_rounds(&base, opts, first, &mut skipped, wing)?;
+    let fitted = fit::first_round(&base, &opts, first, &mut skipped, wing)?;
+    Ok(FirstRound {
+        base,
+        wing,
+        opts,
+        start,
+        fitted,
+        skipped,
+    })
+}
+
+/// The rest of the steps from `first`, with the random current of the filter-error method where
+/// `filter` says (its `seconds` counted from `started`).
+fn identify_from(first: &FirstRound, filter: bool, started: Instant) -> Result<Identification> {
+    let (base, wing) = (first.base, first.wing);
+    let opts = &TrajectoryOptions {
+        filter,
+        ..first.opts.clone()
+    };
+    let fitted = fit::later_rounds(&base, opts, first.fitted.clone(), wing)?;
     let statistics = uncertainty::statistics(base, &opts.fit, &fitted, wing)?;
     let deletes = uncertainty::deletions(base, opts, &fitted, &statistics);
     let intervals = uncertainty::intervals(&deletes, &statistics);
@@ -135,12 +178,12 @@ pub fn identify_trajectory(
         wing,
         fit: &opts.fit,
         prior: parameters_of(&base),
-        start: &start,
+        start: &first.start,
         fitted: &fitted,
         statistics: &statistics,
         intervals: &intervals,
         loo: &loo,
-        skipped,
+        skipped: first.skipped.clone(),
         seconds: started.elapsed().as_secs_f64(),
     })
 }

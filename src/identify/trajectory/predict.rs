@@ -175,6 +175,7 @@ pub(crate) fn integrate_until(
     let held = State::at_rest(n.release_x_m, n.release_z_m, n.release_pitch_rad);
     let mut s = held;
     let mut t = t0;
+    let mut knot = 0;
     for (k, o) in rec.obs.iter().enumerate().take(count) {
         if o.t_s <= t0 {
             visit(k, &held);
@@ -185,7 +186,7 @@ pub(crate) fn integrate_until(
             let h = (o.t_s - t) / n;
             for i in 0..n as usize {
                 let mid = t + (i as f64 + 0.5) * h;
-                s = rk4_step(g, rec.schedule.at(mid, extra), &s, flow, h);
+                s = rk4_step(g, rec.schedule.at_from(mid, extra, &mut knot), &s, flow, h);
             }
             t = o.t_s;
             let v = s.speed();

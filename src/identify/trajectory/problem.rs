@@ -85,6 +85,7 @@ pub struct Problem<'a> {
 }
 
 /// One trial's share of the normal equations and of the cost.
+#[derive(Clone)]
 pub struct TrialBlock {
     pub cost: f64,
     /// Shared-shared, shared-nuisance and nuisance-nuisance blocks of J^T J.
@@ -229,14 +230,14 @@ impl Problem<'_> {
             .collect()
     }
 
-    /// The full normal equations from the blocks.
-    pub(crate) fn assemble(&self, blocks: &[TrialBlock]) -> Linearised {
+    /// The full normal equations from the blocks (one per trial, in order).
+    pub(crate) fn assemble<'b>(&self, blocks: impl IntoIterator<Item = &'b TrialBlock>) -> Linearised {
         let n = self.layout.len();
         let ns = self.layout.shared;
         let mut jtj = DMatrix::zeros(n, n);
         let mut jtr = DVector::zeros(n);
         let mut cost = 0.0;
-        for (i, b) in blocks.iter().enumerate() {
+        for (i, b) in blocks.into_iter().enumerate() {
             let (o, nl) = (self.layout.offsets[i], self.layout.counts[i]);
             cost += b.cost;
             if ns > 0 {

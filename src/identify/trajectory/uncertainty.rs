@@ -8,7 +8,7 @@ use nalgebra::{DMatrix, DVector};
 use rayon::prelude::*;
 
 use super::chain::Chain;
-use super::fit::{fit_nuisance, run_lm, Fitted};
+use super::fit::{fit_nuisance, run_lm, solver, Fitted};
 use super::predict::{glider_with, predict_seen, PARAMETER_NAMES};
 use super::problem::{Layout, Problem, TrialBlock};
 use super::report::channel_rms;
@@ -16,6 +16,7 @@ use super::{TrajectoryOptions, TrialRecord};
 use crate::artifact::ChannelRms;
 use crate::error::{Error, Result};
 use crate::identify::identifiability::Identifiability;
+use crate::lm::WARM_DAMPING;
 use crate::model::Glider;
 use crate::stats::t975;
 
@@ -55,6 +56,8 @@ pub(super) struct Statistics {
     pub(super) chi2_dof: f64,
     /// The inverse of the whole normal matrix (shared and nuisance parameters).
     pub(super) full_inv: DMatrix<f64>,
+    /// Each trial's block of the normal equations at the fit.
+    pub(super) blocks: Vec<TrialBlock>,
     /// Each trial's share of the shared parameters' normal matrix and gradient, its nuisance
     /// parameters eliminated; and their sum.
     pub(super) pieces: Vec<(DMatrix<f64>, DVector<f64>)>,
@@ -121,6 +124,7 @@ pub(super) fn statistics(base: Glider, fit: &[usize], f: &Fitted, wing: &str) ->
         chi2,
         chi2_dof,
         full_inv,
+        blocks,
         pieces,
         s_total,
         identifiability,
@@ -129,7 +133,9 @@ pub(super) fn statistics(base: Glider, fit: &[usize], f: &Fitted, wing: &str) ->
 }
 
 /// The delete-one-trial jackknife's deletions: each trial deleted in turn and the rest refitted
-/// from the full fit (with its weights); the shift of the shared parameters is the deletion. A
+/// from the full fit (with its weights, the damping [`WARM_DAMPING`], and the full fit's normal
+/// equations without the trial's block as the first linearisation); the shift of the shared
+/// parameters is the deletion. A
 /// one-step (linearised) deletion underestimates the spread of the slopes by a quarter to a half
 /// (measured against refits), so it only stands in where a refit fails. None for every trial
 /// below [`JACKKNIFE_MIN_TRIALS`] trials.
@@ -163,7 +169,14 @@ pub(super) fn deletions(
                 frozen: &[],
                 water: f.water,
             };
-            match run_lm(problem, start, opts.max_iterations) {
+            // The rest's normal equations at the start are the full fit's without trial i.
+            let first = problem.assemble(others().map(|j| &st.blocks[j]));
+            match run_lm(
+                problem,
+                start,
+                opts.max_iterations,
+                solver(WARM_DAMPING).with_first(first),
+            ) {
                 Ok(s) => Some(DVector::from_iterator(ns, (0..ns).map(|k| s.p[k] - f.p[k]))),
                 Err(_) => {
                     let (s_i, g_i) = &st.pieces[i];
