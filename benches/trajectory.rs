@@ -15,8 +15,7 @@
 
 use std::time::{Duration, Instant};
 
-use glidelab::identify::trajectory::{Channel, TrialRecord};
-use glidelab::identify::trajectory::{identify_current, CurrentModel};
+use glidelab::identify::trajectory::{identify_current, Channel, CurrentModel, TrialRecord};
 use glidelab::identify::TrajectoryOptions;
 use glidelab::model::{Controls, GliderFile, Wing};
 use glidelab::synth::records::{trial_record, RecordNoise};
