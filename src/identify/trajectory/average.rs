@@ -50,11 +50,11 @@ impl CurrentModel {
     }
 }
 
-/// Identifies `wing` from `trials` (as [`identify_trajectory`](super::identify_trajectory)) with the current model
-/// `current`; `opts.filter` is set by it. The two models of [`CurrentModel::Averaged`] share the
-/// start and the first joint fit (output error in both) and are then fitted side by side: each is
-/// parallel over its trials, but not throughout (the water's estimate, the normal equations'
-/// solution), and the other fills the gaps.
+/// Identifies `wing` from `trials` (as [`identify_trajectory`](super::identify_trajectory)) with
+/// the current model `current`; `opts.filter` is set by it. The two models of
+/// [`CurrentModel::Averaged`] share the start and the first joint fit (output error in both) and
+/// are then fitted side by side: each is parallel over its trials, but not throughout (the
+/// water's estimate, the normal equations' solution), and the other fills the gaps.
 pub fn identify_current(
     file: &GliderFile,
     wing: &str,

@@ -28,8 +28,9 @@
 //!    release and current fitted.
 //! 6. **Report** (`report`): the identification with each trial's release, current and residuals.
 //! 7. **The two current models averaged** (`average`, [`CurrentModel::Averaged`], the default of
-//!    `identify` and `run`): output error and the filter-error method each run through 1 to 6,
-//!    and the result their equal-weight average, the spread between them in its intervals.
+//!    `identify` and `run`): output error and the filter-error method, sharing 1 and 2 and the
+//!    first joint fit of 3 (output error in both), each run through the rest of 3 to 6 side by
+//!    side; the result their equal-weight average, the spread between them in its intervals.
 //!
 //! Principal types: [`TrialRecord`] in, [`TrajectoryOptions`] and [`CurrentModel`], and the
 //! [`Identification`] with its [`TrajectoryReport`](crate::artifact::TrajectoryReport) out; a
