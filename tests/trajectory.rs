@@ -481,18 +481,34 @@ struct BiasCase {
 /// the log, the measurement noise), `BIAS_SEEDS` campaigns each (default 3). Prints, per case and
 /// coefficient, the mean error (relative for the four slopes and cd0, absolute for cl0 and cm0),
 /// the mean error in standard errors, how many intervals held the truth, and the values dropped
-/// as outliers.
+/// as outliers. `BIAS_HELDOUT` set: the held-out 3 m campaign's glider and tank instead
+/// (datasets/heldout-3m.toml: datasets/gliders/heldout-large.toml, 3 m deep, turning at 2.5 m, 25
+/// frames/s).
 #[test]
 #[ignore]
 fn bias_study() {
     let seeds = env_count("BIAS_SEEDS", 3);
     let only = std::env::var("BIAS_CASES").unwrap_or_default();
-    let truth = truth_file();
+    let heldout = std::env::var("BIAS_HELDOUT").is_ok_and(|v| !v.is_empty());
+    let truth = if heldout {
+        glidelab::model::GliderFile::load(std::path::Path::new("datasets/gliders/heldout-large.toml")).unwrap()
+    } else {
+        truth_file()
+    };
     let wing = std::env::var("BIAS_WING").unwrap_or("large".into());
     let wing: &'static str = if wing == "small" { "small" } else { "large" };
     let g = truth.glider(wing).unwrap();
     let want = truth.wings[wing].to_array();
-    let tank = demo_tank();
+    let (tank, fps) = if heldout {
+        let tank = TankSpec {
+            depth_m: 3.0,
+            programmed_depth_m: 2.5,
+            ..demo_tank()
+        };
+        (tank, 25.0)
+    } else {
+        (demo_tank(), 30.0)
+    };
     let constant = Flow {
         mean_m_s: [0.002, -0.001],
         ..Flow::still()
@@ -536,12 +552,12 @@ fn bias_study() {
         let noise = if case.noisy {
             RecordNoise {
                 exact_controls: case.exact_controls,
-                ..tracker_noise()
+                ..RecordNoise::tracker_like(fps)
             }
         } else {
             RecordNoise {
                 exact_controls: case.exact_controls,
-                ..RecordNoise::none(30.0)
+                ..RecordNoise::none(fps)
             }
         };
         let mut err = [0.0f64; 6];
