@@ -1037,3 +1037,38 @@ fn the_measurement_chain_is_found_against_the_log() {
     assert!(worst(&with) < 3.0);
     assert!(worst(&without) > 5.0);
 }
+
+/// The averaged result says where the water is still: without a current (the trials then agree so
+/// closely that the errors the tracker makes alike in every trial can be the larger part) its
+/// notes say so, and with the demo's wandering 0.5 mm/s they do not. The same tracker-like noise
+/// and log in both, the settings of the demo's sweep.
+#[test]
+fn still_water_is_noted() {
+    let truth = truth_file();
+    let g = truth.glider("large").unwrap();
+    let opts = TrajectoryOptions {
+        leave_one_out: false,
+        ..Default::default()
+    };
+    let notes = |flow: &Flow| {
+        let data = records(&g, &demo_tank(), &sweep(1), flow, &tracker_noise(), 7100);
+        let prior = prior(&truth, "large", false);
+        let id = identify_current(&prior, "large", &data, vec![], &opts, CurrentModel::Averaged).unwrap();
+        let water = id.trajectory.as_ref().unwrap().random_current.unwrap();
+        (id.notes, water.sigma_mm_s * water.time_s)
+    };
+    let (still, moved) = notes(&Flow::still());
+    assert!(
+        still.iter().any(|n| n.starts_with("still water")),
+        "moved {moved} mm: {still:?}"
+    );
+    let (wandering, moved) = notes(&Flow::wandering(0.0005));
+    assert!(
+        !wandering.iter().any(|n| n.starts_with("still water")),
+        "moved {moved} mm: {wandering:?}"
+    );
+    assert!(
+        moved > 0.2,
+        "the demo's current moves the glider {moved} mm over its correlation time"
+    );
+}

@@ -19,6 +19,7 @@
 
 use std::time::Instant;
 
+use super::report::still_water_note;
 use super::{first_round, identify_from, TrajectoryOptions, TrialRecord};
 use crate::artifact::{Coefficient, Identification, ModelResult, SkippedTrial};
 use crate::error::Result;
@@ -198,6 +199,8 @@ pub fn average(constant: Identification, random: Identification) -> Identificati
         .collect();
     out.undetermined = undetermined(&constant, &out);
     out.notes.push(difference_note(&a, &b));
+    let water = out.trajectory.as_ref().and_then(|t| t.random_current.as_ref());
+    out.notes.extend(water.and_then(still_water_note));
     out.notes.extend(skipped_by_one(&constant, &random));
     out.interval_method = format!(
         "the equal-weight average of output error (constant current) and the filter-error method (random \

@@ -125,6 +125,29 @@ fn current_note(trials: &[TrialFit]) -> Option<String> {
     ))
 }
 
+/// The displacement (mm) that the filter's random current makes over its correlation time
+/// (sigma tau) below which the water counts as still: 0.007 to 0.013 mm on the still-water
+/// campaign (heldout-3m, three seeds), 0.23 mm and more on the campaigns with 0.3 to 0.5 mm/s of
+/// current (the demo, shallow, shallow-heldout); without video 0.003 mm in still water and 1.2 mm
+/// in the demo's wandering 0.5 mm/s (tests/trajectory.rs, `still_water_is_noted`).
+const STILL_WATER_MM: f64 = 0.05;
+
+/// Where the filter finds the water still (see [`STILL_WATER_MM`]), the note that the intervals
+/// lack the errors the tracker makes alike in every trial, which are then the larger part.
+pub(super) fn still_water_note(rc: &RandomCurrent) -> Option<String> {
+    let moved_mm = rc.sigma_mm_s * rc.time_s;
+    (moved_mm < STILL_WATER_MM).then(|| {
+        format!(
+            "still water: the filter finds a random current of {:.2} mm/s over {:.1} s (it moves the glider \
+             {moved_mm:.3} mm), so the trials agree closely and the intervals are narrow; the errors that the \
+             tracker makes alike in every trial are not in them and can be the larger part (on glidelab's \
+             still-water campaign, three seeds, cd0 came out 0.09 to 0.15 % high and cd_alpha2 0.32 to 0.37 %, \
+             1.6 to 4.2 standard errors: docs/validation.md)",
+            rc.sigma_mm_s, rc.time_s
+        )
+    })
+}
+
 /// Everything a trajectory fit found, as the identification report.
 pub(super) struct Found<'a> {
     pub(super) base: &'a Glider,
@@ -190,6 +213,14 @@ pub(super) fn identification(found: Found) -> Result<Identification> {
     let g_hat = glider_with(base, fit, f.shared());
     let trials = trial_fits(&g_hat, Chain::of(fit, f.shared()), f, st, loo)?;
     notes.extend(current_note(&trials));
+    let random_current = f.water.map(|w| RandomCurrent {
+        sigma_mm_s: 1e3 * w.sigma_m_s,
+        time_s: w.time_s,
+        noise_mm: w.noise_m.map(|n| 1e3 * n),
+        tracker_mm: w.tracker_m.map(|n| 1e3 * n),
+        tracker_time_s: w.tracker_time_s,
+    });
+    notes.extend(random_current.as_ref().and_then(still_water_note));
     let settings: BTreeSet<String> = f
         .trials
         .iter()
@@ -229,13 +260,7 @@ pub(super) fn identification(found: Found) -> Result<Identification> {
             crb_se: crate::stats::standard_errors(&st.crb),
             crb_names: names.iter().map(|s| s.to_string()).collect(),
             integration_step_s: STEP_S,
-            random_current: f.water.map(|w| RandomCurrent {
-                sigma_mm_s: 1e3 * w.sigma_m_s,
-                time_s: w.time_s,
-                noise_mm: w.noise_m.map(|n| 1e3 * n),
-                tracker_mm: w.tracker_m.map(|n| 1e3 * n),
-                tracker_time_s: w.tracker_time_s,
-            }),
+            random_current,
             averaged_from: vec![],
         }),
     })
