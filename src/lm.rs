@@ -31,7 +31,7 @@ pub const COLD_DAMPING: f64 = 1e-3;
 /// same trials with other weights or of all but one of them. From 1e-3 the damping is divided by
 /// 3 an accepted step at a time, so that a start already at the minimum's doorstep still takes six
 /// or seven steps shortened by it: the demo's jackknife refits took 8 iterations each from 1e-3
-/// and 3 from 1e-6, to the same coefficients within a millionth of their standard errors.
+/// and 3 from 1e-6, to the same coefficients within 1e-4 of their standard errors.
 pub const WARM_DAMPING: f64 = 1e-6;
 
 /// Levenberg-Marquardt with Marquardt's diagonal scaling: each iteration solves
