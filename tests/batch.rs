@@ -146,6 +146,20 @@ fn a_rerun_reuses_every_track_and_a_touched_video_is_tracked_again() {
     f.set_modified(std::time::SystemTime::now()).unwrap();
     let third = batch(src, &out, 1);
     assert_eq!(third.tracks_reused, 2);
+    // A calibration written before the glide plane's pose covariance was kept is done again (and
+    // so is every track, through the new camera file), and the covariance is then there.
+    assert!(third.calibration.plane_pose_covariance.is_some());
+    let path = out.join("calibration.json");
+    let mut old: serde_json::Value = serde_json::from_slice(&std::fs::read(&path).unwrap()).unwrap();
+    old.as_object_mut().unwrap().remove("plane_pose_covariance");
+    std::fs::write(&path, serde_json::to_vec(&old).unwrap()).unwrap();
+    let fourth = batch(src, &out, 1);
+    assert!(
+        !fourth.calibration.reused,
+        "a calibration without the plane's covariance is redone"
+    );
+    assert!(fourth.calibration.plane_pose_covariance.is_some());
+    assert_eq!(fourth.tracks_reused, 0);
 }
 
 #[test]

@@ -83,6 +83,10 @@ pub struct CalibrationReport {
     pub views_rejected: Vec<(String, String)>,
     /// RMS reprojection error of the glide-plane view (px).
     pub plane_rms_px: Option<f64>,
+    /// The glide plane's pose covariance (rvec then tvec: rad, m), from the board's points; none
+    /// from a calibration before it was kept.
+    #[serde(default)]
+    pub plane_pose_covariance: Option<[[f64; 6]; 6]>,
     /// Whether an earlier batch's calibration was reused.
     pub reused: bool,
 }

@@ -13,6 +13,7 @@
 pub mod board;
 pub mod detect;
 mod line_grid;
+mod plane;
 
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -28,6 +29,7 @@ use crate::error::{Error, Result};
 
 pub use board::{load_board, BoardKind, BoardSpec};
 pub use detect::{detect, ChessMethod, Detection};
+pub(crate) use plane::pose_covariance;
 
 /// One input view and what became of it.
 #[derive(Debug, Clone, Serialize)]
@@ -57,6 +59,9 @@ pub struct PlaneResult {
     pub rms_px: f64,
     /// Points detected in it.
     pub points: usize,
+    /// The pose's covariance (rvec then tvec: rad, m) from the board's points alone
+    /// (`plane::pose_covariance`); none where they do not determine it.
+    pub pose_covariance: Option<[[f64; 6]; 6]>,
 }
 
 /// Detected minus re-projected position of one point of the final fit (px).
@@ -375,11 +380,13 @@ pub fn calibrate(
     let plane = match (&state.plane, &plane_frame) {
         (Some(d), Some(f)) => {
             let (bp, rms) = board_pose(&intrinsics, board, d)?;
+            let pose = plane_from_board(&bp, board);
             Some(PlaneResult {
                 image: f.name.clone(),
-                pose: plane_from_board(&bp, board),
+                pose,
                 rms_px: rms,
                 points: d.pixels.len(),
+                pose_covariance: pose_covariance(&intrinsics, &pose, board, d).ok(),
             })
         }
         _ => None,

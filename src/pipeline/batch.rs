@@ -75,7 +75,8 @@ pub struct BatchResult {
     pub summary_rows: Vec<SummaryRow>,
 }
 
-/// Calibrates once (or reuses camera.yaml and calibration.json when newer than their inputs).
+/// Calibrates once (or reuses camera.yaml and calibration.json when newer than their inputs, and
+/// the report holds the glide plane's pose covariance: one written before it was kept is redone).
 fn calibrate_once(c: &Campaign, out: &OutputDir, force: bool) -> Result<(PlaneCamera, CalibrationReport)> {
     let (cam_path, rep_path) = (out.camera(), out.calibration_report());
     let mut inputs = entries(&c.calibration_images());
@@ -84,8 +85,10 @@ fn calibrate_once(c: &Campaign, out: &OutputDir, force: bool) -> Result<(PlaneCa
     let refs: Vec<&std::path::Path> = inputs.iter().map(|p| p.as_path()).collect();
     if !force && fresh(&cam_path, &refs) && fresh(&rep_path, &refs) {
         let mut rep: CalibrationReport = files::read_json(&rep_path)?;
-        rep.reused = true;
-        return Ok((PlaneCamera::read(&cam_path)?, rep));
+        if rep.plane_rms_px.is_none() || rep.plane_pose_covariance.is_some() {
+            rep.reused = true;
+            return Ok((PlaneCamera::read(&cam_path)?, rep));
+        }
     }
     let board = config::board(c)?;
     let cal = config::calibrate(c, &CalibOptions::default())?;
@@ -107,6 +110,7 @@ fn calibrate_once(c: &Campaign, out: &OutputDir, force: bool) -> Result<(PlaneCa
             .map(|v| (v.image.clone(), v.reason.clone().unwrap_or_default()))
             .collect(),
         plane_rms_px: cal.plane.as_ref().map(|p| p.rms_px),
+        plane_pose_covariance: cal.plane.as_ref().and_then(|p| p.pose_covariance),
         reused: false,
     };
     files::write_json(&rep_path, &rep)?;
