@@ -78,6 +78,26 @@ fn a_shallow_tank_gives_the_coefficients_from_the_trajectories() {
             co.name
         );
     }
+    // The glide plane's calibration is carried into the intervals: the batch kept the pose's
+    // covariance, the result names the plane's share, and no coefficient's standard error is
+    // below the plane's part of it.
+    let t = id.trajectory.as_ref().unwrap();
+    assert_eq!(t.plane_se.len(), id.fitted.len(), "{:?}", t.plane_se);
+    for co in &id.coefficients {
+        let k = id.fitted.iter().position(|n| *n == co.name).unwrap();
+        assert!(
+            t.plane_se[k] > 0.0 && t.plane_se[k] <= co.se,
+            "{}: {} of {}",
+            co.name,
+            t.plane_se[k],
+            co.se
+        );
+    }
+    assert!(
+        id.notes.iter().any(|n| n.starts_with("the glide plane's calibration")),
+        "{:?}",
+        id.notes
+    );
     // The report shows both methods, the trajectory method's recommended (the only result here),
     // the two current models beside their average, and each trial against its simulation.
     let page = std::fs::read_to_string(dir.join("report/index.html")).unwrap();

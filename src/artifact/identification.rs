@@ -181,6 +181,11 @@ pub struct TrajectoryReport {
     pub crb_names: Vec<String>,
     /// Longest integration step of the simulation (s).
     pub integration_step_s: f64,
+    /// The standard error each fitted parameter (order of `fitted`) has from the glide plane's
+    /// calibration alone, included in its `se`: the fit repeated through the plane's pose moved
+    /// within its covariance (empty where the batch kept no covariance, or without video).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub plane_se: Vec<f64>,
     /// The random current the filter-error method estimated (absent for output error).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub random_current: Option<RandomCurrent>,

@@ -8,7 +8,7 @@
 //! | `segments.csv` | [`SegmentRow`] (with [`Phase`]) | [`crate::pipeline`] | identify, report |
 //! | `summary.csv` | [`SummaryRow`] | [`crate::pipeline`] | identify, report |
 //! | `status.json` | `Vec<`[`TrialStatus`]`>` (with [`Status`]) | [`crate::pipeline`] | report |
-//! | `calibration.json` | [`CalibrationReport`] | [`crate::pipeline`] | a rerun (reuse), report |
+//! | `calibration.json` | [`CalibrationReport`] | [`crate::pipeline`] | a rerun, report, trajectory method |
 //! | `identified/<wing>.json` | [`Identification`] | [`crate::pipeline`], `identify` | report, `plan` |
 //! | `plan/<wing>.json`, `.csv` | [`Plan`] ([`PlannedTrial`], [`SePrediction`]) | [`crate::plan`] | report |
 //! | `flight.json`, `samples.csv` (`flight`) | [`FlightReport`], [`FlightRow`] | [`crate::flight`] | its page |

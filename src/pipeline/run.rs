@@ -13,7 +13,7 @@ use crate::artifact::{OutputDir, SegmentRow, SkippedTrial};
 use crate::campaign::Campaign;
 use crate::error::Result;
 use crate::files;
-use crate::identify::trajectory::{failed_in_batch, identify_current, record_of, TrialRecord};
+use crate::identify::trajectory::{failed_in_batch, identify_current, plane_uncertainty, record_of, TrialRecord};
 use crate::identify::{
     identify_from_segments, recommend, write_identification, CurrentModel, IdentifyOptions, PitchSource, SteadyInput,
     TrajectoryOptions,
@@ -50,6 +50,7 @@ pub(crate) fn identify_wings(
     files::create_dir_all(&out.identified())?;
     let mut wings = Vec::new();
     let mut all = prior.clone();
+    let plane = plane_uncertainty(out)?;
     for w in &c.file.wings {
         let mut r = WingResult {
             wing: w.clone(),
@@ -75,7 +76,10 @@ pub(crate) fn identify_wings(
             }
             Err(e) => r.error = Some(e.chain()),
         }
-        let opts = TrajectoryOptions::default();
+        let opts = TrajectoryOptions {
+            plane,
+            ..Default::default()
+        };
         match identify_current(prior, w, &records, skipped, &opts, CurrentModel::default()) {
             Ok(id) => {
                 write_identification(

@@ -19,7 +19,7 @@
 
 use std::time::Instant;
 
-use super::report::still_water_note;
+use super::report::{plane_note, still_water_note};
 use super::{first_round, identify_from, TrajectoryOptions, TrialRecord};
 use crate::artifact::{Coefficient, Identification, ModelResult, SkippedTrial};
 use crate::error::Result;
@@ -182,7 +182,13 @@ pub fn average(constant: Identification, random: Identification) -> Identificati
         }
     };
     out.coefficients.iter_mut().for_each(set);
+    let names: Vec<&str> = a.iter().map(|c| c.name.as_str()).collect();
+    let own_note = plane_note(&names, &a.iter().map(|c| c.se).collect::<Vec<_>>(), plane_se(&constant));
+    out.notes.retain(|n| Some(n) != own_note.as_ref());
+    let plane = averaged_plane(plane_se(&constant), plane_se(&random));
+    out.notes.extend(plane_note(&names, &se, &plane));
     if let Some(t) = out.trajectory.as_mut() {
+        t.plane_se = plane;
         t.body.iter_mut().chain(t.chain.iter_mut()).for_each(set);
         t.random_current = random.trajectory.as_ref().and_then(|r| r.random_current);
         t.averaged_from = vec![
@@ -206,9 +212,28 @@ pub fn average(constant: Identification, random: Identification) -> Identificati
         "the equal-weight average of output error (constant current) and the filter-error method (random \
          current), each with its delete-one-trial jackknife: each parameter the mean of the two, its variance the \
          mean of theirs plus the square of half their difference (Burnham and Anderson 2004); \
-         Student's t as the wider of the two ({q:.3})"
+         Student's t as the wider of the two ({q:.3}){}",
+        if plane_se(&out).is_empty() {
+            ""
+        } else {
+            "; each model's variance includes the glide plane's calibration (its pose moved within its covariance)"
+        }
     );
     out
+}
+
+/// `id`'s standard errors from the glide plane's calibration (empty where not carried in).
+fn plane_se(id: &Identification) -> &[f64] {
+    id.trajectory.as_ref().map_or(&[], |t| &t.plane_se)
+}
+
+/// The average's standard errors from the glide plane: the root mean square of the two models'
+/// (the average's variance holds the mean of theirs); empty unless both carry it.
+fn averaged_plane(a: &[f64], b: &[f64]) -> Vec<f64> {
+    if a.len() != b.len() {
+        return vec![];
+    }
+    a.iter().zip(b).map(|(x, y)| (0.5 * (x * x + y * y)).sqrt()).collect()
 }
 
 /// `averaged`'s statements of what the data cannot determine: `constant`'s about the fit's
@@ -292,6 +317,7 @@ mod tests {
                 crb_se: vec![],
                 crb_names: vec![],
                 integration_step_s: 0.002,
+                plane_se: vec![],
                 random_current: None,
                 averaged_from: vec![],
             }),

@@ -23,7 +23,10 @@
 //!    the tracker's errors persist), so the Cramer-Rao bound is too optimistic (by about ten
 //!    times on the demo). The intervals come from the delete-one-trial jackknife, each deletion
 //!    refitted from the full fit, with Student's t on trials - 1 degrees of freedom; the bound is
-//!    reported beside it. A coverage test over seeded campaigns checks the intervals.
+//!    reported beside it. The glide plane's calibration, which every trial shares, is added to
+//!    the jackknife's covariance by repeating the fit through the plane's pose moved within its
+//!    covariance (`plane`: calibration.json's, through [`TrajectoryOptions::plane`]). A coverage
+//!    test over seeded campaigns checks the intervals.
 //! 5. **Leave one trial out**: each trial predicted by the coefficients fitted without it, only its
 //!    release and current fitted.
 //! 6. **Report** (`report`): the identification with each trial's release, current and residuals.
@@ -42,6 +45,7 @@ mod chain;
 mod data;
 mod filter;
 mod fit;
+mod plane;
 mod predict;
 mod problem;
 mod report;
@@ -53,6 +57,7 @@ pub use chain::{Chain, CHAIN_PARAMETERS};
 pub(crate) use data::failed_in_batch;
 pub use data::{load_trials, record_of, Channel, Obs, Schedule, TrialRecord};
 pub use filter::Water;
+pub use plane::PlaneUncertainty;
 pub(crate) use predict::COEFFICIENT_PARAMETERS;
 pub use predict::{
     glider_with, integrate, nuisance, nuisance_guess, parameters_of, predict, simulated, Nuisance, NUISANCE_NAMES,
@@ -84,6 +89,9 @@ pub struct TrajectoryOptions {
     /// Fit the measurement chain's systematic errors too (the `chain` module), those that every
     /// trial has the log's reference for, beside the parameters of `fit`.
     pub chain: bool,
+    /// The calibrated glide plane the tracks were mapped through, with its pose's covariance:
+    /// carried into the intervals (the `plane` module); none leaves them the jackknife's.
+    pub plane: Option<PlaneUncertainty>,
 }
 
 impl Default for TrajectoryOptions {
@@ -95,6 +103,7 @@ impl Default for TrajectoryOptions {
             leave_one_out: true,
             filter: false,
             chain: true,
+            plane: None,
         }
     }
 }
@@ -173,6 +182,10 @@ fn identify_from(first: &FirstRound, filter: bool, started: Instant) -> Result<I
     let statistics = uncertainty::statistics(base, &opts.fit, &fitted, wing)?;
     let deletes = uncertainty::deletions(base, opts, &fitted, &statistics);
     let intervals = uncertainty::intervals(&deletes, &statistics);
+    let intervals = match &opts.plane {
+        Some(plane) => uncertainty::with_plane(intervals, base, opts, &fitted, plane),
+        None => intervals,
+    };
     let loo = uncertainty::leave_one_out(&base, opts, &fitted, &deletes);
     report::identification(report::Found {
         base: &base,
@@ -227,7 +240,22 @@ pub(crate) fn identify_campaign(
     let opts = TrajectoryOptions {
         fit,
         chain,
+        plane: plane_uncertainty(out)?,
         ..Default::default()
     };
     identify_current(prior, wing, &records, skipped, &opts, current)
+}
+
+/// The glide plane the batch in `out` mapped its tracks through, with its pose's covariance
+/// (camera.yaml and calibration.json); none where the calibration predates the covariance.
+pub(crate) fn plane_uncertainty(out: &crate::artifact::OutputDir) -> Result<Option<PlaneUncertainty>> {
+    let report: crate::artifact::CalibrationReport = crate::files::read_json(&out.calibration_report())?;
+    let Some(covariance) = report.plane_pose_covariance else {
+        return Ok(None);
+    };
+    let camera = crate::camera::PlaneCamera::read(&out.camera())?;
+    Ok(Some(PlaneUncertainty {
+        pose: camera.pose,
+        covariance,
+    }))
 }

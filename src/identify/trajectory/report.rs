@@ -16,7 +16,7 @@ use crate::artifact::{
 };
 use crate::error::Result;
 use crate::identify::identifiability::estimate_notes;
-use crate::model::Glider;
+use crate::model::{Glider, COEFFICIENT_NAMES};
 
 /// Rate of the simulated path kept per trial for the report's figures (Hz).
 const SAMPLED_RATE_HZ: f64 = 5.0;
@@ -133,16 +133,18 @@ fn current_note(trials: &[TrialFit]) -> Option<String> {
 const STILL_WATER_MM: f64 = 0.05;
 
 /// Where the filter finds the water still (see [`STILL_WATER_MM`]), the note that the intervals
-/// lack the errors the tracker makes alike in every trial, which are then the larger part.
+/// lack the errors the tracker makes alike in every trial (the glide plane's calibration aside, which
+/// they hold where the batch kept its covariance), which are then a large part.
 pub(super) fn still_water_note(rc: &RandomCurrent) -> Option<String> {
     let moved_mm = rc.sigma_mm_s * rc.time_s;
     (moved_mm < STILL_WATER_MM).then(|| {
         format!(
             "still water: the filter finds a random current of {:.2} mm/s over {:.1} s (it moves the glider \
              {moved_mm:.3} mm), so the trials agree closely and the intervals are narrow; the errors that the \
-             tracker makes alike in every trial are not in them and can be the larger part (on glidelab's \
-             still-water campaign, three seeds, cd0 came out 0.09 to 0.15 % high and cd_alpha2 0.32 to 0.37 %, \
-             1.6 to 4.2 standard errors: docs/validation.md)",
+             tracker makes alike in every trial, other than the glide plane's calibration, are not in them and \
+             can be a large part (on glidelab's still-water campaign, three seeds, with the plane's calibration \
+             in the intervals, cd_alpha2 came out 0.32 to 0.37 % high, 1.8 to 2.3 standard errors: \
+             docs/validation.md)",
             rc.sigma_mm_s, rc.time_s
         )
     })
@@ -161,6 +163,24 @@ pub(super) struct Found<'a> {
     pub(super) loo: &'a [Option<Vec<ChannelRms>>],
     pub(super) skipped: Vec<SkippedTrial>,
     pub(super) seconds: f64,
+}
+
+/// What share of each coefficient's variance the glide plane's calibration is (`plane` of the
+/// standard errors `se`, both in `names`' order); none where it was not carried in.
+pub(super) fn plane_note(names: &[&str], se: &[f64], plane: &[f64]) -> Option<String> {
+    let shares: Vec<String> = names
+        .iter()
+        .zip(se.iter().zip(plane))
+        .filter(|(n, _)| COEFFICIENT_NAMES.contains(n))
+        .map(|(n, (s, p))| format!("{n} {:.0} %", 100.0 * (p / s.max(f64::MIN_POSITIVE)).powi(2)))
+        .collect();
+    (!shares.is_empty()).then(|| {
+        format!(
+            "the glide plane's calibration (its pose as the board fixes it, shared by every trial, so no jackknife \
+             over trials sees it) is this share of each coefficient's variance: {}",
+            shares.join(", ")
+        )
+    })
 }
 
 /// The identification report of a trajectory fit.
@@ -210,6 +230,8 @@ pub(super) fn identification(found: Found) -> Result<Identification> {
     let mut undetermined = st.identifiability.notes.clone();
     undetermined.extend(estimate_notes(&names, &correlation, &intervals));
     let mut notes: Vec<String> = iv.note.iter().cloned().collect();
+    let plane_se = iv.plane_se.clone().unwrap_or_default();
+    notes.extend(plane_note(&names, &se, &plane_se));
     let g_hat = glider_with(base, fit, f.shared());
     let trials = trial_fits(&g_hat, Chain::of(fit, f.shared()), f, st, loo)?;
     notes.extend(current_note(&trials));
@@ -260,6 +282,7 @@ pub(super) fn identification(found: Found) -> Result<Identification> {
             crb_se: crate::stats::standard_errors(&st.crb),
             crb_names: names.iter().map(|s| s.to_string()).collect(),
             integration_step_s: STEP_S,
+            plane_se,
             random_current,
             averaged_from: vec![],
         }),

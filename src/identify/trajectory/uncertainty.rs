@@ -9,6 +9,7 @@ use rayon::prelude::*;
 
 use super::chain::Chain;
 use super::fit::{fit_nuisance, run_lm, solver, Fitted};
+use super::plane::{remapped, PlaneUncertainty};
 use super::predict::{glider_with, predict_seen, PARAMETER_NAMES};
 use super::problem::{Layout, Problem, TrialBlock};
 use super::report::channel_rms;
@@ -194,6 +195,9 @@ pub(super) struct Intervals {
     pub(super) quantile: f64,
     pub(super) method: String,
     pub(super) note: Option<String>,
+    /// Each shared parameter's standard error from the glide plane's calibration alone, where it
+    /// is carried in ([`with_plane`]).
+    pub(super) plane_se: Option<Vec<f64>>,
 }
 
 /// The jackknife's covariance from the deletions, with Student's t on trials - 1 dof; where a
@@ -211,6 +215,7 @@ pub(super) fn intervals(deletes: &[Option<DVector<f64>>], st: &Statistics) -> In
                 "with {n_trials} trial(s) the jackknife over trials is not possible: the intervals are the \
                  Cramer-Rao bound, which takes the residuals as white and is too narrow when currents wander"
             )),
+            plane_se: None,
         };
     }
     let d: Vec<DVector<f64>> = deletes.iter().flatten().cloned().collect();
@@ -230,7 +235,64 @@ pub(super) fn intervals(deletes: &[Option<DVector<f64>>], st: &Statistics) -> In
             n_trials - 1
         ),
         note: None,
+        plane_se: None,
     }
+}
+
+/// `iv` with the glide plane's calibration `plane` carried in: the fit repeated through each of
+/// its moved poses ([`PlaneUncertainty::moved_poses`]: the tracks remapped, the weights and the
+/// current model kept, warm-started from `f`), the outer products of the shared parameters'
+/// shifts added to the covariance. The quantile stays the jackknife's (Student's t on trials - 1
+/// dof; the Welch-Satterthwaite dof of the sum are more, so it errs wide). A repeat that fails
+/// leaves its direction out, and the note says so.
+pub(super) fn with_plane(
+    mut iv: Intervals,
+    base: Glider,
+    opts: &TrajectoryOptions,
+    f: &Fitted,
+    plane: &PlaneUncertainty,
+) -> Intervals {
+    let ns = f.layout.shared;
+    let moves = plane.moved_poses();
+    let shifts: Vec<Option<DVector<f64>>> = moves
+        .par_iter()
+        .map(|to| {
+            let trials: Vec<TrialRecord> = f.trials.iter().map(|r| remapped(r, &plane.pose, to)).collect();
+            let problem = Problem {
+                base,
+                chain: Chain::default(),
+                fit: &opts.fit,
+                trials: &trials,
+                weights: &f.weights,
+                layout: f.layout.clone(),
+                frozen: &[],
+                water: f.water,
+            };
+            let s = run_lm(problem, f.p.clone(), opts.max_iterations, solver(WARM_DAMPING)).ok()?;
+            Some(DVector::from_iterator(ns, (0..ns).map(|k| s.p[k] - f.p[k])))
+        })
+        .collect();
+    let mut cov = DMatrix::zeros(ns, ns);
+    for d in shifts.iter().flatten() {
+        cov += d * d.transpose();
+    }
+    let failed = shifts.iter().filter(|d| d.is_none()).count();
+    iv.cov += &cov;
+    iv.method = format!(
+        "{}; plus the glide plane's calibration (the fit repeated through its pose moved by one standard \
+         deviation along each of {} principal directions of the pose's covariance from the board)",
+        iv.method,
+        moves.len() - failed
+    );
+    if failed > 0 {
+        let left = format!(
+            "{failed} of the plane's {} directions could not be refitted and are left out",
+            moves.len()
+        );
+        iv.note = Some(iv.note.map_or(left.clone(), |n| format!("{n}; {left}")));
+    }
+    iv.plane_se = Some(crate::stats::standard_errors(&cov));
+    iv
 }
 
 /// Each trial predicted by the fit without it: its shared parameters from the jackknife's refit,
