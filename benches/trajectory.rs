@@ -1,21 +1,26 @@
 //! The trajectory method's cost (`glidelab identify --method trajectory`, as `glidelab run` calls
-//! it: both current models' fits averaged, each with the delete-one-trial jackknife's refits and
-//! the leave-one-trial-out predictions; and output error alone, `--current constant`), and how it
-//! grows with the trials of a wing set and the frames of a trial.
+//! it: both current models' fits averaged, each with the delete-one-trial jackknife's refits, the
+//! glide plane's repeats and the leave-one-trial-out predictions; and output error alone,
+//! `--current constant`), and how it grows with the trials of a wing set and the frames of a trial.
 //!
 //! The trials are the demo's (datasets/demo.toml: its tank, glider, sweep of settings and
 //! wandering 0.5 mm/s currents), simulated by the campaign simulator and sampled as the tracker
 //! and the 10 Hz log record them, without video: the fit sees what it sees after `glidelab run`'s
-//! tracking. Rows: the large wing set at 5, 10 and 15 trials (30 frames/s); 15 trials at 15 and
+//! tracking, through the demo's plane (its pose, and the standard deviations its calibration
+//! gives that pose; the correlations are left out, as the cost does not depend on them). Rows:
+//! the large wing set at 5, 10 and 15 trials (30 frames/s); 15 trials at 15 and
 //! 60 frames/s; the demo's 30 trials (both wing sets, 15 each, fitted one after the other as `run`
 //! does). Each row is the shortest of [`ROUNDS`] runs; the fits take seconds, so criterion's ten
 //! samples a row would take a quarter of an hour, and this harness prints one table instead.
 //!
-//! `cargo bench --bench trajectory` (about 3 minutes after the build).
+//! The "no plane" column is the averaged default without the plane's repeats, for their cost.
+//!
+//! `cargo bench --bench trajectory` (about 8 minutes after the build).
 
 use std::time::{Duration, Instant};
 
-use glidelab::identify::trajectory::{identify_current, Channel, CurrentModel, TrialRecord};
+use glidelab::camera::PlanePose;
+use glidelab::identify::trajectory::{identify_current, Channel, CurrentModel, PlaneUncertainty, TrialRecord};
 use glidelab::identify::TrajectoryOptions;
 use glidelab::model::{Controls, GliderFile, Wing};
 use glidelab::synth::records::{trial_record, RecordNoise};
@@ -81,13 +86,35 @@ fn prior(truth: &GliderFile) -> GliderFile {
     f
 }
 
+/// The demo's glide plane (truth/plane.toml of datasets/demo) with the standard deviations of
+/// its calibrated pose (reports/demo/calibration.json): 6 directions to repeat the fit along.
+fn plane() -> PlaneUncertainty {
+    let sd = [3.4e-5, 2.3e-5, 3.5e-6, 5.7e-6, 1.0e-5, 8.2e-5];
+    let mut covariance = [[0.0; 6]; 6];
+    for (i, s) in sd.iter().enumerate() {
+        covariance[i][i] = s * s;
+    }
+    PlaneUncertainty {
+        pose: PlanePose {
+            rvec: [-0.017566, 0.026103, 0.008497],
+            tvec: [-2.885820, -1.523688, 2.702080],
+        },
+        covariance,
+    }
+}
+
 /// A wing set and its trials' records.
 type WingRecords = (&'static str, Vec<TrialRecord>);
 
-/// The shortest of [`ROUNDS`] fits with current model `current` of every (wing set, records)
-/// pair one after the other, and the Levenberg-Marquardt iterations of each pair's fit by output
-/// error (the same in every round).
-fn time(prior: &GliderFile, sets: &[WingRecords], current: CurrentModel) -> (Duration, Vec<u64>) {
+/// The shortest of [`ROUNDS`] fits with current model `current` (through `plane`, where given)
+/// of every (wing set, records) pair one after the other, and the Levenberg-Marquardt
+/// iterations of each pair's fit by output error (the same in every round).
+fn time(
+    prior: &GliderFile,
+    sets: &[WingRecords],
+    current: CurrentModel,
+    plane: Option<PlaneUncertainty>,
+) -> (Duration, Vec<u64>) {
     let mut iterations = Vec::new();
     let shortest = (0..ROUNDS)
         .map(|_| {
@@ -95,7 +122,11 @@ fn time(prior: &GliderFile, sets: &[WingRecords], current: CurrentModel) -> (Dur
             iterations = sets
                 .iter()
                 .map(|(wing, records)| {
-                    identify_current(prior, wing, records, vec![], &TrajectoryOptions::default(), current)
+                    let opts = TrajectoryOptions {
+                        plane,
+                        ..Default::default()
+                    };
+                    identify_current(prior, wing, records, vec![], &opts, current)
                         .unwrap()
                         .iterations
                 })
@@ -112,8 +143,8 @@ fn main() {
     let prior = prior(&truth);
     println!("trajectory method (fit, jackknife, leave-one-out), shortest of {ROUNDS} runs:");
     println!(
-        "{:<28} {:>8} {:>8} {:>10} {:>14} {:>12} {:>12}",
-        "case", "trials", "frames", "averaged s", "ms per frame", "constant s", "iterations"
+        "{:<28} {:>8} {:>8} {:>10} {:>14} {:>12} {:>12} {:>12}",
+        "case", "trials", "frames", "averaged s", "ms per frame", "no plane s", "constant s", "iterations"
     );
     let one = |n: usize, fps: f64| vec![("large", records(&truth, "large", n, fps))];
     let rows: Vec<(&str, Vec<WingRecords>)> = vec![
@@ -137,12 +168,13 @@ fn main() {
             .flat_map(|s| &s.1)
             .map(|r| r.obs.iter().filter(|o| o.channel == Channel::Z).count())
             .sum();
-        let (t, _) = time(&prior, sets, CurrentModel::Averaged);
-        let (t_constant, iterations) = time(&prior, sets, CurrentModel::Constant);
-        let (t, t_constant) = (t.as_secs_f64(), t_constant.as_secs_f64());
+        let (t, _) = time(&prior, sets, CurrentModel::Averaged, Some(plane()));
+        let (t_no_plane, _) = time(&prior, sets, CurrentModel::Averaged, None);
+        let (t_constant, iterations) = time(&prior, sets, CurrentModel::Constant, Some(plane()));
+        let (t, t_no_plane, t_constant) = (t.as_secs_f64(), t_no_plane.as_secs_f64(), t_constant.as_secs_f64());
         let iterations: Vec<String> = iterations.iter().map(u64::to_string).collect();
         println!(
-            "{name:<28} {trials:>8} {frames:>8} {t:>10.2} {:>14.3} {t_constant:>12.2} {:>12}",
+            "{name:<28} {trials:>8} {frames:>8} {t:>10.2} {:>14.3} {t_no_plane:>12.2} {t_constant:>12.2} {:>12}",
             1e3 * t / frames as f64,
             iterations.join(" + ")
         );

@@ -168,19 +168,25 @@ pub(super) struct Found<'a> {
 /// What share of each coefficient's variance the glide plane's calibration is (`plane` of the
 /// standard errors `se`, both in `names`' order); none where it was not carried in.
 pub(super) fn plane_note(names: &[&str], se: &[f64], plane: &[f64]) -> Option<String> {
-    let shares: Vec<String> = names
+    let shares: Vec<(&str, f64)> = names
         .iter()
         .zip(se.iter().zip(plane))
         .filter(|(n, _)| COEFFICIENT_NAMES.contains(n))
-        .map(|(n, (s, p))| format!("{n} {:.0} %", 100.0 * (p / s.max(f64::MIN_POSITIVE)).powi(2)))
+        .map(|(n, (s, p))| (*n, 100.0 * (p / s.max(f64::MIN_POSITIVE)).powi(2)))
         .collect();
-    (!shares.is_empty()).then(|| {
-        format!(
-            "the glide plane's calibration (its pose as the board fixes it, shared by every trial, so no jackknife \
-             over trials sees it) is this share of each coefficient's variance: {}",
-            shares.join(", ")
-        )
-    })
+    let what = "the glide plane's calibration (its pose as the board fixes it, shared by every trial, so no \
+                jackknife over trials sees it) is";
+    if shares.is_empty() {
+        None
+    } else if shares.iter().all(|(_, pct)| *pct < 1.0) {
+        Some(format!("{what} under 1 % of every coefficient's variance"))
+    } else {
+        let cells: Vec<String> = shares.iter().map(|(n, pct)| format!("{n} {pct:.0} %")).collect();
+        Some(format!(
+            "{what} this share of each coefficient's variance: {}",
+            cells.join(", ")
+        ))
+    }
 }
 
 /// The identification report of a trajectory fit.
