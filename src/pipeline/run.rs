@@ -13,7 +13,9 @@ use crate::artifact::{OutputDir, SegmentRow, SkippedTrial};
 use crate::campaign::Campaign;
 use crate::error::Result;
 use crate::files;
-use crate::identify::trajectory::{failed_in_batch, identify_current, plane_uncertainty, record_of, TrialRecord};
+use crate::identify::trajectory::{
+    failed_in_batch, identify_current, plane_uncertainty, record_of, TrialRecord, NO_PLANE_NOTE,
+};
 use crate::identify::{
     identify_from_segments, recommend, write_identification, CurrentModel, IdentifyOptions, PitchSource, SteadyInput,
     TrajectoryOptions,
@@ -81,7 +83,10 @@ pub(crate) fn identify_wings(
             ..Default::default()
         };
         match identify_current(prior, w, &records, skipped, &opts, CurrentModel::default()) {
-            Ok(id) => {
+            Ok(mut id) => {
+                if plane.is_none() {
+                    id.notes.push(NO_PLANE_NOTE.into());
+                }
                 write_identification(
                     &out.identified_trajectory_glider(w),
                     prior,

@@ -243,13 +243,27 @@ pub(crate) fn identify_campaign(
         plane: plane_uncertainty(out)?,
         ..Default::default()
     };
-    identify_current(prior, wing, &records, skipped, &opts, current)
+    let mut id = identify_current(prior, wing, &records, skipped, &opts, current)?;
+    if opts.plane.is_none() {
+        id.notes.push(NO_PLANE_NOTE.into());
+    }
+    Ok(id)
 }
 
+/// What a result says where the batch output gave no glide plane's covariance to carry in.
+pub(crate) const NO_PLANE_NOTE: &str = "the glide plane's calibration is not in the intervals: the batch \
+    output holds no covariance of the plane's pose (a calibration.json from before it was kept, or none); \
+    `glidelab batch` or `run` on it calibrates again and keeps it";
+
 /// The glide plane the batch in `out` mapped its tracks through, with its pose's covariance
-/// (camera.yaml and calibration.json); none where the calibration predates the covariance.
+/// (camera.yaml and calibration.json); none where there is no calibration.json or it predates
+/// the covariance.
 pub(crate) fn plane_uncertainty(out: &crate::artifact::OutputDir) -> Result<Option<PlaneUncertainty>> {
-    let report: crate::artifact::CalibrationReport = crate::files::read_json(&out.calibration_report())?;
+    let path = out.calibration_report();
+    if !path.is_file() {
+        return Ok(None);
+    }
+    let report: crate::artifact::CalibrationReport = crate::files::read_json(&path)?;
     let Some(covariance) = report.plane_pose_covariance else {
         return Ok(None);
     };
