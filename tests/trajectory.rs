@@ -1072,3 +1072,94 @@ fn still_water_is_noted() {
         "the demo's current moves the glider {moved} mm over its correlation time"
     );
 }
+
+/// The glide plane's calibration in the intervals (the trajectory module's `plane`), against a
+/// miscalibrated plane: still-water campaigns (the reference glider's large wing set in the
+/// demo's tank, the demo's sweep twice, tracker-like noise) seen through a plane pose drawn at
+/// random from a covariance twice heldout-3m's in standard deviation, so that the plane's error
+/// is the larger part, then fitted through the drawn pose with that covariance (output error).
+/// The truth is the simulator's; the miscalibration is `remapped`'s geometry, whose unit tests
+/// check it against known answers. At least 85 % of the intervals hold the truth (fewer has a
+/// chance under 0.5 % at 95 % coverage, binomially), with an RMS error below 1.3 standard
+/// errors, and the jackknife's intervals alone (the plane's variance taken out) hold a quarter
+/// fewer. Measured on the 8 campaigns: 48 of 48, RMS 0.88 (the jackknife's t on 9 dof errs wide
+/// where the plane is most of the variance), the jackknife alone 28. About a minute.
+#[test]
+fn the_plane_in_the_intervals_covers_a_miscalibrated_plane() {
+    use glidelab::camera::PlanePose;
+    use glidelab::identify::trajectory::{remapped, PlaneUncertainty};
+    use rand_distr::{Distribution, Normal};
+    let truth = truth_file();
+    let g = truth.glider("large").unwrap();
+    let want = truth.wings["large"].to_array();
+    let prior = prior(&truth, "large", false);
+    let plane = PlanePose {
+        rvec: [-0.0175664, 0.0261030, 0.0084975],
+        tvec: [-2.886692, -1.423707, 2.700335],
+    };
+    let sd = [4.0e-4, 2.4e-4, 4.0e-5, 6.0e-5, 1.1e-4, 9.0e-4];
+    let mut covariance = [[0.0; 6]; 6];
+    for (i, s) in sd.iter().enumerate() {
+        covariance[i][i] = s * s;
+    }
+    let (mut with, mut without, mut n, mut z2) = (0, 0, 0, 0.0);
+    let campaigns = env_count("PLANE_CAMPAIGNS", 8);
+    for seed in 0..campaigns {
+        let data = records(
+            &g,
+            &demo_tank(),
+            &sweep(2),
+            &Flow::still(),
+            &tracker_noise(),
+            7000 + seed,
+        );
+        let mut rng = ChaCha8Rng::seed_from_u64(seed);
+        let unit = Normal::new(0.0, 1.0).unwrap();
+        let mut drawn = plane;
+        for (i, s) in sd.iter().enumerate() {
+            let d = s * unit.sample(&mut rng);
+            if i < 3 {
+                drawn.rvec[i] += d;
+            } else {
+                drawn.tvec[i - 3] += d;
+            }
+        }
+        let seen: Vec<TrialRecord> = data.iter().map(|r| remapped(r, &plane, &drawn)).collect();
+        let opts = TrajectoryOptions {
+            leave_one_out: false,
+            plane: Some(PlaneUncertainty {
+                pose: drawn,
+                covariance,
+            }),
+            ..Default::default()
+        };
+        let id = identify_current(&prior, "large", &seen, vec![], &opts, CurrentModel::Constant).unwrap();
+        let plane_se = &id.trajectory.as_ref().unwrap().plane_se;
+        let mut z = Vec::new();
+        for (k, c) in id.coefficients.iter().enumerate() {
+            let p = plane_se[id.fitted.iter().position(|f| *f == c.name).unwrap()];
+            let q = (c.ci_high - c.value) / c.se;
+            let jackknife = (c.se * c.se - p * p).max(0.0).sqrt();
+            let e = (c.value - want[k]).abs();
+            with += usize::from(e <= q * c.se);
+            z2 += (e / c.se).powi(2);
+            without += usize::from(e <= q * jackknife);
+            n += 1;
+            z.push(format!("{} {:.1} ({:.1} without)", c.name, e / c.se, e / jackknife));
+        }
+        eprintln!("campaign {seed}: errors in standard errors {}", z.join(", "));
+    }
+    let rms = (z2 / n as f64).sqrt();
+    eprintln!(
+        "with the plane {with} of {n} intervals hold the truth (RMS error {rms:.2}), the jackknife alone {without}"
+    );
+    assert!(
+        with * 100 >= 85 * n,
+        "{with} of {n} intervals with the plane hold the truth"
+    );
+    assert!(rms < 1.3, "errors of RMS {rms:.2} standard errors");
+    assert!(
+        without + n / 4 <= with,
+        "the jackknife alone holds {without} of {n}, with the plane {with}"
+    );
+}

@@ -57,7 +57,7 @@ pub use chain::{Chain, CHAIN_PARAMETERS};
 pub(crate) use data::failed_in_batch;
 pub use data::{load_trials, record_of, Channel, Obs, Schedule, TrialRecord};
 pub use filter::Water;
-pub use plane::PlaneUncertainty;
+pub use plane::{remapped, PlaneUncertainty};
 pub(crate) use predict::COEFFICIENT_PARAMETERS;
 pub use predict::{
     glider_with, integrate, nuisance, nuisance_guess, parameters_of, predict, simulated, Nuisance, NUISANCE_NAMES,

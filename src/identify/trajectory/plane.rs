@@ -63,7 +63,7 @@ impl PlaneUncertainty {
 /// pitch is the direction between the moved ends of a short stretch of the body axis. The log's
 /// channels are unchanged. A ray that misses `to` keeps its value (it cannot: `to` is within
 /// milliradians of `from`).
-pub(super) fn remapped(rec: &TrialRecord, from: &PlanePose, to: &PlanePose) -> TrialRecord {
+pub fn remapped(rec: &TrialRecord, from: &PlanePose, to: &PlanePose) -> TrialRecord {
     let map = |x: f64, z: f64| {
         let c = from.rotation() * nalgebra::Vector3::new(x, z, 0.0) + from.translation();
         to.intersect_normalized(&[Point2d::new(c.x / c.z, c.y / c.z)])[0].unwrap_or((x, z))
