@@ -39,7 +39,14 @@ pub(crate) fn pose_covariance(
     )?;
     let px = px.data_typed::<opencv::core::Point2d>()?;
     let n = px.len();
-    let j = nalgebra::DMatrix::from_fn(2 * n, 6, |r, c| *jac.at_2d::<f64>(r as i32, c as i32).unwrap_or(&0.0));
+    // projectPoints' Jacobian: a row per image coordinate, the rotation vector's then the
+    // translation's columns first (the focal lengths, centre and distortion after them).
+    let mut j = nalgebra::DMatrix::<f64>::zeros(2 * n, 6);
+    for r in 0..2 * n {
+        for c in 0..6 {
+            j[(r, c)] = *jac.at_2d::<f64>(r as i32, c as i32)?;
+        }
+    }
     let ss: f64 = px
         .iter()
         .zip(&d.pixels)

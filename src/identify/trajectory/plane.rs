@@ -7,11 +7,11 @@
 //! every trial and no jackknife over trials can see it. The board covers a small part of the
 //! plane, so its tilt is known least (2.0e-4 and 1.2e-4 rad on heldout-3m), and a tilt moves the
 //! tracks far from the board: there the calibrated pose's actual error (2.7e-4 and 1.2e-4 rad,
-//! within one standard deviation) moves the tracks by up to 0.6 mm, which put that still-water
-//! campaign's cd_alpha2 several of its jackknife standard errors high (docs/validation.md). The
-//! fit is repeated through the pose moved by one standard deviation along each principal
-//! direction of its covariance, and the spread of the coefficients joins the jackknife's
-//! covariance (`uncertainty::with_plane`).
+//! 1.4 and 1.0 standard deviations) moves the tracks by up to 0.6 mm, which put that
+//! still-water campaign's cd_alpha2 0.2 % high, several of its jackknife standard errors
+//! (docs/validation.md). The fit is repeated through the pose moved by one standard deviation
+//! along each principal direction of its covariance, and the spread of the coefficients joins
+//! the jackknife's covariance (`uncertainty::with_plane`).
 
 use nalgebra::{Matrix6, SymmetricEigen};
 use opencv::core::Point2d;
@@ -20,8 +20,8 @@ use super::data::{Channel, TrialRecord};
 use crate::camera::PlanePose;
 
 /// A principal direction of the pose's covariance whose variance is below this fraction of the
-/// largest moves the tracks by less than a micrometre (the covariance's range is ten decades
-/// from the rotation's rad to the translation's m): it is left out.
+/// largest (a standard deviation a millionth of the largest's: nanometres at the tracks) moves
+/// nothing the fit can see: it is left out.
 const NEGLIGIBLE_VARIANCE: f64 = 1e-12;
 
 /// The calibrated glide plane: its pose and the pose's covariance (rvec then tvec).
