@@ -13,9 +13,7 @@ use crate::artifact::{OutputDir, SegmentRow, SkippedTrial};
 use crate::campaign::Campaign;
 use crate::error::Result;
 use crate::files;
-use crate::identify::trajectory::{
-    failed_in_batch, identify_current, plane_uncertainty, record_of, TrialRecord, NO_PLANE_NOTE,
-};
+use crate::identify::trajectory::{failed_in_batch, identify_tracked, plane_uncertainty, record_of, TrialRecord};
 use crate::identify::{
     identify_from_segments, recommend, write_identification, CurrentModel, IdentifyOptions, PitchSource, SteadyInput,
     TrajectoryOptions,
@@ -82,11 +80,8 @@ pub(crate) fn identify_wings(
             plane,
             ..Default::default()
         };
-        match identify_current(prior, w, &records, skipped, &opts, CurrentModel::default()) {
-            Ok(mut id) => {
-                if plane.is_none() {
-                    id.notes.push(NO_PLANE_NOTE.into());
-                }
+        match identify_tracked(prior, w, &records, skipped, &opts, CurrentModel::default()) {
+            Ok(id) => {
                 write_identification(
                     &out.identified_trajectory_glider(w),
                     prior,

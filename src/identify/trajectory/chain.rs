@@ -143,8 +143,8 @@ pub fn available(trials: &[TrialRecord]) -> Vec<usize> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::identify::trajectory::{Obs, Schedule};
-    use crate::model::Controls;
+    use crate::identify::trajectory::data::test_record;
+    use crate::identify::trajectory::Obs;
 
     fn record(points: &[(f64, f64)]) -> TrialRecord {
         let obs = points
@@ -171,22 +171,7 @@ mod tests {
                 ]
             })
             .collect();
-        let controls = Controls {
-            m0_kg: 0.02,
-            rp1_m: 0.005,
-        };
-        TrialRecord {
-            id: "t".into(),
-            controls,
-            schedule: Schedule::Step {
-                descent: controls,
-                ascent: controls,
-            },
-            obs,
-            release_guess: [0.0; 4],
-            turn_guess_s: 1.0,
-            warnings: vec![],
-        }
+        test_record(obs)
     }
 
     #[test]

@@ -596,6 +596,28 @@ pub fn load_trials(
     Ok((records, skipped))
 }
 
+/// A trial of measurements `obs` with step controls at a fixed setting, for the trajectory
+/// modules' unit tests.
+#[cfg(test)]
+pub(super) fn test_record(obs: Vec<Obs>) -> TrialRecord {
+    let controls = Controls {
+        m0_kg: 0.02,
+        rp1_m: 0.005,
+    };
+    TrialRecord {
+        id: "t".into(),
+        controls,
+        schedule: Schedule::Step {
+            descent: controls,
+            ascent: controls,
+        },
+        obs,
+        release_guess: [0.0; 4],
+        turn_guess_s: 1.0,
+        warnings: vec![],
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

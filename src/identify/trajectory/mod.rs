@@ -243,7 +243,20 @@ pub(crate) fn identify_campaign(
         plane: plane_uncertainty(out)?,
         ..Default::default()
     };
-    let mut id = identify_current(prior, wing, &records, skipped, &opts, current)?;
+    identify_tracked(prior, wing, &records, skipped, &opts, current)
+}
+
+/// [`identify_current`] on a batch output's tracks, through its glide plane `opts.plane`; where
+/// the output gave none, the result says that the plane is not in its intervals.
+pub(crate) fn identify_tracked(
+    prior: &GliderFile,
+    wing: &str,
+    records: &[TrialRecord],
+    skipped: Vec<SkippedTrial>,
+    opts: &TrajectoryOptions,
+    current: CurrentModel,
+) -> Result<Identification> {
+    let mut id = identify_current(prior, wing, records, skipped, opts, current)?;
     if opts.plane.is_none() {
         id.notes.push(NO_PLANE_NOTE.into());
     }
@@ -251,7 +264,7 @@ pub(crate) fn identify_campaign(
 }
 
 /// What a result says where the batch output gave no glide plane's covariance to carry in.
-pub(crate) const NO_PLANE_NOTE: &str = "the glide plane's calibration is not in the intervals: the batch \
+const NO_PLANE_NOTE: &str = "the glide plane's calibration is not in the intervals: the batch \
     output holds no covariance of the plane's pose (a calibration.json from before it was kept, or none); \
     `glidelab batch` or `run` on it calibrates again and keeps it";
 

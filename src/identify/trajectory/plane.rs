@@ -64,8 +64,9 @@ impl PlaneUncertainty {
 /// channels are unchanged. A ray that misses `to` keeps its value (it cannot: `to` is within
 /// milliradians of `from`).
 pub fn remapped(rec: &TrialRecord, from: &PlanePose, to: &PlanePose) -> TrialRecord {
+    let (r, t) = (from.rotation(), from.translation());
     let map = |x: f64, z: f64| {
-        let c = from.rotation() * nalgebra::Vector3::new(x, z, 0.0) + from.translation();
+        let c = r * nalgebra::Vector3::new(x, z, 0.0) + t;
         to.intersect_normalized(&[Point2d::new(c.x / c.z, c.y / c.z)])[0].unwrap_or((x, z))
     };
     let mut out = rec.clone();
@@ -100,8 +101,8 @@ const AXIS_M: f64 = 0.1;
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::identify::trajectory::{Obs, Schedule};
-    use crate::model::Controls;
+    use crate::identify::trajectory::data::test_record;
+    use crate::identify::trajectory::Obs;
 
     fn record(frames: &[(f64, f64, f64)]) -> TrialRecord {
         let obs = frames
@@ -118,22 +119,7 @@ mod tests {
                 .map(|(channel, value)| Obs { t_s, channel, value })
             })
             .collect();
-        let controls = Controls {
-            m0_kg: 0.02,
-            rp1_m: 0.005,
-        };
-        TrialRecord {
-            id: "t".into(),
-            controls,
-            schedule: Schedule::Step {
-                descent: controls,
-                ascent: controls,
-            },
-            obs,
-            release_guess: [0.0; 4],
-            turn_guess_s: 1.0,
-            warnings: vec![],
-        }
+        test_record(obs)
     }
 
     /// heldout-3m's plane (truth/plane.toml).
