@@ -796,9 +796,10 @@ fn coverage_grid() {
 /// filter-error method. Every campaign is identified; pooled, 266 to 286 of the 288 intervals
 /// hold the truth (fewer has a chance of 1.9 % under 95 % coverage, binomially; more, 5e-5); every
 /// coefficient at least 42 of 48 (fewer: 0.9 %), with an RMS error below 1.3 standard errors (a
-/// 10-trial jackknife's t with 9 dof alone gives 1.13). Measured: 277 of 288; per coefficient 45
-/// to 48 of 48, RMS 1.00 to 1.21 (seeds 3000 on: 141 of 144, RMS 0.89 to 1.03; 4000 on: 136 of
-/// 144, RMS 0.97 to 1.44, so 24 campaigns are too few for the RMS). Output error on the first 24
+/// 10-trial jackknife's t with 9 dof alone gives 1.13). Measured: 285 of 288; per coefficient 47
+/// to 48 of 48, RMS 0.89 to 1.11 (with the delete-one-trial jackknife alone, before the one over
+/// settings: 277, 45 to 48, RMS 1.00 to 1.21; seeds 3000 on: 141 of 144, RMS 0.89 to 1.03; 4000
+/// on: 136 of 144, RMS 0.97 to 1.44, so 24 campaigns are too few for the RMS). Output error on the first 24
 /// holds 128 of 144, cl0 19 of 24, with RMS errors up to 1.60 (`coverage_grid`). About 7 minutes.
 #[test]
 fn the_filter_error_method_covers_the_grid() {
@@ -823,7 +824,8 @@ fn the_filter_error_method_covers_the_grid() {
 /// coverage, binomially, as if the 72 were independent) and every coefficient's RMS error below
 /// 1.3 standard errors (the issue's bar). Without video the average is conservative (seeds 3000
 /// on: 144 of 144, RMS 0.57 to 0.70, where the filter-error method alone holds 141 of 144), so
-/// only too narrow intervals fail it. Measured: 72 of 72, RMS 0.50 to 0.66. About 4 minutes.
+/// only too narrow intervals fail it. Measured: 72 of 72, RMS 0.45 to 0.63 (0.50 to 0.66 with the
+/// delete-one-trial jackknife alone). About 4 minutes.
 #[test]
 fn the_averaged_current_models_cover_the_grid() {
     let (per, failed) = grid_coverage(5000..5012, CurrentModel::Averaged);
@@ -1161,5 +1163,105 @@ fn the_plane_in_the_intervals_covers_a_miscalibrated_plane() {
     assert!(
         without + n / 4 <= with,
         "the jackknife alone holds {without} of {n}, with the plane {with}"
+    );
+}
+
+/// Repeats of a setting share the tracker's errors (they fly the same path past the same pixels),
+/// here where the truth is known: 8 still-water campaigns without video (the reference glider's
+/// large wing set in the demo's tank, the demo's sweep twice, tracker-like noise), each setting's
+/// tracked pitch off by its own error drawn with a standard deviation of 0.1 deg, the same for
+/// both repeats, fitted by output error. The jackknife over settings is compared with the one over
+/// trials, which the same records give once each repeat's controls are moved by 1e-12 (so that no
+/// two trials share a setting): over settings at least 85 % of the intervals must hold the truth
+/// and the errors' RMS be below 1.3 standard errors, and over trials the RMS must be at least 1.4
+/// times that (the error is then large enough to matter). Measured: 48 of 48 (RMS 0.67) over
+/// settings, 43 of 48 (RMS 1.30) over trials; on seeds 7300 on (`SHARED_SEED`), 48 of 48 (1.22)
+/// and 34 (2.13). About 35 s.
+#[test]
+fn the_jackknife_over_settings_covers_an_error_the_repeats_share() {
+    use glidelab::identify::trajectory::Channel;
+    use rand_distr::{Distribution, Normal};
+    let truth = truth_file();
+    let g = truth.glider("large").unwrap();
+    let want = truth.wings["large"].to_array();
+    let prior = prior(&truth, "large", false);
+    let shared = Normal::new(0.0, 0.1f64.to_radians()).unwrap();
+    let (mut by_setting, mut by_trial, mut n, mut z2, mut z2_trial) = (0, 0, 0, 0.0, 0.0);
+    let (campaigns, first) = (env_count("SHARED_CAMPAIGNS", 8), env_count("SHARED_SEED", 7100));
+    for seed in 0..campaigns {
+        let mut data = records(
+            &g,
+            &demo_tank(),
+            &sweep(2),
+            &Flow::still(),
+            &tracker_noise(),
+            first + seed,
+        );
+        let mut rng = ChaCha8Rng::seed_from_u64(first + seed);
+        let errors: Vec<f64> = (0..sweep(1).len()).map(|_| shared.sample(&mut rng)).collect();
+        for (i, rec) in data.iter_mut().enumerate() {
+            // sweep(2) lists each setting's two repeats together.
+            let e = errors[i / 2];
+            rec.obs
+                .iter_mut()
+                .filter(|o| o.channel == Channel::Pitch)
+                .for_each(|o| o.value += e);
+        }
+        let alone: Vec<TrialRecord> = data
+            .iter()
+            .enumerate()
+            .map(|(i, r)| {
+                let mut r = r.clone();
+                r.controls.rp1_m += 1e-12 * i as f64;
+                r
+            })
+            .collect();
+        let opts = TrajectoryOptions {
+            leave_one_out: false,
+            ..Default::default()
+        };
+        let fit = |records: &[TrialRecord]| {
+            identify_current(&prior, "large", records, vec![], &opts, CurrentModel::Constant).unwrap()
+        };
+        let (a, b) = (fit(&data), fit(&alone));
+        assert!(
+            a.interval_method.contains("delete-one-setting"),
+            "{}",
+            a.interval_method
+        );
+        assert!(
+            b.interval_method.starts_with("delete-one-trial"),
+            "{}",
+            b.interval_method
+        );
+        let mut z = Vec::new();
+        for (k, (c, d)) in a.coefficients.iter().zip(&b.coefficients).enumerate() {
+            by_setting += usize::from(c.ci_low <= want[k] && want[k] <= c.ci_high);
+            by_trial += usize::from(d.ci_low <= want[k] && want[k] <= d.ci_high);
+            z2 += ((c.value - want[k]) / c.se).powi(2);
+            z2_trial += ((d.value - want[k]) / d.se).powi(2);
+            n += 1;
+            z.push(format!(
+                "{} {:.1} ({:.1} over trials)",
+                c.name,
+                (c.value - want[k]) / c.se,
+                (d.value - want[k]) / d.se
+            ));
+        }
+        eprintln!("campaign {seed}: errors in standard errors {}", z.join(", "));
+    }
+    let (rms, rms_trial) = ((z2 / n as f64).sqrt(), (z2_trial / n as f64).sqrt());
+    eprintln!(
+        "over settings {by_setting} of {n} intervals hold the truth (RMS error {rms:.2}), over trials \
+         {by_trial} ({rms_trial:.2})"
+    );
+    assert!(
+        by_setting * 100 >= 85 * n,
+        "{by_setting} of {n} intervals over settings hold the truth"
+    );
+    assert!(rms < 1.3, "errors of RMS {rms:.2} standard errors over settings");
+    assert!(
+        rms_trial > 1.4 * rms,
+        "errors of RMS {rms_trial:.2} standard errors over trials, {rms:.2} over settings"
     );
 }

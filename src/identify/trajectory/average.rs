@@ -4,10 +4,10 @@
 //! [`ModelResult`]s beside it).
 //!
 //! Output error takes each trial's current as constant; the filter-error method takes it as a
-//! random process on top. Neither is the whole truth of a real tank (the tracker's errors that
-//! the repeats of a setting share are in neither), and on tracked video each misses where the
-//! other holds: over six wing sets of four campaigns output error's intervals held 26 of 36,
-//! the filter's 25, on different wing sets (docs/validation.md). When two defensible models give
+//! random process on top. Neither is the whole truth of a real tank, and on tracked video each
+//! missed where the other held: over six wing sets of four campaigns output error's intervals
+//! held 26 of 36, the filter's 25, on different wing sets (docs/validation.md; measured with the
+//! delete-one-trial jackknife, before the jackknife over settings). When two defensible models give
 //! different answers, the difference is part of the uncertainty. The average is an equal-weight
 //! model average with Burnham and Anderson's revised unconditional variance (2004, "Multimodel
 //! inference: understanding AIC and BIC in model selection", eq. 4; the default of R's MuMIn):
@@ -210,7 +210,7 @@ pub fn average(constant: Identification, random: Identification) -> Identificati
     out.notes.extend(skipped_by_one(&constant, &random));
     out.interval_method = format!(
         "the equal-weight average of output error (constant current) and the filter-error method (random \
-         current), each with its delete-one-trial jackknife: each parameter the mean of the two, its variance the \
+         current), each with its jackknife: each parameter the mean of the two, its variance the \
          mean of theirs plus the square of half their difference (Burnham and Anderson 2004); \
          Student's t as the wider of the two ({q:.3}){}",
         if plane_se(&out).is_empty() {

@@ -21,9 +21,11 @@
 //!    between the rounds, and the position residuals are the Kalman filter's innovations.
 //! 4. **Uncertainty** (`uncertainty`): the residuals are not white (the tank's currents wander,
 //!    the tracker's errors persist), so the Cramer-Rao bound is too optimistic (by about ten
-//!    times on the demo). The intervals come from the delete-one-trial jackknife, each deletion
-//!    refitted from the full fit, with Student's t on trials - 1 degrees of freedom; the bound is
-//!    reported beside it. The glide plane's calibration, which every trial shares, is added to
+//!    times on the demo). The intervals come from the jackknife, each deletion refitted from the
+//!    full fit: deleting one setting at a time where the trials repeat settings (repeats share the
+//!    tracker's errors), each standard error at least the delete-one-trial jackknife's, with
+//!    Student's t on settings - 1 degrees of freedom; deleting one trial at a time otherwise, t on
+//!    trials - 1. The bound is reported beside it. The glide plane's calibration, which every trial shares, is added to
 //!    the jackknife's covariance by repeating the fit through the plane's pose moved within its
 //!    covariance (`plane`: calibration.json's, through [`TrajectoryOptions::plane`]). A coverage
 //!    test over seeded campaigns checks the intervals.
@@ -180,8 +182,7 @@ fn identify_from(first: &FirstRound, filter: bool, started: Instant) -> Result<I
     };
     let fitted = fit::later_rounds(&base, opts, first.fitted.clone(), wing)?;
     let statistics = uncertainty::statistics(base, &opts.fit, &fitted, wing)?;
-    let deletes = uncertainty::deletions(base, opts, &fitted, &statistics);
-    let intervals = uncertainty::intervals(&deletes, &statistics);
+    let (intervals, deletes) = uncertainty::jackknife(base, opts, &fitted, &statistics);
     let intervals = match &opts.plane {
         Some(plane) => uncertainty::with_plane(intervals, base, opts, &fitted, plane),
         None => intervals,

@@ -1,8 +1,8 @@
 //! The uncertainty of a trajectory fit: the normal equations at the fit ([`Statistics`]: the
 //! shared parameters' information with each trial's nuisance parameters eliminated, the
-//! Cramer-Rao bound, what the data cannot determine), the delete-one-trial jackknife
-//! ([`deletions`], each deletion refitted) and the intervals it gives ([`Intervals`]), and each
-//! trial predicted by the fit without it ([`leave_one_out`]).
+//! Cramer-Rao bound, what the data cannot determine), the jackknife over trials and over settings
+//! ([`jackknife`]: its [`Groups`], each deletion refitted) and the intervals it gives
+//! ([`Intervals`]), and each trial predicted by the fit without it ([`leave_one_out`]).
 
 use nalgebra::{DMatrix, DVector};
 use rayon::prelude::*;
@@ -21,8 +21,115 @@ use crate::lm::WARM_DAMPING;
 use crate::model::Glider;
 use crate::stats::t975;
 
-/// Fewer trials than this leave no jackknife: the intervals are then the Cramer-Rao bound's.
+/// Fewer trials (or settings) than this leave no jackknife over them: a variance on fewer than
+/// two degrees of freedom. Below it in trials the intervals are the Cramer-Rao bound's; below it
+/// in settings the jackknife deletes trials one by one.
 const JACKKNIFE_MIN_TRIALS: usize = 3;
+
+/// What a jackknife deletes together: the trials (indices into the fit's) of each group, one
+/// trial each ([`Groups::trials`]) or one setting each ([`Groups::settings`]).
+pub(super) struct Groups {
+    members: Vec<Vec<usize>>,
+}
+
+impl Groups {
+    /// Each trial alone: the delete-one-trial jackknife's groups.
+    fn trials(n: usize) -> Groups {
+        Groups {
+            members: (0..n).map(|i| vec![i]).collect(),
+        }
+    }
+
+    /// The trials of each setting (the same controls) together, in the order of their first trial.
+    fn settings(trials: &[TrialRecord]) -> Groups {
+        let mut settings: Vec<(crate::model::Controls, Vec<usize>)> = Vec::new();
+        for (i, t) in trials.iter().enumerate() {
+            match settings.iter_mut().find(|(c, _)| *c == t.controls) {
+                Some((_, members)) => members.push(i),
+                None => settings.push((t.controls, vec![i])),
+            }
+        }
+        Groups {
+            members: settings.into_iter().map(|(_, m)| m).collect(),
+        }
+    }
+
+    /// Whether some group holds more than one trial.
+    fn repeated(&self) -> bool {
+        self.members.iter().any(|m| m.len() > 1)
+    }
+}
+
+/// The intervals of the fit `f` from the jackknife, and its delete-one-trial deletions (for
+/// [`leave_one_out`]).
+///
+/// Repeats of a setting fly the same path past the same parts of the picture, so they share the
+/// tracker's errors, and deleting one repeat leaves its twins to carry the same error: the
+/// delete-one-trial jackknife counts them as independent and is too narrow. On heldout-3m the
+/// tracked pitch's mean error per trial differs between settings by 0.0013 deg (standard
+/// deviation) and between a setting's repeats by 0.0005 deg, and with the trial jackknife alone
+/// cd_alpha2's interval missed the truth on two of three seeds (docs/validation.md). So where the
+/// trials repeat settings, the jackknife also deletes one whole setting at a time (the cluster
+/// jackknife, for errors shared within a cluster), and the intervals are its, each standard error
+/// bounded from below by the trial jackknife's ([`bounded`]). Where there are fewer than
+/// [`JACKKNIFE_MIN_TRIALS`] settings the trial jackknife is all there is, and a note says so.
+pub(super) fn jackknife(
+    base: Glider,
+    opts: &TrajectoryOptions,
+    f: &Fitted,
+    st: &Statistics,
+) -> (Intervals, Vec<Option<DVector<f64>>>) {
+    let one_by_one = Groups::trials(f.trials.len());
+    let deletes = deletions(base, opts, f, st, &one_by_one);
+    let by_trial = intervals(&deletes, &one_by_one, st);
+    let settings = Groups::settings(&f.trials);
+    if by_trial.note.is_some() || !settings.repeated() {
+        return (by_trial, deletes);
+    }
+    if settings.members.len() < JACKKNIFE_MIN_TRIALS {
+        let note = format!(
+            "{} settings, fewer than the {JACKKNIFE_MIN_TRIALS} a jackknife over settings needs: the errors that \
+             repeats of a setting share (the tracker's, along the same path) are not in the intervals",
+            settings.members.len()
+        );
+        return (
+            Intervals {
+                note: Some(note),
+                ..by_trial
+            },
+            deletes,
+        );
+    }
+    let by_setting = intervals(&deletions(base, opts, f, st, &settings), &settings, st);
+    (bounded(by_setting, &by_trial), deletes)
+}
+
+/// `by_setting`'s intervals with each standard error bounded from below by `by_trial`'s: the
+/// setting jackknife sees the errors that repeats share but rests on few settings (4 dof on the
+/// demo), so by chance it can come out narrower than the trial jackknife, which counts every
+/// trial (alone, it held cl0 in 2 of the 4 campaigns in a 1.5 m tank of tests/trajectory.rs's
+/// coverage test, RMS error 5.2 standard errors). The covariance keeps the setting jackknife's
+/// correlations and the quantile its Student's t, the wider.
+fn bounded(by_setting: Intervals, by_trial: &Intervals) -> Intervals {
+    let s = crate::stats::standard_errors(&by_setting.cov);
+    let t = crate::stats::standard_errors(&by_trial.cov);
+    let scale: Vec<f64> = s
+        .iter()
+        .zip(&t)
+        .map(|(s, t)| if *s > 0.0 { (t / s).max(1.0) } else { 1.0 })
+        .collect();
+    let n = s.len();
+    let cov = DMatrix::from_fn(n, n, |i, j| by_setting.cov[(i, j)] * scale[i] * scale[j]);
+    let raised = scale.iter().filter(|x| **x > 1.0).count();
+    Intervals {
+        cov,
+        method: format!(
+            "{}, each standard error at least that of the delete-one-trial jackknife ({raised} of {n} raised to it)",
+            by_setting.method
+        ),
+        ..by_setting
+    }
+}
 
 /// A normal matrix with the parameters nothing depends on (a pump end after the track ends, a
 /// frozen one) held fixed: unit diagonal, no coupling, so that its inverse gives them no variance
@@ -133,27 +240,30 @@ pub(super) fn statistics(base: Glider, fit: &[usize], f: &Fitted, wing: &str) ->
     })
 }
 
-/// The delete-one-trial jackknife's deletions: each trial deleted in turn and the rest refitted
-/// from the full fit (with its weights, the damping [`WARM_DAMPING`], and the full fit's normal
-/// equations without the trial's block as the first linearisation); the shift of the shared
-/// parameters is the deletion. A
-/// one-step (linearised) deletion underestimates the spread of the slopes by a quarter to a half
-/// (measured against refits), so it only stands in where a refit fails. None for every trial
-/// below [`JACKKNIFE_MIN_TRIALS`] trials.
-pub(super) fn deletions(
+/// A jackknife's deletions: each group of `groups` deleted in turn and the rest refitted from
+/// the full fit (with its weights, the damping [`WARM_DAMPING`], and the full fit's normal
+/// equations without the group's blocks as the first linearisation); the shift of the shared
+/// parameters is the deletion. A one-step (linearised) deletion underestimates the spread of the
+/// slopes by a quarter to a half (measured against refits), so it only stands in where a refit
+/// fails. None for every group below [`JACKKNIFE_MIN_TRIALS`] groups.
+fn deletions(
     base: Glider,
     opts: &TrajectoryOptions,
     f: &Fitted,
     st: &Statistics,
+    groups: &Groups,
 ) -> Vec<Option<DVector<f64>>> {
     let n_trials = f.trials.len();
     let ns = f.layout.shared;
-    (0..n_trials)
-        .map(|i| {
-            if n_trials < JACKKNIFE_MIN_TRIALS {
+    let count = groups.members.len();
+    groups
+        .members
+        .iter()
+        .map(|g| {
+            if count < JACKKNIFE_MIN_TRIALS {
                 return None;
             }
-            let others = || (0..n_trials).filter(move |j| *j != i);
+            let others = || (0..n_trials).filter(move |j| !g.contains(j));
             let rest: Vec<TrialRecord> = others().map(|j| f.trials[j].clone()).collect();
             let w: Vec<Vec<f64>> = others().map(|j| f.weights[j].clone()).collect();
             let mut start = f.shared().to_vec();
@@ -180,8 +290,9 @@ pub(super) fn deletions(
             ) {
                 Ok(s) => Some(DVector::from_iterator(ns, (0..ns).map(|k| s.p[k] - f.p[k]))),
                 Err(_) => {
-                    let (s_i, g_i) = &st.pieces[i];
-                    (&st.s_total - s_i).try_inverse().map(|inv| inv * g_i)
+                    let s_g = g.iter().fold(DMatrix::zeros(ns, ns), |a, &i| a + &st.pieces[i].0);
+                    let g_g = g.iter().fold(DVector::zeros(ns), |a, &i| a + &st.pieces[i].1);
+                    (&st.s_total - s_g).try_inverse().map(|inv| inv * g_g)
                 }
             }
         })
@@ -200,12 +311,12 @@ pub(super) struct Intervals {
     pub(super) plane_se: Option<Vec<f64>>,
 }
 
-/// The jackknife's covariance from the deletions, with Student's t on trials - 1 dof; where a
-/// deletion is missing (too few trials), the Cramer-Rao bound with t on the fit's dof.
-pub(super) fn intervals(deletes: &[Option<DVector<f64>>], st: &Statistics) -> Intervals {
-    let n_trials = deletes.len();
-    let ns = st.crb.nrows();
-    let jackknife = n_trials >= JACKKNIFE_MIN_TRIALS && deletes.iter().all(Option::is_some);
+/// The jackknife's covariance from the deletions of `groups`, with Student's t on groups - 1 dof;
+/// where a deletion is missing (too few trials), the Cramer-Rao bound with t on the fit's dof.
+fn intervals(deletes: &[Option<DVector<f64>>], groups: &Groups, st: &Statistics) -> Intervals {
+    let n_trials: usize = groups.members.iter().map(Vec::len).sum();
+    let count = deletes.len();
+    let jackknife = count >= JACKKNIFE_MIN_TRIALS && deletes.iter().all(Option::is_some);
     if !jackknife {
         return Intervals {
             cov: st.crb.clone(),
@@ -219,31 +330,53 @@ pub(super) fn intervals(deletes: &[Option<DVector<f64>>], st: &Statistics) -> In
         };
     }
     let d: Vec<DVector<f64>> = deletes.iter().flatten().cloned().collect();
-    let mean = d.iter().fold(DVector::zeros(ns), |a, x| a + x) / n_trials as f64;
-    let mut v = DMatrix::zeros(ns, ns);
-    for x in &d {
-        let e = x - &mean;
-        v += &e * e.transpose();
-    }
-    v *= (n_trials as f64 - 1.0) / n_trials as f64;
+    let sizes: Vec<usize> = groups.members.iter().map(Vec::len).collect();
+    let unit = if groups.repeated() {
+        format!("delete-one-setting jackknife over {count} settings of {n_trials} trials")
+    } else {
+        format!("delete-one-trial jackknife over {n_trials} trials")
+    };
     Intervals {
-        cov: v,
-        quantile: t975(n_trials - 1),
+        cov: grouped_jackknife(&d, &sizes),
+        quantile: t975(count - 1),
         method: format!(
-            "delete-one-trial jackknife over {n_trials} trials (each deletion refitted), Student's t with {} dof; \
-             the Cramer-Rao bound, which takes the residuals as white, is in crb_se",
-            n_trials - 1
+            "{unit} (each deletion refitted), Student's t with {} dof; the Cramer-Rao bound, which takes \
+             the residuals as white, is in crb_se",
+            count - 1
         ),
         note: None,
         plane_se: None,
     }
 }
 
+/// The delete-a-group jackknife's covariance from the shifts `d` of the groups deleted in turn,
+/// of `sizes` trials each: Busing, Meijer and van der Leeden's estimator for groups of unequal
+/// size (1999, "Delete-m jackknife for unequal m", Statistics and Computing 9), with h = n / m
+/// for a group of m of the n trials. For equal groups it is the usual (g - 1) / g times the sum
+/// of the squared shifts about their mean.
+fn grouped_jackknife(d: &[DVector<f64>], sizes: &[usize]) -> DMatrix<f64> {
+    let ns = d.first().map_or(0, |x| x.len());
+    let n: usize = sizes.iter().sum();
+    let h: Vec<f64> = sizes.iter().map(|&m| n as f64 / m as f64).collect();
+    // The jackknife's estimate less the fit's: minus the sum of (1 - 1/h) times each shift.
+    let centre = d
+        .iter()
+        .zip(&h)
+        .fold(DVector::zeros(ns), |a, (x, h)| a - x * (1.0 - 1.0 / h));
+    let mut v = DMatrix::zeros(ns, ns);
+    for (x, h) in d.iter().zip(&h) {
+        // A group's pseudo-value less the fit's is -(h - 1) times its shift.
+        let e = -x * (h - 1.0) - &centre;
+        v += &e * e.transpose() / (h - 1.0);
+    }
+    v / d.len() as f64
+}
+
 /// `iv` with the glide plane's calibration `plane` carried in: the fit repeated through each of
 /// its moved poses ([`PlaneUncertainty::moved_poses`]: the tracks remapped, the weights and the
 /// current model kept, warm-started from `f`), the outer products of the shared parameters'
-/// shifts added to the covariance. The quantile stays the jackknife's (Student's t on trials - 1
-/// dof; the Welch-Satterthwaite dof of the sum are more, so it errs wide). A repeat that fails
+/// shifts added to the covariance. The quantile stays the jackknife's (Student's t on settings or
+/// trials - 1 dof; the Welch-Satterthwaite dof of the sum are more, so it errs wide). A repeat that fails
 /// leaves its direction out, and the note says so.
 pub(super) fn with_plane(
     mut iv: Intervals,
@@ -320,4 +453,89 @@ pub(super) fn leave_one_out(
             Some(channel_rms(rec, &pred, w))
         })
         .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::identify::trajectory::data::test_record;
+
+    #[test]
+    fn the_settings_group_the_trials_that_share_controls() {
+        let at = |m0_kg: f64, rp1_m: f64| TrialRecord {
+            controls: crate::model::Controls { m0_kg, rp1_m },
+            ..test_record(vec![])
+        };
+        let trials = [
+            at(0.02, 0.005),
+            at(0.03, 0.005),
+            at(0.02, 0.005),
+            at(0.02, 0.007),
+            at(0.03, 0.005),
+        ];
+        let settings = Groups::settings(&trials);
+        assert_eq!(settings.members, vec![vec![0, 2], vec![1, 4], vec![3]]);
+        assert!(settings.repeated());
+        assert!(!Groups::trials(5).repeated());
+    }
+
+    /// The jackknife of a mean over groups of unequal size, against its closed form: deleting
+    /// group j of m_j of the n values shifts the mean by m_j (mean - mean_j) / (n - m_j), and
+    /// Busing et al.'s variance is then the sum over the g groups of
+    /// (mean_j - mean)^2 m_j / (n - m_j), over g.
+    #[test]
+    fn the_grouped_jackknife_of_a_mean_is_its_closed_form() {
+        let groups: [&[f64]; 4] = [&[1.0, 2.5], &[4.0], &[0.5, 3.0, 2.0], &[6.0, 1.5]];
+        let n = groups.iter().map(|g| g.len()).sum::<usize>() as f64;
+        let mean = groups.iter().flat_map(|g| g.iter()).sum::<f64>() / n;
+        let mut shifts = Vec::new();
+        let mut closed = 0.0;
+        for g in groups {
+            let m = g.len() as f64;
+            let own = g.iter().sum::<f64>() / m;
+            shifts.push(DVector::from_element(1, m * (mean - own) / (n - m)));
+            closed += (own - mean).powi(2) * m / (n - m);
+        }
+        closed /= groups.len() as f64;
+        let sizes: Vec<usize> = groups.iter().map(|g| g.len()).collect();
+        let v = grouped_jackknife(&shifts, &sizes);
+        assert!(
+            (v[(0, 0)] - closed).abs() < 1e-12 * closed,
+            "{} against {closed}",
+            v[(0, 0)]
+        );
+    }
+
+    #[test]
+    fn the_bound_raises_a_narrower_standard_error_and_keeps_the_correlation() {
+        let iv = |cov: DMatrix<f64>, quantile: f64| Intervals {
+            cov,
+            quantile,
+            method: "m".into(),
+            note: None,
+            plane_se: None,
+        };
+        let by_setting = iv(DMatrix::from_row_slice(2, 2, &[4.0, 1.2, 1.2, 1.0]), 2.776);
+        let by_trial = iv(DMatrix::from_row_slice(2, 2, &[1.0, 0.0, 0.0, 2.25]), 2.145);
+        let b = bounded(by_setting, &by_trial);
+        let se = crate::stats::standard_errors(&b.cov);
+        assert!((se[0] - 2.0).abs() < 1e-12 && (se[1] - 1.5).abs() < 1e-12, "{se:?}");
+        assert!((b.cov[(0, 1)] / (se[0] * se[1]) - 0.6).abs() < 1e-12);
+        assert_eq!(b.quantile, 2.776);
+        assert!(b.method.contains("1 of 2 raised"), "{}", b.method);
+    }
+
+    /// With one trial a group it is the usual delete-one jackknife, (n - 1) / n times the sum of
+    /// the squared shifts about their mean.
+    #[test]
+    fn the_grouped_jackknife_of_single_trials_is_the_usual_one() {
+        let d: Vec<DVector<f64>> = [0.3, -0.1, 0.4, 0.0, -0.2]
+            .iter()
+            .map(|x| DVector::from_element(1, *x))
+            .collect();
+        let mean = d.iter().map(|x| x[0]).sum::<f64>() / 5.0;
+        let usual = 0.8 * d.iter().map(|x| (x[0] - mean).powi(2)).sum::<f64>();
+        let v = grouped_jackknife(&d, &[1; 5]);
+        assert!((v[(0, 0)] - usual).abs() < 1e-12, "{} against {usual}", v[(0, 0)]);
+    }
 }
