@@ -1,6 +1,6 @@
 //! The trajectory method's cost (`glidelab identify --method trajectory`, as `glidelab run` calls
-//! it: both current models' fits averaged, each with the delete-one-trial jackknife's refits, the
-//! glide plane's repeats and the leave-one-trial-out predictions; and output error alone,
+//! it: both current models' fits averaged, each with the jackknife's refits (over trials, and over
+//! settings where trials repeat them), the glide plane's repeats and the leave-one-trial-out predictions; and output error alone,
 //! `--current constant`), and how it grows with the trials of a wing set and the frames of a trial.
 //!
 //! The trials are the demo's (datasets/demo.toml: its tank, glider, sweep of settings and
@@ -13,7 +13,9 @@
 //! does). Each row is the shortest of [`ROUNDS`] runs; the fits take seconds, so criterion's ten
 //! samples a row would take a quarter of an hour, and this harness prints one table instead.
 //!
-//! The "no plane" column is the averaged default without the plane's repeats, for their cost.
+//! The "trials only" column is the averaged default with the delete-one-trial jackknife alone
+//! (`over_settings: false`), for the cost of the jackknife over settings. (Before that jackknife,
+//! a "no plane" column timed the default without the plane's repeats: docs/performance.md.)
 //!
 //! `cargo bench --bench trajectory` (about 8 minutes after the build).
 
@@ -106,15 +108,11 @@ fn plane() -> PlaneUncertainty {
 /// A wing set and its trials' records.
 type WingRecords = (&'static str, Vec<TrialRecord>);
 
-/// The shortest of [`ROUNDS`] fits with current model `current` (through `plane`, where given)
-/// of every (wing set, records) pair one after the other, and the Levenberg-Marquardt
-/// iterations of each pair's fit by output error (the same in every round).
-fn time(
-    prior: &GliderFile,
-    sets: &[WingRecords],
-    current: CurrentModel,
-    plane: Option<PlaneUncertainty>,
-) -> (Duration, Vec<u64>) {
+/// The shortest of [`ROUNDS`] fits with current model `current` through the demo's plane (with
+/// the jackknife over settings where `over_settings`) of every (wing set, records) pair one after
+/// the other, and the Levenberg-Marquardt iterations of each pair's fit by output error (the same
+/// in every round).
+fn time(prior: &GliderFile, sets: &[WingRecords], current: CurrentModel, over_settings: bool) -> (Duration, Vec<u64>) {
     let mut iterations = Vec::new();
     let shortest = (0..ROUNDS)
         .map(|_| {
@@ -123,7 +121,8 @@ fn time(
                 .iter()
                 .map(|(wing, records)| {
                     let opts = TrajectoryOptions {
-                        plane,
+                        plane: Some(plane()),
+                        over_settings,
                         ..Default::default()
                     };
                     identify_current(prior, wing, records, vec![], &opts, current)
@@ -143,8 +142,8 @@ fn main() {
     let prior = prior(&truth);
     println!("trajectory method (fit, jackknife, leave-one-out), shortest of {ROUNDS} runs:");
     println!(
-        "{:<28} {:>8} {:>8} {:>10} {:>14} {:>12} {:>12} {:>12}",
-        "case", "trials", "frames", "averaged s", "ms per frame", "no plane s", "constant s", "iterations"
+        "{:<28} {:>8} {:>8} {:>10} {:>14} {:>13} {:>12} {:>12}",
+        "case", "trials", "frames", "averaged s", "ms per frame", "trials only s", "constant s", "iterations"
     );
     let one = |n: usize, fps: f64| vec![("large", records(&truth, "large", n, fps))];
     let rows: Vec<(&str, Vec<WingRecords>)> = vec![
@@ -168,13 +167,13 @@ fn main() {
             .flat_map(|s| &s.1)
             .map(|r| r.obs.iter().filter(|o| o.channel == Channel::Z).count())
             .sum();
-        let (t, _) = time(&prior, sets, CurrentModel::Averaged, Some(plane()));
-        let (t_no_plane, _) = time(&prior, sets, CurrentModel::Averaged, None);
-        let (t_constant, iterations) = time(&prior, sets, CurrentModel::Constant, Some(plane()));
-        let (t, t_no_plane, t_constant) = (t.as_secs_f64(), t_no_plane.as_secs_f64(), t_constant.as_secs_f64());
+        let (t, _) = time(&prior, sets, CurrentModel::Averaged, true);
+        let (t_trials, _) = time(&prior, sets, CurrentModel::Averaged, false);
+        let (t_constant, iterations) = time(&prior, sets, CurrentModel::Constant, true);
+        let (t, t_trials, t_constant) = (t.as_secs_f64(), t_trials.as_secs_f64(), t_constant.as_secs_f64());
         let iterations: Vec<String> = iterations.iter().map(u64::to_string).collect();
         println!(
-            "{name:<28} {trials:>8} {frames:>8} {t:>10.2} {:>14.3} {t_no_plane:>12.2} {t_constant:>12.2} {:>12}",
+            "{name:<28} {trials:>8} {frames:>8} {t:>10.2} {:>14.3} {t_trials:>13.2} {t_constant:>12.2} {:>12}",
             1e3 * t / frames as f64,
             iterations.join(" + ")
         );

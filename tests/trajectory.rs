@@ -1170,9 +1170,8 @@ fn the_plane_in_the_intervals_covers_a_miscalibrated_plane() {
 /// here where the truth is known: 8 still-water campaigns without video (the reference glider's
 /// large wing set in the demo's tank, the demo's sweep twice, tracker-like noise), each setting's
 /// tracked pitch off by its own error drawn with a standard deviation of 0.1 deg, the same for
-/// both repeats, fitted by output error. The jackknife over settings is compared with the one over
-/// trials, which the same records give once each repeat's controls are moved by 1e-12 (so that no
-/// two trials share a setting): over settings at least 85 % of the intervals must hold the truth
+/// both repeats, fitted by output error. The jackknife over settings (the default) is compared with
+/// the one over trials alone (`over_settings: false`): over settings at least 85 % of the intervals must hold the truth
 /// and the errors' RMS be below 1.3 standard errors, and over trials the RMS must be at least 1.4
 /// times that (the error is then large enough to matter). Measured: 48 of 48 (RMS 0.67) over
 /// settings, 43 of 48 (RMS 1.30) over trials; on seeds 7300 on (`SHARED_SEED`), 48 of 48 (1.22)
@@ -1207,23 +1206,15 @@ fn the_jackknife_over_settings_covers_an_error_the_repeats_share() {
                 .filter(|o| o.channel == Channel::Pitch)
                 .for_each(|o| o.value += e);
         }
-        let alone: Vec<TrialRecord> = data
-            .iter()
-            .enumerate()
-            .map(|(i, r)| {
-                let mut r = r.clone();
-                r.controls.rp1_m += 1e-12 * i as f64;
-                r
-            })
-            .collect();
-        let opts = TrajectoryOptions {
-            leave_one_out: false,
-            ..Default::default()
+        let fit = |over_settings: bool| {
+            let opts = TrajectoryOptions {
+                leave_one_out: false,
+                over_settings,
+                ..Default::default()
+            };
+            identify_current(&prior, "large", &data, vec![], &opts, CurrentModel::Constant).unwrap()
         };
-        let fit = |records: &[TrialRecord]| {
-            identify_current(&prior, "large", records, vec![], &opts, CurrentModel::Constant).unwrap()
-        };
-        let (a, b) = (fit(&data), fit(&alone));
+        let (a, b) = (fit(true), fit(false));
         assert!(
             a.interval_method.contains("delete-one-setting"),
             "{}",

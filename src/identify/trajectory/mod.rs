@@ -94,6 +94,10 @@ pub struct TrajectoryOptions {
     /// The calibrated glide plane the tracks were mapped through, with its pose's covariance:
     /// carried into the intervals (the `plane` module); none leaves them the jackknife's.
     pub plane: Option<PlaneUncertainty>,
+    /// Where trials repeat settings, also delete one setting at a time in the jackknife, each
+    /// standard error at least the trial jackknife's (`uncertainty::jackknife`); false: the
+    /// delete-one-trial jackknife alone, which misses the errors that repeats share.
+    pub over_settings: bool,
 }
 
 impl Default for TrajectoryOptions {
@@ -106,6 +110,7 @@ impl Default for TrajectoryOptions {
             filter: false,
             chain: true,
             plane: None,
+            over_settings: true,
         }
     }
 }

@@ -83,7 +83,7 @@ pub(super) fn jackknife(
     let deletes = deletions(base, opts, f, st, &one_by_one);
     let by_trial = intervals(&deletes, &one_by_one, st);
     let settings = Groups::settings(&f.trials);
-    if by_trial.note.is_some() || !settings.repeated() {
+    if by_trial.note.is_some() || !opts.over_settings || !settings.repeated() {
         return (by_trial, deletes);
     }
     if settings.members.len() < JACKKNIFE_MIN_TRIALS {
