@@ -1,7 +1,8 @@
 //! The trajectory method's cost (`glidelab identify --method trajectory`, as `glidelab run` calls
 //! it: both current models' fits averaged, each with the jackknife's refits (over trials, and over
-//! settings where trials repeat them), the glide plane's repeats and the leave-one-trial-out predictions; and output error alone,
-//! `--current constant`), and how it grows with the trials of a wing set and the frames of a trial.
+//! settings where trials repeat them), the glide plane's repeats and the leave-one-trial-out
+//! predictions; and output error alone, `--current constant`), and how it grows with the trials
+//! of a wing set and the frames of a trial.
 //!
 //! The trials are the demo's (datasets/demo.toml: its tank, glider, sweep of settings and
 //! wandering 0.5 mm/s currents), simulated by the campaign simulator and sampled as the tracker

@@ -82,26 +82,32 @@ pub(super) fn jackknife(
     let one_by_one = Groups::trials(f.trials.len());
     let deletes = deletions(base, opts, f, st, &one_by_one);
     let by_trial = intervals(&deletes, &one_by_one, st);
-    let settings = Groups::settings(&f.trials);
-    if by_trial.note.is_some() || !opts.over_settings || !settings.repeated() {
+    if by_trial.note.is_some() {
+        // Too few trials: the Cramer-Rao bound, which says so.
         return (by_trial, deletes);
     }
-    if settings.members.len() < JACKKNIFE_MIN_TRIALS {
+    let settings = Groups::settings(&f.trials);
+    let iv = if !opts.over_settings || !settings.repeated() {
+        by_trial
+    } else if settings.members.len() < JACKKNIFE_MIN_TRIALS {
         let note = format!(
             "{} settings, fewer than the {JACKKNIFE_MIN_TRIALS} a jackknife over settings needs: the errors that \
              repeats of a setting share (the tracker's, along the same path) are not in the intervals",
             settings.members.len()
         );
-        return (
-            Intervals {
-                note: Some(note),
-                ..by_trial
-            },
-            deletes,
-        );
-    }
-    let by_setting = intervals(&deletions(base, opts, f, st, &settings), &settings, st);
-    (bounded(by_setting, &by_trial), deletes)
+        Intervals {
+            note: Some(note),
+            ..by_trial
+        }
+    } else {
+        let by_setting = intervals(&deletions(base, opts, f, st, &settings), &settings, st);
+        bounded(by_setting, &by_trial)
+    };
+    let method = format!(
+        "{}; the Cramer-Rao bound, which takes the residuals as white, is in crb_se",
+        iv.method
+    );
+    (Intervals { method, ..iv }, deletes)
 }
 
 /// `by_setting`'s intervals with each standard error bounded from below by `by_trial`'s: the
@@ -339,11 +345,7 @@ fn intervals(deletes: &[Option<DVector<f64>>], groups: &Groups, st: &Statistics)
     Intervals {
         cov: grouped_jackknife(&d, &sizes),
         quantile: t975(count - 1),
-        method: format!(
-            "{unit} (each deletion refitted), Student's t with {} dof; the Cramer-Rao bound, which takes \
-             the residuals as white, is in crb_se",
-            count - 1
-        ),
+        method: format!("{unit} (each deletion refitted), Student's t with {} dof", count - 1),
         note: None,
         plane_se: None,
     }
