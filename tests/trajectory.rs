@@ -1256,3 +1256,42 @@ fn the_jackknife_over_settings_covers_an_error_the_repeats_share() {
         "errors of RMS {rms_trial:.2} standard errors over trials, {rms:.2} over settings"
     );
 }
+
+/// Two settings repeated three times each: too few settings for the jackknife over them, so the
+/// intervals are the trial jackknife's and the result says what they leave out.
+#[test]
+fn too_few_settings_leave_the_trial_jackknife_and_say_so() {
+    let truth = truth_file();
+    let g = truth.glider("large").unwrap();
+    let two: Vec<Controls> = sweep(3).into_iter().take(6).collect();
+    assert_eq!(
+        two.iter().filter(|c| **c == two[0]).count(),
+        3,
+        "three repeats of the first setting"
+    );
+    let data = records(&g, &demo_tank(), &two, &Flow::wandering(0.0005), &tracker_noise(), 7400);
+    let opts = TrajectoryOptions {
+        leave_one_out: false,
+        ..Default::default()
+    };
+    let id = identify_current(
+        &prior(&truth, "large", false),
+        "large",
+        &data,
+        vec![],
+        &opts,
+        CurrentModel::Constant,
+    )
+    .unwrap();
+    assert!(
+        id.interval_method
+            .starts_with("delete-one-trial jackknife over 6 trials"),
+        "{}",
+        id.interval_method
+    );
+    assert!(
+        id.notes.iter().any(|n| n.starts_with("2 settings, fewer than the 3")),
+        "{:?}",
+        id.notes
+    );
+}

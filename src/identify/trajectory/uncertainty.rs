@@ -90,24 +90,39 @@ pub(super) fn jackknife(
     let iv = if !opts.over_settings || !settings.repeated() {
         by_trial
     } else if settings.members.len() < JACKKNIFE_MIN_TRIALS {
-        let note = format!(
-            "{} settings, fewer than the {JACKKNIFE_MIN_TRIALS} a jackknife over settings needs: the errors that \
-             repeats of a setting share (the tracker's, along the same path) are not in the intervals",
+        let why = format!(
+            "{} settings, fewer than the {JACKKNIFE_MIN_TRIALS} a jackknife over settings needs",
             settings.members.len()
         );
-        Intervals {
-            note: Some(note),
-            ..by_trial
-        }
+        trials_only(by_trial, &why)
     } else {
-        let by_setting = intervals(&deletions(base, opts, f, st, &settings), &settings, st);
-        bounded(by_setting, &by_trial)
+        let by_setting = deletions(base, opts, f, st, &settings);
+        if by_setting.iter().all(Option::is_some) {
+            bounded(intervals(&by_setting, &settings, st), &by_trial)
+        } else {
+            let why =
+                "a setting's deletion could be neither refitted nor linearised (the rest cannot determine the fit)";
+            trials_only(by_trial, why)
+        }
     };
     let method = format!(
         "{}; the Cramer-Rao bound, which takes the residuals as white, is in crb_se",
         iv.method
     );
     (Intervals { method, ..iv }, deletes)
+}
+
+/// The trial jackknife's intervals `by_trial`, where the jackknife over settings cannot be had
+/// (`why`), noted as leaving out the errors that repeats share.
+fn trials_only(by_trial: Intervals, why: &str) -> Intervals {
+    let note = format!(
+        "{why}: the jackknife deletes trials, so the errors that repeats of a setting share (the tracker's, \
+         along the same path) are not in the intervals"
+    );
+    Intervals {
+        note: Some(note),
+        ..by_trial
+    }
 }
 
 /// `by_setting`'s intervals with each standard error bounded from below by `by_trial`'s: the
