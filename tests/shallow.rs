@@ -78,6 +78,17 @@ fn a_shallow_tank_gives_the_coefficients_from_the_trajectories() {
             co.name
         );
     }
+    // Each of the five settings is flown once, so there is nothing to delete a setting at a time:
+    // each model's jackknife deletes trials.
+    for m in models {
+        assert!(
+            m.interval_method
+                .starts_with("delete-one-trial jackknife over 5 trials"),
+            "{}: {}",
+            m.current,
+            m.interval_method
+        );
+    }
     // The glide plane's calibration is carried into the intervals: the batch kept the pose's
     // covariance, the result names the plane's share, and no coefficient's standard error is
     // below the plane's part of it.

@@ -210,7 +210,8 @@ pub fn average(constant: Identification, random: Identification) -> Identificati
     out.notes.extend(skipped_by_one(&constant, &random));
     out.interval_method = format!(
         "the equal-weight average of output error (constant current) and the filter-error method (random \
-         current), each with its jackknife: each parameter the mean of the two, its variance the \
+         current), each with its jackknife (over settings where the trials repeat them, each standard error at \
+         least the jackknife over trials'): each parameter the mean of the two, its variance the \
          mean of theirs plus the square of half their difference (Burnham and Anderson 2004); \
          Student's t as the wider of the two ({q:.3}){}",
         if plane_se(&out).is_empty() {

@@ -175,7 +175,7 @@ pub(super) fn plane_note(names: &[&str], se: &[f64], plane: &[f64]) -> Option<St
         .map(|(n, (s, p))| (*n, 100.0 * (p / s.max(f64::MIN_POSITIVE)).powi(2)))
         .collect();
     let what = "the glide plane's calibration (its pose as the board fixes it, shared by every trial, so no \
-                jackknife over trials sees it) is";
+                jackknife sees it) is";
     if shares.is_empty() {
         None
     } else if shares.iter().all(|(_, pct)| *pct < 1.0) {
