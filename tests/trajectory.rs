@@ -990,28 +990,33 @@ fn through_chain(rec: &TrialRecord, roll: f64, scale: f64, offset: f64) -> Trial
     out
 }
 
+/// The reference glider's large wing set in still water, as the tests of the measurement's
+/// systematic errors take it: its true coefficients, a lab's prior, and the records of `seed`'s
+/// campaign (the demo's tank, the demo's sweep twice, tracker-like noise).
+fn still_demo_sweep(seed: u64) -> ([f64; 6], glidelab::model::GliderFile, Vec<TrialRecord>) {
+    let truth = truth_file();
+    let g = truth.glider("large").unwrap();
+    let data = records(&g, &demo_tank(), &sweep(2), &Flow::still(), &tracker_noise(), seed);
+    (truth.wings["large"].to_array(), prior(&truth, "large", false), data)
+}
+
 /// A camera turned by 0.2 deg with its plane 0.3 % too large and a tracker reading pitch 0.2 deg
 /// high, in still water with tracker-like noise: with the measurement chain fitted against the
 /// log (the default) its three errors come back within 3 standard errors and the coefficients
 /// stay within 3 of theirs; held at zero, the same records put a coefficient more than 5 off.
 #[test]
 fn the_measurement_chain_is_found_against_the_log() {
-    let truth = truth_file();
-    let g = truth.glider("large").unwrap();
+    let (want, prior, made) = still_demo_sweep(8100);
     let (roll, scale, offset) = (0.2f64.to_radians(), 0.003, 0.2f64.to_radians());
-    let data: Vec<TrialRecord> = records(&g, &demo_tank(), &sweep(2), &Flow::still(), &tracker_noise(), 8100)
-        .iter()
-        .map(|r| through_chain(r, roll, scale, offset))
-        .collect();
+    let data: Vec<TrialRecord> = made.iter().map(|r| through_chain(r, roll, scale, offset)).collect();
     let fit = |chain: bool| {
         let opts = TrajectoryOptions {
             leave_one_out: false,
             chain,
             ..Default::default()
         };
-        identify_trajectory(&prior(&truth, "large", false), "large", &data, vec![], &opts).unwrap()
+        identify_trajectory(&prior, "large", &data, vec![], &opts).unwrap()
     };
-    let want = truth.wings["large"].to_array();
     let worst = |id: &Identification| {
         id.coefficients
             .iter()
@@ -1084,17 +1089,14 @@ fn still_water_is_noted() {
 /// check it against known answers. At least 85 % of the intervals hold the truth (fewer has a
 /// chance under 0.5 % at 95 % coverage, binomially), with an RMS error below 1.3 standard
 /// errors, and the jackknife's intervals alone (the plane's variance taken out) hold a quarter
-/// fewer. Measured on the 8 campaigns: 48 of 48, RMS 0.88 (the jackknife's t on 9 dof errs wide
-/// where the plane is most of the variance), the jackknife alone 28. About a minute.
+/// fewer. Measured on the 8 campaigns: 48 of 48, RMS 0.83 (the jackknife's t on 4 dof errs wide
+/// where the plane is most of the variance), the jackknife alone 33 (RMS 0.88 and 28 with the
+/// delete-one-trial jackknife alone, before the one over settings). About a minute.
 #[test]
 fn the_plane_in_the_intervals_covers_a_miscalibrated_plane() {
     use glidelab::camera::PlanePose;
     use glidelab::identify::trajectory::{remapped, PlaneUncertainty};
     use rand_distr::{Distribution, Normal};
-    let truth = truth_file();
-    let g = truth.glider("large").unwrap();
-    let want = truth.wings["large"].to_array();
-    let prior = prior(&truth, "large", false);
     let plane = PlanePose {
         rvec: [-0.0175664, 0.0261030, 0.0084975],
         tvec: [-2.886692, -1.423707, 2.700335],
@@ -1107,14 +1109,7 @@ fn the_plane_in_the_intervals_covers_a_miscalibrated_plane() {
     let (mut with, mut without, mut n, mut z2) = (0, 0, 0, 0.0);
     let campaigns = env_count("PLANE_CAMPAIGNS", 8);
     for seed in 0..campaigns {
-        let data = records(
-            &g,
-            &demo_tank(),
-            &sweep(2),
-            &Flow::still(),
-            &tracker_noise(),
-            7000 + seed,
-        );
+        let (want, prior, data) = still_demo_sweep(7000 + seed);
         let mut rng = ChaCha8Rng::seed_from_u64(seed);
         let unit = Normal::new(0.0, 1.0).unwrap();
         let mut drawn = plane;
@@ -1171,31 +1166,20 @@ fn the_plane_in_the_intervals_covers_a_miscalibrated_plane() {
 /// large wing set in the demo's tank, the demo's sweep twice, tracker-like noise), each setting's
 /// tracked pitch off by its own error drawn with a standard deviation of 0.1 deg, the same for
 /// both repeats, fitted by output error. The jackknife over settings (the default) is compared with
-/// the one over trials alone (`over_settings: false`): over settings at least 85 % of the intervals must hold the truth
-/// and the errors' RMS be below 1.3 standard errors, and over trials the RMS must be at least 1.4
-/// times that (the error is then large enough to matter). Measured: 48 of 48 (RMS 0.67) over
+/// the one over trials alone (`over_settings: false`): over settings at least 85 % of the
+/// intervals must hold the truth and the errors' RMS be below 1.3 standard errors, and over trials
+/// the RMS must be at least 1.4 times that (the error is then large enough to matter). Measured: 48 of 48 (RMS 0.67) over
 /// settings, 43 of 48 (RMS 1.30) over trials; on seeds 7300 on (`SHARED_SEED`), 48 of 48 (1.22)
 /// and 34 (2.13). About 35 s.
 #[test]
 fn the_jackknife_over_settings_covers_an_error_the_repeats_share() {
     use glidelab::identify::trajectory::Channel;
     use rand_distr::{Distribution, Normal};
-    let truth = truth_file();
-    let g = truth.glider("large").unwrap();
-    let want = truth.wings["large"].to_array();
-    let prior = prior(&truth, "large", false);
     let shared = Normal::new(0.0, 0.1f64.to_radians()).unwrap();
     let (mut by_setting, mut by_trial, mut n, mut z2, mut z2_trial) = (0, 0, 0, 0.0, 0.0);
     let (campaigns, first) = (env_count("SHARED_CAMPAIGNS", 8), env_count("SHARED_SEED", 7100));
     for seed in 0..campaigns {
-        let mut data = records(
-            &g,
-            &demo_tank(),
-            &sweep(2),
-            &Flow::still(),
-            &tracker_noise(),
-            first + seed,
-        );
+        let (want, prior, mut data) = still_demo_sweep(first + seed);
         let mut rng = ChaCha8Rng::seed_from_u64(first + seed);
         let errors: Vec<f64> = (0..sweep(1).len()).map(|_| shared.sample(&mut rng)).collect();
         for (i, rec) in data.iter_mut().enumerate() {

@@ -25,10 +25,10 @@
 //!    full fit: deleting one setting at a time where the trials repeat settings (repeats share the
 //!    tracker's errors), each standard error at least the delete-one-trial jackknife's, with
 //!    Student's t on settings - 1 degrees of freedom; deleting one trial at a time otherwise, t on
-//!    trials - 1. The bound is reported beside it. The glide plane's calibration, which every trial shares, is added to
-//!    the jackknife's covariance by repeating the fit through the plane's pose moved within its
-//!    covariance (`plane`: calibration.json's, through [`TrajectoryOptions::plane`]). A coverage
-//!    test over seeded campaigns checks the intervals.
+//!    trials - 1. The bound is reported beside it. The glide plane's calibration, which every
+//!    trial shares, is added to the jackknife's covariance by repeating the fit through the
+//!    plane's pose moved within its covariance (`plane`: calibration.json's, through
+//!    [`TrajectoryOptions::plane`]). A coverage test over seeded campaigns checks the intervals.
 //! 5. **Leave one trial out**: each trial predicted by the coefficients fitted without it, only its
 //!    release and current fitted.
 //! 6. **Report** (`report`): the identification with each trial's release, current and residuals.

@@ -393,8 +393,8 @@ fn grouped_jackknife(d: &[DVector<f64>], sizes: &[usize]) -> DMatrix<f64> {
 /// its moved poses ([`PlaneUncertainty::moved_poses`]: the tracks remapped, the weights and the
 /// current model kept, warm-started from `f`), the outer products of the shared parameters'
 /// shifts added to the covariance. The quantile stays the jackknife's (Student's t on settings or
-/// trials - 1 dof; the Welch-Satterthwaite dof of the sum are more, so it errs wide). A repeat that fails
-/// leaves its direction out, and the note says so.
+/// trials - 1 dof; the Welch-Satterthwaite dof of the sum are more, so it errs wide). A repeat
+/// that fails leaves its direction out, and the note says so.
 pub(super) fn with_plane(
     mut iv: Intervals,
     base: Glider,
