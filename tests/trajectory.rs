@@ -1168,9 +1168,9 @@ fn the_plane_in_the_intervals_covers_a_miscalibrated_plane() {
 /// both repeats, fitted by output error. The jackknife over settings (the default) is compared with
 /// the one over trials alone (`over_settings: false`): over settings at least 85 % of the
 /// intervals must hold the truth and the errors' RMS be below 1.3 standard errors, and over trials
-/// the RMS must be at least 1.4 times that (the error is then large enough to matter). Measured: 48 of 48 (RMS 0.67) over
-/// settings, 43 of 48 (RMS 1.30) over trials; on seeds 7300 on (`SHARED_SEED`), 48 of 48 (1.22)
-/// and 34 (2.13). About 35 s.
+/// the RMS must be at least 1.4 times that (the error is then large enough to matter). Measured:
+/// 48 of 48 (RMS 0.67) over settings, 43 of 48 (RMS 1.30) over trials; on seeds 7300 on
+/// (`SHARED_SEED`), 48 of 48 (1.22) and 34 (2.13). About 35 s.
 #[test]
 fn the_jackknife_over_settings_covers_an_error_the_repeats_share() {
     use glidelab::identify::trajectory::Channel;
